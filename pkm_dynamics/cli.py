@@ -1,0 +1,186 @@
+"""Command line: ``pkm-dynamics generate|info|eval|trajectory ROBOT ...``.
+
+Bad input (definition, state, IK, singularity, arguments) exits with code 2 and one line on
+stderr, never a traceback.
+"""
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from .errors import PkmDynamicsError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        sys.stderr.write(f"pkm-dynamics: error: {message} (see pkm-dynamics --help)\n")
+        raise SystemExit(2)
+
+
+def _parser():
+    p = _Parser(prog="pkm-dynamics", description="Symbolic inverse dynamics of parallel kinematic machines.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def robot_args(s):
+        s.add_argument("robot", help="robot name in config/robots (e.g. 6UPS) or a definition YAML path")
+        s.add_argument("--model-dir", help="folder of precompiled models (default: $PKM_DYNAMICS_CACHE or "
+                                           "~/.cache/pkm_dynamics/models)")
+        s.add_argument("--fold-values", action="store_true", help="bake the definition's values into the code "
+                                                                  "(fastest; values cannot change afterwards)")
+
+    g = sub.add_parser("generate", help="generate (or regenerate) the precompiled model")
+    robot_args(g)
+    g.add_argument("--json", action="store_true", help="print a JSON summary")
+    i = sub.add_parser("info", help="DOF, actuators, operation counts, provenance")
+    robot_args(i)
+    i.add_argument("--json", action="store_true")
+    e = sub.add_parser("eval", help="inverse dynamics of one platform state")
+    robot_args(e)
+    pose = e.add_mutually_exclusive_group()
+    pose.add_argument("--pose", nargs=7, type=float, metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
+                      help="position (m) and unit quaternion (default: home)")
+    pose.add_argument("--pose-euler", nargs=6, type=float, metavar=("X", "Y", "Z", "A", "B", "C"),
+                      help="position (m) and Euler angles (rad) in the robot's convention")
+    e.add_argument("--twist", nargs=6, type=float, default=[0.0] * 6, metavar=("VX", "VY", "VZ", "WX", "WY", "WZ"),
+                   help="linear velocity (m/s) and angular velocity (rad/s), frame 0")
+    e.add_argument("--accel", nargs=6, type=float, default=[0.0] * 6,
+                   metavar=("AX", "AY", "AZ", "DWX", "DWY", "DWZ"), help="linear (m/s²) and angular (rad/s²) "
+                                                                          "acceleration, frame 0")
+    e.add_argument("--json", action="store_true")
+    t = sub.add_parser("trajectory", help="efforts along a built-in smooth trajectory around home")
+    robot_args(t)
+    t.add_argument("--duration", type=float, default=2.0, help="s (default 2)")
+    t.add_argument("--rate", type=float, default=500.0, help="Hz (default 500)")
+    t.add_argument("--out", help="CSV file (default: print a short table)")
+    return p
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except PkmDynamicsError as exc:
+        sys.stderr.write(f"pkm-dynamics: {exc.reason}: {' '.join(str(exc).split())}\n")
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+def _load(args):
+    from .model import load_model
+
+    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values)
+
+
+def cmd_generate(args):
+    from .definition import load_definition, resolve_robot
+    from .generator.generate import generate_model
+
+    definition = load_definition(resolve_robot(args.robot))
+    t0 = time.perf_counter()
+    path = generate_model(definition, args.model_dir, fold_values=args.fold_values)
+    info = json.loads((path / "model.json").read_text())
+    summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
+               "values_sha256": info["values_sha256"], "generation_seconds": info["generation_seconds"],
+               "weighted_operations": info["operation_counts"]["platform_wrench"]
+               + info["operation_counts"]["inverse_jacobian"]}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"generated {definition.name} in {time.perf_counter() - t0:.2f} s -> {path}\n"
+              f"  weighted ops: platform wrench {info['operation_counts']['platform_wrench']}, "
+              f"inverse Jacobian {info['operation_counts']['inverse_jacobian']}")
+    return 0
+
+
+def cmd_info(args):
+    model = _load(args)
+    info = model.info
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    oc = info["operation_counts"]
+    print(f"robot        {info['robot']}  ({info['description']})\n"
+          f"DOF          {info['dof']}  {info['platform_dof']}\n"
+          f"actuators    {', '.join(f'{n} ({t})' for n, t in zip(info['actuator_names'], info['actuator_types']))}\n"
+          f"structure    sha256 {info['structure_sha256']}\n"
+          f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}\n"
+          f"generated    {info['created']} by pkm_dynamics {info['generator_version']}, SymPy "
+          f"{info['sympy_version']}, in {info['generation_seconds']} s\n"
+          f"model        {model.model_path}\n"
+          f"weighted ops ({oc['weights']}):\n"
+          f"  platform wrench tau_s   {oc['platform_wrench']}\n"
+          f"  inverse Jacobian J      {oc['inverse_jacobian']}\n"
+          f"  M, c, g                 {oc['dynamics_terms']}\n"
+          f"  leg IK step             {oc['leg_ik']}")
+    return 0
+
+
+def cmd_eval(args):
+    from .rotations import euler_to_matrix, matrix_to_quaternion
+
+    model = _load(args)
+    if args.pose:
+        pos, quat = args.pose[:3], args.pose[3:]
+    elif args.pose_euler:
+        pos = args.pose_euler[:3]
+        quat = matrix_to_quaternion(euler_to_matrix(args.pose_euler[3:], model.definition.euler))
+    else:
+        pos, quat = model.home_position, model.home_quaternion
+    r = model.inverse_dynamics(pos, quat, args.twist[:3], args.twist[3:], args.accel[:3], args.accel[3:])
+    if args.json:
+        print(json.dumps({"actuator_names": model.actuator_names, "effort": r.actuator_efforts.tolist(),
+                          "platform_wrench": r.platform_wrench.tolist(), "leg_joints": r.leg_joint_positions.tolist(),
+                          "actuator_position": r.actuator_positions.tolist(),
+                          "actuator_velocity": r.actuator_velocities.tolist()}))
+        return 0
+    unit = {"R": "N·m", "P": "N"}
+    for name, t, e, q in zip(model.actuator_names, model.actuator_types, r.actuator_efforts, r.actuator_positions):
+        print(f"{name:>14}  {e:+12.6f} {unit[t]:<4} at q = {q:+.6f} {'rad' if t == 'R' else 'm'}")
+    return 0
+
+
+def cmd_trajectory(args):
+    from .trajectory import smooth_trajectory
+
+    model = _load(args)
+    if not (args.duration > 0 and args.rate > 0):
+        raise SystemExit(_fail("--duration and --rate must be > 0"))
+    tr = smooth_trajectory(model.definition, model.values, duration=args.duration, rate=args.rate)
+    t0 = time.perf_counter()
+    r = model.inverse_dynamics(tr.position, tr.quaternion, tr.linear_velocity, tr.angular_velocity,
+                               tr.linear_acceleration, tr.angular_acceleration)
+    elapsed = time.perf_counter() - t0
+    if args.out:
+        header = "t," + ",".join(f"{n}_effort" for n in model.actuator_names) + "," + \
+                 ",".join(f"{n}_position" for n in model.actuator_names)
+        np.savetxt(args.out, np.column_stack([tr.t, r.actuator_efforts, r.actuator_positions]), delimiter=",",
+                   header=header, comments="", fmt="%.10g")
+        print(f"{len(tr.t)} states in {elapsed * 1e3:.1f} ms -> {args.out}")
+        return 0
+    print_effort_table(model, tr.t, r.actuator_efforts)
+    print(f"{len(tr.t)} states evaluated in {elapsed * 1e3:.1f} ms ({len(tr.t) / elapsed:,.0f} states/s)")
+    return 0
+
+
+def print_effort_table(model, t, efforts, rows=11):
+    unit = {"R": "N·m", "P": "N"}
+    heads = [f"{n} [{unit[k]}]" for n, k in zip(model.actuator_names, model.actuator_types)]
+    width = max(12, max(len(h) for h in heads) + 1)
+    print(f"{'t [s]':>7} " + "".join(f"{h:>{width}}" for h in heads))
+    for k in np.linspace(0, len(t) - 1, min(rows, len(t))).astype(int):
+        print(f"{t[k]:7.3f} " + "".join(f"{e:>{width}.4f}" for e in efforts[k]))
+
+
+def _fail(msg):
+    sys.stderr.write(f"pkm-dynamics: error: {msg}\n")
+    return 2
+
+
+_COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
+
+if __name__ == "__main__":
+    sys.exit(main())

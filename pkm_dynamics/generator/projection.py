@@ -1,0 +1,172 @@
+"""Platform dynamics in quasi-coordinates and the projection of the legs (seed §3.3.2).
+
+Per leg j (right-to-left, generation-notes.md): r = R_P p_j, coupling point velocity and
+acceleration v_K = v + ω×r, a_K = a + ω̇×r + ω×(ω×r); with B = S_t R_A J (the free translational
+rows of the leg Jacobian in frame 0, square by the method's restriction):
+q̇ = B⁻¹ S_t v_K, q̈ = B⁻¹ S_t (a_K − R_A J̇ q̇)   (no derivative of an inverse, eq. 3.43),
+τ_j = M_j q̈ + c_j + g_j, coupling force f = S_tᵀ B⁻ᵀ τ_j, and the leg's share of the platform
+wrench is E ᵀ[f; r × f] = J_s^{qj ᵀ} τ_j (eq. 3.48). The active row of J_s^{qj} is
+e_aᵀ B⁻¹ S_t [I, −S(r)] E = [u, r×u] E with u = e_aᵀ B⁻¹ S_t (eq. 3.45/3.46).
+"""
+
+import sympy as sp
+
+from .leg_model import skew
+
+STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
+               + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
+TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+class State:
+    """Symbols of one platform state (X vector), with the reduced-DOF structural zeros."""
+
+    def __init__(self, platform_dof):
+        syms = {n: sp.Symbol(n) for n in STATE_NAMES}
+        free = set(platform_dof)
+        rot_free = {"rx", "ry", "rz"} & free
+        r = sp.Matrix(3, 3, [syms[f"r{i}{j}"] for i in range(3) for j in range(3)])
+        if not rot_free:
+            r = sp.eye(3)
+        elif rot_free == {"rz"}:
+            r = sp.Matrix([[r[0, 0], r[0, 1], 0], [r[1, 0], r[1, 1], 0], [0, 0, 1]])
+        self.rotation = r
+
+        def vec(prefix, kinds):
+            return sp.Matrix([syms[prefix + a] if k in free else 0 for a, k in zip("xyz", kinds)])
+
+        self.v = vec("v", ("x", "y", "z"))
+        self.w = vec("w", ("rx", "ry", "rz"))
+        self.a = vec("a", ("x", "y", "z"))
+        self.dw = vec("dw", ("rx", "ry", "rz"))
+        self.free = [TWIST_AXES.index(c) for c in platform_dof]
+        self.translational = [i for i in self.free if i < 3]
+        self.loads = {syms[n]: f"X[{i}]" for i, n in enumerate(STATE_NAMES)}
+
+    def reduce(self, six):
+        """E ᵀ · (6-vector): the free rows in the order x, y, z, rx, ry, rz."""
+        return [six[i] for i in self.free]
+
+
+def platform_wrench_block(block, st, p):
+    """Newton–Euler of the platform about its origin, in frame P then rotated to frame 0."""
+    rt = st.rotation.T
+    h = sp.Matrix([p("mxP"), p("myP"), p("mzP")])
+    inertia = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
+                         [p("IxzP"), p("IyzP"), p("IzzP")]])
+    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
+    w = block.let_matrix(rt * st.w)
+    dw = block.let_matrix(rt * st.dw)
+    a = block.let_matrix(rt * (st.a - grav))
+    force = p("mP") * a + dw.cross(h) + w.cross(block.let_matrix(w.cross(h)))
+    moment = inertia * dw + w.cross(block.let_matrix(inertia * w)) + h.cross(a)
+    force = block.let_matrix(st.rotation * block.let_matrix(force))
+    moment = block.let_matrix(st.rotation * block.let_matrix(moment))
+    return st.reduce(list(force) + list(moment))
+
+
+def platform_terms_block(block, st, p):
+    """M_P, c_P, g_P of the platform in quasi-coordinates (frame 0), reduced to the free rows."""
+    r = st.rotation
+    h0 = block.let_matrix(r * sp.Matrix([p("mxP"), p("myP"), p("mzP")]))
+    i_p = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
+                     [p("IxzP"), p("IyzP"), p("IzzP")]])
+    i0 = block.let_matrix(r * block.let_matrix(i_p * r.T))
+    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
+    m6 = sp.zeros(6, 6)
+    m6[:3, :3] = p("mP") * sp.eye(3)
+    m6[:3, 3:] = -skew(h0)
+    m6[3:, :3] = skew(h0)
+    m6[3:, 3:] = i0
+    c6 = list(st.w.cross(st.w.cross(h0))) + list(st.w.cross(block.let_matrix(i0 * st.w)))
+    g6 = list(-p("mP") * grav) + list(-h0.cross(grav))
+    mass = [[m6[i, j] for j in st.free] for i in st.free]
+    return mass, st.reduce(c6), st.reduce(g6)
+
+
+def _inverse(block, m):
+    """Explicit inverse of a 2x2 or 3x3 matrix through staged entries and one staged 1/det."""
+    m = block.let_matrix(m)
+    adj = m.adjugate()
+    inv_det = block.let(1 / m.det(method="berkowitz"))
+    return (adj * inv_det).applyfunc(block.let)
+
+
+class LegFrame:
+    """Leg kinematics staged into a block: r, v_K, B⁻¹ for one leg at given q."""
+
+    def __init__(self, block, st, leg, lp):
+        self.st, self.leg = st, leg
+        self.r_a = sp.Matrix(3, 3, [lp(f"RA_{i}{j}") for i in range(3) for j in range(3)])
+        self.r = block.let_matrix(st.rotation * sp.Matrix([lp("pK_x"), lp("pK_y"), lp("pK_z")]))
+        rows = st.translational
+        jac = block.let_matrix(leg.jacobian)
+        if len(rows) == 3:   # B⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, keep the rotation separate
+            self.b_inv = block.let_matrix(_inverse(block, jac) * self.r_a.T)
+        else:
+            self.b_inv = _inverse(block, (self.r_a * jac).extract(rows, list(range(jac.cols))))
+        self.rows = rows
+
+    def select(self, vec3):
+        return sp.Matrix([vec3[i] for i in self.rows])
+
+    def expand(self, vec_t):
+        """S_tᵀ: free translational rows back to a 3-vector in frame 0."""
+        out = sp.zeros(3, 1)
+        for k, i in enumerate(self.rows):
+            out[i] = vec_t[k]
+        return out
+
+    def twist_row(self, u3):
+        """[u, r × u] E: a 1×n row of J_s^{qj} for a frame-0 row vector u (as a 3-vector)."""
+        return self.st.reduce(list(u3) + list(self.r.cross(u3)))
+
+
+def leg_wrench_block(block, st, leg, lp):
+    """The leg's share of τ_s and its joint rates/accelerations, for the leg joints q."""
+    lf = LegFrame(block, st, leg, lp)
+    st_w, r = st.w, lf.r
+    v_k = st.v + st_w.cross(r)
+    a_k = st.a + st.dw.cross(r) + st_w.cross(block.let_matrix(st_w.cross(r)))
+    qd = block.let_matrix(lf.b_inv * lf.select(v_k))
+    subs_qd = dict(zip(leg.qd, qd))
+    jdot_qd = block.let_matrix(lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd))
+    qdd = block.let_matrix(lf.b_inv * lf.select(a_k - jdot_qd))
+    subs = {**subs_qd, **dict(zip(leg.qdd, qdd))}
+    tau = block.let_matrix((leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity).xreplace(subs))
+    f = block.let_matrix(lf.expand(lf.b_inv.T * tau))
+    return lf.twist_row(f), list(qd), list(qdd)
+
+
+def leg_jacobian_row_block(block, st, leg, lp, active_joint):
+    """Row of the inverse Jacobian J_s^{qa} for this leg's active joint (1-based)."""
+    lf = LegFrame(block, st, leg, lp)
+    u = lf.expand(lf.b_inv[active_joint - 1, :].T)
+    return lf.twist_row(u)
+
+
+def leg_terms_block(block, st, leg, lp):
+    """The leg's shares of M, c, g in quasi-coordinates: Kᵀ M_j K, Kᵀ(M_j q̈|s̈=0 + c_j), Kᵀ g_j."""
+    lf = LegFrame(block, st, leg, lp)
+    n = len(st.free)
+    # K = B⁻¹ S_t [I, −S(r)] E: column k is the leg joint rate for a unit quasi-velocity k
+    cols = []
+    for k in range(n):
+        unit = [0] * 6
+        unit[st.free[k]] = 1
+        v_k = sp.Matrix(unit[:3]) + sp.Matrix(unit[3:]).cross(lf.r)
+        cols.append(block.let_matrix(lf.b_inv * lf.select(v_k)))
+    kmat = sp.Matrix.hstack(*cols)
+    qd = block.let_matrix(kmat * sp.Matrix([st.v, st.w]).extract(st.free, [0]))
+    subs_qd = dict(zip(leg.qd, qd))
+    jdot_qd = lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd)
+    centripetal = st.w.cross(block.let_matrix(st.w.cross(lf.r)))
+    qdd0 = block.let_matrix(lf.b_inv * lf.select(centripetal - jdot_qd))
+    q_subs = {**subs_qd, **dict(zip(leg.qdd, qdd0))}
+    mj = block.let_matrix(leg.mass_matrix)
+    mk = block.let_matrix(mj * kmat)
+    mass = (kmat.T * mk).applyfunc(block.let)
+    cor = block.let_matrix(kmat.T * block.let_matrix(
+        mj * qdd0 + leg.coriolis.xreplace(q_subs)))
+    grav = block.let_matrix(kmat.T * block.let_matrix(leg.gravity))
+    return mass, list(cor), list(grav)

@@ -1,0 +1,326 @@
+"""Runtime: load a precompiled model and evaluate inverse dynamics (no SymPy, no rclpy).
+
+Like Pinocchio's Model/Data split, a :class:`Model` holds the immutable compiled functions and
+one set of values; per-call state (the IK warm start) lives in a :class:`Data`, and the model
+has a default one so ``model.inverse_dynamics(...)`` just works for a stream.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import artifact
+from .definition import load_definition, resolve_robot
+from .errors import ArtifactError, DefinitionError, PkmDynamicsError, SingularityError, StateError
+from .ik import LegSolver
+from .parameters import combine_payload, leg_offset, parameter_values, parameter_vector
+from .rotations import matrix_to_quaternion, quaternion_to_matrix
+
+QUATERNION_TOLERANCE = 1e-6   # |‖q‖ − 1| above this is an error, below it q is normalised
+DOF_TOLERANCE = 1e-9          # allowed violation of the reduced-DOF rules (robot-definition.md)
+MAX_CONDITION = 1e6           # κ₁ of a leg Jacobian or of J_s^qa above this is a singularity
+
+
+@dataclass
+class InverseDynamicsResult:
+    actuator_efforts: np.ndarray       # (n,) or (N, n): N·m / N
+    platform_wrench: np.ndarray        # (dof,) τ_s, free rows of [F; M about P] in frame 0
+    leg_joint_positions: np.ndarray    # (n_legs, n_leg_joints) or (N, ...)
+    leg_joint_velocities: np.ndarray
+    leg_joint_accelerations: np.ndarray
+    actuator_positions: np.ndarray
+    actuator_velocities: np.ndarray
+    actuator_accelerations: np.ndarray
+    inverse_jacobian: np.ndarray       # J_s^qa (n, n): q̇_a = J ṡ
+
+
+class Data:
+    """Per-caller workspace: the last IK solution (warm start for streams)."""
+
+    def __init__(self, home_solution):
+        self.home = [list(q) for q in home_solution]
+        self.q = [list(q) for q in home_solution]
+
+    def reset(self):
+        self.q = [list(q) for q in self.home]
+
+
+def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION):
+    path = resolve_robot(robot)
+    definition = load_definition(path)
+    values = definition.values()
+    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None)
+    if not (target / artifact.MODEL_FILE).is_file():
+        if not generate:
+            raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; "
+                                f"generate it with: pkm-dynamics generate {path}")
+        from .generator.generate import generate_model   # SymPy only when generating
+
+        generate_model(definition, model_dir, fold_values=fold_values, values=values)
+    info, module = artifact.read_artifact(target, definition)
+    return Model(definition, info, module, values, target, max_condition)
+
+
+class Model:
+    def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION):
+        self.definition, self.info, self._module = definition, info, module
+        self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
+        if info.get("folded_values") and values.sha256() != info["values_sha256"]:
+            raise ArtifactError(f"{model_path}: this model has its values folded in (--fold-values); other "
+                                "values need the regular model (generate without --fold-values)")
+        self.name, self.dof = definition.name, definition.dof
+        self.platform_dof = tuple(definition.platform_dof)
+        self.actuator_names = list(definition.actuator_names)
+        self.actuator_types = list(info["actuator_types"])
+        self.structure_sha256 = info["structure_sha256"]
+        self.values_sha256 = values.sha256()
+        self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
+        self._active = [leg.active_joint - 1 for leg in definition.legs]
+        self._n_t = definition.n_leg_joints
+        free = set(self.platform_dof)
+        self._lin_free = [i for i, c in enumerate("xyz") if c in free]
+        self._ang_free = [i for i, c in enumerate(("rx", "ry", "rz")) if c in free]
+        self._solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position,
+                                   leg.coupling, self._lin_free, self._n_t, i, self.max_condition)
+                         for i, leg in enumerate(values.legs)]
+        self.home_position = np.array(values.home_position, dtype=float)
+        self.home_quaternion = matrix_to_quaternion(values.home_rotation)
+        self._check_home_rules()
+        self.data = Data(self._home_ik())
+
+    # ---- construction helpers -------------------------------------------------------------
+    def _check_home_rules(self):
+        r = self.values.home_rotation
+        if not self._ang_free and not np.allclose(r, np.eye(3), atol=DOF_TOLERANCE):
+            raise DefinitionError(["home.euler: the platform cannot rotate (platform_dof), so home must be "
+                                   "without rotation"], self.definition.source)
+        if self._ang_free == [2] and not abs(r[2, 2] - 1) < DOF_TOLERANCE:
+            raise DefinitionError(["home.euler: only rotation about z is free, home rotates about x/y"],
+                                  self.definition.source)
+
+    def _home_ik(self):
+        pos = [float(x) for x in self.home_position]
+        rot = [[float(x) for x in row] for row in self.values.home_rotation]
+        sol = []
+        for i, (s, leg) in enumerate(zip(self._solvers, self.values.legs)):
+            try:
+                q, _ = s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])
+            except PkmDynamicsError as exc:
+                raise DefinitionError([f"legs[{i}].ik_seed: Newton from the seed does not reach home ({exc})"],
+                                      self.definition.source) from None
+            sol.append(q)
+        return sol
+
+    def with_values(self, constants=None, platform=None, links=None, gravity=None):
+        """Same compiled model, other values (a dimensioning, masses, gravity): no regeneration."""
+        values = self.definition.values(constants=constants, platform=platform, links=links, gravity=gravity)
+        return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition)
+
+    def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
+        """A payload rigidly attached to the platform (CoM in frame P, inertia about its CoM)."""
+        if not (math.isfinite(mass) and mass >= 0):
+            raise StateError(f"payload mass must be finite and >= 0, got {mass}")
+        if mass == 0:
+            return self.with_values()
+        plat = combine_payload(self.values.platform, float(mass), com, inertia)
+        return self.with_values(platform={"mass": plat.mass, "com": list(plat.com),
+                                          "inertia": [plat.inertia[0, 0], plat.inertia[1, 1], plat.inertia[2, 2],
+                                                      plat.inertia[0, 1], plat.inertia[0, 2], plat.inertia[1, 2]]})
+
+    def create_data(self):
+        return Data(self.data.home)
+
+    # ---- evaluation -----------------------------------------------------------------------
+    def inverse_dynamics(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
+                         linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), data=None):
+        """Actuator efforts of one state ((3,), (4,) inputs) or a batch ((N, 3), (N, 4))."""
+        data = data or self.data
+        raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
+        if np.ndim(position) == 1:
+            return self._evaluate_one(*[_floats(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)], data)
+        arrays = [_array(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
+        if any(a.ndim != 2 for a in arrays) or len({a.shape[0] for a in arrays}) != 1:
+            raise StateError("inputs must all be single states ((3,), (4,)) or all batches of the same length N")
+        rot = self._rotation(arrays[1])
+        self._check_dof(arrays[0], rot, arrays[2:])
+        return self._evaluate_batch(arrays[0], rot, arrays[2:], data)
+
+    def _rotation(self, quat):
+        norm = np.linalg.norm(quat, axis=-1)
+        if np.any(np.abs(norm - 1.0) > QUATERNION_TOLERANCE):
+            bad = float(np.atleast_1d(norm)[np.argmax(np.abs(np.atleast_1d(norm) - 1))])
+            raise StateError(f"quaternion is not a unit quaternion (norm {bad:.9g}, tolerance {QUATERNION_TOLERANCE})")
+        return quaternion_to_matrix(quat / norm[..., None])
+
+    def _check_dof(self, pos, rot, motion):
+        home = self.home_position
+        for i, c in enumerate("xyz"):
+            if i not in self._lin_free:
+                dev = np.max(np.abs(pos[..., i] - home[i]))
+                if dev > DOF_TOLERANCE:
+                    raise StateError(f"position.{c} = {float(np.ravel(pos[..., i])[0]):.9g} violates the platform DOF "
+                                     f"{list(self.platform_dof)}: it is fixed at home {home[i]:.9g}")
+        names = ("linear_velocity", "angular_velocity", "linear_acceleration", "angular_acceleration")
+        for k, (vec, name) in enumerate(zip(motion, names)):
+            free = self._lin_free if k % 2 == 0 else self._ang_free
+            for i in range(3):
+                if i not in free and np.max(np.abs(vec[..., i])) > DOF_TOLERANCE:
+                    raise StateError(f"{name}.{'xyz'[i]} must be 0 for platform DOF {list(self.platform_dof)}")
+        if len(self._ang_free) < 3:
+            if not self._ang_free:
+                dev = np.max(np.abs(rot - np.eye(3)))
+            else:   # only rz free: R must be a rotation about z
+                dev = np.max(np.abs(rot[..., 2, :] - np.array([0.0, 0.0, 1.0])))
+            if dev > DOF_TOLERANCE:
+                raise StateError(f"orientation rotates about an axis that is not free (platform DOF "
+                                 f"{list(self.platform_dof)}; deviation {dev:.3g})")
+
+    def _state_vector(self, rot, motion):
+        return [rot[..., i, j] for i in range(3) for j in range(3)] + [m[..., i] for m in motion for i in range(3)]
+
+    def _evaluate_one(self, pos, quat, v, w, a, dw, data):
+        """One state in plain Python floats (the generated code is fastest on floats)."""
+        rot = _quaternion_rotation(quat)
+        motion = (v, w, a, dw)
+        self._check_dof_one(pos, rot, motion)
+        f = self._module
+        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
+        x = rot[0] + rot[1] + rot[2] + v + w + a + dw
+        out = f.platform_wrench(math.sin, math.cos, math.sqrt, x, q_legs, self._params)
+        jinv = np.array(f.inverse_jacobian(math.sin, math.cos, math.sqrt, x, q_legs, self._params)).reshape(self.dof,
+                                                                                                            self.dof)
+        efforts = self._solve_efforts(jinv, np.array(out[:self.dof]))
+        data.q = q_legs
+        return self._result(out, q_legs, jinv, efforts, [np.array(m) for m in motion], batch=False)
+
+    def _check_dof_one(self, pos, rot, motion):
+        home = self.home_position
+        for i in range(3):
+            if i not in self._lin_free and abs(pos[i] - home[i]) > DOF_TOLERANCE:
+                raise StateError(f"position.{'xyz'[i]} = {pos[i]:.9g} violates the platform DOF "
+                                 f"{list(self.platform_dof)}: it is fixed at home {home[i]:.9g}")
+        for k, vec in enumerate(motion):
+            free = self._lin_free if k % 2 == 0 else self._ang_free
+            for i in range(3):
+                if i not in free and abs(vec[i]) > DOF_TOLERANCE:
+                    raise StateError(f"{_INPUT_NAMES[2 + k]}.{'xyz'[i]} = {vec[i]:.9g} must be 0 for platform DOF "
+                                     f"{list(self.platform_dof)}")
+        if len(self._ang_free) < 3:
+            ref = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+            rows = range(3) if not self._ang_free else (2,)
+            dev = max(abs(rot[i][j] - ref[i][j]) for i in rows for j in range(3))
+            if dev > DOF_TOLERANCE:
+                raise StateError(f"orientation rotates about an axis that is not free (platform DOF "
+                                 f"{list(self.platform_dof)}; deviation {dev:.3g})")
+
+    def _solve_efforts(self, jinv, tau_s):
+        """τ_a = J⁻ᵀ τ_s, refusing a singular J_s^qa (κ₁ = ‖J‖₁‖J⁻¹‖₁ above max_condition)."""
+        with np.errstate(all="ignore"):
+            try:
+                inv = np.linalg.inv(jinv)
+            except np.linalg.LinAlgError:
+                inv = np.full_like(jinv, np.inf)
+            kappa = np.abs(jinv).sum(axis=-2).max(axis=-1) * np.abs(inv).sum(axis=-2).max(axis=-1)
+        if np.any(~(kappa <= self.max_condition)):
+            k = "" if kappa.ndim == 0 else f"state {int(np.argmax(~(kappa <= self.max_condition)))}: "
+            raise SingularityError(f"{k}inverse Jacobian J_s^qa is singular or ill-conditioned (condition "
+                                   f"{float(np.max(kappa)):.3g} > {self.max_condition:.3g}): parallel singularity")
+        return np.matmul(np.swapaxes(inv, -1, -2), tau_s[..., None])[..., 0]
+
+    def _result(self, out, q_legs, jinv, efforts, motion, batch):
+        n, nt, nl = self.dof, self._n_t, len(self._solvers)
+        tail = np.array(out, dtype=float)
+        if batch:
+            tail = tail.T                                   # (N, outputs)
+        tau_s = tail[..., :n]
+        qd = tail[..., n:n + nl * nt].reshape(tail.shape[:-1] + (nl, nt))
+        qdd = tail[..., n + nl * nt:].reshape(tail.shape[:-1] + (nl, nt))
+        q = np.array(q_legs, dtype=float)
+        if batch:
+            q = np.moveaxis(q, -1, 0)                       # (N, legs, joints)
+        idx = np.arange(nl)
+        twist = np.concatenate([motion[0][..., self._lin_free], motion[1][..., self._ang_free]], axis=-1)
+        return InverseDynamicsResult(
+            actuator_efforts=efforts, platform_wrench=tau_s, leg_joint_positions=q,
+            leg_joint_velocities=qd, leg_joint_accelerations=qdd,
+            actuator_positions=q[..., idx, self._active],
+            actuator_velocities=np.matmul(jinv, twist[..., None])[..., 0],
+            actuator_accelerations=qdd[..., idx, self._active], inverse_jacobian=jinv)
+
+    def _evaluate_batch(self, pos, rot, motion, data):
+        f = self._module
+        n_states = pos.shape[0]
+        q_legs = []
+        for s, q0 in zip(self._solvers, data.q):
+            target = s.target([pos[:, i] for i in range(3)], [[rot[:, i, j] for j in range(3)] for i in range(3)])
+            start = [np.full(n_states, v) for v in q0]
+            q, _ = s.solve_batch(target, start)
+            q_legs.append(q)
+        x = self._state_vector(rot, motion)
+        out = f.platform_wrench(np.sin, np.cos, np.sqrt, x, q_legs, self._params)
+        jv = f.inverse_jacobian(np.sin, np.cos, np.sqrt, x, q_legs, self._params)
+        jinv = np.moveaxis(np.array(np.broadcast_arrays(*[np.broadcast_to(np.asarray(v, float), (n_states,))
+                                                          for v in jv])), 0, -1).reshape(n_states, self.dof, self.dof)
+        tau = np.moveaxis(np.array(np.broadcast_arrays(*[np.broadcast_to(np.asarray(v, float), (n_states,))
+                                                         for v in out[:self.dof]])), 0, -1)
+        efforts = self._solve_efforts(jinv, tau)
+        q_arr = [np.array(np.broadcast_arrays(*q)) for q in q_legs]   # (legs)(joints, N)
+        out = [np.broadcast_to(np.asarray(v, float), (n_states,)) for v in out]
+        return self._result(out, q_arr, jinv, efforts, motion, batch=True)
+
+    def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0)):
+        """(M, c, g) in quasi-coordinates at one state: τ_s = M s̈ + c + g (seed eq. 3.49–3.52)."""
+        pos, quat = _array(position, 3, "position"), _array(quaternion_xyzw, 4, "quaternion_xyzw")
+        motion = [_array(linear_velocity, 3, "linear_velocity"), _array(angular_velocity, 3, "angular_velocity"),
+                  np.zeros(3), np.zeros(3)]
+        rot = self._rotation(quat)
+        self._check_dof(pos, rot, motion)
+        q_legs = [s.solve(s.target(pos.tolist(), rot.tolist()), q0)[0] for s, q0 in zip(self._solvers, self.data.q)]
+        self.data.q = q_legs
+        x = [float(v) for v in self._state_vector(rot, motion)]
+        out = np.array(self._module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q_legs, self._params), float)
+        n = self.dof
+        return out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
+
+    def leg_offset(self, i):
+        return leg_offset(self.definition, i)
+
+
+_WIDTHS = (3, 4, 3, 3, 3, 3)
+_INPUT_NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_velocity", "linear_acceleration",
+                "angular_acceleration")
+
+
+def _floats(x, width, name):
+    try:
+        vals = [float(v) for v in x]
+    except (TypeError, ValueError):
+        raise StateError(f"{name}: expected {width} numbers, got {x!r}") from None
+    if len(vals) != width:
+        raise StateError(f"{name}: expected {width} numbers, got {len(vals)}")
+    if not all(math.isfinite(v) for v in vals):
+        raise StateError(f"{name}: contains NaN or inf ({vals})")
+    return vals
+
+
+def _quaternion_rotation(q):
+    norm = math.sqrt(sum(c * c for c in q))
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise StateError(f"quaternion is not a unit quaternion (norm {norm:.9g}, tolerance {QUATERNION_TOLERANCE})")
+    x, y, z, w = (c / norm for c in q)
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def _array(x, width, name):
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise StateError(f"{name}: expected numbers, got {x!r}") from None
+    if a.shape[-1:] != (width,) or a.ndim not in (1, 2):
+        raise StateError(f"{name}: expected shape ({width},) or (N, {width}), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise StateError(f"{name}: contains NaN or inf")
+    return a

@@ -1,0 +1,89 @@
+"""The flat run-time parameter vector of a generated model (no SymPy here).
+
+A generated model takes every *value* of a definition as an input (robot-definition.md,
+"Structure and values"). This module fixes their names and order, shared by the generator (which
+makes one symbol per name) and the runtime (which fills in the numbers):
+
+- ``c<row>_<key>``: MDH entries that are expressions of constants (row 1-based),
+- per link body k (DynPar 2, about the body frame origin): ``m<k> mx<k> my<k> mz<k>``,
+  ``Ixx<k> Iyy<k> Izz<k> Ixy<k> Ixz<k> Iyz<k>``; the same with suffix ``P`` for the platform,
+- ``g_x g_y g_z``: gravity in frame 0,
+- per leg i (a contiguous block of ``LEG_BLOCK`` numbers, so one generated leg function serves
+  every leg through an offset): ``RA<i>_<r><c>`` base rotation, ``pK<i>_<x>`` coupling point in
+  frame P, ``gA<i>_<x>`` gravity in the leg base frame (precomputed once per value set).
+"""
+
+import numpy as np
+
+BODY_PARAMS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+AXES = ("x", "y", "z")
+LEG_BLOCK = 15
+
+
+def body_names(suffix):
+    return [f"{p}{suffix}" for p in BODY_PARAMS]
+
+
+def leg_names(i):
+    return ([f"RA{i}_{r}{c}" for r in range(3) for c in range(3)]
+            + [f"pK{i}_{a}" for a in AXES] + [f"gA{i}_{a}" for a in AXES])
+
+
+def parameter_names(definition):
+    names = [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()]
+    for k in range(1, definition.n_leg_joints + 1):
+        names += body_names(k)
+    names += body_names("P") + [f"g_{a}" for a in AXES]
+    for i in range(1, len(definition.legs) + 1):
+        names += leg_names(i)
+    return names
+
+
+def leg_offset(definition, leg_index):
+    """Index in the parameter vector of leg ``leg_index`` (0-based)'s block."""
+    return len(parameter_names(definition)) - LEG_BLOCK * (len(definition.legs) - leg_index)
+
+
+def body_dynpar2(body):
+    """DynPar 2 numbers of a BodyValues: mass, first moment, inertia about the frame origin."""
+    h = body.first_moment()
+    i = body.inertia_about_origin()
+    return [body.mass, h[0], h[1], h[2], i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+
+
+def parameter_values(definition, values):
+    """Name -> float for every parameter of ``definition`` evaluated at ``values``."""
+    out = {}
+    for i, k in definition.chain_value_entries():
+        out[f"c{i + 1}_{k}"] = float(values.chain[i][k])
+    for k, body in enumerate(values.links, start=1):
+        out.update(zip(body_names(k), body_dynpar2(body)))
+    out.update(zip(body_names("P"), body_dynpar2(values.platform)))
+    out.update(zip([f"g_{a}" for a in AXES], values.gravity))
+    for i, leg in enumerate(values.legs, start=1):
+        g_leg = leg.base_rotation.T @ values.gravity
+        out.update(zip(leg_names(i), list(leg.base_rotation.ravel()) + list(leg.coupling) + list(g_leg)))
+    return {k: float(v) for k, v in out.items()}
+
+
+def parameter_vector(names, values_by_name):
+    return tuple(float(values_by_name[n]) for n in names)
+
+
+def combine_payload(platform, mass, com, inertia):
+    """Platform + a rigidly attached payload (com in frame P, inertia about its CoM) as one body."""
+    from .definition import BodyValues
+
+    com = np.asarray(com, dtype=float)
+    i_p = np.asarray(inertia, dtype=float)
+    if i_p.shape == (6,):
+        xx, yy, zz, xy, xz, yz = i_p
+        i_p = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    m = platform.mass + mass
+    c = (platform.mass * platform.com + mass * com) / m
+
+    def steiner(i_c, mm, r):
+        return i_c + mm * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+
+    i_total = steiner(platform.inertia, platform.mass, platform.com - c) + steiner(i_p, mass, com - c)
+    return BodyValues(m, c, i_total)
