@@ -100,6 +100,8 @@ def _compare(model, ref, d, states, label, errors):
         e_ws = rel_err(r.platform_wrench, out["platform_wrench"])
         e_q = float(np.max(np.abs(angle_aware_diff(r.leg_joint_positions, out["leg_joint_positions"], types))))
         e_qa = rel_err(r.actuator_velocities, out["actuator_velocities"])
+        e_pa = float(np.max(np.abs(np.asarray(r.actuator_positions) - out["actuator_positions"])))
+        assert e_pa < 1e-9, f"{label} state {k}: actuator positions differ by {e_pa:.3g}"
         errors.append((e_tau, e_ws, e_q, e_qa))
         assert e_q < 1e-9, f"{label} state {k}: leg joint positions differ by {e_q:.3g}\n" \
                            f"generated {np.asarray(r.leg_joint_positions)}\nreference {out['leg_joint_positions']}"
@@ -143,6 +145,20 @@ def test_generated_matches_reference_other_values(robot, generated):
     ref = ReferenceModel(d, values)
     model = generated.with_values(constants=constants, platform=platform, links=links, gravity=list(g))
     _compare(model, ref, d, _states(d, values, rng, 10), f"{name} (other values)", [])
+
+
+def test_generated_matches_reference_velocity_terms_only(robot, generated):
+    """Gravity off, zero accelerations: only the velocity (centrifugal/Coriolis) terms remain, so
+    they are compared on their own scale rather than hidden behind gravity and inertia."""
+    name, d = robot
+    rng = np.random.default_rng(400 + ROBOTS.index(name))
+    ref = ReferenceModel(d, d.values(gravity=[0.0, 0.0, 0.0]))
+    model = generated.with_values(gravity=[0.0, 0.0, 0.0])
+    states = _states(d, ref.values, rng, 8)
+    for s in states:
+        s["a"] = np.zeros(3)
+        s["dw"] = np.zeros(3)
+    _compare(model, ref, d, states, f"{name} (velocity terms only)", [])
 
 
 def test_generated_batch_matches_reference(robot, generated):

@@ -2,7 +2,7 @@
 # used literally: q1/q2 the base universal joint, q3 the active prismatic leg, q4/q5/q6 the
 # spherical coupling joint (massless; coupling point = origin of frame 4 = origin of frame 3).
 # Base frames A_i: x up, y radially outward, z horizontal and tangent to the base circle. The
-# universal joint's first axis z_A is therefore horizontal and about 75 deg away from the leg at
+# universal joint's first axis z_A is therefore horizontal and about 77 deg away from the leg at
 # home (the leg direction is (cos q1 sin q2, sin q1 sin q2, -cos q2) in A_i; q2 = 0 or pi would be
 # the universal-joint singularity).
 # Geometry: our choice, the usual semi-regular 6-6 arrangement of a bench-top hexapod: base joints
