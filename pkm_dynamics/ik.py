@@ -6,6 +6,7 @@ on NumPy arrays (a batch, vectorised across states). The same small explicit 2x2
 used for both, so there is one code path.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -49,7 +50,9 @@ def condition_1norm(b, inv):
 
     def norm1(m):
         cols = [sum(abs(m[r][c]) for r in range(n)) for c in range(n)]
-        return max(cols) if isinstance(cols[0], float) else np.maximum.reduce(cols)
+        if all(isinstance(c, float) for c in cols):
+            return max(cols)
+        return functools.reduce(np.maximum, cols)
 
     return norm1(b) * norm1(inv)
 
