@@ -65,4 +65,68 @@ def spinner(ros_context):
     finally:
         s.stop()
         for node in list(s.executor.get_nodes()):
-            node.destroy_node()
+            getattr(node, 'close', node.destroy_node)()
+
+
+class NodeHarness:
+    """The node under test plus a client node with publishers/subscriptions on its topics."""
+
+    def __init__(self, context, spinner, name='pkm_dynamics', **params):
+        from rclpy.parameter import Parameter
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from sensor_msgs.msg import JointState
+        from trajectory_msgs.msg import JointTrajectory
+        from pkm_dynamics.ros.node import PkmDynamicsNode
+        overrides = [Parameter(k, value=v) for k, v in params.items()]
+        self.node = PkmDynamicsNode(name, context=context, parameter_overrides=overrides)
+        self.client = rclpy.create_node('pkm_test_client', context=context)
+        self.efforts, self.trajectories, self.diagnostics = [], [], []
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        ns = '/' + name
+        self.sub_efforts = self.client.create_subscription(
+            JointState, ns + '/joint_efforts', self.efforts.append, qos)
+        self.sub_traj = self.client.create_subscription(
+            JointTrajectory, ns + '/joint_trajectory', self.trajectories.append, qos)
+        self.sub_diag = self.client.create_subscription(
+            DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
+        self._pubs = {}
+        spinner.add(self.node)
+        spinner.add(self.client)
+        spinner.start()
+
+    def pub(self, msg_type, topic):
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        if topic not in self._pubs:
+            p = self.client.create_publisher(msg_type, topic,
+                                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+            from ros_helpers import wait_matched
+            wait_matched([p])
+            self._pubs[topic] = p
+        return self._pubs[topic]
+
+    def wait_ready(self):
+        from ros_helpers import wait_matched
+        wait_matched([self.sub_efforts])
+
+    def call(self, srv_type, name, request, timeout=60.0):
+        cli = self.client.create_client(srv_type, name)
+        assert cli.wait_for_service(timeout_sec=10.0), f'service {name} not available'
+        fut = cli.call_async(request)
+        from ros_helpers import wait_for
+        assert wait_for(fut.done, timeout), f'service {name} timed out'
+        self.client.destroy_client(cli)
+        return fut.result()
+
+
+@pytest.fixture()
+def harness_factory(ros_context, spinner):
+    made = []
+
+    def make(**params):
+        assert not made, 'one harness per test'
+        h = NodeHarness(ros_context, spinner, **params)
+        made.append(h)
+        h.wait_ready()
+        return h
+    yield make

@@ -1,0 +1,118 @@
+"""StampMatcher: pure Python, no ROS needed."""
+import random
+
+import pytest
+
+from pkm_dynamics.ros.matcher import StampMatcher
+
+MS = 1_000_000
+
+
+def feed(m, kind, t, tag=None):
+    return m.add(kind, t, tag if tag is not None else (kind, t))
+
+
+def test_equal_stamps_any_order():
+    m = StampMatcher(0)
+    assert feed(m, 'twist', 5) is None
+    assert feed(m, 'accel', 5) is None
+    out = feed(m, 'pose', 5)
+    assert out == {'pose': (5, ('pose', 5)), 'twist': (5, ('twist', 5)), 'accel': (5, ('accel', 5))}
+    assert m.matched == 1 and m.dropped_total == 0
+    assert all(m.pending(k) == 0 for k in ('pose', 'twist', 'accel'))
+
+
+def test_zero_tolerance_rejects_near_stamps():
+    m = StampMatcher(0)
+    feed(m, 'pose', 10)
+    feed(m, 'twist', 11)
+    assert feed(m, 'accel', 10) is None
+    assert m.matched == 0
+
+
+def test_tolerance_matches_closest():
+    m = StampMatcher(2 * MS)
+    feed(m, 'pose', 100 * MS)
+    feed(m, 'twist', 99 * MS)
+    feed(m, 'twist', 101 * MS + MS // 2)
+    out = feed(m, 'accel', 100 * MS + MS // 10)
+    assert out['twist'][0] == 99 * MS
+    assert out['pose'][0] == 100 * MS
+    # the later twist is still buffered and not dropped (within max_age)
+    assert m.pending('twist') == 1 and m.dropped_total == 0
+
+
+def test_tolerance_spread_is_checked_across_all_three():
+    m = StampMatcher(2 * MS)
+    feed(m, 'twist', 98 * MS)
+    feed(m, 'accel', 102 * MS)
+    # each is within 2 ms of the pose, but 4 ms from each other
+    assert feed(m, 'pose', 100 * MS) is None
+    assert m.matched == 0
+
+
+def test_unmatched_dropped_after_max_age():
+    m = StampMatcher(0, max_age_ns=10)
+    feed(m, 'pose', 1)          # its twist/accel never come
+    feed(m, 'twist', 2)         # its pose/accel never come
+    feed(m, 'pose', 3)
+    feed(m, 'twist', 3)
+    assert feed(m, 'accel', 3) is not None
+    assert m.dropped_total == 0 and m.pending('pose') == 1
+    feed(m, 'accel', 12)        # newest 12: stamps < 2 are too old
+    assert m.dropped == {'pose': 1, 'twist': 0, 'accel': 0}
+    feed(m, 'accel', 13)
+    assert m.dropped == {'pose': 1, 'twist': 1, 'accel': 0}
+    assert feed(m, 'twist', 1) is None      # arrives too late
+    assert m.dropped == {'pose': 1, 'twist': 2, 'accel': 0}
+    assert m.pending('pose') == m.pending('twist') == 0 and m.pending('accel') == 2
+
+
+def test_bounded_buffer_drops_oldest():
+    m = StampMatcher(0, capacity=5)
+    for t in range(12):
+        feed(m, 'pose', t)
+    assert m.pending('pose') == 5
+    assert m.dropped['pose'] == 7
+    feed(m, 'twist', 11)
+    assert feed(m, 'accel', 11)['pose'][0] == 11
+    assert m.dropped['pose'] == 7 and m.pending('pose') == 4
+
+
+def test_overflow_with_old_message():
+    m = StampMatcher(0, capacity=2)
+    feed(m, 'pose', 10)
+    feed(m, 'pose', 20)
+    assert feed(m, 'pose', 5) is None      # older than the buffer: dropped itself
+    assert m.dropped['pose'] == 1 and m.pending('pose') == 2
+
+
+def test_interleaved_stream_with_loss_counts_exactly():
+    rnd = random.Random(7)
+    m = StampMatcher(0, capacity=50, max_age_ns=10)
+    lost = {'pose': set(), 'twist': set(), 'accel': set()}
+    out = []
+    events = []
+    for t in range(1, 201):
+        for k in ('pose', 'twist', 'accel'):
+            if rnd.random() < 0.05:
+                lost[k].add(t)
+            else:
+                events.append((t + rnd.random() * 3, k, t))   # arrival jitter, reordering
+    events.sort()
+    for _, k, t in events:
+        r = feed(m, k, t)
+        if r:
+            out.append(r['pose'][0])
+    expected = [t for t in range(1, 201) if not any(t in s for s in lost.values())]
+    assert sorted(out) == expected   # emitted in completion order
+    m.clear()
+    sent = sum(200 - len(s) for s in lost.values())
+    assert 3 * len(out) + m.dropped_total == sent
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError):
+        StampMatcher(-1)
+    with pytest.raises(ValueError):
+        StampMatcher(0, capacity=0)

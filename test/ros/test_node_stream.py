@@ -1,0 +1,114 @@
+"""Streaming: platform/state and the three stamped topics give the library's efforts exactly."""
+import numpy as np
+import pytest
+
+from pkm_dynamics import load_model
+from ros_helpers import part_msgs, reference_results, state_msg, trajectory, wait_for
+
+T0 = 1_700_000_000_000_000_000
+
+
+def check_against_library(h, model, states, received):
+    ref = reference_results(model, states)
+    assert len(received) == len(states)
+    received = sorted(received, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
+    for k, (js, r) in enumerate(zip(received, ref)):
+        assert js.header.stamp.sec * 10**9 + js.header.stamp.nanosec == T0 + k * 5_000_000
+        assert list(js.name) == model.actuator_names
+        np.testing.assert_allclose(js.effort, r.actuator_efforts, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(js.position, r.actuator_positions, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(js.velocity, r.actuator_velocities, rtol=1e-9, atol=1e-12)
+    # a moving robot: the efforts change along the trajectory (the comparison is not vacuous)
+    e = np.array([js.effort for js in received])
+    assert np.ptp(e, axis=0).max() > 1e-3
+
+
+@pytest.mark.parametrize('robot', ['3RRR', '6UPS'])
+def test_state_topic_matches_library(harness_factory, robot):
+    from pkm_dynamics_interfaces.msg import PlatformState
+    h = harness_factory(robot=robot)
+    model = load_model(robot)
+    states = trajectory(model, 40)
+    pub = h.pub(PlatformState, '/platform/state')
+    for k, s in enumerate(states):
+        pub.publish(state_msg(s, T0 + k * 5_000_000))
+    assert wait_for(lambda: len(h.efforts) >= len(states), 20)
+    check_against_library(h, model, states, h.efforts)
+    st = h.node.stats.snapshot()
+    assert st['samples_in'] == st['samples_out'] == len(states)
+    assert st['rejected_total'] == 0
+
+
+@pytest.mark.parametrize('robot', ['3RRR', '6UPS'])
+def test_three_topics_match_library(harness_factory, robot):
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    h = harness_factory(robot=robot)
+    model = load_model(robot)
+    states = trajectory(model, 40)
+    pp = h.pub(PoseStamped, '/platform/pose')
+    pt = h.pub(TwistStamped, '/platform/twist')
+    pa = h.pub(AccelStamped, '/platform/accel')
+    for k, s in enumerate(states):
+        p, t, a = part_msgs(s, T0 + k * 5_000_000)
+        # vary the arrival order; the matcher pairs by stamp
+        order = [(pp, p), (pt, t), (pa, a)]
+        for pub, m in (order if k % 2 else order[::-1]):
+            pub.publish(m)
+    assert wait_for(lambda: len(h.efforts) >= len(states), 20)
+    check_against_library(h, model, states, h.efforts)
+    st = h.node.stats.snapshot()
+    assert st['samples_out'] == len(states) and st['rejected_total'] == 0
+
+
+def test_sync_tolerance_pairs_near_stamps_and_counts_unmatched(harness_factory):
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    h = harness_factory(robot='3RRR', sync_tolerance=0.001)
+    model = load_model('3RRR')
+    states = trajectory(model, 3)
+    pp = h.pub(PoseStamped, '/platform/pose')
+    pt = h.pub(TwistStamped, '/platform/twist')
+    pa = h.pub(AccelStamped, '/platform/accel')
+    p, t, a = part_msgs(states[0], T0)
+    t.header.stamp.nanosec += 400_000          # 0.4 ms off: within tolerance
+    a.header.stamp.nanosec += 900_000
+    for pub, m in ((pp, p), (pt, t), (pa, a)):
+        pub.publish(m)
+    assert wait_for(lambda: len(h.efforts) == 1)
+    assert h.efforts[0].header.stamp == p.header.stamp     # output carries the pose's stamp
+    # a pose and a twist whose accel never comes, then a later complete set far beyond max age
+    p2, t2, _ = part_msgs(states[1], T0 + 10_000_000)
+    pp.publish(p2)
+    pt.publish(t2)
+    p3, t3, a3 = part_msgs(states[2], T0 + 2_000_000_000)
+    for pub, m in ((pp, p3), (pt, t3), (pa, a3)):
+        pub.publish(m)
+    assert wait_for(lambda: len(h.efforts) == 2)
+    assert wait_for(lambda: h.node.stats.snapshot()['rejected']['unmatched'] == 2)
+    st = h.node.stats.snapshot()
+    assert st['samples_out'] == 2 and st['rejected_total'] == 2
+
+
+def test_effort_command_topic_and_joint_names(harness_factory):
+    from std_msgs.msg import Float64MultiArray
+    from pkm_dynamics_interfaces.msg import PlatformState
+    h = harness_factory(robot='3RRR', effort_command_topic='/effort_controller/commands',
+                        joint_names=['a1', 'a2', 'a3'], zero_on_shutdown=True)
+    cmds = []
+    sub = h.client.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                       cmds.append, 10)
+    from ros_helpers import wait_matched
+    wait_matched([sub])
+    model = load_model('3RRR')
+    states = trajectory(model, 2)
+    pub = h.pub(PlatformState, '/platform/state')
+    pub.publish(state_msg(states[0], T0))
+    assert wait_for(lambda: len(cmds) == 1 and len(h.efforts) == 1)
+    assert list(h.efforts[0].name) == ['a1', 'a2', 'a3']
+    ref = reference_results(model, states[:1])[0]
+    np.testing.assert_allclose(cmds[0].data, ref.actuator_efforts, rtol=1e-9)
+    # zero_on_shutdown: one zero command when the node stops
+    h.node.close()
+    assert wait_for(lambda: len(cmds) == 2)
+    assert list(cmds[1].data) == [0.0, 0.0, 0.0]
+    assert wait_for(lambda: len(h.efforts) == 2)
+    assert list(h.efforts[1].effort) == [0.0, 0.0, 0.0]
