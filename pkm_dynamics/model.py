@@ -13,7 +13,8 @@ import numpy as np
 from . import artifact
 from .definition import load_definition, resolve_robot
 from .errors import ArtifactError, DefinitionError, PkmDynamicsError, SingularityError, StateError
-from .ik import LegSolver
+from . import native
+from .ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from .parameters import combine_payload, leg_offset, parameter_values, parameter_vector
 from .rotations import matrix_to_quaternion, quaternion_to_matrix
 
@@ -46,7 +47,7 @@ class Data:
         self.q = [list(q) for q in self.home]
 
 
-def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION):
+def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION, backend="auto"):
     path = resolve_robot(robot)
     definition = load_definition(path)
     values = definition.values()
@@ -59,11 +60,11 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
 
         generate_model(definition, model_dir, fold_values=fold_values, values=values)
     info, module = artifact.read_artifact(target, definition)
-    return Model(definition, info, module, values, target, max_condition)
+    return Model(definition, info, module, values, target, max_condition, backend)
 
 
 class Model:
-    def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION):
+    def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto"):
         self.definition, self.info, self._module = definition, info, module
         self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
         if info.get("folded_values") and values.sha256() != info["values_sha256"]:
@@ -88,6 +89,20 @@ class Model:
         self.home_quaternion = matrix_to_quaternion(values.home_rotation)
         self._check_home_rules()
         self.data = Data(self._home_ik())
+        self._native = None
+        if backend not in ("auto", "c", "python"):
+            raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
+        lib = native.load_library(model_path, info.get("c_library")) if backend != "python" else None
+        if backend == "c" and lib is None:
+            raise ArtifactError(f"{model_path}: no compiled C library "
+                                f"({(info.get('c_library') or {}).get('reason', 'not built')})")
+        if lib is not None:
+            self._native = native.NativeEvaluator(
+                lib, self._params, values.legs, (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP,
+                                                 self.max_condition),
+                self.dof, len(values.legs), self._n_t)
+        self.backend = "c" if self._native else "python"
+        self._backend_choice = backend
 
     # ---- construction helpers -------------------------------------------------------------
     def _check_home_rules(self):
@@ -115,7 +130,8 @@ class Model:
     def with_values(self, constants=None, platform=None, links=None, gravity=None):
         """Same compiled model, other values (a dimensioning, masses, gravity): no regeneration."""
         values = self.definition.values(constants=constants, platform=platform, links=links, gravity=gravity)
-        return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition)
+        return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
+                     self._backend_choice)
 
     def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
         """A payload rigidly attached to the platform (CoM in frame P, inertia about its CoM)."""
@@ -184,6 +200,10 @@ class Model:
         rot = _quaternion_rotation(quat)
         motion = (v, w, a, dw)
         self._check_dof_one(pos, rot, motion)
+        if self._native is not None:
+            out, q_legs = self._native.evaluate(rot[0] + rot[1] + rot[2] + v + w + a + dw, pos, data.q)
+            data.q = q_legs
+            return self._native_single(out, v, w)
         f = self._module
         q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
         x = rot[0] + rot[1] + rot[2] + v + w + a + dw
@@ -248,7 +268,39 @@ class Model:
             actuator_velocities=np.matmul(jinv, twist[..., None])[..., 0],
             actuator_accelerations=qdd[..., idx, self._active], inverse_jacobian=jinv)
 
+    def _native_single(self, out, v, w):
+        n, nt, nl = self.dof, self._n_t, len(self._solvers)
+        k = 2 * n + 2 * nl * nt
+        jinv = out[k:k + n * n].reshape(n, n)
+        q = out[k + n * n:].reshape(nl, nt)
+        qd = out[2 * n:2 * n + nl * nt].reshape(nl, nt)
+        qdd = out[2 * n + nl * nt:k].reshape(nl, nt)
+        idx = np.arange(nl)
+        twist = np.array([v[i] for i in self._lin_free] + [w[i] for i in self._ang_free])
+        return InverseDynamicsResult(
+            actuator_efforts=out[:n], platform_wrench=out[n:2 * n], leg_joint_positions=q,
+            leg_joint_velocities=qd, leg_joint_accelerations=qdd, actuator_positions=q[idx, self._active],
+            actuator_velocities=jinv @ twist, actuator_accelerations=qdd[idx, self._active], inverse_jacobian=jinv)
+
+    def _native_result(self, out, motion):
+        """Results of the C evaluator's rows (N, NOUT) as N single-state results."""
+        n, nt, nl = self.dof, self._n_t, len(self._solvers)
+        k = 2 * n + 2 * nl * nt
+        jinv = out[:, k:k + n * n].reshape(-1, n, n)
+        q = out[:, k + n * n:].reshape(-1, nl, nt)
+        results = []
+        res = self._result(out[:, n:k].T, q.transpose(1, 2, 0), jinv, out[:, :n], motion, batch=True)
+        if out.shape[0] == 1:
+            return [InverseDynamicsResult(**{f: getattr(res, f)[0] for f in res.__dataclass_fields__})]
+        results.append(res)
+        return results
+
     def _evaluate_batch(self, pos, rot, motion, data):
+        if self._native is not None:
+            x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
+            out, q_last = self._native.evaluate_batch(x, pos, data.q)
+            data.q = q_last
+            return self._native_result(out, motion)[0]
         f = self._module
         n_states = pos.shape[0]
         q_legs = []

@@ -67,57 +67,94 @@ class _Printer(StrPrinter):
         return repr(math.pi)
 
 
+class _CPrinter(_Printer):
+    def _print_Pow(self, expr):
+        text = super()._print_Pow(expr)
+        if "**" in text:
+            b, e = expr.as_base_exp()
+            return f"pow({self._print(b)}, {self._print(e)})"
+        return text
+
+
 _printer = _Printer({"order": "none"})
+_c_printer = _CPrinter({"order": "none"})
 
 
 def to_code(expr):
     return _printer.doprint(expr)
 
 
-def emit_function(name, signature, block, outputs, loads, calls=()):
-    """Python source of ``def name(signature): ... return (outputs)``.
+class Call:
+    """A call of a generated leg function: ``outs = fn(leg i's joints, X, P, offset)``."""
 
-    ``loads`` maps input symbols to the code that reads them (e.g. ``X[3]``); only those used
-    are emitted. ``calls`` are raw lines (sub-function calls) placed after the loads; the
-    symbols they define may appear in ``block`` and ``outputs``.
-    """
+    def __init__(self, fn, leg, offset, outs):
+        self.fn, self.leg, self.offset, self.outs = fn, leg, offset, list(outs)
+
+
+def lower(block, outputs):
+    """CSE over the block and outputs; returns (ordered definitions, outputs, used symbols)."""
     exprs = [e for _, e in block.assignments] + list(outputs)
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
     defs = {s: e for s, e in replacements}
     n_assign = len(block.assignments)
     defs.update({s: e for (s, _), e in zip(block.assignments, reduced[:n_assign])})
-    outs = reduced[n_assign:]
+    outs = [sp.sympify(o) for o in reduced[n_assign:]]
+    # a definition that is only another symbol is an alias: substitute it instead of assigning
+    alias = {s: e for s, e in defs.items() if e.is_Symbol}
+    for s in list(alias):
+        while alias[s] in alias:
+            alias[s] = alias[alias[s]]
+    if alias:
+        defs = {s: e.xreplace(alias) for s, e in defs.items() if s not in alias}
+        outs = [o.xreplace(alias) for o in outs]
 
     emitted, order = set(), []
-
-    def visit(sym):
-        stack = [(sym, False)]
+    for o in outs:
+        stack = [(f, False) for f in o.free_symbols]
         while stack:
-            s, done = stack.pop()
+            sym, done = stack.pop()
             if done:
-                if s not in emitted:
-                    emitted.add(s)
-                    order.append(s)
+                if sym not in emitted:
+                    emitted.add(sym)
+                    order.append(sym)
                 continue
-            if s in emitted or s not in defs:
+            if sym in emitted or sym not in defs:
                 continue
-            stack.append((s, True))
-            stack.extend((f, False) for f in defs[s].free_symbols if f in defs and f not in emitted)
-
-    for o in outs:
-        for f in sp.sympify(o).free_symbols:
-            visit(f)
+            stack.append((sym, True))
+            stack.extend((f, False) for f in defs[sym].free_symbols if f in defs and f not in emitted)
     used = set()
-    for s in order:
-        used |= defs[s].free_symbols
+    for sym in order:
+        used |= defs[sym].free_symbols
     for o in outs:
-        used |= sp.sympify(o).free_symbols
-    lines = [f"def {name}({signature}):"]
-    lines += [f"    {s} = {loads[s]}" for s in sorted(used & set(loads), key=str)]
-    lines += [f"    {c}" for c in calls]
-    lines += [f"    {s} = {to_code(defs[s])}" for s in order]
-    lines.append("    return (" + ", ".join(to_code(o) for o in outs) + ("," if len(outs) == 1 else "") + ")")
-    return "\n".join(lines) + "\n"
+        used |= o.free_symbols
+    return [(sym, defs[sym]) for sym in order], outs, used
+
+
+def emit_function(name, signature, block, outputs, loads, calls=(), c_signature=None, n_t=None):
+    """(Python source, C source) of one straight-line function.
+
+    ``loads`` maps input symbols to the code that reads them (``X[3]``, ``P[o + 2]``: the same
+    text in both languages); only those used are emitted. ``calls`` (:class:`Call`) are leg
+    function calls whose outputs the block and outputs may use.
+    """
+    order, outs, used = lower(block, outputs)
+    loaded = sorted(used & set(loads), key=str)
+    py = [f"def {name}({signature}):"]
+    py += [f"    {s} = {loads[s]}" for s in loaded]
+    for c in calls:
+        py.append(f"    ({', '.join(c.outs)},) = {c.fn}(sin, cos, sqrt, Q[{c.leg}], X, P, {c.offset})")
+    py += [f"    {s} = {to_code(e)}" for s, e in order]
+    py.append("    return (" + ", ".join(to_code(o) for o in outs) + ("," if len(outs) == 1 else "") + ")")
+    cc = [f"{c_signature} {{"]
+    cc += [f"    const double {s} = {loads[s]};" for s in loaded]
+    for k, c in enumerate(calls):
+        cc.append(f"    double _r{k}[{len(c.outs)}];")
+        cc.append(f"    {c.fn}(Q + {c.leg * n_t}, X, P, {c.offset}, _r{k});")
+        cc += [f"    const double {o} = _r{k}[{j}];" for j, o in enumerate(c.outs)]
+    cc += [f"    const double {s} = {_c_printer.doprint(e)};" for s, e in order]
+    cc += [f"    out[{k}] = {_c_printer.doprint(o)};" for k, o in enumerate(outs)]
+    cc.append("}")
+    return "\n".join(py) + "\n", "\n".join(cc) + "\n"
 
 
 def count_operations(source):

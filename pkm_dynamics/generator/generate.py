@@ -18,12 +18,15 @@ import sympy as sp
 from .. import __version__
 from ..artifact import MODULE_FILE, MODEL_FILE, artifact_dir
 from ..parameters import leg_names, leg_offset, parameter_names, parameter_values
-from . import codegen, projection
+from . import codegen, csource, projection
 from .leg_model import build_leg_model
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
 SIG_TOP = "sin, cos, sqrt, X, Q, P"
+C_SIG_IK = "static void leg_ik(const double *q, const double *P, double *out)"
+C_SIG_LEG = "static void {}(const double *q, const double *X, const double *P, int o, double *out)"
+C_SIG_TOP = "static void {}(const double *X, const double *Q, const double *P, double *out)"
 
 
 def generate_model(definition, model_dir=None, fold_values=False, values=None):
@@ -32,7 +35,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None):
     values = values or definition.values()
     names = parameter_names(definition)
     numbers = parameter_values(definition, values)
-    source, counts = build_source(definition, names, numbers if fold_values else None)
+    source, c_source, counts = build_source(definition, names, numbers if fold_values else None)
     seconds = time.perf_counter() - t0
     target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None)
     info = {
@@ -65,7 +68,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None):
                              for k, v in counts.items()},
         },
     }
-    _write_atomically(target, source, info)
+    _write_atomically(target, source, info, c_source)
     return target
 
 
@@ -105,41 +108,43 @@ def build_source(definition, names, numbers=None):
                 m[g] = sp.Float(numbers[real])
         return m
 
-    def emit(name, signature, block, outputs, calls=(), leg_index=None):
+    py_parts, c_parts = [], []
+
+    def emit(name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
         fm = fold_map(leg_index)
         if fm is not None:
             block.assignments = [(s, e.xreplace(fm)) for s, e in block.assignments]
             outputs = [sp.sympify(o).xreplace(fm) for o in outputs]
-        return codegen.emit_function(name, signature, block, outputs, loads, calls)
+        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature, n_t)
+        py_parts.append(py)
+        c_parts.append(c)
 
     # leg functions: one generic leg (parameters at offset o), or one per leg when folded
     leg_variants = [None] if numbers is None else list(range(len(definition.legs)))
     actives = sorted({lg.active_joint for lg in definition.legs})
-    parts = []
-    ik_block = codegen.Block("k")
-    parts.append(emit("leg_ik", "sin, cos, sqrt, q, P", ik_block,
-                      list(leg.coupling_point) + list(leg.jacobian), leg_index=None))
+    emit("leg_ik", "sin, cos, sqrt, q, P", codegen.Block("k"), list(leg.coupling_point) + list(leg.jacobian),
+         c_signature=C_SIG_IK)
     for v in leg_variants:
         sfx = "" if v is None else f"_{v + 1}"
         b = codegen.Block("t")
         wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp)
-        parts.append(emit(f"_leg_wrench{sfx}", SIG_LEG, b, wrench + qd + qdd, leg_index=v))
+        emit(f"_leg_wrench{sfx}", SIG_LEG, b, wrench + qd + qdd, leg_index=v,
+             c_signature=C_SIG_LEG.format(f"_leg_wrench{sfx}"))
         for a in actives:
             if v is not None and definition.legs[v].active_joint != a:
                 continue
             b = codegen.Block("t")
-            parts.append(emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG, b,
-                              projection.leg_jacobian_row_block(b, st, leg, lp, a), leg_index=v))
+            emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG, b, projection.leg_jacobian_row_block(b, st, leg, lp, a),
+                 leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_jrow_a{a}{sfx}"))
         b = codegen.Block("t")
         mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
-        parts.append(emit(f"_leg_terms{sfx}", SIG_LEG, b,
-                          [x for row in mass.tolist() for x in row] + cor + grav, leg_index=v))
+        emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
+             leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_terms{sfx}"))
 
     def call(fn, i, outs):
-        sfx = "" if numbers is None else f"_{i + 1}"
-        args = f"sin, cos, sqrt, Q[{i}], X, P, {leg_offset(definition, i)}" if numbers is None else \
-            f"sin, cos, sqrt, Q[{i}], X, P, 0"
-        return f"({', '.join(outs)},) = {fn}{sfx}({args})"
+        if numbers is None:
+            return codegen.Call(fn, i, leg_offset(definition, i), outs)
+        return codegen.Call(f"{fn}_{i + 1}", i, 0, outs)
 
     n_legs = len(definition.legs)
     # τ_s = τ_P + Σ J_s^{qj ᵀ} τ_j  (eq. 3.48)
@@ -154,7 +159,7 @@ def build_source(definition, names, numbers=None):
         wsum = [acc + sp.Symbol(x) for acc, x in zip(wsum, w)]
         qds += [sp.Symbol(x) for x in qd]
         qdds += [sp.Symbol(x) for x in qdd]
-    parts.append(emit("platform_wrench", SIG_TOP, b, wsum + qds + qdds, calls))
+    emit("platform_wrench", SIG_TOP, b, wsum + qds + qdds, calls, c_signature=C_SIG_TOP.format("platform_wrench"))
 
     # J_s^{qa}: active rows of every leg (eq. 3.45/3.46)
     b = codegen.Block("p")
@@ -163,7 +168,7 @@ def build_source(definition, names, numbers=None):
         outs = [f"j{i}_{k}" for k in range(n)]
         calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs))
         rows_out += [sp.Symbol(x) for x in outs]
-    parts.append(emit("inverse_jacobian", SIG_TOP, b, rows_out, calls))
+    emit("inverse_jacobian", SIG_TOP, b, rows_out, calls, c_signature=C_SIG_TOP.format("inverse_jacobian"))
 
     # explicit M, c, g in quasi-coordinates (eq. 3.49–3.52)
     b = codegen.Block("p")
@@ -178,23 +183,29 @@ def build_source(definition, names, numbers=None):
         m_acc = [a + sp.Symbol(x) for a, x in zip(m_acc, mo)]
         cor = [a + sp.Symbol(x) for a, x in zip(cor, co)]
         grav = [a + sp.Symbol(x) for a, x in zip(grav, go)]
-    parts.append(emit("dynamics_terms", SIG_TOP, b, m_acc + cor + grav, calls))
+    emit("dynamics_terms", SIG_TOP, b, m_acc + cor + grav, calls, c_signature=C_SIG_TOP.format("dynamics_terms"))
 
     header = (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
               f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"
               "Functions take sin, cos, sqrt (math.* for one state, numpy.* for a batch), the state X\n"
               "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P.\n"
               '"""\n\n')
-    source = header + "\n\n".join(parts)
-    return source, codegen.count_operations(source)
+    source = header + "\n\n".join(py_parts)
+    c_source = csource.c_module(definition, c_parts)
+    return source, c_source, codegen.count_operations(source)
 
 
-def _write_atomically(target, source, info):
+def _write_atomically(target, source, info, c_source):
+    """Write into a temporary sibling folder, compile there, then rename: never a half model."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
     try:
         (tmp / MODULE_FILE).write_text(source)
+        (tmp / csource.C_FILE).write_text(c_source)
+        t0 = time.perf_counter()
+        info["c_library"] = csource.compile_library(tmp)
+        info["c_library"]["compile_seconds"] = round(time.perf_counter() - t0, 3)
         (tmp / MODEL_FILE).write_text(json.dumps(info, indent=2) + "\n")
         if target.exists():
             old = target.with_name(f".{target.name}.old.{os.getpid()}")
