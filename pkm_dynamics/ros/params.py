@@ -117,7 +117,8 @@ def _payload_inertia(v):
 
 # name -> (default, description, validator, read_only)
 PARAMETERS = {
-    'robot': ('3RRR', 'robot name in config/robots or path to a definition YAML', _robot, False),
+    'robot': ('3RRR', 'robot name in config/robots or path to a definition YAML (switch at run '
+              'time with ~/regenerate_model)', _robot, True),
     'model_dir': ('', 'directory of generated models ("" = PKM_DYNAMICS_CACHE or default)',
                   _model_dir, True),
     'base_frame': ('base', 'expected header.frame_id of every input (robot base frame)',
