@@ -30,9 +30,10 @@ _SHOW = reprlib.Repr()
 _SHOW.maxstring, _SHOW.maxother, _SHOW.maxlist, _SHOW.maxdict, _SHOW.maxlevel = 40, 40, 6, 4, 2
 
 
-def _show(v):
+def _show(v, limit=100):
     """A short repr of a (possibly huge or recursive) YAML value for a message."""
-    return _SHOW.repr(v)
+    r = _SHOW.repr(v)
+    return r if len(r) <= limit else r[:limit - 3] + "..."
 
 
 def _is_number(v):
@@ -149,8 +150,8 @@ def _duplicate_keys(node, path, seen_nodes, depth):
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
                 continue
-            key, line = key_node.value, key_node.start_mark.line + 1
-            sub = f"{path}.{key}" if path else key
+            key, line = (key_node.tag, key_node.value), key_node.start_mark.line + 1
+            sub = f"{path}.{key_node.value}" if path else key_node.value
             if key in first:
                 out.append(f"{sub}: duplicate key at line {line}, column {key_node.start_mark.column + 1} "
                            f"(first at line {first[key]}; YAML would silently keep the last)")

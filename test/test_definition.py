@@ -244,6 +244,29 @@ def test_duplicate_yaml_keys_are_reported_with_path_and_lines():
     assert problems[1].startswith("home.euler: duplicate key at line ")
 
 
+def test_yaml_anchors_and_merge_keys_are_allowed():
+    text = BASE.replace("  - base: {position: [rb, 0, 0], euler: [0, 0, 0]}", "  - &leg1\n    base: {position: [rb, 0, 0], euler: [0, 0, 0]}")
+    second = text.index('  - base: {position: ["rb*cos(2*pi/3)"')
+    end = text.index("  - base:", second + 5)
+    text = text[:second] + ('  - <<: *leg1\n    base: {position: ["rb*cos(2*pi/3)", "rb*sin(2*pi/3)", 0], '
+                            'euler: [0, 0, "2*pi/3"]}\n    coupling: ["rp*cos(2*pi/3)", "rp*sin(2*pi/3)", 0]\n') + text[end:]
+    d = load_definition_text(text, SOURCE)
+    assert d.legs[1].ik_seed == (2.3, 1.86) and d.legs[1].active_joint == 1
+    assert d.values().legs[1].base_position[0] == pytest.approx(-0.3)
+
+
+def test_alias_bomb_is_fast_and_reported_briefly():
+    lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 12)]
+    text = "bomb:\n" + "".join(f"  {line}\n" for line in lines) + BASE
+    text = text.replace("ik_seed: [2.3, 1.86]", "ik_seed: *a11", 1)
+    t0 = time.perf_counter()
+    problems = problems_of(text=text)
+    assert time.perf_counter() - t0 < 1.0
+    assert problems[0].startswith("bomb: unknown key") and problems[1].startswith("legs[0].ik_seed: expected a list")
+    assert max(len(p) for p in problems) < 300
+
+
 def test_yaml_12_floats_are_numbers():
     d = load_definition_text(BASE.replace("rp: 0.15", "rp: 15e-2").replace("mass: 2.5", "mass: 25E-1"), SOURCE)
     v = d.values()
