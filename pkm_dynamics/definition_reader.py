@@ -253,10 +253,10 @@ def read_definition(data, source="<definition>", _preliminary=()):
     raw_links = data.get("links")
     if not isinstance(raw_links, list):
         r.err("links", f"expected a list of bodies, got {_show(raw_links)}")
-        raw_links = []
-    if cj is not None and len(raw_links) != cj - 1:
+        raw_links = None
+    if cj is not None and raw_links is not None and len(raw_links) != cj - 1:
         r.err("links", f"expected coupling_joint-1 = {cj - 1} bodies (links 1 .. {cj - 1}), got {len(raw_links)}")
-    for i, b in enumerate(raw_links):
+    for i, b in enumerate(raw_links or []):
         links.append(r.body(b, f"links[{i}]"))
     platform = r.body(data.get("platform"), "platform")
 
@@ -264,12 +264,12 @@ def read_definition(data, source="<definition>", _preliminary=()):
     raw_legs = data.get("legs")
     if not isinstance(raw_legs, list):
         r.err("legs", f"expected a list of legs, got {_show(raw_legs)}")
-        raw_legs = []
-    if dof_ok and len(raw_legs) != len(dof_t):
+        raw_legs = None
+    if dof_ok and raw_legs is not None and len(raw_legs) != len(dof_t):
         r.err("legs", f"the platform has {len(dof_t)} DOF ({', '.join(dof_t)}), so it needs {len(dof_t)} "
               f"actuated legs, got {len(raw_legs)}")
     zero3 = tuple(expressions.parse(0) for _ in range(3))
-    for i, leg in enumerate(raw_legs):
+    for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
         if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name",)):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
@@ -330,9 +330,12 @@ def _check_home(dof, rotation):
     free = {c for c in dof if c.startswith("r")}
     if free == {"rx", "ry", "rz"}:
         return []
-    bad = np.abs(rotation - np.eye(3)).max() if not free else abs(rotation[2, 2] - 1.0)
+    if not free:
+        bad = np.abs(rotation - np.eye(3)).max()
+        what = "cannot rotate, so home must be without rotation"
+    else:
+        bad = np.abs(rotation[2] - [0.0, 0.0, 1.0]).max()
+        what = "can only rotate about z, but home also rotates about x/y"
     if bad > 1e-9:
-        what = "no rotation" if not free else "rotation about z only"
-        return [f"home.euler: the platform ({', '.join(dof)}) allows {what}; home rotates about a fixed axis "
-                f"(deviation {bad:.3g})"]
+        return [f"home.euler: the platform ({', '.join(dof)}) {what} (deviation {bad:.3g})"]
     return []

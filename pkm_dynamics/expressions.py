@@ -116,7 +116,8 @@ def _convert(n, text, constants, names, depth):
         if n.id in constants:
             names.add(n.id)
             return ("name", n.id)
-        raise ExpressionError(f"unknown name '{n.id}' in '{text}' (not a constant)")
+        where = "" if text == n.id else f" in '{text}'"
+        raise ExpressionError(f"unknown name '{n.id}'{where} (not a constant)")
     if isinstance(n, ast.UnaryOp) and isinstance(n.op, (ast.USub, ast.UAdd)):
         inner = _convert(n.operand, text, constants, names, depth)
         return ("neg", inner) if isinstance(n.op, ast.USub) else inner
@@ -191,6 +192,8 @@ def _evaluate(node, constants):
     if kind == "pi":
         return math.pi
     if kind == "name":
+        if node[1] not in constants:
+            raise ExpressionError(f"no value for constant '{node[1]}'")
         return float(constants[node[1]])
     if kind == "neg":
         return -_evaluate(node[1], constants)

@@ -182,7 +182,7 @@ CASES = {
     "default actuator name clash": (setitem("legs.1.actuator_name", "leg1_q1"), "legs[1].actuator_name",
                                     "duplicate actuator name 'leg1_q1'"),
     "bad actuator name": (setitem("legs.1.actuator_name", "leg 2"), "legs[1].actuator_name", "expected a name"),
-    "home tilted for 2T1R": (setitem("home.euler", [0.1, 0, 0]), "home.euler", "rotation about z only"),
+    "home tilted for 2T1R": (setitem("home.euler", [0.1, 0, 0]), "home.euler", "can only rotate about z, but home"),
 }
 
 
@@ -439,3 +439,36 @@ def test_values_override_errors_are_all_reported():
     assert [p.split(":")[0] for p in info.value.problems] == ["platform.mass", "platform.inertia"]
     with pytest.raises(DefinitionError, match=r"chain\[2\]\.theta: 'acos\(l1/0.5\)': acos\(1.2\): math domain"):
         load(mutate(setitem("chain.2.theta", "acos(l1/0.5)"))).values(constants={"l1": 0.6})
+
+
+def spatial_3t0r():
+    """A minimal valid 3-DOF translational robot (3 leg joints before the coupling joint)."""
+    d = base()
+    d.update(name="T3T0R", platform_dof=["x", "y", "z"], coupling_joint=4)
+    d["chain"] = [{"type": "R"}, {"type": "R", "alpha": "pi/2", "d": "l1"}, {"type": "R", "d": "l2"},
+                  {"type": "R", "d": "l1"}]
+    d["links"].append({"mass": 0.5, "com": [0.1, 0, 0], "inertia": [0.0002, 0.002, 0.002, 0, 0, 0]})
+    for leg in d["legs"]:
+        leg["ik_seed"] = [0.1, 0.5, 1.0]
+    d["home"] = {"position": [0, 0, -0.5], "euler": [0, 0, 0]}
+    return d
+
+
+def test_reduced_dof_home_rules_for_a_translational_robot():
+    assert load(spatial_3t0r()).n_leg_joints == 3
+    d = spatial_3t0r()
+    d["home"]["euler"] = [0, 0, 0.1]
+    assert problems_of(d) == ["home.euler: the platform (x, y, z) cannot rotate, so home must be without "
+                              "rotation (deviation 0.0998)"]
+    d = spatial_3t0r()
+    d["platform_dof"] = ["x", "y", "rz"]
+    problems = problems_of(d)
+    assert any(p.startswith("coupling_joint: method restriction") for p in problems)
+
+
+@pytest.mark.parametrize("key, value", [("links", {"mass": 1}), ("legs", "three"), ("chain", None)])
+def test_a_wrong_container_type_is_one_problem(key, value):
+    d = base()
+    d[key] = value
+    problems = problems_of(d)
+    assert len(problems) == 1 and problems[0].startswith(f"{key}: expected a")

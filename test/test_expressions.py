@@ -164,3 +164,8 @@ def test_definition_code_never_uses_eval_or_sympify():
         src = (pkg / name).read_text()
         assert not re.search(r"(?<![\w.])(eval|exec|sympify|parse_expr|compile|__import__)\s*\(", src), name
         assert "yaml.load(" not in src and "unsafe_load" not in src and "FullLoader" not in src, name
+
+
+def test_evaluating_without_a_constant_value_is_an_expression_error():
+    with pytest.raises(ExpressionError, match="no value for constant 'l2'"):
+        parse("l1 + l2", CONSTS).evaluate({"l1": 1.0})
