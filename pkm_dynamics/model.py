@@ -119,11 +119,14 @@ class Model:
         rot = [[float(x) for x in row] for row in self.values.home_rotation]
         sol = []
         for i, (s, leg) in enumerate(zip(self._solvers, self.values.legs)):
+            limit, s.max_condition = s.max_condition, math.inf   # home may be checked against any threshold
             try:
                 q, _ = s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])
             except PkmDynamicsError as exc:
                 raise DefinitionError([f"legs[{i}].ik_seed: Newton from the seed does not reach home ({exc})"],
                                       self.definition.source) from None
+            finally:
+                s.max_condition = limit
             sol.append(q)
         return sol
 
