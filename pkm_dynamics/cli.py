@@ -5,6 +5,7 @@ stderr, never a traceback.
 """
 
 import argparse
+import importlib
 import json
 import sys
 import time
@@ -55,6 +56,8 @@ def _parser():
     t.add_argument("--duration", type=float, default=2.0, help="s (default 2)")
     t.add_argument("--rate", type=float, default=500.0, help="Hz (default 500)")
     t.add_argument("--out", help="CSV file (default: print a short table)")
+    for module in _EXTENSIONS:       # further commands live next to their implementation
+        importlib.import_module(module, __package__).add_commands(sub, _COMMANDS)
     return p
 
 
@@ -180,6 +183,8 @@ def _fail(msg):
     return 2
 
 
+# modules with add_commands(subparsers, commands): each registers its subcommands
+_EXTENSIONS = []
 _COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
 
 if __name__ == "__main__":
