@@ -2,13 +2,20 @@
 generated code with two IK implementations: they must agree on every output, for one state and for
 batches, and report the same errors. (Agreement with physics is test_reference.py's job.)"""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from pkm_dynamics import IKError, SingularityError, load_model
 from pkm_dynamics.trajectory import random_states, smooth_trajectory
 
-from conftest import ROBOTS, robot_path
+ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
+ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
+
+
+def robot_path(name):
+    return ROBOTS_DIR / f"{name}.yaml"
 
 FIELDS = ("actuator_efforts", "platform_wrench", "leg_joint_positions", "leg_joint_velocities",
           "leg_joint_accelerations", "actuator_positions", "actuator_velocities", "actuator_accelerations",
