@@ -7,7 +7,6 @@ Outputs: ~/joint_efforts (JointState), ~/joint_trajectory (JointTrajectory), opt
 effort_command_topic (Float64MultiArray), /diagnostics (1 Hz).
 Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
 """
-import os
 import signal
 import tempfile
 import threading
@@ -29,6 +28,7 @@ from pkm_dynamics_interfaces.msg import PlatformState
 from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
 
 from . import regen
+from .executor import StreamingExecutor
 from .convert import SampleError, all_finite, classify, stamp_ns, state_vectors
 from .matcher import StampMatcher
 from .params import PARAMETERS, PAYLOAD_PARAMS, validate
@@ -413,7 +413,7 @@ _ZERO_TWIST = _ZeroTwist()
 
 
 def main(args=None):
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -425,7 +425,7 @@ def main(args=None):
         print(f'pkm_dynamics_node: {exc}', flush=True)
         rclpy.try_shutdown()
         return 2
-    executor = MultiThreadedExecutor(num_threads=max(4, min(8, os.cpu_count() or 4)))
+    executor = StreamingExecutor(num_threads=4)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()

@@ -37,11 +37,12 @@ def ros_context(ros_domain):
 
 
 class Spinner:
-    """A MultiThreadedExecutor spinning in a background thread; always shut down and joined."""
+    """The node's executor (a MultiThreadedExecutor) spinning in a background thread; always
+    shut down and joined."""
 
     def __init__(self, context, num_threads=4):
-        from rclpy.executors import MultiThreadedExecutor
-        self.executor = MultiThreadedExecutor(num_threads=num_threads, context=context)
+        from pkm_dynamics.ros.executor import StreamingExecutor
+        self.executor = StreamingExecutor(num_threads=num_threads, context=context)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
 
     def add(self, node):
