@@ -24,9 +24,11 @@ def cache_dir():
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "pkm_dynamics" / "models"
 
 
-def artifact_dir(definition, model_dir=None, folded_values_sha=None):
+def artifact_dir(definition, model_dir=None, folded_values_sha=None, parameters=2):
     base = Path(model_dir) if model_dir else cache_dir()
     name = f"{definition.name}-{definition.structure_sha256()[:16]}"
+    if parameters != 2:
+        name += f"-dynpar{parameters}"
     if folded_values_sha:
         name += f"-folded-{folded_values_sha[:12]}"
     return base / name

@@ -31,6 +31,9 @@ def _parser():
                                            "~/.cache/pkm_dynamics/models)")
         s.add_argument("--fold-values", action="store_true", help="bake the definition's values into the code "
                                                                   "(fastest; values cannot change afterwards)")
+        s.add_argument("--parameters", type=int, choices=(1, 2, 3), default=2,
+                       help="dynamics parameters: 1 mass/CoM/inertia about the CoM, 2 first moments and inertia "
+                            "about the frame origin (default), 3 base (minimal) parameters")
 
     g = sub.add_parser("generate", help="generate (or regenerate) the precompiled model")
     robot_args(g)
@@ -75,7 +78,7 @@ def main(argv=None):
 def _load(args):
     from .model import load_model
 
-    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values)
+    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
 
 
 def cmd_generate(args):
@@ -84,7 +87,9 @@ def cmd_generate(args):
 
     definition = load_definition(resolve_robot(args.robot))
     t0 = time.perf_counter()
-    path = generate_model(definition, args.model_dir, fold_values=args.fold_values)
+    if args.parameters == 3 and args.fold_values:
+        raise SystemExit(_fail("--fold-values cannot be combined with --parameters 3"))
+    path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
     info = json.loads((path / "model.json").read_text())
     summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
                "values_sha256": info["values_sha256"], "generation_seconds": info["generation_seconds"],
@@ -184,7 +189,7 @@ def _fail(msg):
 
 
 # modules with add_commands(subparsers, commands): each registers its subcommands
-_EXTENSIONS = []
+_EXTENSIONS = [".cli_bags"]
 _COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
 
 if __name__ == "__main__":

@@ -47,18 +47,20 @@ class Data:
         self.q = [list(q) for q in self.home]
 
 
-def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION, backend="auto"):
+def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION, backend="auto",
+               parameters=2):
     path = resolve_robot(robot)
     definition = load_definition(path)
     values = definition.values()
-    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None)
+    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
     if not (target / artifact.MODEL_FILE).is_file():
         if not generate:
             raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; "
-                                f"generate it with: pkm-dynamics generate {path}")
+                                f"generate it with: pkm-dynamics generate {path}"
+                                + (f" --parameters {parameters}" if parameters != 2 else ""))
         from .generator.generate import generate_model   # SymPy only when generating
 
-        generate_model(definition, model_dir, fold_values=fold_values, values=values)
+        generate_model(definition, model_dir, fold_values=fold_values, values=values, parameters=parameters)
     info, module = artifact.read_artifact(target, definition)
     return Model(definition, info, module, values, target, max_condition, backend)
 
@@ -90,6 +92,19 @@ class Model:
         self._check_home_rules()
         self.data = Data(self._home_ik())
         self._native = None
+        self.base_parameters = None
+        if info.get("parameter_form") == 3:     # DynPar 3: p_base = p_b + β p_d for these values
+            from .base_parameters import base_parameter_values
+
+            base, _, _ = base_parameter_values(self, info["regressor_parameters"],
+                                               info["base_parameters"]["independent"])
+            vals = parameter_values(definition, values)
+            vals.update({n: 0.0 for n in info["base_parameters"]["dependent"]})
+            vals.update(base)
+            self._params = parameter_vector(info["parameters"], vals)
+            for s in self._solvers:
+                s.params = self._params
+            self.base_parameters = base
         if backend not in ("auto", "c", "python"):
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         lib = native.load_library(model_path, info.get("c_library")) if backend != "python" else None
@@ -337,6 +352,36 @@ class Model:
         out = np.array(self._module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q_legs, self._params), float)
         n = self.dof
         return out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
+
+    def regressor(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
+                  linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), base=False):
+        """Parameter-linear form at one state: (Y, parameter names) with τ_s = Y p.
+
+        ``base=False``: the DynPar 2 columns (links shared by all legs, then the platform) and p from
+        :meth:`dynamics_parameters`; ``base=True`` (DynPar 3 models): the base regressor Y_b and
+        p_base (``model.base_parameters``).
+        """
+        raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
+        pos, quat, v, w, a, dw = [_floats(x, wd, n) for x, wd, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
+        rot = _quaternion_rotation(quat)
+        self._check_dof_one(pos, rot, (v, w, a, dw))
+        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, self.data.q)]
+        x = rot[0] + rot[1] + rot[2] + v + w + a + dw
+        if base:
+            if self.base_parameters is None:
+                raise ArtifactError(f"{self.name}: the base regressor needs a model generated with --parameters 3")
+            names = list(self.base_parameters)
+            fn = self._module.base_regressor
+        else:
+            names = list(self.info["regressor_parameters"])
+            fn = self._module.regressor
+        y = np.array(fn(math.sin, math.cos, math.sqrt, x, q_legs, self._params), dtype=float)
+        return y.reshape(self.dof, len(names)), names
+
+    def dynamics_parameters(self):
+        """DynPar 2 values of the regressor columns (links, then platform) for the current values."""
+        vals = parameter_values(self.definition, self.values)
+        return np.array([vals[n] for n in self.info["regressor_parameters"]])
 
     def leg_offset(self, i):
         return leg_offset(self.definition, i)

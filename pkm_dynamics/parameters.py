@@ -16,12 +16,14 @@ makes one symbol per name) and the runtime (which fills in the numbers):
 import numpy as np
 
 BODY_PARAMS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+# DynPar 1: mass, CoM r_S, inertia about the CoM (used with ``form=1``)
+BODY_PARAMS_1 = ("m", "rSx", "rSy", "rSz", "ISxx", "ISyy", "ISzz", "ISxy", "ISxz", "ISyz")
 AXES = ("x", "y", "z")
 LEG_BLOCK = 15
 
 
-def body_names(suffix):
-    return [f"{p}{suffix}" for p in BODY_PARAMS]
+def body_names(suffix, form=2):
+    return [f"{p}{suffix}" for p in (BODY_PARAMS_1 if form == 1 else BODY_PARAMS)]
 
 
 def leg_names(i):
@@ -29,11 +31,11 @@ def leg_names(i):
             + [f"pK{i}_{a}" for a in AXES] + [f"gA{i}_{a}" for a in AXES])
 
 
-def parameter_names(definition):
+def parameter_names(definition, form=2):
     names = [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()]
     for k in range(1, definition.n_leg_joints + 1):
-        names += body_names(k)
-    names += body_names("P") + [f"g_{a}" for a in AXES]
+        names += body_names(k, form)
+    names += body_names("P", form) + [f"g_{a}" for a in AXES]
     for i in range(1, len(definition.legs) + 1):
         names += leg_names(i)
     return names
@@ -51,14 +53,24 @@ def body_dynpar2(body):
     return [body.mass, h[0], h[1], h[2], i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
 
 
-def parameter_values(definition, values):
-    """Name -> float for every parameter of ``definition`` evaluated at ``values``."""
+def body_dynpar1(body):
+    c, i = body.com, body.inertia
+    return [body.mass, c[0], c[1], c[2], i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]
+
+
+def parameter_values(definition, values, form=2):
+    """Name -> float for every parameter of ``definition`` evaluated at ``values``.
+
+    Both DynPar 1 and DynPar 2 names are filled in; a model picks the ones of its layout.
+    """
     out = {}
     for i, k in definition.chain_value_entries():
         out[f"c{i + 1}_{k}"] = float(values.chain[i][k])
     for k, body in enumerate(values.links, start=1):
         out.update(zip(body_names(k), body_dynpar2(body)))
+        out.update(zip(body_names(k, 1), body_dynpar1(body)))
     out.update(zip(body_names("P"), body_dynpar2(values.platform)))
+    out.update(zip(body_names("P", 1), body_dynpar1(values.platform)))
     out.update(zip([f"g_{a}" for a in AXES], values.gravity))
     for i, leg in enumerate(values.legs, start=1):
         g_leg = leg.base_rotation.T @ values.gravity

@@ -17,7 +17,7 @@ import sympy as sp
 
 from .. import __version__
 from ..artifact import MODULE_FILE, MODEL_FILE, artifact_dir
-from ..parameters import leg_names, leg_offset, parameter_names, parameter_values
+from ..parameters import body_names, leg_names, leg_offset, parameter_names, parameter_values
 from . import codegen, csource, projection
 from .leg_model import build_leg_model
 
@@ -29,15 +29,25 @@ C_SIG_LEG = "static void {}(const double *q, const double *X, const double *P, i
 C_SIG_TOP = "static void {}(const double *X, const double *Q, const double *P, double *out)"
 
 
-def generate_model(definition, model_dir=None, fold_values=False, values=None):
-    """Generate the model of ``definition``; returns the artifact folder (a Path)."""
+def generate_model(definition, model_dir=None, fold_values=False, values=None, parameters=2):
+    """Generate the model of ``definition``; returns the artifact folder (a Path).
+
+    ``parameters`` is the dynamics parameter form: 1 (mass, CoM, inertia about the CoM),
+    2 (mass, first moment, inertia about the frame origin; the default), 3 (base parameters).
+    """
     t0 = time.perf_counter()
+    if parameters not in (1, 2, 3):
+        raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
+    if parameters == 3 and fold_values:
+        raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
     values = values or definition.values()
-    names = parameter_names(definition)
+    names = parameter_names(definition, 1 if parameters == 1 else 2)
     numbers = parameter_values(definition, values)
-    source, c_source, counts = build_source(definition, names, numbers if fold_values else None)
+    base = base_parameter_analysis(definition, names) if parameters == 3 else None
+    source, c_source, counts = build_source(definition, names, numbers if fold_values else None, form=parameters,
+                                            dependent=base["dependent"] if base else ())
     seconds = time.perf_counter() - t0
-    target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None)
+    target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
     info = {
         "robot": definition.name,
         "description": definition.description,
@@ -56,6 +66,9 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None):
         "actuator_names": definition.actuator_names,
         "actuator_types": [definition.chain[leg.active_joint - 1].type for leg in definition.legs],
         "parameters": names,
+        "parameter_form": parameters,
+        "regressor_parameters": regressor_names(definition),
+        "base_parameters": base,
         "module": MODULE_FILE,
         "module_sha256": hashlib.sha256(source.encode()).hexdigest(),
         "operation_counts": {
@@ -72,10 +85,96 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None):
     return target
 
 
-def build_source(definition, names, numbers=None):
-    """Python source of the model and its op counts; ``numbers`` folds the values in."""
+def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
+    """Independent regressor columns of a structure (random states, dimensionings, gravity)."""
+    import numpy as np
+
+    from ..base_parameters import describe_groupings, independent_columns, regrouping, sample_regressor
+    from ..model import Model
+    from ..artifact import read_artifact
+
+    reg = regressor_names(definition)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = generate_model(definition, tmp, parameters=2)
+        info, module = read_artifact(path, definition)
+        model = Model(definition, info, module, definition.values(), path, backend="python")
+        rng = np.random.default_rng(seed)
+        order = _preference(reg)
+        n_states = max(8, 3 * len(reg) // definition.dof)
+        sets = []       # β depends on the values: analyse each random dimensioning on its own
+        for k in range(n_value_sets):
+            for _ in range(20):
+                consts = {c: v * rng.uniform(0.9, 1.1) for c, v in definition.constants.items()}
+                g = rng.normal(size=3)
+                try:
+                    mk = model.with_values(constants=consts, gravity=9.81 * g / np.linalg.norm(g))
+                    y = sample_regressor(mk, n_states, rng)
+                    break
+                except Exception:       # noqa: BLE001 - another random dimensioning
+                    continue
+            sets.append(independent_columns(y, order))
+        if any(s != sets[0] for s in sets):
+            raise RuntimeError(f"{definition.name}: the independent regressor columns differ between random "
+                               f"dimensionings ({sets}); the structure has no generic base-parameter set")
+        independent = sets[0]
+        y0 = sample_regressor(model, n_states, rng)
+        beta, dependent, resid = regrouping(y0, independent)
+    ind_names = [reg[i] for i in independent]
+    dep_names = [reg[i] for i in dependent]
+    nonzero = np.linalg.norm(y, axis=0) > 0
+    sv = np.linalg.svd(y[:, nonzero] / np.linalg.norm(y[:, nonzero], axis=0), compute_uv=False)
+    rank_full = int(np.sum(sv > 1e-9 * sv[0] * np.sqrt(nonzero.sum())))
+    return {"count": len(independent), "of": len(reg), "rank_full": rank_full,
+            "independent": ind_names, "dependent": dep_names,
+            "groupings_at_definition_values": describe_groupings(ind_names, dep_names, beta),
+            "regrouping_residual": resid}
+
+
+def _preference(reg):
+    """Keep the platform's parameters, then links from the base outwards; within a body the
+    ones Khalil's rules keep (XX, XY, XZ, YZ, ZZ, MX, MY) before YY, MZ, M."""
+    within = ["Ixx", "Ixy", "Ixz", "Iyz", "Izz", "mx", "my", "Iyy", "mz", "m"]
+    bodies = sorted({n.lstrip("mxyzIXYZ") or n for n in reg}, key=lambda b: (b != "P", b))
+    order = []
+    for b in bodies:
+        order += [reg.index(f"{p}{b}") for p in within if f"{p}{b}" in reg]
+    return order
+
+
+def regressor_names(definition):
+    """Columns of the regressor Y: DynPar 2 parameters of links 1..n (shared by all legs), platform."""
+    names = []
+    for k in range(1, definition.n_leg_joints + 1):
+        names += body_names(k)
+    return names + body_names("P")
+
+
+def dynpar1_substitution(definition):
+    """DynPar 2 symbols as expressions of DynPar 1 symbols (first moment m·r_S, Steiner)."""
+    subs = {}
+    for sfx in [str(k) for k in range(1, definition.n_leg_joints + 1)] + ["P"]:
+        m, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz = sp.symbols(body_names(sfx, 1))
+        two = dict(zip(body_names(sfx), [
+            m, m * cx, m * cy, m * cz, ixx + m * (cy * cy + cz * cz), iyy + m * (cx * cx + cz * cz),
+            izz + m * (cx * cx + cy * cy), ixy - m * cx * cy, ixz - m * cx * cz, iyz - m * cy * cz]))
+        subs.update({sp.Symbol(k): v for k, v in two.items() if k != f"m{sfx}"})
+    return subs
+
+
+def build_source(definition, names, numbers=None, form=2, dependent=()):
+    """Python and C source of the model and its op counts.
+
+    ``names`` is the parameter layout; ``numbers`` folds the values in; ``form`` is the dynamics
+    parameter form (1, 2 or 3) and ``dependent`` the DynPar 2 parameters that the base parameters
+    (form 3) regroup away (set to zero in the code).
+    """
     index = {n: i for i, n in enumerate(names)}
-    shared = {n: sp.Symbol(n) for n in names}
+    shared = {n: sp.Symbol(n) for n in parameter_names(definition, 2)}
+    layout = {n: sp.Symbol(n) for n in names}
+    if form == 1:
+        param_subs = dynpar1_substitution(definition)
+    else:
+        param_subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
     generic_leg = {n: sp.Symbol(n) for n in _GENERIC_LEG}
     n_t = definition.n_leg_joints
     rows = []
@@ -91,7 +190,7 @@ def build_source(definition, names, numbers=None):
     leg = build_leg_model(rows, n_t, symbol)
     st = projection.State(definition.platform_dof)
     n = definition.dof
-    loads_shared = {s: f"P[{index[nm]}]" for nm, s in shared.items()}
+    loads_shared = {s: f"P[{index[nm]}]" for nm, s in layout.items()}
     loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
     loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q)}
     loads = {**st.loads, **loads_shared, **loads_leg, **loads_q}
@@ -102,7 +201,7 @@ def build_source(definition, names, numbers=None):
     def fold_map(leg_index=None):
         if numbers is None:
             return None
-        m = {s: sp.Float(numbers[nm]) for nm, s in shared.items()}
+        m = {s: sp.Float(numbers[nm]) for nm, s in layout.items()}
         if leg_index is not None:
             for g, real in zip(generic_leg.values(), leg_names(leg_index + 1)):
                 m[g] = sp.Float(numbers[real])
@@ -111,14 +210,16 @@ def build_source(definition, names, numbers=None):
     py_parts, c_parts = [], []
 
     def emit(name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
-        fm = fold_map(leg_index)
-        if fm is not None:
-            block.assignments = [(s, e.xreplace(fm)) for s, e in block.assignments]
-            outputs = [sp.sympify(o).xreplace(fm) for o in outputs]
+        for subs in (param_subs, fold_map(leg_index)):
+            if subs:
+                block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
+                outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
         py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature, n_t)
         py_parts.append(py)
         c_parts.append(c)
 
+    reg_names = regressor_names(definition)
+    n_link_params = len(reg_names) - 10
     # leg functions: one generic leg (parameters at offset o), or one per leg when folded
     leg_variants = [None] if numbers is None else list(range(len(definition.legs)))
     actives = sorted({lg.active_joint for lg in definition.legs})
@@ -140,6 +241,10 @@ def build_source(definition, names, numbers=None):
         mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
         emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
              leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_terms{sfx}"))
+        b = codegen.Block("t")
+        y = projection.leg_regressor_block(b, st, leg, lp, [shared[nm] for nm in reg_names[:n_link_params]])
+        emit(f"_leg_regressor{sfx}", SIG_LEG, b, [x for row in y for x in row], leg_index=v,
+             c_signature=C_SIG_LEG.format(f"_leg_regressor{sfx}"))
 
     def call(fn, i, outs):
         if numbers is None:
@@ -184,6 +289,32 @@ def build_source(definition, names, numbers=None):
         cor = [a + sp.Symbol(x) for a, x in zip(cor, co)]
         grav = [a + sp.Symbol(x) for a, x in zip(grav, go)]
     emit("dynamics_terms", SIG_TOP, b, m_acc + cor + grav, calls, c_signature=C_SIG_TOP.format("dynamics_terms"))
+
+    # parameter-linear form τ_s = Y p (DynPar 2 columns: links shared by the legs, then the platform)
+    b = codegen.Block("p")
+    y_plat = projection.platform_regressor_block(b, st, lambda s: shared[s], [shared[nm] for nm in reg_names[-10:]])
+    calls, y_acc = [], [[0] * n_link_params + list(row) for row in y_plat]
+    for i in range(n_legs):
+        outs = [f"y{i}_{k}" for k in range(n * n_link_params)]
+        calls.append(call("_leg_regressor", i, outs))
+        for r in range(n):
+            for c in range(n_link_params):
+                y_acc[r][c] = y_acc[r][c] + sp.Symbol(outs[r * n_link_params + c])
+    flat = [x for row in y_acc for x in row]
+    emit("regressor", SIG_TOP, b, flat, calls, c_signature=C_SIG_TOP.format("regressor"))
+    if form == 3:   # the base regressor Y_b: τ_s = Y_b p_base
+        keep = [c for c, nm in enumerate(reg_names) if nm not in set(dependent)]
+        b = codegen.Block("p")
+        y_plat = projection.platform_regressor_block(b, st, lambda s: shared[s],
+                                                     [shared[nm] for nm in reg_names[-10:]])
+        y_acc = [[0] * n_link_params + list(row) for row in y_plat]
+        for i in range(n_legs):
+            outs = [f"y{i}_{k}" for k in range(n * n_link_params)]
+            for r in range(n):
+                for c in range(n_link_params):
+                    y_acc[r][c] = y_acc[r][c] + sp.Symbol(outs[r * n_link_params + c])
+        emit("base_regressor", SIG_TOP, b, [y_acc[r][c] for r in range(n) for c in keep], calls,
+             c_signature=C_SIG_TOP.format("base_regressor"))
 
     header = (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
               f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"

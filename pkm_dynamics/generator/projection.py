@@ -170,3 +170,48 @@ def leg_terms_block(block, st, leg, lp):
         mj * qdd0 + leg.coriolis.xreplace(q_subs)))
     grav = block.let_matrix(kmat.T * block.let_matrix(leg.gravity))
     return mass, list(cor), list(grav)
+
+
+def leg_regressor_block(block, st, leg, lp, params):
+    """The leg's columns of the regressor Y (τ_s = Y p): J_s^{qj ᵀ} ∂τ_j/∂p for the link parameters.
+
+    τ_j is linear in the DynPar 2 link parameters, so the columns are its coefficients; the
+    rates and accelerations (parameter-free) stay staged, the parameter-linear part does not.
+    """
+    lf = LegFrame(block, st, leg, lp)
+    r = lf.r
+    v_k = st.v + st.w.cross(r)
+    a_k = st.a + st.dw.cross(r) + st.w.cross(block.let_matrix(st.w.cross(r)))
+    qd = block.let_matrix(lf.b_inv * lf.select(v_k))
+    subs_qd = dict(zip(leg.qd, qd))
+    jdot_qd = block.let_matrix(lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd))
+    qdd = block.let_matrix(lf.b_inv * lf.select(a_k - jdot_qd))
+    subs = {**subs_qd, **dict(zip(leg.qdd, qdd))}
+    tau = (leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity).xreplace(subs)
+    ycols = tau.jacobian(params)
+    columns = []
+    for k in range(len(params)):
+        y = block.let_matrix(ycols[:, k])
+        columns.append(lf.twist_row(block.let_matrix(lf.expand(lf.b_inv.T * y))))
+    return [[columns[k][i] for k in range(len(params))] for i in range(len(st.free))]
+
+
+def platform_regressor_block(block, st, p, params):
+    """The platform's columns of Y: coefficients of the Newton–Euler wrench in its 10 parameters."""
+    rt = st.rotation.T
+    h = sp.Matrix([p("mxP"), p("myP"), p("mzP")])
+    inertia = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
+                         [p("IxzP"), p("IyzP"), p("IzzP")]])
+    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
+    w = block.let_matrix(rt * st.w)
+    dw = block.let_matrix(rt * st.dw)
+    a = block.let_matrix(rt * (st.a - grav))
+    force = p("mP") * a + dw.cross(h) + w.cross(w.cross(h))
+    moment = inertia * dw + w.cross(inertia * w) + h.cross(a)
+    six = sp.Matrix([force, moment]).jacobian(params)
+    columns = []
+    for k in range(len(params)):
+        f = block.let_matrix(st.rotation * six[:3, k])
+        m = block.let_matrix(st.rotation * six[3:, k])
+        columns.append(st.reduce(list(f) + list(m)))
+    return [[columns[k][i] for k in range(len(params))] for i in range(len(st.free))]
