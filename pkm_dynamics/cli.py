@@ -7,6 +7,7 @@ stderr, never a traceback.
 import argparse
 import importlib
 import json
+import math
 import sys
 import time
 
@@ -70,6 +71,9 @@ def main(argv=None):
         return _COMMANDS[args.command](args)
     except PkmDynamicsError as exc:
         sys.stderr.write(f"pkm-dynamics: {exc.reason}: {' '.join(str(exc).split())}\n")
+        return 2
+    except OSError as exc:       # unwritable --out / --model-dir, missing folder, full disk
+        sys.stderr.write(f"pkm-dynamics: error: {exc.strerror or exc}: {exc.filename or ''}\n")
         return 2
     except BrokenPipeError:
         return 0
@@ -155,9 +159,12 @@ def cmd_trajectory(args):
     from .trajectory import smooth_trajectory
 
     model = _load(args)
-    if not (args.duration > 0 and args.rate > 0):
-        raise SystemExit(_fail("--duration and --rate must be > 0"))
-    tr = smooth_trajectory(model.definition, model.values, duration=args.duration, rate=args.rate)
+    if not (0 < args.duration < math.inf and 0 < args.rate < math.inf) or args.duration * args.rate > 1e7:
+        return _fail("--duration and --rate must be finite, > 0, and give at most 10 million samples")
+    try:
+        tr = smooth_trajectory(model.definition, model.values, duration=args.duration, rate=args.rate)
+    except (ValueError, OverflowError, MemoryError) as exc:
+        return _fail(f"cannot sample the trajectory: {exc}")
     t0 = time.perf_counter()
     r = model.inverse_dynamics(tr.position, tr.quaternion, tr.linear_velocity, tr.angular_velocity,
                                tr.linear_acceleration, tr.angular_acceleration)

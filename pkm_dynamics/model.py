@@ -68,6 +68,7 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
 class Model:
     def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto"):
         self.definition, self.info, self._module = definition, info, module
+        self._overrides = {}
         self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
         if info.get("folded_values") and values.sha256() != info["values_sha256"]:
             raise ArtifactError(f"{model_path}: this model has its values folded in (--fold-values); other "
@@ -146,21 +147,38 @@ class Model:
         return sol
 
     def with_values(self, constants=None, platform=None, links=None, gravity=None):
-        """Same compiled model, other values (a dimensioning, masses, gravity): no regeneration."""
-        values = self.definition.values(constants=constants, platform=platform, links=links, gravity=gravity)
-        return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
-                     self._backend_choice)
+        """Same compiled model, other values (a dimensioning, masses, gravity): no regeneration.
+
+        Overrides apply on top of this model's values (constants merge by name; platform, links,
+        gravity replace what they name).
+        """
+        merged = dict(self._overrides)
+        if constants:
+            merged["constants"] = {**merged.get("constants", {}), **constants}
+        if platform is not None:
+            merged["platform"] = platform
+        if links is not None:
+            merged["links"] = links
+        if gravity is not None:
+            merged["gravity"] = gravity
+        values = self.definition.values(**merged)
+        model = Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
+                      self._backend_choice)
+        model._overrides = merged
+        return model
 
     def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
         """A payload rigidly attached to the platform (CoM in frame P, inertia about its CoM)."""
         if not (math.isfinite(mass) and mass >= 0):
             raise StateError(f"payload mass must be finite and >= 0, got {mass}")
+        com_a, inertia_a = np.asarray(com, dtype=float), np.asarray(inertia, dtype=float)
+        if com_a.shape != (3,) or inertia_a.shape not in ((6,), (3, 3)) or not (
+                np.all(np.isfinite(com_a)) and np.all(np.isfinite(inertia_a))):
+            raise StateError(f"payload com must be 3 finite numbers and inertia 6 ([xx, yy, zz, xy, xz, yz]) or 3x3, "
+                             f"got com {_brief(com)}, inertia {_brief(inertia)}")
         if mass == 0:
             return self.with_values()
-        plat = combine_payload(self.values.platform, float(mass), com, inertia)
-        return self.with_values(platform={"mass": plat.mass, "com": list(plat.com),
-                                          "inertia": [plat.inertia[0, 0], plat.inertia[1, 1], plat.inertia[2, 2],
-                                                      plat.inertia[0, 1], plat.inertia[0, 2], plat.inertia[1, 2]]})
+        return self.with_values(platform=combine_payload(self.values.platform, float(mass), com, inertia))
 
     def create_data(self):
         return Data(self.data.home)
@@ -182,33 +200,42 @@ class Model:
 
     def _rotation(self, quat):
         norm = np.linalg.norm(quat, axis=-1)
-        if np.any(np.abs(norm - 1.0) > QUATERNION_TOLERANCE):
-            bad = float(np.atleast_1d(norm)[np.argmax(np.abs(np.atleast_1d(norm) - 1))])
-            raise StateError(f"quaternion is not a unit quaternion (norm {bad:.9g}, tolerance {QUATERNION_TOLERANCE})")
+        bad = np.atleast_1d(np.abs(norm - 1.0) > QUATERNION_TOLERANCE)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise StateError(f"{_state(quat, k)}quaternion is not a unit quaternion (norm "
+                             f"{float(np.atleast_1d(norm)[k]):.9g}, tolerance {QUATERNION_TOLERANCE})")
         return quaternion_to_matrix(quat / norm[..., None])
 
     def _check_dof(self, pos, rot, motion):
+        """Reduced-DOF rules for arrays (batches name the first offending state)."""
         home = self.home_position
+        pos2 = np.atleast_2d(pos)
         for i, c in enumerate("xyz"):
             if i not in self._lin_free:
-                dev = np.max(np.abs(pos[..., i] - home[i]))
-                if dev > DOF_TOLERANCE:
-                    raise StateError(f"position.{c} = {float(np.ravel(pos[..., i])[0]):.9g} violates the platform DOF "
+                dev = np.abs(pos2[:, i] - home[i])
+                if np.any(dev > DOF_TOLERANCE):
+                    k = int(np.argmax(dev > DOF_TOLERANCE))
+                    raise StateError(f"{_state(pos, k)}position.{c} = {pos2[k, i]:.9g} violates the platform DOF "
                                      f"{list(self.platform_dof)}: it is fixed at home {home[i]:.9g}")
-        names = ("linear_velocity", "angular_velocity", "linear_acceleration", "angular_acceleration")
-        for k, (vec, name) in enumerate(zip(motion, names)):
-            free = self._lin_free if k % 2 == 0 else self._ang_free
+        for k_vec, (vec, name) in enumerate(zip(motion, _INPUT_NAMES[2:])):
+            free = self._lin_free if k_vec % 2 == 0 else self._ang_free
+            vec2 = np.atleast_2d(vec)
             for i in range(3):
-                if i not in free and np.max(np.abs(vec[..., i])) > DOF_TOLERANCE:
-                    raise StateError(f"{name}.{'xyz'[i]} must be 0 for platform DOF {list(self.platform_dof)}")
+                if i not in free and np.any(np.abs(vec2[:, i]) > DOF_TOLERANCE):
+                    k = int(np.argmax(np.abs(vec2[:, i]) > DOF_TOLERANCE))
+                    raise StateError(f"{_state(vec, k)}{name}.{'xyz'[i]} = {vec2[k, i]:.9g} must be 0 for platform "
+                                     f"DOF {list(self.platform_dof)}")
         if len(self._ang_free) < 3:
+            rot3 = rot.reshape(-1, 3, 3)
             if not self._ang_free:
-                dev = np.max(np.abs(rot - np.eye(3)))
+                dev = np.abs(rot3 - np.eye(3)).reshape(len(rot3), -1).max(axis=1)
             else:   # only rz free: R must be a rotation about z
-                dev = np.max(np.abs(rot[..., 2, :] - np.array([0.0, 0.0, 1.0])))
-            if dev > DOF_TOLERANCE:
-                raise StateError(f"orientation rotates about an axis that is not free (platform DOF "
-                                 f"{list(self.platform_dof)}; deviation {dev:.3g})")
+                dev = np.abs(rot3[:, 2, :] - np.array([0.0, 0.0, 1.0])).max(axis=1)
+            if np.any(dev > DOF_TOLERANCE):
+                k = int(np.argmax(dev > DOF_TOLERANCE))
+                raise StateError(f"{_state(pos, k)}orientation rotates about an axis that is not free (platform DOF "
+                                 f"{list(self.platform_dof)}; deviation {dev[k]:.3g})")
 
     def _state_vector(self, rot, motion):
         return [rot[..., i, j] for i in range(3) for j in range(3)] + [m[..., i] for m in motion for i in range(3)]
@@ -306,19 +333,14 @@ class Model:
         k = 2 * n + 2 * nl * nt
         jinv = out[:, k:k + n * n].reshape(-1, n, n)
         q = out[:, k + n * n:].reshape(-1, nl, nt)
-        results = []
-        res = self._result(out[:, n:k].T, q.transpose(1, 2, 0), jinv, out[:, :n], motion, batch=True)
-        if out.shape[0] == 1:
-            return [InverseDynamicsResult(**{f: getattr(res, f)[0] for f in res.__dataclass_fields__})]
-        results.append(res)
-        return results
+        return self._result(out[:, n:k].T, q.transpose(1, 2, 0), jinv, out[:, :n], motion, batch=True)
 
     def _evaluate_batch(self, pos, rot, motion, data):
         if self._native is not None:
             x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
             out, q_last = self._native.evaluate_batch(x, pos, data.q)
             data.q = q_last
-            return self._native_result(out, motion)[0]
+            return self._native_result(out, motion)
         f = self._module
         n_states = pos.shape[0]
         q_legs = []
@@ -414,13 +436,24 @@ def _quaternion_rotation(q):
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
 
 
+def _state(a, k):
+    return f"state {k}: " if np.ndim(a) == 2 else ""
+
+
 def _array(x, width, name):
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError):
-        raise StateError(f"{name}: expected numbers, got {x!r}") from None
+        raise StateError(f"{name}: expected numbers, got {_brief(x)}") from None
     if a.shape[-1:] != (width,) or a.ndim not in (1, 2):
         raise StateError(f"{name}: expected shape ({width},) or (N, {width}), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise StateError(f"{name}: contains NaN or inf")
+    finite = np.isfinite(a).all(axis=-1)
+    if not np.all(finite):
+        k = int(np.argmin(np.atleast_1d(finite)))
+        raise StateError(f"{_state(a, k)}{name}: contains NaN or inf")
     return a
+
+
+def _brief(x):
+    text = repr(x)
+    return text if len(text) <= 80 else text[:77] + "..."
