@@ -1,0 +1,145 @@
+"""Benchmark of pkm_dynamics_node: 6UPS at 1 kHz for 10 s over platform/state.
+
+Runs, one after the other and each in its own process on a private domain id:
+  1. a trivial relay node (subscribe, copy, publish: the middleware baseline),
+  2. pkm_dynamics_node with robot 6UPS.
+This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
+~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
+the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
+
+    python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10]
+Targets (issue 3): no sample lost at 1 kHz, p99 <= 2 ms, latency <= 3x the relay's.
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test', 'ros'))
+from ros_helpers import state_msg, trajectory  # noqa: E402
+from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics_interfaces.msg import PlatformState  # noqa: E402
+
+TICK = os.sysconf('SC_CLK_TCK')
+
+
+def cpu_seconds(pid):
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+def run(label, cmd, states, rate, seconds, domain, env):
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain)
+    node = rclpy.create_node('bench_client', context=ctx)
+    rx = {}
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+    def on_js(m):
+        rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
+    node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', on_js, qos)
+    pub = node.create_publisher(PlatformState, '/platform/state', qos)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    th = threading.Thread(target=ex.spin, daemon=True)
+    th.start()
+    try:
+        end = time.monotonic() + 60
+        while (pub.get_subscription_count() < 1 or node.count_publishers(
+                '/pkm_dynamics/joint_efforts') < 1) and time.monotonic() < end:
+            if proc.poll() is not None:
+                raise RuntimeError(f'{label} exited: {proc.stdout.read()}')
+            time.sleep(0.05)
+        # warm-up: 0.5 s at the rate, not counted
+        period = 1.0 / rate
+        sent = []
+
+        def publish_for(duration, record):
+            t0 = time.monotonic()
+            n = int(duration * rate)
+            for k in range(n):
+                stamp = time.time_ns()
+                pub.publish(state_msg(states[k % len(states)], stamp))
+                if record:
+                    sent.append(stamp)
+                delay = t0 + (k + 1) * period - time.monotonic()
+                if delay > 0:
+                    time.sleep(delay)
+        publish_for(0.5, False)
+        time.sleep(0.3)
+        rx.clear()
+        c0, w0 = cpu_seconds(proc.pid), time.monotonic()
+        publish_for(seconds, True)
+        wall = time.monotonic() - w0
+        end = time.monotonic() + 3
+        while len([s for s in sent if s in rx]) < len(sent) and time.monotonic() < end:
+            time.sleep(0.05)
+        c1 = cpu_seconds(proc.pid)
+    finally:
+        ex.shutdown()
+        th.join(timeout=10)
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+    lat = sorted((rx[s] - s) / 1e6 for s in sent if s in rx)
+    lost = len(sent) - len(lat)
+    res = dict(label=label, sent=len(sent), lost=lost, rate=len(sent) / wall,
+               median=statistics.median(lat) if lat else float('nan'),
+               p99=lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else float('nan'),
+               max=lat[-1] if lat else float('nan'),
+               cpu_us=(c1 - c0) / max(1, len(sent)) * 1e6)
+    return res
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--robot', default='6UPS')
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--seconds', type=float, default=10.0)
+    args = ap.parse_args()
+    import domain_coordinator
+    model = load_model(args.robot)        # generates into the cache once, before timing
+    states = trajectory(model, 1000, dt=1.0 / args.rate)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    py = sys.executable
+    results = []
+    with domain_coordinator.domain_id() as domain:
+        env['ROS_DOMAIN_ID'] = str(domain)
+        results.append(run('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)],
+                           states, args.rate, args.seconds, domain, env))
+        results.append(run('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
+                                                 '-p', f'robot:={args.robot}'],
+                           states, args.rate, args.seconds, domain, env))
+    print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s over platform/state '
+          f'({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f})')
+    print(f'{"":18} {"sent":>6} {"lost":>5} {"rate Hz":>8} {"median ms":>10} {"p99 ms":>8} '
+          f'{"max ms":>8} {"CPU us/sample":>14}')
+    for r in results:
+        print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
+              f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
+    relay, node = results
+    print(f'ratio node/relay: median {node["median"] / relay["median"]:.2f}x, '
+          f'p99 {node["p99"] / relay["p99"]:.2f}x')
+    ok = node['lost'] == 0 and node['p99'] <= 2.0 and node['median'] <= 3 * relay['median']
+    print(f'targets (0 lost, p99 <= 2 ms, median <= 3x relay): {"met" if ok else "NOT met"}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,58 @@
+"""Trivial relay node (the middleware baseline of bench/bench_node.py): subscribe platform/state,
+copy the header into a JointState of the same size as the real output, publish on
+~/joint_efforts with the same QoS and the same executor as pkm_dynamics_node. No dynamics."""
+import signal
+import sys
+import threading
+
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from pkm_dynamics_interfaces.msg import PlatformState
+
+from .executor import StreamingExecutor
+from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+
+
+class RelayNode(Node):
+    def __init__(self, n_joints=6, **kwargs):
+        super().__init__('pkm_dynamics', **kwargs)
+        self._names = [f'joint{i + 1}' for i in range(n_joints)]
+        self._zeros = [0.0] * n_joints
+        self.pub = self.create_publisher(JointState, '~/joint_efforts', OUTPUT_QOS)
+        self.create_subscription(PlatformState, 'platform/state', self._on_state, RELIABLE_INPUT_QOS)
+
+    def _on_state(self, msg):
+        js = JointState()
+        js.header = msg.header
+        js.name = self._names
+        p = msg.pose.position
+        js.position = [p.x, p.y, p.z] + self._zeros[3:]
+        js.velocity = self._zeros
+        js.effort = self._zeros
+        self.pub.publish(js)
+
+
+def main(args=None):
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    n = int(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].isdigit() else 6
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    node = RelayNode(n)
+    executor = StreamingExecutor(num_threads=4)
+    executor.add_node(node)
+    th = threading.Thread(target=executor.spin, daemon=True)
+    th.start()
+    stop.wait()
+    executor.shutdown()
+    th.join(timeout=10)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
