@@ -1,0 +1,104 @@
+"""Dynamics parameter forms (DynPar 1, 2, 3) and the parameter-linear form τ_s = Y p.
+
+- every form gives the same efforts (the forms differ in code, not in physics);
+- Y·p equals the explicit model, for the full DynPar 2 regressor and for the base regressor;
+- the base regressor has full column rank, equal to the rank of the full regressor;
+- identification: efforts along a trajectory plus 1 % noise recover the base parameters by least
+  squares within the error that the noise predicts (a wrong regressor or a wrong regrouping fails).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pkm_dynamics import load_model
+from pkm_dynamics.trajectory import random_states, smooth_trajectory
+
+ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
+ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def forms(request):
+    path = ROBOTS_DIR / f"{request.param}.yaml"
+    return {form: load_model(path, parameters=form) for form in (1, 2, 3)}
+
+
+def _state(s, k):
+    return [a[k] for a in (s.position, s.quaternion, s.linear_velocity, s.angular_velocity, s.linear_acceleration,
+                           s.angular_acceleration)]
+
+
+def _rel(a, b):
+    return float(np.linalg.norm(np.asarray(a) - np.asarray(b)) / max(np.linalg.norm(b), 1e-9))
+
+
+def test_forms_agree_and_regressors_reproduce_the_model(forms):
+    m2 = forms[2]
+    # another dimensioning and gravity than the file's: the regrouping must follow the values
+    consts = {c: v * 1.07 for c, v in m2.definition.constants.items()}
+    others = {f: m.with_values(constants=consts, gravity=[1.2, -2.0, -9.5]) for f, m in forms.items()}
+    s = random_states(m2.definition, others[2].values, n=8, rng=np.random.default_rng(3))
+    for models in (forms, others):
+        for k in range(8):
+            x = _state(s, k)
+            ref = models[2].inverse_dynamics(*x)
+            for f in (1, 3):
+                r = models[f].inverse_dynamics(*x)
+                assert _rel(r.actuator_efforts, ref.actuator_efforts) < 1e-10, (f, k)
+            y, _ = models[2].regressor(*x)
+            assert _rel(y @ models[2].dynamics_parameters(), ref.platform_wrench) < 1e-10, k
+            yb, names = models[3].regressor(*x, base=True)
+            pb = np.array([models[3].base_parameters[n] for n in names])
+            assert _rel(yb @ pb, ref.platform_wrench) < 1e-10, k
+
+
+# The base set is generic in gravity; with gravity normal to a planar robot's plane the first moments
+# of the links do no work and cannot be identified, so rank and identification use a tilted gravity.
+TILTED = [1.5, -1.0, -9.6]
+
+
+def test_base_regressor_has_full_rank_equal_to_full_regressor(forms):
+    m3 = forms[3].with_values(gravity=TILTED)
+    s = random_states(m3.definition, m3.values, n=40, rng=np.random.default_rng(5))
+    full = np.vstack([m3.regressor(*_state(s, k))[0] for k in range(40)])
+    base = np.vstack([m3.regressor(*_state(s, k), base=True)[0] for k in range(40)])
+
+    def rank(a):
+        a = a[:, np.linalg.norm(a, axis=0) > 0]
+        sv = np.linalg.svd(a / np.linalg.norm(a, axis=0), compute_uv=False)
+        return int(np.sum(sv > 1e-9 * sv[0]))
+
+    info = m3.info["base_parameters"]
+    assert set(m3.base_parameters) == set(info["independent"])
+    assert base.shape[1] == info["count"] == len(m3.base_parameters)
+    assert rank(base) == base.shape[1], "base regressor is rank deficient"
+    assert rank(full) == base.shape[1], "base set smaller or larger than the rank of the full regressor"
+    assert info["count"] < info["of"]
+
+
+def test_identification_round_trip(forms):
+    """Least squares on efforts with 1 % noise recovers p_base within 5 predicted standard deviations."""
+    m3 = forms[3].with_values(gravity=TILTED)
+    tr = smooth_trajectory(m3.definition, m3.values, duration=2.0, rate=50.0, amplitude_scale=1.5)
+    rng = np.random.default_rng(11)
+    rows, taus = [], []
+    names = None
+    for k in range(1, len(tr.t) - 1):
+        x = _state(tr, k)
+        r = m3.inverse_dynamics(*x)
+        yb, names = m3.regressor(*x, base=True)
+        # τ_a = J⁻ᵀ τ_s = J⁻ᵀ Y_b p: the regressor of the measured actuator efforts
+        rows.append(np.linalg.solve(r.inverse_jacobian.T, yb))
+        taus.append(r.actuator_efforts)
+    a, tau = np.vstack(rows), np.concatenate(taus)
+    sigma = 0.01 * np.sqrt(np.mean(tau ** 2))
+    measured = tau + rng.normal(scale=sigma, size=tau.shape)
+    p_true = np.array([m3.base_parameters[n] for n in names])
+    p_hat, *_ = np.linalg.lstsq(a, measured, rcond=None)
+    std = sigma * np.sqrt(np.diag(np.linalg.pinv(a.T @ a)))
+    z = np.abs(p_hat - p_true) / std
+    assert np.all(z < 5.0), dict(zip(names, np.round(z, 2)))
+    # and the identified model predicts the noise-free efforts to about the noise level
+    assert np.sqrt(np.mean((a @ p_hat - tau) ** 2)) < 0.5 * sigma
