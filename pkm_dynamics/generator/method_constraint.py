@@ -24,7 +24,7 @@ import sympy as sp
 
 from .codegen import Block
 from .leg_model import build_leg_model
-from .methods import inverse
+from .methods import inverse, simplified_inverse, staged_inverse
 
 
 def _axis(c):
@@ -59,17 +59,44 @@ def _time_derivative(expr, coords, rates):
     return out
 
 
+# Code-shape choices (all give the same τ_z and J; measured on the five robots, weighted ops):
+# - simplified generic leg-Jacobian inverse: smaller J (6UPS 1144 -> 1000) but larger τ
+#   (6UPS 4920 -> 5124: the raw adjugate shares subexpressions with J̇q̇ and M_j), so J only;
+# - Σ_j u_j p_jᵀ accumulated before contracting with ∂R/∂φ_k: never larger (6UPS 5118 -> 4920);
+# - platform Newton–Euler in frame P for three rotations (6UPS 5003 -> 4920), in frame 0 for rz
+#   only (3RRR 916 -> 908).
+OPTIONS = {"simplify_inverse": ("jacobian",), "accumulate_moments": True, "platform_frame": None}
+
+
+def body_rate_matrix(rot_free, euler, phi):
+    """T_b(φ) = R(φ)ᵀ T(φ): ω in frame P, ω_P = T_b φ̇ (columns (R_{k+1}..R_3)ᵀ e_ak)."""
+    if not rot_free:
+        return sp.zeros(3, 0)
+    if rot_free == [2]:
+        return _axis("z")
+    r2, r3 = _rot(euler[1], phi[1]), _rot(euler[2], phi[2])
+    return sp.Matrix.hstack((r2 * r3).T * _axis(euler[0]), r3.T * _axis(euler[1]), _axis(euler[2]))
+
+
 def generate(setup, euler):
-    d = setup.definition
     n, n_t, trans, rot_free = setup.n, setup.n_t, setup.trans, setup.rot
     n_tr = len(trans)
     z = [sp.Symbol(f"z{k}") for k in range(n)]
     zd = [sp.Symbol(f"zd{k}") for k in range(n)]
     zdd = [sp.Symbol(f"zdd{k}") for k in range(n)]
-    loads = {s: f"X[{k + m * n}]" for m, group in enumerate((z, zd, zdd)) for k, s in enumerate(group)}
-    setup.loads.update(loads)
+    setup.loads.update({s: f"X[{k + m * n}]" for m, group in enumerate((z, zd, zdd)) for k, s in enumerate(group)})
     phi, phid, phidd = z[n_tr:], zd[n_tr:], zdd[n_tr:]
     rot_raw, t_raw = parametrisation(rot_free, euler, phi)
+    tb_raw = body_rate_matrix(rot_free, euler, phi)
+    # ∂R/∂φ_k, and the first and second time derivatives of R(φ): d/dt h = A ż + B q̇ needs
+    # A_rot ż_rot = S_t Ṙ p_j, and d²/dt² h needs A_rot z̈_rot + Ȧ_rot ż_rot = S_t R̈ p_j.
+    d_rot_raw = [rot_raw.diff(f) for f in phi]
+    rdot_raw = sp.zeros(3, 3)
+    for dr, r in zip(d_rot_raw, phid):
+        rdot_raw += dr * r
+    rddot_raw = _time_derivative(rdot_raw, phi, phid)
+    for dr, r in zip(d_rot_raw, phidd):
+        rddot_raw += dr * r
 
     generic_g = [sp.Symbol("gA_x"), sp.Symbol("gA_y"), sp.Symbol("gA_z")]
 
@@ -78,66 +105,95 @@ def generate(setup, euler):
 
     leg = build_leg_model(setup.rows, n_t, symbol)
     jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
-    jdot_qd_generic = _time_derivative(jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)   # so Ḃq̇ = −S_t R_A (.)
+    jdot_qd_generic = _time_derivative(jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)   # Ḃq̇ = −S_t R_A (.)
     dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
+    if n_tr == 3:
+        adj, det = simplified_inverse(jac_generic)
 
-    def leg_part(b, ls):
-        """(K⁻¹ with K = −B = S_t R_A J, A_rot, A ż, A z̈ + Ȧ ż) of one leg, staged in ``b``."""
-        qmap = dict(zip(leg.q, ls.q))
-        h_rot = (rot_raw * ls.coupling).extract(trans, [0])              # S_t R(φ) p_j
-        a_rot_raw = h_rot.jacobian(phi) if phi else sp.zeros(n_tr, 0)
-        a_rot = b.let_matrix(a_rot_raw)
+    def k_inverse(b, ls, qmap, simplified):
+        """K⁻¹, K = −B = S_t R_A J (B⁻¹ = −K⁻¹)."""
         jac = b.let_matrix(jac_generic.xreplace(qmap))
-        if n_tr == 3:      # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, keep the base rotation apart
-            k_inv = b.let_matrix(inverse(b, jac) * ls.rotation.T)
-        else:
-            k_inv = inverse(b, (ls.rotation * jac).extract(trans, list(range(n_t))))
-        return qmap, a_rot, a_rot_raw, k_inv
+        if n_tr == 3:      # K⁻¹ = J⁻¹ R_Aᵀ: the generic simplified J⁻¹ at this leg's joints
+            j_inv = staged_inverse(b, adj, det, qmap) if simplified else inverse(b, jac)
+            return b.let_matrix(j_inv * ls.rotation.T)
+        return inverse(b, (ls.rotation * jac).extract(trans, list(range(n_t))))
+
+    def select(vec3):
+        return vec3.extract(trans, [0])
 
     # ---- τ_z -------------------------------------------------------------------------------
     b = Block("p")
     rot = b.let_matrix(rot_raw)
-    tzd_raw = t_raw * sp.Matrix(phid)
-    omega = b.let_matrix(tzd_raw)
-    domega = b.let_matrix(t_raw * sp.Matrix(phidd) + _time_derivative(tzd_raw, phi, phid)) if phi else sp.zeros(3, 1)
-    if not phi:
-        omega = sp.zeros(3, 1)
     acc = sp.zeros(3, 1)
     for k, i in enumerate(trans):
         acc[i] = zdd[k]
     m, h, inertia = setup.body("P")
-    h0 = b.let_matrix(rot * h)
-    i0 = b.let_matrix(rot * b.let_matrix(inertia * rot.T))
-    ag = b.let_matrix(acc - setup.gravity())
-    force = b.let_matrix(m * ag + domega.cross(h0) + omega.cross(b.let_matrix(omega.cross(h0))))
-    moment = b.let_matrix(i0 * domega + omega.cross(b.let_matrix(i0 * omega)) + h0.cross(ag))
-    tau_z = [force[i] for i in trans] + list(t_raw.T * moment)
+    frame = OPTIONS["platform_frame"] or ("P" if len(phi) == 3 else "0")
+    if frame == "P":
+        # Newton–Euler in frame P: ω_P = T_b φ̇, ω̇_P = T_b φ̈ + Ṫ_b φ̇; τ_P,z = [(R F_P)_t; T_bᵀ M_P]
+        rates = tb_raw
+        ag = b.let_matrix(rot.T * (acc - setup.gravity()))
+        h_f, i_f = h, inertia
+    else:
+        # Newton–Euler in frame 0: ω = T φ̇, ω̇ = T φ̈ + Ṫ φ̇, h and I rotated; τ_P,z = [F_t; Tᵀ M]
+        rates = t_raw
+        ag = acc - setup.gravity()
+        h_f = b.let_matrix(rot * h)
+        i_f = b.let_matrix(rot * b.let_matrix(inertia * rot.T))
+    if phi:
+        rd_raw = rates * sp.Matrix(phid)
+        w = b.let_matrix(rd_raw)
+        dw = b.let_matrix(rates * sp.Matrix(phidd) + _time_derivative(rd_raw, phi, phid))
+    else:
+        w = dw = sp.zeros(3, 1)
+    force = b.let_matrix(m * ag + dw.cross(h_f) + w.cross(b.let_matrix(w.cross(h_f))))
+    moment = b.let_matrix(i_f * dw + w.cross(b.let_matrix(i_f * w)) + h_f.cross(ag))
+    if frame == "P":
+        force = b.let_matrix(rot * force)
+    tau_z = list(select(force)) + list(rates.T * moment)
 
+    rdot = b.let_matrix(rdot_raw)
+    rddot = b.let_matrix(rddot_raw)
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
     zd_t, zdd_t = sp.Matrix(zd[:n_tr]), sp.Matrix(zdd[:n_tr])
+    moments = sp.zeros(3, 3)       # Σ_j u_j p_jᵀ: the rotational rows of Σ_j A_jᵀ u_j
     for ls in setup.legs:
-        qmap, a_rot, a_rot_raw, k_inv = leg_part(b, ls)
-        a_zd = zd_t + a_rot * sp.Matrix(phid) if phi else zd_t
-        qd = b.let_matrix(k_inv * a_zd)
+        qmap = dict(zip(leg.q, ls.q))
+        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))           # −B⁻¹ A ż
         subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
-        kdot_qd = (ls.rotation * jdot_qd_generic.xreplace(subs_qd)).extract(trans, [0])
-        rhs = zdd_t - b.let_matrix(kdot_qd)
-        if phi:
-            adot_zd = _time_derivative(a_rot_raw * sp.Matrix(phid), phi, phid)
-            rhs += a_rot * sp.Matrix(phidd) + b.let_matrix(adot_zd)
-        qdd = b.let_matrix(k_inv * rhs)
+        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
+        qdd = b.let_matrix(k_inv * (zdd_t + select(rddot * ls.coupling) - kdot_qd))  # −B⁻¹(A z̈ + Ȧż + Ḃq̇)
         subs = {**subs_qd, **dict(zip(leg.qdd, qdd)), **dict(zip(generic_g, ls.gravity))}
         tau_j = b.let_matrix(dyn_generic.xreplace(subs))
-        u = b.let_matrix(k_inv.T * tau_j)                                # B⁻ᵀ τ_j up to the sign
-        share = list(u) + (list(a_rot.T * u) if phi else [])             # J_z^{qjᵀ} τ_j = Aᵀ K⁻ᵀ τ_j
-        tau_z = [acc_k + s for acc_k, s in zip(tau_z, share)]
+        u = b.let_matrix(k_inv.T * tau_j)                                # −B⁻ᵀ τ_j
+        tau_z[:n_tr] = [acc_k + s for acc_k, s in zip(tau_z, list(u))]   # translational rows: Iᵀ u
+        if phi and not OPTIONS["accumulate_moments"]:
+            for k, dr in enumerate(d_rot):
+                tau_z[n_tr + k] += (u.T * select(b.let_matrix(dr * ls.coupling)))[0]
+        elif phi:
+            u3 = sp.zeros(3, 1)
+            for k, i in enumerate(trans):
+                u3[i] = u[k]
+            moments += u3 * ls.coupling.T
+    if phi and OPTIONS["accumulate_moments"]:   # rotational rows of Σ_j A_jᵀ u_j: Σ_j u_jᵀ (∂R/∂φ_k) p_j = Σ_ab (∂R/∂φ_k)_ab (Σ_j u_j p_jᵀ)_ab
+        w_acc = b.let_matrix(moments)
+        for k, dr in enumerate(d_rot):
+            tau_z[n_tr + k] += sum(dr[i, j] * w_acc[i, j] for i in range(3) for j in range(3))
     py_tau = setup.emit("tau", b, tau_z)
 
-    # ---- J_z^{qa} ----------------------------------------------------------------------------
+    # ---- J_z^{qa} = −B⁻¹ A, active rows ----------------------------------------------------
     b = Block("p")
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
     rows = []
     for ls in setup.legs:
-        _, a_rot, _, k_inv = leg_part(b, ls)
-        row = k_inv[ls.active, :]
-        rows += list(row) + (list(row * a_rot) if phi else [])
+        qmap = dict(zip(leg.q, ls.q))
+        row = k_inverse(b, ls, qmap, "jacobian" in OPTIONS["simplify_inverse"])[ls.active, :]
+        rows += list(row)
+        if phi:
+            r3 = sp.zeros(3, 1)
+            for k, i in enumerate(trans):
+                r3[i] = row[k]
+            rows += [(r3.T * b.let_matrix(dr * ls.coupling))[0] for dr in d_rot]
     py_jac = setup.emit("jacobian", b, rows)
     return py_tau + "\n\n" + py_jac

@@ -34,7 +34,7 @@ import sympy as sp
 
 from .codegen import Block
 from .leg_model import mdh_transform
-from .methods import inverse
+from .methods import inverse, simplified_inverse, staged_inverse
 
 STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
                + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
@@ -101,14 +101,39 @@ class _Chain:
         return out
 
 
-def _leg_kinematics(b, setup, ls, st):
-    """Chain, r_j, K_j⁻¹ (K_j = S_t R_A J_K) of one leg."""
+class _Unstaged:
+    """A stand-in for a Block that keeps expressions as they are (for the generic chain)."""
+
+    @staticmethod
+    def let(e):
+        return e
+
+    @staticmethod
+    def let_matrix(m):
+        return m
+
+
+def generic_inverse(setup):
+    """Simplified adjugate and determinant of the generic leg's geometric Jacobian (joint symbols)."""
+    q = [sp.Symbol(f"q{k + 1}") for k in range(setup.n_t)]
+    jac = _Chain(_Unstaged, setup, type("L", (), {"q": q})()).jacobian
+    adj, det = simplified_inverse(jac)
+    return q, adj, det
+
+
+def _leg_kinematics(b, setup, ls, st, simplified=None):
+    """Chain, r_j, K_j⁻¹ (K_j = S_t R_A J_K) of one leg; ``simplified``: a generic_inverse()."""
     rot = st[0]
     trans = setup.trans
     ch = _Chain(b, setup, ls)
     r = b.let_matrix(rot * ls.coupling)
     if len(trans) == 3:
-        k_inv = b.let_matrix(inverse(b, ch.jacobian) * ls.rotation.T)
+        if simplified is not None:
+            q, adj, det = simplified
+            j_inv = staged_inverse(b, adj, det, dict(zip(q, ls.q)))
+        else:
+            j_inv = inverse(b, ch.jacobian)
+        k_inv = b.let_matrix(j_inv * ls.rotation.T)
     else:
         k_inv = inverse(b, (ls.rotation * ch.jacobian).extract(trans, list(range(setup.n_t))))
     return ch, r, k_inv
@@ -123,6 +148,10 @@ def _expand(trans, vec):
 
 def _reduce(setup, six):
     return [six[i] for i in setup.free]
+
+
+# simplified generic inverse of the leg Jacobian in these functions (see method_constraint.OPTIONS)
+OPTIONS = {"simplify_inverse": ("jacobian",)}
 
 
 def generate(setup):
@@ -140,9 +169,10 @@ def generate(setup):
     force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
     moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
     y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    simplified = generic_inverse(setup) if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
     tree_active = []
     for ls in setup.legs:
-        ch, r, k_inv = _leg_kinematics(b, setup, ls, st)
+        ch, r, k_inv = _leg_kinematics(b, setup, ls, st, simplified if "tau" in OPTIONS["simplify_inverse"] else None)
         sel = lambda vec: sp.Matrix([vec[i] for i in trans])           # noqa: E731
         qd = b.let_matrix(k_inv * sel(v + w.cross(r)))
         zero = [0] * n_t
@@ -178,7 +208,7 @@ def generate(setup):
     b = Block("p")
     rows = []
     for ls in setup.legs:
-        _, r, k_inv = _leg_kinematics(b, setup, ls, st)
+        _, r, k_inv = _leg_kinematics(b, setup, ls, st, simplified if "jacobian" in OPTIONS["simplify_inverse"] else None)
         u = _expand(trans, k_inv[ls.active, :].T)
         rows += _reduce(setup, list(u) + list(r.cross(u)))
     py_jac = setup.emit("jacobian", b, rows)

@@ -100,6 +100,25 @@ def inverse(block, m):
     return (m.adjugate() * inv_det).applyfunc(block.let)
 
 
+def simplified_inverse(matrix):
+    """Adjugate and determinant of a generic (leg) Jacobian, each entry factored and trig-simplified.
+
+    Done once per robot on the generic leg (joint symbols only): the simplified entries are far
+    smaller than the raw ones (e.g. det = q3² sin q2 for the UPS leg), and every leg substitutes
+    its joints. Returns (adjugate, det); the inverse is adjugate / det.
+    """
+    def simp(e):
+        return sp.trigsimp(sp.factor(e))
+
+    return matrix.adjugate().applyfunc(simp), simp(matrix.det(method="berkowitz"))
+
+
+def staged_inverse(block, adjugate, det, subs):
+    """adjugate / det of a generic inverse at the substitution ``subs``, staged (one 1/det)."""
+    inv_det = block.let(1 / det.xreplace(subs))
+    return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
+
+
 def generate_method(definition, method, euler=None):
     """(Python source, op counts) of ``method`` for ``definition``.
 
@@ -137,15 +156,18 @@ _MODULES = {}
 
 def load_method(definition, method, euler=None):
     """The generated module of ``method`` (generated once per structure, method and convention)."""
+    if method == "constraint":
+        euler = euler or definition.euler
     key = (definition.structure_sha256(), definition.name, method, euler)
     if key not in _MODULES:
         source, counts = generate_method(definition, method, euler)
-        folder = Path(tempfile.mkdtemp(prefix=f"pkm_method_{definition.name}_"))
-        path = folder / f"{method}_functions.py"
-        path.write_text(source)
-        spec = importlib.util.spec_from_file_location(f"pkm_method_{definition.name}_{method}_{euler}", path)
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
+        with tempfile.TemporaryDirectory(prefix=f"pkm_method_{definition.name}_") as folder:
+            path = Path(folder) / f"{method}_functions.py"
+            path.write_text(source)
+            spec = importlib.util.spec_from_file_location(f"pkm_method_{definition.name}_{method}_{euler}", path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        module.source = source
         module.operation_counts = counts
         _MODULES[key] = module
     return _MODULES[key]
@@ -176,7 +198,7 @@ def matrix_to_euler(r, convention):
 
 
 def euler_rate_matrix(angles, convention):
-    """T(φ) with ω = T(φ) φ̇ (ω in frame 0) and Ṫ(φ, φ̇) φ̇ from d/dt of the rotated axes."""
+    """T(φ) with ω = T(φ) φ̇, ω in frame 0: the axes e_a1, R_a1 e_a2, R_a1 R_a2 e_a3."""
     e = np.eye(3)
     r1 = axis_rotation(convention[0], angles[0])
     r12 = r1 @ axis_rotation(convention[1], angles[1])
