@@ -85,27 +85,48 @@ def platform_terms_block(block, st, p):
 
 
 def _inverse(block, m):
-    """Explicit inverse of a 2x2 or 3x3 matrix through staged entries and one staged 1/det."""
+    """Explicit inverse of a 2x2 or 3x3 matrix through staged entries and one staged 1/det.
+
+    Entries whose cofactor equals ±det or 0 (structural, e.g. a prismatic joint's column of the
+    leg Jacobian) become ±1 or 0 instead of a product with 1/det.
+    """
     m = block.let_matrix(m)
     adj = m.adjugate()
-    inv_det = block.let(1 / m.det(method="berkowitz"))
-    return (adj * inv_det).applyfunc(block.let)
+    det = sp.expand(m.det(method="berkowitz"))
+    inv_det = block.let(1 / det)
+
+    def entry(a):
+        a = sp.expand(a)
+        if a == 0:
+            return sp.Integer(0)
+        if sp.expand(a - det) == 0:
+            return sp.Integer(1)
+        if sp.expand(a + det) == 0:
+            return sp.Integer(-1)
+        return block.let(a * inv_det)
+
+    return adj.applyfunc(entry)
 
 
 class LegFrame:
-    """Leg kinematics staged into a block: r, v_K, B⁻¹ for one leg at given q."""
+    """Leg kinematics staged into a block, for one leg at given q.
+
+    B = S_t R_A J maps leg joint rates to the free translational rows of the coupling point
+    velocity in frame 0. With three translational DOF the work is done in the leg base frame A
+    (only J⁻¹ is formed, vectors are rotated), which is cheaper than forming B⁻¹ = J⁻¹ R_Aᵀ.
+    """
 
     def __init__(self, block, st, leg, lp):
-        self.st, self.leg = st, leg
+        self.st, self.leg, self.block = st, leg, block
         self.r_a = sp.Matrix(3, 3, [lp(f"RA_{i}{j}") for i in range(3) for j in range(3)])
         self.r = block.let_matrix(st.rotation * sp.Matrix([lp("pK_x"), lp("pK_y"), lp("pK_z")]))
-        rows = st.translational
+        self.rows = st.translational
         jac = block.let_matrix(leg.jacobian)
-        if len(rows) == 3:   # B⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, keep the rotation separate
-            self.b_inv = block.let_matrix(_inverse(block, jac) * self.r_a.T)
+        self.in_leg_frame = len(self.rows) == 3
+        if self.in_leg_frame:
+            self.j_inv = _inverse(block, jac)
         else:
-            self.b_inv = _inverse(block, (self.r_a * jac).extract(rows, list(range(jac.cols))))
-        self.rows = rows
+            self.b_inv = _inverse(block, (self.r_a * jac).extract(self.rows, list(range(jac.cols))))
 
     def select(self, vec3):
         return sp.Matrix([vec3[i] for i in self.rows])
@@ -117,32 +138,59 @@ class LegFrame:
             out[i] = vec_t[k]
         return out
 
+    def joint_rates(self, vec0, jdot_qd=None):
+        """B⁻¹ S_t (vec0 − R_A J̇q̇): leg joint rates (or accelerations) for a frame-0 vector."""
+        b = self.block
+        if self.in_leg_frame:
+            va = self.r_a.T * vec0
+            if jdot_qd is not None:
+                va = va - jdot_qd
+            return b.let_matrix(self.j_inv * b.let_matrix(va))
+        if jdot_qd is not None:
+            vec0 = vec0 - self.r_a * jdot_qd
+        return b.let_matrix(self.b_inv * b.let_matrix(self.select(vec0)))
+
+    def coupling_force(self, tau):
+        """f = S_tᵀ B⁻ᵀ τ: the force in frame 0 at the coupling point that is worth τ."""
+        b = self.block
+        if self.in_leg_frame:
+            return b.let_matrix(self.r_a * b.let_matrix(self.j_inv.T * tau))
+        return b.let_matrix(self.expand(self.b_inv.T * tau))
+
+    def active_row(self, active_joint):
+        """u with e_aᵀ B⁻¹ S_t x = u·x: the active joint's row as a frame-0 3-vector."""
+        if self.in_leg_frame:
+            return self.block.let_matrix(self.r_a * self.j_inv[active_joint - 1, :].T)
+        return self.expand(self.b_inv[active_joint - 1, :].T)
+
     def twist_row(self, u3):
         """[u, r × u] E: a 1×n row of J_s^{qj} for a frame-0 row vector u (as a 3-vector)."""
         return self.st.reduce(list(u3) + list(self.r.cross(u3)))
 
 
+def _rates_and_accelerations(block, st, leg, lf):
+    r = lf.r
+    v_k = st.v + st.w.cross(r)
+    a_k = st.a + st.dw.cross(r) + st.w.cross(block.let_matrix(st.w.cross(r)))
+    qd = lf.joint_rates(v_k)
+    subs_qd = dict(zip(leg.qd, qd))
+    jdot_qd = block.let_matrix(leg.jacobian_dot_qd.xreplace(subs_qd))
+    qdd = lf.joint_rates(a_k, jdot_qd)
+    return qd, qdd, {**subs_qd, **dict(zip(leg.qdd, qdd))}
+
+
 def leg_wrench_block(block, st, leg, lp):
     """The leg's share of τ_s and its joint rates/accelerations, for the leg joints q."""
     lf = LegFrame(block, st, leg, lp)
-    st_w, r = st.w, lf.r
-    v_k = st.v + st_w.cross(r)
-    a_k = st.a + st.dw.cross(r) + st_w.cross(block.let_matrix(st_w.cross(r)))
-    qd = block.let_matrix(lf.b_inv * lf.select(v_k))
-    subs_qd = dict(zip(leg.qd, qd))
-    jdot_qd = block.let_matrix(lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd))
-    qdd = block.let_matrix(lf.b_inv * lf.select(a_k - jdot_qd))
-    subs = {**subs_qd, **dict(zip(leg.qdd, qdd))}
+    qd, qdd, subs = _rates_and_accelerations(block, st, leg, lf)
     tau = block.let_matrix((leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity).xreplace(subs))
-    f = block.let_matrix(lf.expand(lf.b_inv.T * tau))
-    return lf.twist_row(f), list(qd), list(qdd)
+    return lf.twist_row(lf.coupling_force(tau)), list(qd), list(qdd)
 
 
 def leg_jacobian_row_block(block, st, leg, lp, active_joint):
     """Row of the inverse Jacobian J_s^{qa} for this leg's active joint (1-based)."""
     lf = LegFrame(block, st, leg, lp)
-    u = lf.expand(lf.b_inv[active_joint - 1, :].T)
-    return lf.twist_row(u)
+    return lf.twist_row(lf.active_row(active_joint))
 
 
 def leg_terms_block(block, st, leg, lp):
@@ -155,13 +203,13 @@ def leg_terms_block(block, st, leg, lp):
         unit = [0] * 6
         unit[st.free[k]] = 1
         v_k = sp.Matrix(unit[:3]) + sp.Matrix(unit[3:]).cross(lf.r)
-        cols.append(block.let_matrix(lf.b_inv * lf.select(v_k)))
+        cols.append(lf.joint_rates(v_k))
     kmat = sp.Matrix.hstack(*cols)
     qd = block.let_matrix(kmat * sp.Matrix([st.v, st.w]).extract(st.free, [0]))
     subs_qd = dict(zip(leg.qd, qd))
-    jdot_qd = lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd)
+    jdot_qd = block.let_matrix(leg.jacobian_dot_qd.xreplace(subs_qd))
     centripetal = st.w.cross(block.let_matrix(st.w.cross(lf.r)))
-    qdd0 = block.let_matrix(lf.b_inv * lf.select(centripetal - jdot_qd))
+    qdd0 = lf.joint_rates(centripetal, jdot_qd)
     q_subs = {**subs_qd, **dict(zip(leg.qdd, qdd0))}
     mj = block.let_matrix(leg.mass_matrix)
     mk = block.let_matrix(mj * kmat)
@@ -179,20 +227,12 @@ def leg_regressor_block(block, st, leg, lp, params):
     rates and accelerations (parameter-free) stay staged, the parameter-linear part does not.
     """
     lf = LegFrame(block, st, leg, lp)
-    r = lf.r
-    v_k = st.v + st.w.cross(r)
-    a_k = st.a + st.dw.cross(r) + st.w.cross(block.let_matrix(st.w.cross(r)))
-    qd = block.let_matrix(lf.b_inv * lf.select(v_k))
-    subs_qd = dict(zip(leg.qd, qd))
-    jdot_qd = block.let_matrix(lf.r_a * leg.jacobian_dot_qd.xreplace(subs_qd))
-    qdd = block.let_matrix(lf.b_inv * lf.select(a_k - jdot_qd))
-    subs = {**subs_qd, **dict(zip(leg.qdd, qdd))}
+    _, _, subs = _rates_and_accelerations(block, st, leg, lf)
     tau = (leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity).xreplace(subs)
     ycols = tau.jacobian(params)
     columns = []
     for k in range(len(params)):
-        y = block.let_matrix(ycols[:, k])
-        columns.append(lf.twist_row(block.let_matrix(lf.expand(lf.b_inv.T * y))))
+        columns.append(lf.twist_row(lf.coupling_force(block.let_matrix(ycols[:, k]))))
     return [[columns[k][i] for k in range(len(params))] for i in range(len(st.free))]
 
 
