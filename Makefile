@@ -44,8 +44,10 @@ $(STAMPS)/ros: requirements-ros.txt tools/fix_wheel_cmake.sh $(STAMPS)/base
 # Build the interface package with colcon (only msg_schemas; the venv carries COLCON_IGNORE).
 $(ROS_WS)/.stamp-interfaces: $(MSG_SRCS) $(STAMPS)/ros
 	@mkdir -p $(ROS_WS)
-	$(ROSENV) cd $(CURDIR) && colcon --log-base $(ROS_WS)/log build \
-	  --base-paths msg_schemas --build-base $(ROS_WS)/build --install-base $(ROS_WS)/install
+	@echo "colcon build msg_schemas -> $(ROS_WS)/install (output: $(ROS_WS)/colcon.log)"
+	@$(ROSENV) cd $(CURDIR) && colcon --log-base $(ROS_WS)/log build \
+	  --base-paths msg_schemas --build-base $(ROS_WS)/build --install-base $(ROS_WS)/install \
+	  > $(ROS_WS)/colcon.log 2>&1 || { tail -40 $(ROS_WS)/colcon.log; exit 1; }
 	$(ROSENV) $(VPY) -c "from pkm_dynamics_interfaces.msg import PlatformState; from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel"
 	@touch $@
 
