@@ -1,0 +1,185 @@
+"""``make-bag``: a trajectory log with the node's inputs and the expected outputs.
+
+For every sample k of the trajectory (stamp = EPOCH_NS + round(t_k · 1e9), fixed, never wall
+time) the log holds, all with that stamp as log and publish time:
+- ``/platform/state`` (pkm_dynamics_interfaces/msg/PlatformState),
+- ``/platform/pose``, ``/platform/twist``, ``/platform/accel`` (geometry_msgs *Stamped),
+- ``/pkm_dynamics/joint_efforts`` (sensor_msgs/msg/JointState): the expected efforts, actuator
+  positions and velocities from the independent Pinocchio reference
+  (:mod:`pkm_dynamics.reference.pinocchio_reference`), never from the generated model.
+
+The metadata record ``pkm_dynamics`` names the robot, its structure (definition) and values
+sha256, the generator version, the trajectory and the command that made the file; the creation
+time is the only wall-clock value and is kept out of the messages, so the same inputs give the
+same decoded messages.
+"""
+
+import datetime
+import os
+import shlex
+import tempfile
+
+import numpy as np
+
+from .errors import BagError
+from .reader import PART_TOPICS, PART_TYPES, STATE_TOPIC, STATE_TYPE
+from .writer import BagWriter, encode
+from . import schemas
+
+EPOCH_NS = 1_700_000_000_000_000_000      # 2023-11-14T22:13:20Z: the first stamp of every generated log
+NODE_NAME = "pkm_dynamics"                # pkm_dynamics.ros.node.PkmDynamicsNode's default name
+BASE_FRAME = "base"                       # the node's default base_frame parameter
+TRAJECTORIES = ("smooth", "sines")
+INPUT_QOS = schemas.qos_profile("reliable", depth=100)     # the node's reliable input QoS
+OUTPUT_QOS = schemas.qos_profile("reliable", depth=10)     # the node's OUTPUT_QOS
+
+
+def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0):
+    """(t (N,), position, quaternion, v, w, a, dw) of a built-in motion exercising every free DOF.
+
+    ``smooth``: :func:`pkm_dynamics.trajectory.smooth_trajectory` (two sines per free coordinate
+    under a start/stop envelope: at rest at both ends). ``sines``: the reference's own
+    :class:`pkm_dynamics.reference.states.Trajectory` (seed 0; moving from the first sample).
+    """
+    if not (np.isfinite(duration) and duration > 0 and np.isfinite(rate) and rate > 0):
+        raise BagError(f"--duration and --rate must be > 0 (got {duration}, {rate})")
+    n = int(np.floor(duration * rate + 1e-9)) + 1
+    if n > 1_000_000:
+        raise BagError(f"{n} samples is too many for a log (duration × rate ≤ 1e6)")
+    if name == "smooth":
+        from ..trajectory import smooth_trajectory
+
+        tr = smooth_trajectory(definition, values, duration=duration, rate=rate)
+        return (tr.t,) + tuple(np.asarray(a, dtype=float) for a in tr.arrays())
+    if name == "sines":
+        from ..reference.states import Trajectory
+
+        f = Trajectory(values, definition.platform_dof)
+        t = np.arange(n) / rate
+        rows = [f(x) for x in t]
+        return (t,) + tuple(np.array([r[k] for r in rows], dtype=float)
+                            for k in ("position", "quaternion", "v", "w", "a", "dw"))
+    raise BagError(f"unknown trajectory {name!r} (one of: {', '.join(TRAJECTORIES)})")
+
+
+def expected_efforts(definition, values, states):
+    """Pinocchio reference results (efforts, actuator positions, velocities), one state at a time."""
+    from ..reference.pinocchio_reference import ReferenceError_, ReferenceModel
+
+    ref = ReferenceModel(definition, values)
+    out = {"actuator_efforts": [], "actuator_positions": [], "actuator_velocities": []}
+    for k in range(len(states[0])):
+        try:
+            r = ref.inverse_dynamics(*(s[k] for s in states))
+        except ReferenceError_ as exc:
+            raise BagError(f"sample {k}: the Pinocchio reference cannot evaluate it ({exc})") from None
+        for key in out:
+            out[key].append(np.asarray(r[key], dtype=float))
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def _header(stamp_ns, frame):
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    return {"stamp": {"sec": sec, "nanosec": nsec}, "frame_id": frame}
+
+
+def _vec(v):
+    return {"x": float(v[0]), "y": float(v[1]), "z": float(v[2])}
+
+
+def state_dicts(stamp_ns, pos, quat, v, w, a, dw, frame=BASE_FRAME):
+    """PlatformState and the three stamped messages of one sample, as dicts for :func:`encode`."""
+    h = _header(stamp_ns, frame)
+    pose = {"position": _vec(pos), "orientation": {"x": float(quat[0]), "y": float(quat[1]),
+                                                   "z": float(quat[2]), "w": float(quat[3])}}
+    twist = {"linear": _vec(v), "angular": _vec(w)}
+    accel = {"linear": _vec(a), "angular": _vec(dw)}
+    return ({"header": h, "pose": pose, "twist": twist, "accel": accel},
+            ({"header": h, "pose": pose}, {"header": h, "twist": twist}, {"header": h, "accel": accel}))
+
+
+def command_line(robot, out, duration, rate, name):
+    return shlex.join(["pkm-dynamics", "make-bag", str(robot), "--out", os.fspath(out), "--duration",
+                       f"{duration:g}", "--rate", f"{rate:g}", "--trajectory", name])
+
+
+def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", compression="zstd",
+             command=None):
+    """Write the log of ``robot`` (name or YAML path) to ``out``; returns a summary dict.
+
+    The file is written next to ``out`` under a temporary name and renamed when complete.
+    """
+    from .. import __version__
+    from ..definition import load_definition, resolve_robot
+
+    path = resolve_robot(robot)
+    definition = load_definition(path)
+    values = definition.values()
+    t, *states = trajectory(definition, values, trajectory_name, duration, rate)
+    ref = expected_efforts(definition, values, states)
+    stamps = EPOCH_NS + np.round(t * 1e9).astype(np.int64)
+    names = list(definition.actuator_names)
+    try:
+        import pinocchio
+        pin_version = pinocchio.__version__
+    except Exception:  # noqa: BLE001
+        pin_version = "unknown"
+    info = {
+        "robot": definition.name,
+        "definition_sha256": definition.structure_sha256(),
+        "values_sha256": values.sha256(),
+        "definition_file": os.path.basename(str(path)),
+        "generator": "pkm_dynamics make-bag",
+        "generator_version": __version__,
+        "command": command or command_line(robot, out, duration, rate, trajectory_name),
+        "created": datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat(),
+        "kind": "reference",
+        "expected_from": f"Pinocchio {pin_version} reference (pkm_dynamics.reference.pinocchio_reference)",
+        "trajectory": trajectory_name,
+        "duration": f"{duration:g}",
+        "rate": f"{rate:g}",
+        "samples": str(len(t)),
+        "epoch_ns": str(EPOCH_NS),
+        "platform_dof": ",".join(definition.platform_dof),
+        "actuator_names": ",".join(names),
+        "node_name": NODE_NAME,
+        "base_frame": BASE_FRAME,
+    }
+    out = os.fspath(out)
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise BagError(f"--out {out}: folder {folder} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=".make-bag-", suffix=".mcap", dir=folder)
+    os.close(fd)
+    effort_topic = f"/{NODE_NAME}/joint_efforts"
+    try:
+        w = BagWriter(tmp, compression=compression)
+        w.path = out                                   # the name recorded in the rosbag2 metadata
+        w.add_metadata("pkm_dynamics", info)
+        w.add_topic(STATE_TOPIC, STATE_TYPE, [INPUT_QOS])
+        for topic, ty in zip(PART_TOPICS, PART_TYPES):
+            w.add_topic(topic, ty, [INPUT_QOS])
+        w.add_topic(effort_topic, "sensor_msgs/msg/JointState", [OUTPUT_QOS])
+        for k, stamp in enumerate(stamps):
+            state, parts = state_dicts(stamp, *(s[k] for s in states))
+            w.write(STATE_TOPIC, encode(STATE_TYPE, state), stamp)
+            for topic, ty, msg in zip(PART_TOPICS, PART_TYPES, parts):
+                w.write(topic, encode(ty, msg), stamp)
+            js = {"header": state["header"], "name": names,
+                  "position": ref["actuator_positions"][k].tolist(),
+                  "velocity": ref["actuator_velocities"][k].tolist(),
+                  "effort": ref["actuator_efforts"][k].tolist()}
+            w.write(effort_topic, encode("sensor_msgs/msg/JointState", js), stamp)
+        w.close(custom_data={k: info[k] for k in ("robot", "definition_sha256", "values_sha256",
+                                                  "generator_version", "command")})
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, out)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return {"path": out, "robot": definition.name, "samples": len(t), "bytes": os.path.getsize(out),
+            "definition_sha256": info["definition_sha256"], "compression": w.compression,
+            "max_abs_effort": float(np.max(np.abs(ref["actuator_efforts"])))}

@@ -1,0 +1,180 @@
+"""The MCAP recorder (pkm_dynamics/ros/recorder.py): writing from a real rclpy node, thread
+safety, readable after close, and after a kill -9 up to the last complete chunk."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ros_helpers import wait_for, wait_matched
+
+REPO = Path(__file__).resolve().parents[2]
+BAGS = REPO / 'bags'
+
+
+def recorded_states(robot, n):
+    from mcap.reader import make_reader
+    with open(BAGS / f'{robot}.mcap', 'rb') as f:
+        return [bytes(m.data) for _, _, m in make_reader(f).iter_messages(topics=['/platform/state'])][:n]
+
+
+def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
+    """A recording node next to the running pkm_dynamics node writes its inputs and outputs from
+    executor callbacks; the file reads back complete and replays offline within 1e-8."""
+    import rclpy
+    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.recorder import Recorder
+    from pkm_dynamics.bags.reader import efforts, input_states, read_bag
+    from pkm_dynamics.bags.replay import replay
+
+    h = harness_factory(robot='6UPS')
+    path = tmp_path / 'session.mcap'
+    rec = Recorder(path, Recorder.robot_info(h.node._base, node_name=h.node.get_name()), chunk_size=8192)
+    rnode = rclpy.create_node('pkm_recorder_test', context=h.node.context)
+    group = ReentrantCallbackGroup()
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    subs = [rnode.create_subscription(PlatformState, '/platform/state',
+                                      lambda m: rec.write('/platform/state', m), qos, callback_group=group),
+            rnode.create_subscription(JointState, '/pkm_dynamics/joint_efforts',
+                                      lambda m: rec.write('/pkm_dynamics/joint_efforts', m), qos,
+                                      callback_group=group)]
+    h.node.executor.add_node(rnode)
+    pub = h.pub(PlatformState, '/platform/state')
+    wait_matched(subs)
+    states = recorded_states('6UPS', 200)
+    for k, data in enumerate(states):
+        assert wait_for(lambda: len(h.efforts) > k - 40, 20)
+        pub.publish(data)
+    assert wait_for(lambda: rec.counts.get('/pkm_dynamics/joint_efforts', 0) >= len(states)
+                    and rec.counts.get('/platform/state', 0) >= len(states), 20), rec.counts
+    rec.close()
+    assert rec.write('/platform/state', PlatformState()) is False        # after close: ignored
+    bag = read_bag(path)
+    assert bag.complete and bag.profile == 'ros2' and bag.info['robot'] == '6UPS'
+    assert bag.info['definition_sha256'] == h.node._base.structure_sha256
+    assert bag.count('/platform/state') == bag.count('/pkm_dynamics/joint_efforts') == len(states)
+    s = input_states(bag)
+    assert list(s.stamp_ns) == sorted(s.stamp_ns)
+    e = efforts(bag)
+    np.testing.assert_array_equal(np.sort(e.stamp_ns), s.stamp_ns)
+    r = replay(path)
+    assert r.samples == len(states) and r.skipped == 0 and r.max_rel <= 1e-8
+    assert np.ptp(r.computed, axis=0).max() > 1e-3
+    rnode.destroy_node()
+
+
+def test_node_parameter_record_path(request, tmp_path):
+    """Once node.py wires ``record_path``: a run of the node is logged and closes on shutdown."""
+    from pkm_dynamics.ros.params import PARAMETERS
+    if 'record_path' not in PARAMETERS:
+        pytest.skip('node.py does not have the record_path parameter yet')
+    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.bags.replay import replay
+    path = tmp_path / 'node.mcap'
+    h = request.getfixturevalue('harness_factory')(robot='3RRR', record_path=str(path))
+    pub = h.pub(PlatformState, '/platform/state')
+    states = recorded_states('3RRR', 50)
+    for data in states:
+        pub.publish(data)
+    assert wait_for(lambda: len(h.efforts) >= len(states), 20)
+    h.node.close()
+    r = replay(path)
+    assert r.samples == len(states) and r.max_rel <= 1e-8
+
+
+def test_concurrent_writers(tmp_path):
+    from sensor_msgs.msg import JointState
+    from pkm_dynamics.ros.recorder import Recorder
+    from pkm_dynamics.bags.reader import read_bag
+    path = tmp_path / 'threads.mcap'
+    rec = Recorder(path, {'robot': 'none'}, chunk_size=4096)
+    n_threads, n_msgs = 8, 300
+    barrier = threading.Barrier(n_threads)
+
+    def work(i):
+        barrier.wait()
+        for k in range(n_msgs):
+            js = JointState()
+            js.name = [f't{i}']
+            js.effort = [float(k)]
+            js.header.stamp.sec = k
+            rec.write(f'/writer{i % 4}/joint_efforts', js, stamp_ns=10**9 + k)
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(n_threads)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    rec.close()
+    rec.close()                                           # twice is fine
+    bag = read_bag(path)
+    assert bag.complete and sum(bag.count(t) for t in bag.topics) == n_threads * n_msgs
+    for topic, msgs in bag.messages.items():
+        for i in {int(m.name[0][1:]) for _, m in msgs}:   # per writer: its own call order
+            seq = [m.effort[0] for _, m in msgs if m.name[0] == f't{i}']
+            assert seq == [float(k) for k in range(n_msgs)]
+
+
+CHILD = textwrap.dedent('''
+    import sys, time
+    from sensor_msgs.msg import JointState
+    from pkm_dynamics.ros.recorder import Recorder
+    rec = Recorder(sys.argv[1], {'robot': 'kill-test'}, chunk_size=2048, flush_interval=None)
+    k = 0
+    while True:
+        js = JointState()
+        js.name = ['a', 'b']
+        js.effort = [float(k), -float(k)]
+        js.header.stamp.sec = k
+        rec.write('/pkm_dynamics/joint_efforts', js, stamp_ns=10**9 + k)
+        k += 1
+        if k % 50 == 0:
+            rec.flush()                         # from here on, messages 0..k-1 are on disk
+            print(k, flush=True)
+        time.sleep(0.0005)
+''')
+
+
+def test_kill_9_loses_at_most_the_last_chunk(tmp_path):
+    from mcap.reader import make_reader
+    from pkm_dynamics.bags.errors import BagError
+    from pkm_dynamics.bags.reader import read_bag
+    path = tmp_path / 'killed.mcap'
+    p = subprocess.Popen([sys.executable, '-c', CHILD, str(path)], stdout=subprocess.PIPE, text=True,
+                         env=dict(os.environ))
+    flushed = 0
+    try:
+        end = time.monotonic() + 60
+        while flushed < 600 and time.monotonic() < end:
+            line = p.stdout.readline()
+            if not line:
+                break
+            flushed = int(line)
+        assert flushed >= 600, f'child recorded only {flushed} messages'
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=10)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+        p.stdout.close()
+    assert p.returncode == -signal.SIGKILL
+    with pytest.raises(BagError, match='truncated'):
+        read_bag(path)
+    with open(path, 'rb') as f, pytest.raises(Exception):
+        list(make_reader(f).iter_messages())               # no summary/footer: the seeking reader fails
+    bag = read_bag(path, allow_truncated=True)
+    assert not bag.complete and bag.info['robot'] == 'kill-test'
+    got = [m.effort[0] for _, m in bag.messages['/pkm_dynamics/joint_efforts']]
+    assert len(got) >= flushed                               # everything up to the last flush survived
+    assert got == [float(k) for k in range(len(got))]        # in order, no gaps, nothing garbled
+    # the chunk being built is all that can be lost: chunk_size 2048 B holds < 100 such messages
+    assert len(got) < flushed + 100 + 50

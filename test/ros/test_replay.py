@@ -1,0 +1,76 @@
+"""Replay of the committed logs through the running node: the recorded platform/state messages
+(raw CDR bytes, as ``ros2 bag play`` publishes them) in recorded order with their stamps; every
+sample must be answered on ~/joint_efforts with the recorded expectation (≤ 1e-8 relative).
+
+Publishing runs at most WINDOW messages ahead of the answers, so the node's KEEP_LAST input queue
+never overflows and no sample is lost. Default: 3RRR and 6UPS with every sample, the other robots
+with every 5th sample; ``-m slow`` replays every sample of every robot.
+"""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ros_helpers import wait_for
+
+BAGS = Path(__file__).resolve().parents[2] / 'bags'
+ROBOTS = ('3RRR', '3RPR', 'delta', '4PRRR', '6UPS')
+WINDOW = 40
+TOL = 1e-8
+
+
+def recorded(robot):
+    """(raw PlatformState bytes in order, their stamps, expected efforts by stamp, names, info)."""
+    from mcap.reader import make_reader
+    from pkm_dynamics.bags.reader import STATE_TOPIC, efforts, read_bag
+
+    path = BAGS / f'{robot}.mcap'
+    bag = read_bag(path, topics={'/pkm_dynamics/joint_efforts'})
+    rec = efforts(bag)
+    with open(path, 'rb') as f:
+        raw = [(m.log_time, bytes(m.data)) for _, _, m in make_reader(f).iter_messages(topics=[STATE_TOPIC])]
+    return raw, rec, bag.info
+
+
+def replay_through_node(harness_factory, robot, step):
+    from pkm_dynamics_interfaces.msg import PlatformState
+    from rclpy.serialization import deserialize_message
+    from pkm_dynamics.bags.replay import relative_errors
+
+    raw, rec, info = recorded(robot)
+    assert info['robot'] == robot and len(raw) == len(rec.stamp_ns) == 1001
+    raw = raw[::step]
+    h = harness_factory(robot=info['robot'])
+    assert h.node._base.structure_sha256 == info['definition_sha256']
+    pub = h.pub(PlatformState, '/platform/state')
+    for k, (_, data) in enumerate(raw):
+        assert wait_for(lambda: len(h.efforts) > k - WINDOW, 20), f'{robot}: node stalled at sample {k}'
+        pub.publish(data)                          # the recorded bytes, unchanged
+    assert wait_for(lambda: len(h.efforts) >= len(raw), 30), \
+        f'{robot}: {len(h.efforts)} of {len(raw)} samples answered'
+    st = h.node.stats.snapshot()
+    assert st['samples_in'] == st['samples_out'] == len(raw) and st['rejected_total'] == 0
+    # recorded order and stamps: the answers come back in publishing order with the input stamps
+    sent = [deserialize_message(d, PlatformState).header.stamp for _, d in raw]
+    got = [m.header.stamp for m in h.efforts]
+    assert [(s.sec, s.nanosec) for s in got] == [(s.sec, s.nanosec) for s in sent]
+    index = {int(s): i for i, s in enumerate(rec.stamp_ns)}
+    rows = [index[s.sec * 10**9 + s.nanosec] for s in got]
+    assert all(list(m.name) == rec.names for m in h.efforts)
+    computed = np.array([m.effort for m in h.efforts])
+    abs_err, rel = relative_errors(computed, rec.effort[rows])
+    assert rel.max() <= TOL, f'{robot}: max relative error {rel.max():.2e} (sample {rel.max(1).argmax()})'
+    np.testing.assert_allclose([m.position for m in h.efforts], rec.position[rows], rtol=0, atol=1e-9)
+    assert np.ptp(computed, axis=0).max() > 1e-2          # a moving robot: the check is not vacuous
+    return rel.max()
+
+
+@pytest.mark.parametrize('robot, step', [('3RRR', 1), ('6UPS', 1), ('3RPR', 5), ('delta', 5), ('4PRRR', 5)])
+def test_replay_bag_through_node(harness_factory, robot, step):
+    replay_through_node(harness_factory, robot, step)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('robot', ['3RPR', 'delta', '4PRRR'])
+def test_replay_every_sample_through_node(harness_factory, robot):
+    replay_through_node(harness_factory, robot, 1)
