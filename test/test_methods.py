@@ -95,10 +95,10 @@ def test_operation_count_table(main_models):
                  f"{'NE tau':>6s} {'NE J':>5s} | gen s (constr, NE)"]
     for name in ROBOTS:
         model = main_models(name)
-        oc = model.info["operation_counts"]
+        oc = model.info.get("operation_counts", {})
         c = methods.load_method(model.definition, "constraint").operation_counts
         ne = methods.load_method(model.definition, "newton_euler").operation_counts
-        lines.append(f"{name:6s} | {oc['platform_wrench']:8d} {oc['inverse_jacobian']:6d} | "
+        lines.append(f"{name:6s} | {oc.get('platform_wrench', '?'):>8} {oc.get('inverse_jacobian', '?'):>6} | "
                      f"{c['tau']['weighted']:10d} {c['jacobian']['weighted']:8d} | "
                      f"{ne['tau']['weighted']:6d} {ne['jacobian']['weighted']:5d} | "
                      f"{c['seconds']:.1f}, {ne['seconds']:.1f}")

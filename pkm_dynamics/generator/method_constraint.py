@@ -9,12 +9,16 @@ Per leg j, with the coupling point reached along both ways (seed §2.1):
 (S_t: the free translational rows; B square by the method's restriction), so
     A = ∂h/∂z = [I, S_t ∂(R p_j)/∂φ],   B = ∂h/∂q = −S_t R_A J(q),   J_z^{qj} = −B⁻¹A,
     q̇_j = −B⁻¹A ż,   q̈_j = −B⁻¹(A z̈ + Ȧ ż + Ḃ q̇_j)   (the second time derivative of h),
-with Ȧż and Ḃq̇ obtained by differentiating A ż w.r.t. φ and B q̇ w.r.t. q (no derivative of an
-inverse). Leg dynamics τ_j = M_j q̈_j + c_j + g_j (the leg Lagrange model shared by all methods).
-Platform: Newton–Euler in frame 0 with ω = T(φ) φ̇ and ω̇ = T φ̈ + Ṫ φ̇ (Ṫφ̇ by differentiating
-T φ̇ w.r.t. φ), transformed to z: τ_P,z = Hᵀ [F; M_P], H = diag(I, T) reduced to the free rows.
-Projection (3.26): τ_z = τ_P,z + Σ_j J_z^{qjᵀ} τ_j, evaluated right to left as Aᵀ (B⁻ᵀ τ_j) (signs
-folded). J_z^{qa}: row e_aᵀ J_z^{qj} of every leg (3.32/3.33). τ_a = (J_z^{qa})⁻ᵀ τ_z at run time.
+where A ż = ż_t + S_t Ṙ p_j and A z̈ + Ȧ ż = z̈_t + S_t R̈ p_j, with Ṙ = Σ ∂R/∂φ_k φ̇_k and R̈ its
+time derivative (symbolic differentiation of R(φ), staged once for all legs), and
+Ḃ q̇ = −S_t R_A Σ_k ∂(J q̇)/∂q_k q̇_k (no derivative of an inverse).
+Leg dynamics τ_j = M_j q̈_j + c_j + g_j (the leg Lagrange model shared by all methods, §3.2.2).
+Platform: Newton–Euler with ω = T(φ) φ̇ and ω̇ = T φ̈ + Ṫ φ̇ (Ṫφ̇ by differentiating T φ̇ w.r.t. φ;
+in frame P with T_b = Rᵀ T for three angles, in frame 0 for rz only), transformed to z:
+τ_P,z = Hᵀ [F; M], H = diag(I, T) reduced to the free rows.
+Projection (3.26): τ_z = τ_P,z + Σ_j J_z^{qjᵀ} τ_j, evaluated right to left as Aᵀ (K⁻ᵀ τ_j) with
+K = −B; the rotational rows Σ_j (∂R/∂φ_k p_j)ᵀ u_j are contracted once from Σ_j u_j p_jᵀ.
+J_z^{qa}: row e_aᵀ J_z^{qj} of every leg (3.32/3.33). τ_a = (J_z^{qa})⁻ᵀ τ_z at run time.
 
 Generated functions (X = (z, ż, z̈), Q the leg joints, P the main model's parameter vector):
 ``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major).
@@ -112,10 +116,11 @@ def generate(setup, euler):
 
     def k_inverse(b, ls, qmap, simplified):
         """K⁻¹, K = −B = S_t R_A J (B⁻¹ = −K⁻¹)."""
+        if n_tr == 3 and simplified:     # K⁻¹ = J⁻¹ R_Aᵀ, J⁻¹ the generic simplified one at this leg
+            return b.let_matrix(staged_inverse(b, adj, det, qmap) * ls.rotation.T)
         jac = b.let_matrix(jac_generic.xreplace(qmap))
-        if n_tr == 3:      # K⁻¹ = J⁻¹ R_Aᵀ: the generic simplified J⁻¹ at this leg's joints
-            j_inv = staged_inverse(b, adj, det, qmap) if simplified else inverse(b, jac)
-            return b.let_matrix(j_inv * ls.rotation.T)
+        if n_tr == 3:                    # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, R_A kept apart
+            return b.let_matrix(inverse(b, jac) * ls.rotation.T)
         return inverse(b, (ls.rotation * jac).extract(trans, list(range(n_t))))
 
     def select(vec3):
@@ -176,7 +181,9 @@ def generate(setup, euler):
             for k, i in enumerate(trans):
                 u3[i] = u[k]
             moments += u3 * ls.coupling.T
-    if phi and OPTIONS["accumulate_moments"]:   # rotational rows of Σ_j A_jᵀ u_j: Σ_j u_jᵀ (∂R/∂φ_k) p_j = Σ_ab (∂R/∂φ_k)_ab (Σ_j u_j p_jᵀ)_ab
+    if phi and OPTIONS["accumulate_moments"]:
+        # rotational rows of Σ_j A_jᵀ u_j: Σ_j u_jᵀ (∂R/∂φ_k) p_j = Σ_ab (∂R/∂φ_k)_ab W_ab,
+        # W = Σ_j u_j p_jᵀ
         w_acc = b.let_matrix(moments)
         for k, dr in enumerate(d_rot):
             tau_z[n_tr + k] += sum(dr[i, j] * w_acc[i, j] for i in range(3) for j in range(3))

@@ -150,7 +150,8 @@ def _reduce(setup, six):
     return [six[i] for i in setup.free]
 
 
-# simplified generic inverse of the leg Jacobian in these functions (see method_constraint.OPTIONS)
+# simplified generic inverse of the leg Jacobian in these functions: J only, as in
+# method_constraint.OPTIONS (6UPS: J 894 -> 708, but τ 3924 -> 4062 with it)
 OPTIONS = {"simplify_inverse": ("jacobian",)}
 
 
@@ -208,7 +209,8 @@ def generate(setup):
     b = Block("p")
     rows = []
     for ls in setup.legs:
-        _, r, k_inv = _leg_kinematics(b, setup, ls, st, simplified if "jacobian" in OPTIONS["simplify_inverse"] else None)
+        use = simplified if "jacobian" in OPTIONS["simplify_inverse"] else None
+        _, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
         u = _expand(trans, k_inv[ls.active, :].T)
         rows += _reduce(setup, list(u) + list(r.cross(u)))
     py_jac = setup.emit("jacobian", b, rows)

@@ -241,6 +241,9 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     constraint:   τ_a = (J_z^{qa})⁻ᵀ τ_z (numeric solve);
     newton_euler: τ_a = τ_a,tree + (J_s^{qa})⁻ᵀ y with y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j (numeric solve).
     """
+    if leg_joint_positions is None:
+        raise ValueError("leg_joint_positions are required (the main model's IK: "
+                         "load_model(...).inverse_dynamics(...).leg_joint_positions)")
     module = load_method(definition, method, euler)
     params = parameter_vector(parameter_names(definition), parameter_values(definition, values))
     q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
