@@ -323,3 +323,25 @@ def test_trajectory_unusable_sampling_is_bad_input(args):
 def test_unwritable_paths_are_bad_input(tmp_path, args):
     (tmp_path / "file").write_text("a file, not a folder")
     assert_bad_input(run(*[a.format(tmp=tmp_path) for a in args]))
+
+
+@pytest.mark.xfail(strict=True, reason="cli.py main(): 'except OSError' (added for unwritable paths) comes before "
+                                       "'except BrokenPipeError' (an OSError subclass), so a closed stdout pipe "
+                                       "(pkm-dynamics ... | head) prints 'pkm-dynamics: error: Broken pipe:' and "
+                                       "exits 2 instead of the intended quiet exit 0")
+@pytest.mark.parametrize("args", [["eval", "3RRR", "--json"], ["trajectory", "3RRR", "--duration", "0.2"]],
+                         ids=["eval", "trajectory"])
+def test_closed_stdout_pipe_is_quiet(args):
+    """The reader of the output went away (``| head``): not bad input, no error line, exit 0."""
+    env = dict(os.environ)
+    env.setdefault("PKM_DYNAMICS_CACHE", str(REPO / ".cache" / "models"))
+    p = subprocess.Popen([PYTHON, "-m", "pkm_dynamics", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         cwd=REPO, env=env)
+    p.stdout.close()           # before the process can write anything (it starts in ~0.5 s)
+    try:
+        err = p.stderr.read().decode()
+        rc = p.wait(timeout=60)
+    finally:
+        p.stderr.close()
+    assert "Traceback" not in err, err
+    assert rc == 0 and "error" not in err, (rc, err)

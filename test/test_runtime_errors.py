@@ -113,6 +113,22 @@ def test_nan_inf_in_every_input(m3, still_works, k, bad):
     still_works(m3)
 
 
+@pytest.mark.xfail(strict=True, raises=TypeError, reason="model.py dynamics_terms: (N, 3)/(N, 4) inputs pass _array's shape check "
+                                       "and then fail inside the IK with a raw TypeError (not a PkmDynamicsError)")
+def test_dynamics_terms_with_batch_shaped_input(m3, still_works):
+    """Either per-state terms or a StateError, never a raw TypeError."""
+    batch = batch_of(GOOD, 2)
+    try:
+        m, c, g = m3.dynamics_terms(*batch[:4])
+    except StateError:
+        pass
+    else:
+        m1, c1, g1 = m3.dynamics_terms(*GOOD[:4])
+        assert np.shape(m) == (2, m3.dof, m3.dof)
+        assert rel(m[1], m1) <= 1e-10 and rel(c[1], c1) <= 1e-10 and rel(g[1], g1, 1e-12) <= 1e-10
+    still_works(m3)
+
+
 def test_nan_in_dynamics_terms(m3, still_works):
     for args in (([np.nan, 0, 0], [0, 0, 0, 1]), ([0, 0, 0], [0, 0, 0, 1], [0, np.inf, 0]),
                  ([0, 0, 0], [0, 0, 0, 1], [0, 0, 0], [0, 0, np.nan]), ([0, 0, 0], [np.nan, 0, 0, 1])):
