@@ -12,6 +12,7 @@ import importlib.metadata
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -298,7 +299,6 @@ def test_interrupted_regeneration_keeps_the_old_model(tmp_path, monkeypatch, mod
     d = model.definition
     out = tmp_path / "models"
     out.mkdir()
-    import shutil
     shutil.copytree(model.model_path, out / model.model_path.name)
     before = {p.name: p.read_bytes() for p in (out / model.model_path.name).iterdir()}
     real = Path.write_text
