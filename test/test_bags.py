@@ -87,6 +87,7 @@ def test_rosbag2_layout(logs, robot):
     assert st.message_count == 5 * N and set(st.channel_message_counts.values()) == {N}
     assert st.message_start_time == 1_700_000_000 * 10 ** 9
     assert st.message_end_time == st.message_start_time + 2 * 10 ** 9
+    assert meta["rosbag2"]["ROS_DISTRO"] == "jazzy"
     info = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
     assert info["version"] == 9 and info["storage_identifier"] == "mcap" and info["message_count"] == 5 * N
     assert {t["topic_metadata"]["name"]: t["topic_metadata"]["type"] for t in info["topics_with_message_count"]} \

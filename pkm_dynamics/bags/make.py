@@ -112,6 +112,12 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
     from .. import __version__
     from ..definition import load_definition, resolve_robot
 
+    out = os.fspath(out)
+    folder = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(folder):
+        raise BagError(f"--out {out}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise BagError(f"--out {out}: folder {folder} is not writable")
     path = resolve_robot(robot)
     definition = load_definition(path)
     values = definition.values()
@@ -145,16 +151,11 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
         "node_name": NODE_NAME,
         "base_frame": BASE_FRAME,
     }
-    out = os.fspath(out)
-    folder = os.path.dirname(os.path.abspath(out))
-    if not os.path.isdir(folder):
-        raise BagError(f"--out {out}: folder {folder} does not exist")
     fd, tmp = tempfile.mkstemp(prefix=".make-bag-", suffix=".mcap", dir=folder)
     os.close(fd)
     effort_topic = f"/{NODE_NAME}/joint_efforts"
     try:
-        w = BagWriter(tmp, compression=compression)
-        w.path = out                                   # the name recorded in the rosbag2 metadata
+        w = BagWriter(tmp, compression=compression, name=os.path.basename(out))
         w.add_metadata("pkm_dynamics", info)
         w.add_topic(STATE_TOPIC, STATE_TYPE, [INPUT_QOS])
         for topic, ty in zip(PART_TOPICS, PART_TYPES):

@@ -84,12 +84,15 @@ class BagWriter:
     Thread-safe (one lock around the MCAP writer).
     """
 
-    def __init__(self, path, chunk_size=DEFAULT_CHUNK_SIZE, compression="zstd", library=None):
+    def __init__(self, path, chunk_size=DEFAULT_CHUNK_SIZE, compression="zstd", library=None, name=None):
+        """``name``: the file name recorded in the rosbag2 metadata (default: that of ``path``;
+        give the final name when writing to a temporary file that is renamed afterwards)."""
         from mcap.writer import LIBRARY_IDENTIFIER, Writer
 
         from .. import __version__
 
         self.path = os.fspath(path)
+        self.name = name or os.path.basename(self.path)
         self.compression, kind = _compression(compression)
         try:
             self._file = _DirectFile(self.path)
@@ -164,7 +167,7 @@ class BagWriter:
         start = self._start or 0
         duration = (self._end - self._start) if self._start is not None else 0
         count = sum(t["count"] for t in self._topics.values())
-        name = os.path.basename(self.path)
+        name = self.name
         return {
             "version": 9,
             "storage_identifier": "mcap",
@@ -193,7 +196,7 @@ class BagWriter:
             try:
                 text = yaml.safe_dump(self.rosbag2_metadata(custom_data), default_flow_style=False,
                                       sort_keys=False)
-                self._writer.add_metadata("rosbag2", {"serialized_metadata": text})
+                self._writer.add_metadata("rosbag2", {"serialized_metadata": text, "ROS_DISTRO": "jazzy"})
                 self._writer.finish()
             finally:
                 self.closed = True
