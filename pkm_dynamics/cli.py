@@ -72,11 +72,11 @@ def main(argv=None):
     except PkmDynamicsError as exc:
         sys.stderr.write(f"pkm-dynamics: {exc.reason}: {' '.join(str(exc).split())}\n")
         return 2
+    except BrokenPipeError:      # the reader closed the pipe (| head): not an error
+        return 0
     except OSError as exc:       # unwritable --out / --model-dir, missing folder, full disk
         sys.stderr.write(f"pkm-dynamics: error: {exc.strerror or exc}: {exc.filename or ''}\n")
         return 2
-    except BrokenPipeError:
-        return 0
 
 
 def _load(args):

@@ -364,6 +364,8 @@ class Model:
     def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0)):
         """(M, c, g) in quasi-coordinates at one state: τ_s = M s̈ + c + g (seed eq. 3.49–3.52)."""
         pos, quat = _array(position, 3, "position"), _array(quaternion_xyzw, 4, "quaternion_xyzw")
+        if pos.ndim != 1 or quat.ndim != 1:
+            raise StateError("dynamics_terms evaluates one state: position (3,) and quaternion (4,)")
         motion = [_array(linear_velocity, 3, "linear_velocity"), _array(angular_velocity, 3, "angular_velocity"),
                   np.zeros(3), np.zeros(3)]
         rot = self._rotation(quat)

@@ -325,10 +325,6 @@ def test_unwritable_paths_are_bad_input(tmp_path, args):
     assert_bad_input(run(*[a.format(tmp=tmp_path) for a in args]))
 
 
-@pytest.mark.xfail(strict=True, reason="cli.py main(): 'except OSError' (added for unwritable paths) comes before "
-                                       "'except BrokenPipeError' (an OSError subclass), so a closed stdout pipe "
-                                       "(pkm-dynamics ... | head) prints 'pkm-dynamics: error: Broken pipe:' and "
-                                       "exits 2 instead of the intended quiet exit 0")
 @pytest.mark.parametrize("args", [["eval", "3RRR", "--json"], ["trajectory", "3RRR", "--duration", "0.2"]],
                          ids=["eval", "trajectory"])
 def test_closed_stdout_pipe_is_quiet(args):

@@ -113,8 +113,6 @@ def test_nan_inf_in_every_input(m3, still_works, k, bad):
     still_works(m3)
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError, reason="model.py dynamics_terms: (N, 3)/(N, 4) inputs pass _array's shape check "
-                                       "and then fail inside the IK with a raw TypeError (not a PkmDynamicsError)")
 def test_dynamics_terms_with_batch_shaped_input(m3, still_works):
     """Either per-state terms or a StateError, never a raw TypeError."""
     batch = batch_of(GOOD, 2)

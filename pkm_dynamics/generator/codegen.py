@@ -93,17 +93,24 @@ class Call:
 
 def lower(block, outputs):
     """CSE over the block and outputs; returns (ordered definitions, outputs, used symbols)."""
-    exprs = [e for _, e in block.assignments] + list(outputs)
+    # pulling common factors out of sums (m·a − m·g -> m·(a − g)) is cheap on staged expressions
+    exprs = [sp.factor_terms(e) for _, e in block.assignments] + [sp.factor_terms(sp.sympify(o)) for o in outputs]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
     defs = {s: e for s, e in replacements}
     n_assign = len(block.assignments)
     defs.update({s: e for (s, _), e in zip(block.assignments, reduced[:n_assign])})
     outs = [sp.sympify(o) for o in reduced[n_assign:]]
-    # a definition that is only another symbol is an alias: substitute it instead of assigning
-    alias = {s: e for s, e in defs.items() if e.is_Symbol}
-    for s in list(alias):
-        while alias[s] in alias:
-            alias[s] = alias[alias[s]]
+    # a definition that is only another symbol (or its negative) is an alias: substitute it
+    # instead of assigning (the sign is absorbed by the products and sums that use it)
+    def is_alias(e):
+        return e.is_Symbol or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Symbol)
+
+    alias = {s: e for s, e in defs.items() if is_alias(e)}
+    for _ in range(len(alias)):
+        resolved = {s: e.xreplace(alias) for s, e in alias.items()}
+        if resolved == alias:
+            break
+        alias = resolved
     if alias:
         defs = {s: e.xreplace(alias) for s, e in defs.items() if s not in alias}
         outs = [o.xreplace(alias) for o in outs]
