@@ -34,12 +34,15 @@ kill -9 therefore loses at most the chunk being built (≤ ``chunk_size`` bytes 
 s of messages); the rest is read back with ``pkm_dynamics.bags.reader.read_bag(path,
 allow_truncated=True)`` (the summary is missing, the data section is intact).
 ``close()`` writes the rosbag2 metadata record, the summary (Statistics, indexes) and the footer.
+
+Errors: a file that cannot be created raises ``pkm_dynamics.bags.BagError`` (a PkmDynamicsError,
+reason 'bag') from the constructor, so the node can refuse the parameter with that message.
 """
 import os
 import threading
 import time
 
-from pkm_dynamics.bags import schemas
+from pkm_dynamics.bags import BagError, schemas
 from pkm_dynamics.bags.writer import BagWriter
 
 DEFAULT_CHUNK_SIZE = 64 * 1024
@@ -59,7 +62,10 @@ class Recorder:
     def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
                  flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns):
         folder = os.path.dirname(os.path.abspath(os.fspath(path)))
-        os.makedirs(folder, exist_ok=True)
+        try:
+            os.makedirs(folder, exist_ok=True)
+        except OSError as exc:
+            raise BagError(f'record_path {path}: cannot create folder {folder} ({exc.strerror})') from None
         self.path = os.fspath(path)
         self._writer = BagWriter(self.path, chunk_size=chunk_size, compression=compression)
         self._lock = threading.Lock()

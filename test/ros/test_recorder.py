@@ -91,6 +91,17 @@ def test_node_parameter_record_path(request, tmp_path):
     assert r.samples == len(states) and r.max_rel <= 1e-8
 
 
+def test_unwritable_path_is_a_bag_error(tmp_path):
+    from pkm_dynamics.bags import BagError
+    from pkm_dynamics.ros.recorder import Recorder
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    with pytest.raises(BagError, match='record_path'):
+        Recorder(blocker / 'sub' / 'x.mcap')
+    with pytest.raises(BagError, match='cannot write'):
+        Recorder(tmp_path)                                    # a folder, not a file
+
+
 def test_concurrent_writers(tmp_path):
     from sensor_msgs.msg import JointState
     from pkm_dynamics.ros.recorder import Recorder

@@ -74,3 +74,29 @@ def test_replay_bag_through_node(harness_factory, robot, step):
 @pytest.mark.parametrize('robot', ['3RPR', 'delta', '4PRRR'])
 def test_replay_every_sample_through_node(harness_factory, robot):
     replay_through_node(harness_factory, robot, 1)
+
+
+def test_replay_three_stamped_topics_through_node(harness_factory):
+    """The same log through platform/pose + twist + accel (recorded bytes, recorded order)."""
+    from mcap.reader import make_reader
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    from pkm_dynamics.bags.replay import relative_errors
+    _, rec, info = recorded('6UPS')
+    topics = {'/platform/pose': PoseStamped, '/platform/twist': TwistStamped, '/platform/accel': AccelStamped}
+    with open(BAGS / '6UPS.mcap', 'rb') as f:
+        msgs = [(c.topic, bytes(m.data)) for _, c, m in make_reader(f).iter_messages(topics=list(topics))]
+    assert len(msgs) == 3 * 1001
+    msgs = [m for k, m in enumerate(msgs) if (k // 3) % 5 == 0]          # every 5th sample
+    h = harness_factory(robot=info['robot'])
+    pubs = {t: h.pub(ty, t) for t, ty in topics.items()}
+    for k, (topic, data) in enumerate(msgs):
+        assert wait_for(lambda: len(h.efforts) > k // 3 - WINDOW, 20)
+        pubs[topic].publish(data)
+    n = len(msgs) // 3
+    assert wait_for(lambda: len(h.efforts) >= n, 30), f'{len(h.efforts)} of {n} answered'
+    index = {int(s): i for i, s in enumerate(rec.stamp_ns)}
+    rows = [index[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] for m in h.efforts]
+    assert rows == list(range(0, 1001, 5))
+    _, rel = relative_errors([m.effort for m in h.efforts], rec.effort[rows])
+    assert rel.max() <= TOL
+    assert h.node.stats.snapshot()['rejected_total'] == 0
