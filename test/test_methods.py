@@ -5,7 +5,7 @@
   IK-consistent states with a random gravity direction (the same values for all three);
 - the constraint method gives the same τ_a in every Euler convention on the 6UPS (states about a
   rotated home where no convention is singular); for rz-only and 3T0R robots the convention does
-  not enter the generated code at all;
+  not enter the generated code at all; its explicit M_z, c_z, g_z reproduce τ_z;
 - the run-time conversion to Euler angles, rates and accelerations is checked on its own
   (round trip, finite differences);
 - operation counts of each method's τ and Jacobian code and the generation times are printed
@@ -25,6 +25,7 @@ import pytest
 from pkm_dynamics import load_model
 from pkm_dynamics.definition import load_definition
 from pkm_dynamics.generator import methods
+from pkm_dynamics.parameters import parameter_names, parameter_values, parameter_vector
 from pkm_dynamics.rotations import EULER_CONVENTIONS, euler_to_matrix, skew
 from pkm_dynamics.trajectory import random_states
 
@@ -33,7 +34,7 @@ ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
 METHODS = ["constraint", "newton_euler"]
 N_STATES = 12
 RTOL = 1e-9
-GENERATION_LIMIT = 30.0          # s per method and robot (measured: a few seconds)
+GENERATION_LIMIT = 30.0          # s per method and robot (measured: 1–12 s on a loaded machine)
 FAST_CONVENTIONS = ["xyz", "zyx", "zxz"]
 
 
@@ -92,19 +93,45 @@ def test_methods_agree_with_main_model(main_models, name, method):
 def test_operation_count_table(main_models):
     """Print robot × method op counts (τ and J) beside the main model's, for the report."""
     lines = ["", f"{'robot':6s} | {'main tau':>8s} {'main J':>6s} | {'constr tau':>10s} {'constr J':>8s} | "
-                 f"{'NE tau':>6s} {'NE J':>5s} | gen s (constr, NE)"]
+                 f"{'NE tau':>6s} {'NE J':>5s} | {'constr M,c,g':>12s} | gen s (constr incl. M,c,g; NE)"]
     for name in ROBOTS:
         model = main_models(name)
         oc = model.info.get("operation_counts", {})
-        c = methods.load_method(model.definition, "constraint").operation_counts
+        c = methods.load_method(model.definition, "constraint", terms=True).operation_counts
         ne = methods.load_method(model.definition, "newton_euler").operation_counts
         lines.append(f"{name:6s} | {oc.get('platform_wrench', '?'):>8} {oc.get('inverse_jacobian', '?'):>6} | "
                      f"{c['tau']['weighted']:10d} {c['jacobian']['weighted']:8d} | "
                      f"{ne['tau']['weighted']:6d} {ne['jacobian']['weighted']:5d} | "
+                     f"{c['dynamics_terms']['weighted']:12d} | "
                      f"{c['seconds']:.1f}, {ne['seconds']:.1f}")
         for counts in (c, ne):
             assert counts["tau"]["weighted"] > 0 and counts["jacobian"]["weighted"] > 0
     print("\n".join(lines))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_constraint_dynamics_terms(main_models, name):
+    """ParaDyn's explicit form (3.25–3.29): M_z z̈ + c_z + g_z = τ_z, M_z symmetric."""
+    rng = np.random.default_rng(50 + ROBOTS.index(name))
+    model = main_models(name).with_values(gravity=list(_gravity(rng)))
+    d = model.definition
+    module = methods.load_method(d, "constraint", terms=True)
+    params = parameter_vector(parameter_names(d), parameter_values(d, model.values))
+    n = d.dof
+    states = random_states(d, model.values, n=N_STATES, rng=rng)
+    worst = 0.0
+    for k in range(len(states)):
+        args = [x[k] for x in states.arrays()]
+        q = model.inverse_dynamics(*args).leg_joint_positions.tolist()
+        x = methods.minimal_state(d, *args)
+        tau = module.tau(math.sin, math.cos, math.sqrt, x, q, params)
+        out = np.array(module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q, params), float)
+        mass, cor, grav = out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
+        assert np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.abs(mass).max())
+        worst = max(worst, rel_err(mass @ np.array(x[2 * n:]) + cor + grav, tau))
+    print(f"\n{name:6s} constraint M_z z̈ + c_z + g_z vs τ_z: max rel err {worst:.2e}  "
+          f"ops {module.operation_counts['dynamics_terms']['weighted']}")
+    assert worst <= 1e-10, worst
 
 
 # ----------------------------------------------------------------------------- Euler conventions

@@ -21,7 +21,9 @@ K = −B; the rotational rows Σ_j (∂R/∂φ_k p_j)ᵀ u_j are contracted once
 J_z^{qa}: row e_aᵀ J_z^{qj} of every leg (3.32/3.33). τ_a = (J_z^{qa})⁻ᵀ τ_z at run time.
 
 Generated functions (X = (z, ż, z̈), Q the leg joints, P the main model's parameter vector):
-``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major).
+``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major), and with ``terms=True``
+``dynamics_terms`` → M_z (n×n, row-major), c_z, g_z with τ_z = M_z z̈ + c_z + g_z (3.25–3.29; z̈ in
+X is not used).
 """
 
 import sympy as sp
@@ -82,7 +84,7 @@ def body_rate_matrix(rot_free, euler, phi):
     return sp.Matrix.hstack((r2 * r3).T * _axis(euler[0]), r3.T * _axis(euler[1]), _axis(euler[2]))
 
 
-def generate(setup, euler):
+def generate(setup, euler, terms=False):
     n, n_t, trans, rot_free = setup.n, setup.n_t, setup.trans, setup.rot
     n_tr = len(trans)
     z = [sp.Symbol(f"z{k}") for k in range(n)]
@@ -203,4 +205,61 @@ def generate(setup, euler):
                 r3[i] = row[k]
             rows += [(r3.T * b.let_matrix(dr * ls.coupling))[0] for dr in d_rot]
     py_jac = setup.emit("jacobian", b, rows)
-    return py_tau + "\n\n" + py_jac
+    if not terms:
+        return py_tau + "\n\n" + py_jac
+
+    # ---- M_z, c_z, g_z (3.27–3.29): τ_z = M_z z̈ + c_z + g_z -----------------------------------
+    b = Block("p")
+    rot = b.let_matrix(rot_raw)
+    grav = setup.gravity()
+    if phi:
+        w_raw = tb_raw * sp.Matrix(phid)
+        dw_raw = tb_raw * sp.Matrix(phidd) + _time_derivative(w_raw, phi, phid)
+    else:
+        w_raw = dw_raw = sp.zeros(3, 1)
+    w = b.let_matrix(w_raw)
+    wh = b.let_matrix(w.cross(h))
+    iw = b.let_matrix(inertia * w)
+    ag_raw = rot.T * (acc - grav)
+    # platform in frame P (linear in z̈ and in g): columns of M_P,z from unit z̈, c from ż, g from g
+    def platform(ag_, dw_, with_velocity):
+        f = m * ag_ + dw_.cross(h) + (w.cross(wh) if with_velocity else sp.zeros(3, 1))
+        mo = inertia * dw_ + (w.cross(iw) if with_velocity else sp.zeros(3, 1)) + h.cross(ag_)
+        return list(select(rot * f)) + list(tb_raw.T * mo)
+
+    zero_zdd = {s_: 0 for s_ in zdd}
+    mass = [[0] * n for _ in range(n)]
+    for k in range(n):
+        unit = {s_: (1 if j == k else 0) for j, s_ in enumerate(zdd)}
+        col = platform((rot.T * acc).xreplace(unit), dw_raw.xreplace(unit) - dw_raw.xreplace(zero_zdd), False)
+        for i in range(n):
+            mass[i][k] = col[i]
+    cor = platform(sp.zeros(3, 1), dw_raw.xreplace(zero_zdd), True)
+    grv = platform(b.let_matrix(-rot.T * grav), sp.zeros(3, 1), False)
+    rdot = b.let_matrix(rdot_raw)
+    rddot0 = b.let_matrix(rddot_raw.xreplace(zero_zdd))
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
+    zd_t = sp.Matrix(zd[:n_tr])
+    for ls in setup.legs:
+        qmap = dict(zip(leg.q, ls.q))
+        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        # J_z^{qj} = −B⁻¹A = K⁻¹ [I, S_t ∂R/∂φ_k p_j]
+        a_mat = sp.Matrix.hstack(sp.eye(n_tr), *[select(b.let_matrix(dr * ls.coupling)) for dr in d_rot])
+        jz = b.let_matrix(k_inv * a_mat)
+        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))
+        subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
+        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
+        qdd0 = b.let_matrix(k_inv * (select(rddot0 * ls.coupling) - kdot_qd))      # J̇_z^{qj} ż
+        subs = {**subs_qd, **dict(zip(generic_g, ls.gravity))}
+        mj = b.let_matrix(leg.mass_matrix.xreplace(qmap))
+        mjz = b.let_matrix(mj * jz)
+        m_share = jz.T * mjz
+        c_share = jz.T * b.let_matrix(mj * qdd0 + leg.coriolis.xreplace(subs))
+        g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
+        for i in range(n):
+            for k in range(n):
+                mass[i][k] += b.let(m_share[i, k])
+            cor[i] += b.let(c_share[i])
+            grv[i] += b.let(g_share[i])
+    py_terms = setup.emit("dynamics_terms", b, [x for row in mass for x in row] + cor + grv)
+    return py_tau + "\n\n" + py_jac + "\n\n" + py_terms

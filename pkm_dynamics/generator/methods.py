@@ -119,13 +119,14 @@ def staged_inverse(block, adjugate, det, subs):
     return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
 
 
-def generate_method(definition, method, euler=None):
+def generate_method(definition, method, euler=None, terms=False):
     """(Python source, op counts) of ``method`` for ``definition``.
 
     The source defines ``tau(sin, cos, sqrt, X, Q, P)`` and ``jacobian(sin, cos, sqrt, X, Q, P)``
     (row-major n×n); the meaning of X and of the outputs is the method's (see its module).
     ``counts`` is :func:`codegen.count_operations` of the source, plus ``seconds``.
-    ``euler`` (constraint method only) overrides the definition's convention for z.
+    ``euler`` (constraint method only) overrides the definition's convention for z; ``terms``
+    (constraint method only) adds ``dynamics_terms`` → M_z, c_z, g_z (eq. 3.27–3.29).
     """
     from .codegen import count_operations
 
@@ -134,10 +135,11 @@ def generate_method(definition, method, euler=None):
     if method == "constraint":
         from . import method_constraint
 
-        body = method_constraint.generate(setup, euler or definition.euler)
+        body = method_constraint.generate(setup, euler or definition.euler, terms)
     elif method == "newton_euler":
-        if euler is not None:
-            raise ValueError("the newton_euler method takes the platform state as R, v, ω: no Euler convention")
+        if euler is not None or terms:
+            raise ValueError("the newton_euler method takes the platform state as R, v, ω (no Euler convention) "
+                             "and has no separate M, c, g")
         from . import method_newton_euler
 
         body = method_newton_euler.generate(setup)
@@ -154,17 +156,18 @@ def generate_method(definition, method, euler=None):
 _MODULES = {}
 
 
-def load_method(definition, method, euler=None):
-    """The generated module of ``method`` (generated once per structure, method and convention)."""
+def load_method(definition, method, euler=None, terms=False):
+    """The generated module of ``method`` (generated once per structure, method, convention, terms)."""
     if method == "constraint":
         euler = euler or definition.euler
-    key = (definition.structure_sha256(), definition.name, method, euler)
+    key = (definition.structure_sha256(), definition.name, method, euler, bool(terms))
     if key not in _MODULES:
-        source, counts = generate_method(definition, method, euler)
+        source, counts = generate_method(definition, method, euler, terms)
         with tempfile.TemporaryDirectory(prefix=f"pkm_method_{definition.name}_") as folder:
             path = Path(folder) / f"{method}_functions.py"
             path.write_text(source)
-            spec = importlib.util.spec_from_file_location(f"pkm_method_{definition.name}_{method}_{euler}", path)
+            spec = importlib.util.spec_from_file_location(f"pkm_method_{definition.name}_{method}_{euler}_{int(terms)}",
+                                                          path)
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
         module.source = source
