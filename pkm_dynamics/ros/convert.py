@@ -1,5 +1,6 @@
 """Message <-> library conversions (no dynamics here): flatten ROS messages into the six input
 vectors of ``Model.inverse_dynamics`` and fill the output messages from its result."""
+import array
 import math
 
 from .stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
@@ -29,8 +30,10 @@ def state_vectors(pose, twist, accel):
     pos = [p.x, p.y, p.z]
     quat = [o.x, o.y, o.z, o.w]
     vecs = (_vec(twist.linear), _vec(twist.angular), _vec(accel.linear), _vec(accel.angular))
-    allv = pos + quat + vecs[0] + vecs[1] + vecs[2] + vecs[3]
-    if not all(math.isfinite(x) for x in allv):
+    # fast path: the sum of finite numbers is finite (NaN/inf propagate); overflow falls through
+    if not math.isfinite(sum(pos) + sum(quat) + sum(vecs[0]) + sum(vecs[1]) + sum(vecs[2]) +
+                         sum(vecs[3])) and not all(
+            math.isfinite(x) for g in (pos, quat) + vecs for x in g):
         names = ('position', 'orientation', 'twist.linear', 'twist.angular', 'accel.linear',
                  'accel.angular')
         groups = (pos, quat) + vecs
@@ -62,6 +65,19 @@ def all_finite(*arrays):
             if not math.isfinite(x):
                 return False
     return True
+
+
+def finite_lists(*lists):
+    """True if every float in the lists is finite (fast path: one sum per list)."""
+    for lst in lists:
+        if not math.isfinite(sum(lst)) and not all(math.isfinite(x) for x in lst):
+            return False
+    return True
+
+
+def f64(values):
+    """array('d') for a float64[] message field (skips rosidl's per-element setter checks)."""
+    return array.array('d', values)
 
 
 def stamp_ns(stamp):

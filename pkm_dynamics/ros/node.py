@@ -29,7 +29,7 @@ from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
 
 from . import regen
 from .executor import StreamingExecutor
-from .convert import SampleError, all_finite, classify, stamp_ns, state_vectors
+from .convert import SampleError, all_finite, classify, f64, finite_lists, stamp_ns, state_vectors
 from .matcher import StampMatcher
 from .params import PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
@@ -214,22 +214,24 @@ class PkmDynamicsNode(Node):
             for h in other_headers:
                 self._check_frame(h)
             r = model.inverse_dynamics(*state_vectors(pose, twist, accel))
-            if not all_finite(r.actuator_efforts, r.actuator_positions, r.actuator_velocities):
+            effort = r.actuator_efforts.tolist()
+            position = r.actuator_positions.tolist()
+            velocity = r.actuator_velocities.tolist()
+            if not finite_lists(effort, position, velocity):
                 raise SampleError('non_finite_output', 'result contains NaN/inf')
         except Exception as exc:  # noqa: BLE001 - the node never crashes on a message
             self._reject(classify(exc), str(exc))
             return
         names = self._names if len(self._names) == model.dof else model.actuator_names
         js = JointState()
-        js.header.stamp = header.stamp
-        js.header.frame_id = header.frame_id
+        js.header = header
         js.name = names
-        js.position = r.actuator_positions.tolist()
-        js.velocity = r.actuator_velocities.tolist()
-        js.effort = r.actuator_efforts.tolist()
+        js.position = f64(position)
+        js.velocity = f64(velocity)
+        js.effort = f64(effort)
         self.pub_efforts.publish(js)
         if self.pub_cmd is not None:
-            self.pub_cmd.publish(self._command(js.effort, names))
+            self.pub_cmd.publish(self._command(effort, names))
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 
@@ -237,7 +239,7 @@ class PkmDynamicsNode(Node):
     def _command(efforts, names):
         cmd = Float64MultiArray()
         cmd.layout.dim = [MultiArrayDimension(label='actuators', size=len(efforts), stride=len(efforts))]
-        cmd.data = list(efforts)
+        cmd.data = f64(efforts)
         return cmd
 
     # ---- trajectory ------------------------------------------------------------------------
