@@ -94,3 +94,43 @@ def test_default_config_yaml_matches_node_parameters():
     params = cfg['pkm_dynamics']['ros__parameters']
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which('colcon') is None, reason='colcon not installed')
+def test_colcon_workspace_build_and_run(tmp_path):
+    """A ROS user's workspace: both packages build with colcon, the node runs from install/."""
+    import signal
+    import time
+    src = tmp_path / 'src'
+    src.mkdir()
+    os.symlink(ROOT, src / 'pkm_dynamics')
+    out = subprocess.run(
+        ['colcon', 'build', '--base-paths', 'src/pkm_dynamics', 'src/pkm_dynamics/msg_schemas'],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    inst = tmp_path / 'install'
+    exe = inst / 'pkm_dynamics' / 'lib' / 'pkm_dynamics' / 'pkm_dynamics_node'
+    share = inst / 'pkm_dynamics' / 'share' / 'pkm_dynamics'
+    assert exe.is_file()
+    assert (share / 'launch' / 'pkm_dynamics.launch.py').is_file()
+    assert (share / 'config' / 'pkm_dynamics.yaml').is_file()
+    assert (share / 'config' / 'robots' / '3RRR.yaml').is_file()
+    assert (inst / 'pkm_dynamics' / 'share' / 'ament_index' / 'resource_index' / 'packages' /
+            'pkm_dynamics').is_file()
+    # run the installed node from outside the source tree
+    script = (f'COLCON_CURRENT_PREFIX={inst}; export COLCON_CURRENT_PREFIX; . {inst}/setup.sh; '
+              f'exec {sys.executable} {exe} --ros-args -p robot:=3RRR')
+    env = dict(os.environ)
+    env['PYTHONPATH'] = ''
+    proc = subprocess.Popen(['sh', '-c', script], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        time.sleep(8)
+        proc.send_signal(signal.SIGINT)
+        text = proc.communicate(timeout=20)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, text
+    assert 'model 3RRR' in text and str(share / 'config' / 'robots') in text, text
