@@ -94,3 +94,70 @@ def describe_groupings(independent_names, dependent_names, beta, digits=6):
                 terms.append(f"{'+' if b > 0 else '-'} {abs(b):.{digits}g}*{d}")
         out.append(" ".join(terms))
     return out
+
+
+def symbolic_groupings(model, independent, n_sets=8, seed=7):
+    """Base parameters as texts in the definition's constants, e.g. 'Izz1 + l1**2*m2'.
+
+    Each regrouping coefficient β_ij is sampled over random dimensionings and fitted as one
+    monomial a·Π c_k^e_k (integer exponents, a rational with a small denominator), which is what
+    rigid-body regrouping produces for lengths; a coefficient that does not fit (a sum of terms)
+    is given as its number at the definition's values. Returns (texts, all_symbolic).
+    """
+    from fractions import Fraction
+
+    names = model.info["regressor_parameters"]
+    index = {n: i for i, n in enumerate(names)}
+    ind = [index[n] for n in independent]
+    consts = dict(model.definition.constants)
+    keys = sorted(consts)
+    rng = np.random.default_rng(seed)
+    n_states = max(8, 3 * len(names) // model.dof)
+    beta0, dependent, _ = regrouping(sample_regressor(model, n_states, rng), ind)
+    samples, logs = [], []
+    for _ in range(n_sets if keys else 0):
+        scale = np.exp(rng.normal(0.0, 0.08, size=len(keys)))
+        try:
+            mk = model.with_values(constants={k: consts[k] * s for k, s in zip(keys, scale)})
+            beta, _, _ = regrouping(sample_regressor(mk, n_states, rng), ind)
+        except Exception:       # noqa: BLE001 - an unreachable dimensioning: try another
+            continue
+        samples.append(beta)
+        logs.append(np.log([consts[k] * s for k, s in zip(keys, scale)]))
+    all_symbolic = True
+    texts = []
+    for i, name in enumerate(independent):
+        terms = [name]
+        for j, d in enumerate(dependent):
+            b0 = beta0[i, j]
+            if abs(b0) < 1e-12:
+                continue
+            coef = _monomial(b0, [s[i, j] for s in samples], logs, keys, consts, Fraction)
+            if coef is None:
+                all_symbolic = False
+                coef = f"{abs(b0):.6g}"
+            terms.append(f"{'+' if b0 > 0 else '-'} {'' if coef == '1' else coef + '*'}{names[d]}")
+        texts.append(" ".join(terms))
+    return texts, all_symbolic
+
+
+def _monomial(b0, betas, logs, keys, consts, fraction):
+    """'a*l1**2/l2'-style text of |β| if it is one monomial in the constants, else None."""
+    if len(betas) < len(keys) + 2 or any(np.sign(b) != np.sign(b0) or b == 0 for b in betas):
+        return None
+    a_mat = np.column_stack([np.ones(len(betas))] + [np.array(logs)[:, k] for k in range(len(keys))])
+    sol, *_ = np.linalg.lstsq(a_mat, np.log(np.abs(betas)), rcond=None)
+    exps = np.round(sol[1:]).astype(int)
+    if np.max(np.abs(sol[1:] - exps)) > 1e-6:
+        return None
+    c0 = np.prod([consts[k] ** e for k, e in zip(keys, exps)])
+    coef = fraction(abs(b0) / c0).limit_denominator(64)
+    if abs(float(coef) * c0 - abs(b0)) > 1e-9 * abs(b0):
+        return None
+    num = [f"{k}" if e == 1 else f"{k}**{e}" for k, e in zip(keys, exps) if e > 0]
+    den = [f"{k}" if e == -1 else f"{k}**{-e}" for k, e in zip(keys, exps) if e < 0]
+    head = [] if coef == 1 and num else [str(coef.numerator) if coef.denominator == 1 else f"({coef})"]
+    text = "*".join(head + num) or "1"
+    if den:
+        text += "/" + (den[0] if len(den) == 1 else "(" + "*".join(den) + ")")
+    return text

@@ -128,6 +128,16 @@ def cmd_info(args):
           f"  inverse Jacobian J      {oc['inverse_jacobian']}\n"
           f"  M, c, g                 {oc['dynamics_terms']}\n"
           f"  leg IK step             {oc['leg_ik']}")
+    form = info.get("parameter_form", 2)
+    print(f"parameters   DynPar {form}"
+          + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",
+             3: ""}[form])
+    base = info.get("base_parameters")
+    if base:
+        print(f"base params  {base['count']} of {base['of']} (rank of the full regressor {base['rank_full']}), "
+              "regrouped DynPar 2 parameters:")
+        for g in base.get("groupings", base["groupings_at_definition_values"]):
+            print(f"  {g}")
     return 0
 
 

@@ -89,7 +89,8 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     """Independent regressor columns of a structure (random states, dimensionings, gravity)."""
     import numpy as np
 
-    from ..base_parameters import describe_groupings, independent_columns, regrouping, sample_regressor
+    from ..base_parameters import (describe_groupings, independent_columns, regrouping, sample_regressor,
+                                   symbolic_groupings)
     from ..model import Model
     from ..artifact import read_artifact
 
@@ -119,6 +120,7 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
         independent = sets[0]
         y0 = sample_regressor(model, n_states, rng)
         beta, dependent, resid = regrouping(y0, independent)
+        groupings, all_symbolic = symbolic_groupings(model, [reg[i] for i in independent])
     ind_names = [reg[i] for i in independent]
     dep_names = [reg[i] for i in dependent]
     nonzero = np.linalg.norm(y, axis=0) > 0
@@ -126,6 +128,7 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     rank_full = int(np.sum(sv > 1e-9 * sv[0] * np.sqrt(nonzero.sum())))
     return {"count": len(independent), "of": len(reg), "rank_full": rank_full,
             "independent": ind_names, "dependent": dep_names,
+            "groupings": groupings, "groupings_symbolic": all_symbolic,
             "groupings_at_definition_values": describe_groupings(ind_names, dep_names, beta),
             "regrouping_residual": resid}
 
