@@ -102,3 +102,20 @@ def test_identification_round_trip(forms):
     assert np.all(z < 5.0), dict(zip(names, np.round(z, 2)))
     # and the identified model predicts the noise-free efforts to about the noise level
     assert np.sqrt(np.mean((a @ p_hat - tau) ** 2)) < 0.5 * sigma
+
+
+def test_symbolic_groupings_give_the_base_values(forms):
+    """The groupings in model.json (texts in the constants) evaluate to the numerically regrouped
+    base parameters, also for another dimensioning (so they are the symbolic regrouping)."""
+    from pkm_dynamics import expressions
+    from pkm_dynamics.parameters import parameter_values
+
+    m3 = forms[3]
+    info = m3.info["base_parameters"]
+    if not info.get("groupings_symbolic"):
+        pytest.skip("this structure has a regrouping coefficient that is not a monomial in the constants")
+    for model in (m3, m3.with_values(constants={c: 1.05 * v for c, v in m3.definition.constants.items()})):
+        env = {**model.values.constants, **parameter_values(model.definition, model.values)}
+        for name, text in zip(info["independent"], info["groupings"]):
+            value = expressions.parse(text, set(env)).evaluate(env)
+            assert value == pytest.approx(model.base_parameters[name], rel=1e-9, abs=1e-12), text
