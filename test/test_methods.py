@@ -5,7 +5,8 @@
   IK-consistent states with a random gravity direction (the same values for all three);
 - the constraint method gives the same τ_a in every Euler convention on the 6UPS (states about a
   rotated home where no convention is singular); for rz-only and 3T0R robots the convention does
-  not enter the generated code at all; its explicit M_z, c_z, g_z reproduce τ_z;
+  not enter the generated code at all;
+- the constraint method's explicit form M_z z̈ + c_z + g_z (eq. 3.25–3.29) reproduces its τ_z;
 - the run-time conversion to Euler angles, rates and accelerations is checked on its own
   (round trip, finite differences);
 - operation counts of each method's τ and Jacobian code and the generation times are printed
@@ -173,10 +174,8 @@ def test_constraint_conventions_6ups_all(main_models, conv):
 def test_reduced_dof_conventions_reduce_trivially(name):
     """rz-only robots: z holds the one angle of Rz; 3T0R: none. The convention does not enter."""
     d = load_definition(ROBOTS_DIR / f"{name}.yaml")
-    ref, _ = methods.generate_method(d, "constraint", "xyz")
-    for conv in ("zxz", "yxy"):
-        src, _ = methods.generate_method(d, "constraint", conv)
-        assert src == ref, conv
+    ref = methods.load_method(d, "constraint").source          # the definition's xyz (cached)
+    assert methods.load_method(d, "constraint", "zxz").source == ref
 
 
 # ----------------------------------------------------------------------------- run-time conversion

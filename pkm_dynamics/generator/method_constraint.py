@@ -65,12 +65,14 @@ def _time_derivative(expr, coords, rates):
     return out
 
 
-# Code-shape choices (all give the same τ_z and J; measured on the five robots, weighted ops):
-# - simplified generic leg-Jacobian inverse: smaller J (6UPS 1144 -> 1000) but larger τ
-#   (6UPS 4920 -> 5124: the raw adjugate shares subexpressions with J̇q̇ and M_j), so J only;
-# - Σ_j u_j p_jᵀ accumulated before contracting with ∂R/∂φ_k: never larger (6UPS 5118 -> 4920);
-# - platform Newton–Euler in frame P for three rotations (6UPS 5003 -> 4920), in frame 0 for rz
-#   only (3RRR 916 -> 908).
+# Code-shape choices (all give the same τ_z and J; weighted ops of the 6UPS with the shared codegen
+# of 2026-12-13, re-measure when codegen changes):
+# - simplified generic leg-Jacobian inverse: smaller J (1144 -> 994) but larger τ (4129 -> 4333:
+#   the raw adjugate shares subexpressions with J̇q̇ and M_j), so in J only;
+# - Σ_j u_j p_jᵀ accumulated before contracting with ∂R/∂φ_k: never larger (5118 -> 4920 before
+#   the codegen's factor_terms);
+# - platform Newton–Euler in frame P for three rotations (4217 -> 4129), in frame 0 for rz only
+#   (3RRR 865 -> 857).
 OPTIONS = {"simplify_inverse": ("jacobian",), "accumulate_moments": True, "platform_frame": None}
 
 

@@ -151,7 +151,7 @@ def _reduce(setup, six):
 
 
 # simplified generic inverse of the leg Jacobian in these functions: J only, as in
-# method_constraint.OPTIONS (6UPS: J 894 -> 708, but τ 3924 -> 4062 with it)
+# method_constraint.OPTIONS (6UPS: J 894 -> 708, but τ 3894 -> 4026 with it)
 OPTIONS = {"simplify_inverse": ("jacobian",)}
 
 
