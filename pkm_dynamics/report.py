@@ -6,7 +6,6 @@ assignment 1; sqrt counted like sin/cos), beside the seed's Table 5.7. Generatio
 this is a development command, not part of the runtime.
 """
 
-import inspect
 import time
 from pathlib import Path
 
@@ -31,27 +30,21 @@ def totals(counts, name):
     return c["weighted"], out
 
 
-def abdellatif_counts(definition, form):
-    from .generator.generate import base_parameter_analysis, build_source
+def abdellatif_counts(definition, form, dependent=()):
+    from .generator.generate import build_source
     from .parameters import parameter_names
 
     t0 = time.perf_counter()
     names = parameter_names(definition, 1 if form == 1 else 2)
-    dependent = base_parameter_analysis(definition, names)["dependent"] if form == 3 else ()
     _, _, counts = build_source(definition, names, form=form, dependent=dependent)
     return counts, "platform_wrench", "inverse_jacobian", time.perf_counter() - t0
 
 
-def method_counts(definition, method, form):
+def method_counts(definition, method, form, dependent=()):
     from .generator import methods
 
-    kwargs = {}
-    if "parameters" in inspect.signature(methods.generate_method).parameters:
-        kwargs["parameters"] = form
-    elif form != 2:
-        return None
     t0 = time.perf_counter()
-    _, counts = methods.generate_method(definition, method, **kwargs)
+    _, counts = methods.generate_method(definition, method, parameters=form, dependent=dependent)
     return counts, "tau", "jacobian", time.perf_counter() - t0
 
 
@@ -60,6 +53,9 @@ def _fmt(breakdown):
 
 
 def build_report(robots=ROBOTS, forms=(1, 2, 3)):
+    from .generator.generate import base_parameter_analysis
+    from .parameters import parameter_names
+
     lines = [
         "# Operation counts of the generated code",
         "",
@@ -78,15 +74,19 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
     summary = []
     for name in robots:
         definition = load_definition(resolve_robot(name))
-        lines += [f"## {name}", "", "| method | parameters | τ | J | τ breakdown | generation s |",
+        base = base_parameter_analysis(definition, parameter_names(definition)) if 3 in forms else None
+        lines += [f"## {name}", ""]
+        if 3 in forms:
+            lines.append(f"{base['count']} base parameters of {base['of']}.")
+            lines.append("")
+        lines += ["| method | parameters | τ | J | τ breakdown | generation s |",
                   "|---|---|---|---|---|---|"]
         best = None
         for method in ("abdellatif", "constraint", "newton_euler"):
             for form in forms:
-                got = abdellatif_counts(definition, form) if method == "abdellatif" else \
-                    method_counts(definition, method, form)
-                if got is None:
-                    continue
+                dependent = base["dependent"] if form == 3 else ()
+                got = abdellatif_counts(definition, form, dependent) if method == "abdellatif" else \
+                    method_counts(definition, method, form, dependent)
                 counts, tau_fn, j_fn, seconds = got
                 tau, breakdown = totals(counts, tau_fn)
                 jac = totals(counts, j_fn)[0] if j_fn in counts else "—"

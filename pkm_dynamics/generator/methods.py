@@ -75,7 +75,23 @@ class Setup:
     def gravity(self):
         return sp.Matrix([self.sym["g_x"], self.sym["g_y"], self.sym["g_z"]])
 
+    def use_parameter_form(self, form, dependent=()):
+        """Emit in DynPar 1 (substituting m·r_S and Steiner for the DynPar 2 symbols, loaded from
+        the DynPar 1 layout) or DynPar 3 (the regrouped-away DynPar 2 parameters set to zero)."""
+        from .generate import dynpar1_substitution
+
+        if form == 1:
+            self.subs = dynpar1_substitution(self.definition)
+            names1 = parameter_names(self.definition, 1)
+            self.loads.update({sp.Symbol(n): f"P[{i}]" for i, n in enumerate(names1)})
+        else:
+            self.subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
+
     def emit(self, name, block, outputs):
+        subs = getattr(self, "subs", None)
+        if subs:
+            block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
+            outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
         py, _ = _emit(name, block, outputs, self.loads, self.n_t)
         return py
 
@@ -119,7 +135,7 @@ def staged_inverse(block, adjugate, det, subs):
     return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
 
 
-def generate_method(definition, method, euler=None, terms=False):
+def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
     """(Python source, op counts) of ``method`` for ``definition``.
 
     The source defines ``tau(sin, cos, sqrt, X, Q, P)`` and ``jacobian(sin, cos, sqrt, X, Q, P)``
@@ -132,6 +148,8 @@ def generate_method(definition, method, euler=None, terms=False):
 
     t0 = time.perf_counter()
     setup = Setup(definition)
+    if parameters != 2:
+        setup.use_parameter_form(parameters, dependent)
     if method == "constraint":
         from . import method_constraint
 
