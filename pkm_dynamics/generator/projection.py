@@ -48,16 +48,24 @@ class State:
         return [six[i] for i in self.free]
 
 
-def platform_wrench_block(block, st, p):
-    """Newton–Euler of the platform about its origin, in frame P then rotated to frame 0."""
-    rt = st.rotation.T
+def platform_body(p):
+    """First moment h, inertia about the origin (frame P) and gravity (frame 0) symbols."""
     h = sp.Matrix([p("mxP"), p("myP"), p("mzP")])
     inertia = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
                          [p("IxzP"), p("IyzP"), p("IzzP")]])
-    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
-    w = block.let_matrix(rt * st.w)
-    dw = block.let_matrix(rt * st.dw)
-    a = block.let_matrix(rt * (st.a - grav))
+    return h, inertia, sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
+
+
+def _platform_motion(block, st, grav):
+    """ω, ω̇ and the acceleration of the origin minus gravity, in frame P (staged)."""
+    rt = st.rotation.T
+    return block.let_matrix(rt * st.w), block.let_matrix(rt * st.dw), block.let_matrix(rt * (st.a - grav))
+
+
+def platform_wrench_block(block, st, p):
+    """Newton–Euler of the platform about its origin, in frame P then rotated to frame 0."""
+    h, inertia, grav = platform_body(p)
+    w, dw, a = _platform_motion(block, st, grav)
     force = p("mP") * a + dw.cross(h) + w.cross(block.let_matrix(w.cross(h)))
     moment = inertia * dw + w.cross(block.let_matrix(inertia * w)) + h.cross(a)
     force = block.let_matrix(st.rotation * block.let_matrix(force))
@@ -68,11 +76,9 @@ def platform_wrench_block(block, st, p):
 def platform_terms_block(block, st, p):
     """M_P, c_P, g_P of the platform in quasi-coordinates (frame 0), reduced to the free rows."""
     r = st.rotation
-    h0 = block.let_matrix(r * sp.Matrix([p("mxP"), p("myP"), p("mzP")]))
-    i_p = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
-                     [p("IxzP"), p("IyzP"), p("IzzP")]])
+    h_p, i_p, grav = platform_body(p)
+    h0 = block.let_matrix(r * h_p)
     i0 = block.let_matrix(r * block.let_matrix(i_p * r.T))
-    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
     m6 = sp.zeros(6, 6)
     m6[:3, :3] = p("mP") * sp.eye(3)
     m6[:3, 3:] = -skew(h0)
@@ -238,14 +244,8 @@ def leg_regressor_block(block, st, leg, lp, params):
 
 def platform_regressor_block(block, st, p, params):
     """The platform's columns of Y: coefficients of the Newton–Euler wrench in its 10 parameters."""
-    rt = st.rotation.T
-    h = sp.Matrix([p("mxP"), p("myP"), p("mzP")])
-    inertia = sp.Matrix([[p("IxxP"), p("IxyP"), p("IxzP")], [p("IxyP"), p("IyyP"), p("IyzP")],
-                         [p("IxzP"), p("IyzP"), p("IzzP")]])
-    grav = sp.Matrix([p("g_x"), p("g_y"), p("g_z")])
-    w = block.let_matrix(rt * st.w)
-    dw = block.let_matrix(rt * st.dw)
-    a = block.let_matrix(rt * (st.a - grav))
+    h, inertia, grav = platform_body(p)
+    w, dw, a = _platform_motion(block, st, grav)
     force = p("mP") * a + dw.cross(h) + w.cross(w.cross(h))
     moment = inertia * dw + w.cross(inertia * w) + h.cross(a)
     six = sp.Matrix([force, moment]).jacobian(params)
