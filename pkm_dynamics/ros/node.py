@@ -29,6 +29,7 @@ from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
 
 from . import regen
 from .executor import StreamingExecutor
+from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .convert import SampleError, all_finite, classify, f64, finite_lists, stamp_ns, state_vectors
 from .matcher import StampMatcher
 from .params import PARAMETERS, PAYLOAD_PARAMS, validate
@@ -84,7 +85,8 @@ class PkmDynamicsNode(Node):
         self._regen_lock = threading.Lock()
         self._matcher = StampMatcher(int(round(p['sync_tolerance'] * 1e9)), capacity=200)
 
-        self._g_stream = MutuallyExclusiveCallbackGroup()
+        # the stream has its own thread (fastsub); everything else runs on the executor
+        self._g_stream = DetachedCallbackGroup()
         self._g_aux = MutuallyExclusiveCallbackGroup()
         self._g_regen = ReentrantCallbackGroup()
         self._g_diag = MutuallyExclusiveCallbackGroup()
@@ -96,14 +98,12 @@ class PkmDynamicsNode(Node):
                         if p['effort_command_topic'] else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         g = self._g_stream
-        self.create_subscription(PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m),
-                                 in_qos, callback_group=g)
-        self.create_subscription(TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m),
-                                 in_qos, callback_group=g)
-        self.create_subscription(AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m),
-                                 in_qos, callback_group=g)
-        self.create_subscription(PlatformState, 'platform/state', self._on_state, in_qos,
-                                 callback_group=g)
+        self._stream_thread = SubscriptionThread(self, g, name='pkm_dynamics_stream')
+        for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
+                               (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
+                               (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m)),
+                               (PlatformState, 'platform/state', self._on_state)):
+            self._stream_thread.add(self.create_subscription(typ, topic, cb, in_qos, callback_group=g))
         self.create_subscription(MultiDOFJointTrajectory, 'platform/trajectory', self._on_trajectory,
                                  RELIABLE_INPUT_QOS, callback_group=self._g_aux)
         self.create_service(EvaluateInverseDynamics, '~/evaluate', self._on_evaluate,
@@ -112,6 +112,7 @@ class PkmDynamicsNode(Node):
                             callback_group=self._g_regen)
         self.create_timer(1.0, self.publish_diagnostics, callback_group=self._g_diag)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._stream_thread.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
             f'actuators {self._names}; frame {p["base_frame"]!r}; input QoS {p["input_qos"]}')
@@ -383,11 +384,16 @@ class PkmDynamicsNode(Node):
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command([0.0] * n, names))
 
+    def destroy_node(self):
+        self._stream_thread.stop()
+        return super().destroy_node()
+
     def close(self):
         """Stop: zero efforts if asked, then destroy the node. Call before rclpy.shutdown()."""
         if self._closed:
             return
         self._closed = True
+        self._stream_thread.stop()
         if self._p['zero_on_shutdown'] and self.context.ok():
             try:
                 self.publish_zero_efforts()

@@ -16,12 +16,29 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.ros)
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture()
 def ros_domain():
-    """A free DDS domain id for this test process (held for the whole session)."""
+    """A free DDS domain id, new for every test: endpoints of the previous test's (destroyed)
+    participants can linger in discovery for a while, and a new service client sometimes matched
+    such a stale server instead of the live one (wait_for_service false for 30 s, measured)."""
     import domain_coordinator
-    with domain_coordinator.domain_id() as d:
+    with domain_coordinator.domain_id(_next_domain) as d:
         yield d
+
+
+class _DomainSelector:
+    """Candidates 1..100 in turn across the whole session (the stock selector restarts at 1)."""
+
+    def __init__(self):
+        import os
+        self._value = os.getpid() % 100
+
+    def __call__(self):
+        self._value += 1
+        return self._value % 100 + 1
+
+
+_next_domain = _DomainSelector()
 
 
 @pytest.fixture()
@@ -92,6 +109,7 @@ class NodeHarness:
         self.sub_diag = self.client.create_subscription(
             DiagnosticArray, '/diagnostics', self.diagnostics.append, 10)
         self._pubs = {}
+        self._clients = {}
         spinner.add(self.node)
         spinner.add(self.client)
         spinner.start()
@@ -111,12 +129,18 @@ class NodeHarness:
         wait_matched([self.sub_efforts])
 
     def call(self, srv_type, name, request, timeout=60.0):
-        cli = self.client.create_client(srv_type, name)
-        assert cli.wait_for_service(timeout_sec=10.0), f'service {name} not available'
+        # one client per service, reused (a client re-created right after the last one was
+        # destroyed was sometimes never matched by Fast DDS here)
+        cli = self._clients.get(name)
+        if cli is None:
+            cli = self._clients[name] = self.client.create_client(srv_type, name)
+        if not cli.wait_for_service(timeout_sec=30.0):
+            names = [n for n, _ in self.client.get_service_names_and_types() if 'pkm' in n]
+            raise AssertionError(f'service {name} not available; graph: {names}; node services: '
+                                 f'{[s.srv_name for s in self.node.services]}')
         fut = cli.call_async(request)
         from ros_helpers import wait_for
         assert wait_for(fut.done, timeout), f'service {name} timed out'
-        self.client.destroy_client(cli)
         return fut.result()
 
 
