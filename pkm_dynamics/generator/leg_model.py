@@ -29,6 +29,7 @@ class LegModel:
     mass_matrix: sp.Matrix     # nxn
     coriolis: sp.Matrix        # nx1
     gravity: sp.Matrix         # nx1
+    jacobian_det: object = None  # simplified det J (square leg Jacobians)
 
 
 def mdh_transform(row, q):
@@ -102,5 +103,9 @@ def build_leg_model(rows, n, symbol):
         coriolis[i] = sum((dm[kk][i, j] - sp.Rational(1, 2) * dm[i][j, kk]) * qd[j] * qd[kk]
                           for j in range(n) for kk in range(n))
     gravity = sp.Matrix([potential.diff(q[i]) for i in range(n)])
-    return LegModel(q, qd, qdd, g_leg, coupling_point, jacobian, jacobian_dot_qd,
-                    mass_matrix, coriolis, gravity)
+    model = LegModel(q, qd, qdd, g_leg, coupling_point, jacobian, jacobian_dot_qd, mass_matrix, coriolis, gravity)
+    if jacobian.rows == jacobian.cols:
+        # det J of the generic leg simplifies a lot (planar R-R: l1·l2·sin q3); the leg functions
+        # use it instead of the expanded determinant of the staged entries
+        model.jacobian_det = sp.factor(sp.trigsimp(jacobian.det(method="berkowitz")))
+    return model

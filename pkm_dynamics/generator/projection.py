@@ -90,7 +90,7 @@ def platform_terms_block(block, st, p):
     return mass, st.reduce(c6), st.reduce(g6)
 
 
-def _inverse(block, m):
+def _inverse(block, m, det_simplified=None):
     """Explicit inverse of a 2x2 or 3x3 matrix through staged entries and one staged 1/det.
 
     Entries whose cofactor equals ±det or 0 (structural, e.g. a prismatic joint's column of the
@@ -99,7 +99,7 @@ def _inverse(block, m):
     m = block.let_matrix(m)
     adj = m.adjugate()
     det = sp.expand(m.det(method="berkowitz"))
-    inv_det = block.let(1 / det)
+    inv_det = block.let(1 / (det if det_simplified is None else det_simplified))
 
     def entry(a):
         a = sp.expand(a)
@@ -130,7 +130,7 @@ class LegFrame:
         jac = block.let_matrix(leg.jacobian)
         self.in_leg_frame = len(self.rows) == 3
         if self.in_leg_frame:
-            self.j_inv = _inverse(block, jac)
+            self.j_inv = _inverse(block, jac, leg.jacobian_det)
         else:
             self.b_inv = _inverse(block, (self.r_a * jac).extract(self.rows, list(range(jac.cols))))
 
