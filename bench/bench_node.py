@@ -1,8 +1,10 @@
 """Benchmark of pkm_dynamics_node: 6UPS at 1 kHz for 10 s over platform/state.
 
 Runs, one after the other and each in its own process on a private domain id:
-  1. a trivial relay node (subscribe, copy, publish: the middleware baseline),
-  2. pkm_dynamics_node with robot 6UPS.
+  1. a trivial relay node (subscribe, copy, publish: the middleware baseline) on the same
+     subscription path as the node (its dedicated stream thread),
+  2. pkm_dynamics_node with robot 6UPS,
+  3. for information, a plain rclpy relay served by the executor.
 This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
 ~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
@@ -20,6 +22,7 @@ import time
 
 import rclpy
 from rclpy.context import Context
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -28,6 +31,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'
 from ros_helpers import state_msg, trajectory  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics_interfaces.msg import PlatformState  # noqa: E402
+from pkm_dynamics.ros.fastsub import DetachedCallbackGroup, SubscriptionThread  # noqa: E402
 
 TICK = os.sysconf('SC_CLK_TCK')
 
@@ -49,8 +53,13 @@ def run(label, cmd, states, rate, seconds, domain, env):
 
     def on_js(m):
         rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
-    node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', on_js, qos)
-    pub = node.create_publisher(PlatformState, '/platform/state', qos)
+    g = DetachedCallbackGroup()
+    receiver = SubscriptionThread(node, g, name='bench_rx')     # cheap receive side
+    receiver.add(node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', on_js, qos,
+                                          callback_group=g))
+    receiver.start()
+    pub = node.create_publisher(PlatformState, '/platform/state', qos,
+                                callback_group=MutuallyExclusiveCallbackGroup())
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     th = threading.Thread(target=ex.spin, daemon=True)
@@ -88,6 +97,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
             time.sleep(0.05)
         c1 = cpu_seconds(proc.pid)
     finally:
+        receiver.stop()
         ex.shutdown()
         th.join(timeout=10)
         node.destroy_node()
@@ -97,7 +107,13 @@ def run(label, cmd, states, rate, seconds, domain, env):
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
-    lat = sorted((rx[s] - s) / 1e6 for s in sent if s in rx)
+    series = [((s - sent[0]) / 1e9, (rx[s] - s) / 1e6) for s in sent if s in rx]
+    slow = [t for t, v in series if v > 5.0]
+    if slow:
+        starts = [t for i, t in enumerate(slow) if i == 0 or t - slow[i - 1] > 0.05]
+        print(f'  {label}: {len(slow)} samples > 5 ms in {len(starts)} stall(s) starting at '
+              f'{", ".join(f"{t:.2f}" for t in starts[:12])} s', flush=True)
+    lat = sorted(v for _, v in series)
     lost = len(sent) - len(lat)
     res = dict(label=label, sent=len(sent), lost=lost, rate=len(sent) / wall,
                median=statistics.median(lat) if lat else float('nan'),
@@ -114,8 +130,11 @@ def main():
     ap.add_argument('--seconds', type=float, default=10.0)
     args = ap.parse_args()
     import domain_coordinator
+    import gc
     model = load_model(args.robot)        # generates into the cache once, before timing
     states = trajectory(model, 1000, dt=1.0 / args.rate)
+    gc.collect()
+    gc.freeze()                           # no full-GC stalls in the measuring process either
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     py = sys.executable
     results = []
@@ -126,6 +145,9 @@ def main():
         results.append(run('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
                                                  '-p', f'robot:={args.robot}'],
                            states, args.rate, args.seconds, domain, env))
+        results.append(run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
+                                                '--executor'],
+                           states, args.rate, args.seconds, domain, env))
     print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s over platform/state '
           f'({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f})')
     print(f'{"":18} {"sent":>6} {"lost":>5} {"rate Hz":>8} {"median ms":>10} {"p99 ms":>8} '
@@ -133,7 +155,7 @@ def main():
     for r in results:
         print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
               f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
-    relay, node = results
+    relay, node = results[:2]
     print(f'ratio node/relay: median {node["median"] / relay["median"]:.2f}x, '
           f'p99 {node["p99"] / relay["p99"]:.2f}x')
     ok = node['lost'] == 0 and node['p99'] <= 2.0 and node['median'] <= 3 * relay['median']

@@ -7,6 +7,7 @@ Outputs: ~/joint_efforts (JointState), ~/joint_trajectory (JointTrajectory), opt
 effort_command_topic (Float64MultiArray), /diagnostics (1 Hz).
 Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
 """
+import gc
 import signal
 import tempfile
 import threading
@@ -433,6 +434,10 @@ def main(args=None):
         print(f'pkm_dynamics_node: {exc}', flush=True)
         rclpy.try_shutdown()
         return 2
+    # Everything allocated so far (modules, the model, rclpy) lives as long as the process: move
+    # it out of the cyclic GC's generations, so a full collection does not stall the stream.
+    gc.collect()
+    gc.freeze()
     executor = StreamingExecutor(num_threads=4)
     executor.add_node(node)
     thread = threading.Thread(target=executor.spin, daemon=True)

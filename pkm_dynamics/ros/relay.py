@@ -1,6 +1,12 @@
 """Trivial relay node (the middleware baseline of bench/bench_node.py): subscribe platform/state,
 copy the header into a JointState of the same size as the real output, publish on
-~/joint_efforts with the same QoS and the same executor as pkm_dynamics_node. No dynamics."""
+~/joint_efforts with the same QoS as pkm_dynamics_node. No dynamics.
+
+    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
+By default the subscription is served by the same dedicated stream thread as in the node
+(fastsub), so node vs relay isolates the node's own work; ``--executor`` serves it from the
+executor (a plain rclpy relay) for comparison.
+"""
 import signal
 import sys
 import threading
@@ -12,16 +18,27 @@ from sensor_msgs.msg import JointState
 from pkm_dynamics_interfaces.msg import PlatformState
 
 from .executor import StreamingExecutor
+from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
 
 
 class RelayNode(Node):
-    def __init__(self, n_joints=6, **kwargs):
+    def __init__(self, n_joints=6, use_executor=False, **kwargs):
         super().__init__('pkm_dynamics', **kwargs)
         self._names = [f'joint{i + 1}' for i in range(n_joints)]
         self._zeros = [0.0] * n_joints
         self.pub = self.create_publisher(JointState, '~/joint_efforts', OUTPUT_QOS)
-        self.create_subscription(PlatformState, 'platform/state', self._on_state, RELIABLE_INPUT_QOS)
+        self.stream = None
+        if use_executor:
+            self.create_subscription(PlatformState, 'platform/state', self._on_state,
+                                     RELIABLE_INPUT_QOS)
+        else:
+            g = DetachedCallbackGroup()
+            self.stream = SubscriptionThread(self, g, name='relay_stream')
+            self.stream.add(self.create_subscription(PlatformState, 'platform/state',
+                                                     self._on_state, RELIABLE_INPUT_QOS,
+                                                     callback_group=g))
+            self.stream.start()
 
     def _on_state(self, msg):
         js = JointState()
@@ -33,15 +50,24 @@ class RelayNode(Node):
         js.effort = self._zeros
         self.pub.publish(js)
 
+    def destroy_node(self):
+        if self.stream is not None:
+            self.stream.stop()
+        return super().destroy_node()
 
-def main(args=None):
+
+def main(argv=None):
     from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    n = int(sys.argv[1]) if len(sys.argv) > 1 and sys.argv[1].isdigit() else 6
+    argv = sys.argv[1:] if argv is None else argv
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    n = int(argv[0]) if argv and argv[0].isdigit() else 6
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    node = RelayNode(n)
+    node = RelayNode(n, use_executor='--executor' in argv)
+    import gc
+    gc.collect()
+    gc.freeze()         # as in pkm_dynamics_node
     executor = StreamingExecutor(num_threads=4)
     executor.add_node(node)
     th = threading.Thread(target=executor.spin, daemon=True)
