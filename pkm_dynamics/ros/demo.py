@@ -65,6 +65,9 @@ def main(argv=None):
     driver.create_subscription(JointState, '/pkm_dynamics/joint_efforts',
                                lambda m: received.append((time.time_ns(), m)), qos)
     pub = driver.create_publisher(PlatformState, 'platform/state', qos)
+    import gc
+    gc.collect()
+    gc.freeze()     # as in pkm_dynamics_node: no full-GC stalls in the stream
     executor = StreamingExecutor(num_threads=4)
     executor.add_node(node)
     executor.add_node(driver)
