@@ -112,3 +112,40 @@ def test_effort_command_topic_and_joint_names(harness_factory):
     assert list(cmds[1].data) == [0.0, 0.0, 0.0]
     assert wait_for(lambda: len(h.efforts) == 2)
     assert list(h.efforts[1].effort) == [0.0, 0.0, 0.0]
+
+
+def test_sensor_data_qos_accepts_best_effort_publisher(harness_factory):
+    from rclpy.qos import qos_profile_sensor_data
+    from pkm_dynamics_interfaces.msg import PlatformState
+    from ros_helpers import wait_matched
+    h = harness_factory(robot='3RRR', input_qos='sensor_data')
+    model = load_model('3RRR')
+    states = trajectory(model, 5)
+    pub = h.client.create_publisher(PlatformState, '/platform/state', qos_profile_sensor_data)
+    wait_matched([pub])
+    for k, s in enumerate(states):
+        pub.publish(state_msg(s, T0 + k * 5_000_000))
+        assert wait_for(lambda: len(h.efforts) == k + 1), k   # one at a time: best effort
+    check_against_library(h, model, states, h.efforts)
+
+
+def test_three_topics_frame_mismatch_counted(harness_factory):
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    h = harness_factory(robot='3RRR')
+    model = load_model('3RRR')
+    states = trajectory(model, 2)
+    pp = h.pub(PoseStamped, '/platform/pose')
+    pt = h.pub(TwistStamped, '/platform/twist')
+    pa = h.pub(AccelStamped, '/platform/accel')
+    p, t, a = part_msgs(states[0], T0)
+    t.header.frame_id = 'odom'                  # only the twist is in the wrong frame
+    for pub, m in ((pp, p), (pt, t), (pa, a)):
+        pub.publish(m)
+    p, t, a = part_msgs(states[1], T0 + 5_000_000)
+    for pub, m in ((pp, p), (pt, t), (pa, a)):
+        pub.publish(m)
+    assert wait_for(lambda: len(h.efforts) == 1)
+    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 2)
+    st = h.node.stats.snapshot()
+    assert st['rejected']['frame_id'] == 1 and st['rejected_total'] == 1
+    assert h.efforts[0].header.stamp.nanosec == (T0 + 5_000_000) % 10**9
