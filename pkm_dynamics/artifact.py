@@ -15,6 +15,17 @@ from .errors import ArtifactError
 
 MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"
+# bumped whenever the generated functions or model.json change shape; an artifact of another
+# format is regenerated on load (or refused when generation is not allowed)
+ARTIFACT_FORMAT = 3
+
+
+def is_current(path):
+    """True if ``path`` holds an artifact of this package's format (not an older generator's)."""
+    try:
+        return json.loads((Path(path) / MODEL_FILE).read_text()).get("artifact_format") == ARTIFACT_FORMAT
+    except (OSError, ValueError):
+        return False
 
 
 def cache_dir():
@@ -43,6 +54,9 @@ def read_artifact(path, definition):
         source = (path / info["module"]).read_bytes()
     except (OSError, ValueError, KeyError) as exc:
         raise ArtifactError(f"{path}: no readable model ({exc}); {regen}") from None
+    if info.get("artifact_format") != ARTIFACT_FORMAT:
+        raise ArtifactError(f"{path}: model of format {info.get('artifact_format', 'unknown')} (pkm_dynamics "
+                            f"{info.get('generator_version', '?')}), this version reads format {ARTIFACT_FORMAT}; {regen}")
     want = definition.structure_sha256()
     if info.get("structure_sha256") != want:
         raise ArtifactError(f"{path}: model is stale: generated for structure {info.get('structure_sha256', '?')[:16]}, "

@@ -53,7 +53,8 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
     definition = load_definition(path)
     values = definition.values()
     target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
-    if not (target / artifact.MODEL_FILE).is_file():
+    exists = (target / artifact.MODEL_FILE).is_file()
+    if not exists or (generate and not artifact.is_current(target)):   # missing, or an older generator's
         if not generate:
             raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; "
                                 f"generate it with: pkm-dynamics generate {path}"

@@ -132,6 +132,23 @@ def test_stale_structure_hash_is_refused(models, model_dir_copy):
     assert json.loads((folder / MODEL_FILE).read_text())["structure_sha256"] == "0" * 64
 
 
+def test_artifact_of_another_generator_format_is_regenerated(models, model_dir_copy):
+    """A model made by an older pkm_dynamics (same structure, older artifact format) is not used as
+    it is: regenerated when generation is allowed, refused with a regenerate hint when not."""
+    model = models["3RRR"]
+    base = model_dir_copy(model)
+    folder = base / model.model_path.name
+    _edit_json(folder, artifact_format=0, generator_version="0.0.1")
+    with pytest.raises(ArtifactError) as ei:
+        load_model("3RRR", model_dir=base, generate=False)
+    assert "format 0" in str(ei.value)
+    assert_regen_message(ei.value, model.definition.source)
+    fresh = load_model("3RRR", model_dir=base)
+    assert fresh.info["artifact_format"] == pkm_dynamics.artifact.ARTIFACT_FORMAT
+    assert rel(fresh.inverse_dynamics([0.01, 0, 0], [0, 0, 0, 1]).actuator_efforts,
+               model.inverse_dynamics([0.01, 0, 0], [0, 0, 0, 1]).actuator_efforts) < 1e-12
+
+
 def test_edited_module_is_refused(models, model_dir_copy):
     model = models["3RRR"]
     base = model_dir_copy(model)

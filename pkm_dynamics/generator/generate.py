@@ -16,7 +16,7 @@ from pathlib import Path
 import sympy as sp
 
 from .. import __version__
-from ..artifact import MODULE_FILE, MODEL_FILE, artifact_dir
+from ..artifact import ARTIFACT_FORMAT, MODULE_FILE, MODEL_FILE, artifact_dir
 from ..parameters import body_names, leg_names, leg_offset, parameter_names, parameter_values
 from . import codegen, csource, projection
 from .leg_model import build_leg_model
@@ -49,6 +49,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
     seconds = time.perf_counter() - t0
     target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
     info = {
+        "artifact_format": ARTIFACT_FORMAT,
         "robot": definition.name,
         "description": definition.description,
         "structure_sha256": definition.structure_sha256(),
