@@ -98,6 +98,13 @@ class PkmDynamicsNode(Node):
         self.pub_cmd = (self.create_publisher(Float64MultiArray, p['effort_command_topic'], OUTPUT_QOS)
                         if p['effort_command_topic'] else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._recorder = None
+        if p['record_path']:      # a file that cannot be written refuses the start (BagError)
+            from .recorder import Recorder
+            self._recorder = Recorder(p['record_path'], Recorder.robot_info(
+                self._stream.model, node_name=self.get_name(), base_frame=p['base_frame']))
+        self._topics = {k: self.resolve_topic_name(f'platform/{k}')
+                        for k in ('pose', 'twist', 'accel', 'state', 'trajectory')}
         g = self._g_stream
         self._stream_thread = SubscriptionThread(self, g, name='pkm_dynamics_stream')
         for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
@@ -189,7 +196,19 @@ class PkmDynamicsNode(Node):
             raise SampleError('frame_id', f'frame_id {header.frame_id!r} != base_frame '
                               f'{self._p["base_frame"]!r}')
 
+    def _record(self, topic, msg):
+        """Log a message to record_path (if set); recording never disturbs the stream."""
+        if self._recorder is None:
+            return
+        try:
+            self._recorder.write(topic, msg)
+        except Exception as exc:  # noqa: BLE001 - the sample is still processed, only not logged
+            self.stats.inc('record_errors')
+            if self._warn('record_error') is not None:
+                self.get_logger().warn(f'record_path: message on {topic} not recorded: {exc}')
+
     def _on_part(self, kind, msg):
+        self._record(self._topics[kind], msg)
         before = self._matcher.dropped_total
         out = self._matcher.add(kind, stamp_ns(msg.header.stamp), msg)
         lost = self._matcher.dropped_total - before
@@ -202,6 +221,7 @@ class PkmDynamicsNode(Node):
         self._process(pose.header, pose.pose, twist.twist, accel.accel, (twist.header, accel.header))
 
     def _on_state(self, msg):
+        self._record(self._topics['state'], msg)
         self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
 
     def _process(self, header, pose, twist, accel, other_headers):
@@ -232,6 +252,7 @@ class PkmDynamicsNode(Node):
         js.velocity = f64(velocity)
         js.effort = f64(effort)
         self.pub_efforts.publish(js)
+        self._record(self.pub_efforts.topic_name, js)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command(effort, names))
         self.stats.inc('samples_out')
@@ -246,6 +267,7 @@ class PkmDynamicsNode(Node):
 
     # ---- trajectory ------------------------------------------------------------------------
     def _on_trajectory(self, msg):
+        self._record(self._topics['trajectory'], msg)
         self.stats.inc('trajectories_in')
         model, _ = self._aux.take()
         try:
@@ -285,6 +307,7 @@ class PkmDynamicsNode(Node):
             q.time_from_start = pt.time_from_start
             out.points.append(q)
         self.pub_traj.publish(out)
+        self._record(self.pub_traj.topic_name, out)
         self.stats.inc('trajectories_out')
 
     # ---- services --------------------------------------------------------------------------
@@ -353,6 +376,11 @@ class PkmDynamicsNode(Node):
 
     # ---- diagnostics and shutdown ----------------------------------------------------------
     def publish_diagnostics(self):
+        if self._recorder is not None:     # bounds what a crash can lose to about a second
+            try:
+                self._recorder.flush()
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f'record_path: {exc}')
         try:
             model = self._active_model
             st = DiagnosticStatus()
@@ -400,6 +428,11 @@ class PkmDynamicsNode(Node):
                 self.publish_zero_efforts()
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f'zero_on_shutdown: {exc}')
+        if self._recorder is not None:
+            try:
+                self._recorder.close()
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f'record_path: {exc}')
         self.destroy_node()
 
 

@@ -69,6 +69,12 @@ def _topic(v):
     return v
 
 
+def _record_path(v):
+    if not isinstance(v, str) or any(c in v for c in '\n\r\0'):
+        raise ValueError('record_path: must be a file path string ("" = no recording)')
+    return v
+
+
 def _joint_names(v):
     if isinstance(v, str) or not hasattr(v, '__iter__'):
         raise ValueError('joint_names: expected a list of strings')
@@ -137,6 +143,8 @@ PARAMETERS = {
                      False),
     'payload_com': ([0.0, 0.0, 0.0], 'payload centre of mass in frame P (m)',
                     lambda v: _vector('payload_com', v, 3), False),
+    'record_path': ('', 'if set, record the node inputs and outputs to this MCAP file while it runs '
+                    '(rosbag2 layout; pkm-dynamics replay/plot read it)', _record_path, True),
     'payload_inertia': ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                         'payload inertia [xx, yy, zz, xy, xz, yz] about its CoM in frame P',
                         _payload_inertia, False),

@@ -22,6 +22,7 @@ class Stats:
         self._lock = threading.Lock()
         self.samples_in = 0
         self.samples_out = 0
+        self.record_errors = 0       # messages record_path could not write (samples still processed)
         self.trajectories_in = 0
         self.trajectories_out = 0
         self.evaluations = 0
@@ -95,6 +96,7 @@ def diagnostic_values(stats, model, extra=None):
         ('regenerations_ok', str(s['regenerations_ok'])),
         ('regenerations_failed', str(s['regenerations_failed'])),
         ('model_swaps', str(s['model_swaps'])),
+        ('record_errors', str(s['record_errors'])),
     ]
     for k, v in (extra or {}).items():
         pairs.append((k, str(v)))
