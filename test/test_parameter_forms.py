@@ -119,3 +119,20 @@ def test_symbolic_groupings_give_the_base_values(forms):
         for name, text in zip(info["independent"], info["groupings"]):
             value = expressions.parse(text, set(env)).evaluate(env)
             assert value == pytest.approx(model.base_parameters[name], rel=1e-9, abs=1e-12), text
+
+
+@pytest.mark.parametrize("method", ["constraint", "newton_euler"])
+def test_reference_methods_in_every_parameter_form(forms, method):
+    """The code the report counts for the two reference methods in DynPar 1 and 3 computes the
+    same efforts as the main model (not only the DynPar 2 code that test_methods.py checks)."""
+    from pkm_dynamics.generator.methods import evaluate_method
+
+    m2, m3 = forms[2], forms[3]
+    s = random_states(m2.definition, m2.values, n=3, rng=np.random.default_rng(9))
+    for k in range(3):
+        x = _state(s, k)
+        r = m2.inverse_dynamics(*x)
+        for form, extra in ((1, {}), (3, {"base_parameters": m3.base_parameters})):
+            tau = evaluate_method(m2.definition, m2.values, method, *x, leg_joint_positions=r.leg_joint_positions,
+                                  parameters=form, **extra)
+            assert _rel(tau, r.actuator_efforts) < 1e-9, (method, form, k)

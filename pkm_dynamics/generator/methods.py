@@ -174,18 +174,19 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
 _MODULES = {}
 
 
-def load_method(definition, method, euler=None, terms=False):
-    """The generated module of ``method`` (generated once per structure, method, convention, terms)."""
+def load_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
+    """The generated module of ``method`` (generated once per structure, method, convention, terms,
+    parameter form)."""
     if method == "constraint":
         euler = euler or definition.euler
-    key = (definition.structure_sha256(), definition.name, method, euler, bool(terms))
+    key = (definition.structure_sha256(), definition.name, method, euler, bool(terms), parameters, tuple(dependent))
     if key not in _MODULES:
-        source, counts = generate_method(definition, method, euler, terms)
+        source, counts = generate_method(definition, method, euler, terms, parameters, dependent)
         with tempfile.TemporaryDirectory(prefix=f"pkm_method_{definition.name}_") as folder:
             path = Path(folder) / f"{method}_functions.py"
             path.write_text(source)
-            spec = importlib.util.spec_from_file_location(f"pkm_method_{definition.name}_{method}_{euler}_{int(terms)}",
-                                                          path)
+            spec = importlib.util.spec_from_file_location(
+                f"pkm_method_{definition.name}_{method}_{euler}_{int(terms)}_dynpar{parameters}", path)
             module = importlib.util.module_from_spec(spec)
             spec.loader.exec_module(module)
         module.source = source
@@ -256,8 +257,11 @@ def minimal_state(definition, position, quaternion_xyzw, v, w, a, dw, euler=None
 
 def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
                     angular_velocity=(0, 0, 0), linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0),
-                    leg_joint_positions=None, euler=None):
+                    leg_joint_positions=None, euler=None, parameters=2, base_parameters=None):
     """Actuator efforts τ_a of one state by ``method``; ``leg_joint_positions`` (n_legs × n_t) from the IK.
+
+    ``parameters`` 1 or 2 evaluates the code of that form with ``values``; 3 needs
+    ``base_parameters`` (name -> value, e.g. ``load_model(..., parameters=3).base_parameters``).
 
     constraint:   τ_a = (J_z^{qa})⁻ᵀ τ_z (numeric solve);
     newton_euler: τ_a = τ_a,tree + (J_s^{qa})⁻ᵀ y with y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j (numeric solve).
@@ -265,8 +269,16 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     if leg_joint_positions is None:
         raise ValueError("leg_joint_positions are required (the main model's IK: "
                          "load_model(...).inverse_dynamics(...).leg_joint_positions)")
-    module = load_method(definition, method, euler)
-    params = parameter_vector(parameter_names(definition), parameter_values(definition, values))
+    vals = parameter_values(definition, values)
+    dependent = ()
+    if parameters == 3:
+        from .generate import regressor_names
+
+        dependent = tuple(n for n in regressor_names(definition) if n not in base_parameters)
+        vals.update({n: 0.0 for n in dependent})
+        vals.update(base_parameters)
+    module = load_method(definition, method, euler, parameters=parameters, dependent=dependent)
+    params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
     q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
     n = definition.dof
     if method == "constraint":
