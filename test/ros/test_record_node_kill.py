@@ -28,8 +28,9 @@ def test_recording_node_killed_with_sigkill(ros_context, ros_domain, tmp_path):
                              stderr=subprocess.STDOUT, text=True)
     node = Node('record_kill_driver', context=ros_context)
     got = []
-    sub = node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', got.append, 10)
-    pub = node.create_publisher(PlatformState, '/platform/state', 10)
+    # deep queues: a busy test process must not drop a message on its own side (KEEP_LAST)
+    sub = node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', got.append, 1000)
+    pub = node.create_publisher(PlatformState, '/platform/state', 1000)
     ex = SingleThreadedExecutor(context=ros_context)
     ex.add_node(node)
     spin = threading.Thread(target=ex.spin, daemon=True)
