@@ -69,3 +69,28 @@ class StreamingExecutor(MultiThreadedExecutor):
             if future.done():
                 self._futures.remove(future)
                 future.result()
+
+
+def spin_until_stopped(node, stop, close, num_threads=4):
+    """Process main loop shared by the node and the bench relay: freeze start-up objects out of
+    the cyclic GC (a full collection stalled the stream for tens of ms), spin a StreamingExecutor
+    in a thread until ``stop`` (an Event set by SIGINT/SIGTERM), then shut down in order."""
+    import gc
+
+    import rclpy
+
+    gc.collect()
+    gc.freeze()
+    executor = StreamingExecutor(num_threads=num_threads)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        stop.wait()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        thread.join(timeout=10)
+        close()
+        rclpy.try_shutdown()

@@ -7,7 +7,6 @@ Outputs: ~/joint_efforts (JointState), ~/joint_trajectory (JointTrajectory), opt
 effort_command_topic (Float64MultiArray), /diagnostics (1 Hz).
 Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
 """
-import gc
 import signal
 import tempfile
 import threading
@@ -29,7 +28,7 @@ from pkm_dynamics_interfaces.msg import PlatformState
 from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
 
 from . import regen
-from .executor import StreamingExecutor
+from .executor import spin_until_stopped
 from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .convert import SampleError, all_finite, classify, f64, finite_lists, stamp_ns, state_vectors
 from .matcher import StampMatcher
@@ -455,7 +454,6 @@ _ZERO_TWIST = _ZeroTwist()
 
 
 def main(args=None):
-    from rclpy.executors import ExternalShutdownException
     from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -467,23 +465,7 @@ def main(args=None):
         print(f'pkm_dynamics_node: {exc}', flush=True)
         rclpy.try_shutdown()
         return 2
-    # Everything allocated so far (modules, the model, rclpy) lives as long as the process: move
-    # it out of the cyclic GC's generations, so a full collection does not stall the stream.
-    gc.collect()
-    gc.freeze()
-    executor = StreamingExecutor(num_threads=4)
-    executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
-        stop.wait()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-        thread.join(timeout=10)
-        node.close()
-        rclpy.try_shutdown()
+    spin_until_stopped(node, stop, node.close)
     return 0
 
 

@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics_interfaces.msg import PlatformState
 
-from .executor import StreamingExecutor
+from .executor import spin_until_stopped
 from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
 
@@ -65,18 +65,7 @@ def main(argv=None):
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     node = RelayNode(n, use_executor='--executor' in argv)
-    import gc
-    gc.collect()
-    gc.freeze()         # as in pkm_dynamics_node
-    executor = StreamingExecutor(num_threads=4)
-    executor.add_node(node)
-    th = threading.Thread(target=executor.spin, daemon=True)
-    th.start()
-    stop.wait()
-    executor.shutdown()
-    th.join(timeout=10)
-    node.destroy_node()
-    rclpy.try_shutdown()
+    spin_until_stopped(node, stop, node.destroy_node)     # the same process setup as pkm_dynamics_node
     return 0
 
 
