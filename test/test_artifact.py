@@ -264,11 +264,8 @@ def _leftovers(folder, name_prefix):
     return sorted(p.name for p in folder.iterdir() if name_prefix in p.name) if folder.exists() else []
 
 
-def test_interrupted_write_leaves_no_half_model(tmp_path, monkeypatch, models):
-    from pkm_dynamics.generator import generate
-
-    d = models["3RRR"].definition
-    out = tmp_path / "models"
+def _interrupt_model_json_write(monkeypatch):
+    """Make the generator die while it writes model.json (the last file of an artifact)."""
     real = Path.write_text
 
     def write_text(self, data, *a, **kw):
@@ -277,6 +274,14 @@ def test_interrupted_write_leaves_no_half_model(tmp_path, monkeypatch, models):
         return real(self, data, *a, **kw)
 
     monkeypatch.setattr(Path, "write_text", write_text)
+
+
+def test_interrupted_write_leaves_no_half_model(tmp_path, monkeypatch, models):
+    from pkm_dynamics.generator import generate
+
+    d = models["3RRR"].definition
+    out = tmp_path / "models"
+    _interrupt_model_json_write(monkeypatch)
     with pytest.raises(_Interrupt):
         generate.generate_model(d, out)
     monkeypatch.undo()
@@ -318,14 +323,7 @@ def test_interrupted_regeneration_keeps_the_old_model(tmp_path, monkeypatch, mod
     out.mkdir()
     shutil.copytree(model.model_path, out / model.model_path.name)
     before = {p.name: p.read_bytes() for p in (out / model.model_path.name).iterdir()}
-    real = Path.write_text
-
-    def write_text(self, data, *a, **kw):
-        if self.name == MODEL_FILE:
-            raise _Interrupt()
-        return real(self, data, *a, **kw)
-
-    monkeypatch.setattr(Path, "write_text", write_text)
+    _interrupt_model_json_write(monkeypatch)
     with pytest.raises(_Interrupt):
         generate.generate_model(d, out)
     monkeypatch.undo()
