@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test', 'ros'))
 from ros_helpers import state_msg, trajectory  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics_interfaces.msg import PlatformState  # noqa: E402
+from pkm_dynamics.ros.interfaces import PlatformState  # noqa: E402
 from pkm_dynamics.ros.fastsub import DetachedCallbackGroup, SubscriptionThread  # noqa: E402
 
 TICK = os.sysconf('SC_CLK_TCK')

@@ -14,7 +14,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from pkm_dynamics_interfaces.msg import PlatformState
+from pkm_dynamics.ros.interfaces import PlatformState
 
 from .executor import StreamingExecutor
 from .node import PkmDynamicsNode

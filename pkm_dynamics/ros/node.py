@@ -24,8 +24,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory
 
-from pkm_dynamics_interfaces.msg import PlatformState
-from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
+from pkm_dynamics.ros.interfaces import PlatformState
+from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, RegenerateModel
 
 from . import regen
 from .executor import spin_until_stopped

@@ -15,7 +15,7 @@ import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from pkm_dynamics_interfaces.msg import PlatformState
+from pkm_dynamics.ros.interfaces import PlatformState
 
 from .executor import spin_until_stopped
 from .fastsub import DetachedCallbackGroup, SubscriptionThread

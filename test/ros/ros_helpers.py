@@ -52,7 +52,7 @@ def fill_vec(v, xyz):
 
 
 def state_msg(state, stamp_ns, frame='base'):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     pos, quat, v, w, a, dw = state
     m = PlatformState()
     m.header.frame_id = frame

@@ -47,7 +47,7 @@ CASES = {
 
 
 def test_every_bad_sample_dropped_and_counted(harness_factory):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     good = trajectory(model, len(CASES) + 1)
@@ -88,7 +88,7 @@ def test_every_bad_sample_dropped_and_counted(harness_factory):
 
 def test_singular_pose_counted(harness_factory):
     """6UPS with the platform in the base plane: a parallel singularity, never a crash."""
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='6UPS')
     model = load_model('6UPS')
     good = trajectory(model, 2)
@@ -109,7 +109,7 @@ def test_singular_pose_counted(harness_factory):
 
 def test_reduced_quaternion_is_normalised(harness_factory):
     """A quaternion of length 2 can be normalised: accepted, same result as the unit one."""
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     s = trajectory(model, 2)[1]
@@ -122,7 +122,7 @@ def test_reduced_quaternion_is_normalised(harness_factory):
 
 
 def test_diagnostics_report_counters(harness_factory):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from diagnostic_msgs.msg import DiagnosticStatus
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')

@@ -15,7 +15,7 @@ T0 = 1_700_000_000_000_000_000
 
 
 def regenerate(h, robot='', definition_yaml='', activate=True):
-    from pkm_dynamics_interfaces.srv import RegenerateModel
+    from pkm_dynamics.ros.interfaces import RegenerateModel
     req = RegenerateModel.Request(robot=robot, definition_yaml=definition_yaml, activate=activate)
     return h.call(RegenerateModel, '/pkm_dynamics/regenerate_model', req, timeout=600)
 
@@ -28,7 +28,7 @@ def heavier_3rrr_text(mass):
 
 
 def test_regeneration_while_streaming_loses_nothing_and_switches(harness_factory):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     old = load_model('3RRR')
     new = old.with_values(platform={'mass': 7.5})
@@ -87,7 +87,7 @@ def test_regeneration_while_streaming_loses_nothing_and_switches(harness_factory
 
 
 def test_failing_regenerations_keep_the_old_model(harness_factory, tmp_path):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     marker = tmp_path / 'pwned'
@@ -124,7 +124,7 @@ def test_failing_regenerations_keep_the_old_model(harness_factory, tmp_path):
 
 
 def test_regenerate_other_robot_by_name(harness_factory):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     res = regenerate(h, robot='3RPR', activate=False)
     assert res.success, res.message

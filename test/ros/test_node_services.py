@@ -11,7 +11,7 @@ T0 = 1_700_000_000_000_000_000
 
 
 def evaluate(h, state, frame='base'):
-    from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics
+    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics
     req = EvaluateInverseDynamics.Request()
     req.state = state_msg(state, T0, frame)
     return h.call(EvaluateInverseDynamics, '/pkm_dynamics/evaluate', req)
@@ -175,7 +175,7 @@ def test_bad_startup_parameter_refused(ros_context):
 
 def test_payload_change_applies_between_samples(harness_factory):
     from rclpy.parameter import Parameter
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     states = trajectory(model, 6)

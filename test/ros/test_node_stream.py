@@ -25,7 +25,7 @@ def check_against_library(h, model, states, received):
 
 @pytest.mark.parametrize('robot', ['3RRR', '6UPS'])
 def test_state_topic_matches_library(harness_factory, robot):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot=robot)
     model = load_model(robot)
     states = trajectory(model, 40)
@@ -90,7 +90,7 @@ def test_sync_tolerance_pairs_near_stamps_and_counts_unmatched(harness_factory):
 
 def test_effort_command_topic_and_joint_names(harness_factory):
     from std_msgs.msg import Float64MultiArray
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR', effort_command_topic='/effort_controller/commands',
                         joint_names=['a1', 'a2', 'a3'], zero_on_shutdown=True)
     cmds = []
@@ -116,7 +116,7 @@ def test_effort_command_topic_and_joint_names(harness_factory):
 
 def test_sensor_data_qos_accepts_best_effort_publisher(harness_factory):
     from rclpy.qos import qos_profile_sensor_data
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from ros_helpers import wait_matched
     h = harness_factory(robot='3RRR', input_qos='sensor_data')
     model = load_model('3RRR')

@@ -112,7 +112,7 @@ class _NaNModel:
 
 @pytest.mark.parametrize('mode,reason', [('nan', 'non_finite_output'), ('raise', 'internal_error')])
 def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     real = h.node._stream.model
     good = trajectory(real, 2)

@@ -11,8 +11,8 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), '..', '..'))
 
 
 def test_interfaces_fields():
-    from pkm_dynamics_interfaces.msg import PlatformState
-    from pkm_dynamics_interfaces.srv import EvaluateInverseDynamics, RegenerateModel
+    from pkm_dynamics.ros.interfaces import PlatformState
+    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, RegenerateModel
     assert set(PlatformState.get_fields_and_field_types()) == {'header', 'pose', 'twist', 'accel'}
     assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
     req = EvaluateInverseDynamics.Request()

@@ -17,7 +17,7 @@ def test_recording_node_killed_with_sigkill(ros_context, ros_domain, tmp_path):
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from pkm_dynamics import load_model
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from pkm_dynamics.bags.errors import BagError
     from pkm_dynamics.bags.reader import read_bag
 

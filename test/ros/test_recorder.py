@@ -31,7 +31,7 @@ def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
     from rclpy.callback_groups import ReentrantCallbackGroup
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from pkm_dynamics.ros.recorder import Recorder
     from pkm_dynamics.bags.reader import efforts, input_states, read_bag
     from pkm_dynamics.bags.replay import replay
@@ -77,7 +77,7 @@ def test_node_parameter_record_path(request, tmp_path):
     from pkm_dynamics.ros.params import PARAMETERS
     if 'record_path' not in PARAMETERS:
         pytest.skip('node.py does not have the record_path parameter yet')
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from pkm_dynamics.bags.replay import replay
     path = tmp_path / 'node.mcap'
     h = request.getfixturevalue('harness_factory')(robot='3RRR', record_path=str(path))

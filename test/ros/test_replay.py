@@ -33,7 +33,7 @@ def recorded(robot):
 
 
 def replay_through_node(harness_factory, robot, step):
-    from pkm_dynamics_interfaces.msg import PlatformState
+    from pkm_dynamics.ros.interfaces import PlatformState
     from rclpy.serialization import deserialize_message
     from pkm_dynamics.bags.replay import relative_errors
 
