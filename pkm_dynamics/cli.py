@@ -13,12 +13,17 @@ import time
 
 import numpy as np
 
-from .errors import PkmDynamicsError
+from .errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
+
+
+def error_line(text):
+    """Write one bounded, printable line to stderr (why: callers parse it; no file text, no escapes)."""
+    sys.stderr.write(one_line(text, MAX_MESSAGE) + "\n")
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        sys.stderr.write(f"pkm-dynamics: error: {message} (see pkm-dynamics --help)\n")
+        error_line(f"pkm-dynamics: error: {message} (see pkm-dynamics --help)")
         raise SystemExit(2)
 
 
@@ -70,12 +75,12 @@ def main(argv=None):
     try:
         return _COMMANDS[args.command](args)
     except PkmDynamicsError as exc:
-        sys.stderr.write(f"pkm-dynamics: {exc.reason}: {' '.join(str(exc).split())}\n")
+        error_line(f"pkm-dynamics: {exc.reason}: {exc}")
         return 2
     except BrokenPipeError:      # the reader closed the pipe (| head): not an error
         return 0
     except OSError as exc:       # unwritable --out / --model-dir, missing folder, full disk
-        sys.stderr.write(f"pkm-dynamics: error: {exc.strerror or exc}: {exc.filename or ''}\n")
+        error_line(f"pkm-dynamics: error: {exc.strerror or type(exc).__name__}: {excerpt(exc.filename or '', 120)}")
         return 2
 
 
@@ -110,7 +115,11 @@ def cmd_generate(args):
 
 def cmd_info(args):
     model = _load(args)
-    info = model.info
+    info = dict(model.info)
+    made_with = info.get("values_sha256")
+    info["values_sha256"] = model.values_sha256      # the loaded definition's values, as evaluated
+    if made_with != model.values_sha256:
+        info["artifact_values_sha256"] = made_with
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -119,7 +128,8 @@ def cmd_info(args):
           f"DOF          {info['dof']}  {info['platform_dof']}\n"
           f"actuators    {', '.join(f'{n} ({t})' for n, t in zip(info['actuator_names'], info['actuator_types']))}\n"
           f"structure    sha256 {info['structure_sha256']}\n"
-          f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}\n"
+          f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}"
+          f"{f' (the model folder was generated with values sha256 {made_with})' if made_with != model.values_sha256 else ''}\n"
           f"generated    {info['created']} by pkm_dynamics {info['generator_version']}, SymPy "
           f"{info['sympy_version']}, in {info['generation_seconds']} s\n"
           f"model        {model.model_path}\n"
@@ -201,7 +211,7 @@ def print_effort_table(model, t, efforts, rows=11):
 
 
 def _fail(msg):
-    sys.stderr.write(f"pkm-dynamics: error: {msg}\n")
+    error_line(f"pkm-dynamics: error: {msg}")
     return 2
 
 

@@ -315,25 +315,19 @@ def _check_body(b, path):
 
 
 def load_definition(path):
-    """Load and validate a definition file; raises DefinitionError naming the file."""
-    path = Path(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise DefinitionError([f"cannot read ({exc.strerror})"], str(path)) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise DefinitionError([f"not UTF-8 text (byte {exc.start})"], str(path)) from None
-    return load_definition_text(text, source=str(path))
+    """Load and validate a definition file (at most 1 MB, refused before parsing); raises
+    DefinitionError naming the file, never quoting its text."""
+    from .definition_reader import load_file
+
+    return load_file(path)
 
 
 def load_definition_text(text, source="<definition>"):
-    """Parse YAML text (safe loader only) and validate it; every problem in one DefinitionError."""
-    from .definition_reader import parse_yaml
+    """Parse YAML text (str or UTF-8 bytes, at most 1 MB, refused before parsing; safe loader only)
+    and validate it; every problem in one DefinitionError (bounded, never quoting the text)."""
+    from .definition_reader import load_text
 
-    data, problems = parse_yaml(text, source)
-    return definition_from_dict(data, source, _preliminary=problems)
+    return load_text(text, source)
 
 
 def definition_from_dict(data, source="<definition>", _preliminary=()):

@@ -9,6 +9,7 @@ message. The accepted tree is converted into a tiny immutable form that can be e
 
 import ast
 import math
+import re
 
 FUNCTIONS = {
     "sin": (1, math.sin), "cos": (1, math.cos), "tan": (1, math.tan),
@@ -41,9 +42,9 @@ class Expr:
         try:
             value = _evaluate(self.node, constants)
         except ExpressionError as exc:
-            raise ExpressionError(f"'{_short_text(self.text, 80)}': {exc}") from None
+            raise ExpressionError(f"cannot evaluate the expression: {exc}") from None
         if not math.isfinite(value):
-            raise ExpressionError(f"'{_short_text(self.text, 80)}' evaluates to {value}")
+            raise ExpressionError(f"the expression evaluates to {value}")
         return value
 
     def to_sympy(self, symbols):
@@ -61,54 +62,67 @@ class Expr:
 def parse(value, constants=()):
     """Parse a YAML scalar (int, float or str) into an :class:`Expr`.
 
-    ``constants`` is the set of allowed names. Raises :class:`ExpressionError`.
+    ``constants`` is the set of allowed names. Raises :class:`ExpressionError`, whose message
+    never quotes the text (it may come from any file): it says what is wrong and at which column.
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
-        raise ExpressionError(f"expected a number or an expression string, got {type(value).__name__} "
-                              f"{_short(value)}")
+        raise ExpressionError(f"expected a number or an expression string, got {_what(value)}")
     if not isinstance(value, str):
         try:
             v = float(value)
         except OverflowError:
-            raise ExpressionError(f"{_short(value)} is too large") from None
+            raise ExpressionError("the number is too large") from None
         if not math.isfinite(v):
-            raise ExpressionError(f"{value!r} is not a finite number")
+            raise ExpressionError(f"{v} is not a finite number")
         return Expr(repr(value), ("num", v), ())
     text = value.strip()
     if not text:
         raise ExpressionError("empty expression")
     if len(text) > _MAX_LENGTH:
-        raise ExpressionError(f"expression longer than {_MAX_LENGTH} characters ('{_short_text(text)}')")
+        raise ExpressionError(f"expression longer than {_MAX_LENGTH} characters ({len(text)} characters)")
+    lead = len(value) - len(value.lstrip())
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        raise ExpressionError(f"'{_short_text(text, 80)}' is not a valid expression ({exc.msg})") from None
+        why = re.sub(r"'[^']{2,}'", "'...'", " ".join(str(exc.msg).split()))[:100]
+        where = f" at column {exc.offset + lead}" if exc.offset else ""
+        raise ExpressionError(f"the text is not a valid expression ({why}){where}") from None
     except (ValueError, RecursionError, MemoryError):
-        raise ExpressionError(f"'{_short_text(text, 80)}' is not a valid expression") from None
+        raise ExpressionError("the text is not a valid expression") from None
     names = set()
     try:
-        node = _convert(tree.body, _short_text(text, 80), set(constants), names, 0)
+        node = _convert(tree.body, lead, set(constants), names, 0)
     except RecursionError:
-        raise ExpressionError(f"'{_short_text(text, 80)}' is nested too deeply") from None
+        raise ExpressionError("the expression is nested too deeply") from None
     expr = Expr(text, node, names)
     if not names:
         expr.evaluate({})     # a constant-free expression must be a finite number right away
     return expr
 
 
-def _convert(n, text, constants, names, depth):
+def _what(value):
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return {list: "a list", dict: "a mapping", tuple: "a tuple"}.get(type(value), f"a {type(value).__name__}")
+
+
+def _convert(n, lead, constants, names, depth):
+    """The checked tree of ``n``; ``lead``: characters stripped before the text (for columns)."""
+    at = f"at column {getattr(n, 'col_offset', 0) + lead + 1}"
     if depth > MAX_DEPTH:
-        raise ExpressionError(f"'{text}' is nested too deeply (more than {MAX_DEPTH} levels)")
+        raise ExpressionError(f"the expression is nested too deeply (more than {MAX_DEPTH} levels)")
     depth += 1
     if isinstance(n, ast.Constant):
         if isinstance(n.value, bool) or not isinstance(n.value, (int, float)):
-            raise ExpressionError(f"'{text}': literal {_short(n.value)} is not a number")
+            raise ExpressionError(f"a {type(n.value).__name__} literal is not a number ({at})")
         try:
             v = float(n.value)
         except OverflowError:
-            raise ExpressionError(f"'{text}': number too large") from None
+            raise ExpressionError(f"number too large ({at})") from None
         if not math.isfinite(v):
-            raise ExpressionError(f"'{text}': {_short(n.value)} is not a finite number")
+            raise ExpressionError(f"{v} is not a finite number ({at})")
         return ("num", v)
     if isinstance(n, ast.Name):
         if n.id == "pi":
@@ -116,40 +130,35 @@ def _convert(n, text, constants, names, depth):
         if n.id in constants:
             names.add(n.id)
             return ("name", n.id)
-        where = "" if text == n.id else f" in '{text}'"
-        raise ExpressionError(f"unknown name '{n.id}'{where} (not a constant)")
+        known = ", ".join(sorted(constants))
+        known = known if len(known) <= 120 else known[:117] + "..."
+        raise ExpressionError(f"unknown name {at} (not pi or a constant; constants: {known or 'none'})")
     if isinstance(n, ast.UnaryOp) and isinstance(n.op, (ast.USub, ast.UAdd)):
-        inner = _convert(n.operand, text, constants, names, depth)
+        inner = _convert(n.operand, lead, constants, names, depth)
         return ("neg", inner) if isinstance(n.op, ast.USub) else inner
     if isinstance(n, ast.BinOp) and type(n.op) in _BINARY:
-        left = _convert(n.left, text, constants, names, depth)
+        left = _convert(n.left, lead, constants, names, depth)
         sub_names = set()
-        right = _convert(n.right, text, constants, sub_names, depth)
+        right = _convert(n.right, lead, constants, sub_names, depth)
         names |= sub_names
         if isinstance(n.op, ast.Pow) and not sub_names:
             e = _evaluate(right, {})
             if not abs(e) <= MAX_EXPONENT:
-                raise ExpressionError(f"'{text}': exponent {e:.6g} is too large (at most {MAX_EXPONENT} in "
-                                      "magnitude)")
+                raise ExpressionError(f"exponent {e:.6g} is too large (at most {MAX_EXPONENT} in magnitude; {at})")
         return (_BINARY[type(n.op)], left, right)
     if isinstance(n, ast.Call):
         if not isinstance(n.func, ast.Name) or n.func.id not in FUNCTIONS:
-            what = n.func.id if isinstance(n.func, ast.Name) else _unparse(n.func)
-            raise ExpressionError(f"function '{what}' is not allowed in '{text}' "
-                                  f"(allowed: {', '.join(FUNCTIONS)})")
+            raise ExpressionError(f"a call of a function that is not allowed {at} (allowed: {', '.join(FUNCTIONS)})")
         if n.keywords:
-            raise ExpressionError(f"'{text}': keyword arguments are not allowed")
+            raise ExpressionError(f"keyword arguments are not allowed ({at})")
         if any(isinstance(a, ast.Starred) for a in n.args):
-            raise ExpressionError(f"'{text}': starred arguments are not allowed")
+            raise ExpressionError(f"starred arguments are not allowed ({at})")
         arity = FUNCTIONS[n.func.id][0]
         if len(n.args) != arity:
-            raise ExpressionError(f"'{n.func.id}' takes {arity} argument(s), got {len(n.args)} in '{text}'")
-        return ("call", n.func.id) + tuple(_convert(a, text, constants, names, depth) for a in n.args)
-    part = _unparse(n)
-    where = "" if part.replace(" ", "") == text.replace(" ", "") else f" in '{text}'"
-    raise ExpressionError(f"{_describe(n)} '{part}' is not allowed{where} "
-                          "(only numbers, constants, pi, + - * / **, parentheses and "
-                          f"{', '.join(FUNCTIONS)})")
+            raise ExpressionError(f"'{n.func.id}' takes {arity} argument(s), got {len(n.args)} ({at})")
+        return ("call", n.func.id) + tuple(_convert(a, lead, constants, names, depth) for a in n.args)
+    raise ExpressionError(f"{_describe(n)} is not allowed {at} (only numbers, constants, pi, + - * / **, "
+                          f"parentheses and {', '.join(FUNCTIONS)})")
 
 
 _KINDS = {ast.Attribute: "attribute access", ast.Subscript: "subscript", ast.Lambda: "lambda",
@@ -165,24 +174,6 @@ def _describe(n):
     if isinstance(n, ast.UnaryOp):
         return f"unary operator {type(n.op).__name__}"
     return _KINDS.get(type(n), "construct")
-
-
-def _unparse(n):
-    try:
-        return _short_text(ast.unparse(n))
-    except Exception:  # noqa: BLE001 - only for the message
-        return type(n).__name__
-
-
-def _short_text(t, n=60):
-    return t if len(t) <= n else t[:n - 3] + "..."
-
-
-def _short(v):
-    import reprlib
-    r = reprlib.Repr()
-    r.maxstring, r.maxother, r.maxlong = 60, 60, 40
-    return r.repr(v)
 
 
 def _evaluate(node, constants):

@@ -125,29 +125,29 @@ CASES = {
     "missing leg key": (delitem("legs.2.ik_seed"), "legs[2].ik_seed", "missing required key"),
     "missing joint type": (delitem("chain.2.type"), "chain[2].type", "missing required key"),
     "bad name": (setitem("name", "3-RRR!"), "name", "expected [A-Za-z0-9_]+"),
-    "coupling_joint type": (setitem("coupling_joint", "3"), "coupling_joint", "expected an integer, got '3'"),
+    "coupling_joint type": (setitem("coupling_joint", "3"), "coupling_joint", "expected an integer, got a string (1 character)"),
     "links type": (setitem("links", {"mass": 1}), "links", "expected a list of bodies"),
     "legs type": (setitem("legs", "three"), "legs", "expected a list of legs"),
     "chain type": (setitem("chain", []), "chain", "expected a non-empty list"),
-    "joint type": (setitem("chain.1.type", "U"), "chain[1].type", "expected 'R' or 'P', got 'U'"),
+    "joint type": (setitem("chain.1.type", "U"), "chain[1].type", "expected 'R' or 'P', got a string (1 character)"),
     "platform_dof": (setitem("platform_dof", ["x", "y"]), "platform_dof", "expected one of"),
     "euler": (setitem("euler", "xyx2"), "euler", "expected one of xyz"),
     "vector length": (setitem("links.0.com", [0.2, 0]), "links[0].com", "expected a list of 3"),
     "inertia length": (setitem("platform.inertia", [1, 1, 1]), "platform.inertia", "expected a list of 6"),
-    "body not a mapping": (setitem("links.1", [1, 2, 3]), "links[1]", "expected a mapping, got list"),
-    "bool as number": (setitem("platform.mass", True), "platform.mass", "got bool"),
-    "null as number": (setitem("chain.1.d", None), "chain[1].d", "got NoneType"),
+    "body not a mapping": (setitem("links.1", [1, 2, 3]), "links[1]", "expected a mapping, got a list of 3 items"),
+    "bool as number": (setitem("platform.mass", True), "platform.mass", "got true"),
+    "null as number": (setitem("chain.1.d", None), "chain[1].d", "got null"),
     "constant is an expression": (setitem("constants.rp", "l1/2"), "constants.rp", "constants are named numbers"),
     "constant not a number": (setitem("constants.rp", [1]), "constants.rp", "expected a finite number"),
     "constant name": (setitem("constants.pi", 3), "constants.pi", "not a valid constant name"),
     "constant keyword name": (setitem("constants.lambda", 3), "constants.lambda", "not a valid constant name"),
     "injection": (setitem("legs.0.base.position.0", "__import__('os').system('id')"),
-                  "legs[0].base.position[0]", "function '__import__('os').system' is not allowed"),
+                  "legs[0].base.position[0]", "a call of a function that is not allowed at column 1"),
     "attribute access": (setitem("chain.1.d", "l1.real"), "chain[1].d", "attribute access"),
     "lambda": (setitem("chain.1.d", "(lambda: l1)()"), "chain[1].d", "not allowed"),
     "comprehension": (setitem("chain.1.d", "[l1 for _ in (1,)]"), "chain[1].d", "comprehension"),
     "subscript": (setitem("chain.1.d", "l1[0]"), "chain[1].d", "subscript"),
-    "unknown name": (setitem("legs.2.base.euler.2", "foo"), "legs[2].base.euler[2]", "unknown name 'foo'"),
+    "unknown name": (setitem("legs.2.base.euler.2", "foo"), "legs[2].base.euler[2]", "unknown name at column 1 (not pi or a constant; constants: l1, l2, rb, rp)"),
     "wrong arity": (setitem("legs.1.coupling.0", "rp*cos(1, 2)"), "legs[1].coupling[0]", "takes 1 argument"),
     "huge exponent": (setitem("chain.2.d", "10**10**10"), "chain[2].d", "exponent 1e+10 is too large"),
     "domain error": (setitem("chain.2.theta", "acos(rb/l1)"), "chain[2].theta", "math domain error"),
@@ -178,9 +178,9 @@ CASES = {
     "ik_seed length": (setitem("legs.2.ik_seed", [2.3]), "legs[2].ik_seed", "expected coupling_joint-1 = 2 numbers"),
     "ik_seed type": (setitem("legs.2.ik_seed", [2.3, "up"]), "legs[2].ik_seed", "expected a list of numbers"),
     "duplicate actuator names": (lambda d: [leg.update(actuator_name="q1") for leg in d["legs"][:2]],
-                                 "legs[1].actuator_name", "duplicate actuator name 'q1' (already used by legs[0])"),
+                                 "legs[1].actuator_name", "duplicate actuator name (already used by legs[0])"),
     "default actuator name clash": (setitem("legs.1.actuator_name", "leg1_q1"), "legs[1].actuator_name",
-                                    "duplicate actuator name 'leg1_q1'"),
+                                    "duplicate actuator name (already used by legs[0])"),
     "bad actuator name": (setitem("legs.1.actuator_name", "leg 2"), "legs[1].actuator_name", "expected a name"),
     "home tilted for 2T1R": (setitem("home.euler", [0.1, 0, 0]), "home.euler", "can only rotate about z, but home"),
 }
@@ -204,9 +204,9 @@ def test_huge_exponent_does_not_hang():
 @pytest.mark.parametrize("text, gist", [
     ("", "<top>: the file is empty"),
     ("# only a comment\n", "<top>: the file is empty"),
-    ("- 1\n- 2\n", "<top>: expected a mapping, got list"),
-    ("just a string\n", "<top>: expected a mapping, got str"),
-    ("42\n", "<top>: expected a mapping, got int"),
+    ("- 1\n- 2\n", "<top>: expected a mapping, got a list of 2 items"),
+    ("just a string\n", "<top>: expected a mapping, got a string (13 characters)"),
+    ("42\n", "<top>: expected a mapping, got a number (int)"),
 ])
 def test_file_is_not_a_mapping(text, gist):
     problems = problems_of(text=text)
@@ -230,7 +230,7 @@ def test_yaml_python_tags_are_rejected_not_executed(tmp_path):
     marker = tmp_path / "pwned"
     text = BASE.replace("name: T3RRR", f"name: !!python/object/apply:os.system ['touch {marker}']")
     problems = problems_of(text=text)
-    assert "not valid YAML at line 1" in problems[0] and "python/object/apply" in problems[0]
+    assert problems[0].startswith("name: YAML tag not supported at line 1, column 7")
     assert not marker.exists()
 
 
@@ -313,7 +313,7 @@ def test_error_messages_from_files_name_the_file(tmp_path):
     f.write_text(BASE.replace("mass: 2.5", "mass: 0"))
     with pytest.raises(DefinitionError) as info:
         load_definition(f)
-    assert str(info.value) == f"{f}: platform.mass: must be > 0, got 0.0"
+    assert str(info.value).startswith(f"{f}: platform.mass: must be > 0, got 0.0 (line ")
     f.write_bytes(b"name: \xff\xfe\n")
     with pytest.raises(DefinitionError, match="not UTF-8"):
         load_definition(f)
@@ -437,7 +437,7 @@ def test_values_override_errors_are_all_reported():
     with pytest.raises(DefinitionError) as info:
         d.values(platform={"mass": -1, "inertia": [0.01, 0.01, 0.05, 0, 0, 0]})
     assert [p.split(":")[0] for p in info.value.problems] == ["platform.mass", "platform.inertia"]
-    with pytest.raises(DefinitionError, match=r"chain\[2\]\.theta: 'acos\(l1/0.5\)': acos\(1.2\): math domain"):
+    with pytest.raises(DefinitionError, match=r"chain\[2\]\.theta: cannot evaluate the expression: acos\(1.2\): math domain"):
         load(mutate(setitem("chain.2.theta", "acos(l1/0.5)"))).values(constants={"l1": 0.6})
 
 
@@ -458,8 +458,9 @@ def test_reduced_dof_home_rules_for_a_translational_robot():
     assert load(spatial_3t0r()).n_leg_joints == 3
     d = spatial_3t0r()
     d["home"]["euler"] = [0, 0, 0.1]
-    assert problems_of(d) == ["home.euler: the platform (x, y, z) cannot rotate, so home must be without "
-                              "rotation (deviation 0.0998)"]
+    problems = problems_of(d)
+    assert len(problems) == 1 and problems[0].startswith("home.euler: the platform (x, y, z) cannot rotate, so home "
+                                                         "must be without rotation (deviation 0.0998)")
     d = spatial_3t0r()
     d["platform_dof"] = ["x", "y", "rz"]
     problems = problems_of(d)
