@@ -1,8 +1,8 @@
 """CLI commands for MCAP logs: ``make-bag``, ``replay``, ``plot`` (registered by cli.py).
 
     pkm-dynamics make-bag ROBOT --out bags/ROBOT.mcap [--duration 2 --rate 500 --trajectory smooth]
-    pkm-dynamics replay BAG [--robot ROBOT] [--tol 1e-8]       # exit 1 above tol
-    pkm-dynamics plot BAG --out efforts.png [--robot ROBOT] [--no-compute]
+    pkm-dynamics replay BAG [--robot ROBOT] [--tol 1e-8]       # exit 1 above tol (or NaN)
+    pkm-dynamics plot BAG --out efforts.png [--robot ROBOT] [--no-compute]   # exit 1 on a NaN error
 
 Bad input (file, robot, topics, hash mismatch) raises BagError: one line on stderr, exit 2.
 """
@@ -34,6 +34,8 @@ def add_commands(subparsers, commands):
                    help="platform/state or the three stamped topics (default: state if present)")
     r.add_argument("--allow-truncated", action="store_true",
                    help="read a crashed recording up to its last complete chunk")
+    r.add_argument("--allow-unhashed", action="store_true",
+                   help="compare a log that records no definition/values hash (the result says UNCHECKED)")
     r.add_argument("--json", action="store_true")
     commands["replay"] = cmd_replay
 
@@ -45,6 +47,8 @@ def add_commands(subparsers, commands):
     p.add_argument("--no-compute", action="store_true", help="plot the recorded efforts only (no library run)")
     p.add_argument("--allow-truncated", action="store_true",
                    help="read a crashed recording up to its last complete chunk")
+    p.add_argument("--allow-unhashed", action="store_true",
+                   help="compare a log that records no definition/values hash (the summary says UNCHECKED)")
     commands["plot"] = cmd_plot
 
 
@@ -78,10 +82,10 @@ def cmd_replay(args):
     _positive(args.tol, "--tol")
     t0 = time.perf_counter()
     r = replay(args.bag, robot=args.robot, tol=args.tol, model_dir=args.model_dir, source=args.inputs,
-               allow_truncated=args.allow_truncated)
+               allow_truncated=args.allow_truncated, allow_unhashed=args.allow_unhashed)
     elapsed = time.perf_counter() - t0
     if args.json:
-        print(json.dumps({"robot": r.robot, "bag": r.bag, "samples": r.samples, "skipped": r.skipped, "ok": r.ok, "tol": r.tol,
+        print(json.dumps({"robot": r.robot, "bag": r.bag, "samples": r.samples, "skipped": r.skipped, "ok": r.ok, "tol": r.tol, "hash_checked": r.hash_checked,
                           "max_rel": r.max_rel, "actuators": {
                               n: {"max_abs": float(r.abs_err[:, i].max()), "median_abs": float(_median(r.abs_err[:, i])),
                                   "max_rel": float(r.rel_err[:, i].max()), "median_rel": float(_median(r.rel_err[:, i]))}
@@ -89,7 +93,8 @@ def cmd_replay(args):
     else:
         print(f"{r.bag}: {r.robot}, {r.samples} samples ({r.inputs.topic}) replayed through the library in "
               f"{elapsed:.2f} s, compared with the {'expected' if r.kind == 'reference' else 'recorded'} efforts"
-              + (f" ({r.skipped} input(s) without a recorded effort skipped)" if r.skipped else ""))
+              + (f" ({r.skipped} input(s) without a recorded effort skipped)" if r.skipped else "")
+              + ("" if r.hash_checked else "; UNCHECKED: the log records no definition/values hash"))
         print(r.table())
         print(f"{'OK' if r.ok else 'FAIL'}: max relative error {r.max_rel:.2e} {'<=' if r.ok else '>'} tol {r.tol:g}")
     return 0 if r.ok else 1
@@ -105,7 +110,10 @@ def cmd_plot(args):
     from .bags.plot import plot_bag
 
     s = plot_bag(args.bag, args.out, robot=args.robot, model_dir=args.model_dir, compute=not args.no_compute,
-                 allow_truncated=args.allow_truncated)
+                 allow_truncated=args.allow_truncated, allow_unhashed=args.allow_unhashed)
     extra = f", max relative error {s['max_rel']:.1e}" if s["max_rel"] is not None else ""
-    print(f"{s['samples']} samples, {s['panels']} panels -> {s['out']}{extra}")
-    return 0
+    unchecked = "; UNCHECKED: the log records no definition/values hash" if s["max_rel"] is not None and \
+        not s["hash_checked"] else ""
+    failed = s["max_rel"] is not None and not math.isfinite(s["max_rel"])
+    print(f"{'FAIL: ' if failed else ''}{s['samples']} samples, {s['panels']} panels -> {s['out']}{extra}{unchecked}")
+    return 1 if failed else 0      # a NaN error is a failed comparison (as in replay), never a pass

@@ -1,7 +1,7 @@
 """Robot definition: load, validate, and split into *structure* and *values*.
 
 The format is the contract in ``robot-definition.md``. Loading collects every problem with its
-key path (``legs[2].base.euler[2]: unknown name 'foo'``) and raises one :class:`DefinitionError`.
+key path (``legs[2].base.euler[2]: unknown name at column 1 ...``) and raises one :class:`DefinitionError`.
 Expressions go through :mod:`pkm_dynamics.expressions` only (never ``eval``/``sympify``).
 """
 

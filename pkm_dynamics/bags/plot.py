@@ -29,7 +29,8 @@ def _rotation_vectors(quat, home_quat):
     return axis * fac[:, None]
 
 
-def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow_truncated=False):
+def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow_truncated=False,
+             allow_unhashed=False):
     """Write the figure of ``path`` to ``out`` (PNG); returns a short summary dict."""
     import matplotlib
 
@@ -39,7 +40,7 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
     from .replay import replay
 
     bag = read_bag(path, allow_truncated=allow_truncated)
-    res = replay(path, robot=robot, model_dir=model_dir, bag=bag) if compute else None
+    res = replay(path, robot=robot, model_dir=model_dir, bag=bag, allow_unhashed=allow_unhashed) if compute else None
     if res is None:
         from .reader import efforts, input_states
 
@@ -109,4 +110,4 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
     finally:
         plt.close(fig)
     return {"out": os.fspath(out), "panels": n_panels, "samples": len(t_in),
-            "max_rel": None if res is None else res.max_rel}
+            "max_rel": None if res is None else res.max_rel, "hash_checked": res is not None and res.hash_checked}

@@ -74,7 +74,7 @@ class EffortSeries:
 def read_bag(path, allow_truncated=False, topics=None):
     """Read and decode a log. Bad input (missing, empty, not MCAP, corrupt, truncated without
     ``allow_truncated``) raises :class:`BagError` with one readable line."""
-    from mcap.exceptions import McapError
+    from mcap.exceptions import EndOfFile
     from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap_ros2.decoder import DecoderFactory
@@ -92,6 +92,7 @@ def read_bag(path, allow_truncated=False, topics=None):
     factory = DecoderFactory()
     schemas_, channels, decoders = {}, {}, {}
     bag = Bag(path=path, profile="", complete=False, info={}, rosbag2={})
+    footer_seen = False
     try:
         with open(path, "rb") as f:
             for rec in StreamReader(f, validate_crcs=True, record_size_limit=512 * 2 ** 20).records:
@@ -127,14 +128,16 @@ def read_bag(path, allow_truncated=False, topics=None):
                         except yaml.YAMLError:
                             bag.rosbag2 = {}
                 elif isinstance(rec, Footer):
-                    bag.complete = True
+                    footer_seen = True
     except BagError:
         raise
-    except Exception as exc:  # noqa: BLE001 - a damaged file must not give a traceback
-        text = " ".join(str(exc).split())
-        if isinstance(exc, (McapError, EOFError)) and not text:
-            text = "the file ends inside a record"
-        bag.stop_reason = f"{type(exc).__name__}: {text}"[:200]
+    except EndOfFile:               # cut short (a crash): the complete records before the cut are usable
+        bag.stop_reason = "the file ends inside a record"
+    except Exception as exc:  # noqa: BLE001 - damage (CRC, garbage, undecodable data) is never a truncation
+        raise BagError(f"{path}: damaged MCAP file ({_damage(exc)}); not read, not even with "
+                       "--allow-truncated") from None
+    else:
+        bag.complete = footer_seen      # the footer and the closing magic bytes were read in full
     if bag.profile and bag.profile != "ros2":
         raise BagError(f"{path}: MCAP profile {bag.profile!r}, expected 'ros2'")
     if not bag.complete and not allow_truncated:
@@ -143,6 +146,15 @@ def read_bag(path, allow_truncated=False, topics=None):
         raise BagError(f"{path}: damaged or truncated MCAP file{why}; {n} message(s) readable before "
                        "the damage")
     return bag
+
+
+def _damage(exc):
+    """What is damaged, without the file's bytes (mcap messages may quote them)."""
+    from mcap.stream_reader import CRCValidationError
+
+    if isinstance(exc, CRCValidationError):
+        return f"CRC mismatch in a {type(exc.record).__name__} record"
+    return f"{type(exc).__name__} while reading the records"
 
 
 def _stamp(h):
@@ -160,6 +172,17 @@ def _series(msgs, topic, get):
                        **{k: np.array(c, dtype=float).reshape(-1, 4 if k == "quaternion" else 3)
                           for k, c in zip(("position", "quaternion", "linear_velocity", "angular_velocity",
                                            "linear_acceleration", "angular_acceleration"), cols[2:])})
+
+
+def pair_by_stamp(a, b):
+    """[(i, j)]: the k-th occurrence of a stamp in ``a`` with its k-th occurrence in ``b`` (why: a
+    stamp may repeat, e.g. a paused clock; a dict by stamp would pair every repeat with the last)."""
+    from collections import defaultdict, deque
+
+    where = defaultdict(deque)
+    for j, s in enumerate(b):
+        where[int(s)].append(j)
+    return [(i, where[int(s)].popleft()) for i, s in enumerate(a) if where.get(int(s))]
 
 
 def _check_type(bag, topic, expected):
@@ -185,18 +208,20 @@ def input_states(bag, source="auto"):
     if source in ("parts", "auto") and have_parts:
         for t, ty in zip(PART_TOPICS, PART_TYPES):
             _check_type(bag, t, ty)
-        by_stamp = [{_stamp(m.header): m for _, m in bag.messages[t]} for t in PART_TOPICS]
-        order = [_stamp(m.header) for _, m in bag.messages[PART_TOPICS[0]]]
-        matched = [s for s in order if s in by_stamp[1] and s in by_stamp[2]]
+        pose, twist, accel = ([(_stamp(m.header), m) for _, m in bag.messages[t]] for t in PART_TOPICS)
+        pairs_t = dict(pair_by_stamp([s for s, _ in pose], [s for s, _ in twist]))
+        pairs_a = dict(pair_by_stamp([s for s, _ in pose], [s for s, _ in accel]))
+        matched = [(pose[k][1], twist[pairs_t[k]][1], accel[pairs_a[k]][1]) for k in range(len(pose))
+                   if k in pairs_t and k in pairs_a]
         if not matched:
             raise BagError(f"{bag.path}: no pose/twist/accel triple with equal stamps")
 
-        def get(s):
-            p, t, a = (d[s] for d in by_stamp)
+        def get(triple):
+            p, t, a = triple
             pp, o = p.pose.position, p.pose.orientation
-            return (s, p.header.frame_id, _v(pp), [o.x, o.y, o.z, o.w], _v(t.twist.linear),
+            return (_stamp(p.header), p.header.frame_id, _v(pp), [o.x, o.y, o.z, o.w], _v(t.twist.linear),
                     _v(t.twist.angular), _v(a.accel.linear), _v(a.accel.angular))
-        return _series([(None, s) for s in matched], "+".join(PART_TOPICS), get)
+        return _series([(None, m) for m in matched], "+".join(PART_TOPICS), get)
     present = ", ".join(f"{t} ({n})" for t, n in ((t, bag.count(t)) for t in bag.topics)) or "none"
     raise BagError(f"{bag.path}: no platform inputs: expected messages on {STATE_TOPIC} or on all of "
                    f"{', '.join(PART_TOPICS)}; topics in the file: {present}")

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import BagError
-from .reader import efforts, input_states, read_bag
+from ..errors import excerpt
+from .reader import efforts, input_states, pair_by_stamp, read_bag
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
 ABS_FLOOR = 1e-12
@@ -46,6 +47,7 @@ class ReplayResult:
     tol: float
     kind: str
     skipped: int = 0               # inputs without a recorded effort (recordings, truncated files)
+    hash_checked: bool = True      # False: the log records no hashes (allowed by allow_unhashed)
 
     @property
     def max_rel(self):
@@ -53,7 +55,7 @@ class ReplayResult:
 
     @property
     def ok(self):
-        return self.max_rel <= self.tol
+        return self.max_rel <= self.tol         # False for NaN
 
     def table(self):
         head = f"{'actuator':>14} {'unit':>4} {'max abs':>11} {'median abs':>11} {'max rel':>10} {'median rel':>10}"
@@ -64,33 +66,36 @@ class ReplayResult:
         return "\n".join(rows)
 
 
-def check_hashes(bag, model):
-    """Refuse a log made for another structure or other values than ``model``."""
+def check_hashes(bag, model, allow_unhashed=False):
+    """Refuse a log made for another structure or other values than ``model``; a log that records
+    no hashes is refused unless ``allow_unhashed`` (then the result says it was not checked).
+    Returns whether the hashes were checked."""
     info = bag.info
-    if not info.get("definition_sha256"):
-        return False
+    if not (info.get("definition_sha256") and info.get("values_sha256")):
+        if allow_unhashed:
+            return False
+        raise BagError(f"{bag.path}: the log records no definition_sha256/values_sha256, so it cannot be checked "
+                       f"against {model.name}; refusing to compare (--allow-unhashed compares anyway, unchecked)")
     if info["definition_sha256"] != model.structure_sha256:
-        raise BagError(f"{bag.path}: recorded for definition sha256 {info['definition_sha256']} "
-                       f"({info.get('robot', '?')}), but the loaded model {model.name} has definition sha256 "
-                       f"{model.structure_sha256}; refusing to compare")
-    rec_values = info.get("values_sha256")
-    if rec_values and rec_values != model.values_sha256:
-        raise BagError(f"{bag.path}: recorded with values sha256 {rec_values}, but the loaded model "
-                       f"{model.name} has values sha256 {model.values_sha256} (other dimensions, masses "
+        raise BagError(f"{bag.path}: recorded for definition sha256 {excerpt(info['definition_sha256'], 64)}, but "
+                       f"the loaded model {model.name} has definition sha256 {model.structure_sha256}; refusing to "
+                       "compare")
+    if info["values_sha256"] != model.values_sha256:
+        raise BagError(f"{bag.path}: recorded with values sha256 {excerpt(info['values_sha256'], 64)}, but the "
+                       f"loaded model {model.name} has values sha256 {model.values_sha256} (other dimensions, masses "
                        "or gravity); refusing to compare")
     return True
 
 
-def load_for_bag(bag, robot=None, model_dir=None):
-    """The model the log was made for (``robot`` overrides the recorded name), hashes checked."""
+def load_for_bag(bag, robot=None, model_dir=None, allow_unhashed=False):
+    """(model, hashes checked): the model the log was made for (``robot`` overrides the recorded name)."""
     from .. import load_model
 
     name = robot or bag.info.get("robot")
     if not name:
         raise BagError(f"{bag.path}: no pkm_dynamics metadata naming the robot; give --robot")
     model = load_model(name, model_dir=model_dir)
-    check_hashes(bag, model)
-    return model
+    return model, check_hashes(bag, model, allow_unhashed)
 
 
 def match_efforts(bag, states, require_all=True):
@@ -100,8 +105,8 @@ def match_efforts(bag, states, require_all=True):
     where the node may have rejected samples, or a truncated file) inputs without one are skipped.
     """
     rec = efforts(bag)
-    index = {int(s): k for k, s in enumerate(rec.stamp_ns)}
-    rows = [index.get(int(s)) for s in states.stamp_ns]
+    pairs = dict(pair_by_stamp(states.stamp_ns, rec.stamp_ns))
+    rows = [pairs.get(k) for k in range(len(states))]
     missing = sum(r is None for r in rows)
     if missing and (require_all or missing == len(rows)):
         raise BagError(f"{bag.path}: {missing} of {len(rows)} input samples have no recorded effort on "
@@ -119,11 +124,13 @@ def _subset(states, keep):
                                                              "angular_acceleration")})
 
 
-def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, allow_truncated=False):
+def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, allow_truncated=False,
+           allow_unhashed=False):
     """Replay ``path`` offline; returns a :class:`ReplayResult` (BagError on unusable input).
-    ``allow_truncated``: use what a crashed recording holds up to its last complete chunk."""
+    ``allow_truncated``: use what a crashed recording holds up to its last complete chunk;
+    ``allow_unhashed``: compare a log without recorded hashes (``hash_checked`` is then False)."""
     bag = bag or read_bag(path, allow_truncated=allow_truncated)
-    model = load_for_bag(bag, robot, model_dir)
+    model, hash_checked = load_for_bag(bag, robot, model_dir, allow_unhashed)
     states = input_states(bag, source)
     rec, rows, keep = match_efforts(bag, states, require_all=bag.complete and bag.info.get("kind") == "reference")
     skipped = len(states) - len(keep)
@@ -142,4 +149,4 @@ def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, 
     return ReplayResult(robot=model.name, bag=bag.path, names=rec.names, units=units, samples=len(states),
                         stamp_ns=states.stamp_ns, inputs=states, recorded=recorded, computed=computed,
                         abs_err=abs_err, rel_err=rel_err, tol=float(tol),
-                        kind=bag.info.get("kind", "recorded"), skipped=skipped)
+                        kind=bag.info.get("kind", "recorded"), skipped=skipped, hash_checked=hash_checked)
