@@ -22,11 +22,11 @@ import yaml
 
 from . import expressions
 from .definition import DOF_SETS, MDH_KEYS, Body, Joint, Leg, RobotDefinition
-from .errors import DefinitionError, excerpt
+from .errors import DefinitionError
 from .rotations import EULER_CONVENTIONS
 
 MAX_DEFINITION_BYTES = 1_000_000   # refused before parsing (file or text)
-MAX_YAML_NODES = 20_000           # scalars, lists, mappings and aliases (a shipped robot has < 500)
+MAX_YAML_NODES = 5_000            # scalars, lists, mappings and aliases (a shipped robot has < 500)
 MAX_YAML_DEPTH = 32               # nesting of lists/mappings (the format needs 4)
 MAX_INT_DIGITS = 30               # longer integer literals are a mistake (and slow to convert)
 
@@ -34,7 +34,7 @@ _TOP_REQUIRED = ("name", "platform_dof", "chain", "coupling_joint", "links", "pl
 _TOP_OPTIONAL = ("description", "euler", "gravity", "constants")
 _NAME = re.compile(r"^[A-Za-z0-9_]+$")
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_PLAIN_KEY = re.compile(r"^[A-Za-z0-9_]{1,32}$")
+_PLAIN_KEY = re.compile(r"^[A-Za-z0-9_]{1,20}$")
 _RESERVED = {"pi"} | set(expressions.FUNCTIONS)
 
 
@@ -57,9 +57,10 @@ def _kind(v, numbers=True):
 
 
 def _key(k):
-    """A key as a key-path component: itself if short and plain, else a short escaped excerpt."""
+    """A key as a key-path component: itself if short and plain (a typo of a key name), else only
+    its length (a long or odd key is file text, e.g. a token in a config file)."""
     k = k if isinstance(k, str) else str(k) if isinstance(k, (int, float, bool)) or k is None else type(k).__name__
-    return k if _PLAIN_KEY.match(k) else "'" + excerpt(k, 24) + "'"
+    return k if _PLAIN_KEY.match(k) else f"<key of {len(k)} characters>"
 
 
 def _sub(path, k):

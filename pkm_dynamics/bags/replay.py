@@ -10,12 +10,12 @@ is ~0, e.g. a planar robot at rest, whose efforts are then rounding noise). The 
 when max rel ≤ tol.
 """
 
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import BagError
-from ..errors import excerpt
 from .reader import efforts, input_states, pair_by_stamp, read_bag
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
@@ -66,6 +66,12 @@ class ReplayResult:
         return "\n".join(rows)
 
 
+def _hash(text):
+    """A recorded hash for a message: itself if it is one (64 hex digits), else only its length."""
+    text = str(text)
+    return text if re.fullmatch(r"[0-9a-f]{64}", text) else f"<not a sha256: {len(text)} characters>"
+
+
 def check_hashes(bag, model, allow_unhashed=False):
     """Refuse a log made for another structure or other values than ``model``; a log that records
     no hashes is refused unless ``allow_unhashed`` (then the result says it was not checked).
@@ -77,11 +83,11 @@ def check_hashes(bag, model, allow_unhashed=False):
         raise BagError(f"{bag.path}: the log records no definition_sha256/values_sha256, so it cannot be checked "
                        f"against {model.name}; refusing to compare (--allow-unhashed compares anyway, unchecked)")
     if info["definition_sha256"] != model.structure_sha256:
-        raise BagError(f"{bag.path}: recorded for definition sha256 {excerpt(info['definition_sha256'], 64)}, but "
+        raise BagError(f"{bag.path}: recorded for definition sha256 {_hash(info['definition_sha256'])}, but "
                        f"the loaded model {model.name} has definition sha256 {model.structure_sha256}; refusing to "
                        "compare")
     if info["values_sha256"] != model.values_sha256:
-        raise BagError(f"{bag.path}: recorded with values sha256 {excerpt(info['values_sha256'], 64)}, but the "
+        raise BagError(f"{bag.path}: recorded with values sha256 {_hash(info['values_sha256'])}, but the "
                        f"loaded model {model.name} has values sha256 {model.values_sha256} (other dimensions, masses "
                        "or gravity); refusing to compare")
     return True
@@ -94,6 +100,8 @@ def load_for_bag(bag, robot=None, model_dir=None, allow_unhashed=False):
     name = robot or bag.info.get("robot")
     if not name:
         raise BagError(f"{bag.path}: no pkm_dynamics metadata naming the robot; give --robot")
+    if not robot and not re.fullmatch(r"[A-Za-z0-9_]{1,64}", str(name)):    # a name, never a path from a file
+        raise BagError(f"{bag.path}: the robot recorded in the log is not a robot name; give --robot")
     model = load_model(name, model_dir=model_dir)
     return model, check_hashes(bag, model, allow_unhashed)
 
@@ -140,7 +148,7 @@ def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, 
         raise BagError(f"{bag.path}: {len(rec.names)} recorded efforts, but {model.name} has {model.dof} actuators")
     base = bag.info.get("base_frame")
     if base and any(f != base for f in states.frame_id):
-        raise BagError(f"{bag.path}: inputs with frame_id other than {base!r}")
+        raise BagError(f"{bag.path}: inputs with a frame_id other than the recorded base_frame")
     r = model.inverse_dynamics(*states.arrays(), data=model.create_data())
     computed = np.asarray(r.actuator_efforts, dtype=float).reshape(len(states), model.dof)
     recorded = rec.effort[rows]

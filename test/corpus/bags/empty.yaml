@@ -1,0 +1,10 @@
+description: an empty file
+kind: bag
+input:
+  recipe:
+    bytes: ''
+  options: {}
+expect:
+  error: BagError
+  match: empty file
+  exit: 2

@@ -1,0 +1,13 @@
+description: 'expression: import'
+kind: definition
+input:
+  robot: 3RRR
+  replace:
+  - - '  mass: 2.5'
+    - '  mass: "__import__(''os'').system(''echo SECRETtoken_9f8e7d6c5b4a'')"'
+  append: ''
+  prepend: ''
+expect:
+  error: DefinitionError
+  exit: 2
+  match: function that is not allowed

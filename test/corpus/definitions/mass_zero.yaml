@@ -1,0 +1,13 @@
+description: zero mass
+kind: definition
+input:
+  robot: 3RRR
+  replace:
+  - - '  mass: 2.5'
+    - '  mass: 0'
+  append: ''
+  prepend: ''
+expect:
+  error: DefinitionError
+  exit: 2
+  match: must be > 0

@@ -1,0 +1,13 @@
+description: unclosed quote
+kind: definition
+input:
+  robot: 3RRR
+  replace:
+  - - 'name: 3RRR'
+    - 'name: "3RRR SECRETtoken_9f8e7d6c5b4a'
+  append: ''
+  prepend: ''
+expect:
+  error: DefinitionError
+  exit: 2
+  match: not valid YAML

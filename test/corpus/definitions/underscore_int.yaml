@@ -1,0 +1,13 @@
+description: 1_0 as coupling joint
+kind: definition
+input:
+  robot: 3RRR
+  replace:
+  - - 'coupling_joint: 3'
+    - 'coupling_joint: 3_0'
+  append: ''
+  prepend: ''
+expect:
+  error: DefinitionError
+  exit: 2
+  match: expected an integer
