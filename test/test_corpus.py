@@ -81,7 +81,7 @@ def cli_job(case, tmp_path):
         opts = case["input"].get("options", {})
         argv = ["replay", str(bag)] + (["--allow-truncated"] if opts.get("allow_truncated") else []) + \
             (["--robot", opts["robot"]] if opts.get("robot") else [])
-        return argv, [str(case["input"]["recipe"])]
+        return argv, [MARKER]          # the recipe's key names may be quoted; planted text not
     if case["kind"] != "cli":
         f = tmp_path / "case.yaml"
         f.write_bytes(as_bytes(content(case["input"])))
