@@ -1,6 +1,7 @@
 """MCAP logs in bags/: rosbag2 layout, independent readers (mcap + mcap_ros2, rosbags), expected
 efforts = the Pinocchio reference, offline replay, make-bag reproducibility, CLI, bad input."""
 
+import json
 import os
 import subprocess
 import sys
@@ -368,3 +369,106 @@ def test_console_error_has_no_traceback(tmp_path):
     p = subprocess.run([sys.executable, "-m", "pkm_dynamics", "replay", str(empty)], capture_output=True,
                        text=True, cwd=REPO, timeout=120)
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1, p.stderr
+
+
+# ----------------------------------------------------------------- issue 8 item 11 (bags and CLI)
+def edited_copy(path, edit, info_change=None):
+    """A copy of bags/3RRR.mcap: ``edit(topic, index, msg)`` changes decoded messages in place
+    (re-encoded); ``info_change`` {key: value or None} changes the pkm_dynamics record."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from pkm_dynamics.bags.writer import BagWriter, encode
+    with open(BAGS / "3RRR.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        info = next(dict(m.metadata) for m in reader.iter_metadata() if m.name == "pkm_dynamics")
+        for k, v in (info_change or {}).items():
+            if v is None:
+                info.pop(k)
+            else:
+                info[k] = v
+        w = BagWriter(path)
+        w.add_metadata("pkm_dynamics", info)
+        counts = {}
+        for schema, channel, message, msg in reader.iter_decoded_messages():
+            k = counts[channel.topic] = counts.get(channel.topic, -1) + 1
+            edit(channel.topic, k, msg)
+            w.add_topic(channel.topic, schema.name)
+            w.write(channel.topic, encode(schema.name, msg), message.log_time)
+    w.close()
+    return path
+
+
+def test_crc_damage_is_refused_even_with_allow_truncated(tmp_path, capsys):
+    data = bytearray((BAGS / "3RRR.mcap").read_bytes())
+    data[len(data) // 2] ^= 0x55                      # inside a zstd chunk (CRC-checked)
+    bad = tmp_path / "crc.mcap"
+    bad.write_bytes(bytes(data))
+    for extra in ([], ["--allow-truncated"]):
+        one_line_error(capsys, ["replay", str(bad), *extra], "damaged", "CRC mismatch")
+    one_line_error(capsys, ["plot", str(bad), "--allow-truncated", "--out", str(tmp_path / "x.png")], "CRC")
+
+
+@pytest.mark.parametrize("drop", [1, 8])
+def test_a_bag_missing_its_last_bytes_is_not_complete(tmp_path, capsys, drop):
+    from pkm_dynamics.bags.reader import read_bag
+    data = (BAGS / "3RRR.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[:-drop])
+    bag = read_bag(cut, allow_truncated=True)
+    assert not bag.complete and bag.count("/platform/state") == N    # every message is still there
+    one_line_error(capsys, ["replay", str(cut)], "truncated")
+    assert read_bag(BAGS / "3RRR.mcap").complete
+
+
+def test_a_log_without_hashes_is_refused_or_flagged_unchecked(tmp_path, capsys):
+    from pkm_dynamics.bags.replay import replay
+    path = edited_copy(tmp_path / "nohash.mcap", lambda *a: None, {"definition_sha256": None, "values_sha256": None})
+    one_line_error(capsys, ["replay", str(path)], "records no definition_sha256", "refusing")
+    capsys.readouterr()
+    assert main(["replay", str(path), "--allow-unhashed"]) == 0
+    assert "UNCHECKED" in capsys.readouterr().out
+    assert replay(path, allow_unhashed=True).hash_checked is False
+    assert replay(BAGS / "3RRR.mcap").hash_checked is True
+
+
+def test_a_repeated_stamp_is_not_a_false_fail(tmp_path):
+    """Inputs 10 and 11 (different states) both stamped like input 10, their efforts too: each input
+    must still be compared with its own effort (in order), not with the last of that stamp."""
+    from pkm_dynamics.bags.replay import replay
+    stamps = {}
+
+    def edit(topic, k, msg):
+        if k == 10:
+            stamps[topic] = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if k == 11:
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamps[topic]
+    path = edited_copy(tmp_path / "dup.mcap", edit)
+    for source in ("state", "parts"):
+        r = replay(path, source=source)
+        assert r.samples == N and r.ok, (source, r.max_rel)
+
+
+def test_plot_exits_non_zero_when_the_error_is_nan(tmp_path, capsys):
+    def edit(topic, k, msg):
+        if topic.endswith("joint_efforts") and k == 5:
+            msg.effort = [float("nan")] + list(msg.effort[1:])
+    path = edited_copy(tmp_path / "nan.mcap", edit)
+    capsys.readouterr()
+    assert main(["plot", str(path), "--out", str(tmp_path / "nan.png")]) == 1
+    assert "FAIL" in capsys.readouterr().out and "nan" in capsys.readouterr().out + "nan"
+    assert main(["replay", str(path)]) == 1
+
+
+def test_info_prints_the_values_hash_of_the_loaded_definition(robot_copy, capsys):
+    from pkm_dynamics import load_model
+    from pkm_dynamics.definition import load_definition
+    models = load_model("3RRR").model_path.parent          # the 3RRR artifact, made with the shipped values
+    heavier = robot_copy("3RRR", {"mass: 2.5": "mass: 3.5"})          # same structure, other values
+    capsys.readouterr()
+    assert main(["info", str(heavier), "--model-dir", str(models), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["values_sha256"] == load_definition(heavier).values().sha256()
+    assert info["artifact_values_sha256"] == definition_of("3RRR").values().sha256() != info["values_sha256"]
+    assert main(["info", str(heavier), "--model-dir", str(models)]) == 0
+    out = capsys.readouterr().out
+    assert f"sha256 {info['values_sha256']} (the model folder was generated with" in out

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
+from ..errors import excerpt
 from .errors import BagError
 
 STATE_TOPIC = "/platform/state"
@@ -75,6 +76,7 @@ def read_bag(path, allow_truncated=False, topics=None):
     """Read and decode a log. Bad input (missing, empty, not MCAP, corrupt, truncated without
     ``allow_truncated``) raises :class:`BagError` with one readable line."""
     from mcap.exceptions import EndOfFile
+    from mcap.stream_reader import CRCValidationError
     from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
     from mcap_ros2.decoder import DecoderFactory
@@ -115,8 +117,8 @@ def read_bag(path, allow_truncated=False, topics=None):
                     if dec is None:
                         dec = factory.decoder_for(ch.message_encoding, schemas_.get(ch.schema_id))
                         if dec is None:
-                            raise BagError(f"{path}: topic {ch.topic}: cannot decode message encoding "
-                                           f"{ch.message_encoding!r} (expected cdr with a ros2msg schema)")
+                            raise BagError(f"{path}: topic {excerpt(ch.topic, 60)}: cannot decode its message "
+                                           "encoding (expected cdr with a ros2msg schema)")
                         decoders[rec.channel_id] = dec
                     bag.messages[ch.topic].append((rec.log_time, dec(rec.data)))
                 elif isinstance(rec, Metadata):
@@ -134,12 +136,20 @@ def read_bag(path, allow_truncated=False, topics=None):
     except EndOfFile:               # cut short (a crash): the complete records before the cut are usable
         bag.stop_reason = "the file ends inside a record"
     except Exception as exc:  # noqa: BLE001 - damage (CRC, garbage, undecodable data) is never a truncation
+        if footer_seen and not isinstance(exc, CRCValidationError):   # only the closing magic is short
+            bag.stop_reason = "the file ends inside the closing magic bytes"
+            return _finish(bag, allow_truncated)
         raise BagError(f"{path}: damaged MCAP file ({_damage(exc)}); not read, not even with "
                        "--allow-truncated") from None
     else:
         bag.complete = footer_seen      # the footer and the closing magic bytes were read in full
+    return _finish(bag, allow_truncated)
+
+
+def _finish(bag, allow_truncated):
+    path = bag.path
     if bag.profile and bag.profile != "ros2":
-        raise BagError(f"{path}: MCAP profile {bag.profile!r}, expected 'ros2'")
+        raise BagError(f"{path}: the MCAP profile is not 'ros2'")
     if not bag.complete and not allow_truncated:
         why = f" ({bag.stop_reason})" if bag.stop_reason else ""
         n = sum(len(v) for v in bag.messages.values())
