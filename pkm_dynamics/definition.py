@@ -9,6 +9,7 @@ import hashlib
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -351,9 +352,15 @@ def resolve_robot(robot):
     """A robot name ('6UPS') or a path to a YAML file -> the file's Path."""
     p = Path(robot)
     if p.suffix in (".yaml", ".yml") or os.sep in str(robot):
-        if not p.is_file():
+        try:
+            found = p.is_file()
+        except OSError as exc:               # e.g. a name too long for the file system
+            raise DefinitionError([f"cannot read ({exc.strerror})"], str(robot)) from None
+        if not found:
             raise DefinitionError(["file not found"], str(robot))
         return p
+    if not re.fullmatch(r"[A-Za-z0-9_.-]{1,100}", str(robot)):
+        raise DefinitionError(["not a robot name (letters, digits, _ . -) or a definition file path"], str(robot))
     for d in robots_dirs():
         f = d / f"{robot}.yaml"
         if f.is_file():

@@ -192,8 +192,9 @@ def _yaml_problem(exc, text):
     what = getattr(exc, "problem", None) or "syntax error"
     context = getattr(exc, "context", None)
     what = f"{what} ({context})" if context else what
-    # PyYAML quotes tokens, anchors and tag handles of the file: keep single characters only
-    what = re.sub(r"'[^']{3,}'|\"[^\"]{3,}\"", "'...'", " ".join(str(what).split()))
+    # PyYAML quotes anchors, tag handles and characters of the file: keep token names ('<block end>')
+    # and single characters only
+    what = re.sub(r"'(?!<)[^']{3,}'|\"[^\"]{3,}\"", "'...'", " ".join(str(what).split()))
     return f"not valid YAML{where}: {what}"
 
 

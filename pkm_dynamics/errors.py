@@ -28,6 +28,8 @@ def one_line(text, limit=MAX_MESSAGE):
 
 def excerpt(text, limit=40):
     """A short escaped excerpt of ``text`` keeping its start and end (a file name, a key)."""
+    text = str(text)
+    text = text if len(text) <= 4 * limit else text[:2 * limit] + " " + text[-2 * limit:]
     line = one_line(text, 10 * limit)
     if len(line) <= limit:
         return line

@@ -8,4 +8,4 @@ input:
 expect:
   error: DefinitionError
   exit: 2
-  match: unknown robot
+  match: not a robot name

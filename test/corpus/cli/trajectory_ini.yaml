@@ -13,4 +13,4 @@ input:
 expect:
   error: DefinitionError
   exit: 2
-  match: expected a mapping
+  match: not valid YAML
