@@ -327,15 +327,9 @@ def _overlaps(path, reported):
                path.startswith(q + ".") or path.startswith(q + "[") for q in reported)
 
 
-def read_definition(data, source="<definition>", _preliminary=(), marks=None):
-    """Validate a parsed definition (a dict); raises DefinitionError listing every problem
-    (located by ``marks``, {key path: (line, column)}, when it comes from YAML text)."""
-    pre = _Reader()
-    pre.problems += list(_preliminary)
-    if not pre.keys(data, "", _TOP_REQUIRED, _TOP_OPTIONAL):
-        raise DefinitionError(_located(pre.problems, marks or {}), source)
+def _read_constants(raw_consts, pre):
+    """({name: value}, {names of invalid constants}) of the ``constants`` mapping."""
     constants, bad = {}, set()
-    raw_consts = data.get("constants", {})
     if raw_consts is None:
         raw_consts = {}
     if not isinstance(raw_consts, dict):
@@ -354,80 +348,18 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
             pre.err(f"constants.{k}", f"expected a finite number, got {_kind(v)}")
             bad.add(k)
         constants[k] = float(v) if k not in bad else 1.0
-    r = _Reader(constants, bad)
-    r.problems = pre.problems
+    return constants, bad
 
-    name = data.get("name")
-    if not isinstance(name, str) or not _NAME.match(name):
-        r.err("name", f"expected [A-Za-z0-9_]+, got {_kind(name)}")
-        name = "invalid"
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        r.err("description", f"expected a string, got {_kind(description)}")
-        description = ""
-    dof = data.get("platform_dof")
-    dof_t = tuple(dof) if isinstance(dof, list) and all(isinstance(c, str) for c in dof) else None
-    dof_ok = dof_t in DOF_SETS
-    if not dof_ok and "platform_dof" in data:
-        r.err("platform_dof", f"expected one of {[list(k) for k in DOF_SETS]}, got {_kind(dof)}")
-    if not dof_ok:
-        dof_t = ("x", "y", "z", "rx", "ry", "rz")
-    euler = data.get("euler", "xyz")
-    if not isinstance(euler, str) or euler not in EULER_CONVENTIONS:
-        r.err("euler", f"expected one of {', '.join(EULER_CONVENTIONS)}, got {_kind(euler)}")
-        euler = "xyz"
-    gravity = r.vector(data.get("gravity", [0, 0, -9.81]), "gravity")
 
-    chain = []
-    raw_chain = data.get("chain")
-    if not isinstance(raw_chain, list) or not raw_chain:
-        r.err("chain", f"expected a non-empty list of joint rows, got {_kind(raw_chain)}")
-        raw_chain = []
-    for i, row in enumerate(raw_chain):
-        p = f"chain[{i}]"
-        if not r.keys(row, p, ("type",), MDH_KEYS):
-            chain.append(Joint("R", {k: expressions.parse(0) for k in MDH_KEYS}))
-            continue
-        jtype = row.get("type", "R")
-        if jtype not in ("R", "P"):
-            r.err(f"{p}.type", f"expected 'R' or 'P', got {_kind(jtype)}")
-            jtype = "R"
-        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}))
-
-    cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
-    if cj is not None and chain and not 2 <= cj <= len(chain):
-        r.err("coupling_joint", f"must be between 2 and the number of chain rows ({len(chain)}), got {cj}")
-        cj = None
-    if cj is not None and chain and chain[cj - 1].type != "R" and isinstance(raw_chain[cj - 1], dict) \
-            and raw_chain[cj - 1].get("type") in ("R", "P"):
-        r.err(f"chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
-              "spherical couplings are written as consecutive R rows)")
-    n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
-    if cj is not None and dof_ok and cj - 1 != n_t:
-        r.err("coupling_joint", f"method restriction (seed §5.5.1): the leg has {cj - 1} joint(s) before the "
-              f"coupling joint but the platform has {n_t} translational DOF ({', '.join(dof_t)}); the leg "
-              "Jacobian of the coupling point must be square")
-
-    links = []
-    raw_links = data.get("links")
-    if not isinstance(raw_links, list):
-        r.err("links", f"expected a list of bodies, got {_kind(raw_links)}")
-        raw_links = None
-    if cj is not None and raw_links is not None and len(raw_links) != cj - 1:
-        r.err("links", f"expected coupling_joint-1 = {cj - 1} bodies (links 1 .. {cj - 1}), got {len(raw_links)}")
-    for i, b in enumerate(raw_links or []):
-        links.append(r.body(b, f"links[{i}]"))
-    platform = r.body(data.get("platform"), "platform")
-
+def _read_legs(r, raw_legs, dof_t, cj, zero3):
+    """The Leg list of ``legs`` (``dof_t``: the platform DOF when valid; ``cj``: coupling joint or None)."""
     legs = []
-    raw_legs = data.get("legs")
     if not isinstance(raw_legs, list):
         r.err("legs", f"expected a list of legs, got {_kind(raw_legs)}")
         raw_legs = None
-    if dof_ok and raw_legs is not None and len(raw_legs) != len(dof_t):
+    if dof_t and raw_legs is not None and len(raw_legs) != len(dof_t):
         r.err("legs", f"the platform has {len(dof_t)} DOF ({', '.join(dof_t)}), so it needs {len(dof_t)} "
               f"actuated legs, got {len(raw_legs)}")
-    zero3 = tuple(expressions.parse(0) for _ in range(3))
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
         if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name",)):
@@ -461,6 +393,90 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
                   f"legs[{first[leg.actuator_name]}])")
         first.setdefault(leg.actuator_name, i)
 
+    return legs
+
+
+def _read_chain(r, data, dof_t, dof_ok):
+    """(Joint rows of ``chain``, the coupling joint or None) with the method restriction checked."""
+    chain = []
+    raw_chain = data.get("chain")
+    if not isinstance(raw_chain, list) or not raw_chain:
+        r.err("chain", f"expected a non-empty list of joint rows, got {_kind(raw_chain)}")
+        raw_chain = []
+    for i, row in enumerate(raw_chain):
+        p = f"chain[{i}]"
+        if not r.keys(row, p, ("type",), MDH_KEYS):
+            chain.append(Joint("R", {k: expressions.parse(0) for k in MDH_KEYS}))
+            continue
+        jtype = row.get("type", "R")
+        if jtype not in ("R", "P"):
+            r.err(f"{p}.type", f"expected 'R' or 'P', got {_kind(jtype)}")
+            jtype = "R"
+        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}))
+
+    cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
+    if cj is not None and chain and not 2 <= cj <= len(chain):
+        r.err("coupling_joint", f"must be between 2 and the number of chain rows ({len(chain)}), got {cj}")
+        cj = None
+    if cj is not None and chain and chain[cj - 1].type != "R" and isinstance(raw_chain[cj - 1], dict) \
+            and raw_chain[cj - 1].get("type") in ("R", "P"):
+        r.err(f"chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
+              "spherical couplings are written as consecutive R rows)")
+    n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
+    if cj is not None and dof_ok and cj - 1 != n_t:
+        r.err("coupling_joint", f"method restriction (seed §5.5.1): the leg has {cj - 1} joint(s) before the "
+              f"coupling joint but the platform has {n_t} translational DOF ({', '.join(dof_t)}); the leg "
+              "Jacobian of the coupling point must be square")
+    return chain, cj
+
+
+def read_definition(data, source="<definition>", _preliminary=(), marks=None):
+    """Validate a parsed definition (a dict); raises DefinitionError listing every problem
+    (located by ``marks``, {key path: (line, column)}, when it comes from YAML text)."""
+    pre = _Reader()
+    pre.problems += list(_preliminary)
+    if not pre.keys(data, "", _TOP_REQUIRED, _TOP_OPTIONAL):
+        raise DefinitionError(_located(pre.problems, marks or {}), source)
+    constants, bad = _read_constants(data.get("constants", {}), pre)
+    r = _Reader(constants, bad)
+    r.problems = pre.problems
+
+    name = data.get("name")
+    if not isinstance(name, str) or not _NAME.match(name):
+        r.err("name", f"expected [A-Za-z0-9_]+, got {_kind(name)}")
+        name = "invalid"
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        r.err("description", f"expected a string, got {_kind(description)}")
+        description = ""
+    dof = data.get("platform_dof")
+    dof_t = tuple(dof) if isinstance(dof, list) and all(isinstance(c, str) for c in dof) else None
+    dof_ok = dof_t in DOF_SETS
+    if not dof_ok and "platform_dof" in data:
+        r.err("platform_dof", f"expected one of {[list(k) for k in DOF_SETS]}, got {_kind(dof)}")
+    if not dof_ok:
+        dof_t = ("x", "y", "z", "rx", "ry", "rz")
+    euler = data.get("euler", "xyz")
+    if not isinstance(euler, str) or euler not in EULER_CONVENTIONS:
+        r.err("euler", f"expected one of {', '.join(EULER_CONVENTIONS)}, got {_kind(euler)}")
+        euler = "xyz"
+    gravity = r.vector(data.get("gravity", [0, 0, -9.81]), "gravity")
+
+    chain, cj = _read_chain(r, data, dof_t, dof_ok)
+
+    links = []
+    raw_links = data.get("links")
+    if not isinstance(raw_links, list):
+        r.err("links", f"expected a list of bodies, got {_kind(raw_links)}")
+        raw_links = None
+    if cj is not None and raw_links is not None and len(raw_links) != cj - 1:
+        r.err("links", f"expected coupling_joint-1 = {cj - 1} bodies (links 1 .. {cj - 1}), got {len(raw_links)}")
+    for i, b in enumerate(raw_links or []):
+        links.append(r.body(b, f"links[{i}]"))
+    platform = r.body(data.get("platform"), "platform")
+
+    zero3 = tuple(expressions.parse(0) for _ in range(3))
+    legs = _read_legs(r, data.get("legs"), dof_t if dof_ok else None, cj, zero3)
     hp = he = zero3
     home = data.get("home")
     if "home" in data and r.keys(home, "home", ("position", "euler")):

@@ -33,10 +33,8 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
              allow_unhashed=False):
     """Write the figure of ``path`` to ``out`` (PNG); returns a short summary dict."""
     import matplotlib
-
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
-
     from .replay import replay
 
     bag = read_bag(path, allow_truncated=allow_truncated)
@@ -109,5 +107,5 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
         raise BagError(f"--out {out}: cannot write ({exc.strerror})") from None
     finally:
         plt.close(fig)
-    return {"out": os.fspath(out), "panels": n_panels, "samples": len(t_in),
-            "max_rel": None if res is None else res.max_rel, "hash_checked": res is not None and res.hash_checked}
+    return {"out": os.fspath(out), "panels": n_panels, "samples": len(t_in), "max_rel": res and res.max_rel,
+            "hash_checked": bool(res and res.hash_checked)}
