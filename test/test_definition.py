@@ -473,3 +473,77 @@ def test_a_wrong_container_type_is_one_problem(key, value):
     d[key] = value
     problems = problems_of(d)
     assert len(problems) == 1 and problems[0].startswith(f"{key}: expected a")
+
+
+# ------------------------------------------------- issue 8 items 1, 2, 9: bounded, text-free, YAML 1.2
+def test_definition_error_messages_are_bounded_and_count_the_rest():
+    from pkm_dynamics.errors import MAX_DEFINITION_MESSAGE, MAX_PROBLEM, StateError
+    exc = DefinitionError([f"legs[{i}].base: " + "x" * 300 for i in range(100)], "dir/\x1b[31mrobot\n.yaml")
+    msg = str(exc)
+    assert len(msg) <= MAX_DEFINITION_MESSAGE and msg.isprintable() and "\x1b" not in msg
+    assert msg.startswith("dir/\\x1b[31mrobot .yaml: legs[0].base: xxx")
+    import re
+    shown, more = msg.count("legs["), int(re.search(r"; and (\d+) more problems$", msg).group(1))
+    assert shown >= 1 and shown + more == 100 and all(len(p) <= MAX_PROBLEM for p in exc.problems)
+    assert len(str(StateError("y" * 10000 + "\n\x00"))) == 500
+
+
+def test_values_and_long_keys_are_never_quoted():
+    secret = "hunter2_" + "Q" * 30
+    d = base()
+    d["name"] = secret
+    d["legs"][0][secret] = 1
+    d["legs"][1]["base"]["euler"][2] = f"{secret} + 1"
+    problems = problems_of(d)
+    assert problems and not any("hunter2" in p or "QQQQ" in p for p in problems), problems
+    assert any(p.startswith("legs[0].<key of 38 characters>: unknown key") for p in problems)
+    assert any(p.startswith("legs[1].base.euler[2]: unknown name at column 1") for p in problems)
+
+
+def test_problems_from_text_give_line_and_column():
+    problems = problems_of(text=BASE.replace("mass: 2.5", "mass: -1"))
+    assert len(problems) == 1 and problems[0].startswith("platform.mass: must be > 0") and "(line " in problems[0]
+
+
+@pytest.mark.parametrize("form, value", [("coupling_joint: 3", 3), ("coupling_joint: !!int 3", 3),
+                                         ("coupling_joint: !!str 3", None)])
+def test_standard_tags_on_their_own_form(form, value):
+    text = BASE.replace("coupling_joint: 3", form)
+    if value is None:
+        assert problems_of(text=text)[0].startswith("coupling_joint: expected an integer, got a string")
+    else:
+        assert load_definition_text(text, SOURCE).coupling_joint == value
+
+
+def test_yaml_11_forms_are_not_numbers():
+    from pkm_dynamics.definition_reader import parse_yaml
+    data, _, _ = parse_yaml("a: 017\nb: 1:30\nc: yes\nd: 0x1F\ne: 2001-12-14\nf: 1_000\ng: 1e3\nh: .5\ni: -0\n", "<t>")
+    assert data == {"a": "017", "b": "1:30", "c": "yes", "d": "0x1F", "e": "2001-12-14", "f": "1_000",
+                    "g": 1000.0, "h": 0.5, "i": 0}
+
+
+def test_size_limit_before_parsing_from_file_and_text(tmp_path, monkeypatch):
+    import pkm_dynamics.definition_reader as reader
+    big = "description: '" + "x" * 1_000_001 + "'\n"
+
+    def never(*a):
+        raise AssertionError("parsed a definition over the limit")
+    monkeypatch.setattr(reader, "parse_yaml", never)
+    for call in (lambda: load_definition_text(big), lambda: load_definition_text(big.encode())):
+        with pytest.raises(DefinitionError, match=r"too large: \d+ bytes \(a definition may have at most 1000000"):
+            call()
+    f = tmp_path / "big.yaml"
+    f.write_text(big)
+    with pytest.raises(DefinitionError, match="too large"):
+        load_definition(f)
+    with pytest.raises(DefinitionError, match="not a regular file"):
+        load_definition(tmp_path)
+
+
+def test_shipped_robots_are_far_below_the_node_limit():
+    from pkm_dynamics.definition_reader import MAX_YAML_NODES, _Loader
+    for path in (Path(__file__).resolve().parent.parent / "config" / "robots").glob("*.yaml"):
+        loader = _Loader(path.read_text(), str(path))
+        loader.get_single_node()
+        assert loader.node_count < MAX_YAML_NODES / 5, (path.name, loader.node_count)
+        loader.dispose()
