@@ -460,15 +460,21 @@ def test_plot_exits_non_zero_when_the_error_is_nan(tmp_path, capsys):
 
 
 def test_info_prints_the_values_hash_of_the_loaded_definition(robot_copy, capsys):
+    """The artifact folder is keyed by structure, so it serves other values too: ``info`` must print
+    the hash of the values it loaded, and say which values made the folder."""
+    import random
     from pkm_dynamics import load_model
     from pkm_dynamics.definition import load_definition
-    models = load_model("3RRR").model_path.parent          # the 3RRR artifact, made with the shipped values
-    heavier = robot_copy("3RRR", {"mass: 2.5": "mass: 3.5"})          # same structure, other values
+    mass = f"{random.uniform(3.0, 4.0):.9f}"                          # values no folder was made with
+    heavier = robot_copy("3RRR", {"mass: 2.5": f"mass: {mass}"})      # same structure, other values
+    folder = load_model(heavier).model_path
+    made_with = json.loads((folder / "model.json").read_text())["values_sha256"]
+    models = folder.parent
     capsys.readouterr()
     assert main(["info", str(heavier), "--model-dir", str(models), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
-    assert info["values_sha256"] == load_definition(heavier).values().sha256()
-    assert info["artifact_values_sha256"] == definition_of("3RRR").values().sha256() != info["values_sha256"]
+    assert info["values_sha256"] == load_definition(heavier).values().sha256() != made_with
+    assert info["artifact_values_sha256"] == made_with
     assert main(["info", str(heavier), "--model-dir", str(models)]) == 0
     out = capsys.readouterr().out
-    assert f"sha256 {info['values_sha256']} (the model folder was generated with" in out
+    assert f"sha256 {info['values_sha256']} (the model folder was generated with values sha256 {made_with})" in out
