@@ -118,7 +118,8 @@ def cmd_info(args):
     info = dict(model.info)
     made_with = info.get("values_sha256")
     info["values_sha256"] = model.values_sha256      # the loaded definition's values, as evaluated
-    if made_with != model.values_sha256:
+    other = made_with != model.values_sha256
+    if other:
         info["artifact_values_sha256"] = made_with
     if args.json:
         print(json.dumps(info, indent=2))
@@ -129,7 +130,7 @@ def cmd_info(args):
           f"actuators    {', '.join(f'{n} ({t})' for n, t in zip(info['actuator_names'], info['actuator_types']))}\n"
           f"structure    sha256 {info['structure_sha256']}\n"
           f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}"
-          f"{f' (the model folder was generated with values sha256 {made_with})' if made_with != model.values_sha256 else ''}\n"
+          f"{f' (the model folder was generated with values sha256 {made_with})' if other else ''}\n"
           f"generated    {info['created']} by pkm_dynamics {info['generator_version']}, SymPy "
           f"{info['sympy_version']}, in {info['generation_seconds']} s\n"
           f"model        {model.model_path}\n"
