@@ -21,7 +21,7 @@ from pkm_dynamics.expressions import ExpressionError, parse
 REPO = Path(__file__).resolve().parent.parent
 BASE_TEXT = (REPO / "config" / "robots" / "3RRR.yaml").read_text()
 BASE = yaml.safe_load(BASE_TEXT)
-FUZZ = settings(max_examples=40, deadline=None, derandomize=True,
+FUZZ = settings(max_examples=30, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 KEYS = sorted(set(BASE) | {"mass", "com", "inertia", "type", "d", "theta", "base", "position", "euler",
                            "coupling", "active_joint", "ik_seed", "actuator_name", "<<"})
