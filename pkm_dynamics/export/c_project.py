@@ -1,0 +1,210 @@
+"""``pkm-dynamics export ROBOT --lang c``: a self-contained C99 project of one model.
+
+    DIR/include/pkm_<name>.h      documented API (values, state, result, workspace, status codes)
+    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (c_core.py)
+    DIR/tools/pkm_<name>_eval.c   stdin states -> stdout efforts (reference consumer, test tool)
+    DIR/CMakeLists.txt, DIR/cmake/pkm_<name>Config.cmake.in, DIR/README.md
+
+Everything is deterministic (same definition and values -> same bytes).
+"""
+
+from pathlib import Path
+
+from .. import __version__
+from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE
+from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
+from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
+from . import c_core, c_templates, c_text
+from .c_expr import c_identifier, c_number, expr_to_c
+
+TWIST = ("x", "y", "z", "rx", "ry", "rz")
+
+
+def prefix(definition):
+    return f"pkm_{definition.name}"
+
+
+def fields(form):
+    return BODY_PARAMS_1 if form == 1 else BODY_PARAMS
+
+
+def substitute(text, definition, pieces=None):
+    for key, value in (pieces or {}).items():
+        text = text.replace(f"@{key}@", value)
+    return text.replace("pkm_X", prefix(definition)).replace("PKM_X", prefix(definition).upper())
+
+
+def _strings(items):
+    return "{" + ", ".join(f'"{s}"' for s in items) + "}"
+
+
+def header(src):
+    d, info = src.definition, src.info
+    form, p = info["parameter_form"], prefix(d).upper()
+    consts = list(d.constants)
+    chain = [f"c{i + 1}_{k}" for i, k in d.chain_value_entries()]
+    macros = [
+        (f"{p}_ROBOT_NAME", f'"{d.name}"'), (f"{p}_STRUCTURE_SHA256", f'"{info["structure_sha256"]}"'),
+        (f"{p}_DEFAULT_VALUES_SHA256", f'"{src.values.sha256()}"'),
+        (f"{p}_GENERATOR_VERSION", f'"{__version__}"'), (f"{p}_PARAMETER_FORM", str(form)),
+        (f"{p}_DOF", str(d.dof)), (f"{p}_N_ACTUATORS", str(len(d.legs))), (f"{p}_N_LEGS", str(len(d.legs))),
+        (f"{p}_N_LEG_JOINTS", str(d.n_leg_joints)), (f"{p}_N_CONSTANTS", str(len(consts))),
+        (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
+        (f"{p}_N_PARAMETERS", str(len(info["parameters"]))),
+        (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))),
+        (f"{p}_ACTUATOR_NAMES", _strings(d.actuator_names)),
+        (f"{p}_ACTUATOR_TYPES", '"' + "".join(info["actuator_types"]) + '"'),
+        (f"{p}_PLATFORM_DOF_NAMES", _strings(d.platform_dof)), (f"{p}_CONSTANT_NAMES", _strings(consts or [""])),
+        (f"{p}_CHAIN_NAMES", _strings(chain or [""])), (f"{p}_PARAMETER_NAMES", _strings(info["parameters"])),
+        (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
+    ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
+    defines = "\n".join(f"#define {k} {v}" for k, v in macros)
+    body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
+                2: "   DynPar 2: m (kg), first moment mx my mz = m r_S (kg m), inertia about the body frame origin\n"
+                   "   Ixx .. Iyz (kg m^2), Steiner included."}[form]
+    const_fields = "\n".join(f"    double {c_identifier(c)};   /* default {c_number(v)} */"
+                             for c, v in d.constants.items()) or "    double unused_;   /* no constants */"
+    types = substitute(c_templates.HEADER_TYPES, d, {
+        "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields})
+    return c_text.HEADER.format(guard=f"{p}_H", robot=d.name, description=d.description, defines=defines,
+                                types=types, version=__version__)
+
+
+def _pack(src):
+    """Assignments P[i] = <field> in the order of the model's parameter layout."""
+    d, form = src.definition, src.info["parameter_form"]
+    where = {f"c{i + 1}_{k}": f"v->chain[{j}]" for j, (i, k) in enumerate(d.chain_value_entries())}
+    for k in range(1, d.n_leg_joints + 1):
+        where.update({n: f"v->links[{k - 1}].{f}" for n, f in zip(body_names(k, form), fields(form))})
+    where.update({n: f"platform[{j}]" for j, n in enumerate(body_names("P", form))})
+    where.update({f"g_{a}": f"v->gravity[{j}]" for j, a in enumerate("xyz")})
+    for i in range(len(d.legs)):
+        leg, names = f"v->legs[{i}]", leg_names(i + 1)
+        where.update({n: f"{leg}.base_rotation[{j}]" for j, n in enumerate(names[:9])})
+        where.update({n: f"{leg}.coupling[{j}]" for j, n in enumerate(names[9:12])})
+        for j, n in enumerate(names[12:]):       # gravity in the leg base frame: R_A^T g
+            where[n] = " + ".join(f"{leg}.base_rotation[{3 * r + j}] * v->gravity[{r}]" for r in range(3))
+    return "\n".join(f"    P[{i}] = {where[n]};" for i, n in enumerate(src.info["parameters"]))
+
+
+def _body_pieces(form):
+    """(body_from_com, platform as DynPar 2, DynPar 2 back to the form) C statements."""
+    members = fields(form)
+    assign = " ".join(f"b->{f} = p[{k}];" for k, f in enumerate(members))
+    if form == 2:
+        return (f"pkm_X_dynpar2(m, c, i6, p);\n    {assign}",
+                " ".join(f"p2[{k}] = b->{f};" for k, f in enumerate(members)),
+                "for (k = 0; k < 10; k++) out[k] = p2[k];")
+    from_com = ("p[0] = m; p[1] = c[0]; p[2] = c[1]; p[3] = c[2];\n    "
+                + " ".join(f"p[{4 + k}] = i6[{k}];" for k in range(6)) + "\n    " + assign)
+    to_two = ("{\n        const double com[3] = {b->rSx, b->rSy, b->rSz};\n"
+              "        const double i6[6] = {b->ISxx, b->ISyy, b->ISzz, b->ISxy, b->ISxz, b->ISyz};\n"
+              "        pkm_X_dynpar2(b->m, com, i6, p2);\n    }")
+    back = ("{   /* re-centre: CoM = h / m, inertia about it (Steiner backwards) */\n"
+            "        const double m = p2[0], c[3] = {p2[1] / p2[0], p2[2] / p2[0], p2[3] / p2[0]};\n"
+            "        const double cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2];\n"
+            "        out[0] = m; out[1] = c[0]; out[2] = c[1]; out[3] = c[2];\n"
+            "        out[4] = p2[4] - m * (cc - c[0] * c[0]); out[5] = p2[5] - m * (cc - c[1] * c[1]);\n"
+            "        out[6] = p2[6] - m * (cc - c[2] * c[2]); out[7] = p2[7] + m * c[0] * c[1];\n"
+            "        out[8] = p2[8] + m * c[0] * c[2]; out[9] = p2[9] + m * c[1] * c[2];\n    }")
+    return from_com, to_two, back
+
+
+def _evaluate(src):
+    """C statements re-evaluating every definition expression from the constants struct ``c``."""
+    d = src.definition
+    e = expr_to_c
+    lines = [f"    v->chain[{j}] = {e(d.chain[i].mdh[k])};" for j, (i, k) in enumerate(d.chain_value_entries())]
+
+    def body(b, target):
+        return ("    {\n        const double com[3] = {" + ", ".join(e(x) for x in b.com) + "};\n"
+                "        const double i6[6] = {" + ", ".join(e(x) for x in b.inertia) + "};\n"
+                f"        pkm_X_body_from_com({e(b.mass)}, com, i6, {target});\n    }}")
+
+    lines += [body(b, f"&v->links[{k}]") for k, b in enumerate(d.links)] + [body(d.platform, "&v->platform")]
+    lines += [f"    v->gravity[{k}] = {e(x)};" for k, x in enumerate(d.gravity)]
+    for i, leg in enumerate(d.legs):
+        lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.base_euler) + "};\n"
+                     f"        pkm_X_euler_matrix(euler, v->legs[{i}].base_rotation);\n    }}")
+        lines += [f"    v->legs[{i}].base_position[{k}] = {e(x)};" for k, x in enumerate(leg.base_position)]
+        lines += [f"    v->legs[{i}].coupling[{k}] = {e(x)};" for k, x in enumerate(leg.coupling)]
+    lines += [f"    v->home_position[{k}] = {e(x)};" for k, x in enumerate(d.home_position)]
+    lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in d.home_euler) + "};\n"
+                 "        pkm_X_euler_matrix(euler, v->home_rotation);\n    }")
+    return "    (void)c;\n" + "\n".join(lines)
+
+
+def _defaults(src):
+    """The initializer of the default values: literals of the Python runtime's numbers."""
+    d, v, form = src.definition, src.values, src.info["parameter_form"]
+    num = parameter_values(d, v)
+
+    def arr(xs):
+        return "{" + ", ".join(c_number(x) for x in xs) + "}"
+
+    consts = arr(d.constants.values()) if d.constants else "{0.0}"
+    chain = arr([v.chain[i][k] for i, k in d.chain_value_entries()] or [0.0])
+    links = "{" + ", ".join(arr([num[n] for n in body_names(k, form)]) for k in range(1, d.n_leg_joints + 1)) + "}"
+    platform = arr([num[n] for n in body_names("P", form)])
+    legs = "{" + ", ".join("{" + ", ".join([arr(lg.base_rotation.ravel()), arr(lg.base_position), arr(lg.coupling),
+                                            arr(lg.ik_seed)]) + "}" for lg in v.legs) + "}"
+    geometry = arr([x for lg in v.legs for x in [*lg.base_rotation.ravel(), *lg.base_position, *lg.coupling]])
+    options = arr(_options())
+    packed_options = arr(_options()[:5])
+    parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
+             arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), options,
+             arr(src.parameters), geometry, packed_options, "1"]
+    return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
+
+
+def _options():
+    return [IK_TOLERANCE, PLANE_TOLERANCE, float(MAX_ITERATIONS), MAX_STEP, MAX_CONDITION, QUATERNION_TOLERANCE,
+            DOF_TOLERANCE]
+
+
+def source(src):
+    d, form = src.definition, src.info["parameter_form"]
+    from_com, plat2, plat_out = _body_pieces(form)
+    consts = [f"v->constants.{c_identifier(c)}" for c in d.constants]
+    finite = (f"    {{\n        const double k[{len(consts)}] = {{{', '.join(consts)}}};\n"
+              f"        if (!pkm_X_finite(k, {len(consts)})) return 0;\n    }}") if consts else ""
+    free = set(d.platform_dof)
+    pieces = {
+        "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
+        "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
+        "PACK": _pack(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
+        "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
+                                        for i, c in enumerate(d.constants)),
+        "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
+        "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
+    }
+    tables = (f"static const int pkm_X_active[{len(d.legs)}] = "
+              f"{{{', '.join(str(lg.active_joint - 1) for lg in d.legs)}}};\n"
+              f"static const int pkm_X_twist_index[{d.dof}] = "
+              f"{{{', '.join(str(TWIST.index(c)) for c in d.platform_dof)}}};\n")
+    api = substitute(tables + c_templates.SOURCE_API, d, pieces)
+    defaults = substitute("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
+                          + "\n    if (v) *v = defaults;\n}\n", d)
+    return c_text.SOURCE.format(robot=d.name, structure=src.info["structure_sha256"], version=__version__,
+                                header=f"{prefix(d)}.h", layout=c_core.layout_defines(d),
+                                functions="\n".join(src.c_functions), kernel=c_core.core_source(),
+                                api=api, defaults=defaults)
+
+
+def write_project(src, out_dir):
+    """Write the C project of ``src`` (a ModelSource) into ``out_dir``; returns the Path."""
+    d, out = src.definition, Path(out_dir)
+    name = prefix(d)
+    files = {
+        f"include/{name}.h": header(src),
+        f"src/{name}.c": source(src),
+        f"tools/{name}_eval.c": substitute(c_text.EVAL_TOOL, d),
+        "CMakeLists.txt": substitute(c_text.CMAKE, d).replace("@VERSION@", __version__),
+        f"cmake/{name}Config.cmake.in": substitute(c_text.CMAKE_CONFIG, d),
+        "README.md": c_text.readme(d, src.info),
+    }
+    for rel, text in files.items():
+        path = out / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+    return out
