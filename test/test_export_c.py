@@ -1,0 +1,391 @@
+"""`pkm-dynamics export ROBOT --lang c`: the exported C99 library against the Python model.
+
+The library's efforts are compared with ``load_model(...).inverse_dynamics`` (1e-12) along a
+stream (trajectory, random states, bad lines) and with the independent Pinocchio reference
+(1e-8), for the five robots and a robot outside config/robots. Builds: strict C99, the header in
+C++17, CMake into a consumer project (find_package), AddressSanitizer/UBSan over random and bad
+input, two pthreads with separate workspaces.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pkm_dynamics import IKError, SingularityError, StateError, load_model
+from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+from pkm_dynamics.reference.states import Trajectory, random_state
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+ALL_ROBOTS = ["3RPR", "3RRR", "4PRRR", "6UPS", "delta"]
+FAST = ["3RRR"]
+TOL = 1e-12
+# a structure outside config/robots: 3-RRR actuated at the middle joint, a literal theta offset
+OUTSIDE_YAML = """
+name: RRR_mid
+description: planar 3-RRR actuated at the second joint (test robot outside config/robots)
+platform_dof: [x, y, rz]
+euler: xyz
+gravity: [0.3, -0.2, -9.81]
+constants: {l1: 0.40, l2: 0.35, rb: 0.60, rp: 0.15}
+chain:
+  - {type: R}
+  - {type: R, d: l1, theta: 0.25}
+  - {type: R, d: l2}
+coupling_joint: 3
+links:
+  - {mass: 1.2, com: [0.20, 0.01, 0], inertia: [0.001, 0.020, 0.020, 0, 0, 0]}
+  - {mass: 0.9, com: [0.17, 0, 0.02], inertia: [0.001, 0.012, 0.012, 0.0001, 0, 0]}
+platform: {mass: 2.5, com: [0.01, 0, 0], inertia: [0.02, 0.02, 0.04, 0, 0, 0]}
+legs:
+  - base: {position: [rb, 0, 0], euler: [0, 0, 0]}
+    coupling: [rp, 0, 0]
+    active_joint: 2
+    ik_seed: [2.3, 1.86]
+  - base: {position: ["rb*cos(2*pi/3)", "rb*sin(2*pi/3)", 0], euler: [0, 0, "2*pi/3"]}
+    coupling: ["rp*cos(2*pi/3)", "rp*sin(2*pi/3)", 0]
+    active_joint: 2
+    ik_seed: [2.3, 1.86]
+  - base: {position: ["rb*cos(4*pi/3)", "rb*sin(4*pi/3)", 0], euler: [0, 0, "4*pi/3"]}
+    coupling: ["rp*cos(4*pi/3)", "rp*sin(4*pi/3)", 0]
+    active_joint: 2
+    ik_seed: [2.3, 1.86]
+home: {position: [0, 0, 0], euler: [0, 0, 0]}
+"""
+# Python exception -> the C statuses it corresponds to
+STATUS_OF = {IKError: {"IK_NOT_CONVERGED", "OFF_MOTION_SPACE"}, SingularityError: {"LEG_SINGULAR", "PARALLEL_SINGULAR"},
+             StateError: {"NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION"}}
+
+pytestmark = pytest.mark.skipif(not shutil.which("gcc"), reason="no C compiler (gcc) on PATH")
+
+
+def robot_path(robot, tmp_dir):
+    if robot == "RRR_mid":
+        path = Path(tmp_dir) / "RRR_mid.yaml"
+        path.write_text(OUTSIDE_YAML)
+        return path
+    return REPO / "config" / "robots" / f"{robot}.yaml"
+
+
+class Built:
+    """An exported project of one robot, compiled with the strict flags."""
+
+    def __init__(self, robot, root):
+        from pkm_dynamics.export import export
+
+        self.root = Path(root)
+        self.path = robot_path(robot, self.root)
+        self.name = "RRR_mid" if robot == "RRR_mid" else robot
+        self.dir = export(self.path, "c", self.root / "export")
+        self.prefix = f"pkm_{self.name}"
+        inc = ["-I", str(self.dir / "include")]
+        self.obj = self.root / "lib.o"
+        cc(*STRICT, "-O2", *inc, "-c", self.dir / "src" / f"{self.prefix}.c", "-o", self.obj)
+        self.eval = self.root / "eval"
+        cc(*STRICT, "-O2", *inc, self.dir / "tools" / f"{self.prefix}_eval.c", self.obj, "-lm", "-o", self.eval)
+        driver = self.root / "driver.c"
+        driver.write_text((HERE / "export_c" / "driver.c").read_text().replace("pkm_X", self.prefix)
+                          .replace("PKM_X", self.prefix.upper()))
+        self.driver = self.root / "driver"
+        cc(*STRICT, "-O2", *inc, driver, self.obj, "-lm", "-lpthread", "-o", self.driver)
+
+    def run(self, exe, args=(), stdin=""):
+        proc = subprocess.run([str(exe), *map(str, args)], input=stdin, capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stdout[-500:] + proc.stderr[-500:]
+        return proc.stdout.splitlines()
+
+
+def cc(*args, compiler="gcc"):
+    proc = subprocess.run([compiler, *map(str, args)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, f"{compiler} failed:\n{proc.stderr[-3000:]}"
+
+
+_BUILT = {}
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    def get(robot):
+        if robot not in _BUILT:
+            _BUILT[robot] = Built(robot, tmp_path_factory.mktemp(f"export_{robot}"))
+        return _BUILT[robot]
+    return get
+
+
+def stream(model, n_traj=60, n_random=30, seed=3):
+    """States along a trajectory, random states, and bad ones (NaN, unreachable, not unit, DOF)."""
+    tr = Trajectory(model.values, model.platform_dof, seed=seed)
+    rng = np.random.default_rng(seed)
+    states = [tr(t) for t in np.linspace(0.0, 2.0, n_traj)]
+    states += [random_state(model.values, model.platform_dof, rng) for _ in range(n_random)]
+    rows = [np.concatenate([s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"]]) for s in states]
+    bad = rows[3].copy(); bad[8] = np.nan; rows.insert(5, bad)
+    far = rows[4].copy(); far[:3] += [3.0, -2.0, 1.0]; rows.insert(9, far)
+    norm = rows[6].copy(); norm[3:7] *= 1.1; rows.insert(12, norm)
+    if model.dof < 6:
+        dof = rows[7].copy(); dof[3:7] = [0.6, 0.0, 0.0, 0.8]; rows.insert(15, dof)
+    return rows
+
+
+def good_rows(model, n=20, seed=5):
+    """Trajectory states only (all reachable)."""
+    tr = Trajectory(model.values, model.platform_dof, seed=seed)
+    return [np.concatenate([s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"]])
+            for s in (tr(t) for t in np.linspace(0.0, 2.0, n))]
+
+
+def python_stream(model, rows):
+    out = []
+    for r in rows:
+        try:
+            res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+            out.append(np.asarray(res.actuator_efforts, float))
+        except (IKError, SingularityError, StateError) as exc:
+            out.append(type(exc))
+    return out
+
+
+def lines_of(rows):
+    return "".join(" ".join(f"{x:.17g}" for x in r) + "\n" for r in rows)
+
+
+def compare(c_lines, expected, where):
+    assert len(c_lines) == len(expected), where
+    worst, n_ok = 0.0, 0
+    for k, (line, exp) in enumerate(zip(c_lines, expected)):
+        if isinstance(exp, type):
+            assert line.startswith("error ") and line.split()[1] in STATUS_OF[exp], f"{where} state {k}: {line}"
+            continue
+        got = np.array([float(x) for x in line.split()])
+        worst = max(worst, float(np.max(np.abs(got - exp)) / max(1.0, float(np.max(np.abs(exp))))))
+        n_ok += 1
+    assert worst <= TOL, f"{where}: C and Python differ by {worst:.3g} (relative to max(1, |tau|))"
+    return n_ok, worst
+
+
+def check_eval(built, robot, tmp_path):
+    b = built(robot)
+    model = load_model(b.path)
+    rows = stream(model)
+    n_ok, worst = compare(b.run(b.eval, stdin=lines_of(rows)), python_stream(model, rows), f"{robot} eval")
+    assert n_ok >= 60
+    # independent reference (Pinocchio RNEA per leg, platform Newton-Euler) at a few of the states
+    ref = ReferenceModel(model.definition, model.values)
+    good = [r for r in rows[:40:8] if np.all(np.isfinite(r))]
+    c_lines = b.run(b.eval, stdin=lines_of(good))
+    for r, line in zip(good, c_lines):
+        want = ref.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])["actuator_efforts"]
+        got = np.array([float(x) for x in line.split()])
+        assert np.max(np.abs(got - want)) <= 1e-8 * max(1.0, np.max(np.abs(want))), (robot, line, want)
+    print(f"{robot}: {n_ok} states, worst relative difference to the Python model {worst:.3g}")
+
+
+@pytest.mark.parametrize("robot", FAST)
+def test_eval_tool_agrees_with_python_model(built, robot, tmp_path):
+    check_eval(built, robot, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", [r for r in ALL_ROBOTS if r not in FAST] + ["RRR_mid"])
+def test_eval_tool_agrees_with_python_model_all(built, robot, tmp_path):
+    check_eval(built, robot, tmp_path)
+
+
+def test_header_compiles_as_cpp17_and_links(built, tmp_path):
+    b = built("3RRR")
+    src = tmp_path / "consumer.cpp"
+    src.write_text(f"""#include "{b.prefix}.h"
+#include <cstdio>
+int main() {{
+    {b.prefix}_values v; {b.prefix}_workspace ws; {b.prefix}_result r; {b.prefix}_state s = {{}};
+    const char *names[] = {b.prefix.upper()}_ACTUATOR_NAMES;
+    {b.prefix}_default_values(&v);
+    if ({b.prefix}_workspace_init(&ws, &v) != {b.prefix.upper()}_OK) return 1;
+    s.quaternion[3] = 1.0;
+    {b.prefix}_status st = {b.prefix}_inverse_dynamics(&v, &ws, &s, &r);
+    std::printf("%s %s %.17g\\n", names[0], {b.prefix}_status_name(st), r.actuator_efforts[0]);
+    return st == {b.prefix.upper()}_OK ? 0 : 1;
+}}
+""")
+    exe = tmp_path / "consumer"
+    cc("-std=c++17", "-Wall", "-Wextra", "-Werror", "-pedantic", "-I", b.dir / "include", src, b.obj, "-lm",
+       "-o", exe, compiler="g++")
+    out = b.run(exe)
+    model = load_model(b.path)
+    want = model.inverse_dynamics(model.home_position, [0, 0, 0, 1]).actuator_efforts[0]
+    name, status, value = out[0].split()
+    assert (name, status) == (model.actuator_names[0], "OK") and abs(float(value) - want) <= TOL * max(1, abs(want))
+
+
+def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built):
+    b = built("3RRR")
+    model = load_model(b.path)
+    params = model.info["parameters"]
+    from pkm_dynamics.parameters import parameter_values, parameter_vector
+    want = np.array(parameter_vector(params, parameter_values(model.definition, model.values)))
+    default, updated, status = b.run(b.driver, ["params"])
+    assert np.array_equal(np.array([float(x) for x in default.split()]), want)       # bit for bit
+    assert status == "0" and np.allclose([float(x) for x in updated.split()], want, rtol=1e-15, atol=1e-15)
+    rows = good_rows(model, 30)
+    # another dimensioning through the constants' expressions (chain d, base and coupling points)
+    consts = {"l1": 0.42, "rb": 0.58, "rp": 0.16}
+    names = list(model.definition.constants)
+    args = [x for k, v in consts.items() for x in (names.index(k), repr(v))]
+    compare(b.run(b.driver, ["constants", *args], lines_of(rows)),
+            python_stream(model.with_values(constants=consts), rows), "set_constant")
+    payload = (1.5, [0.01, -0.02, 0.05], [0.01, 0.012, 0.02, 0.001, 0.0, 0.002])
+    compare(b.run(b.driver, ["payload", payload[0], *payload[1], *payload[2]], lines_of(rows)),
+            python_stream(model.with_payload(*payload), rows), "set_payload")
+
+
+def test_dynamics_terms_regressor_jacobian_match(built):
+    b = built("3RRR")
+    model = load_model(b.path)
+    rows = good_rows(model, 12)
+    out = b.run(b.driver, ["terms"], lines_of(rows))
+    n = model.dof
+    p = model.dynamics_parameters()
+    for k, r in enumerate(rows):
+        terms, y, jac = (np.array([float(x) for x in line.split()]) for line in out[3 * k:3 * k + 3])
+        m, c, g = model.dynamics_terms(r[:3], r[3:7], r[7:10], r[10:13])
+        assert np.allclose(terms, np.concatenate([m.ravel(), c, g]), rtol=0, atol=1e-12)
+        yp, _ = model.regressor(*(r[i:j] for i, j in ((0, 3), (3, 7), (7, 10), (10, 13), (13, 16), (16, 19))))
+        assert np.allclose(y, yp.ravel(), rtol=0, atol=1e-12)
+        res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+        assert np.allclose(jac.reshape(n, n), res.inverse_jacobian, rtol=0, atol=1e-12)
+        # independent of the code under test: τ_s = Y p and τ_s = M s̈ + c + g
+        assert np.allclose(y.reshape(n, -1) @ p, res.platform_wrench, atol=1e-10)
+        sdd = np.concatenate([r[13:16], r[16:19]])[[("x", "y", "z", "rx", "ry", "rz").index(a)
+                                                       for a in model.platform_dof]]
+        assert np.allclose(terms[:n * n].reshape(n, n) @ sdd + terms[n * n:n * n + n] + terms[n * n + n:],
+                           res.platform_wrench, atol=1e-10)
+
+
+def test_two_threads_with_separate_workspaces_are_bit_identical(built):
+    b = built("3RRR")
+    rows = [r for r in stream(load_model(b.path), 200, 50)]
+    out = b.run(b.driver, ["threads", 5], lines_of(rows))
+    assert out[0].startswith("identical ")
+
+
+def sanitizer_run(built, robot, tmp_path):
+    b = built(robot)
+    flags = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g", "-O1"]
+    exe = tmp_path / "driver_asan"
+    cc(*STRICT, *flags, "-I", b.dir / "include", b.root / "driver.c", b.dir / "src" / f"{b.prefix}.c", "-lm",
+       "-lpthread", "-o", exe)
+    rows = stream(load_model(b.path), 30, 30)
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
+    proc = subprocess.run([str(exe), "fuzz", "3000"], input=lines_of(rows), capture_output=True, text=True,
+                          timeout=600, env=env)
+    assert proc.returncode == 0 and "runtime error" not in proc.stderr, proc.stdout[-800:] + proc.stderr[-2000:]
+    counts = dict(line.split() for line in proc.stdout.splitlines()[:12])
+    # every failure class is reached, every call returned a status
+    for status in ("OK", "NONFINITE_INPUT", "BAD_QUATERNION", "IK_NOT_CONVERGED", "INVALID_ARGUMENT",
+                   "INVALID_VALUES", "NOT_INITIALISED"):
+        assert int(counts[status]) > 0, (status, counts)
+    assert proc.stdout.splitlines()[12] == "unknown status"
+
+
+def test_sanitizers_clean_over_random_and_bad_input(built, tmp_path):
+    sanitizer_run(built, "3RRR", tmp_path)
+
+
+@pytest.mark.slow
+def test_sanitizers_clean_6ups(built, tmp_path):
+    sanitizer_run(built, "6UPS", tmp_path)
+
+
+@pytest.mark.slow
+def test_cmake_package_into_consumer_project(built, tmp_path):
+    if not shutil.which("cmake"):
+        pytest.skip("cmake not on PATH")
+    b = built("3RRR")
+    prefix_dir, build = tmp_path / "install", tmp_path / "build"
+    run = [["cmake", "-S", b.dir, "-B", build, "-DCMAKE_BUILD_TYPE=Release", "-DCMAKE_C_FLAGS=" + " ".join(STRICT[1:])],
+           ["cmake", "--build", build], ["cmake", "--install", build, "--prefix", prefix_dir]]
+    consumer = tmp_path / "consumer"
+    consumer.mkdir()
+    (consumer / "CMakeLists.txt").write_text(f"""cmake_minimum_required(VERSION 3.16)
+project(consumer LANGUAGES C)
+find_package({b.prefix} REQUIRED)
+add_executable(consumer main.c)
+target_link_libraries(consumer PRIVATE {b.prefix}::{b.prefix})
+""")
+    (consumer / "main.c").write_text(f"""#include "{b.prefix}.h"
+#include <stdio.h>
+int main(void) {{
+    {b.prefix}_values v; {b.prefix}_workspace ws; {b.prefix}_result r; {b.prefix}_state s = {{{{0}}}};
+    {b.prefix}_default_values(&v);
+    s.quaternion[3] = 1.0;
+    if ({b.prefix}_workspace_init(&ws, &v) || {b.prefix}_inverse_dynamics(&v, &ws, &s, &r)) return 1;
+    printf("%.17g\\n", r.actuator_efforts[0]);
+    return 0;
+}}
+""")
+    run += [["cmake", "-S", consumer, "-B", consumer / "build", f"-DCMAKE_PREFIX_PATH={prefix_dir}"],
+            ["cmake", "--build", consumer / "build"]]
+    for cmd in run:
+        proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=600)
+        assert proc.returncode == 0, f"{cmd}: {proc.stdout[-1500:]}{proc.stderr[-1500:]}"
+    got = float(b.run(consumer / "build" / "consumer")[0])
+    model = load_model(b.path)
+    assert abs(got - model.inverse_dynamics(model.home_position, [0, 0, 0, 1]).actuator_efforts[0]) <= 1e-12
+    tool = b.run(prefix_dir / "bin" / f"{b.prefix}_eval", stdin="0 0 0 0 0 0 1 0 0 0 0 0 0 0 0 0 0 0 0\n")
+    assert abs(float(tool[0].split()[0]) - got) <= 1e-15
+
+
+def test_export_is_deterministic_and_cli_errors_are_one_line(built, tmp_path):
+    from pkm_dynamics.export import export
+
+    b = built("3RRR")
+    again = export(b.path, "c", tmp_path / "again")
+    for f in b.dir.rglob("*"):
+        if f.is_file():
+            assert (again / f.relative_to(b.dir)).read_bytes() == f.read_bytes(), f
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    for args, needle in ((["nosuchrobot", "--lang", "c", "--out", str(tmp_path / "x")], "unknown robot"),
+                         (["3RRR", "--lang", "fortran", "--out", str(tmp_path / "x")], "invalid choice")):
+        proc = subprocess.run([sys.executable, "-m", "pkm_dynamics", "export", *args], capture_output=True,
+                              text=True, timeout=120, env=env)
+        assert proc.returncode == 2 and needle in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
+        assert len(proc.stderr) <= 500 and "Traceback" not in proc.stderr
+
+
+def test_artifact_library_from_the_shared_kernel_matches(built, tmp_path):
+    """c_core.artifact_c_module (what csource.c_module should return) runs under native.py unchanged."""
+    from pkm_dynamics import native
+    from pkm_dynamics.export import c_core
+
+    b = built("3RRR")
+    model = load_model(b.path)
+    folder = Path(model.model_path)
+    functions = c_core.generated_functions((folder / "model_functions.c").read_text())
+    (tmp_path / "m.c").write_text(c_core.artifact_c_module(model.definition, functions))
+    cc("-O2", "-fPIC", "-shared", "-fno-math-errno", tmp_path / "m.c", "-o", tmp_path / "m.so", "-lm")
+    import ctypes
+    import hashlib
+    info = {"available": True, "file": "m.so", "sha256": hashlib.sha256((tmp_path / "m.so").read_bytes()).hexdigest()}
+    lib = native.load_library(tmp_path, info)
+    from pkm_dynamics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE
+    from pkm_dynamics.parameters import parameter_values, parameter_vector
+    params = parameter_vector(model.info["parameters"], parameter_values(model.definition, model.values))
+    ev = native.NativeEvaluator(lib, params, model.values.legs, (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS,
+                                                                  MAX_STEP, model.max_condition),
+                                model.dof, len(model.values.legs), model.definition.n_leg_joints)
+    assert isinstance(lib, ctypes.CDLL)
+    rows = good_rows(model, 20)
+    q = [list(x) for x in model.create_data().q]
+    for r in rows:
+        x, y, z, w = r[3:7] / np.linalg.norm(r[3:7])
+        from pkm_dynamics.rotations import quaternion_to_matrix
+        rot = quaternion_to_matrix([x, y, z, w])
+        out, q = ev.evaluate(list(rot.ravel()) + list(r[7:19]), list(r[:3]), q)
+        want = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19]).actuator_efforts
+        assert np.allclose(out[:model.dof], want, rtol=0, atol=1e-12)
