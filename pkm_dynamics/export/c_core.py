@@ -77,13 +77,15 @@ static double pkm_core_norm1(int n, const double *a)
 }
 
 /* Newton for every leg from the warm start qq (overwritten with the solution), then the checks.
-   Returns 0 or the status (1 IK, 2 off the motion space, 3 leg singular); info = {leg, value}. */
+   Returns 0 or the status (1 IK, 2 off the motion space, 3 leg singular);
+   info = {leg, residual or condition, number of leg_ik evaluations (all legs)}. */
 static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, const double *P, const double *G,
                                const double *opts, double *info)
 {
     const double tol = opts[0], plane_tol = opts[1], max_step = opts[3], max_cond = opts[4];
     const int max_iter = opts[2] > 0.0 && opts[2] < 1000.0 ? (int)opts[2] : 0;
     int i, k, r, c, it;
+    info[2] = 0.0;
     for (i = 0; i < NLEGS; i++) {
         const double *ra = G + 15 * i, *a = G + 15 * i + 9, *p = G + 15 * i + 12;
         double *q = qq + i * NT;
@@ -93,6 +95,7 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
         for (it = 0; it < max_iter; it++) {
             double dq[NT], step = 0.0, scale;
             leg_ik(q, P, fk);
+            info[2] += 1.0;
             for (k = 0; k < 3; k++) e0[k] = target[k] - a[k] - (ra[3 * k] * fk[0] + ra[3 * k + 1] * fk[1] + ra[3 * k + 2] * fk[2]);
             res = 0.0;
             for (r = 0; r < NT; r++) {
@@ -142,7 +145,8 @@ static int pkm_core_jacobian(const double *X, const double *qq, const double *P,
    success), P parameters, G per leg [R_A (9), a (3), p (3)], opts (5).
    out = [tau_a (DOF), tau_s (DOF), qd, qdd (NLEGS*NT each), J_s^qa (DOF*DOF), q (NLEGS*NT)].
    status: 0 ok, 1 IK did not converge, 2 coupling point off the motion space, 3 leg singular,
-   4 J_s^qa singular, 5 non-finite result; info = {leg or -1, residual or condition}. */
+   4 J_s^qa singular, 5 non-finite result; info = {leg or -1, residual or condition, leg_ik
+   evaluations}. */
 static int pkm_core_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
                              const double *opts, double *out, double *info)
 {
@@ -174,7 +178,10 @@ _ARTIFACT_ABI = r"""
 int pkm_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
                  const double *opts, double *out, double *info)
 {
-    return pkm_core_evaluate(X, pos, Q, P, G, opts, out, info);
+    double full[3];
+    int status = pkm_core_evaluate(X, pos, Q, P, G, opts, out, full);
+    info[0] = full[0]; info[1] = full[1];
+    return status;
 }
 
 int pkm_evaluate_batch(int n, const double *X, const double *pos, double *Q, const double *P, const double *G,
@@ -182,7 +189,7 @@ int pkm_evaluate_batch(int n, const double *X, const double *pos, double *Q, con
 {
     int failures = 0, s;
     for (s = 0; s < n; s++) {
-        status[s] = pkm_core_evaluate(X + 21 * s, pos + 3 * s, Q, P, G, opts, out + NOUT * s, info + 2 * s);
+        status[s] = pkm_evaluate(X + 21 * s, pos + 3 * s, Q, P, G, opts, out + NOUT * s, info + 2 * s);
         if (status[s]) failures++;
     }
     return failures;

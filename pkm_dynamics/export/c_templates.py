@@ -101,6 +101,7 @@ typedef struct pkm_X_result {
     double inverse_jacobian[PKM_X_DOF][PKM_X_DOF]; /* J_s^qa: qd_a = J [v; omega] (free rows) */
     int failed_leg;                                /* 0-based leg of a leg error, else -1 */
     double detail;                                 /* residual (m) or condition number */
+    int ik_evaluations;                            /* leg kinematics evaluated (Newton, all legs) */
 } pkm_X_result;
 
 /* Per-caller workspace: the IK warm start. One per thread / stream; no sharing. */
@@ -322,7 +323,7 @@ pkm_X_status pkm_X_set_gravity(pkm_X_values *v, const double gravity[3])
 /* ---- workspace ---- */
 pkm_X_status pkm_X_workspace_init(pkm_X_workspace *ws, const pkm_X_values *v)
 {
-    double X[21] = {0.0}, info[2], opts[5];
+    double X[21] = {0.0}, info[3], opts[5];
     int i, k, st;
     if (!ws || !v) return PKM_X_INVALID_ARGUMENT;
     ws->initialised = 0;
@@ -393,15 +394,15 @@ static pkm_X_status pkm_X_prepare(const pkm_X_values *v, const pkm_X_workspace *
 pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     pkm_X_result *r)
 {
-    double X[21], pos[3], out[NOUT], info[2] = {-1.0, 0.0};
+    double X[21], pos[3], out[NOUT], info[3] = {-1.0, 0.0, 0.0};
     const double *qd, *qdd, *jac, *q;
     int st, i, j, a;
     if (!r) return PKM_X_INVALID_ARGUMENT;
-    r->failed_leg = -1; r->detail = 0.0;
+    r->failed_leg = -1; r->detail = 0.0; r->ik_evaluations = 0;
     st = pkm_X_prepare(v, ws, s, X, pos);
     if (st) return (pkm_X_status)st;
     st = pkm_core_evaluate(X, pos, ws->q, v->packed_parameters, v->packed_geometry, v->packed_options, out, info);
-    r->failed_leg = (int)info[0]; r->detail = info[1];
+    r->failed_leg = (int)info[0]; r->detail = info[1]; r->ik_evaluations = (int)info[2];
     if (st) return (pkm_X_status)st;
     qd = out + 2 * DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + DOF * DOF;
     memcpy(r->actuator_efforts, out, sizeof r->actuator_efforts);
@@ -424,7 +425,7 @@ pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
 static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *X,
                                 double *qq)
 {
-    double pos[3], info[2];
+    double pos[3], info[3];
     int st = pkm_X_prepare(v, ws, s, X, pos);
     if (st) return (pkm_X_status)st;
     memcpy(qq, ws->q, sizeof ws->q);
@@ -465,7 +466,7 @@ pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const p
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian)
 {
-    double X[21], qq[NLEGS * NT], jinv[DOF * DOF], info[2] = {-1.0, 0.0};
+    double X[21], qq[NLEGS * NT], jinv[DOF * DOF], info[3] = {-1.0, 0.0, 0.0};
     int st;
     if (!jacobian) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq);
