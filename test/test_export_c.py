@@ -389,3 +389,26 @@ def test_artifact_library_from_the_shared_kernel_matches(built, tmp_path):
         out, q = ev.evaluate(list(rot.ravel()) + list(r[7:19]), list(r[:3]), q)
         want = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19]).actuator_efforts
         assert np.allclose(out[:model.dof], want, rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_pinocchio_peer_agrees_with_the_c_library(tmp_path):
+    """bench/pinocchio_peer (C++ Pinocchio: Newton IK, rnea per leg, platform Newton-Euler) vs the library."""
+    if not shutil.which("g++"):
+        pytest.skip("no C++ compiler")
+    sys.path.insert(0, str(REPO / "bench"))
+    import bench_c
+
+    peer = tmp_path / "peer"
+    subprocess.run([str(REPO / "bench" / "pinocchio_peer" / "build.sh"), str(peer), sys.executable], check=True,
+                   timeout=1200)
+    for robot in ("6UPS", "3RRR"):
+        model = load_model(robot)
+        exe = bench_c.build_ours(robot, tmp_path)
+        text, n = bench_c.states_text(model, 0.5)
+        ours = np.array([[float(x) for x in ln.split()] for ln in bench_c.run([str(exe), "single", "1"], text)
+                         .splitlines()[:-1]])
+        theirs = np.array([[float(x) for x in ln.split()] for ln in bench_c.run(
+            [str(peer), "1"], bench_c.peer_robot_text(model) + text).splitlines()[:-1]])
+        assert ours.shape == theirs.shape == (n, model.dof)
+        assert np.max(np.abs(ours - theirs)) <= 1e-10 * max(1.0, np.max(np.abs(ours))), robot

@@ -1,0 +1,99 @@
+"""`pkm-dynamics export ROBOT --lang matlab`: the .m functions against the Python model (GNU Octave).
+
+Runs only where ``octave-cli`` is installed (the Debian package pulls ~135 packages: OpenMPI, PETSc,
+Trilinos, Qt; too heavy to install on the shared test machine, so it is optional). The structure
+test below runs everywhere.
+"""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pkm_dynamics import load_model
+from pkm_dynamics.export import export
+from pkm_dynamics.reference.states import Trajectory
+
+REPO = Path(__file__).resolve().parent.parent
+OCTAVE = shutil.which("octave-cli")
+needs_octave = pytest.mark.skipif(OCTAVE is None, reason="octave-cli is not installed: the MATLAB export is not "
+                                                         "run here (install GNU Octave to run this test)")
+TOL = 1e-12
+
+
+def rows_of(model, n=15):
+    tr = Trajectory(model.values, model.platform_dof, seed=7)
+    return [np.concatenate([s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"]])
+            for s in (tr(t) for t in np.linspace(0.0, 2.0, n))]
+
+
+def test_matlab_export_has_the_c_api_functions(tmp_path):
+    out = export(REPO / "config" / "robots" / "3RRR.yaml", "matlab", tmp_path)
+    names = {p.name for p in out.glob("*.m")}
+    for f in ("default_values", "ik", "inverse_dynamics", "inverse_jacobian", "regressor"):
+        assert f"pkm_3RRR_{f}.m" in names
+    text = (out / "pkm_3RRR_inverse_dynamics.m").read_text()
+    assert text.startswith("function [tau_a, tau_s, q, qd, qdd, status] = pkm_3RRR_inverse_dynamics(v, position, "
+                           "quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)")
+    for f in out.glob("pkm_3RRR_gen_*.m"):      # every file is one function named after the file
+        assert f.read_text().startswith(f"function out = {f.stem}(") and f.read_text().rstrip().endswith("end")
+    # the straight-line code is the artifact's, statement for statement (one MATLAB line each)
+    model = load_model(REPO / "config" / "robots" / "3RRR.yaml")
+    py = (Path(model.model_path) / "model_functions.py").read_text()
+    py_lines = [ln for ln in py.split("def platform_wrench(")[1].split("\ndef ")[0].splitlines()[1:] if ln.strip()]
+    m_lines = (out / "pkm_3RRR_gen_platform_wrench.m").read_text().splitlines()
+    assignments = sum(1 for ln in py_lines if " = " in ln and not ln.lstrip().startswith("("))
+    assert sum(1 for ln in m_lines if " = " in ln and not ln.startswith(("call_out", "function"))) >= assignments
+
+
+def run_octave(out, script):
+    proc = subprocess.run([OCTAVE, "--no-gui", "--quiet", "--eval", f"addpath('{out}'); {script}"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout.splitlines()
+
+
+def check_robot(robot, tmp_path):
+    path = REPO / "config" / "robots" / f"{robot}.yaml"
+    out = export(path, "matlab", tmp_path)
+    model = load_model(path)
+    rows = rows_of(model)
+    data = tmp_path / "states.txt"
+    np.savetxt(data, np.array(rows), fmt="%.17g")
+    p = f"pkm_{robot}"
+    lines = run_octave(out, f"""
+v = {p}_default_values(); S = load('{data}'); q = v.q_home;
+for k = 1:rows(S)
+  s = S(k, :);
+  [tau_a, tau_s, q, qd, qdd, st] = {p}_inverse_dynamics(v, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q);
+  J = {p}_inverse_jacobian(v, s(1:3), s(4:7), q);
+  Y = {p}_regressor(v, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q);
+  printf('%d %s\\n', st, sprintf('%.17g ', [tau_a; tau_s; J'(:); Y'(:)]));
+end""")
+    n = model.dof
+    p_vec = model.dynamics_parameters()
+    for r, line in zip(rows, lines):
+        vals = [float(x) for x in line.split()]
+        assert vals[0] == 0, line[:200]
+        res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+        tau_a, tau_s = np.array(vals[1:1 + n]), np.array(vals[1 + n:1 + 2 * n])
+        jac, y = np.array(vals[1 + 2 * n:1 + 2 * n + n * n]), np.array(vals[1 + 2 * n + n * n:])
+        scale = max(1.0, np.max(np.abs(res.actuator_efforts)))
+        assert np.max(np.abs(tau_a - res.actuator_efforts)) <= TOL * scale
+        assert np.max(np.abs(tau_s - res.platform_wrench)) <= TOL * scale
+        assert np.allclose(jac.reshape(n, n), res.inverse_jacobian, rtol=0, atol=1e-12)
+        assert np.allclose(y.reshape(n, -1) @ p_vec, res.platform_wrench, atol=1e-10)   # τ_s = Y p
+
+
+@needs_octave
+def test_octave_matches_python_model_3rrr(tmp_path):
+    check_robot("3RRR", tmp_path)
+
+
+@needs_octave
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["3RPR", "4PRRR", "6UPS", "delta"])
+def test_octave_matches_python_model(robot, tmp_path):
+    check_robot(robot, tmp_path)
