@@ -242,6 +242,9 @@ def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built
     payload = (1.5, [0.01, -0.02, 0.05], [0.01, 0.012, 0.02, 0.001, 0.0, 0.002])
     compare(b.run(b.driver, ["payload", payload[0], *payload[1], *payload[2]], lines_of(rows)),
             python_stream(model.with_payload(*payload), rows), "set_payload")
+    gravity = [1.2, -2.5, -9.1]     # not along the legs' base z axes: R_A^T g != R_A g
+    compare(b.run(b.driver, ["gravity", *gravity], lines_of(rows)),
+            python_stream(model.with_values(gravity=gravity), rows), "set_gravity")
 
 
 def test_dynamics_terms_regressor_jacobian_match(built):

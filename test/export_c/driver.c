@@ -2,6 +2,7 @@
    driver params                 packed parameters after default_values, then after values_update
    driver constants I V ...      efforts of stdin states after set_constant(I, V) ...
    driver payload M CX CY CZ I6  efforts after set_payload
+   driver gravity GX GY GZ       efforts after set_gravity
    driver terms                  per stdin state: M c g | Y | J (three lines)
    driver threads N              two pthreads, separate workspaces, N passes: "identical K" or "differ"
    driver fuzz N                 random and bad states, bad arguments: statuses only, never UB */
@@ -195,6 +196,12 @@ int main(int argc, char **argv)
         for (i = 0; i < 3; i++) com[i] = strtod(argv[3 + i], NULL);
         for (i = 0; i < 6; i++) inertia[i] = strtod(argv[6 + i], NULL);
         if (pkm_X_set_payload(&values, strtod(argv[2], NULL), com, inertia)) { printf("set_payload failed\n"); return 1; }
+        return run_efforts();
+    }
+    if (!strcmp(argv[1], "gravity") && argc == 5) {
+        double g[3];
+        for (i = 0; i < 3; i++) g[i] = strtod(argv[2 + i], NULL);
+        if (pkm_X_set_gravity(&values, g)) { printf("set_gravity failed\n"); return 1; }
         return run_efforts();
     }
     if (!strcmp(argv[1], "terms")) return run_terms();
