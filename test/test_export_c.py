@@ -76,13 +76,14 @@ def robot_path(robot, tmp_dir):
 class Built:
     """An exported project of one robot, compiled with the strict flags."""
 
-    def __init__(self, robot, root):
+    def __init__(self, robot, root, parameters=2):
         from pkm_dynamics.export import export
 
         self.root = Path(root)
         self.path = robot_path(robot, self.root)
         self.name = "RRR_mid" if robot == "RRR_mid" else robot
-        self.dir = export(self.path, "c", self.root / "export")
+        self.parameters = parameters
+        self.dir = export(self.path, "c", self.root / "export", parameters=parameters)
         self.prefix = f"pkm_{self.name}"
         inc = ["-I", str(self.dir / "include")]
         self.obj = self.root / "lib.o"
@@ -111,10 +112,11 @@ _BUILT = {}
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    def get(robot):
-        if robot not in _BUILT:
-            _BUILT[robot] = Built(robot, tmp_path_factory.mktemp(f"export_{robot}"))
-        return _BUILT[robot]
+    def get(robot, parameters=2):
+        if (robot, parameters) not in _BUILT:
+            _BUILT[robot, parameters] = Built(robot, tmp_path_factory.mktemp(f"export_{robot}_{parameters}"),
+                                              parameters)
+        return _BUILT[robot, parameters]
     return get
 
 
@@ -223,9 +225,10 @@ int main() {{
     assert (name, status) == (model.actuator_names[0], "OK") and abs(float(value) - want) <= TOL * max(1, abs(want))
 
 
-def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built):
-    b = built("3RRR")
-    model = load_model(b.path)
+@pytest.mark.parametrize("form", [2, 1])
+def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built, form):
+    b = built("3RRR", form)
+    model = load_model(b.path, parameters=form)
     params = model.info["parameters"]
     from pkm_dynamics.parameters import parameter_values, parameter_vector
     want = np.array(parameter_vector(params, parameter_values(model.definition, model.values)))
