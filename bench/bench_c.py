@@ -86,7 +86,11 @@ def peer_robot_text(model):
 
 
 def gauss_jordan_ops(n):
-    """Weighted ops of the kernel's dense Gauss–Jordan inverse of an n×n matrix."""
+    """Weighted ops of the kernel's inverse of an n×n matrix (adjugate for 2×2/3×3, else Gauss–Jordan)."""
+    if n == 2:
+        return 3 + 2 + 4 + 4
+    if n == 3:
+        return 9 * 3 + 5 + 4 + 9
     return n * (4 + 2 * n + 4 * n * (n - 1))
 
 

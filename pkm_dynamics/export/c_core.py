@@ -64,6 +64,29 @@ static int pkm_core_invert(int n, const double *a, double *inv)
     return 1;
 }
 
+/* 2x2 / 3x3 inverse by the adjugate (as ik.py's solve_small), the leg Jacobians' case: a third of
+   the Gauss-Jordan operations. 0 if singular or not finite. */
+static int pkm_core_invert_small(int n, const double *a, double *inv)
+{
+    double det, d;
+    int i;
+    if (n == 2) {
+        det = a[0] * a[3] - a[1] * a[2];
+        inv[0] = a[3]; inv[1] = -a[1]; inv[2] = -a[2]; inv[3] = a[0];
+    } else if (n == 3) {
+        inv[0] = a[4] * a[8] - a[5] * a[7]; inv[1] = a[2] * a[7] - a[1] * a[8]; inv[2] = a[1] * a[5] - a[2] * a[4];
+        inv[3] = a[5] * a[6] - a[3] * a[8]; inv[4] = a[0] * a[8] - a[2] * a[6]; inv[5] = a[2] * a[3] - a[0] * a[5];
+        inv[6] = a[3] * a[7] - a[4] * a[6]; inv[7] = a[1] * a[6] - a[0] * a[7]; inv[8] = a[0] * a[4] - a[1] * a[3];
+        det = a[0] * inv[0] + a[1] * inv[3] + a[2] * inv[6];
+    } else {
+        return pkm_core_invert(n, a, inv);
+    }
+    if (!(fabs(det) > 0.0) || !(fabs(det) < HUGE_VAL)) return 0;
+    d = 1.0 / det;
+    for (i = 0; i < n * n; i++) inv[i] *= d;
+    return 1;
+}
+
 static double pkm_core_norm1(int n, const double *a)
 {
     double best = 0.0;
@@ -107,7 +130,7 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
             }
             res = sqrt(res);
             if (res < tol) { ok = 1; break; }
-            if (!pkm_core_invert(NT, b, binv)) break;
+            if (!pkm_core_invert_small(NT, b, binv)) break;
             for (r = 0; r < NT; r++) {
                 dq[r] = 0.0;
                 for (c = 0; c < NT; c++) dq[r] += binv[r * NT + c] * err[c];
@@ -121,7 +144,7 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
         info[0] = i;
         if (!ok) { info[1] = res; return 1; }
         for (r = 0; r < N_OTHER; r++) if (fabs(e0[OTHER[r]]) > plane_tol) { info[1] = fabs(e0[OTHER[r]]); return 2; }
-        if (!pkm_core_invert(NT, b, binv)) { info[1] = HUGE_VAL; return 3; }
+        if (!pkm_core_invert_small(NT, b, binv)) { info[1] = HUGE_VAL; return 3; }
         kappa = pkm_core_norm1(NT, b) * pkm_core_norm1(NT, binv);
         if (!(kappa <= max_cond)) { info[1] = kappa; return 3; }
     }
