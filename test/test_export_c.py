@@ -8,6 +8,7 @@ input, two pthreads with separate workspaces.
 """
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -70,6 +71,13 @@ def robot_path(robot, tmp_dir):
         path = Path(tmp_dir) / "RRR_mid.yaml"
         path.write_text(OUTSIDE_YAML)
         return path
+    if robot == "RPR_plain":    # no named constants at all (empty constants struct in C)
+        text = (REPO / "config" / "robots" / "3RPR.yaml").read_text().replace("name: 3RPR", "name: RPR_plain")
+        text = re.sub(r"constants:\n(  \w+: [0-9.]+\n)+", "", text)
+        text = text.replace("rb*", "0.6*").replace("rp*", "0.15*").replace("[rb, 0, 0]", "[0.6, 0, 0]")
+        path = Path(tmp_dir) / "RPR_plain.yaml"
+        path.write_text(text)
+        return path
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 
@@ -81,7 +89,7 @@ class Built:
 
         self.root = Path(root)
         self.path = robot_path(robot, self.root)
-        self.name = "RRR_mid" if robot == "RRR_mid" else robot
+        self.name = robot
         self.parameters = parameters
         self.dir = export(self.path, "c", self.root / "export", parameters=parameters)
         self.prefix = f"pkm_{self.name}"
@@ -194,7 +202,7 @@ def test_eval_tool_agrees_with_python_model(built, robot, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("robot", [r for r in ALL_ROBOTS if r not in FAST] + ["RRR_mid"])
+@pytest.mark.parametrize("robot", [r for r in ALL_ROBOTS if r not in FAST] + ["RRR_mid", "RPR_plain"])
 def test_eval_tool_agrees_with_python_model_all(built, robot, tmp_path):
     check_eval(built, robot, tmp_path)
 

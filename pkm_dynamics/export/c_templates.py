@@ -286,6 +286,7 @@ pkm_X_status pkm_X_set_constant(pkm_X_values *v, int index, double value)
     pkm_X_constants c;
     if (!v) return PKM_X_INVALID_ARGUMENT;
     c = v->constants;
+    (void)value;
     switch (index) {
 @SET_CONSTANT_CASES@
     default: return PKM_X_INVALID_ARGUMENT;
