@@ -92,7 +92,8 @@ end
 SOLVE_LEGS = r"""function [q, status, info] = pkm_X_solve_legs(v, X, pos, q0)
 % Leg IK by Newton from q0 (n_legs x n_leg_joints) with the generated coupling-point Jacobian, then the
 % checks: status 1 no convergence, 2 off the leg's motion space, 3 leg Jacobian singular. info = [leg, value].
-o = v.options; nt = v.n_leg_joints; q = q0; status = 0; info = [0, 0];
+% On failure q is q0 (the warm start stays where it was).
+o = v.options; nt = v.n_leg_joints; q = q0; qs = q0; status = 0; info = [0, 0];
 R = [X(1:3); X(4:6); X(7:9)];
 for i = 1:v.n_legs
   g = v.geometry(i, :); ra = [g(1:3); g(4:6); g(7:9)]; a = g(10:12)'; p = g(13:15)';
@@ -114,9 +115,9 @@ for i = 1:v.n_legs
   if ~isempty(v.other) && any(abs(e0(v.other)) > o.plane_tolerance), info = [i, max(abs(e0(v.other)))]; status = 2; return; end
   kappa = norm(B, 1) * norm(inv(B), 1);
   if ~(kappa <= o.max_condition), info = [i, kappa]; status = 3; return; end
-  q(i, :) = qi;
+  qs(i, :) = qi;
 end
-info = [0, 0];
+q = qs; info = [0, 0];
 end
 """
 
