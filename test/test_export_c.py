@@ -299,12 +299,12 @@ def sanitizer_run(built, robot, tmp_path):
     proc = subprocess.run([str(exe), "fuzz", "3000"], input=lines_of(rows), capture_output=True, text=True,
                           timeout=600, env=env)
     assert proc.returncode == 0 and "runtime error" not in proc.stderr, proc.stdout[-800:] + proc.stderr[-2000:]
-    counts = dict(line.split() for line in proc.stdout.splitlines()[:12])
+    counts = dict(line.split() for line in proc.stdout.splitlines()[:14])
     # every failure class is reached, every call returned a status
     for status in ("OK", "NONFINITE_INPUT", "BAD_QUATERNION", "IK_NOT_CONVERGED", "INVALID_ARGUMENT",
                    "INVALID_VALUES", "NOT_INITIALISED"):
         assert int(counts[status]) > 0, (status, counts)
-    assert proc.stdout.splitlines()[12] == "unknown status"
+    assert proc.stdout.splitlines()[14] == "unknown status"
 
 
 def test_sanitizers_clean_over_random_and_bad_input(built, tmp_path):

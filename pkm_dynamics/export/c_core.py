@@ -16,9 +16,10 @@ import re
 
 # opts[] layout of the kernel: IK tolerance, plane tolerance, max iterations, max step, max condition
 OPTIONS = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max_condition")
-# kernel status codes (out of pkm_core_evaluate); the export's enum starts with the same numbers
+# kernel status codes (out of pkm_core_evaluate); the export's enum starts with the same numbers.
+# 6 and 7 are reserved for the kernel's joint-limit and assembly-mode checks (runtime's issue-8 work).
 STATUS = {0: "OK", 1: "IK_NOT_CONVERGED", 2: "OFF_MOTION_SPACE", 3: "LEG_SINGULAR", 4: "PARALLEL_SINGULAR",
-          5: "NONFINITE_RESULT"}
+          5: "NONFINITE_RESULT", 6: "OUTSIDE_JOINT_LIMITS", 7: "OTHER_ASSEMBLY_MODE"}
 GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor",
                        "base_regressor")
 _LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")

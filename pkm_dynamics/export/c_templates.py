@@ -5,7 +5,8 @@ generated pieces.
 """
 
 HEADER_TYPES = r"""
-/* Status of every call. 1..5 are the evaluator's (see pkm_X_result.failed_leg / .detail). */
+/* Status of every call. 1..7 are the evaluator kernel's (see pkm_X_result.failed_leg / .detail);
+   6 and 7 are reserved for the joint-limit and assembly-mode checks of the kernel. */
 typedef enum pkm_X_status {
     PKM_X_OK = 0,
     PKM_X_IK_NOT_CONVERGED = 1,    /* leg IK did not converge: pose outside the workspace        */
@@ -13,12 +14,14 @@ typedef enum pkm_X_status {
     PKM_X_LEG_SINGULAR = 3,        /* leg Jacobian singular or condition > max_condition          */
     PKM_X_PARALLEL_SINGULAR = 4,   /* J_s^qa singular or condition > max_condition                */
     PKM_X_NONFINITE_RESULT = 5,    /* the model produced NaN/inf                                   */
-    PKM_X_NONFINITE_INPUT = 6,     /* NaN or inf in the state                                      */
-    PKM_X_BAD_QUATERNION = 7,      /* | |q| - 1 | > quaternion_tolerance                           */
-    PKM_X_DOF_VIOLATION = 8,       /* motion in a direction that is not a platform DOF (> 1e-9)   */
-    PKM_X_INVALID_ARGUMENT = 9,    /* NULL pointer, index out of range                             */
-    PKM_X_INVALID_VALUES = 10,     /* non-finite value, mass <= 0, values not updated              */
-    PKM_X_NOT_INITIALISED = 11     /* workspace not initialised by pkm_X_workspace_init()          */
+    PKM_X_OUTSIDE_JOINT_LIMITS = 6, /* reserved: a leg joint outside its limits                    */
+    PKM_X_OTHER_ASSEMBLY_MODE = 7, /* reserved: the solution left the assembly mode of ik_seed     */
+    PKM_X_NONFINITE_INPUT = 8,     /* NaN or inf in the state                                      */
+    PKM_X_BAD_QUATERNION = 9,      /* | |q| - 1 | > quaternion_tolerance                           */
+    PKM_X_DOF_VIOLATION = 10,      /* motion in a direction that is not a platform DOF (> 1e-9)   */
+    PKM_X_INVALID_ARGUMENT = 11,   /* NULL pointer, index out of range                             */
+    PKM_X_INVALID_VALUES = 12,     /* non-finite value, mass <= 0, values not updated              */
+    PKM_X_NOT_INITIALISED = 13     /* workspace not initialised by pkm_X_workspace_init()          */
 } pkm_X_status;
 
 /* Inertial parameters of one body in the model's parameter form (PKM_X_PARAMETER_FORM):
@@ -479,9 +482,9 @@ pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, 
 const char *pkm_X_status_name(pkm_X_status status)
 {
     static const char *const names[] = {"OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR",
-        "PARALLEL_SINGULAR", "NONFINITE_RESULT", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION",
+        "PARALLEL_SINGULAR", "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION",
         "INVALID_ARGUMENT", "INVALID_VALUES", "NOT_INITIALISED"};
-    return (int)status >= 0 && (int)status < 12 ? names[status] : "UNKNOWN";
+    return (int)status >= 0 && (int)status < 14 ? names[status] : "UNKNOWN";
 }
 
 const char *pkm_X_status_string(pkm_X_status status)
@@ -492,12 +495,14 @@ const char *pkm_X_status_string(pkm_X_status status)
         "leg Jacobian is singular or ill-conditioned",
         "inverse Jacobian J_s^qa is singular or ill-conditioned: parallel singularity",
         "the model produced a non-finite result",
+        "a leg joint is outside its limits",
+        "the IK solution left the assembly mode of ik_seed",
         "the state contains NaN or inf",
         "quaternion is not a unit quaternion",
         "the state moves in a direction that is not a platform DOF",
         "invalid argument (NULL pointer or index out of range)",
         "invalid values (non-finite, mass <= 0, or not updated)",
         "workspace not initialised (call pkm_X_workspace_init)"};
-    return (int)status >= 0 && (int)status < 12 ? text[status] : "unknown status";
+    return (int)status >= 0 && (int)status < 14 ? text[status] : "unknown status";
 }
 """

@@ -18,7 +18,7 @@ from .c_project import _options, prefix
 from .matlab_code import translate_module
 
 STATUS_NAMES = ("OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
-                "NONFINITE_RESULT", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION", "INVALID_ARGUMENT",
+                "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION", "INVALID_ARGUMENT",
                 "INVALID_VALUES", "NOT_INITIALISED")
 
 
@@ -67,11 +67,11 @@ STATE = r"""function [X, pos, status] = pkm_X_state(v, position, quaternion, lin
 X = zeros(1, 21); pos = reshape(position, 1, 3); status = 0;
 motion = [reshape(lin_vel, 1, 3); reshape(ang_vel, 1, 3); reshape(lin_acc, 1, 3); reshape(ang_acc, 1, 3)];
 if any(~isfinite([pos, reshape(quaternion, 1, 4), motion(:)']))
-  status = 6; return;
+  status = 8; return;
 end
 n = sqrt(sum(quaternion .^ 2));
 if ~(abs(n - 1) <= v.options.quaternion_tolerance)
-  status = 7; return;
+  status = 9; return;
 end
 x = quaternion(1) / n; y = quaternion(2) / n; z = quaternion(3) / n; w = quaternion(4) / n;
 R = [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w);
@@ -79,11 +79,11 @@ R = [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w);
      2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)];
 tol = v.options.dof_tolerance;
 if any(~v.lin_free & abs(pos - v.home_position) > tol) || any(any(~[v.lin_free; v.ang_free; v.lin_free; v.ang_free] & abs(motion) > tol))
-  status = 8; return;
+  status = 10; return;
 end
 if ~all(v.ang_free)
   if any(v.ang_free), dev = max(abs(R(3, :) - [0, 0, 1])); else dev = max(abs(R(:) - [1; 0; 0; 0; 1; 0; 0; 0; 1])); end
-  if dev > tol, status = 8; return; end
+  if dev > tol, status = 10; return; end
 end
 X = [R(1, :), R(2, :), R(3, :), motion(1, :), motion(2, :), motion(3, :), motion(4, :)];
 end

@@ -145,7 +145,7 @@ static int run_fuzz(int n)
         default: for (k = 0; k < 4; k++) s.quaternion[k] = uniform(&seed, -1.0, 1.0); break;
         }
         st = pkm_X_inverse_dynamics(&values, &ws, &s, &r);
-        if (st < 0 || st > 11) { printf("bad status %d\n", st); return 1; }
+        if (st < 0 || st > 13) { printf("bad status %d\n", st); return 1; }
         if (st == PKM_X_OK)
             for (k = 0; k < PKM_X_N_ACTUATORS; k++)
                 if (!(fabs(r.actuator_efforts[k]) < HUGE_VAL)) { printf("non-finite ok result\n"); return 1; }
@@ -168,7 +168,7 @@ static int run_fuzz(int n)
     }
     counts[pkm_X_set_gravity(&values, NULL)]++;
     counts[pkm_X_workspace_init(&raw, &broken)]++;
-    for (i = 0; i < 12; i++) printf("%s %d\n", pkm_X_status_name((pkm_X_status)i), counts[i]);
+    for (i = 0; i < 14; i++) printf("%s %d\n", pkm_X_status_name((pkm_X_status)i), counts[i]);
     printf("%s\n", pkm_X_status_string((pkm_X_status)99));
     return 0;
 }
