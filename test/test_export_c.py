@@ -305,6 +305,19 @@ def sanitizer_run(built, robot, tmp_path):
                    "INVALID_VALUES", "NOT_INITIALISED"):
         assert int(counts[status]) > 0, (status, counts)
     assert proc.stdout.splitlines()[14] == "unknown status"
+    # the eval tool's line parser under the sanitizers: garbage, overlong, short, long, binary lines
+    tool = tmp_path / "eval_asan"
+    cc(*STRICT, *flags, "-I", b.dir / "include", b.dir / "tools" / f"{b.prefix}_eval.c", b.dir / "src" / f"{b.prefix}.c",
+       "-lm", "-o", tool)
+    good = lines_of(rows[:3])
+    garbage = ["", "1 2 3", " ".join(["1"] * 25), "x" * 10000, "1e999 " * 19, "\x00\x01 abc",
+               "0 0 0 0 0 0 1 " + "nan " * 12, "-" * 5000 + " 1"]
+    text = good + "\n".join(garbage) + "\n" + good
+    proc = subprocess.run([str(tool)], input=text, capture_output=True, text=True, timeout=600, env=env)
+    assert proc.returncode == 0 and "runtime error" not in proc.stderr, proc.stderr[-2000:]
+    out = proc.stdout.splitlines()
+    assert len(out) == 6 + len(garbage) and all(ln.startswith("error ") for ln in out[3:-3]), out
+    assert not any(ln.startswith("error") for ln in out[:3] + out[-3:])     # the stream goes on after garbage
 
 
 def test_sanitizers_clean_over_random_and_bad_input(built, tmp_path):
