@@ -27,38 +27,12 @@ STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 ALL_ROBOTS = ["3RPR", "3RRR", "4PRRR", "6UPS", "delta"]
 FAST = ["3RRR"]
 TOL = 1e-12
-# a structure outside config/robots: 3-RRR actuated at the middle joint, a literal theta offset
-OUTSIDE_YAML = """
-name: RRR_mid
-description: planar 3-RRR actuated at the second joint (test robot outside config/robots)
-platform_dof: [x, y, rz]
-euler: xyz
-gravity: [0.3, -0.2, -9.81]
-constants: {l1: 0.40, l2: 0.35, rb: 0.60, rp: 0.15}
-chain:
-  - {type: R}
-  - {type: R, d: l1, theta: 0.25}
-  - {type: R, d: l2}
-coupling_joint: 3
-links:
-  - {mass: 1.2, com: [0.20, 0.01, 0], inertia: [0.001, 0.020, 0.020, 0, 0, 0]}
-  - {mass: 0.9, com: [0.17, 0, 0.02], inertia: [0.001, 0.012, 0.012, 0.0001, 0, 0]}
-platform: {mass: 2.5, com: [0.01, 0, 0], inertia: [0.02, 0.02, 0.04, 0, 0, 0]}
-legs:
-  - base: {position: [rb, 0, 0], euler: [0, 0, 0]}
-    coupling: [rp, 0, 0]
-    active_joint: 2
-    ik_seed: [2.3, 1.86]
-  - base: {position: ["rb*cos(2*pi/3)", "rb*sin(2*pi/3)", 0], euler: [0, 0, "2*pi/3"]}
-    coupling: ["rp*cos(2*pi/3)", "rp*sin(2*pi/3)", 0]
-    active_joint: 2
-    ik_seed: [2.3, 1.86]
-  - base: {position: ["rb*cos(4*pi/3)", "rb*sin(4*pi/3)", 0], euler: [0, 0, "4*pi/3"]}
-    coupling: ["rp*cos(4*pi/3)", "rp*sin(4*pi/3)", 0]
-    active_joint: 2
-    ik_seed: [2.3, 1.86]
-home: {position: [0, 0, 0], euler: [0, 0, 0]}
-"""
+# a structure outside config/robots: 3-RRR actuated at the middle joint, a literal theta offset on
+# joint 2, tilted gravity, off-axis CoMs (edits of 3RRR.yaml)
+OUTSIDE_EDITS = (("name: 3RRR", "name: RRR_mid"), ("active_joint: 1", "active_joint: 2"),
+                 ("{type: R, d: l1}", "{type: R, d: l1, theta: 0.25}"), ("gravity: [0, 0, -9.81]",
+                                                                           "gravity: [0.3, -0.2, -9.81]"),
+                 ("com: [0.20, 0, 0]", "com: [0.20, 0.01, 0]"), ("com: [0.175, 0, 0]", "com: [0.175, 0, 0.02]"))
 # Python exception -> the C statuses it corresponds to
 STATUS_OF = {IKError: {"IK_NOT_CONVERGED", "OFF_MOTION_SPACE"}, SingularityError: {"LEG_SINGULAR", "PARALLEL_SINGULAR"},
              StateError: {"NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION"}}
@@ -68,8 +42,12 @@ pytestmark = pytest.mark.skipif(not shutil.which("gcc"), reason="no C compiler (
 
 def robot_path(robot, tmp_dir):
     if robot == "RRR_mid":
+        text = (REPO / "config" / "robots" / "3RRR.yaml").read_text()
+        for old, new in OUTSIDE_EDITS:
+            assert old in text, old
+            text = text.replace(old, new)
         path = Path(tmp_dir) / "RRR_mid.yaml"
-        path.write_text(OUTSIDE_YAML)
+        path.write_text(text)
         return path
     if robot == "RPR_plain":    # no named constants at all (empty constants struct in C)
         text = (REPO / "config" / "robots" / "3RPR.yaml").read_text().replace("name: 3RPR", "name: RPR_plain")
