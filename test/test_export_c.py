@@ -417,3 +417,19 @@ def test_pinocchio_peer_agrees_with_the_c_library(tmp_path):
             [str(peer), "1"], bench_c.peer_robot_text(model) + text).splitlines()[:-1]])
         assert ours.shape == theirs.shape == (n, model.dof)
         assert np.max(np.abs(ours - theirs)) <= 1e-10 * max(1.0, np.max(np.abs(ours))), robot
+
+
+def test_mjcf_is_dispatched_to_the_sim_exporter(tmp_path, monkeypatch):
+    """--lang mjcf calls pkm_dynamics.mjcf.export_mjcf(definition, values, out_dir) (the sim helper's)."""
+    import types
+
+    from pkm_dynamics.export import ExportError, export
+
+    calls = []
+    fake = types.ModuleType("pkm_dynamics.mjcf")
+    fake.export_mjcf = lambda definition, values, out_dir: calls.append((definition.name, out_dir)) or out_dir
+    monkeypatch.setitem(sys.modules, "pkm_dynamics.mjcf", fake)
+    assert export("3RRR", "mjcf", tmp_path) == tmp_path and calls == [("3RRR", tmp_path)]
+    monkeypatch.setitem(sys.modules, "pkm_dynamics.mjcf", None)      # not installed: a clear error
+    with pytest.raises(ExportError, match="export_mjcf"):
+        export("3RRR", "mjcf", tmp_path)
