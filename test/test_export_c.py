@@ -262,7 +262,7 @@ def test_dynamics_terms_regressor_jacobian_match(built):
 def test_two_threads_with_separate_workspaces_are_bit_identical(built):
     b = built("3RRR")
     rows = [r for r in stream(load_model(b.path), 200, 50)]
-    out = b.run(b.driver, ["threads", 5], lines_of(rows))
+    out = b.run(b.driver, ["threads", 20], lines_of(rows))
     assert out[0].startswith("identical ")
 
 

@@ -4,7 +4,8 @@
    driver payload M CX CY CZ I6  efforts after set_payload
    driver gravity GX GY GZ       efforts after set_gravity
    driver terms                  per stdin state: M c g | Y | J (three lines)
-   driver threads N              two pthreads, separate workspaces, N passes: "identical K" or "differ"
+   driver threads N              two pthreads (forward / reversed stream), separate workspaces, N passes, each
+                                 against the same stream run alone: "identical K" or "differ K"
    driver fuzz N                 random and bad states, bad arguments: statuses only, never UB */
 #include "pkm_X.h"
 
@@ -76,8 +77,9 @@ static int run_terms(void)
     return 0;
 }
 
-typedef struct { int passes; double *out; } job;
+typedef struct { int passes, reverse; double *out; } job;
 
+/* one stream per thread: forward or reversed state order (different data in flight at the same time) */
 static void *worker(void *arg)
 {
     job *jb = (job *)arg;
@@ -87,30 +89,37 @@ static void *worker(void *arg)
     pkm_X_workspace_init(&ws, &values);
     for (p = 0; p < jb->passes; p++)
         for (s = 0; s < n_states; s++) {
-            int st = pkm_X_inverse_dynamics(&values, &ws, &states[s], &r);
+            const int idx = jb->reverse ? n_states - 1 - s : s;
+            int st = pkm_X_inverse_dynamics(&values, &ws, &states[idx], &r);
             for (k = 0; k < PKM_X_N_ACTUATORS; k++)
                 jb->out[(p * n_states + s) * PKM_X_N_ACTUATORS + k] = st ? -1e300 * st : r.actuator_efforts[k];
         }
     return NULL;
 }
 
+/* each thread's results against the same stream run alone, bit for bit */
 static int run_threads(int passes)
 {
     pthread_t t[2];
-    job jobs[2];
+    job jobs[2], alone[2];
     size_t n;
-    int i;
+    int i, same = 1;
     read_states();
     n = (size_t)passes * (size_t)n_states * PKM_X_N_ACTUATORS;
     for (i = 0; i < 2; i++) {
-        jobs[i].passes = passes;
+        alone[i].passes = jobs[i].passes = passes;
+        alone[i].reverse = jobs[i].reverse = i;
+        alone[i].out = (double *)calloc(n, sizeof(double));
         jobs[i].out = (double *)calloc(n, sizeof(double));
-        pthread_create(&t[i], NULL, worker, &jobs[i]);
+        worker(&alone[i]);
     }
+    for (i = 0; i < 2; i++) pthread_create(&t[i], NULL, worker, &jobs[i]);
     for (i = 0; i < 2; i++) pthread_join(t[i], NULL);
-    printf(memcmp(jobs[0].out, jobs[1].out, n * sizeof(double)) == 0 ? "identical %lu\n" : "differ %lu\n",
-           (unsigned long)n);
-    free(jobs[0].out); free(jobs[1].out);
+    for (i = 0; i < 2; i++) {
+        same = same && memcmp(jobs[i].out, alone[i].out, n * sizeof(double)) == 0;
+        free(jobs[i].out); free(alone[i].out);
+    }
+    printf(same ? "identical %lu\n" : "differ %lu\n", (unsigned long)n);
     return 0;
 }
 
