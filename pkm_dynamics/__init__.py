@@ -25,5 +25,13 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, **option
     return _load(robot, model_dir=model_dir, fold_values=fold_values, generate=generate, **options)
 
 
+def __getattr__(name):
+    if name == "simulate":     # pkm_dynamics.simulate(model, initial_state, effort_fn, duration, dt)
+        from . import simulate as module   # a callable module (see simulate.py); imported on first use
+
+        return module
+    raise AttributeError(f"module 'pkm_dynamics' has no attribute {name!r}")
+
+
 __all__ = ["load_model", "PkmDynamicsError", "DefinitionError", "StateError", "IKError",
            "SingularityError", "ArtifactError", "__version__"]

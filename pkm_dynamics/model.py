@@ -411,6 +411,14 @@ class Model:
     def leg_offset(self, i):
         return leg_offset(self.definition, i)
 
+    def forward_dynamics(self, position, quaternion_xyzw, linear_velocity, angular_velocity, actuator_efforts,
+                         external_wrench=None, data=None):
+        """Platform accelerations under actuator efforts (and an external wrench): see forward.py."""
+        from .forward import forward_dynamics
+
+        return forward_dynamics(self, position, quaternion_xyzw, linear_velocity, angular_velocity,
+                                actuator_efforts, external_wrench, data)
+
 
 _WIDTHS = (3, 4, 3, 3, 3, 3)
 _INPUT_NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_velocity", "linear_acceleration",
