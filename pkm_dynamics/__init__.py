@@ -27,9 +27,9 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, **option
 
 def __getattr__(name):
     if name == "simulate":     # pkm_dynamics.simulate(model, initial_state, effort_fn, duration, dt)
-        from . import simulate as module   # a callable module (see simulate.py); imported on first use
+        import importlib
 
-        return module
+        return importlib.import_module(".simulate", __name__)   # a callable module (see simulate.py)
     raise AttributeError(f"module 'pkm_dynamics' has no attribute {name!r}")
 
 
