@@ -28,6 +28,7 @@ setup(
         'console_scripts': [
             'pkm-dynamics = pkm_dynamics.cli:main',
             'pkm_dynamics_node = pkm_dynamics.ros.node:main',
+            'pkm_dynamics_sim = pkm_dynamics.ros.sim_node:main',
         ],
     },
 )

@@ -146,8 +146,8 @@ def _as_state(state):
     return out
 
 
-class _Stepper:
-    """One RK4/RKMK step; keeps the last stage's prepared state for recording."""
+class Integrator:
+    """One RK4/RKMK step of the platform state under ``effort_fn`` (simulate() and the sim node)."""
 
     def __init__(self, model, effort_fn, wrench_rows, data, zero_order_hold):
         self.model, self.effort_fn, self.wrench, self.data = model, effort_fn, wrench_rows, data
@@ -226,7 +226,7 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
         raise StateError("external_wrench: expected 6 finite numbers [Fx, Fy, Fz, Mx, My, Mz]")
     p, q, v, w = _as_state(initial_state)
-    stepper = _Stepper(model, effort_fn, wrench[free_rows(model.platform_dof)],
+    stepper = Integrator(model, effort_fn, wrench[free_rows(model.platform_dof)],
                        data if data is not None else model.create_data(), zero_order_hold)
     rec = {k: [] for k in ("t", "p", "q", "v", "w", "a", "dw", "tau", "qa", "qad", "legs", "T")}
     reason, message = "completed", f"{n_steps} steps of {dt:g} s"

@@ -1,0 +1,226 @@
+"""pkm_dynamics_sim: the robot as a simulated plant (forward dynamics, pkm_dynamics.simulate).
+
+A managed (lifecycle) node: configure loads the model and puts the platform at home at rest,
+activate starts integrating, deactivate pauses, cleanup forgets the model; ``autostart``
+(default true) configures and activates at startup.
+
+- subscribes ``effort_commands`` (std_msgs/Float64MultiArray, one effort per actuator in the
+  model's order, as a JointGroupEffortController gets them). A command older than
+  ``command_timeout`` (wall-clock seconds since it arrived) counts as zero; a command with the
+  wrong length or NaN/inf is dropped (warning, counted), never applied;
+- integrates one RK4 step of 1/``rate`` s per timer tick (wall time; a slow machine slows the
+  simulation down, never coarsens it), the efforts held over the step (a digital controller);
+- publishes ``platform/state`` (PlatformState: pose, twist, acceleration in ``base_frame``),
+  ``~/leg_joint_states`` (JointState, names leg<i>_q<j>, positions and velocities of every leg
+  joint up to the coupling), and, with ``publish_clock``, ``/clock`` with the simulation time
+  (run the other nodes with use_sim_time). Stamps are the simulation time when publishing
+  /clock, the node's clock otherwise;
+- stops integrating, holding the last state and publishing it, when the motion reaches an IK
+  failure, a singularity or a limit (error logged once); ``~/reset`` (std_srvs/Trigger) puts the
+  platform back at home at rest.
+"""
+import signal
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
+
+from pkm_dynamics.ros.interfaces import PlatformState
+
+PARAMETERS = {
+    'robot': ('3RRR', 'robot name in config/robots or a definition YAML path'),
+    'model_dir': ('', 'folder of precompiled models (empty: the default cache)'),
+    'rate': (1000.0, 'integration rate [Hz]: one RK4 step of 1/rate s per tick'),
+    'command_timeout': (0.1, 'a command older than this [s] counts as zero efforts'),
+    'publish_clock': (False, 'publish /clock with the simulation time (for use_sim_time)'),
+    'base_frame': ('base', 'frame_id of platform/state (frame 0)'),
+    'autostart': (True, 'configure and activate at startup'),
+}
+
+
+class SimNode(LifecycleNode):
+    def __init__(self, node_name='pkm_dynamics_sim', **kwargs):
+        super().__init__(node_name, **kwargs)
+        for name, (default, desc) in PARAMETERS.items():
+            self.declare_parameter(name, default)
+        self._lock = threading.Lock()
+        self._model = self._stepper = self._timer = None
+        self._command, self._command_time = None, -np.inf
+        self.dropped_commands = 0
+        self.create_subscription(Float64MultiArray, 'effort_commands', self._on_command, 10)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.pub_state = self.create_publisher(PlatformState, 'platform/state', 10)
+        self.pub_legs = self.create_publisher(JointState, '~/leg_joint_states', 10)
+        self.pub_clock = self.create_publisher(Clock, '/clock', 10)
+        if self.get_parameter('autostart').value:
+            if (self.trigger_configure() != TransitionCallbackReturn.SUCCESS
+                    or self.trigger_activate() != TransitionCallbackReturn.SUCCESS):
+                raise RuntimeError(f'{node_name}: autostart failed (see the log)')
+
+    # ---- lifecycle -------------------------------------------------------------------------
+    def on_configure(self, state):
+        from pkm_dynamics import load_model
+        from pkm_dynamics.simulate import Integrator
+
+        p = {name: self.get_parameter(name).value for name in PARAMETERS}
+        try:
+            if not (0 < float(p['rate']) <= 1e5 and 0 <= float(p['command_timeout']) < 1e6):
+                raise ValueError(f"rate must be in (0, 1e5] Hz and command_timeout >= 0 s, got {p['rate']}, "
+                                 f"{p['command_timeout']}")
+            model = load_model(p['robot'], model_dir=p['model_dir'] or None)
+        except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
+            self.get_logger().error(f'configure failed: {" ".join(str(exc).split())[:400]}')
+            return TransitionCallbackReturn.FAILURE
+        self._p, self._model = p, model
+        self._dt = 1.0 / float(p['rate'])
+        self._stepper = Integrator(model, self._efforts, np.zeros(model.dof), model.create_data(), True)
+        self._reset_state()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state):
+        self._publish()                                # the initial state: a controller answers it first
+        self._timer = self.create_timer(self._dt, self._tick)
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state):
+        self._stop_timer()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state):
+        self._stop_timer()
+        self._model = self._stepper = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        self._stop_timer()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_timer(self):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+
+    # ---- simulation ------------------------------------------------------------------------
+    def _reset_state(self):
+        m = self._model
+        self.t = 0.0
+        self.state = (np.array(m.home_position, float), np.array(m.home_quaternion, float), np.zeros(3), np.zeros(3))
+        self.acceleration = (np.zeros(3), np.zeros(3))
+        self.legs = (np.array(m.create_data().q, float), np.zeros((len(m.definition.legs), m.definition.n_leg_joints)))
+        self.stopped = ''
+
+    def _on_command(self, msg):
+        data = np.array(msg.data, dtype=float)
+        n = self._model.dof if self._model is not None else None
+        if n is None or data.shape != (n,) or not np.all(np.isfinite(data)):
+            self.dropped_commands += 1
+            self.get_logger().warn(f'effort_commands: dropped a command with {len(msg.data)} values '
+                                   f'(expected {n} finite efforts)', throttle_duration_sec=1.0)
+            return
+        with self._lock:
+            self._command, self._command_time = data, time.monotonic()
+
+    def _efforts(self, t, state):
+        with self._lock:
+            fresh = self._command is not None and time.monotonic() - self._command_time <= self._p['command_timeout']
+            return self._command.copy() if fresh else np.zeros(self._model.dof)
+
+    def _tick(self):
+        """One step from the state published last (its command has had a tick to arrive), then
+        publish the new state with its acceleration under the efforts held over the step."""
+        if self._stepper is None:
+            return
+        if not self.stopped:
+            from pkm_dynamics.errors import PkmDynamicsError
+
+            try:
+                new, _ = self._stepper.step(self.t, self._dt, *self.state)
+                a, dw, prep, _ = self._stepper.derivative(self.t + self._dt, *new)
+            except PkmDynamicsError as exc:
+                self.stopped = f'{exc.reason}: {" ".join(str(exc).split())}'[:400]
+                self.get_logger().error(f'simulation stopped at t = {self.t:.4f} s ({self.stopped}); '
+                                        'call ~/reset to start again from home')
+                self.acceleration = (np.zeros(3), np.zeros(3))
+                self.state = self.state[:2] + (np.zeros(3), np.zeros(3))
+            else:
+                self.state, self.t = new, self.t + self._dt
+                self.legs = (prep.leg_joint_positions, prep.leg_joint_velocities)
+                self.acceleration = (a, dw)
+        self._publish()
+
+    def _publish(self):
+        from builtin_interfaces.msg import Time
+
+        if self._p['publish_clock']:
+            sec, nsec = divmod(int(round(self.t * 1e9)), 1_000_000_000)
+            stamp = Time(sec=sec, nanosec=nsec)
+            self.pub_clock.publish(Clock(clock=stamp))
+        else:
+            stamp = self.get_clock().now().to_msg()
+        (p, q, v, w), (a, dw) = self.state, self.acceleration
+        msg = PlatformState()
+        msg.header.stamp, msg.header.frame_id = stamp, self._p['base_frame']
+        pos, ori = msg.pose.position, msg.pose.orientation
+        pos.x, pos.y, pos.z = (float(c) for c in p)
+        ori.x, ori.y, ori.z, ori.w = (float(c) for c in q)
+        for vec, val in ((msg.twist.linear, v), (msg.twist.angular, w), (msg.accel.linear, a),
+                         (msg.accel.angular, dw)):
+            vec.x, vec.y, vec.z = (float(c) for c in val)
+        self.pub_state.publish(msg)
+        js = JointState()
+        js.header = msg.header
+        q_legs, qd_legs = self.legs
+        js.name = [f'leg{i + 1}_q{j + 1}' for i in range(len(q_legs)) for j in range(len(q_legs[i]))]
+        js.position = [float(x) for x in np.ravel(q_legs)]
+        js.velocity = [float(x) for x in np.ravel(qd_legs)]
+        self.pub_legs.publish(js)
+
+    def _on_reset(self, request, response):
+        if self._model is None:
+            response.success, response.message = False, 'not configured'
+            return response
+        with self._lock:
+            self._command, self._command_time = None, -np.inf
+        self._reset_state()
+        self._stepper.data.reset()
+        response.success, response.message = True, 'platform at home, at rest, t = 0'
+        return response
+
+    def close(self):
+        self._stop_timer()
+        self.destroy_node()
+
+
+def main(args=None):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        node = SimNode()
+    except Exception as exc:  # noqa: BLE001 - bad parameter or definition: refuse with the reason
+        print(f'pkm_dynamics_sim: {exc}', flush=True)
+        rclpy.try_shutdown()
+        return 2
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        node.close()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

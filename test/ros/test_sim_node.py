@@ -1,0 +1,122 @@
+"""pkm_dynamics_sim: the simulated plant in a loop with pkm_dynamics_node and a small PD here.
+
+Loop: sim node (namespace /plant) publishes /plant/platform/state -> this test forms the
+task-space command a = a_ref + K_d (v_ref − v) + K_p (r_ref − r) (and the same for rotation) at
+the measured pose and twist and publishes it on /platform/state -> pkm_dynamics_node computes the
+efforts and publishes them on effort_command_topic = /plant/effort_commands -> sim node.
+"""
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from ros_helpers import wait_for, wait_matched
+
+pytestmark = pytest.mark.ros
+ROBOT = '3RRR'
+DURATION = 2.0
+RATE = 50.0      # Hz: a step (20 ms) is much longer than the loop's round trip
+
+
+def _make_sim(ros_context, **params):
+    from rclpy.parameter import Parameter
+    from pkm_dynamics.ros.sim_node import SimNode
+    overrides = [Parameter(k, value=v) for k, v in {'robot': ROBOT, **params}.items()]
+    return SimNode('pkm_dynamics_sim', namespace='plant', context=ros_context, parameter_overrides=overrides)
+
+
+class _LoopController:
+    """The test's PD: measured state in, the command state for pkm_dynamics_node out."""
+
+    def __init__(self, client, model, dt, omega=15.0):
+        from pkm_dynamics.ros.interfaces import PlatformState
+        from pkm_dynamics.simulate import Reference
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self.ref, self.dt = Reference(model, DURATION), dt
+        self.kp, self.kd = omega ** 2, 2 * omega
+        self.errors, self.moved, self.lock = [], [], threading.Lock()
+        self.home = np.array(model.home_position)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub = client.create_publisher(PlatformState, '/platform/state', qos)
+        self.sub = client.create_subscription(PlatformState, '/plant/platform/state', self.on_state, qos)
+
+    def on_state(self, msg):
+        from pkm_dynamics.simulate import rotation_error
+        from ros_helpers import fill_vec
+        t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+        p_r, q_r, v_r, w_r = self.ref(t)[:4]
+        a_r, dw_r = self.ref(t + 0.5 * self.dt)[4:]      # the command is held over the next step
+        p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
+        o = msg.pose.orientation
+        q = np.array([o.x, o.y, o.z, o.w])
+        v = np.array([msg.twist.linear.x, msg.twist.linear.y, msg.twist.linear.z])
+        w = np.array([msg.twist.angular.x, msg.twist.angular.y, msg.twist.angular.z])
+        e_r = rotation_error(q_r, q)
+        cmd = msg                                   # same pose, twist, header; the commanded acceleration
+        fill_vec(cmd.accel.linear, a_r + self.kd * (v_r - v) + self.kp * (p_r - p))
+        fill_vec(cmd.accel.angular, dw_r + self.kd * (w_r - w) + self.kp * e_r)
+        self.pub.publish(cmd)
+        with self.lock:
+            self.errors.append((t, float(np.linalg.norm(p_r - p)), float(np.linalg.norm(e_r))))
+            self.moved.append(float(np.linalg.norm(p - self.home)))
+
+
+def test_sim_node_tracks_the_reference_with_the_dynamics_node(ros_context, spinner):
+    import rclpy
+    from rclpy.lifecycle import TransitionCallbackReturn
+    from rclpy.parameter import Parameter
+    from pkm_dynamics import load_model
+    from pkm_dynamics.ros.node import PkmDynamicsNode
+
+    model = load_model(ROBOT)
+    dyn = PkmDynamicsNode('pkm_dynamics', context=ros_context, parameter_overrides=[
+        Parameter('robot', value=ROBOT), Parameter('effort_command_topic', value='/plant/effort_commands')])
+    client = rclpy.create_node('sim_test_client', context=ros_context)
+    loop = _LoopController(client, model, 1.0 / RATE)
+    sim = _make_sim(ros_context, rate=RATE, publish_clock=True, command_timeout=0.5, autostart=False)
+    for node in (dyn, client, sim):
+        spinner.add(node)
+    spinner.start()
+    wait_matched([loop.pub], timeout=20)
+    assert sim.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert sim.trigger_activate() == TransitionCallbackReturn.SUCCESS
+    assert wait_for(lambda: loop.errors and loop.errors[-1][0] >= DURATION, timeout=60), \
+        f'simulation time reached only {loop.errors[-1][0] if loop.errors else None} s ({sim.stopped})'
+    with loop.lock:
+        err = np.array([e for e in loop.errors if e[0] <= DURATION])
+        moved = max(loop.moved)
+    assert not sim.stopped, sim.stopped
+    assert moved > 0.01                                    # the platform really followed the 2 cm motion
+    assert err[:, 1].max() < 0.05 * moved, (err[:, 1].max(), moved)
+    assert err[:, 2].max() < 0.005                         # rad, of a ±5° rotation
+    print(f'\nSIM NODE loop: max tracking error {err[:, 1].max():.3g} m, {err[:, 2].max():.3g} rad '
+          f'over {len(err)} samples (motion {moved:.3g} m)')
+
+
+def test_sim_node_commands_timeout_and_bad_commands(ros_context, spinner):
+    import rclpy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    sim = _make_sim(ros_context, rate=100.0, command_timeout=0.2)
+    client = rclpy.create_node('sim_test_client2', context=ros_context)
+    legs = []
+    client.create_subscription(JointState, '/plant/pkm_dynamics_sim/leg_joint_states', legs.append, 10)
+    pub = client.create_publisher(Float64MultiArray, '/plant/effort_commands', 10)
+    spinner.add(sim)
+    spinner.add(client)
+    spinner.start()
+    wait_matched([pub], timeout=20)
+    pub.publish(Float64MultiArray(data=[1.0, 2.0]))                    # wrong length: dropped
+    pub.publish(Float64MultiArray(data=[1.0, float('nan'), 0.0]))      # NaN: dropped
+    assert wait_for(lambda: sim.dropped_commands == 2, timeout=10)
+    assert np.all(sim._efforts(0.0, None) == 0)
+    pub.publish(Float64MultiArray(data=[0.5, -0.25, 0.125]))
+    assert wait_for(lambda: np.any(sim._efforts(0.0, None) != 0), timeout=10)
+    assert list(sim._efforts(0.0, None)) == [0.5, -0.25, 0.125]
+    time.sleep(0.3)                                                     # older than command_timeout
+    assert np.all(sim._efforts(0.0, None) == 0)
+    assert wait_for(lambda: legs, timeout=10)
+    assert list(legs[-1].name) == [f'leg{i}_q{j}' for i in (1, 2, 3) for j in (1, 2)]
+    assert all(np.isfinite(legs[-1].position))
