@@ -4,8 +4,13 @@
 link of length l2 to the coupling revolute, bases with other radii than the built-in robots,
 links with off-axis centres of mass and products of inertia. A structure none of the five robots
 has (prismatic first joint with alpha = -pi/2 rows), so nothing here can rely on those five.
-This module holds no tests; the other test modules import ``write_extra_robot``.
+This module holds no tests; the other test modules import ``ROBOTS``, ``write_extra_robot`` and the
+``robot_models`` fixture from it.
 """
+
+import pytest
+
+ROBOTS = ["3RPR", "3RRR", "4PRRR", "6UPS", "delta", "extra"]     # "extra": the robot below
 
 EXTRA_ROBOT = """
 name: sim3PRR
@@ -48,3 +53,20 @@ def write_extra_robot(directory):
     path = directory / "sim3PRR.yaml"
     path.write_text(EXTRA_ROBOT)
     return path
+
+
+@pytest.fixture(scope="module")
+def robot_models(tmp_path_factory):
+    """``robot_models(name)``: the Model of a config/robots robot or of ``"extra"``, loaded once."""
+    from pkm_dynamics import load_model
+    from pkm_dynamics.definition import resolve_robot
+
+    extra = write_extra_robot(tmp_path_factory.mktemp("robots"))
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = load_model(extra if name == "extra" else resolve_robot(name))
+        return cache[name]
+
+    return get

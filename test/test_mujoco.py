@@ -8,11 +8,10 @@ softness error is linear in (1 − d)/d: two impedances, Richardson), and the tr
 import numpy as np
 import pytest
 
-from test_forward_robots import write_extra_robot
+from test_forward_robots import ROBOTS, write_extra_robot
 
 mujoco = pytest.importorskip("mujoco")
 
-ROBOTS = ["3RPR", "3RRR", "4PRRR", "6UPS", "delta", "extra"]
 RAW_BOUND = 2e-3          # MuJoCo's maximum impedance 0.9999 leaves ~1e-4 × (constraint conditioning)
 RIGID_BOUND = 1e-5        # after extrapolating the softness away
 

@@ -7,26 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from test_forward_robots import write_extra_robot
-
-ROBOTS = ["3RPR", "3RRR", "4PRRR", "6UPS", "delta", "extra"]
-
-
-@pytest.fixture(scope="module")
-def robot_models(tmp_path_factory):
-    from pkm_dynamics import load_model
-    from pkm_dynamics.definition import resolve_robot
-
-    extra = write_extra_robot(tmp_path_factory.mktemp("robots"))
-    cache = {}
-
-    def get(name):
-        if name not in cache:
-            cache[name] = load_model(extra if name == "extra" else resolve_robot(name))
-        return cache[name]
-
-    return get
-
+from test_forward_robots import ROBOTS, robot_models  # noqa: F401 (a fixture)
 
 def _feedforward_run(model, duration, dt):
     import pkm_dynamics

@@ -15,6 +15,9 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   joint up to the coupling), and, with ``publish_clock``, ``/clock`` with the simulation time
   (run the other nodes with use_sim_time). Stamps are the simulation time when publishing
   /clock, the node's clock otherwise;
+- with ``lockstep``, a tick steps only when a command arrived after the last published state, or
+  when command_timeout has passed since (then with zero efforts): the loop's round trip no longer
+  depends on the machine's load (a co-simulation, as with a simulator's lockstep mode);
 - stops integrating, holding the last state and publishing it, when the motion reaches an IK
   failure, a singularity or a limit (error logged once); ``~/reset`` (std_srvs/Trigger) puts the
   platform back at home at rest.
@@ -41,6 +44,8 @@ PARAMETERS = {
     'publish_clock': (False, 'publish /clock with the simulation time (for use_sim_time)'),
     'base_frame': ('base', 'frame_id of platform/state (frame 0)'),
     'autostart': (True, 'configure and activate at startup'),
+    'lockstep': (False, 'step only once a command newer than the last published state arrived (or '
+                        'command_timeout passed): deterministic loops on a loaded machine'),
 }
 
 
@@ -52,6 +57,7 @@ class SimNode(LifecycleNode):
         self._lock = threading.Lock()
         self._model = self._stepper = self._timer = None
         self._command, self._command_time = None, -np.inf
+        self._published_at = -np.inf
         self.dropped_commands = 0
         self.create_subscription(Float64MultiArray, 'effort_commands', self._on_command, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -136,6 +142,11 @@ class SimNode(LifecycleNode):
         publish the new state with its acceleration under the efforts held over the step."""
         if self._stepper is None:
             return
+        if self._p['lockstep'] and not self.stopped:
+            with self._lock:
+                answered = self._command_time > self._published_at
+            if not answered and time.monotonic() - self._published_at <= self._p['command_timeout']:
+                return
         if not self.stopped:
             from pkm_dynamics.errors import PkmDynamicsError
 
@@ -180,6 +191,7 @@ class SimNode(LifecycleNode):
         js.position = [float(x) for x in np.ravel(q_legs)]
         js.velocity = [float(x) for x in np.ravel(qd_legs)]
         self.pub_legs.publish(js)
+        self._published_at = time.monotonic()
 
     def _on_reset(self, request, response):
         if self._model is None:
@@ -198,8 +210,9 @@ class SimNode(LifecycleNode):
 
 
 def main(args=None):
-    from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
+
+    from .executor import spin_until_stopped
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
@@ -208,17 +221,10 @@ def main(args=None):
     try:
         node = SimNode()
     except Exception as exc:  # noqa: BLE001 - bad parameter or definition: refuse with the reason
-        print(f'pkm_dynamics_sim: {exc}', flush=True)
+        print(f'pkm_dynamics_sim: {" ".join(str(exc).split())[:400]}', flush=True)
         rclpy.try_shutdown()
         return 2
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    try:
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    finally:
-        node.close()
-        rclpy.try_shutdown()
+    spin_until_stopped(node, stop, node.close, num_threads=1)   # one thread: the timer and commands in turn
     return 0
 
 

@@ -16,7 +16,7 @@ from ros_helpers import wait_for, wait_matched
 pytestmark = pytest.mark.ros
 ROBOT = '3RRR'
 DURATION = 2.0
-RATE = 50.0      # Hz: a step (20 ms) is much longer than the loop's round trip
+RATE = 50.0      # Hz; lockstep: every step waits for the command answering the last state
 
 
 def _make_sim(ros_context, **params):
@@ -74,7 +74,8 @@ def test_sim_node_tracks_the_reference_with_the_dynamics_node(ros_context, spinn
         Parameter('robot', value=ROBOT), Parameter('effort_command_topic', value='/plant/effort_commands')])
     client = rclpy.create_node('sim_test_client', context=ros_context)
     loop = _LoopController(client, model, 1.0 / RATE)
-    sim = _make_sim(ros_context, rate=RATE, publish_clock=True, command_timeout=0.5, autostart=False)
+    sim = _make_sim(ros_context, rate=RATE, publish_clock=True, command_timeout=5.0, lockstep=True,
+                    autostart=False)
     for node in (dyn, client, sim):
         spinner.add(node)
     spinner.start()
