@@ -12,6 +12,7 @@ from test_forward_robots import ROBOTS, write_extra_robot
 
 mujoco = pytest.importorskip("mujoco")
 
+MJ_ROBOTS = ROBOTS + ["6UPS+products"]   # 6UPS with products of inertia and shifted CoMs everywhere
 RAW_BOUND = 2e-3          # MuJoCo's maximum impedance 0.9999 leaves ~1e-4 × (constraint conditioning)
 RIGID_BOUND = 1e-5        # after extrapolating the softness away
 
@@ -28,7 +29,9 @@ def setup(tmp_path_factory):
 
     def get(name):
         if name not in cache:
-            model = load_model(extra if name == "extra" else resolve_robot(name))
+            model = load_model(extra if name == "extra" else resolve_robot(name.split("+")[0]))
+            if name.endswith("+products"):
+                model = _with_products(model)
             path = export_mjcf(model.definition, model.values, root / name)
             mm = mujoco.MjModel.from_xml_path(str(path))
             cache[name] = (model, path, mm, mujoco.MjData(mm))
@@ -37,7 +40,23 @@ def setup(tmp_path_factory):
     return get
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+def _with_products(model):
+    """The same robot with products of inertia (links: all three; the flat platform: xy, which keeps
+    its principal moments on the triangle inequality's edge) and moved CoMs."""
+    from dataclasses import replace
+
+    full = np.array([[0.0, 0.1, -0.07], [0.1, 0.0, 0.05], [-0.07, 0.05, 0.0]])
+    flat = np.array([[0.0, 0.1, 0.0], [0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
+
+    def body(b, off):
+        i = np.asarray(b.inertia, dtype=float)
+        return replace(b, inertia=i + off * np.diag(i).min(), com=np.asarray(b.com) + [0.003, -0.002, 0.004])
+
+    return model.with_values(platform=body(model.values.platform, flat),
+                             links=[body(b, full) for b in model.values.links])
+
+
+@pytest.mark.parametrize("robot", MJ_ROBOTS)
 def test_mjcf_compiles_and_closes_the_loops_at_home(setup, robot):
     model, path, mm, md = setup(robot)
     assert path.name == f"{model.name}.xml"
@@ -69,7 +88,7 @@ def _mujoco_acceleration(mm, md, model, x, result, impedance):
     return np.concatenate(platform_acceleration(mm, md, model.definition))
 
 
-@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("robot", MJ_ROBOTS)
 def test_mujoco_platform_acceleration_under_our_efforts(setup, robot):
     from pkm_dynamics.mjcf import SOLVER
     from pkm_dynamics.trajectory import random_states
