@@ -14,6 +14,8 @@
   <depend>trajectory_msgs</depend>
   <depend>diagnostic_msgs</depend>
   <depend>pkm_dynamics_interfaces</depend>
+  <depend>rosgraph_msgs</depend>  <!-- pkm_dynamics_sim: /clock -->
+  <depend>std_srvs</depend>  <!-- pkm_dynamics_sim: ~/reset -->
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-sympy</exec_depend>
