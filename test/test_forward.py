@@ -130,6 +130,7 @@ def test_free_motion_conserves_kinetic_energy_short(robot_models, robot):
     model = robot_models(robot).with_values(gravity=[0.0, 0.0, 0.0])
     res = _free_motion(model, 1.0, 0.005, 0.04, 0.25)
     drift = np.max(np.abs(res.kinetic_energy - res.kinetic_energy[0])) / res.kinetic_energy[0]
+    print(f"\nENERGY {model.name}: free motion 1 s, dt 5 ms: max |T - T0| / T0 = {drift:.3g}")
     assert drift <= 1e-6, drift
     assert np.max(np.abs(res.position - model.home_position)) > 0.01      # it really moved
     _energy_check_against_reference(model, res, len(res.t) - 1)
@@ -141,6 +142,7 @@ def test_free_motion_conserves_kinetic_energy_10s(robot_models, robot):
     model = robot_models(robot).with_values(gravity=[0.0, 0.0, 0.0])
     res = _free_motion(model, 10.0, 0.005, 0.008, 0.04)
     drift = np.max(np.abs(res.kinetic_energy - res.kinetic_energy[0])) / res.kinetic_energy[0]
+    print(f"\nENERGY {model.name}: free motion 10 s, dt 5 ms: max |T - T0| / T0 = {drift:.3g}")
     assert drift <= 1e-6, drift
     assert res.t[-1] == pytest.approx(10.0)
     _energy_check_against_reference(model, res, len(res.t) - 1)
@@ -159,6 +161,8 @@ def test_motion_under_gravity_conserves_total_energy(robot_models, robot):
                   for q, p, r in zip(res.leg_joint_positions, res.position, res.quaternion)])
     total = res.kinetic_energy + u
     scale = np.max(res.kinetic_energy)
+    print(f"\nENERGY {model.name}: gravity 0.4 s, dt 5 ms: max |E - E0| / max T = "
+          f"{np.max(np.abs(total - total[0])) / scale:.3g} (U range / max T {(np.max(u) - np.min(u)) / scale:.3g})")
     assert np.max(u) - np.min(u) > 0.5 * scale                  # gravity did real work
     assert np.max(np.abs(total - total[0])) <= 1e-7 * scale
     _energy_check_against_reference(model, res, len(res.t) // 2)
