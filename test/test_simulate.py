@@ -61,13 +61,13 @@ def _pd_comparison(model):
         assert 10 * with_ff[1].max() <= pd_only[1].max()
 
 
-@pytest.mark.parametrize("robot", ["6UPS", "extra"])
+@pytest.mark.parametrize("robot", ["extra"])
 def test_pd_with_feedforward_beats_pd_alone_under_mass_error(robot_models, robot):
     _pd_comparison(robot_models(robot))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("robot", ["3RPR", "3RRR", "4PRRR", "delta"])
+@pytest.mark.parametrize("robot", ["3RPR", "3RRR", "4PRRR", "6UPS", "delta"])
 def test_pd_with_feedforward_beats_pd_alone_under_mass_error_all(robot_models, robot):
     _pd_comparison(robot_models(robot))
 

@@ -88,6 +88,7 @@ def test_sim_node_tracks_the_reference_with_the_dynamics_node(ros_context, spinn
         err = np.array([e for e in loop.errors if e[0] <= DURATION])
         moved = max(loop.moved)
     assert not sim.stopped, sim.stopped
+    _stop(sim)
     assert moved > 0.01                                    # the platform really followed the 2 cm motion
     assert err[:, 1].max() < 0.05 * moved, (err[:, 1].max(), moved)
     assert err[:, 2].max() < 0.005                         # rad, of a ±5° rotation
@@ -121,3 +122,12 @@ def test_sim_node_commands_timeout_and_bad_commands(ros_context, spinner):
     assert wait_for(lambda: legs, timeout=10)
     assert list(legs[-1].name) == [f'leg{i}_q{j}' for i in (1, 2, 3) for j in (1, 2)]
     assert all(np.isfinite(legs[-1].position))
+    _stop(sim)
+
+
+def _stop(sim):
+    """Deactivate (the timer goes) before the spinner shuts its executor down: a 100 Hz timer
+    firing into an executor being shut down made rclpy raise InvalidHandle in the spin thread."""
+    from rclpy.lifecycle import TransitionCallbackReturn
+    assert sim.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
+    time.sleep(0.05)
