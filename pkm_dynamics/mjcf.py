@@ -20,6 +20,8 @@ generator or the runtime. Layout of ``DIR/<name>.xml``:
   they would leave it free, so this guidance, which does no work, is given directly;
 - the loops closed by ``<equality><connect site1 site2>`` at the coupling points (a site at the
   origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform);
+- the definition's optional joint ``limits`` as joint ``range`` (MuJoCo enforces them by soft
+  limit constraints; the library refuses such a state instead);
 - a ``motor`` (gear 1, no control limit) on every active joint, named after the actuator; no
   geoms, contacts disabled, no joint damping, friction or armature.
 
@@ -132,7 +134,11 @@ def _add_leg(world, definition, values, i, q_home):
         body = ET.SubElement(parent, "body", name=f"leg{i + 1}_body{j + 1}", pos=_nums(pos), quat=_nums(_quat_wxyz(rot)))
         _inertial(body, values.links[j])
         kind = "hinge" if values.chain[j]["type"] == "R" else "slide"
-        ET.SubElement(body, "joint", name=f"leg{i + 1}_q{j + 1}", type=kind, axis="0 0 1", ref=_num(q_home[j]))
+        joint = ET.SubElement(body, "joint", name=f"leg{i + 1}_q{j + 1}", type=kind, axis="0 0 1",
+                              ref=_num(q_home[j]))
+        limits = list(getattr(values, "limits", ()) or ())      # optional (lo, hi) per chain row
+        if j < len(limits) and limits[j] is not None:
+            joint.set("range", _nums(limits[j]))               # autolimits: a limited joint
         parent = body
     _, p_c = row_transform(values.chain[n], 0.0)
     ET.SubElement(parent, "site", name=f"leg{i + 1}_coupling", pos=_nums(p_c))
