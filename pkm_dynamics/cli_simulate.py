@@ -19,7 +19,10 @@ CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")
 
 
 def add_commands(sub, commands):
-    s = sub.add_parser("simulate", help="simulate the robot under a controller along the built-in trajectory")
+    s = sub.add_parser("simulate", help="simulate the robot under a controller along the built-in trajectory",
+                       description="Closed loop around the forward dynamics (RK4 at --rate) along the built-in "
+                                   "trajectory of --duration s. Exit 0: completed; 3: the motion stopped early "
+                                   "(IK failure, singularity, limits; the log holds it up to there); 2: bad input.")
     s.add_argument("robot", help="robot name in config/robots or a definition YAML path")
     s.add_argument("--model-dir", help="folder of precompiled models")
     s.add_argument("--controller", choices=CONTROLLER_NAMES, default="pd",

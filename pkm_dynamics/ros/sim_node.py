@@ -67,6 +67,7 @@ class SimNode(LifecycleNode):
         if self.get_parameter('autostart').value:
             if (self.trigger_configure() != TransitionCallbackReturn.SUCCESS
                     or self.trigger_activate() != TransitionCallbackReturn.SUCCESS):
+                self.destroy_node()
                 raise RuntimeError(f'{node_name}: autostart failed (see the log)')
 
     # ---- lifecycle -------------------------------------------------------------------------

@@ -131,3 +131,9 @@ def _stop(sim):
     from rclpy.lifecycle import TransitionCallbackReturn
     assert sim.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
     time.sleep(0.05)
+
+
+def test_sim_node_refuses_bad_parameters(ros_context):
+    for params in ({'rate': 0.0}, {'robot': 'no_such_robot'}):
+        with pytest.raises(RuntimeError, match='autostart failed'):
+            _make_sim(ros_context, **params)
