@@ -17,7 +17,7 @@ MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"
 # bumped whenever the generated functions or model.json change shape; an artifact of another
 # format is regenerated on load (or refused when generation is not allowed)
-ARTIFACT_FORMAT = 3
+ARTIFACT_FORMAT = 4     # 4: C evaluator with branch signatures, limits, actuator outputs
 
 
 def is_current(path):

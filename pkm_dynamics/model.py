@@ -1,8 +1,28 @@
 """Runtime: load a precompiled model and evaluate inverse dynamics (no SymPy, no rclpy).
 
-Like Pinocchio's Model/Data split, a :class:`Model` holds the immutable compiled functions and
-one set of values; per-call state (the IK warm start) lives in a :class:`Data`, and the model
-has a default one so ``model.inverse_dynamics(...)`` just works for a stream.
+Model/Data split as in Pinocchio:
+
+- a :class:`Model` holds the compiled functions, one set of values, the assembly mode fixed at
+  home and the (immutable) C evaluator handle. It never changes after construction (setting an
+  attribute raises) and may be shared by any number of threads; :meth:`Model.with_values` and
+  :meth:`Model.with_payload` return new models.
+- a :class:`Data` (``model.create_data()``) holds everything a call writes: the IK warm start (the
+  last good solution, never a solution of another assembly mode or of a refused state) and every
+  scratch buffer, including the C evaluator's input/output buffers. One Data per thread/stream.
+
+Every evaluation takes ``data=None``: None uses the model's default Data ``model.data``, which is
+convenient for one stream but NOT thread-safe (two threads using it race on its warm start and
+buffers); pass your own Data per thread.
+
+Conventions (docs/robot-definition.md): SI units; frame 0 = robot base; the pose is the position
+of the platform origin P in frame 0 and the orientation of P in frame 0 as a unit quaternion
+(x, y, z, w); the twist is [v; ω], the linear velocity of P and the angular velocity, both in
+frame 0 (never Euler rates); the acceleration is [dv/dt; dω/dt] in frame 0. With s the free
+coordinates (``platform_dof``) the model evaluates (Job 2018, Studienarbeit, Leibniz Universität
+Hannover, eq. 3.48–3.54)
+
+    τ_s = M(x) ṡ' + c(x, ṡ) + g(x)             platform wrench [F; M about P] in frame 0, free rows
+    q̇_a = J_s^qa ṡ,   τ_a = J_s^qa⁻ᵀ τ_s        actuator velocities and efforts
 """
 
 import math
@@ -16,16 +36,18 @@ from .errors import ArtifactError, DefinitionError, PkmDynamicsError, Singularit
 from . import native
 from .ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from .parameters import combine_payload, leg_offset, parameter_values, parameter_vector
-from .rotations import matrix_to_quaternion, quaternion_to_matrix
+from .rotations import QUATERNION_TOLERANCE, matrix_to_quaternion, quaternion_rows, quaternion_to_matrix
 
-QUATERNION_TOLERANCE = 1e-6   # |‖q‖ − 1| above this is an error, below it q is normalised
+__all__ = ["Model", "Data", "InverseDynamicsResult", "load_model", "QUATERNION_TOLERANCE", "DOF_TOLERANCE",
+           "MAX_CONDITION"]
+
 DOF_TOLERANCE = 1e-9          # allowed violation of the reduced-DOF rules (robot-definition.md)
 MAX_CONDITION = 1e6           # κ₁ of a leg Jacobian or of J_s^qa above this is a singularity
 
 
 @dataclass
 class InverseDynamicsResult:
-    actuator_efforts: np.ndarray       # (n,) or (N, n): N·m / N
+    actuator_efforts: np.ndarray       # (n,) or (N, n): τ_a, N·m / N
     platform_wrench: np.ndarray        # (dof,) τ_s, free rows of [F; M about P] in frame 0
     leg_joint_positions: np.ndarray    # (n_legs, n_leg_joints) or (N, ...)
     leg_joint_velocities: np.ndarray
@@ -37,14 +59,37 @@ class InverseDynamicsResult:
 
 
 class Data:
-    """Per-caller workspace: the last IK solution (warm start for streams)."""
+    """Per-caller workspace of one :class:`Model`: the IK warm start and every scratch buffer.
 
-    def __init__(self, home_solution):
-        self.home = [list(q) for q in home_solution]
-        self.q = [list(q) for q in home_solution]
+    ``q``: the warm start, the leg joints of the last good solution (list per leg). ``reset()``
+    goes back to the home solution. ``out``: the flat result of the last stream call (layout
+    ``model.out_layout``). A Data belongs to the model that created it (same values); use one
+    per thread.
+    """
+
+    def __init__(self, model):
+        self.home = [list(q) for q in model._home_solution]
+        self._nt = model._n_t
+        self._ws = model._native.workspace(self.home) if model._native is not None else None
+        self._q = [list(q) for q in self.home]
+        self.out = self._ws.out_array if self._ws is not None else np.zeros(model.out_size)
+
+    @property
+    def q(self):
+        if self._ws is None:
+            return [list(v) for v in self._q]
+        flat, nt = self._ws.q[:], self._nt
+        return [flat[i * nt:(i + 1) * nt] for i in range(len(flat) // nt)]
+
+    @q.setter
+    def q(self, q_legs):
+        if self._ws is None:
+            self._q = [list(v) for v in q_legs]
+        else:
+            self._ws.q[:] = [float(v) for q in q_legs for v in q]
 
     def reset(self):
-        self.q = [list(q) for q in self.home]
+        self.q = self.home
 
 
 def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION, backend="auto",
@@ -67,9 +112,19 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
 
 
 class Model:
-    def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto"):
+    """A compiled PKM model with one set of values; immutable and shareable across threads.
+
+    Attributes: ``name``, ``dof`` (n), ``platform_dof``, ``actuator_names``, ``actuator_types``,
+    ``home_position`` (3,), ``home_quaternion`` (4,), ``values``, ``structure_sha256``,
+    ``values_sha256``, ``backend`` ('c' or 'python'), ``backend_reason`` (None for 'c', else why
+    the NumPy fallback runs), ``out_size`` and ``out_layout`` (the flat stream result), ``data``
+    (the default Data, not thread-safe).
+    """
+
+    def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto",
+                 _overrides=None):
         self.definition, self.info, self._module = definition, info, module
-        self._overrides = {}
+        self._overrides = dict(_overrides or {})
         self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
         if info.get("folded_values") and values.sha256() != info["values_sha256"]:
             raise ArtifactError(f"{model_path}: this model has its values folded in (--fold-values); other "
@@ -83,17 +138,24 @@ class Model:
         self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
         self._active = [leg.active_joint - 1 for leg in definition.legs]
         self._n_t = definition.n_leg_joints
+        self.out_layout = _out_layout(self.dof, len(definition.legs), self._n_t)
+        self.out_size = self.out_layout["leg_joint_positions"].stop
         free = set(self.platform_dof)
         self._lin_free = [i for i, c in enumerate("xyz") if c in free]
         self._ang_free = [i for i, c in enumerate(("rx", "ry", "rz")) if c in free]
+        self._twist_index = [9 + i for i in self._lin_free] + [12 + i for i in self._ang_free]
+        chain = values.chain[:self._n_t]
+        limits = list(getattr(values, "limits", ()) or ())[:self._n_t] or None
         self._solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position,
-                                   leg.coupling, self._lin_free, self._n_t, i, self.max_condition)
+                                   leg.coupling, self._lin_free, self._n_t, i, self.max_condition, chain, limits)
                          for i, leg in enumerate(values.legs)]
         self.home_position = np.array(values.home_position, dtype=float)
         self.home_quaternion = matrix_to_quaternion(values.home_rotation)
         self._check_home_rules()
-        self.data = Data(self._home_ik())
+        self._home_solution = self._home_ik()
+        self._solvers = [s.with_home(q) for s, q in zip(self._solvers, self._home_solution)]
         self._native = None
+        self.data = Data(self)
         self.base_parameters = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base = p_b + β p_d for these values
             from .base_parameters import base_parameter_values
@@ -107,21 +169,39 @@ class Model:
             for s in self._solvers:
                 s.params = self._params
             self.base_parameters = base
-        if backend not in ("auto", "c", "python"):
-            raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
-        lib = native.load_library(model_path, info.get("c_library")) if backend != "python" else None
-        if backend == "c" and lib is None:
-            raise ArtifactError(f"{model_path}: no compiled C library "
-                                f"({(info.get('c_library') or {}).get('reason', 'not built')})")
-        if lib is not None:
-            self._native = native.NativeEvaluator(
-                lib, self._params, values.legs, (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP,
-                                                 self.max_condition),
-                self.dof, len(values.legs), self._n_t)
+        self._native, self.backend_reason = self._load_backend(backend)
         self.backend = "c" if self._native else "python"
         self._backend_choice = backend
+        self.data = Data(self)
+        self._frozen = True
+
+    def __setattr__(self, name, value):
+        if self.__dict__.get("_frozen"):
+            raise AttributeError(f"a Model is immutable (tried to set {name!r}); use with_values/with_payload "
+                                 "for other values and a Data (create_data) for per-call state")
+        object.__setattr__(self, name, value)
 
     # ---- construction helpers -------------------------------------------------------------
+    def _load_backend(self, backend):
+        """(NativeEvaluator or None, reason for the NumPy fallback or None); never silent."""
+        if backend not in ("auto", "c", "python"):
+            raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
+        if backend == "python":
+            return None, "backend='python' requested"
+        lib, reason = native.load_library(self.model_path, self.info.get("c_library"))
+        if lib is None:
+            if backend == "c":
+                raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
+            import warnings
+
+            warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
+                          native.FallbackWarning, stacklevel=4)
+            return None, reason
+        geometry = native.geometry_vector(self._solvers, self._n_t)
+        options = (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP, self.max_condition)
+        return native.NativeEvaluator(lib, self._params, geometry, options, self.dof, len(self._solvers), self._n_t,
+                                      self._solvers), None
+
     def _check_home_rules(self):
         r = self.values.home_rotation
         if not self._ang_free and not np.allclose(r, np.eye(3), atol=DOF_TOLERANCE):
@@ -148,10 +228,12 @@ class Model:
         return sol
 
     def with_values(self, constants=None, platform=None, links=None, gravity=None):
-        """Same compiled model, other values (a dimensioning, masses, gravity): no regeneration.
+        """A new Model: the same compiled code with other values (a dimensioning, masses, gravity).
 
-        Overrides apply on top of this model's values (constants merge by name; platform, links,
-        gravity replace what they name).
+        Overrides apply on top of this model's values: ``constants`` {name: number} merge by name;
+        ``platform`` ({mass, com, inertia}, any subset; CoM in frame P, inertia [xx, yy, zz, xy, xz,
+        yz] about the CoM), ``links`` (a list of such, None keeps a link) and ``gravity`` (3 numbers,
+        m/s², frame 0) replace what they name. This model is unchanged; no regeneration.
         """
         merged = dict(self._overrides)
         if constants:
@@ -163,13 +245,16 @@ class Model:
         if gravity is not None:
             merged["gravity"] = gravity
         values = self.definition.values(**merged)
-        model = Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
-                      self._backend_choice)
-        model._overrides = merged
-        return model
+        return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
+                     self._backend_choice, _overrides=merged)
 
     def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
-        """A payload rigidly attached to the platform (CoM in frame P, inertia about its CoM)."""
+        """A new Model with a payload rigidly attached to the platform.
+
+        ``mass`` kg (>= 0), ``com`` (3,) m in frame P, ``inertia`` [xx, yy, zz, xy, xz, yz] kg·m²
+        (or 3x3) about the payload's CoM in frame P. Platform and payload are combined into one
+        body (Steiner); this model is unchanged.
+        """
         if not (math.isfinite(mass) and mass >= 0):
             raise StateError(f"payload mass must be finite and >= 0, got {mass}")
         com_a, inertia_a = np.asarray(com, dtype=float), np.asarray(inertia, dtype=float)
@@ -182,16 +267,42 @@ class Model:
         return self.with_values(platform=combine_payload(self.values.platform, float(mass), com, inertia))
 
     def create_data(self):
-        return Data(self.data.home)
+        """A new :class:`Data` (warm start at the home solution, own buffers) for one thread/stream."""
+        return Data(self)
 
     # ---- evaluation -----------------------------------------------------------------------
     def inverse_dynamics(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
                          linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), data=None):
-        """Actuator efforts of one state ((3,), (4,) inputs) or a batch ((N, 3), (N, 4))."""
-        data = data or self.data
+        """Inverse dynamics of one state or a batch: τ_a = J_s^qa⁻ᵀ τ_s, τ_s = M ṡ' + c + g.
+
+        Arguments (SI, frame 0 = base):
+            position: (3,) or (N, 3) m, origin of the platform frame P in frame 0.
+            quaternion_xyzw: (4,) or (N, 4), orientation of P in frame 0 (x, y, z, w); a norm off
+                unit by more than QUATERNION_TOLERANCE is a StateError, within it q is normalised.
+            linear_velocity: (3,) m/s, velocity of the origin of P in frame 0.
+            angular_velocity: (3,) rad/s, ω of P in frame 0 (not Euler-angle rates).
+            linear_acceleration: (3,) m/s², d/dt of linear_velocity (gravity is added by the model).
+            angular_acceleration: (3,) rad/s², dω/dt in frame 0.
+            data: the :class:`Data` to use (warm start, buffers); None = ``model.data`` (not thread-safe).
+        Components that are not in ``platform_dof`` must be 0 (or home) within DOF_TOLERANCE.
+
+        Returns an :class:`InverseDynamicsResult`: actuator_efforts τ_a (n,) N·m/N in leg order;
+        platform_wrench τ_s (n,) [F; M about P] in frame 0, free rows in the order x y z rx ry rz;
+        leg_joint_positions/velocities/accelerations (n_legs, n_leg_joints); actuator_positions,
+        velocities (J_s^qa ṡ) and accelerations (n,); inverse_jacobian J_s^qa (n, n). A batch gives
+        a leading axis N, warm-started along the batch.
+
+        Raises StateError (bad shape, NaN/inf, non-unit quaternion, DOF violation, a non-finite
+        intermediate or result), IKError (outside the workspace or the joint limits, or reachable
+        only in another assembly mode), SingularityError (κ₁ of a leg Jacobian or of J_s^qa above
+        max_condition). On any error ``data`` keeps its last good solution.
+        """
+        data = self.data if data is None else data
         raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
         if np.ndim(position) == 1:
-            return self._evaluate_one(*[_floats(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)], data)
+            pos, quat, v, w, a, dw = [_floats(x, wd, n) for x, wd, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
+            flat = self._evaluate_flat(data, pos, quat, v, w, a, dw)
+            return self._result_single(flat.copy())
         arrays = [_array(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
         if any(a.ndim != 2 for a in arrays) or len({a.shape[0] for a in arrays}) != 1:
             raise StateError("inputs must all be single states ((3,), (4,)) or all batches of the same length N")
@@ -199,6 +310,91 @@ class Model:
         self._check_dof(arrays[0], rot, arrays[2:])
         return self._evaluate_batch(arrays[0], rot, arrays[2:], data)
 
+    def inverse_dynamics_into(self, data, out, position, quaternion_xyzw, linear_velocity, angular_velocity,
+                              linear_acceleration, angular_acceleration):
+        """Stream entry point: one state into the preallocated ``out``; returns ``out``.
+
+        Same arguments, validation, equations and exceptions as :meth:`inverse_dynamics` for one
+        state (flat sequences of 3 or 4 floats), but the result is written into ``out``, a float64
+        NumPy array of shape (``model.out_size``,), with the layout ``model.out_layout``
+        (name -> slice), efforts first:
+
+            [τ_a (n) | q_a actuator positions (n) | q̇_a = J_s^qa ṡ (n) | τ_s (n) |
+             q̇ of the leg joints (n_legs·n_t, leg-major) | q̈ of the leg joints (n_legs·n_t) |
+             J_s^qa (n·n, row-major) | q of the leg joints (n_legs·n_t)]
+
+        ``data`` is required (one per thread). No result object is built; with the C backend the
+        only per-call allocations are the validated input lists. On an error ``out`` is unchanged.
+        """
+        if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == (self.out_size,)):
+            raise StateError(f"out: expected a float64 NumPy array of shape ({self.out_size},), got "
+                             f"{type(out).__name__} {getattr(out, 'shape', '')}")
+        out[:] = self._evaluate_flat(data, _floats(position, 3, "position"), _floats(quaternion_xyzw, 4, "quaternion_xyzw"),
+                                     _floats(linear_velocity, 3, "linear_velocity"),
+                                     _floats(angular_velocity, 3, "angular_velocity"),
+                                     _floats(linear_acceleration, 3, "linear_acceleration"),
+                                     _floats(angular_acceleration, 3, "angular_acceleration"))
+        return out
+
+    def _evaluate_flat(self, data, pos, quat, v, w, a, dw):
+        """One validated-shape state (float lists) -> the flat result (data's buffer, layout out_layout)."""
+        rot = _quaternion_rotation(quat)
+        self._check_dof_one(pos, rot, (v, w, a, dw))
+        x = [*rot[0], *rot[1], *rot[2], *v, *w, *a, *dw]
+        ws = data._ws
+        if ws is not None:
+            ws.x[:] = x
+            ws.pos[:] = pos
+            self._native.evaluate(ws)
+            return ws.out_array
+        data.out[:] = self._evaluate_python(data, pos, rot, x)
+        return data.out
+
+    def _evaluate_python(self, data, pos, rot, x):
+        """The NumPy/Python fallback of pkm_evaluate (same checks, same order, same layout)."""
+        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data._q)]
+        f, n = self._module, self.dof
+        try:
+            pw = f.platform_wrench(math.sin, math.cos, math.sqrt, x, q_legs, self._params)
+            jinv = np.array(f.inverse_jacobian(math.sin, math.cos, math.sqrt, x, q_legs, self._params),
+                            dtype=float).reshape(n, n)
+        except (OverflowError, ZeroDivisionError, ValueError):
+            raise StateError(native.NON_FINITE) from None
+        with np.errstate(all="ignore"):
+            pw = np.array(pw, dtype=float)
+            efforts = self._solve_efforts(jinv, pw[:n])
+            twist = np.array([x[i] for i in self._twist_index])
+            flat = np.concatenate([efforts, [q[a] for q, a in zip(q_legs, self._active)], jinv @ twist, pw,
+                                   jinv.ravel(), [v for q in q_legs for v in q]])
+        if not np.all(np.isfinite(flat)):
+            raise StateError(native.NON_FINITE)
+        data._q = q_legs
+        return flat
+
+    def _result_single(self, flat):
+        lay, nl, nt = self.out_layout, len(self._solvers), self._n_t
+        return InverseDynamicsResult(
+            actuator_efforts=flat[lay["actuator_efforts"]], platform_wrench=flat[lay["platform_wrench"]],
+            leg_joint_positions=flat[lay["leg_joint_positions"]].reshape(nl, nt),
+            leg_joint_velocities=flat[lay["leg_joint_velocities"]].reshape(nl, nt),
+            leg_joint_accelerations=flat[lay["leg_joint_accelerations"]].reshape(nl, nt),
+            actuator_positions=flat[lay["actuator_positions"]], actuator_velocities=flat[lay["actuator_velocities"]],
+            actuator_accelerations=flat[lay["leg_joint_accelerations"]].reshape(nl, nt)[np.arange(nl), self._active],
+            inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(self.dof, self.dof))
+
+    def _result_batch(self, flat):
+        """Results of (N, out_size) rows."""
+        lay, nl, nt, n = self.out_layout, len(self._solvers), self._n_t, self.dof
+        m = flat.shape[0]
+        qdd = flat[:, lay["leg_joint_accelerations"]].reshape(m, nl, nt)
+        return InverseDynamicsResult(
+            actuator_efforts=flat[:, lay["actuator_efforts"]], platform_wrench=flat[:, lay["platform_wrench"]],
+            leg_joint_positions=flat[:, lay["leg_joint_positions"]].reshape(m, nl, nt),
+            leg_joint_velocities=flat[:, lay["leg_joint_velocities"]].reshape(m, nl, nt),
+            leg_joint_accelerations=qdd,
+            actuator_positions=flat[:, lay["actuator_positions"]], actuator_velocities=flat[:, lay["actuator_velocities"]],
+            actuator_accelerations=qdd[:, np.arange(nl), self._active],
+            inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, n, n))
     def _rotation(self, quat):
         norm = np.linalg.norm(quat, axis=-1)
         bad = np.atleast_1d(np.abs(norm - 1.0) > QUATERNION_TOLERANCE)
@@ -238,28 +434,6 @@ class Model:
                 raise StateError(f"{_state(pos, k)}orientation rotates about an axis that is not free (platform DOF "
                                  f"{list(self.platform_dof)}; deviation {dev[k]:.3g})")
 
-    def _state_vector(self, rot, motion):
-        return [rot[..., i, j] for i in range(3) for j in range(3)] + [m[..., i] for m in motion for i in range(3)]
-
-    def _evaluate_one(self, pos, quat, v, w, a, dw, data):
-        """One state in plain Python floats (the generated code is fastest on floats)."""
-        rot = _quaternion_rotation(quat)
-        motion = (v, w, a, dw)
-        self._check_dof_one(pos, rot, motion)
-        if self._native is not None:
-            out, q_legs = self._native.evaluate(rot[0] + rot[1] + rot[2] + v + w + a + dw, pos, data.q)
-            data.q = q_legs
-            return self._native_single(out, v, w)
-        f = self._module
-        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
-        x = rot[0] + rot[1] + rot[2] + v + w + a + dw
-        out = f.platform_wrench(math.sin, math.cos, math.sqrt, x, q_legs, self._params)
-        jinv = np.array(f.inverse_jacobian(math.sin, math.cos, math.sqrt, x, q_legs, self._params)).reshape(self.dof,
-                                                                                                            self.dof)
-        efforts = self._solve_efforts(jinv, np.array(out[:self.dof]))
-        data.q = q_legs
-        return self._result(out, q_legs, jinv, efforts, [np.array(m) for m in motion], batch=False)
-
     def _check_dof_one(self, pos, rot, motion):
         home = self.home_position
         for i in range(3):
@@ -294,104 +468,87 @@ class Model:
                                    f"{float(np.max(kappa)):.3g} > {self.max_condition:.3g}): parallel singularity")
         return np.matmul(np.swapaxes(inv, -1, -2), tau_s[..., None])[..., 0]
 
-    def _result(self, out, q_legs, jinv, efforts, motion, batch):
-        n, nt, nl = self.dof, self._n_t, len(self._solvers)
-        tail = np.array(out, dtype=float)
-        if batch:
-            tail = tail.T                                   # (N, outputs)
-        tau_s = tail[..., :n]
-        qd = tail[..., n:n + nl * nt].reshape(tail.shape[:-1] + (nl, nt))
-        qdd = tail[..., n + nl * nt:].reshape(tail.shape[:-1] + (nl, nt))
-        q = np.array(q_legs, dtype=float)
-        if batch:
-            q = np.moveaxis(q, -1, 0)                       # (N, legs, joints)
-        idx = np.arange(nl)
-        twist = np.concatenate([motion[0][..., self._lin_free], motion[1][..., self._ang_free]], axis=-1)
-        return InverseDynamicsResult(
-            actuator_efforts=efforts, platform_wrench=tau_s, leg_joint_positions=q,
-            leg_joint_velocities=qd, leg_joint_accelerations=qdd,
-            actuator_positions=q[..., idx, self._active],
-            actuator_velocities=np.matmul(jinv, twist[..., None])[..., 0],
-            actuator_accelerations=qdd[..., idx, self._active], inverse_jacobian=jinv)
-
-    def _native_single(self, out, v, w):
-        n, nt, nl = self.dof, self._n_t, len(self._solvers)
-        k = 2 * n + 2 * nl * nt
-        jinv = out[k:k + n * n].reshape(n, n)
-        q = out[k + n * n:].reshape(nl, nt)
-        qd = out[2 * n:2 * n + nl * nt].reshape(nl, nt)
-        qdd = out[2 * n + nl * nt:k].reshape(nl, nt)
-        idx = np.arange(nl)
-        twist = np.array([v[i] for i in self._lin_free] + [w[i] for i in self._ang_free])
-        return InverseDynamicsResult(
-            actuator_efforts=out[:n], platform_wrench=out[n:2 * n], leg_joint_positions=q,
-            leg_joint_velocities=qd, leg_joint_accelerations=qdd, actuator_positions=q[idx, self._active],
-            actuator_velocities=jinv @ twist, actuator_accelerations=qdd[idx, self._active], inverse_jacobian=jinv)
-
-    def _native_result(self, out, motion):
-        """Results of the C evaluator's rows (N, NOUT) as N single-state results."""
-        n, nt, nl = self.dof, self._n_t, len(self._solvers)
-        k = 2 * n + 2 * nl * nt
-        jinv = out[:, k:k + n * n].reshape(-1, n, n)
-        q = out[:, k + n * n:].reshape(-1, nl, nt)
-        return self._result(out[:, n:k].T, q.transpose(1, 2, 0), jinv, out[:, :n], motion, batch=True)
-
     def _evaluate_batch(self, pos, rot, motion, data):
+        x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
         if self._native is not None:
-            x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
-            out, q_last = self._native.evaluate_batch(x, pos, data.q)
-            data.q = q_last
-            return self._native_result(out, motion)
-        f = self._module
-        n_states = pos.shape[0]
-        q_legs = []
-        for s, q0 in zip(self._solvers, data.q):
-            target = s.target([pos[:, i] for i in range(3)], [[rot[:, i, j] for j in range(3)] for i in range(3)])
-            start = [np.full(n_states, v) for v in q0]
-            q, _ = s.solve_batch(target, start)
-            q_legs.append(q)
-        x = self._state_vector(rot, motion)
-        out = f.platform_wrench(np.sin, np.cos, np.sqrt, x, q_legs, self._params)
-        jv = f.inverse_jacobian(np.sin, np.cos, np.sqrt, x, q_legs, self._params)
-        jinv = np.moveaxis(np.array(np.broadcast_arrays(*[np.broadcast_to(np.asarray(v, float), (n_states,))
-                                                          for v in jv])), 0, -1).reshape(n_states, self.dof, self.dof)
-        tau = np.moveaxis(np.array(np.broadcast_arrays(*[np.broadcast_to(np.asarray(v, float), (n_states,))
-                                                         for v in out[:self.dof]])), 0, -1)
-        efforts = self._solve_efforts(jinv, tau)
-        q_arr = [np.array(np.broadcast_arrays(*q)) for q in q_legs]   # (legs)(joints, N)
-        out = [np.broadcast_to(np.asarray(v, float), (n_states,)) for v in out]
-        return self._result(out, q_arr, jinv, efforts, motion, batch=True)
+            flat, q_last = self._native.evaluate_batch(x, pos, data.q)
+        else:
+            flat, q_last = self._evaluate_batch_python(pos, rot, x, data)
+        data.q = q_last
+        return self._result_batch(flat)
 
-    def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0)):
-        """(M, c, g) in quasi-coordinates at one state: τ_s = M s̈ + c + g (seed eq. 3.49–3.52)."""
+    def _evaluate_batch_python(self, pos, rot, x, data):
+        """(N, out_size) rows of the NumPy fallback, every state started from data's warm start."""
+        f, n, m = self._module, self.dof, pos.shape[0]
+        q_legs = []
+        for s, q0 in zip(self._solvers, data._q):
+            target = s.target([pos[:, i] for i in range(3)], [[rot[:, i, j] for j in range(3)] for i in range(3)])
+            q, _ = s.solve_batch(target, [np.full(m, v) for v in q0])
+            q_legs.append(q)
+        cols = [x[:, k] for k in range(21)]
+
+        def rows(values):
+            return np.stack([np.broadcast_to(np.asarray(v, float), (m,)) for v in values], axis=1)
+
+        with np.errstate(all="ignore"):
+            pw = rows(f.platform_wrench(np.sin, np.cos, np.sqrt, cols, q_legs, self._params))
+            jinv = rows(f.inverse_jacobian(np.sin, np.cos, np.sqrt, cols, q_legs, self._params)).reshape(m, n, n)
+            efforts = self._solve_efforts(jinv, pw[:, :n])
+            q_flat = rows([v for q in q_legs for v in q])
+            q_a = q_flat[:, [i * self._n_t + a for i, a in enumerate(self._active)]]
+            qd_a = np.matmul(jinv, x[:, self._twist_index][..., None])[..., 0]
+            flat = np.concatenate([efforts, q_a, qd_a, pw, jinv.reshape(m, -1), q_flat], axis=1)
+        finite = np.all(np.isfinite(flat), axis=1)
+        if not np.all(finite):
+            raise StateError(f"state {int(np.argmin(finite))}: {native.NON_FINITE}")
+        return flat, [q_flat[-1, i * self._n_t:(i + 1) * self._n_t].tolist() for i in range(len(q_legs))]
+
+    def _solve_legs(self, pos, rot, data):
+        """Leg IK of one state (floats) from data's warm start; data.q updated on success."""
+        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
+        data.q = q_legs
+        return q_legs
+
+    def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
+                       data=None):
+        """(M, c, g) in quasi-coordinates at one state: τ_s = M ṡ' + c + g (Job 2018, eq. 3.49–3.52).
+
+        Arguments as for :meth:`inverse_dynamics` (one state: position (3,), quaternion (4,),
+        linear and angular velocity (3,), frame 0; ``data`` None = ``model.data``, not
+        thread-safe). M (n, n) is the mass matrix of the free coordinates s (kg, kg·m, kg·m²),
+        c (n,) the Coriolis/centrifugal and g (n,) the gravity wrench, rows as τ_s. The same
+        validation and exceptions as inverse_dynamics (a non-finite term is a StateError).
+        """
+        data = self.data if data is None else data
         pos, quat = _array(position, 3, "position"), _array(quaternion_xyzw, 4, "quaternion_xyzw")
         if pos.ndim != 1 or quat.ndim != 1:
             raise StateError("dynamics_terms evaluates one state: position (3,) and quaternion (4,)")
         motion = [_array(linear_velocity, 3, "linear_velocity"), _array(angular_velocity, 3, "angular_velocity"),
                   np.zeros(3), np.zeros(3)]
+        if any(m.ndim != 1 for m in motion):
+            raise StateError("dynamics_terms evaluates one state: velocities of shape (3,)")
         rot = self._rotation(quat)
         self._check_dof(pos, rot, motion)
-        q_legs = [s.solve(s.target(pos.tolist(), rot.tolist()), q0)[0] for s, q0 in zip(self._solvers, self.data.q)]
-        self.data.q = q_legs
+        q_legs = self._solve_legs(pos.tolist(), rot.tolist(), data)
         x = [float(v) for v in self._state_vector(rot, motion)]
-        out = np.array(self._module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q_legs, self._params), float)
+        out = self._call_checked(self._module.dynamics_terms, x, q_legs)
         n = self.dof
         return out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
 
     def regressor(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
-                  linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), base=False):
+                  linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), base=False, data=None):
         """Parameter-linear form at one state: (Y, parameter names) with τ_s = Y p.
 
-        ``base=False``: the DynPar 2 columns (links shared by all legs, then the platform) and p from
-        :meth:`dynamics_parameters`; ``base=True`` (DynPar 3 models): the base regressor Y_b and
-        p_base (``model.base_parameters``).
+        Arguments as for :meth:`inverse_dynamics` (one state, frame 0; ``data`` None =
+        ``model.data``, not thread-safe). ``base=False``: the DynPar 2 columns (links shared by all
+        legs, then the platform) and p from :meth:`dynamics_parameters`; ``base=True`` (DynPar 3
+        models): the base regressor Y_b and p_base (``model.base_parameters``). Y is (n, n_p).
         """
+        data = self.data if data is None else data
         raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
         pos, quat, v, w, a, dw = [_floats(x, wd, n) for x, wd, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
         rot = _quaternion_rotation(quat)
         self._check_dof_one(pos, rot, (v, w, a, dw))
-        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, self.data.q)]
-        x = rot[0] + rot[1] + rot[2] + v + w + a + dw
         if base:
             if self.base_parameters is None:
                 raise ArtifactError(f"{self.name}: the base regressor needs a model generated with --parameters 3")
@@ -400,8 +557,20 @@ class Model:
         else:
             names = list(self.info["regressor_parameters"])
             fn = self._module.regressor
-        y = np.array(fn(math.sin, math.cos, math.sqrt, x, q_legs, self._params), dtype=float)
+        q_legs = self._solve_legs(pos, rot, data)
+        y = self._call_checked(fn, [*rot[0], *rot[1], *rot[2], *v, *w, *a, *dw], q_legs)
         return y.reshape(self.dof, len(names)), names
+
+    def _call_checked(self, fn, x, q_legs):
+        """A generated function at one state as a float array; a non-finite value is a StateError."""
+        try:
+            with np.errstate(all="ignore"):
+                out = np.array(fn(math.sin, math.cos, math.sqrt, x, q_legs, self._params), dtype=float)
+        except (OverflowError, ZeroDivisionError, ValueError):
+            raise StateError(native.NON_FINITE) from None
+        if not np.all(np.isfinite(out)):
+            raise StateError(native.NON_FINITE)
+        return out
 
     def dynamics_parameters(self):
         """DynPar 2 values of the regressor columns (links, then platform) for the current values."""
@@ -410,6 +579,21 @@ class Model:
 
     def leg_offset(self, i):
         return leg_offset(self.definition, i)
+
+    def _state_vector(self, rot, motion):
+        return [rot[..., i, j] for i in range(3) for j in range(3)] + [m[..., i] for m in motion for i in range(3)]
+
+
+def _out_layout(n, n_legs, n_t):
+    """name -> slice of the flat stream result (csource.py's pkm_evaluate ``out``)."""
+    sizes = [("actuator_efforts", n), ("actuator_positions", n), ("actuator_velocities", n), ("platform_wrench", n),
+             ("leg_joint_velocities", n_legs * n_t), ("leg_joint_accelerations", n_legs * n_t),
+             ("inverse_jacobian", n * n), ("leg_joint_positions", n_legs * n_t)]
+    layout, k = {}, 0
+    for name, size in sizes:
+        layout[name] = slice(k, k + size)
+        k += size
+    return layout
 
 
 _WIDTHS = (3, 4, 3, 3, 3, 3)
@@ -420,8 +604,8 @@ _INPUT_NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_veloc
 def _floats(x, width, name):
     try:
         vals = [float(v) for v in x]
-    except (TypeError, ValueError):
-        raise StateError(f"{name}: expected {width} numbers, got {x!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        raise StateError(f"{name}: expected {width} numbers, got {_brief(x)}") from None
     if len(vals) != width:
         raise StateError(f"{name}: expected {width} numbers, got {len(vals)}")
     if not all(math.isfinite(v) for v in vals):
@@ -430,13 +614,11 @@ def _floats(x, width, name):
 
 
 def _quaternion_rotation(q):
-    norm = math.sqrt(sum(c * c for c in q))
+    """Rows of R for a quaternion within QUATERNION_TOLERANCE of unit length (normalised)."""
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
         raise StateError(f"quaternion is not a unit quaternion (norm {norm:.9g}, tolerance {QUATERNION_TOLERANCE})")
-    x, y, z, w = (c / norm for c in q)
-    return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+    return quaternion_rows(q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
 
 
 def _state(a, k):
@@ -446,7 +628,7 @@ def _state(a, k):
 def _array(x, width, name):
     try:
         a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise StateError(f"{name}: expected numbers, got {_brief(x)}") from None
     if a.shape[-1:] != (width,) or a.ndim not in (1, 2):
         raise StateError(f"{name}: expected shape ({width},) or (N, {width}), got {a.shape}")

@@ -1,75 +1,160 @@
 """ctypes binding of a model's compiled C evaluator (see generator/csource.py).
 
-Status codes of ``pkm_evaluate`` become the package's exceptions here, with the leg and the
-residual or condition number in the message.
+The evaluator object is immutable after construction and shared by every thread using the model:
+it holds the parameter vector, the geometry vector G and the options. Everything a call writes
+(inputs, warm start, outputs, info) is in a :class:`Workspace`, one per ``Data``. Status codes of
+``pkm_evaluate`` become the package's exceptions here, with the leg and the residual, condition
+number, assembly-mode bits or joint limit in the message.
+
+Loading never silently drops to the NumPy fallback: :func:`load_library` returns the library or
+the reason why not (no compiler, build failed, stale evaluator, ...). A library missing from the
+artifact (or never built because no compiler was there at generation time) is rebuilt from the
+artifact's C source, but only if that source matches the checksum recorded in model.json; a
+library that does not match its own checksum is refused (edited or damaged), never rebuilt.
 """
 
 import ctypes
 import hashlib
+import math
+import shutil
+import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ArtifactError, IKError, SingularityError, StateError
+from .generator.csource import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
+_LIBS_LOCK = threading.Lock()
+NINFO = 4
+
+
+class FallbackWarning(RuntimeWarning):
+    """A model runs on the NumPy fallback although the C evaluator was allowed (the reason says why)."""
 
 
 def load_library(folder, lib_info):
-    """The CDLL of an artifact, or None if it has no usable compiled library."""
-    if not lib_info or not lib_info.get("available"):
-        return None
-    path = Path(folder) / lib_info["file"]
-    key = (str(path), lib_info["sha256"])
-    if key in _LIBS:
-        return _LIBS[key]
+    """(CDLL, None) of an artifact's compiled evaluator, or (None, reason) if there is none usable."""
+    lib_info = lib_info if isinstance(lib_info, dict) else {}
+    folder = Path(folder)
+    with _LIBS_LOCK:
+        if lib_info.get("available") and (folder / str(lib_info.get("file", ""))).is_file():
+            path = folder / lib_info["file"]
+            data = path.read_bytes()
+            if hashlib.sha256(data).hexdigest() != lib_info.get("sha256"):
+                raise ArtifactError(f"{path} does not match its checksum in model.json (edited or damaged); "
+                                    "regenerate the model with pkm-dynamics generate")
+            return _open(path, lib_info["sha256"])
+        return _rebuild(folder, lib_info)
+
+
+def _rebuild(folder, lib_info):
+    """Build the evaluator from the artifact's verified C source into a private temporary folder."""
+    why = "the compiled library is missing" if lib_info.get("available") else (
+        f"it was not built at generation ({lib_info.get('reason', 'unknown reason')})")
+    if not find_compiler():
+        return None, f"no C compiler (gcc/cc on PATH or $CC) to build the C evaluator ({why})"
+    want = lib_info.get("source_sha256")
     try:
-        data = path.read_bytes()
+        source = (folder / C_FILE).read_bytes()
     except OSError:
-        return None
-    if hashlib.sha256(data).hexdigest() != lib_info["sha256"]:
-        raise ArtifactError(f"{path} does not match its checksum in model.json (edited or damaged); regenerate "
-                            "the model with pkm-dynamics generate")
-    lib = ctypes.CDLL(str(path))
+        return None, f"cannot rebuild the C evaluator: {C_FILE} is missing ({why}); regenerate the model"
+    if not want or hashlib.sha256(source).hexdigest() != want:
+        return None, (f"cannot rebuild the C evaluator: {C_FILE} has no matching checksum in model.json ({why}); "
+                      "regenerate the model")
+    key = (str(folder), want)
+    if key in _LIBS:
+        return _LIBS[key], None
+    tmp = Path(tempfile.mkdtemp(prefix="pkm_dynamics_so_"))
+    try:
+        (tmp / C_FILE).write_bytes(source)
+        built = compile_library(tmp)
+        if not built.get("available"):
+            return None, built.get("reason", "build failed")
+        lib, reason = _open(tmp / built["file"], key[1], key)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)   # the loaded mapping stays valid
+    return lib, reason
+
+
+def _open(path, sha, key=None):
+    key = key or (str(path), sha)
+    if key in _LIBS:
+        return _LIBS[key], None
+    try:
+        lib = ctypes.CDLL(str(path))
+        dims = (ctypes.c_int * 8)()
+        lib.pkm_layout(dims)
+    except (OSError, AttributeError) as exc:
+        return None, f"the C library does not load ({exc})"
+    if dims[6] != EVALUATOR_VERSION:
+        return None, (f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION}); "
+                      "regenerate the model")
     lib.pkm_evaluate.restype = ctypes.c_int
     lib.pkm_evaluate.argtypes = [_DP] * 8
     lib.pkm_evaluate_batch.restype = ctypes.c_int
     lib.pkm_evaluate_batch.argtypes = [ctypes.c_int, _DP, _DP, _DP, _DP, _DP, _DP, _DP,
                                        ctypes.POINTER(ctypes.c_int), _DP]
     _LIBS[key] = lib
-    return lib
+    return lib, None
+
+
+def geometry_vector(solvers, n_t):
+    """G of csource.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
+    universal-pair flags, limits, the home solution and the home branch signatures."""
+    g = []
+    for s in solvers:
+        g += [v for row in s.ra for v in row] + s.a + s.p
+    first = solvers[0]
+    for row in first.chain:
+        g += [row[k] for k in ("gamma", "b", "alpha", "d", "theta", "r")]
+    g += [1.0 if k in first.pairs else 0.0 for k in range(n_t)]
+    for lim in first.limits:
+        g += list(lim) if lim is not None else [-math.inf, math.inf]
+    for s in solvers:
+        g += s.home
+    g += [float(s.branch) for s in solvers]
+    return [float(v) for v in g]
+
+
+class Workspace:
+    """The per-caller buffers of one evaluator (inputs, warm start, outputs, info)."""
+
+    def __init__(self, evaluator, home):
+        self.x = (ctypes.c_double * 21)()
+        self.pos = (ctypes.c_double * 3)()
+        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_t))(*[v for q in home for v in q])
+        self.out = (ctypes.c_double * evaluator.n_out)()
+        self.info = (ctypes.c_double * NINFO)()
+        self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
 
 
 class NativeEvaluator:
-    def __init__(self, lib, params, legs, options, dof, n_legs, n_t):
+    """Immutable handle on the C evaluator of one model with one set of values."""
+
+    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers):
         self.lib = lib
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
-        self.n_out = 2 * dof + 3 * n_legs * n_t + dof * dof
+        self.n_out = 4 * dof + 3 * n_legs * n_t + dof * dof
+        self.solvers = solvers
         self._p = (ctypes.c_double * len(params))(*params)
-        geom = []
-        for leg in legs:
-            geom += list(np.ravel(leg.base_rotation)) + list(leg.base_position) + list(leg.coupling)
-        self._g = (ctypes.c_double * len(geom))(*[float(v) for v in geom])
+        self._g = (ctypes.c_double * len(geometry))(*geometry)
         self._opts = (ctypes.c_double * 5)(*options)
-        self._x = (ctypes.c_double * 21)()
-        self._pos = (ctypes.c_double * 3)()
-        self._q = (ctypes.c_double * (n_legs * n_t))()
-        self._out = (ctypes.c_double * self.n_out)()
-        self._info = (ctypes.c_double * 2)()
+        self._call = lib.pkm_evaluate
 
-    def evaluate(self, x, pos, q_legs):
-        """One state: x (21 floats), pos (3), warm start q_legs -> (out array, new q_legs)."""
-        self._x[:] = x
-        self._pos[:] = pos
-        self._q[:] = [v for q in q_legs for v in q]
-        status = self.lib.pkm_evaluate(self._x, self._pos, self._q, self._p, self._g, self._opts, self._out,
-                                       self._info)
+    def workspace(self, home):
+        """Fresh per-caller buffers, warm start at ``home`` (list per leg)."""
+        return Workspace(self, home)
+
+    def evaluate(self, ws):
+        """One state from ``ws.x`` (R row-major, v, w, a, dw) and ``ws.pos``; results in ``ws.out``,
+        warm start ``ws.q`` updated on success only."""
+        status = self._call(ws.x, ws.pos, ws.q, self._p, self._g, self._opts, ws.out, ws.info)
         if status:
-            raise_status(status, self._info[0], self._info[1])
-        nt = self.n_t
-        flat = self._q[:]
-        return np.frombuffer(self._out, dtype=float).copy(), [flat[i * nt:(i + 1) * nt] for i in range(self.n_legs)]
+            raise_status(status, ws.info, self.solvers)
 
     def evaluate_batch(self, x, pos, q_legs):
         """N states (x: (N, 21), pos: (N, 3)), each warm-started from the previous one."""
@@ -79,21 +164,22 @@ class NativeEvaluator:
         q = np.array([v for qq in q_legs for v in qq], dtype=float)
         out = np.empty((n, self.n_out))
         status = np.zeros(n, dtype=np.intc)
-        info = np.zeros((n, 2))
+        info = np.zeros((n, NINFO))
         failures = self.lib.pkm_evaluate_batch(n, x.ctypes.data_as(_DP), pos.ctypes.data_as(_DP), q.ctypes.data_as(_DP),
                                                self._p, self._g, self._opts, out.ctypes.data_as(_DP),
                                                status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
                                                info.ctypes.data_as(_DP))
         if failures:
             k = int(np.flatnonzero(status)[0])
-            raise_status(int(status[k]), info[k, 0], info[k, 1], state=k)
+            raise_status(int(status[k]), info[k], self.solvers, state=k)
         nt = self.n_t
         return out, [q[i * nt:(i + 1) * nt].tolist() for i in range(self.n_legs)]
 
 
-def raise_status(status, leg, value, state=None):
+def raise_status(status, info, solvers, state=None):
     where = "" if state is None else f"state {state}: "
-    leg_txt = f"leg {int(leg) + 1}: " if leg >= 0 else ""
+    leg, value = int(info[0]), float(info[1])
+    leg_txt = f"leg {leg + 1}: " if leg >= 0 else ""
     if status == 1:
         raise IKError(f"{where}{leg_txt}inverse kinematics did not converge (residual {value:.3g} m): pose outside "
                       "the workspace or at a leg singularity")
@@ -105,4 +191,14 @@ def raise_status(status, leg, value, state=None):
     if status == 4:
         raise SingularityError(f"{where}inverse Jacobian J_s^qa is singular or ill-conditioned (condition "
                                f"{value:.3g}): parallel singularity")
-    raise StateError(f"{where}the model produced a non-finite result")
+    if status == 6:
+        raise IKError(where + solvers[leg].mode_message(int(value)))
+    if status == 7:
+        raise IKError(solvers[leg].limit_message(int(info[2]), value, state))
+    if leg >= 0:
+        raise StateError(f"{where}{leg_txt}non-finite intermediate result (inverse kinematics residual): an input "
+                         "is too large")
+    raise StateError(f"{where}{NON_FINITE}")
+
+
+NON_FINITE = "the model produced a non-finite result (an input is too large)"

@@ -2,6 +2,10 @@
 
 import numpy as np
 
+# The one quaternion rule of the package (library, CLI, node): a quaternion whose norm is off unit
+# by more than this is refused (StateError / rejected_bad_quaternion); within it, q is normalised.
+QUATERNION_TOLERANCE = 1e-6
+
 EULER_CONVENTIONS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
 
 
@@ -28,15 +32,18 @@ def euler_to_matrix(angles, convention="xyz"):
     return r @ axis_rotation(convention[2], angles[..., 2])
 
 
+def quaternion_rows(x, y, z, w):
+    """Rows of the rotation matrix of the unit quaternion (x, y, z, w); floats or arrays alike."""
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
 def quaternion_to_matrix(q):
     """Rotation matrix of unit quaternions (x, y, z, w); works on (4,) and (N, 4)."""
     q = np.asarray(q, dtype=float)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=-1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=-1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=-1),
-    ], axis=-2)
+    rows = quaternion_rows(q[..., 0], q[..., 1], q[..., 2], q[..., 3])
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
 def matrix_to_quaternion(r):
