@@ -29,6 +29,7 @@ MDH_KEYS = ("gamma", "b", "alpha", "d", "theta", "r")
 class Joint:
     type: str                  # 'R' or 'P'
     mdh: dict                  # key -> Expr for gamma, b, alpha, d, theta, r
+    limits: tuple = None       # optional (lo, hi) Expr of the joint variable q_j (rad for R, m for P): a value
 
 
 @dataclass(frozen=True)
@@ -85,6 +86,7 @@ class Values:
     gravity: np.ndarray
     home_position: np.ndarray
     home_rotation: np.ndarray
+    limits: tuple = ()         # per chain row: (lo, hi) floats or None (workspace only: not in the hash)
 
     def canonical(self):
         def arr(a):
@@ -99,6 +101,8 @@ class Values:
         }
 
     def sha256(self):
+        """Hash of every number the dynamics depend on. Joint limits only bound the workspace
+        (they never change an effort), so they are not part of it."""
         return _sha256(self.canonical())
 
 
@@ -191,6 +195,7 @@ class RobotDefinition:
             row = {"type": j.type}
             row.update({k: ev(j.mdh[k], f"chain[{i}].{k}") for k in MDH_KEYS})
             chain.append(row)
+        limits = tuple(_limit_values(j, i, self.coupling_joint, ev, problems) for i, j in enumerate(self.chain))
         body_values = [_body_values(b, ev, f"links[{i}]") for i, b in enumerate(self.links)]
         plat = _body_values(self.platform, ev, "platform")
         if links is not None:
@@ -223,7 +228,21 @@ class RobotDefinition:
             problems += _check_body(plat, "platform")
         if problems:
             raise DefinitionError(problems, self.source)
-        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r)
+        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits)
+
+
+def _limit_values(joint, i, coupling_joint, ev, problems):
+    """(lo, hi) floats of chain row i's optional ``limits``, or None."""
+    if joint.limits is None:
+        return None
+    if i >= coupling_joint - 1:
+        problems.append(f"chain[{i}].limits: limits on the coupling joint and the rows after it are not supported "
+                        f"(their angles are not computed); limit the leg joints 1 .. {coupling_joint - 1}")
+        return None
+    lo, hi = (ev(e, f"chain[{i}].limits[{k}]") for k, e in enumerate(joint.limits))
+    if not lo < hi:
+        problems.append(f"chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
+    return (lo, hi)
 
 
 def _sha256(obj):

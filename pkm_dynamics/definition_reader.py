@@ -226,14 +226,15 @@ def read_definition(data, source="<definition>", _preliminary=()):
         raw_chain = []
     for i, row in enumerate(raw_chain):
         p = f"chain[{i}]"
-        if not r.keys(row, p, ("type",), MDH_KEYS):
+        if not r.keys(row, p, ("type",), MDH_KEYS + ("limits",)):
             chain.append(Joint("R", {k: expressions.parse(0) for k in MDH_KEYS}))
             continue
         jtype = row.get("type", "R")
         if jtype not in ("R", "P"):
             r.err(f"{p}.type", f"expected 'R' or 'P', got {_show(jtype)}")
             jtype = "R"
-        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}))
+        limits = r.vector(row["limits"], f"{p}.limits", 2) if "limits" in row else None   # optional (runtime)
+        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}, limits))
 
     cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
     if cj is not None and chain and not 2 <= cj <= len(chain):

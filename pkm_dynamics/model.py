@@ -26,6 +26,7 @@ Hannover, eq. 3.48–3.54)
 """
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,15 +190,14 @@ class Model:
         if backend == "python":
             return None, "backend='python' requested"
         lib, reason = native.load_library(self.model_path, self.info.get("c_library"))
-        if lib is None:
+        geometry = native.geometry_vector(self._solvers, self._n_t)
+        reason = reason or native.layout_mismatch(lib, self.out_size, len(geometry))
+        if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
-            import warnings
-
             warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
                           native.FallbackWarning, stacklevel=4)
             return None, reason
-        geometry = native.geometry_vector(self._solvers, self._n_t)
         options = (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP, self.max_condition)
         return native.NativeEvaluator(lib, self._params, geometry, options, self.dof, len(self._solvers), self._n_t,
                                       self._solvers), None

@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ArtifactError, IKError, SingularityError, StateError
-from .generator.csource import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
@@ -53,6 +52,8 @@ def load_library(folder, lib_info):
 
 def _rebuild(folder, lib_info):
     """Build the evaluator from the artifact's verified C source into a private temporary folder."""
+    from .generator.csource import C_FILE, compile_library, find_compiler   # only to build, never to load
+
     why = "the compiled library is missing" if lib_info.get("available") else (
         f"it was not built at generation ({lib_info.get('reason', 'unknown reason')})")
     if not find_compiler():
@@ -86,13 +87,8 @@ def _open(path, sha, key=None):
         return _LIBS[key], None
     try:
         lib = ctypes.CDLL(str(path))
-        dims = (ctypes.c_int * 8)()
-        lib.pkm_layout(dims)
-    except (OSError, AttributeError) as exc:
+    except OSError as exc:
         return None, f"the C library does not load ({exc})"
-    if dims[6] != EVALUATOR_VERSION:
-        return None, (f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION}); "
-                      "regenerate the model")
     lib.pkm_evaluate.restype = ctypes.c_int
     lib.pkm_evaluate.argtypes = [_DP] * 8
     lib.pkm_evaluate_batch.restype = ctypes.c_int
@@ -100,6 +96,19 @@ def _open(path, sha, key=None):
                                        ctypes.POINTER(ctypes.c_int), _DP]
     _LIBS[key] = lib
     return lib, None
+
+
+def layout_mismatch(lib, n_out, g_size):
+    """None if the library's pkm_layout matches what this runtime passes, else the reason."""
+    dims = (ctypes.c_int * 8)()
+    try:
+        lib.pkm_layout(dims)
+    except AttributeError:
+        return "stale C evaluator (no pkm_layout); regenerate the model"
+    if (dims[3], dims[4], dims[5]) != (n_out, g_size, NINFO):
+        return (f"stale C evaluator (out/geometry/info sizes {dims[3]}/{dims[4]}/{dims[5]}, this runtime passes "
+                f"{n_out}/{g_size}/{NINFO}); regenerate the model")
+    return None
 
 
 def geometry_vector(solvers, n_t):

@@ -9,6 +9,8 @@
 # on a circle rb = 0.5 m in pairs at 0/120/240 deg +- 15 deg, platform joints on rp = 0.3 m in pairs
 # at 60/180/300 deg +- 15 deg, each leg connecting neighbouring pairs; home 0.6 m above the base
 # (leg length 0.66 m). The seed gives no dimensions.
+# Stroke: housing and rod of 0.4 m each must overlap and the rod needs room to retract, so the
+# leg length q3 (base to platform joint) is limited to [0.45, 0.80] m (home 0.66 m).
 # Masses: universal-joint cross 0.05 kg; actuator housing 2.0 kg (0.4 m long, CoM 0.15 m from the
 # base joint along the leg, which is -y2 in frame 2); piston rod 1.0 kg (0.4 m, frame 3 sits at the
 # platform joint, CoM 0.2 m back along -z3); platform: 10 kg aluminium disc of radius 0.3 m
@@ -24,7 +26,7 @@ constants:
 chain:
   - {type: R}                       # q1 \ base universal joint
   - {type: R, alpha: pi/2}          # q2 /
-  - {type: P, alpha: pi/2}          # q3, active prismatic
+  - {type: P, alpha: pi/2, limits: [0.45, 0.80]}   # q3, active prismatic; stroke limits (see above)
   - {type: R}                       # q4: coupling joint \
   - {type: R, alpha: pi/2}          # q5                  | spherical
   - {type: R, alpha: pi/2}          # q6                 /

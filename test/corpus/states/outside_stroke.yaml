@@ -1,0 +1,7 @@
+description: '6UPS at z = 5 m: leg stroke above its limit (issue 8 item 12)'
+robot: 6UPS
+entry: inverse_dynamics
+input:
+  position: [0, 0, 5.0]
+  quaternion_xyzw: [0, 0, 0, 1]
+expect: {error: IKError}
