@@ -224,8 +224,8 @@ class LegSolver:
     def solve(self, target, q0):
         """Newton from ``q0`` for one state (floats); returns (q, κ₁ of B).
 
-        Raises IKError (no convergence, off the motion plane, another assembly mode, outside the
-        joint limits), SingularityError (κ₁ of B above max_condition) or StateError (overflow).
+        Raises IKError (no convergence, off the motion plane, another assembly mode; the joint
+        limits are checked by :meth:`check_limits`), SingularityError (κ₁ of B above max_condition) or StateError (overflow).
         """
         q, res, e0, b, x = self._newton(target, q0)
         if not res < IK_TOLERANCE:
@@ -248,20 +248,21 @@ class LegSolver:
                     _, inv = solve_small(b2, [0.0] * self.n)
                     kappa2 = condition_1norm(b2, inv)
                     if kappa2 <= self.max_condition:
-                        return self._check_limits(q2), kappa2
+                        return q2, kappa2
                 raise IKError(self.mode_message(diff))
-        return self._check_limits(q), kappa
+        return q, kappa
 
     def mode_message(self, diff, state=None):
         where = "" if state is None else f", state {state}"
         return (f"leg {self.leg + 1}{where}: the pose is reachable only in another assembly mode "
                 f"({self.branch_names(diff)} differs from the mode of ik_seed at home)")
 
-    def _check_limits(self, q, state=None):
+    def check_limits(self, q):
+        """IKError if the solution ``q`` (floats) violates a joint limit. Called by the model after
+        the whole state is known to be regular, in the same order as the C evaluator."""
         for j, (lim, v) in enumerate(zip(self.limits, q)):
             if lim is not None and not lim[0] <= v <= lim[1]:
-                raise IKError(self.limit_message(j, v, state))
-        return q
+                raise IKError(self.limit_message(j, v))
 
     def limit_message(self, j, v, state=None):
         lo, hi = self.limits[j]
@@ -331,10 +332,13 @@ class LegSolver:
             if np.any(diff):
                 k = int(np.argmax(diff != 0))
                 raise IKError(self.mode_message(int(diff[k]), state=k))
+        return q, kappa
+
+    def check_limits_batch(self, q):
+        """check_limits for N solutions (arrays); the error names the first state."""
         for j, lim in enumerate(self.limits):
             if lim is not None:
                 out = ~((q[j] >= lim[0]) & (q[j] <= lim[1]))
                 if np.any(out):
                     k = int(np.argmax(out))
                     raise IKError(self.limit_message(j, float(q[j][k]), state=k))
-        return q, kappa

@@ -219,6 +219,7 @@ class Model:
             limit, s.max_condition = s.max_condition, math.inf   # home may be checked against any threshold
             try:
                 q, _ = s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])
+                s.check_limits(q)
             except PkmDynamicsError as exc:
                 raise DefinitionError([f"legs[{i}].ik_seed: Newton from the seed does not reach home ({exc})"],
                                       self.definition.source) from None
@@ -363,6 +364,8 @@ class Model:
         with np.errstate(all="ignore"):
             pw = np.array(pw, dtype=float)
             efforts = self._solve_efforts(jinv, pw[:n])
+            for s, q in zip(self._solvers, q_legs):
+                s.check_limits(q)
             twist = np.array([x[i] for i in self._twist_index])
             flat = np.concatenate([efforts, [q[a] for q, a in zip(q_legs, self._active)], jinv @ twist, pw,
                                    jinv.ravel(), [v for q in q_legs for v in q]])
@@ -494,6 +497,8 @@ class Model:
             pw = rows(f.platform_wrench(np.sin, np.cos, np.sqrt, cols, q_legs, self._params))
             jinv = rows(f.inverse_jacobian(np.sin, np.cos, np.sqrt, cols, q_legs, self._params)).reshape(m, n, n)
             efforts = self._solve_efforts(jinv, pw[:, :n])
+            for s, q in zip(self._solvers, q_legs):
+                s.check_limits_batch(q)
             q_flat = rows([v for q in q_legs for v in q])
             q_a = q_flat[:, [i * self._n_t + a for i, a in enumerate(self._active)]]
             qd_a = np.matmul(jinv, x[:, self._twist_index][..., None])[..., 0]
@@ -506,6 +511,8 @@ class Model:
     def _solve_legs(self, pos, rot, data):
         """Leg IK of one state (floats) from data's warm start; data.q updated on success."""
         q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
+        for s, q in zip(self._solvers, q_legs):
+            s.check_limits(q)
         data.q = q_legs
         return q_legs
 

@@ -24,6 +24,25 @@ from pkm_dynamics.ik import IK_TOLERANCE
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 EXTRA_DIR = Path(__file__).resolve().parent / "robots"
 ROBOT_FILES = sorted(ROBOTS_DIR.glob("*.yaml")) + sorted(EXTRA_DIR.glob("*.yaml"))
+# robots outside config/robots: the universal joints written the other way round (another sign of
+# alpha, an offset theta), so the branch signature's bits come out differently than for the originals
+VARIANTS = {
+    "deltaflip": ("delta", "  - {type: R, alpha: pi/2}          # q3  /", "  - {type: R, alpha: -pi/2, theta: 0.3}"),
+    "UPSmirror": ("6UPS", "  - {type: R, alpha: pi/2}          # q2 /", "  - {type: R, alpha: -pi/2}"),
+}
+ROBOT_IDS = [p.stem for p in ROBOT_FILES] + sorted(VARIANTS)
+
+
+@pytest.fixture(scope="module")
+def robot_file(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("variants")
+    paths = {p.stem: p for p in ROBOT_FILES}
+    for name, (source, old, new) in VARIANTS.items():
+        text = (ROBOTS_DIR / f"{source}.yaml").read_text()
+        assert old in text and f"name: {source}\n" in text
+        paths[name] = folder / f"{name}.yaml"
+        paths[name].write_text(text.replace(old, new, 1).replace(f"name: {source}\n", f"name: {name}\n", 1))
+    return paths.__getitem__
 FAR = [0.346, -0.277, -0.286]
 IDENTITY = [0.0, 0.0, 0.0, 1.0]
 
@@ -96,9 +115,9 @@ def ik_solutions_at_home(model, leg, n_seeds=150, seed=3):
     return found
 
 
-@pytest.mark.parametrize("path", ROBOT_FILES, ids=lambda p: p.stem)
-def test_signature_separates_the_branches(path):
-    model = model_for(path, "python")
+@pytest.mark.parametrize("robot", ROBOT_IDS)
+def test_signature_separates_the_branches(robot_file, robot):
+    model = model_for(robot_file(robot), "python")
     for leg in range(len(model._solvers)):
         solver = model._solvers[leg]
         found = ik_solutions_at_home(model, leg)
@@ -111,9 +130,9 @@ def test_signature_separates_the_branches(path):
 
 
 @pytest.mark.parametrize("backend", ["c", "python"])
-@pytest.mark.parametrize("path", ROBOT_FILES, ids=lambda p: p.stem)
-def test_poisoned_warm_start_is_not_followed(path, backend):
-    model = model_for(path, backend)
+@pytest.mark.parametrize("robot", ROBOT_IDS)
+def test_poisoned_warm_start_is_not_followed(robot_file, robot, backend):
+    model = model_for(robot_file(robot), backend)
     home = home_state(model)
     want = model.inverse_dynamics(*home, data=model.create_data())
     others = [v[0] for k, v in ik_solutions_at_home(model, 0).items() if max(abs(x) for x in k) > 1e-4]

@@ -139,7 +139,8 @@ static int leg_newton(const double *P, const double *ra, const double *a, const 
     return 0;
 }
 
-/* IK of leg i into q (warm start in, solution out). Status as pkm_evaluate's; info as there. */
+/* IK of leg i into q (warm start in, solution out; limits are checked by the caller). Status and
+   info as pkm_evaluate's. */
 static int leg_solve(int i, const double *X, const double *pos, double *q, const double *P, const double *G,
                      const double *opts, double *info)
 {
@@ -168,10 +169,6 @@ static int leg_solve(int i, const double *X, const double *pos, double *q, const
             return 6;
         }
     }
-    for (int j = 0; j < NT; j++) {
-        const double lo = G[G_LIMITS + 2 * j], hi = G[G_LIMITS + 2 * j + 1];
-        if (!(q[j] >= lo && q[j] <= hi)) { info[1] = q[j]; info[2] = j; info[3] = q[j] > hi ? hi : lo; return 7; }
-    }
     return 0;
 }
 
@@ -199,6 +196,11 @@ int pkm_evaluate(const double *X, const double *pos, double *Q, const double *P,
     double kappa = norm1(DOF, jac) * norm1(DOF, jinv);
     info[1] = kappa;
     if (!(kappa <= max_cond)) return 4;
+    for (int i = 0; i < NLEGS; i++)           /* joint limits, once the state is known to be regular */
+        for (int j = 0; j < NT; j++) {
+            const double lo = G[G_LIMITS + 2 * j], hi = G[G_LIMITS + 2 * j + 1], v = qq[i * NT + j];
+            if (!(v >= lo && v <= hi)) { info[0] = i; info[1] = v; info[2] = j; info[3] = v > hi ? hi : lo; return 7; }
+        }
     for (int i = 0; i < DOF; i++) {          /* tau_a = J^-T tau_s, q_a, qd_a = J s_dot */
         double s = 0.0, v = 0.0;
         for (int j = 0; j < DOF; j++) {
