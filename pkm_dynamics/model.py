@@ -155,8 +155,7 @@ class Model:
         self._check_home_rules()
         self._home_solution = self._home_ik()
         self._solvers = [s.with_home(q) for s, q in zip(self._solvers, self._home_solution)]
-        self._native = None
-        self.data = Data(self)
+        self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         self.base_parameters = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base = p_b + β p_d for these values
             from .base_parameters import base_parameter_values
@@ -325,7 +324,9 @@ class Model:
              J_s^qa (n·n, row-major) | q of the leg joints (n_legs·n_t)]
 
         ``data`` is required (one per thread). No result object is built; with the C backend the
-        only per-call allocations are the validated input lists. On an error ``out`` is unchanged.
+        only per-call allocations are the validated input lists and the rotation rows (the C call
+        writes into the Data's buffers, which are copied into ``out``). On an error ``out`` and the
+        warm start are unchanged.
         """
         if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == (self.out_size,)):
             raise StateError(f"out: expected a float64 NumPy array of shape ({self.out_size},), got "
