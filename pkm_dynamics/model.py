@@ -439,6 +439,8 @@ class Model:
                                  f"{list(self.platform_dof)}; deviation {dev[k]:.3g})")
 
     def _check_dof_one(self, pos, rot, motion):
+        if len(self._lin_free) == 3 and len(self._ang_free) == 3:
+            return                  # 3T3R: nothing is fixed
         home = self.home_position
         for i in range(3):
             if i not in self._lin_free and abs(pos[i] - home[i]) > DOF_TOLERANCE:
@@ -611,12 +613,12 @@ _INPUT_NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_veloc
 
 def _floats(x, width, name):
     try:
-        vals = [float(v) for v in x]
+        vals = list(map(float, x))
     except (TypeError, ValueError, OverflowError):
         raise StateError(f"{name}: expected {width} numbers, got {_brief(x)}") from None
     if len(vals) != width:
         raise StateError(f"{name}: expected {width} numbers, got {len(vals)}")
-    if not all(math.isfinite(v) for v in vals):
+    if not all(map(math.isfinite, vals)):
         raise StateError(f"{name}: contains NaN or inf ({vals})")
     return vals
 
