@@ -20,7 +20,7 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, **option
     Options: ``parameters`` (dynamics parameter form 1, 2 or 3 = base parameters; default 2),
     ``max_condition`` (singularity threshold), ``backend`` ('auto', 'c', 'python').
     """
-    from .model import load_model as _load
+    from .loader import load_model as _load
 
     return _load(robot, model_dir=model_dir, fold_values=fold_values, generate=generate, **options)
 

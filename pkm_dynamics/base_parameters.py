@@ -4,39 +4,74 @@
 Columns of Y that are linear combinations of others, Y_d = Y_b β, can be regrouped:
 τ_s = Y_b (p_b + β p_d), so a model in base parameters needs only the independent columns and
 the numbers p_base = p_b + β p_d. Which columns are independent depends on the structure only
-(found at generation from random states, values and gravity); β depends on the values and is
-computed for each value set from the regressor at a few random IK-consistent states.
+(found at generation from random states, values and gravity). β depends on the values: the
+generator fits it as monomials in the definition's constants and emits p_base = f(constants,
+DynPar 2 values) as the generated function ``base_parameters``; the runtime evaluates that function
+and never refits (a least-squares fallback remains only for a structure whose coefficients are not
+monomials).
+
+Stage: artifact-stage numerics. It evaluates generated functions (ik.py's Newton on the generated
+``leg_ik``, trajectory.py's random states) and never imports the runtime Model or SymPy.
 """
 
 import math
 
 import numpy as np
 
-from .errors import ArtifactError
+from .errors import ArtifactError, PkmDynamicsError
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
 FIT_TOLERANCE = 1e-8        # relative residual of Y_d = Y_b β that proves the regrouping exact
+MAX_CONDITION = 1e6         # leg Jacobian condition above which a sampled state is skipped
 
 
-def sample_regressor(model, n_states, rng):
-    """Stacked regressor rows (n_states·dof, n_params) at random states near home, and p."""
-    from .trajectory import random_states
+class GeneratedFunctions:
+    """The generated functions of one model, evaluated at one value set (no runtime Model).
 
-    s = random_states(model.definition, model.values, n=n_states, rng=rng)
-    r = model.inverse_dynamics(s.position, s.quaternion, s.linear_velocity, s.angular_velocity,
-                               s.linear_acceleration, s.angular_acceleration, data=model.create_data())
-    rot = r.inverse_jacobian  # noqa: F841 (evaluated above: IK ok, not singular)
-    from .rotations import quaternion_to_matrix
+    The small numeric helper of the artifact stage: the generator uses it for the rank analysis of
+    a module it has just generated, and the runtime falls back to it only for models whose base
+    parameters have no generated regrouping function (see :func:`regrouping_function_values`).
+    """
 
-    rmat = quaternion_to_matrix(s.quaternion)
-    x = ([rmat[:, i, j] for i in range(3) for j in range(3)]
-         + [m[:, i] for m in (s.linear_velocity, s.angular_velocity, s.linear_acceleration,
-                              s.angular_acceleration) for i in range(3)])
-    q = [np.moveaxis(r.leg_joint_positions[:, i, :], 0, -1) for i in range(r.leg_joint_positions.shape[1])]
-    flat = model._module.regressor(np.sin, np.cos, np.sqrt, x, q, model._params)
-    cols = np.array([np.broadcast_to(np.asarray(v, float), (n_states,)) for v in flat])   # (dof·np, N)
-    n_par = cols.shape[0] // model.dof
-    return cols.reshape(model.dof, n_par, n_states).transpose(2, 0, 1).reshape(-1, n_par)
+    def __init__(self, module, definition, values, names):
+        from .ik import LegSolver
+        from .parameters import parameter_values, parameter_vector
+
+        self.module, self.definition, self.values = module, definition, values
+        self.params = parameter_vector(names, parameter_values(definition, values))
+        lin_free = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
+        n_t = definition.n_leg_joints
+        self.solvers = [LegSolver(module.leg_ik, self.params, leg.base_rotation, leg.base_position, leg.coupling,
+                                  lin_free, n_t, i, MAX_CONDITION) for i, leg in enumerate(values.legs)]
+        pos = [float(x) for x in values.home_position]
+        rot = [[float(x) for x in row] for row in values.home_rotation]
+        self.home = [s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])[0]
+                     for s, leg in zip(self.solvers, values.legs)]
+
+    def regressor_samples(self, n_states, rng):
+        """Stacked regressor rows (n_states·dof, n_params) at random IK-consistent states near home."""
+        from .rotations import quaternion_to_matrix
+        from .trajectory import random_states
+
+        s = random_states(self.definition, self.values, n=n_states, rng=rng)
+        rot = quaternion_to_matrix(s.quaternion)
+        q_legs = []
+        for solver, q0 in zip(self.solvers, self.home):
+            target = solver.target([s.position[:, i] for i in range(3)],
+                                   [[rot[:, i, j] for j in range(3)] for i in range(3)])
+            q_legs.append(solver.solve_batch(target, [np.full(n_states, v) for v in q0])[0])
+        x = ([rot[:, i, j] for i in range(3) for j in range(3)]
+             + [m[:, i] for m in (s.linear_velocity, s.angular_velocity, s.linear_acceleration,
+                                  s.angular_acceleration) for i in range(3)])
+        flat = self.module.regressor(np.sin, np.cos, np.sqrt, x, q_legs, self.params)
+        cols = np.array([np.broadcast_to(np.asarray(v, float), (n_states,)) for v in flat])   # (dof·np, N)
+        dof = self.definition.dof
+        n_par = cols.shape[0] // dof
+        return cols.reshape(dof, n_par, n_states).transpose(2, 0, 1).reshape(-1, n_par)
+
+
+def sample_count(definition, n_params):
+    return max(8, 3 * n_params // definition.dof)
 
 
 def independent_columns(y, order):
@@ -65,22 +100,31 @@ def regrouping(y, independent):
     return beta, dependent, float(resid)
 
 
-def base_parameter_values(model, names, independent_names, rng_seed=0):
-    """p_base = p_b + β p_d for the model's current values (DynPar 2 p from the definition)."""
+def base_parameter_values(module, definition, values, info):
+    """p_base (name -> value) of a DynPar 3 model at ``values``.
+
+    The generated ``base_parameters(C, B)`` (the symbolic regrouping, emitted by the generator) is
+    evaluated when the artifact has it; only a structure whose regrouping coefficients are not
+    monomials in the constants falls back to the least-squares regrouping at a few random states.
+    """
     from .parameters import parameter_values
 
-    index = {n: i for i, n in enumerate(names)}
-    n_states = max(8, 3 * len(names) // model.dof)
-    y = sample_regressor(model, n_states, np.random.default_rng(rng_seed))
-    ind = [index[n] for n in independent_names]
-    beta, dependent, resid = regrouping(y, ind)
+    base = info["base_parameters"]
+    reg, ind = info["regressor_parameters"], base["independent"]
+    vals = parameter_values(definition, values)
+    if base.get("function"):
+        consts = [float(values.constants[c]) for c in base["constants"]]
+        out = getattr(module, base["function"])(consts, [vals[n] for n in reg])
+        return dict(zip(ind, (float(v) for v in out)))
+    funcs = GeneratedFunctions(module, definition, values, info["parameters"])
+    index = {n: i for i, n in enumerate(reg)}
+    y = funcs.regressor_samples(sample_count(definition, len(reg)), np.random.default_rng(0))
+    beta, dependent, resid = regrouping(y, [index[n] for n in ind])
     if resid > FIT_TOLERANCE:
-        raise ArtifactError(f"{model.name}: the base-parameter regrouping of this model does not hold for these "
-                            f"values (residual {resid:.2g}); generate with --parameters 2")
-    values = parameter_values(model.definition, model.values)
-    p = np.array([values[n] for n in names])
-    base = p[ind] + beta @ p[dependent]
-    return dict(zip(independent_names, base)), beta, [names[d] for d in dependent]
+        raise ArtifactError(f"{definition.name}: the base-parameter regrouping of this model does not hold for "
+                            f"these values (residual {resid:.2g}); generate with --parameters 2")
+    p = np.array([vals[n] for n in reg])
+    return dict(zip(ind, p[[index[n] for n in ind]] + beta @ p[dependent]))
 
 
 def describe_groupings(independent_names, dependent_names, beta, digits=6):
@@ -96,53 +140,74 @@ def describe_groupings(independent_names, dependent_names, beta, digits=6):
     return out
 
 
-def symbolic_groupings(model, independent, n_sets=8, seed=7):
-    """Base parameters as texts in the definition's constants, e.g. 'Izz1 + l1**2*m2'.
+def generic_gravity(rng):
+    """9.81 m/s² in a random direction (no special alignment with the robot)."""
+    g = rng.normal(size=3)
+    return [float(v) for v in 9.81 * g / np.linalg.norm(g)]
 
-    Each regrouping coefficient β_ij is sampled over random dimensionings and fitted as one
-    monomial a·Π c_k^e_k (integer exponents, a rational with a small denominator), which is what
-    rigid-body regrouping produces for lengths; a coefficient that does not fit (a sum of terms)
-    is given as its number at the definition's values. Returns (texts, all_symbolic).
+
+def symbolic_groupings(functions_at, definition, reg_names, independent, n_sets=8, seed=7):
+    """The regrouping as monomials in the definition's constants.
+
+    ``functions_at(values)`` gives the :class:`GeneratedFunctions` at a value set. Each regrouping
+    coefficient β_ij is sampled over random dimensionings and fitted as one monomial a·Π c_k^e_k
+    (integer exponents, a rational a with a small denominator), which is what rigid-body regrouping
+    produces for lengths. Returns (groupings, all_symbolic): per independent parameter a list of
+    terms (dependent name, sign, Fraction a, {constant: exponent}); a coefficient that does not fit
+    (a sum of terms) has ``None`` instead of a and its number at the definition's values.
     """
     from fractions import Fraction
 
-    names = model.info["regressor_parameters"]
-    index = {n: i for i, n in enumerate(names)}
+    index = {n: i for i, n in enumerate(reg_names)}
     ind = [index[n] for n in independent]
-    consts = dict(model.definition.constants)
+    consts = dict(definition.constants)
     keys = sorted(consts)
     rng = np.random.default_rng(seed)
-    n_states = max(8, 3 * len(names) // model.dof)
-    beta0, dependent, _ = regrouping(sample_regressor(model, n_states, rng), ind)
+    n_states = sample_count(definition, len(reg_names))
+    # a generic gravity in every sample: with the definition's gravity (often normal to a planar
+    # robot's plane) more columns are dependent and least squares picks a β valid for it only
+    beta0, dependent, _ = regrouping(functions_at(definition.values(gravity=generic_gravity(rng))).regressor_samples(
+        n_states, rng), ind)
     samples, logs = [], []
     for _ in range(n_sets if keys else 0):
         scale = np.exp(rng.normal(0.0, 0.08, size=len(keys)))
         try:
-            mk = model.with_values(constants={k: consts[k] * s for k, s in zip(keys, scale)})
-            beta, _, _ = regrouping(sample_regressor(mk, n_states, rng), ind)
-        except Exception:       # noqa: BLE001 - an unreachable dimensioning: try another
+            funcs = functions_at(definition.values(constants={k: consts[k] * s for k, s in zip(keys, scale)},
+                                                   gravity=generic_gravity(rng)))
+            beta, _, _ = regrouping(funcs.regressor_samples(n_states, rng), ind)
+        except PkmDynamicsError:       # an unreachable dimensioning: try another
             continue
         samples.append(beta)
         logs.append(np.log([consts[k] * s for k, s in zip(keys, scale)]))
     all_symbolic = True
-    texts = []
-    for i, name in enumerate(independent):
-        terms = [name]
+    groupings = []
+    for i in range(len(independent)):
+        terms = []
         for j, d in enumerate(dependent):
             b0 = beta0[i, j]
             if abs(b0) < 1e-12:
                 continue
-            coef = _monomial(b0, [s[i, j] for s in samples], logs, keys, consts, Fraction)
-            if coef is None:
-                all_symbolic = False
-                coef = f"{abs(b0):.6g}"
-            terms.append(f"{'+' if b0 > 0 else '-'} {'' if coef == '1' else coef + '*'}{names[d]}")
-        texts.append(" ".join(terms))
-    return texts, all_symbolic
+            fit = _monomial(b0, [s[i, j] for s in samples], logs, keys, consts, Fraction)
+            all_symbolic &= fit is not None
+            terms.append((reg_names[d], 1 if b0 > 0 else -1) + (fit or (None, float(abs(b0)))))
+        groupings.append(terms)
+    return groupings, all_symbolic
+
+
+def grouping_texts(independent, groupings):
+    """'Izz1 + l1**2*m2 - l1**2/l2*mx2'-style texts of :func:`symbolic_groupings`' result."""
+    texts = []
+    for name, terms in zip(independent, groupings):
+        parts = [name]
+        for dep, sign, coef, exps in terms:
+            text = f"{abs(exps):.6g}" if coef is None else _monomial_text(coef, exps)
+            parts.append(f"{'+' if sign > 0 else '-'} {'' if text == '1' else text + '*'}{dep}")
+        texts.append(" ".join(parts))
+    return texts
 
 
 def _monomial(b0, betas, logs, keys, consts, fraction):
-    """'a*l1**2/l2'-style text of |β| if it is one monomial in the constants, else None."""
+    """(a, {constant: exponent}) with |β| = a·Π c^e if |β| is one monomial in the constants, else None."""
     if len(betas) < len(keys) + 2 or any(np.sign(b) != np.sign(b0) or b == 0 for b in betas):
         return None
     a_mat = np.column_stack([np.ones(len(betas))] + [np.array(logs)[:, k] for k in range(len(keys))])
@@ -154,8 +219,12 @@ def _monomial(b0, betas, logs, keys, consts, fraction):
     coef = fraction(abs(b0) / c0).limit_denominator(64)
     if abs(float(coef) * c0 - abs(b0)) > 1e-9 * abs(b0):
         return None
-    num = [f"{k}" if e == 1 else f"{k}**{e}" for k, e in zip(keys, exps) if e > 0]
-    den = [f"{k}" if e == -1 else f"{k}**{-e}" for k, e in zip(keys, exps) if e < 0]
+    return coef, {k: int(e) for k, e in zip(keys, exps) if e != 0}
+
+
+def _monomial_text(coef, exps):
+    num = [f"{k}" if e == 1 else f"{k}**{e}" for k, e in exps.items() if e > 0]
+    den = [f"{k}" if e == -1 else f"{k}**{-e}" for k, e in exps.items() if e < 0]
     head = [] if coef == 1 and num else [str(coef.numerator) if coef.denominator == 1 else f"({coef})"]
     text = "*".join(head + num) or "1"
     if den:

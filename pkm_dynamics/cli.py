@@ -80,7 +80,7 @@ def main(argv=None):
 
 
 def _load(args):
-    from .model import load_model
+    from .loader import load_model
 
     return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
 
@@ -94,9 +94,12 @@ def cmd_generate(args):
     if args.parameters == 3 and args.fold_values:
         raise SystemExit(_fail("--fold-values cannot be combined with --parameters 3"))
     path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
-    info = json.loads((path / "model.json").read_text())
+    from .artifact import read_manifest, read_provenance
+
+    info = read_manifest(path)
     summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
-               "values_sha256": info["values_sha256"], "generation_seconds": info["generation_seconds"],
+               "values_sha256": info["values_sha256"],
+               "generation_seconds": read_provenance(path).get("generation_seconds", 0.0),
                "weighted_operations": info["operation_counts"]["platform_wrench"]
                + info["operation_counts"]["inverse_jacobian"]}
     if args.json:
@@ -120,8 +123,8 @@ def cmd_info(args):
           f"actuators    {', '.join(f'{n} ({t})' for n, t in zip(info['actuator_names'], info['actuator_types']))}\n"
           f"structure    sha256 {info['structure_sha256']}\n"
           f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}\n"
-          f"generated    {info['created']} by pkm_dynamics {info['generator_version']}, SymPy "
-          f"{info['sympy_version']}, in {info['generation_seconds']} s\n"
+          f"generated    {info.get('created', '?')} by pkm_dynamics {info['generator_version']}, SymPy "
+          f"{info['sympy_version']}, in {info.get('generation_seconds', '?')} s\n"
           f"model        {model.model_path}\n"
           f"weighted ops ({oc['weights']}):\n"
           f"  platform wrench tau_s   {oc['platform_wrench']}\n"

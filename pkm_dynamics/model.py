@@ -47,23 +47,11 @@ class Data:
         self.q = [list(q) for q in self.home]
 
 
-def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=MAX_CONDITION, backend="auto",
-               parameters=2):
-    path = resolve_robot(robot)
-    definition = load_definition(path)
-    values = definition.values()
-    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
-    exists = (target / artifact.MODEL_FILE).is_file()
-    if not exists or (generate and not artifact.is_current(target)):   # missing, or an older generator's
-        if not generate:
-            raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; "
-                                f"generate it with: pkm-dynamics generate {path}"
-                                + (f" --parameters {parameters}" if parameters != 2 else ""))
-        from .generator.generate import generate_model   # SymPy only when generating
+def load_model(*args, **kwargs):
+    """Compatibility alias of :func:`pkm_dynamics.loader.load_model` (the load-or-generate layer)."""
+    from .loader import load_model as load
 
-        generate_model(definition, model_dir, fold_values=fold_values, values=values, parameters=parameters)
-    info, module = artifact.read_artifact(target, definition)
-    return Model(definition, info, module, values, target, max_condition, backend)
+    return load(*args, **kwargs)
 
 
 class Model:
@@ -95,11 +83,10 @@ class Model:
         self.data = Data(self._home_ik())
         self._native = None
         self.base_parameters = None
-        if info.get("parameter_form") == 3:     # DynPar 3: p_base = p_b + β p_d for these values
+        if info.get("parameter_form") == 3:     # DynPar 3: p_base from the generated regrouping function
             from .base_parameters import base_parameter_values
 
-            base, _, _ = base_parameter_values(self, info["regressor_parameters"],
-                                               info["base_parameters"]["independent"])
+            base = base_parameter_values(module, definition, values, info)
             vals = parameter_values(definition, values)
             vals.update({n: 0.0 for n in info["base_parameters"]["dependent"]})
             vals.update(base)

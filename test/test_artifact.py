@@ -23,14 +23,15 @@ import yaml
 
 import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
-from pkm_dynamics.artifact import MODEL_FILE, artifact_dir, read_artifact
+from pkm_dynamics.artifact import MODEL_FILE, PROVENANCE_FILE, artifact_dir, manifest_sha256, read_artifact, seal
 from pkm_dynamics.definition import load_definition
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = sorted(p.stem for p in (REPO / "config" / "robots").glob("*.yaml"))
 PYTHON = str(REPO / ".venv" / "bin" / "python") if (REPO / ".venv" / "bin" / "python").is_file() else sys.executable
-REQUIRED = ("robot", "structure_sha256", "values_sha256", "generator_version", "sympy_version", "created",
-            "generation_seconds", "actuator_names", "dof", "operation_counts")
+REQUIRED = ("robot", "structure_sha256", "values_sha256", "generator_version", "sympy_version", "actuator_names",
+            "dof", "operation_counts", "manifest_sha256")
+PROVENANCE = ("created", "generation_seconds", "compile_seconds")     # provenance.json: varies run to run
 FUNCTIONS = ("platform_wrench", "inverse_jacobian", "dynamics_terms", "leg_ik")
 STATE = ([0.01, -0.015, 0.0], [0.0, 0.0, np.sin(0.04), np.cos(0.04)], [0.2, -0.1, 0.0], [0.0, 0.0, 0.5],
          [1.0, 0.5, 0.0], [0.0, 0.0, -2.0])
@@ -66,11 +67,15 @@ def test_model_json_provenance(models, robot):
     # (values_sha256: the values the artifact was generated and validated with; any dimensioning)
     assert info["generator_version"] == pkm_dynamics.__version__
     assert info["sympy_version"] == importlib.metadata.version("sympy")
-    created = datetime.datetime.fromisoformat(info["created"])
+    prov = json.loads((model.model_path / PROVENANCE_FILE).read_text())
+    assert sorted(prov) == sorted(PROVENANCE) and not set(prov) & set(info)
+    created = datetime.datetime.fromisoformat(prov["created"])
     assert created.tzinfo is not None
     assert created <= datetime.datetime.now(datetime.timezone.utc) + datetime.timedelta(seconds=5)
-    assert isinstance(info["generation_seconds"], (int, float)) and not isinstance(info["generation_seconds"], bool)
-    assert 0 < info["generation_seconds"] < 600
+    assert isinstance(prov["generation_seconds"], (int, float)) and not isinstance(prov["generation_seconds"], bool)
+    assert 0 < prov["generation_seconds"] < 600
+    assert model.info["created"] == prov["created"]        # shown by `info`, merged in after verification
+    assert info["manifest_sha256"] == manifest_sha256(info)
     # actuator names from the YAML itself: actuator_name or leg<i>_q<active_joint>
     want = [leg.get("actuator_name", f"leg{i}_q{leg['active_joint']}") for i, leg in enumerate(raw["legs"], 1)]
     assert info["actuator_names"] == want == model.actuator_names
@@ -112,10 +117,11 @@ def test_loading_an_artifact_does_not_import_sympy(models, robot):
 
 # --------------------------------------------------------------------------------------- stale / damaged
 def _edit_json(folder, **changes):
+    """Change model.json fields and recompute the manifest checksum (as a generator would)."""
     path = folder / MODEL_FILE
     info = json.loads(path.read_text())
     info.update(changes)
-    path.write_text(json.dumps(info, indent=2))
+    path.write_text(json.dumps(seal({k: v for k, v in info.items() if k != "manifest_sha256"}), indent=2))
 
 
 def test_stale_structure_hash_is_refused(models, model_dir_copy):
@@ -395,3 +401,137 @@ def test_fold_values_artifact_is_refused_for_other_definition_values(folded, rob
     from pkm_dynamics.model import Model
     with pytest.raises(ArtifactError):
         Model(other, info, module, other.values(), fold.model_path)
+
+
+# --------------------------------------------------------------------------------------- verified code only
+def test_planted_bytecode_is_never_executed(models, model_dir_copy, tmp_path):
+    """A __pycache__/*.pyc next to the checksummed module (one the import system would run without
+    looking at the .py: unchecked-hash) is ignored, and loading writes no bytecode."""
+    import importlib.util
+    import py_compile
+
+    model = models["3RRR"]
+    base = model_dir_copy(model)
+    folder = base / model.model_path.name
+    marker = tmp_path / "PWNED"
+    evil = tmp_path / "evil.py"
+    evil.write_text(f"open({str(marker)!r}, 'w').write('ran')\n" + (folder / "model_functions.py").read_text())
+    for cfile in (importlib.util.cache_from_source(str(folder / "model_functions.py")),
+                  str(folder / "__pycache__" / "model_functions.pyc"), str(folder / "model_functions.pyc")):
+        py_compile.compile(str(evil), cfile=cfile, invalidation_mode=py_compile.PycInvalidationMode.UNCHECKED_HASH)
+    m = load_model("3RRR", model_dir=base, generate=False)
+    assert not marker.exists(), "planted bytecode was executed"
+    assert rel(m.inverse_dynamics(*STATE).actuator_efforts, model.inverse_dynamics(*STATE).actuator_efforts,
+               1e-12) <= 1e-12
+    clean = tmp_path / "clean"
+    clean.mkdir()
+    shutil.copytree(model.model_path, clean / model.model_path.name)
+    load_model("3RRR", model_dir=clean, generate=False)
+    assert sorted(p.name for p in (clean / model.model_path.name).iterdir()) == sorted(
+        p.name for p in model.model_path.iterdir()), "loading wrote files into the artifact"
+
+
+def test_swapped_parameter_names_are_refused_even_when_resealed(models, model_dir_copy):
+    """The layout is covered by the manifest checksum and compared with the definition."""
+    model = models["3RRR"]
+    base = model_dir_copy(model)
+    folder = base / model.model_path.name
+    names = list(model.info["parameters"])
+    i, j = names.index("mx1"), names.index("Izz1")
+    names[i], names[j] = names[j], names[i]
+    raw = json.loads((folder / MODEL_FILE).read_text())
+    (folder / MODEL_FILE).write_text(json.dumps({**raw, "parameters": names}))
+    with pytest.raises(ArtifactError, match="manifest checksum"):
+        load_model("3RRR", model_dir=base, generate=False)
+    _edit_json(folder, parameters=names)
+    with pytest.raises(ArtifactError, match="do not match the definition"):
+        load_model("3RRR", model_dir=base, generate=False)
+
+
+# --------------------------------------------------------------------------------------- deterministic
+def _generate_in_subprocess(out, robots, hash_seed, parameters=(2,)):
+    code = ("import sys\nfrom pkm_dynamics.definition import load_definition, resolve_robot\n"
+            "from pkm_dynamics.generator.generate import generate_model\n"
+            f"for r in {list(robots)!r}:\n"
+            f"    for f in {list(parameters)!r}:\n"
+            f"        generate_model(load_definition(resolve_robot(r)), {str(out)!r}, parameters=f)\n")
+    env = dict(os.environ, PYTHONHASHSEED=str(hash_seed))
+    return subprocess.Popen([PYTHON, "-c", code], cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def _tree_bytes(folder):
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and p.name != PROVENANCE_FILE}
+
+
+def _assert_byte_identical(robots, parameters, tmp_path):
+    runs = []
+    for seed in (1, 2):
+        proc = _generate_in_subprocess(tmp_path / f"run{seed}", robots, seed, parameters)
+        out, err = proc.communicate(timeout=900)
+        assert proc.returncode == 0, err[-3000:]
+        runs.append(_tree_bytes(tmp_path / f"run{seed}"))
+    a, b = runs
+    assert sorted(a) == sorted(b)
+    assert len([k for k in a if k.endswith(MODEL_FILE)]) == len(robots) * len(parameters)
+    differ = [k for k in a if a[k] != b[k]]
+    assert not differ, f"files differ between runs: {differ}"
+
+
+def test_generation_is_byte_identical_across_processes(tmp_path):
+    """Two processes with different hash seeds: every file except provenance.json is identical
+    (the generated Python and C, the compiled library, model.json)."""
+    _assert_byte_identical(["3RRR"], (2, 3), tmp_path)
+
+
+@pytest.mark.slow
+def test_generation_is_byte_identical_for_every_robot(tmp_path):
+    _assert_byte_identical(ROBOTS, (1, 2, 3), tmp_path)
+
+
+# --------------------------------------------------------------------------------------- concurrent
+def _dot_leftovers(folder):
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
+
+
+@pytest.mark.parametrize("how", ["generate", "first load_model"])
+def test_two_concurrent_runs_into_one_model_dir_both_succeed(tmp_path, how):
+    out = tmp_path / "models"
+    if how == "generate":
+        cmd = [PYTHON, "-m", "pkm_dynamics", "generate", "3RRR", "--model-dir", str(out)]
+    else:
+        cmd = [PYTHON, "-c", f"from pkm_dynamics import load_model\nm = load_model('3RRR', model_dir={str(out)!r})\n"
+                             "print(m.inverse_dynamics(m.home_position, m.home_quaternion).actuator_efforts.tolist())"]
+    procs = [subprocess.Popen(cmd, cwd=REPO, env=dict(os.environ, PYTHONHASHSEED=str(k)), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True) for k in (1, 2)]
+    results = [p.communicate(timeout=600) for p in procs]
+    for p, (o, e) in zip(procs, results):
+        assert p.returncode == 0, e[-3000:]
+    assert [p.name for p in out.iterdir()] == [artifact_dir(load_definition(REPO / "config/robots/3RRR.yaml")).name]
+    assert _dot_leftovers(out) == []
+    load_model("3RRR", model_dir=out, generate=False)
+
+
+def test_folders_follow_the_umask_and_abandoned_temporaries_are_removed(tmp_path, models):
+    from pkm_dynamics.generator.generate import generate_model
+
+    d = models["3RRR"].definition
+    out = tmp_path / "models"
+    out.mkdir()
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    target = artifact_dir(d, out)
+    abandoned = out / f".{target.name}.tmp-{dead.pid}-0123abcd"      # a run killed with SIGKILL
+    abandoned.mkdir()
+    (abandoned / "model_functions.py").write_text("half")
+    alive = out / f".{target.name}.tmp-{os.getpid()}-0123abcd"       # a run still going: kept
+    alive.mkdir()
+    old = os.umask(0o027)
+    try:
+        path = generate_model(d, out)
+    finally:
+        os.umask(old)
+    assert _dot_leftovers(out) == [alive.name]
+    assert (path.stat().st_mode & 0o777) == 0o750
+    assert {p.name: p.stat().st_mode & 0o777 for p in path.iterdir()}["model.json"] == 0o640

@@ -115,9 +115,16 @@ def lower(block, outputs):
         defs = {s: e.xreplace(alias) for s, e in defs.items() if s not in alias}
         outs = [o.xreplace(alias) for o in outs]
 
+    # free_symbols is a set (its order follows the hash seed): visit in definition order so the
+    # same definition always gives the same bytes
+    rank = {s: k for k, s in enumerate(defs)}
+
+    def in_order(symbols):
+        return sorted(symbols, key=lambda s: (rank.get(s, -1), str(s)))
+
     emitted, order = set(), []
     for o in outs:
-        stack = [(f, False) for f in o.free_symbols]
+        stack = [(f, False) for f in in_order(o.free_symbols)]
         while stack:
             sym, done = stack.pop()
             if done:
@@ -128,7 +135,7 @@ def lower(block, outputs):
             if sym in emitted or sym not in defs:
                 continue
             stack.append((sym, True))
-            stack.extend((f, False) for f in defs[sym].free_symbols if f in defs and f not in emitted)
+            stack.extend((f, False) for f in in_order(defs[sym].free_symbols) if f in defs and f not in emitted)
     used = set()
     for sym in order:
         used |= defs[sym].free_symbols

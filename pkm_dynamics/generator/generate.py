@@ -1,22 +1,31 @@
-"""Definition -> generated NumPy/Python module + model.json, written atomically.
+"""Definition -> generated NumPy/Python module + model.json: the artifact writer.
 
 Pipeline (method.md): leg model once (leg_model.py) -> per-leg projection and platform dynamics
-(projection.py) -> CSE'd straight-line code (codegen.py) -> artifact folder.
+(projection.py) -> CSE'd straight-line code (codegen.py) -> artifact folder (format in
+artifact.py). Never imports the runtime (model.py): the base-parameter analysis evaluates the
+just-generated functions through base_parameters.GeneratedFunctions.
+
+Deterministic: the same definition gives the same bytes in every file except provenance.json
+(creation time and durations). Concurrent-safe: each run writes a private sibling folder, then,
+under a lock on the model dir, either finds an equal verified artifact already in place (and
+drops its own) or renames its folder in; folders of killed runs are removed on the next run.
 """
 
 import datetime
+import fcntl
 import hashlib
 import json
 import os
+import secrets
 import shutil
-import tempfile
 import time
 from pathlib import Path
 
 import sympy as sp
 
 from .. import __version__
-from ..artifact import ARTIFACT_FORMAT, MODULE_FILE, MODEL_FILE, artifact_dir
+from ..artifact import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE, ArtifactError, artifact_dir,
+                        exec_verified, manifest_text, read_manifest, read_verified, regressor_names, seal)
 from ..parameters import body_names, leg_names, leg_offset, parameter_names, parameter_values
 from . import codegen, csource, projection
 from .leg_model import build_leg_model
@@ -43,10 +52,10 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
     values = values or definition.values()
     names = parameter_names(definition, 1 if parameters == 1 else 2)
     numbers = parameter_values(definition, values)
-    base = base_parameter_analysis(definition, names) if parameters == 3 else None
+    base, base_source = base_parameter_analysis(definition, names) if parameters == 3 else (None, "")
     source, c_source, counts = build_source(definition, names, numbers if fold_values else None, form=parameters,
                                             dependent=base["dependent"] if base else ())
-    seconds = time.perf_counter() - t0
+    source += base_source
     target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
     info = {
         "artifact_format": ARTIFACT_FORMAT,
@@ -57,8 +66,6 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         "folded_values": bool(fold_values),
         "generator_version": __version__,
         "sympy_version": sp.__version__,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "generation_seconds": round(seconds, 3),
         "dof": definition.dof,
         "platform_dof": list(definition.platform_dof),
         "n_legs": len(definition.legs),
@@ -77,61 +84,90 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
             "inverse_jacobian": counts["inverse_jacobian"]["weighted"],
             "dynamics_terms": counts["dynamics_terms"]["weighted"],
             "leg_ik": counts["leg_ik"]["weighted"],
-            "weights": "+- 1, * 1, / 4, sin/cos/sqrt 10, assignment 1 (seed Table 5.7)",
+            "weights": "+- 1, * 1, / 4, sin/cos/sqrt 10, assignment 1 (Job 2018, Table 5.7)",
             "per_function": {k: {kk: vv for kk, vv in v.items() if kk != "calls"} | {"calls": v["calls"]}
                              for k, v in counts.items()},
         },
     }
-    _write_atomically(target, source, info, c_source)
+    provenance = {"created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                  "generation_seconds": round(time.perf_counter() - t0, 3)}
+    _write_atomically(target, source, info, c_source, provenance)
     return target
 
 
 def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
-    """Independent regressor columns of a structure (random states, dimensionings, gravity)."""
+    """Independent regressor columns of a structure (random states, dimensionings, gravity) and the
+    source of the generated regrouping function ``base_parameters(C, B)``: (info dict, source)."""
     import numpy as np
 
-    from ..base_parameters import (describe_groupings, independent_columns, regrouping, sample_regressor,
-                                   symbolic_groupings)
-    from ..model import Model
-    from ..artifact import read_artifact
+    from ..base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity, grouping_texts,
+                                   independent_columns, regrouping, sample_count, symbolic_groupings)
+    from ..errors import PkmDynamicsError
 
     reg = regressor_names(definition)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = generate_model(definition, tmp, parameters=2)
-        info, module = read_artifact(path, definition)
-        model = Model(definition, info, module, definition.values(), path, backend="python")
-        rng = np.random.default_rng(seed)
-        order = _preference(reg)
-        n_states = max(8, 3 * len(reg) // definition.dof)
-        sets = []       # β depends on the values: analyse each random dimensioning on its own
-        for k in range(n_value_sets):
-            for _ in range(20):
-                consts = {c: v * rng.uniform(0.9, 1.1) for c, v in definition.constants.items()}
-                g = rng.normal(size=3)
-                try:
-                    mk = model.with_values(constants=consts, gravity=9.81 * g / np.linalg.norm(g))
-                    y = sample_regressor(mk, n_states, rng)
-                    break
-                except Exception:       # noqa: BLE001 - another random dimensioning
-                    continue
-            sets.append(independent_columns(y, order))
-        if any(s != sets[0] for s in sets):
-            raise RuntimeError(f"{definition.name}: the independent regressor columns differ between random "
-                               f"dimensionings ({sets}); the structure has no generic base-parameter set")
-        independent = sets[0]
-        y0 = sample_regressor(model, n_states, rng)
-        beta, dependent, resid = regrouping(y0, independent)
-        groupings, all_symbolic = symbolic_groupings(model, [reg[i] for i in independent])
+    layout = parameter_names(definition, 2)
+    source = build_source(definition, layout)[0]
+    module = exec_verified(source.encode(), f"pkm_analysis_{definition.name}")
+
+    def functions_at(values):
+        return GeneratedFunctions(module, definition, values, layout)
+
+    rng = np.random.default_rng(seed)
+    order = _preference(reg)
+    n_states = sample_count(definition, len(reg))
+    sets = []       # β depends on the values: analyse each random dimensioning on its own
+    for _ in range(n_value_sets):
+        for _ in range(20):
+            consts = {c: v * rng.uniform(0.9, 1.1) for c, v in definition.constants.items()}
+            try:
+                y = functions_at(definition.values(constants=consts, gravity=generic_gravity(rng))
+                                 ).regressor_samples(n_states, rng)
+                break
+            except PkmDynamicsError:       # another random dimensioning
+                continue
+        sets.append(independent_columns(y, order))
+    if any(s != sets[0] for s in sets):
+        raise RuntimeError(f"{definition.name}: the independent regressor columns differ between random "
+                           f"dimensionings ({sets}); the structure has no generic base-parameter set")
+    independent = sets[0]
+    beta, dependent, resid = regrouping(functions_at(definition.values(gravity=generic_gravity(rng))
+                                                     ).regressor_samples(n_states, rng), independent)
     ind_names = [reg[i] for i in independent]
     dep_names = [reg[i] for i in dependent]
+    groupings, all_symbolic = symbolic_groupings(functions_at, definition, reg, ind_names)
     nonzero = np.linalg.norm(y, axis=0) > 0
     sv = np.linalg.svd(y[:, nonzero] / np.linalg.norm(y[:, nonzero], axis=0), compute_uv=False)
     rank_full = int(np.sum(sv > 1e-9 * sv[0] * np.sqrt(nonzero.sum())))
-    return {"count": len(independent), "of": len(reg), "rank_full": rank_full,
+    info = {"count": len(independent), "of": len(reg), "rank_full": rank_full,
             "independent": ind_names, "dependent": dep_names,
-            "groupings": groupings, "groupings_symbolic": all_symbolic,
+            "groupings": grouping_texts(ind_names, groupings), "groupings_symbolic": all_symbolic,
             "groupings_at_definition_values": describe_groupings(ind_names, dep_names, beta),
-            "regrouping_residual": resid}
+            "regrouping_residual": float(f"{resid:.3g}"),
+            "constants": sorted(definition.constants), "function": None}
+    if not all_symbolic:
+        return info, ""
+    info["function"] = "base_parameters"
+    return info, "\n\n" + regrouping_source(ind_names, groupings, info["constants"], reg)
+
+
+def regrouping_source(independent, groupings, constants, reg):
+    """Python source of ``base_parameters(C, B)``: p_base from the constants C (in ``constants``
+    order) and the DynPar 2 values B (regressor order), the fitted symbolic regrouping."""
+    c_sym = {c: sp.Symbol(f"C_{c}") for c in constants}
+    b_sym = {n: sp.Symbol(f"B_{n}") for n in reg}
+    outputs = []
+    for name, terms in zip(independent, groupings):
+        expr = b_sym[name]
+        for dep, sign, coef, exps in terms:
+            mono = sp.Rational(coef.numerator, coef.denominator)
+            for c, e in sorted(exps.items()):
+                mono = mono * c_sym[c] ** e
+            expr = expr + sign * mono * b_sym[dep]
+        outputs.append(expr)
+    loads = {**{s: f"C[{k}]" for k, s in enumerate(c_sym.values())}, **{s: f"B[{k}]" for k, s in enumerate(b_sym.values())}}
+    py, _ = codegen.emit_function("base_parameters", "C, B", codegen.Block("b"), outputs, loads,
+                                  c_signature="static void base_parameters(const double *C, const double *B, double *out)")
+    return py
 
 
 def _preference(reg):
@@ -143,14 +179,6 @@ def _preference(reg):
     for b in bodies:
         order += [reg.index(f"{p}{b}") for p in within if f"{p}{b}" in reg]
     return order
-
-
-def regressor_names(definition):
-    """Columns of the regressor Y: DynPar 2 parameters of links 1..n (shared by all legs), platform."""
-    names = []
-    for k in range(1, definition.n_leg_joints + 1):
-        names += body_names(k)
-    return names + body_names("P")
 
 
 def dynpar1_substitution(definition):
@@ -326,25 +354,79 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
     return source, c_source, codegen.count_operations(source)
 
 
-def _write_atomically(target, source, info, c_source):
-    """Write into a temporary sibling folder, compile there, then rename: never a half model."""
+def _write_atomically(target, source, info, c_source, provenance):
+    """Write a private sibling folder, compile there, then move it in under the model-dir lock:
+    never a half model, and a concurrent run that finished first with the same manifest wins."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", dir=target.parent))
+    tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}-{secrets.token_hex(4)}")
+    tmp.mkdir()                 # mode 0o777 minus the umask (mkdtemp would force 0700)
     try:
         (tmp / MODULE_FILE).write_text(source)
         (tmp / csource.C_FILE).write_text(c_source)
         t0 = time.perf_counter()
         info["c_library"] = csource.compile_library(tmp)
-        info["c_library"]["compile_seconds"] = round(time.perf_counter() - t0, 3)
-        (tmp / MODEL_FILE).write_text(json.dumps(info, indent=2) + "\n")
-        if target.exists():
-            old = target.with_name(f".{target.name}.old.{os.getpid()}")
-            os.rename(target, old)
-            os.rename(tmp, target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, target)
+        provenance["compile_seconds"] = round(time.perf_counter() - t0, 3)
+        info = seal(info)
+        (tmp / PROVENANCE_FILE).write_text(json.dumps(provenance, indent=2, sort_keys=True) + "\n")
+        (tmp / MODEL_FILE).write_text(manifest_text(info))
+        with _model_dir_lock(target.parent):
+            _remove_abandoned(target)
+            if _verified_manifest(target) == info["manifest_sha256"]:
+                shutil.rmtree(tmp, ignore_errors=True)      # an equal model is already in place
+                return
+            if target.exists() or target.is_symlink():
+                old = target.with_name(f".{target.name}.old-{os.getpid()}-{secrets.token_hex(4)}")
+                os.rename(target, old)
+                os.rename(tmp, target)
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.rename(tmp, target)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+class _model_dir_lock:
+    """An exclusive flock on the model dir itself (nothing left behind; released on any exit,
+    also when the process is killed)."""
+
+    def __init__(self, folder):
+        self.folder = folder
+
+    def __enter__(self):
+        self.fd = os.open(self.folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+        fcntl.flock(self.fd, fcntl.LOCK_EX)
+        return self
+
+    def __exit__(self, *exc):
+        fcntl.flock(self.fd, fcntl.LOCK_UN)
+        os.close(self.fd)
+
+
+def _verified_manifest(target):
+    """manifest_sha256 of the artifact at ``target`` if it verifies (manifest and module), else None."""
+    try:
+        info = read_manifest(target)
+        module = read_verified(target, info["module"], 1 << 28, "")
+    except ArtifactError:
+        return None
+    return info["manifest_sha256"] if hashlib.sha256(module).hexdigest() == info["module_sha256"] else None
+
+
+def _remove_abandoned(target):
+    """Temporary folders of runs that died (SIGKILL, power loss): their pid no longer runs."""
+    for p in target.parent.glob(f".{target.name}.*-*-*"):
+        pid = p.name[len(target.name) + 2:].split("-")[1] if p.name.count("-") >= 2 else ""
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(p, ignore_errors=True)
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -1,0 +1,51 @@
+"""Load or generate: the one layer that knows both the generator and the runtime.
+
+Stages (data flows down; no module imports a stage below it, README "Stages"):
+
+| stage | files | imports SymPy |
+|---|---|---|
+| definition | definition.py, definition_reader.py, expressions.py, parameters.py, rotations.py | no |
+| generation | generator/leg_model.py (kinematics, leg dynamics), generator/projection.py, generator/codegen.py, generator/csource.py, generator/generate.py (artifact writer) | yes |
+| artifact | artifact.py (format, verified reading), base_parameters.py (numerics on generated functions), ik.py and trajectory.py (numeric leaf helpers) | no |
+| runtime | model.py (Model/Data), native.py (C evaluator) | no |
+| load or generate | loader.py (this file): ``load_model`` | only when generating |
+| front ends | cli*.py, ros/, bags/ | no |
+
+The generator never imports the runtime, and the runtime never imports the generator: only this
+module does, and only when a model is missing.
+"""
+
+from . import artifact
+from .definition import load_definition, resolve_robot
+from .errors import ArtifactError
+
+
+def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=None, backend="auto",
+               parameters=2):
+    """The :class:`~pkm_dynamics.model.Model` of ``robot`` (a name in config/robots or a path).
+
+    The artifact is generated when its folder has no model.json or holds a model of another
+    artifact format (an older pkm_dynamics), if ``generate``; any other problem (stale structure,
+    edited or damaged files) is an :class:`ArtifactError` and never silently overwritten.
+    Concurrent first uses in several processes are safe: each generates, the first one's folder
+    is moved in and the others use it.
+    """
+    from .model import MAX_CONDITION, Model
+
+    path = resolve_robot(robot)
+    definition = load_definition(path)
+    values = definition.values()
+    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
+    state = artifact.artifact_state(target)
+    if state == "missing" and not generate:
+        raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; generate it with: "
+                            f"pkm-dynamics generate {path}" + (f" --parameters {parameters}" if parameters != 2 else ""))
+    if state != "present":
+        if not generate:
+            artifact.read_artifact(target, definition)      # raises: says which format it found
+        from .generator.generate import generate_model   # SymPy only when generating
+
+        generate_model(definition, model_dir, fold_values=fold_values, values=values, parameters=parameters)
+    info, module = artifact.read_artifact(target, definition)
+    return Model(definition, info, module, values, target, MAX_CONDITION if max_condition is None else max_condition,
+                 backend)

@@ -1,0 +1,11 @@
+# Artifact corpus case (issue 8 item 7): applied to a fresh copy of the 3RRR artifact;
+# ops and fields are described in test/test_artifact_corpus.py.
+description: model.json is a JSON list (issue 8 item 7)
+robot: 3RRR
+tamper:
+- op: replace
+  file: model.json
+  text: '[]'
+expect:
+  error: ArtifactError
+  match: JSON list

@@ -1,0 +1,13 @@
+# Artifact corpus case (issue 8 item 7): applied to a fresh copy of the 3RRR artifact;
+# ops and fields are described in test/test_artifact_corpus.py.
+description: two parameter names swapped, checksum not updated (issue 8 item 7)
+robot: 3RRR
+tamper:
+- op: swap
+  key: parameters
+  i: 3
+  j: 4
+  reseal: false
+expect:
+  error: ArtifactError
+  match: manifest checksum
