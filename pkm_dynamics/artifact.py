@@ -55,6 +55,8 @@ def artifact_dir(definition, model_dir=None, folded_values_sha=None, parameters=
     name = f"{definition.name}-{definition.structure_sha256()[:16]}"
     if parameters != 2:
         name += f"-dynpar{parameters}"
+    if parameters == 3:     # its regrouping function is written in the constants (geometry_sha256)
+        name += f"-g{geometry_sha256(definition)[:8]}"
     if folded_values_sha:
         name += f"-folded-{folded_values_sha[:12]}"
     return base / name
@@ -66,6 +68,21 @@ def regressor_names(definition):
     for k in range(1, definition.n_leg_joints + 1):
         names += body_names(k)
     return names + body_names("P")
+
+
+def geometry_sha256(definition):
+    """Hash of how the geometry is written in the constants (chain expressions, leg frames and
+    coupling points, constant names). The generated base-parameter regrouping is a function of the
+    constants, so it holds only for definitions that write the geometry the same way; the
+    structure hash (which treats every expression as a value) does not see this."""
+    text = {
+        "chain": [{k: j.mdh[k].canonical() for k in sorted(j.mdh)} for j in definition.chain],
+        "legs": [[[e.canonical() for e in part] for part in (leg.base_position, leg.base_euler, leg.coupling)]
+                 for leg in definition.legs],
+        "euler": definition.euler,
+        "constants": sorted(definition.constants),
+    }
+    return hashlib.sha256(canonical_json(text)).hexdigest()
 
 
 # ------------------------------------------------------------------------------ manifest checksum
@@ -314,3 +331,8 @@ def _check_against_definition(path, info, definition, regen):
         ind, dep = base["independent"], base["dependent"]
         if sorted(ind + dep) != sorted(expected["regressor_parameters"]) or set(ind) & set(dep):
             raise _fail(path, f"{MODEL_FILE}: base_parameters do not partition the regressor parameters", regen)
+        if base.get("function") is not None and (
+                base.get("function") != "base_parameters" or base.get("constants") != sorted(definition.constants)
+                or base.get("geometry_sha256") != geometry_sha256(definition)):
+            raise _fail(path, "the generated base-parameter regrouping was made for a definition that writes the "
+                              "geometry in other expressions of the constants", regen)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics import load_model
+from pkm_dynamics import PkmDynamicsError, load_model
 from pkm_dynamics.trajectory import random_states, smooth_trajectory
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
@@ -136,3 +136,34 @@ def test_reference_methods_in_every_parameter_form(forms, method):
             tau = evaluate_method(m2.definition, m2.values, method, *x, leg_joint_positions=r.leg_joint_positions,
                                   parameters=form, **extra)
             assert _rel(tau, r.actuator_efforts) < 1e-9, (method, form, k)
+
+
+@pytest.mark.slow
+def test_base_regrouping_follows_how_the_geometry_is_written(forms, tmp_path):
+    """The generated regrouping p_base = f(constants, DynPar 2) is written in the constants: a
+    definition with the same structure that writes a length differently (d: 1.001*(l1) instead of
+    l1) gets its own DynPar 3 model, which agrees with DynPar 2, and the other one is refused for it."""
+    from pkm_dynamics.artifact import read_artifact
+    from pkm_dynamics.definition import load_definition
+
+    m3 = forms[3]
+    d = m3.definition
+    if not d.chain_value_entries() or m3.info["base_parameters"]["function"] is None:
+        pytest.skip("no geometry expressed in constants")
+    i, key = d.chain_value_entries()[0]
+    text = Path(d.source).read_text()
+    expr = d.chain[i].mdh[key].text
+    old = f"{key}: {expr}"
+    assert old in text
+    path = tmp_path / f"{d.name}.yaml"
+    path.write_text(text.replace(old, f'{key}: "1.001*({expr})"', 1))
+    other = load_definition(path)
+    assert other.structure_sha256() == d.structure_sha256()
+    with pytest.raises(PkmDynamicsError, match="other expressions"):
+        read_artifact(m3.model_path, other)
+    m3b = load_model(path, model_dir=tmp_path / "models", parameters=3)
+    m2b = load_model(path, model_dir=tmp_path / "models").with_values(gravity=TILTED)
+    s = random_states(other, m2b.values, n=3, rng=np.random.default_rng(4))
+    for k in range(3):
+        assert _rel(m3b.with_values(gravity=TILTED).inverse_dynamics(*_state(s, k)).actuator_efforts,
+                    m2b.inverse_dynamics(*_state(s, k)).actuator_efforts) < 1e-10

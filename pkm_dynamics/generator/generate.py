@@ -25,7 +25,8 @@ import sympy as sp
 
 from .. import __version__
 from ..artifact import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE, ArtifactError, artifact_dir,
-                        exec_verified, manifest_text, read_manifest, read_verified, regressor_names, seal)
+                        exec_verified, geometry_sha256, manifest_text, read_manifest, read_verified,
+                        regressor_names, seal)
 from ..parameters import body_names, leg_names, leg_offset, parameter_names, parameter_values
 from . import codegen, csource, projection
 from .leg_model import build_leg_model
@@ -143,7 +144,8 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
             "groupings": grouping_texts(ind_names, groupings), "groupings_symbolic": all_symbolic,
             "groupings_at_definition_values": describe_groupings(ind_names, dep_names, beta),
             "regrouping_residual": float(f"{resid:.3g}"),
-            "constants": sorted(definition.constants), "function": None}
+            "constants": sorted(definition.constants), "geometry_sha256": geometry_sha256(definition),
+            "function": None}
     if not all_symbolic:
         return info, ""
     info["function"] = "base_parameters"
