@@ -15,8 +15,11 @@ from pkm_dynamics.definition import load_definition
 from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
 from pkm_dynamics.reference.states import Trajectory
 
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
-ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
+REPO = Path(__file__).resolve().parent.parent
+# config/robots and the structures outside it in test/robots (3-PRR, 3-PUU, 6-RUS)
+ROBOT_PATHS = {p.stem: p for p in sorted((REPO / "config" / "robots").glob("*.yaml"))
+               + sorted((REPO / "test" / "robots").glob("*.yaml"))}
+ROBOTS = list(ROBOT_PATHS)
 GRAVITY = 9.81 * np.array([0.3, -0.5, -1.0]) / np.linalg.norm([0.3, -0.5, -1.0])
 TIMES = np.linspace(0.0, 2.0, 9)
 H = 1e-3
@@ -26,7 +29,7 @@ RTOL = 1e-6
 @pytest.fixture(scope="module", params=ROBOTS)
 def setup(request):
     name = request.param
-    d = load_definition(ROBOTS_DIR / f"{name}.yaml")
+    d = load_definition(ROBOT_PATHS[name])
     values = d.values(gravity=GRAVITY)
     ref = ReferenceModel(d, values)
     traj = Trajectory(values, d.platform_dof, amplitude=0.02, angle=np.radians(5.0), seed=ROBOTS.index(name))
@@ -71,7 +74,7 @@ def test_reference_power_balance(setup):
 def test_generated_power_balance(setup):
     from pkm_dynamics import load_model
     name, d, ref, traj = setup
-    model = load_model(str(ROBOTS_DIR / f"{name}.yaml")).with_values(gravity=list(GRAVITY))
+    model = load_model(str(ROBOT_PATHS[name])).with_values(gravity=list(GRAVITY))
     powers, rates = [], []
     for t in TIMES:
         s = traj(t)

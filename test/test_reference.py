@@ -1,6 +1,6 @@
-"""Generated model vs. the independent Pinocchio reference (issue 2, Validation 1).
+"""Generated model vs. the independent Pinocchio reference (issue 2, Validation 1; issue 8 item 13).
 
-For each of the five robots: random IK-consistent states near home (poses within ±2 cm / ±5°
+For each robot of config/robots and test/robots: random IK-consistent states near home (poses within ±2 cm / ±5°
 respecting the reduced DOF, random twists and accelerations in the free directions), several random
 gravity directions of magnitude 9.81, and one dimensioning with changed constants and masses
 (``with_values``). Actuator efforts, platform wrench, leg joint positions and actuator velocities
@@ -19,8 +19,13 @@ from pkm_dynamics.definition import load_definition
 from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
 from pkm_dynamics.reference.states import random_gravity, random_state
 
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
-ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
+REPO = Path(__file__).resolve().parent.parent
+# the five robots of config/robots, and structures outside it (test/robots: 3-PRR, 3-PUU, 6-RUS
+# with full inertias and 3-D CoMs), so nothing is tuned to the shipped definitions
+ROBOT_PATHS = {p.stem: p for p in sorted((REPO / "config" / "robots").glob("*.yaml"))
+               + sorted((REPO / "test" / "robots").glob("*.yaml"))}
+ROBOTS = list(ROBOT_PATHS)
+TEST_ROBOTS = [p.stem for p in sorted((REPO / "test" / "robots").glob("*.yaml"))]
 N_GRAVITY = 4           # gravity directions per robot
 N_PER_GRAVITY = 8       # states per gravity direction (32 states per robot)
 RTOL = 1e-8
@@ -47,7 +52,7 @@ def _states(definition, values, rng, n):
 @pytest.fixture(scope="module", params=ROBOTS)
 def robot(request):
     name = request.param
-    d = load_definition(ROBOTS_DIR / f"{name}.yaml")
+    d = load_definition(ROBOT_PATHS[name])
     return name, d
 
 
@@ -88,7 +93,7 @@ def test_reference_massless_legs_is_platform_newton_euler(robot):
 def generated(robot):
     from pkm_dynamics import load_model
     name, d = robot
-    return load_model(str(ROBOTS_DIR / f"{name}.yaml"))
+    return load_model(str(ROBOT_PATHS[name]))
 
 
 def _compare(model, ref, d, states, label, errors):
@@ -199,3 +204,50 @@ def test_reference_platform_newton_euler_vs_pinocchio_free_flyer(robot):
         expected = np.concatenate([rot @ f[:3], rot @ f[3:]])
         got = ref.platform_wrench_newton_euler(s["position"], rot, s["v"], s["w"], s["a"], s["dw"])
         assert rel_err(got, expected) < 1e-12, (name, got, expected)
+
+
+# ----------------------------------------------------------------------------- full inertias, all forms
+def random_body(rng, body):
+    """A random rigid body near ``body``: full positive-definite inertia about the CoM (principal
+    moments obeying the triangle inequality, random principal axes) and a 3-D CoM offset."""
+    mass = body.mass * rng.uniform(0.7, 1.4)
+    scale = max(np.trace(body.inertia) / 3.0, 1e-6) * mass / body.mass
+    while True:     # every product of inertia clearly non-zero
+        a, b = rng.uniform(0.4, 1.0, 2)
+        c = rng.uniform(abs(a - b) + 0.05, a + b - 0.05)
+        q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        q *= np.sign(np.linalg.det(q))
+        inertia = scale * q @ np.diag([a, b, c]) @ q.T
+        if min(abs(inertia[0, 1]), abs(inertia[0, 2]), abs(inertia[1, 2])) > 0.02 * scale:
+            break
+    assert np.all(np.linalg.eigvalsh(inertia) > 0)
+    com = np.asarray(body.com, float) + rng.uniform(-0.03, 0.03, 3)
+    return {"mass": float(mass), "com": [float(x) for x in com],
+            "inertia": [float(inertia[i, j]) for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))]}
+
+
+def _form_cases():
+    for name in ROBOTS:
+        for form in (1, 2, 3):
+            slow = name in TEST_ROBOTS and form != 2     # generating those takes tens of seconds
+            yield pytest.param(name, form, id=f"{name}-dynpar{form}", marks=[pytest.mark.slow] if slow else [])
+
+
+@pytest.mark.parametrize("name,form", list(_form_cases()))
+def test_random_full_inertias_in_every_parameter_form(name, form):
+    """Issue 8 item 13: random full inertias (non-zero products) and 3-D CoMs of every link and the
+    platform, in DynPar 1, 2 and 3, against Pinocchio (catches a wrong sign of a product-of-inertia
+    or first-moment term, which diagonal inertias and on-axis CoMs cannot)."""
+    from pkm_dynamics import load_model
+
+    d = load_definition(ROBOT_PATHS[name])
+    rng = np.random.default_rng(500 + 10 * ROBOTS.index(name) + form)
+    v0 = d.values()
+    links = [random_body(rng, b) for b in v0.links]
+    platform = random_body(rng, v0.platform)
+    g = random_gravity(rng)
+    values = d.values(platform=platform, links=links, gravity=g)
+    ref = ReferenceModel(d, values)
+    model = load_model(str(ROBOT_PATHS[name]), parameters=form).with_values(platform=platform, links=links,
+                                                                            gravity=list(g))
+    _compare(model, ref, d, _states(d, values, rng, 6), f"{name} DynPar {form} (random full inertias)", [])
