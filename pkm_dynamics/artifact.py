@@ -336,3 +336,23 @@ def _check_against_definition(path, info, definition, regen):
                 or base.get("geometry_sha256") != geometry_sha256(definition)):
             raise _fail(path, "the generated base-parameter regrouping was made for a definition that writes the "
                               "geometry in other expressions of the constants", regen)
+
+
+def load_verified_library(folder, lib_info):
+    """The CDLL of the artifact's C library, loaded from the very bytes whose sha256 was checked
+    (a private memory file: a library swapped on disk after the check is never mapped)."""
+    import ctypes
+
+    regen = "regenerate the model with pkm-dynamics generate"
+    data = read_verified(folder, lib_info.get("file"), MAX_CODE_BYTES, regen)
+    if hashlib.sha256(data).hexdigest() != lib_info.get("sha256"):
+        raise _fail(folder, f"{lib_info['file']} does not match its checksum in {MODEL_FILE} (edited or damaged)",
+                    regen)
+    if not hasattr(os, "memfd_create"):
+        return ctypes.CDLL(str(Path(folder) / lib_info["file"]))
+    fd = os.memfd_create("pkm_model_library", getattr(os, "MFD_CLOEXEC", 0))
+    try:
+        os.write(fd, data)
+        return ctypes.CDLL(f"/proc/self/fd/{fd}")
+    finally:
+        os.close(fd)

@@ -1,15 +1,18 @@
 """Load or generate: the one layer that knows both the generator and the runtime.
 
-Stages (data flows down; no module imports a stage below it, README "Stages"):
+Stages in data-flow order (README "Stages"). A module imports only earlier stages, with one
+deliberate exception: the writer generate.py uses artifact.py's format constants and verified
+loader (artifact.py itself imports nothing of the generator, the runtime or SymPy).
 
-| stage | files | imports SymPy |
-|---|---|---|
-| definition | definition.py, definition_reader.py, expressions.py, parameters.py, rotations.py | no |
-| generation | generator/leg_model.py (kinematics, leg dynamics), generator/projection.py, generator/codegen.py, generator/csource.py, generator/generate.py (artifact writer) | yes |
-| artifact | artifact.py (format, verified reading), base_parameters.py (numerics on generated functions), ik.py and trajectory.py (numeric leaf helpers) | no |
-| runtime | model.py (Model/Data), native.py (C evaluator) | no |
-| load or generate | loader.py (this file): ``load_model`` | only when generating |
-| front ends | cli*.py, ros/, bags/ | no |
+| stage | files |
+|---|---|
+| definition | definition.py, definition_reader.py, expressions.py, parameters.py, rotations.py |
+| numeric leaves | ik.py (Newton on the generated leg_ik), trajectory.py (states) |
+| generation (SymPy) | generator/leg_model.py, projection.py, codegen.py, csource.py, generate.py (writer) |
+| artifact | artifact.py (format, verified reading), base_parameters.py (numerics on generated code) |
+| runtime | model.py (Model/Data), native.py (C evaluator) |
+| load or generate | loader.py (this file): ``load_model`` |
+| front ends | cli*.py, ros/, bags/ (through ``pkm_dynamics.load_model``) |
 
 The generator never imports the runtime, and the runtime never imports the generator: only this
 module does, and only when a model is missing.
@@ -38,8 +41,9 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
     target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
     state = artifact.artifact_state(target)
     if state == "missing" and not generate:
+        option = f" --parameters {parameters}" if parameters != 2 else ""
         raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; generate it with: "
-                            f"pkm-dynamics generate {path}" + (f" --parameters {parameters}" if parameters != 2 else ""))
+                            f"pkm-dynamics generate {path}{option}")
     if state != "present":
         if not generate:
             artifact.read_artifact(target, definition)      # raises: says which format it found

@@ -5,12 +5,11 @@ residual or condition number in the message.
 """
 
 import ctypes
-import hashlib
 from pathlib import Path
 
 import numpy as np
 
-from .errors import ArtifactError, IKError, SingularityError, StateError
+from .errors import IKError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
@@ -24,14 +23,9 @@ def load_library(folder, lib_info):
     key = (str(path), lib_info["sha256"])
     if key in _LIBS:
         return _LIBS[key]
-    try:
-        data = path.read_bytes()
-    except OSError:
-        return None
-    if hashlib.sha256(data).hexdigest() != lib_info["sha256"]:
-        raise ArtifactError(f"{path} does not match its checksum in model.json (edited or damaged); regenerate "
-                            "the model with pkm-dynamics generate")
-    lib = ctypes.CDLL(str(path))
+    from .artifact import load_verified_library
+
+    lib = load_verified_library(folder, lib_info)       # checked bytes only, confined to the folder
     lib.pkm_evaluate.restype = ctypes.c_int
     lib.pkm_evaluate.argtypes = [_DP] * 8
     lib.pkm_evaluate_batch.restype = ctypes.c_int

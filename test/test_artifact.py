@@ -535,3 +535,63 @@ def test_folders_follow_the_umask_and_abandoned_temporaries_are_removed(tmp_path
     assert _dot_leftovers(out) == [alive.name]
     assert (path.stat().st_mode & 0o777) == 0o750
     assert {p.name: p.stat().st_mode & 0o777 for p in path.iterdir()}["model.json"] == 0o640
+
+
+# --------------------------------------------------------------------------------------- stages
+def _imported_modules(path):
+    import ast
+
+    tree = ast.parse(path.read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            base = "." * node.level + (node.module or "")
+            names.add(base)
+            names.update((base if base.endswith(".") else base + ".") + a.name for a in node.names)
+        elif isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+    return names
+
+
+def test_generator_and_runtime_do_not_import_each_other():
+    """Issue 10 §2: only loader.py knows both; the generator finds base parameters without a Model."""
+    pkg = REPO / "pkm_dynamics"
+    for f in sorted((pkg / "generator").glob("*.py")) + [pkg / "base_parameters.py", pkg / "artifact.py"]:
+        bad = [m for m in _imported_modules(f) if m.split(".")[-1] in ("model", "loader", "native")]
+        assert not bad, (f.name, bad)
+    for f in (pkg / "model.py", pkg / "native.py", pkg / "artifact.py", pkg / "base_parameters.py"):
+        assert not [m for m in _imported_modules(f) if "generator" in m or m == "sympy"], f.name
+
+
+def test_generating_base_parameters_builds_no_runtime_model(tmp_path):
+    code = ("import sys\nfrom pkm_dynamics.definition import load_definition, resolve_robot\n"
+            "from pkm_dynamics.generator.generate import generate_model\n"
+            f"p = generate_model(load_definition(resolve_robot('3RRR')), {str(tmp_path)!r}, parameters=3)\n"
+            "assert 'pkm_dynamics.model' not in sys.modules, 'runtime imported by the generator'\n"
+            "src = (p / 'model_functions.py').read_text()\n"
+            "assert 'def base_parameters(C, B):' in src\nprint('ok')\n")
+    out = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=300, cwd=REPO,
+                         env=dict(os.environ))
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-3000:]
+
+
+@pytest.mark.slow
+def test_killed_generation_leaves_nothing_after_the_next_run(tmp_path):
+    """A generate killed with SIGKILL while its temporary folder exists; the next run removes it."""
+    import signal
+    import time
+
+    out = tmp_path / "models"
+    proc = subprocess.Popen([PYTHON, "-m", "pkm_dynamics", "generate", "6UPS", "--model-dir", str(out)], cwd=REPO,
+                            env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 600
+    while time.time() < deadline and not (out.is_dir() and _dot_leftovers(out)):
+        time.sleep(0.02)
+    assert _dot_leftovers(out), "the run finished before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert _dot_leftovers(out)
+    again = subprocess.run([PYTHON, "-m", "pkm_dynamics", "generate", "6UPS", "--model-dir", str(out)], cwd=REPO,
+                           env=dict(os.environ), capture_output=True, text=True, timeout=900)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert _dot_leftovers(out) == []

@@ -15,14 +15,16 @@ import pytest
 from pkm_dynamics import PkmDynamicsError, load_model
 from pkm_dynamics.trajectory import random_states, smooth_trajectory
 
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
-ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
+REPO = Path(__file__).resolve().parent.parent
+ROBOT_PATHS = sorted((REPO / "config" / "robots").glob("*.yaml"))
+# structures outside config/robots (generating their three forms takes about a minute: slow)
+TEST_ROBOT_PATHS = sorted((REPO / "test" / "robots").glob("*.yaml"))
 
 
-@pytest.fixture(scope="module", params=ROBOTS)
+@pytest.fixture(scope="module", params=[pytest.param(p, id=p.stem) for p in ROBOT_PATHS]
+                + [pytest.param(p, id=p.stem, marks=pytest.mark.slow) for p in TEST_ROBOT_PATHS])
 def forms(request):
-    path = ROBOTS_DIR / f"{request.param}.yaml"
-    return {form: load_model(path, parameters=form) for form in (1, 2, 3)}
+    return {form: load_model(request.param, parameters=form) for form in (1, 2, 3)}
 
 
 def _state(s, k):

@@ -166,9 +166,11 @@ def regrouping_source(independent, groupings, constants, reg):
                 mono = mono * c_sym[c] ** e
             expr = expr + sign * mono * b_sym[dep]
         outputs.append(expr)
-    loads = {**{s: f"C[{k}]" for k, s in enumerate(c_sym.values())}, **{s: f"B[{k}]" for k, s in enumerate(b_sym.values())}}
+    loads = {**{s: f"C[{k}]" for k, s in enumerate(c_sym.values())},
+             **{s: f"B[{k}]" for k, s in enumerate(b_sym.values())}}
+    c_signature = "static void base_parameters(const double *C, const double *B, double *out)"
     py, _ = codegen.emit_function("base_parameters", "C, B", codegen.Block("b"), outputs, loads,
-                                  c_signature="static void base_parameters(const double *C, const double *B, double *out)")
+                                  c_signature=c_signature)
     return py
 
 
