@@ -353,6 +353,14 @@ def load_verified_library(folder, lib_info):
     fd = os.memfd_create("pkm_model_library", getattr(os, "MFD_CLOEXEC", 0))
     try:
         os.write(fd, data)
-        return ctypes.CDLL(f"/proc/self/fd/{fd}")
-    finally:
+        lib = ctypes.CDLL(f"/proc/self/fd/{fd}")
+    except OSError:
         os.close(fd)
+        raise _fail(folder, f"{lib_info['file']} is not a loadable library for this machine", regen) from None
+    # kept open for the life of the process: the dynamic loader knows a library by its path, and a
+    # closed descriptor's number (hence "/proc/self/fd/N") would be reused by the next library
+    _LIBRARY_FDS.append(fd)
+    return lib
+
+
+_LIBRARY_FDS = []

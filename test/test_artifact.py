@@ -595,3 +595,16 @@ def test_killed_generation_leaves_nothing_after_the_next_run(tmp_path):
                            env=dict(os.environ), capture_output=True, text=True, timeout=900)
     assert again.returncode == 0, again.stderr[-2000:]
     assert _dot_leftovers(out) == []
+
+
+def test_libraries_of_several_models_in_one_process_stay_apart(models):
+    """Each C library is mapped from its own verified bytes; two models loaded one after the other
+    must not share one (the loader identifies libraries by path)."""
+    for name in ("3RRR", "delta", "6UPS"):
+        c = load_model(name, backend="auto")
+        if c.backend != "c":
+            pytest.skip("no C compiler")
+        py = load_model(name, backend="python")
+        a = c.inverse_dynamics(c.home_position, c.home_quaternion).actuator_efforts
+        b = py.inverse_dynamics(py.home_position, py.home_quaternion).actuator_efforts
+        assert rel(a, b, 1e-9) < 1e-10, name
