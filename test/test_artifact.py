@@ -482,7 +482,7 @@ def _assert_byte_identical(robots, parameters, tmp_path):
 def test_generation_is_byte_identical_across_processes(tmp_path):
     """Two processes with different hash seeds: every file except provenance.json is identical
     (the generated Python and C, the compiled library, model.json)."""
-    _assert_byte_identical(["3RRR"], (2, 3), tmp_path)
+    _assert_byte_identical(["3RRR"], (2,), tmp_path)       # every robot and form: the slow test below
 
 
 @pytest.mark.slow
@@ -495,7 +495,7 @@ def _dot_leftovers(folder):
     return sorted(p.name for p in folder.iterdir() if p.name.startswith("."))
 
 
-@pytest.mark.parametrize("how", ["generate", "first load_model"])
+@pytest.mark.parametrize("how", [pytest.param("generate", marks=pytest.mark.slow), "first load_model"])
 def test_two_concurrent_runs_into_one_model_dir_both_succeed(tmp_path, how):
     out = tmp_path / "models"
     if how == "generate":
