@@ -169,3 +169,26 @@ def test_base_regrouping_follows_how_the_geometry_is_written(forms, tmp_path):
     for k in range(3):
         assert _rel(m3b.with_values(gravity=TILTED).inverse_dynamics(*_state(s, k)).actuator_efforts,
                     m2b.inverse_dynamics(*_state(s, k)).actuator_efforts) < 1e-10
+
+
+def test_generated_regrouping_equals_the_least_squares_regrouping(forms):
+    """p_base from the generated function equals the numeric least-squares regrouping at the same
+    values (another dimensioning, tilted gravity); the latter is also the fallback for structures
+    whose regrouping is not monomial in the constants."""
+    from pkm_dynamics.base_parameters import base_parameter_values
+
+    m3 = forms[3]
+    info = m3.info
+    if not info["base_parameters"]["function"]:
+        pytest.skip("this structure has no generated regrouping function")
+    fitted = {**info, "base_parameters": {**info["base_parameters"], "function": None}}
+    consts = {c: v * 1.04 for c, v in m3.definition.constants.items()}
+    # (with gravity normal to a planar robot's plane more columns are dependent there, and least
+    # squares picks a β valid for that gravity only: compare where the regrouping is unique)
+    for model in (m3.with_values(gravity=TILTED), m3.with_values(constants=consts, gravity=TILTED)):
+        gen = base_parameter_values(model._module, model.definition, model.values, info)
+        lsq = base_parameter_values(model._module, model.definition, model.values, fitted)
+        assert gen == model.base_parameters
+        scale = max(abs(v) for v in gen.values())
+        for name in gen:
+            assert abs(gen[name] - lsq[name]) <= 1e-9 * scale, (name, gen[name], lsq[name])
