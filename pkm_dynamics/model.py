@@ -10,8 +10,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import artifact
-from .definition import load_definition, resolve_robot
 from .errors import ArtifactError, DefinitionError, PkmDynamicsError, SingularityError, StateError
 from . import native
 from .ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
