@@ -41,6 +41,7 @@ REQUIRED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics
 _FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 _MAX_PATH_TEXT = 160
+MAX_MESSAGE = 500           # every error is one line of at most this many characters
 
 
 def cache_dir():
@@ -106,13 +107,15 @@ def manifest_text(info):
 
 
 # ------------------------------------------------------------------------------ reading
-def _where(path):
+def short_path(path):
+    """A path as text of at most 160 characters (its end kept) for messages."""
     text = str(path)
     return text if len(text) <= _MAX_PATH_TEXT else "..." + text[-(_MAX_PATH_TEXT - 3):]
 
 
 def _fail(path, what, regen):
-    return ArtifactError(f"{_where(path)}: {what}; {regen}")
+    text = f"{short_path(path)}: {what}; {regen}"
+    return ArtifactError(text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "...")
 
 
 def read_verified(folder, name, limit, regen):
@@ -191,14 +194,14 @@ def is_current(path):
 def read_artifact(path, definition):
     """(info dict, module) of the artifact at ``path``, checked against ``definition``."""
     path = Path(path)
-    regen = f"regenerate with: pkm-dynamics generate {_where(definition.source)}"
+    regen = f"regenerate with: pkm-dynamics generate {short_path(definition.source)}"
     if not (path / MODEL_FILE).exists() and not (path / MODEL_FILE).is_symlink():
         raise _fail(path, f"no readable model ({MODEL_FILE} missing)", regen)
     info = read_manifest(path, regen)
     want = definition.structure_sha256()
     if info["structure_sha256"] != want:
         raise _fail(path, f"model is stale: generated for structure {info['structure_sha256'][:16]}, definition "
-                          f"{_where(definition.source)} has {want[:16]}", regen)
+                          f"{short_path(definition.source)} has {want[:16]}", regen)
     _check_against_definition(path, info, definition, regen)
     source = read_verified(path, info["module"], MAX_CODE_BYTES, regen)
     if hashlib.sha256(source).hexdigest() != info["module_sha256"]:
@@ -224,7 +227,7 @@ def exec_verified(source, name, filename="<generated>"):
         module.__file__ = str(filename)
         exec(code, module.__dict__)     # noqa: S102 - bytes whose sha256 the manifest vouches for
     except (Exception, SystemExit) as exc:   # noqa: BLE001 - any failure of generated code: a bad artifact
-        raise ArtifactError(f"{_where(filename)}: generated code does not load ({type(exc).__name__}); "
+        raise ArtifactError(f"{short_path(filename)}: generated code does not load ({type(exc).__name__}); "
                             "regenerate the model") from None
     return module
 

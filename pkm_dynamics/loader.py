@@ -42,8 +42,8 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
     state = artifact.artifact_state(target)
     if state == "missing" and not generate:
         option = f" --parameters {parameters}" if parameters != 2 else ""
-        raise ArtifactError(f"no precompiled model for {definition.name} in {target.parent}; generate it with: "
-                            f"pkm-dynamics generate {path}{option}")
+        raise ArtifactError(f"no precompiled model for {definition.name} in {artifact.short_path(target.parent)}; "
+                            f"generate it with: pkm-dynamics generate {artifact.short_path(path)}{option}")
     if state != "present":
         if not generate:
             artifact.read_artifact(target, definition)      # raises: says which format it found
