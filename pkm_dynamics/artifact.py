@@ -108,8 +108,10 @@ def manifest_text(info):
 
 # ------------------------------------------------------------------------------ reading
 def short_path(path):
-    """A path as text of at most 160 characters (its end kept) for messages."""
+    """A path as one line of at most 160 characters (its end kept, control characters escaped)."""
     text = str(path)
+    if not text.isprintable():
+        text = text.encode("unicode_escape", "backslashreplace").decode("ascii")
     return text if len(text) <= _MAX_PATH_TEXT else "..." + text[-(_MAX_PATH_TEXT - 3):]
 
 
