@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ArtifactError, IKError, SingularityError, StateError
+from .errors import IKError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
@@ -41,12 +41,13 @@ def load_library(folder, lib_info):
     folder = Path(folder)
     with _LIBS_LOCK:
         if lib_info.get("available") and (folder / str(lib_info.get("file", ""))).is_file():
-            path = folder / lib_info["file"]
-            data = path.read_bytes()
-            if hashlib.sha256(data).hexdigest() != lib_info.get("sha256"):
-                raise ArtifactError(f"{path} does not match its checksum in model.json (edited or damaged); "
-                                    "regenerate the model with pkm-dynamics generate")
-            return _open(path, lib_info["sha256"])
+            key = (str(folder / lib_info["file"]), lib_info.get("sha256"))
+            if key in _LIBS:
+                return _LIBS[key], None
+            from .artifact import load_verified_library
+
+            # checked bytes only, confined to the folder; a mismatch is an ArtifactError, never rebuilt
+            return _bind(load_verified_library(folder, lib_info), key), None
         return _rebuild(folder, lib_info)
 
 
@@ -86,16 +87,21 @@ def _open(path, sha, key=None):
     if key in _LIBS:
         return _LIBS[key], None
     try:
-        lib = ctypes.CDLL(str(path))
+        lib = ctypes.CDLL(str(path))     # built just now by this process from the verified C source
     except OSError as exc:
         return None, f"the C library does not load ({exc})"
+    return _bind(lib, key), None
+
+
+def _bind(lib, key):
+    """Declare the evaluator's signatures on ``lib`` and remember it under ``key``."""
     lib.pkm_evaluate.restype = ctypes.c_int
     lib.pkm_evaluate.argtypes = [_DP] * 8
     lib.pkm_evaluate_batch.restype = ctypes.c_int
     lib.pkm_evaluate_batch.argtypes = [ctypes.c_int, _DP, _DP, _DP, _DP, _DP, _DP, _DP,
                                        ctypes.POINTER(ctypes.c_int), _DP]
     _LIBS[key] = lib
-    return lib, None
+    return lib
 
 
 def layout_mismatch(lib, n_out, g_size):
