@@ -53,7 +53,7 @@ def load_library(folder, lib_info):
 
 def _rebuild(folder, lib_info):
     """Build the evaluator from the artifact's verified C source into a private temporary folder."""
-    from .generator.csource import C_FILE, compile_library, find_compiler   # only to build, never to load
+    from .compiler import C_FILE, compile_library, find_compiler
 
     why = "the compiled library is missing" if lib_info.get("available") else (
         f"it was not built at generation ({lib_info.get('reason', 'unknown reason')})")

@@ -7,16 +7,9 @@ warm-starting each from the previous solution (a trajectory). The NumPy module s
 portable form; this library is an accelerator, built with the system C compiler when present.
 """
 
-import hashlib
-import os
-import shutil
-import subprocess
-
-C_FILE = "model_functions.c"
-SO_FILE = "model_functions.so"
-COMPILE_FLAGS = ["-O2", "-fPIC", "-shared", "-fno-math-errno"]
-# layout of pkm_evaluate's arguments (G, out, info) and status codes; native.py checks it on load
-EVALUATOR_VERSION = 2
+# EVALUATOR_VERSION: layout of pkm_evaluate's arguments (G, out, info) and status codes; native.py checks it
+from ..compiler import (C_FILE, COMPILE_FLAGS, EVALUATOR_VERSION, SO_FILE, compile_library,  # noqa: F401
+                        find_compiler)
 
 _RUNTIME = r"""
 static int invert(int n, const double *a, double *inv)
@@ -265,36 +258,3 @@ def c_module(definition, functions):
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", "",
     ]
     return "\n".join(head) + "\n" + "\n".join(functions) + _RUNTIME
-
-
-def find_compiler():
-    """The C compiler to use ($CC, gcc or cc on PATH), or None."""
-    return os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-
-
-def compile_library(folder, output=SO_FILE):
-    """Compile ``folder/C_FILE`` into ``folder/output``; returns the info dict for model.json.
-
-    ``source_sha256`` lets the runtime rebuild a missing library from verified source only.
-    """
-    source = folder / C_FILE
-    try:
-        source_sha = hashlib.sha256(source.read_bytes()).hexdigest()
-    except OSError as exc:
-        return {"available": False, "reason": f"no C source ({exc.strerror})"}
-    cc = find_compiler()
-    if not cc:
-        return {"available": False, "reason": "no C compiler (gcc/cc) on PATH", "source": C_FILE,
-                "source_sha256": source_sha}
-    cmd = [cc, *COMPILE_FLAGS, "-o", str(folder / output), str(source), "-lm"]
-    try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        return {"available": False, "reason": f"build failed: compiler did not run ({exc})", "source": C_FILE,
-                "source_sha256": source_sha}
-    if proc.returncode != 0:
-        return {"available": False, "reason": "build failed: " + " ".join(proc.stderr.split())[-400:],
-                "source": C_FILE, "source_sha256": source_sha}
-    digest = hashlib.sha256((folder / output).read_bytes()).hexdigest()
-    return {"available": True, "file": SO_FILE, "source": C_FILE, "sha256": digest, "source_sha256": source_sha,
-            "compiler": " ".join([os.path.basename(cc), *COMPILE_FLAGS]), "evaluator_version": EVALUATOR_VERSION}
