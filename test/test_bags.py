@@ -15,7 +15,7 @@ from pkm_dynamics.cli import main
 REPO = Path(__file__).resolve().parent.parent
 BAGS = REPO / "bags"
 ROBOTS = ("3RRR", "3RPR", "delta", "4PRRR", "6UPS")
-TOPICS = {"/platform/state": "pkm_dynamics_interfaces/msg/PlatformState",
+TOPICS = {"/platform/state": "pkm_dynamics/msg/PlatformState",
           "/platform/pose": "geometry_msgs/msg/PoseStamped",
           "/platform/twist": "geometry_msgs/msg/TwistStamped",
           "/platform/accel": "geometry_msgs/msg/AccelStamped",

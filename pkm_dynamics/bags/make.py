@@ -2,7 +2,7 @@
 
 For every sample k of the trajectory (stamp = EPOCH_NS + round(t_k · 1e9), fixed, never wall
 time) the log holds, all with that stamp as log and publish time:
-- ``/platform/state`` (pkm_dynamics_interfaces/msg/PlatformState),
+- ``/platform/state`` (pkm_dynamics/msg/PlatformState),
 - ``/platform/pose``, ``/platform/twist``, ``/platform/accel`` (geometry_msgs *Stamped),
 - ``/pkm_dynamics/joint_efforts`` (sensor_msgs/msg/JointState): the expected efforts, actuator
   positions and velocities from the independent Pinocchio reference

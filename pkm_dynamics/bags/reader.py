@@ -15,7 +15,7 @@ from .errors import BagError
 
 STATE_TOPIC = "/platform/state"
 PART_TOPICS = ("/platform/pose", "/platform/twist", "/platform/accel")
-STATE_TYPE = "pkm_dynamics_interfaces/msg/PlatformState"
+STATE_TYPE = "pkm_dynamics/msg/PlatformState"
 PART_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TwistStamped", "geometry_msgs/msg/AccelStamped")
 JOINT_STATE_TYPE = "sensor_msgs/msg/JointState"
 INFO_RECORD = "pkm_dynamics"

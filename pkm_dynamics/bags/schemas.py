@@ -5,7 +5,7 @@ depth first, each once), by a line of exactly 80 ``=``, ``MSG: pkg/Type`` and th
 ``.msg`` text: the layout rosbag2 writes and mcap_ros2 / rosbags parse.
 
 Where the ``.msg`` files come from:
-- ``pkm_dynamics_interfaces``: ``msg_schemas/msg/*.msg`` of this repository (the single source of
+- ``pkm_dynamics`` (this package): ``msg_schemas/msg/*.msg`` of this repository (the single source of
   truth), else the installed interface package;
 - every other package: ``<prefix>/share/<pkg>/msg/<Type>.msg`` of the ROS installation
   (the prefixes of ``AMENT_PREFIX_PATH``, then the Python prefix, where the Jazzy wheels put them).
@@ -25,7 +25,7 @@ from pathlib import Path
 from .errors import BagError
 
 SEPARATOR = "=" * 80
-OWN_PACKAGE = "pkm_dynamics_interfaces"
+OWN_PACKAGE = "pkm_dynamics"      # the interface package (pkm_dynamics.ros.interfaces)
 REPO_MSG_DIR = Path(__file__).resolve().parents[2] / "msg_schemas" / "msg"
 PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
               "int32", "uint32", "int64", "uint64", "string", "wstring"}
