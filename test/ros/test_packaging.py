@@ -343,3 +343,35 @@ def _drain(proc):
     if proc.poll() is None:
         return 'node still running'
     return proc.stdout.read()[-3000:]
+
+
+def test_constraints_pin_every_requirement():
+    """constraints.txt pins (==) every package requirements*.txt name, within their ranges, and
+    rclpy is bounded to Jazzy's series."""
+    from packaging.requirements import Requirement
+    from packaging.version import Version
+    sys.path.insert(0, os.path.join(ROOT, 'tools'))
+    try:
+        from make_constraints import _canonical, _requirements_of
+    finally:
+        sys.path.pop(0)
+    pins = {}
+    with open(os.path.join(ROOT, 'constraints.txt')) as f:
+        for line in f:
+            line = line.split('#', 1)[0].strip()
+            if line:
+                req = Requirement(line)
+                (spec,) = req.specifier
+                assert spec.operator == '==', line
+                pins[_canonical(req.name)] = Version(spec.version)
+    reqs = [r for f in ('requirements.txt', 'requirements-ros.txt')
+            for r in _requirements_of(os.path.join(ROOT, f))]
+    for r in reqs:
+        name = _canonical(r.name)
+        assert name in pins, f'{r.name} is not pinned in constraints.txt (make constraints)'
+        assert r.specifier.contains(pins[name], prereleases=True), (str(r), pins[name])
+    (rclpy,) = [r for r in reqs if _canonical(r.name) == 'ros-jazzy-rclpy']
+    assert not rclpy.specifier.contains('7.2.0') and not rclpy.specifier.contains('7.0.0')
+    with open(os.path.join(ROOT, 'Makefile')) as f:
+        make = f.read()
+    assert make.count('$(CONSTRAINTS) -r requirements') == 2 and 'CONSTRAINTS := -c constraints.txt' in make
