@@ -48,11 +48,14 @@ $(STAMPS)/ros: requirements-ros.txt constraints.txt tools/fix_wheel_cmake.sh $(S
 
 # Build this package's interfaces with colcon: the same CMakeLists.txt a ROS workspace uses, with
 # PKM_DYNAMICS_INTERFACES_ONLY (the library stays the editable install; .venv has COLCON_IGNORE).
+# The source is reached through a symlink in $(ROS_WS)/src, as in a ROS workspace: with the
+# repository itself as CMake source dir, the numpy include dir of .venv (inside it) that
+# rosidl_generator_py exports is refused ("prefixed in the source directory").
 $(ROS_WS)/.stamp-interfaces: $(MSG_SRCS) $(STAMPS)/ros
-	@mkdir -p $(ROS_WS)
+	@mkdir -p $(ROS_WS)/src && touch $(ROS_WS)/COLCON_IGNORE && ln -sfn $(CURDIR) $(ROS_WS)/src/pkm_dynamics
 	@echo "colcon build pkm_dynamics interfaces -> $(ROS_WS)/install (output: $(ROS_WS)/colcon.log)"
 	@$(ROSENV) cd $(CURDIR) && colcon --log-base $(ROS_WS)/log build \
-	  --base-paths $(CURDIR) --build-base $(ROS_WS)/build --install-base $(ROS_WS)/install \
+	  --base-paths $(ROS_WS)/src --build-base $(ROS_WS)/build --install-base $(ROS_WS)/install \
 	  --cmake-args -DPKM_DYNAMICS_INTERFACES_ONLY=ON -DBUILD_TESTING=OFF \
 	  > $(ROS_WS)/colcon.log 2>&1 || { tail -40 $(ROS_WS)/colcon.log; exit 1; }
 	$(ROSENV) $(VPY) -c "from pkm_dynamics.ros.interfaces import PlatformState, EvaluateInverseDynamics, RegenerateModel"
