@@ -16,6 +16,7 @@ setup(
         (share + '/launch', sorted(glob('launch/*.launch.py'))),
         (share + '/config', sorted(glob('config/*.yaml'))),
         (share + '/config/robots', sorted(glob('config/robots/*.yaml'))),
+        *[(share + '/' + d, sorted(glob(d + '/*'))) for d in sorted(glob('config/ros2_control/*'))],
     ],
     install_requires=['setuptools'],
     zip_safe=False,
