@@ -223,6 +223,9 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
     assert sorted(listed) == ['other_pkg', 'pkm_dynamics']
     inst = ws / 'install'
     assert (inst / 'other_pkg').is_dir()
+    import importlib.util
+    if importlib.util.find_spec('colcon_bash'):          # requirements-ros.txt: `source install/setup.bash`
+        assert (inst / 'setup.bash').is_file()
     probe = textwrap.dedent('''\
         import json, os, pkm_dynamics, pkm_dynamics.msg, pkm_dynamics.srv, pkm_dynamics.ros.node
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
