@@ -11,12 +11,14 @@ definition's ``home`` pose when all coupling-row variables (rows ``coupling_join
 At any other pose the coupling-row variables are the ones for which ``T_0n,i(q) X_i = T_0P``.
 """
 
+import math
+
 import numpy as np
 
 from .errors import IKError, StateError
 from .rotations import axis_rotation
 
-TOL = 1e-12          # m and rad: the closure the solvers reach
+TOL = 1e-11          # m and rad: the closure the solvers reach (float64 limit ~1e-15 relative)
 MAX_ITER = 60
 
 
@@ -42,7 +44,8 @@ def joint_motion(joint_type, q):
     """4x4 of the joint variable: Rz(q) for 'R', Tz(q) for 'P'."""
     t = np.eye(4)
     if joint_type == "R":
-        t[:3, :3] = axis_rotation("z", q)
+        c, s = math.cos(q), math.sin(q)
+        t[0, 0], t[0, 1], t[1, 0], t[1, 1] = c, -s, s, c
     else:
         t[2, 3] = q
     return t
@@ -57,30 +60,6 @@ def pose_matrix(position, rotation):
 def leg_base(leg):
     """Frame A_i in frame 0 (a LegValues)."""
     return pose_matrix(leg.base_position, leg.base_rotation)
-
-
-def chain_frames(values, leg_index, q):
-    """World 4x4 of frames A_i, 1, ..., len(q) of one leg for joint variables q (any length up to
-    the number of chain rows)."""
-    t = leg_base(values.legs[leg_index])
-    frames = [t]
-    for row, qj in zip(values.chain, q):
-        t = t @ mdh_offset(row) @ joint_motion(row["type"], qj)
-        frames.append(t)
-    return frames
-
-
-def _joint_columns(frames, rows, point):
-    """6 x k Jacobian (linear velocity of ``point``; angular velocity) of the joints whose frames
-    are frames[1:], all in frame 0."""
-    cols = []
-    for row, before, after in zip(rows, frames[:-1], frames[1:]):
-        z = after[:3, 2]
-        if row["type"] == "R":
-            cols.append(np.concatenate([np.cross(z, point - after[:3, 3]), z]))
-        else:
-            cols.append(np.concatenate([z, np.zeros(3)]))
-    return np.array(cols).T
 
 
 def rotation_error(target, current):
@@ -100,64 +79,100 @@ def _half_turn_axis(r):
     return b[:, i] / np.linalg.norm(b[:, i])
 
 
-def solve_leg(values, leg_index, coupling_world, seed, coupling_joint):
-    """Leg joints 1 .. coupling_joint-1 that put the coupling point (origin of frame
-    coupling_joint) at ``coupling_world``; Newton (least squares) from ``seed``."""
-    rows = values.chain[:coupling_joint]
-    q = np.array(seed, dtype=float)
+def _joint_columns(frames, types, point):
+    """6 x k Jacobian (linear velocity of ``point``; angular velocity), frame 0, of the joints
+    whose frames (after their motion) are ``frames``."""
+    cols = []
+    for kind, f in zip(types, frames):
+        z = f[:3, 2]
+        cols.append(np.concatenate([np.cross(z, point - f[:3, 3]), z]) if kind == "R"
+                    else np.concatenate([z, np.zeros(3)]))
+    return np.array(cols).T
+
+
+def _newton(residual_and_jacobian, q, what):
+    """Gauss-Newton (least squares steps) until the residual is below TOL."""
     for _ in range(MAX_ITER):
-        frames = chain_frames(values, leg_index, np.concatenate([q, [0.0]]))
-        err = coupling_world - frames[-1][:3, 3]
+        err, jac = residual_and_jacobian(q)
         if np.linalg.norm(err) < TOL:
             return q
-        jac = _joint_columns(frames[:-1], rows[:-1], frames[-1][:3, 3])[:3]
         q = q + np.linalg.lstsq(jac, err, rcond=None)[0]
-    raise IKError(f"leg {leg_index + 1}: no leg joint positions reach the coupling point "
-                  f"(residual {np.linalg.norm(err):.3g} m): outside the workspace?")
+    raise what(np.linalg.norm(err))
 
 
-def solve_legs(definition, values, position, rotation, seeds=None):
-    """Leg joint positions (n_legs, coupling_joint-1) of a platform pose, each leg from its
-    ``ik_seed`` (or from ``seeds``, e.g. the previous pose's solution)."""
-    c = definition.coupling_joint
-    out = []
-    for i, leg in enumerate(values.legs):
-        b = np.asarray(position, float) + np.asarray(rotation, float) @ leg.coupling
-        out.append(solve_leg(values, i, b, leg.ik_seed if seeds is None else seeds[i], c))
-    return np.array(out)
+class LegChains:
+    """The legs of one definition with one set of values, ready for repeated kinematics."""
 
+    def __init__(self, definition, values):
+        self.definition, self.values = definition, values
+        self.offsets = [mdh_offset(row) for row in values.chain]
+        self.types = [row["type"] for row in values.chain]
+        self.bases = [leg_base(leg) for leg in values.legs]
+        self.n_leg = definition.n_leg_joints
+        self._attachments = None
 
-def attachments(definition, values):
-    """X_i: frame P in the last chain frame of leg i at `home` with zero coupling variables."""
-    home_p, home_r = values.home_position, values.home_rotation
-    q_home = solve_legs(definition, values, home_p, home_r)
-    n_coupling = len(values.chain) - definition.n_leg_joints
-    platform = pose_matrix(home_p, home_r)
-    return [np.linalg.solve(chain_frames(values, i, np.concatenate([q, np.zeros(n_coupling)]))[-1], platform)
-            for i, q in enumerate(q_home)]
+    def frames(self, leg_index, q):
+        """World 4x4 of frames A_i, 1, ..., len(q) of one leg for joint variables q (up to the
+        number of chain rows)."""
+        t = self.bases[leg_index]
+        out = [t]
+        for off, kind, qj in zip(self.offsets, self.types, q):
+            t = t @ off @ joint_motion(kind, qj)
+            out.append(t)
+        return out
 
+    def solve_leg(self, leg_index, coupling_world, seed):
+        """Leg joints 1 .. coupling_joint-1 that put the coupling point (origin of frame
+        coupling_joint) at ``coupling_world``, from ``seed``."""
+        m = self.n_leg
 
-def coupling_positions(definition, values, leg_joint_positions, position, rotation, x=None):
-    """Variables of the coupling rows (coupling_joint .. n) of every leg for which the leg's last
-    frame carries the platform (the convention above). Raises StateError if a leg cannot close
-    (the coupling rows lack the freedom the pose needs)."""
-    x = attachments(definition, values) if x is None else x
-    target = pose_matrix(position, rotation)
-    m = definition.n_leg_joints
-    rows = values.chain[m:]
-    out = []
-    for i, q_leg in enumerate(np.asarray(leg_joint_positions, float)):
-        qc = np.zeros(len(rows))
-        for _ in range(MAX_ITER):
-            frames = chain_frames(values, i, np.concatenate([q_leg, qc]))
-            carried = frames[-1] @ x[i]
-            err = np.concatenate([target[:3, 3] - carried[:3, 3], rotation_error(target[:3, :3], carried[:3, :3])])
-            if np.linalg.norm(err) < TOL:
-                break
-            jac = _joint_columns(frames[m:], rows, carried[:3, 3])
-            qc = qc + np.linalg.lstsq(jac, err, rcond=None)[0]
-        else:
-            raise StateError(f"leg {i + 1}: the coupling joints cannot carry the platform at this pose "
-                             f"(residual {np.linalg.norm(err):.3g})")
-        out.append(qc)
-    return np.array(out)
+        def residual(q):
+            f = self.frames(leg_index, np.concatenate([q, [0.0]]))
+            return coupling_world - f[-1][:3, 3], _joint_columns(f[1:m + 1], self.types, f[-1][:3, 3])[:3]
+
+        def fail(res):
+            return IKError(f"leg {leg_index + 1}: no leg joint positions reach the coupling point "
+                           f"(residual {res:.3g} m): outside the workspace?")
+        return _newton(residual, np.array(seed, dtype=float), fail)
+
+    def solve_legs(self, position, rotation, seeds=None):
+        """Leg joint positions (n_legs, coupling_joint-1) of a platform pose, each leg from its
+        ``ik_seed`` (or from ``seeds``, e.g. the previous pose's solution)."""
+        position, rotation = np.asarray(position, float), np.asarray(rotation, float)
+        return np.array([self.solve_leg(i, position + rotation @ leg.coupling,
+                                        leg.ik_seed if seeds is None else seeds[i])
+                         for i, leg in enumerate(self.values.legs)])
+
+    @property
+    def attachments(self):
+        """X_i: frame P in the last chain frame of leg i at `home` with zero coupling variables."""
+        if self._attachments is None:
+            v = self.values
+            q_home = self.solve_legs(v.home_position, v.home_rotation)
+            zeros = np.zeros(len(self.types) - self.n_leg)
+            platform = pose_matrix(v.home_position, v.home_rotation)
+            self._attachments = [np.linalg.solve(self.frames(i, np.concatenate([q, zeros]))[-1], platform)
+                                 for i, q in enumerate(q_home)]
+        return self._attachments
+
+    def coupling_positions(self, leg_joint_positions, position, rotation, start=None):
+        """Variables of the coupling rows (coupling_joint .. n) of every leg for which the leg's
+        last frame carries the platform (the convention above); ``start``: e.g. the previous
+        state's result. Raises StateError if a leg cannot close (too few coupling freedoms)."""
+        target = pose_matrix(position, rotation)
+        m, x = self.n_leg, self.attachments
+        out = []
+        for i, q_leg in enumerate(np.asarray(leg_joint_positions, float)):
+            def residual(qc, i=i, q_leg=q_leg):
+                f = self.frames(i, np.concatenate([q_leg, qc]))
+                carried = f[-1] @ x[i]
+                err = np.concatenate([target[:3, 3] - carried[:3, 3],
+                                      rotation_error(target[:3, :3], carried[:3, :3])])
+                return err, _joint_columns(f[m + 1:], self.types[m:], carried[:3, 3])
+
+            def fail(res, i=i):
+                return StateError(f"leg {i + 1}: the coupling joints cannot carry the platform at "
+                                  f"this pose (residual {res:.3g})")
+            qc0 = np.zeros(len(self.types) - m) if start is None else np.array(start[i], float)
+            out.append(_newton(residual, qc0, fail))
+        return np.array(out)

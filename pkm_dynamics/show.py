@@ -31,11 +31,12 @@ def robot_geometry(definition, values, position, rotation, seeds=None):
     """Points to draw at one pose: {'legs': [(n_frames, 3) origins A_i .. B_i], 'joints': [(origin,
     previous frame's origin, type, actuated)],
     'coupling': (n_legs, 3), 'q': leg joint positions}. ``seeds``: a previous pose's solution."""
-    q = leg_frames.solve_legs(definition, values, position, rotation, seeds)
+    chains = leg_frames.LegChains(definition, values)
+    q = chains.solve_legs(position, rotation, seeds)
     c = definition.coupling_joint
     legs, joints = [], []
     for i, leg in enumerate(values.legs):
-        frames = leg_frames.chain_frames(values, i, np.concatenate([q[i], [0.0]]))[:c + 1]
+        frames = chains.frames(i, np.concatenate([q[i], [0.0]]))[:c + 1]
         legs.append(np.array([f[:3, 3] for f in frames]))
         for j in range(1, c):                     # frame j carries joint j's axis (z)
             joints.append((frames[j][:3, 3], frames[j - 1][:3, 3], values.chain[j - 1]["type"],

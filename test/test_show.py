@@ -91,6 +91,6 @@ def test_show_pose_direct(tmp_path):
     v = d.values()
     from pkm_dynamics.rotations import matrix_to_quaternion
     g = show_pose(d, v, v.home_position, matrix_to_quaternion(v.home_rotation), tmp_path / "p.png")
-    q_home = leg_frames.solve_legs(d, v, v.home_position, v.home_rotation)
+    q_home = leg_frames.LegChains(d, v).solve_legs(v.home_position, v.home_rotation)
     np.testing.assert_allclose(g["q"], q_home, atol=1e-12)
     assert (tmp_path / "p.png").stat().st_size > 20_000

@@ -16,6 +16,7 @@ import pytest
 
 from pkm_dynamics import load_model
 from pkm_dynamics.definition import load_definition, resolve_robot
+from pkm_dynamics.leg_frames import LegChains
 from pkm_dynamics.trajectory import random_states
 from pkm_dynamics.urdf import joint_names, joint_positions, urdf_text
 
@@ -72,9 +73,10 @@ def _closure_errors(robot, n=12, seed=3):
     states = random_states(d, v, n=n, rng=seed)
     legs_q = model.inverse_dynamics(*states.arrays()).leg_joint_positions
     c, worst_leg, worst_pose = d.coupling_joint, 0.0, 0.0
+    chains = LegChains(d, v)
     for k in range(n):
         rot, pos = states.rotation[k], states.position[k]
-        parsed.update_cfg(joint_positions(d, v, legs_q[k], pos, rot))
+        parsed.update_cfg(joint_positions(chains, legs_q[k], pos, rot))
         plat = parsed.get_transform("platform", "base")
         worst_pose = max(worst_pose, np.abs(plat[:3, 3] - pos).max(), np.abs(plat[:3, :3] - rot).max())
         for i, leg in enumerate(v.legs):
