@@ -59,6 +59,39 @@ OFFSET_3RRR = textwrap.dedent("""\
 """)
 
 
+# A spatial robot outside config/robots: a 6-RUS hexapod (rotary cranks, universal joints at the
+# elbows, spherical coupling joints: three coupling rows to close on the platform).
+HEXA_RUS = textwrap.dedent("""\
+    name: hexaRUS
+    description: 6-RUS hexapod (rotary cranks, universal + spherical joints), outside config/robots
+    platform_dof: [x, y, z, rx, ry, rz]
+    euler: zyx
+    gravity: [0, 0, -9.81]
+    constants: {l1: 0.15, l2: 0.45, rb: 0.5, rp: 0.22}
+    chain:
+      - {type: R}
+      - {d: l1, type: R}
+      - {alpha: pi/2, type: R}
+      - {d: l2, type: R}
+      - {alpha: pi/2, type: R}
+      - {alpha: pi/2, type: R}
+    coupling_joint: 4
+    links:
+      - {com: [0.07, 0, 0], inertia: [0.0001, 0.001, 0.001, 0, 0, 0], mass: 0.5}
+      - {com: [0, 0, 0], inertia: [1.0e-05, 1.0e-05, 1.0e-05, 0, 0, 0], mass: 0.05}
+      - {com: [0.22, 0, 0], inertia: [0.0001, 0.01, 0.01, 0, 0, 0], mass: 0.6}
+    platform: {com: [0, 0, 0.01], inertia: [0.03, 0.03, 0.05, 0, 0, 0], mass: 3.0}
+    legs:
+      - {active_joint: 1, base: {euler: [0, pi/2, "-0.35"], position: [rb*cos(-0.35), rb*sin(-0.35), 0]}, coupling: [rp*cos(-0.6), rp*sin(-0.6), 0], ik_seed: [1.764, 1.388, -0.601]}
+      - {active_joint: 1, base: {euler: [0, pi/2, "0.35"], position: [rb*cos(0.35), rb*sin(0.35), 0]}, coupling: [rp*cos(0.6), rp*sin(0.6), 0], ik_seed: [-1.764, 1.754, -2.541]}
+      - {active_joint: 1, base: {euler: [0, pi/2, "1.743"], position: [rb*cos(1.743), rb*sin(1.743), 0]}, coupling: [rp*cos(1.493), rp*sin(1.493), 0], ik_seed: [1.75, 1.389, 0.593]}
+      - {active_joint: 1, base: {euler: [0, pi/2, "2.444"], position: [rb*cos(2.444), rb*sin(2.444), 0]}, coupling: [rp*cos(2.694), rp*sin(2.694), 0], ik_seed: [1.395, 1.42, 0.008]}
+      - {active_joint: 1, base: {euler: [0, pi/2, "3.839"], position: [rb*cos(3.839), rb*sin(3.839), 0]}, coupling: [rp*cos(3.587), rp*sin(3.587), 0], ik_seed: [-1.395, 1.722, 3.134]}
+      - {active_joint: 1, base: {euler: [0, pi/2, "4.539"], position: [rb*cos(4.539), rb*sin(4.539), 0]}, coupling: [rp*cos(4.787), rp*sin(4.787), 0], ik_seed: [-1.75, -1.39, 0.592]}
+    home: {euler: [0, 0, 0], position: [0, 0, 0.4]}
+""")
+
+
 @pytest.fixture(scope="module")
 def offset_robot(tmp_path_factory):
     path = tmp_path_factory.mktemp("robots") / "offset3RRR.yaml"
@@ -138,3 +171,11 @@ def test_cli_urdf_and_bad_robot(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr
     assert "no_such_robot" in bad.stderr and len(bad.stderr) <= 500
+
+
+@pytest.mark.slow
+def test_every_leg_meets_the_platform_hexapod_outside_config(tmp_path):
+    path = tmp_path / "hexaRUS.yaml"
+    path.write_text(HEXA_RUS)
+    leg, pose = _closure_errors(str(path), n=20)
+    assert leg < 1e-9 and pose < 1e-9, (leg, pose)
