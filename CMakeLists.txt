@@ -34,15 +34,22 @@ find_package(ament_cmake_python REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(sensor_msgs REQUIRED)
 
 # The .msg/.srv stay in msg_schemas/ (the design card's top level); absolute base path + relative
-# path tuples keep the interface names pkm_dynamics/msg/... and pkm_dynamics/srv/...
+# path tuples keep the interface names pkm_dynamics/msg/... and pkm_dynamics/srv/... Every file
+# there is generated (a new one needs no edit here; CONFIGURE_DEPENDS re-globs on build).
 set(_schemas "${CMAKE_CURRENT_SOURCE_DIR}/msg_schemas")
+file(GLOB _interface_files RELATIVE "${_schemas}" CONFIGURE_DEPENDS
+  "${_schemas}/msg/*.msg" "${_schemas}/srv/*.srv" "${_schemas}/action/*.action")
+list(SORT _interface_files)
+set(_interface_tuples "")
+foreach(_file ${_interface_files})
+  list(APPEND _interface_tuples "${_schemas}:${_file}")
+endforeach()
 rosidl_generate_interfaces(${PROJECT_NAME}
-  "${_schemas}:msg/PlatformState.msg"
-  "${_schemas}:srv/EvaluateInverseDynamics.srv"
-  "${_schemas}:srv/RegenerateModel.srv"
-  DEPENDENCIES std_msgs geometry_msgs
+  ${_interface_tuples}
+  DEPENDENCIES std_msgs geometry_msgs sensor_msgs
 )
 ament_export_dependencies(rosidl_default_runtime)
 

@@ -109,11 +109,6 @@ def test_interface_package_named_once():
     assert interfaces.PlatformState.__module__.startswith(interfaces.INTERFACE_PACKAGE + '.msg')
     assert interfaces.EvaluateInverseDynamics.__module__.startswith(
         interfaces.INTERFACE_PACKAGE + '.srv')
-    with open(os.path.join(ROOT, 'CMakeLists.txt')) as f:
-        cmake = f.read()
-    for sub in ('msg', 'srv'):
-        for name in os.listdir(os.path.join(ROOT, 'msg_schemas', sub)):
-            assert f'"${{_schemas}}:{sub}/{name}"' in cmake, f'{sub}/{name} not generated'
 
 
 def test_interfaces_fields():
@@ -245,8 +240,11 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
     prefix = str(inst / 'pkm_dynamics')
     assert info['prefix'] == prefix
     assert info['lib'].startswith(prefix) and info['msg'].startswith(prefix), info
+    sources = {f'{sub}/{name}' for sub in ('msg', 'srv')
+               for name in os.listdir(os.path.join(ROOT, 'msg_schemas', sub))}
     assert {'msg/PlatformState.msg', 'srv/EvaluateInverseDynamics.srv',
-            'srv/RegenerateModel.srv'} <= set(info['interfaces'])
+            'srv/RegenerateModel.srv'} <= sources          # every msg_schemas file is generated
+    assert sources <= set(info['interfaces']), sources - set(info['interfaces'])
     share = info['share']
     for f in ('launch/pkm_dynamics.launch.py', 'config/pkm_dynamics.yaml',
               'config/robots/3RRR.yaml', 'package.xml', 'LICENSE'):
