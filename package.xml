@@ -48,6 +48,10 @@
   <test_depend>python3-yourdfpy-pip</test_depend>
   <test_depend>python3-scipy</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <!-- independent references of the tests: rosbags (bag files), MuJoCo (simulation), pandas -->
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-mujoco-pip</test_depend>
+  <test_depend>python3-pandas</test_depend>
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

@@ -36,7 +36,8 @@ KNOWN_ROSDEP_KEYS = {
     'python3-numpy': 'python.yaml', 'python3-sympy': 'python.yaml', 'python3-yaml': 'python.yaml',
     'python3-matplotlib': 'python.yaml', 'python3-pil': 'python.yaml',
     'python3-pytest': 'python.yaml', 'python3-scipy': 'python.yaml',
-    'python3-hypothesis': 'python.yaml',
+    'python3-hypothesis': 'python.yaml', 'python3-pandas': 'python.yaml',
+    'python3-rosbags-pip': 'python.yaml (pip: rosbags)', 'python3-mujoco-pip': 'python.yaml (pip: mujoco)',
     'mcap-ros2-support': 'python.yaml (pip: mcap-ros2-support, which requires mcap)',
     'python3-yourdfpy-pip': 'python.yaml (pip: yourdfpy)',
     # rosdep/base.yaml: no plain gcc key; g++-static -> g++ (Debian/Ubuntu), gcc (Arch), gcc-c++
