@@ -71,7 +71,18 @@ def test_package_xml_keys_are_known_rosdep_keys():
     assert len(deps) == len(set(k for _, k in deps)), 'a key listed twice'
 
 
-def test_package_metadata_license_urls_changelog():
+def _setup_kwargs(monkeypatch):
+    """What setup.py passes to setuptools.setup (the `pip install .` path)."""
+    import runpy
+    import setuptools
+    captured = {}
+    monkeypatch.setattr(setuptools, 'setup', lambda **kw: captured.update(kw))
+    monkeypatch.chdir(ROOT)
+    runpy.run_path(os.path.join(ROOT, 'setup.py'), run_name='__main__')
+    return captured
+
+
+def test_package_metadata_license_urls_changelog(monkeypatch):
     root = _package_xml()
     assert root.findtext('license') == 'Apache-2.0'
     with open(os.path.join(ROOT, 'LICENSE')) as f:
@@ -86,18 +97,7 @@ def test_package_metadata_license_urls_changelog():
     assert log.startswith('^^^') and f'\n{version} (' in log
     import pkm_dynamics
     assert pkm_dynamics.__version__ == version
-    import runpy
-    import setuptools
-    captured = {}
-    saved = setuptools.setup
-    setuptools.setup = lambda **kw: captured.update(kw)
-    try:
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        runpy.run_path(os.path.join(ROOT, 'setup.py'), run_name='__main__')
-    finally:
-        os.chdir(cwd)
-        setuptools.setup = saved
+    captured = _setup_kwargs(monkeypatch)
     assert captured['version'] == version and captured['license'] == 'Apache-2.0'
 
 
@@ -123,16 +123,12 @@ def test_interfaces_fields():
 
 def test_setup_py_installs_library_without_ros(monkeypatch):
     """`pip install .` (setup.py) installs the library, the CLI and the share files."""
-    import runpy
-    import setuptools
-    captured = {}
-    monkeypatch.setattr(setuptools, 'setup', lambda **kw: captured.update(kw))
-    monkeypatch.chdir(ROOT)
-    runpy.run_path(os.path.join(ROOT, 'setup.py'), run_name='__main__')
+    captured = _setup_kwargs(monkeypatch)
     files = dict(captured['data_files'])
     assert 'launch/pkm_dynamics.launch.py' in files['share/pkm_dynamics/launch']
     assert 'config/pkm_dynamics.yaml' in files['share/pkm_dynamics/config']
     assert 'config/robots/3RRR.yaml' in files['share/pkm_dynamics/config/robots']
+    assert 'config/ros2_control/6UPS/controllers.yaml' in files['share/pkm_dynamics/config/ros2_control/6UPS']
     assert 'pkm_dynamics.ros' in captured['packages']
     assert not any(p.startswith(('test', 'msg', 'srv')) for p in captured['packages'])
     scripts = captured['entry_points']['console_scripts']
