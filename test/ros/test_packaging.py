@@ -249,8 +249,9 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
     # `ros2 launch pkm_dynamics pkm_dynamics.launch.py`: its Node action names an installed exe
     with open(os.path.join(share, 'launch', 'pkm_dynamics.launch.py')) as f:
         tree = ast.parse(f.read())
-    nodes = [{k.arg: k.value.value for k in c.keywords if isinstance(k.value, ast.Constant)}
-             for c in ast.walk(tree) if isinstance(c, ast.Call) and getattr(c.func, 'id', '') == 'Node']
+    calls = [{k.arg: k.value.value for k in c.keywords if isinstance(k.value, ast.Constant)}
+             for c in ast.walk(tree) if isinstance(c, ast.Call)]
+    nodes = [c for c in calls if {'package', 'executable'} <= set(c)]   # Node, LifecycleNode, ...
     assert nodes and all(os.access(os.path.join(info['prefix'], 'lib', n['package'], n['executable']),
                                    os.X_OK) for n in nodes), nodes
     for exe in ('pkm_dynamics_node', 'pkm-dynamics'):
@@ -307,14 +308,20 @@ def test_installed_node_streams_and_evaluates(workspace, ros_context, ros_domain
         assert ready, _drain(proc)
         assert wait_for(lambda: pub.get_subscription_count() > 0, 30), _drain(proc)
         model = load_model(ROBOT, model_dir=str(ws / 'models'), generate=False)
-        states = trajectory(model, 20)
-        for k, s in enumerate(states):
-            pub.publish(state_msg(s, 1_700_000_000_000_000_000 + k * 5_000_000))
-        assert wait_for(lambda: len(got) >= len(states), 30), (len(got), _drain(proc))
+        states = trajectory(model, 21)
+        t0 = 1_700_000_000_000_000_000
+        # the first state until the node answers (a lifecycle node may still be activating)
+        assert wait_for(lambda: pub.publish(state_msg(states[0], t0)) or got, 30, 0.2), _drain(proc)
+        for k, s in enumerate(states[1:], start=1):
+            pub.publish(state_msg(s, t0 + k * 5_000_000))
+        stamp = lambda m: m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec  # noqa: E731
+        assert wait_for(lambda: {stamp(m) for m in got} >= {t0 + k * 5_000_000 for k in range(21)}, 30), \
+            (len(got), _drain(proc))
         data = model.create_data()
         want = [model.inverse_dynamics(*s, data=data).actuator_efforts for s in states]
-        np.testing.assert_allclose([m.effort for m in got[:len(states)]], want, rtol=1e-9,
-                                   atol=1e-9)
+        by_stamp = {stamp(m): list(m.effort) for m in got}
+        np.testing.assert_allclose([by_stamp[t0 + k * 5_000_000] for k in range(21)], want,
+                                   rtol=1e-9, atol=1e-9)
         assert list(got[0].name) == list(model.actuator_names)
         req = EvaluateInverseDynamics.Request()
         req.state = state_msg(states[7], 1_700_000_000_000_000_000)
