@@ -38,6 +38,9 @@ def _definition(robot):
 
 def cmd_urdf(args):
     from .urdf import urdf_text
+    if args.out:
+        from .show import check_folder
+        check_folder(args.out)
     text = urdf_text(_definition(args.robot), ros2_control=args.ros2_control)
     if args.out:
         with open(args.out, "w") as f:

@@ -19,7 +19,7 @@ from .rotations import quaternion_to_matrix
 
 
 class ShowError(PkmDynamicsError):
-    """Bad arguments of `pkm-dynamics show` (output type, pose)."""
+    """Bad arguments of `pkm-dynamics show` / `urdf` (output file, pose)."""
 
     reason = "show"
 
@@ -102,6 +102,9 @@ def _figure():
 def show_pose(definition, values, position, quaternion, out):
     """Write a PNG of the robot at one pose."""
     rotation = _rotation(quaternion)
+    position = np.asarray(position, dtype=float)
+    if position.shape != (3,) or not np.all(np.isfinite(position)):
+        raise ShowError("--pose: the position must be 3 finite numbers (m)")
     geometry = robot_geometry(definition, values, np.asarray(position, float), rotation)
     plt, fig, ax = _figure()
     draw(ax, definition, values, np.asarray(position, float), rotation, geometry)
@@ -142,6 +145,13 @@ def _rotation(quaternion):
     return quaternion_to_matrix(q / n)
 
 
+def check_folder(out):
+    """The folder of an output file must exist (checked before any work)."""
+    parent = Path(out).resolve().parent
+    if not parent.is_dir():
+        raise ShowError(f"--out: folder {parent.name} does not exist")
+
+
 def check_output(out, trajectory):
     suffix = Path(out).suffix.lower()
     if trajectory and suffix != ".gif":
@@ -153,6 +163,4 @@ def check_output(out, trajectory):
             import PIL  # noqa: F401 - PillowWriter needs pillow
         except ImportError:
             raise ShowError("--trajectory needs pillow (pip install pillow)") from None
-    parent = Path(out).resolve().parent
-    if not parent.is_dir():
-        raise ShowError(f"--out: folder {parent.name} does not exist")
+    check_folder(out)

@@ -75,10 +75,13 @@ def test_gif_along_the_trajectory(tmp_path):
     (["show", "3RRR", "--pose", "3", "0", "0", "0", "0", "0", "1", "--out", "x.png"], "leg"),
     (["show", "6UPS", "--trajectory", "--frames", "1", "--out", "x.gif"], "--frames"),
     (["show", "no_such_robot", "--out", "x.png"], "no_such_robot"),
+    (["show", "3RRR", "--pose", "nan", "0", "0", "0", "0", "0", "1", "--out", "x.png"], "finite"),
+    (["show", "3RRR", "--out", "nofolder/x.png"], "does not exist"),
+    (["urdf", "3RRR", "--out", "nofolder/x.urdf"], "does not exist"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, words):
     from pkm_dynamics.cli import main
-    args = [str(tmp_path / a) if a.startswith("x.") else a for a in args]
+    args = [str(tmp_path / a) if a.startswith(("x.", "nofolder/")) else a for a in args]
     assert main(args) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and len(err) <= 500 and "Traceback" not in err
