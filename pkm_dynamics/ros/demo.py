@@ -16,7 +16,7 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .executor import StreamingExecutor
+from rclpy.executors import MultiThreadedExecutor
 from .node import PkmDynamicsNode
 
 
@@ -57,6 +57,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     rclpy.init()
+    from pkm_dynamics import load_model
+    load_model(args.robot)          # generated here (the node itself never runs SymPy)
     node = PkmDynamicsNode(parameter_overrides=[Parameter('robot', value=args.robot)])
     model = node._active_model
     driver = rclpy.create_node('pkm_dynamics_demo')
@@ -68,7 +70,7 @@ def main(argv=None):
     import gc
     gc.collect()
     gc.freeze()     # as in pkm_dynamics_node: no full-GC stalls in the stream
-    executor = StreamingExecutor(num_threads=4)
+    executor = MultiThreadedExecutor(num_threads=4)
     executor.add_node(node)
     executor.add_node(driver)
     spin = threading.Thread(target=executor.spin, daemon=True)

@@ -6,6 +6,13 @@ buffer per topic: a set is emitted as soon as one message of every topic lies wi
 unmatched for ``max_age`` (ns, measured against the newest stamp seen on any topic) is dropped, so
 is the oldest message when a buffer overflows; late arrivals and reordering across the topics
 within ``max_age`` are tolerated. Every dropped message is counted in ``dropped`` (per topic).
+
+Time jumps (sim reset, looped bag, one bad stamp) never kill the input: a stamp older than the
+newest by more than ``max_age`` means time went back, so the matcher resets (buffers cleared,
+counted as dropped) and starts again from it. A stamp further ahead of the newest than
+``max_ahead`` is rejected, unless ``confirm`` such stamps arrive in a row within ``max_age`` of
+each other (time really jumped forward): then the matcher resets to them. Every reset and every
+rejected stamp counts in ``time_jumps``.
 """
 import bisect
 
@@ -13,7 +20,8 @@ KINDS = ('pose', 'twist', 'accel')
 
 
 class StampMatcher:
-    def __init__(self, tolerance_ns=0, capacity=100, max_age_ns=500_000_000, kinds=KINDS):
+    def __init__(self, tolerance_ns=0, capacity=100, max_age_ns=500_000_000, kinds=KINDS,
+                 max_ahead_ns=5_000_000_000, confirm=3):
         if tolerance_ns < 0 or max_age_ns < 0:
             raise ValueError('tolerance must be >= 0')
         if capacity < 1:
@@ -21,6 +29,10 @@ class StampMatcher:
         self.tolerance_ns = int(tolerance_ns)
         self.capacity = int(capacity)
         self.max_age_ns = int(max_age_ns)
+        self.max_ahead_ns = int(max_ahead_ns)
+        self.confirm = int(confirm)
+        self._ahead = []            # consecutive far-ahead stamps (candidates of a forward jump)
+        self.time_jumps = 0
         self._newest = None
         self.kinds = tuple(kinds)
         self._stamps = {k: [] for k in self.kinds}   # sorted stamps per kind
@@ -54,12 +66,12 @@ class StampMatcher:
 
     def add(self, kind, stamp_ns, msg):
         """Buffer one message; return a dict kind -> (stamp_ns, msg) when a set is complete."""
+        if not self._accept_time(stamp_ns):
+            self.dropped[kind] += 1
+            return None
         if self._newest is None or stamp_ns > self._newest:
             self._newest = stamp_ns
             self._prune(stamp_ns - self.max_age_ns)
-        elif stamp_ns < self._newest - self.max_age_ns:
-            self.dropped[kind] += 1     # too late to ever be matched
-            return None
         stamps, msgs = self._stamps[kind], self._msgs[kind]
         i = bisect.bisect_right(stamps, stamp_ns)
         stamps.insert(i, stamp_ns)
@@ -85,6 +97,32 @@ class StampMatcher:
             out[k] = (self._stamps[k].pop(j), self._msgs[k].pop(j))
         self.matched += 1
         return out
+
+    def _accept_time(self, stamp_ns):
+        """False for a stamp rejected as a forward jump; resets on a confirmed jump."""
+        newest = self._newest
+        if newest is None:
+            return True
+        if stamp_ns < newest - self.max_age_ns:           # time went back: start again
+            self._reset()
+            return True
+        if stamp_ns <= newest + self.max_ahead_ns:
+            self._ahead.clear()
+            return True
+        if self._ahead and abs(stamp_ns - self._ahead[-1]) > self.max_age_ns:
+            self._ahead.clear()
+        self._ahead.append(stamp_ns)
+        if len(self._ahead) >= self.confirm:               # a consistent new time: jump there
+            self._reset()
+            return True
+        self.time_jumps += 1
+        return False
+
+    def _reset(self):
+        self.time_jumps += 1
+        self.clear()
+        self._ahead.clear()
+        self._newest = None
 
     def _prune(self, horizon):
         for k in self.kinds:

@@ -1,13 +1,17 @@
 """pkm_dynamics_node: feedforward actuator efforts from platform states (a thin shell around
-:func:`pkm_dynamics.load_model`; no dynamics are computed here).
+:func:`pkm_dynamics.load_model`; no dynamics are computed here). A managed (lifecycle) node:
+configure loads the precompiled model (never SymPy here), activate starts publishing, deactivate
+stops it; ``autostart`` (default true) does both at startup.
 
 Inputs (relative names): platform/pose + platform/twist + platform/accel (matched by stamp),
 platform/state (PlatformState), platform/trajectory (MultiDOFJointTrajectory).
-Outputs: ~/joint_efforts (JointState), ~/joint_trajectory (JointTrajectory), optional
-effort_command_topic (Float64MultiArray), /diagnostics (1 Hz).
-Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
+Outputs: ~/joint_efforts, ~/leg_joint_states (JointState), ~/joint_trajectory (JointTrajectory),
+optional effort_command_topic (Float64MultiArray), /diagnostics (1 Hz, and at once on a watchdog
+error). Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
+The four stream inputs live on the node ``<name>_stream`` with its own executor (stream.py).
 """
 import signal
+import sys
 import tempfile
 import threading
 import time
@@ -15,31 +19,45 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.node import Node
+from lifecycle_msgs.msg import State
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from pkm_dynamics.ros.interfaces import PlatformState
-from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, RegenerateModel
+from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
 
 from . import regen
-from .executor import spin_until_stopped
-from .fastsub import DetachedCallbackGroup, SubscriptionThread
-from .convert import SampleError, all_finite, classify, f64, finite_lists, stamp_ns, state_vectors
+from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify, f64,
+                      fill_wrench, finite_lists, leg_joint_names, stamp_ns, state_vectors)
 from .matcher import StampMatcher
-from .params import PARAMETERS, PAYLOAD_PARAMS, validate
+from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
+from .stream import StreamRunner, spin_until_stopped
+from .trajectory import trajectory_efforts
 
 OUTPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                         history=HistoryPolicy.KEEP_LAST, depth=10)
 RELIABLE_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE,
                                 history=HistoryPolicy.KEEP_LAST, depth=100)
+LATEST_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.VOLATILE,
+                              history=HistoryPolicy.KEEP_LAST, depth=1)
+INPUT_QOS = {'reliable': RELIABLE_INPUT_QOS, 'sensor_data': qos_profile_sensor_data,
+             'latest': LATEST_INPUT_QOS}
+WATCHDOG_S = 0.1
+
+
+class StartupError(Exception):
+    """autostart could not configure/activate the node; the message says what to do."""
 
 
 class _Slot:
@@ -63,72 +81,174 @@ class _Slot:
         return self.model, False
 
 
-class PkmDynamicsNode(Node):
+class PkmDynamicsNode(LifecycleNode):
     def __init__(self, node_name='pkm_dynamics', **kwargs):
         super().__init__(node_name, **kwargs)
-        self._declare_parameters()
-        p = {name: validate(name, self.get_parameter(name).value) for name in PARAMETERS}
-        self._p = p
+        try:
+            self._declare_parameters()
+            self._p = {name: validate(name, self._param_value(name)) for name in PARAMETERS}
+        except Exception:
+            self.destroy_node()
+            raise
         self.stats = Stats()
         self._warn = Throttle(1.0)
+        self._state = 'unconfigured'
         self._closed = False
-
-        base = self._load_initial(p['robot'], p['model_dir'])
-        self._base = base
-        self._payload = (p['payload_mass'], p['payload_com'], p['payload_inertia'])
-        self._check_joint_names(p['joint_names'], base)
-        self._stream = _Slot(self._instance(base, self._payload))
-        self._aux = _Slot(self._instance(base, self._payload))
-        self._active_model = self._stream.model
-        self._names = self._joint_names_for(self._active_model)
+        self._publishing = False
+        self._base = self._active_model = self._stream = self._aux = None
+        self._runner = self._recorder = None
+        self._configure_error = ''
+        self._watchdog_problem = ''
+        self._reported_stream_errors = 0
+        self._internal_set = False
+        self._payload = tuple(self._p[k] for k in PAYLOAD_PARAMS)
+        self._names = []
         self._request_dir = tempfile.mkdtemp(prefix='pkm_dynamics_requests_')
         self._regen_lock = threading.Lock()
-        self._matcher = StampMatcher(int(round(p['sync_tolerance'] * 1e9)), capacity=200)
+        self._cancel = threading.Event()
+        self._matcher = StampMatcher(int(round(self._p['sync_tolerance'] * 1e9)), capacity=200)
+        self._create_interfaces()
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        if self._p['autostart']:
+            self._autostart()
 
-        # the stream has its own thread (fastsub); everything else runs on the executor
-        self._g_stream = DetachedCallbackGroup()
-        self._g_aux = MutuallyExclusiveCallbackGroup()
-        self._g_regen = ReentrantCallbackGroup()
-        self._g_diag = MutuallyExclusiveCallbackGroup()
-
-        in_qos = RELIABLE_INPUT_QOS if p['input_qos'] == 'reliable' else qos_profile_sensor_data
+    def _create_interfaces(self):
+        """Publishers, services and timers exist in every lifecycle state; nothing is
+        published unless the node is active."""
+        p = self._p
         self.pub_efforts = self.create_publisher(JointState, '~/joint_efforts', OUTPUT_QOS)
+        self.pub_legs = self.create_publisher(JointState, '~/leg_joint_states', OUTPUT_QOS)
         self.pub_traj = self.create_publisher(JointTrajectory, '~/joint_trajectory', OUTPUT_QOS)
         self.pub_cmd = (self.create_publisher(Float64MultiArray, p['effort_command_topic'], OUTPUT_QOS)
                         if p['effort_command_topic'] else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._recorder = None
-        if p['record_path']:      # a file that cannot be written refuses the start (BagError)
-            from .recorder import Recorder
-            self._recorder = Recorder(p['record_path'], Recorder.robot_info(
-                self._stream.model, node_name=self.get_name(), base_frame=p['base_frame']))
+        aux, diag = MutuallyExclusiveCallbackGroup(), MutuallyExclusiveCallbackGroup()
         self._topics = {k: self.resolve_topic_name(f'platform/{k}')
                         for k in ('pose', 'twist', 'accel', 'state', 'trajectory')}
-        g = self._g_stream
-        self._stream_thread = SubscriptionThread(self, g, name='pkm_dynamics_stream')
+        self.create_subscription(MultiDOFJointTrajectory, 'platform/trajectory', self._on_trajectory,
+                                 RELIABLE_INPUT_QOS, callback_group=aux,
+                                 event_callbacks=self._event_callbacks('platform/trajectory'))
+        self.create_service(EvaluateInverseDynamics, '~/evaluate', self._on_evaluate,
+                            callback_group=aux)
+        self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(1.0, self.publish_diagnostics, callback_group=diag)
+        self.create_timer(WATCHDOG_S / 2, self._watchdog, callback_group=diag)
+
+    def _autostart(self):
+        problem = None
+        if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+            problem = self._configure_error or 'configure failed'
+        elif self.trigger_activate() != TransitionCallbackReturn.SUCCESS:
+            problem = 'activate failed'
+        if problem:
+            self.close()
+            raise StartupError(problem)
+
+    # ---- lifecycle -------------------------------------------------------------------------
+    def on_configure(self, state):
+        try:
+            self._configure()
+        except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
+            self._configure_error = bounded(f'configure failed: {exc}')
+            self.get_logger().error(self._configure_error)
+            self._teardown()
+            return TransitionCallbackReturn.FAILURE
+        self._state = 'inactive'
+        return TransitionCallbackReturn.SUCCESS
+
+    def _configure(self):
+        p = self._p
+        base = self._load_initial(p['robot'], p['model_dir'])
+        self._check_joint_names(p['joint_names'], base)
+        self._base = base
+        self._stream = _Slot(self._instance(base, self._payload))
+        self._aux = _Slot(self._instance(base, self._payload))
+        self._active_model = self._stream.model
+        self._names = self._joint_names_for(self._active_model)
+        if p['record_path']:      # an existing or unwritable file refuses configure (BagError)
+            from .recorder import Recorder
+            self._recorder = Recorder(p['record_path'], Recorder.robot_info(
+                base, node_name=self.get_name(), base_frame=p['base_frame']),
+                clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
+        self._runner = StreamRunner(self, p['stream_executor'], log_error=self._log_stream_error)
+        qos = INPUT_QOS[p['input_qos']]
         for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
                                (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
                                (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m)),
                                (PlatformState, 'platform/state', self._on_state)):
-            self._stream_thread.add(self.create_subscription(typ, topic, cb, in_qos, callback_group=g))
-        self.create_subscription(MultiDOFJointTrajectory, 'platform/trajectory', self._on_trajectory,
-                                 RELIABLE_INPUT_QOS, callback_group=self._g_aux)
-        self.create_service(EvaluateInverseDynamics, '~/evaluate', self._on_evaluate,
-                            callback_group=self._g_aux)
-        self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
-                            callback_group=self._g_regen)
-        self.create_timer(1.0, self.publish_diagnostics, callback_group=self._g_diag)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self._stream_thread.start()
+            self._runner.subscribe(typ, topic, cb, qos, self._event_callbacks(topic))
+        self._runner.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
             f'actuators {self._names}; frame {p["base_frame"]!r}; input QoS {p["input_qos"]}')
 
+    def on_activate(self, state):
+        self._publishing = True
+        self._state = 'active'
+        return super().on_activate(state)
+
+    def on_deactivate(self, state):
+        self._stop_publishing()
+        self._state = 'inactive'
+        return super().on_deactivate(state)
+
+    def _stop_publishing(self):
+        if self._publishing and self._p['zero_on_shutdown'] and self.context.ok():
+            try:
+                self.publish_zero_efforts()
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f'zero_on_shutdown: {exc}')
+        self._publishing = False
+
+    def on_cleanup(self, state):
+        self._teardown()
+        self._state = 'unconfigured'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        self._stop_publishing()
+        self._teardown()
+        self._state = 'finalized'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state):
+        self._publishing = False
+        self._teardown()
+        self._state = 'unconfigured'
+        return TransitionCallbackReturn.SUCCESS
+
+    def _teardown(self):
+        runner, self._runner = self._runner, None
+        if runner is not None:
+            runner.stop()
+        rec, self._recorder = self._recorder, None
+        if rec is not None:
+            try:
+                rec.close()
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f'record_path: {exc}')
+        self._base = self._active_model = self._stream = self._aux = None
+
     # ---- parameters ------------------------------------------------------------------------
     def _declare_parameters(self):
-        for name, (default, desc, _check, read_only) in PARAMETERS.items():
-            self.declare_parameter(name, default, ParameterDescriptor(
-                name=name, description=desc, read_only=read_only))
+        for name, spec in PARAMETERS.items():
+            d = ParameterDescriptor(name=name, description=spec.description,
+                                    read_only=spec.read_only and name != 'robot')
+            if spec.range is not None:
+                lo, hi = spec.range
+                if isinstance(lo, int):
+                    d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=0)]
+                else:
+                    d.floating_point_range = [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]
+            default = Parameter.Type.STRING_ARRAY if spec.type == 'string_array' else spec.default
+            self.declare_parameter(name, default, d)
+
+    def _param_value(self, name):
+        try:
+            return self.get_parameter(name).value
+        except Exception:  # noqa: BLE001 - a typed parameter without a value
+            return None
 
     def _check_joint_names(self, names, model):
         if names and len(names) != model.dof:
@@ -145,22 +265,26 @@ class PkmDynamicsNode(Node):
         try:
             new = dict(self._p)
             for prm in params:
-                if PARAMETERS.get(prm.name, (0, 0, 0, False))[3] and prm.name in self._p:
-                    return SetParametersResult(successful=False,
-                                               reason=f'{prm.name} is read-only at run time')
+                if prm.name not in PARAMETERS:       # use_sim_time and the other rclpy ones
+                    continue
+                if prm.name == 'robot' and not self._internal_set:
+                    return SetParametersResult(successful=False, reason='robot is read-only at run '
+                                               'time; switch with ~/regenerate_model')
                 new[prm.name] = validate(prm.name, prm.value)
-            self._check_joint_names(new['joint_names'], self._base)
+            if self._base is not None:
+                self._check_joint_names(new['joint_names'], self._base)
             payload = tuple(new[k] for k in PAYLOAD_PARAMS)
             models = None
-            if payload != self._payload:
+            if payload != self._payload and self._base is not None:
                 models = (self._instance(self._base, payload), self._instance(self._base, payload))
         except Exception as exc:  # refuse with the reason, never raise into rclpy
-            return SetParametersResult(successful=False, reason=str(exc))
+            return SetParametersResult(successful=False, reason=bounded(exc))
         self._p = new
+        self._payload = payload
         self._matcher.tolerance_ns = int(round(new['sync_tolerance'] * 1e9))
-        self._names = self._joint_names_for(self._base)
+        if self._base is not None:
+            self._names = self._joint_names_for(self._base)
         if models is not None:
-            self._payload = payload
             self._stream.put(models[0])
             self._aux.put(models[1])
         return SetParametersResult(successful=True)
@@ -168,19 +292,67 @@ class PkmDynamicsNode(Node):
     # ---- models ----------------------------------------------------------------------------
     def _load_initial(self, robot, model_dir):
         from pkm_dynamics import load_model
-        return load_model(robot, model_dir=model_dir or None)
+        return load_model(robot, model_dir=model_dir or None, generate=False)
 
     @staticmethod
     def _instance(base, payload):
         mass, com, inertia = payload
         return base.with_payload(mass, com, inertia)
 
-    def _install(self, base):
-        """Swap to a new base model: each callback group picks it up before its next sample."""
+    def _install(self, base, robot):
+        """Swap to a new base model: each callback group picks it up before its next sample;
+        the robot parameter then names it."""
         a, b = self._instance(base, self._payload), self._instance(base, self._payload)
         self._base = base
         self._stream.put(a)
         self._aux.put(b)
+        self._internal_set = True
+        try:
+            self.set_parameters([Parameter('robot', value=str(robot))])
+        finally:
+            self._internal_set = False
+
+    # ---- events, errors, watchdog ----------------------------------------------------------
+    def _event_callbacks(self, topic):
+        return SubscriptionEventCallbacks(
+            incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev),
+            message_lost=lambda ev: self._on_message_lost(topic, ev))
+
+    def _on_incompatible_qos(self, topic, event):
+        self.stats.inc('incompatible_qos')
+        self.get_logger().warn(
+            f'{topic}: a publisher with an incompatible QoS is ignored (policy id '
+            f'{event.last_policy_kind}; total {event.total_count}); this subscription uses '
+            f'input_qos {self._p["input_qos"]!r}: publish RELIABLE or set input_qos: sensor_data')
+
+    def _on_message_lost(self, topic, event):
+        self.stats.inc('input_lost', int(event.total_count_change))
+        if self._warn('input_lost') is not None:
+            self.get_logger().warn(f'{topic}: {event.total_count_change} message(s) lost by the '
+                                   f'middleware (total {event.total_count})')
+
+    def _log_stream_error(self, text):
+        if self._warn('stream_error') is not None:
+            self.get_logger().error(text)
+
+    def _watchdog(self):
+        """ERROR at once when the stream is not served: its thread died, or a callback has not
+        returned for WATCHDOG_S while the node is active."""
+        runner = self._runner
+        problem = ''
+        if runner is not None and self._publishing:
+            busy = runner.busy_since
+            if not runner.alive:
+                problem = runner.dead_reason or 'the stream executor is not running'
+            elif busy is not None and time.monotonic() - busy > WATCHDOG_S:
+                problem = (f'a stream callback has not returned for '
+                           f'{(time.monotonic() - busy) * 1e3:.0f} ms: samples are not served')
+        changed = problem != self._watchdog_problem
+        self._watchdog_problem = problem
+        if changed and problem:
+            self.get_logger().error(f'watchdog: {problem}')
+        if changed:
+            self.publish_diagnostics()
 
     # ---- streaming -------------------------------------------------------------------------
     def _reject(self, reason, detail, n=1):
@@ -188,19 +360,20 @@ class PkmDynamicsNode(Node):
         n = self._warn(reason)
         if n is not None:
             extra = f' ({n} more since the last warning)' if n else ''
-            self.get_logger().warn(f'sample dropped [{reason}]: {detail}{extra}')
+            self.get_logger().warn(f'sample dropped [{reason}]: {bounded(detail, 300)}{extra}')
 
     def _check_frame(self, header):
         if header.frame_id != self._p['base_frame']:
-            raise SampleError('frame_id', f'frame_id {header.frame_id!r} != base_frame '
+            raise SampleError('frame_id', f'frame_id {header.frame_id[:64]!r} != base_frame '
                               f'{self._p["base_frame"]!r}')
 
     def _record(self, topic, msg):
         """Log a message to record_path (if set); recording never disturbs the stream."""
-        if self._recorder is None:
+        rec = self._recorder
+        if rec is None:
             return
         try:
-            self._recorder.write(topic, msg)
+            rec.write(topic, msg)
         except Exception as exc:  # noqa: BLE001 - the sample is still processed, only not logged
             self.stats.inc('record_errors')
             if self._warn('record_error') is not None:
@@ -208,9 +381,16 @@ class PkmDynamicsNode(Node):
 
     def _on_part(self, kind, msg):
         self._record(self._topics[kind], msg)
-        before = self._matcher.dropped_total
-        out = self._matcher.add(kind, stamp_ns(msg.header.stamp), msg)
-        lost = self._matcher.dropped_total - before
+        if not self._publishing:
+            self.stats.inc('samples_inactive')
+            return
+        m = self._matcher
+        before, jumps = m.dropped_total, m.time_jumps
+        out = m.add(kind, stamp_ns(msg.header.stamp), msg)
+        if m.time_jumps != jumps:
+            self._reject('time_jump', f'{kind} stamp {msg.header.stamp.sec} s jumped; the '
+                         'matcher restarted from the new time', m.time_jumps - jumps)
+        lost = m.dropped_total - before
         if lost:
             self._reject('unmatched', f'{lost} pose/twist/accel message(s) without partners '
                          f'within sync_tolerance', lost)
@@ -221,6 +401,9 @@ class PkmDynamicsNode(Node):
 
     def _on_state(self, msg):
         self._record(self._topics['state'], msg)
+        if not self._publishing:
+            self.stats.inc('samples_inactive')
+            return
         self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
 
     def _process(self, header, pose, twist, accel, other_headers):
@@ -238,27 +421,38 @@ class PkmDynamicsNode(Node):
             effort = r.actuator_efforts.tolist()
             position = r.actuator_positions.tolist()
             velocity = r.actuator_velocities.tolist()
-            if not finite_lists(effort, position, velocity):
+            legs_q = r.leg_joint_positions.ravel().tolist()
+            legs_qd = r.leg_joint_velocities.ravel().tolist()
+            if not finite_lists(effort, position, velocity, legs_q, legs_qd):
                 raise SampleError('non_finite_output', 'result contains NaN/inf')
         except Exception as exc:  # noqa: BLE001 - the node never crashes on a message
             self._reject(classify(exc), str(exc))
             return
         names = self._names if len(self._names) == model.dof else model.actuator_names
-        js = JointState()
-        js.header = header
-        js.name = names
-        js.position = f64(position)
-        js.velocity = f64(velocity)
-        js.effort = f64(effort)
-        self.pub_efforts.publish(js)
-        self._record(self.pub_efforts.topic_name, js)
-        if self.pub_cmd is not None:
-            self.pub_cmd.publish(self._command(effort, names))
+        self._publish_sample(header, names, effort, position, velocity,
+                             r.leg_joint_positions.shape, legs_q, legs_qd)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 
+    def _publish_sample(self, header, names, effort, position, velocity, leg_shape, legs_q, legs_qd):
+        js = JointState(header=header, name=names, position=f64(position),
+                        velocity=f64(velocity), effort=f64(effort))
+        self.pub_efforts.publish(js)
+        self._record(self.pub_efforts.topic_name, js)
+        if self.pub_cmd is not None:
+            self.pub_cmd.publish(self._command(effort))
+        legs = JointState(header=header, name=self._leg_names(*leg_shape),
+                          position=f64(legs_q), velocity=f64(legs_qd))
+        self.pub_legs.publish(legs)
+
+    def _leg_names(self, n_legs, n_joints):
+        cached = getattr(self, '_leg_names_cache', None)
+        if cached is None or cached[0] != (n_legs, n_joints):
+            cached = self._leg_names_cache = ((n_legs, n_joints), leg_joint_names(n_legs, n_joints))
+        return cached[1]
+
     @staticmethod
-    def _command(efforts, names):
+    def _command(efforts):
         cmd = Float64MultiArray()
         cmd.layout.dim = [MultiArrayDimension(label='actuators', size=len(efforts), stride=len(efforts))]
         cmd.data = f64(efforts)
@@ -268,189 +462,189 @@ class PkmDynamicsNode(Node):
     def _on_trajectory(self, msg):
         self._record(self._topics['trajectory'], msg)
         self.stats.inc('trajectories_in')
+        if not self._publishing:
+            self.stats.inc('samples_inactive')
+            return
         model, _ = self._aux.take()
         try:
             self._check_frame(msg.header)
-            if len(msg.joint_names) > 1:
-                raise SampleError('bad_trajectory', f'{len(msg.joint_names)} joints; expected one '
-                                  '(the platform)')
-            if not msg.points:
-                raise SampleError('bad_trajectory', 'no points')
-            cols = [[] for _ in range(6)]
-            for i, pt in enumerate(msg.points):
-                if len(pt.transforms) != 1 or len(pt.velocities) > 1 or len(pt.accelerations) > 1:
-                    raise SampleError('bad_trajectory', f'point {i}: expected 1 transform and at most '
-                                      '1 velocity/acceleration')
-                tf = pt.transforms[0]
-                pose = _PoseView(tf.translation, tf.rotation)
-                vel = pt.velocities[0] if pt.velocities else _ZERO_TWIST
-                acc = pt.accelerations[0] if pt.accelerations else _ZERO_TWIST
-                for c, v in zip(cols, state_vectors(pose, vel, acc)):
-                    c.append(v)
-            r = model.inverse_dynamics(*cols, data=model.create_data())
-            if not all_finite(r.actuator_efforts, r.actuator_positions, r.actuator_velocities,
-                              r.actuator_accelerations):
-                raise SampleError('non_finite_output', 'result contains NaN/inf')
+            names = self._names if len(self._names) == model.dof else model.actuator_names
+            out = trajectory_efforts(model, msg, names)
         except Exception as exc:  # noqa: BLE001
             self._reject(classify(exc), f'trajectory: {exc}')
             return
-        out = JointTrajectory()
-        out.header = msg.header
-        out.joint_names = self._names if len(self._names) == model.dof else model.actuator_names
-        for i, pt in enumerate(msg.points):
-            q = JointTrajectoryPoint()
-            q.positions = r.actuator_positions[i].tolist()
-            q.velocities = r.actuator_velocities[i].tolist()
-            q.accelerations = r.actuator_accelerations[i].tolist()
-            q.effort = r.actuator_efforts[i].tolist()
-            q.time_from_start = pt.time_from_start
-            out.points.append(q)
         self.pub_traj.publish(out)
         self._record(self.pub_traj.topic_name, out)
         self.stats.inc('trajectories_out')
 
     # ---- services --------------------------------------------------------------------------
     def _on_evaluate(self, request, response):
+        cls = EvaluateInverseDynamics.Response
         try:
+            if self._aux is None:
+                raise SampleError('internal_error', f'the node is {self._state}: configure it first')
             model, _ = self._aux.take()
             st = request.state
             self._check_frame(st.header)
             r = model.inverse_dynamics(*state_vectors(st.pose, st.twist, st.accel),
                                        data=model.create_data())
-            arrays = (r.actuator_efforts, r.actuator_positions, r.actuator_velocities,
-                      r.platform_wrench, r.leg_joint_positions)
-            if not all_finite(*arrays):
+            if not all_finite(r.actuator_efforts, r.actuator_positions, r.actuator_velocities,
+                              r.platform_wrench, r.leg_joint_positions, r.leg_joint_velocities):
                 raise SampleError('non_finite_output', 'result contains NaN/inf')
-            response.joint_names = (self._names if len(self._names) == model.dof
-                                    else list(model.actuator_names))
-            response.effort = r.actuator_efforts.tolist()
-            response.actuator_position = r.actuator_positions.tolist()
-            response.actuator_velocity = r.actuator_velocities.tolist()
-            response.platform_wrench = r.platform_wrench.tolist()
-            response.leg_joint_positions = r.leg_joint_positions.ravel().tolist()
-            response.success = True
+            names = self._names if len(self._names) == model.dof else list(model.actuator_names)
+            a = response.actuators
+            a.header = st.header
+            a.name, a.effort = names, r.actuator_efforts.tolist()
+            a.position, a.velocity = r.actuator_positions.tolist(), r.actuator_velocities.tolist()
+            legs = response.leg_joints
+            legs.header = st.header
+            legs.name = leg_joint_names(*r.leg_joint_positions.shape)
+            legs.position = r.leg_joint_positions.ravel().tolist()
+            legs.velocity = r.leg_joint_velocities.ravel().tolist()
+            response.platform_wrench_rows = fill_wrench(response.platform_wrench,
+                                                        model.platform_dof, r.platform_wrench)
+            response.status = cls.OK
             response.message = f'ok ({model.name})'
             self.stats.inc('evaluations')
         except Exception as exc:  # noqa: BLE001 - never raises
-            response.success = False
-            response.message = f'{classify(exc)}: {exc}'
+            reason = classify(exc)
+            response = cls(status=getattr(cls, STATUS_OF_REASON.get(reason, 'INTERNAL')),
+                           message=bounded(f'{reason}: {exc}'))
             self.stats.inc('evaluations_failed')
         return response
 
     def _on_regenerate(self, request, response):
-        response.success = False
+        cls = RegenerateModel.Response
+        if not self._p['allow_regeneration']:
+            return cls(status=cls.DISABLED, message='regeneration is off (parameter '
+                       'allow_regeneration is false); the current model stays active')
         if not self._regen_lock.acquire(blocking=False):
-            response.message = 'busy: another regeneration is running'
-            return response
+            return cls(status=cls.BUSY, message='busy: another regeneration is running; the '
+                       'current model stays active')
         try:
-            what = 'definition_yaml' if request.definition_yaml else repr(request.robot)
-            self.stats.regeneration = f'running ({what})'
-            try:
-                path = regen.prepare(request.robot, request.definition_yaml, self._request_dir)
-                summary = regen.generate(path, self._p['model_dir'])
-                response.model_path = str(summary.get('model_path', ''))
-                response.definition_sha256 = str(summary.get('definition_sha256', ''))
-                response.generation_seconds = float(summary.get('generation_seconds', 0.0))
-                response.weighted_operations = int(summary.get('weighted_operations', 0))
-                msg = f'generated {path.name} in {response.generation_seconds:.2f} s'
-                if request.activate:
-                    base = regen.load(path, self._p['model_dir'])
-                    self._check_joint_names(self._p['joint_names'], base)
-                    self._install(base)
-                    msg += f'; activated {base.name} ({base.structure_sha256[:12]})'
-                response.success = True
-                response.message = msg
-                self.stats.inc('regenerations_ok')
-                self.stats.regeneration = f'idle (last ok: {msg})'
-                self.get_logger().info(f'regeneration: {msg}')
-            except Exception as exc:  # noqa: BLE001 - the old model stays
-                response.success = False
-                response.message = f'{exc}; the current model stays active'
-                self.stats.inc('regenerations_failed')
-                self.stats.regeneration = f'idle (last failed: {exc})'[:500]
-                self.get_logger().warn(f'regeneration failed: {exc}')
+            return self._regenerate(request, cls)
         finally:
             self._regen_lock.release()
+
+    def _regenerate(self, request, cls):
+        response = cls()
+        what = 'definition_yaml' if request.definition_yaml else bounded(repr(request.robot), 80)
+        self.stats.regeneration = f'running ({what})'
+        try:
+            if request.activate and self._base is None:
+                raise regen.RegenError(f'the node is {self._state}: configure it first', 'REFUSED')
+            path = regen.prepare(request.robot, request.definition_yaml, self._request_dir,
+                                 self._p['definition_dirs'])
+            summary = regen.generate(path, self._p['model_dir'], self._p['regeneration_timeout'],
+                                     self._p['regeneration_memory_mib'] * MIB, self._cancel)
+            response.model_path = str(summary.get('model_path', ''))[:400]
+            response.definition_sha256 = str(summary.get('definition_sha256', ''))[:64]
+            response.generation_seconds = float(summary.get('generation_seconds', 0.0))
+            response.weighted_operations = int(summary.get('weighted_operations', 0))
+            msg = f'generated {path.name} in {response.generation_seconds:.2f} s'
+            if request.activate:
+                base = regen.load(path, self._p['model_dir'])
+                self._check_joint_names(self._p['joint_names'], base)
+                self._install(base, request.robot if not request.definition_yaml else path)
+                response.active = True
+                msg += f'; activated {base.name} ({base.structure_sha256[:12]})'
+            response.success, response.status = True, cls.OK
+            response.message = bounded(msg)
+            self.stats.inc('regenerations_ok')
+            self.stats.regeneration = bounded(f'idle (last ok: {msg})')
+            self.get_logger().info(f'regeneration: {response.message}')
+        except Exception as exc:  # noqa: BLE001 - the old model stays
+            status = getattr(exc, 'status', 'FAILED')
+            text = str(exc) if isinstance(exc, regen.RegenError) else f'{type(exc).__name__}: {exc}'
+            response = cls(status=getattr(cls, status, cls.FAILED), success=False,
+                           message=bounded(f'{text}; the current model stays active'))
+            self.stats.inc('regenerations_failed')
+            self.stats.regeneration = bounded(f'idle (last failed: {text})')
+            self.get_logger().warn(f'regeneration failed: {bounded(text, 300)}')
         return response
 
     # ---- diagnostics and shutdown ----------------------------------------------------------
+    def _diagnostic_level(self):
+        """(level, message) of the node's DiagnosticStatus."""
+        errors = self._runner.errors if self._runner is not None else 0
+        new_errors, self._reported_stream_errors = (errors - self._reported_stream_errors, errors)
+        if self._watchdog_problem:
+            return DiagnosticStatus.ERROR, bounded(self._watchdog_problem, 200)
+        if new_errors > 0:
+            return DiagnosticStatus.ERROR, bounded(f'{new_errors} stream callback failure(s): '
+                                                   f'{self._runner.last_error}', 200)
+        if self._state != 'active':
+            return DiagnosticStatus.WARN, f'lifecycle state {self._state}: not publishing'
+        new_rejects = self.stats.rejected_since_last_report()
+        if new_rejects:
+            return DiagnosticStatus.WARN, f'{new_rejects} sample(s) rejected in the last period'
+        if 'last failed' in self.stats.regeneration:
+            return DiagnosticStatus.WARN, 'last regeneration failed'
+        return DiagnosticStatus.OK, 'ok'
+
     def publish_diagnostics(self):
-        if self._recorder is not None:     # bounds what a crash can lose to about a second
+        rec = self._recorder
+        if rec is not None:     # bounds what a crash can lose to about a second
             try:
-                self._recorder.flush()
+                rec.flush()
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f'record_path: {exc}')
         try:
-            model = self._active_model
-            st = DiagnosticStatus()
-            st.name = f'{self.get_name()}: inverse dynamics'
-            st.hardware_id = model.name
-            new_rejects = self.stats.rejected_since_last_report()
-            failed = 'last failed' in self.stats.regeneration
-            st.level = DiagnosticStatus.WARN if (new_rejects or failed) else DiagnosticStatus.OK
-            st.message = (f'{new_rejects} sample(s) rejected in the last period' if new_rejects
-                          else 'last regeneration failed' if failed else 'ok')
-            extra = {'payload_mass': self._payload[0], 'base_frame': self._p['base_frame']}
-            st.values = [KeyValue(key=k, value=v) for k, v in diagnostic_values(self.stats, model, extra)]
-            arr = DiagnosticArray()
+            st = DiagnosticStatus(name=f'{self.get_name()}: inverse dynamics')
+            st.level, st.message = self._diagnostic_level()
+            runner, model = self._runner, self._active_model
+            extra = {'lifecycle_state': self._state, 'payload_mass': self._payload[0],
+                     'base_frame': self._p['base_frame'],
+                     'stream_errors': runner.errors if runner else 0,
+                     'last_stream_error': runner.last_error if runner else '',
+                     'watchdog': self._watchdog_problem or 'ok'}
+            if model is not None:
+                st.hardware_id = model.name
+                pairs = diagnostic_values(self.stats, model, extra)
+            else:
+                pairs = list(extra.items())
+            st.values = [KeyValue(key=k, value=bounded(v, 400)) for k, v in pairs]
+            arr = DiagnosticArray(status=[st])
             arr.header.stamp = self.get_clock().now().to_msg()
-            arr.status = [st]
             self.pub_diag.publish(arr)
         except Exception as exc:  # noqa: BLE001
             self.get_logger().error(f'diagnostics: {exc}')
 
     def publish_zero_efforts(self):
-        """One zero command, so forward controllers do not hold the last effort forever."""
-        n = self._active_model.dof
-        names = self._names if len(self._names) == n else self._active_model.actuator_names
-        js = JointState()
+        """One zero command, so forward controllers do not hold the last effort forever (a Delta
+        or hexapod then drops under gravity: the zeros are no holding torque)."""
+        model = self._active_model
+        n = model.dof
+        names = self._names if len(self._names) == n else model.actuator_names
+        js = JointState(name=names, effort=[0.0] * n)
         js.header.stamp = self.get_clock().now().to_msg()
         js.header.frame_id = self._p['base_frame']
-        js.name = names
-        js.effort = [0.0] * n
         self.pub_efforts.publish(js)
         if self.pub_cmd is not None:
-            self.pub_cmd.publish(self._command([0.0] * n, names))
+            self.pub_cmd.publish(self._command([0.0] * n))
 
-    def destroy_node(self):
-        self._stream_thread.stop()
-        return super().destroy_node()
+    def request_stop(self):
+        """SIGTERM/SIGINT: cancel a running regeneration (its child is killed) so that the
+        executor's shutdown never waits for it."""
+        self._cancel.set()
+
+    @property
+    def lifecycle_state(self):
+        return self._state
 
     def close(self):
-        """Stop: zero efforts if asked, then destroy the node. Call before rclpy.shutdown()."""
+        """Stop: deactivate (zeros if asked), shut down, destroy. Call before rclpy.shutdown()."""
         if self._closed:
             return
         self._closed = True
-        self._stream_thread.stop()
-        if self._p['zero_on_shutdown'] and self.context.ok():
+        self.request_stop()
+        if self._state in ('unconfigured', 'inactive', 'active'):
             try:
-                self.publish_zero_efforts()
-            except Exception as exc:  # noqa: BLE001
-                self.get_logger().error(f'zero_on_shutdown: {exc}')
-        if self._recorder is not None:
-            try:
-                self._recorder.close()
-            except Exception as exc:  # noqa: BLE001
-                self.get_logger().error(f'record_path: {exc}')
+                self.trigger_shutdown()
+            except Exception as exc:  # noqa: BLE001 - context gone: tear down by hand
+                self.get_logger().error(f'shutdown transition: {exc}')
+                self.on_shutdown(None)
         self.destroy_node()
-
-
-class _PoseView:
-    __slots__ = ('position', 'orientation')
-
-    def __init__(self, position, orientation):
-        self.position, self.orientation = position, orientation
-
-
-class _Zero3:
-    x = y = z = 0.0
-
-
-class _ZeroTwist:
-    linear = angular = _Zero3()
-
-
-_ZERO_TWIST = _ZeroTwist()
 
 
 def main(args=None):
@@ -461,11 +655,11 @@ def main(args=None):
         signal.signal(sig, lambda *_: stop.set())
     try:
         node = PkmDynamicsNode()
-    except Exception as exc:  # noqa: BLE001 - bad parameter or definition: refuse with the reason
-        print(f'pkm_dynamics_node: {exc}', flush=True)
+    except Exception as exc:  # noqa: BLE001 - bad parameter or missing model: refuse with the reason
+        print(f'pkm_dynamics_node: {bounded(exc)}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
-    spin_until_stopped(node, stop, node.close)
+    spin_until_stopped(node, stop, node.close, on_stop=node.request_stop)
     return 0
 
 

@@ -1,10 +1,18 @@
-"""Node parameters: defaults, descriptions and validation (pure Python, no rclpy import).
+"""Node parameters: defaults, descriptions, ranges and validation (pure Python, no rclpy import).
 
 ``validate(name, value)`` returns the normalised value or raises ``ValueError`` with a reason;
 the node uses it in its on-set-parameters callback so that a bad value is refused.
+``PARAMETERS[name]`` is a ``Spec``: default (None = an array type without a default value),
+description, check, read_only (refused at run time), range (lo, hi) for the descriptor, and the
+type name for defaults that cannot carry one ('string_array').
 """
 import math
 import re
+from collections import namedtuple
+from pathlib import Path
+
+Spec = namedtuple('Spec', 'default description check read_only range type', defaults=(None, None))
+INPUT_QOS = ('reliable', 'sensor_data', 'latest')
 
 _TOPIC_RE = re.compile(r'^~?/?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*$')
 _FRAME_RE = re.compile(r'^[A-Za-z_][A-Za-z0-9_/]*$')
@@ -49,8 +57,38 @@ def _base_frame(v):
 
 
 def _input_qos(v):
-    if v not in ('reliable', 'sensor_data'):
-        raise ValueError(f"input_qos: must be 'reliable' or 'sensor_data', got {v!r}")
+    if v not in INPUT_QOS:
+        raise ValueError(f"input_qos: must be one of {', '.join(INPUT_QOS)}, got {v!r}")
+    return v
+
+
+def _choice(name, options):
+    def check(v):
+        if v not in options:
+            raise ValueError(f"{name}: must be one of {', '.join(options)}, got {v!r}")
+        return v
+    return check
+
+
+def _ranged(name, lo, hi, kind=float):
+    def check(v):
+        if kind is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ValueError(f'{name}: expected an integer')
+        else:
+            v = _finite_float(name, v)
+        if not lo <= v <= hi:
+            raise ValueError(f'{name}: must be in [{lo}, {hi}]')
+        return v
+    return check
+
+
+def _definition_dirs(v):
+    if isinstance(v, str) or not hasattr(v, '__iter__'):
+        raise ValueError('definition_dirs: expected a list of folder paths')
+    v = [str(x) for x in v]
+    if not v or any(not x.strip() or any(c in x for c in '\n\r\0') for x in v):
+        raise ValueError('definition_dirs: at least one folder path, no empty or control characters')
     return v
 
 
@@ -76,10 +114,12 @@ def _record_path(v):
 
 
 def _joint_names(v):
+    if v is None:               # not set: the names of the definition
+        return []
     if isinstance(v, str) or not hasattr(v, '__iter__'):
         raise ValueError('joint_names: expected a list of strings')
     v = list(v)
-    if v == ['']:
+    if v == ['']:               # the old sentinel, still accepted
         v = []
     for n in v:
         if not isinstance(n, str) or not _JOINT_RE.match(n):
@@ -121,33 +161,51 @@ def _payload_inertia(v):
     return v
 
 
-# name -> (default, description, validator, read_only)
+ROBOTS_DIR = str(Path(__file__).resolve().parents[2] / 'config' / 'robots')
+MIB = 1 << 20
+
+# the defaults here are the ones of config/pkm_dynamics.yaml and the README (a test checks)
 PARAMETERS = {
-    'robot': ('3RRR', 'robot name in config/robots or path to a definition YAML (switch at run '
-              'time with ~/regenerate_model)', _robot, True),
-    'model_dir': ('', 'directory of generated models ("" = PKM_DYNAMICS_CACHE or default)',
-                  _model_dir, True),
-    'base_frame': ('base', 'expected header.frame_id of every input (robot base frame)',
-                   _base_frame, False),
-    'input_qos': ('reliable', "QoS of the input topics: 'reliable' or 'sensor_data'", _input_qos,
-                  True),
-    'sync_tolerance': (0.0, 'max stamp difference (s) when matching pose/twist/accel; 0 = equal',
-                       _sync_tolerance, False),
-    'effort_command_topic': ('', 'if set, also publish std_msgs/Float64MultiArray efforts there '
-                             '(JointGroupEffortController)', _topic, True),
-    'joint_names': (['', ], 'override of the actuator names (empty = from the definition)',
-                    _joint_names, False),
-    'zero_on_shutdown': (False, 'publish zero efforts once when the node stops',
-                         _bool('zero_on_shutdown'), False),
-    'payload_mass': (0.0, 'payload mass (kg) rigidly attached to the platform', _payload_mass,
-                     False),
-    'payload_com': ([0.0, 0.0, 0.0], 'payload centre of mass in frame P (m)',
-                    lambda v: _vector('payload_com', v, 3), False),
-    'record_path': ('', 'if set, record the node inputs and outputs to this MCAP file while it runs '
-                    '(rosbag2 layout; pkm-dynamics replay/plot read it)', _record_path, True),
-    'payload_inertia': ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                        'payload inertia [xx, yy, zz, xy, xz, yz] about its CoM in frame P',
-                        _payload_inertia, False),
+    'robot': Spec('3RRR', 'robot name in config/robots or path to a definition YAML; read-only at '
+                  'run time (switch with ~/regenerate_model), shows the active model', _robot, True),
+    'model_dir': Spec('', 'directory of generated models ("" = PKM_DYNAMICS_CACHE or default)',
+                      _model_dir, True),
+    'autostart': Spec(True, 'configure and activate at startup (no lifecycle manager needed)',
+                      _bool('autostart'), True),
+    'base_frame': Spec('base', 'expected header.frame_id of every input (robot base frame)',
+                       _base_frame, False),
+    'input_qos': Spec('reliable', "QoS of the stream inputs: 'reliable' (KEEP_LAST 100), "
+                      "'sensor_data' (best effort) or 'latest' (reliable, KEEP_LAST 1)",
+                      _input_qos, True),
+    'sync_tolerance': Spec(0.0, 'max stamp difference (s) when matching pose/twist/accel; 0 = equal',
+                           _sync_tolerance, False, (0.0, 1.0)),
+    'effort_command_topic': Spec('', 'if set, also publish std_msgs/Float64MultiArray efforts there '
+                                 '(JointGroupEffortController)', _topic, True),
+    'joint_names': Spec(None, 'override of the actuator names (not set = from the definition)',
+                        _joint_names, False, None, 'string_array'),
+    'zero_on_shutdown': Spec(False, 'publish zero efforts once on deactivate/shutdown (a Delta or '
+                             'hexapod then drops under gravity)', _bool('zero_on_shutdown'), False),
+    'payload_mass': Spec(0.0, 'payload mass (kg) rigidly attached to the platform', _payload_mass,
+                         False, (0.0, 1.0e6)),
+    'payload_com': Spec([0.0, 0.0, 0.0], 'payload centre of mass in frame P (m)',
+                        lambda v: _vector('payload_com', v, 3), False),
+    'payload_inertia': Spec([0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                            'payload inertia [xx, yy, zz, xy, xz, yz] about its CoM in frame P',
+                            _payload_inertia, False),
+    'record_path': Spec('', 'if set, record the node inputs and outputs to this new MCAP file '
+                        '(an existing file is refused; rosbag2 layout)', _record_path, True),
+    'stream_executor': Spec('single', "executor of the stream node: 'single' "
+                            "(SingleThreadedExecutor) or 'events' (rclpy.experimental.EventsExecutor)",
+                            _choice('stream_executor', ('single', 'events')), True),
+    'allow_regeneration': Spec(False, 'serve ~/regenerate_model (off by default)',
+                               _bool('allow_regeneration'), True),
+    'definition_dirs': Spec([ROBOTS_DIR], 'folders ~/regenerate_model may read definitions from',
+                            _definition_dirs, True),
+    'regeneration_timeout': Spec(300.0, 'wall-clock limit (s) of one regeneration child process',
+                                 _ranged('regeneration_timeout', 1.0, 86400.0), True, (1.0, 86400.0)),
+    'regeneration_memory_mib': Spec(1024, 'address-space limit (MiB) of the regeneration child',
+                                    _ranged('regeneration_memory_mib', 64, 1 << 20, int), True,
+                                    (64, 1 << 20)),
 }
 
 PAYLOAD_PARAMS = ('payload_mass', 'payload_com', 'payload_inertia')

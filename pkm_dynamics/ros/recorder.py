@@ -60,12 +60,20 @@ class Recorder:
     """Record ROS messages into ``path`` (see the module docstring for how the node calls it)."""
 
     def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
-                 flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns):
+                 flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns, overwrite=True):
         folder = os.path.dirname(os.path.abspath(os.fspath(path)))
         try:
             os.makedirs(folder, exist_ok=True)
         except OSError as exc:
             raise BagError(f'record_path {path}: cannot create folder {folder} ({exc.strerror})') from None
+        if not overwrite:        # the node never truncates an earlier recording (issue 8 item 11)
+            try:
+                os.close(os.open(os.fspath(path), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
+            except FileExistsError:
+                raise BagError(f'record_path {path}: the file exists; refusing to overwrite it '
+                               '(choose a new name)') from None
+            except OSError as exc:
+                raise BagError(f'record_path {path}: cannot create the file ({exc.strerror})') from None
         self.path = os.fspath(path)
         self._writer = BagWriter(self.path, chunk_size=chunk_size, compression=compression)
         self._lock = threading.Lock()

@@ -2,43 +2,85 @@
 separate process (``python -m pkm_dynamics generate ... --json``), load the result.
 
 Nothing here runs SymPy in the node's process, and request text is only ever parsed by the
-library's safe definition loader (no eval/sympify)."""
+library's safe definition loader (no eval/sympify). A path is accepted only inside the allowed
+folders (``definition_dirs``), a definition over 1 MB is refused before it is read, the child runs
+with an address-space limit and a timeout and can be cancelled (SIGTERM of the node), and no
+error message quotes file contents (library messages are bounded, here they are cut again)."""
 import hashlib
 import json
 import os
+import resource
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+from .convert import bounded
+
 MAX_DEFINITION_BYTES = 1 << 20
-GENERATION_TIMEOUT = 1800.0
+GENERATION_TIMEOUT = 300.0
+MEMORY_LIMIT = 1 << 30
 
 
 class RegenError(Exception):
-    pass
+    """A refused or failed regeneration; ``status`` is a RegenerateModel constant name."""
+
+    def __init__(self, message, status='FAILED'):
+        super().__init__(bounded(message, 400))
+        self.status = status
 
 
 def _check_robot_arg(robot):
     if not robot:
-        raise RegenError('either robot or definition_yaml is required')
+        raise RegenError('either robot or definition_yaml is required', 'REFUSED')
     if robot.startswith('-'):
-        raise RegenError(f'robot {robot!r}: must not start with "-"')
+        raise RegenError(f'robot {robot[:40]!r}: must not start with "-"', 'REFUSED')
     if any(c in robot for c in '\n\r\0') or len(robot) > 4096:
-        raise RegenError('robot: control characters or too long')
+        raise RegenError('robot: control characters or too long', 'REFUSED')
 
 
-def prepare(robot, definition_yaml, request_dir):
+def _inside(path, dirs):
+    for d in dirs:
+        try:
+            path.relative_to(Path(d).resolve())
+            return True
+        except ValueError:
+            continue
+    return False
+
+
+def _confined(robot, allowed_dirs):
+    """The definition file of ``robot`` (a name or a path), only inside ``allowed_dirs`` and only
+    if it is small enough; nothing of the file is read before these checks."""
+    from pkm_dynamics import DefinitionError
+    from pkm_dynamics.definition import resolve_robot
+    try:
+        path = Path(resolve_robot(robot)).resolve()
+    except DefinitionError:
+        raise RegenError(f'robot {robot[:80]!r}: no such robot or definition file', 'REFUSED') \
+            from None
+    if not _inside(path, allowed_dirs):
+        raise RegenError(f'robot {robot[:80]!r}: not inside definition_dirs', 'REFUSED')
+    if not path.is_file():
+        raise RegenError(f'robot {robot[:80]!r}: not a file', 'REFUSED')
+    if path.stat().st_size > MAX_DEFINITION_BYTES:
+        raise RegenError(f'robot {robot[:80]!r}: larger than {MAX_DEFINITION_BYTES} bytes', 'REFUSED')
+    return path
+
+
+def prepare(robot, definition_yaml, request_dir, allowed_dirs=()):
     """Validate the request; return the absolute Path of the definition file to generate."""
     from pkm_dynamics import DefinitionError
-    from pkm_dynamics.definition import load_definition, load_definition_text, resolve_robot
+    from pkm_dynamics.definition import load_definition, load_definition_text
     if definition_yaml:
         raw = definition_yaml.encode('utf-8', 'surrogatepass')
         if len(raw) > MAX_DEFINITION_BYTES:
-            raise RegenError(f'definition_yaml: larger than {MAX_DEFINITION_BYTES} bytes')
+            raise RegenError(f'definition_yaml: larger than {MAX_DEFINITION_BYTES} bytes', 'REFUSED')
         try:
             definition = load_definition_text(definition_yaml, source='<request>')
         except DefinitionError as exc:
-            raise RegenError(f'invalid definition: {exc}') from None
+            raise RegenError(f'invalid definition: {exc}', 'INVALID_DEFINITION') from None
         digest = hashlib.sha256(raw).hexdigest()
         d = Path(request_dir)
         d.mkdir(parents=True, exist_ok=True)
@@ -48,16 +90,51 @@ def prepare(robot, definition_yaml, request_dir):
         os.replace(tmp, path)
         return path.resolve()
     _check_robot_arg(robot)
+    path = _confined(robot, allowed_dirs)
     try:
-        path = Path(resolve_robot(robot)).resolve()
         load_definition(path)
     except DefinitionError as exc:
-        raise RegenError(f'invalid definition: {exc}') from None
+        raise RegenError(f'invalid definition: {exc}', 'INVALID_DEFINITION') from None
     return path
 
 
-def generate(path, model_dir='', timeout=GENERATION_TIMEOUT):
-    """Run the generator in a child process; return its JSON summary (dict)."""
+def _limits(memory_bytes):
+    def apply():                      # in the child, before exec: address space, own group
+        resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+        os.setsid()
+    return apply
+
+
+def _kill(proc):
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except OSError:
+        proc.kill()
+    proc.wait()
+
+
+def _run_child(cmd, env, timeout, memory_bytes, cancel):
+    """(returncode, stdout, stderr) of the generator; killed on timeout or when ``cancel`` is set."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, stdin=subprocess.DEVNULL,
+                            preexec_fn=_limits(int(memory_bytes)))
+    end = time.monotonic() + timeout
+    while True:
+        try:
+            out, err = proc.communicate(timeout=0.1)
+            return proc.returncode, out, err
+        except subprocess.TimeoutExpired:
+            pass
+        if cancel is not None and cancel.is_set():
+            _kill(proc)
+            raise RegenError('regeneration cancelled (the node is stopping)', 'FAILED')
+        if time.monotonic() > end:
+            _kill(proc)
+            raise RegenError(f'generation timed out after {timeout:.0f} s (killed)', 'TIMEOUT')
+
+
+def generate(path, model_dir='', timeout=GENERATION_TIMEOUT, memory_bytes=MEMORY_LIMIT, cancel=None):
+    """Run the generator in a limited child process; return its JSON summary (dict)."""
     import pkm_dynamics
     cmd = [sys.executable, '-m', 'pkm_dynamics', 'generate', str(path), '--json']
     if model_dir:
@@ -66,22 +143,20 @@ def generate(path, model_dir='', timeout=GENERATION_TIMEOUT):
     src = str(Path(pkm_dynamics.__file__).resolve().parent.parent)
     env['PYTHONPATH'] = src + (os.pathsep + env['PYTHONPATH'] if env.get('PYTHONPATH') else '')
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env,
-                              stdin=subprocess.DEVNULL)
-    except subprocess.TimeoutExpired:
-        raise RegenError(f'generation timed out after {timeout:.0f} s') from None
+        code, stdout, stderr = _run_child(cmd, env, timeout, memory_bytes, cancel)
     except OSError as exc:
         raise RegenError(f'cannot start the generator: {exc}') from None
-    if proc.returncode != 0:
-        lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
-        raise RegenError(f'generation failed (exit {proc.returncode}): '
-                         f'{lines[-1] if lines else "no message"}')
-    lines = [ln for ln in proc.stdout.strip().splitlines() if ln.strip()]
+    if code != 0:
+        lines = [ln for ln in stderr.strip().splitlines() if ln.strip()]
+        what = 'out of memory (limit reached)' if 'MemoryError' in stderr else \
+            (lines[-1] if lines else 'no message')
+        raise RegenError(f'generation failed (exit {code}): {bounded(what, 300)}')
+    lines = [ln for ln in stdout.strip().splitlines() if ln.strip()]
     try:
         out = json.loads(lines[-1])
         out['model_path'], out['definition_sha256']
     except (IndexError, ValueError, KeyError, TypeError):
-        raise RegenError(f'generator printed no JSON summary: {proc.stdout[-200:]!r}') from None
+        raise RegenError('generator printed no JSON summary') from None
     return out
 
 

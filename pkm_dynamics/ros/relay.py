@@ -2,10 +2,11 @@
 copy the header into a JointState of the same size as the real output, publish on
 ~/joint_efforts with the same QoS as pkm_dynamics_node. No dynamics.
 
-    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
-By default the subscription is served by the same dedicated stream thread as in the node
-(fastsub), so node vs relay isolates the node's own work; ``--executor`` serves it from the
-executor (a plain rclpy relay) for comparison.
+    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor] [--events]
+By default the subscription sits on a stream node served by its own SingleThreadedExecutor,
+exactly as in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own work;
+``--events`` uses rclpy.experimental.EventsExecutor for the stream node, ``--executor`` puts the
+subscription on the main node served by the MultiThreadedExecutor (a plain rclpy relay).
 """
 import signal
 import sys
@@ -17,27 +18,24 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .executor import spin_until_stopped
-from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+from .stream import StreamRunner, spin_until_stopped
 
 
 class RelayNode(Node):
-    def __init__(self, n_joints=6, use_executor=False, **kwargs):
+    def __init__(self, n_joints=6, mode='single', **kwargs):
         super().__init__('pkm_dynamics', **kwargs)
         self._names = [f'joint{i + 1}' for i in range(n_joints)]
         self._zeros = [0.0] * n_joints
         self.pub = self.create_publisher(JointState, '~/joint_efforts', OUTPUT_QOS)
         self.stream = None
-        if use_executor:
+        if mode == 'executor':
             self.create_subscription(PlatformState, 'platform/state', self._on_state,
                                      RELIABLE_INPUT_QOS)
         else:
-            g = DetachedCallbackGroup()
-            self.stream = SubscriptionThread(self, g, name='relay_stream')
-            self.stream.add(self.create_subscription(PlatformState, 'platform/state',
-                                                     self._on_state, RELIABLE_INPUT_QOS,
-                                                     callback_group=g))
+            self.stream = StreamRunner(self, mode)
+            self.stream.subscribe(PlatformState, 'platform/state', self._on_state,
+                                  RELIABLE_INPUT_QOS)
             self.stream.start()
 
     def _on_state(self, msg):
@@ -64,7 +62,8 @@ def main(argv=None):
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    node = RelayNode(n, use_executor='--executor' in argv)
+    mode = 'executor' if '--executor' in argv else 'events' if '--events' in argv else 'single'
+    node = RelayNode(n, mode)
     spin_until_stopped(node, stop, node.destroy_node)     # the same process setup as pkm_dynamics_node
     return 0
 

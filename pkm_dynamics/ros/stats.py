@@ -10,10 +10,12 @@ REASONS = (
     'invalid_state',     # the library refused the state (DOF violation, ...)
     'ik_failure',        # leg inverse kinematics did not converge
     'singular',          # parallel/serial singularity
+    'outside_limits',    # a joint limit of the definition is exceeded
     'unmatched',         # pose/twist/accel message without partners within sync_tolerance
     'bad_trajectory',    # malformed MultiDOFJointTrajectory (joint count, missing fields)
     'non_finite_output', # the computed result contained NaN/inf (never published)
     'internal_error',    # any other exception (bug); the node keeps running
+    'time_jump',         # pose/twist/accel stamps jumped (matcher reset; sim reset, looped bag)
 )
 
 
@@ -34,6 +36,9 @@ class Stats:
         self.regenerations_ok = 0
         self.regenerations_failed = 0
         self.model_swaps = 0
+        self.input_lost = 0          # messages the middleware reports lost (message-lost event)
+        self.incompatible_qos = 0    # incompatible-QoS events on the node's subscriptions
+        self.samples_inactive = 0    # samples received while the lifecycle node was not active
         self._reported_rejected = 0
 
     def inc(self, field, n=1):
@@ -97,6 +102,9 @@ def diagnostic_values(stats, model, extra=None):
         ('regenerations_failed', str(s['regenerations_failed'])),
         ('model_swaps', str(s['model_swaps'])),
         ('record_errors', str(s['record_errors'])),
+        ('input_lost', str(s['input_lost'])),
+        ('incompatible_qos', str(s['incompatible_qos'])),
+        ('samples_inactive', str(s['samples_inactive'])),
     ]
     for k, v in (extra or {}).items():
         pairs.append((k, str(v)))

@@ -54,12 +54,12 @@ def ros_context(ros_domain):
 
 
 class Spinner:
-    """The node's executor (a MultiThreadedExecutor) spinning in a background thread; always
-    shut down and joined."""
+    """The node's executor (the stock MultiThreadedExecutor, as in pkm_dynamics_node; the stream
+    node has its own) spinning in a background thread; always shut down and joined."""
 
     def __init__(self, context, num_threads=4):
-        from pkm_dynamics.ros.executor import StreamingExecutor
-        self.executor = StreamingExecutor(num_threads=num_threads, context=context)
+        from rclpy.executors import MultiThreadedExecutor
+        self.executor = MultiThreadedExecutor(num_threads=num_threads, context=context)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
 
     def add(self, node):
@@ -96,6 +96,8 @@ class NodeHarness:
         from sensor_msgs.msg import JointState
         from trajectory_msgs.msg import JointTrajectory
         from pkm_dynamics.ros.node import PkmDynamicsNode
+        from pkm_dynamics import load_model
+        load_model(params.get('robot', '3RRR'))   # generated here: the node itself never generates
         overrides = [Parameter(k, value=v) for k, v in params.items()]
         self.node = PkmDynamicsNode(name, context=context, parameter_overrides=overrides)
         self.client = rclpy.create_node('pkm_test_client', context=context)

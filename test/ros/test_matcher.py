@@ -3,9 +3,10 @@ import random
 
 import pytest
 
-from pkm_dynamics.ros.matcher import StampMatcher
+from pkm_dynamics.ros.matcher import KINDS, StampMatcher
 
 MS = 1_000_000
+SEC = 1_000_000_000
 
 
 def feed(m, kind, t, tag=None):
@@ -63,9 +64,10 @@ def test_unmatched_dropped_after_max_age():
     assert m.dropped == {'pose': 1, 'twist': 0, 'accel': 0}
     feed(m, 'accel', 13)
     assert m.dropped == {'pose': 1, 'twist': 1, 'accel': 0}
-    assert feed(m, 'twist', 1) is None      # arrives too late
-    assert m.dropped == {'pose': 1, 'twist': 2, 'accel': 0}
     assert m.pending('pose') == m.pending('twist') == 0 and m.pending('accel') == 2
+    assert feed(m, 'twist', 1) is None      # older than max_age: time went back, a reset
+    assert m.dropped == {'pose': 1, 'twist': 1, 'accel': 2} and m.time_jumps == 1
+    assert m.pending('twist') == 1 and m.pending('accel') == 0
 
 
 def test_bounded_buffer_drops_oldest():
@@ -116,3 +118,31 @@ def test_bad_arguments():
         StampMatcher(-1)
     with pytest.raises(ValueError):
         StampMatcher(0, capacity=0)
+
+
+def _stream(m, t0, n, step=MS):
+    return sum(1 for k in range(n) for kind in KINDS if feed(m, kind, t0 + k * step) is not None)
+
+
+def test_one_stamp_far_ahead_does_not_kill_the_input():
+    """issue 8 item 4: one PoseStamped at sec = 2e9 made every later triple unmatched."""
+    m = StampMatcher(0)
+    assert _stream(m, 10 * SEC, 5) == 5
+    assert feed(m, 'pose', 2 * 10**9 * SEC) is None
+    assert m.time_jumps == 1
+    assert _stream(m, 10 * SEC + 5 * MS, 100) == 100
+
+
+def test_backward_jump_resets_and_looped_playback_keeps_matching():
+    m = StampMatcher(0)
+    for loop in range(3):
+        assert _stream(m, 10 * SEC, 1000) == 1000, loop
+    assert m.time_jumps == 2
+
+
+def test_confirmed_forward_jump_moves_on():
+    m = StampMatcher(0, confirm=3)
+    assert _stream(m, 10 * SEC, 3) == 3
+    # time really jumps 100 s ahead: the first two stamps are refused, then it follows
+    assert _stream(m, 110 * SEC, 50) == 49
+    assert m.time_jumps == 3

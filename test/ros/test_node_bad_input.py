@@ -107,16 +107,23 @@ def test_singular_pose_counted(harness_factory):
     assert h.efforts[0].header.stamp.nanosec == (T0 + 5_000_000) % 10**9
 
 
-def test_reduced_quaternion_is_normalised(harness_factory):
-    """A quaternion of length 2 can be normalised: accepted, same result as the unit one."""
+def test_one_quaternion_rule(harness_factory):
+    """The library's rule (issue 8 item 11): |norm - 1| <= QUATERNION_TOLERANCE is normalised and
+    gives the unit quaternion's result; norm 2, 1000 or 1e-5 are rejected as bad_quaternion."""
+    from pkm_dynamics.model import QUATERNION_TOLERANCE
     from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     s = trajectory(model, 2)[1]
-    doubled = (s[0], [2 * c for c in s[1]]) + s[2:]
     pub = h.pub(PlatformState, '/platform/state')
-    pub.publish(state_msg(doubled, T0))
+    stamp = T0
+    for scale in (2.0, 1000.0, 1e-5, 1 + 3 * QUATERNION_TOLERANCE):
+        pub.publish(state_msg((s[0], [scale * c for c in s[1]]) + s[2:], stamp))
+        stamp += 1
+    near = 1 + 0.5 * QUATERNION_TOLERANCE
+    pub.publish(state_msg((s[0], [near * c for c in s[1]]) + s[2:], stamp))
     assert wait_for(lambda: len(h.efforts) == 1)
+    assert wait_for(lambda: h.node.stats.snapshot()['rejected']['bad_quaternion'] == 4)
     ref = reference_results(model, [s])[0]
     np.testing.assert_allclose(h.efforts[0].effort, ref.actuator_efforts, rtol=1e-9, atol=1e-9)
 

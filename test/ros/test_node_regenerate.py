@@ -29,7 +29,7 @@ def heavier_3rrr_text(mass):
 
 def test_regeneration_while_streaming_loses_nothing_and_switches(harness_factory):
     from pkm_dynamics.ros.interfaces import PlatformState
-    h = harness_factory(robot='3RRR')
+    h = harness_factory(robot='3RRR', allow_regeneration=True)
     old = load_model('3RRR')
     new = old.with_values(platform={'mass': 7.5})
     states = trajectory(old, 200, dt=0.005)
@@ -88,7 +88,7 @@ def test_regeneration_while_streaming_loses_nothing_and_switches(harness_factory
 
 def test_failing_regenerations_keep_the_old_model(harness_factory, tmp_path):
     from pkm_dynamics.ros.interfaces import PlatformState
-    h = harness_factory(robot='3RRR')
+    h = harness_factory(robot='3RRR', allow_regeneration=True)
     model = load_model('3RRR')
     marker = tmp_path / 'pwned'
     injection = heavier_3rrr_text(2.5).replace(
@@ -125,7 +125,7 @@ def test_failing_regenerations_keep_the_old_model(harness_factory, tmp_path):
 
 def test_regenerate_other_robot_by_name(harness_factory):
     from pkm_dynamics.ros.interfaces import PlatformState
-    h = harness_factory(robot='3RRR')
+    h = harness_factory(robot='3RRR', allow_regeneration=True)
     res = regenerate(h, robot='3RPR', activate=False)
     assert res.success, res.message
     assert h.node.stats.snapshot()['model_swaps'] == 0

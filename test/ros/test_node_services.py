@@ -23,15 +23,30 @@ def test_evaluate_good(harness_factory, robot):
     model = load_model(robot)
     s = trajectory(model, 3)[2]
     res = evaluate(h, s)
-    assert res.success, res.message
+    assert res.status == res.OK, res.message
     r = model.inverse_dynamics(*s, data=model.create_data())
-    assert list(res.joint_names) == model.actuator_names
-    np.testing.assert_allclose(res.effort, r.actuator_efforts, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(res.actuator_position, r.actuator_positions, atol=1e-12)
-    np.testing.assert_allclose(res.actuator_velocity, r.actuator_velocities, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(res.platform_wrench, r.platform_wrench, rtol=1e-9, atol=1e-9)
-    assert len(res.platform_wrench) == model.dof
-    np.testing.assert_allclose(res.leg_joint_positions, np.ravel(r.leg_joint_positions), atol=1e-12)
+    a = res.actuators
+    assert list(a.name) == model.actuator_names
+    np.testing.assert_allclose(a.effort, r.actuator_efforts, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(a.position, r.actuator_positions, atol=1e-12)
+    np.testing.assert_allclose(a.velocity, r.actuator_velocities, rtol=1e-9, atol=1e-12)
+    # the free rows of tau_s, by name, in the Wrench; the others are exactly 0
+    rows = list(res.platform_wrench_rows)
+    assert len(rows) == model.dof
+    w = res.platform_wrench
+    got = {f'{part}.{ax}': getattr(getattr(w, part), ax) for part in ('force', 'torque')
+           for ax in 'xyz'}
+    np.testing.assert_allclose([got[k] for k in rows], r.platform_wrench, rtol=1e-9, atol=1e-9)
+    assert all(got[k] == 0.0 for k in got if k not in rows)
+    legs = res.leg_joints
+    n_legs, n_j = r.leg_joint_positions.shape
+    assert list(legs.name) == [f'leg{i}_q{j}' for i in range(1, n_legs + 1) for j in range(1, n_j + 1)]
+    np.testing.assert_allclose(legs.position, np.ravel(r.leg_joint_positions), atol=1e-12)
+    np.testing.assert_allclose(legs.velocity, np.ravel(r.leg_joint_velocities), atol=1e-9)
+    # the active joints of the legs are the actuators
+    act = [model.definition.legs[i].active_joint - 1 for i in range(n_legs)]
+    np.testing.assert_allclose([legs.position[i * n_j + act[i]] for i in range(n_legs)], a.position,
+                               atol=1e-12)
     # evaluate does not disturb the stream and publishes nothing
     assert h.efforts == [] and h.node.stats.snapshot()['samples_in'] == 0
 
@@ -41,19 +56,20 @@ def test_evaluate_bad_inputs(harness_factory):
     model = load_model('3RRR')
     pos, quat, v, w, a, dw = trajectory(model, 2)[1]
     cases = {
-        'frame_id': ((pos, quat, v, w, a, dw), 'world'),
-        'non_finite': (([math.nan, 0, 0], quat, v, w, a, dw), 'base'),
-        'bad_quaternion': ((pos, [0, 0, 0, 0], v, w, a, dw), 'base'),
-        'invalid_state': (([pos[0], pos[1], 0.2], quat, v, w, a, dw), 'base'),
-        'ik_failure': (([4.0, 0, 0], quat, v, w, a, dw), 'base'),
+        ('frame_id', 'FRAME'): ((pos, quat, v, w, a, dw), 'world'),
+        ('non_finite', 'NON_FINITE'): (([math.nan, 0, 0], quat, v, w, a, dw), 'base'),
+        ('bad_quaternion', 'BAD_QUATERNION'): ((pos, [0, 0, 0, 0], v, w, a, dw), 'base'),
+        ('invalid_state', 'INVALID_STATE'): (([pos[0], pos[1], 0.2], quat, v, w, a, dw), 'base'),
+        ('ik_failure', 'IK_FAILURE'): (([4.0, 0, 0], quat, v, w, a, dw), 'base'),
     }
-    for reason, (state, frame) in cases.items():
+    for (reason, status), (state, frame) in cases.items():
         res = evaluate(h, state, frame)
-        assert not res.success, reason
+        assert res.status == getattr(res, status), (reason, res.status, res.message)
         assert res.message.startswith(reason + ':'), (reason, res.message)
-        assert list(res.effort) == []
+        assert len(res.message) <= 500 and '\n' not in res.message
+        assert list(res.actuators.effort) == [] and list(res.leg_joints.name) == []
     ok = evaluate(h, (pos, quat, v, w, a, dw))
-    assert ok.success
+    assert ok.status == ok.OK
     st = h.node.stats.snapshot()
     assert st['evaluations'] == 1 and st['evaluations_failed'] == len(cases)
 

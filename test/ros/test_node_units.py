@@ -58,12 +58,13 @@ class _Twist:
 
 
 def test_state_vectors_checks_and_normalises():
-    pos, quat, v, w, a, dw = state_vectors(_Pose((1, 2, 3), (0, 0, 0, 2.0)), _Twist((1, 0, 0)),
-                                           _Twist((0, 0, 0), (0, 0, 5)))
+    pos, quat, v, w, a, dw = state_vectors(_Pose((1, 2, 3), (0, 0, 0, 1 + 5e-7)),
+                                           _Twist((1, 0, 0)), _Twist((0, 0, 0), (0, 0, 5)))
     assert pos == [1, 2, 3] and quat == [0, 0, 0, 1.0] and v == [1, 0, 0] and dw == [0, 0, 5]
-    with pytest.raises(SampleError) as e:
-        state_vectors(_Pose((0, 0, 0), (0, 0, 0, 0)), _Twist(), _Twist())
-    assert e.value.reason == 'bad_quaternion'
+    for q in ((0, 0, 0, 0), (0, 0, 0, 2.0), (0, 0, 0, 1 + 2e-6)):
+        with pytest.raises(SampleError) as e:
+            state_vectors(_Pose((0, 0, 0), q), _Twist(), _Twist())
+        assert e.value.reason == 'bad_quaternion'
     with pytest.raises(SampleError) as e:
         state_vectors(_Pose((0, 0, 0), (0, 0, 0, 1)), _Twist((0, math.nan, 0)), _Twist())
     assert e.value.reason == 'non_finite' and 'twist.linear' in str(e.value)

@@ -28,7 +28,7 @@ def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
     """A recording node next to the running pkm_dynamics node writes its inputs and outputs from
     executor callbacks; the file reads back complete and replays offline within 1e-8."""
     import rclpy
-    from rclpy.callback_groups import ReentrantCallbackGroup
+    from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from pkm_dynamics.ros.interfaces import PlatformState
@@ -40,13 +40,13 @@ def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
     path = tmp_path / 'session.mcap'
     rec = Recorder(path, Recorder.robot_info(h.node._base, node_name=h.node.get_name()), chunk_size=8192)
     rnode = rclpy.create_node('pkm_recorder_test', context=h.node.context)
-    group = ReentrantCallbackGroup()
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     subs = [rnode.create_subscription(PlatformState, '/platform/state',
-                                      lambda m: rec.write('/platform/state', m), qos, callback_group=group),
+                                      lambda m: rec.write('/platform/state', m), qos,
+                                      callback_group=MutuallyExclusiveCallbackGroup()),
             rnode.create_subscription(JointState, '/pkm_dynamics/joint_efforts',
                                       lambda m: rec.write('/pkm_dynamics/joint_efforts', m), qos,
-                                      callback_group=group)]
+                                      callback_group=MutuallyExclusiveCallbackGroup())]
     h.node.executor.add_node(rnode)
     pub = h.pub(PlatformState, '/platform/state')
     wait_matched(subs)

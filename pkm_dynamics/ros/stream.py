@@ -1,0 +1,128 @@
+"""The stream's hot path on public rclpy APIs only: a plain node (``<name>_stream``, same
+namespace and context as the main node) that holds just the stream subscriptions and is served
+by its own executor on its own thread.
+
+Why a second node: an rclpy executor rebuilds its wait set over every entity of every node it
+serves for each message. The main node has services, parameter services, timers and lifecycle
+services; serving the stream from the same executor cost more per sample than the dynamics
+(measured, see README "Threads and performance"). A node with four subscriptions on a
+SingleThreadedExecutor waits on little more than those. ``executor='events'`` uses
+``rclpy.experimental.EventsExecutor`` instead (measured too; see the README).
+
+Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
+``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
+and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
+callback that does not return.
+"""
+import threading
+import time
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+EXECUTORS = ('single', 'events')
+
+
+def make_executor(kind, context):
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+class StreamRunner:
+    """Subscriptions of ``parent``'s stream on a dedicated node, executor and thread."""
+
+    def __init__(self, parent, executor='single', log_error=None):
+        self.node = rclpy.create_node(f'{parent.get_name()}_stream', namespace=parent.get_namespace(),
+                                      context=parent.context, start_parameter_services=False)
+        self._executor = make_executor(executor, parent.context)
+        self._executor.add_node(self.node)
+        self._thread = None
+        self._log_error = log_error or (lambda text: self.node.get_logger().error(text))
+        self.errors = 0
+        self.last_error = ''
+        self.dead_reason = ''
+        self.busy_since = None
+        self.last_served = None
+        self._lock = threading.Lock()
+
+    def subscribe(self, msg_type, topic, callback, qos, event_callbacks=None):
+        """A subscription whose callback can never end the stream (see the module docstring)."""
+        return self.node.create_subscription(msg_type, topic, self._guarded(topic, callback), qos,
+                                             event_callbacks=event_callbacks)
+
+    def _guarded(self, topic, callback):
+        def run(msg):
+            self.busy_since = time.monotonic()
+            try:
+                callback(msg)
+            except Exception as exc:  # noqa: BLE001 - counted, logged, shown in /diagnostics
+                with self._lock:
+                    self.errors += 1
+                    self.last_error = f'{topic}: {type(exc).__name__}: {exc}'[:300]
+                self._log_error(f'stream callback on {topic} raised {self.last_error}')
+            finally:
+                self.last_served = time.monotonic()
+                self.busy_since = None
+        return run
+
+    @property
+    def alive(self):
+        return self._thread is not None and self._thread.is_alive()
+
+    def start(self):
+        self._thread = threading.Thread(target=self._spin, name=self.node.get_name(), daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            pass
+        except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
+            self.dead_reason = f'stream executor stopped: {type(exc).__name__}: {exc}'[:300]
+            self._log_error(self.dead_reason)
+
+    def stop(self):
+        """Stop the executor, join its thread, destroy the stream node (idempotent)."""
+        try:
+            self._executor.shutdown()
+        except Exception:  # noqa: BLE001 - context already shut down
+            pass
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=5)
+        try:
+            self.node.destroy_node()
+        except Exception:  # noqa: BLE001 - already destroyed
+            pass
+
+
+def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
+    """Process main loop shared by the node and the bench relay: freeze start-up objects out of
+    the cyclic GC (a full collection stalled the stream for tens of ms), spin a stock
+    MultiThreadedExecutor in a thread until ``stop`` (an Event set by SIGINT/SIGTERM), then call
+    ``on_stop`` (cancels a running regeneration, so shutdown never waits for it), shut down."""
+    import gc
+
+    from rclpy.executors import MultiThreadedExecutor
+
+    gc.collect()
+    gc.freeze()
+    executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
+    executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        while not stop.wait(0.2):
+            if not thread.is_alive():
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if on_stop is not None:
+            on_stop()
+        executor.shutdown(timeout_sec=10)
+        thread.join(timeout=10)
+        close()
+        rclpy.try_shutdown(context=node.context)
