@@ -2,15 +2,16 @@
 
 Runs, one after the other and each in its own process on a private domain id:
   1. a trivial relay node (subscribe, copy, publish: the middleware baseline) on the same
-     subscription path as the node (its dedicated stream thread),
-  2. pkm_dynamics_node with robot 6UPS,
-  3. for information, a plain rclpy relay served by the executor.
+     subscription path as the node (a stream node on its own SingleThreadedExecutor),
+  2. pkm_dynamics_node with robot 6UPS (stream_executor single),
+  3. with --events: the relay and the node with rclpy.experimental.EventsExecutor,
+  4. for information, a plain rclpy relay served by the MultiThreadedExecutor.
 This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
 ~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
 
     python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10]
-Targets (issue 3): no sample lost at 1 kHz, p99 <= 2 ms, latency <= 3x the relay's.
+Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
 import os
@@ -22,7 +23,6 @@ import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'
 from ros_helpers import state_msg, trajectory  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.ros.interfaces import PlatformState  # noqa: E402
-from pkm_dynamics.ros.fastsub import DetachedCallbackGroup, SubscriptionThread  # noqa: E402
+from pkm_dynamics.ros.stream import StreamRunner  # noqa: E402
 
 TICK = os.sysconf('SC_CLK_TCK')
 
@@ -53,13 +53,10 @@ def run(label, cmd, states, rate, seconds, domain, env):
 
     def on_js(m):
         rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
-    g = DetachedCallbackGroup()
-    receiver = SubscriptionThread(node, g, name='bench_rx')     # cheap receive side
-    receiver.add(node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', on_js, qos,
-                                          callback_group=g))
+    receiver = StreamRunner(node)                    # cheap receive side: its own executor
+    receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', on_js, qos)
     receiver.start()
-    pub = node.create_publisher(PlatformState, '/platform/state', qos,
-                                callback_group=MutuallyExclusiveCallbackGroup())
+    pub = node.create_publisher(PlatformState, '/platform/state', qos)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     th = threading.Thread(target=ex.spin, daemon=True)
@@ -128,6 +125,7 @@ def main():
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--seconds', type=float, default=10.0)
+    ap.add_argument('--events', action='store_true', help='also measure the EventsExecutor')
     args = ap.parse_args()
     import domain_coordinator
     import gc
@@ -145,6 +143,14 @@ def main():
         results.append(run('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
                                                  '-p', f'robot:={args.robot}'],
                            states, args.rate, args.seconds, domain, env))
+        if args.events:
+            results.append(run('relay (events)', [py, '-m', 'pkm_dynamics.ros.relay',
+                                                  str(model.dof), '--events'],
+                               states, args.rate, args.seconds, domain, env))
+            results.append(run('node (events)', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
+                                                 '-p', f'robot:={args.robot}',
+                                                 '-p', 'stream_executor:=events'],
+                               states, args.rate, args.seconds, domain, env))
         results.append(run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
                                                 '--executor'],
                            states, args.rate, args.seconds, domain, env))
@@ -155,11 +161,12 @@ def main():
     for r in results:
         print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
               f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
-    relay, node = results[:2]
-    print(f'ratio node/relay: median {node["median"] / relay["median"]:.2f}x, '
-          f'p99 {node["p99"] / relay["p99"]:.2f}x')
-    ok = node['lost'] == 0 and node['p99'] <= 2.0 and node['median'] <= 3 * relay['median']
-    print(f'targets (0 lost, p99 <= 2 ms, median <= 3x relay): {"met" if ok else "NOT met"}')
+    pairs = [(results[0], results[1])] + ([(results[2], results[3])] if args.events else [])
+    for relay, node in pairs:
+        print(f'{node["label"]}: ratio node/relay median {node["median"] / relay["median"]:.2f}x, '
+              f'p99 {node["p99"] / relay["p99"]:.2f}x')
+        ok = node['lost'] == 0 and node['p99'] <= 1.0 and node['median'] <= 1.5 * relay['median']
+        print(f'  targets (0 lost, p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
     return 0
 
 

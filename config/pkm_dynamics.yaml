@@ -1,14 +1,22 @@
 # Parameters of pkm_dynamics_node (ros2 run pkm_dynamics pkm_dynamics_node --ros-args --params-file ...)
-pkm_dynamics:
+# Keyed "/**" so the file applies under any node name and namespace. Defaults = the node's defaults.
+/**:
   ros__parameters:
     robot: 3RRR                  # name in config/robots or path to a definition YAML
     model_dir: ""                # "" = $PKM_DYNAMICS_CACHE or the library default
+    autostart: true              # configure + activate at startup (no lifecycle manager needed)
     base_frame: base             # expected header.frame_id of all inputs
-    input_qos: reliable          # reliable | sensor_data
+    input_qos: reliable          # reliable (KEEP_LAST 100) | sensor_data (best effort) | latest (KEEP_LAST 1)
     sync_tolerance: 0.0          # s; 0 = pose/twist/accel stamps must be equal
     effort_command_topic: ""     # e.g. /effort_controller/commands (JointGroupEffortController)
-    joint_names: [""]            # [""] = actuator names from the definition
-    zero_on_shutdown: true       # forward controllers hold the last command: send zeros on stop
+    # joint_names: [j1, j2, j3]  # not set = actuator names from the definition
+    zero_on_shutdown: false      # true: one zero command on deactivate/stop (a Delta or hexapod then drops under gravity)
     payload_mass: 0.0            # kg, rigidly attached to the platform
     payload_com: [0.0, 0.0, 0.0]                          # m, in frame P
     payload_inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # kg m^2 about the CoM, [xx,yy,zz,xy,xz,yz]
+    record_path: ""              # new MCAP file to record to (an existing file is refused)
+    stream_executor: single      # single (SingleThreadedExecutor) | events (rclpy.experimental.EventsExecutor)
+    allow_regeneration: false    # serve ~/regenerate_model
+    # definition_dirs: [/path/to/robots]   # not set = the package's config/robots
+    regeneration_timeout: 300.0  # s, the generator child is killed after it
+    regeneration_memory_mib: 1024  # address-space limit of the generator child

@@ -19,10 +19,9 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
-from lifecycle_msgs.msg import State
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
@@ -130,8 +129,9 @@ class PkmDynamicsNode(LifecycleNode):
                                  event_callbacks=self._event_callbacks('platform/trajectory'))
         self.create_service(EvaluateInverseDynamics, '~/evaluate', self._on_evaluate,
                             callback_group=aux)
+        # reentrant: a second request runs at once and gets BUSY instead of queueing
         self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
-                            callback_group=MutuallyExclusiveCallbackGroup())
+                            callback_group=ReentrantCallbackGroup())
         self.create_timer(1.0, self.publish_diagnostics, callback_group=diag)
         self.create_timer(WATCHDOG_S / 2, self._watchdog, callback_group=diag)
 

@@ -63,7 +63,10 @@ def test_regeneration_while_streaming_loses_nothing_and_switches(harness_factory
     assert res.success, res.message
     assert res.model_path and len(res.definition_sha256) == 64
     assert res.generation_seconds > 0 and res.weighted_operations > 0
-    assert wait_for(lambda: len(h.efforts) == len(sent), 20), (len(h.efforts), len(sent), h.node.stats.snapshot(), marks)
+    r = h.node._runner
+    assert wait_for(lambda: len(h.efforts) == len(sent), 20), (
+        len(h.efforts), len(sent), h.node.stats.snapshot(), marks, r.alive, r.busy_since,
+        r.errors, r.last_error, r.dead_reason)
     st = h.node.stats.snapshot()
     assert st['samples_in'] == st['samples_out'] == len(sent) and st['rejected_total'] == 0
     # every sample is computed entirely with the old or entirely with the new model, old first
@@ -130,7 +133,8 @@ def test_regenerate_other_robot_by_name(harness_factory):
     assert res.success, res.message
     assert h.node.stats.snapshot()['model_swaps'] == 0
     res = regenerate(h, robot='6UPS', activate=True)
-    assert res.success, res.message
+    assert res.success and res.active, res.message
+    assert h.node.get_parameter('robot').value == '6UPS'     # robot shows the active model
     ups = load_model('6UPS')
     s = trajectory(ups, 2)[1]
     h.pub(PlatformState, '/platform/state').publish(state_msg(s, T0))
@@ -138,3 +142,53 @@ def test_regenerate_other_robot_by_name(harness_factory):
     assert list(h.efforts[0].name) == ups.actuator_names
     ref = ups.inverse_dynamics(*s, data=ups.create_data())
     np.testing.assert_allclose(h.efforts[0].effort, ref.actuator_efforts, rtol=1e-9, atol=1e-9)
+
+
+def test_regeneration_is_off_by_default(harness_factory):
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    h = harness_factory(robot='3RRR')
+    res = regenerate(h, robot='3RPR')
+    assert res.status == RegenerateModel.Response.DISABLED and not res.success and not res.active
+
+
+def test_paths_outside_definition_dirs_and_big_definitions_are_refused(harness_factory, tmp_path):
+    """issue 8 items 1/2: a readable non-definition file never comes back in the reply."""
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    R = RegenerateModel.Response
+    secret = tmp_path / 'id_rsa'
+    secret.write_text('-----BEGIN OPENSSH PRIVATE KEY-----\nSECRETLINE_0123456789\n' * 50)
+    outside = tmp_path / '3RRR.yaml'                    # a valid definition, but not allowed
+    outside.write_text(heavier_3rrr_text(3.0))
+    h = harness_factory(robot='3RRR', allow_regeneration=True)
+    for robot in (str(secret), '/etc/passwd', str(outside), '../../../../etc/passwd'):
+        res = regenerate(h, robot=robot)
+        assert res.status == R.REFUSED, (robot, res.message)
+        assert 'SECRETLINE' not in res.message and 'root:' not in res.message
+        assert len(res.message) <= 500 and '\n' not in res.message
+    big = 'name: x\n' + '#' * (1 << 20)
+    res = regenerate(h, definition_yaml=big)
+    assert res.status == R.REFUSED and 'larger than' in res.message
+    res = regenerate(h, definition_yaml='name: x\nsecret: SECRETLINE_0123\n')
+    assert res.status == R.INVALID_DEFINITION and len(res.message) <= 500
+
+
+def test_second_concurrent_request_is_busy_and_timeout_kills_the_child(harness_factory):
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    R = RegenerateModel.Response
+    h = harness_factory(robot='3RRR', allow_regeneration=True, regeneration_timeout=1.0)
+    first = {}
+    # 6UPS with new values: a fresh generation that takes longer than 1 s
+    with open(resolve_robot('6UPS')) as f:
+        d = yaml.safe_load(f)
+    d['platform']['mass'] = 12.345
+    text = yaml.safe_dump(d, sort_keys=False)
+    th = threading.Thread(target=lambda: first.update(res=regenerate(h, definition_yaml=text)))
+    th.start()
+    assert wait_for(lambda: h.node.stats.regeneration.startswith('running'), 10)
+    second = regenerate(h, robot='3RPR')
+    th.join()
+    assert second.status == R.BUSY, second.message
+    assert first['res'].status == R.TIMEOUT, first['res'].message
+    assert not first['res'].active
+    again = regenerate(h, robot='')                            # the lock was released
+    assert again.status == R.REFUSED, again.message

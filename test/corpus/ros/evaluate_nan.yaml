@@ -1,0 +1,41 @@
+description: ~/evaluate with NaN
+kind: ros_service
+input:
+  robot: 3RRR
+  service: evaluate
+  request:
+    state:
+      header:
+        frame_id: base
+        stamp:
+          sec: 100
+      pose:
+        position:
+          x: .nan
+          y: 0.0
+          z: 0.0
+        orientation:
+          x: 0.0
+          y: 0.0
+          z: 0.0
+          w: 1.0
+      twist:
+        linear:
+          x: 0.1
+          y: 0.0
+          z: 0.0
+        angular:
+          x: 0.0
+          y: 0.0
+          z: 0.0
+      accel:
+        linear:
+          x: 0.0
+          y: 0.0
+          z: 0.0
+        angular:
+          x: 0.0
+          y: 0.0
+          z: 0.5
+expect:
+  status: NON_FINITE
