@@ -8,11 +8,11 @@ is the oldest message when a buffer overflows; late arrivals and reordering acro
 within ``max_age`` are tolerated. Every dropped message is counted in ``dropped`` (per topic).
 
 Time jumps (sim reset, looped bag, one bad stamp) never kill the input: a stamp older than the
-newest by more than ``max_age`` means time went back, so the matcher resets (buffers cleared,
-counted as dropped) and starts again from it. A stamp further ahead of the newest than
-``max_ahead`` is rejected, unless ``confirm`` such stamps arrive in a row within ``max_age`` of
-each other (time really jumped forward): then the matcher resets to them. Every reset and every
-rejected stamp counts in ``time_jumps``.
+newest by more than ``max_age`` (too late) or further ahead than ``max_ahead`` is dropped, unless
+``confirm`` such stamps arrive in a row within ``max_age`` of each other: then time really jumped
+(back: sim reset, looped bag; or forward), the matcher resets (buffers cleared, counted as
+dropped) and goes on from the new time. A looped bag thus loses the first set after each loop.
+Every reset and every dropped far-ahead stamp counts in ``time_jumps``.
 """
 import bisect
 
@@ -99,14 +99,13 @@ class StampMatcher:
         return out
 
     def _accept_time(self, stamp_ns):
-        """False for a stamp rejected as a forward jump; resets on a confirmed jump."""
+        """False for a stamp outside [newest - max_age, newest + max_ahead] (a straggler or a
+        wrong stamp: dropped); ``confirm`` such stamps in a row, within max_age of each other,
+        are a real jump (sim reset, looped bag): the matcher resets and accepts the last."""
         newest = self._newest
         if newest is None:
             return True
-        if stamp_ns < newest - self.max_age_ns:           # time went back: start again
-            self._reset()
-            return True
-        if stamp_ns <= newest + self.max_ahead_ns:
+        if newest - self.max_age_ns <= stamp_ns <= newest + self.max_ahead_ns:
             self._ahead.clear()
             return True
         if self._ahead and abs(stamp_ns - self._ahead[-1]) > self.max_age_ns:
@@ -115,7 +114,8 @@ class StampMatcher:
         if len(self._ahead) >= self.confirm:               # a consistent new time: jump there
             self._reset()
             return True
-        self.time_jumps += 1
+        if stamp_ns > newest:
+            self.time_jumps += 1                           # ahead: a time jump, not a late one
         return False
 
     def _reset(self):

@@ -64,10 +64,9 @@ def test_unmatched_dropped_after_max_age():
     assert m.dropped == {'pose': 1, 'twist': 0, 'accel': 0}
     feed(m, 'accel', 13)
     assert m.dropped == {'pose': 1, 'twist': 1, 'accel': 0}
+    assert feed(m, 'twist', 1) is None      # arrives too late (one straggler: no reset)
+    assert m.dropped == {'pose': 1, 'twist': 2, 'accel': 0} and m.time_jumps == 0
     assert m.pending('pose') == m.pending('twist') == 0 and m.pending('accel') == 2
-    assert feed(m, 'twist', 1) is None      # older than max_age: time went back, a reset
-    assert m.dropped == {'pose': 1, 'twist': 1, 'accel': 2} and m.time_jumps == 1
-    assert m.pending('twist') == 1 and m.pending('accel') == 0
 
 
 def test_bounded_buffer_drops_oldest():
@@ -135,8 +134,9 @@ def test_one_stamp_far_ahead_does_not_kill_the_input():
 
 def test_backward_jump_resets_and_looped_playback_keeps_matching():
     m = StampMatcher(0)
-    for loop in range(3):
-        assert _stream(m, 10 * SEC, 1000) == 1000, loop
+    assert _stream(m, 10 * SEC, 1000) == 1000
+    for loop in range(2):          # each loop restarts in time: its first set is lost, no more
+        assert _stream(m, 10 * SEC, 1000) == 999, loop
     assert m.time_jumps == 2
 
 

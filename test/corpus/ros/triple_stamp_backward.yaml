@@ -1,4 +1,4 @@
-description: a good triple, then a pose 90 s in the past (sim reset)
+description: 'a good triple, then a triple 90 s in the past (sim reset): the matcher restarts'
 kind: ros_message
 input:
   robot: 3RRR
@@ -51,7 +51,7 @@ input:
     message:
       header:
         frame_id: base
-        stamp:
+        stamp: &id002
           sec: 10
       pose:
         position:
@@ -63,5 +63,33 @@ input:
           y: 0.0
           z: 0.0
           w: 1.0
+  - topic: platform/twist
+    message:
+      header:
+        frame_id: base
+        stamp: *id002
+      twist:
+        linear:
+          x: 0.1
+          y: 0.0
+          z: 0.0
+        angular:
+          x: 0.0
+          y: 0.0
+          z: 0.0
+  - topic: platform/accel
+    message:
+      header:
+        frame_id: base
+        stamp: *id002
+      accel:
+        linear:
+          x: 0.0
+          y: 0.0
+          z: 0.0
+        angular:
+          x: 0.0
+          y: 0.0
+          z: 0.5
 expect:
   counter: rejected_time_jump
