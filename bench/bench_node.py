@@ -3,9 +3,8 @@
 Runs, one after the other and each in its own process on a private domain id:
   1. a trivial relay node (subscribe, copy, publish: the middleware baseline) on the same
      subscription path as the node (a stream node on its own SingleThreadedExecutor),
-  2. pkm_dynamics_node with robot 6UPS (stream_executor single),
-  3. with --events: the relay and the node with rclpy.experimental.EventsExecutor,
-  4. for information, a plain rclpy relay served by the MultiThreadedExecutor.
+  2. pkm_dynamics_node with robot 6UPS,
+  3. for information, a plain rclpy relay served by the MultiThreadedExecutor.
 This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
 ~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
@@ -125,7 +124,6 @@ def main():
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--seconds', type=float, default=10.0)
-    ap.add_argument('--events', action='store_true', help='also measure the EventsExecutor')
     args = ap.parse_args()
     import domain_coordinator
     import gc
@@ -143,14 +141,6 @@ def main():
         results.append(run('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
                                                  '-p', f'robot:={args.robot}'],
                            states, args.rate, args.seconds, domain, env))
-        if args.events:
-            results.append(run('relay (events)', [py, '-m', 'pkm_dynamics.ros.relay',
-                                                  str(model.dof), '--events'],
-                               states, args.rate, args.seconds, domain, env))
-            results.append(run('node (events)', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
-                                                 '-p', f'robot:={args.robot}',
-                                                 '-p', 'stream_executor:=events'],
-                               states, args.rate, args.seconds, domain, env))
         results.append(run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
                                                 '--executor'],
                            states, args.rate, args.seconds, domain, env))
@@ -161,7 +151,7 @@ def main():
     for r in results:
         print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
               f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
-    pairs = [(results[0], results[1])] + ([(results[2], results[3])] if args.events else [])
+    pairs = [(results[0], results[1])]
     for relay, node in pairs:
         print(f'{node["label"]}: ratio node/relay median {node["median"] / relay["median"]:.2f}x, '
               f'p99 {node["p99"] / relay["p99"]:.2f}x')

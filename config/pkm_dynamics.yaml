@@ -15,7 +15,6 @@
     payload_com: [0.0, 0.0, 0.0]                          # m, in frame P
     payload_inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # kg m^2 about the CoM, [xx,yy,zz,xy,xz,yz]
     record_path: ""              # new MCAP file to record to (an existing file is refused)
-    stream_executor: single      # single (SingleThreadedExecutor) | events (rclpy.experimental.EventsExecutor)
     allow_regeneration: false    # serve ~/regenerate_model
     # definition_dirs: [/path/to/robots]   # not set = the package's config/robots
     regeneration_timeout: 300.0  # s, the generator child is killed after it

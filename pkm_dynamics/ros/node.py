@@ -171,7 +171,7 @@ class PkmDynamicsNode(LifecycleNode):
             self._recorder = Recorder(p['record_path'], Recorder.robot_info(
                 base, node_name=self.get_name(), base_frame=p['base_frame']),
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
-        self._runner = StreamRunner(self, p['stream_executor'], log_error=self._log_stream_error)
+        self._runner = StreamRunner(self, log_error=self._log_stream_error)
         qos = INPUT_QOS[p['input_qos']]
         for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
                                (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
@@ -441,9 +441,10 @@ class PkmDynamicsNode(LifecycleNode):
         self._record(self.pub_efforts.topic_name, js)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command(effort))
-        legs = JointState(header=header, name=self._leg_names(*leg_shape),
-                          position=f64(legs_q), velocity=f64(legs_qd))
-        self.pub_legs.publish(legs)
+        if self.pub_legs.get_subscription_count():     # built only for a listener (CPU per sample)
+            legs = JointState(header=header, name=self._leg_names(*leg_shape),
+                              position=f64(legs_q), velocity=f64(legs_qd))
+            self.pub_legs.publish(legs)
 
     def _leg_names(self, n_legs, n_joints):
         cached = getattr(self, '_leg_names_cache', None)

@@ -62,14 +62,6 @@ def _input_qos(v):
     return v
 
 
-def _choice(name, options):
-    def check(v):
-        if v not in options:
-            raise ValueError(f"{name}: must be one of {', '.join(options)}, got {v!r}")
-        return v
-    return check
-
-
 def _ranged(name, lo, hi, kind=float):
     def check(v):
         if kind is int:
@@ -194,9 +186,6 @@ PARAMETERS = {
                             _payload_inertia, False),
     'record_path': Spec('', 'if set, record the node inputs and outputs to this new MCAP file '
                         '(an existing file is refused; rosbag2 layout)', _record_path, True),
-    'stream_executor': Spec('single', "executor of the stream node: 'single' "
-                            "(SingleThreadedExecutor) or 'events' (rclpy.experimental.EventsExecutor)",
-                            _choice('stream_executor', ('single', 'events')), True),
     'allow_regeneration': Spec(False, 'serve ~/regenerate_model (off by default)',
                                _bool('allow_regeneration'), True),
     'definition_dirs': Spec([ROBOTS_DIR], 'folders ~/regenerate_model may read definitions from',

@@ -2,11 +2,11 @@
 copy the header into a JointState of the same size as the real output, publish on
 ~/joint_efforts with the same QoS as pkm_dynamics_node. No dynamics.
 
-    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor] [--events]
+    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
 By default the subscription sits on a stream node served by its own SingleThreadedExecutor,
 exactly as in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own work;
-``--events`` uses rclpy.experimental.EventsExecutor for the stream node, ``--executor`` puts the
-subscription on the main node served by the MultiThreadedExecutor (a plain rclpy relay).
+``--executor`` puts the subscription on the main node served by the MultiThreadedExecutor (a
+plain rclpy relay).
 """
 import signal
 import sys
@@ -23,17 +23,17 @@ from .stream import StreamRunner, spin_until_stopped
 
 
 class RelayNode(Node):
-    def __init__(self, n_joints=6, mode='single', **kwargs):
+    def __init__(self, n_joints=6, use_executor=False, **kwargs):
         super().__init__('pkm_dynamics', **kwargs)
         self._names = [f'joint{i + 1}' for i in range(n_joints)]
         self._zeros = [0.0] * n_joints
         self.pub = self.create_publisher(JointState, '~/joint_efforts', OUTPUT_QOS)
         self.stream = None
-        if mode == 'executor':
+        if use_executor:
             self.create_subscription(PlatformState, 'platform/state', self._on_state,
                                      RELIABLE_INPUT_QOS)
         else:
-            self.stream = StreamRunner(self, mode)
+            self.stream = StreamRunner(self)
             self.stream.subscribe(PlatformState, 'platform/state', self._on_state,
                                   RELIABLE_INPUT_QOS)
             self.stream.start()
@@ -62,8 +62,7 @@ def main(argv=None):
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    mode = 'executor' if '--executor' in argv else 'events' if '--events' in argv else 'single'
-    node = RelayNode(n, mode)
+    node = RelayNode(n, use_executor='--executor' in argv)
     spin_until_stopped(node, stop, node.destroy_node)     # the same process setup as pkm_dynamics_node
     return 0
 

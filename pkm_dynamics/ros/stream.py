@@ -6,8 +6,9 @@ Why a second node: an rclpy executor rebuilds its wait set over every entity of 
 serves for each message. The main node has services, parameter services, timers and lifecycle
 services; serving the stream from the same executor cost more per sample than the dynamics
 (measured, see README "Threads and performance"). A node with four subscriptions on a
-SingleThreadedExecutor waits on little more than those. ``executor='events'`` uses
-``rclpy.experimental.EventsExecutor`` instead (measured too; see the README).
+SingleThreadedExecutor waits on little more than those. (rclpy.experimental.EventsExecutor was
+tried in its place: spun on a thread it delivered no message here and did not return from
+shutdown; see the README.)
 
 Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
 ``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
@@ -20,23 +21,13 @@ import time
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-EXECUTORS = ('single', 'events')
-
-
-def make_executor(kind, context):
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
-
-
 class StreamRunner:
     """Subscriptions of ``parent``'s stream on a dedicated node, executor and thread."""
 
-    def __init__(self, parent, executor='single', log_error=None):
+    def __init__(self, parent, log_error=None):
         self.node = rclpy.create_node(f'{parent.get_name()}_stream', namespace=parent.get_namespace(),
                                       context=parent.context, start_parameter_services=False)
-        self._executor = make_executor(executor, parent.context)
+        self._executor = SingleThreadedExecutor(context=parent.context)
         self._executor.add_node(self.node)
         self._thread = None
         self._log_error = log_error or (lambda text: self.node.get_logger().error(text))

@@ -188,3 +188,23 @@ def test_record_path_never_overwrites(ros_context, tmp_path):
         PkmDynamicsNode(context=ros_context, parameter_overrides=[
             Parameter('robot', value='3RRR'), Parameter('record_path', value=str(old))])
     assert old.read_bytes() == b'precious' * 1000
+
+
+def test_recorder_stamps_with_the_node_clock(harness_factory, tmp_path):
+    """use_sim_time: the recording's log times follow /clock, not the wall clock."""
+    from mcap.reader import make_reader
+    from rosgraph_msgs.msg import Clock
+    from pkm_dynamics.ros.interfaces import PlatformState
+    path = tmp_path / 'sim.mcap'
+    h = harness_factory(robot='3RRR', record_path=str(path), use_sim_time=True)
+    clock = h.pub(Clock, '/clock')
+    from builtin_interfaces.msg import Time
+    clock.publish(Clock(clock=Time(sec=42)))
+    assert wait_for(lambda: h.node.get_clock().now().nanoseconds == 42 * 10**9)
+    s = trajectory(load_model('3RRR'), 2)[1]
+    h.pub(PlatformState, '/platform/state').publish(state_msg(s, T0))
+    assert wait_for(lambda: len(h.efforts) == 1)
+    h.node.close()
+    with open(path, 'rb') as f:
+        times = {m.log_time for _, _, m in make_reader(f).iter_messages()}
+    assert times == {42 * 10**9}

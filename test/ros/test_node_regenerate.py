@@ -192,3 +192,50 @@ def test_second_concurrent_request_is_busy_and_timeout_kills_the_child(harness_f
     assert not first['res'].active
     again = regenerate(h, robot='')                            # the lock was released
     assert again.status == R.REFUSED, again.message
+
+
+def test_memory_limit_fails_the_child_cleanly(harness_factory):
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    h = harness_factory(robot='3RRR', allow_regeneration=True, regeneration_memory_mib=64)
+    res = regenerate(h, robot='3RPR')
+    assert res.status == RegenerateModel.Response.FAILED and not res.active, res.message
+    assert len(res.message) <= 500
+
+
+def test_sigterm_stops_the_node_during_a_regeneration(ros_context, ros_domain):
+    """The node process exits promptly on SIGTERM while its generator child runs (the child is
+    killed, the executor's shutdown does not wait for the service callback)."""
+    import signal
+    import subprocess
+    import sys
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    load_model('3RRR')
+    with open(resolve_robot('6UPS')) as f:
+        d = yaml.safe_load(f)
+    d['platform']['mass'] = 23.456
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))
+    proc = subprocess.Popen([sys.executable, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
+                             'robot:=3RRR', '-p', 'allow_regeneration:=true'], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = rclpy.create_node('sigterm_client', context=ros_context)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    th = threading.Thread(target=ex.spin, daemon=True)
+    th.start()
+    try:
+        cli = node.create_client(RegenerateModel, '/pkm_dynamics/regenerate_model')
+        assert cli.wait_for_service(timeout_sec=30)
+        cli.call_async(RegenerateModel.Request(definition_yaml=yaml.safe_dump(d)))
+        time.sleep(1.0)                                    # the generator child is running
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=15)
+        assert time.monotonic() - t0 < 10 and code == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        ex.shutdown()
+        th.join(timeout=10)
+        node.destroy_node()
