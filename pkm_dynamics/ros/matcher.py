@@ -9,7 +9,8 @@ within ``max_age`` are tolerated. Every dropped message is counted in ``dropped`
 
 Time jumps (sim reset, looped bag, one bad stamp) never kill the input: a stamp older than the
 newest by more than ``max_age`` (too late) or further ahead than ``max_ahead`` is dropped, unless
-``confirm`` such stamps arrive in a row within ``max_age`` of each other: then time really jumped
+``confirm`` such stamps arrive within ``max_age`` of each other (other stamps may come in between:
+the three topics are served interleaved): then time really jumped
 (back: sim reset, looped bag; or forward), the matcher resets (buffers cleared, counted as
 dropped) and goes on from the new time. A looped bag thus loses the first set after each loop.
 Every reset and every dropped far-ahead stamp counts in ``time_jumps``.
@@ -106,8 +107,7 @@ class StampMatcher:
         if newest is None:
             return True
         if newest - self.max_age_ns <= stamp_ns <= newest + self.max_ahead_ns:
-            self._ahead.clear()
-            return True
+            return True     # candidates stay: the topics' messages arrive interleaved
         if self._ahead and abs(stamp_ns - self._ahead[-1]) > self.max_age_ns:
             self._ahead.clear()
         self._ahead.append(stamp_ns)

@@ -126,7 +126,8 @@ class PkmDynamicsNode(LifecycleNode):
                         for k in ('pose', 'twist', 'accel', 'state', 'trajectory')}
         self.create_subscription(MultiDOFJointTrajectory, 'platform/trajectory', self._on_trajectory,
                                  RELIABLE_INPUT_QOS, callback_group=aux,
-                                 event_callbacks=self._event_callbacks('platform/trajectory'))
+                                 event_callbacks=SubscriptionEventCallbacks(
+                                     **self._event_callbacks('platform/trajectory')))
         self.create_service(EvaluateInverseDynamics, '~/evaluate', self._on_evaluate,
                             callback_group=aux)
         # reentrant: a second request runs at once and gets BUSY instead of queueing
@@ -171,13 +172,14 @@ class PkmDynamicsNode(LifecycleNode):
             self._recorder = Recorder(p['record_path'], Recorder.robot_info(
                 base, node_name=self.get_name(), base_frame=p['base_frame']),
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
-        self._runner = StreamRunner(self, log_error=self._log_stream_error)
+        self._runner = StreamRunner(self, log_error=self._log_stream_error,
+                                    on_gap=self._on_sequence_gap)
         qos = INPUT_QOS[p['input_qos']]
         for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
                                (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
                                (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m)),
                                (PlatformState, 'platform/state', self._on_state)):
-            self._runner.subscribe(typ, topic, cb, qos, self._event_callbacks(topic))
+            self._runner.subscribe(typ, topic, cb, qos, **self._event_callbacks(topic))
         self._runner.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
@@ -314,9 +316,8 @@ class PkmDynamicsNode(LifecycleNode):
 
     # ---- events, errors, watchdog ----------------------------------------------------------
     def _event_callbacks(self, topic):
-        return SubscriptionEventCallbacks(
-            incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev),
-            message_lost=lambda ev: self._on_message_lost(topic, ev))
+        return dict(incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev),
+                    message_lost=lambda ev: self._on_message_lost(topic, ev))
 
     def _on_incompatible_qos(self, topic, event):
         self.stats.inc('incompatible_qos')
@@ -330,6 +331,12 @@ class PkmDynamicsNode(LifecycleNode):
         if self._warn('input_lost') is not None:
             self.get_logger().warn(f'{topic}: {event.total_count_change} message(s) lost by the '
                                    f'middleware (total {event.total_count})')
+
+    def _on_sequence_gap(self, topic, n):
+        self.stats.inc('input_lost', n)
+        if self._warn('input_lost') is not None:
+            self.get_logger().warn(f'{topic}: {n} message(s) lost before the node took them '
+                                   f'(publication sequence gap; input_qos {self._p["input_qos"]!r})')
 
     def _log_stream_error(self, text):
         if self._warn('stream_error') is not None:

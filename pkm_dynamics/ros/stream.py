@@ -10,6 +10,12 @@ SingleThreadedExecutor waits on little more than those. (rclpy.experimental.Even
 tried in its place: spun on a thread it delivered no message here and did not return from
 shutdown; see the README.)
 
+Lost input is counted from the publication sequence numbers rclpy passes with each message
+(the MessageInfo of a two-argument callback): a gap while the topic has exactly one publisher
+(the matched event keeps the count) is reported to ``on_gap(topic, n)``. Fast DDS does not raise
+the message-lost event when a KEEP_LAST queue overwrites a sample (measured), so the gaps are
+what makes such losses visible.
+
 Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
 ``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
@@ -19,12 +25,31 @@ import threading
 import time
 
 import rclpy
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+
+class _Sequence:
+    """Publication sequence numbers of one topic; gaps count only with a single publisher."""
+
+    __slots__ = ('publishers', 'last')
+
+    def __init__(self):
+        self.publishers, self.last = 0, None
+
+    def matched(self, event):
+        self.publishers, self.last = event.current_count, None
+
+    def gap(self, seq):
+        last, self.last = self.last, seq
+        if seq is None or last is None or self.publishers != 1 or seq <= last:
+            return 0
+        return seq - last - 1
 
 class StreamRunner:
     """Subscriptions of ``parent``'s stream on a dedicated node, executor and thread."""
 
-    def __init__(self, parent, log_error=None):
+    def __init__(self, parent, log_error=None, on_gap=None):
         self.node = rclpy.create_node(f'{parent.get_name()}_stream', namespace=parent.get_namespace(),
                                       context=parent.context, start_parameter_services=False)
         self._executor = SingleThreadedExecutor(context=parent.context)
@@ -36,17 +61,27 @@ class StreamRunner:
         self.dead_reason = ''
         self.busy_since = None
         self.last_served = None
+        self.gaps = 0
+        self._on_gap = on_gap
         self._lock = threading.Lock()
 
-    def subscribe(self, msg_type, topic, callback, qos, event_callbacks=None):
-        """A subscription whose callback can never end the stream (see the module docstring)."""
-        return self.node.create_subscription(msg_type, topic, self._guarded(topic, callback), qos,
-                                             event_callbacks=event_callbacks)
+    def subscribe(self, msg_type, topic, callback, qos, **events):
+        """A subscription whose callback can never end the stream (see the module docstring);
+        ``events``: more SubscriptionEventCallbacks (incompatible_qos=..., message_lost=...)."""
+        seq = _Sequence()
+        callbacks = SubscriptionEventCallbacks(matched=seq.matched, **events)
+        return self.node.create_subscription(msg_type, topic, self._guarded(topic, callback, seq),
+                                             qos, event_callbacks=callbacks)
 
-    def _guarded(self, topic, callback):
-        def run(msg):
+    def _guarded(self, topic, callback, seq):
+        def run(msg, info):
             self.busy_since = time.monotonic()
             try:
+                lost = seq.gap(info.get('publication_sequence_number'))
+                if lost:
+                    self.gaps += lost
+                    if self._on_gap is not None:
+                        self._on_gap(topic, lost)
                 callback(msg)
             except Exception as exc:  # noqa: BLE001 - counted, logged, shown in /diagnostics
                 with self._lock:

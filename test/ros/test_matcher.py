@@ -146,3 +146,15 @@ def test_confirmed_forward_jump_moves_on():
     # time really jumps 100 s ahead: the first two stamps are refused, then it follows
     assert _stream(m, 110 * SEC, 50) == 49
     assert m.time_jumps == 3
+
+
+def test_backward_jump_seen_interleaved_across_the_topics():
+    """The executor serves the three topics in turn, so the old and the new time interleave."""
+    m = StampMatcher(0)
+    for k in range(3):
+        assert _stream(m, 100 * SEC, 1) == 1 if k == 0 else True
+    for kind in KINDS:
+        feed(m, kind, 100 * SEC + MS)            # the last set of the old time
+        feed(m, kind, 10 * SEC)                  # and the first of the new, interleaved
+    assert m.time_jumps == 1
+    assert _stream(m, 10 * SEC + MS, 10) == 10

@@ -208,3 +208,27 @@ def test_recorder_stamps_with_the_node_clock(harness_factory, tmp_path):
     with open(path, 'rb') as f:
         times = {m.log_time for _, _, m in make_reader(f).iter_messages()}
     assert times == {42 * 10**9}
+
+
+def test_dropped_input_is_counted_with_input_qos_latest(harness_factory):
+    """issue 8 item 10: a burst into a KEEP_LAST 1 input loses samples; every one of them is
+    counted (publication sequence gaps), so served + lost == sent, and /diagnostics shows it."""
+    from pkm_dynamics.ros.interfaces import PlatformState
+    h = harness_factory(robot='6UPS', input_qos='latest')
+    s = trajectory(load_model('6UPS'), 50)
+    pub = h.pub(PlatformState, '/platform/state')
+    snap = h.node.stats.snapshot
+    pub.publish(state_msg(s[0], T0))         # gaps count from the first message taken
+    assert wait_for(lambda: snap()['samples_in'] == 1)
+    n = 2000
+    for k in range(1, n):
+        pub.publish(state_msg(s[k % 50], T0 + k))
+    assert wait_for(lambda: snap()['samples_in'] + snap()['input_lost'] >= n - 1, 20), (
+        snap()['samples_in'], snap()['input_lost'], h.node._runner.gaps)
+    time.sleep(0.2)
+    st = snap()
+    assert st['input_lost'] > 0
+    # the very last sample can still be in flight when the burst ends: allow it, never more
+    assert n - 1 <= st['samples_in'] + st['input_lost'] <= n
+    _, vals = _diag_values(h)
+    assert int(vals['input_lost']) == st['input_lost']

@@ -100,3 +100,29 @@ def test_replay_three_stamped_topics_through_node(harness_factory):
     _, rel = relative_errors([m.effort for m in h.efforts], rec.effort[rows])
     assert rel.max() <= TOL
     assert h.node.stats.snapshot()['rejected_total'] == 0
+
+
+def test_looped_playback_through_the_three_topics_keeps_working(harness_factory):
+    """issue 8 item 4: a bag played in a loop (`ros2 bag play --loop`) jumps back in time at every
+    loop; the matcher restarts (rejected_time_jump) and goes on answering: per loop at most the
+    first set is lost."""
+    from mcap.reader import make_reader
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    _, rec, info = recorded('3RRR')
+    topics = {'/platform/pose': PoseStamped, '/platform/twist': TwistStamped,
+              '/platform/accel': AccelStamped}
+    with open(BAGS / '3RRR.mcap', 'rb') as f:
+        msgs = [(c.topic, bytes(m.data)) for _, c, m in make_reader(f).iter_messages(topics=list(topics))]
+    msgs = [m for k, m in enumerate(msgs) if (k // 3) % 10 == 0]     # every 10th sample
+    n = len(msgs) // 3
+    span = (rec.stamp_ns[-1] - rec.stamp_ns[0]) / 1e9
+    assert span > 0.5, 'the log must be longer than the matcher max age for a real jump'
+    h = harness_factory(robot=info['robot'])
+    pubs = {t: h.pub(ty, t) for t, ty in topics.items()}
+    for loop in range(3):
+        for k, (topic, data) in enumerate(msgs):
+            assert wait_for(lambda: len(h.efforts) > loop * (n - 1) + k // 3 - WINDOW, 20)
+            pubs[topic].publish(data)
+    assert wait_for(lambda: len(h.efforts) >= 3 * n - 2, 30), (len(h.efforts), 3 * n)
+    st = h.node.stats.snapshot()
+    assert st['rejected']['time_jump'] == 2 and st['samples_out'] >= 3 * n - 2
