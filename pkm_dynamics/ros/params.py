@@ -153,7 +153,13 @@ def _payload_inertia(v):
     return v
 
 
-ROBOTS_DIR = str(Path(__file__).resolve().parents[2] / 'config' / 'robots')
+def _package_robot_dirs():
+    """The package's robots folders (source tree and/or ament share), as the library finds them."""
+    from pkm_dynamics.definition import robots_dirs
+    found = [str(d.resolve()) for d in robots_dirs() if d.is_dir()]
+    return list(dict.fromkeys(found)) or [str(Path(__file__).resolve().parents[2] / 'config' / 'robots')]
+
+
 MIB = 1 << 20
 
 # the defaults here are the ones of config/pkm_dynamics.yaml and the README (a test checks)
@@ -188,7 +194,8 @@ PARAMETERS = {
                         '(an existing file is refused; rosbag2 layout)', _record_path, True),
     'allow_regeneration': Spec(False, 'serve ~/regenerate_model (off by default)',
                                _bool('allow_regeneration'), True),
-    'definition_dirs': Spec([ROBOTS_DIR], 'folders ~/regenerate_model may read definitions from',
+    'definition_dirs': Spec(_package_robot_dirs(), 'folders ~/regenerate_model may read definitions '
+                            'from (default: the package\'s config/robots)',
                             _definition_dirs, True),
     'regeneration_timeout': Spec(300.0, 'wall-clock limit (s) of one regeneration child process',
                                  _ranged('regeneration_timeout', 1.0, 86400.0), True, (1.0, 86400.0)),

@@ -17,14 +17,13 @@ def test_interfaces_fields():
     assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
     req = EvaluateInverseDynamics.Request()
     assert isinstance(req.state, PlatformState)
-    assert list(EvaluateInverseDynamics.Response.get_fields_and_field_types()) == [
-        'success', 'message', 'joint_names', 'effort', 'actuator_position', 'actuator_velocity',
-        'platform_wrench', 'leg_joint_positions']
+    assert list(EvaluateInverseDynamics.Response.get_fields_and_field_types()) == [   # issue 9
+        'status', 'message', 'actuators', 'leg_joints', 'platform_wrench', 'platform_wrench_rows']
     assert RegenerateModel.Request.get_fields_and_field_types() == {
         'robot': 'string', 'definition_yaml': 'string', 'activate': 'boolean'}
     assert list(RegenerateModel.Response.get_fields_and_field_types()) == [
-        'success', 'message', 'model_path', 'definition_sha256', 'generation_seconds',
-        'weighted_operations']
+        'status', 'success', 'active', 'message', 'model_path', 'definition_sha256',
+        'generation_seconds', 'weighted_operations']
     assert RegenerateModel.Response.get_fields_and_field_types()['weighted_operations'] == 'int64'
 
 
@@ -91,7 +90,7 @@ def test_default_config_yaml_matches_node_parameters():
     import yaml
     with open(os.path.join(ROOT, 'config', 'pkm_dynamics.yaml')) as f:
         cfg = yaml.safe_load(f)
-    params = cfg['pkm_dynamics']['ros__parameters']
+    params = cfg['/**']['ros__parameters']       # keyed /** (issue 9; line changed by the node helper)
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
 
