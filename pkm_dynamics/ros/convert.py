@@ -3,6 +3,7 @@ vectors of ``Model.inverse_dynamics`` and fill the output messages from its resu
 import array
 import math
 
+from pkm_dynamics.errors import PkmDynamicsError
 from pkm_dynamics.model import QUATERNION_TOLERANCE
 
 from .stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
@@ -17,7 +18,7 @@ WRENCH_ROWS = {'x': 'force.x', 'y': 'force.y', 'z': 'force.z',
 MAX_MESSAGE = 500
 
 
-class SampleError(Exception):
+class SampleError(PkmDynamicsError):
     """A sample the node drops; ``reason`` is one of stats.REASONS."""
 
     def __init__(self, reason, message):

@@ -31,6 +31,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
+from pkm_dynamics.errors import PkmDynamicsError
 from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
 
 from . import regen
@@ -55,8 +56,10 @@ INPUT_QOS = {'reliable': RELIABLE_INPUT_QOS, 'sensor_data': qos_profile_sensor_d
 WATCHDOG_S = 0.1
 
 
-class StartupError(Exception):
+class StartupError(PkmDynamicsError):
     """autostart could not configure/activate the node; the message says what to do."""
+
+    reason = 'startup'
 
 
 class _Slot:

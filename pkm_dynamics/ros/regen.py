@@ -16,6 +16,8 @@ import sys
 import time
 from pathlib import Path
 
+from pkm_dynamics.errors import PkmDynamicsError
+
 from .convert import bounded
 
 MAX_DEFINITION_BYTES = 1 << 20
@@ -23,8 +25,10 @@ GENERATION_TIMEOUT = 300.0
 MEMORY_LIMIT = 1 << 30
 
 
-class RegenError(Exception):
+class RegenError(PkmDynamicsError):
     """A refused or failed regeneration; ``status`` is a RegenerateModel constant name."""
+
+    reason = 'regeneration'
 
     def __init__(self, message, status='FAILED'):
         super().__init__(bounded(message, 400))

@@ -120,8 +120,7 @@ def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
     h.node._stream.put(_NaNModel(real, mode))
     pub = h.pub(PlatformState, '/platform/state')
     pub.publish(state_msg(good[0], T0))
-    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 1)
-    assert h.node.stats.snapshot()['rejected'][reason] == 1
+    assert wait_for(lambda: h.node.stats.snapshot()['rejected'][reason] == 1)   # counted after samples_in
     h.node._stream.put(real)
     pub.publish(state_msg(good[1], T0 + 1))
     assert wait_for(lambda: len(h.efforts) == 1)

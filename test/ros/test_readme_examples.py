@@ -50,7 +50,7 @@ def test_the_section_has_every_example():
 
 @pytest.mark.parametrize('robot', ROBOTS)
 def test_readme_examples_per_robot(harness_factory, robot):
-    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
+    from pkm_dynamics.ros.interfaces import INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState
     from rclpy.parameter import Parameter
     sec = ros_section()
     state_yaml = states_by_robot(sec)[robot]
@@ -58,7 +58,7 @@ def test_readme_examples_per_robot(harness_factory, robot):
     model = load_model(robot)
     for cmd in commands(sec):
         if cmd[:3] == ['ros2', 'service', 'call'] and cmd[3].endswith('/evaluate'):
-            assert cmd[4] == 'pkm_dynamics_interfaces/srv/EvaluateInverseDynamics'
+            assert cmd[4] == f'{INTERFACE_PACKAGE}/srv/EvaluateInverseDynamics'
             text = cmd[5]
             if robot != '6UPS':    # the block shows the 6UPS state; the table the others
                 text = '{state: ' + state_yaml + '}'
@@ -79,7 +79,7 @@ def test_readme_examples_per_robot(harness_factory, robot):
                 data=model.create_data())
             np.testing.assert_allclose(res.actuators.effort, ref.actuator_efforts, rtol=1e-9, atol=1e-9)
         elif cmd[:3] == ['ros2', 'topic', 'pub']:
-            assert cmd[-2] == 'pkm_dynamics_interfaces/msg/PlatformState'
+            assert cmd[-2] == f'{INTERFACE_PACKAGE}/msg/PlatformState'
             msg = set_message_fields(PlatformState(), yaml.safe_load(state_yaml))
             n = len(h.efforts)
             h.pub(PlatformState, cmd[-3]).publish(msg)
