@@ -41,25 +41,41 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+class Client:
+    """The measuring side: publishes platform/state, receives ~/joint_efforts with the receive
+    time per input stamp in ``rx`` (a stream node with its own executor, as in the node)."""
+
+    def __init__(self, domain, name):
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.rx = {}
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.receiver = StreamRunner(self.node)
+        self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos)
+        self.receiver.start()
+        self.pub = self.node.create_publisher(PlatformState, '/platform/state', qos)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
+        self.thread.start()
+
+    def _on_js(self, m):
+        self.rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
+
+    def stop(self):
+        self.receiver.stop()
+        self.ex.shutdown()
+        self.thread.join(timeout=10)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
 def run(label, cmd, states, rate, seconds, domain, env):
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node('bench_client', context=ctx)
-    rx = {}
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-
-    def on_js(m):
-        rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
-    receiver = StreamRunner(node)                    # cheap receive side: its own executor
-    receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', on_js, qos)
-    receiver.start()
-    pub = node.create_publisher(PlatformState, '/platform/state', qos)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    th = threading.Thread(target=ex.spin, daemon=True)
-    th.start()
+    client = Client(domain, 'bench_client')
+    node, pub, rx = client.node, client.pub, client.rx
     try:
         end = time.monotonic() + 60
         while (pub.get_subscription_count() < 1 or node.count_publishers(
@@ -93,11 +109,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
             time.sleep(0.05)
         c1 = cpu_seconds(proc.pid)
     finally:
-        receiver.stop()
-        ex.shutdown()
-        th.join(timeout=10)
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+        client.stop()
         proc.terminate()
         try:
             proc.wait(timeout=10)

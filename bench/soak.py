@@ -12,20 +12,11 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test', 'ros'))
-from ros_helpers import state_msg, trajectory  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_node import Client, state_msg, trajectory  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.ros.interfaces import PlatformState  # noqa: E402
-from pkm_dynamics.ros.stream import StreamRunner  # noqa: E402
 
 
 def rss_mb(pid):
@@ -69,21 +60,8 @@ def main():
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
         proc = subprocess.Popen([sys.executable, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
                                  f'robot:={args.robot}', '-p', f'record_path:={bag}'], env=env)
-        ctx = Context()
-        rclpy.init(context=ctx, domain_id=domain)
-        node = rclpy.create_node('soak_client', context=ctx)
-        rx = {}
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        receiver = StreamRunner(node)
-        receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts',
-                           lambda m: rx.__setitem__(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec,
-                                                    time.time_ns()), qos)
-        receiver.start()
-        pub = node.create_publisher(PlatformState, '/platform/state', qos)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
-        th = threading.Thread(target=ex.spin, daemon=True)
-        th.start()
+        client = Client(domain, 'soak_client')
+        pub, rx = client.pub, client.rx
         try:
             end = time.monotonic() + 60
             while pub.get_subscription_count() < 1 and time.monotonic() < end:
@@ -93,11 +71,7 @@ def main():
             time.sleep(1.5)                      # the node flushes its recording once a second
             proc.kill()                          # kill -9: what did the recording keep?
             proc.wait()
-            receiver.stop()
-            ex.shutdown()
-            th.join(timeout=10)
-            node.destroy_node()
-            rclpy.shutdown(context=ctx)
+            client.stop()
     report_recording(bag)
 
 

@@ -319,8 +319,7 @@ class PkmDynamicsNode(LifecycleNode):
 
     # ---- events, errors, watchdog ----------------------------------------------------------
     def _event_callbacks(self, topic):
-        return dict(incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev),
-                    message_lost=lambda ev: self._on_message_lost(topic, ev))
+        return dict(incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev))
 
     def _on_incompatible_qos(self, topic, event):
         self.stats.inc('incompatible_qos')
@@ -328,12 +327,6 @@ class PkmDynamicsNode(LifecycleNode):
             f'{topic}: a publisher with an incompatible QoS is ignored (policy id '
             f'{event.last_policy_kind}; total {event.total_count}); this subscription uses '
             f'input_qos {self._p["input_qos"]!r}: publish RELIABLE or set input_qos: sensor_data')
-
-    def _on_message_lost(self, topic, event):
-        self.stats.inc('input_lost', int(event.total_count_change))
-        if self._warn('input_lost') is not None:
-            self.get_logger().warn(f'{topic}: {event.total_count_change} message(s) lost by the '
-                                   f'middleware (total {event.total_count})')
 
     def _on_sequence_gap(self, topic, n):
         self.stats.inc('input_lost', n)

@@ -36,7 +36,7 @@ class Stats:
         self.regenerations_ok = 0
         self.regenerations_failed = 0
         self.model_swaps = 0
-        self.input_lost = 0          # messages the middleware reports lost (message-lost event)
+        self.input_lost = 0          # input lost before the node took it (sequence gaps)
         self.incompatible_qos = 0    # incompatible-QoS events on the node's subscriptions
         self.samples_inactive = 0    # samples received while the lifecycle node was not active
         self._reported_rejected = 0

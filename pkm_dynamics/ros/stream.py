@@ -12,9 +12,10 @@ shutdown; see the README.)
 
 Lost input is counted from the publication sequence numbers rclpy passes with each message
 (the MessageInfo of a two-argument callback): a gap while the topic has exactly one publisher
-(the matched event keeps the count) is reported to ``on_gap(topic, n)``. Fast DDS does not raise
+(asked only when there is a gap) is reported to ``on_gap(topic, n)``. Fast DDS does not raise
 the message-lost event when a KEEP_LAST queue overwrites a sample (measured), so the gaps are
-what makes such losses visible.
+what makes such losses visible. No matched/message-lost event handlers: every event handler is
+one more waitable the executor polls in Python for every message.
 
 Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
 ``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
@@ -32,18 +33,17 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 class _Sequence:
     """Publication sequence numbers of one topic; gaps count only with a single publisher."""
 
-    __slots__ = ('publishers', 'last')
+    __slots__ = ('last', 'subscription')
 
     def __init__(self):
-        self.publishers, self.last = 0, None
-
-    def matched(self, event):
-        self.publishers, self.last = event.current_count, None
+        self.last, self.subscription = None, None
 
     def gap(self, seq):
         last, self.last = self.last, seq
-        if seq is None or last is None or self.publishers != 1 or seq <= last:
+        if seq is None or last is None or seq <= last + 1:
             return 0
+        if self.subscription is None or self.subscription.get_publisher_count() != 1:
+            return 0            # several publishers interleave their numbers: no verdict
         return seq - last - 1
 
 class StreamRunner:
@@ -67,11 +67,12 @@ class StreamRunner:
 
     def subscribe(self, msg_type, topic, callback, qos, **events):
         """A subscription whose callback can never end the stream (see the module docstring);
-        ``events``: more SubscriptionEventCallbacks (incompatible_qos=..., message_lost=...)."""
+        ``events``: SubscriptionEventCallbacks keywords (e.g. incompatible_qos=...)."""
         seq = _Sequence()
-        callbacks = SubscriptionEventCallbacks(matched=seq.matched, **events)
-        return self.node.create_subscription(msg_type, topic, self._guarded(topic, callback, seq),
-                                             qos, event_callbacks=callbacks)
+        seq.subscription = self.node.create_subscription(
+            msg_type, topic, self._guarded(topic, callback, seq), qos,
+            event_callbacks=SubscriptionEventCallbacks(**events))
+        return seq.subscription
 
     def _guarded(self, topic, callback, seq):
         def run(msg, info):
