@@ -62,11 +62,18 @@ def main():
                                  f'robot:={args.robot}', '-p', f'record_path:={bag}'], env=env)
         client = Client(domain, 'soak_client')
         pub, rx = client.pub, client.rx
+        from diagnostic_msgs.msg import DiagnosticArray
+        counters = {}
+        client.node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: counters.update(
+            {kv.key: kv.value for st in m.status for kv in st.values}), 10)
         try:
             end = time.monotonic() + 60
             while pub.get_subscription_count() < 1 and time.monotonic() < end:
                 time.sleep(0.05)
             run(args, pub, states, rx, proc.pid)
+            time.sleep(1.2)                      # one more /diagnostics
+            print(f'node /diagnostics: samples_in {counters.get("samples_in")}, input_lost '
+                  f'{counters.get("input_lost")}, rejected_total {counters.get("rejected_total")}')
         finally:
             time.sleep(1.5)                      # the node flushes its recording once a second
             proc.kill()                          # kill -9: what did the recording keep?
