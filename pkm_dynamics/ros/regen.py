@@ -97,9 +97,16 @@ def prepare(robot, definition_yaml, request_dir, allowed_dirs=()):
     path = _confined(robot, allowed_dirs)
     try:
         load_definition(path)
-    except DefinitionError as exc:
-        raise RegenError(f'invalid definition: {exc}', 'INVALID_DEFINITION') from None
+    except DefinitionError as exc:      # a file's text never goes into the reply: key paths only
+        raise RegenError(f'invalid definition {path.name}: problems at {_key_paths(exc)}',
+                         'INVALID_DEFINITION') from None
     return path
+
+
+def _key_paths(exc, limit=5):
+    keys = [str(p).split(':', 1)[0].strip()[:60] for p in getattr(exc, 'problems', [])]
+    more = f' and {len(keys) - limit} more' if len(keys) > limit else ''
+    return (', '.join(keys[:limit]) or '<top>') + more
 
 
 def _limits(memory_bytes):

@@ -165,6 +165,11 @@ def test_paths_outside_definition_dirs_and_big_definitions_are_refused(harness_f
         assert res.status == R.REFUSED, (robot, res.message)
         assert 'SECRETLINE' not in res.message and 'root:' not in res.message
         assert len(res.message) <= 500 and '\n' not in res.message
+    # inside definition_dirs but not a definition: the reply names key paths, never its text
+    h.node._p['definition_dirs'] = h.node._p['definition_dirs'] + [str(tmp_path)]
+    res = regenerate(h, robot=str(secret))
+    assert res.status == R.INVALID_DEFINITION, res.message
+    assert 'SECRETLINE' not in res.message and 'BEGIN' not in res.message, res.message
     big = 'name: x\n' + '#' * (1 << 20)
     res = regenerate(h, definition_yaml=big)
     assert res.status == R.REFUSED and 'larger than' in res.message
