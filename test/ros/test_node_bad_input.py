@@ -66,8 +66,8 @@ def test_every_bad_sample_dropped_and_counted(harness_factory):
         expected[reason] = expected.get(reason, 0) + 1
         n_good = len(sent_good)
         assert wait_for(lambda: len(h.efforts) >= n_good and
-                        h.node.stats.snapshot()['samples_in'] == 2 * n_good), case
-        assert h.node.stats.snapshot()['rejected'][reason] == expected[reason], case
+                        h.node.stats.snapshot()['samples_in'] == 2 * n_good and
+                        h.node.stats.snapshot()['rejected'][reason] == expected[reason]), case
     pub.publish(state_msg(good[-1], stamp))
     sent_good.append((stamp, good[-1]))
     assert wait_for(lambda: len(h.efforts) == len(sent_good))
@@ -137,7 +137,8 @@ def test_diagnostics_report_counters(harness_factory):
     pub = h.pub(PlatformState, '/platform/state')
     pub.publish(state_msg(good, T0))
     pub.publish(state_msg(good, T0 + 1, frame='map'))
-    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 2)
+    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 2 and
+                    h.node.stats.snapshot()['rejected']['frame_id'] == 1)
     h.diagnostics.clear()
     h.node.publish_diagnostics()
     assert wait_for(lambda: len(h.diagnostics) >= 1)

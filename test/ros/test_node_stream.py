@@ -145,7 +145,8 @@ def test_three_topics_frame_mismatch_counted(harness_factory):
     for pub, m in ((pp, p), (pt, t), (pa, a)):
         pub.publish(m)
     assert wait_for(lambda: len(h.efforts) == 1)
-    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 2)
+    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 2 and
+                    h.node.stats.snapshot()['rejected_total'] == 1)   # counted after samples_in
     st = h.node.stats.snapshot()
-    assert st['rejected']['frame_id'] == 1 and st['rejected_total'] == 1
+    assert st['rejected']['frame_id'] == 1
     assert h.efforts[0].header.stamp.nanosec == (T0 + 5_000_000) % 10**9
