@@ -2,15 +2,15 @@
 
 Runs, one after the other and each in its own process on a private domain id:
   1. a trivial relay node (subscribe, copy, publish: the middleware baseline) on the same
-     subscription path as the node (its dedicated stream thread),
+     subscription path as the node (a stream node on its own SingleThreadedExecutor),
   2. pkm_dynamics_node with robot 6UPS,
-  3. for information, a plain rclpy relay served by the executor.
+  3. for information, a plain rclpy relay served by the MultiThreadedExecutor.
 This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
 ~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
 
     python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10]
-Targets (issue 3): no sample lost at 1 kHz, p99 <= 2 ms, latency <= 3x the relay's.
+Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
 import os
@@ -22,7 +22,6 @@ import time
 
 import rclpy
 from rclpy.context import Context
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -31,7 +30,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'
 from ros_helpers import state_msg, trajectory  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.ros.interfaces import PlatformState  # noqa: E402
-from pkm_dynamics.ros.fastsub import DetachedCallbackGroup, SubscriptionThread  # noqa: E402
+from pkm_dynamics.ros.stream import StreamRunner  # noqa: E402
 
 TICK = os.sysconf('SC_CLK_TCK')
 
@@ -42,28 +41,41 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+class Client:
+    """The measuring side: publishes platform/state, receives ~/joint_efforts with the receive
+    time per input stamp in ``rx`` (a stream node with its own executor, as in the node)."""
+
+    def __init__(self, domain, name):
+        self.ctx = Context()
+        rclpy.init(context=self.ctx, domain_id=domain)
+        self.node = rclpy.create_node(name, context=self.ctx)
+        self.rx = {}
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.receiver = StreamRunner(self.node)
+        self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos)
+        self.receiver.start()
+        self.pub = self.node.create_publisher(PlatformState, '/platform/state', qos)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.thread = threading.Thread(target=self.ex.spin, daemon=True)
+        self.thread.start()
+
+    def _on_js(self, m):
+        self.rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
+
+    def stop(self):
+        self.receiver.stop()
+        self.ex.shutdown()
+        self.thread.join(timeout=10)
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
 def run(label, cmd, states, rate, seconds, domain, env):
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain)
-    node = rclpy.create_node('bench_client', context=ctx)
-    rx = {}
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-
-    def on_js(m):
-        rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
-    g = DetachedCallbackGroup()
-    receiver = SubscriptionThread(node, g, name='bench_rx')     # cheap receive side
-    receiver.add(node.create_subscription(JointState, '/pkm_dynamics/joint_efforts', on_js, qos,
-                                          callback_group=g))
-    receiver.start()
-    pub = node.create_publisher(PlatformState, '/platform/state', qos,
-                                callback_group=MutuallyExclusiveCallbackGroup())
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    th = threading.Thread(target=ex.spin, daemon=True)
-    th.start()
+    client = Client(domain, 'bench_client')
+    node, pub, rx = client.node, client.pub, client.rx
     try:
         end = time.monotonic() + 60
         while (pub.get_subscription_count() < 1 or node.count_publishers(
@@ -97,11 +109,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
             time.sleep(0.05)
         c1 = cpu_seconds(proc.pid)
     finally:
-        receiver.stop()
-        ex.shutdown()
-        th.join(timeout=10)
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+        client.stop()
         proc.terminate()
         try:
             proc.wait(timeout=10)
@@ -155,11 +163,12 @@ def main():
     for r in results:
         print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
               f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
-    relay, node = results[:2]
-    print(f'ratio node/relay: median {node["median"] / relay["median"]:.2f}x, '
-          f'p99 {node["p99"] / relay["p99"]:.2f}x')
-    ok = node['lost'] == 0 and node['p99'] <= 2.0 and node['median'] <= 3 * relay['median']
-    print(f'targets (0 lost, p99 <= 2 ms, median <= 3x relay): {"met" if ok else "NOT met"}')
+    pairs = [(results[0], results[1])]
+    for relay, node in pairs:
+        print(f'{node["label"]}: ratio node/relay median {node["median"] / relay["median"]:.2f}x, '
+              f'p99 {node["p99"] / relay["p99"]:.2f}x')
+        ok = node['lost'] == 0 and node['p99'] <= 1.0 and node['median'] <= 1.5 * relay['median']
+        print(f'  targets (0 lost, p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
     return 0
 
 

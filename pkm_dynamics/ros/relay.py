@@ -3,9 +3,10 @@ copy the header into a JointState of the same size as the real output, publish o
 ~/joint_efforts with the same QoS as pkm_dynamics_node. No dynamics.
 
     python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
-By default the subscription is served by the same dedicated stream thread as in the node
-(fastsub), so node vs relay isolates the node's own work; ``--executor`` serves it from the
-executor (a plain rclpy relay) for comparison.
+By default the subscription sits on a stream node served by its own SingleThreadedExecutor,
+exactly as in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own work;
+``--executor`` puts the subscription on the main node served by the MultiThreadedExecutor (a
+plain rclpy relay).
 """
 import signal
 import sys
@@ -17,9 +18,8 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .executor import spin_until_stopped
-from .fastsub import DetachedCallbackGroup, SubscriptionThread
 from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+from .stream import StreamRunner, spin_until_stopped
 
 
 class RelayNode(Node):
@@ -33,11 +33,9 @@ class RelayNode(Node):
             self.create_subscription(PlatformState, 'platform/state', self._on_state,
                                      RELIABLE_INPUT_QOS)
         else:
-            g = DetachedCallbackGroup()
-            self.stream = SubscriptionThread(self, g, name='relay_stream')
-            self.stream.add(self.create_subscription(PlatformState, 'platform/state',
-                                                     self._on_state, RELIABLE_INPUT_QOS,
-                                                     callback_group=g))
+            self.stream = StreamRunner(self)
+            self.stream.subscribe(PlatformState, 'platform/state', self._on_state,
+                                  RELIABLE_INPUT_QOS)
             self.stream.start()
 
     def _on_state(self, msg):

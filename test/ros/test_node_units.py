@@ -58,12 +58,13 @@ class _Twist:
 
 
 def test_state_vectors_checks_and_normalises():
-    pos, quat, v, w, a, dw = state_vectors(_Pose((1, 2, 3), (0, 0, 0, 2.0)), _Twist((1, 0, 0)),
-                                           _Twist((0, 0, 0), (0, 0, 5)))
+    pos, quat, v, w, a, dw = state_vectors(_Pose((1, 2, 3), (0, 0, 0, 1 + 5e-7)),
+                                           _Twist((1, 0, 0)), _Twist((0, 0, 0), (0, 0, 5)))
     assert pos == [1, 2, 3] and quat == [0, 0, 0, 1.0] and v == [1, 0, 0] and dw == [0, 0, 5]
-    with pytest.raises(SampleError) as e:
-        state_vectors(_Pose((0, 0, 0), (0, 0, 0, 0)), _Twist(), _Twist())
-    assert e.value.reason == 'bad_quaternion'
+    for q in ((0, 0, 0, 0), (0, 0, 0, 2.0), (0, 0, 0, 1 + 2e-6)):
+        with pytest.raises(SampleError) as e:
+            state_vectors(_Pose((0, 0, 0), q), _Twist(), _Twist())
+        assert e.value.reason == 'bad_quaternion'
     with pytest.raises(SampleError) as e:
         state_vectors(_Pose((0, 0, 0), (0, 0, 0, 1)), _Twist((0, math.nan, 0)), _Twist())
     assert e.value.reason == 'non_finite' and 'twist.linear' in str(e.value)
@@ -119,8 +120,7 @@ def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
     h.node._stream.put(_NaNModel(real, mode))
     pub = h.pub(PlatformState, '/platform/state')
     pub.publish(state_msg(good[0], T0))
-    assert wait_for(lambda: h.node.stats.snapshot()['samples_in'] == 1)
-    assert h.node.stats.snapshot()['rejected'][reason] == 1
+    assert wait_for(lambda: h.node.stats.snapshot()['rejected'][reason] == 1)   # counted after samples_in
     h.node._stream.put(real)
     pub.publish(state_msg(good[1], T0 + 1))
     assert wait_for(lambda: len(h.efforts) == 1)

@@ -55,6 +55,23 @@ def _package_xml():
     return ET.parse(os.path.join(ROOT, 'package.xml')).getroot()
 
 
+def test_interfaces_fields():
+    from pkm_dynamics.ros.interfaces import PlatformState
+    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, RegenerateModel
+    assert set(PlatformState.get_fields_and_field_types()) == {'header', 'pose', 'twist', 'accel'}
+    assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
+    req = EvaluateInverseDynamics.Request()
+    assert isinstance(req.state, PlatformState)
+    assert list(EvaluateInverseDynamics.Response.get_fields_and_field_types()) == [   # issue 9
+        'status', 'message', 'actuators', 'leg_joints', 'platform_wrench', 'platform_wrench_rows']
+    assert RegenerateModel.Request.get_fields_and_field_types() == {
+        'robot': 'string', 'definition_yaml': 'string', 'activate': 'boolean'}
+    assert list(RegenerateModel.Response.get_fields_and_field_types()) == [
+        'status', 'success', 'active', 'message', 'model_path', 'definition_sha256',
+        'generation_seconds', 'weighted_operations']
+    assert RegenerateModel.Response.get_fields_and_field_types()['weighted_operations'] == 'int64'
+
+
 def test_package_xml_keys_are_known_rosdep_keys():
     root = _package_xml()
     assert root.get('format') == '3' and root.findtext('name') == 'pkm_dynamics'
@@ -140,7 +157,7 @@ def test_default_config_yaml_matches_node_parameters():
     import yaml
     with open(os.path.join(ROOT, 'config', 'pkm_dynamics.yaml')) as f:
         cfg = yaml.safe_load(f)
-    (params,) = [v['ros__parameters'] for v in cfg.values()]
+    params = cfg['/**']['ros__parameters']       # keyed /** (issue 9; line changed by the node helper)
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
 
