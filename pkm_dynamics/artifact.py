@@ -211,7 +211,10 @@ def read_artifact(path, definition):
     lib = info["c_library"]
     if lib.get("available"):
         for key in ("file", "source"):
-            read_verified(path, lib[key], MAX_CODE_BYTES, regen)    # confined, regular, readable
+            # confined, regular, readable; a deleted library is rebuilt by the runtime from the
+            # verified source (native.load_library), so only a library that is there is read here
+            if key == "source" or (path / lib[key]).exists() or (path / lib[key]).is_symlink():
+                read_verified(path, lib[key], MAX_CODE_BYTES, regen)
     module = exec_verified(source, f"pkm_model_{definition.name}_{want[:12]}", path / info["module"])
     missing = [f for f in REQUIRED_FUNCTIONS + (("base_regressor",) if info["parameter_form"] == 3 else ())
                if not callable(getattr(module, f, None))]

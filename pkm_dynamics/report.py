@@ -74,7 +74,7 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
     summary = []
     for name in robots:
         definition = load_definition(resolve_robot(name))
-        base = base_parameter_analysis(definition, parameter_names(definition)) if 3 in forms else None
+        base = base_parameter_analysis(definition, parameter_names(definition))[0] if 3 in forms else None
         lines += [f"## {name}", ""]
         if 3 in forms:
             lines.append(f"{base['count']} base parameters of {base['of']}.")

@@ -88,7 +88,7 @@ def test_limits_are_values_and_checked(robot_copy):
 @pytest.mark.parametrize("limits,words", [
     ("[0.8, 0.45]", ["chain[2].limits", "below"]),
     ("[0.45]", ["chain[2].limits", "2 numbers"]),
-    ("[0.45, foo]", ["chain[2].limits[1]", "foo"]),
+    ("[0.45, foo]", ["chain[2].limits[1]", "unknown name"]),   # the name itself is never quoted
 ])
 def test_bad_limits_are_definition_errors(robot_copy, limits, words):
     path = robot_copy("6UPS", {"limits: [0.45, 0.80]": f"limits: {limits}"})

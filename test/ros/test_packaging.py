@@ -32,6 +32,7 @@ KNOWN_ROSDEP_KEYS = {
     'geometry_msgs': 'common_interfaces', 'sensor_msgs': 'common_interfaces',
     'trajectory_msgs': 'common_interfaces', 'diagnostic_msgs': 'common_interfaces',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'pinocchio': 'pinocchio',
+    'rosgraph_msgs': 'rcl_interfaces', 'std_srvs': 'common_interfaces',
     # rosdep/python.yaml
     'python3-numpy': 'python.yaml', 'python3-sympy': 'python.yaml', 'python3-yaml': 'python.yaml',
     'python3-matplotlib': 'python.yaml', 'python3-pil': 'python.yaml',
