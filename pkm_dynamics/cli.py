@@ -206,7 +206,7 @@ def _fail(msg):
 
 
 # modules with add_commands(subparsers, commands): each registers its subcommands
-_EXTENSIONS = [".cli_bags", ".report"]
+_EXTENSIONS = [".cli_bags", ".report", ".cli_sweep"]
 _COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
 
 if __name__ == "__main__":

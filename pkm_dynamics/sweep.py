@@ -1,0 +1,544 @@
+"""Dimensional synthesis at scale: evaluate many dimensionings of one structure on a task trajectory.
+
+A generated model takes every value at run time (robot-definition.md, "Structure and values"), so
+one compiled model serves every design: per design, :meth:`Model.with_values` (and
+:meth:`Model.with_payload`) builds the design's model, and one batch call of
+:meth:`Model.inverse_dynamics` on the whole trajectory (C evaluator, each state's IK warm-started
+from the previous one, the first from the design's home solution, in a fresh ``Data``) gives the
+per-state results, from which the metrics are computed.
+
+Design columns (``designs`` is a pandas DataFrame or a dict of equal-length arrays):
+
+- ``<constant>``: a named constant of the definition (``l1``, ``rb``, ...);
+- ``platform.mass``, ``platform.com_x|y|z``, ``platform.inertia_xx|yy|zz|xy|xz|yz`` (about the
+  CoM, body frame), and the same for the leg links, ``links[i].mass`` ... with ``i`` the 0-based
+  index of ``links`` in the definition (the key paths of definition errors);
+- ``gravity_x|y|z`` (m/s², frame 0);
+- ``payload_mass``, ``payload_com_x|y|z`` (frame P), ``payload_inertia_xx|...|yz`` (about its CoM):
+  a rigid payload on the platform (:meth:`Model.with_payload`).
+
+Components that a design does not name keep the model's values. An unknown column is a
+:class:`SweepError` naming it. A design that cannot be built or evaluated (home IK fails:
+DefinitionError; IKError or SingularityError at a state) is a row with ``feasible = False`` and the
+reason (``state k: ...`` for a failure along the path), never an exception.
+
+Metrics: a metric is a function of the per-state results (:class:`PathResults`) that returns a
+number, or one number per actuator if decorated with :func:`per_actuator` (columns
+``<name>_<actuator>``). :data:`STANDARD_METRICS` gives ``peak_effort``, ``rms_effort``,
+``peak_velocity``, ``min_position``, ``max_position`` per actuator, ``energy`` = ∫ Σ|τ_a q̇_a| dt
+(trapezoid rule over ``t``) and ``max_condition`` = max over the states of κ₁(J_s^qa) =
+‖J‖₁‖J⁻¹‖₁ (the norm of the model's singularity guard; J mixes m and rad for robots with
+rotational DOF, so κ depends on those units).
+
+With a ``dask.distributed`` ``client`` the designs go to the workers in chunks; the model artifact
+travels as its verified bytes (:class:`ModelPackage`) and every worker checks the structure and
+values hashes of the model it loads before evaluating.
+"""
+
+import hashlib
+import math
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from .errors import DefinitionError, PkmDynamicsError
+from .trajectory import Trajectory
+
+DEFAULT_CHUNK_SIZE = 64
+REASON_CHARS = 300
+INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
+_INERTIA_INDEX = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+_BODY_COLUMN = re.compile(r"^(platform|links\[(\d+)\])\.(mass|com_([xyz])|inertia_(xx|yy|zz|xy|xz|yz))$")
+_VECTOR_COLUMN = re.compile(r"^(gravity|payload)_(mass|([xyz])|com_([xyz])|inertia_(xx|yy|zz|xy|xz|yz))$")
+
+
+class SweepError(PkmDynamicsError):
+    """A sweep cannot run: unknown design column, bad table, metric or trajectory, unreachable cluster."""
+
+    reason = "sweep"
+
+
+# ---- design columns ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Column:
+    """Where one design column goes: ``kind`` constant|body|gravity|payload, with its target."""
+
+    name: str
+    kind: str
+    body: str = ""          # 'platform' or 'links[i]'
+    link: int = -1
+    field: str = ""         # 'mass', 'com', 'inertia' (body, payload) or '' (constant, gravity)
+    index: object = None    # axis 0..2 or inertia key
+
+
+def parse_column(model, name):
+    """The :class:`Column` of ``name`` for ``model``, or SweepError saying what names exist."""
+    if not isinstance(name, str):
+        raise SweepError(f"design column {name!r}: column names must be strings")
+    if name in model.definition.constants:
+        return Column(name, "constant")
+    axes = "xyz"
+    m = _BODY_COLUMN.match(name)
+    if m:
+        link = int(m.group(2)) if m.group(2) is not None else -1
+        if m.group(2) is not None and link >= len(model.definition.links):
+            raise SweepError(f"design column {name!r}: the definition has {len(model.definition.links)} links "
+                             f"(links[0] .. links[{len(model.definition.links) - 1}])")
+        field = m.group(3).split("_")[0]
+        index = axes.index(m.group(4)) if m.group(4) else m.group(5)
+        return Column(name, "body", m.group(1), link, field, index)
+    m = _VECTOR_COLUMN.match(name)
+    if m and m.group(1) == "gravity" and m.group(3):
+        return Column(name, "gravity", index=axes.index(m.group(3)))
+    if m and m.group(1) == "payload" and not m.group(3):
+        field = m.group(2).split("_")[0]
+        index = axes.index(m.group(4)) if m.group(4) else m.group(5)
+        return Column(name, "payload", field=field, index=index)
+    known = ", ".join(model.definition.constants) or "none"
+    raise SweepError(f"design column {name!r}: unknown (constants of {model.name}: {known}; or platform.mass, "
+                     "platform.com_x, platform.inertia_xx, links[i].mass, gravity_z, payload_mass, payload_com_x, "
+                     "payload_inertia_xx, ...)")
+
+
+def design_table(designs):
+    """``designs`` as a pandas DataFrame with a fresh 0..n-1 index (SweepError if unusable)."""
+    import pandas as pd
+
+    if isinstance(designs, pd.DataFrame):
+        table = designs.reset_index(drop=True)
+    elif isinstance(designs, dict):
+        lengths = {k: np.size(v) for k, v in designs.items()}
+        if len(set(lengths.values())) > 1:
+            raise SweepError(f"designs: the arrays have different lengths ({lengths})")
+        table = pd.DataFrame({k: np.atleast_1d(v) for k, v in designs.items()})
+    else:
+        raise SweepError(f"designs: expected a pandas DataFrame or a dict of equal-length arrays, got "
+                         f"{type(designs).__name__}")
+    for name in table.columns:
+        if not (pd.api.types.is_numeric_dtype(table[name]) and not pd.api.types.is_bool_dtype(table[name])):
+            raise SweepError(f"design column {name!r}: expected numbers, got dtype {table[name].dtype}")
+    reserved = {"feasible", "reason"}
+    if reserved & set(table.columns):
+        raise SweepError(f"design column {sorted(reserved & set(table.columns))[0]!r}: reserved for the results")
+    return table
+
+
+def _inertia6(matrix):
+    return [float(matrix[_INERTIA_INDEX[k]]) for k in INERTIA_KEYS]
+
+
+def _body_override(body, entries):
+    """{mass, com, inertia} of a BodyValues with the named entries replaced."""
+    out = {"mass": body.mass, "com": [float(c) for c in body.com], "inertia": _inertia6(body.inertia)}
+    for col, value in entries:
+        if col.field == "mass":
+            out["mass"] = value
+        elif col.field == "com":
+            out["com"][col.index] = value
+        else:
+            out["inertia"][INERTIA_KEYS.index(col.index)] = value
+    return out
+
+
+def design_model(base, columns, row):
+    """The Model of one design: ``base`` with the row's values (``columns``: parsed, same order)."""
+    constants, bodies, gravity, payload = {}, {}, None, []
+    for col, value in zip(columns, row):
+        value = float(value)
+        if col.kind == "constant":
+            constants[col.name] = value
+        elif col.kind == "body":
+            bodies.setdefault(col.body, []).append((col, value))
+        elif col.kind == "gravity":
+            gravity = [float(g) for g in base.values.gravity] if gravity is None else gravity
+            gravity[col.index] = value
+        else:
+            payload.append((col, value))
+    links = None
+    if any(k != "platform" for k in bodies):
+        links = [None] * len(base.values.links)
+        for k, entries in bodies.items():
+            if k != "platform":
+                links[entries[0][0].link] = _body_override(base.values.links[entries[0][0].link], entries)
+    platform = _body_override(base.values.platform, bodies["platform"]) if "platform" in bodies else None
+    model = base.with_values(constants=constants or None, platform=platform, links=links, gravity=gravity)
+    if payload:
+        p = _body_override(_ZERO_BODY, payload)
+        model = model.with_payload(p["mass"], com=p["com"], inertia=p["inertia"])
+    return model
+
+
+_ZERO_BODY = SimpleNamespace(mass=0.0, com=np.zeros(3), inertia=np.zeros((3, 3)))    # payload defaults
+
+
+# ---- metrics ----------------------------------------------------------------------------------
+@dataclass
+class PathResults:
+    """Per-state results of one design along the trajectory (N states, n actuators)."""
+
+    t: np.ndarray                    # (N,) s
+    actuator_names: list
+    actuator_types: list             # 'R' (N·m, rad) or 'P' (N, m)
+    efforts: np.ndarray              # (N, n)
+    positions: np.ndarray            # (N, n)
+    velocities: np.ndarray           # (N, n)
+    accelerations: np.ndarray        # (N, n)
+    platform_wrench: np.ndarray      # (N, dof)
+    inverse_jacobian: np.ndarray     # (N, n, n) J_s^qa
+    leg_joint_positions: np.ndarray  # (N, legs, joints)
+    model: object                    # the design's Model (values, definition)
+
+
+def per_actuator(fn):
+    """Mark a metric as returning one number per actuator (columns ``<name>_<actuator>``)."""
+    fn.per_actuator = True
+    return fn
+
+
+@per_actuator
+def peak_effort(p):
+    return np.max(np.abs(p.efforts), axis=0)
+
+
+@per_actuator
+def rms_effort(p):
+    return np.sqrt(np.mean(p.efforts ** 2, axis=0))
+
+
+@per_actuator
+def peak_velocity(p):
+    return np.max(np.abs(p.velocities), axis=0)
+
+
+@per_actuator
+def min_position(p):
+    return np.min(p.positions, axis=0)
+
+
+@per_actuator
+def max_position(p):
+    return np.max(p.positions, axis=0)
+
+
+def energy(p):
+    """∫ Σ_a |τ_a q̇_a| dt (trapezoid rule; 0 for a single state)."""
+    power = np.sum(np.abs(p.efforts * p.velocities), axis=1)
+    return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(p.t))) if len(p.t) > 1 else 0.0
+
+
+def _inverse(j):
+    """Inverses of a stack (N, n, n); n = 3 by cofactors (np.linalg.inv costs ~1 µs per small matrix)."""
+    if j.shape[-1] != 3:
+        return np.linalg.inv(j)
+    a = [[np.ascontiguousarray(j[..., r, c]) for c in range(3)] for r in range(3)]
+    adj = np.empty_like(j)                       # adj(J) = det(J) · J⁻¹: adj[c, r] = cofactor (r, c)
+    for r in range(3):
+        r1, r2 = (r + 1) % 3, (r + 2) % 3
+        for c in range(3):
+            c1, c2 = (c + 1) % 3, (c + 2) % 3
+            adj[..., c, r] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]
+    det = a[0][0] * adj[..., 0, 0] + a[0][1] * adj[..., 1, 0] + a[0][2] * adj[..., 2, 0]
+    return adj / det[..., None, None]
+
+
+def max_condition(p):
+    """max over the states of κ₁(J_s^qa) = ‖J‖₁ ‖J⁻¹‖₁."""
+    j = np.asarray(p.inverse_jacobian, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(_inverse(j)).sum(axis=-2).max(axis=-1)
+    return float(np.max(kappa)) if np.all(np.isfinite(kappa)) else math.inf
+
+
+STANDARD_METRICS = {f.__name__: f for f in (peak_effort, rms_effort, peak_velocity, min_position, max_position,
+                                            energy, max_condition)}
+
+
+def metric_table(metrics):
+    """{name: fn} of ``metrics`` (None: the standard set; a dict, or a list of functions by __name__)."""
+    if metrics is None:
+        return dict(STANDARD_METRICS)
+    if isinstance(metrics, dict):
+        table = dict(metrics)
+    else:
+        try:
+            table = {getattr(f, "__name__", repr(f)): f for f in metrics}
+        except TypeError:
+            raise SweepError(f"metrics: expected a dict of name -> function or a list of functions, got "
+                             f"{type(metrics).__name__}") from None
+    for name, fn in table.items():
+        if not callable(fn) or not isinstance(name, str) or name in ("feasible", "reason"):
+            raise SweepError(f"metric {name!r}: expected a function of the per-state results under a new name")
+    return table
+
+
+def metric_columns(metrics, actuator_names):
+    cols = []
+    for name, fn in metrics.items():
+        cols += [f"{name}_{a}" for a in actuator_names] if getattr(fn, "per_actuator", False) else [name]
+    return cols
+
+
+def _metric_values(metrics, path):
+    out = []
+    n = len(path.actuator_names)
+    for name, fn in metrics.items():
+        value = np.asarray(fn(path), dtype=float)
+        shape = (n,) if getattr(fn, "per_actuator", False) else ()
+        if value.shape != shape:
+            raise SweepError(f"metric {name!r} returned shape {value.shape}, expected {shape} "
+                             f"({'per actuator' if shape else 'one number'})")
+        out += list(np.atleast_1d(value))
+    return out
+
+
+# ---- evaluation of one chunk (runs in the caller or on a worker) ------------------------------
+def _reason(exc):
+    text = "; ".join(exc.problems) if isinstance(exc, DefinitionError) else str(exc)
+    text = f"{exc.reason}: {' '.join(text.split())}"
+    return text if len(text) <= REASON_CHARS else text[:REASON_CHARS - 3] + "..."
+
+
+def _path_results(model, trajectory, r):
+    return PathResults(t=np.asarray(trajectory.t, dtype=float), actuator_names=model.actuator_names,
+                       actuator_types=model.actuator_types, efforts=r.actuator_efforts,
+                       positions=r.actuator_positions, velocities=r.actuator_velocities,
+                       accelerations=r.actuator_accelerations, platform_wrench=r.platform_wrench,
+                       inverse_jacobian=r.inverse_jacobian, leg_joint_positions=r.leg_joint_positions, model=model)
+
+
+def evaluate_design(base, columns, row, trajectory, metrics):
+    """(feasible, reason, metric values or None) of one design."""
+    try:
+        model = design_model(base, columns, row)
+        r = model.inverse_dynamics(*trajectory.arrays(), data=model.create_data())
+    except PkmDynamicsError as exc:
+        return False, _reason(exc), None
+    if not (np.all(np.isfinite(r.actuator_efforts)) and np.all(np.isfinite(r.inverse_jacobian))):
+        return False, "non_finite: the model gave a non-finite effort or Jacobian", None
+    return True, "", _metric_values(metrics, _path_results(model, trajectory, r))
+
+
+def evaluate_chunk(base, table, trajectory, metrics):
+    """The result rows (DataFrame) of the designs in ``table`` (a DataFrame slice)."""
+    import pandas as pd
+
+    columns = [parse_column(base, c) for c in table.columns]
+    names = metric_columns(metrics, base.actuator_names)
+    feasible, reasons, values = [], [], []
+    nan_row = [math.nan] * len(names)
+    for row in table.itertuples(index=False, name=None):
+        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics)
+        feasible.append(ok)
+        reasons.append(why)
+        values.append(vals if ok else nan_row)
+    out = table.copy()
+    out["feasible"] = np.array(feasible, dtype=bool)
+    out["reason"] = pd.array(reasons, dtype=object)
+    metric_part = pd.DataFrame(np.array(values, dtype=float).reshape(len(table), len(names)), columns=names,
+                               index=table.index)
+    return pd.concat([out, metric_part], axis=1)
+
+
+# ---- the model on a worker ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class ModelPackage:
+    """Everything a worker needs to load the same model: definition text, artifact files, hashes."""
+
+    robot: str
+    definition_text: bytes
+    folder: str                     # artifact folder name (<robot>-<structure hash>[-dynparN])
+    files: tuple                    # ((file name, bytes), ...)
+    structure_sha256: str
+    values_sha256: str
+    overrides: dict                 # with_values keywords giving the model's values ({} for the definition's)
+    options: dict                   # load_model options: parameters, max_condition, backend
+
+    @property
+    def digest(self):
+        h = hashlib.sha256(self.definition_text)
+        for name, data in self.files:
+            h.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
+        h.update(self.values_sha256.encode())
+        return h.hexdigest()
+
+
+def package_model(model):
+    """A :class:`ModelPackage` of ``model`` (its artifact files are checked against model.json)."""
+    info = model.info
+    if info.get("folded_values"):
+        raise SweepError(f"{model.name}: a model with folded values (--fold-values) cannot take other values; "
+                         "sweep the regular model")
+    try:
+        definition_text = Path(model.definition.source).read_bytes()
+    except OSError:
+        raise SweepError(f"{model.name}: the definition file {model.definition.source!r} is not readable; a "
+                         "sweep on workers needs the definition loaded from a file") from None
+    folder = Path(model.model_path)
+    names = ["model.json", info["module"]]
+    lib = info.get("c_library") or {}
+    if lib.get("available"):
+        names += [lib["file"], lib["source"]]
+    files = tuple((n, (folder / n).read_bytes()) for n in names)
+    data = dict(files)
+    if hashlib.sha256(data[info["module"]]).hexdigest() != info["module_sha256"] or (
+            lib.get("available") and hashlib.sha256(data[lib["file"]]).hexdigest() != lib["sha256"]):
+        raise SweepError(f"{folder}: the artifact does not match its model.json checksums; regenerate it")
+    overrides = {}
+    if model.values_sha256 != model.definition.values().sha256():
+        v = model.values
+        overrides = {"constants": dict(v.constants), "platform": v.platform, "links": list(v.links),
+                     "gravity": [float(g) for g in v.gravity]}
+    options = {"parameters": info.get("parameter_form", 2), "max_condition": model.max_condition,
+               "backend": model.backend}     # the same evaluator on every worker: identical numbers
+    return ModelPackage(model.name, definition_text, folder.name, files, model.structure_sha256,
+                        model.values_sha256, overrides, options)
+
+
+_WORKER_MODELS = {}
+
+
+def _install(package, root):
+    """Write the package into ``root/<digest>/`` (temporary folder + rename: never half a model)."""
+    final = root / package.digest[:24]
+    if not final.is_dir():
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=".tmp-", dir=root))
+        (tmp / package.folder).mkdir()
+        for name, data in package.files:
+            (tmp / package.folder / name).write_bytes(data)
+        (tmp / f"{package.robot}.yaml").write_bytes(package.definition_text)
+        try:
+            os.rename(tmp, final)
+        except OSError:                  # another process installed it first
+            import shutil
+
+            shutil.rmtree(tmp, ignore_errors=True)
+    for name, data in package.files:     # never run bytes that are not the ones sent
+        if hashlib.sha256((final / package.folder / name).read_bytes()).digest() != hashlib.sha256(data).digest():
+            raise SweepError(f"{final}: installed model file {name} differs from the one sent")
+    return final
+
+
+def package_model_load(package):
+    """The base Model of ``package`` in this process (installed and loaded once per process)."""
+    key = package.digest
+    if key not in _WORKER_MODELS:
+        from .model import load_model
+
+        root = Path(tempfile.gettempdir()) / f"pkm_dynamics_sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"
+        final = _install(package, root)
+        model = load_model(final / f"{package.robot}.yaml", model_dir=final, generate=False, **package.options)
+        if package.overrides:
+            model = model.with_values(**package.overrides)
+        if model.structure_sha256 != package.structure_sha256 or model.values_sha256 != package.values_sha256:
+            raise SweepError(f"worker model {package.robot}: structure/values hash {model.structure_sha256[:16]}/"
+                             f"{model.values_sha256[:16]} differs from the client's {package.structure_sha256[:16]}/"
+                             f"{package.values_sha256[:16]}")
+        _WORKER_MODELS[key] = model
+    return _WORKER_MODELS[key]
+
+
+def evaluate_chunk_remote(package, table, trajectory, metrics):
+    """:func:`evaluate_chunk` on a worker: the model comes from the package (hash-checked)."""
+    return evaluate_chunk(package_model_load(package), table, trajectory, metrics)
+
+
+# ---- driver -------------------------------------------------------------------------------------
+def check_trajectory(trajectory):
+    if not isinstance(trajectory, Trajectory):
+        raise SweepError(f"trajectory: expected a pkm_dynamics.trajectory.Trajectory (smooth_trajectory(...) or "
+                         f"trajectory_from_bag(...)), got {type(trajectory).__name__}")
+    t = np.asarray(trajectory.t, dtype=float)
+    if len(t) < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+        raise SweepError("trajectory: t must be finite and non-decreasing with at least one state")
+    return trajectory
+
+
+def chunk_slices(n, chunk_size):
+    if chunk_size is None:
+        chunk_size = DEFAULT_CHUNK_SIZE
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise SweepError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    return [slice(i, min(i + int(chunk_size), n)) for i in range(0, n, int(chunk_size))]
+
+
+def run_chunks(model, table, slices, trajectory, metrics, client=None, progress=True, on_chunk=None):
+    """Evaluate ``table[s]`` for each slice; {slice index: result DataFrame}. ``on_chunk(i, df)``
+    is called as each chunk finishes (in completion order)."""
+    from tqdm import tqdm
+
+    results = {}
+    bar = tqdm(total=sum(s.stop - s.start for s in slices.values()), unit="design", disable=not progress,
+               dynamic_ncols=True, leave=False)
+    try:
+        if client is None:
+            for i, s in slices.items():
+                results[i] = evaluate_chunk(model, table.iloc[s], trajectory, metrics)
+                _done(results, i, on_chunk, bar)
+        else:
+            _run_on_cluster(client, model, table, slices, trajectory, metrics, results, on_chunk, bar)
+    finally:
+        bar.close()
+    return results
+
+
+def _done(results, i, on_chunk, bar):
+    if on_chunk is not None:
+        on_chunk(i, results[i])
+    bar.update(len(results[i]))
+
+
+def _run_on_cluster(client, model, table, slices, trajectory, metrics, results, on_chunk, bar):
+    from distributed import as_completed
+
+    package, traj = client.scatter([package_model(model), trajectory], broadcast=True)
+    token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
+    futures = {client.submit(evaluate_chunk_remote, package, table.iloc[s], traj, metrics,
+                             key=f"pkm-sweep-{token}-{i}", retries=3, pure=False): i for i, s in slices.items()}
+    try:
+        for fut in as_completed(list(futures)):
+            i = futures[fut]
+            results[i] = fut.result()
+            _done(results, i, on_chunk, bar)
+    except PkmDynamicsError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a worker-side failure becomes one line
+        raise SweepError(f"a chunk failed on the cluster ({type(exc).__name__}: {' '.join(str(exc).split())[:200]})") \
+            from None
+
+
+def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chunk_size=None, progress=True):
+    """One result row per design (module docstring): the design columns, ``feasible``, ``reason``
+    and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process)."""
+    import pandas as pd
+
+    table = design_table(designs)
+    for c in table.columns:
+        parse_column(model, c)
+    metrics = metric_table(metrics)
+    check_trajectory(trajectory)
+    slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
+    results = run_chunks(model, table, slices, trajectory, metrics, client, progress)
+    if not results:
+        empty = evaluate_chunk(model, table.iloc[0:0], trajectory, metrics)
+        return empty.reset_index(drop=True)
+    return pd.concat([results[i] for i in sorted(results)], ignore_index=True)
+
+
+def trajectory_from_bag(path):
+    """The platform inputs of an MCAP log as a :class:`Trajectory` (t from the stamps, first = 0)."""
+    from .bags.reader import input_states, read_bag
+
+    series = input_states(read_bag(path))
+    if len(series) == 0:
+        raise SweepError(f"{path}: no platform states")
+    t = (series.stamp_ns - series.stamp_ns[0]) * 1e-9
+    return Trajectory(t=t, position=series.position, quaternion=series.quaternion,
+                      linear_velocity=series.linear_velocity, angular_velocity=series.angular_velocity,
+                      linear_acceleration=series.linear_acceleration,
+                      angular_acceleration=series.angular_acceleration)
