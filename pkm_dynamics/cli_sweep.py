@@ -225,9 +225,7 @@ def open_client(workers, scheduler):
             raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answers within {SCHEDULER_TIMEOUT_S} s "
                              f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]})") from None
     workers = (os.cpu_count() or 1) if workers is None else workers
-    if workers < 1:
-        raise SweepError(f"--workers must be >= 1, got {workers}")
-    if workers == 1:
+    if workers <= 1:
         return None, None
     from distributed import Client, LocalCluster
 
@@ -253,6 +251,8 @@ def cmd_sweep(args):
     out = Path(args.out)
     if out.suffix not in (".parquet", ".csv"):
         raise SweepError(f"--out {args.out}: expected a .parquet or .csv file")
+    if args.workers is not None and args.workers < 1:
+        raise SweepError(f"--workers must be >= 1, got {args.workers}")
     model = load_model(args.robot, model_dir=args.model_dir, parameters=args.parameters)
     table = designs_from_args(args)
     for name in table.columns:
