@@ -283,7 +283,7 @@ def metric_columns(metrics, actuator_names):
     return cols
 
 
-def _metric_values(metrics, path):
+def metric_values(metrics, path):
     out = []
     n = len(path.actuator_names)
     for name, fn in metrics.items():
@@ -303,10 +303,11 @@ def _reason(exc):
     return text if len(text) <= REASON_CHARS else text[:REASON_CHARS - 3] + "..."
 
 
-def _path_results(model, trajectory, r):
+def path_results(model, trajectory, r):
+    c = np.ascontiguousarray      # the batch result holds strided views; reductions on copies are faster
     return PathResults(t=np.asarray(trajectory.t, dtype=float), actuator_names=model.actuator_names,
-                       actuator_types=model.actuator_types, efforts=r.actuator_efforts,
-                       positions=r.actuator_positions, velocities=r.actuator_velocities,
+                       actuator_types=model.actuator_types, efforts=c(r.actuator_efforts),
+                       positions=c(r.actuator_positions), velocities=c(r.actuator_velocities),
                        accelerations=r.actuator_accelerations, platform_wrench=r.platform_wrench,
                        inverse_jacobian=r.inverse_jacobian, leg_joint_positions=r.leg_joint_positions, model=model)
 
@@ -320,7 +321,7 @@ def evaluate_design(base, columns, row, trajectory, metrics):
         return False, _reason(exc), None
     if not (np.all(np.isfinite(r.actuator_efforts)) and np.all(np.isfinite(r.inverse_jacobian))):
         return False, "non_finite: the model gave a non-finite effort or Jacobian", None
-    return True, "", _metric_values(metrics, _path_results(model, trajectory, r))
+    return True, "", metric_values(metrics, path_results(model, trajectory, r))
 
 
 def evaluate_chunk(base, table, trajectory, metrics):
@@ -496,7 +497,7 @@ def _done(results, i, on_chunk, bar):
 def _run_on_cluster(client, model, table, slices, trajectory, metrics, results, on_chunk, bar):
     from distributed import as_completed
 
-    package, traj = client.scatter([package_model(model), trajectory], broadcast=True)
+    package, traj = client.scatter([package_model(model), trajectory], broadcast=True, hash=False)   # own keys per run
     token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
     futures = {client.submit(evaluate_chunk_remote, package, table.iloc[s], traj, metrics,
                              key=f"pkm-sweep-{token}-{i}", retries=3, pure=False): i for i, s in slices.items()}

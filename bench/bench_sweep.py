@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Sweep benchmark: state evaluations per second serial vs. a 2-worker Dask LocalCluster (one run),
+the per-design overhead and where it goes, and the peak memory.
+
+    .venv/bin/python bench/bench_sweep.py [--robot 3RRR] [--designs 1500] [--duration 2] [--rate 500]
+                                          [--workers 2] [--repeat 3]
+
+Designs: random dimensionings of every constant within ±5 % of the definition's values (all
+feasible for the five robots), on the built-in smooth trajectory (2 s at 500 Hz = 1001 states per
+design). Rates are medians of ``--repeat`` runs of the same designs; the cluster is started and
+warmed (model installed on every worker) before it is timed. The machine is shared: the ratio of
+one run (parallel efficiency = rate_N / (N · rate_1)) is the stable figure.
+"""
+
+import argparse
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics.sweep import (STANDARD_METRICS, metric_values, path_results, design_model,  # noqa: E402
+                                evaluate_designs, parse_column)
+from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+
+
+def random_designs(model, n, spread=0.05, seed=0):
+    rng = np.random.default_rng(seed)
+    return pd.DataFrame({k: v * rng.uniform(1 - spread, 1 + spread, n) for k, v in model.values.constants.items()})
+
+
+def median_time(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def overhead_breakdown(model, designs, tr, n=200):
+    """Median µs per design of each step of one design's evaluation."""
+    columns = [parse_column(model, c) for c in designs.columns]
+    rows = list(designs.head(n).itertuples(index=False, name=None))
+    steps = {"definition.values (in with_values)": [], "Model construction (with_values, rest)": [],
+             "inverse_dynamics batch (C, incl. input checks)": [], "metrics": []}
+    for row in rows:
+        t0 = time.perf_counter()
+        model.definition.values(constants=dict(zip(designs.columns, row)))
+        t1 = time.perf_counter()
+        m = design_model(model, columns, row)
+        t2 = time.perf_counter()
+        r = m.inverse_dynamics(*tr.arrays(), data=m.create_data())
+        t3 = time.perf_counter()
+        metric_values(STANDARD_METRICS, path_results(m, tr, r))
+        t4 = time.perf_counter()
+        for key, dt in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t4 - t3)):
+            steps[key].append(dt)
+    return {k: statistics.median(v) * 1e6 for k, v in steps.items()}
+
+
+def peak_rss_mib():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robot", default="3RRR")
+    ap.add_argument("--designs", type=int, default=1500)
+    ap.add_argument("--duration", type=float, default=2.0)
+    ap.add_argument("--rate", type=float, default=500.0)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--chunk-size", type=int, default=64)
+    a = ap.parse_args()
+
+    model = load_model(a.robot)
+    tr = smooth_trajectory(model.definition, model.values, duration=a.duration, rate=a.rate)
+    designs = random_designs(model, a.designs)
+    n_states = len(tr) * len(designs)
+    print(f"{a.robot}: {len(designs)} designs x {len(tr)} states = {n_states:,} state evaluations per run, "
+          f"backend {model.backend}, chunk size {a.chunk_size}, median of {a.repeat} runs")
+
+    bare = median_time(lambda: model.inverse_dynamics(*tr.arrays(), data=model.create_data()), 20)
+    print(f"  one batch call, no per-design work:  {len(tr) / bare:12,.0f} states/s  ({bare * 1e3:.2f} ms per "
+          "trajectory)")
+    serial_res = evaluate_designs(model, designs.head(50), tr, progress=False)          # warm-up
+    serial = median_time(lambda: evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False),
+                         a.repeat)
+    rate1 = n_states / serial
+    print(f"  serial (1 process):                  {rate1:12,.0f} states/s  ({serial * 1e3 / len(designs):.2f} ms "
+          "per design)")
+    print("  per-design cost, median µs:")
+    for k, v in overhead_breakdown(model, designs, tr).items():
+        print(f"    {k:<48} {v:8.0f}")
+    peak_client = peak_rss_mib()
+
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                           host="127.0.0.1", silence_logs=40)
+    client = Client(cluster)
+    try:
+        evaluate_designs(model, designs.head(4 * a.workers), tr, client=client, chunk_size=1, progress=False)
+        parallel_res = {}
+
+        def run():
+            parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
+                                                 progress=False)
+        par = median_time(run, a.repeat)
+        worker_peak = client.run(peak_rss_mib)
+    finally:
+        client.close()
+        cluster.close()
+    rate_n = n_states / par
+    same = parallel_res["r"].equals(evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False))
+    print(f"  {a.workers} workers (LocalCluster):          {rate_n:12,.0f} states/s  ({par * 1e3 / len(designs):.2f} ms "
+          "per design)")
+    print(f"  parallel efficiency 1 -> {a.workers}:          {rate_n / (a.workers * rate1):12.0%}   (speed-up "
+          f"{rate_n / rate1:.2f}x; results identical to serial: {same})")
+    print(f"  peak memory: client {peak_client:.0f} MiB, workers "
+          + ", ".join(f"{v:.0f}" for v in worker_peak.values()) + " MiB")
+    print(f"  feasible designs: {int(serial_res['feasible'].sum())} of 50 checked")
+
+
+if __name__ == "__main__":
+    main()
