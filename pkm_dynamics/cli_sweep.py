@@ -319,9 +319,10 @@ def _edges(values):
     return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
 
 
-def plot_sweep(results, x, y, color, out, title=None, dpi=110):
+def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
     """Heat map (x, y on a full grid; a cell shows the smallest ``color`` of its feasible designs over
-    the other columns) or scatter; infeasible designs (cells) marked with grey crosses."""
+    the other columns) or scatter; infeasible designs (cells) marked with grey crosses. ``mark``:
+    an (x, y, label) point to highlight (e.g. an optimum)."""
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -344,10 +345,12 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110):
         kind = "scatter"
         mesh = ax.scatter(results[x][feasible], results[y][feasible], c=results[color][feasible], s=14, cmap="viridis")
         ax.scatter(results[x][~feasible], results[y][~feasible], marker="x", color="0.5", s=14, label="infeasible")
+    if mark is not None:
+        ax.scatter([mark[0]], [mark[1]], marker="*", s=160, color="red", edgecolor="white", label=mark[2], zorder=3)
     fig.colorbar(mesh, ax=ax, label=color)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    if (~feasible).any():
+    if (~feasible).any() or mark is not None:
         ax.legend(loc="upper right", fontsize="small")
     ax.set_title(title or f"{color} ({int(feasible.sum())} of {len(results)} designs feasible)", fontsize="medium")
     fig.tight_layout()

@@ -49,9 +49,10 @@ def test_two_workers_give_the_serial_results(model, client):
     tr = smooth_trajectory(model.definition, model.values, duration=1.0, rate=200.0)
     designs = grid(8, 6)
     serial = evaluate_designs(model, designs, tr, chunk_size=5, progress=False)
-    parallel = evaluate_designs(model, designs, tr, client=client, chunk_size=5, progress=False)
     assert 0 < serial["feasible"].sum() < len(designs)        # both kinds of rows are compared
-    pd.testing.assert_frame_equal(parallel, serial, check_exact=True)
+    for _ in range(2):     # twice: the second run's scattered model and trajectory are its own
+        parallel = evaluate_designs(model, designs, tr, client=client, chunk_size=5, progress=False)
+        pd.testing.assert_frame_equal(parallel, serial, check_exact=True)
 
 
 def test_a_killed_worker_has_its_chunks_retried(model, client):
