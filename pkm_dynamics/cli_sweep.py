@@ -230,7 +230,7 @@ def open_client(workers, scheduler):
     from distributed import Client, LocalCluster
 
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           host="127.0.0.1", silence_logs=logging.ERROR)     # this machine only: loopback
     return Client(cluster), cluster
 
 
