@@ -2,7 +2,7 @@
 """Dimensional synthesis of the planar 3-RRR: the link lengths l1, l2 and the base and platform
 radii rb, rp (constants of config/robots/3RRR.yaml) that minimise the peak actuator torque on a
 task trajectory of a vertically mounted machine (gravity in the plane of motion), subject to feasibility (IK along the whole path, no singularity) and κ₁(J_s^qa)
-≤ 100, with the actuator speeds within the drives' limit (1.5 rad/s). A coarse sweep, then a local refinement with scipy.optimize on top of evaluate_designs,
+≤ 100, with the actuator speeds within the drives' limit (1.5 rad/s). A coarse sweep, then a local refinement with scipy.optimize (COBYLA) on top of evaluate_designs,
 then a heat map (l1 × l2 at the optimal radii). See docs/dimensional_synthesis.md.
 
     .venv/bin/python examples/synthesis_3rrr.py [--out docs/synthesis_3rrr_map.png] [--workers 2]
@@ -69,22 +69,33 @@ def coarse_sweep(model, task, client, n=6):
 
 
 def refine(model, task, start):
-    """Nelder–Mead (bounded) from the best sweep design; constraint violations get a flat penalty."""
+    """COBYLA (derivative-free, bounds and inequality constraints) from the best sweep design."""
     from scipy.optimize import minimize
 
     keys = list(BOUNDS)
-    calls = []
+    cache = {}
+
+    def evaluate(x):     # one evaluate_designs row per point; objective and constraints share it
+        key = tuple(float(v) for v in x)
+        if key not in cache:
+            r = evaluate_designs(model, with_link_bodies(pd.DataFrame([dict(zip(keys, key))])), task, progress=False)
+            row = r.iloc[0]
+            cache[key] = None if not row["feasible"] else (
+                float(peak_torque(r, model.actuator_names).iloc[0]), row["max_condition"],
+                max(row[f"peak_velocity_{a}"] for a in model.actuator_names))
+        return cache[key]
 
     def objective(x):
-        res = evaluate_designs(model, with_link_bodies(pd.DataFrame([dict(zip(keys, x))])), task, progress=False)
-        calls.append(1)
-        if not admissible(res).iloc[0]:
-            return PENALTY
-        return float(peak_torque(res, model.actuator_names).iloc[0])
+        e = evaluate(x)
+        return PENALTY if e is None else e[0]
 
-    opt = minimize(objective, start, method="Nelder-Mead", bounds=[BOUNDS[k] for k in keys],
-                   options={"xatol": 1e-4, "fatol": 1e-5, "maxfev": 400})
-    return dict(zip(keys, opt.x)), opt.fun, len(calls)
+    def margin(k, limit):       # >= 0 when admissible; an infeasible design violates every constraint
+        return lambda x: -1.0 if evaluate(x) is None else 1.0 - evaluate(x)[k] / limit
+
+    opt = minimize(objective, start, method="COBYLA", bounds=[BOUNDS[k] for k in keys],
+                   constraints=[{"type": "ineq", "fun": margin(1, MAX_KAPPA)}, {"type": "ineq", "fun": margin(2, MAX_SPEED)}],
+                   options={"rhobeg": 0.02, "maxiter": 400, "tol": 1e-6})
+    return dict(zip(keys, opt.x)), opt.fun, len(cache), opt.message
 
 
 def main():
@@ -113,8 +124,8 @@ def main():
         print(f"  the definition's dimensioning: peak torque {peak_torque(nominal, model.actuator_names)[0]:.4f} N·m, "
               f"kappa {nominal['max_condition'][0]:.1f}")
         t0 = time.perf_counter()
-        x, fun, calls = refine(model, task, [best[k] for k in BOUNDS])
-        print(f"refined (Nelder-Mead, {calls} designs, {time.perf_counter() - t0:.1f} s): "
+        x, fun, calls, message = refine(model, task, [best[k] for k in BOUNDS])
+        print(f"refined (COBYLA, {calls} designs, {time.perf_counter() - t0:.1f} s, {message.rstrip('.')}): "
               + ", ".join(f"{k} = {v:.4f}" for k, v in x.items()) + f", peak torque {fun:.4f} N·m")
         final = evaluate_designs(model, with_link_bodies(pd.DataFrame([x])), task, progress=False).iloc[0]
         speed = max(final[f"peak_velocity_{n}"] for n in model.actuator_names)
