@@ -145,8 +145,14 @@ def _body_override(body, entries):
     return out
 
 
-def design_model(base, columns, row):
-    """The Model of one design: ``base`` with the row's values (``columns``: parsed, same order)."""
+def design_model(base, columns, row, payload_models=None):
+    """The Model of one design: ``base`` with the row's values (``columns``: parsed, same order).
+
+    ``payload_models``: a dict reused over the designs of a chunk. When the platform's values do
+    not depend on the design (no platform column, literal platform in the definition), the
+    payload model ``base.with_payload(...)`` is built once per distinct payload and the design's
+    other values go on top: the same values as payload last, with one Model construction less.
+    """
     constants, bodies, gravity, payload = {}, {}, None, []
     for col, value in zip(columns, row):
         value = float(value)
@@ -166,11 +172,23 @@ def design_model(base, columns, row):
             if k != "platform":
                 links[entries[0][0].link] = _body_override(base.values.links[entries[0][0].link], entries)
     platform = _body_override(base.values.platform, bodies["platform"]) if "platform" in bodies else None
+    if payload and platform is None and payload_models is not None and _literal_platform(base.definition):
+        key = tuple(v for _, v in payload)
+        if key not in payload_models:
+            payload_models[key] = _with_payload(base, payload)
+        return payload_models[key].with_values(constants=constants or None, links=links, gravity=gravity)
     model = base.with_values(constants=constants or None, platform=platform, links=links, gravity=gravity)
-    if payload:
-        p = _body_override(_ZERO_BODY, payload)
-        model = model.with_payload(p["mass"], com=p["com"], inertia=p["inertia"])
-    return model
+    return _with_payload(model, payload) if payload else model
+
+
+def _with_payload(model, payload):
+    p = _body_override(_ZERO_BODY, payload)
+    return model.with_payload(p["mass"], com=p["com"], inertia=p["inertia"])
+
+
+def _literal_platform(definition):
+    body = definition.platform
+    return all(e.is_literal for e in (body.mass,) + tuple(body.com) + tuple(body.inertia))
 
 
 _ZERO_BODY = SimpleNamespace(mass=0.0, com=np.zeros(3), inertia=np.zeros((3, 3)))    # payload defaults
@@ -312,10 +330,10 @@ def path_results(model, trajectory, r):
                        inverse_jacobian=r.inverse_jacobian, leg_joint_positions=r.leg_joint_positions, model=model)
 
 
-def evaluate_design(base, columns, row, trajectory, metrics):
+def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None):
     """(feasible, reason, metric values or None) of one design."""
     try:
-        model = design_model(base, columns, row)
+        model = design_model(base, columns, row, payload_models)
         r = model.inverse_dynamics(*trajectory.arrays(), data=model.create_data())
     except PkmDynamicsError as exc:
         return False, _reason(exc), None
@@ -332,8 +350,9 @@ def evaluate_chunk(base, table, trajectory, metrics):
     names = metric_columns(metrics, base.actuator_names)
     feasible, reasons, values = [], [], []
     nan_row = [math.nan] * len(names)
+    payload_models = {}
     for row in table.itertuples(index=False, name=None):
-        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics)
+        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models)
         feasible.append(ok)
         reasons.append(why)
         values.append(vals if ok else nan_row)

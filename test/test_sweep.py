@@ -259,3 +259,19 @@ def test_cli_kill_9_loses_only_chunks_in_flight(tmp_path):
     assert f"32 chunks, {len(done)} already done" in rerun.stderr
     res = pd.read_csv(out)
     assert len(res) == 1600 and len(res[["l1", "l2"]].drop_duplicates()) == 1600
+
+
+def test_payload_models_reused_in_a_chunk_give_the_same_numbers(model, short_path):
+    """Payload grid × constants: the per-chunk payload model gives what payload-last gives."""
+    designs = pd.DataFrame({"l1": [0.38, 0.41, 0.38, 0.41], "payload_mass": [0.5, 0.5, 1.5, 1.5],
+                            "payload_com_x": [0.02, 0.02, -0.01, -0.01], "payload_inertia_xx": [0.006] * 4,
+                            "payload_inertia_yy": [0.006] * 4, "payload_inertia_zz": [0.01] * 4})
+    res = evaluate_designs(model, designs, short_path, progress=False)
+    for k, row in designs.iterrows():
+        m = model.with_values(constants={"l1": row["l1"]}).with_payload(
+            row["payload_mass"], com=[row["payload_com_x"], 0, 0], inertia=[0.006, 0.006, row["payload_inertia_zz"], 0, 0, 0])
+        r = m.inverse_dynamics(*short_path.arrays(), data=m.create_data())
+        want = np.abs(r.actuator_efforts).max(axis=0)
+        assert res.loc[k, [f"peak_effort_{a}" for a in model.actuator_names]].tolist() == want.tolist()
+    bad = evaluate_designs(model, {"payload_mass": [-1.0]}, short_path, progress=False)
+    assert not bad.loc[0, "feasible"] and bad.loc[0, "reason"].startswith("invalid_state: payload mass")
