@@ -523,8 +523,15 @@ def _run_on_cluster(client, model, table, slices, trajectory, metrics, results, 
     try:
         for fut in as_completed(list(futures)):
             i = futures[fut]
-            results[i] = fut.result()
+            results[i] = _chunk_result(fut)
             _done(results, i, on_chunk, bar)
+    finally:        # an error or an interrupt leaves no work behind on the cluster
+        client.cancel([f for f in futures if not f.done()])
+
+
+def _chunk_result(future):
+    try:
+        return future.result()
     except PkmDynamicsError:
         raise
     except Exception as exc:  # noqa: BLE001 - a worker-side failure becomes one line
