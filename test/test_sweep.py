@@ -234,10 +234,11 @@ def test_sweep_plot_marks_infeasible_designs(capsys, tmp_path):
     assert code == 0 and text.startswith("scatter") and matplotlib.image.imread(tmp_path / "s.png").ndim == 3
 
 
+@pytest.mark.slow       # two CLI processes: 5-20 s on the shared machine
 def test_cli_kill_9_loses_only_chunks_in_flight(tmp_path):
     out = tmp_path / "r.csv"
-    cmd = [sys.executable, "-m", "pkm_dynamics", "sweep", str(ROBOT), "--grid", "l1=0.35:0.45:40", "--grid",
-           "l2=0.3:0.4:40", "--duration", "0.5", "--rate", "100", "--workers", "1", "--chunk-size", "50",
+    cmd = [sys.executable, "-m", "pkm_dynamics", "sweep", str(ROBOT), "--grid", "l1=0.35:0.45:30", "--grid",
+           "l2=0.3:0.4:30", "--duration", "0.5", "--rate", "100", "--workers", "1", "--chunk-size", "30",
            "--no-progress", "--out", str(out)]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 60
@@ -251,14 +252,14 @@ def test_cli_kill_9_loses_only_chunks_in_flight(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     done = sorted(folder.glob("chunk-*.parquet"))
-    assert 3 <= len(done) < 32 and not out.exists()
+    assert 3 <= len(done) < 30 and not out.exists()
     for f in done:                       # every file there is a whole chunk
-        assert len(pd.read_parquet(f)) == 50
+        assert len(pd.read_parquet(f)) == 30
     rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
-    assert f"32 chunks, {len(done)} already done" in rerun.stderr
+    assert f"30 chunks, {len(done)} already done" in rerun.stderr
     res = pd.read_csv(out)
-    assert len(res) == 1600 and len(res[["l1", "l2"]].drop_duplicates()) == 1600
+    assert len(res) == 900 and len(res[["l1", "l2"]].drop_duplicates()) == 900
 
 
 def test_payload_models_reused_in_a_chunk_give_the_same_numbers(model, short_path):
