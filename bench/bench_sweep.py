@@ -35,12 +35,16 @@ def random_designs(model, n, spread=0.05, seed=0):
     return pd.DataFrame({k: v * rng.uniform(1 - spread, 1 + spread, n) for k, v in model.values.constants.items()})
 
 
-def median_time(fn, repeat):
-    times = []
+def median_time(fn, repeat, cpu=None):
+    """Median wall time of ``fn()``; ``cpu`` (a list) receives the median CPU time of this process."""
+    times, cpus = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    if cpu is not None:
+        cpu.append(statistics.median(cpus))
     return statistics.median(times)
 
 
@@ -91,11 +95,12 @@ def main():
     print(f"  one batch call, no per-design work:  {len(tr) / bare:12,.0f} states/s  ({bare * 1e3:.2f} ms per "
           "trajectory)")
     serial_res = evaluate_designs(model, designs.head(50), tr, progress=False)          # warm-up
+    cpu = []
     serial = median_time(lambda: evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False),
-                         a.repeat)
+                         a.repeat, cpu)
     rate1 = n_states / serial
     print(f"  serial (1 process):                  {rate1:12,.0f} states/s  ({serial * 1e3 / len(designs):.2f} ms "
-          "per design)")
+          f"per design; {n_states / cpu[0]:,.0f} states per CPU second)")
     print("  per-design cost, median µs:")
     for k, v in overhead_breakdown(model, designs, tr).items():
         print(f"    {k:<48} {v:8.0f}")
@@ -113,7 +118,9 @@ def main():
         def run():
             parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
                                                  progress=False)
+        cpu0 = client.run(time.process_time)
         par = median_time(run, a.repeat)
+        worker_cpu = sum(client.run(time.process_time).values()) - sum(cpu0.values())
         worker_peak = client.run(peak_rss_mib)
     finally:
         client.close()
@@ -121,7 +128,7 @@ def main():
     rate_n = n_states / par
     same = parallel_res["r"].equals(evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False))
     print(f"  {a.workers} workers (LocalCluster):          {rate_n:12,.0f} states/s  ({par * 1e3 / len(designs):.2f} ms "
-          "per design)")
+          f"per design; {n_states * a.repeat / worker_cpu:,.0f} states per worker CPU second)")
     print(f"  parallel efficiency 1 -> {a.workers}:          {rate_n / (a.workers * rate1):12.0%}   (speed-up "
           f"{rate_n / rate1:.2f}x; results identical to serial: {same})")
     print(f"  peak memory: client {peak_client:.0f} MiB, workers "
