@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Dimensional synthesis of the planar 3-RRR: the link lengths l1, l2 and the base and platform
 radii rb, rp (constants of config/robots/3RRR.yaml) that minimise the peak actuator torque on a
-task trajectory of a vertically mounted machine (gravity in the plane of motion), subject to feasibility (IK along the whole path, no singularity) and κ₁(J_s^qa)
-≤ 100, with the actuator speeds within the drives' limit (1.5 rad/s). A coarse sweep, then a local refinement with scipy.optimize (COBYLA) on top of evaluate_designs,
+task trajectory of a vertically mounted machine (gravity in the plane of motion), subject to
+feasibility (IK along the whole path, no singularity), κ₁(J_s^qa) ≤ 100 and the actuator speeds
+within the drives' limit (1.5 rad/s). A coarse sweep, then a local refinement with
+scipy.optimize (COBYLA) on top of evaluate_designs,
 then a heat map (l1 × l2 at the optimal radii). See docs/dimensional_synthesis.md.
 
     .venv/bin/python examples/synthesis_3rrr.py [--out docs/synthesis_3rrr_map.png] [--workers 2]

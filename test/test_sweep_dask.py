@@ -56,7 +56,7 @@ def test_two_workers_give_the_serial_results(model, client):
 
 
 def test_a_killed_worker_has_its_chunks_retried(model, client):
-    tr = smooth_trajectory(model.definition, model.values, duration=2.0, rate=500.0)
+    tr = smooth_trajectory(model.definition, model.values, duration=1.0, rate=250.0)
     designs = grid(16, 10)
     slices = {i: slice(i * 4, i * 4 + 4) for i in range(40)}
     pids = client.run(os.getpid)
