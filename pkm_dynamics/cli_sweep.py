@@ -94,8 +94,8 @@ def grid_columns(specs):
             n = int(count)
         except ValueError:
             raise SweepError(f"--grid {spec!r}: COUNT must be an integer >= 1") from None
-        if n < 1 or (n == 1 and start != stop):
-            raise SweepError(f"--grid {spec!r}: COUNT must be >= 1 (1 only with START = STOP)")
+        if n < 1 or (n == 1 and start != stop) or n > MAX_DESIGNS:
+            raise SweepError(f"--grid {spec!r}: COUNT must be >= 1 (1 only with START = STOP) and at most {MAX_DESIGNS}")
         out.append((name, np.linspace(start, stop, n)))
     return out
 
@@ -117,6 +117,8 @@ def designs_from_args(args):
     grid, ranges = grid_columns(args.grid), range_columns(args.range)
     if args.random is not None and (args.random < 1 or not ranges):
         raise SweepError("--random N needs N >= 1 and at least one --range NAME=LO:HI")
+    if args.seed < 0:
+        raise SweepError(f"--seed must be >= 0, got {args.seed}")
     if ranges and args.random is None:
         raise SweepError("--range needs --random N (the number of random designs)")
     if not grid and not ranges:
@@ -265,11 +267,11 @@ def cmd_sweep(args):
     done = {i: df for i, s in slices.items() if (df := store.load(i, table.iloc[s])) is not None}
     pending = {i: s for i, s in slices.items() if i not in done}
     n_pending = sum(s.stop - s.start for s in pending.values())
+    client, cluster = open_client(args.workers, args.scheduler) if pending else (None, None)
     sys.stderr.write(f"sweep {model.name}: {len(table)} designs x {len(trajectory)} states in {len(slices)} chunks, "
                      f"{len(done)} already done ({store.folder})\n")
     t0 = time.perf_counter()
     if pending:
-        client, cluster = open_client(args.workers, args.scheduler)
         try:
             done.update(run_chunks(model, table, pending, trajectory, metrics, client=client,
                                    progress=not args.no_progress, on_chunk=store.save))

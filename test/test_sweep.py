@@ -180,11 +180,19 @@ def run_cli(capsys, *argv):
     (["--range", "l1=0.3:0.5"], "--random"),
     (["--grid", "l1=0.3:0.5:2", "--grid", "l1=0.3:0.5:2"], "more than once"),
     (["--grid", "l1=0.3:0.5:2", "--workers", "0"], "--workers"),
+    (["--grid", "l1=0.3:0.5:100000000000"], "at most"),
+    (["--grid", "l1=0.3:0.5:2", "--grid", "l2=0.3:0.5:100000", "--grid", "rb=0.5:0.7:1000"], "at most"),
+    (["--random", "3", "--seed", "-1", "--range", "l1=0.3:0.5"], "--seed"),
+    (["--grid", "l1=0.3:0.5:2", "--duration", "-1"], "duration"),
+    (["--grid", "l1=0.3:0.5:2", "--chunk-size", "0"], "chunk_size"),
+    (["--grid", "l1=0.3:0.5:2", "--scheduler", "localhost"], "--scheduler"),
+    (["--grid", "l1=0.3:0.5:2", "--out", "results.txt"], ".parquet or .csv"),
     (["--grid", "l1=0.3:0.5:2", "--trajectory", "nothing.txt"], "builtin"),
     (["--grid", "l1=0.3:0.5:2", "--trajectory", "missing.mcap"], "missing.mcap"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(capsys, tmp_path, args, needle):
-    code, out, err = run_cli(capsys, "sweep", str(ROBOT), *args, "--out", str(tmp_path / "r.csv"))
+    out_args = [] if "--out" in args else ["--out", str(tmp_path / "r.csv")]
+    code, out, err = run_cli(capsys, "sweep", str(ROBOT), *args, *out_args)
     assert code == 2 and needle in err and err.count("\n") == 1 and len(err) <= 500, err
     assert not (tmp_path / "r.csv").exists()
 

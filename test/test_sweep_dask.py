@@ -97,8 +97,8 @@ def test_unreachable_scheduler_is_one_line_within_10_s(capsys, tmp_path):
     elapsed = time.monotonic() - t0
     err = capsys.readouterr().err.splitlines()
     assert code == 2 and elapsed < 10, (code, elapsed)
-    assert err[-1].startswith("pkm-dynamics: sweep: --scheduler tcp://127.0.0.1:") and "no Dask scheduler" in err[-1]
-    assert len(err[-1]) <= 500 and not (tmp_path / "r.csv").exists()
+    assert len(err) == 1 and err[0].startswith("pkm-dynamics: sweep: --scheduler tcp://127.0.0.1:"), err
+    assert "no Dask scheduler" in err[0] and len(err[0]) <= 500 and not (tmp_path / "r.csv").exists()
 
 
 def test_cli_on_an_existing_scheduler(model, client, capsys, tmp_path):
