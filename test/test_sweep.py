@@ -163,6 +163,28 @@ def test_other_structures(robot, column, value):
     assert len([c for c in res.columns if c.startswith("peak_effort_")]) == m.dof
 
 
+# robots outside config/robots (test/robots: other structures, full inertias, off-axis CoMs)
+OUTSIDE = sorted((REPO / "test" / "robots").glob("*.yaml"))
+
+
+@pytest.mark.slow       # generates each model on first use
+@pytest.mark.parametrize("path", OUTSIDE, ids=lambda p: p.stem)
+def test_robots_outside_config_robots_agree_with_the_reference(path):
+    m = load_model(path)
+    tr = smooth_trajectory(m.definition, m.values, duration=0.5, rate=40.0)
+    name = sorted(m.definition.constants)[0]
+    design = {name: m.values.constants[name] * 1.02, "platform.mass": m.values.platform.mass * 1.3, "gravity_x": 2.0}
+    res = evaluate_designs(m, {k: [v] for k, v in design.items()}, tr, progress=False)
+    assert res.loc[0, "feasible"], res.loc[0, "reason"]
+    g = m.values.gravity.copy()
+    g[0] = 2.0
+    values = m.definition.values(constants={name: design[name]}, platform={"mass": design["platform.mass"]}, gravity=g)
+    for metric, want in reference_metrics(m.definition, values, tr).items():
+        cols = [f"{metric}_{a}" for a in m.actuator_names] if np.ndim(want) else [metric]
+        np.testing.assert_allclose(res.loc[0, cols].to_numpy(dtype=float), np.atleast_1d(want), rtol=RTOL,
+                                   atol=1e-12, err_msg=f"{path.stem} {metric}")
+
+
 # ---- CLI ---------------------------------------------------------------------------------------
 def run_cli(capsys, *argv):
     code = main(list(argv))
