@@ -541,7 +541,8 @@ def _chunk_result(future):
 
 def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chunk_size=None, progress=True):
     """One result row per design (module docstring): the design columns, ``feasible``, ``reason``
-    and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process)."""
+    and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process).
+    ``chunk_size``: designs per task (default 64; with a client at least 4 chunks per worker)."""
     import pandas as pd
 
     table = design_table(designs)
@@ -549,6 +550,9 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
         parse_column(model, c)
     metrics = metric_table(metrics)
     check_trajectory(trajectory)
+    if chunk_size is None and client is not None:
+        workers = max(1, len(client.scheduler_info().get("workers", {})))
+        chunk_size = max(1, min(DEFAULT_CHUNK_SIZE, math.ceil(len(table) / (4 * workers))))
     slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
     results = run_chunks(model, table, slices, trajectory, metrics, client, progress)
     if not results:

@@ -50,8 +50,8 @@ def test_two_workers_give_the_serial_results(model, client):
     designs = grid(8, 6)
     serial = evaluate_designs(model, designs, tr, chunk_size=5, progress=False)
     assert 0 < serial["feasible"].sum() < len(designs)        # both kinds of rows are compared
-    for _ in range(2):     # twice: the second run's scattered model and trajectory are its own
-        parallel = evaluate_designs(model, designs, tr, client=client, chunk_size=5, progress=False)
+    for chunk_size in (5, None):   # twice: the second run's scattered model and trajectory are its own
+        parallel = evaluate_designs(model, designs, tr, client=client, chunk_size=chunk_size, progress=False)
         pd.testing.assert_frame_equal(parallel, serial, check_exact=True)
 
 
