@@ -160,7 +160,10 @@ def load_trajectory(args, model):
 def sweep_key(model, table, trajectory, chunk_size, metric_names):
     """Hash of everything the chunk results depend on."""
     h = hashlib.sha256()
-    head = {"format": SWEEP_FORMAT, "structure": model.structure_sha256, "values": model.values_sha256,
+    from . import __version__
+
+    head = {"format": SWEEP_FORMAT, "version": __version__, "module": model.info.get("module_sha256"),
+            "structure": model.structure_sha256, "values": model.values_sha256,
             "form": model.info.get("parameter_form", 2), "backend": model.backend, "chunk_size": chunk_size,
             "max_condition": model.max_condition, "metrics": metric_names, "columns": list(table.columns)}
     h.update(json.dumps(head, sort_keys=True).encode())
@@ -185,9 +188,7 @@ class ChunkStore:
 
         try:
             df = pd.read_parquet(self.path(i))
-        except FileNotFoundError:
-            return None
-        except Exception:  # noqa: BLE001 - an unreadable chunk is recomputed
+        except Exception:  # noqa: BLE001 - a missing or unreadable chunk is recomputed
             return None
         cols = list(expected.columns)
         if len(df) != len(expected) or list(df.columns[:len(cols)]) != cols or not np.array_equal(
