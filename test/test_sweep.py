@@ -233,9 +233,10 @@ def test_cli_grid_random_resume_and_plot(capsys, tmp_path):
     chunks = sorted(next(tmp_path.glob("r.parquet.chunks-*")).glob("chunk-*.parquet"))
     assert len(chunks) == 3
     chunks[1].unlink()                                      # as if the run had been killed in chunk 1
+    chunks[2].write_bytes(b"PAR1 damaged")                  # an unreadable chunk is recomputed
     out.unlink()
     code, _, err = run_cli(capsys, *args)
-    assert code == 0 and "3 chunks, 2 already done" in err, err
+    assert code == 0 and "3 chunks, 1 already done" in err, err
     pd.testing.assert_frame_equal(pd.read_parquet(out), first, check_exact=True)
     code, _, err = run_cli(capsys, *args[:-2], "--out", str(tmp_path / "r.csv"))   # another output, same chunks
     assert code == 0 and "0 already done" in err    # the folder is keyed by the output's name
