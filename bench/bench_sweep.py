@@ -25,6 +25,7 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics.cli_sweep import close_client, open_client  # noqa: E402
 from pkm_dynamics.sweep import (STANDARD_METRICS, metric_values, path_results, design_model,  # noqa: E402
                                 evaluate_designs, parse_column)
 from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
@@ -106,11 +107,7 @@ def main():
         print(f"    {k:<48} {v:8.0f}")
     peak_client = peak_rss_mib()
 
-    from distributed import Client, LocalCluster
-
-    cluster = LocalCluster(n_workers=a.workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           host="127.0.0.1", silence_logs=40)
-    client = Client(cluster)
+    client, cluster = open_client(a.workers, None)
     try:
         evaluate_designs(model, designs.head(4 * a.workers), tr, client=client, chunk_size=1, progress=False)
         parallel_res = {}
@@ -123,8 +120,7 @@ def main():
         worker_cpu = sum(client.run(time.process_time).values()) - sum(cpu0.values())
         worker_peak = client.run(peak_rss_mib)
     finally:
-        client.close()
-        cluster.close()
+        close_client(client, cluster)
     rate_n = n_states / par
     same = parallel_res["r"].equals(evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False))
     print(f"  {a.workers} workers (LocalCluster):          {rate_n:12,.0f} states/s  ({par * 1e3 / len(designs):.2f} ms "

@@ -230,10 +230,13 @@ def open_client(workers, scheduler):
     workers = (os.cpu_count() or 1) if workers is None else workers
     if workers <= 1:
         return None, None
+    import dask
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                           host="127.0.0.1", silence_logs=logging.ERROR)     # this machine only: loopback
+    # no sampling profiler in the workers (a stack sample every 10 ms, holding the GIL of the evaluation)
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               host="127.0.0.1", silence_logs=logging.ERROR)     # this machine only: loopback
     return Client(cluster), cluster
 
 

@@ -30,14 +30,11 @@ def model():
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
+    from pkm_dynamics.cli_sweep import close_client, open_client
 
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                           host="127.0.0.1", silence_logs=40)
-    c = Client(cluster)
+    c, cluster = open_client(2, None)       # the CLI's LocalCluster: 2 processes on 127.0.0.1
     yield c
-    c.close()
-    cluster.close()
+    close_client(c, cluster)
 
 
 def grid(n1, n2):
