@@ -35,6 +35,7 @@ travels as its verified bytes (:class:`ModelPackage`) and every worker checks th
 values hashes of the model it loads before evaluating.
 """
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -465,7 +466,13 @@ def package_model_load(package):
 
 def evaluate_chunk_remote(package, table, trajectory, metrics):
     """:func:`evaluate_chunk` on a worker: the model comes from the package (hash-checked)."""
-    return evaluate_chunk(package_model_load(package), table, trajectory, metrics)
+    return evaluate_chunk(package_model_load(package), table, _owned_arrays(trajectory), metrics)
+
+
+def _owned_arrays(trajectory):
+    """The trajectory with its own aligned arrays (deserialised arrays may view unaligned frames)."""
+    return dataclasses.replace(trajectory, **{f.name: np.array(getattr(trajectory, f.name), dtype=float)
+                                              for f in dataclasses.fields(trajectory)})
 
 
 # ---- driver -------------------------------------------------------------------------------------
