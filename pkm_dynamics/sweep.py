@@ -250,26 +250,31 @@ def energy(p):
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(p.t))) if len(p.t) > 1 else 0.0
 
 
-def _inverse(j):
-    """Inverses of a stack (N, n, n); n = 3 by cofactors (np.linalg.inv costs ~1 µs per small matrix)."""
+def _kappa1(j):
+    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors on contiguous rows (np.linalg.inv
+    and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
     if j.shape[-1] != 3:
-        return np.linalg.inv(j)
-    a = [[np.ascontiguousarray(j[..., r, c]) for c in range(3)] for r in range(3)]
-    adj = np.empty_like(j)                       # adj(J) = det(J) · J⁻¹: adj[c, r] = cofactor (r, c)
-    for r in range(3):
-        r1, r2 = (r + 1) % 3, (r + 2) % 3
-        for c in range(3):
-            c1, c2 = (c + 1) % 3, (c + 2) % 3
-            adj[..., c, r] = a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]
-    det = a[0][0] * adj[..., 0, 0] + a[0][1] * adj[..., 1, 0] + a[0][2] * adj[..., 2, 0]
-    return adj / det[..., None, None]
+        return np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(np.linalg.inv(j)).sum(axis=-2).max(axis=-1)
+    flat = np.ascontiguousarray(j.reshape(-1, 9).T)           # flat[3 r + c] = J[:, r, c]
+    a = [[flat[3 * r + c] for c in range(3)] for r in range(3)]
+
+    def cofactor(r, c):
+        r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
+        return a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]
+
+    # J⁻¹[c][r] = cofactor(r, c) / det: column c of |J⁻¹| sums |cof[c][0..2]| / |det|
+    cof = [[cofactor(r, c) for c in range(3)] for r in range(3)]
+    det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2]
+    norm_j = np.maximum.reduce([np.abs(a[0][c]) + np.abs(a[1][c]) + np.abs(a[2][c]) for c in range(3)])
+    norm_adj = np.maximum.reduce([np.abs(cof[c][0]) + np.abs(cof[c][1]) + np.abs(cof[c][2]) for c in range(3)])
+    return norm_j * norm_adj / np.abs(det)
 
 
 def max_condition(p):
     """max over the states of κ₁(J_s^qa) = ‖J‖₁ ‖J⁻¹‖₁."""
     j = np.asarray(p.inverse_jacobian, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(_inverse(j)).sum(axis=-2).max(axis=-1)
+        kappa = _kappa1(j)
     return float(np.max(kappa)) if np.all(np.isfinite(kappa)) else math.inf
 
 
@@ -328,7 +333,7 @@ def path_results(model, trajectory, r):
                        actuator_types=model.actuator_types, efforts=c(r.actuator_efforts),
                        positions=c(r.actuator_positions), velocities=c(r.actuator_velocities),
                        accelerations=r.actuator_accelerations, platform_wrench=r.platform_wrench,
-                       inverse_jacobian=r.inverse_jacobian, leg_joint_positions=r.leg_joint_positions, model=model)
+                       inverse_jacobian=c(r.inverse_jacobian), leg_joint_positions=r.leg_joint_positions, model=model)
 
 
 def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None):
