@@ -16,6 +16,7 @@ import tempfile
 import threading
 import time
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
@@ -98,6 +99,7 @@ class PkmDynamicsNode(LifecycleNode):
         self._closed = False
         self._publishing = False
         self._base = self._active_model = self._stream = self._aux = None
+        self._stream_work = None
         self._runner = self._recorder = None
         self._configure_error = ''
         self._watchdog_problem = ''
@@ -234,6 +236,7 @@ class PkmDynamicsNode(LifecycleNode):
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f'record_path: {exc}')
         self._base = self._active_model = self._stream = self._aux = None
+        self._stream_work = None
 
     # ---- parameters ------------------------------------------------------------------------
     def _declare_parameters(self):
@@ -413,27 +416,32 @@ class PkmDynamicsNode(LifecycleNode):
         t0 = time.perf_counter()
         self.stats.inc('samples_in')
         model, swapped = self._stream.take()
-        if swapped:
-            self._active_model = model
-            self.stats.inc('model_swaps')
+        if swapped or self._stream_work is None or self._stream_work[0] is not model:
+            if swapped:
+                self._active_model = model
+                self.stats.inc('model_swaps')
+            # the stream's own Data (warm start) and result buffer: the lean call allocates nothing
+            self._stream_work = (model, model.create_data(), np.empty(model.out_size))
+        _, data, out = self._stream_work
         try:
             self._check_frame(header)
             for h in other_headers:
                 self._check_frame(h)
-            r = model.inverse_dynamics(*state_vectors(pose, twist, accel))
-            effort = r.actuator_efforts.tolist()
-            position = r.actuator_positions.tolist()
-            velocity = r.actuator_velocities.tolist()
-            legs_q = r.leg_joint_positions.ravel().tolist()
-            legs_qd = r.leg_joint_velocities.ravel().tolist()
+            model.inverse_dynamics_into(data, out, *state_vectors(pose, twist, accel))
+            lay = model.out_layout
+            effort = out[lay['actuator_efforts']].tolist()
+            position = out[lay['actuator_positions']].tolist()
+            velocity = out[lay['actuator_velocities']].tolist()
+            legs_q = out[lay['leg_joint_positions']].tolist()
+            legs_qd = out[lay['leg_joint_velocities']].tolist()
             if not finite_lists(effort, position, velocity, legs_q, legs_qd):
                 raise SampleError('non_finite_output', 'result contains NaN/inf')
         except Exception as exc:  # noqa: BLE001 - the node never crashes on a message
             self._reject(classify(exc), str(exc))
             return
         names = self._names if len(self._names) == model.dof else model.actuator_names
-        self._publish_sample(header, names, effort, position, velocity,
-                             r.leg_joint_positions.shape, legs_q, legs_qd)
+        leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
+        self._publish_sample(header, names, effort, position, velocity, leg_shape, legs_q, legs_qd)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 

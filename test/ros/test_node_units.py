@@ -110,6 +110,13 @@ class _NaNModel:
         r.actuator_efforts = r.actuator_efforts * math.nan
         return r
 
+    def inverse_dynamics_into(self, data, out, *args):     # the stream's lean call
+        if self._mode == 'raise':
+            raise ZeroDivisionError('boom')
+        self._m.inverse_dynamics_into(data, out, *args)
+        out[self._m.out_layout['actuator_efforts']] = math.nan
+        return out
+
 
 @pytest.mark.parametrize('mode,reason', [('nan', 'non_finite_output'), ('raise', 'internal_error')])
 def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
