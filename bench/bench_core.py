@@ -68,7 +68,7 @@ def main():
     ap.add_argument("--batch", type=int, default=10000)
     args = ap.parse_args()
 
-    print(f"{'robot':7} {'gen s':>6} {'(cc s)':>6} {'ops tau_s':>9} {'ops J':>6} {'seed best tau':>13} "
+    print(f"{'robot':7} {'gen s':>6} {'(cc s)':>6} {'ops tau_s':>9} {'ops J':>6} {'Job 2018 best tau':>13} "
           f"{'1 state C us':>12} {'1 state Py us':>13} {'batch C /s':>11} {'batch NumPy /s':>14}")
     total_gen = 0.0
     with tempfile.TemporaryDirectory() as tmp:

@@ -425,7 +425,7 @@ def _read_chain(r, data, dof_t, dof_ok):
               "spherical couplings are written as consecutive R rows)")
     n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
     if cj is not None and dof_ok and cj - 1 != n_t:
-        r.err("coupling_joint", f"method restriction (seed §5.5.1): the leg has {cj - 1} joint(s) before the "
+        r.err("coupling_joint", f"method restriction (Job 2018, §5.5.1): the leg has {cj - 1} joint(s) before the "
               f"coupling joint but the platform has {n_t} translational DOF ({', '.join(dof_t)}); the leg "
               "Jacobian of the coupling point must be square")
     return chain, cj

@@ -173,7 +173,7 @@ CASES = {
                                        "platform.inertia", "triangle inequality"),
     "leg count": (lambda d: d["legs"].pop(), "legs", "has 3 DOF (x, y, rz), so it needs 3 actuated legs, got 2"),
     "method restriction": (setitem("platform_dof", ["x", "y", "z"]), "coupling_joint",
-                           "method restriction (seed §5.5.1): the leg has 2 joint(s) before the coupling joint "
+                           "method restriction (Job 2018, §5.5.1): the leg has 2 joint(s) before the coupling joint "
                            "but the platform has 3 translational DOF"),
     "ik_seed length": (setitem("legs.2.ik_seed", [2.3]), "legs[2].ik_seed", "expected coupling_joint-1 = 2 numbers"),
     "ik_seed type": (setitem("legs.2.ik_seed", [2.3, "up"]), "legs[2].ik_seed", "expected a list of numbers"),

@@ -1,4 +1,4 @@
-"""`pkm-dynamics report`: every method × parameter form is counted, beside the seed's numbers."""
+"""`pkm-dynamics report`: every method × parameter form is counted, beside the numbers of Job 2018."""
 
 from pkm_dynamics.report import build_report
 
@@ -8,7 +8,7 @@ def test_report_rows_for_one_robot():
     for method in ("abdellatif", "constraint", "newton_euler"):
         for form in (1, 2, 3):
             assert f"| {method} | DynPar {form} |" in text
-    assert "| seed: ParaDyn | DynPar 3 | 684 |" in text
+    assert "| Job 2018: ParaDyn | DynPar 3 | 684 |" in text
     goal = [line for line in text.splitlines() if line.startswith("| 3RPR |")]
     assert goal and "| yes |" in goal[0], goal
     # the counter's weights are stated, so the numbers can be reproduced

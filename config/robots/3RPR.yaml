@@ -1,7 +1,7 @@
-# Planar 3-RPR (2T1R). Leg MDH rows: seed Table 5.2 (right part, modified DH), used literally:
+# Planar 3-RPR (2T1R). Leg MDH rows: Job 2018, Table 5.2 (right part, modified DH), used literally:
 # q1 revolute about the base z axis, q2 the active prismatic joint along z2 (alpha = pi/2 turns the
 # slide axis into the plane), q3 the passive revolute coupling joint (alpha = pi/2 turns its axis
-# back normal to the plane). The seed gives no dimensions or masses; these are our own choice:
+# back normal to the plane). Job 2018 gives no dimensions or masses; these are our own choice:
 # - base and platform radii as in 3RRR.yaml (rb = 0.6 m, rp = 0.15 m); the platform triangle is
 #   turned by 60 deg against the base triangle so that the legs do not all pass through the centre
 #   at home (that would be a rotational singularity); leg length at home 0.54 m;
@@ -10,7 +10,7 @@
 #   CoM 0.2 m back along -z2); slender-rod inertias m*l^2/12 transversally, small about the axis;
 # - platform as in 3RRR.yaml.
 name: 3RPR
-description: Planar 3-RPR (2T1R), leg MDH per seed Table 5.2, active prismatic q2
+description: Planar 3-RPR (2T1R), leg MDH per Job 2018, Table 5.2, active prismatic q2
 platform_dof: [x, y, rz]
 euler: xyz
 gravity: [0, 0, -9.81]

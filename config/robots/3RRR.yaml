@@ -1,9 +1,9 @@
-# Planar 3-RRR (2T1R). Leg MDH rows: seed Table 5.1 (right part, modified DH).
+# Planar 3-RRR (2T1R). Leg MDH rows: Job 2018, Table 5.1 (right part, modified DH).
 # Dimensions: a symmetric 3-RRR of bench-top size (base radius 0.6 m, links 0.40/0.35 m), as in
 # the definition contract's example; link masses for aluminium tubes of about 3 kg/m, inertias of
 # slender rods about their CoM (m*l^2/12 about the transverse axes, small about the rod axis).
 name: 3RRR
-description: Planar 3-RRR (2T1R), leg MDH per seed Table 5.1
+description: Planar 3-RRR (2T1R), leg MDH per Job 2018, Table 5.1
 platform_dof: [x, y, rz]
 euler: xyz
 gravity: [0, 0, -9.81]

@@ -1,5 +1,5 @@
-# 4-(P)RRR (3T1R), seed §5.1.4: a 3RRR-type planar leg on a vertical linear axis. Leg MDH rows:
-# seed Table 5.4 (right part), used literally: q1 vertical prismatic, q2 and q3 revolute about
+# 4-(P)RRR (3T1R), Job 2018, §5.1.4: a 3RRR-type planar leg on a vertical linear axis. Leg MDH rows:
+# Job 2018, Table 5.4 (right part), used literally: q1 vertical prismatic, q2 and q3 revolute about
 # vertical axes (links l1, l2), q4 the revolute coupling joint. Leg 1 actuates its prismatic
 # joint q1 (the platform height), legs 2-4 their first revolute joint q2 (the planar motion);
 # the prismatic joints of legs 2-4 are passive guides.
@@ -8,7 +8,7 @@
 # Masses: carriage of the linear axis 1.0 kg (compact block, CoM on the axis); links as in
 # 3RRR.yaml (aluminium tubes ~3 kg/m, slender-rod inertias); platform 3.0 kg.
 name: 4PRRR
-description: 4-(P)RRR (3T1R), leg MDH per seed Table 5.4; leg 1 actuates q1, legs 2-4 q2
+description: 4-(P)RRR (3T1R), leg MDH per Job 2018, Table 5.4; leg 1 actuates q1, legs 2-4 q2
 platform_dof: [x, y, z, rz]
 euler: xyz
 gravity: [0, 0, -9.81]

@@ -1,4 +1,4 @@
-# 6-UPS Stewart-Gough platform (3T3R), seed §5.1.5. Leg MDH rows: seed Table 5.5 (right part),
+# 6-UPS Stewart-Gough platform (3T3R), Job 2018, §5.1.5. Leg MDH rows: Job 2018, Table 5.5 (right part),
 # used literally: q1/q2 the base universal joint, q3 the active prismatic leg, q4/q5/q6 the
 # spherical coupling joint (massless; coupling point = origin of frame 4 = origin of frame 3).
 # Base frames A_i: x up, y radially outward, z horizontal and tangent to the base circle. The
@@ -8,7 +8,7 @@
 # Geometry: our choice, the usual semi-regular 6-6 arrangement of a bench-top hexapod: base joints
 # on a circle rb = 0.5 m in pairs at 0/120/240 deg +- 15 deg, platform joints on rp = 0.3 m in pairs
 # at 60/180/300 deg +- 15 deg, each leg connecting neighbouring pairs; home 0.6 m above the base
-# (leg length 0.66 m). The seed gives no dimensions.
+# (leg length 0.66 m). Job 2018 gives no dimensions.
 # Stroke: housing and rod of 0.4 m each must overlap and the rod needs room to retract, so the
 # leg length q3 (base to platform joint) is limited to [0.45, 0.80] m (home 0.66 m).
 # Masses: universal-joint cross 0.05 kg; actuator housing 2.0 kg (0.4 m long, CoM 0.15 m from the
@@ -16,7 +16,7 @@
 # platform joint, CoM 0.2 m back along -z3); platform: 10 kg aluminium disc of radius 0.3 m
 # (I = m r^2/4, m r^2/2) with its CoM 0.02 m above P.
 name: 6UPS
-description: 6-UPS Stewart-Gough platform (3T3R), leg MDH per seed Table 5.5, active prismatic q3
+description: 6-UPS Stewart-Gough platform (3T3R), leg MDH per Job 2018, Table 5.5, active prismatic q3
 platform_dof: [x, y, z, rx, ry, rz]
 euler: xyz
 gravity: [0, 0, -9.81]

@@ -1,18 +1,18 @@
-# Delta robot modelled as 3-RUU (3T0R), seed §5.1.3 after [LCGB06]: the parallelogram of each
+# Delta robot modelled as 3-RUU (3T0R), Job 2018, §5.1.3 after [LCGB06]: the parallelogram of each
 # lower arm is replaced by one rod of length l2 between two universal joints; the platform only
-# translates. Leg MDH rows: seed Table 5.3 (right part), used literally: q1 active revolute
+# translates. Leg MDH rows: Job 2018, Table 5.3 (right part), used literally: q1 active revolute
 # (shoulder), q2/q3 the elbow universal joint (q2 parallel to q1), rod l2, q4/q5 the coupling
 # universal joint (massless, not in the dynamics; coupling point = origin of frame 4).
 # Base frames A_i: origin on the base circle (radius rb), x radial outward, y pointing down,
 # z tangent to the circle, i.e. the actuated axes are horizontal and tangent to the base circle;
 # q1 > 0 turns the upper arm downwards.
 # Dimensions: our choice, in the range of the common 1 kg-class pick-and-place Deltas (upper arm
-# 0.3 m, lower arm 0.7 m, base radius 0.2 m, platform radius 0.05 m); the seed gives none.
+# 0.3 m, lower arm 0.7 m, base radius 0.2 m, platform radius 0.05 m); Job 2018 gives none.
 # Masses: upper arm 0.4 kg (aluminium/carbon tube, CoM at mid-length), universal-joint cross
 # 0.05 kg, lower rod 0.2 kg (the two carbon rods of the parallelogram lumped into one), platform
 # 0.5 kg; slender-rod inertias m*l^2/12 transversally.
 name: delta
-description: Delta robot as 3-RUU (3T0R), leg MDH per seed Table 5.3
+description: Delta robot as 3-RUU (3T0R), leg MDH per Job 2018, Table 5.3
 platform_dof: [x, y, z]
 euler: xyz
 gravity: [0, 0, -9.81]

@@ -15,7 +15,7 @@ import math
 import sympy as sp
 from sympy.printing.str import StrPrinter
 
-# Weights of the seed's Table 5.7: ± 1, × 1, / 4, sin/cos 10, assignment 1 (sqrt counted as 10).
+# Weights of Table 5.7 of Job 2018: ± 1, × 1, / 4, sin/cos 10, assignment 1 (sqrt counted as 10).
 OP_WEIGHTS = {"add": 1, "mul": 1, "div": 4, "func": 10, "assign": 1}
 
 

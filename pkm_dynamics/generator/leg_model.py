@@ -1,7 +1,7 @@
 """One symbolic leg: kinematics of the coupling point and Lagrange dynamics of the serial chain.
 
 All legs share the chain (symmetric PKM), so this is derived once, in the leg base frame A, with
-generic joint symbols q1..qn, rates qd1..qdn and accelerations qdd1..qddn (seed §3.2.2, §3.3.2):
+generic joint symbols q1..qn, rates qd1..qdn and accelerations qdd1..qddn (Job 2018, §3.2.2, §3.3.2):
 
 - coupling point x_K(q) = origin of MDH frame ``coupling_joint`` and its Jacobian J = ∂x_K/∂q,
 - J̇ q̇ (time derivative of the *non-inverted* Jacobian, eq. 3.43),

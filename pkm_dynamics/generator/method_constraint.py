@@ -1,10 +1,10 @@
-"""ParaDyn-style projection through the implicit constraints (seed §3.2, eq. 3.12–3.36).
+"""ParaDyn-style projection through the implicit constraints (Job 2018, §3.2, eq. 3.12–3.36).
 
 Minimal coordinates z = (free components of r_P, free Euler angles φ): for 3T3R robots the three
 angles of the convention (R = R_a1(φ1) R_a2(φ2) R_a3(φ3), moving axes), for rz-only robots the one
 angle of R = Rz(φ), none for 3T0R. Velocities are ż (Euler-angle rates, never ω).
 
-Per leg j, with the coupling point reached along both ways (seed §2.1):
+Per leg j, with the coupling point reached along both ways (Job 2018, §2.1):
     h_j(z, q_j) = S_t [ r_P + R(φ) p_j − r_Aj − R_Aj x_K(q_j) ] = 0
 (S_t: the free translational rows; B square by the method's restriction), so
     A = ∂h/∂z = [I, S_t ∂(R p_j)/∂φ],   B = ∂h/∂q = −S_t R_A J(q),   J_z^{qj} = −B⁻¹A,

@@ -1,4 +1,4 @@
-"""OpenSYMORO-style recursive Newton–Euler on the equivalent tree (seed §3.1, eq. 3.2–3.9).
+"""OpenSYMORO-style recursive Newton–Euler on the equivalent tree (Job 2018, §3.1, eq. 3.2–3.9).
 
 The loops are cut at the coupling joints: every leg is a serial chain (bodies 1 .. n_t, the
 massless coupling rows only give the cut frame K_j), the platform is a separate rigid body, a free

@@ -1,4 +1,4 @@
-"""The two reference projections of the seed (§3.1, §3.2) as independent generators, and a driver.
+"""The two reference projections of Job 2018 (§3.1, §3.2) as independent generators, and a driver.
 
 - ``constraint`` (ParaDyn style, :mod:`.method_constraint`): minimal coordinates z = (r_P, Euler
   angles), J_z^{qj} = −B⁻¹A from the implicit constraints h(z, q_j) = 0, Euler-angle rates as

@@ -1,4 +1,4 @@
-"""Platform dynamics in quasi-coordinates and the projection of the legs (seed §3.3.2).
+"""Platform dynamics in quasi-coordinates and the projection of the legs (Job 2018, §3.3.2).
 
 Per leg j (right-to-left, generation-notes.md): r = R_P p_j, coupling point velocity and
 acceleration v_K = v + ω×r, a_K = a + ω̇×r + ω×(ω×r); with B = S_t R_A J (the free translational
