@@ -88,11 +88,11 @@ def main():
             c_rate = batch_rate(model_c, traj, args.batch) if model_c.backend == "c" else float("nan")
             np_rate = batch_rate(model_py, traj, args.batch)
             seed = min(SEED.get(name, (float("nan"),)))
-            print(f"{name:7} {gen:6.2f} {info['c_library'].get('compile_seconds', 0):6.2f} "
+            print(f"{name:7} {gen:6.2f} {info.get('compile_seconds', float('nan')):6.2f} "
                   f"{ops['platform_wrench']:9d} {ops['inverse_jacobian']:6d} {seed:13} "
                   f"{c_us:12.1f} {py_us:13.1f} {c_rate:11,.0f} {np_rate:14,.0f}")
             del path
-    print(f"all robots generated in {total_gen:.1f} s (incl. C compile); seed's 6UPS J: {SEED_J_6UPS} ops")
+    print(f"all robots generated in {total_gen:.1f} s (incl. C compile); Job 2018's 6UPS J: {SEED_J_6UPS} ops")
     print("targets: 6UPS generation <= 120 s, all <= 300 s; 6UPS single state incl. IK <= 300 us; "
           "batch >= 50,000/s (3RRR), >= 10,000/s (6UPS)")
 
