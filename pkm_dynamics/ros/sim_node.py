@@ -213,7 +213,7 @@ class SimNode(LifecycleNode):
 def main(args=None):
     from rclpy.signals import SignalHandlerOptions
 
-    from .executor import spin_until_stopped
+    from .stream import spin_until_stopped
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
