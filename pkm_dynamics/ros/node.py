@@ -442,6 +442,7 @@ class PkmDynamicsNode(LifecycleNode):
         names = self._names if len(self._names) == model.dof else model.actuator_names
         leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
         self._publish_sample(header, names, effort, position, velocity, leg_shape, legs_q, legs_qd)
+        self._publish_coupling_angles(model, header, pose, legs_q, leg_shape)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 
@@ -456,6 +457,38 @@ class PkmDynamicsNode(LifecycleNode):
             legs = JointState(header=header, name=self._leg_names(*leg_shape),
                               position=f64(legs_q), velocity=f64(legs_qd))
             self.pub_legs.publish(legs)
+
+    COUPLING_ANGLE_PERIOD = 0.02    # s: at most 50 Hz (a viewer's rate; the solve costs ms)
+
+    def _publish_coupling_angles(self, model, header, pose, legs_q, leg_shape):
+        """The coupling-row angles that close every leg chain on the platform (URDF joint names
+        of `pkm-dynamics urdf`), positions only, on ~/leg_joint_states at most every
+        COUPLING_ANGLE_PERIOD: robot_state_publisher merges them with the leg joints published
+        for every sample. Only for a listener; a pose that does not close is counted, never fatal."""
+        now = time.monotonic()
+        if (not self.pub_legs.get_subscription_count()
+                or now - getattr(self, '_coupling_last', -1.0) < self.COUPLING_ANGLE_PERIOD):
+            return
+        self._coupling_last = now
+        from pkm_dynamics.leg_frames import LegChains
+        from pkm_dynamics.rotations import quaternion_to_matrix
+        from pkm_dynamics.urdf import joint_names
+
+        cache = getattr(self, '_coupling_cache', None)
+        if cache is None or cache[0] is not model.definition or cache[1] is not model.values:
+            names = [n for leg in joint_names(model.definition) for n in leg[leg_shape[1]:]]
+            cache = self._coupling_cache = [model.definition, model.values, LegChains(model.definition, model.values),
+                                            names, None]
+        p, o = pose.position, pose.orientation
+        try:
+            qc = cache[2].coupling_positions(np.reshape(legs_q, leg_shape), [p.x, p.y, p.z],
+                                             quaternion_to_matrix([o.x, o.y, o.z, o.w]), start=cache[4])
+        except PkmDynamicsError:
+            cache[4] = None
+            self.stats.inc('coupling_angle_failures')
+            return
+        cache[4] = qc
+        self.pub_legs.publish(JointState(header=header, name=cache[3], position=f64(qc.ravel().tolist())))
 
     def _leg_names(self, n_legs, n_joints):
         cached = getattr(self, '_leg_names_cache', None)

@@ -39,6 +39,7 @@ class Stats:
         self.input_lost = 0          # input lost before the node took it (sequence gaps)
         self.incompatible_qos = 0    # incompatible-QoS events on the node's subscriptions
         self.samples_inactive = 0    # samples received while the lifecycle node was not active
+        self.coupling_angle_failures = 0   # poses whose coupling-row angles did not solve (viewer only)
         self._reported_rejected = 0
 
     def inc(self, field, n=1):
