@@ -16,7 +16,7 @@ __path__ = __import__("pkgutil").extend_path(__path__, __name__)
 
 __version__ = "0.1.0"
 
-from .errors import (ArtifactError, DefinitionError, IKError, PkmDynamicsError,  # noqa: E402
+from .errors import (ArtifactError, DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,  # noqa: E402
                      SingularityError, StateError)
 
 
@@ -39,5 +39,5 @@ def __getattr__(name):
     raise AttributeError(f"module 'pkm_dynamics' has no attribute {name!r}")
 
 
-__all__ = ["load_model", "PkmDynamicsError", "DefinitionError", "StateError", "IKError",
+__all__ = ["load_model", "PkmDynamicsError", "DefinitionError", "StateError", "IKError", "OutsideLimitsError",
            "SingularityError", "ArtifactError", "__version__"]

@@ -90,6 +90,12 @@ class IKError(PkmDynamicsError):
     reason = "ik_failure"
 
 
+class OutsideLimitsError(IKError):
+    """The IK solution violates a joint limit of the definition (``limits``): outside the workspace."""
+
+    reason = "outside_limits"
+
+
 class SingularityError(PkmDynamicsError):
     """A leg Jacobian or the inverse Jacobian J_s^qa is too ill-conditioned to give a torque."""
 

@@ -29,7 +29,7 @@ import math
 
 import numpy as np
 
-from .errors import IKError, SingularityError, StateError
+from .errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 IK_TOLERANCE = 1e-12       # m, norm of the coupling-point residual in the free directions
 PLANE_TOLERANCE = 1e-9     # m, residual allowed in the non-free direction (planar robots)
@@ -258,11 +258,11 @@ class LegSolver:
                 f"({self.branch_names(diff)} differs from the mode of ik_seed at home)")
 
     def check_limits(self, q):
-        """IKError if the solution ``q`` (floats) violates a joint limit. Called by the model after
+        """OutsideLimitsError (an IKError) if ``q`` (floats) violates a joint limit. Called by the model after
         the whole state is known to be regular, in the same order as the C evaluator."""
         for j, (lim, v) in enumerate(zip(self.limits, q)):
             if lim is not None and not lim[0] <= v <= lim[1]:
-                raise IKError(self.limit_message(j, v))
+                raise OutsideLimitsError(self.limit_message(j, v))
 
     def limit_message(self, j, v, state=None):
         lo, hi = self.limits[j]
@@ -341,4 +341,4 @@ class LegSolver:
                 out = ~((q[j] >= lim[0]) & (q[j] <= lim[1]))
                 if np.any(out):
                     k = int(np.argmax(out))
-                    raise IKError(self.limit_message(j, float(q[j][k]), state=k))
+                    raise OutsideLimitsError(self.limit_message(j, float(q[j][k]), state=k))

@@ -23,12 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import IKError, SingularityError, StateError
+from .errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
 _LIBS_LOCK = threading.Lock()
-NINFO = 4
+NINFO = 5     # generator/c_kernel.py NINFO (layout_mismatch compares them)
 
 
 class FallbackWarning(RuntimeWarning):
@@ -118,7 +118,7 @@ def layout_mismatch(lib, n_out, g_size):
 
 
 def geometry_vector(solvers, n_t):
-    """G of csource.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
+    """G of generator/c_kernel.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
     universal-pair flags, limits, the home solution and the home branch signatures."""
     g = []
     for s in solvers:
@@ -209,7 +209,7 @@ def raise_status(status, info, solvers, state=None):
     if status == 6:
         raise IKError(where + solvers[leg].mode_message(int(value)))
     if status == 7:
-        raise IKError(solvers[leg].limit_message(int(info[2]), value, state))
+        raise OutsideLimitsError(solvers[leg].limit_message(int(info[2]), value, state))
     if leg >= 0:
         raise StateError(f"{where}{leg_txt}non-finite intermediate result (inverse kinematics residual): an input "
                          "is too large")

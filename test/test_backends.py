@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics import IKError, SingularityError, load_model
+from pkm_dynamics import IKError, OutsideLimitsError, SingularityError, load_model
 from pkm_dynamics.trajectory import random_states, smooth_trajectory
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
@@ -72,10 +72,11 @@ def _outcome(model, *args):
 def test_same_errors(pair):
     c, py = pair
     far = c.home_position.copy()
-    far[0] += 5.0                  # beyond reach of revolute legs; prismatic legs have no limits
+    far[0] += 5.0                  # beyond reach of revolute legs, beyond a prismatic leg's stroke limits
     a, b = _outcome(c, far, c.home_quaternion), _outcome(py, far, c.home_quaternion)
-    if isinstance(a, type):
-        assert a is b is IKError
+    if isinstance(a, type):        # the same class: OutsideLimitsError (an IKError) where limits are set
+        want = OutsideLimitsError if any(lim is not None for lim in c.values.limits or ()) else IKError
+        assert a is b is want, (a, b)
     else:
         _close(a, b, "far pose")
     for m in (c, py):              # still usable after an error (warm start not poisoned)

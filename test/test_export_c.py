@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics import IKError, SingularityError, StateError, load_model
+from pkm_dynamics import IKError, OutsideLimitsError, SingularityError, StateError, load_model
 from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
 from pkm_dynamics.reference.states import Trajectory, random_state
 
@@ -33,8 +33,10 @@ OUTSIDE_EDITS = (("name: 3RRR", "name: RRR_mid"), ("active_joint: 1", "active_jo
                  ("{type: R, d: l1}", "{type: R, d: l1, theta: 0.25}"), ("gravity: [0, 0, -9.81]",
                                                                            "gravity: [0.3, -0.2, -9.81]"),
                  ("com: [0.20, 0, 0]", "com: [0.20, 0.01, 0]"), ("com: [0.175, 0, 0]", "com: [0.175, 0, 0.02]"))
-# Python exception -> the C statuses it corresponds to
-STATUS_OF = {IKError: {"IK_NOT_CONVERGED", "OFF_MOTION_SPACE"}, SingularityError: {"LEG_SINGULAR", "PARALLEL_SINGULAR"},
+# Python exception -> the C statuses it corresponds to (an IKError saying "another assembly mode" is
+# OTHER_ASSEMBLY_MODE, see verdict())
+STATUS_OF = {IKError: {"IK_NOT_CONVERGED", "OFF_MOTION_SPACE"}, OutsideLimitsError: {"OUTSIDE_JOINT_LIMITS"},
+             SingularityError: {"LEG_SINGULAR", "PARALLEL_SINGULAR"},
              StateError: {"NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION"}}
 
 pytestmark = pytest.mark.skipif(not shutil.which("gcc"), reason="no C compiler (gcc) on PATH")
@@ -128,14 +130,21 @@ def good_rows(model, n=20, seed=5):
             for s in (tr(t) for t in np.linspace(0.0, 2.0, n))]
 
 
-def python_stream(model, rows):
+def verdict(exc):
+    """The C statuses the Python model's exception ``exc`` corresponds to (a frozenset)."""
+    if type(exc) is IKError and "another assembly mode" in str(exc):
+        return frozenset({"OTHER_ASSEMBLY_MODE"})
+    return frozenset(STATUS_OF[type(exc)])
+
+
+def python_stream(model, rows, data=None):
     out = []
     for r in rows:
         try:
-            res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+            res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19], data=data)
             out.append(np.asarray(res.actuator_efforts, float))
         except (IKError, SingularityError, StateError) as exc:
-            out.append(type(exc))
+            out.append(verdict(exc))
     return out
 
 
@@ -147,8 +156,8 @@ def compare(c_lines, expected, where):
     assert len(c_lines) == len(expected), where
     worst, n_ok = 0.0, 0
     for k, (line, exp) in enumerate(zip(c_lines, expected)):
-        if isinstance(exp, type):
-            assert line.startswith("error ") and line.split()[1] in STATUS_OF[exp], f"{where} state {k}: {line}"
+        if isinstance(exp, frozenset):
+            assert line.startswith("error ") and line.split()[1] in exp, f"{where} state {k}: {line} (Python: {exp})"
             continue
         got = np.array([float(x) for x in line.split()])
         worst = max(worst, float(np.max(np.abs(got - exp)) / max(1.0, float(np.max(np.abs(exp))))))
@@ -279,9 +288,10 @@ def sanitizer_run(built, robot, tmp_path):
     assert proc.returncode == 0 and "runtime error" not in proc.stderr, proc.stdout[-800:] + proc.stderr[-2000:]
     counts = dict(line.split() for line in proc.stdout.splitlines()[:14])
     # every failure class is reached, every call returned a status
-    for status in ("OK", "NONFINITE_INPUT", "BAD_QUATERNION", "IK_NOT_CONVERGED", "INVALID_ARGUMENT",
-                   "INVALID_VALUES", "NOT_INITIALISED"):
+    for status in ("OK", "NONFINITE_INPUT", "BAD_QUATERNION", "INVALID_ARGUMENT", "INVALID_VALUES", "NOT_INITIALISED"):
         assert int(counts[status]) > 0, (status, counts)
+    # unreachable poses: no convergence, or (6UPS stroke limits) a leg joint outside its limits
+    assert int(counts["IK_NOT_CONVERGED"]) + int(counts["OUTSIDE_JOINT_LIMITS"]) > 0, counts
     assert proc.stdout.splitlines()[14] == "unknown status"
     # the eval tool's line parser under the sanitizers: garbage, overlong, short, long, binary lines
     tool = tmp_path / "eval_asan"
@@ -363,37 +373,65 @@ def test_export_is_deterministic_and_cli_errors_are_one_line(built, tmp_path):
         assert len(proc.stderr) <= 500 and "Traceback" not in proc.stderr
 
 
-def test_artifact_library_from_the_shared_kernel_matches(built, tmp_path):
-    """c_core.artifact_c_module (what csource.c_module should return) runs under native.py unchanged."""
-    from pkm_dynamics import native
-    from pkm_dynamics.export import c_core
+def test_one_evaluator_text_in_the_artifact_and_the_export(built):
+    """The artifact's model_functions.c (run by native.py) and the export hold the same kernel, once."""
+    from pkm_dynamics.generator import c_kernel
 
     b = built("3RRR")
     model = load_model(b.path)
-    folder = Path(model.model_path)
-    functions = c_core.generated_functions((folder / "model_functions.c").read_text())
-    (tmp_path / "m.c").write_text(c_core.artifact_c_module(model.definition, functions))
-    cc("-O2", "-fPIC", "-shared", "-fno-math-errno", tmp_path / "m.c", "-o", tmp_path / "m.so", "-lm")
-    import ctypes
-    import hashlib
-    info = {"available": True, "file": "m.so", "sha256": hashlib.sha256((tmp_path / "m.so").read_bytes()).hexdigest()}
-    lib = native.load_library(tmp_path, info)
-    from pkm_dynamics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE
-    from pkm_dynamics.parameters import parameter_values, parameter_vector
-    params = parameter_vector(model.info["parameters"], parameter_values(model.definition, model.values))
-    ev = native.NativeEvaluator(lib, params, model.values.legs, (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS,
-                                                                  MAX_STEP, model.max_condition),
-                                model.dof, len(model.values.legs), model.definition.n_leg_joints)
-    assert isinstance(lib, ctypes.CDLL)
-    rows = good_rows(model, 20)
-    q = [list(x) for x in model.create_data().q]
-    for r in rows:
-        x, y, z, w = r[3:7] / np.linalg.norm(r[3:7])
-        from pkm_dynamics.rotations import quaternion_to_matrix
-        rot = quaternion_to_matrix([x, y, z, w])
-        out, q = ev.evaluate(list(rot.ravel()) + list(r[7:19]), list(r[:3]), q)
-        want = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19]).actuator_efforts
-        assert np.allclose(out[:model.dof], want, rtol=0, atol=1e-12)
+    artifact = (Path(model.model_path) / "model_functions.c").read_text()
+    exported = (b.dir / "src" / f"{b.prefix}.c").read_text()
+    for text in (artifact, exported):
+        assert text.count(c_kernel.KERNEL) == 1 and text.count("pkm_core_leg_newton(int") == 1
+        assert c_kernel.layout_defines(model.definition) in text
+    assert "int pkm_evaluate(" in artifact and "int pkm_evaluate(" not in exported    # ABI only in the artifact
+
+
+def limit_rows(model):
+    """Poses of the 6UPS along z and x from home: inside and outside the stroke limits [0.45, 0.80] m."""
+    rows = []
+    for axis, span in ((2, 0.45), (0, 0.35)):
+        for d in np.linspace(-span, span, 19):
+            pos = np.array(model.home_position, float)
+            pos[axis] += d
+            rows.append(np.concatenate([pos, [0, 0, 0, 1], [0.01, -0.02, 0.03, 0.1, -0.1, 0.05], np.zeros(6)]))
+    return rows
+
+
+def test_limits_give_the_python_verdicts(built):
+    """6UPS stroke limits: the eval tool and the driver after values_update (home IK in C) say
+    OUTSIDE_JOINT_LIMITS exactly where the Python model raises OutsideLimitsError."""
+    b = built("6UPS")
+    model = load_model(b.path)
+    rows = limit_rows(model)
+    want = python_stream(model, rows)
+    kinds = [w if isinstance(w, frozenset) else "ok" for w in want]
+    assert kinds.count(frozenset({"OUTSIDE_JOINT_LIMITS"})) >= 6 and kinds.count("ok") >= 6, kinds
+    compare(b.run(b.eval, stdin=lines_of(rows)), want, "6UPS limits eval")
+    compare(b.run(b.driver, ["update"], lines_of(rows)), want, "6UPS limits after values_update")
+
+
+def test_assembly_mode_gives_the_python_verdicts(built):
+    """The delta of issue 8 (home, a far pose, home) and a warm start poisoned with another branch of
+    leg 1: the C library stays in the assembly mode of ik_seed as the Python model does."""
+    sys.path.insert(0, str(HERE))
+    from test_assembly_mode import FAR, ik_solutions_at_home
+
+    b = built("delta")
+    model = load_model(b.path)
+    home = np.concatenate([model.home_position, model.home_quaternion, np.zeros(12)])
+    far = home.copy()
+    far[:3] = FAR
+    rows = [home, far, home, far, home] + good_rows(model, 10)
+    compare(b.run(b.eval, stdin=lines_of(rows)), python_stream(model, rows), "delta far/home eval")
+    others = [v[0] for k, v in ik_solutions_at_home(model, 0).items() if max(abs(x) for x in k) > 1e-4]
+    assert others
+    for wrong in others:
+        data = model.create_data()
+        data.q = [wrong] + data.q[1:]
+        want = python_stream(model, [home, far, home], data=data)
+        got = b.run(b.driver, ["poison", *[repr(float(x)) for x in wrong]], lines_of([home, far, home]))
+        compare(got, want, f"delta poisoned with {wrong}")
 
 
 @pytest.mark.slow

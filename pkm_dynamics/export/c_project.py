@@ -1,23 +1,25 @@
 """``pkm-dynamics export ROBOT --lang c``: a self-contained C99 project of one model.
 
     DIR/include/pkm_<name>.h      documented API (values, state, result, workspace, status codes)
-    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (c_core.py)
+    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (generator/c_kernel.py)
     DIR/tools/pkm_<name>_eval.c   stdin states -> stdout efforts (reference consumer, test tool)
     DIR/CMakeLists.txt, DIR/cmake/pkm_<name>Config.cmake.in, DIR/README.md
 
 Everything is deterministic (same definition and values -> same bytes).
 """
 
+import math
 from pathlib import Path
 
 from .. import __version__
-from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE
+from ..definition import MDH_KEYS
+from ..generator import c_kernel
+from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, universal_pairs
 from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
+from ..native import geometry_vector
 from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
-from . import c_core, c_templates, c_text
+from . import c_templates, c_text
 from .c_expr import c_identifier, c_number, expr_to_c
-
-TWIST = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def prefix(definition):
@@ -49,6 +51,7 @@ def header(src):
         (f"{p}_GENERATOR_VERSION", f'"{__version__}"'), (f"{p}_PARAMETER_FORM", str(form)),
         (f"{p}_DOF", str(d.dof)), (f"{p}_N_ACTUATORS", str(len(d.legs))), (f"{p}_N_LEGS", str(len(d.legs))),
         (f"{p}_N_LEG_JOINTS", str(d.n_leg_joints)), (f"{p}_N_CONSTANTS", str(len(consts))),
+        (f"{p}_N_GEOMETRY", str(c_kernel.geometry_size(len(d.legs), d.n_leg_joints))),
         (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
         (f"{p}_N_PARAMETERS", str(len(info["parameters"]))),
         (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))),
@@ -85,6 +88,25 @@ def _pack(src):
         for j, n in enumerate(names[12:]):       # gravity in the leg base frame: R_A^T g
             where[n] = " + ".join(f"{leg}.base_rotation[{3 * r + j}] * v->gravity[{r}]" for r in range(3))
     return "\n".join(f"    P[{i}] = {where[n]};" for i, n in enumerate(src.info["parameters"]))
+
+
+def _pack_chain(src):
+    """G's MDH rows (expression entries from v->chain, literals otherwise) and universal-pair flags.
+
+    The pairs are found at export time from the default values (ik.universal_pairs): whether two
+    axes intersect is fixed by the structure's literal entries in every robot we know of."""
+    d, n_t = src.definition, src.definition.n_leg_joints
+    where = {e: f"v->chain[{j}]" for j, e in enumerate(d.chain_value_entries())}
+    rows = src.values.chain[:n_t]
+    lines = [f"    G[G_CHAIN + {6 * i + k}] = {where.get((i, key)) or c_number(rows[i][key])};"
+             for i in range(n_t) for k, key in enumerate(MDH_KEYS)]
+    pairs = universal_pairs([dict(r) for r in rows])
+    lines += [f"    G[G_UPAIR + {k}] = {1.0 if k in pairs else 0.0};" for k in range(n_t)]
+    return "\n".join(lines)
+
+
+def _limit_number(x):
+    return c_number(x) if math.isfinite(x) else ("HUGE_VAL" if x > 0 else "-HUGE_VAL")
 
 
 def _body_pieces(form):
@@ -128,6 +150,8 @@ def _evaluate(src):
                      f"        pkm_X_euler_matrix(euler, v->legs[{i}].base_rotation);\n    }}")
         lines += [f"    v->legs[{i}].base_position[{k}] = {e(x)};" for k, x in enumerate(leg.base_position)]
         lines += [f"    v->legs[{i}].coupling[{k}] = {e(x)};" for k, x in enumerate(leg.coupling)]
+    lines += [f"    v->joint_limits[{i}][{k}] = {e(x)};" for i, j in enumerate(d.chain[:d.n_leg_joints])
+              if j.limits is not None for k, x in enumerate(j.limits)]
     lines += [f"    v->home_position[{k}] = {e(x)};" for k, x in enumerate(d.home_position)]
     lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in d.home_euler) + "};\n"
                  "        pkm_X_euler_matrix(euler, v->home_rotation);\n    }")
@@ -148,11 +172,16 @@ def _defaults(src):
     platform = arr([num[n] for n in body_names("P", form)])
     legs = "{" + ", ".join("{" + ", ".join([arr(lg.base_rotation.ravel()), arr(lg.base_position), arr(lg.coupling),
                                             arr(lg.ik_seed)]) + "}" for lg in v.legs) + "}"
-    geometry = arr([x for lg in v.legs for x in [*lg.base_rotation.ravel(), *lg.base_position, *lg.coupling]])
+    n_t = d.n_leg_joints
+    lims = list(v.limits or ())[:n_t] + [None] * n_t
+    limits = "{" + ", ".join("{" + ", ".join(_limit_number(x) for x in (lim or (-math.inf, math.inf))) + "}"
+                             for lim in lims[:n_t]) + "}"
+    # G exactly as the Python runtime passes it to the artifact's library (home solution of Python's IK)
+    geometry = "{" + ", ".join(_limit_number(x) for x in geometry_vector(src.model._solvers, n_t)) + "}"
     options = arr(_options())
     packed_options = arr(_options()[:5])
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
-             arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), options,
+             arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
              arr(src.parameters), geometry, packed_options, "1"]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
@@ -172,22 +201,18 @@ def source(src):
     pieces = {
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
-        "PACK": _pack(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
+        "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
         "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
                                         for i, c in enumerate(d.constants)),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
-    tables = (f"static const int pkm_X_active[{len(d.legs)}] = "
-              f"{{{', '.join(str(lg.active_joint - 1) for lg in d.legs)}}};\n"
-              f"static const int pkm_X_twist_index[{d.dof}] = "
-              f"{{{', '.join(str(TWIST.index(c)) for c in d.platform_dof)}}};\n")
-    api = substitute(tables + c_templates.SOURCE_API, d, pieces)
+    api = substitute(c_templates.SOURCE_API, d, pieces)
     defaults = substitute("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
                           + "\n    if (v) *v = defaults;\n}\n", d)
     return c_text.SOURCE.format(robot=d.name, structure=src.info["structure_sha256"], version=__version__,
-                                header=f"{prefix(d)}.h", layout=c_core.layout_defines(d),
-                                functions="\n".join(src.c_functions), kernel=c_core.core_source(),
+                                header=f"{prefix(d)}.h", layout=c_kernel.layout_defines(d),
+                                functions="\n".join(src.c_functions), kernel=c_kernel.KERNEL,
                                 api=api, defaults=defaults)
 
 

@@ -5,8 +5,8 @@ generated pieces.
 """
 
 HEADER_TYPES = r"""
-/* Status of every call. 1..7 are the evaluator kernel's (see pkm_X_result.failed_leg / .detail);
-   6 and 7 are reserved for the joint-limit and assembly-mode checks of the kernel. */
+/* Status of every call. 1..7 are the evaluator kernel's, the same as the Python runtime's verdicts
+   (see pkm_X_result.failed_leg / .detail / .failed_joint / .bound). */
 typedef enum pkm_X_status {
     PKM_X_OK = 0,
     PKM_X_IK_NOT_CONVERGED = 1,    /* leg IK did not converge: pose outside the workspace        */
@@ -14,8 +14,9 @@ typedef enum pkm_X_status {
     PKM_X_LEG_SINGULAR = 3,        /* leg Jacobian singular or condition > max_condition          */
     PKM_X_PARALLEL_SINGULAR = 4,   /* J_s^qa singular or condition > max_condition                */
     PKM_X_NONFINITE_RESULT = 5,    /* the model produced NaN/inf                                   */
-    PKM_X_OUTSIDE_JOINT_LIMITS = 6, /* reserved: a leg joint outside its limits                    */
-    PKM_X_OTHER_ASSEMBLY_MODE = 7, /* reserved: the solution left the assembly mode of ik_seed     */
+    PKM_X_OTHER_ASSEMBLY_MODE = 6, /* the pose is reachable only in another assembly mode than
+                                      the one of ik_seed at home (branch signature, ik.py)         */
+    PKM_X_OUTSIDE_JOINT_LIMITS = 7, /* a leg joint outside its limits (values.joint_limits)        */
     PKM_X_NONFINITE_INPUT = 8,     /* NaN or inf in the state                                      */
     PKM_X_BAD_QUATERNION = 9,      /* | |q| - 1 | > quaternion_tolerance                           */
     PKM_X_DOF_VIOLATION = 10,      /* motion in a direction that is not a platform DOF (> 1e-9)   */
@@ -47,7 +48,7 @@ typedef struct pkm_X_leg {
     double base_rotation[9];
     double base_position[3];
     double coupling[3];
-    double ik_seed[PKM_X_N_LEG_JOINTS];   /* assembly mode: IK start at home (workspace_init) */
+    double ik_seed[PKM_X_N_LEG_JOINTS];   /* assembly mode: IK start at home (values_update) */
 } pkm_X_leg;
 
 /* Numerical settings (defaults as the Python runtime: pkm_dynamics/ik.py, model.py). */
@@ -73,10 +74,13 @@ typedef struct pkm_X_values {
     pkm_X_leg legs[PKM_X_N_LEGS];
     double home_position[3];              /* m, frame 0; fixed coordinates of reduced-DOF robots */
     double home_rotation[9];              /* row-major */
+    double joint_limits[PKM_X_N_LEG_JOINTS][2];   /* [lo, hi] rad or m per leg joint, +-HUGE_VAL: none */
     pkm_X_options options;
     /* derived by pkm_X_values_update(): the generated code's inputs */
     double packed_parameters[PKM_X_N_PARAMETERS];  /* order: PKM_X_PARAMETER_NAMES */
-    double packed_geometry[15 * PKM_X_N_LEGS];     /* per leg: base_rotation, base_position, coupling */
+    double packed_geometry[PKM_X_N_GEOMETRY];      /* per leg base_rotation, base_position, coupling;
+                                                      MDH rows, universal pairs, limits, home solution
+                                                      and its branch signatures (c_kernel.py) */
     double packed_options[5];
     int ready;                                     /* 1 after a successful update */
 } pkm_X_values;
@@ -103,7 +107,10 @@ typedef struct pkm_X_result {
     double actuator_accelerations[PKM_X_N_ACTUATORS];
     double inverse_jacobian[PKM_X_DOF][PKM_X_DOF]; /* J_s^qa: qd_a = J [v; omega] (free rows) */
     int failed_leg;                                /* 0-based leg of a leg error, else -1 */
-    double detail;                                 /* residual (m) or condition number */
+    double detail;                                 /* residual (m), condition number, differing
+                                                      branch bits (6) or the joint value (7) */
+    int failed_joint;                              /* 0-based leg joint (OUTSIDE_JOINT_LIMITS), else -1 */
+    double bound;                                  /* the violated limit (OUTSIDE_JOINT_LIMITS) */
     int ik_evaluations;                            /* leg kinematics evaluated (Newton, all legs) */
 } pkm_X_result;
 
@@ -116,7 +123,8 @@ typedef struct pkm_X_workspace {
 
 /* Fill v with the definition's values (exactly the Python runtime's parameter vector). */
 void pkm_X_default_values(pkm_X_values *v);
-/* Re-derive the packed inputs after editing v's fields; checks finiteness and masses. */
+/* Re-derive the packed inputs after editing v's fields; checks finiteness and masses, and solves
+   the IK at home from the legs' ik_seed (the assembly mode; its status if home is not reached). */
 pkm_X_status pkm_X_values_update(pkm_X_values *v);
 /* Set all constants / one constant (index PKM_X_CONSTANT_<name>) and re-evaluate what depends on
    them (geometry, chain values, inertial parameters, gravity, home). v unchanged on error. */
@@ -125,7 +133,7 @@ pkm_X_status pkm_X_set_constant(pkm_X_values *v, int index, double value);
 /* Payload rigidly attached to the platform (replaces the previous one; mass 0 removes it). */
 pkm_X_status pkm_X_set_payload(pkm_X_values *v, double mass, const double com[3], const double inertia[6]);
 pkm_X_status pkm_X_set_gravity(pkm_X_values *v, const double gravity[3]);
-/* IK at home from the legs' ik_seed (the assembly mode); the warm start starts there. */
+/* The warm start at the home solution of v (the assembly mode of ik_seed). */
 pkm_X_status pkm_X_workspace_init(pkm_X_workspace *ws, const pkm_X_values *v);
 void pkm_X_workspace_reset(pkm_X_workspace *ws);
 /* Inverse dynamics of one state: tau_a, tau_s, leg joints, actuator positions and velocities.
@@ -241,8 +249,8 @@ static int pkm_X_values_finite(const pkm_X_values *v)
 
 pkm_X_status pkm_X_values_update(pkm_X_values *v)
 {
-    double platform[10], *P, *G;
-    int i, k;
+    double platform[10], *P, *G, X[21] = {0.0}, qq[NLEGS * NT], info[NINFO] = {0.0};
+    int i, k, st;
     if (!v) return PKM_X_INVALID_ARGUMENT;
     v->ready = 0;
     if (!pkm_X_values_finite(v)) return PKM_X_INVALID_VALUES;
@@ -256,10 +264,19 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
     for (i = 0; i < PKM_X_N_LEGS; i++) {
         for (k = 0; k < 9; k++) G[15 * i + k] = v->legs[i].base_rotation[k];
         for (k = 0; k < 3; k++) { G[15 * i + 9 + k] = v->legs[i].base_position[k]; G[15 * i + 12 + k] = v->legs[i].coupling[k]; }
+        for (k = 0; k < NT; k++) qq[i * NT + k] = v->legs[i].ik_seed[k];
+    }
+@PACK_CHAIN@
+    for (k = 0; k < NT; k++) {
+        if (!(v->joint_limits[k][0] <= v->joint_limits[k][1])) return PKM_X_INVALID_VALUES;
+        G[G_LIMITS + 2 * k] = v->joint_limits[k][0]; G[G_LIMITS + 2 * k + 1] = v->joint_limits[k][1];
     }
     v->packed_options[0] = v->options.ik_tolerance; v->packed_options[1] = v->options.plane_tolerance;
     v->packed_options[2] = v->options.max_iterations; v->packed_options[3] = v->options.max_step;
     v->packed_options[4] = v->options.max_condition;
+    for (k = 0; k < 9; k++) X[k] = v->home_rotation[k];
+    st = pkm_core_home(X, v->home_position, qq, P, G, v->packed_options, info);   /* any leg condition at home */
+    if (st) return (pkm_X_status)st;
     v->ready = 1;
     return PKM_X_OK;
 }
@@ -327,18 +344,10 @@ pkm_X_status pkm_X_set_gravity(pkm_X_values *v, const double gravity[3])
 /* ---- workspace ---- */
 pkm_X_status pkm_X_workspace_init(pkm_X_workspace *ws, const pkm_X_values *v)
 {
-    double X[21] = {0.0}, info[3], opts[5];
-    int i, k, st;
     if (!ws || !v) return PKM_X_INVALID_ARGUMENT;
     ws->initialised = 0;
     if (!v->ready) return PKM_X_INVALID_VALUES;
-    for (k = 0; k < 9; k++) X[k] = v->home_rotation[k];
-    for (i = 0; i < PKM_X_N_LEGS; i++)
-        for (k = 0; k < PKM_X_N_LEG_JOINTS; k++) ws->q_home[i * PKM_X_N_LEG_JOINTS + k] = v->legs[i].ik_seed[k];
-    for (k = 0; k < 5; k++) opts[k] = v->packed_options[k];
-    opts[4] = HUGE_VAL;     /* home may be checked against any threshold */
-    st = pkm_core_solve_legs(X, v->home_position, ws->q_home, v->packed_parameters, v->packed_geometry, opts, info);
-    if (st) return (pkm_X_status)st;
+    memcpy(ws->q_home, v->packed_geometry + G_HOME, sizeof ws->q_home);
     memcpy(ws->q, ws->q_home, sizeof ws->q);
     ws->initialised = 1;
     return PKM_X_OK;
@@ -398,29 +407,28 @@ static pkm_X_status pkm_X_prepare(const pkm_X_values *v, const pkm_X_workspace *
 pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     pkm_X_result *r)
 {
-    double X[21], pos[3], out[NOUT], info[3] = {-1.0, 0.0, 0.0};
+    double X[21], pos[3], out[NOUT], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     const double *qd, *qdd, *jac, *q;
-    int st, i, j, a;
+    int st, i;
     if (!r) return PKM_X_INVALID_ARGUMENT;
-    r->failed_leg = -1; r->detail = 0.0; r->ik_evaluations = 0;
+    r->failed_leg = -1; r->detail = 0.0; r->ik_evaluations = 0; r->failed_joint = -1; r->bound = 0.0;
     st = pkm_X_prepare(v, ws, s, X, pos);
     if (st) return (pkm_X_status)st;
     st = pkm_core_evaluate(X, pos, ws->q, v->packed_parameters, v->packed_geometry, v->packed_options, out, info);
-    r->failed_leg = (int)info[0]; r->detail = info[1]; r->ik_evaluations = (int)info[2];
+    r->failed_leg = (int)info[0]; r->detail = info[1]; r->ik_evaluations = (int)info[4];
+    r->failed_joint = (int)info[2]; r->bound = info[3];
     if (st) return (pkm_X_status)st;
-    qd = out + 2 * DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + DOF * DOF;
+    qd = out + 4 * DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + DOF * DOF;
     memcpy(r->actuator_efforts, out, sizeof r->actuator_efforts);
-    memcpy(r->platform_wrench, out + DOF, sizeof r->platform_wrench);
+    memcpy(r->platform_wrench, out + 3 * DOF, sizeof r->platform_wrench);
     memcpy(r->leg_joint_velocities, qd, sizeof r->leg_joint_velocities);
     memcpy(r->leg_joint_accelerations, qdd, sizeof r->leg_joint_accelerations);
     memcpy(r->inverse_jacobian, jac, sizeof r->inverse_jacobian);
     memcpy(r->leg_joint_positions, q, sizeof r->leg_joint_positions);
     for (i = 0; i < NLEGS; i++) {
-        a = pkm_X_active[i];
-        r->actuator_positions[i] = q[i * NT + a];
-        r->actuator_accelerations[i] = qdd[i * NT + a];
-        r->actuator_velocities[i] = 0.0;
-        for (j = 0; j < DOF; j++) r->actuator_velocities[i] += jac[i * DOF + j] * X[9 + pkm_X_twist_index[j]];
+        r->actuator_positions[i] = out[DOF + i];
+        r->actuator_velocities[i] = out[2 * DOF + i];
+        r->actuator_accelerations[i] = qdd[i * NT + ACTIVE[i]];
     }
     return PKM_X_OK;
 }
@@ -429,7 +437,7 @@ pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
 static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *X,
                                 double *qq)
 {
-    double pos[3], info[3];
+    double pos[3], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st = pkm_X_prepare(v, ws, s, X, pos);
     if (st) return (pkm_X_status)st;
     memcpy(qq, ws->q, sizeof ws->q);
@@ -470,7 +478,7 @@ pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const p
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian)
 {
-    double X[21], qq[NLEGS * NT], jinv[DOF * DOF], info[3] = {-1.0, 0.0, 0.0};
+    double X[21], qq[NLEGS * NT], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st;
     if (!jacobian) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq);
@@ -482,7 +490,7 @@ pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, 
 const char *pkm_X_status_name(pkm_X_status status)
 {
     static const char *const names[] = {"OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR",
-        "PARALLEL_SINGULAR", "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION",
+        "PARALLEL_SINGULAR", "NONFINITE_RESULT", "OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION",
         "INVALID_ARGUMENT", "INVALID_VALUES", "NOT_INITIALISED"};
     return (int)status >= 0 && (int)status < 14 ? names[status] : "UNKNOWN";
 }
@@ -495,8 +503,8 @@ const char *pkm_X_status_string(pkm_X_status status)
         "leg Jacobian is singular or ill-conditioned",
         "inverse Jacobian J_s^qa is singular or ill-conditioned: parallel singularity",
         "the model produced a non-finite result",
-        "a leg joint is outside its limits",
-        "the IK solution left the assembly mode of ik_seed",
+        "the pose is reachable only in another assembly mode than the one of ik_seed at home",
+        "outside the workspace: a leg joint is outside its limits",
         "the state contains NaN or inf",
         "quaternion is not a unit quaternion",
         "the state moves in a direction that is not a platform DOF",

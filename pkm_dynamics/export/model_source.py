@@ -10,7 +10,7 @@ from pathlib import Path
 
 from ..errors import ArtifactError, DefinitionError
 from ..parameters import parameter_values, parameter_vector
-from . import c_core
+from ..generator import c_kernel
 
 
 @dataclass
@@ -42,7 +42,7 @@ def load_source(robot, model_dir=None, parameters=2):
     except (OSError, KeyError) as exc:
         raise ArtifactError(f"{folder}: cannot read the generated code ({exc}); regenerate with pkm-dynamics "
                             "generate") from None
-    functions = c_core.generated_functions(c_text)
+    functions = c_kernel.generated_functions(c_text)
     names = {f.split("(", 1)[0].split()[-1] for f in functions}
     missing = [n for n in ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor")
                if n not in names]

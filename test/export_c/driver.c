@@ -3,6 +3,8 @@
    driver constants I V ...      efforts of stdin states after set_constant(I, V) ...
    driver payload M CX CY CZ I6  efforts after set_payload
    driver gravity GX GY GZ       efforts after set_gravity
+   driver poison Q1 .. QN        efforts of stdin states from a warm start whose leg 1 joints are Q1 .. QN
+   driver update                 efforts of stdin states after values_update (home IK solved in C)
    driver terms                  per stdin state: M c g | Y | J (three lines)
    driver threads N              two pthreads (forward / reversed stream), separate workspaces, N passes, each
                                  against the same stream run alone: "identical K" or "differ K"
@@ -43,12 +45,13 @@ static void print_row(const double *a, int n)
     for (k = 0; k < n; k++) printf(k ? " %.17g" : "%.17g", a[k]);
 }
 
-static int run_efforts(void)
+static int run_efforts_from(const double *leg1, int n_leg1)
 {
     pkm_X_workspace ws;
     pkm_X_result r;
     int s, st = pkm_X_workspace_init(&ws, &values);
     if (st) { printf("init %s\n", pkm_X_status_name(st)); return 1; }
+    for (s = 0; s < n_leg1 && s < PKM_X_N_LEG_JOINTS; s++) ws.q[s] = leg1[s];
     read_states();
     for (s = 0; s < n_states; s++) {
         st = pkm_X_inverse_dynamics(&values, &ws, &states[s], &r);
@@ -56,6 +59,11 @@ static int run_efforts(void)
         printf("\n");
     }
     return 0;
+}
+
+static int run_efforts(void)
+{
+    return run_efforts_from(NULL, 0);
 }
 
 static int run_terms(void)
@@ -211,6 +219,16 @@ int main(int argc, char **argv)
         double g[3];
         for (i = 0; i < 3; i++) g[i] = strtod(argv[2 + i], NULL);
         if (pkm_X_set_gravity(&values, g)) { printf("set_gravity failed\n"); return 1; }
+        return run_efforts();
+    }
+    if (!strcmp(argv[1], "poison") && argc == 2 + PKM_X_N_LEG_JOINTS) {
+        double q[PKM_X_N_LEG_JOINTS];
+        for (i = 0; i < PKM_X_N_LEG_JOINTS; i++) q[i] = strtod(argv[2 + i], NULL);
+        return run_efforts_from(q, PKM_X_N_LEG_JOINTS);
+    }
+    if (!strcmp(argv[1], "update")) {
+        i = pkm_X_values_update(&values);
+        if (i) { printf("values_update %s\n", pkm_X_status_name(i)); return 1; }
         return run_efforts();
     }
     if (!strcmp(argv[1], "terms")) return run_terms();
