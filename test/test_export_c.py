@@ -402,7 +402,7 @@ def test_limits_give_the_python_verdicts(built):
     """6UPS stroke limits: the eval tool and the driver after values_update (home IK in C) say
     OUTSIDE_JOINT_LIMITS exactly where the Python model raises OutsideLimitsError."""
     b = built("6UPS")
-    model = load_model(b.path)
+    model = load_model(b.path, backend="python")     # the NumPy evaluator: independent of the C kernel
     rows = limit_rows(model)
     want = python_stream(model, rows)
     kinds = [w if isinstance(w, frozenset) else "ok" for w in want]
@@ -418,7 +418,7 @@ def test_assembly_mode_gives_the_python_verdicts(built):
     from test_assembly_mode import FAR, ik_solutions_at_home
 
     b = built("delta")
-    model = load_model(b.path)
+    model = load_model(b.path, backend="python")     # the NumPy evaluator: independent of the C kernel
     home = np.concatenate([model.home_position, model.home_quaternion, np.zeros(12)])
     far = home.copy()
     far[:3] = FAR

@@ -14,14 +14,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics import (ArtifactError, DefinitionError, IKError, PkmDynamicsError, SingularityError,
-                          StateError)
+from pkm_dynamics import (ArtifactError, DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,
+                          SingularityError, StateError)
 
 ROBOTS = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "config" / "robots").glob("*.yaml"))
 INPUTS = ("position", "quaternion_xyzw", "linear_velocity", "angular_velocity", "linear_acceleration",
           "angular_acceleration")
 REASONS = {StateError: "invalid_state", IKError: "ik_failure", SingularityError: "singular",
-           ArtifactError: "artifact", DefinitionError: "definition"}
+           ArtifactError: "artifact", DefinitionError: "definition", OutsideLimitsError: "outside_limits"}
 
 # a good 3RRR state with every term active (twist, acceleration), in-plane gravity set per test
 GOOD = ([0.01, -0.015, 0.0], [0.0, 0.0, np.sin(0.04), np.cos(0.04)], [0.2, -0.1, 0.0], [0.0, 0.0, 0.5],
@@ -574,3 +574,26 @@ def test_with_payload_bad_mass(m3, still_works, mass):
     with pytest.raises(PkmDynamicsError):
         m3.with_payload(mass)
     still_works(m3)
+
+
+def test_outside_limits_is_its_own_ik_error(fresh_model, backend):
+    """6UPS stroke [0.45, 0.80] m: 0.5 m above home is outside; the error is an OutsideLimitsError
+    (an IKError, reason 'outside_limits', which the node counts as OUTSIDE_LIMITS) on both
+    evaluators, single state and batch; a pose the legs cannot reach at all stays a plain IKError."""
+    try:
+        model = fresh_model("6UPS", backend=backend)
+    except ArtifactError as exc:
+        pytest.skip(f"no {backend} backend: {exc}")
+    far = model.home_position + [0.0, 0.0, 0.5]
+    with pytest.raises(OutsideLimitsError) as ei:
+        model.inverse_dynamics(far, model.home_quaternion)
+    check_error(ei, OutsideLimitsError, "stroke", "limits [0.45, 0.8]")
+    assert isinstance(ei.value, IKError)
+    with pytest.raises(OutsideLimitsError, match="state 1"):
+        model.inverse_dynamics([model.home_position, far], [model.home_quaternion] * 2, *[np.zeros((2, 3))] * 4)
+    from pkm_dynamics.ros.convert import classify
+    assert classify(ei.value) == "outside_limits"
+    r3 = fresh_model("3RRR", backend=backend)
+    with pytest.raises(IKError) as ei:
+        r3.inverse_dynamics(r3.home_position + [5.0, 0.0, 0.0], r3.home_quaternion)
+    assert type(ei.value) is IKError and ei.value.reason == "ik_failure"
