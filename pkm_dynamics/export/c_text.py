@@ -211,16 +211,18 @@ target_link_libraries(my_controller PRIVATE pkm_X::pkm_X)
 | `pkm_X_default_values(&v)` | the definition's values (the Python runtime's parameter vector, bit for bit) |
 | `pkm_X_set_constants(&v, &c)`, `pkm_X_set_constant(&v, PKM_X_CONSTANT_<name>, x)` | another dimensioning: every expression of the constants is re-evaluated |
 | `pkm_X_set_payload(&v, m, com, inertia)`, `pkm_X_set_gravity(&v, g)` | payload on the platform, gravity |
-| `pkm_X_values_update(&v)` | after editing fields of `v` directly |
-| `pkm_X_workspace_init(&ws, &v)` | IK at home from the legs' `ik_seed` (the assembly mode); warm start |
+| `pkm_X_values_update(&v)` | after editing fields of `v` directly (also solves the IK at home from the legs' `ik_seed`: the assembly mode) |
+| `pkm_X_workspace_init(&ws, &v)` | warm start at the home solution of `v` |
 | `pkm_X_inverse_dynamics(&v, &ws, &state, &r)` | τ_a, τ_s, leg joints (q, q̇, q̈), actuator positions/velocities/accelerations, J_s^qa |
 | `pkm_X_dynamics_terms(&v, &ws, &state, M, c, g)` | τ_s = M [a; ω̇] + c + g in quasi-coordinates |
 | `pkm_X_regressor(&v, &ws, &state, Y)` | τ_s = Y p (DynPar 2 columns `PKM_X_REGRESSOR_NAMES`) |
 | `pkm_X_inverse_jacobian(&v, &ws, &state, J)` | q̇_a = J [v; ω] |
 
 Every call returns a `pkm_X_status`; `pkm_X_status_string()` says what it means. Nothing is
-returned from a failed IK, another assembly mode or a singular Jacobian (condition number above
-`options.max_condition`): the status says so and the warm start stays where it was.
+returned from a failed IK, another assembly mode (`OTHER_ASSEMBLY_MODE`), a leg joint outside
+`v.joint_limits` (`OUTSIDE_JOINT_LIMITS`) or a singular Jacobian (condition number above
+`options.max_condition`): the status says so and the warm start stays where it was. The evaluator
+is the Python runtime's C kernel (pkm_dynamics/generator/c_kernel.py), so the verdicts are the same.
 
 ## Data layout and units (docs/robot-definition.md)
 
