@@ -163,15 +163,18 @@ static double pkm_core_det_small(int n, const double *b)
 _LEG_IK = r"""
 /* Branch signature of one leg solution (see pkm_dynamics/ik.py): bit 0 = det B > 0; bit 1 + m =
    (z_k x (x_K - o_k+1)) . z_k+1 > 0 for the m-th universal-joint pair k flagged in G_UPAIR.
-   Frames from the MDH rows in G_CHAIN (the same loop as ik.chain_frames). */
+   Frames from the MDH rows in G_CHAIN (the same loop as ik.chain_frames), only up to the last
+   flagged pair (the per-call cost: this runs on every leg solution). */
 static int pkm_core_branch_signature(const double *G, const double *q, const double *x, const double *b)
 {
-    int sig = pkm_core_det_small(NT, b) > 0.0 ? 1 : 0, m = 0, i, j, k;
+    int sig = pkm_core_det_small(NT, b) > 0.0 ? 1 : 0, m = 0, last = -1, i, j, k;
     double rot[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, org[3] = {0, 0, 0}, z_prev[3] = {0, 0, 0};
     const double *chain = G + G_CHAIN, *upair = G + G_UPAIR;
-    for (j = 0; j < NT; j++) {
+    for (j = 1; j < NT; j++) if (upair[j - 1] != 0.0) last = j;
+    for (j = 0; j <= last; j++) {
         const double *row = chain + 6 * j;    /* gamma b alpha d theta r */
-        const double cg = cos(row[0]), sg = sin(row[0]), ca = cos(row[2]), sa = sin(row[2]);
+        const double cg = row[0] == 0.0 ? 1.0 : cos(row[0]), sg = row[0] == 0.0 ? 0.0 : sin(row[0]);
+        const double ca = row[2] == 0.0 ? 1.0 : cos(row[2]), sa = row[2] == 0.0 ? 0.0 : sin(row[2]);
         const double c[9] = {cg, -sg * ca, sg * sa, sg, cg * ca, -cg * sa, 0.0, sa, ca};
         double t[9], z[3], theta, r, ct, st;
         for (i = 0; i < 3; i++) org[i] += rot[3 * i + 2] * row[1];
@@ -190,6 +193,7 @@ static int pkm_core_branch_signature(const double *G, const double *q, const dou
             if (n[0] * z[0] + n[1] * z[1] + n[2] * z[2] > 0.0) sig += 2 << m;
             m++;
         }
+        if (j == last) break;                 /* the frames after the last pair are not needed */
         ct = cos(theta); st = sin(theta);
         for (i = 0; i < 3; i++) {
             const double r0 = rot[3 * i], r1 = rot[3 * i + 1];
