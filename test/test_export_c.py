@@ -471,3 +471,28 @@ def test_mjcf_is_dispatched_to_the_sim_exporter(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "pkm_dynamics.mjcf", None)      # not installed: a clear error
     with pytest.raises(ExportError, match="export_mjcf"):
         export("3RRR", "mjcf", tmp_path)
+
+
+@pytest.mark.parametrize("robot", FAST + ["6UPS"])
+def test_forward_dynamics_inverts_the_validated_inverse_model(built, robot):
+    """Issue 11: forward dynamics exists in the C library too. The accelerations it returns under
+    efforts τ_a and an external wrench must make the (Pinocchio-checked) Python inverse model need
+    exactly τ_s = J_s^qaᵀ τ_a + w_ext, and equal the Python forward dynamics."""
+    b = built(robot)
+    model = load_model(b.path)
+    rows = good_rows(model, 10)
+    free = [("x", "y", "z", "rx", "ry", "rz").index(a) for a in model.platform_dof]
+    w6 = np.zeros(6)
+    w6[free] = np.linspace(0.7, -1.3, len(free))
+    out = b.run(b.driver, ["forward", *w6[free]], lines_of(rows))
+    assert len(out) == 2 * len(rows) and not any(line.startswith("error") for line in out), out[:4]
+    for k, r in enumerate(rows):
+        tau = np.array(out[2 * k].split(), float)
+        acc = np.zeros(6)
+        acc[free] = np.array(out[2 * k + 1].split(), float)
+        res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], acc[:3], acc[3:])
+        need = res.inverse_jacobian.T @ tau + w6[free]
+        assert np.allclose(res.platform_wrench, need, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(need).max()))
+        fd = model.forward_dynamics(r[:3], r[3:7], r[7:10], r[10:13], tau, external_wrench=w6)
+        py = np.concatenate([fd.linear_acceleration, fd.angular_acceleration])
+        assert np.allclose(py, acc, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(acc).max()))

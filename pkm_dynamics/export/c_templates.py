@@ -150,6 +150,11 @@ pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const p
 /* J_s^qa (DOF x DOF, row-major) at the pose of s: qd_a = J [v; omega] (free rows). */
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian);
+/* Forward dynamics (simulation): accel (DOF, free rows of [a; dw], frame 0) from the pose and twist
+   of s under tau_a (N*m / N) and an optional external wrench w_ext (DOF free rows of [F; M about
+   the origin of P], frame 0, or NULL): M s'' = J_s^qa^T tau_a + w_ext - c - g. */
+pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
+                                    const double *tau_a, const double *w_ext, double *accel);
 /* Static text of a status: pkm_X_status_name() "IK_NOT_CONVERGED", pkm_X_status_string() a sentence. */
 const char *pkm_X_status_name(pkm_X_status status);
 const char *pkm_X_status_string(pkm_X_status status);
@@ -485,6 +490,58 @@ pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, 
     if (st) return (pkm_X_status)st;
     st = pkm_core_jacobian(X, qq, v->packed_parameters, v->packed_options, jacobian, jinv, info);
     return (pkm_X_status)st;
+}
+
+/* Forward dynamics at the pose and twist of s (its accelerations are ignored): the platform
+   accelerations accel = s'' (DOF, free rows of [a; dw], frame 0) under the actuator efforts tau_a
+   (N*m / N, leg order) and an optional external wrench w_ext (DOF free rows of [F; M about the
+   origin of P], frame 0; NULL = none), from Job 2018 eq. 3.49 solved for s'' with
+   tau_s = J_s^qa^T tau_a (eq. 3.53):  M s'' = J^T tau_a + w_ext - c - g.  M is symmetric positive
+   definite: Cholesky. The same checks as pkm_X_inverse_dynamics; the warm start advances only on
+   success. */
+pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
+                                    const double *tau_a, const double *w_ext, double *accel)
+{
+    double m[DOF * DOF], c[DOF], g[DOF], jac[DOF * DOF], rhs[DOF];
+    pkm_X_workspace trial;
+    int st, i, j, k;
+    if (!v || !ws || !s || !tau_a || !accel) return PKM_X_INVALID_ARGUMENT;
+    if (!pkm_X_finite(tau_a, DOF) || (w_ext && !pkm_X_finite(w_ext, DOF))) return PKM_X_NONFINITE_INPUT;
+    trial = *ws;
+    st = pkm_X_inverse_jacobian(v, &trial, s, jac);
+    if (st) return (pkm_X_status)st;
+    st = pkm_X_dynamics_terms(v, &trial, s, m, c, g);
+    if (st) return (pkm_X_status)st;
+    for (i = 0; i < DOF; i++) {
+        double f = (w_ext ? w_ext[i] : 0.0) - c[i] - g[i];
+        for (k = 0; k < DOF; k++) f += jac[k * DOF + i] * tau_a[k];
+        rhs[i] = f;
+    }
+    for (j = 0; j < DOF; j++) {            /* M = L L^T, L in the lower triangle of m */
+        double d = m[j * DOF + j];
+        for (k = 0; k < j; k++) d -= m[j * DOF + k] * m[j * DOF + k];
+        if (!(d > 0.0)) return PKM_X_NONFINITE_RESULT;
+        m[j * DOF + j] = sqrt(d);
+        for (i = j + 1; i < DOF; i++) {
+            double t = m[i * DOF + j];
+            for (k = 0; k < j; k++) t -= m[i * DOF + k] * m[j * DOF + k];
+            m[i * DOF + j] = t / m[j * DOF + j];
+        }
+    }
+    for (i = 0; i < DOF; i++) {            /* L y = rhs */
+        double t = rhs[i];
+        for (k = 0; k < i; k++) t -= m[i * DOF + k] * rhs[k];
+        rhs[i] = t / m[i * DOF + i];
+    }
+    for (i = DOF - 1; i >= 0; i--) {       /* L^T s'' = y */
+        double t = rhs[i];
+        for (k = i + 1; k < DOF; k++) t -= m[k * DOF + i] * rhs[k];
+        rhs[i] = t / m[i * DOF + i];
+    }
+    if (!pkm_X_finite(rhs, DOF)) return PKM_X_NONFINITE_RESULT;
+    memcpy(accel, rhs, sizeof rhs);
+    *ws = trial;
+    return PKM_X_OK;
 }
 
 const char *pkm_X_status_name(pkm_X_status status)

@@ -217,6 +217,7 @@ target_link_libraries(my_controller PRIVATE pkm_X::pkm_X)
 | `pkm_X_dynamics_terms(&v, &ws, &state, M, c, g)` | τ_s = M [a; ω̇] + c + g in quasi-coordinates |
 | `pkm_X_regressor(&v, &ws, &state, Y)` | τ_s = Y p (DynPar 2 columns `PKM_X_REGRESSOR_NAMES`) |
 | `pkm_X_inverse_jacobian(&v, &ws, &state, J)` | q̇_a = J [v; ω] |
+| `pkm_X_forward_dynamics(&v, &ws, &state, tau_a, w_ext, accel)` | M s̈ = Jᵀ τ_a + w_ext − c − g (simulation; `w_ext` may be NULL) |
 
 Every call returns a `pkm_X_status`; `pkm_X_status_string()` says what it means. Nothing is
 returned from a failed IK, another assembly mode (`OTHER_ASSEMBLY_MODE`), a leg joint outside

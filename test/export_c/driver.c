@@ -6,6 +6,7 @@
    driver poison Q1 .. QN        efforts of stdin states from a warm start whose leg 1 joints are Q1 .. QN
    driver update                 efforts of stdin states after values_update (home IK solved in C)
    driver terms                  per stdin state: M c g | Y | J (three lines)
+   driver forward W1 .. WDOF     per stdin state: efforts of its accelerations | forward dynamics under them + W
    driver threads N              two pthreads (forward / reversed stream), separate workspaces, N passes, each
                                  against the same stream run alone: "identical K" or "differ K"
    driver fuzz N                 random and bad states, bad arguments: statuses only, never UB */
@@ -81,6 +82,26 @@ static int run_terms(void)
         print_row(g, PKM_X_DOF); printf("\n");
         print_row(y, PKM_X_DOF * PKM_X_N_REGRESSOR); printf("\n");
         print_row(j, PKM_X_DOF * PKM_X_DOF); printf("\n");
+    }
+    return 0;
+}
+
+static int run_forward(int argc, char **argv)
+{
+    pkm_X_workspace ws;
+    pkm_X_result r;
+    double w[PKM_X_DOF], acc[PKM_X_DOF];
+    int s, k, st;
+    if (argc != 2 + PKM_X_DOF) { printf("usage: forward W1 .. W%d\n", PKM_X_DOF); return 1; }
+    for (k = 0; k < PKM_X_DOF; k++) w[k] = strtod(argv[2 + k], NULL);
+    pkm_X_workspace_init(&ws, &values);
+    read_states();
+    for (s = 0; s < n_states; s++) {
+        st = pkm_X_inverse_dynamics(&values, &ws, &states[s], &r);
+        if (!st) st = pkm_X_forward_dynamics(&values, &ws, &states[s], r.actuator_efforts, w, acc);
+        if (st) { printf("error %s\nerror\n", pkm_X_status_name(st)); continue; }
+        print_row(r.actuator_efforts, PKM_X_N_ACTUATORS); printf("\n");
+        print_row(acc, PKM_X_DOF); printf("\n");
     }
     return 0;
 }
@@ -232,6 +253,7 @@ int main(int argc, char **argv)
         return run_efforts();
     }
     if (!strcmp(argv[1], "terms")) return run_terms();
+    if (!strcmp(argv[1], "forward")) return run_forward(argc, argv);
     if (!strcmp(argv[1], "threads") && argc == 3) return run_threads(atoi(argv[2]));
     if (!strcmp(argv[1], "fuzz") && argc == 3) return run_fuzz(atoi(argv[2]));
     return 2;
