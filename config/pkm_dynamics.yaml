@@ -6,7 +6,7 @@
     model_dir: ""                # "" = $PKM_DYNAMICS_CACHE or the library default
     autostart: true              # configure + activate at startup (no lifecycle manager needed)
     base_frame: base             # expected header.frame_id of all inputs
-    input_qos: reliable          # reliable (KEEP_LAST 100) | sensor_data (best effort) | latest (KEEP_LAST 1)
+    input_qos: reliable          # reliable (KEEP_LAST 1000) | sensor_data (best effort) | latest (KEEP_LAST 1)
     sync_tolerance: 0.0          # s; 0 = pose/twist/accel stamps must be equal
     effort_command_topic: ""     # e.g. /effort_controller/commands (JointGroupEffortController)
     # joint_names: [j1, j2, j3]  # not set = actuator names from the definition

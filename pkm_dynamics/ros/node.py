@@ -48,7 +48,7 @@ OUTPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=Durab
                         history=HistoryPolicy.KEEP_LAST, depth=10)
 RELIABLE_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                                 durability=DurabilityPolicy.VOLATILE,
-                                history=HistoryPolicy.KEEP_LAST, depth=100)
+                                history=HistoryPolicy.KEEP_LAST, depth=1000)   # absorbs a stall of ~1 s at 1 kHz
 LATEST_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.VOLATILE,
                               history=HistoryPolicy.KEEP_LAST, depth=1)

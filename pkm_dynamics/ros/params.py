@@ -172,7 +172,7 @@ PARAMETERS = {
                       _bool('autostart'), True),
     'base_frame': Spec('base', 'expected header.frame_id of every input (robot base frame)',
                        _base_frame, False),
-    'input_qos': Spec('reliable', "QoS of the stream inputs: 'reliable' (KEEP_LAST 100), "
+    'input_qos': Spec('reliable', "QoS of the stream inputs: 'reliable' (KEEP_LAST 1000), "
                       "'sensor_data' (best effort) or 'latest' (reliable, KEEP_LAST 1)",
                       _input_qos, True),
     'sync_tolerance': Spec(0.0, 'max stamp difference (s) when matching pose/twist/accel; 0 = equal',

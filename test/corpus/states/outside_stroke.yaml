@@ -4,4 +4,4 @@ entry: inverse_dynamics
 input:
   position: [0, 0, 5.0]
   quaternion_xyzw: [0, 0, 0, 1]
-expect: {error: IKError}
+expect: {error: OutsideLimitsError}

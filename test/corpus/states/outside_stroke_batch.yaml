@@ -8,4 +8,4 @@ input:
   quaternion_xyzw:
   - &id001 [0, 0, 0, 1]
   - *id001
-expect: {error: IKError}
+expect: {error: OutsideLimitsError}

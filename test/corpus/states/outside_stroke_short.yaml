@@ -4,4 +4,4 @@ entry: into
 input:
   position: [0, 0, 0.3]
   quaternion_xyzw: [0, 0, 0, 1]
-expect: {error: IKError}
+expect: {error: OutsideLimitsError}
