@@ -168,10 +168,12 @@ def test_leg_joint_states_have_the_efforts_stamp(harness_factory):
     model = load_model('6UPS')
     s = trajectory(model, 2)[1]
     h.pub(PlatformState, '/platform/state').publish(state_msg(s, T0))
-    assert wait_for(lambda: len(got) == 1 and len(h.efforts) == 1)
+    # two messages per sample (at most 50 Hz for the second): the leg joints with velocities, and
+    # the coupling-row angles (positions only; test_leg_joint_states.py checks them)
+    assert wait_for(lambda: len(got) == 2 and len(h.efforts) == 1)
     r = model.inverse_dynamics(*s, data=model.create_data())
-    legs = got[0]
-    assert legs.header.stamp == h.efforts[0].header.stamp
+    (legs,) = [m for m in got if m.velocity]
+    assert all(m.header.stamp == h.efforts[0].header.stamp for m in got)
     n_legs, n_j = r.leg_joint_positions.shape
     assert len(legs.name) == n_legs * n_j and legs.name[0] == 'leg1_q1'
     np.testing.assert_allclose(legs.position, np.ravel(r.leg_joint_positions), atol=1e-12)
