@@ -27,7 +27,7 @@ MSG_SRCS := $(wildcard msg_schemas/msg/*.msg msg_schemas/srv/*.srv launch/*.py c
 # pip installs only the versions CI tested (constraints.txt: `make constraints` regenerates it)
 CONSTRAINTS := -c constraints.txt
 
-.PHONY: venv bootstrap interfaces test test-all test-ros demo demo-lib bench clean distclean env constraints
+.PHONY: venv bootstrap interfaces test test-all test-ros demo demo-lib bench soak clean distclean env constraints
 
 venv bootstrap: $(STAMPS)/editable
 
@@ -94,8 +94,13 @@ demo: venv
 demo-lib: venv
 	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.demo
 
+# every benchmark except the 10-minute soak (make soak)
 bench: venv
-	$(ROSENV) cd $(CURDIR) && for f in bench/*.py; do echo "== $$f"; $(VPY) $$f; done
+	$(ROSENV) cd $(CURDIR) && for f in bench/*.py; do [ "$$f" = bench/soak.py ] && continue; \
+	  echo "== $$f"; $(VPY) $$f; done
+
+soak: venv
+	$(ROSENV) cd $(CURDIR) && $(VPY) bench/soak.py --minutes 10
 
 # Regenerate constraints.txt from the working venv: the exact versions of everything
 # requirements*.txt pull in (tools/make_constraints.py walks the dependency tree).
