@@ -10,8 +10,6 @@ optional effort_command_topic (Float64MultiArray), /diagnostics (1 Hz, and at on
 error). Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
 The four stream inputs live on the node ``<name>_stream`` with its own executor (stream.py).
 """
-import signal
-import sys
 import tempfile
 import threading
 import time
@@ -41,7 +39,7 @@ from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classi
 from .matcher import StampMatcher
 from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
-from .stream import StreamRunner, spin_until_stopped
+from .stream import StreamRunner, run_node_process
 from .trajectory import trajectory_efforts
 
 OUTPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
@@ -693,19 +691,7 @@ class PkmDynamicsNode(LifecycleNode):
 
 
 def main(args=None):
-    from rclpy.signals import SignalHandlerOptions
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    try:
-        node = PkmDynamicsNode()
-    except Exception as exc:  # noqa: BLE001 - bad parameter or missing model: refuse with the reason
-        print(f'pkm_dynamics_node: {bounded(exc)}', file=sys.stderr, flush=True)
-        rclpy.try_shutdown()
-        return 2
-    spin_until_stopped(node, stop, node.close, on_stop=node.request_stop)
-    return 0
+    return run_node_process('pkm_dynamics_node', PkmDynamicsNode, args)
 
 
 if __name__ == '__main__':

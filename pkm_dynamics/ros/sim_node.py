@@ -22,7 +22,6 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   failure, a singularity or a limit (error logged once); ``~/reset`` (std_srvs/Trigger) puts the
   platform back at home at rest.
 """
-import signal
 import threading
 import time
 
@@ -68,7 +67,7 @@ class SimNode(LifecycleNode):
             if (self.trigger_configure() != TransitionCallbackReturn.SUCCESS
                     or self.trigger_activate() != TransitionCallbackReturn.SUCCESS):
                 self.destroy_node()
-                raise RuntimeError(f'{node_name}: autostart failed (see the log)')
+                raise RuntimeError(f'node {node_name!r}: autostart failed (see the log)')
 
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
@@ -211,22 +210,10 @@ class SimNode(LifecycleNode):
 
 
 def main(args=None):
-    from rclpy.signals import SignalHandlerOptions
+    from .stream import run_node_process
 
-    from .stream import spin_until_stopped
-
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
-    try:
-        node = SimNode()
-    except Exception as exc:  # noqa: BLE001 - bad parameter or definition: refuse with the reason
-        print(f'pkm_dynamics_sim: {" ".join(str(exc).split())[:400]}', flush=True)
-        rclpy.try_shutdown()
-        return 2
-    spin_until_stopped(node, stop, node.close, num_threads=1)   # one thread: the timer and commands in turn
-    return 0
+    # one executor thread: the integration timer and the commands in turn
+    return run_node_process('pkm_dynamics_sim', SimNode, args, num_threads=1)
 
 
 if __name__ == '__main__':

@@ -22,6 +22,8 @@ Every callback is wrapped: an exception is logged (throttled), counted in ``erro
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
 callback that does not return.
 """
+import signal
+import sys
 import threading
 import time
 
@@ -153,3 +155,27 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
         thread.join(timeout=10)
         close()
         rclpy.try_shutdown(context=node.context)
+
+
+def run_node_process(label, make_node, args=None, num_threads=4):
+    """``main()`` of a node executable: rclpy without its own signal handlers (SIGINT/SIGTERM set
+    an Event, so that spin_until_stopped can cancel a running regeneration first), the node from
+    ``make_node()`` — refused with one bounded line on stderr and exit 2 if it cannot start (a bad
+    parameter, a missing model) — then spin_until_stopped with the node's ``close`` and, if it
+    has one, ``request_stop``."""
+    from rclpy.signals import SignalHandlerOptions
+
+    from .convert import bounded
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        node = make_node()
+    except Exception as exc:  # noqa: BLE001 - refuse with the reason, never a traceback
+        print(f'{label}: {bounded(exc)}', file=sys.stderr, flush=True)
+        rclpy.try_shutdown()
+        return 2
+    spin_until_stopped(node, stop, node.close, num_threads, getattr(node, 'request_stop', None))
+    return 0
