@@ -140,7 +140,7 @@ def test_free_motion_conserves_kinetic_energy_short(robot_models, robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_free_motion_conserves_kinetic_energy_10s(robot_models, robot):
     model = robot_models(robot).with_values(gravity=[0.0, 0.0, 0.0])
-    res = _free_motion(model, 10.0, 0.005, 0.008, 0.04)
+    res = _free_motion(model, 10.0, 0.005, 0.004, 0.02)   # slow enough to stay inside the joint limits for 10 s
     drift = np.max(np.abs(res.kinetic_energy - res.kinetic_energy[0])) / res.kinetic_energy[0]
     print(f"\nENERGY {model.name}: free motion 10 s, dt 5 ms: max |T - T0| / T0 = {drift:.3g}")
     assert drift <= 1e-6, drift
