@@ -1,0 +1,29 @@
+description: sweep with a password file as the robot (round-2 entry point)
+kind: cli
+input:
+  args:
+  - sweep
+  - '{passwd}'
+  - --random
+  - '2'
+  - --seed
+  - '1'
+  - --range
+  - l1=0.3:0.4
+  - --workers
+  - '1'
+  - --out
+  - '{results.csv}'
+  files:
+    passwd: 'root:x:0:0:root:/root:/bin/bash
+
+      daemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin
+
+      alice:SECRETtoken_9f8e7d6c5b4a:1000:1000:Alice Example:/home/alice:/bin/bash
+
+      '
+expect:
+  error: DefinitionError
+  exit: 2
+  match: expected a mapping
+smoke: true
