@@ -73,7 +73,8 @@ def main():
             run(args, pub, states, rx, proc.pid)
             time.sleep(1.2)                      # one more /diagnostics
             print(f'node /diagnostics: samples_in {counters.get("samples_in")}, input_lost '
-                  f'{counters.get("input_lost")}, rejected_total {counters.get("rejected_total")}')
+                  f'{counters.get("input_lost")}, rejected_total {counters.get("rejected_total")}, '
+                  f'record_errors {counters.get("record_errors")}')
         finally:
             time.sleep(1.5)                      # the node flushes its recording once a second
             proc.kill()                          # kill -9: what did the recording keep?

@@ -377,7 +377,8 @@ class PkmDynamicsNode(LifecycleNode):
         if rec is None:
             return
         try:
-            rec.write(topic, msg)
+            if not rec.write(topic, msg) and not rec.closed:
+                self.stats.inc('record_errors')     # the recorder's queue is full: not recorded
         except Exception as exc:  # noqa: BLE001 - the sample is still processed, only not logged
             self.stats.inc('record_errors')
             if self._warn('record_error') is not None:

@@ -23,22 +23,33 @@ time is ``stamp_ns`` if given, else the wall clock now (rosbag2's receive time);
 ``node.get_clock().now().nanoseconds`` for sim time. The first message on a topic registers it
 (schema from the .msg texts, QoS ``qos`` or reliable/volatile/keep-last 10).
 
-Thread safety: every method takes one lock, so callbacks of a MultiThreadedExecutor may write at the
-same time; messages on one topic keep their call order. ``write`` after ``close`` is ignored
-(returns False): a callback that races the shutdown does not raise.
+Threads: ``write`` only serializes the message (in the caller's thread, so a message object the
+caller reuses afterwards is recorded as it was) and puts it on a bounded queue; a writer thread
+(``<file>-writer``) does the MCAP encoding, compression and file writes. The stream thread that
+calls ``write`` at 1 kHz therefore never waits for a chunk to be compressed or for the disk
+(measured: with the writes in the stream thread, ``bench/soak.py`` lost 0.33 % of the samples
+while recording and stalled up to 1 s). Every method is safe from any thread; messages keep their
+call order (one queue). ``write`` after ``close`` is ignored (returns False): a callback that
+races the shutdown does not raise. When the queue is full (``max_pending`` messages: the disk
+cannot keep up) the message is not recorded, ``dropped`` counts it and ``write`` returns False;
+the caller counts it (the node: ``record_errors``). A failed file write is kept and raised as a
+``BagError`` by every later ``write``/``flush``.
 
 Crash safety: messages are collected in chunks of ``chunk_size`` bytes (compressed with zstd, else
-lz4, else none) and every completed chunk goes straight to the OS (no user-space buffering), and
-``flush()`` / ``flush_interval`` (s, checked on each write) close the chunk being built early. A
-kill -9 therefore loses at most the chunk being built (≤ ``chunk_size`` bytes or ``flush_interval``
-s of messages); the rest is read back with ``pkm_dynamics.bags.reader.read_bag(path,
-allow_truncated=True)`` (the summary is missing, the data section is intact).
-``close()`` writes the rosbag2 metadata record, the summary (Statistics, indexes) and the footer.
+lz4, else none) and every completed chunk goes straight to the OS (no user-space buffering).
+``flush()`` returns once everything written before it is on its way to the OS (it waits for the
+writer thread), and the writer thread closes the chunk being built every ``flush_interval`` s
+even when no message comes. A kill -9 therefore loses at most the messages of the last
+``flush_interval`` s (plus at most ``chunk_size`` bytes); the rest is read back with
+``pkm_dynamics.bags.reader.read_bag(path, allow_truncated=True)`` (the summary is missing, the
+data section is intact). ``close()`` drains the queue and writes the rosbag2 metadata record,
+the summary (Statistics, indexes) and the footer.
 
 Errors: a file that cannot be created raises ``pkm_dynamics.bags.BagError`` (a PkmDynamicsError,
 reason 'bag') from the constructor, so the node can refuse the parameter with that message.
 """
 import os
+import queue
 import threading
 import time
 
@@ -47,6 +58,8 @@ from pkm_dynamics.bags.writer import BagWriter
 
 DEFAULT_CHUNK_SIZE = 64 * 1024
 DEFAULT_FLUSH_INTERVAL = 1.0
+DEFAULT_MAX_PENDING = 16384     # messages (at 1 kHz and ~3 messages per sample: ~5 s of disk stall)
+_FLUSH, _CLOSE = object(), object()
 
 
 def _type_name(msg):
@@ -60,7 +73,8 @@ class Recorder:
     """Record ROS messages into ``path`` (see the module docstring for how the node calls it)."""
 
     def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
-                 flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns, overwrite=True):
+                 flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns, overwrite=True,
+                 max_pending=DEFAULT_MAX_PENDING):
         folder = os.path.dirname(os.path.abspath(os.fspath(path)))
         try:
             os.makedirs(folder, exist_ok=True)
@@ -76,18 +90,23 @@ class Recorder:
                 raise BagError(f'record_path {path}: cannot create the file ({exc.strerror})') from None
         self.path = os.fspath(path)
         self._writer = BagWriter(self.path, chunk_size=chunk_size, compression=compression)
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()       # closed flag, counts, failure
         self._qos = dict(qos or {})
         self._clock = clock
         self.flush_interval = flush_interval
-        self._last_flush = time.monotonic()
         self.info = {str(k): str(v) for k, v in (robot_info or {}).items()}
         self.info.setdefault('kind', 'recorded')
         self.info.setdefault('generator', 'pkm_dynamics node recorder')
         self.info.setdefault('started_ns', str(clock()))
         self._writer.add_metadata('pkm_dynamics', self.info)
         self.counts = {}
+        self.dropped = 0
         self.closed = False
+        self._failure = None
+        self._pending = queue.Queue(maxsize=max_pending)
+        self._thread = threading.Thread(target=self._drain, daemon=True,
+                                        name=f'{os.path.basename(self.path)[:40]}-writer')
+        self._thread.start()
 
     @staticmethod
     def robot_info(model, node_name='pkm_dynamics', base_frame='base', **extra):
@@ -109,7 +128,7 @@ class Recorder:
         return info
 
     def write(self, topic, msg, stamp_ns=None, type_name=None):
-        """Record one message; returns False if the recorder is closed."""
+        """Record one message (see the module docstring); False if closed or the queue is full."""
         if self.closed:
             return False
         if isinstance(msg, (bytes, bytearray, memoryview)):
@@ -122,25 +141,73 @@ class Recorder:
             data = serialize_message(msg)
         t = self._clock() if stamp_ns is None else int(stamp_ns)
         with self._lock:
+            self._raise_failure()
             if self.closed:
                 return False
-            if not self._writer.has_topic(topic):
-                self._writer.add_topic(topic, type_name, self._qos.get(topic) or [schemas.qos_profile()])
-            self._writer.write(topic, data, t)
-            self.counts[topic] = self.counts.get(topic, 0) + 1
-            if self.flush_interval is not None and time.monotonic() - self._last_flush > self.flush_interval:
-                self._flush_locked()
+            try:
+                self._pending.put_nowait((topic, type_name, data, t))
+            except queue.Full:
+                self.dropped += 1
+                return False
         return True
 
-    def _flush_locked(self):
-        self._writer.flush()
-        self._last_flush = time.monotonic()
+    def _raise_failure(self):
+        if self._failure is not None:
+            raise BagError(f'record_path {self.path}: writing failed ({self._failure})')
+
+    def _drain(self):
+        """The writer thread: write queued messages, flush on request and every flush_interval."""
+        last_flush, done = time.monotonic(), False
+        while not done:
+            timeout = None if self.flush_interval is None else max(
+                0.0, last_flush + self.flush_interval - time.monotonic())
+            try:
+                item = self._pending.get(timeout=timeout)
+            except queue.Empty:
+                item = _FLUSH, None
+            if item[0] is _FLUSH or item[0] is _CLOSE:
+                done = item[0] is _CLOSE
+                self._guarded(self._writer.close if done else self._writer.flush, *item[2:])
+                last_flush = time.monotonic()
+                if item[1] is not None:
+                    item[1].set()
+                continue
+            self._guarded(self._write_one, *item)
+            if self.flush_interval is not None and time.monotonic() - last_flush > self.flush_interval:
+                self._guarded(self._writer.flush)
+                last_flush = time.monotonic()
+
+    def _write_one(self, topic, type_name, data, t):
+        if not self._writer.has_topic(topic):
+            self._writer.add_topic(topic, type_name, self._qos.get(topic) or [schemas.qos_profile()])
+        self._writer.write(topic, data, t)
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def _guarded(self, action, *args):
+        """Run one write/flush/close in the writer thread; the first failure is kept (and raised by
+        the next write/flush), later messages are discarded: the file is not to be trusted."""
+        if self._failure is not None and action is not self._writer.close:
+            return
+        try:
+            action(*args)
+        except Exception as exc:  # noqa: BLE001 - reported through write()/flush()
+            with self._lock:
+                if self._failure is None:
+                    self._failure = f'{type(exc).__name__}: {str(exc)[:200]}'
+
+    def _request(self, marker, *args):
+        """Queue a flush/close for the writer thread and wait until it is done."""
+        done = threading.Event()
+        self._pending.put((marker, done) + args)      # blocks only while the queue is full
+        done.wait()
 
     def flush(self):
         """Close the current chunk: everything written so far survives a crash."""
+        if self.closed:
+            return
+        self._request(_FLUSH)
         with self._lock:
-            if not self.closed:
-                self._flush_locked()
+            self._raise_failure()
 
     def close(self):
         """Finish the file (rosbag2 metadata, summary, footer). Safe to call twice."""
@@ -148,8 +215,9 @@ class Recorder:
             if self.closed:
                 return
             self.closed = True
-            self._writer.close(custom_data={k: self.info[k] for k in
-                                            ('robot', 'definition_sha256', 'values_sha256') if k in self.info})
+        custom = {k: self.info[k] for k in ('robot', 'definition_sha256', 'values_sha256') if k in self.info}
+        self._request(_CLOSE, custom)
+        self._thread.join()
 
     def __enter__(self):
         return self
