@@ -199,7 +199,9 @@ class Recorder:
         """Queue a flush/close for the writer thread and wait until it is done."""
         done = threading.Event()
         self._pending.put((marker, done) + args)      # blocks only while the queue is full
-        done.wait()
+        while not done.wait(0.1):
+            if not self._thread.is_alive():           # a flush that raced close(): nothing to wait for
+                return
 
     def flush(self):
         """Close the current chunk: everything written so far survives a crash."""

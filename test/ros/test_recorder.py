@@ -102,6 +102,68 @@ def test_unwritable_path_is_a_bag_error(tmp_path):
         Recorder(tmp_path)                                    # a folder, not a file
 
 
+def _joint_state(k):
+    from sensor_msgs.msg import JointState
+    js = JointState()
+    js.name, js.effort = ['j'], [float(k)]
+    return js
+
+
+def test_a_slow_disk_never_blocks_the_writer_and_drops_are_counted(tmp_path):
+    """The caller's write only queues (the file work is the writer thread's): while the disk is
+    stalled, writes return at once, a full queue drops and counts, and after the stall every
+    message that was accepted is in the file, in order."""
+    from pkm_dynamics.ros.recorder import Recorder
+    from pkm_dynamics.bags.reader import read_bag
+    rec = Recorder(tmp_path / 'stall.mcap', {'robot': 'none'}, max_pending=50)
+    stalled, release = threading.Event(), threading.Event()
+    real_write = rec._writer.write
+
+    def slow_write(*args, **kwargs):
+        stalled.set()
+        release.wait(10)
+        return real_write(*args, **kwargs)
+    rec._writer.write = slow_write
+    t0 = time.monotonic()
+    accepted = [k for k in range(200) if rec.write('/x', _joint_state(k), stamp_ns=10**9 + k)]
+    elapsed = time.monotonic() - t0
+    assert stalled.wait(5)
+    release.set()
+    rec.close()
+    assert elapsed < 5.0                                  # nobody waited for the stalled disk
+    assert rec.dropped == 200 - len(accepted) and 40 <= len(accepted) <= 51
+    bag = read_bag(tmp_path / 'stall.mcap')
+    assert bag.complete and [m.effort[0] for _, m in bag.messages['/x']] == [float(k) for k in accepted]
+
+
+def test_a_failed_file_write_is_raised_by_the_next_call(tmp_path):
+    from pkm_dynamics.bags import BagError
+    from pkm_dynamics.ros.recorder import Recorder
+    rec = Recorder(tmp_path / 'fail.mcap', {'robot': 'none'})
+
+    def broken(*args, **kwargs):
+        raise OSError(28, 'No space left on device')
+    rec._writer.write = broken
+    assert rec.write('/x', _joint_state(0))
+    with pytest.raises(BagError, match='writing failed .*No space left'):
+        rec.flush()
+    with pytest.raises(BagError, match='writing failed'):
+        rec.write('/x', _joint_state(1))
+    rec.close()
+
+
+def test_flush_racing_close_returns(tmp_path):
+    from pkm_dynamics.ros.recorder import Recorder
+    for i in range(20):
+        rec = Recorder(tmp_path / f'race{i}.mcap', {'robot': 'none'})
+        rec.write('/x', _joint_state(0))
+        flusher = threading.Thread(target=rec.flush)
+        flusher.start()
+        rec.close()
+        flusher.join(5)
+        assert not flusher.is_alive()
+
+
 def test_concurrent_writers(tmp_path):
     from sensor_msgs.msg import JointState
     from pkm_dynamics.ros.recorder import Recorder
