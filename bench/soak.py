@@ -31,7 +31,10 @@ def _summary(label, sent, rx):
     lat = sorted((rx[s] - s) / 1e6 for s in sent if s in rx)
     p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else float('nan')
     med = statistics.median(lat) if lat else float('nan')
-    return f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} {med:9.3f} {p99:8.3f}'
+    worst = lat[-1] if lat else float('nan')
+    late = sum(1 for x in lat if x > 5.0)
+    return (f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} {med:9.3f} {p99:8.3f} '
+            f'{worst:8.1f} {late:7d}')
 
 
 def publish(pub, states, rate, seconds, sent, on_tick):
@@ -92,7 +95,8 @@ def run(args, pub, states, rx, pid):
         if k % sample_every == 0:
             rss.append((k / args.rate, rss_mb(pid)))
     print(f'soak: {args.robot} at {args.rate:g} Hz for {args.minutes:g} min, recording')
-    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"median ms":>9} {"p99 ms":>8}')
+    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"median ms":>9} {"p99 ms":>8} '
+          f'{"max ms":>8} {">5 ms":>7}')
     publish(pub, states, args.rate, args.minutes * 60, sent, tick)
     time.sleep(2.0)
     for m in range(0, len(sent), per_minute):
