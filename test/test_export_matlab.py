@@ -73,6 +73,7 @@ for k = 1:rows(S)
   printf('%d %s\\n', st, sprintf('%.17g ', [tau_a; tau_s; J'(:); Y'(:)]));
 end""")
     n = model.dof
+    assert len(lines) == len(rows), f"octave printed {len(lines)} lines for {len(rows)} states"
     p_vec = model.dynamics_parameters()
     for r, line in zip(rows, lines):
         vals = [float(x) for x in line.split()]
