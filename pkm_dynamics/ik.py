@@ -227,6 +227,12 @@ class LegSolver:
         Raises IKError (no convergence, off the motion plane, another assembly mode; the joint
         limits are checked by :meth:`check_limits`), SingularityError (κ₁ of B above max_condition) or StateError (overflow).
         """
+        q, kappa, _ = self.solve_inverse(target, q0)
+        return q, kappa
+
+    def solve_inverse(self, target, q0):
+        """:meth:`solve`, returning (q, κ₁ of B, B⁻¹ row-major): the inverse formed for the condition
+        check, which the generated platform_wrench and inverse_jacobian take (argument B)."""
         q, res, e0, b, x = self._newton(target, q0)
         if not res < IK_TOLERANCE:
             raise IKError(f"leg {self.leg + 1}: inverse kinematics did not converge (residual {res:.3g} m): "
@@ -248,9 +254,9 @@ class LegSolver:
                     _, inv = solve_small(b2, [0.0] * self.n)
                     kappa2 = condition_1norm(b2, inv)
                     if kappa2 <= self.max_condition:
-                        return q2, kappa2
+                        return q2, kappa2, [v for row in inv for v in row]
                 raise IKError(self.mode_message(diff))
-        return q, kappa
+        return q, kappa, [v for row in inv for v in row]
 
     def mode_message(self, diff, state=None):
         where = "" if state is None else f", state {state}"
@@ -292,15 +298,20 @@ class LegSolver:
                 q = [qi + scale * np.nan_to_num(d) for qi, d in zip(q, dq)]
             _, inv = solve_small(b, err)
             kappa = condition_1norm(b, inv)
-        return q, res, e0, b, x, kappa
+        return q, res, e0, b, x, kappa, [v for row in inv for v in row]
 
     def _signature_batch(self, q, x, b):
         with np.errstate(all="ignore"):
             return np.asarray(self.signature(q, x, b, np.sin, np.cos)) * np.ones(np.shape(q[0]), dtype=int)
 
     def solve_batch(self, target, q0):
-        """Newton for N states at once (arrays); states that fail raise with the first index."""
-        q, res, e0, b, x, kappa = self._newton_batch(target, q0)
+        """Newton for N states at once (arrays); states that fail raise with the first index.
+        Returns (q, κ₁); :meth:`solve_batch_inverse` also B⁻¹."""
+        return self.solve_batch_inverse(target, q0)[:2]
+
+    def solve_batch_inverse(self, target, q0):
+        """:meth:`solve_batch` returning (q, κ₁, B⁻¹ row-major), arrays over the N states."""
+        q, res, e0, b, x, kappa, inv = self._newton_batch(target, q0)
         n_states = np.shape(res)[0] if np.ndim(res) else 1
         if self.branch is not None:
             wrong = (self._signature_batch(q, x, b) != self.branch) & (res < IK_TOLERANCE)
@@ -313,6 +324,7 @@ class LegSolver:
                 b = [[np.where(good, a, c) for a, c in zip(ra, rc)] for ra, rc in zip(redo[3], b)]
                 x = [np.where(good, a, c) for a, c in zip(redo[4], x)]
                 kappa = np.where(good, redo[5], kappa)
+                inv = [np.where(good, a, c) for a, c in zip(redo[6], inv)]
         bad = ~(res < IK_TOLERANCE)
         if np.any(bad):
             k = int(np.argmax(bad))
@@ -332,7 +344,7 @@ class LegSolver:
             if np.any(diff):
                 k = int(np.argmax(diff != 0))
                 raise IKError(self.mode_message(int(diff[k]), state=k))
-        return q, kappa
+        return q, kappa, inv
 
     def check_limits_batch(self, q):
         """check_limits for N solutions (arrays); the error names the first state."""

@@ -339,11 +339,12 @@ class Model:
 
     def _evaluate_python(self, data, pos, rot, x):
         """The NumPy/Python fallback of pkm_evaluate (same checks, same order, same layout)."""
-        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data._q)]
+        legs = [s.solve_inverse(s.target(pos, rot), q0) for s, q0 in zip(self._solvers, data._q)]
+        q_legs, b_inv = [q for q, _, _ in legs], [bi for _, _, bi in legs]
         f, n = self._module, self.dof
         try:
-            pw = f.platform_wrench(math.sin, math.cos, math.sqrt, x, q_legs, self._params)
-            jinv = np.array(f.inverse_jacobian(math.sin, math.cos, math.sqrt, x, q_legs, self._params),
+            pw = f.platform_wrench(math.sin, math.cos, math.sqrt, x, q_legs, b_inv, self._params)
+            jinv = np.array(f.inverse_jacobian(math.sin, math.cos, math.sqrt, x, q_legs, b_inv, self._params),
                             dtype=float).reshape(n, n)
         except (OverflowError, ZeroDivisionError, ValueError):
             raise StateError(native.NON_FINITE) from None
@@ -471,19 +472,21 @@ class Model:
     def _evaluate_batch_python(self, pos, rot, x, data):
         """(N, out_size) rows of the NumPy fallback, every state started from data's warm start."""
         f, n, m = self._module, self.dof, pos.shape[0]
-        q_legs = []
+        q_legs, b_inv = [], []
         for s, q0 in zip(self._solvers, data._q):
             target = s.target([pos[:, i] for i in range(3)], [[rot[:, i, j] for j in range(3)] for i in range(3)])
-            q, _ = s.solve_batch(target, [np.full(m, v) for v in q0])
+            q, _, bi = s.solve_batch_inverse(target, [np.full(m, v) for v in q0])
             q_legs.append(q)
+            b_inv.append(bi)
         cols = [x[:, k] for k in range(21)]
 
         def rows(values):
             return np.stack([np.broadcast_to(np.asarray(v, float), (m,)) for v in values], axis=1)
 
         with np.errstate(all="ignore"):
-            pw = rows(f.platform_wrench(np.sin, np.cos, np.sqrt, cols, q_legs, self._params))
-            jinv = rows(f.inverse_jacobian(np.sin, np.cos, np.sqrt, cols, q_legs, self._params)).reshape(m, n, n)
+            pw = rows(f.platform_wrench(np.sin, np.cos, np.sqrt, cols, q_legs, b_inv, self._params))
+            jinv = rows(f.inverse_jacobian(np.sin, np.cos, np.sqrt, cols, q_legs, b_inv, self._params)
+                        ).reshape(m, n, n)
             efforts = self._solve_efforts(jinv, pw[:, :n])
             for s, q in zip(self._solvers, q_legs):
                 s.check_limits_batch(q)

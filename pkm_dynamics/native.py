@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .compiler import EVALUATOR_VERSION
 from .errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
@@ -114,12 +115,16 @@ def layout_mismatch(lib, n_out, g_size):
     if (dims[3], dims[4], dims[5]) != (n_out, g_size, NINFO):
         return (f"stale C evaluator (out/geometry/info sizes {dims[3]}/{dims[4]}/{dims[5]}, this runtime passes "
                 f"{n_out}/{g_size}/{NINFO}); regenerate the model")
+    if dims[6] != EVALUATOR_VERSION:
+        return f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION}); regenerate the model"
     return None
 
 
 def geometry_vector(solvers, n_t):
     """G of generator/c_kernel.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
-    universal-pair flags, limits, the home solution and the home branch signatures."""
+    universal-pair flags, limits, the home solution, the home branch signatures and cos/sin of the
+    rows' gamma and alpha (G_TRIG: math.cos/sin are the C library's, so the same numbers as
+    pkm_core_pack_trig)."""
     g = []
     for s in solvers:
         g += [v for row in s.ra for v in row] + s.a + s.p
@@ -132,6 +137,8 @@ def geometry_vector(solvers, n_t):
     for s in solvers:
         g += s.home
     g += [float(s.branch) for s in solvers]
+    for row in first.chain:
+        g += [math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])]
     return [float(v) for v in g]
 
 

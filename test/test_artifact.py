@@ -82,7 +82,9 @@ def test_model_json_provenance(models, robot):
     assert info["dof"] == len(raw["platform_dof"]) == model.dof
     oc = info["operation_counts"]
     for f in FUNCTIONS:
-        assert type(oc[f]) is int and oc[f] > 0, (f, oc.get(f))
+        # J_s^qa of a platform without rotation is the legs' B⁻¹ rows from the IK: 0 operations
+        assert type(oc[f]) is int and (oc[f] > 0 or (f == "inverse_jacobian" and not set(raw["platform_dof"])
+                                                       & {"rx", "ry", "rz"})), (f, oc.get(f))
     # τ_s contains every leg's projected dynamics: far more work than one leg IK step
     assert oc["platform_wrench"] > len(raw["legs"]) * oc["leg_ik"] / 2
     # the recorded checksum is the module's

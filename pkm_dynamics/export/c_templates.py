@@ -79,8 +79,9 @@ typedef struct pkm_X_values {
     /* derived by pkm_X_values_update(): the generated code's inputs */
     double packed_parameters[PKM_X_N_PARAMETERS];  /* order: PKM_X_PARAMETER_NAMES */
     double packed_geometry[PKM_X_N_GEOMETRY];      /* per leg base_rotation, base_position, coupling;
-                                                      MDH rows, universal pairs, limits, home solution
-                                                      and its branch signatures (c_kernel.py) */
+                                                      MDH rows, universal pairs, limits, home solution,
+                                                      its branch signatures and cos/sin of the rows'
+                                                      constant angles (c_kernel.py) */
     double packed_options[5];
     int ready;                                     /* 1 after a successful update */
 } pkm_X_values;
@@ -438,15 +439,16 @@ pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
     return PKM_X_OK;
 }
 
-/* IK from the warm start for the pose of s (the warm start advances on success). */
+/* IK from the warm start for the pose of s (the warm start advances on success); bi gets the legs'
+   B^-1 (NLEGS*NT*NT, what inverse_jacobian takes). */
 static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *X,
-                                double *qq)
+                                double *qq, double *bi)
 {
     double pos[3], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st = pkm_X_prepare(v, ws, s, X, pos);
     if (st) return (pkm_X_status)st;
     memcpy(qq, ws->q, sizeof ws->q);
-    st = pkm_core_solve_legs(X, pos, qq, v->packed_parameters, v->packed_geometry, v->packed_options, info);
+    st = pkm_core_solve_legs(X, pos, qq, v->packed_parameters, v->packed_geometry, v->packed_options, info, bi);
     if (st) return (pkm_X_status)st;
     memcpy(ws->q, qq, sizeof ws->q);
     return PKM_X_OK;
@@ -455,10 +457,10 @@ static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, cons
 pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                   double *mass_matrix, double *coriolis, double *gravity)
 {
-    double X[21], qq[NLEGS * NT], out[DOF * DOF + 2 * DOF];
+    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT], out[DOF * DOF + 2 * DOF];
     int st, k;
     if (!mass_matrix || !coriolis || !gravity) return PKM_X_INVALID_ARGUMENT;
-    st = pkm_X_solve(v, ws, s, X, qq);
+    st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
     for (k = 15; k < 21; k++) X[k] = 0.0;
     dynamics_terms(X, qq, v->packed_parameters, out);
@@ -471,10 +473,10 @@ pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, co
 
 pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *y)
 {
-    double X[21], qq[NLEGS * NT];
+    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT];
     int st;
     if (!y) return PKM_X_INVALID_ARGUMENT;
-    st = pkm_X_solve(v, ws, s, X, qq);
+    st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
     regressor(X, qq, v->packed_parameters, y);
     return pkm_X_finite(y, DOF * PKM_X_N_REGRESSOR) ? PKM_X_OK : PKM_X_NONFINITE_RESULT;
@@ -483,12 +485,12 @@ pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const p
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian)
 {
-    double X[21], qq[NLEGS * NT], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
+    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st;
     if (!jacobian) return PKM_X_INVALID_ARGUMENT;
-    st = pkm_X_solve(v, ws, s, X, qq);
+    st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
-    st = pkm_core_jacobian(X, qq, v->packed_parameters, v->packed_options, jacobian, jinv, info);
+    st = pkm_core_jacobian(X, qq, bi, v->packed_parameters, v->packed_options, jacobian, jinv, info);
     return (pkm_X_status)st;
 }
 

@@ -89,11 +89,14 @@ X = [R(1, :), R(2, :), R(3, :), motion(1, :), motion(2, :), motion(3, :), motion
 end
 """
 
-SOLVE_LEGS = r"""function [q, status, info] = pkm_X_solve_legs(v, X, pos, q0)
+SOLVE_LEGS = r"""function [q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0)
 % Leg IK by Newton from q0 (n_legs x n_leg_joints) with the generated coupling-point Jacobian, then the
 % checks: status 1 no convergence, 2 off the leg's motion space, 3 leg Jacobian singular. info = [leg, value].
-% On failure q is q0 (the warm start stays where it was).
+% bi (n_legs x n_leg_joints^2): per leg the inverse of the free-row leg Jacobian B, row-major, the
+% argument B of the generated platform_wrench and inverse_jacobian. On failure q is q0 (the warm start
+% stays where it was).
 o = v.options; nt = v.n_leg_joints; q = q0; qs = q0; status = 0; info = [0, 0];
+bi = NaN(v.n_legs, nt * nt); bs = bi;
 R = [X(1:3); X(4:6); X(7:9)];
 for i = 1:v.n_legs
   g = v.geometry(i, :); ra = [g(1:3); g(4:6); g(7:9)]; a = g(10:12)'; p = g(13:15)';
@@ -113,22 +116,23 @@ for i = 1:v.n_legs
   info = [i, res];
   if ~ok, status = 1; return; end
   if ~isempty(v.other) && any(abs(e0(v.other)) > o.plane_tolerance), info = [i, max(abs(e0(v.other)))]; status = 2; return; end
-  kappa = norm(B, 1) * norm(inv(B), 1);
+  Bi = inv(B); kappa = norm(B, 1) * norm(Bi, 1);
   if ~(kappa <= o.max_condition), info = [i, kappa]; status = 3; return; end
-  qs(i, :) = qi;
+  qs(i, :) = qi; bs(i, :) = reshape(Bi', 1, []);
 end
-q = qs; info = [0, 0];
+q = qs; bi = bs; info = [0, 0];
 end
 """
 
-IK = r"""function [q, status, info] = pkm_X_ik(v, position, quaternion, q0)
+IK = r"""function [q, status, info, bi] = pkm_X_ik(v, position, quaternion, q0)
 % Leg joint positions (n_legs x n_leg_joints) of a platform pose, Newton from q0 (default: the home
 % solution, i.e. the assembly mode of the definition). status 0 = ok (codes in v.status_names).
+% bi: the legs' inverse free-row Jacobians (pkm_X_solve_legs).
 if nargin < 4 || isempty(q0), q0 = v.q_home; end
 [X, pos, status] = pkm_X_state(v, position, quaternion, [0 0 0], [0 0 0], [0 0 0], [0 0 0]);
-q = q0; info = [0, 0];
+q = q0; info = [0, 0]; bi = NaN(v.n_legs, v.n_leg_joints ^ 2);
 if status ~= 0, return; end
-[q, status, info] = pkm_X_solve_legs(v, X, pos, q0);
+[q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0);
 end
 """
 
@@ -142,10 +146,10 @@ tau_a = NaN(n, 1); tau_s = NaN(n, 1); qd = NaN(nl, nt); qdd = NaN(nl, nt);
 [X, pos, status] = pkm_X_state(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc);
 q = q0;
 if status ~= 0, return; end
-[q, status] = pkm_X_solve_legs(v, X, pos, q0);
+[q, status, ~, bi] = pkm_X_solve_legs(v, X, pos, q0);
 if status ~= 0, return; end
-out = pkm_X_gen_platform_wrench(X, q, v.parameters);
-J = reshape(pkm_X_gen_inverse_jacobian(X, q, v.parameters), n, n)';
+out = pkm_X_gen_platform_wrench(X, q, bi, v.parameters);
+J = reshape(pkm_X_gen_inverse_jacobian(X, q, bi, v.parameters), n, n)';
 if ~(norm(J, 1) * norm(inv(J), 1) <= v.options.max_condition), status = 4; return; end
 tau_s = out(1:n)';
 qd = reshape(out(n + 1:n + nl * nt), nt, nl)';
@@ -159,10 +163,10 @@ INVERSE_JACOBIAN = r"""function [J, status, q] = pkm_X_inverse_jacobian(v, posit
 % J_s^qa (dof x dof): qd_a = J [v; omega] (free rows), at the IK solution of the pose (Newton from q0).
 if nargin < 4 || isempty(q0), q0 = v.q_home; end
 J = NaN(v.dof);
-[q, status] = pkm_X_ik(v, position, quaternion, q0);
+[q, status, ~, bi] = pkm_X_ik(v, position, quaternion, q0);
 if status ~= 0, return; end
 X = pkm_X_state(v, position, quaternion, [0 0 0], [0 0 0], [0 0 0], [0 0 0]);
-J = reshape(pkm_X_gen_inverse_jacobian(X, q, v.parameters), v.dof, v.dof)';
+J = reshape(pkm_X_gen_inverse_jacobian(X, q, bi, v.parameters), v.dof, v.dof)';
 end
 """
 

@@ -4,7 +4,8 @@ A syntax-directed translation of the artifact's checked module, parsed with :fun
 (never executed): every statement of the straight-line code maps to one MATLAB statement, indices
 shift to 1-based, ``**`` becomes ``^``, the ``sin, cos, sqrt`` arguments are dropped (MATLAB's
 own functions), a leg-function call ``(a, b,) = _f(sin, cos, sqrt, Q[i], X, P, o)`` becomes
-``call_out0 = f(Q(i + 1, :), X, P, o); a = call_out0(1); ...``, the returned tuple a row vector.
+``call_out0 = f(Q(i + 1, :), X, P, o); a = call_out0(1); ...`` (leg i's B⁻¹ ``B[i]`` likewise a row
+``B(i + 1, :)``), the returned tuple a row vector.
 """
 
 import ast
@@ -65,8 +66,8 @@ def _expr(node, leg_row=False):
         return f"{node.func.id}(" + ", ".join(_expr(a) for a in node.args) + ")"
     if isinstance(node, ast.Subscript) and isinstance(node.value, ast.Name):
         index = _one_based(node.slice)
-        if leg_row and node.value.id == "Q":     # Q[i]: leg i's joints, a row of the NLEGS x NT matrix
-            return f"Q({index}, :)"
+        if leg_row and node.value.id in ("Q", "B"):   # Q[i] / B[i]: leg i's joints / B^-1, a row of the
+            return f"{node.value.id}({index}, :)"      # NLEGS x NT (x NT, row-major) matrix
         return f"{node.value.id}({index})"
     raise ValueError(f"unexpected expression {ast.dump(node)[:80]} in generated code")
 

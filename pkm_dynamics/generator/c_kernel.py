@@ -17,7 +17,13 @@ allocation, no I/O, bounded loops; the caller owns the warm start Q and the vect
 G (geometry vector, built by native.geometry_vector for the runtime, by the export's
 values_update): per leg R_A (9), a (3), p_K (3); the leg joints' MDH rows (6 each: gamma b alpha d
 theta r), universal-pair flags (NT), limits (lo, hi per joint, ±inf if none), the home solution
-(NLEGS*NT) and the home branch signature per leg.
+(NLEGS*NT), the home branch signature per leg, and cos/sin of the rows' constant angles (4 each:
+cos gamma, sin gamma, cos alpha, sin alpha; pkm_core_pack_trig), so that the branch signature of
+every call evaluates only the joint angles' cos/sin.
+
+Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
+after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
+NLEGS*NT*NT), which therefore contain no leg inverse of their own.
 """
 
 import re
@@ -37,7 +43,7 @@ _LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
 
 def geometry_size(n_legs, n_t):
     """len(G) (the G_SIZE macro)."""
-    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs
+    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t
 
 
 def layout_defines(definition):
@@ -53,7 +59,7 @@ def layout_defines(definition):
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}",
         "#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
         "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
-        "#define G_SIZE (G_BRANCH + NLEGS)",
+        "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)",
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
         f"static const int JTYPE[{n_t}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_t])}}};",
@@ -143,10 +149,10 @@ static double pkm_core_norm1(int n, const double *a)
     return best;
 }
 
-/* 1 if b (NT x NT) is invertible with kappa_1 <= max_cond; *kappa gets the condition (inf if singular). */
-static int pkm_core_leg_regular(const double *b, double max_cond, double *kappa)
+/* 1 if b (NT x NT) is invertible with kappa_1 <= max_cond; *kappa gets the condition (inf if singular),
+   binv the inverse (what the generated leg functions use: the leg's only inverse of the call). */
+static int pkm_core_leg_regular(const double *b, double max_cond, double *kappa, double *binv)
 {
-    double binv[NT * NT];
     if (!pkm_core_invert_small(NT, b, binv)) { *kappa = HUGE_VAL; return 0; }
     *kappa = pkm_core_norm1(NT, b) * pkm_core_norm1(NT, binv);
     return *kappa <= max_cond;
@@ -158,13 +164,25 @@ static double pkm_core_det_small(int n, const double *b)
     if (n == 2) return b[0] * b[3] - b[1] * b[2];
     return b[0] * (b[4] * b[8] - b[5] * b[7]) - b[1] * (b[3] * b[8] - b[5] * b[6]) + b[2] * (b[3] * b[7] - b[4] * b[6]);
 }
+
+/* G_TRIG from the MDH rows in G_CHAIN: cos/sin of gamma and alpha, once per value set. */
+static void pkm_core_pack_trig(double *G)
+{
+    int j;
+    for (j = 0; j < NT; j++) {
+        const double *row = G + G_CHAIN + 6 * j;
+        double *t = G + G_TRIG + 4 * j;
+        t[0] = cos(row[0]); t[1] = sin(row[0]); t[2] = cos(row[2]); t[3] = sin(row[2]);
+    }
+}
 """
 
 _LEG_IK = r"""
 /* Branch signature of one leg solution (see pkm_dynamics/ik.py): bit 0 = det B > 0; bit 1 + m =
    (z_k x (x_K - o_k+1)) . z_k+1 > 0 for the m-th universal-joint pair k flagged in G_UPAIR.
-   Frames from the MDH rows in G_CHAIN (the same loop as ik.chain_frames), only up to the last
-   flagged pair (the per-call cost: this runs on every leg solution). */
+   Frames from the MDH rows in G_CHAIN and their constant cos/sin in G_TRIG (the same loop as
+   ik.chain_frames), only up to the last flagged pair (the per-call cost: this runs on every leg
+   solution). */
 static int pkm_core_branch_signature(const double *G, const double *q, const double *x, const double *b)
 {
     int sig = pkm_core_det_small(NT, b) > 0.0 ? 1 : 0, m = 0, last = -1, i, j, k;
@@ -172,9 +190,8 @@ static int pkm_core_branch_signature(const double *G, const double *q, const dou
     const double *chain = G + G_CHAIN, *upair = G + G_UPAIR;
     for (j = 1; j < NT; j++) if (upair[j - 1] != 0.0) last = j;
     for (j = 0; j <= last; j++) {
-        const double *row = chain + 6 * j;    /* gamma b alpha d theta r */
-        const double cg = row[0] == 0.0 ? 1.0 : cos(row[0]), sg = row[0] == 0.0 ? 0.0 : sin(row[0]);
-        const double ca = row[2] == 0.0 ? 1.0 : cos(row[2]), sa = row[2] == 0.0 ? 0.0 : sin(row[2]);
+        const double *row = chain + 6 * j, *trig = G + G_TRIG + 4 * j;    /* gamma b alpha d theta r */
+        const double cg = trig[0], sg = trig[1], ca = trig[2], sa = trig[3];
         const double c[9] = {cg, -sg * ca, sg * sa, sg, cg * ca, -cg * sa, 0.0, sa, ca};
         double t[9], z[3], theta, r, ct, st;
         for (i = 0; i < 3; i++) org[i] += rot[3 * i + 2] * row[1];
@@ -253,23 +270,24 @@ static void pkm_core_target(int i, const double *X, const double *pos, const dou
     for (k = 0; k < 3; k++) target[k] = pos[k] + X[3 * k] * p[0] + X[3 * k + 1] * p[1] + X[3 * k + 2] * p[2];
 }
 
-/* Converged, on the motion plane and regular: 0, or the status with info[1] set. */
+/* Converged, on the motion plane and regular: 0, or the status with info[1] set; binv = b^-1. */
 static int pkm_core_leg_checks(int ok, double res, const double *e0, const double *b, double max_cond, double plane_tol,
-                               double *info)
+                               double *info, double *binv)
 {
     double kappa;
     int r;
     if (ok < 0) { info[1] = res; return 5; }
     if (!ok) { info[1] = res; return 1; }
     for (r = 0; r < N_OTHER; r++) if (fabs(e0[OTHER[r]]) > plane_tol) { info[1] = fabs(e0[OTHER[r]]); return 2; }
-    if (!pkm_core_leg_regular(b, max_cond, &kappa)) { info[1] = kappa; return 3; }
+    if (!pkm_core_leg_regular(b, max_cond, &kappa, binv)) { info[1] = kappa; return 3; }
     return 0;
 }
 
 /* IK of leg i into q (warm start in, solution out) in the home assembly mode of G; a solution in
-   another mode is retried once from the home solution (ik.py LegSolver.solve). */
+   another mode is retried once from the home solution (ik.py LegSolver.solve). binv (NT x NT) gets
+   the inverse of the free-row leg Jacobian at the solution. */
 static int pkm_core_leg_solve(int i, const double *X, const double *pos, double *q, const double *P, const double *G,
-                              const double *opts, double *info)
+                              const double *opts, double *info, double *binv)
 {
     const double max_cond = opts[4];
     double target[3], fk[3 + 3 * NT], b[NT * NT], e0[3], res, kappa;
@@ -277,14 +295,14 @@ static int pkm_core_leg_solve(int i, const double *X, const double *pos, double 
     pkm_core_target(i, X, pos, G, target);
     info[0] = i;
     ok = pkm_core_leg_newton(i, target, q, P, G, opts, e0, b, fk, &res, info);   /* sets res: call first */
-    status = pkm_core_leg_checks(ok, res, e0, b, max_cond, opts[1], info);
+    status = pkm_core_leg_checks(ok, res, e0, b, max_cond, opts[1], info, binv);
     if (status) return status;
     diff = pkm_core_branch_signature(G, q, fk, b) ^ want;
     if (diff) {          /* another assembly mode: once more from the home solution */
         double q2[NT];
         memcpy(q2, G + G_HOME + i * NT, sizeof q2);
         if (pkm_core_leg_newton(i, target, q2, P, G, opts, e0, b, fk, &res, info) == 1
-            && pkm_core_branch_signature(G, q2, fk, b) == want && pkm_core_leg_regular(b, max_cond, &kappa)) {
+            && pkm_core_branch_signature(G, q2, fk, b) == want && pkm_core_leg_regular(b, max_cond, &kappa, binv)) {
             memcpy(q, q2, sizeof q2);
         } else {
             info[1] = diff;
@@ -306,13 +324,14 @@ static int pkm_core_check_limits(const double *qq, const double *G, double *info
     return 0;
 }
 
-/* Every leg from the warm start qq (overwritten), then the joint limits: 0 or the status. */
+/* Every leg from the warm start qq (overwritten), then the joint limits: 0 or the status. bi
+   (NLEGS*NT*NT) gets the legs' B^-1 (the argument B of platform_wrench and inverse_jacobian). */
 static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, const double *P, const double *G,
-                               const double *opts, double *info)
+                               const double *opts, double *info, double *bi)
 {
     int i, status;
     for (i = 0; i < NLEGS; i++) {
-        status = pkm_core_leg_solve(i, X, pos, qq + i * NT, P, G, opts, info);
+        status = pkm_core_leg_solve(i, X, pos, qq + i * NT, P, G, opts, info, bi + i * NT * NT);
         if (status) return status;
     }
     info[0] = -1.0;
@@ -320,19 +339,20 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
 }
 
 /* The home assembly mode: Newton from the seed qq (NLEGS*NT, overwritten) at the pose (X, pos),
-   any leg condition accepted; writes the solution and its branch signatures into G_HOME and
-   G_BRANCH of G, then checks the limits (as model.py's _home_ik). 0 or the status. */
+   any leg condition accepted; fills G_TRIG from G_CHAIN, writes the solution and its branch
+   signatures into G_HOME and G_BRANCH of G, then checks the limits (as model.py's _home_ik). */
 static int pkm_core_home(const double *X, const double *pos, double *qq, const double *P, double *G,
                          const double *opts, double *info)
 {
-    double target[3], fk[3 + 3 * NT], b[NT * NT], e0[3], res;
+    double target[3], fk[3 + 3 * NT], b[NT * NT], binv[NT * NT], e0[3], res;
     int i, status;
+    pkm_core_pack_trig(G);
     for (i = 0; i < NLEGS; i++) {
         double *q = qq + i * NT;
         pkm_core_target(i, X, pos, G, target);
         info[0] = i;
         const int ok = pkm_core_leg_newton(i, target, q, P, G, opts, e0, b, fk, &res, info);
-        status = pkm_core_leg_checks(ok, res, e0, b, HUGE_VAL, opts[1], info);
+        status = pkm_core_leg_checks(ok, res, e0, b, HUGE_VAL, opts[1], info, binv);
         if (status) return status;
         memcpy(G + G_HOME + i * NT, q, sizeof(double) * NT);
         G[G_BRANCH + i] = pkm_core_branch_signature(G, q, fk, b);
@@ -343,12 +363,12 @@ static int pkm_core_home(const double *X, const double *pos, double *qq, const d
 """
 
 _EVALUATE = r"""
-/* J_s^qa at the solved legs and its inverse with the condition check (status 4). */
-static int pkm_core_jacobian(const double *X, const double *qq, const double *P, const double *opts,
+/* J_s^qa at the solved legs (bi: their B^-1) and its inverse with the condition check (status 4). */
+static int pkm_core_jacobian(const double *X, const double *qq, const double *bi, const double *P, const double *opts,
                              double *jac, double *jinv, double *info)
 {
     double kappa;
-    inverse_jacobian(X, qq, P, jac);
+    inverse_jacobian(X, qq, bi, P, jac);
     if (!pkm_core_invert(DOF, jac, jinv)) { info[1] = HUGE_VAL; return 4; }
     kappa = pkm_core_norm1(DOF, jac) * pkm_core_norm1(DOF, jinv);
     info[1] = kappa;
@@ -366,17 +386,17 @@ static int pkm_core_jacobian(const double *X, const double *qq, const double *P,
 static int pkm_core_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
                              const double *opts, double *out, double *info)
 {
-    double qq[NLEGS * NT], pw[DOF + 2 * NLEGS * NT], jac[DOF * DOF], jinv[DOF * DOF];
+    double qq[NLEGS * NT], bi[NLEGS * NT * NT], pw[DOF + 2 * NLEGS * NT], jac[DOF * DOF], jinv[DOF * DOF];
     int i, j, status;
     memcpy(qq, Q, sizeof qq);
     info[0] = -1.0; info[1] = 0.0; info[2] = -1.0; info[3] = 0.0; info[4] = 0.0;
     for (i = 0; i < NLEGS; i++) {
-        status = pkm_core_leg_solve(i, X, pos, qq + i * NT, P, G, opts, info);
+        status = pkm_core_leg_solve(i, X, pos, qq + i * NT, P, G, opts, info, bi + i * NT * NT);
         if (status) return status;
     }
     info[0] = -1.0;
-    platform_wrench(X, qq, P, pw);
-    status = pkm_core_jacobian(X, qq, P, opts, jac, jinv, info);
+    platform_wrench(X, qq, bi, P, pw);
+    status = pkm_core_jacobian(X, qq, bi, P, opts, jac, jinv, info);
     if (status) return status;
     status = pkm_core_check_limits(qq, G, info);
     if (status) return status;

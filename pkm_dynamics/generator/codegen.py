@@ -11,6 +11,7 @@ same function evaluates Python floats (one state, fastest) or NumPy arrays (a ba
 
 import ast
 import math
+import re
 
 import sympy as sp
 from sympy.printing.str import StrPrinter
@@ -85,10 +86,11 @@ def to_code(expr):
 
 
 class Call:
-    """A call of a generated leg function: ``outs = fn(leg i's joints, X, P, offset)``."""
+    """A call of a generated leg function: ``outs = fn(leg i's joints, X, P, offset)``; with
+    ``inverse`` also leg i's B⁻¹ (``B[i]``, after the joints) from the caller's IK."""
 
-    def __init__(self, fn, leg, offset, outs):
-        self.fn, self.leg, self.offset, self.outs = fn, leg, offset, list(outs)
+    def __init__(self, fn, leg, offset, outs, inverse=False):
+        self.fn, self.leg, self.offset, self.outs, self.inverse = fn, leg, offset, list(outs), inverse
 
 
 def lower(block, outputs):
@@ -156,19 +158,28 @@ def emit_function(name, signature, block, outputs, loads, calls=(), c_signature=
     py = [f"def {name}({signature}):"]
     py += [f"    {s} = {loads[s]}" for s in loaded]
     for c in calls:
-        py.append(f"    ({', '.join(c.outs)},) = {c.fn}(sin, cos, sqrt, Q[{c.leg}], X, P, {c.offset})")
+        b = f"B[{c.leg}], " if c.inverse else ""
+        py.append(f"    ({', '.join(c.outs)},) = {c.fn}(sin, cos, sqrt, Q[{c.leg}], {b}X, P, {c.offset})")
     py += [f"    {s} = {to_code(e)}" for s, e in order]
     py.append("    return (" + ", ".join(to_code(o) for o in outs) + ("," if len(outs) == 1 else "") + ")")
-    cc = [f"{c_signature} {{"]
-    cc += [f"    const double {s} = {loads[s]};" for s in loaded]
+    cc = [f"    const double {s} = {loads[s]};" for s in loaded]
     for k, c in enumerate(calls):
+        b = f"B + {c.leg * n_t * n_t}, " if c.inverse else ""
         cc.append(f"    double _r{k}[{len(c.outs)}];")
-        cc.append(f"    {c.fn}(Q + {c.leg * n_t}, X, P, {c.offset}, _r{k});")
+        cc.append(f"    {c.fn}(Q + {c.leg * n_t}, {b}X, P, {c.offset}, _r{k});")
         cc += [f"    const double {o} = _r{k}[{j}];" for j, o in enumerate(c.outs)]
     cc += [f"    const double {s} = {_c_printer.doprint(e)};" for s, e in order]
     cc += [f"    out[{k}] = {_c_printer.doprint(o)};" for k, o in enumerate(outs)]
-    cc.append("}")
+    cc = [f"{c_signature} {{"] + _unused_parameters(c_signature, cc) + cc + ["}"]
     return "\n".join(py) + "\n", "\n".join(cc) + "\n"
+
+
+def _unused_parameters(c_signature, body):
+    """``(void)name;`` for each pointer parameter the body never reads (a row of J_s^qa from a given
+    B⁻¹ needs no leg joints), so the export builds with -Wall -Wextra -Werror."""
+    params = re.findall(r"\*\s*(\w+)\s*[,)]", c_signature)
+    text = "\n".join(body)
+    return [f"    (void){p};" for p in params if p != "out" and not re.search(rf"\b{p}\b", text)]
 
 
 def count_operations(source):

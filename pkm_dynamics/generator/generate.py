@@ -37,6 +37,12 @@ SIG_TOP = "sin, cos, sqrt, X, Q, P"
 C_SIG_IK = "static void leg_ik(const double *q, const double *P, double *out)"
 C_SIG_LEG = "static void {}(const double *q, const double *X, const double *P, int o, double *out)"
 C_SIG_TOP = "static void {}(const double *X, const double *Q, const double *P, double *out)"
+# the evaluator's hot path (τ_s, J_s^qa) also takes B⁻¹ of every leg (B: per leg NT*NT, row-major),
+# the inverse its IK formed for the leg condition check: each leg Jacobian is inverted once per call
+SIG_LEG_B = "sin, cos, sqrt, q, B, X, P, o"
+SIG_TOP_B = "sin, cos, sqrt, X, Q, B, P"
+C_SIG_LEG_B = "static void {}(const double *q, const double *B, const double *X, const double *P, int o, double *out)"
+C_SIG_TOP_B = "static void {}(const double *X, const double *Q, const double *B, const double *P, double *out)"
 
 
 def generate_model(definition, model_dir=None, fold_values=False, values=None, parameters=2):
@@ -229,7 +235,8 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
     loads_shared = {s: f"P[{index[nm]}]" for nm, s in layout.items()}
     loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
     loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q)}
-    loads = {**st.loads, **loads_shared, **loads_leg, **loads_q}
+    b_inv, loads_b = projection.leg_inverse_symbols(n_t)
+    loads = {**st.loads, **loads_shared, **loads_leg, **loads_q, **loads_b}
 
     def lp(name):
         return generic_leg[name]
@@ -264,15 +271,15 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
     for v in leg_variants:
         sfx = "" if v is None else f"_{v + 1}"
         b = codegen.Block("t")
-        wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp)
-        emit(f"_leg_wrench{sfx}", SIG_LEG, b, wrench + qd + qdd, leg_index=v,
-             c_signature=C_SIG_LEG.format(f"_leg_wrench{sfx}"))
+        wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp, b_inv)
+        emit(f"_leg_wrench{sfx}", SIG_LEG_B, b, wrench + qd + qdd, leg_index=v,
+             c_signature=C_SIG_LEG_B.format(f"_leg_wrench{sfx}"))
         for a in actives:
             if v is not None and definition.legs[v].active_joint != a:
                 continue
             b = codegen.Block("t")
-            emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG, b, projection.leg_jacobian_row_block(b, st, leg, lp, a),
-                 leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_jrow_a{a}{sfx}"))
+            emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG_B, b, projection.leg_jacobian_row_block(b, st, leg, lp, a, b_inv),
+                 leg_index=v, c_signature=C_SIG_LEG_B.format(f"_leg_jrow_a{a}{sfx}"))
         b = codegen.Block("t")
         mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
         emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
@@ -282,10 +289,10 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
         emit(f"_leg_regressor{sfx}", SIG_LEG, b, [x for row in y for x in row], leg_index=v,
              c_signature=C_SIG_LEG.format(f"_leg_regressor{sfx}"))
 
-    def call(fn, i, outs):
+    def call(fn, i, outs, inverse=False):
         if numbers is None:
-            return codegen.Call(fn, i, leg_offset(definition, i), outs)
-        return codegen.Call(f"{fn}_{i + 1}", i, 0, outs)
+            return codegen.Call(fn, i, leg_offset(definition, i), outs, inverse)
+        return codegen.Call(f"{fn}_{i + 1}", i, 0, outs, inverse)
 
     n_legs = len(definition.legs)
     # τ_s = τ_P + Σ J_s^{qj ᵀ} τ_j  (eq. 3.48)
@@ -296,20 +303,20 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
         w = [f"w{i}_{k}" for k in range(n)]
         qd = [f"qd{i}_{k}" for k in range(n_t)]
         qdd = [f"qdd{i}_{k}" for k in range(n_t)]
-        calls.append(call("_leg_wrench", i, w + qd + qdd))
+        calls.append(call("_leg_wrench", i, w + qd + qdd, inverse=True))
         wsum = [acc + sp.Symbol(x) for acc, x in zip(wsum, w)]
         qds += [sp.Symbol(x) for x in qd]
         qdds += [sp.Symbol(x) for x in qdd]
-    emit("platform_wrench", SIG_TOP, b, wsum + qds + qdds, calls, c_signature=C_SIG_TOP.format("platform_wrench"))
+    emit("platform_wrench", SIG_TOP_B, b, wsum + qds + qdds, calls, c_signature=C_SIG_TOP_B.format("platform_wrench"))
 
     # J_s^{qa}: active rows of every leg (eq. 3.45/3.46)
     b = codegen.Block("p")
     calls, rows_out = [], []
     for i, lg in enumerate(definition.legs):
         outs = [f"j{i}_{k}" for k in range(n)]
-        calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs))
+        calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=True))
         rows_out += [sp.Symbol(x) for x in outs]
-    emit("inverse_jacobian", SIG_TOP, b, rows_out, calls, c_signature=C_SIG_TOP.format("inverse_jacobian"))
+    emit("inverse_jacobian", SIG_TOP_B, b, rows_out, calls, c_signature=C_SIG_TOP_B.format("inverse_jacobian"))
 
     # explicit M, c, g in quasi-coordinates (eq. 3.49–3.52)
     b = codegen.Block("p")
@@ -351,7 +358,9 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
     header = (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
               f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"
               "Functions take sin, cos, sqrt (math.* for one state, numpy.* for a batch), the state X\n"
-              "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P.\n"
+              "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P;\n"
+              "platform_wrench and inverse_jacobian also B, per leg B^-1 (row-major) of the IK's free-row\n"
+              "leg Jacobian B = S_t R_A dx_K/dq at Q.\n"
               '"""\n\n')
     source = header + "\n\n".join(py_parts)
     c_source = csource.c_module(definition, c_parts)

@@ -114,21 +114,33 @@ def _inverse(block, m, det_simplified=None):
     return adj.applyfunc(entry)
 
 
+def leg_inverse_symbols(n):
+    """B⁻¹ of one leg as input symbols ``Bi_rc`` (n×n) and how generated code reads them (``B[k]``,
+    row-major): the evaluator passes the numeric inverse its IK formed for the condition check."""
+    m = sp.Matrix(n, n, [sp.Symbol(f"Bi_{r}{c}") for r in range(n) for c in range(n)])
+    return m, {m[r, c]: f"B[{r * n + c}]" for r in range(n) for c in range(n)}
+
+
 class LegFrame:
     """Leg kinematics staged into a block, for one leg at given q.
 
     B = S_t R_A J maps leg joint rates to the free translational rows of the coupling point
-    velocity in frame 0. With three translational DOF the work is done in the leg base frame A
-    (only J⁻¹ is formed, vectors are rotated), which is cheaper than forming B⁻¹ = J⁻¹ R_Aᵀ.
+    velocity in frame 0. ``b_inv`` given (input symbols, :func:`leg_inverse_symbols`): B⁻¹ comes
+    from the IK, nothing is inverted here (the evaluator's hot path: one leg inverse per call).
+    Otherwise it is formed symbolically; with three translational DOF the work is then done in
+    the leg base frame A (only J⁻¹ is formed, vectors are rotated), cheaper than B⁻¹ = J⁻¹ R_Aᵀ.
     """
 
-    def __init__(self, block, st, leg, lp):
+    def __init__(self, block, st, leg, lp, b_inv=None):
         self.st, self.leg, self.block = st, leg, block
         self.r_a = sp.Matrix(3, 3, [lp(f"RA_{i}{j}") for i in range(3) for j in range(3)])
         self.r = block.let_matrix(st.rotation * sp.Matrix([lp("pK_x"), lp("pK_y"), lp("pK_z")]))
         self.rows = st.translational
+        self.in_leg_frame = b_inv is None and len(self.rows) == 3
+        if b_inv is not None:
+            self.b_inv = b_inv
+            return
         jac = block.let_matrix(leg.jacobian)
-        self.in_leg_frame = len(self.rows) == 3
         if self.in_leg_frame:
             self.j_inv = _inverse(block, jac, leg.jacobian_det)
         else:
@@ -185,17 +197,18 @@ def _rates_and_accelerations(block, st, leg, lf):
     return qd, qdd, {**subs_qd, **dict(zip(leg.qdd, qdd))}
 
 
-def leg_wrench_block(block, st, leg, lp):
-    """The leg's share of τ_s and its joint rates/accelerations, for the leg joints q."""
-    lf = LegFrame(block, st, leg, lp)
+def leg_wrench_block(block, st, leg, lp, b_inv=None):
+    """The leg's share of τ_s and its joint rates/accelerations, for the leg joints q (and B⁻¹)."""
+    lf = LegFrame(block, st, leg, lp, b_inv)
     qd, qdd, subs = _rates_and_accelerations(block, st, leg, lf)
     tau = block.let_matrix((leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity).xreplace(subs))
     return lf.twist_row(lf.coupling_force(tau)), list(qd), list(qdd)
 
 
-def leg_jacobian_row_block(block, st, leg, lp, active_joint):
-    """Row of the inverse Jacobian J_s^{qa} for this leg's active joint (1-based)."""
-    lf = LegFrame(block, st, leg, lp)
+def leg_jacobian_row_block(block, st, leg, lp, active_joint, b_inv=None):
+    """Row of the inverse Jacobian J_s^{qa} for this leg's active joint (1-based); with B⁻¹ given
+    it is that row, rotated into the twist: no leg joint enters."""
+    lf = LegFrame(block, st, leg, lp, b_inv)
     return lf.twist_row(lf.active_row(active_joint))
 
 
