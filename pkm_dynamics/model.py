@@ -285,8 +285,7 @@ class Model:
         data = self.data if data is None else data
         raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
         if np.ndim(position) == 1:
-            pos, quat, v, w, a, dw = [_floats(x, wd, n) for x, wd, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
-            flat = self._evaluate_flat(data, pos, quat, v, w, a, dw)
+            flat = self._evaluate_flat(data, _state_floats(raw))
             return self._result_single(flat.copy())
         arrays = [_array(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
         if any(a.ndim != 2 for a in arrays) or len({a.shape[0] for a in arrays}) != 1:
@@ -309,31 +308,28 @@ class Model:
              J_s^qa (n·n, row-major) | q of the leg joints (n_legs·n_t)]
 
         ``data`` is required (one per thread). No result object is built; with the C backend the
-        only per-call allocations are the validated input lists and the rotation rows (the C call
+        only per-call allocations are the validated input list and the rotation rows (the C call
         writes into the Data's buffers, which are copied into ``out``). On an error ``out`` and the
         warm start are unchanged.
         """
         if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == (self.out_size,)):
             raise StateError(f"out: expected a float64 NumPy array of shape ({self.out_size},), got "
                              f"{type(out).__name__} {getattr(out, 'shape', '')}")
-        out[:] = self._evaluate_flat(data, _floats(position, 3, "position"), _floats(quaternion_xyzw, 4, "quaternion_xyzw"),
-                                     _floats(linear_velocity, 3, "linear_velocity"),
-                                     _floats(angular_velocity, 3, "angular_velocity"),
-                                     _floats(linear_acceleration, 3, "linear_acceleration"),
-                                     _floats(angular_acceleration, 3, "angular_acceleration"))
+        out[:] = self._evaluate_flat(data, _state_floats((position, quaternion_xyzw, linear_velocity, angular_velocity,
+                                                          linear_acceleration, angular_acceleration)))
         return out
 
-    def _evaluate_flat(self, data, pos, quat, v, w, a, dw):
-        """One validated-shape state (float lists) -> the flat result (data's buffer, layout out_layout)."""
-        rot = _quaternion_rotation(quat)
-        self._check_dof_one(pos, rot, (v, w, a, dw))
-        x = [*rot[0], *rot[1], *rot[2], *v, *w, *a, *dw]
+    def _evaluate_flat(self, data, vals):
+        """One validated state (19 floats: position, quaternion, v, ω, a, ω̇) -> the flat result (data's
+        buffer, layout out_layout)."""
+        pos, rot = vals[:3], _quaternion_rotation(vals[3:7])
+        self._check_dof_one(pos, rot, (vals[7:10], vals[10:13], vals[13:16], vals[16:19]))
         ws = data._ws
         if ws is not None:
-            ws.x[:] = x
-            ws.pos[:] = pos
+            native.pack_state(ws.state, 0, *rot[0], *rot[1], *rot[2], *vals[7:], *pos)
             self._native.evaluate(ws)
             return ws.out_array
+        x = [*rot[0], *rot[1], *rot[2], *vals[7:]]
         data.out[:] = self._evaluate_python(data, pos, rot, x)
         return data.out
 
@@ -616,6 +612,21 @@ def _floats(x, width, name):
     if not all(map(math.isfinite, vals)):
         raise StateError(f"{name}: contains NaN or inf ({vals})")
     return vals
+
+
+def _state_floats(raw):
+    """The 19 floats of one state (position, quaternion_xyzw, v, ω, a, ω̇), validated as _floats
+    does each input: one pass for a good state, _floats' message (which input, what) otherwise."""
+    try:
+        if tuple(map(len, raw)) == _WIDTHS:
+            vals = [*map(float, raw[0]), *map(float, raw[1]), *map(float, raw[2]), *map(float, raw[3]),
+                    *map(float, raw[4]), *map(float, raw[5])]
+            total = sum(vals)
+            if total - total == 0.0:     # every value finite (inf/NaN make it NaN; an overflowing sum too)
+                return vals
+    except (TypeError, ValueError, OverflowError):
+        pass
+    return [v for x, wd, n in zip(raw, _WIDTHS, _INPUT_NAMES) for v in _floats(x, wd, n)]
 
 
 def _quaternion_rotation(q):

@@ -17,6 +17,7 @@ import ctypes
 import hashlib
 import math
 import shutil
+import struct
 import tempfile
 import threading
 from pathlib import Path
@@ -98,6 +99,10 @@ def _bind(lib, key):
     """Declare the evaluator's signatures on ``lib`` and remember it under ``key``."""
     lib.pkm_evaluate.restype = ctypes.c_int
     lib.pkm_evaluate.argtypes = [_DP] * 8
+    if hasattr(lib, "pkm_evaluate_packed"):     # absent in a stale library (layout_mismatch says so)
+        # no argtypes: its one argument is always a Workspace's own (c_void_p * 8) array, which
+        # ctypes passes by reference; declaring it would convert it on every call (~0.3 µs)
+        lib.pkm_evaluate_packed.restype = ctypes.c_int
     lib.pkm_evaluate_batch.restype = ctypes.c_int
     lib.pkm_evaluate_batch.argtypes = [ctypes.c_int, _DP, _DP, _DP, _DP, _DP, _DP, _DP,
                                        ctypes.POINTER(ctypes.c_int), _DP]
@@ -115,8 +120,9 @@ def layout_mismatch(lib, n_out, g_size):
     if (dims[3], dims[4], dims[5]) != (n_out, g_size, NINFO):
         return (f"stale C evaluator (out/geometry/info sizes {dims[3]}/{dims[4]}/{dims[5]}, this runtime passes "
                 f"{n_out}/{g_size}/{NINFO}); regenerate the model")
-    if dims[6] != EVALUATOR_VERSION:
-        return f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION}); regenerate the model"
+    if dims[6] != EVALUATOR_VERSION or not hasattr(lib, "pkm_evaluate_packed"):
+        return (f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION} with "
+                "pkm_evaluate_packed); regenerate the model")
     return None
 
 
@@ -142,16 +148,29 @@ def geometry_vector(solvers, n_t):
     return [float(v) for v in g]
 
 
+# pack_state(ws.state, 0, *x, *pos): the 21 + 3 input numbers of one call (twice as fast as slices)
+pack_state = struct.Struct("24d").pack_into
+
+
 class Workspace:
-    """The per-caller buffers of one evaluator (inputs, warm start, outputs, info)."""
+    """The per-caller buffers of one evaluator (inputs, warm start, outputs, info).
+
+    ``args``: the addresses of the eight pkm_evaluate arguments (these buffers and the evaluator's
+    P, G, options, all kept alive by this object) for pkm_evaluate_packed, one converted argument
+    per call instead of eight. ``x`` and ``pos`` are views of one buffer ``state`` (x then pos), so
+    that :data:`pack_state` fills both in one go.
+    """
 
     def __init__(self, evaluator, home):
-        self.x = (ctypes.c_double * 21)()
-        self.pos = (ctypes.c_double * 3)()
+        self.state = (ctypes.c_double * 24)()
+        self.x = (ctypes.c_double * 21).from_buffer(self.state)
+        self.pos = (ctypes.c_double * 3).from_buffer(self.state, 21 * ctypes.sizeof(ctypes.c_double))
         self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_t))(*[v for q in home for v in q])
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
+        self._buffers = (self.x, self.pos, self.q, evaluator._p, evaluator._g, evaluator._opts, self.out, self.info)
+        self.args = (ctypes.c_void_p * 8)(*[ctypes.addressof(b) for b in self._buffers])
 
 
 class NativeEvaluator:
@@ -165,7 +184,7 @@ class NativeEvaluator:
         self._p = (ctypes.c_double * len(params))(*params)
         self._g = (ctypes.c_double * len(geometry))(*geometry)
         self._opts = (ctypes.c_double * 5)(*options)
-        self._call = lib.pkm_evaluate
+        self._call = lib.pkm_evaluate_packed
 
     def workspace(self, home):
         """Fresh per-caller buffers, warm start at ``home`` (list per leg)."""
@@ -174,7 +193,7 @@ class NativeEvaluator:
     def evaluate(self, ws):
         """One state from ``ws.x`` (R row-major, v, w, a, dw) and ``ws.pos``; results in ``ws.out``,
         warm start ``ws.q`` updated on success only."""
-        status = self._call(ws.x, ws.pos, ws.q, self._p, self._g, self._opts, ws.out, ws.info)
+        status = self._call(ws.args)
         if status:
             raise_status(status, ws.info, self.solvers)
 

@@ -9,7 +9,8 @@ the joint limits, τ_a = J⁻ᵀ τ_s. Everything is reentrant: no globals (cons
 allocation, no I/O, bounded loops; the caller owns the warm start Q and the vectors P, G.
 
 - :data:`KERNEL`: static functions ``pkm_core_*``; :data:`ARTIFACT_ABI`: ``pkm_evaluate``,
-  ``pkm_evaluate_batch``, ``pkm_layout``, the exported symbols native.py binds.
+  ``pkm_evaluate_packed`` (the same, its pointers in one array), ``pkm_evaluate_batch``,
+  ``pkm_layout``, the exported symbols native.py binds.
 - csource.c_module emits ``layout_defines + generated functions + KERNEL + ARTIFACT_ABI``; the
   export (pkm_dynamics/export/c_project.py, a later stage) emits the same ``layout_defines`` and
   ``KERNEL`` with its public API instead of the ABI.
@@ -427,6 +428,13 @@ int pkm_evaluate(const double *X, const double *pos, double *Q, const double *P,
                  const double *opts, double *out, double *info)
 {
     return pkm_core_evaluate(X, pos, Q, P, G, opts, out, info);
+}
+
+/* pkm_evaluate with its eight pointers in one array a (x, pos, Q, P, G, opts, out, info): a foreign
+   call from Python converts one argument instead of eight (native.Workspace keeps a). */
+int pkm_evaluate_packed(double *const *a)
+{
+    return pkm_core_evaluate(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]);
 }
 
 int pkm_evaluate_batch(int n, const double *X, const double *pos, double *Q, const double *P, const double *G,
