@@ -13,8 +13,11 @@ ratios from the same run are the figures to quote.
 
 Honest per-call cost: the weighted operations (± 1, × 1, / 4, sin/cos/sqrt 10) one call executes:
 the generated functions (model.json operation counts) times how often they run — leg_ik once per
-Newton evaluation (counted by the library) — plus the fixed kernel (Newton updates, the leg and
-J_s^qa Gauss–Jordan inverses, the condition checks, τ_a = J⁻ᵀ τ_s).
+Newton evaluation (counted by the library) — plus the fixed kernel (Newton updates, the leg
+inverses (adjugate) and the J_s^qa Gauss–Jordan inverse, the condition checks, the branch
+signature of every leg solution, τ_a = J⁻ᵀ τ_s). Each leg's B⁻¹ is formed once per call (the
+condition check after Newton) and passed to the generated τ_s and J_s^qa code, which therefore
+holds no leg inverse of its own.
 """
 
 import argparse
@@ -94,13 +97,31 @@ def gauss_jordan_ops(n):
     return n * (4 + 2 * n + 4 * n * (n - 1))
 
 
+def branch_signature_ops(model):
+    """Weighted operations of c_kernel's pkm_core_branch_signature for one leg solution: det B, then
+    the MDH frames up to the last universal pair (cos/sin of the constant angles come from G_TRIG;
+    the joint angle's cos/sin are computed, except after the last pair)."""
+    nt = model.definition.n_leg_joints
+    pairs = model._solvers[0].pairs
+    ops = 3 if nt == 2 else 17                                        # det B
+    last = max(pairs) + 1 if pairs else -1
+    for j in range(last + 1):
+        ops += 6 + 45 + 6 + 6 + 2 + 6                                 # b, Rz(γ)Rx(α), d, θ/r, z·r
+        if j > 0 and (j - 1) in pairs:
+            ops += 17                                                 # (z_k × (x_K − o)) · z_k+1
+        if j < last:
+            ops += 20 + 18                                            # cos/sin θ, Rz(θ)
+    return ops
+
+
 def executed_ops(model, evaluations_per_call):
     """Weighted operations one inverse-dynamics call executes (generated code + kernel)."""
     oc = model.info["operation_counts"]
     n, nt, legs = model.dof, model.definition.n_leg_joints, len(model.definition.legs)
     per_eval = oc["leg_ik"] + 21 + 5 * nt * nt + 2 * nt + 10          # leg_ik, residual, B, |e|
     per_step = gauss_jordan_ops(nt) + 2 * nt * nt + 4 * nt + 14         # B⁻¹, Δq, |Δq|, update
-    per_leg = 18 + gauss_jordan_ops(nt) + 2 * nt * nt + 1              # target, final κ(B) check
+    # target, B⁻¹ once more at the solution (for κ(B) and for the generated τ_s and J), κ(B), branch signature
+    per_leg = 18 + gauss_jordan_ops(nt) + 2 * nt * nt + 1 + branch_signature_ops(model)
     once = oc["platform_wrench"] + oc["inverse_jacobian"] + gauss_jordan_ops(n) + 2 * n * n + 1 + 2 * n * n
     steps = max(0.0, evaluations_per_call - legs)
     return once + legs * per_leg + evaluations_per_call * per_eval + steps * per_step

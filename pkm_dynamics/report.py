@@ -36,7 +36,9 @@ def abdellatif_counts(definition, form, dependent=()):
 
     t0 = time.perf_counter()
     names = parameter_names(definition, 1 if form == 1 else 2)
-    _, _, counts = build_source(definition, names, form=form, dependent=dependent)
+    # τ and J from the leg joints alone (leg inverses formed symbolically), as Job 2018 counts them;
+    # the artifact's own functions take the IK's numeric B⁻¹ instead (bench/bench_c.py counts a call)
+    _, _, counts = build_source(definition, names, form=form, dependent=dependent, inverse_input=False)
     return counts, "platform_wrench", "inverse_jacobian", time.perf_counter() - t0
 
 
@@ -65,6 +67,9 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
         "like them), assignment 1 — the weights of Table 5.7 of Job 2018. τ is the platform wrench τ_s",
         "(all leg joint coordinates given, as in Job 2018), J the inverse Jacobian J_s^qa; the numeric",
         "solve τ_a = J⁻ᵀ τ_s is not counted (Job 2018 inverts symbolically for the 3-DOF robots only).",
+        "The abdellatif rows form the leg Jacobian inverses symbolically from the leg joints (τ from q",
+        "alone); the model's own evaluator takes them from its IK instead, one numeric inverse per leg",
+        "per call (`bench/bench_c.py` reports the operations one call executes).",
         "Breakdown: additions / multiplications / divisions / sin·cos·sqrt / assignments.",
         "All values (lengths, base frames, coupling points, inertial parameters, gravity) stay symbolic",
         "inputs, as in Job 2018. Parameter forms: 1 = mass, CoM, inertia about the CoM; 2 = mass, first",

@@ -203,12 +203,15 @@ def dynpar1_substitution(definition):
     return subs
 
 
-def build_source(definition, names, numbers=None, form=2, dependent=()):
+def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_input=True):
     """Python and C source of the model and its op counts.
 
     ``names`` is the parameter layout; ``numbers`` folds the values in; ``form`` is the dynamics
     parameter form (1, 2 or 3) and ``dependent`` the DynPar 2 parameters that the base parameters
-    (form 3) regroup away (set to zero in the code).
+    (form 3) regroup away (set to zero in the code). ``inverse_input``: platform_wrench and
+    inverse_jacobian take the legs' B⁻¹ from the IK (argument B, the artifact's form); False
+    forms it symbolically from Q alone (what `pkm-dynamics report` counts beside Job 2018, whose
+    τ takes only the leg joints).
     """
     index = {n: i for i, n in enumerate(names)}
     shared = {n: sp.Symbol(n) for n in parameter_names(definition, 2)}
@@ -236,6 +239,10 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
     loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
     loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q)}
     b_inv, loads_b = projection.leg_inverse_symbols(n_t)
+    sig_leg, c_sig_leg, sig_top, c_sig_top = (SIG_LEG_B, C_SIG_LEG_B, SIG_TOP_B, C_SIG_TOP_B) if inverse_input \
+        else (SIG_LEG, C_SIG_LEG, SIG_TOP, C_SIG_TOP)
+    if not inverse_input:
+        b_inv = None
     loads = {**st.loads, **loads_shared, **loads_leg, **loads_q, **loads_b}
 
     def lp(name):
@@ -272,14 +279,14 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
         sfx = "" if v is None else f"_{v + 1}"
         b = codegen.Block("t")
         wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp, b_inv)
-        emit(f"_leg_wrench{sfx}", SIG_LEG_B, b, wrench + qd + qdd, leg_index=v,
-             c_signature=C_SIG_LEG_B.format(f"_leg_wrench{sfx}"))
+        emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
+             c_signature=c_sig_leg.format(f"_leg_wrench{sfx}"))
         for a in actives:
             if v is not None and definition.legs[v].active_joint != a:
                 continue
             b = codegen.Block("t")
-            emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG_B, b, projection.leg_jacobian_row_block(b, st, leg, lp, a, b_inv),
-                 leg_index=v, c_signature=C_SIG_LEG_B.format(f"_leg_jrow_a{a}{sfx}"))
+            emit(f"_leg_jrow_a{a}{sfx}", sig_leg, b, projection.leg_jacobian_row_block(b, st, leg, lp, a, b_inv),
+                 leg_index=v, c_signature=c_sig_leg.format(f"_leg_jrow_a{a}{sfx}"))
         b = codegen.Block("t")
         mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
         emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
@@ -303,20 +310,20 @@ def build_source(definition, names, numbers=None, form=2, dependent=()):
         w = [f"w{i}_{k}" for k in range(n)]
         qd = [f"qd{i}_{k}" for k in range(n_t)]
         qdd = [f"qdd{i}_{k}" for k in range(n_t)]
-        calls.append(call("_leg_wrench", i, w + qd + qdd, inverse=True))
+        calls.append(call("_leg_wrench", i, w + qd + qdd, inverse=inverse_input))
         wsum = [acc + sp.Symbol(x) for acc, x in zip(wsum, w)]
         qds += [sp.Symbol(x) for x in qd]
         qdds += [sp.Symbol(x) for x in qdd]
-    emit("platform_wrench", SIG_TOP_B, b, wsum + qds + qdds, calls, c_signature=C_SIG_TOP_B.format("platform_wrench"))
+    emit("platform_wrench", sig_top, b, wsum + qds + qdds, calls, c_signature=c_sig_top.format("platform_wrench"))
 
     # J_s^{qa}: active rows of every leg (eq. 3.45/3.46)
     b = codegen.Block("p")
     calls, rows_out = [], []
     for i, lg in enumerate(definition.legs):
         outs = [f"j{i}_{k}" for k in range(n)]
-        calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=True))
+        calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=inverse_input))
         rows_out += [sp.Symbol(x) for x in outs]
-    emit("inverse_jacobian", SIG_TOP_B, b, rows_out, calls, c_signature=C_SIG_TOP_B.format("inverse_jacobian"))
+    emit("inverse_jacobian", sig_top, b, rows_out, calls, c_signature=c_sig_top.format("inverse_jacobian"))
 
     # explicit M, c, g in quasi-coordinates (eq. 3.49–3.52)
     b = codegen.Block("p")
