@@ -10,6 +10,7 @@ import json
 import math
 import os
 import re
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -161,14 +162,55 @@ class RobotDefinition:
     def structure_sha256(self):
         return _sha256(self.structure())
 
+    def derived_cache(self):
+        """A dict for what is derived from this definition and kept (see :class:`_ValueGroups`):
+        not a field, so never compared, hashed or part of the structure."""
+        return self.__dict__.setdefault("_derived_cache", {})   # frozen dataclass: beside the fields
+
     def values(self, constants=None, platform=None, links=None, gravity=None):
         """Evaluate every value; keyword overrides replace constants/platform/links/gravity.
 
         ``constants``: {name: number} (names of this definition only); ``platform``: a BodyValues
         or {mass, com, inertia} (any subset; inertia as the 6 numbers [xx, yy, zz, xy, xz, yz] about
         the CoM or a 3x3 matrix); ``links``: a list of such entries (None keeps a link); ``gravity``:
-        3 numbers. Every problem is reported at once in a DefinitionError.
+        3 numbers. Every problem is reported at once in a DefinitionError. The arrays of the
+        result are read-only: groups of expressions whose constants did not change since the last
+        call are not evaluated again (:class:`_ValueGroups`), so results share them.
         """
+        consts = self._merged_constants(constants)
+        problems = []
+        g = _ValueGroups(self, consts, problems)
+        chain = [{"type": j.type, **dict(zip(MDH_KEYS, g.numbers(("chain", i), [j.mdh[k] for k in MDH_KEYS],
+                                                                    f"chain[{i}].{{}}", MDH_KEYS)))}
+                 for i, j in enumerate(self.chain)]
+        limits = tuple(_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
+        body_values = [g.body(i, b, f"links[{i}]") for i, b in enumerate(self.links)]
+        plat = g.body("platform", self.platform, "platform")
+        if links is not None:
+            links = list(links) if isinstance(links, (list, tuple)) else None
+            if links is None or len(links) > len(body_values):
+                problems.append(f"links: expected a list of at most {len(body_values)} overrides")
+            else:
+                body_values = [_override_body(b, o, f"links[{i}]", problems) if o is not None else b
+                               for i, (b, o) in enumerate(zip(body_values, links + [None] * len(body_values)))]
+        if platform is not None:
+            plat = _override_body(plat, platform, "platform", problems)
+        legs = [self._leg_values(i, leg, g) for i, leg in enumerate(self.legs)]
+        grav = g.array("gravity", self.gravity, "gravity[{}]")
+        if gravity is not None:
+            grav = _read_only(_vector(gravity, 3, "gravity", problems, grav))
+        home_p = g.array("home.position", self.home_position, "home.position[{}]")
+        home_r = g.rotation("home.euler", self.home_euler, "home.euler[{}]")
+        if not problems:
+            for i, b in enumerate(body_values):
+                problems += g.body_problems(b, f"links[{i}]")
+            problems += g.body_problems(plat, "platform")
+        if problems:
+            raise DefinitionError(problems, self.source)
+        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits)
+
+    def _merged_constants(self, constants):
+        """The definition's constants with the overrides (DefinitionError naming each bad one)."""
         consts = dict(self.constants)
         problems = []
         if constants is not None and not isinstance(constants, dict):
@@ -183,56 +225,96 @@ class RobotDefinition:
                 consts[k] = _number(v)
         if problems:
             raise DefinitionError(problems, self.source)
+        return consts
 
-        def ev(expr, path):
-            try:
-                return expr.evaluate(consts)
-            except expressions.ExpressionError as exc:
-                problems.append(f"{path}: {exc}")
-                return 0.0
-
-        chain = []
-        for i, j in enumerate(self.chain):
-            row = {"type": j.type}
-            row.update({k: ev(j.mdh[k], f"chain[{i}].{k}") for k in MDH_KEYS})
-            chain.append(row)
-        limits = tuple(_limit_values(j, i, self.coupling_joint, ev, problems) for i, j in enumerate(self.chain))
-        body_values = [_body_values(b, ev, f"links[{i}]") for i, b in enumerate(self.links)]
-        plat = _body_values(self.platform, ev, "platform")
-        if links is not None:
-            links = list(links) if isinstance(links, (list, tuple)) else None
-            if links is None or len(links) > len(body_values):
-                problems.append(f"links: expected a list of at most {len(body_values)} overrides")
-            else:
-                body_values = [_override_body(b, o, f"links[{i}]", problems) if o is not None else b
-                               for i, (b, o) in enumerate(zip(body_values, links + [None] * len(body_values)))]
-        if platform is not None:
-            plat = _override_body(plat, platform, "platform", problems)
-        legs = []
-        for i, leg in enumerate(self.legs):
-            p = f"legs[{i}]"
-            legs.append(LegValues(
-                base_position=np.array([ev(e, f"{p}.base.position[{k}]") for k, e in enumerate(leg.base_position)]),
-                base_rotation=euler_to_matrix([ev(e, f"{p}.base.euler[{k}]") for k, e in enumerate(leg.base_euler)],
-                                              self.euler),
-                coupling=np.array([ev(e, f"{p}.coupling[{k}]") for k, e in enumerate(leg.coupling)]),
-                active_joint=leg.active_joint, ik_seed=np.array(leg.ik_seed, dtype=float),
-                actuator_name=leg.actuator_name))
-        grav = np.array([ev(e, f"gravity[{k}]") for k, e in enumerate(self.gravity)])
-        if gravity is not None:
-            grav = _vector(gravity, 3, "gravity", problems, grav)
-        home_p = np.array([ev(e, f"home.position[{k}]") for k, e in enumerate(self.home_position)])
-        home_r = euler_to_matrix([ev(e, f"home.euler[{k}]") for k, e in enumerate(self.home_euler)], self.euler)
-        if not problems:
-            for i, b in enumerate(body_values):
-                problems += _check_body(b, f"links[{i}]")
-            problems += _check_body(plat, "platform")
-        if problems:
-            raise DefinitionError(problems, self.source)
-        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits)
+    def _leg_values(self, i, leg, g):
+        p = f"legs[{i}]"
+        return LegValues(base_position=g.array((p, "position"), leg.base_position, p + ".base.position[{}]"),
+                         base_rotation=g.rotation((p, "euler"), leg.base_euler, p + ".base.euler[{}]"),
+                         coupling=g.array((p, "coupling"), leg.coupling, p + ".coupling[{}]"),
+                         active_joint=leg.active_joint, ik_seed=g.literal((p, "seed"), leg.ik_seed),
+                         actuator_name=leg.actuator_name)
 
 
-def _limit_values(joint, i, coupling_joint, ev, problems):
+class _ValueGroups:
+    """The expression groups of one :meth:`RobotDefinition.values` call (a chain row, a body, a leg's
+    base position, ...). Each group's last result is kept on the definition with the bits of the
+    constants it reads: a group whose constants are unchanged (a design that sweeps other
+    constants, the literal parts) is not evaluated, converted or validated again. The kept results
+    are the same numbers a fresh evaluation gives (same code, same inputs); groups with a problem
+    are never kept. One entry per group bounds the memory; concurrent calls at worst evaluate twice.
+    """
+
+    def __init__(self, definition, consts, problems):
+        memo = definition.derived_cache()
+        self.memo, self.consts, self.problems, self.euler = memo, consts, problems, definition.euler
+
+    def _cached(self, tag, exprs):
+        """(key, kept value or None) of group ``tag``: the key packs the bits of the constants it reads."""
+        names = self.memo.get(("names", tag))
+        if names is None:
+            names = sorted(set().union(*(e.names for e in exprs)))
+            self.memo[("names", tag)] = names
+        key = struct.pack(f"{len(names)}d", *(self.consts.get(n, math.nan) for n in names))
+        kept = self.memo.get(tag)
+        return key, (kept[1] if kept is not None and kept[0] == key else None)
+
+    def _group(self, tag, exprs, path, build, labels=None):
+        key, value = self._cached(tag, exprs)
+        if value is None:
+            before = len(self.problems)
+            value = build([self.ev(e, path.format(labels[k] if labels else k)) for k, e in enumerate(exprs)])
+            if len(self.problems) == before:
+                self.memo[tag] = (key, value)
+        return value
+
+    def ev(self, expr, path):
+        try:
+            return expr.evaluate(self.consts)
+        except expressions.ExpressionError as exc:
+            self.problems.append(f"{path}: {exc}")
+            return 0.0
+
+    def numbers(self, tag, exprs, path, labels=None):
+        return self._group(tag, exprs, path, tuple, labels)
+
+    def array(self, tag, exprs, path):
+        return self._group(tag, exprs, path, lambda v: _read_only(np.array(v, dtype=float)))
+
+    def literal(self, tag, numbers):
+        return self._group(tag, (), "", lambda _: _read_only(np.array(numbers, dtype=float)))
+
+    def rotation(self, tag, exprs, path):
+        return self._group((tag, "R"), exprs, path, lambda v: _read_only(euler_to_matrix(v, self.euler)))
+
+    def body(self, tag, body, path):
+        exprs = (body.mass,) + tuple(body.com) + tuple(body.inertia)
+        return self._group(("body", tag), exprs, path + ".{}", lambda v: BodyValues(
+            mass=v[0], com=_read_only(np.array(v[1:4])), inertia=_read_only(_inertia_matrix(v[4:10]))), _BODY_KEYS)
+
+    def body_problems(self, b, path):
+        """_check_body of ``b``, kept per path with the bits of its mass and inertia."""
+        try:
+            key = struct.pack("10d", b.mass, *np.ravel(b.inertia))
+        except (struct.error, TypeError):      # a BodyValues given as an override that is not 1 + 3x3 numbers
+            return _check_body(b, path)
+        kept = self.memo.get(("check", path))
+        if kept is not None and kept[0] == key:
+            return list(kept[1])
+        problems = _check_body(b, path)
+        self.memo[("check", path)] = (key, tuple(problems))
+        return problems
+
+
+_BODY_KEYS = ["mass"] + [f"com[{k}]" for k in range(3)] + [f"inertia[{k}]" for k in range(6)]
+
+
+def _read_only(a):
+    a.flags.writeable = False
+    return a
+
+
+def _limit_values(joint, i, coupling_joint, groups, problems):
     """(lo, hi) floats of chain row i's optional ``limits``, or None."""
     if joint.limits is None:
         return None
@@ -240,7 +322,7 @@ def _limit_values(joint, i, coupling_joint, ev, problems):
         problems.append(f"chain[{i}].limits: limits on the coupling joint and the rows after it are not supported "
                         f"(their angles are not computed); limit the leg joints 1 .. {coupling_joint - 1}")
         return None
-    lo, hi = (ev(e, f"chain[{i}].limits[{k}]") for k, e in enumerate(joint.limits))
+    lo, hi = groups.numbers(("limits", i), joint.limits, f"chain[{i}].limits[{{}}]")
     if not lo < hi:
         problems.append(f"chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
     return (lo, hi)
@@ -280,12 +362,6 @@ def _vector(v, n, path, problems, default):
 def _inertia_matrix(i6):
     xx, yy, zz, xy, xz, yz = i6
     return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
-
-
-def _body_values(body, ev, path):
-    return BodyValues(mass=ev(body.mass, f"{path}.mass"),
-                      com=np.array([ev(e, f"{path}.com[{k}]") for k, e in enumerate(body.com)]),
-                      inertia=_inertia_matrix([ev(e, f"{path}.inertia[{k}]") for k, e in enumerate(body.inertia)]))
 
 
 def _override_body(b, o, path, problems):

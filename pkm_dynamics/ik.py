@@ -116,6 +116,12 @@ def universal_pairs(rows, tolerance=1e-9):
     return pairs
 
 
+@functools.lru_cache(maxsize=16)
+def _shared_pairs(rows):
+    """universal_pairs of a chain given as hashable rows: every leg of a model has the same chain."""
+    return tuple(universal_pairs([dict(row) for row in rows]))
+
+
 def _cross(a, b):
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
@@ -157,7 +163,7 @@ class LegSolver:
         self.leg = leg_index
         self.max_condition = max_condition
         self.chain = [dict(row) for row in chain]
-        self.pairs = universal_pairs(self.chain) if self.chain else []
+        self.pairs = list(_shared_pairs(tuple(tuple(sorted(row.items())) for row in self.chain))) if self.chain else []
         self.limits = list(limits) if limits else [None] * n_joints
         self.home, self.branch = None, None
 

@@ -25,6 +25,7 @@ Hannover, eq. 3.48–3.54)
     q̇_a = J_s^qa ṡ,   τ_a = J_s^qa⁻ᵀ τ_s        actuator velocities and efforts
 """
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass
@@ -37,8 +38,8 @@ from .ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolv
 from .parameters import combine_payload, leg_offset, parameter_values, parameter_vector
 from .rotations import QUATERNION_TOLERANCE, matrix_to_quaternion, quaternion_rows, quaternion_to_matrix
 
-__all__ = ["Model", "Data", "InverseDynamicsResult", "load_model", "QUATERNION_TOLERANCE", "DOF_TOLERANCE",
-           "MAX_CONDITION"]
+__all__ = ["Model", "Data", "InverseDynamicsResult", "PreparedBatch", "load_model", "QUATERNION_TOLERANCE",
+           "DOF_TOLERANCE", "MAX_CONDITION"]
 
 DOF_TOLERANCE = 1e-9          # allowed violation of the reduced-DOF rules (robot-definition.md)
 MAX_CONDITION = 1e6           # κ₁ of a leg Jacobian or of J_s^qa above this is a singularity
@@ -55,6 +56,17 @@ class InverseDynamicsResult:
     actuator_velocities: np.ndarray
     actuator_accelerations: np.ndarray
     inverse_jacobian: np.ndarray       # J_s^qa (n, n): q̇_a = J ṡ
+
+
+@dataclass(frozen=True)
+class PreparedBatch:
+    """N platform states checked and converted once by :meth:`Model.prepare_batch` (read-only arrays)."""
+
+    structure_sha256: str
+    position: np.ndarray       # (N, 3) m
+    rotation: np.ndarray       # (N, 3, 3) from the normalised quaternions
+    motion: tuple              # linear/angular velocity, linear/angular acceleration, (N, 3) each
+    fixed_ranges: tuple        # (axis, min, max) of each position coordinate that is not free
 
 
 class Data:
@@ -109,7 +121,7 @@ class Model:
     """
 
     def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto",
-                 _overrides=None):
+                 _overrides=None, _library=None):
         self.definition, self.info, self._module = definition, info, module
         self._overrides = dict(_overrides or {})
         self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
@@ -121,7 +133,6 @@ class Model:
         self.actuator_names = list(definition.actuator_names)
         self.actuator_types = list(info["actuator_types"])
         self.structure_sha256 = info["structure_sha256"]
-        self.values_sha256 = values.sha256()
         self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
         self._active = [leg.active_joint - 1 for leg in definition.legs]
         self._n_t = definition.n_leg_joints
@@ -154,11 +165,16 @@ class Model:
             for s in self._solvers:
                 s.params = self._params
             self.base_parameters = base
-        self._native, self.backend_reason = self._load_backend(backend)
+        self._native, self.backend_reason = self._load_backend(backend, _library)
         self.backend = "c" if self._native else "python"
         self._backend_choice = backend
         self.data = Data(self)
         self._frozen = True
+
+    @functools.cached_property
+    def values_sha256(self):
+        """sha256 of the values (Values.sha256), computed on first use: a design of a sweep never needs it."""
+        return self.values.sha256()
 
     def __setattr__(self, name, value):
         if self.__dict__.get("_frozen"):
@@ -167,13 +183,15 @@ class Model:
         object.__setattr__(self, name, value)
 
     # ---- construction helpers -------------------------------------------------------------
-    def _load_backend(self, backend):
-        """(NativeEvaluator or None, reason for the NumPy fallback or None); never silent."""
+    def _load_backend(self, backend, library=None):
+        """(NativeEvaluator or None, reason for the NumPy fallback or None); never silent. ``library``:
+        the C library another model of this artifact loaded (with_values), instead of looking it up."""
         if backend not in ("auto", "c", "python"):
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
-        lib, reason = native.load_library(self.model_path, self.info.get("c_library"))
+        lib, reason = (library, None) if library is not None else native.load_library(self.model_path,
+                                                                                       self.info.get("c_library"))
         geometry = native.geometry_vector(self._solvers, self._n_t)
         reason = reason or native.layout_mismatch(lib, self.out_size, len(geometry))
         if reason:
@@ -188,7 +206,9 @@ class Model:
 
     def _check_home_rules(self):
         r = self.values.home_rotation
-        if not self._ang_free and not np.allclose(r, np.eye(3), atol=DOF_TOLERANCE):
+        # np.allclose(r, I, atol=DOF_TOLERANCE) on the 9 floats (|r - I| <= atol + 1e-5 |I|; NaN fails)
+        if not self._ang_free and not all(abs(float(r[i, j]) - (i == j)) <= DOF_TOLERANCE + 1e-5 * (i == j)
+                                          for i in range(3) for j in range(3)):
             raise DefinitionError(["home.euler: the platform cannot rotate (platform_dof), so home must be "
                                    "without rotation"], self.definition.source)
         if self._ang_free == [2] and not abs(r[2, 2] - 1) < DOF_TOLERANCE:
@@ -231,7 +251,7 @@ class Model:
             merged["gravity"] = gravity
         values = self.definition.values(**merged)
         return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
-                     self._backend_choice, _overrides=merged)
+                     self._backend_choice, _overrides=merged, _library=self._native.lib if self._native else None)
 
     def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
         """A new Model with a payload rigidly attached to the platform.
@@ -254,6 +274,45 @@ class Model:
     def create_data(self):
         """A new :class:`Data` (warm start at the home solution, own buffers) for one thread/stream."""
         return Data(self)
+
+    def prepare_batch(self, position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration,
+                      angular_acceleration):
+        """A :class:`PreparedBatch` of N states for :meth:`inverse_dynamics_prepared` of this model and of
+        every model of the same structure (``with_values``/``with_payload``: the designs of a sweep).
+
+        Arguments as for a batch of :meth:`inverse_dynamics` ((N, 3), (N, 4), (N, 3) ...). What that
+        call checks and converts that does not depend on the values is done here, once: shapes,
+        NaN/inf, unit quaternions (normalised, to rotation matrices), the DOF rules on the motion and
+        the rotation; the same StateError as inverse_dynamics if one fails.
+        """
+        raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
+        arrays = [np.array(_array(x, w, n)) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]   # own copies
+        if any(a.ndim != 2 for a in arrays) or len({a.shape[0] for a in arrays}) != 1:
+            raise StateError("prepare_batch: inputs must all be batches ((N, 3), (N, 4)) of the same length N")
+        pos, rot, motion = arrays[0], self._rotation(arrays[1]), tuple(arrays[2:])
+        fixed = [i for i in range(3) if i not in self._lin_free]
+        at_home = pos.copy()
+        at_home[:, fixed] = self.home_position[fixed]      # the values' rule is checked per model (below)
+        self._check_dof(at_home, rot, motion)
+        for a in (pos, rot) + motion:
+            a.flags.writeable = False
+        return PreparedBatch(self.structure_sha256, pos, rot, motion,
+                             tuple((i, pos[:, i].min(), pos[:, i].max()) for i in fixed))
+
+    def inverse_dynamics_prepared(self, batch, data=None):
+        """:meth:`inverse_dynamics` of the states of ``batch`` (:meth:`prepare_batch`): the same result,
+        numbers and exceptions, without checking and converting the states again. The one rule that
+        depends on the values, a coordinate that is not free stays at this model's home, is checked
+        here from the batch's ranges (an O(1) test; a violation gives inverse_dynamics' StateError
+        naming the first state)."""
+        if not isinstance(batch, PreparedBatch) or batch.structure_sha256 != self.structure_sha256:
+            raise StateError(f"inverse_dynamics_prepared: expected a PreparedBatch of structure "
+                             f"{self.structure_sha256[:16]} (Model.prepare_batch of a model of this structure)")
+        home = self.home_position
+        # max_k |p_k - h| > tol exactly when the rounded differences of the extremes exceed it (rounding is monotone)
+        if any(max(hi - home[i], home[i] - lo) > DOF_TOLERANCE for i, lo, hi in batch.fixed_ranges):
+            self._check_dof(batch.position, batch.rotation, batch.motion)
+        return self._evaluate_batch(batch.position, batch.rotation, batch.motion, self.data if data is None else data)
 
     # ---- evaluation -----------------------------------------------------------------------
     def inverse_dynamics(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),

@@ -63,19 +63,44 @@ def parameter_values(definition, values, form=2):
 
     Both DynPar 1 and DynPar 2 names are filled in; a model picks the ones of its layout.
     """
-    out = {}
-    for i, k in definition.chain_value_entries():
-        out[f"c{i + 1}_{k}"] = float(values.chain[i][k])
-    for k, body in enumerate(values.links, start=1):
-        out.update(zip(body_names(k), body_dynpar2(body)))
-        out.update(zip(body_names(k, 1), body_dynpar1(body)))
-    out.update(zip(body_names("P"), body_dynpar2(values.platform)))
-    out.update(zip(body_names("P", 1), body_dynpar1(values.platform)))
-    out.update(zip([f"g_{a}" for a in AXES], values.gravity))
-    for i, leg in enumerate(values.legs, start=1):
+    numbers = [float(values.chain[i][k]) for i, k in definition.chain_value_entries()]
+    for body in values.links:
+        numbers += _body_numbers(body)
+    numbers += _body_numbers(values.platform)
+    numbers += [float(g) for g in values.gravity]
+    for leg in values.legs:
         g_leg = leg.base_rotation.T @ values.gravity
-        out.update(zip(leg_names(i), list(leg.base_rotation.ravel()) + list(leg.coupling) + list(g_leg)))
-    return {k: float(v) for k, v in out.items()}
+        numbers += [float(v) for v in (*leg.base_rotation.ravel(), *leg.coupling, *g_leg)]
+    return dict(zip(_value_names(definition, len(values.links)), numbers))
+
+
+def _value_names(definition, n_links):
+    """The names of :func:`parameter_values`, in the order of its numbers (DynPar 1 after 2 per body:
+    ``m<k>`` is in both with the same number). Kept on the definition (they are its structure)."""
+    key = ("parameter_value_names", n_links)
+    memo = definition.derived_cache()
+    names = memo.get(key)
+    if names is None:
+        names = [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()]
+        for k in [*range(1, n_links + 1), "P"]:
+            names += body_names(k) + body_names(k, 1)
+        names += [f"g_{a}" for a in AXES]
+        for i in range(1, len(definition.legs) + 1):
+            names += leg_names(i)
+        names = memo[key] = tuple(names)
+    return names
+
+
+def _body_numbers(body):
+    """DynPar 2 then DynPar 1 numbers of a BodyValues (floats). Kept on a body whose arrays are
+    read-only (those of definition.values and combine_payload), so a body that several designs share
+    is converted once; a body with writable arrays may still change, so it is converted every time."""
+    kept = body.__dict__.get("_dynpar_numbers")
+    if kept is None:
+        kept = tuple(float(v) for v in body_dynpar2(body) + body_dynpar1(body))
+        if not (np.asarray(body.com).flags.writeable or np.asarray(body.inertia).flags.writeable):
+            object.__setattr__(body, "_dynpar_numbers", kept)     # frozen dataclass: a cache beside its fields
+    return kept
 
 
 def parameter_vector(names, values_by_name):
@@ -98,4 +123,5 @@ def combine_payload(platform, mass, com, inertia):
         return i_c + mm * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
 
     i_total = steiner(platform.inertia, platform.mass, platform.com - c) + steiner(i_p, mass, com - c)
+    c.flags.writeable = i_total.flags.writeable = False      # as definition.values' bodies: immutable
     return BodyValues(m, c, i_total)

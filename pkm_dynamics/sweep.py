@@ -328,19 +328,36 @@ def _reason(exc):
 
 
 def path_results(model, trajectory, r):
-    c = np.ascontiguousarray      # the batch result holds strided views; reductions on copies are faster
+    """The PathResults of a batch result. The (N, n) arrays are copied column-major: a reduction over
+    the states (axis 0, what a metric does) then runs along contiguous memory, about 5x faster for
+    n = 3 than on the row-major views of the batch result (and summed pairwise)."""
+    f = np.asfortranarray
     return PathResults(t=np.asarray(trajectory.t, dtype=float), actuator_names=model.actuator_names,
-                       actuator_types=model.actuator_types, efforts=c(r.actuator_efforts),
-                       positions=c(r.actuator_positions), velocities=c(r.actuator_velocities),
+                       actuator_types=model.actuator_types, efforts=f(r.actuator_efforts),
+                       positions=f(r.actuator_positions), velocities=f(r.actuator_velocities),
                        accelerations=r.actuator_accelerations, platform_wrench=r.platform_wrench,
-                       inverse_jacobian=c(r.inverse_jacobian), leg_joint_positions=r.leg_joint_positions, model=model)
+                       inverse_jacobian=np.ascontiguousarray(r.inverse_jacobian),
+                       leg_joint_positions=r.leg_joint_positions, model=model)
 
 
-def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None):
-    """(feasible, reason, metric values or None) of one design."""
+def prepared_states(base, trajectory):
+    """The trajectory checked and converted once for every design of ``base``'s structure
+    (Model.prepare_batch), or None if that fails: each design then makes the plain batch call,
+    which fails in the same way, after the design's own checks, as without preparation."""
+    try:
+        return base.prepare_batch(*trajectory.arrays())
+    except PkmDynamicsError:
+        return None
+
+
+def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None, states=None):
+    """(feasible, reason, metric values or None) of one design. ``states``: prepared_states(base,
+    trajectory) (None: the plain batch call on the trajectory; the same results)."""
     try:
         model = design_model(base, columns, row, payload_models)
-        r = model.inverse_dynamics(*trajectory.arrays(), data=model.create_data())
+        data = model.create_data()
+        r = (model.inverse_dynamics(*trajectory.arrays(), data=data) if states is None
+             else model.inverse_dynamics_prepared(states, data))
     except PkmDynamicsError as exc:
         return False, _reason(exc), None
     if not (np.all(np.isfinite(r.actuator_efforts)) and np.all(np.isfinite(r.inverse_jacobian))):
@@ -357,8 +374,9 @@ def evaluate_chunk(base, table, trajectory, metrics):
     feasible, reasons, values = [], [], []
     nan_row = [math.nan] * len(names)
     payload_models = {}
+    states = prepared_states(base, trajectory) if len(table) else None
     for row in table.itertuples(index=False, name=None):
-        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models)
+        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models, states)
         feasible.append(ok)
         reasons.append(why)
         values.append(vals if ok else nan_row)
