@@ -50,22 +50,28 @@ def median_time(fn, repeat, cpu=None):
 
 
 def overhead_breakdown(model, designs, tr, n=200):
-    """Median µs per design of each step of one design's evaluation."""
+    """Median µs per design of each step of one design's evaluation, as evaluate_chunk does it (the
+    trajectory prepared once, Model.prepare_batch)."""
     columns = [parse_column(model, c) for c in designs.columns]
     rows = list(designs.head(n).itertuples(index=False, name=None))
-    steps = {"definition.values (in with_values)": [], "Model construction (with_values, rest)": [],
-             "inverse_dynamics batch (C, incl. input checks)": [], "metrics": []}
+    states = model.prepare_batch(*tr.arrays())
+    steps = {"definition.values (in with_values)": [], "Model construction (with_values, rest: home IK, solvers)": [],
+             "batch call on the prepared trajectory (C + result)": [], "  of which the C evaluator": [],
+             "metrics (standard set)": []}
     for row in rows:
         t0 = time.perf_counter()
         model.definition.values(constants=dict(zip(designs.columns, row)))
         t1 = time.perf_counter()
         m = design_model(model, columns, row)
         t2 = time.perf_counter()
-        r = m.inverse_dynamics(*tr.arrays(), data=m.create_data())
+        r = m.inverse_dynamics_prepared(states, m.create_data())
         t3 = time.perf_counter()
         metric_values(STANDARD_METRICS, path_results(m, tr, r))
         t4 = time.perf_counter()
-        for key, dt in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t4 - t3)):
+        m._native.evaluate_batch(np.concatenate([states.rotation.reshape(-1, 9)] + list(states.motion), axis=1),
+                                 states.position, m.create_data().q)        # bench only: the bare C call
+        t5 = time.perf_counter()
+        for key, dt in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t5 - t4, t4 - t3)):
             steps[key].append(dt)
     return {k: statistics.median(v) * 1e6 for k, v in steps.items()}
 
@@ -104,7 +110,7 @@ def main():
           f"per design; {n_states / cpu[0]:,.0f} states per CPU second)")
     print("  per-design cost, median µs:")
     for k, v in overhead_breakdown(model, designs, tr).items():
-        print(f"    {k:<48} {v:8.0f}")
+        print(f"    {k:<58} {v:8.0f}")
     peak_client = peak_rss_mib()
 
     client, cluster = open_client(a.workers, None)

@@ -251,23 +251,30 @@ def energy(p):
 
 
 def _kappa1(j):
-    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors on contiguous rows (np.linalg.inv
-    and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
+    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors, as whole (9, N) array operations
+    (np.linalg.inv and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
     if j.shape[-1] != 3:
         return np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(np.linalg.inv(j)).sum(axis=-2).max(axis=-1)
-    flat = np.ascontiguousarray(j.reshape(-1, 9).T)           # flat[3 r + c] = J[:, r, c]
-    a = [[flat[3 * r + c] for c in range(3)] for r in range(3)]
-
-    def cofactor(r, c):
-        r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
-        return a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]
-
-    # J⁻¹[c][r] = cofactor(r, c) / det: column c of |J⁻¹| sums |cof[c][0..2]| / |det|
-    cof = [[cofactor(r, c) for c in range(3)] for r in range(3)]
-    det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2]
-    norm_j = np.maximum.reduce([np.abs(a[0][c]) + np.abs(a[1][c]) + np.abs(a[2][c]) for c in range(3)])
-    norm_adj = np.maximum.reduce([np.abs(cof[c][0]) + np.abs(cof[c][1]) + np.abs(cof[c][2]) for c in range(3)])
+    a = np.ascontiguousarray(j.reshape(-1, 9).T)               # a[3 r + c] = J[:, r, c]
+    cof = a[_COF[0]] * a[_COF[1]] - a[_COF[2]] * a[_COF[3]]    # cof[3 r + c] = cofactor (r, c)
+    det = (a[0:3] * cof[0:3]).sum(axis=0)
+    norm_j = np.abs(a).reshape(3, 3, -1).sum(axis=0).max(axis=0)             # max column sum of |J|
+    norm_adj = np.abs(cof).reshape(3, 3, -1).sum(axis=1).max(axis=0)         # J⁻¹[c][r] = cof[r][c] / det
     return norm_j * norm_adj / np.abs(det)
+
+
+def _cofactor_indices():
+    """Flat indices (a[r1 c1], a[r2 c2], a[r1 c2], a[r2 c1]) of the 3 × 3 cofactors, row-major."""
+    out = [[], [], [], []]
+    for r in range(3):
+        for c in range(3):
+            r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
+            for k, idx in enumerate((3 * r1 + c1, 3 * r2 + c2, 3 * r1 + c2, 3 * r2 + c1)):
+                out[k].append(idx)
+    return [np.array(v) for v in out]
+
+
+_COF = _cofactor_indices()
 
 
 def max_condition(p):
