@@ -88,7 +88,8 @@ def main():
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--chunk-size", type=int, default=64)
+    ap.add_argument("--chunk-size", type=int, default=None,
+                    help="designs per chunk (default: evaluate_designs' own, 64 serial, guided on the cluster)")
     a = ap.parse_args()
 
     model = load_model(a.robot)
@@ -96,7 +97,7 @@ def main():
     designs = random_designs(model, a.designs)
     n_states = len(tr) * len(designs)
     print(f"{a.robot}: {len(designs)} designs x {len(tr)} states = {n_states:,} state evaluations per run, "
-          f"backend {model.backend}, chunk size {a.chunk_size}, median of {a.repeat} runs")
+          f"backend {model.backend}, chunk size {a.chunk_size or 'default'}, median of {a.repeat} runs")
 
     bare = median_time(lambda: model.inverse_dynamics(*tr.arrays(), data=model.create_data()), 20)
     print(f"  one batch call, no per-design work:  {len(tr) / bare:12,.0f} states/s  ({bare * 1e3:.2f} ms per "

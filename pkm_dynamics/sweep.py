@@ -382,17 +382,16 @@ def evaluate_chunk(base, table, trajectory, metrics):
     nan_row = [math.nan] * len(names)
     payload_models = {}
     states = prepared_states(base, trajectory) if len(table) else None
-    for row in table.itertuples(index=False, name=None):
+    for row in zip(*(table[c].to_numpy() for c in table.columns)):      # (itertuples: 10x slower)
         ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models, states)
         feasible.append(ok)
         reasons.append(why)
         values.append(vals if ok else nan_row)
-    out = table.copy()
+    out = {c: table[c].to_numpy() for c in table.columns}      # one DataFrame of whole columns: no inserts
     out["feasible"] = np.array(feasible, dtype=bool)
     out["reason"] = pd.array(reasons, dtype=object)
-    metric_part = pd.DataFrame(np.array(values, dtype=float).reshape(len(table), len(names)), columns=names,
-                               index=table.index)
-    return pd.concat([out, metric_part], axis=1)
+    out.update(zip(names, np.array(values, dtype=float).reshape(len(table), len(names)).T))
+    return pd.DataFrame(out, index=table.index)
 
 
 # ---- the model on a worker ----------------------------------------------------------------------
@@ -524,6 +523,19 @@ def chunk_slices(n, chunk_size):
     return [slice(i, min(i + int(chunk_size), n)) for i in range(0, n, int(chunk_size))]
 
 
+def guided_slices(n, workers, largest=DEFAULT_CHUNK_SIZE, smallest=4):
+    """Chunks for ``workers`` processes: ``largest`` designs while much work is left, then a quarter
+    of the rest per worker, down to ``smallest``. A chunk carries a fixed cost (~1 ms: task, prepared
+    trajectory, result frame), so chunks stay large; the last ones are short, so the workers finish
+    together (equal chunks leave a worker idle for up to one chunk at the end)."""
+    out, i = [], 0
+    while i < n:
+        size = max(smallest, min(largest, math.ceil((n - i) / (4 * workers))))
+        out.append(slice(i, min(n, i + size)))
+        i += size
+    return out
+
+
 def run_chunks(model, table, slices, trajectory, metrics, client=None, progress=True, on_chunk=None):
     """Evaluate ``table[s]`` for each slice; {slice index: result DataFrame}. ``on_chunk(i, df)``
     is called as each chunk finishes (in completion order)."""
@@ -579,7 +591,8 @@ def _chunk_result(future):
 def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chunk_size=None, progress=True):
     """One result row per design (module docstring): the design columns, ``feasible``, ``reason``
     and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process).
-    ``chunk_size``: designs per task (default 64; with a client at least 4 chunks per worker)."""
+    ``chunk_size``: designs per task (default: 64; with a client :func:`guided_slices`, 64 and then
+    shorter chunks towards the end)."""
     import pandas as pd
 
     table = design_table(designs)
@@ -589,8 +602,9 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
     check_trajectory(trajectory)
     if chunk_size is None and client is not None:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        chunk_size = max(1, min(DEFAULT_CHUNK_SIZE, math.ceil(len(table) / (4 * workers))))
-    slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
+        slices = dict(enumerate(guided_slices(len(table), workers)))
+    else:
+        slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
     results = run_chunks(model, table, slices, trajectory, metrics, client, progress)
     if not results:
         empty = evaluate_chunk(model, table.iloc[0:0], trajectory, metrics)
