@@ -13,6 +13,7 @@ one run (parallel efficiency = rate_N / (N · rate_1)) is the stable figure.
 """
 
 import argparse
+import os
 import resource
 import statistics
 import sys
@@ -92,6 +93,7 @@ def main():
                     help="designs per chunk (default: evaluate_designs' own, 64 serial, guided on the cluster)")
     a = ap.parse_args()
 
+    load0 = os.getloadavg()[0]
     model = load_model(a.robot)
     tr = smooth_trajectory(model.definition, model.values, duration=a.duration, rate=a.rate)
     designs = random_designs(model, a.designs)
@@ -123,7 +125,8 @@ def main():
             parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
                                                  progress=False)
         cpu0 = client.run(time.process_time)
-        par = median_time(run, a.repeat)
+        client_cpu = []
+        par = median_time(run, a.repeat, client_cpu)
         worker_cpu = sum(client.run(time.process_time).values()) - sum(cpu0.values())
         worker_peak = client.run(peak_rss_mib)
     finally:
@@ -134,6 +137,10 @@ def main():
           f"per design; {n_states * a.repeat / worker_cpu:,.0f} states per worker CPU second)")
     print(f"  parallel efficiency 1 -> {a.workers}:          {rate_n / (a.workers * rate1):12.0%}   (speed-up "
           f"{rate_n / rate1:.2f}x; results identical to serial: {same})")
+    print(f"  CPU efficiency, workers vs serial:   {n_states * a.repeat / worker_cpu / (n_states / cpu[0]):12.0%}   "
+          f"(states per CPU second; the client and scheduler used {client_cpu[0]:.3f} CPU s per run)")
+    print("  load average (1 min) at start and end: " + " / ".join(f"{x:.2f}" for x in (load0, os.getloadavg()[0]))
+          + " (other processes on the 2 cores make every figure here lower and noisier)")
     print(f"  peak memory: client {peak_client:.0f} MiB, workers "
           + ", ".join(f"{v:.0f}" for v in worker_peak.values()) + " MiB")
     print(f"  feasible designs: {int(serial_res['feasible'].sum())} of 50 checked")

@@ -323,7 +323,7 @@ def metric_values(metrics, path):
         if value.shape != shape:
             raise SweepError(f"metric {name!r} returned shape {value.shape}, expected {shape} "
                              f"({'per actuator' if shape else 'one number'})")
-        out += list(np.atleast_1d(value))
+        out += value.ravel().tolist()       # floats (a list of NumPy scalars costs 1 µs each)
     return out
 
 
