@@ -296,8 +296,8 @@ class Model:
         self._check_dof(at_home, rot, motion)
         for a in (pos, rot) + motion:
             a.flags.writeable = False
-        return PreparedBatch(self.structure_sha256, pos, rot, motion,
-                             tuple((i, pos[:, i].min(), pos[:, i].max()) for i in fixed))
+        ranges = tuple((i, pos[:, i].min(), pos[:, i].max()) for i in fixed) if len(pos) else ()
+        return PreparedBatch(self.structure_sha256, pos, rot, motion, ranges)
 
     def inverse_dynamics_prepared(self, batch, data=None):
         """:meth:`inverse_dynamics` of the states of ``batch`` (:meth:`prepare_batch`): the same result,
