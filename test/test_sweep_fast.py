@@ -19,16 +19,17 @@ from pkm_dynamics.sweep import STANDARD_METRICS, _reason, evaluate_designs, metr
 from pkm_dynamics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
-ROBOT = REPO / "config" / "robots" / "3RRR.yaml"
 
 
 @pytest.fixture(scope="module")
 def model():
-    return load_model(ROBOT)
+    """The 3-RRR of config/robots, for the whole module."""
+    return load_model(REPO / "config" / "robots" / "3RRR.yaml")
 
 
 @pytest.fixture(scope="module")
 def path(model):
+    """1 s at 100 Hz, 1.5 times the default amplitude (101 states)."""
     return smooth_trajectory(model.definition, model.values, duration=1.0, rate=100.0, amplitude_scale=1.5)
 
 
