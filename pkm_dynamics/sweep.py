@@ -523,14 +523,15 @@ def chunk_slices(n, chunk_size):
     return [slice(i, min(i + int(chunk_size), n)) for i in range(0, n, int(chunk_size))]
 
 
-def guided_slices(n, workers, largest=DEFAULT_CHUNK_SIZE, smallest=4):
-    """Chunks for ``workers`` processes: ``largest`` designs while much work is left, then a quarter
-    of the rest per worker, down to ``smallest``. A chunk carries a fixed cost (~1 ms: task, prepared
-    trajectory, result frame), so chunks stay large; the last ones are short, so the workers finish
-    together (equal chunks leave a worker idle for up to one chunk at the end)."""
+def guided_slices(n, workers, largest=DEFAULT_CHUNK_SIZE, smallest=16):
+    """Chunks for ``workers`` processes: ``largest`` designs while much work is left, then half of the
+    rest per worker, down to ``smallest`` (or a quarter of a small sweep per worker). A task costs the client and scheduler a few ms of CPU (on
+    2 cores, CPU the workers lack) and the worker ~1 ms (prepared trajectory, result frame), so
+    chunks stay large; the last ones are shorter, so the workers finish together (equal chunks can
+    leave a worker idle for up to one chunk at the end)."""
     out, i = [], 0
     while i < n:
-        size = max(smallest, min(largest, math.ceil((n - i) / (4 * workers))))
+        size = max(min(smallest, math.ceil(n / (4 * workers))), min(largest, math.ceil((n - i) / (2 * workers))))
         out.append(slice(i, min(n, i + size)))
         i += size
     return out
