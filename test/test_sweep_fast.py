@@ -171,3 +171,29 @@ def plain_reason(model, constants, tr):
     except PkmDynamicsError as exc:
         return _reason(exc)
     return ""
+
+
+@pytest.mark.parametrize("robot", ["6UPS", "delta"])
+def test_fast_path_on_other_structures(robot):
+    """Universal joints (branch signatures), prismatic actuators with stroke limits, 6 and 3 DOF:
+    constants over a wide range, so that some designs fail (home, limits, a state), row for row
+    equal to the plain calls."""
+    base = load_model(REPO / "config" / "robots" / f"{robot}.yaml")
+    tr = smooth_trajectory(base.definition, base.values, duration=0.4, rate=50.0, amplitude_scale=2.0)
+    rng = np.random.default_rng(5)
+    designs = pd.DataFrame({k: v * rng.uniform(0.4, 2.0, 12) for k, v in base.values.constants.items()})
+    designs.iloc[::3, 0] = base.values.constants[designs.columns[0]]       # rows that keep a constant
+    res = evaluate_designs(base, designs, tr, chunk_size=5, progress=False)
+    reasons = []
+    for k, row in designs.iterrows():
+        base.definition.derived_cache().clear()
+        try:
+            m = base.with_values(constants=dict(row))
+            r = m.inverse_dynamics(*tr.arrays(), data=m.create_data())
+            want, why = metric_values(STANDARD_METRICS, path_results(m, tr, r)), ""
+        except PkmDynamicsError as exc:
+            want, why = [np.nan] * (len(res.columns) - len(designs.columns) - 2), _reason(exc)
+        assert res.loc[k, "reason"] == why and res.loc[k, "feasible"] == (why == "")
+        assert np.array_equal(res.iloc[k, len(designs.columns) + 2:].to_numpy(dtype=float), want, equal_nan=True)
+        reasons.append(why)
+    assert any(reasons) and not all(reasons), reasons
