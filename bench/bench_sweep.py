@@ -13,6 +13,7 @@ one run (parallel efficiency = rate_N / (N · rate_1)) is the stable figure.
 """
 
 import argparse
+import os
 import resource
 import statistics
 import sys
@@ -50,22 +51,28 @@ def median_time(fn, repeat, cpu=None):
 
 
 def overhead_breakdown(model, designs, tr, n=200):
-    """Median µs per design of each step of one design's evaluation."""
+    """Median µs per design of each step of one design's evaluation, as evaluate_chunk does it (the
+    trajectory prepared once, Model.prepare_batch)."""
     columns = [parse_column(model, c) for c in designs.columns]
     rows = list(designs.head(n).itertuples(index=False, name=None))
-    steps = {"definition.values (in with_values)": [], "Model construction (with_values, rest)": [],
-             "inverse_dynamics batch (C, incl. input checks)": [], "metrics": []}
+    states = model.prepare_batch(*tr.arrays())
+    steps = {"definition.values (in with_values)": [], "Model construction (with_values, rest: home IK, solvers)": [],
+             "batch call on the prepared trajectory (C + result)": [], "  of which the C evaluator": [],
+             "metrics (standard set)": []}
     for row in rows:
         t0 = time.perf_counter()
         model.definition.values(constants=dict(zip(designs.columns, row)))
         t1 = time.perf_counter()
         m = design_model(model, columns, row)
         t2 = time.perf_counter()
-        r = m.inverse_dynamics(*tr.arrays(), data=m.create_data())
+        r = m.inverse_dynamics_prepared(states, m.create_data())
         t3 = time.perf_counter()
         metric_values(STANDARD_METRICS, path_results(m, tr, r))
         t4 = time.perf_counter()
-        for key, dt in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t4 - t3)):
+        m._native.evaluate_batch(np.concatenate([states.rotation.reshape(-1, 9)] + list(states.motion), axis=1),
+                                 states.position, m.create_data().q)        # bench only: the bare C call
+        t5 = time.perf_counter()
+        for key, dt in zip(steps, (t1 - t0, (t2 - t1) - (t1 - t0), t3 - t2, t5 - t4, t4 - t3)):
             steps[key].append(dt)
     return {k: statistics.median(v) * 1e6 for k, v in steps.items()}
 
@@ -82,15 +89,17 @@ def main():
     ap.add_argument("--rate", type=float, default=500.0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--chunk-size", type=int, default=64)
+    ap.add_argument("--chunk-size", type=int, default=None,
+                    help="designs per chunk (default: evaluate_designs' own, 64 serial, guided on the cluster)")
     a = ap.parse_args()
 
+    load0 = os.getloadavg()[0]
     model = load_model(a.robot)
     tr = smooth_trajectory(model.definition, model.values, duration=a.duration, rate=a.rate)
     designs = random_designs(model, a.designs)
     n_states = len(tr) * len(designs)
     print(f"{a.robot}: {len(designs)} designs x {len(tr)} states = {n_states:,} state evaluations per run, "
-          f"backend {model.backend}, chunk size {a.chunk_size}, median of {a.repeat} runs")
+          f"backend {model.backend}, chunk size {a.chunk_size or 'default'}, median of {a.repeat} runs")
 
     bare = median_time(lambda: model.inverse_dynamics(*tr.arrays(), data=model.create_data()), 20)
     print(f"  one batch call, no per-design work:  {len(tr) / bare:12,.0f} states/s  ({bare * 1e3:.2f} ms per "
@@ -104,7 +113,7 @@ def main():
           f"per design; {n_states / cpu[0]:,.0f} states per CPU second)")
     print("  per-design cost, median µs:")
     for k, v in overhead_breakdown(model, designs, tr).items():
-        print(f"    {k:<48} {v:8.0f}")
+        print(f"    {k:<58} {v:8.0f}")
     peak_client = peak_rss_mib()
 
     client, cluster = open_client(a.workers, None)
@@ -116,7 +125,8 @@ def main():
             parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
                                                  progress=False)
         cpu0 = client.run(time.process_time)
-        par = median_time(run, a.repeat)
+        client_cpu = []
+        par = median_time(run, a.repeat, client_cpu)
         worker_cpu = sum(client.run(time.process_time).values()) - sum(cpu0.values())
         worker_peak = client.run(peak_rss_mib)
     finally:
@@ -127,6 +137,10 @@ def main():
           f"per design; {n_states * a.repeat / worker_cpu:,.0f} states per worker CPU second)")
     print(f"  parallel efficiency 1 -> {a.workers}:          {rate_n / (a.workers * rate1):12.0%}   (speed-up "
           f"{rate_n / rate1:.2f}x; results identical to serial: {same})")
+    print(f"  CPU efficiency, workers vs serial:   {n_states * a.repeat / worker_cpu / (n_states / cpu[0]):12.0%}   "
+          f"(states per CPU second; the client and scheduler used {client_cpu[0]:.3f} CPU s per run)")
+    print("  load average (1 min) at start and end: " + " / ".join(f"{x:.2f}" for x in (load0, os.getloadavg()[0]))
+          + " (other processes on the 2 cores make every figure here lower and noisier)")
     print(f"  peak memory: client {peak_client:.0f} MiB, workers "
           + ", ".join(f"{v:.0f}" for v in worker_peak.values()) + " MiB")
     print(f"  feasible designs: {int(serial_res['feasible'].sum())} of 50 checked")

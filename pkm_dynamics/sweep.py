@@ -251,23 +251,30 @@ def energy(p):
 
 
 def _kappa1(j):
-    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors on contiguous rows (np.linalg.inv
-    and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
+    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors, as whole (9, N) array operations
+    (np.linalg.inv and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
     if j.shape[-1] != 3:
         return np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(np.linalg.inv(j)).sum(axis=-2).max(axis=-1)
-    flat = np.ascontiguousarray(j.reshape(-1, 9).T)           # flat[3 r + c] = J[:, r, c]
-    a = [[flat[3 * r + c] for c in range(3)] for r in range(3)]
-
-    def cofactor(r, c):
-        r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
-        return a[r1][c1] * a[r2][c2] - a[r1][c2] * a[r2][c1]
-
-    # J⁻¹[c][r] = cofactor(r, c) / det: column c of |J⁻¹| sums |cof[c][0..2]| / |det|
-    cof = [[cofactor(r, c) for c in range(3)] for r in range(3)]
-    det = a[0][0] * cof[0][0] + a[0][1] * cof[0][1] + a[0][2] * cof[0][2]
-    norm_j = np.maximum.reduce([np.abs(a[0][c]) + np.abs(a[1][c]) + np.abs(a[2][c]) for c in range(3)])
-    norm_adj = np.maximum.reduce([np.abs(cof[c][0]) + np.abs(cof[c][1]) + np.abs(cof[c][2]) for c in range(3)])
+    a = np.ascontiguousarray(j.reshape(-1, 9).T)               # a[3 r + c] = J[:, r, c]
+    cof = a[_COF[0]] * a[_COF[1]] - a[_COF[2]] * a[_COF[3]]    # cof[3 r + c] = cofactor (r, c)
+    det = (a[0:3] * cof[0:3]).sum(axis=0)
+    norm_j = np.abs(a).reshape(3, 3, -1).sum(axis=0).max(axis=0)             # max column sum of |J|
+    norm_adj = np.abs(cof).reshape(3, 3, -1).sum(axis=1).max(axis=0)         # J⁻¹[c][r] = cof[r][c] / det
     return norm_j * norm_adj / np.abs(det)
+
+
+def _cofactor_indices():
+    """Flat indices (a[r1 c1], a[r2 c2], a[r1 c2], a[r2 c1]) of the 3 × 3 cofactors, row-major."""
+    out = [[], [], [], []]
+    for r in range(3):
+        for c in range(3):
+            r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
+            for k, idx in enumerate((3 * r1 + c1, 3 * r2 + c2, 3 * r1 + c2, 3 * r2 + c1)):
+                out[k].append(idx)
+    return [np.array(v) for v in out]
+
+
+_COF = _cofactor_indices()
 
 
 def max_condition(p):
@@ -316,7 +323,7 @@ def metric_values(metrics, path):
         if value.shape != shape:
             raise SweepError(f"metric {name!r} returned shape {value.shape}, expected {shape} "
                              f"({'per actuator' if shape else 'one number'})")
-        out += list(np.atleast_1d(value))
+        out += value.ravel().tolist()       # floats (a list of NumPy scalars costs 1 µs each)
     return out
 
 
@@ -328,19 +335,36 @@ def _reason(exc):
 
 
 def path_results(model, trajectory, r):
-    c = np.ascontiguousarray      # the batch result holds strided views; reductions on copies are faster
+    """The PathResults of a batch result. The (N, n) arrays are copied column-major: a reduction over
+    the states (axis 0, what a metric does) then runs along contiguous memory, about 5x faster for
+    n = 3 than on the row-major views of the batch result (and summed pairwise)."""
+    f = np.asfortranarray
     return PathResults(t=np.asarray(trajectory.t, dtype=float), actuator_names=model.actuator_names,
-                       actuator_types=model.actuator_types, efforts=c(r.actuator_efforts),
-                       positions=c(r.actuator_positions), velocities=c(r.actuator_velocities),
+                       actuator_types=model.actuator_types, efforts=f(r.actuator_efforts),
+                       positions=f(r.actuator_positions), velocities=f(r.actuator_velocities),
                        accelerations=r.actuator_accelerations, platform_wrench=r.platform_wrench,
-                       inverse_jacobian=c(r.inverse_jacobian), leg_joint_positions=r.leg_joint_positions, model=model)
+                       inverse_jacobian=np.ascontiguousarray(r.inverse_jacobian),
+                       leg_joint_positions=r.leg_joint_positions, model=model)
 
 
-def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None):
-    """(feasible, reason, metric values or None) of one design."""
+def prepared_states(base, trajectory):
+    """The trajectory checked and converted once for every design of ``base``'s structure
+    (Model.prepare_batch), or None if that fails: each design then makes the plain batch call,
+    which fails in the same way, after the design's own checks, as without preparation."""
+    try:
+        return base.prepare_batch(*trajectory.arrays())
+    except PkmDynamicsError:
+        return None
+
+
+def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None, states=None):
+    """(feasible, reason, metric values or None) of one design. ``states``: prepared_states(base,
+    trajectory) (None: the plain batch call on the trajectory; the same results)."""
     try:
         model = design_model(base, columns, row, payload_models)
-        r = model.inverse_dynamics(*trajectory.arrays(), data=model.create_data())
+        data = model.create_data()
+        r = (model.inverse_dynamics(*trajectory.arrays(), data=data) if states is None
+             else model.inverse_dynamics_prepared(states, data))
     except PkmDynamicsError as exc:
         return False, _reason(exc), None
     if not (np.all(np.isfinite(r.actuator_efforts)) and np.all(np.isfinite(r.inverse_jacobian))):
@@ -357,17 +381,17 @@ def evaluate_chunk(base, table, trajectory, metrics):
     feasible, reasons, values = [], [], []
     nan_row = [math.nan] * len(names)
     payload_models = {}
-    for row in table.itertuples(index=False, name=None):
-        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models)
+    states = prepared_states(base, trajectory) if len(table) else None
+    for row in zip(*(table[c].to_numpy() for c in table.columns)):      # (itertuples: 10x slower)
+        ok, why, vals = evaluate_design(base, columns, row, trajectory, metrics, payload_models, states)
         feasible.append(ok)
         reasons.append(why)
         values.append(vals if ok else nan_row)
-    out = table.copy()
+    out = {c: table[c].to_numpy() for c in table.columns}      # one DataFrame of whole columns: no inserts
     out["feasible"] = np.array(feasible, dtype=bool)
     out["reason"] = pd.array(reasons, dtype=object)
-    metric_part = pd.DataFrame(np.array(values, dtype=float).reshape(len(table), len(names)), columns=names,
-                               index=table.index)
-    return pd.concat([out, metric_part], axis=1)
+    out.update(zip(names, np.array(values, dtype=float).reshape(len(table), len(names)).T))
+    return pd.DataFrame(out, index=table.index)
 
 
 # ---- the model on a worker ----------------------------------------------------------------------
@@ -499,6 +523,20 @@ def chunk_slices(n, chunk_size):
     return [slice(i, min(i + int(chunk_size), n)) for i in range(0, n, int(chunk_size))]
 
 
+def guided_slices(n, workers, largest=DEFAULT_CHUNK_SIZE, smallest=16):
+    """Chunks for ``workers`` processes: ``largest`` designs while much work is left, then half of the
+    rest per worker, down to ``smallest`` (or a quarter of a small sweep per worker). A task costs the client and scheduler a few ms of CPU (on
+    2 cores, CPU the workers lack) and the worker ~1 ms (prepared trajectory, result frame), so
+    chunks stay large; the last ones are shorter, so the workers finish together (equal chunks can
+    leave a worker idle for up to one chunk at the end)."""
+    out, i = [], 0
+    while i < n:
+        size = max(min(smallest, math.ceil(n / (4 * workers))), min(largest, math.ceil((n - i) / (2 * workers))))
+        out.append(slice(i, min(n, i + size)))
+        i += size
+    return out
+
+
 def run_chunks(model, table, slices, trajectory, metrics, client=None, progress=True, on_chunk=None):
     """Evaluate ``table[s]`` for each slice; {slice index: result DataFrame}. ``on_chunk(i, df)``
     is called as each chunk finishes (in completion order)."""
@@ -554,7 +592,8 @@ def _chunk_result(future):
 def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chunk_size=None, progress=True):
     """One result row per design (module docstring): the design columns, ``feasible``, ``reason``
     and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process).
-    ``chunk_size``: designs per task (default 64; with a client at least 4 chunks per worker)."""
+    ``chunk_size``: designs per task (default: 64; with a client :func:`guided_slices`, 64 and then
+    shorter chunks towards the end)."""
     import pandas as pd
 
     table = design_table(designs)
@@ -564,8 +603,9 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
     check_trajectory(trajectory)
     if chunk_size is None and client is not None:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        chunk_size = max(1, min(DEFAULT_CHUNK_SIZE, math.ceil(len(table) / (4 * workers))))
-    slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
+        slices = dict(enumerate(guided_slices(len(table), workers)))
+    else:
+        slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
     results = run_chunks(model, table, slices, trajectory, metrics, client, progress)
     if not results:
         empty = evaluate_chunk(model, table.iloc[0:0], trajectory, metrics)
