@@ -24,14 +24,15 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSCompatibility, QoSProfile,
+                       ReliabilityPolicy, qos_check_compatible, qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from pkm_dynamics.errors import PkmDynamicsError
-from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
+from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
+                                         RegenerateModel)
 
 from . import regen
 from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify, f64,
@@ -53,6 +54,10 @@ LATEST_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 INPUT_QOS = {'reliable': RELIABLE_INPUT_QOS, 'sensor_data': qos_profile_sensor_data,
              'latest': LATEST_INPUT_QOS}
 WATCHDOG_S = 0.1
+STREAM_INPUT_TYPES = {'pose': 'geometry_msgs/msg/PoseStamped',
+                      'twist': 'geometry_msgs/msg/TwistStamped',
+                      'accel': 'geometry_msgs/msg/AccelStamped',
+                      'state': f'{INTERFACE_PACKAGE}/msg/PlatformState'}
 
 
 class StartupError(PkmDynamicsError):
@@ -98,6 +103,8 @@ class PkmDynamicsNode(LifecycleNode):
         self._publishing = False
         self._base = self._active_model = self._stream = self._aux = None
         self._stream_work = None
+        self._sample_lock = threading.Lock()     # both stream lanes share _stream_work
+        self._qos_reported = set()
         self._runner = self._recorder = None
         self._configure_error = ''
         self._watchdog_problem = ''
@@ -137,6 +144,7 @@ class PkmDynamicsNode(LifecycleNode):
         self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
                             callback_group=ReentrantCallbackGroup())
         self.create_timer(1.0, self.publish_diagnostics, callback_group=diag)
+        self.create_timer(1.0, self._check_input_qos, callback_group=diag)
         self.create_timer(WATCHDOG_S / 2, self._watchdog, callback_group=diag)
 
     def _autostart(self):
@@ -177,12 +185,16 @@ class PkmDynamicsNode(LifecycleNode):
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
         self._runner = StreamRunner(self, log_error=self._log_stream_error,
                                     on_gap=self._on_sequence_gap)
+        # platform/state alone on the default stream lane, the matched triple on a lane of its
+        # own: each executor then waits on its own topics only. No QoS event handlers there
+        # (a waitable each, polled per message): _check_input_qos looks once a second instead.
         qos = INPUT_QOS[p['input_qos']]
-        for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
-                               (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
-                               (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m)),
-                               (PlatformState, 'platform/state', self._on_state)):
-            self._runner.subscribe(typ, topic, cb, qos, **self._event_callbacks(topic))
+        for typ, topic, cb, lane in (
+                (PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m), 'parts'),
+                (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m), 'parts'),
+                (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m), 'parts'),
+                (PlatformState, 'platform/state', self._on_state, '')):
+            self._runner.subscribe(typ, topic, cb, qos, lane=lane)
         self._runner.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
@@ -323,11 +335,43 @@ class PkmDynamicsNode(LifecycleNode):
         return dict(incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev))
 
     def _on_incompatible_qos(self, topic, event):
+        self._warn_incompatible(topic, f'policy id {event.last_policy_kind}; total '
+                                f'{event.total_count}')
+
+    def _check_input_qos(self):
+        """Log every publisher on a stream input that the subscription cannot hear, once per
+        publisher: an incompatible offered QoS (rclpy.qos.qos_check_compatible; also counted in
+        incompatible_qos) or another message type. The stream nodes carry no event handlers
+        (each would be polled for every message), so this graph check, once a second, replaces
+        rclpy's incompatible-QoS/type events there."""
+        if self._runner is None:
+            return
+        sub_qos = INPUT_QOS[self._p['input_qos']]
+        present = set()
+        for kind, msg_type in STREAM_INPUT_TYPES.items():
+            topic = self._topics[kind]
+            for info in self.get_publishers_info_by_topic(topic):
+                key = (topic, bytes(info.endpoint_gid))
+                present.add(key)
+                if key in self._qos_reported:
+                    continue
+                self._qos_reported.add(key)
+                who = bounded(f'{info.node_namespace.rstrip("/")}/{info.node_name}', 100)
+                verdict, reason = qos_check_compatible(info.qos_profile, sub_qos)
+                if info.topic_type != msg_type:
+                    self.get_logger().warn(f'{topic}: a publisher of another type is ignored '
+                                           f'({who}: {bounded(info.topic_type, 100)}, expected '
+                                           f'{msg_type})')
+                elif verdict == QoSCompatibility.ERROR:
+                    self._warn_incompatible(topic, f'{who}: {bounded(reason, 200)}')
+        self._qos_reported &= present
+
+    def _warn_incompatible(self, topic, detail):
         self.stats.inc('incompatible_qos')
         self.get_logger().warn(
-            f'{topic}: a publisher with an incompatible QoS is ignored (policy id '
-            f'{event.last_policy_kind}; total {event.total_count}); this subscription uses '
-            f'input_qos {self._p["input_qos"]!r}: publish RELIABLE or set input_qos: sensor_data')
+            f'{topic}: a publisher with an incompatible QoS is ignored ({detail}); this '
+            f'subscription uses input_qos {self._p["input_qos"]!r}: publish RELIABLE or set '
+            'input_qos: sensor_data')
 
     def _on_sequence_gap(self, topic, n):
         self.stats.inc('input_lost', n)
@@ -401,14 +445,17 @@ class PkmDynamicsNode(LifecycleNode):
         if out is None:
             return
         pose, twist, accel = out['pose'][1], out['twist'][1], out['accel'][1]
-        self._process(pose.header, pose.pose, twist.twist, accel.accel, (twist.header, accel.header))
+        with self._sample_lock:
+            self._process(pose.header, pose.pose, twist.twist, accel.accel,
+                          (twist.header, accel.header))
 
     def _on_state(self, msg):
         self._record(self._topics['state'], msg)
         if not self._publishing:
             self.stats.inc('samples_inactive')
             return
-        self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
+        with self._sample_lock:
+            self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
 
     def _process(self, header, pose, twist, accel, other_headers):
         t0 = time.perf_counter()

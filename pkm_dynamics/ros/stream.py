@@ -1,21 +1,22 @@
-"""The stream's hot path on public rclpy APIs only: a plain node (``<name>_stream``, same
-namespace and context as the main node) that holds just the stream subscriptions and is served
-by its own executor on its own thread.
+"""The stream's hot path on public rclpy APIs only: plain nodes (``<name>_stream``, and one
+``<name>_stream_<lane>`` per further lane; same namespace and context as the main node) that hold
+just the stream subscriptions, each served by its own SingleThreadedExecutor on its own thread.
 
-Why a second node: an rclpy executor rebuilds its wait set over every entity of every node it
-serves for each message. The main node has services, parameter services, timers and lifecycle
-services; serving the stream from the same executor cost more per sample than the dynamics
-(measured, see README "Threads and performance"). A node with four subscriptions on a
-SingleThreadedExecutor waits on little more than those. (rclpy.experimental.EventsExecutor was
-tried in its place: spun on a thread it delivered no message here and did not return from
-shutdown; see the README.)
+Why separate nodes: an rclpy executor rebuilds its wait set over every entity of every node it
+serves, twice per message (the executor's guard condition fires after each callback). The main
+node has services, parameter services, timers and lifecycle services; serving the stream from
+the same executor cost more per sample than the dynamics. Every idle subscription and every QoS
+event handler on the stream node costs too (measured, README "Threads and performance"), so a
+hot topic gets a lane of its own. (rclpy.experimental.EventsExecutor was tried in its place: see
+the README.)
 
 Lost input is counted from the publication sequence numbers rclpy passes with each message
 (the MessageInfo of a two-argument callback): a gap while the topic has exactly one publisher
 (asked only when there is a gap) is reported to ``on_gap(topic, n)``. Fast DDS does not raise
 the message-lost event when a KEEP_LAST queue overwrites a sample (measured), so the gaps are
-what makes such losses visible. No matched/message-lost event handlers: every event handler is
-one more waitable the executor polls in Python for every message.
+what makes such losses visible. No event handlers unless asked for (not even rclpy's default
+incompatible-QoS/type loggers): every event handler is one more waitable the executor polls in
+Python for every message.
 
 Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
 ``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
@@ -48,41 +49,70 @@ class _Sequence:
             return 0            # several publishers interleave their numbers: no verdict
         return seq - last - 1
 
+class _Lane:
+    """One stream node with its own SingleThreadedExecutor and thread."""
+
+    __slots__ = ('node', 'executor', 'thread', 'busy_since')
+
+    def __init__(self, parent, name):
+        self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
+                                      context=parent.context, start_parameter_services=False)
+        # A new node's only waitables are the QoS event loggers of its /parameter_events
+        # publisher (this node has no parameter services, nothing changes its parameters):
+        # each would be polled in Python for every stream message (README "Threads and performance").
+        for waitable in list(self.node.waitables):
+            self.node.remove_waitable(waitable)
+        self.executor = SingleThreadedExecutor(context=parent.context)
+        self.executor.add_node(self.node)
+        self.thread = None
+        self.busy_since = None
+
+
 class StreamRunner:
-    """Subscriptions of ``parent``'s stream on a dedicated node, executor and thread."""
+    """Subscriptions of ``parent``'s stream on dedicated nodes, executors and threads: the
+    default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
+    (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone."""
 
     def __init__(self, parent, log_error=None, on_gap=None):
-        self.node = rclpy.create_node(f'{parent.get_name()}_stream', namespace=parent.get_namespace(),
-                                      context=parent.context, start_parameter_services=False)
-        self._executor = SingleThreadedExecutor(context=parent.context)
-        self._executor.add_node(self.node)
-        self._thread = None
+        self._parent = parent
+        self._lanes = {}
+        self.node = self._lane('').node
         self._log_error = log_error or (lambda text: self.node.get_logger().error(text))
         self.errors = 0
         self.last_error = ''
         self.dead_reason = ''
-        self.busy_since = None
         self.last_served = None
         self.gaps = 0
         self._on_gap = on_gap
         self._lock = threading.Lock()
 
-    def subscribe(self, msg_type, topic, callback, qos, **events):
-        """A subscription whose callback can never end the stream (see the module docstring);
-        ``events``: SubscriptionEventCallbacks keywords (e.g. incompatible_qos=...)."""
+    def _lane(self, lane):
+        if lane not in self._lanes:
+            name = f'{self._parent.get_name()}_stream' + (f'_{lane}' if lane else '')
+            self._lanes[lane] = _Lane(self._parent, name)
+        return self._lanes[lane]
+
+    def subscribe(self, msg_type, topic, callback, qos, lane='', **events):
+        """A subscription whose callback can never end the stream (see the module docstring) on
+        the stream node of ``lane``; ``events``: SubscriptionEventCallbacks keywords (e.g.
+        incompatible_qos=...). Only these: rclpy's default incompatible-QoS and incompatible-type
+        loggers are off, since each handler is one more waitable the lane's executor polls for
+        every message (node._check_input_qos checks the graph instead)."""
+        where = self._lane(lane)
         seq = _Sequence()
-        seq.subscription = self.node.create_subscription(
-            msg_type, topic, self._guarded(topic, callback, seq), qos,
-            event_callbacks=SubscriptionEventCallbacks(**events))
+        seq.subscription = where.node.create_subscription(
+            msg_type, topic, self._guarded(topic, callback, seq, where), qos,
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events))
         return seq.subscription
 
-    def _guarded(self, topic, callback, seq):
+    def _guarded(self, topic, callback, seq, lane):
         def run(msg, info):
-            self.busy_since = time.monotonic()
+            lane.busy_since = time.monotonic()
             try:
                 lost = seq.gap(info.get('publication_sequence_number'))
                 if lost:
-                    self.gaps += lost
+                    with self._lock:
+                        self.gaps += lost
                     if self._on_gap is not None:
                         self._on_gap(topic, lost)
                 callback(msg)
@@ -93,38 +123,51 @@ class StreamRunner:
                 self._log_error(f'stream callback on {topic} raised {self.last_error}')
             finally:
                 self.last_served = time.monotonic()
-                self.busy_since = None
+                lane.busy_since = None
         return run
 
     @property
+    def busy_since(self):
+        """Start (monotonic s) of the oldest stream callback still running, or None."""
+        busy = [t for t in (lane.busy_since for lane in self._lanes.values()) if t is not None]
+        return min(busy) if busy else None
+
+    @property
     def alive(self):
-        return self._thread is not None and self._thread.is_alive()
+        """True while every lane's thread runs (False before start and after one died)."""
+        return all(lane.thread is not None and lane.thread.is_alive()
+                   for lane in self._lanes.values())
 
     def start(self):
-        self._thread = threading.Thread(target=self._spin, name=self.node.get_name(), daemon=True)
-        self._thread.start()
+        for lane in self._lanes.values():
+            lane.thread = threading.Thread(target=self._spin, args=(lane,), daemon=True,
+                                           name=lane.node.get_name())
+            lane.thread.start()
 
-    def _spin(self):
+    def _spin(self, lane):
         try:
-            self._executor.spin()
+            lane.executor.spin()
         except ExternalShutdownException:
             pass
         except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
-            self.dead_reason = f'stream executor stopped: {type(exc).__name__}: {exc}'[:300]
+            self.dead_reason = (f'stream executor {lane.node.get_name()} stopped: '
+                                f'{type(exc).__name__}: {exc}')[:300]
             self._log_error(self.dead_reason)
 
     def stop(self):
-        """Stop the executor, join its thread, destroy the stream node (idempotent)."""
-        try:
-            self._executor.shutdown()
-        except Exception:  # noqa: BLE001 - context already shut down
-            pass
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=5)
-        try:
-            self.node.destroy_node()
-        except Exception:  # noqa: BLE001 - already destroyed
-            pass
+        """Stop the executors, join their threads, destroy the stream nodes (idempotent)."""
+        for lane in self._lanes.values():
+            try:
+                lane.executor.shutdown()
+            except Exception:  # noqa: BLE001 - context already shut down
+                pass
+        for lane in self._lanes.values():
+            if lane.thread is not None and lane.thread is not threading.current_thread():
+                lane.thread.join(timeout=5)
+            try:
+                lane.node.destroy_node()
+            except Exception:  # noqa: BLE001 - already destroyed
+                pass
 
 
 def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):

@@ -150,3 +150,48 @@ def test_three_topics_frame_mismatch_counted(harness_factory):
     st = h.node.stats.snapshot()
     assert st['rejected']['frame_id'] == 1
     assert h.efforts[0].header.stamp.nanosec == (T0 + 5_000_000) % 10**9
+
+
+def test_state_lane_waits_on_platform_state_alone(harness_factory):
+    """issue 9 performance: the executor serving platform/state waits on that one subscription
+    and no event handler (each idle entity is polled for every message); the matched triple is
+    served by a stream node of its own."""
+    h = harness_factory(robot='3RRR')
+    client = h.client
+    ns = '/'
+    subs = lambda name: sorted(t for t, _ in client.get_subscriber_names_and_types_by_node(name, ns))  # noqa: E731
+    assert wait_for(lambda: subs('pkm_dynamics_stream') == ['/platform/state'])
+    assert wait_for(lambda: subs('pkm_dynamics_stream_parts') == ['/platform/accel', '/platform/pose',
+                                                                  '/platform/twist'])
+    assert list(h.node._runner.node.waitables) == []
+
+
+def test_state_and_parts_served_at_once_stay_exact(harness_factory):
+    """Both lanes call the node's one stream workspace (Data, result buffer): samples that
+    arrive on platform/state and on the triple at the same time are each computed alone."""
+    import threading
+    from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
+    from pkm_dynamics.ros.interfaces import PlatformState
+    h = harness_factory(robot='6UPS')
+    model = load_model('6UPS')
+    n = 150
+    states = trajectory(model, 2 * n)
+    ps = h.pub(PlatformState, '/platform/state')
+    pp, pt, pa = (h.pub(t, f'/platform/{k}') for t, k in ((PoseStamped, 'pose'),
+                                                           (TwistStamped, 'twist'), (AccelStamped, 'accel')))
+
+    def state_side():
+        for k in range(0, 2 * n, 2):
+            ps.publish(state_msg(states[k], T0 + k * 5_000_000))
+
+    def parts_side():
+        for k in range(1, 2 * n, 2):
+            for pub, m in zip((pp, pt, pa), part_msgs(states[k], T0 + k * 5_000_000)):
+                pub.publish(m)
+    threads = [threading.Thread(target=f) for f in (state_side, parts_side)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert wait_for(lambda: len(h.efforts) >= 2 * n, 30), len(h.efforts)
+    check_against_library(h, model, states, h.efforts)
