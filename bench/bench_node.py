@@ -7,7 +7,10 @@ Runs, one after the other and each in its own process on a private domain id:
   3. for information, a plain rclpy relay served by the MultiThreadedExecutor.
 This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
 ~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
-the relay, and the CPU time of the node process per sample (/proc/<pid>/stat).
+the relay, and the CPU time per sample of the node process (/proc/<pid>/stat) and of this
+measuring process. Latency is taken twice: when the output reached this process's DDS reader
+(MessageInfo received_timestamp, so the measuring process's own Python and GIL delays are left
+out) and when its callback ran (as before: includes them).
 
     python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10]
 Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
@@ -42,17 +45,19 @@ def cpu_seconds(pid):
 
 
 class Client:
-    """The measuring side: publishes platform/state, receives ~/joint_efforts with the receive
-    time per input stamp in ``rx`` (a stream node with its own executor, as in the node)."""
+    """The measuring side: publishes platform/state, receives ~/joint_efforts with the callback
+    time per input stamp in ``rx`` and the DDS reception time in ``rx_dds`` (a stream node with
+    its own executor, as in the node)."""
 
     def __init__(self, domain, name):
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = rclpy.create_node(name, context=self.ctx)
-        self.rx = {}
+        self.rx, self.rx_dds = {}, {}
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.receiver = StreamRunner(self.node)
-        self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos)
+        self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos,
+                                with_info=True)
         self.receiver.start()
         self.pub = self.node.create_publisher(PlatformState, '/platform/state', qos)
         self.ex = SingleThreadedExecutor(context=self.ctx)
@@ -60,8 +65,10 @@ class Client:
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
         self.thread.start()
 
-    def _on_js(self, m):
-        self.rx[m.header.stamp.sec * 10**9 + m.header.stamp.nanosec] = time.time_ns()
+    def _on_js(self, m, info):
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        self.rx[stamp] = time.time_ns()
+        self.rx_dds[stamp] = info['received_timestamp']
 
     def stop(self):
         self.receiver.stop()
@@ -101,13 +108,14 @@ def run(label, cmd, states, rate, seconds, domain, env):
         publish_for(0.5, False)
         time.sleep(0.3)
         rx.clear()
-        c0, w0 = cpu_seconds(proc.pid), time.monotonic()
+        client.rx_dds.clear()
+        c0, w0, b0 = cpu_seconds(proc.pid), time.monotonic(), time.process_time()
         publish_for(seconds, True)
         wall = time.monotonic() - w0
         end = time.monotonic() + 3
         while len([s for s in sent if s in rx]) < len(sent) and time.monotonic() < end:
             time.sleep(0.05)
-        c1 = cpu_seconds(proc.pid)
+        c1, b1 = cpu_seconds(proc.pid), time.process_time()
     finally:
         client.stop()
         proc.terminate()
@@ -116,6 +124,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
         except subprocess.TimeoutExpired:
             proc.kill()
     series = [((s - sent[0]) / 1e9, (rx[s] - s) / 1e6) for s in sent if s in rx]
+    wire = sorted((client.rx_dds[s] - s) / 1e6 for s in sent if s in rx)
     slow = [t for t, v in series if v > 5.0]
     if slow:
         starts = [t for i, t in enumerate(slow) if i == 0 or t - slow[i - 1] > 0.05]
@@ -123,11 +132,14 @@ def run(label, cmd, states, rate, seconds, domain, env):
               f'{", ".join(f"{t:.2f}" for t in starts[:12])} s', flush=True)
     lat = sorted(v for _, v in series)
     lost = len(sent) - len(lat)
+    nan = float('nan')
     res = dict(label=label, sent=len(sent), lost=lost, rate=len(sent) / wall,
-               median=statistics.median(lat) if lat else float('nan'),
-               p99=lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else float('nan'),
-               max=lat[-1] if lat else float('nan'),
-               cpu_us=(c1 - c0) / max(1, len(sent)) * 1e6)
+               cpu_us=(c1 - c0) / max(1, len(sent)) * 1e6,
+               bench_cpu_us=(b1 - b0) / max(1, len(sent)) * 1e6)
+    for prefix, values in (('', lat), ('dds_', wire)):
+        res[prefix + 'median'] = statistics.median(values) if values else nan
+        res[prefix + 'p99'] = values[min(len(values) - 1, int(0.99 * len(values)))] if values else nan
+        res[prefix + 'max'] = values[-1] if values else nan
     return res
 
 
@@ -159,15 +171,18 @@ def main():
     print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s over platform/state '
           f'({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f})')
     print(f'{"":18} {"sent":>6} {"lost":>5} {"rate Hz":>8} {"median ms":>10} {"p99 ms":>8} '
-          f'{"max ms":>8} {"CPU us/sample":>14}')
+          f'{"max ms":>8} {"| at DDS: median":>16} {"p99":>7} {"max":>8} {"CPU us/sample":>14} '
+          f'{"bench CPU":>10}')
     for r in results:
         print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
-              f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["cpu_us"]:14.1f}')
-    pairs = [(results[0], results[1])]
-    for relay, node in pairs:
-        print(f'{node["label"]}: ratio node/relay median {node["median"] / relay["median"]:.2f}x, '
-              f'p99 {node["p99"] / relay["p99"]:.2f}x')
-        ok = node['lost'] == 0 and node['p99'] <= 1.0 and node['median'] <= 1.5 * relay['median']
+              f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["dds_median"]:16.3f} {r["dds_p99"]:7.3f} '
+              f'{r["dds_max"]:8.3f} {r["cpu_us"]:14.1f} {r["bench_cpu_us"]:10.1f}')
+    relay, node = results[0], results[1]
+    for prefix, what in (('', 'at the callback'), ('dds_', 'at DDS reception')):
+        med, p99 = node[prefix + 'median'], node[prefix + 'p99']
+        print(f'{node["label"]} ({what}): ratio node/relay median '
+              f'{med / relay[prefix + "median"]:.2f}x, p99 {p99 / relay[prefix + "p99"]:.2f}x')
+        ok = node['lost'] == 0 and p99 <= 1.0 and med <= 1.5 * relay[prefix + 'median']
         print(f'  targets (0 lost, p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
     return 0
 

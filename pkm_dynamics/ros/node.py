@@ -104,6 +104,7 @@ class PkmDynamicsNode(LifecycleNode):
         self._base = self._active_model = self._stream = self._aux = None
         self._stream_work = None
         self._sample_lock = threading.Lock()     # both stream lanes share _stream_work
+        self._efforts_js = self._efforts_names = None
         self._qos_reported = set()
         self._runner = self._recorder = None
         self._configure_error = ''
@@ -117,6 +118,14 @@ class PkmDynamicsNode(LifecycleNode):
         self._cancel = threading.Event()
         self._matcher = StampMatcher(int(round(self._p['sync_tolerance'] * 1e9)), capacity=200)
         self._create_interfaces()
+        self._diag_lock = threading.Lock()
+        # The watchdog is a plain thread, not a timer: every wake-up of the main executor
+        # rebuilds its wait set over about thirty entities in Python, holding the GIL that the
+        # stream thread needs (at 20 Hz, README "Threads and performance").
+        self._watchdog_stop = threading.Event()
+        self._watchdog_thread = threading.Thread(target=self._watchdog_loop, daemon=True,
+                                                 name=f'{self.get_name()}_watchdog')
+        self._watchdog_thread.start()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self._p['autostart']:
             self._autostart()
@@ -143,9 +152,7 @@ class PkmDynamicsNode(LifecycleNode):
         # reentrant: a second request runs at once and gets BUSY instead of queueing
         self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
                             callback_group=ReentrantCallbackGroup())
-        self.create_timer(1.0, self.publish_diagnostics, callback_group=diag)
-        self.create_timer(1.0, self._check_input_qos, callback_group=diag)
-        self.create_timer(WATCHDOG_S / 2, self._watchdog, callback_group=diag)
+        self.create_timer(1.0, self._once_a_second, callback_group=diag)
 
     def _autostart(self):
         problem = None
@@ -383,6 +390,18 @@ class PkmDynamicsNode(LifecycleNode):
         if self._warn('stream_error') is not None:
             self.get_logger().error(text)
 
+    def _once_a_second(self):
+        self._check_input_qos()
+        self.publish_diagnostics()
+
+    def _watchdog_loop(self):
+        while not self._watchdog_stop.wait(WATCHDOG_S / 2) and self.context.ok():
+            try:
+                self._watchdog()
+            except Exception as exc:  # noqa: BLE001 - the watchdog itself keeps running
+                if self._warn('watchdog_error') is not None:
+                    self.get_logger().error(f'watchdog: {type(exc).__name__}: {exc}')
+
     def _watchdog(self):
         """ERROR at once when the stream is not served: its thread died, or a callback has not
         returned for WATCHDOG_S while the node is active."""
@@ -492,16 +511,32 @@ class PkmDynamicsNode(LifecycleNode):
         self.stats.latency(time.perf_counter() - t0)
 
     def _publish_sample(self, header, names, effort, position, velocity, leg_shape, legs_q, legs_qd):
-        js = JointState(header=header, name=names, position=f64(position),
-                        velocity=f64(velocity), effort=f64(effort))
-        self.pub_efforts.publish(js)
-        self._record(self.pub_efforts.topic_name, js)
+        if self._recorder is None:
+            js = self._efforts_msg(names)
+            js.header, js.position, js.velocity = header, f64(position), f64(velocity)
+            js.effort = f64(effort)
+            self.pub_efforts.publish(js)
+        else:                   # a message of its own: the recorder may keep it
+            js = JointState(header=header, name=names, position=f64(position),
+                            velocity=f64(velocity), effort=f64(effort))
+            self.pub_efforts.publish(js)
+            self._record(self.pub_efforts.topic_name, js)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command(effort))
         if self.pub_legs.get_subscription_count():     # built only for a listener (CPU per sample)
             legs = JointState(header=header, name=self._leg_names(*leg_shape),
                               position=f64(legs_q), velocity=f64(legs_qd))
             self.pub_legs.publish(legs)
+
+    def _efforts_msg(self, names):
+        """The stream's one ~/joint_efforts message, filled in place for every sample (publish
+        copies it at once; the constructor and the name list's per-element checks cost more than
+        the dynamics). Only the stream lanes (under _sample_lock) use it."""
+        js = self._efforts_js
+        if js is None or self._efforts_names is not names:
+            js = self._efforts_js = JointState(name=names)
+            self._efforts_names = names
+        return js
 
     COUPLING_ANGLE_PERIOD = 0.02    # s: at most 50 Hz (a viewer's rate; the solve costs ms)
 
@@ -673,6 +708,10 @@ class PkmDynamicsNode(LifecycleNode):
         return DiagnosticStatus.OK, 'ok'
 
     def publish_diagnostics(self):
+        with self._diag_lock:     # the 1 Hz timer and the watchdog thread both publish
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self):
         rec = self._recorder
         if rec is not None:     # bounds what a crash can lose to about a second
             try:
@@ -728,6 +767,9 @@ class PkmDynamicsNode(LifecycleNode):
             return
         self._closed = True
         self.request_stop()
+        self._watchdog_stop.set()
+        if self._watchdog_thread is not threading.current_thread():
+            self._watchdog_thread.join(timeout=2)
         if self._state in ('unconfigured', 'inactive', 'active'):
             try:
                 self.trigger_shutdown()

@@ -92,20 +92,21 @@ class StreamRunner:
             self._lanes[lane] = _Lane(self._parent, name)
         return self._lanes[lane]
 
-    def subscribe(self, msg_type, topic, callback, qos, lane='', **events):
+    def subscribe(self, msg_type, topic, callback, qos, lane='', with_info=False, **events):
         """A subscription whose callback can never end the stream (see the module docstring) on
-        the stream node of ``lane``; ``events``: SubscriptionEventCallbacks keywords (e.g.
-        incompatible_qos=...). Only these: rclpy's default incompatible-QoS and incompatible-type
-        loggers are off, since each handler is one more waitable the lane's executor polls for
-        every message (node._check_input_qos checks the graph instead)."""
+        the stream node of ``lane``. ``with_info``: call ``callback(msg, message_info)`` (rclpy's
+        MessageInfo dict: timestamps, sequence numbers). ``events``: SubscriptionEventCallbacks
+        keywords (e.g. incompatible_qos=...), and only these: rclpy's default incompatible-QoS
+        and incompatible-type loggers are off, since each handler is one more waitable the
+        lane's executor polls for every message (node._check_input_qos checks the graph)."""
         where = self._lane(lane)
         seq = _Sequence()
         seq.subscription = where.node.create_subscription(
-            msg_type, topic, self._guarded(topic, callback, seq, where), qos,
+            msg_type, topic, self._guarded(topic, callback, seq, where, with_info), qos,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events))
         return seq.subscription
 
-    def _guarded(self, topic, callback, seq, lane):
+    def _guarded(self, topic, callback, seq, lane, with_info):
         def run(msg, info):
             lane.busy_since = time.monotonic()
             try:
@@ -115,7 +116,10 @@ class StreamRunner:
                         self.gaps += lost
                     if self._on_gap is not None:
                         self._on_gap(topic, lost)
-                callback(msg)
+                if with_info:
+                    callback(msg, info)
+                else:
+                    callback(msg)
             except Exception as exc:  # noqa: BLE001 - counted, logged, shown in /diagnostics
                 with self._lock:
                     self.errors += 1
