@@ -18,6 +18,7 @@ Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the rela
 import argparse
 import os
 import statistics
+import struct
 import subprocess
 import sys
 import threading
@@ -27,6 +28,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test', 'ros'))
@@ -44,10 +46,39 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+def stamp_of_cdr(data):
+    """header.stamp (ns) of a serialized message that starts with a std_msgs/Header: the CDR
+    encapsulation (4 bytes), int32 sec, uint32 nanosec; any other encoding is deserialized."""
+    if data[:2] == b'\x00\x01':                      # CDR, little endian
+        sec, nanosec = struct.unpack_from('<iI', data, 4)
+    else:
+        stamp = deserialize_message(data, JointState).header.stamp
+        sec, nanosec = stamp.sec, stamp.nanosec
+    return sec * 1_000_000_000 + nanosec
+
+
+class SerializedStates:
+    """PlatformState messages serialized once; ``at(k, stamp_ns)`` is message k with its stamp
+    patched in (the measuring process then spends no Python per message on building them)."""
+
+    def __init__(self, states):
+        self._cdr = [serialize_message(state_msg(s, 0)) for s in states]
+        probe = 1_734_000_000_123_456_789
+        back = deserialize_message(self.at(0, probe), PlatformState).header.stamp
+        if any(c[:2] != b'\x00\x01' for c in self._cdr) or (back.sec, back.nanosec) != divmod(
+                probe, 1_000_000_000):
+            raise RuntimeError('the middleware does not serialize little-endian CDR')
+
+    def at(self, k, stamp_ns):
+        buf = bytearray(self._cdr[k % len(self._cdr)])
+        struct.pack_into('<iI', buf, 4, *divmod(stamp_ns, 1_000_000_000))
+        return bytes(buf)
+
+
 class Client:
     """The measuring side: publishes platform/state, receives ~/joint_efforts with the callback
     time per input stamp in ``rx`` and the DDS reception time in ``rx_dds`` (a stream node with
-    its own executor, as in the node)."""
+    its own executor, as in the node; raw, only the stamp is read)."""
 
     def __init__(self, domain, name):
         self.ctx = Context()
@@ -57,7 +88,7 @@ class Client:
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.receiver = StreamRunner(self.node)
         self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos,
-                                with_info=True)
+                                with_info=True, raw=True)
         self.receiver.start()
         self.pub = self.node.create_publisher(PlatformState, '/platform/state', qos)
         self.ex = SingleThreadedExecutor(context=self.ctx)
@@ -65,9 +96,10 @@ class Client:
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
         self.thread.start()
 
-    def _on_js(self, m, info):
-        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-        self.rx[stamp] = time.time_ns()
+    def _on_js(self, data, info):
+        now = time.time_ns()
+        stamp = stamp_of_cdr(data)
+        self.rx[stamp] = now
         self.rx_dds[stamp] = info['received_timestamp']
 
     def stop(self):
@@ -82,6 +114,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     client = Client(domain, 'bench_client')
+    cdr = SerializedStates(states)
     node, pub, rx = client.node, client.pub, client.rx
     try:
         end = time.monotonic() + 60
@@ -99,7 +132,7 @@ def run(label, cmd, states, rate, seconds, domain, env):
             n = int(duration * rate)
             for k in range(n):
                 stamp = time.time_ns()
-                pub.publish(state_msg(states[k % len(states)], stamp))
+                pub.publish(cdr.at(k, stamp))
                 if record:
                     sent.append(stamp)
                 delay = t0 + (k + 1) * period - time.monotonic()

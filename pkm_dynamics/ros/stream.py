@@ -92,10 +92,12 @@ class StreamRunner:
             self._lanes[lane] = _Lane(self._parent, name)
         return self._lanes[lane]
 
-    def subscribe(self, msg_type, topic, callback, qos, lane='', with_info=False, **events):
+    def subscribe(self, msg_type, topic, callback, qos, lane='', with_info=False, raw=False,
+                  **events):
         """A subscription whose callback can never end the stream (see the module docstring) on
         the stream node of ``lane``. ``with_info``: call ``callback(msg, message_info)`` (rclpy's
-        MessageInfo dict: timestamps, sequence numbers). ``events``: SubscriptionEventCallbacks
+        MessageInfo dict: timestamps, sequence numbers); ``raw``: the message as serialized
+        bytes (rclpy's raw subscription). ``events``: SubscriptionEventCallbacks
         keywords (e.g. incompatible_qos=...), and only these: rclpy's default incompatible-QoS
         and incompatible-type loggers are off, since each handler is one more waitable the
         lane's executor polls for every message (node._check_input_qos checks the graph)."""
@@ -103,7 +105,8 @@ class StreamRunner:
         seq = _Sequence()
         seq.subscription = where.node.create_subscription(
             msg_type, topic, self._guarded(topic, callback, seq, where, with_info), qos,
-            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events))
+            event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events),
+            raw=raw)
         return seq.subscription
 
     def _guarded(self, topic, callback, seq, lane, with_info):
