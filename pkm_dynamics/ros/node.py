@@ -391,7 +391,11 @@ class PkmDynamicsNode(LifecycleNode):
             self.get_logger().error(text)
 
     def _once_a_second(self):
-        self._check_input_qos()
+        try:
+            self._check_input_qos()
+        except Exception as exc:  # noqa: BLE001 - never raise into the executor
+            if self._warn('qos_check_error') is not None:
+                self.get_logger().error(f'input QoS check: {type(exc).__name__}: {exc}')
         self.publish_diagnostics()
 
     def _watchdog_loop(self):

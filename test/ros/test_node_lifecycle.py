@@ -234,3 +234,36 @@ def test_dropped_input_is_counted_with_input_qos_latest(harness_factory):
     assert n - 1 <= st['samples_in'] + st['input_lost'] <= n
     _, vals = _diag_values(h)
     assert int(vals['input_lost']) == st['input_lost']
+
+
+def test_publisher_of_another_type_on_state_is_logged(harness_factory, monkeypatch):
+    """The stream nodes carry no event handlers; the once-a-second graph check names a publisher
+    the subscription cannot hear because of its type (once, not every second)."""
+    from std_msgs.msg import String
+    h = harness_factory(robot='3RRR')
+    warned = []
+    real = h.node.get_logger()
+
+    class Logger:
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+        def warn(self, text, **kw):
+            warned.append(text)
+    monkeypatch.setattr(h.node, 'get_logger', lambda: Logger())
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()        # a participant of its own: DDS refuses two types on one topic in one
+    rclpy.init(context=ctx, domain_id=h.node.context.get_domain_id())
+    try:
+        other = rclpy.create_node('string_publisher', context=ctx)
+        other.create_publisher(String, '/platform/state', 10)
+        assert wait_for(lambda: any('another type' in w for w in warned), 10), warned
+        (line,) = [w for w in warned if 'another type' in w]
+        assert 'std_msgs/msg/String' in line and '/platform/state' in line
+        assert 'string_publisher' in line
+        time.sleep(2.2)
+        assert len([w for w in warned if 'another type' in w]) == 1
+        other.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
