@@ -2,6 +2,7 @@
 vectors of ``Model.inverse_dynamics`` and fill the output messages from its result."""
 import array
 import math
+import struct
 
 from pkm_dynamics.errors import PkmDynamicsError
 from pkm_dynamics.model import QUATERNION_TOLERANCE
@@ -26,38 +27,76 @@ class SampleError(PkmDynamicsError):
         self.reason = reason
 
 
-def _vec(v):
-    return [v.x, v.y, v.z]
+_STATE_GROUPS = (('position', 0, 3), ('orientation', 3, 7), ('twist.linear', 7, 10),
+                 ('twist.angular', 10, 13), ('accel.linear', 13, 16), ('accel.angular', 16, 19))
+
+
+def flat_state(pose, twist, accel):
+    """The 19 floats of geometry_msgs Pose/Twist/Accel in PlatformState's order: position,
+    quaternion xyzw, twist linear/angular, accel linear/angular (``accel``: any message with
+    ``linear``/``angular`` Vector3)."""
+    p, o = pose.position, pose.orientation
+    tl, ta, al, aa = twist.linear, twist.angular, accel.linear, accel.angular
+    return (p.x, p.y, p.z, o.x, o.y, o.z, o.w, tl.x, tl.y, tl.z, ta.x, ta.y, ta.z,
+            al.x, al.y, al.z, aa.x, aa.y, aa.z)
 
 
 def state_vectors(pose, twist, accel):
-    """(position, quaternion_xyzw, v, w, a, dw) as float lists from geometry_msgs Pose/Twist/Accel.
+    """(position, quaternion_xyzw, v, w, a, dw) as float lists from geometry_msgs Pose/Twist/Accel
+    (see state_vectors_of)."""
+    return state_vectors_of(flat_state(pose, twist, accel))
+
+
+def state_vectors_of(values):
+    """(position, quaternion_xyzw, v, w, a, dw) as float lists from the 19 floats of flat_state.
 
     Checks finiteness and applies the library's quaternion rule (pkm_dynamics.model
     QUATERNION_TOLERANCE): |norm - 1| <= tolerance is normalised, anything further off is a
-    SampleError 'bad_quaternion'. ``accel`` is any
-    message with ``linear``/``angular`` Vector3 (geometry_msgs/Accel or a Twist used as accel).
+    SampleError 'bad_quaternion'.
     """
-    p, o = pose.position, pose.orientation
-    pos = [p.x, p.y, p.z]
-    quat = [o.x, o.y, o.z, o.w]
-    vecs = (_vec(twist.linear), _vec(twist.angular), _vec(accel.linear), _vec(accel.angular))
     # fast path: the sum of finite numbers is finite (NaN/inf propagate); overflow falls through
-    if not math.isfinite(sum(pos) + sum(quat) + sum(vecs[0]) + sum(vecs[1]) + sum(vecs[2]) +
-                         sum(vecs[3])) and not all(
-            math.isfinite(x) for g in (pos, quat) + vecs for x in g):
-        names = ('position', 'orientation', 'twist.linear', 'twist.angular', 'accel.linear',
-                 'accel.angular')
-        groups = (pos, quat) + vecs
-        bad = [n for n, g in zip(names, groups) if not all(math.isfinite(x) for x in g)]
+    if not math.isfinite(sum(values)) and not all(math.isfinite(x) for x in values):
+        bad = [n for n, i, j in _STATE_GROUPS if not all(math.isfinite(x) for x in values[i:j])]
         raise SampleError('non_finite', f'NaN/inf in {", ".join(bad)}')
+    pos, quat = list(values[0:3]), list(values[3:7])
     norm = math.sqrt(sum(c * c for c in quat))
     if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
         raise SampleError('bad_quaternion', f'orientation is not a unit quaternion (norm '
                           f'{norm:.9g}, tolerance {QUATERNION_TOLERANCE:g})')
     if norm != 1.0:
         quat = [c / norm for c in quat]
-    return (pos, quat) + vecs
+    return (pos, quat, list(values[7:10]), list(values[10:13]), list(values[13:16]),
+            list(values[16:19]))
+
+
+_CDR_LE = b'\x00\x01'                   # encapsulation of plain little-endian CDR
+_HEADER_START = struct.Struct('<iII')     # stamp.sec, stamp.nanosec, frame_id length (with NUL)
+_STATE_VALUES = struct.Struct('<19d')
+
+
+def platform_state_from_cdr(data):
+    """(std_msgs/Header, the 19 floats of flat_state) of a serialized PlatformState (a raw
+    subscription's bytes): plain little-endian CDR, which the ROS 2 middlewares write, is read
+    with struct (no message objects but the header); anything else goes through
+    rclpy.serialization. A buffer that decodes to no PlatformState raises ValueError."""
+    from std_msgs.msg import Header
+    if data[:2] == _CDR_LE and len(data) >= 16:
+        sec, nanosec, n = _HEADER_START.unpack_from(data, 4)
+        end = 16 + n
+        start = 4 + ((end - 4 + 7) & ~7)      # CDR aligns the doubles to 8 after the encapsulation
+        if n < 1 or len(data) < start + _STATE_VALUES.size or data[end - 1] != 0:
+            raise ValueError('truncated or malformed CDR')
+        header = Header(frame_id=data[16:end - 1].decode('utf-8'))
+        header.stamp.sec, header.stamp.nanosec = sec, nanosec
+        return header, _STATE_VALUES.unpack_from(data, start)
+    from rclpy.serialization import deserialize_message
+
+    from pkm_dynamics.ros.interfaces import PlatformState
+    try:
+        msg = deserialize_message(bytes(data), PlatformState)
+    except Exception as exc:  # noqa: BLE001 - rclpy raises several types here
+        raise ValueError(f'undecodable ({type(exc).__name__})') from None
+    return msg.header, flat_state(msg.pose, msg.twist, msg.accel)
 
 
 def classify(exc):

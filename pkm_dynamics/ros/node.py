@@ -24,6 +24,7 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSCompatibility, QoSProfile,
                        ReliabilityPolicy, qos_check_compatible, qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
@@ -36,7 +37,8 @@ from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynam
 
 from . import regen
 from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify, f64,
-                      fill_wrench, finite_lists, leg_joint_names, stamp_ns, state_vectors)
+                      fill_wrench, finite_lists, flat_state, leg_joint_names,
+                      platform_state_from_cdr, stamp_ns, state_vectors, state_vectors_of)
 from .matcher import StampMatcher
 from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
@@ -201,7 +203,7 @@ class PkmDynamicsNode(LifecycleNode):
                 (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m), 'parts'),
                 (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m), 'parts'),
                 (PlatformState, 'platform/state', self._on_state, '')):
-            self._runner.subscribe(typ, topic, cb, qos, lane=lane)
+            self._runner.subscribe(typ, topic, cb, qos, lane=lane, raw=topic == 'platform/state')
         self._runner.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
@@ -468,19 +470,32 @@ class PkmDynamicsNode(LifecycleNode):
         if out is None:
             return
         pose, twist, accel = out['pose'][1], out['twist'][1], out['accel'][1]
+        values = flat_state(pose.pose, twist.twist, accel.accel)
         with self._sample_lock:
-            self._process(pose.header, pose.pose, twist.twist, accel.accel,
-                          (twist.header, accel.header))
+            self._process(pose.header, values, (twist.header, accel.header))
 
-    def _on_state(self, msg):
-        self._record(self._topics['state'], msg)
+    def _on_state(self, data):
+        """platform/state arrives serialized (a raw subscription): platform_state_from_cdr reads
+        the header and the 19 floats without building the eleven nested message objects rclpy
+        would (the largest Python cost of a sample after the publish)."""
+        if self._recorder is not None:
+            try:
+                self._record(self._topics['state'], deserialize_message(data, PlatformState))
+            except Exception:  # noqa: BLE001 - undecodable: rejected below, never recorded
+                pass
         if not self._publishing:
             self.stats.inc('samples_inactive')
             return
+        try:
+            header, values = platform_state_from_cdr(data)
+        except ValueError as exc:
+            self._reject('invalid_state', f'platform/state: message {exc}')
+            return
         with self._sample_lock:
-            self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
+            self._process(header, values, ())
 
-    def _process(self, header, pose, twist, accel, other_headers):
+    def _process(self, header, values, other_headers):
+        """One sample: ``values`` are the 19 floats of convert.flat_state."""
         t0 = time.perf_counter()
         self.stats.inc('samples_in')
         model, swapped = self._stream.take()
@@ -495,7 +510,7 @@ class PkmDynamicsNode(LifecycleNode):
             self._check_frame(header)
             for h in other_headers:
                 self._check_frame(h)
-            model.inverse_dynamics_into(data, out, *state_vectors(pose, twist, accel))
+            model.inverse_dynamics_into(data, out, *state_vectors_of(values))
             lay = model.out_layout
             effort = out[lay['actuator_efforts']].tolist()
             position = out[lay['actuator_positions']].tolist()
@@ -510,7 +525,7 @@ class PkmDynamicsNode(LifecycleNode):
         names = self._names if len(self._names) == model.dof else model.actuator_names
         leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
         self._publish_sample(header, names, effort, position, velocity, leg_shape, legs_q, legs_qd)
-        self._publish_coupling_angles(model, header, pose, legs_q, leg_shape)
+        self._publish_coupling_angles(model, header, values, legs_q, leg_shape)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 
@@ -544,7 +559,7 @@ class PkmDynamicsNode(LifecycleNode):
 
     COUPLING_ANGLE_PERIOD = 0.02    # s: at most 50 Hz (a viewer's rate; the solve costs ms)
 
-    def _publish_coupling_angles(self, model, header, pose, legs_q, leg_shape):
+    def _publish_coupling_angles(self, model, header, values, legs_q, leg_shape):
         """The coupling-row angles that close every leg chain on the platform (URDF joint names
         of `pkm-dynamics urdf`), positions only, on ~/leg_joint_states at most every
         COUPLING_ANGLE_PERIOD: robot_state_publisher merges them with the leg joints published
@@ -563,10 +578,9 @@ class PkmDynamicsNode(LifecycleNode):
             names = [n for leg in joint_names(model.definition) for n in leg[leg_shape[1]:]]
             cache = self._coupling_cache = [model.definition, model.values, LegChains(model.definition, model.values),
                                             names, None]
-        p, o = pose.position, pose.orientation
         try:
-            qc = cache[2].coupling_positions(np.reshape(legs_q, leg_shape), [p.x, p.y, p.z],
-                                             quaternion_to_matrix([o.x, o.y, o.z, o.w]), start=cache[4])
+            qc = cache[2].coupling_positions(np.reshape(legs_q, leg_shape), list(values[0:3]),
+                                             quaternion_to_matrix(list(values[3:7])), start=cache[4])
         except PkmDynamicsError:
             cache[4] = None
             self.stats.inc('coupling_angle_failures')

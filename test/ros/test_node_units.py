@@ -133,3 +133,38 @@ def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
     assert wait_for(lambda: len(h.efforts) == 1)
     assert all(np.isfinite(h.efforts[0].effort))
     assert h.node.stats.snapshot()['rejected_total'] == 1
+
+
+def test_platform_state_from_cdr_reads_what_rclpy_serializes():
+    """The raw platform/state path reads header and the 19 floats straight from the CDR: equal
+    to rclpy's own deserialization for frame ids of every length mod 8 (alignment), non-ASCII
+    text, extreme values; a truncated buffer or garbage is a ValueError, never a wrong state."""
+    import random
+    from rclpy.serialization import deserialize_message, serialize_message
+    from pkm_dynamics.ros.convert import flat_state, platform_state_from_cdr
+    from pkm_dynamics.ros.interfaces import PlatformState
+    rnd = random.Random(7)
+    for k, frame in enumerate(['', 'b', 'base', 'base_lnk', 'base_link', 'wörld/β', 'x' * 61]):
+        m = PlatformState()
+        m.header.frame_id = frame
+        m.header.stamp.sec, m.header.stamp.nanosec = rnd.randrange(-2**31, 2**31), rnd.randrange(2**32)
+        vals = [rnd.uniform(-1e3, 1e3) for _ in range(19)]
+        vals[k % 19] = (math.nan, math.inf, -0.0, 1.7e308, 5e-324, -math.inf, 0.1)[k]
+        (m.pose.position.x, m.pose.position.y, m.pose.position.z, m.pose.orientation.x,
+         m.pose.orientation.y, m.pose.orientation.z, m.pose.orientation.w,
+         m.twist.linear.x, m.twist.linear.y, m.twist.linear.z, m.twist.angular.x,
+         m.twist.angular.y, m.twist.angular.z, m.accel.linear.x, m.accel.linear.y,
+         m.accel.linear.z, m.accel.angular.x, m.accel.angular.y, m.accel.angular.z) = vals
+        data = serialize_message(m)
+        header, values = platform_state_from_cdr(data)
+        ref = deserialize_message(data, PlatformState)
+        assert header == ref.header and header.frame_id == frame
+        expected = flat_state(ref.pose, ref.twist, ref.accel)
+        assert len(values) == 19
+        assert all((a == b and math.copysign(1, a) == math.copysign(1, b)) or
+                   (math.isnan(a) and math.isnan(b)) for a, b in zip(values, expected))
+        for cut in (3, 15, len(data) - 1):
+            with pytest.raises(ValueError):
+                platform_state_from_cdr(data[:cut])
+    with pytest.raises(ValueError):
+        platform_state_from_cdr(b'\x01\x00\x00\x00' + bytes(40))    # not plain LE CDR: rclpy refuses
