@@ -8,7 +8,8 @@ platform/state (PlatformState), platform/trajectory (MultiDOFJointTrajectory).
 Outputs: ~/joint_efforts, ~/leg_joint_states (JointState), ~/joint_trajectory (JointTrajectory),
 optional effort_command_topic (Float64MultiArray), /diagnostics (1 Hz, and at once on a watchdog
 error). Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
-The four stream inputs live on the node ``<name>_stream`` with its own executor (stream.py).
+The stream inputs live on their own nodes and executors (stream.py): ``<name>_stream`` has
+platform/state (a raw subscription), ``<name>_stream_parts`` the pose/twist/accel triple.
 """
 import tempfile
 import threading
