@@ -49,6 +49,7 @@ class _Sequence:
             return 0            # several publishers interleave their numbers: no verdict
         return seq - last - 1
 
+
 class _Lane:
     """One stream node with its own SingleThreadedExecutor and thread."""
 
@@ -59,7 +60,8 @@ class _Lane:
                                       context=parent.context, start_parameter_services=False)
         # A new node's only waitables are the QoS event loggers of its /parameter_events
         # publisher (this node has no parameter services, nothing changes its parameters):
-        # each would be polled in Python for every stream message (README "Threads and performance").
+        # each would be polled in Python for every stream message (README "Threads and
+        # performance").
         for waitable in list(self.node.waitables):
             self.node.remove_waitable(waitable)
         self.executor = SingleThreadedExecutor(context=parent.context)
