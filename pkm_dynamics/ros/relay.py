@@ -4,7 +4,9 @@ copy the header into a JointState of the same size as the real output, publish o
 
     python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
 By default the subscription sits on a stream node served by its own SingleThreadedExecutor,
-exactly as in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own work;
+as platform/state does in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own
+work; unlike the node (which reads the serialized message) the relay takes message objects, as
+a plain rclpy relay would;
 ``--executor`` puts the subscription on the main node served by the MultiThreadedExecutor (a
 plain rclpy relay).
 """
