@@ -478,7 +478,7 @@ class PkmDynamicsNode(LifecycleNode):
     def _on_state(self, data):
         """platform/state arrives serialized (a raw subscription): platform_state_from_cdr reads
         the header and the 19 floats without building the eleven nested message objects rclpy
-        would (the largest Python cost of a sample after the publish)."""
+        would (after the publish, the largest cost of a sample: README "Threads and performance")."""
         if self._recorder is not None:
             try:
                 self._record(self._topics['state'], deserialize_message(data, PlatformState))
