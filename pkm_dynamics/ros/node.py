@@ -8,7 +8,8 @@ platform/state (PlatformState), platform/trajectory (MultiDOFJointTrajectory).
 Outputs: ~/joint_efforts, ~/leg_joint_states (JointState), ~/joint_trajectory (JointTrajectory),
 optional effort_command_topic (Float64MultiArray), /diagnostics (1 Hz, and at once on a watchdog
 error). Services: ~/evaluate (EvaluateInverseDynamics), ~/regenerate_model (RegenerateModel).
-The four stream inputs live on the node ``<name>_stream`` with its own executor (stream.py).
+The stream inputs live on their own nodes and executors (stream.py): ``<name>_stream`` has
+platform/state (a raw subscription), ``<name>_stream_parts`` the pose/twist/accel triple.
 """
 import tempfile
 import threading
@@ -24,18 +25,21 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
-                       qos_profile_sensor_data)
+from rclpy.serialization import deserialize_message
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSCompatibility, QoSProfile,
+                       ReliabilityPolicy, qos_check_compatible, qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from pkm_dynamics.errors import PkmDynamicsError
-from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
+from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
+                                         RegenerateModel)
 
 from . import regen
 from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify, f64,
-                      fill_wrench, finite_lists, leg_joint_names, stamp_ns, state_vectors)
+                      fill_wrench, finite_lists, flat_state, leg_joint_names,
+                      platform_state_from_cdr, stamp_ns, state_vectors, state_vectors_of)
 from .matcher import StampMatcher
 from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
@@ -53,6 +57,10 @@ LATEST_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
 INPUT_QOS = {'reliable': RELIABLE_INPUT_QOS, 'sensor_data': qos_profile_sensor_data,
              'latest': LATEST_INPUT_QOS}
 WATCHDOG_S = 0.1
+STREAM_INPUT_TYPES = {'pose': 'geometry_msgs/msg/PoseStamped',
+                      'twist': 'geometry_msgs/msg/TwistStamped',
+                      'accel': 'geometry_msgs/msg/AccelStamped',
+                      'state': f'{INTERFACE_PACKAGE}/msg/PlatformState'}
 
 
 class StartupError(PkmDynamicsError):
@@ -98,6 +106,9 @@ class PkmDynamicsNode(LifecycleNode):
         self._publishing = False
         self._base = self._active_model = self._stream = self._aux = None
         self._stream_work = None
+        self._sample_lock = threading.Lock()     # both stream lanes share _stream_work
+        self._efforts_js = self._efforts_names = None
+        self._qos_reported = set()
         self._runner = self._recorder = None
         self._configure_error = ''
         self._watchdog_problem = ''
@@ -110,6 +121,14 @@ class PkmDynamicsNode(LifecycleNode):
         self._cancel = threading.Event()
         self._matcher = StampMatcher(int(round(self._p['sync_tolerance'] * 1e9)), capacity=200)
         self._create_interfaces()
+        self._diag_lock = threading.Lock()
+        # The watchdog is a plain thread, not a timer: every wake-up of the main executor
+        # rebuilds its wait set over about thirty entities in Python, holding the GIL that the
+        # stream thread needs (at 20 Hz, README "Threads and performance").
+        self._watchdog_stop = threading.Event()
+        self._watchdog_thread = threading.Thread(target=self._watchdog_loop, daemon=True,
+                                                 name=f'{self.get_name()}_watchdog')
+        self._watchdog_thread.start()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self._p['autostart']:
             self._autostart()
@@ -136,8 +155,7 @@ class PkmDynamicsNode(LifecycleNode):
         # reentrant: a second request runs at once and gets BUSY instead of queueing
         self.create_service(RegenerateModel, '~/regenerate_model', self._on_regenerate,
                             callback_group=ReentrantCallbackGroup())
-        self.create_timer(1.0, self.publish_diagnostics, callback_group=diag)
-        self.create_timer(WATCHDOG_S / 2, self._watchdog, callback_group=diag)
+        self.create_timer(1.0, self._once_a_second, callback_group=diag)
 
     def _autostart(self):
         problem = None
@@ -177,12 +195,16 @@ class PkmDynamicsNode(LifecycleNode):
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
         self._runner = StreamRunner(self, log_error=self._log_stream_error,
                                     on_gap=self._on_sequence_gap)
+        # platform/state alone on the default stream lane, the matched triple on a lane of its
+        # own: each executor then waits on its own topics only. No QoS event handlers there
+        # (a waitable each, polled per message): _check_input_qos looks once a second instead.
         qos = INPUT_QOS[p['input_qos']]
-        for typ, topic, cb in ((PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m)),
-                               (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m)),
-                               (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m)),
-                               (PlatformState, 'platform/state', self._on_state)):
-            self._runner.subscribe(typ, topic, cb, qos, **self._event_callbacks(topic))
+        for typ, topic, cb, lane in (
+                (PoseStamped, 'platform/pose', lambda m: self._on_part('pose', m), 'parts'),
+                (TwistStamped, 'platform/twist', lambda m: self._on_part('twist', m), 'parts'),
+                (AccelStamped, 'platform/accel', lambda m: self._on_part('accel', m), 'parts'),
+                (PlatformState, 'platform/state', self._on_state, '')):
+            self._runner.subscribe(typ, topic, cb, qos, lane=lane, raw=topic == 'platform/state')
         self._runner.start()
         self.get_logger().info(
             f'model {base.name} ({base.structure_sha256[:12]}) from {base.definition.source}; '
@@ -323,11 +345,43 @@ class PkmDynamicsNode(LifecycleNode):
         return dict(incompatible_qos=lambda ev: self._on_incompatible_qos(topic, ev))
 
     def _on_incompatible_qos(self, topic, event):
+        self._warn_incompatible(topic, f'policy id {event.last_policy_kind}; total '
+                                f'{event.total_count}')
+
+    def _check_input_qos(self):
+        """Log every publisher on a stream input that the subscription cannot hear, once per
+        publisher: an incompatible offered QoS (rclpy.qos.qos_check_compatible; also counted in
+        incompatible_qos) or another message type. The stream nodes carry no event handlers
+        (each would be polled for every message), so this graph check, once a second, replaces
+        rclpy's incompatible-QoS/type events there."""
+        if self._runner is None:
+            return
+        sub_qos = INPUT_QOS[self._p['input_qos']]
+        present = set()
+        for kind, msg_type in STREAM_INPUT_TYPES.items():
+            topic = self._topics[kind]
+            for info in self.get_publishers_info_by_topic(topic):
+                key = (topic, bytes(info.endpoint_gid))
+                present.add(key)
+                if key in self._qos_reported:
+                    continue
+                self._qos_reported.add(key)
+                who = bounded(f'{info.node_namespace.rstrip("/")}/{info.node_name}', 100)
+                verdict, reason = qos_check_compatible(info.qos_profile, sub_qos)
+                if info.topic_type != msg_type:
+                    self.get_logger().warn(f'{topic}: a publisher of another type is ignored '
+                                           f'({who}: {bounded(info.topic_type, 100)}, expected '
+                                           f'{msg_type})')
+                elif verdict == QoSCompatibility.ERROR:
+                    self._warn_incompatible(topic, f'{who}: {bounded(reason, 200)}')
+        self._qos_reported &= present
+
+    def _warn_incompatible(self, topic, detail):
         self.stats.inc('incompatible_qos')
         self.get_logger().warn(
-            f'{topic}: a publisher with an incompatible QoS is ignored (policy id '
-            f'{event.last_policy_kind}; total {event.total_count}); this subscription uses '
-            f'input_qos {self._p["input_qos"]!r}: publish RELIABLE or set input_qos: sensor_data')
+            f'{topic}: a publisher with an incompatible QoS is ignored ({detail}); this '
+            f'subscription uses input_qos {self._p["input_qos"]!r}: publish RELIABLE or set '
+            'input_qos: sensor_data')
 
     def _on_sequence_gap(self, topic, n):
         self.stats.inc('input_lost', n)
@@ -338,6 +392,22 @@ class PkmDynamicsNode(LifecycleNode):
     def _log_stream_error(self, text):
         if self._warn('stream_error') is not None:
             self.get_logger().error(text)
+
+    def _once_a_second(self):
+        try:
+            self._check_input_qos()
+        except Exception as exc:  # noqa: BLE001 - never raise into the executor
+            if self._warn('qos_check_error') is not None:
+                self.get_logger().error(f'input QoS check: {type(exc).__name__}: {exc}')
+        self.publish_diagnostics()
+
+    def _watchdog_loop(self):
+        while not self._watchdog_stop.wait(WATCHDOG_S / 2) and self.context.ok():
+            try:
+                self._watchdog()
+            except Exception as exc:  # noqa: BLE001 - the watchdog itself keeps running
+                if self._warn('watchdog_error') is not None:
+                    self.get_logger().error(f'watchdog: {type(exc).__name__}: {exc}')
 
     def _watchdog(self):
         """ERROR at once when the stream is not served: its thread died, or a callback has not
@@ -402,16 +472,32 @@ class PkmDynamicsNode(LifecycleNode):
         if out is None:
             return
         pose, twist, accel = out['pose'][1], out['twist'][1], out['accel'][1]
-        self._process(pose.header, pose.pose, twist.twist, accel.accel, (twist.header, accel.header))
+        values = flat_state(pose.pose, twist.twist, accel.accel)
+        with self._sample_lock:
+            self._process(pose.header, values, (twist.header, accel.header))
 
-    def _on_state(self, msg):
-        self._record(self._topics['state'], msg)
+    def _on_state(self, data):
+        """platform/state arrives serialized (a raw subscription): platform_state_from_cdr reads
+        the header and the 19 floats without building the eleven nested message objects rclpy
+        would (after the publish, the largest cost of a sample: README "Threads and performance")."""
+        if self._recorder is not None:
+            try:
+                self._record(self._topics['state'], deserialize_message(data, PlatformState))
+            except Exception:  # noqa: BLE001 - undecodable: rejected below, never recorded
+                pass
         if not self._publishing:
             self.stats.inc('samples_inactive')
             return
-        self._process(msg.header, msg.pose, msg.twist, msg.accel, ())
+        try:
+            header, values = platform_state_from_cdr(data)
+        except ValueError as exc:
+            self._reject('invalid_state', f'platform/state: message {exc}')
+            return
+        with self._sample_lock:
+            self._process(header, values, ())
 
-    def _process(self, header, pose, twist, accel, other_headers):
+    def _process(self, header, values, other_headers):
+        """One sample: ``values`` are the 19 floats of convert.flat_state."""
         t0 = time.perf_counter()
         self.stats.inc('samples_in')
         model, swapped = self._stream.take()
@@ -426,7 +512,7 @@ class PkmDynamicsNode(LifecycleNode):
             self._check_frame(header)
             for h in other_headers:
                 self._check_frame(h)
-            model.inverse_dynamics_into(data, out, *state_vectors(pose, twist, accel))
+            model.inverse_dynamics_into(data, out, *state_vectors_of(values))
             lay = model.out_layout
             effort = out[lay['actuator_efforts']].tolist()
             position = out[lay['actuator_positions']].tolist()
@@ -441,15 +527,21 @@ class PkmDynamicsNode(LifecycleNode):
         names = self._names if len(self._names) == model.dof else model.actuator_names
         leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
         self._publish_sample(header, names, effort, position, velocity, leg_shape, legs_q, legs_qd)
-        self._publish_coupling_angles(model, header, pose, legs_q, leg_shape)
+        self._publish_coupling_angles(model, header, values, legs_q, leg_shape)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
 
     def _publish_sample(self, header, names, effort, position, velocity, leg_shape, legs_q, legs_qd):
-        js = JointState(header=header, name=names, position=f64(position),
-                        velocity=f64(velocity), effort=f64(effort))
-        self.pub_efforts.publish(js)
-        self._record(self.pub_efforts.topic_name, js)
+        if self._recorder is None:
+            js = self._efforts_msg(names)
+            js.header, js.position, js.velocity = header, f64(position), f64(velocity)
+            js.effort = f64(effort)
+            self.pub_efforts.publish(js)
+        else:                   # a message of its own: the recorder may keep it
+            js = JointState(header=header, name=names, position=f64(position),
+                            velocity=f64(velocity), effort=f64(effort))
+            self.pub_efforts.publish(js)
+            self._record(self.pub_efforts.topic_name, js)
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command(effort))
         if self.pub_legs.get_subscription_count():     # built only for a listener (CPU per sample)
@@ -457,9 +549,19 @@ class PkmDynamicsNode(LifecycleNode):
                               position=f64(legs_q), velocity=f64(legs_qd))
             self.pub_legs.publish(legs)
 
+    def _efforts_msg(self, names):
+        """The stream's one ~/joint_efforts message, filled in place for every sample (publish
+        copies it at once; the constructor and the name list's per-element checks cost more than
+        the dynamics). Only the stream lanes (under _sample_lock) use it."""
+        js = self._efforts_js
+        if js is None or self._efforts_names is not names:
+            js = self._efforts_js = JointState(name=names)
+            self._efforts_names = names
+        return js
+
     COUPLING_ANGLE_PERIOD = 0.02    # s: at most 50 Hz (a viewer's rate; the solve costs ms)
 
-    def _publish_coupling_angles(self, model, header, pose, legs_q, leg_shape):
+    def _publish_coupling_angles(self, model, header, values, legs_q, leg_shape):
         """The coupling-row angles that close every leg chain on the platform (URDF joint names
         of `pkm-dynamics urdf`), positions only, on ~/leg_joint_states at most every
         COUPLING_ANGLE_PERIOD: robot_state_publisher merges them with the leg joints published
@@ -478,10 +580,9 @@ class PkmDynamicsNode(LifecycleNode):
             names = [n for leg in joint_names(model.definition) for n in leg[leg_shape[1]:]]
             cache = self._coupling_cache = [model.definition, model.values, LegChains(model.definition, model.values),
                                             names, None]
-        p, o = pose.position, pose.orientation
         try:
-            qc = cache[2].coupling_positions(np.reshape(legs_q, leg_shape), [p.x, p.y, p.z],
-                                             quaternion_to_matrix([o.x, o.y, o.z, o.w]), start=cache[4])
+            qc = cache[2].coupling_positions(np.reshape(legs_q, leg_shape), list(values[0:3]),
+                                             quaternion_to_matrix(list(values[3:7])), start=cache[4])
         except PkmDynamicsError:
             cache[4] = None
             self.stats.inc('coupling_angle_failures')
@@ -627,6 +728,10 @@ class PkmDynamicsNode(LifecycleNode):
         return DiagnosticStatus.OK, 'ok'
 
     def publish_diagnostics(self):
+        with self._diag_lock:     # the 1 Hz timer and the watchdog thread both publish
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self):
         rec = self._recorder
         if rec is not None:     # bounds what a crash can lose to about a second
             try:
@@ -682,6 +787,9 @@ class PkmDynamicsNode(LifecycleNode):
             return
         self._closed = True
         self.request_stop()
+        self._watchdog_stop.set()
+        if self._watchdog_thread is not threading.current_thread():
+            self._watchdog_thread.join(timeout=2)
         if self._state in ('unconfigured', 'inactive', 'active'):
             try:
                 self.trigger_shutdown()
