@@ -25,7 +25,6 @@ from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallb
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSCompatibility, QoSProfile,
                        ReliabilityPolicy, qos_check_compatible, qos_profile_sensor_data)
 from sensor_msgs.msg import JointState
@@ -441,13 +440,14 @@ class PkmDynamicsNode(LifecycleNode):
             raise SampleError('frame_id', f'frame_id {header.frame_id[:64]!r} != base_frame '
                               f'{self._p["base_frame"]!r}')
 
-    def _record(self, topic, msg):
-        """Log a message to record_path (if set); recording never disturbs the stream."""
+    def _record(self, topic, msg, type_name=None):
+        """Log a message to record_path (if set); recording never disturbs the stream. ``msg``:
+        a message, or its CDR bytes with ``type_name``."""
         rec = self._recorder
         if rec is None:
             return
         try:
-            if not rec.write(topic, msg) and not rec.closed:
+            if not rec.write(topic, msg, type_name=type_name) and not rec.closed:
                 self.stats.inc('record_errors')     # the recorder's queue is full: not recorded
         except Exception as exc:  # noqa: BLE001 - the sample is still processed, only not logged
             self.stats.inc('record_errors')
@@ -479,19 +479,19 @@ class PkmDynamicsNode(LifecycleNode):
     def _on_state(self, data):
         """platform/state arrives serialized (a raw subscription): platform_state_from_cdr reads
         the header and the 19 floats without building the eleven nested message objects rclpy
-        would (after the publish, the largest cost of a sample: README "Threads and performance")."""
-        if self._recorder is not None:
-            try:
-                self._record(self._topics['state'], deserialize_message(data, PlatformState))
-            except Exception:  # noqa: BLE001 - undecodable: rejected below, never recorded
-                pass
-        if not self._publishing:
-            self.stats.inc('samples_inactive')
-            return
+        would (after the publish, the largest cost of a sample: README "Threads and performance").
+        The recording keeps those bytes as they came (no second serialization) when they decode."""
         try:
             header, values = platform_state_from_cdr(data)
         except ValueError as exc:
-            self._reject('invalid_state', f'platform/state: message {exc}')
+            header, values = None, exc       # undecodable: never recorded, rejected if active
+        if header is not None and self._recorder is not None:
+            self._record(self._topics['state'], data, type_name=STREAM_INPUT_TYPES['state'])
+        if not self._publishing:
+            self.stats.inc('samples_inactive')
+            return
+        if header is None:
+            self._reject('invalid_state', f'platform/state: message {values}')
             return
         with self._sample_lock:
             self._process(header, values, ())
@@ -532,16 +532,11 @@ class PkmDynamicsNode(LifecycleNode):
         self.stats.latency(time.perf_counter() - t0)
 
     def _publish_sample(self, header, names, effort, position, velocity, leg_shape, legs_q, legs_qd):
-        if self._recorder is None:
-            js = self._efforts_msg(names)
-            js.header, js.position, js.velocity = header, f64(position), f64(velocity)
-            js.effort = f64(effort)
-            self.pub_efforts.publish(js)
-        else:                   # a message of its own: the recorder may keep it
-            js = JointState(header=header, name=names, position=f64(position),
-                            velocity=f64(velocity), effort=f64(effort))
-            self.pub_efforts.publish(js)
-            self._record(self.pub_efforts.topic_name, js)
+        js = self._efforts_msg(names)
+        js.header, js.position, js.velocity = header, f64(position), f64(velocity)
+        js.effort = f64(effort)
+        self.pub_efforts.publish(js)
+        self._record(self.pub_efforts.topic_name, js)     # serialized at once: reuse is safe
         if self.pub_cmd is not None:
             self.pub_cmd.publish(self._command(effort))
         if self.pub_legs.get_subscription_count():     # built only for a listener (CPU per sample)
