@@ -24,8 +24,9 @@ time is ``stamp_ns`` if given, else the wall clock now (rosbag2's receive time);
 (schema from the .msg texts, QoS ``qos`` or reliable/volatile/keep-last 10).
 
 Threads: ``write`` only serializes the message (in the caller's thread, so a message object the
-caller reuses afterwards is recorded as it was) and puts it on a bounded queue; a writer thread
-(``<file>-writer``) does the MCAP encoding, compression and file writes. The stream thread that
+caller reuses afterwards is recorded as it was) and appends it to a bounded queue (a deque: no
+lock, no thread wake-up per message); a writer thread (``<file>-writer``), awake every
+``WRITER_PERIOD`` s, does the MCAP encoding, compression and file writes. The stream thread that
 calls ``write`` at 1 kHz therefore never waits for a chunk to be compressed or for the disk
 (measured: with the writes in the stream thread, ``bench/soak.py`` lost 0.33 % of the samples
 while recording and stalled up to 1 s). Every method is safe from any thread; messages keep their
@@ -48,8 +49,8 @@ the summary (Statistics, indexes) and the footer.
 Errors: a file that cannot be created raises ``pkm_dynamics.bags.BagError`` (a PkmDynamicsError,
 reason 'bag') from the constructor, so the node can refuse the parameter with that message.
 """
+import collections
 import os
-import queue
 import threading
 import time
 
@@ -60,6 +61,10 @@ DEFAULT_CHUNK_SIZE = 64 * 1024
 DEFAULT_FLUSH_INTERVAL = 1.0
 DEFAULT_MAX_PENDING = 16384     # messages (at 1 kHz and ~3 messages per sample: ~5 s of disk stall)
 _FLUSH, _CLOSE = object(), object()
+WRITER_PERIOD = 0.02    # s: the writer thread wakes this often (not once per message)
+# s: the writer gives up the GIL after this much work. CPython hands the GIL to a waiting thread
+# only after its 5 ms switch interval; a batch of writes must not delay a 1 kHz sample that long.
+GIL_SLICE = 0.0003
 
 
 def _type_name(msg):
@@ -103,7 +108,9 @@ class Recorder:
         self.dropped = 0
         self.closed = False
         self._failure = None
-        self._pending = queue.Queue(maxsize=max_pending)
+        self._pending = collections.deque()     # append/popleft are atomic: no lock, no wake-up
+        self._max_pending = max_pending
+        self._wake = threading.Event()           # flush/close requests: do not wait for the period
         self._thread = threading.Thread(target=self._drain, daemon=True,
                                         name=f'{os.path.basename(self.path)[:40]}-writer')
         self._thread.start()
@@ -144,11 +151,10 @@ class Recorder:
             self._raise_failure()
             if self.closed:
                 return False
-            try:
-                self._pending.put_nowait((topic, type_name, data, t))
-            except queue.Full:
+            if len(self._pending) >= self._max_pending:
                 self.dropped += 1
                 return False
+            self._pending.append((topic, type_name, data, t))
         return True
 
     def _raise_failure(self):
@@ -156,23 +162,26 @@ class Recorder:
             raise BagError(f'record_path {self.path}: writing failed ({self._failure})')
 
     def _drain(self):
-        """The writer thread: write queued messages, flush on request and every flush_interval."""
-        last_flush, done = time.monotonic(), False
-        while not done:
-            timeout = None if self.flush_interval is None else max(
-                0.0, last_flush + self.flush_interval - time.monotonic())
-            try:
-                item = self._pending.get(timeout=timeout)
-            except queue.Empty:
-                item = _FLUSH, None
-            if item[0] is _FLUSH or item[0] is _CLOSE:
-                done = item[0] is _CLOSE
-                self._guarded(self._writer.close if done else self._writer.flush, *item[2:])
-                last_flush = time.monotonic()
-                if item[1] is not None:
+        """The writer thread: every WRITER_PERIOD (or at once on a flush/close request) write what
+        is queued, in order; close the chunk every flush_interval."""
+        last_flush = time.monotonic()
+        while True:
+            self._wake.wait(WRITER_PERIOD)
+            self._wake.clear()
+            last_yield = time.perf_counter()
+            while self._pending:
+                item = self._pending.popleft()
+                if item[0] is _FLUSH or item[0] is _CLOSE:
+                    self._guarded(self._writer.close if item[0] is _CLOSE else self._writer.flush, *item[2:])
+                    last_flush = time.monotonic()
                     item[1].set()
-                continue
-            self._guarded(self._write_one, *item)
+                    if item[0] is _CLOSE:
+                        return
+                    continue
+                self._guarded(self._write_one, *item)
+                if time.perf_counter() - last_yield > GIL_SLICE:
+                    time.sleep(0)      # a waiting stream thread gets the GIL now (see GIL_SLICE)
+                    last_yield = time.perf_counter()
             if self.flush_interval is not None and time.monotonic() - last_flush > self.flush_interval:
                 self._guarded(self._writer.flush)
                 last_flush = time.monotonic()
@@ -198,7 +207,8 @@ class Recorder:
     def _request(self, marker, *args):
         """Queue a flush/close for the writer thread and wait until it is done."""
         done = threading.Event()
-        self._pending.put((marker, done) + args)      # blocks only while the queue is full
+        self._pending.append((marker, done) + args)   # never refused: a request is not a message
+        self._wake.set()
         while not done.wait(0.1):
             if not self._thread.is_alive():           # a flush that raced close(): nothing to wait for
                 return
