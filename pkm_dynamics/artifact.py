@@ -34,7 +34,10 @@ MODEL_FILE = "model.json"
 PROVENANCE_FILE = "provenance.json"
 # bumped whenever the generated functions or model.json change shape; an artifact of another
 # format is regenerated on load (or refused when generation is not allowed)
-ARTIFACT_FORMAT = 7     # 7: platform_wrench/inverse_jacobian take the IK's leg inverses B; 6: one C kernel shared with the export (5: verified manifest, 4: branch signatures, limits)
+# (8: the library exports pkm_home, the home IK of every Model; 7: platform_wrench/inverse_jacobian
+# take the IK's leg inverses B; 6: one C kernel shared with the export; 5: verified manifest; 4:
+# branch signatures, limits)
+ARTIFACT_FORMAT = 8
 MAX_MANIFEST_BYTES = 4 << 20
 MAX_CODE_BYTES = 256 << 20
 REQUIRED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor")

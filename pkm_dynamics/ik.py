@@ -167,13 +167,16 @@ class LegSolver:
         self.limits = list(limits) if limits else [None] * n_joints
         self.home, self.branch = None, None
 
-    def with_home(self, home):
-        """This solver with the assembly mode of the solution ``home`` fixed (checked on every solve)."""
+    def with_home(self, home, branch=None):
+        """This solver with the assembly mode of the solution ``home`` fixed (checked on every solve).
+        ``branch``: its signature as the C kernel's pkm_home computed it (None: computed here)."""
         other = LegSolver.__new__(LegSolver)
         other.__dict__.update(self.__dict__)
         other.home = [float(v) for v in home]
-        e0, b, x = self._linearise(other.home, [0.0, 0.0, 0.0], math.sin, math.cos, math.sqrt)
-        other.branch = self.signature(other.home, x, b)
+        if branch is None:
+            e0, b, x = self._linearise(other.home, [0.0, 0.0, 0.0], math.sin, math.cos, math.sqrt)
+            branch = self.signature(other.home, x, b)
+        other.branch = int(branch)
         return other
 
     def target(self, position, rotation):

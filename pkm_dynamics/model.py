@@ -150,8 +150,8 @@ class Model:
         self.home_position = np.array(values.home_position, dtype=float)
         self.home_quaternion = matrix_to_quaternion(values.home_rotation)
         self._check_home_rules()
-        self._home_solution = self._home_ik()
-        self._solvers = [s.with_home(q) for s, q in zip(self._solvers, self._home_solution)]
+        lib, self.backend_reason = self._library(backend, _library)
+        self._home_solution, self._solvers, geometry = self._solve_home(lib)
         self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         self.base_parameters = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base from the generated regrouping function
@@ -165,7 +165,9 @@ class Model:
             for s in self._solvers:
                 s.params = self._params
             self.base_parameters = base
-        self._native, self.backend_reason = self._load_backend(backend, _library)
+        if lib is not None:
+            self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
+                                                  len(self._solvers), self._n_t, self._solvers)
         self.backend = "c" if self._native else "python"
         self._backend_choice = backend
         self.data = Data(self)
@@ -183,26 +185,29 @@ class Model:
         object.__setattr__(self, name, value)
 
     # ---- construction helpers -------------------------------------------------------------
-    def _load_backend(self, backend, library=None):
-        """(NativeEvaluator or None, reason for the NumPy fallback or None); never silent. ``library``:
-        the C library another model of this artifact loaded (with_values), instead of looking it up."""
+    def _library(self, backend, library=None):
+        """(C library or None, reason for the NumPy fallback or None); never silent. ``library``: the C
+        library another model of this artifact loaded (with_values), instead of looking it up (the
+        layout check runs either way)."""
         if backend not in ("auto", "c", "python"):
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
         lib, reason = (library, None) if library is not None else native.load_library(self.model_path,
                                                                                        self.info.get("c_library"))
-        geometry = native.geometry_vector(self._solvers, self._n_t)
-        reason = reason or native.layout_mismatch(lib, self.out_size, len(geometry))
+        reason = reason or native.layout_mismatch(lib, self.out_size, len(native.geometry_vector(self._solvers,
+                                                                                                 self._n_t)))
         if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
             warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
                           native.FallbackWarning, stacklevel=4)
             return None, reason
-        options = (IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP, self.max_condition)
-        return native.NativeEvaluator(lib, self._params, geometry, options, self.dof, len(self._solvers), self._n_t,
-                                      self._solvers), None
+        return lib, None
+
+    def _options(self):
+        """opts[] of the C evaluator (generator/c_kernel.py OPTIONS)."""
+        return IK_TOLERANCE, PLANE_TOLERANCE, MAX_ITERATIONS, MAX_STEP, self.max_condition
 
     def _check_home_rules(self):
         r = self.values.home_rotation
@@ -215,22 +220,52 @@ class Model:
             raise DefinitionError(["home.euler: only rotation about z is free, home rotates about x/y"],
                                   self.definition.source)
 
-    def _home_ik(self):
+    def _solve_home(self, lib):
+        """(home solution per leg, the solvers with its assembly mode fixed, the C evaluator's G or None).
+
+        The home IK from ``ik_seed``: Newton, the plane check, any leg condition, then the limits.
+        With the C library its ``pkm_home`` solves it (and writes G), without it the Python solvers
+        do; the same steps in the same order, so the same verdict and, up to the last bits of the
+        solution, the same home (the branch signatures, which fix the assembly mode, are equal:
+        test/test_home_native.py). Every model of one backend takes the same path, so the designs of
+        a sweep give the plain with_values' numbers bit for bit.
+        """
         pos = [float(x) for x in self.home_position]
         rot = [[float(x) for x in row] for row in self.values.home_rotation]
+        seeds = [[float(x) for x in leg.ik_seed] for leg in self.values.legs]
+        if lib is None:
+            sol = self._home_ik(pos, rot, seeds)
+            return sol, [s.with_home(q) for s, q in zip(self._solvers, sol)], None
+        geometry = native.geometry_vector(self._solvers, self._n_t)
+        status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds)
+        if status:
+            try:
+                native.raise_status(status, info, self._solvers)
+            except PkmDynamicsError as exc:
+                raise self._home_error(max(int(info[0]), 0), exc) from None
+        return sol, [s.with_home(q, b) for s, q, b in zip(self._solvers, sol, branch)], g
+
+    def _home_ik(self, pos, rot, seeds):
+        """The Python home IK (see _solve_home): every leg, then the limits (the C kernel's order)."""
         sol = []
-        for i, (s, leg) in enumerate(zip(self._solvers, self.values.legs)):
+        for i, (s, seed) in enumerate(zip(self._solvers, seeds)):
             limit, s.max_condition = s.max_condition, math.inf   # home may be checked against any threshold
             try:
-                q, _ = s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])
-                s.check_limits(q)
+                sol.append(s.solve(s.target(pos, rot), seed)[0])
             except PkmDynamicsError as exc:
-                raise DefinitionError([f"legs[{i}].ik_seed: Newton from the seed does not reach home ({exc})"],
-                                      self.definition.source) from None
+                raise self._home_error(i, exc) from None
             finally:
                 s.max_condition = limit
-            sol.append(q)
+        for i, (s, q) in enumerate(zip(self._solvers, sol)):
+            try:
+                s.check_limits(q)
+            except PkmDynamicsError as exc:
+                raise self._home_error(i, exc) from None
         return sol
+
+    def _home_error(self, leg, exc):
+        return DefinitionError([f"legs[{leg}].ik_seed: Newton from the seed does not reach home ({exc})"],
+                               self.definition.source)
 
     def with_values(self, constants=None, platform=None, links=None, gravity=None):
         """A new Model: the same compiled code with other values (a dimensioning, masses, gravity).

@@ -103,6 +103,9 @@ def _bind(lib, key):
         # no argtypes: its one argument is always a Workspace's own (c_void_p * 8) array, which
         # ctypes passes by reference; declaring it would convert it on every call (~0.3 µs)
         lib.pkm_evaluate_packed.restype = ctypes.c_int
+    if hasattr(lib, "pkm_home"):                # absent in a stale library (layout_mismatch says so)
+        lib.pkm_home.restype = ctypes.c_int
+        lib.pkm_home.argtypes = [_DP] * 7
     lib.pkm_evaluate_batch.restype = ctypes.c_int
     lib.pkm_evaluate_batch.argtypes = [ctypes.c_int, _DP, _DP, _DP, _DP, _DP, _DP, _DP,
                                        ctypes.POINTER(ctypes.c_int), _DP]
@@ -120,9 +123,9 @@ def layout_mismatch(lib, n_out, g_size):
     if (dims[3], dims[4], dims[5]) != (n_out, g_size, NINFO):
         return (f"stale C evaluator (out/geometry/info sizes {dims[3]}/{dims[4]}/{dims[5]}, this runtime passes "
                 f"{n_out}/{g_size}/{NINFO}); regenerate the model")
-    if dims[6] != EVALUATOR_VERSION or not hasattr(lib, "pkm_evaluate_packed"):
+    if dims[6] != EVALUATOR_VERSION or not (hasattr(lib, "pkm_evaluate_packed") and hasattr(lib, "pkm_home")):
         return (f"stale C evaluator (version {dims[6]}, this runtime needs {EVALUATOR_VERSION} with "
-                "pkm_evaluate_packed); regenerate the model")
+                "pkm_evaluate_packed and pkm_home); regenerate the model")
     return None
 
 
@@ -130,7 +133,8 @@ def geometry_vector(solvers, n_t):
     """G of generator/c_kernel.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
     universal-pair flags, limits, the home solution, the home branch signatures and cos/sin of the
     rows' gamma and alpha (G_TRIG: math.cos/sin are the C library's, so the same numbers as
-    pkm_core_pack_trig)."""
+    pkm_core_pack_trig). Solvers without a home (before :func:`solve_home`, which writes it) give
+    zeros there."""
     g = []
     for s in solvers:
         g += [v for row in s.ra for v in row] + s.a + s.p
@@ -141,11 +145,31 @@ def geometry_vector(solvers, n_t):
     for lim in first.limits:
         g += list(lim) if lim is not None else [-math.inf, math.inf]
     for s in solvers:
-        g += s.home
-    g += [float(s.branch) for s in solvers]
+        g += s.home if s.home is not None else [0.0] * n_t
+    g += [float(s.branch) if s.branch is not None else 0.0 for s in solvers]
     for row in first.chain:
         g += [math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])]
     return [float(v) for v in g]
+
+
+def solve_home(lib, params, geometry, options, rotation, position, seeds):
+    """The home assembly mode by the library's pkm_home (the kernel's pkm_core_home: Newton from the
+    seeds per leg, any leg condition, the plane check, then the limits) on a copy of ``geometry``
+    (a :func:`geometry_vector`). Returns (status, info, G with the home solution, the branch
+    signatures and G_TRIG written, home solution per leg, branch signature per leg); a status other
+    than 0 is pkm_evaluate's (:func:`raise_status` turns it into the exception)."""
+    n_legs, n_t = len(seeds), len(seeds[0])
+    x = (ctypes.c_double * 9)(*[float(v) for row in rotation for v in row])
+    pos = (ctypes.c_double * 3)(*[float(v) for v in position])
+    qq = (ctypes.c_double * (n_legs * n_t))(*[float(v) for q in seeds for v in q])
+    g = (ctypes.c_double * len(geometry))(*geometry)
+    info = (ctypes.c_double * NINFO)()
+    status = lib.pkm_home(x, pos, qq, (ctypes.c_double * len(params))(*params), g, (ctypes.c_double * 5)(*options),
+                          info)
+    flat = qq[:]
+    branch_at = len(geometry) - 4 * n_t - n_legs          # G_BRANCH = G_SIZE - 4 NT - NLEGS (c_kernel.py)
+    return (status, info, g, [flat[i * n_t:(i + 1) * n_t] for i in range(n_legs)],
+            [int(v) for v in g[branch_at:branch_at + n_legs]])
 
 
 # pack_state(ws.state, 0, *x, *pos): the 21 + 3 input numbers of one call (twice as fast as slices)
@@ -182,7 +206,7 @@ class NativeEvaluator:
         self.n_out = 4 * dof + 3 * n_legs * n_t + dof * dof
         self.solvers = solvers
         self._p = (ctypes.c_double * len(params))(*params)
-        self._g = (ctypes.c_double * len(geometry))(*geometry)
+        self._g = geometry if isinstance(geometry, ctypes.Array) else (ctypes.c_double * len(geometry))(*geometry)
         self._opts = (ctypes.c_double * 5)(*options)
         self._call = lib.pkm_evaluate_packed
 

@@ -10,7 +10,8 @@ allocation, no I/O, bounded loops; the caller owns the warm start Q and the vect
 
 - :data:`KERNEL`: static functions ``pkm_core_*``; :data:`ARTIFACT_ABI`: ``pkm_evaluate``,
   ``pkm_evaluate_packed`` (the same, its pointers in one array), ``pkm_evaluate_batch``,
-  ``pkm_layout``, the exported symbols native.py binds.
+  ``pkm_home`` (the home solve of a value set, ``pkm_core_home``), ``pkm_layout``, the exported
+  symbols native.py binds.
 - csource.c_module emits ``layout_defines + generated functions + KERNEL + ARTIFACT_ABI``; the
   export (pkm_dynamics/export/c_project.py, a later stage) emits the same ``layout_defines`` and
   ``KERNEL`` with its public API instead of the ABI.
@@ -341,7 +342,8 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
 
 /* The home assembly mode: Newton from the seed qq (NLEGS*NT, overwritten) at the pose (X, pos),
    any leg condition accepted; fills G_TRIG from G_CHAIN, writes the solution and its branch
-   signatures into G_HOME and G_BRANCH of G, then checks the limits (as model.py's _home_ik). */
+   signatures into G_HOME and G_BRANCH of G, then checks the limits (as model.py's _home_ik; the
+   artifact's pkm_home, the runtime's home solve). */
 static int pkm_core_home(const double *X, const double *pos, double *qq, const double *P, double *G,
                          const double *opts, double *info)
 {
@@ -446,6 +448,16 @@ int pkm_evaluate_batch(int n, const double *X, const double *pos, double *Q, con
         if (status[s]) failures++;
     }
     return failures;
+}
+
+/* The home assembly mode of a value set (model.py's Model, once per set of values): pkm_core_home on the
+   caller's G, whose G_TRIG, G_HOME and G_BRANCH it writes; X (9: the home rotation row-major), pos
+   (3), qq the ik_seed per leg in, the home solution out; info as pkm_evaluate's. */
+int pkm_home(const double *X, const double *pos, double *qq, const double *P, double *G, const double *opts,
+             double *info)
+{
+    info[0] = -1.0; info[1] = 0.0; info[2] = -1.0; info[3] = 0.0; info[4] = 0.0;
+    return pkm_core_home(X, pos, qq, P, G, opts, info);
 }
 
 int pkm_layout(int *dims)
