@@ -150,8 +150,9 @@ class Model:
         self.home_position = np.array(values.home_position, dtype=float)
         self.home_quaternion = matrix_to_quaternion(values.home_rotation)
         self._check_home_rules()
-        lib, self.backend_reason = self._library(backend, _library)
-        self._home_solution, self._solvers, geometry = self._solve_home(lib)
+        geometry = native.geometry_vector(self._solvers, self._n_t)     # its home is written by _solve_home
+        lib, self.backend_reason = self._library(backend, len(geometry), _library)
+        self._home_solution, self._solvers, geometry = self._solve_home(lib, geometry)
         self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         self.base_parameters = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base from the generated regrouping function
@@ -185,7 +186,7 @@ class Model:
         object.__setattr__(self, name, value)
 
     # ---- construction helpers -------------------------------------------------------------
-    def _library(self, backend, library=None):
+    def _library(self, backend, g_size, library=None):
         """(C library or None, reason for the NumPy fallback or None); never silent. ``library``: the C
         library another model of this artifact loaded (with_values), instead of looking it up (the
         layout check runs either way)."""
@@ -195,8 +196,7 @@ class Model:
             return None, "backend='python' requested"
         lib, reason = (library, None) if library is not None else native.load_library(self.model_path,
                                                                                        self.info.get("c_library"))
-        reason = reason or native.layout_mismatch(lib, self.out_size, len(native.geometry_vector(self._solvers,
-                                                                                                 self._n_t)))
+        reason = reason or native.layout_mismatch(lib, self.out_size, g_size)
         if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
@@ -220,8 +220,9 @@ class Model:
             raise DefinitionError(["home.euler: only rotation about z is free, home rotates about x/y"],
                                   self.definition.source)
 
-    def _solve_home(self, lib):
-        """(home solution per leg, the solvers with its assembly mode fixed, the C evaluator's G or None).
+    def _solve_home(self, lib, geometry):
+        """(home solution per leg, the solvers with its assembly mode fixed, the C evaluator's G or None);
+        ``geometry``: native.geometry_vector of the solvers before home.
 
         The home IK from ``ik_seed``: Newton, the plane check, any leg condition, then the limits.
         With the C library its ``pkm_home`` solves it (and writes G), without it the Python solvers
@@ -236,7 +237,6 @@ class Model:
         if lib is None:
             sol = self._home_ik(pos, rot, seeds)
             return sol, [s.with_home(q) for s, q in zip(self._solvers, sol)], None
-        geometry = native.geometry_vector(self._solvers, self._n_t)
         status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds)
         if status:
             try:

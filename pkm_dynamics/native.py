@@ -198,7 +198,8 @@ class Workspace:
 
 
 class NativeEvaluator:
-    """Immutable handle on the C evaluator of one model with one set of values."""
+    """Immutable handle on the C evaluator of one model with one set of values. ``geometry``: G as a
+    list, or the array :func:`solve_home` wrote (taken over, not copied)."""
 
     def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers):
         self.lib = lib
