@@ -74,3 +74,22 @@ def test_home_failures_give_the_same_message():
     msg = _home_message(ups_c, wide)
     assert msg == _home_message(ups_py, wide)
     assert ".ik_seed" in msg and "joint 3 stroke" in msg and "> 0.8" in msg
+
+
+def test_a_library_without_pkm_home_is_stale():
+    """A library of the current layout and version but without pkm_home is refused by the layout check
+    (the NumPy fallback with the reason, or ArtifactError for backend='c'), never an AttributeError."""
+    from pkm_dynamics import native
+    from pkm_dynamics.compiler import EVALUATOR_VERSION
+
+    class NoHome:
+        def pkm_layout(self, dims):
+            dims[3], dims[4], dims[5], dims[6] = 10, 20, native.NINFO, EVALUATOR_VERSION
+
+        def pkm_evaluate_packed(self, args):
+            return 0
+
+    reason = native.layout_mismatch(NoHome(), 10, 20)
+    assert reason and "stale C evaluator" in reason and "pkm_home" in reason
+    NoHome.pkm_home = NoHome.pkm_evaluate_packed
+    assert native.layout_mismatch(NoHome(), 10, 20) is None

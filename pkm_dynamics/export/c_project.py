@@ -176,7 +176,7 @@ def _defaults(src):
     lims = list(v.limits or ())[:n_t] + [None] * n_t
     limits = "{" + ", ".join("{" + ", ".join(_limit_number(x) for x in (lim or (-math.inf, math.inf))) + "}"
                              for lim in lims[:n_t]) + "}"
-    # G exactly as the Python runtime passes it to the artifact's library (home solution of Python's IK)
+    # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
     geometry = "{" + ", ".join(_limit_number(x) for x in geometry_vector(src.model._solvers, n_t)) + "}"
     options = arr(_options())
     packed_options = arr(_options()[:5])
