@@ -47,12 +47,25 @@ def _alive(h, model, k):
     return wait_for(lambda: len(h.efforts) > n, 10)
 
 
+def _wire(typ, m):
+    """What a case publishes: the message, or raw CDR bytes (``cdr_hex``, or the message's own
+    serialization cut to ``truncate_to`` bytes): what a broken or foreign publisher can put on
+    the wire of a raw subscription."""
+    if 'cdr_hex' in m:
+        return bytes.fromhex(m['cdr_hex'])
+    msg = set_message_fields(typ(), m['message'])
+    if 'truncate_to' in m:
+        from rclpy.serialization import serialize_message
+        return serialize_message(msg)[:m['truncate_to']]
+    return msg
+
+
 def _run_message_case(h, case, topics):
     name = case['expect']['counter']
     before = _counter(h.node.stats.snapshot(), name)
     for m in case['input']['messages']:
         typ = topics[m['topic']]
-        h.pub(typ, '/' + m['topic']).publish(set_message_fields(typ(), m['message']))
+        h.pub(typ, '/' + m['topic']).publish(_wire(typ, m))
     return wait_for(lambda: _counter(h.node.stats.snapshot(), name) > before, 10)
 
 
