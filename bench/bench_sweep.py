@@ -90,7 +90,7 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--chunk-size", type=int, default=None,
-                    help="designs per chunk (default: evaluate_designs' own, 64 serial, guided on the cluster)")
+                    help="designs per chunk (default: evaluate_designs' own, 64 serial, equal chunks of <= 128 on the cluster)")
     a = ap.parse_args()
 
     load0 = os.getloadavg()[0]

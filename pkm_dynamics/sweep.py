@@ -51,6 +51,11 @@ from .errors import DefinitionError, PkmDynamicsError
 from .trajectory import Trajectory
 
 DEFAULT_CHUNK_SIZE = 64
+# The largest chunk on a cluster: each task costs the client/scheduler a few ms of CPU (on a 2-core
+# machine, CPU the workers lack); measured with bench/bench_sweep.py, 3RRR, 1000 designs, 2 workers:
+# guided chunks of 64 shrinking to 16 gave 0.90 M states/s, equal chunks of 125 1.06-1.09 M/s, of
+# 250 1.04 M/s (docs/scaling.md).
+CLUSTER_CHUNK_SIZE = 128
 REASON_CHARS = 300
 INERTIA_KEYS = ("xx", "yy", "zz", "xy", "xz", "yz")
 _INERTIA_INDEX = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
@@ -523,18 +528,17 @@ def chunk_slices(n, chunk_size):
     return [slice(i, min(i + int(chunk_size), n)) for i in range(0, n, int(chunk_size))]
 
 
-def guided_slices(n, workers, largest=DEFAULT_CHUNK_SIZE, smallest=16):
-    """Chunks for ``workers`` processes: ``largest`` designs while much work is left, then half of the
-    rest per worker, down to ``smallest`` (or a quarter of a small sweep per worker). A task costs the client and scheduler a few ms of CPU (on
-    2 cores, CPU the workers lack) and the worker ~1 ms (prepared trajectory, result frame), so
-    chunks stay large; the last ones are shorter, so the workers finish together (equal chunks can
-    leave a worker idle for up to one chunk at the end)."""
-    out, i = [], 0
-    while i < n:
-        size = max(min(smallest, math.ceil(n / (4 * workers))), min(largest, math.ceil((n - i) / (2 * workers))))
-        out.append(slice(i, min(n, i + size)))
-        i += size
-    return out
+def cluster_slices(n, workers, largest=CLUSTER_CHUNK_SIZE):
+    """Equal chunks of at most ``largest`` designs, a multiple of ``workers`` of them, so that the
+    workers finish together. A task costs the client and scheduler a few ms of CPU (on 2 cores, CPU
+    the workers lack), so there are as few as that allows (measured: shorter chunks towards the end,
+    to balance the finish, cost more in tasks than they saved; docs/scaling.md)."""
+    if n == 0:
+        return []
+    count = min(n, workers * max(1, math.ceil(n / (workers * largest))))
+    base, extra = divmod(n, count)          # sizes differ by at most one design
+    bounds = np.cumsum([0] + [base + (i < extra) for i in range(count)])
+    return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
 def run_chunks(model, table, slices, trajectory, metrics, client=None, progress=True, on_chunk=None):
@@ -592,8 +596,8 @@ def _chunk_result(future):
 def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chunk_size=None, progress=True):
     """One result row per design (module docstring): the design columns, ``feasible``, ``reason``
     and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process).
-    ``chunk_size``: designs per task (default: 64; with a client :func:`guided_slices`, 64 and then
-    shorter chunks towards the end)."""
+    ``chunk_size``: designs per task (default: 64; with a client :func:`cluster_slices`: equal
+    chunks of at most 128, a multiple of the worker count)."""
     import pandas as pd
 
     table = design_table(designs)
@@ -603,7 +607,7 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
     check_trajectory(trajectory)
     if chunk_size is None and client is not None:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
-        slices = dict(enumerate(guided_slices(len(table), workers)))
+        slices = dict(enumerate(cluster_slices(len(table), workers)))
     else:
         slices = dict(enumerate(chunk_slices(len(table), chunk_size)))
     results = run_chunks(model, table, slices, trajectory, metrics, client, progress)

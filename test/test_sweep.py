@@ -307,3 +307,17 @@ def test_payload_models_reused_in_a_chunk_give_the_same_numbers(model, short_pat
         assert res.loc[k, [f"peak_effort_{a}" for a in model.actuator_names]].tolist() == want.tolist()
     bad = evaluate_designs(model, {"payload_mass": [-1.0]}, short_path, progress=False)
     assert not bad.loc[0, "feasible"] and bad.loc[0, "reason"].startswith("invalid_state: payload mass")
+
+
+def test_cluster_slices_cover_every_design_once_in_equal_chunks():
+    from pkm_dynamics.sweep import cluster_slices
+    for workers in (1, 2, 3, 8):
+        for n in list(range(0, 300)) + [1000, 1001, 4097]:
+            slices = cluster_slices(n, workers, largest=128)
+            covered = [i for s in slices for i in range(s.start, s.stop)]
+            assert covered == list(range(n)), (n, workers)
+            sizes = [s.stop - s.start for s in slices]
+            assert all(0 < k <= 128 for k in sizes), (n, workers, sizes)
+            assert max(sizes, default=0) - min(sizes, default=0) <= 1, (n, workers, sizes)
+            if n >= workers * 128:       # enough work: every worker gets the same number of chunks
+                assert len(slices) % workers == 0, (n, workers, len(slices))
