@@ -50,8 +50,9 @@ _WAVES = {
 }
 
 
-class _StateArrays:
-    """Shared helpers of :class:`States` and :class:`Trajectory`."""
+class StateArrays:
+    """Shared helpers of the platform-state records (:class:`States`, :class:`Trajectory`, the bag
+    reader's ``StateSeries``): fields position, quaternion, linear/angular velocity and acceleration."""
 
     def __len__(self):
         return len(self.position)
@@ -68,7 +69,7 @@ class _StateArrays:
 
 
 @dataclass(frozen=True)
-class States(_StateArrays):
+class States(StateArrays):
     """N platform states, all in frame 0: position (N, 3), quaternion (N, 4) xyzw, twist, acceleration."""
 
     position: np.ndarray
@@ -80,7 +81,7 @@ class States(_StateArrays):
 
 
 @dataclass(frozen=True)
-class Trajectory(_StateArrays):
+class Trajectory(StateArrays):
     """A sampled motion: time t (N,) and the same arrays as :class:`States`."""
 
     t: np.ndarray

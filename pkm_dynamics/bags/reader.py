@@ -12,6 +12,7 @@ import numpy as np
 import yaml
 
 from ..errors import excerpt
+from ..trajectory import StateArrays
 from .errors import BagError
 
 STATE_TOPIC = "/platform/state"
@@ -41,7 +42,7 @@ class Bag:
 
 
 @dataclass
-class StateSeries:
+class StateSeries(StateArrays):
     """Platform states in recorded order: stamps (N,) ns and the six input arrays."""
 
     stamp_ns: np.ndarray
@@ -53,10 +54,6 @@ class StateSeries:
     angular_acceleration: np.ndarray
     frame_id: list
     topic: str
-
-    def arrays(self):
-        return (self.position, self.quaternion, self.linear_velocity, self.angular_velocity,
-                self.linear_acceleration, self.angular_acceleration)
 
     def __len__(self):
         return len(self.stamp_ns)
