@@ -12,7 +12,12 @@ measuring process. Latency is taken twice: when the output reached this process'
 (MessageInfo received_timestamp, so the measuring process's own Python and GIL delays are left
 out) and when its callback ran (as before: includes them).
 
-    python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10]
+    python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10] [--repeat 3]
+                               [--cpu-dma-latency US] [--priority P]
+Relay and node alternate ``--repeat`` times (the machine is shared and noisy); the verdict is on
+the medians over the repetitions. By default the run holds a PM QoS CPU latency request of 0 us
+(``--cpu-dma-latency``, as cyclictest does: idle CPUs poll instead of halting; -1 leaves the
+machine's idle states alone) for relay and node alike.
 Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
@@ -171,9 +176,56 @@ def run(label, cmd, states, rate, seconds, domain, env):
                bench_cpu_us=(b1 - b0) / max(1, len(sent)) * 1e6)
     for prefix, values in (('', lat), ('dds_', wire)):
         res[prefix + 'median'] = statistics.median(values) if values else nan
+        res[prefix + 'p90'] = values[min(len(values) - 1, int(0.90 * len(values)))] if values else nan
         res[prefix + 'p99'] = values[min(len(values) - 1, int(0.99 * len(values)))] if values else nan
         res[prefix + 'max'] = values[-1] if values else nan
     return res
+
+
+def run_all(args, model, states, env, domain):
+    """``args.repeat`` alternating relay and node runs (so both see the same machine), then the
+    executor relay once; a list of result dicts."""
+    py = sys.executable
+    prio = ['--priority', str(args.priority)] if args.priority else []
+    node_prio = ['-p', f'realtime_priority:={args.priority}'] if args.priority else []
+    results = []
+    for rep in range(args.repeat):
+        for label, cmd in (
+                ('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
+                ('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
+                                       f'robot:={args.robot}'] + node_prio)):
+            r = run(label, cmd, states, args.rate, args.seconds, domain, env)
+            r['rep'] = rep + 1
+            results.append(r)
+    if not args.skip_executor_relay:
+        r = run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
+                                     '--executor'], states, args.rate, args.seconds, domain, env)
+        r['rep'] = 1
+        results.append(r)
+    return results
+
+
+COLUMNS = ('median', 'p90', 'p99', 'max', 'dds_median', 'dds_p99', 'dds_max')
+
+
+def print_table(results):
+    print(f'{"":18} {"rep":>3} {"sent":>6} {"lost":>5} {"rate Hz":>8} {"median ms":>10} '
+          f'{"p90 ms":>7} {"p99 ms":>7} {"max ms":>8} {"| at DDS: median":>16} {"p99":>7} '
+          f'{"max":>8} {"CPU us/sample":>14} {"bench CPU":>10}')
+    for r in results:
+        print(f'{r["label"]:18} {r["rep"]:3d} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} '
+              f'{r["median"]:10.3f} {r["p90"]:7.3f} {r["p99"]:7.3f} {r["max"]:8.3f} '
+              f'{r["dds_median"]:16.3f} {r["dds_p99"]:7.3f} {r["dds_max"]:8.3f} '
+              f'{r["cpu_us"]:14.1f} {r["bench_cpu_us"]:10.1f}')
+
+
+def summary(results, label):
+    """Median over the repetitions of every statistic of ``label`` (lost: the sum)."""
+    rows = [r for r in results if r['label'] == label]
+    out = {k: statistics.median(r[k] for r in rows) for k in COLUMNS + ('cpu_us',)}
+    out['lost'] = sum(r['lost'] for r in rows)
+    out['runs'] = len(rows)
+    return out
 
 
 def main():
@@ -181,42 +233,48 @@ def main():
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--seconds', type=float, default=10.0)
+    ap.add_argument('--repeat', type=int, default=3,
+                    help='alternating relay/node runs; the verdict is on their medians')
+    ap.add_argument('--cpu-dma-latency', type=int, default=0, metavar='US',
+                    help='PM QoS CPU latency held for the whole run, as cyclictest does '
+                         '(0: idle CPUs poll; -1: the machine default idle states)')
+    ap.add_argument('--priority', type=int, default=0,
+                    help='SCHED_FIFO priority of the stream threads of relay and node (0: normal)')
+    ap.add_argument('--skip-executor-relay', action='store_true')
     args = ap.parse_args()
     import domain_coordinator
     import gc
+
+    from pkm_dynamics.ros.realtime import CpuLatencyRequest
     model = load_model(args.robot)        # generates into the cache once, before timing
     states = trajectory(model, 1000, dt=1.0 / args.rate)
     gc.collect()
     gc.freeze()                           # no full-GC stalls in the measuring process either
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    py = sys.executable
-    results = []
-    with domain_coordinator.domain_id() as domain:
-        env['ROS_DOMAIN_ID'] = str(domain)
-        results.append(run('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)],
-                           states, args.rate, args.seconds, domain, env))
-        results.append(run('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
-                                                 '-p', f'robot:={args.robot}'],
-                           states, args.rate, args.seconds, domain, env))
-        results.append(run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
-                                                '--executor'],
-                           states, args.rate, args.seconds, domain, env))
-    print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s over platform/state '
-          f'({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f})')
-    print(f'{"":18} {"sent":>6} {"lost":>5} {"rate Hz":>8} {"median ms":>10} {"p99 ms":>8} '
-          f'{"max ms":>8} {"| at DDS: median":>16} {"p99":>7} {"max":>8} {"CPU us/sample":>14} '
-          f'{"bench CPU":>10}')
-    for r in results:
-        print(f'{r["label"]:18} {r["sent"]:6d} {r["lost"]:5d} {r["rate"]:8.1f} {r["median"]:10.3f} '
-              f'{r["p99"]:8.3f} {r["max"]:8.3f} {r["dds_median"]:16.3f} {r["dds_p99"]:7.3f} '
-              f'{r["dds_max"]:8.3f} {r["cpu_us"]:14.1f} {r["bench_cpu_us"]:10.1f}')
-    relay, node = results[0], results[1]
+    latency = CpuLatencyRequest(args.cpu_dma_latency)
+    refused = latency.hold()
+    try:
+        with domain_coordinator.domain_id() as domain:
+            env['ROS_DOMAIN_ID'] = str(domain)
+            results = run_all(args, model, states, env, domain)
+    finally:
+        latency.release()
+    idle = ('machine default' if args.cpu_dma_latency < 0 else
+            f'PM QoS {args.cpu_dma_latency} us {"REFUSED: " + refused if refused else "held"}')
+    print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s x {args.repeat} over '
+          f'platform/state ({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}; idle states: '
+          f'{idle}; stream priority: {args.priority or "normal"})')
+    print_table(results)
+    relay, node = summary(results, 'relay'), summary(results, 'pkm_dynamics_node')
+    print(f'median of {node["runs"]} runs: relay p99 {relay["p99"]:.3f} ms, node p99 '
+          f'{node["p99"]:.3f} ms; node median {node["median"]:.3f} ms = '
+          f'{node["median"] / relay["median"]:.2f}x relay; lost {node["lost"]}')
     for prefix, what in (('', 'at the callback'), ('dds_', 'at DDS reception')):
         med, p99 = node[prefix + 'median'], node[prefix + 'p99']
-        print(f'{node["label"]} ({what}): ratio node/relay median '
-              f'{med / relay[prefix + "median"]:.2f}x, p99 {p99 / relay[prefix + "p99"]:.2f}x')
         ok = node['lost'] == 0 and p99 <= 1.0 and med <= 1.5 * relay[prefix + 'median']
-        print(f'  targets (0 lost, p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
+        print(f'  {what}: median {med:.3f} ms ({med / relay[prefix + "median"]:.2f}x relay), '
+              f'p99 {p99:.3f} ms ({p99 / relay[prefix + "p99"]:.2f}x relay); targets (0 lost, '
+              f'p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
     return 0
 
 

@@ -16,6 +16,8 @@
     payload_inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # kg m^2 about the CoM, [xx,yy,zz,xy,xz,yz]
     record_path: ""              # new MCAP file to record to (an existing file is refused)
     allow_regeneration: false    # serve ~/regenerate_model
+    realtime_priority: 0         # SCHED_FIFO priority 1-99 of the stream threads; 0 = normal scheduling
+    cpu_dma_latency_us: -1       # PM QoS CPU wake-up latency held while active (0 = idle CPUs poll); -1 = none
     # definition_dirs: [/path/to/robots]   # not set = the package's config/robots
     regeneration_timeout: 300.0  # s, the generator child is killed after it
     regeneration_memory_mib: 1024  # address-space limit of the generator child

@@ -42,6 +42,7 @@ from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classi
 from .matcher import StampMatcher
 from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
 from .stats import Stats, Throttle, diagnostic_values
+from .realtime import CpuLatencyRequest
 from .stream import StreamRunner, run_node_process
 from .trajectory import trajectory_efforts
 
@@ -109,6 +110,7 @@ class PkmDynamicsNode(LifecycleNode):
         self._efforts_js = self._efforts_names = None
         self._qos_reported = set()
         self._runner = self._recorder = None
+        self._cpu_latency = CpuLatencyRequest(self._p['cpu_dma_latency_us'])
         self._configure_error = ''
         self._watchdog_problem = ''
         self._reported_stream_errors = 0
@@ -193,7 +195,8 @@ class PkmDynamicsNode(LifecycleNode):
                 base, node_name=self.get_name(), base_frame=p['base_frame']),
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
         self._runner = StreamRunner(self, log_error=self._log_stream_error,
-                                    on_gap=self._on_sequence_gap)
+                                    on_gap=self._on_sequence_gap,
+                                    priority=p['realtime_priority'])
         # platform/state alone on the default stream lane, the matched triple on a lane of its
         # own: each executor then waits on its own topics only. No QoS event handlers there
         # (a waitable each, polled per message): _check_input_qos looks once a second instead.
@@ -210,6 +213,9 @@ class PkmDynamicsNode(LifecycleNode):
             f'actuators {self._names}; frame {p["base_frame"]!r}; input QoS {p["input_qos"]}')
 
     def on_activate(self, state):
+        refused = self._cpu_latency.hold()      # released on deactivate, cleanup, shutdown
+        if refused:
+            self.get_logger().warning(f'cpu_dma_latency_us: {refused}')
         self._publishing = True
         self._state = 'active'
         return super().on_activate(state)
@@ -226,6 +232,7 @@ class PkmDynamicsNode(LifecycleNode):
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f'zero_on_shutdown: {exc}')
         self._publishing = False
+        self._cpu_latency.release()
 
     def on_cleanup(self, state):
         self._teardown()
@@ -245,6 +252,7 @@ class PkmDynamicsNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _teardown(self):
+        self._cpu_latency.release()
         runner, self._runner = self._runner, None
         if runner is not None:
             runner.stop()

@@ -197,6 +197,13 @@ PARAMETERS = {
     'definition_dirs': Spec(_package_robot_dirs(), 'folders ~/regenerate_model may read definitions '
                             'from (default: the package\'s config/robots)',
                             _definition_dirs, True),
+    'realtime_priority': Spec(0, 'SCHED_FIFO priority (1-99) of the stream threads; 0 = normal '
+                              'scheduling (needs CAP_SYS_NICE or an rtprio limit, else a warning)',
+                              _ranged('realtime_priority', 0, 99, int), True, (0, 99)),
+    'cpu_dma_latency_us': Spec(-1, 'PM QoS CPU wake-up latency (us) requested while active, as '
+                               'cyclictest does; 0 = idle CPUs poll; -1 = no request',
+                               _ranged('cpu_dma_latency_us', -1, 10_000_000, int), True,
+                               (-1, 10_000_000)),
     'regeneration_timeout': Spec(300.0, 'wall-clock limit (s) of one regeneration child process',
                                  _ranged('regeneration_timeout', 1.0, 86400.0), True, (1.0, 86400.0)),
     'regeneration_memory_mib': Spec(1024, 'address-space limit (MiB) of the regeneration child',

@@ -2,7 +2,7 @@
 copy the header into a JointState of the same size as the real output, publish on
 ~/joint_efforts with the same QoS as pkm_dynamics_node. No dynamics.
 
-    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor]
+    python -m pkm_dynamics.ros.relay [N_JOINTS] [--executor] [--priority P]
 By default the subscription sits on a stream node served by its own SingleThreadedExecutor,
 as platform/state does in pkm_dynamics_node (stream.py), so node vs relay isolates the node's own
 work; unlike the node (which reads the serialized message) the relay takes message objects, as
@@ -25,7 +25,7 @@ from .stream import StreamRunner, spin_until_stopped
 
 
 class RelayNode(Node):
-    def __init__(self, n_joints=6, use_executor=False, **kwargs):
+    def __init__(self, n_joints=6, use_executor=False, priority=0, **kwargs):
         super().__init__('pkm_dynamics', **kwargs)
         self._names = [f'joint{i + 1}' for i in range(n_joints)]
         self._zeros = [0.0] * n_joints
@@ -35,7 +35,7 @@ class RelayNode(Node):
             self.create_subscription(PlatformState, 'platform/state', self._on_state,
                                      RELIABLE_INPUT_QOS)
         else:
-            self.stream = StreamRunner(self)
+            self.stream = StreamRunner(self, priority=priority)
             self.stream.subscribe(PlatformState, 'platform/state', self._on_state,
                                   RELIABLE_INPUT_QOS)
             self.stream.start()
@@ -64,7 +64,8 @@ def main(argv=None):
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    node = RelayNode(n, use_executor='--executor' in argv)
+    priority = int(argv[argv.index('--priority') + 1]) if '--priority' in argv else 0
+    node = RelayNode(n, use_executor='--executor' in argv, priority=priority)
     spin_until_stopped(node, stop, node.destroy_node)     # the same process setup as pkm_dynamics_node
     return 0
 

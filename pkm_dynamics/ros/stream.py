@@ -21,7 +21,9 @@ Python for every message.
 Every callback is wrapped: an exception is logged (throttled), counted in ``errors`` and kept as
 ``last_error``; it never ends the stream. If the executor loop itself dies, ``alive`` is False
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
-callback that does not return.
+callback that does not return. ``priority`` > 0 runs the lane threads under SCHED_FIFO
+(realtime.py); where that is refused, they run at normal priority and ``priority_refused`` says
+why.
 """
 import signal
 import sys
@@ -31,6 +33,8 @@ import time
 import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from .realtime import set_fifo_priority
 
 
 class _Sequence:
@@ -75,11 +79,14 @@ class StreamRunner:
     default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
     (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone."""
 
-    def __init__(self, parent, log_error=None, on_gap=None):
+    def __init__(self, parent, log_error=None, on_gap=None, priority=0, log_warning=None):
         self._parent = parent
+        self.priority = priority          # SCHED_FIFO priority of the lane threads (0 = normal)
+        self.priority_refused = ''        # why set_fifo_priority failed, if it did
         self._lanes = {}
         self.node = self._lane('').node
         self._log_error = log_error or (lambda text: self.node.get_logger().error(text))
+        self._log_warning = log_warning or (lambda text: self.node.get_logger().warning(text))
         self.errors = 0
         self.last_error = ''
         self.dead_reason = ''
@@ -154,6 +161,10 @@ class StreamRunner:
             lane.thread.start()
 
     def _spin(self, lane):
+        refused = set_fifo_priority(self.priority)
+        if refused and not self.priority_refused:
+            self.priority_refused = refused
+            self._log_warning(refused)
         try:
             lane.executor.spin()
         except ExternalShutdownException:
