@@ -498,8 +498,39 @@ def package_model_load(package):
     return _WORKER_MODELS[key]
 
 
+# glibc's mallopt parameters (malloc.h)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+WORKER_HEAP_THRESHOLD = 16 << 20
+_ALLOCATOR_TUNED = []
+
+
+def keep_heap_memory():
+    """Let glibc's heap keep freed memory up to WORKER_HEAP_THRESHOLD in this process (once).
+
+    Why: a Dask Nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_=65536`` (its
+    ``pre-spawn-environ``), and setting any such variable also switches off glibc's dynamic mmap
+    threshold. Every array of 128 KB or more of a design's batch call is then a fresh mmap and
+    every freed 64 KB goes back to the kernel: 80 minor page faults per 3RRR design of 1001
+    states (233 per 1000 designs in a plain process), about 10 % of the worker's CPU
+    (docs/scaling.md). With both thresholds at 16 MiB, each design reuses the heap it freed.
+    A no-op where the C library has no ``mallopt`` (not glibc). Returns True if applied."""
+    if not _ALLOCATOR_TUNED:
+        import ctypes
+        import platform
+
+        ok = False
+        if platform.libc_ver()[0] == "glibc":
+            libc = ctypes.CDLL(None)
+            ok = all(libc.mallopt(param, WORKER_HEAP_THRESHOLD) == 1
+                     for param in (_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD))
+        _ALLOCATOR_TUNED.append(ok)
+    return _ALLOCATOR_TUNED[0]
+
+
 def evaluate_chunk_remote(package, table, trajectory, metrics):
-    """:func:`evaluate_chunk` on a worker: the model comes from the package (hash-checked)."""
+    """:func:`evaluate_chunk` on a worker: the model comes from the package (hash-checked); the
+    worker's heap keeps its freed memory (:func:`keep_heap_memory`)."""
+    keep_heap_memory()
     return evaluate_chunk(package_model_load(package), table, _owned_arrays(trajectory), metrics)
 
 

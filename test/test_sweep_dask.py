@@ -119,3 +119,47 @@ def test_the_package_refuses_other_bytes(model, tmp_path, monkeypatch):
     with pytest.raises(SweepError, match="differs from the client's"):
         package_model_load(replace(package, values_sha256="0" * 64))
     assert package_model_load(package).values_sha256 == model.values_sha256
+
+
+FAULTS_SCRIPT = r'''
+import resource, sys
+import numpy as np, pandas as pd
+from pkm_dynamics import load_model
+from pkm_dynamics import sweep
+from pkm_dynamics.trajectory import smooth_trajectory
+model = load_model("3RRR")
+tr = smooth_trajectory(model.definition, model.values, duration=2.0, rate=500.0)
+rng = np.random.default_rng(0)
+table = sweep.design_table(pd.DataFrame({k: v * rng.uniform(0.97, 1.03, 60)
+                                         for k, v in model.values.constants.items()}))
+metrics = sweep.metric_table(None)
+package = sweep.package_model(model)
+
+def faults_per_design(run):
+    run(table.iloc[:10])                                          # warm-up
+    f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    run(table.iloc[10:])
+    return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0) / 50
+
+plain = faults_per_design(lambda t: sweep.evaluate_chunk(model, t, tr, metrics))
+tuned = faults_per_design(lambda t: sweep.evaluate_chunk_remote(package, t, tr, metrics))
+print(plain, tuned, sweep.keep_heap_memory())
+'''
+
+
+def test_a_worker_reuses_its_heap_under_the_nannys_malloc_settings(tmp_path):
+    """As a Dask Nanny starts a worker (MALLOC_TRIM_THRESHOLD_=65536): the plain chunk faults in
+    fresh pages for every design, the worker's chunk (keep_heap_memory) does not."""
+    import platform
+    import subprocess
+    import sys
+    if platform.libc_ver()[0] != "glibc":
+        pytest.skip("mallopt is glibc's")
+    env = dict(os.environ, MALLOC_TRIM_THRESHOLD_="65536")
+    out = subprocess.run([sys.executable, "-c", FAULTS_SCRIPT], env=env, capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    plain, tuned, applied = out.stdout.split()
+    assert applied == "True"
+    assert float(plain) > 20, f"the control shows no page faults ({plain} per design): the test proves nothing"
+    assert float(tuned) < 5, f"{tuned} minor page faults per design on the worker path"
