@@ -7,9 +7,11 @@ the per-design overhead and where it goes, and the peak memory.
 
 Designs: random dimensionings of every constant within ±5 % of the definition's values (all
 feasible for the five robots), on the built-in smooth trajectory (2 s at 500 Hz = 1001 states per
-design). Rates are medians of ``--repeat`` runs of the same designs; the cluster is started and
-warmed (model installed on every worker) before it is timed. The machine is shared: the ratio of
-one run (parallel efficiency = rate_N / (N · rate_1)) is the stable figure.
+design). ``--repeat`` rounds each time one serial run and then one cluster run of the same designs
+(the cluster is started and warmed, model installed on every worker, before the first round);
+rates are the medians over the rounds. The machine is shared: the parallel efficiency of a round
+(rate_N / (N · rate_1), two runs seconds apart) is the stable figure, reported per round and as
+their median.
 """
 
 import argparse
@@ -77,6 +79,25 @@ def overhead_breakdown(model, designs, tr, n=200):
     return {k: statistics.median(v) * 1e6 for k, v in steps.items()}
 
 
+def alternating_rounds(model, designs, tr, client, a):
+    """``a.repeat`` rounds of one serial run then one cluster run, so that each efficiency compares
+    two runs a few seconds apart on this shared machine: [{serial, serial_cpu, parallel,
+    client_cpu}], the last cluster result, the workers' CPU times before the first round."""
+    parallel_res, rounds = {}, []
+    cpu0 = client.run(time.process_time)
+    for _ in range(a.repeat):
+        serial_cpu, client_cpu = [], []
+        serial = median_time(lambda: evaluate_designs(model, designs, tr, chunk_size=a.chunk_size,
+                                                      progress=False), 1, serial_cpu)
+
+        def run():
+            parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
+                                                 progress=False)
+        parallel = median_time(run, 1, client_cpu)
+        rounds.append(dict(serial=serial, serial_cpu=serial_cpu[0], parallel=parallel, client_cpu=client_cpu[0]))
+    return rounds, parallel_res, cpu0
+
+
 def peak_rss_mib():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
@@ -105,40 +126,32 @@ def main():
     print(f"  one batch call, no per-design work:  {len(tr) / bare:12,.0f} states/s  ({bare * 1e3:.2f} ms per "
           "trajectory)")
     serial_res = evaluate_designs(model, designs.head(50), tr, progress=False)          # warm-up
-    cpu = []
-    serial = median_time(lambda: evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False),
-                         a.repeat, cpu)
-    rate1 = n_states / serial
-    print(f"  serial (1 process):                  {rate1:12,.0f} states/s  ({serial * 1e3 / len(designs):.2f} ms "
-          f"per design; {n_states / cpu[0]:,.0f} states per CPU second)")
-    print("  per-design cost, median µs:")
-    for k, v in overhead_breakdown(model, designs, tr).items():
-        print(f"    {k:<58} {v:8.0f}")
-    peak_client = peak_rss_mib()
-
     client, cluster = open_client(a.workers, None)
     try:
         evaluate_designs(model, designs.head(4 * a.workers), tr, client=client, chunk_size=1, progress=False)
-        parallel_res = {}
-
-        def run():
-            parallel_res["r"] = evaluate_designs(model, designs, tr, client=client, chunk_size=a.chunk_size,
-                                                 progress=False)
-        cpu0 = client.run(time.process_time)
-        client_cpu = []
-        par = median_time(run, a.repeat, client_cpu)
+        rounds, parallel_res, cpu0 = alternating_rounds(model, designs, tr, client, a)
         worker_cpu = sum(client.run(time.process_time).values()) - sum(cpu0.values())
         worker_peak = client.run(peak_rss_mib)
     finally:
         close_client(client, cluster)
-    rate_n = n_states / par
+    serial, serial_cpu = (statistics.median(r[k] for r in rounds) for k in ("serial", "serial_cpu"))
+    par, client_cpu = (statistics.median(r[k] for r in rounds) for k in ("parallel", "client_cpu"))
+    effs = [r["serial"] / (a.workers * r["parallel"]) for r in rounds]
+    rate1, rate_n = n_states / serial, n_states / par
+    print(f"  serial (1 process):                  {rate1:12,.0f} states/s  ({serial * 1e3 / len(designs):.2f} ms "
+          f"per design; {n_states / serial_cpu:,.0f} states per CPU second)")
+    print("  per-design cost, median µs:")
+    for k, v in overhead_breakdown(model, designs, tr).items():
+        print(f"    {k:<58} {v:8.0f}")
     same = parallel_res["r"].equals(evaluate_designs(model, designs, tr, chunk_size=a.chunk_size, progress=False))
     print(f"  {a.workers} workers (LocalCluster):          {rate_n:12,.0f} states/s  ({par * 1e3 / len(designs):.2f} ms "
           f"per design; {n_states * a.repeat / worker_cpu:,.0f} states per worker CPU second)")
-    print(f"  parallel efficiency 1 -> {a.workers}:          {rate_n / (a.workers * rate1):12.0%}   (speed-up "
-          f"{rate_n / rate1:.2f}x; results identical to serial: {same})")
-    print(f"  CPU efficiency, workers vs serial:   {n_states * a.repeat / worker_cpu / (n_states / cpu[0]):12.0%}   "
-          f"(states per CPU second; the client and scheduler used {client_cpu[0]:.3f} CPU s per run)")
+    print(f"  parallel efficiency 1 -> {a.workers}:          {statistics.median(effs):12.0%}   (median of the rounds "
+          f"{', '.join(f'{e:.0%}' for e in effs)}; speed-up {rate_n / rate1:.2f}x of the median rates; results "
+          f"identical to serial: {same})")
+    print(f"  CPU efficiency, workers vs serial:   {n_states * a.repeat / worker_cpu / (n_states / serial_cpu):12.0%}   "
+          f"(states per CPU second; the client and scheduler used {client_cpu:.3f} CPU s per run)")
+    peak_client = peak_rss_mib()
     print("  load average (1 min) at start and end: " + " / ".join(f"{x:.2f}" for x in (load0, os.getloadavg()[0]))
           + " (other processes on the 2 cores make every figure here lower and noisier)")
     print(f"  peak memory: client {peak_client:.0f} MiB, workers "
