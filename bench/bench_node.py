@@ -13,15 +13,17 @@ measuring process. Latency is taken twice: when the output reached this process'
 out) and when its callback ran (as before: includes them).
 
     python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10] [--repeat 3]
-                               [--cpu-dma-latency US] [--priority P]
+                               [--cpu-dma-latency US] [--priority P] [--node-cpus LIST]
 Relay and node alternate ``--repeat`` times (the machine is shared and noisy); the verdict is on
 the medians over the repetitions. By default the run holds a PM QoS CPU latency request of 0 us
 (``--cpu-dma-latency``, as cyclictest does: idle CPUs poll instead of halting; -1 leaves the
-machine's idle states alone) for relay and node alike.
+machine's idle states alone) for relay and node alike, and runs relay and node on the last CPU
+(``taskset``) and itself on the others (``--node-cpus ''``: no pinning).
 Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
 import os
+import shutil
 import statistics
 import struct
 import subprocess
@@ -115,7 +117,9 @@ class Client:
         rclpy.shutdown(context=self.ctx)
 
 
-def run(label, cmd, states, rate, seconds, domain, env):
+def run(label, cmd, states, rate, seconds, domain, env, node_cpus=''):
+    if node_cpus:                         # the node's process and all its threads on these CPUs
+        cmd = ['taskset', '-c', node_cpus] + cmd
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     client = Client(domain, 'bench_client')
@@ -194,15 +198,35 @@ def run_all(args, model, states, env, domain):
                 ('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
                 ('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
                                        f'robot:={args.robot}'] + node_prio)):
-            r = run(label, cmd, states, args.rate, args.seconds, domain, env)
+            r = run(label, cmd, states, args.rate, args.seconds, domain, env, args.node_cpus)
             r['rep'] = rep + 1
             results.append(r)
     if not args.skip_executor_relay:
         r = run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
-                                     '--executor'], states, args.rate, args.seconds, domain, env)
+                                     '--executor'], states, args.rate, args.seconds, domain, env,
+                args.node_cpus)
         r['rep'] = 1
         results.append(r)
     return results
+
+
+def pin_measuring_process(node_cpus):
+    """Keep this process (and the threads it starts later) off the node's CPUs; a description."""
+    if not node_cpus:
+        return 'no CPU pinning'
+    ours = set(range(os.cpu_count())) - parse_cpu_list(node_cpus)
+    if not ours:
+        return f'node on CPUs {node_cpus}, this process unpinned (no CPU left)'
+    os.sched_setaffinity(0, ours)
+    return f'node on CPU {node_cpus}, this process on {",".join(map(str, sorted(ours)))}'
+
+
+def parse_cpu_list(text):
+    cpus = set()
+    for part in text.split(','):
+        lo, _, hi = part.partition('-')
+        cpus.update(range(int(lo), int(hi or lo) + 1))
+    return cpus
 
 
 COLUMNS = ('median', 'p90', 'p99', 'max', 'dds_median', 'dds_p99', 'dds_max')
@@ -240,8 +264,13 @@ def main():
                          '(0: idle CPUs poll; -1: the machine default idle states)')
     ap.add_argument('--priority', type=int, default=0,
                     help='SCHED_FIFO priority of the stream threads of relay and node (0: normal)')
+    last = str(os.cpu_count() - 1) if (os.cpu_count() or 1) > 1 and shutil.which('taskset') else ''
+    ap.add_argument('--node-cpus', default=last, metavar='LIST',
+                    help='CPUs (taskset list) of the relay/node process; this measuring process takes '
+                         'the others (default: the last CPU; "" = no pinning)')
     ap.add_argument('--skip-executor-relay', action='store_true')
     args = ap.parse_args()
+    pinned = pin_measuring_process(args.node_cpus)
     import domain_coordinator
     import gc
 
@@ -263,7 +292,7 @@ def main():
             f'PM QoS {args.cpu_dma_latency} us {"REFUSED: " + refused if refused else "held"}')
     print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s x {args.repeat} over '
           f'platform/state ({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}; idle states: '
-          f'{idle}; stream priority: {args.priority or "normal"})')
+          f'{idle}; stream priority: {args.priority or "normal"}; {pinned})')
     print_table(results)
     relay, node = summary(results, 'relay'), summary(results, 'pkm_dynamics_node')
     print(f'median of {node["runs"]} runs: relay p99 {relay["p99"]:.3f} ms, node p99 '

@@ -2,9 +2,12 @@
 
     ros2 launch pkm_dynamics pkm_dynamics.launch.py [robot:=6UPS] [namespace:=arm1]
         [use_sim_time:=true] [log_level:=debug] [autostart:=false] [params_file:=...]
+        [launch_prefix:='taskset -c 1']
 ``robot`` is passed only when given (else the YAML's value holds); the YAML is keyed ``/**`` so it
 also applies under a namespace. With autostart:=false the node waits in the lifecycle state
-unconfigured for a lifecycle manager (or ``ros2 lifecycle set``).
+unconfigured for a lifecycle manager (or ``ros2 lifecycle set``). ``launch_prefix`` goes in front
+of the executable (launch_ros ``prefix``), e.g. ``taskset -c 1`` to keep the node on a CPU of its
+own (README "Threads and performance").
 """
 import os
 
@@ -28,11 +31,12 @@ def _node(context):
                  'autostart': arg('autostart').lower() in ('true', '1')}
     if arg('robot'):
         overrides['robot'] = arg('robot')
+    prefix = {'prefix': arg('launch_prefix')} if arg('launch_prefix') else {}
     return [LifecycleNode(
         package='pkm_dynamics', executable='pkm_dynamics_node', name='pkm_dynamics',
         namespace=arg('namespace'), output='screen',
         parameters=[arg('params_file'), overrides],
-        arguments=['--ros-args', '--log-level', arg('log_level')])]
+        arguments=['--ros-args', '--log-level', arg('log_level')], **prefix)]
 
 
 def generate_launch_description():
@@ -50,5 +54,7 @@ def generate_launch_description():
                               description='debug, info, warn, error or fatal'),
         DeclareLaunchArgument('autostart', default_value='true',
                               description='configure and activate at startup'),
+        DeclareLaunchArgument('launch_prefix', default_value='',
+                              description="command in front of the node, e.g. 'taskset -c 1'"),
         OpaqueFunction(function=_node),
     ])

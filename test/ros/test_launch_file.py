@@ -22,8 +22,9 @@ def _declared():
 
 def test_arguments():
     d = _declared()
-    assert set(d) == {'params_file', 'robot', 'namespace', 'use_sim_time', 'log_level', 'autostart'}
-    assert d['robot'] == '' and d['use_sim_time'] == 'false' and d['autostart'] == 'true'
+    assert set(d) == {'params_file', 'robot', 'namespace', 'use_sim_time', 'log_level', 'autostart',
+                      'launch_prefix'}
+    assert d['launch_prefix'] == '' and d['robot'] == '' and d['use_sim_time'] == 'false' and d['autostart'] == 'true'
 
 
 def _load_with_stubs(monkeypatch):
@@ -66,11 +67,13 @@ def _node_for(ns, values):
 def test_robot_passed_only_when_given(monkeypatch):
     ns, _ = _load_with_stubs(monkeypatch)
     base = dict(params_file='p.yaml', robot='', namespace='arm1', use_sim_time='true',
-                log_level='debug', autostart='false')
+                log_level='debug', autostart='false', launch_prefix='')
     node = _node_for(ns, base)
+    assert 'prefix' not in node.kwargs
     params = node.kwargs['parameters']
     assert params[0] == 'p.yaml' and 'robot' not in params[1]
     assert params[1]['use_sim_time'] is True and params[1]['autostart'] is False
     assert node.kwargs['namespace'] == 'arm1' and 'debug' in node.kwargs['arguments']
-    node = _node_for(ns, dict(base, robot='6UPS'))
+    node = _node_for(ns, dict(base, robot='6UPS', launch_prefix='taskset -c 1'))
     assert node.kwargs['parameters'][1]['robot'] == '6UPS'
+    assert node.kwargs['prefix'] == 'taskset -c 1'
