@@ -12,7 +12,7 @@ measuring process. Latency is taken twice: when the output reached this process'
 (MessageInfo received_timestamp, so the measuring process's own Python and GIL delays are left
 out) and when its callback ran (as before: includes them).
 
-    python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10] [--repeat 3]
+    python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10] [--repeat 5]
                                [--cpu-dma-latency US] [--priority P] [--node-cpus LIST]
 Relay and node alternate ``--repeat`` times (the machine is shared and noisy); the verdict is on
 the medians over the repetitions. By default the run holds a PM QoS CPU latency request of 0 us
@@ -257,7 +257,7 @@ def main():
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--seconds', type=float, default=10.0)
-    ap.add_argument('--repeat', type=int, default=3,
+    ap.add_argument('--repeat', type=int, default=5,
                     help='alternating relay/node runs; the verdict is on their medians')
     ap.add_argument('--cpu-dma-latency', type=int, default=0, metavar='US',
                     help='PM QoS CPU latency held for the whole run, as cyclictest does '

@@ -21,6 +21,8 @@ T0 = 1_700_000_000_000_000_000
     ('joint_names', ['ok', '9bad']), ('joint_names', 'notalist'), ('zero_on_shutdown', 1),
     ('payload_mass', True), ('payload_mass', -0.1), ('payload_com', [0, 0, math.nan]),
     ('payload_inertia', [0.1, 0.1, 0.1, 0, 0]), ('payload_inertia', [-1, 1, 1, 0, 0, 0]),
+    ('realtime_priority', -1), ('realtime_priority', 100), ('realtime_priority', 50.0),
+    ('realtime_priority', True), ('cpu_dma_latency_us', -2), ('cpu_dma_latency_us', '0'),
 ])
 def test_bad_values_refused(name, value):
     with pytest.raises(ValueError) as exc:
