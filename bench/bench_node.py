@@ -5,8 +5,9 @@ Runs, one after the other and each in its own process on a private domain id:
      subscription path as the node (a stream node on its own SingleThreadedExecutor),
   2. pkm_dynamics_node with robot 6UPS,
   3. for information, a plain rclpy relay served by the MultiThreadedExecutor.
-This process publishes PlatformState at the rate (stamp = wall clock at publish), receives
-~/joint_efforts, and prints samples lost, input-to-output latency median/p99/max, the ratio to
+This process publishes PlatformState at the rate (stamp = wall clock at publish); a receiver
+process of its own (``--one-process``: this one) takes ~/joint_efforts, so that its callbacks
+never wait for the publishing thread's GIL. It prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time per sample of the node process (/proc/<pid>/stat) and of this
 measuring process. Latency is taken twice: when the output reached this process's DDS reader
 (MessageInfo received_timestamp, so the measuring process's own Python and GIL delays are left
@@ -22,6 +23,7 @@ machine's idle states alone) for relay and node alike, and runs relay and node o
 Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
+import json
 import os
 import shutil
 import statistics
@@ -87,17 +89,19 @@ class Client:
     time per input stamp in ``rx`` and the DDS reception time in ``rx_dds`` (a stream node with
     its own executor, as in the node; raw, only the stamp is read)."""
 
-    def __init__(self, domain, name):
+    def __init__(self, domain, name, receive=True, publish=True):
         self.ctx = Context()
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = rclpy.create_node(name, context=self.ctx)
         self.rx, self.rx_dds = {}, {}
         qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.receiver = StreamRunner(self.node)
-        self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos,
-                                with_info=True, raw=True)
+        if receive:
+            self.receiver.subscribe(JointState, '/pkm_dynamics/joint_efforts', self._on_js, qos,
+                                    with_info=True, raw=True)
         self.receiver.start()
-        self.pub = self.node.create_publisher(PlatformState, '/platform/state', qos)
+        self.pub = (self.node.create_publisher(PlatformState, '/platform/state', qos) if publish
+                    else None)
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
@@ -117,17 +121,72 @@ class Client:
         rclpy.shutdown(context=self.ctx)
 
 
-def run(label, cmd, states, rate, seconds, domain, env, node_cpus=''):
+class RemoteReceiver:
+    """The receiving half of the measuring side in a process of its own (``--receiver DOMAIN``),
+    so that its callbacks never wait for the publishing thread's GIL; same ``rx``/``rx_dds``."""
+
+    def __init__(self, domain, env):
+        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__), '--receiver',
+                                      str(domain)], env=env, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        self.rx, self.rx_dds = {}, {}
+
+    def ask(self, command):
+        self.proc.stdin.write(command + '\n')
+        self.proc.stdin.flush()
+        return self.proc.stdout.readline().strip()
+
+    def fetch(self):
+        data = json.loads(self.ask('dump'))
+        self.rx = {int(k): v for k, v in data['rx'].items()}
+        self.rx_dds = {int(k): v for k, v in data['rx_dds'].items()}
+
+    def stop(self):
+        try:
+            self.ask('quit')
+        except (BrokenPipeError, OSError):
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+
+
+def receiver_main(domain):
+    """``--receiver DOMAIN``: receive ~/joint_efforts; answer 'count', 'clear', 'dump', 'quit'."""
+    client = Client(domain, 'bench_receiver', publish=False)
+    try:
+        for line in sys.stdin:
+            command = line.strip()
+            if command == 'count':
+                print(len(client.rx), flush=True)
+            elif command == 'clear':
+                client.rx.clear()
+                client.rx_dds.clear()
+                print('ok', flush=True)
+            elif command == 'dump':
+                print(json.dumps({'rx': client.rx, 'rx_dds': client.rx_dds}), flush=True)
+            else:
+                print('bye', flush=True)
+                break
+    finally:
+        client.stop()
+    return 0
+
+
+def run(label, cmd, states, rate, seconds, domain, env, node_cpus='', split=True):
     if node_cpus:                         # the node's process and all its threads on these CPUs
         cmd = ['taskset', '-c', node_cpus] + cmd
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
-    client = Client(domain, 'bench_client')
+    client = Client(domain, 'bench_client', receive=not split)
+    receiver = RemoteReceiver(domain, env) if split else client
     cdr = SerializedStates(states)
-    node, pub, rx = client.node, client.pub, client.rx
+    node, pub = client.node, client.pub
     try:
         end = time.monotonic() + 60
         while (pub.get_subscription_count() < 1 or node.count_publishers(
+                '/pkm_dynamics/joint_efforts') < 1 or node.count_subscribers(
                 '/pkm_dynamics/joint_efforts') < 1) and time.monotonic() < end:
             if proc.poll() is not None:
                 raise RuntimeError(f'{label} exited: {proc.stdout.read()}')
@@ -149,24 +208,33 @@ def run(label, cmd, states, rate, seconds, domain, env, node_cpus=''):
                     time.sleep(delay)
         publish_for(0.5, False)
         time.sleep(0.3)
-        rx.clear()
-        client.rx_dds.clear()
-        c0, w0, b0 = cpu_seconds(proc.pid), time.monotonic(), time.process_time()
+        if split:
+            receiver.ask('clear')
+        else:
+            receiver.rx.clear()
+            receiver.rx_dds.clear()
+        c0, w0, b0 = cpu_seconds(proc.pid), time.monotonic(), measuring_cpu(receiver)
         publish_for(seconds, True)
         wall = time.monotonic() - w0
         end = time.monotonic() + 3
-        while len([s for s in sent if s in rx]) < len(sent) and time.monotonic() < end:
+        while (int(receiver.ask('count')) if split else len(receiver.rx)) < len(sent) and \
+                time.monotonic() < end:
             time.sleep(0.05)
-        c1, b1 = cpu_seconds(proc.pid), time.process_time()
+        c1, b1 = cpu_seconds(proc.pid), measuring_cpu(receiver)
+        if split:
+            receiver.fetch()
     finally:
+        if split:
+            receiver.stop()
         client.stop()
         proc.terminate()
         try:
             proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
             proc.kill()
+    rx, rx_dds = receiver.rx, receiver.rx_dds
     series = [((s - sent[0]) / 1e9, (rx[s] - s) / 1e6) for s in sent if s in rx]
-    wire = sorted((client.rx_dds[s] - s) / 1e6 for s in sent if s in rx)
+    wire = sorted((rx_dds[s] - s) / 1e6 for s in sent if s in rx)
     slow = [t for t, v in series if v > 5.0]
     if slow:
         starts = [t for i, t in enumerate(slow) if i == 0 or t - slow[i - 1] > 0.05]
@@ -186,6 +254,12 @@ def run(label, cmd, states, rate, seconds, domain, env, node_cpus=''):
     return res
 
 
+def measuring_cpu(receiver):
+    """CPU seconds of the measuring side: this process, plus the receiver process if split."""
+    own = time.process_time()
+    return own + cpu_seconds(receiver.proc.pid) if isinstance(receiver, RemoteReceiver) else own
+
+
 def run_all(args, model, states, env, domain):
     """``args.repeat`` alternating relay and node runs (so both see the same machine), then the
     executor relay once; a list of result dicts."""
@@ -198,13 +272,14 @@ def run_all(args, model, states, env, domain):
                 ('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
                 ('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
                                        f'robot:={args.robot}'] + node_prio)):
-            r = run(label, cmd, states, args.rate, args.seconds, domain, env, args.node_cpus)
+            r = run(label, cmd, states, args.rate, args.seconds, domain, env, args.node_cpus,
+                    not args.one_process)
             r['rep'] = rep + 1
             results.append(r)
     if not args.skip_executor_relay:
         r = run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
                                      '--executor'], states, args.rate, args.seconds, domain, env,
-                args.node_cpus)
+                args.node_cpus, not args.one_process)
         r['rep'] = 1
         results.append(r)
     return results
@@ -268,8 +343,14 @@ def main():
     ap.add_argument('--node-cpus', default=last, metavar='LIST',
                     help='CPUs (taskset list) of the relay/node process; this measuring process takes '
                          'the others (default: the last CPU; "" = no pinning)')
+    ap.add_argument('--one-process', action='store_true',
+                    help='publish and receive in this one process (default: the receiver in a '
+                         'process of its own)')
     ap.add_argument('--skip-executor-relay', action='store_true')
+    ap.add_argument('--receiver', type=int, metavar='DOMAIN', help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.receiver is not None:
+        return receiver_main(args.receiver)
     pinned = pin_measuring_process(args.node_cpus)
     import domain_coordinator
     import gc
