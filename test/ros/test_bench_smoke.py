@@ -1,0 +1,29 @@
+"""The benchmarks still run end to end (tiny sizes; their numbers are not checked here, benchmarks
+print them: README "Threads and performance", docs/scaling.md)."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+def test_bench_node_runs():
+    out = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_node.py'), '--robot', '3RRR',
+                          '--seconds', '0.5', '--repeat', '1', '--skip-executor-relay',
+                          '--cpu-dma-latency', '-1'], capture_output=True, text=True, timeout=300,
+                         env=dict(os.environ))
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert 'median of 1 runs' in out.stdout and 'lost 0' in out.stdout
+
+
+@pytest.mark.slow
+def test_bench_sweep_runs():
+    out = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_sweep.py'), '--designs', '40',
+                          '--duration', '0.2', '--repeat', '1'], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert 'results identical to serial: True' in out.stdout
