@@ -5,9 +5,9 @@ Runs, one after the other and each in its own process on a private domain id:
      subscription path as the node (a stream node on its own SingleThreadedExecutor),
   2. pkm_dynamics_node with robot 6UPS,
   3. for information, a plain rclpy relay served by the MultiThreadedExecutor.
-This process publishes PlatformState at the rate (stamp = wall clock at publish); a receiver
-process of its own (``--one-process``: this one) takes ~/joint_efforts, so that its callbacks
-never wait for the publishing thread's GIL. It prints samples lost, input-to-output latency median/p99/max, the ratio to
+This process publishes PlatformState at the rate (stamp = wall clock at publish) and takes
+~/joint_efforts (``--split-receiver``: a receiver process of its own takes them, so that its
+callbacks never wait for the publishing thread's GIL). It prints samples lost, input-to-output latency median/p99/max, the ratio to
 the relay, and the CPU time per sample of the node process (/proc/<pid>/stat) and of this
 measuring process. Latency is taken twice: when the output reached this process's DDS reader
 (MessageInfo received_timestamp, so the measuring process's own Python and GIL delays are left
@@ -154,7 +154,10 @@ class RemoteReceiver:
 
 def receiver_main(domain):
     """``--receiver DOMAIN``: receive ~/joint_efforts; answer 'count', 'clear', 'dump', 'quit'."""
+    import gc
     client = Client(domain, 'bench_receiver', publish=False)
+    gc.collect()
+    gc.freeze()                 # as in the parent: no full-GC stall in the receiving process
     try:
         for line in sys.stdin:
             command = line.strip()
@@ -174,7 +177,7 @@ def receiver_main(domain):
     return 0
 
 
-def run(label, cmd, states, rate, seconds, domain, env, node_cpus='', split=True):
+def run(label, cmd, states, rate, seconds, domain, env, node_cpus='', split=False):
     if node_cpus:                         # the node's process and all its threads on these CPUs
         cmd = ['taskset', '-c', node_cpus] + cmd
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -273,13 +276,13 @@ def run_all(args, model, states, env, domain):
                 ('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
                                        f'robot:={args.robot}'] + node_prio)):
             r = run(label, cmd, states, args.rate, args.seconds, domain, env, args.node_cpus,
-                    not args.one_process)
+                    args.split_receiver)
             r['rep'] = rep + 1
             results.append(r)
     if not args.skip_executor_relay:
         r = run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
                                      '--executor'], states, args.rate, args.seconds, domain, env,
-                args.node_cpus, not args.one_process)
+                args.node_cpus, args.split_receiver)
         r['rep'] = 1
         results.append(r)
     return results
@@ -343,9 +346,9 @@ def main():
     ap.add_argument('--node-cpus', default=last, metavar='LIST',
                     help='CPUs (taskset list) of the relay/node process; this measuring process takes '
                          'the others (default: the last CPU; "" = no pinning)')
-    ap.add_argument('--one-process', action='store_true',
-                    help='publish and receive in this one process (default: the receiver in a '
-                         'process of its own)')
+    ap.add_argument('--split-receiver', action='store_true',
+                    help='receive in a process of its own (default: publish and receive in this '
+                         'one; README "Threads and performance")')
     ap.add_argument('--skip-executor-relay', action='store_true')
     ap.add_argument('--receiver', type=int, metavar='DOMAIN', help=argparse.SUPPRESS)
     args = ap.parse_args()
