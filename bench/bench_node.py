@@ -19,10 +19,13 @@ Relay and node alternate ``--repeat`` times (the machine is shared and noisy); t
 the medians over the repetitions. By default the run holds a PM QoS CPU latency request of 0 us
 (``--cpu-dma-latency``, as cyclictest does: idle CPUs poll instead of halting; -1 leaves the
 machine's idle states alone) for relay and node alike, and runs relay and node on the last CPU
-(``taskset``) and itself on the others (``--node-cpus ''``: no pinning).
+(``taskset``) and itself on the others (``--node-cpus ''``: no pinning), and runs itself under
+SCHED_FIFO 50 with the stream threads of relay and node at the same priority (``--priority``; the
+node's realtime_priority; 0: normal scheduling). README "Threads and performance" has the figures.
 Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
+import gc
 import json
 import os
 import shutil
@@ -154,7 +157,6 @@ class RemoteReceiver:
 
 def receiver_main(domain):
     """``--receiver DOMAIN``: receive ~/joint_efforts; answer 'count', 'clear', 'dump', 'quit'."""
-    import gc
     client = Client(domain, 'bench_receiver', publish=False)
     gc.collect()
     gc.freeze()                 # as in the parent: no full-GC stall in the receiving process
@@ -267,20 +269,27 @@ def run_all(args, model, states, env, domain):
     """``args.repeat`` alternating relay and node runs (so both see the same machine), then the
     executor relay once; a list of result dicts."""
     py = sys.executable
+    results = []
+    # relay and node start at normal scheduling (not this process's inherited SCHED_FIFO), and
+    # only their stream threads take the priority, as the node's realtime_priority does
+    normal = ['chrt', '--other', '0'] if args.priority and shutil.which('chrt') else []
     prio = ['--priority', str(args.priority)] if args.priority else []
     node_prio = ['-p', f'realtime_priority:={args.priority}'] if args.priority else []
-    results = []
     for rep in range(args.repeat):
         for label, cmd in (
-                ('relay', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
-                ('pkm_dynamics_node', [py, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
-                                       f'robot:={args.robot}'] + node_prio)):
+                ('relay', normal + [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
+                ('pkm_dynamics_node', normal + [py, '-m', 'pkm_dynamics.ros.node', '--ros-args',
+                                                '-p', f'robot:={args.robot}'] + node_prio)):
             r = run(label, cmd, states, args.rate, args.seconds, domain, env, args.node_cpus,
                     args.split_receiver)
+            # the run's rclpy Context sits in reference cycles: without a collection its DDS
+            # participant (8 threads, discovery) lived on into every later run (measured: the
+            # measuring process's CPU per sample grew by ~70 us per repetition)
+            gc.collect()
             r['rep'] = rep + 1
             results.append(r)
     if not args.skip_executor_relay:
-        r = run('relay (executor)', [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
+        r = run('relay (executor)', normal + [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof),
                                      '--executor'], states, args.rate, args.seconds, domain, env,
                 args.node_cpus, args.split_receiver)
         r['rep'] = 1
@@ -340,8 +349,9 @@ def main():
     ap.add_argument('--cpu-dma-latency', type=int, default=0, metavar='US',
                     help='PM QoS CPU latency held for the whole run, as cyclictest does '
                          '(0: idle CPUs poll; -1: the machine default idle states)')
-    ap.add_argument('--priority', type=int, default=0,
-                    help='SCHED_FIFO priority of the stream threads of relay and node (0: normal)')
+    ap.add_argument('--priority', type=int, default=50,
+                    help='SCHED_FIFO priority of this process and of the stream threads of relay '
+                         'and node (which start at normal scheduling; 0: normal everywhere)')
     last = str(os.cpu_count() - 1) if (os.cpu_count() or 1) > 1 and shutil.which('taskset') else ''
     ap.add_argument('--node-cpus', default=last, metavar='LIST',
                     help='CPUs (taskset list) of the relay/node process; this measuring process takes '
@@ -355,8 +365,11 @@ def main():
     if args.receiver is not None:
         return receiver_main(args.receiver)
     pinned = pin_measuring_process(args.node_cpus)
+    from pkm_dynamics.ros.realtime import set_fifo_priority
+    refused = set_fifo_priority(args.priority)     # before any thread exists: all inherit it
+    priority = f'SCHED_FIFO {args.priority}' if args.priority and not refused else (
+        f'normal ({refused})' if refused else 'normal')
     import domain_coordinator
-    import gc
 
     from pkm_dynamics.ros.realtime import CpuLatencyRequest
     model = load_model(args.robot)        # generates into the cache once, before timing
@@ -376,7 +389,7 @@ def main():
             f'PM QoS {args.cpu_dma_latency} us {"REFUSED: " + refused if refused else "held"}')
     print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s x {args.repeat} over '
           f'platform/state ({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}; idle states: '
-          f'{idle}; stream priority: {args.priority or "normal"}; {pinned})')
+          f'{idle}; scheduling: {priority}; {pinned})')
     print_table(results)
     relay, node = summary(results, 'relay'), summary(results, 'pkm_dynamics_node')
     print(f'median of {node["runs"]} runs: relay p99 {relay["p99"]:.3f} ms, node p99 '

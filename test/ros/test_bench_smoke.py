@@ -11,10 +11,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
-def test_bench_node_runs():
-    out = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_node.py'), '--robot', '3RRR',
+@pytest.mark.parametrize('mode', [[], ['--split-receiver']], ids=['one-process', 'split-receiver'])
+def test_bench_node_runs(mode):
+    out = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_node.py'), *mode, '--robot', '3RRR',
                           '--seconds', '0.5', '--repeat', '1', '--skip-executor-relay',
-                          '--cpu-dma-latency', '-1'], capture_output=True, text=True, timeout=300,
+                          '--cpu-dma-latency', '-1', '--priority', '0', '--node-cpus', ''], capture_output=True, text=True, timeout=300,
                          env=dict(os.environ))
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     assert 'median of 1 runs' in out.stdout and 'lost 0' in out.stdout
