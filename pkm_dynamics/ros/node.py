@@ -111,6 +111,7 @@ class PkmDynamicsNode(LifecycleNode):
         self._qos_reported = set()
         self._runner = self._recorder = None
         self._cpu_latency = CpuLatencyRequest(self._p['cpu_dma_latency_us'])
+        self._cpu_latency_refused = ''
         self._configure_error = ''
         self._watchdog_problem = ''
         self._reported_stream_errors = 0
@@ -215,6 +216,7 @@ class PkmDynamicsNode(LifecycleNode):
     def on_activate(self, state):
         refused = self._cpu_latency.hold()      # released on deactivate, cleanup, shutdown
         if refused:
+            self._cpu_latency_refused = refused
             self.get_logger().warning(f'cpu_dma_latency_us: {refused}')
         self._publishing = True
         self._state = 'active'
@@ -734,6 +736,25 @@ class PkmDynamicsNode(LifecycleNode):
         with self._diag_lock:     # the 1 Hz timer and the watchdog thread both publish
             self._publish_diagnostics()
 
+    def _realtime_status(self, runner):
+        """What realtime_priority and cpu_dma_latency_us got (a refusal is shown, not hidden)."""
+        prio = self._p['realtime_priority']
+        if not prio:
+            scheduling = 'normal'
+        elif runner is not None and runner.priority_refused:
+            scheduling = f'normal ({runner.priority_refused})'
+        else:
+            scheduling = f'SCHED_FIFO {prio}'
+        latency = self._p['cpu_dma_latency_us']
+        if latency < 0:
+            request = 'none'
+        elif self._cpu_latency.held:
+            request = f'{latency} us held'
+        else:
+            request = f'not held ({self._cpu_latency_refused})' if self._cpu_latency_refused else (
+                f'{latency} us while active')
+        return {'stream_scheduling': scheduling, 'cpu_dma_latency': request}
+
     def _publish_diagnostics(self):
         rec = self._recorder
         if rec is not None:     # bounds what a crash can lose to about a second
@@ -749,7 +770,7 @@ class PkmDynamicsNode(LifecycleNode):
                      'base_frame': self._p['base_frame'],
                      'stream_errors': runner.errors if runner else 0,
                      'last_stream_error': runner.last_error if runner else '',
-                     'watchdog': self._watchdog_problem or 'ok'}
+                     'watchdog': self._watchdog_problem or 'ok', **self._realtime_status(runner)}
             if model is not None:
                 st.hardware_id = model.name
                 pairs = diagnostic_values(self.stats, model, extra)

@@ -70,6 +70,13 @@ def test_node_stream_threads_get_the_priority(harness_factory):
     for k, s in enumerate(states):
         pub.publish(state_msg(s, 1_700_000_000_000_000_000 + k * 5_000_000))
     assert wait_for(lambda: len(h.efforts) == len(states), 20)     # the stream still serves
+    h.diagnostics.clear()
+    h.node.publish_diagnostics()
+    assert wait_for(lambda: len(h.diagnostics) >= 1)
+    values = {kv.key: kv.value for kv in h.diagnostics[-1].status[0].values}
+    assert values['stream_scheduling'] == ('SCHED_FIFO 1' if not runner.priority_refused else
+                                           f'normal ({runner.priority_refused})')
+    assert values['cpu_dma_latency'] == 'none'
 
 
 def test_node_out_of_range_priority_is_refused(ros_context):
@@ -91,3 +98,8 @@ def test_node_holds_the_cpu_latency_while_active(harness_factory, tmp_path, monk
     assert h.node.trigger_deactivate() == R.SUCCESS
     assert not h.node._cpu_latency.held                   # released with the publishing
     assert h.node.trigger_activate() == R.SUCCESS and h.node._cpu_latency.held
+    h.diagnostics.clear()
+    h.node.publish_diagnostics()
+    assert wait_for(lambda: len(h.diagnostics) >= 1)
+    values = {kv.key: kv.value for kv in h.diagnostics[-1].status[0].values}
+    assert values['cpu_dma_latency'] == '5 us held' and values['stream_scheduling'] == 'normal'
