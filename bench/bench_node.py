@@ -253,10 +253,15 @@ def run(label, cmd, states, rate, seconds, domain, env, node_cpus='', split=Fals
                bench_cpu_us=(b1 - b0) / max(1, len(sent)) * 1e6)
     for prefix, values in (('', lat), ('dds_', wire)):
         res[prefix + 'median'] = statistics.median(values) if values else nan
-        res[prefix + 'p90'] = values[min(len(values) - 1, int(0.90 * len(values)))] if values else nan
-        res[prefix + 'p99'] = values[min(len(values) - 1, int(0.99 * len(values)))] if values else nan
+        res[prefix + 'p90'] = quantile(values, 0.90)
+        res[prefix + 'p99'] = quantile(values, 0.99)
         res[prefix + 'max'] = values[-1] if values else nan
     return res
+
+
+def quantile(ordered, q):
+    """The q-quantile of a sorted list (the value at rank int(q n)); NaN if empty."""
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))] if ordered else float('nan')
 
 
 def measuring_cpu(receiver):
@@ -272,7 +277,7 @@ def run_all(args, model, states, env, domain):
     results = []
     # relay and node start at normal scheduling (not this process's inherited SCHED_FIFO), and
     # only their stream threads take the priority, as the node's realtime_priority does
-    normal = ['chrt', '--other', '0'] if args.priority and shutil.which('chrt') else []
+    normal = ['chrt', '--other', '0'] if args.priority else []
     prio = ['--priority', str(args.priority)] if args.priority else []
     node_prio = ['-p', f'realtime_priority:={args.priority}'] if args.priority else []
     for rep in range(args.repeat):
@@ -309,11 +314,24 @@ def pin_measuring_process(node_cpus):
 
 
 def parse_cpu_list(text):
+    """{CPU numbers} of a taskset list such as '1' or '0,2-3'."""
     cpus = set()
     for part in text.split(','):
         lo, _, hi = part.partition('-')
         cpus.update(range(int(lo), int(hi or lo) + 1))
     return cpus
+
+
+def cpu_list_argument(text):
+    """argparse type of --node-cpus: '' or a taskset list of CPUs this machine has."""
+    if text:
+        try:
+            cpus = parse_cpu_list(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f'not a CPU list like 1 or 0,2-3: {text[:40]!r}') from None
+        if not cpus or max(cpus) >= os.cpu_count():
+            raise argparse.ArgumentTypeError(f'CPUs {text[:40]!r}: this machine has 0-{os.cpu_count() - 1}')
+    return text
 
 
 COLUMNS = ('median', 'p90', 'p99', 'max', 'dds_median', 'dds_p99', 'dds_max')
@@ -353,7 +371,7 @@ def main():
                     help='SCHED_FIFO priority of this process and of the stream threads of relay '
                          'and node (which start at normal scheduling; 0: normal everywhere)')
     last = str(os.cpu_count() - 1) if (os.cpu_count() or 1) > 1 and shutil.which('taskset') else ''
-    ap.add_argument('--node-cpus', default=last, metavar='LIST',
+    ap.add_argument('--node-cpus', default=last, metavar='LIST', type=cpu_list_argument,
                     help='CPUs (taskset list) of the relay/node process; this measuring process takes '
                          'the others (default: the last CPU; "" = no pinning)')
     ap.add_argument('--split-receiver', action='store_true',
@@ -364,6 +382,11 @@ def main():
     args = ap.parse_args()
     if args.receiver is not None:
         return receiver_main(args.receiver)
+    if args.node_cpus and not shutil.which('taskset'):
+        ap.error('--node-cpus needs taskset (util-linux); give --node-cpus "" to run unpinned')
+    if args.priority and not shutil.which('chrt'):
+        ap.error('--priority needs chrt (util-linux) to start relay and node at normal scheduling; '
+                 'give --priority 0')
     pinned = pin_measuring_process(args.node_cpus)
     from pkm_dynamics.ros.realtime import set_fifo_priority
     refused = set_fifo_priority(args.priority)     # before any thread exists: all inherit it

@@ -36,6 +36,7 @@ values hashes of the model it loads before evaluating.
 """
 
 import dataclasses
+import functools
 import hashlib
 import math
 import os
@@ -501,9 +502,9 @@ def package_model_load(package):
 # glibc's mallopt parameters (malloc.h)
 _M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
 WORKER_HEAP_THRESHOLD = 16 << 20
-_ALLOCATOR_TUNED = []
 
 
+@functools.cache
 def keep_heap_memory():
     """Let glibc's heap keep freed memory up to WORKER_HEAP_THRESHOLD in this process (once).
 
@@ -511,20 +512,17 @@ def keep_heap_memory():
     ``pre-spawn-environ``), and setting any such variable also switches off glibc's dynamic mmap
     threshold. Every array of 128 KB or more of a design's batch call is then a fresh mmap and
     every freed 64 KB goes back to the kernel: 80 minor page faults per 3RRR design of 1001
-    states (233 per 1000 designs in a plain process), about 10 % of the worker's CPU
-    (docs/scaling.md). With both thresholds at 16 MiB, each design reuses the heap it freed.
-    A no-op where the C library has no ``mallopt`` (not glibc). Returns True if applied."""
-    if not _ALLOCATOR_TUNED:
-        import ctypes
-        import platform
+    states (a plain process: 236 for 1000 designs), about 10 % of the worker's CPU
+    (bench/sweep_scaling_probe.py, docs/scaling.md). With both thresholds at 16 MiB, each design
+    reuses the heap it freed. A no-op where the C library is not glibc (no ``mallopt``).
+    Returns True if applied; runs once per process (cached)."""
+    import ctypes
+    import platform
 
-        ok = False
-        if platform.libc_ver()[0] == "glibc":
-            libc = ctypes.CDLL(None)
-            ok = all(libc.mallopt(param, WORKER_HEAP_THRESHOLD) == 1
-                     for param in (_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD))
-        _ALLOCATOR_TUNED.append(ok)
-    return _ALLOCATOR_TUNED[0]
+    if platform.libc_ver()[0] != "glibc":
+        return False
+    libc = ctypes.CDLL(None)
+    return all(libc.mallopt(param, WORKER_HEAP_THRESHOLD) == 1 for param in (_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD))
 
 
 def evaluate_chunk_remote(package, table, trajectory, metrics):

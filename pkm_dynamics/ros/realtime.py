@@ -67,12 +67,3 @@ class CpuLatencyRequest:
         fd, self._fd = self._fd, None
         if fd is not None:
             os.close(fd)
-
-    def __enter__(self):
-        reason = self.hold()
-        if reason is not None:
-            raise OSError(reason)
-        return self
-
-    def __exit__(self, *exc):
-        self.release()

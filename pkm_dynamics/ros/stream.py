@@ -79,14 +79,13 @@ class StreamRunner:
     default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
     (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone."""
 
-    def __init__(self, parent, log_error=None, on_gap=None, priority=0, log_warning=None):
+    def __init__(self, parent, log_error=None, on_gap=None, priority=0):
         self._parent = parent
         self.priority = priority          # SCHED_FIFO priority of the lane threads (0 = normal)
         self.priority_refused = ''        # why set_fifo_priority failed, if it did
         self._lanes = {}
         self.node = self._lane('').node
         self._log_error = log_error or (lambda text: self.node.get_logger().error(text))
-        self._log_warning = log_warning or (lambda text: self.node.get_logger().warning(text))
         self.errors = 0
         self.last_error = ''
         self.dead_reason = ''
@@ -164,7 +163,7 @@ class StreamRunner:
         refused = set_fifo_priority(self.priority)
         if refused and not self.priority_refused:
             self.priority_refused = refused
-            self._log_warning(refused)
+            self.node.get_logger().warning(refused)
         try:
             lane.executor.spin()
         except ExternalShutdownException:
