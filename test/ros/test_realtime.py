@@ -37,9 +37,7 @@ def test_cpu_latency_request_off_and_refused(tmp_path):
     missing = CpuLatencyRequest(0, path=str(tmp_path / 'no' / 'such'))
     reason = missing.hold()
     assert not missing.held and 'refused' in reason and str(tmp_path / 'no' / 'such') in reason
-    with pytest.raises(OSError):
-        with missing:
-            pass
+    assert missing.hold() == reason and not missing.held      # asked again: the same reason
 
 
 def test_fifo_priority_applied_or_refused_with_reason():
@@ -103,3 +101,32 @@ def test_node_holds_the_cpu_latency_while_active(harness_factory, tmp_path, monk
     assert wait_for(lambda: len(h.diagnostics) >= 1)
     values = {kv.key: kv.value for kv in h.diagnostics[-1].status[0].values}
     assert values['cpu_dma_latency'] == '5 us held' and values['stream_scheduling'] == 'normal'
+
+
+def test_node_refused_knobs_warn_show_and_stream_on(harness_factory, tmp_path, monkeypatch):
+    """Without the privileges (stood in for: a refusing set_fifo_priority, a missing device) the
+    node comes up, serves the stream at normal scheduling, and /diagnostics says why."""
+    from pkm_dynamics import load_model
+    from pkm_dynamics.ros import realtime, stream
+    from pkm_dynamics.ros.interfaces import PlatformState
+    monkeypatch.setattr(stream, 'set_fifo_priority',
+                        lambda p: f'SCHED_FIFO priority {p} refused (PermissionError: test)')
+    monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', str(tmp_path / 'missing'))
+    h = harness_factory(robot='3RRR', realtime_priority=10, cpu_dma_latency_us=0)
+    runner = h.node._runner
+    assert wait_for(lambda: runner.alive)
+    assert 'refused' in runner.priority_refused and not h.node._cpu_latency.held
+    for lane in runner._lanes.values():
+        assert os.sched_getscheduler(lane.thread.native_id) == os.SCHED_OTHER
+    states = trajectory(load_model('3RRR'), 5)
+    pub = h.pub(PlatformState, '/platform/state')
+    for k, s in enumerate(states):
+        pub.publish(state_msg(s, 1_700_000_000_000_000_000 + k * 5_000_000))
+    assert wait_for(lambda: len(h.efforts) == len(states), 20)
+    h.diagnostics.clear()
+    h.node.publish_diagnostics()
+    assert wait_for(lambda: len(h.diagnostics) >= 1)
+    values = {kv.key: kv.value for kv in h.diagnostics[-1].status[0].values}
+    assert values['stream_scheduling'].startswith('normal (SCHED_FIFO priority 10 refused')
+    assert values['cpu_dma_latency'].startswith('not held (CPU latency request of 0 us refused')
+    assert len(values['cpu_dma_latency']) <= 400
