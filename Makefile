@@ -94,10 +94,22 @@ demo: venv
 demo-lib: venv
 	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.demo
 
-# every benchmark except the 10-minute soak (make soak)
+# Every benchmark except the 10-minute soak (make soak). Each one replaces its own section of
+# docs/benchmarks.md (date, commit, machine and load included; bench/benchmarks_doc.py): core and
+# c write their tables, the others their printed output. The README links there, never copies.
+BENCH_DOC := docs/benchmarks.md
+BENCH_SECTION := $(VPY) bench/benchmarks_doc.py --doc $(BENCH_DOC)
 bench: venv
-	$(ROSENV) cd $(CURDIR) && for f in bench/*.py; do [ "$$f" = bench/soak.py ] && continue; \
-	  echo "== $$f"; $(VPY) $$f; done
+	$(ROSENV) cd $(CURDIR) && $(VPY) bench/bench_core.py --doc $(BENCH_DOC) && \
+	  $(VPY) bench/bench_c.py --doc $(BENCH_DOC) && \
+	  $(BENCH_SECTION) --section runtime --title "Python API per state (bench_runtime.py)" \
+	    --command "python bench/bench_runtime.py" && \
+	  $(BENCH_SECTION) --section node --title "ROS 2 node against a plain rclpy relay (bench_node.py)" \
+	    --command "python bench/bench_node.py --priority 0 --cpu-dma-latency -1 --node-cpus ''" \
+	    --command "python bench/bench_node.py --priority 0" \
+	    --command "python bench/bench_node.py" && \
+	  $(BENCH_SECTION) --section sweep --title "Design sweeps, serial and on a 2-worker Dask cluster (bench_sweep.py, sweep_scaling_probe.py)" \
+	    --command "python bench/bench_sweep.py" --command "python bench/sweep_scaling_probe.py"
 
 soak: venv
 	$(ROSENV) cd $(CURDIR) && $(VPY) bench/soak.py --minutes 10

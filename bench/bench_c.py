@@ -2,6 +2,7 @@
 """The exported C library against a C++ Pinocchio pipeline (issue 10 §4).
 
     .venv/bin/python bench/bench_c.py [--robots 6UPS 3RRR] [--passes 5] [--batch 20000] [--skip-peer]
+                                      [--doc docs/benchmarks.md]
 
 Per robot: `pkm-dynamics export ROBOT --lang c`, built with -O3 -fno-math-errno (the CMake Release
 flags). Single state: every call timed on its own along the built-in trajectory at 1 kHz (so each
@@ -9,7 +10,8 @@ call does a warm-started IK with real Newton steps), median over all passes. Bat
 core, each with its own workspace, whole chunks of the stream, each chunk warm-started from home.
 Peer in the same run: bench/pinocchio_peer (C++ -O3, Pinocchio from the `pin` wheel), same states;
 its efforts must agree with ours to 1e-10 (checked here). The machine is shared: medians, and
-ratios from the same run are the figures to quote.
+ratios from the same run are the figures to quote. ``--doc`` writes the table into that Markdown
+file (its section "c", see bench/benchmarks_doc.py).
 
 Honest per-call cost: the weighted operations (± 1, × 1, / 4, sin/cos/sqrt 10) one call executes:
 the generated functions (model.json operation counts) times how often they run — leg_ik once per
@@ -32,6 +34,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
+from benchmarks_doc import Run, table  # noqa: E402  (bench/, the script's own folder)
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.export import export  # noqa: E402
 from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
@@ -162,7 +165,9 @@ def main():
     ap.add_argument("--passes", type=int, default=5, help="passes over the 2 s, 1 kHz trajectory (single state)")
     ap.add_argument("--batch", type=int, default=20000, help="states of the batch stream")
     ap.add_argument("--skip-peer", action="store_true", help="do not build/run the Pinocchio peer")
+    ap.add_argument("--doc", type=Path, help="write the table into this Markdown file's 'c' section")
     args = ap.parse_args()
+    run = Run()
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         peer = None
@@ -181,6 +186,31 @@ def main():
     print(f"(single state: {rows[0]['states']} states x {args.passes} passes, each call timed; batch: "
           f"{rows[0]['threads']} threads, one workspace each, chunks of 1000 warm-started from home; per CPU-s = "
           "states per CPU-second of one thread, i.e. one unshared core)")
+    if args.doc:
+        write_doc(run, args, rows)
+
+
+def write_doc(run, args, rows):
+    def peer(r, key):
+        return f"{r[key] / 1e3:.2f} µs" if key in r else "skipped"
+
+    cells = [(r["robot"], f"{r['ours_ns'] / 1e3:.2f} µs", peer(r, "peer_ns"),
+              f"{r['peer_ns'] / r['ours_ns']:.1f}×" if "peer_ns" in r else "—",
+              f"{r['diff']:.1e}" if "diff" in r else "—",
+              f"{r['batch_per_s'] / 1e3:.0f} k/s", f"{r['batch_per_cpu_s'] / 1e3:.0f} k/s",
+              f"{r['ops_tau_s']} / {r['ops_J']} / {r['ops_call']:.0f} ({r['ik_evals']:.1f} leg-IK evaluations)")
+             for r in rows]
+    body = table(("robot", "C library, median", "Pinocchio peer, median", "peer / ours", "max rel. difference",
+                  f"batch, {rows[0]['threads']} threads (wall)", "per CPU-second of one thread",
+                  "weighted ops τ_s / J / one call"), cells)
+    body += (f"\n\nSingle state: each of {rows[0]['states']} states × {args.passes} passes along the 1 kHz trajectory "
+             "timed on its own (warm-started IK). Peer: bench/pinocchio_peer (C++ -O3, Newton IK with "
+             f"forwardKinematics/computeJointJacobians, rnea per leg, platform Newton–Euler), same states, agreement "
+             f"required ≤ {PEER_TOLERANCE:g}. One call's weighted ops: the generated functions times how often they "
+             "run plus the fixed evaluator kernel.")
+    cmd = "python bench/bench_c.py " + " ".join(["--robots", *args.robots, "--passes", str(args.passes), "--batch",
+                                                 str(args.batch)] + (["--skip-peer"] if args.skip_peer else []))
+    run.write(args.doc, "c", "C library against a C++ Pinocchio pipeline (bench_c.py)", cmd, body)
 
 
 if __name__ == "__main__":

@@ -2,11 +2,15 @@
 """Core benchmark: generation time, operation counts, single-state and batch evaluation.
 
     .venv/bin/python bench/bench_core.py [--robots 3RRR 6UPS] [--repeat 2000] [--batch 10000]
+                                         [--doc docs/benchmarks.md]
 
 Generation runs into a fresh temporary model folder (so it is really measured). Evaluation walks
 the built-in smooth trajectory, so every call does a warm-started IK with real Newton steps.
 Medians of many calls; the machine is shared and noisy. The NumPy/Python backend is measured in
-the same run as the baseline of the compiled C evaluator.
+the same run as the baseline of the compiled C evaluator. The generation and C compile seconds
+come from the artifact's provenance.json; the Job 2018 column is the best τ of Table 5.7
+(pkm_dynamics/generator/data/job2018_table_5_7.yaml). ``--doc`` writes the table into that
+Markdown file (its section "core", see bench/benchmarks_doc.py).
 """
 
 import argparse
@@ -20,15 +24,15 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks_doc import Run, table  # noqa: E402  (bench/, the script's own folder)
 from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics.artifact import read_provenance  # noqa: E402
 from pkm_dynamics.definition import load_definition, resolve_robot  # noqa: E402
 from pkm_dynamics.generator.generate import generate_model  # noqa: E402
+from pkm_dynamics.generator.job2018 import table_5_7  # noqa: E402
 from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
 
 ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
-SEED = {"3RPR": (684, 711, 1009), "3RRR": (955, 1103, 1288), "delta": (1905, 2072, 4634),
-        "4PRRR": (1132, 1385, 2418), "6UPS": (4476, 5229, 5059)}   # ParaDyn, Abdellatif, OpenSYMORO
-SEED_J_6UPS = 1060
 
 
 def single_state_us(model, traj, repeat):
@@ -66,7 +70,9 @@ def main():
     ap.add_argument("--robots", nargs="+", default=ROBOTS)
     ap.add_argument("--repeat", type=int, default=2000)
     ap.add_argument("--batch", type=int, default=10000)
+    ap.add_argument("--doc", type=Path, help="write the table into this Markdown file's 'core' section")
     args = ap.parse_args()
+    run, job2018, rows = Run(), table_5_7(), []
 
     print(f"{'robot':7} {'gen s':>6} {'(cc s)':>6} {'ops tau_s':>9} {'ops J':>6} {'Job 2018 best tau':>13} "
           f"{'1 state C us':>12} {'1 state Py us':>13} {'batch C /s':>11} {'batch NumPy /s':>14}")
@@ -78,23 +84,39 @@ def main():
             path = generate_model(definition, model_dir=tmp)
             gen = time.perf_counter() - t0
             total_gen += gen
+            compile_s = read_provenance(path).get("compile_seconds", float("nan"))
             model_c = load_model(name, model_dir=tmp, generate=False, backend="auto")
             model_py = load_model(name, model_dir=tmp, generate=False, backend="python")
-            info = model_c.info
-            ops = info["operation_counts"]
+            ops = model_c.info["operation_counts"]
             traj = smooth_trajectory(definition, model_c.values, duration=2.0, rate=500.0)
             c_us = single_state_us(model_c, traj, args.repeat) if model_c.backend == "c" else float("nan")
             py_us = single_state_us(model_py, traj, max(200, args.repeat // 10))
             c_rate = batch_rate(model_c, traj, args.batch) if model_c.backend == "c" else float("nan")
             np_rate = batch_rate(model_py, traj, args.batch)
-            seed = min(SEED.get(name, (float("nan"),)))
-            print(f"{name:7} {gen:6.2f} {info.get('compile_seconds', float('nan')):6.2f} "
-                  f"{ops['platform_wrench']:9d} {ops['inverse_jacobian']:6d} {seed:13} "
+            seed = job2018[name].best_tau() if name in job2018 else "—"
+            print(f"{name:7} {gen:6.2f} {compile_s:6.2f} "
+                  f"{ops['platform_wrench']:9d} {ops['inverse_jacobian']:6d} {seed:>13} "
                   f"{c_us:12.1f} {py_us:13.1f} {c_rate:11,.0f} {np_rate:14,.0f}")
-            del path
-    print(f"all robots generated in {total_gen:.1f} s (incl. C compile); Job 2018's 6UPS J: {SEED_J_6UPS} ops")
+            rows.append((name, f"{gen:.1f}", f"{compile_s:.2f}", ops["platform_wrench"], ops["inverse_jacobian"], seed,
+                         f"{c_us:.1f} µs", f"{py_us:.1f} µs", f"{c_rate / 1e3:.0f} k/s", f"{np_rate / 1e3:.0f} k/s",
+                         f"{py_us / c_us:.1f}×"))
+    print(f"all robots generated in {total_gen:.1f} s (incl. C compile)")
     print("targets: 6UPS generation <= 120 s, all <= 300 s; 6UPS single state incl. IK <= 300 us; "
           "batch >= 50,000/s (3RRR), >= 10,000/s (6UPS)")
+    if args.doc:
+        body = table(("robot", "generation s", "of it C compile s", "ops τ_s", "ops J",
+                      "Job 2018 best τ (Table 5.7)", "1 state incl. IK, C", "1 state, NumPy module", "batch C",
+                      "batch NumPy", "NumPy / C, 1 state"), rows)
+        body += (f"\n\nMedians of {args.repeat} single-state calls along the built-in trajectory (each a "
+                 f"warm-started IK; NumPy module: {max(200, args.repeat // 10)} calls) and of 5 batches of "
+                 f"{args.batch} states; DynPar 2 models generated into a fresh folder. Operation counts: the "
+                 "artifact's own functions (τ_s and J_s^qa take the IK's numeric leg inverses), weights "
+                 "± 1, × 1, / 4, sin/cos/sqrt 10, assignment 1; `pkm-dynamics report` "
+                 "([operation_counts.md](operation_counts.md)) counts the form Job 2018 counts.")
+        cmd = "python bench/bench_core.py " + " ".join(
+            ["--robots", *args.robots, "--repeat", str(args.repeat), "--batch", str(args.batch)])
+        run.write(args.doc, "core", "Core: generation, operation counts, single state and batch (bench_core.py)",
+                  cmd, body)
 
 
 if __name__ == "__main__":

@@ -10,12 +10,9 @@ import time
 from pathlib import Path
 
 from .definition import load_definition, resolve_robot
+from .generator.job2018 import method_labels, table_5_7
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
-# Job 2018, Table 5.7 (method.md): OpenSYMORO (DynPar 2), Abdellatif (DynPar 3), ParaDyn (DynPar 3)
-SEED_TAU = {"3RPR": (1009, 711, 684), "3RRR": (1288, 1103, 955), "delta": (4634, 2072, 1905),
-            "4PRRR": (2418, 1385, 1132), "6UPS": (5059, 5229, 4476)}
-SEED_J = {"6UPS": (6770, 1060, 1097)}
 KINDS = ("add", "mul", "div", "func", "assign")
 
 
@@ -76,6 +73,7 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
         "moment, inertia about the frame origin; 3 = base parameters (numerical rank analysis).",
         "",
     ]
+    job2018, labels = table_5_7(), method_labels()
     summary = []
     for name in robots:
         definition = load_definition(resolve_robot(name))
@@ -98,14 +96,13 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
                 lines.append(f"| {method} | DynPar {form} | {tau} | {jac} | {_fmt(breakdown)} | {seconds:.1f} |")
                 if method == "abdellatif" and form == 3:
                     best = (tau, jac)
-        seed = SEED_TAU.get(name)
+        seed = job2018.get(name)
         if seed:
-            lines.append(f"| Job 2018: OpenSYMORO | DynPar 2 | {seed[0]} | {SEED_J.get(name, ('—',))[0]} | | |")
-            lines.append(f"| Job 2018: Abdellatif | DynPar 3 | {seed[1]} | "
-                         f"{SEED_J.get(name, ('—', '—'))[1]} | | |")
-            lines.append(f"| Job 2018: ParaDyn | DynPar 3 | {seed[2]} | {SEED_J.get(name, ('—', '—', '—'))[2]} | | |")
+            for method, (label, form) in labels.items():
+                lines.append(f"| Job 2018: {label} | DynPar {form} | {seed.tau[method]} | "
+                             f"{seed.jacobian.get(method, '—')} | | |")
             if best:
-                summary.append((name, best[0], seed[2], best[1], SEED_J.get(name, (None, None, None))[2]))
+                summary.append((name, best[0], seed.tau["paradyn"], best[1], seed.jacobian.get("paradyn")))
         lines.append("")
     if summary:
         lines += ["## Goal: DynPar 3 below the best column of Job 2018 (ParaDyn)", "",
