@@ -14,8 +14,9 @@ loader (artifact.py itself imports nothing of the generator, the runtime or SymP
 | load or generate | loader.py (this file): ``load_model`` |
 | front ends | cli*.py, ros/, bags/ (through ``pkm_dynamics.load_model``) |
 
-The generator never imports the runtime, and the runtime never imports the generator: only this
-module does, and only when a model is missing.
+The generator never imports the runtime. The runtime imports no generator module itself; its
+compatibility alias ``model.load_model`` calls this module's ``load_model`` (a function-local
+import), which imports the generator, and only when a model is missing and ``generate`` is true.
 """
 
 from . import artifact

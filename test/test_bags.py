@@ -452,10 +452,11 @@ def test_plot_exits_non_zero_when_the_error_is_nan(tmp_path, capsys):
     def edit(topic, k, msg):
         if topic.endswith("joint_efforts") and k == 5:
             msg.effort = [float("nan")] + list(msg.effort[1:])
-    path = edited_copy(tmp_path / "nan.mcap", edit)
+    path = edited_copy(tmp_path / "edited.mcap", edit)
     capsys.readouterr()
-    assert main(["plot", str(path), "--out", str(tmp_path / "nan.png")]) == 1
-    assert "FAIL" in capsys.readouterr().out and "nan" in capsys.readouterr().out + "nan"
+    assert main(["plot", str(path), "--out", str(tmp_path / "efforts.png")]) == 1
+    out = capsys.readouterr().out
+    assert out.startswith("FAIL: ") and "max relative error nan" in out, out
     assert main(["replay", str(path)]) == 1
 
 

@@ -63,7 +63,7 @@ def test_interfaces_fields():
     assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
     req = EvaluateInverseDynamics.Request()
     assert isinstance(req.state, PlatformState)
-    assert list(EvaluateInverseDynamics.Response.get_fields_and_field_types()) == [   # issue 9
+    assert list(EvaluateInverseDynamics.Response.get_fields_and_field_types()) == [
         'status', 'message', 'actuators', 'leg_joints', 'platform_wrench', 'platform_wrench_rows']
     assert RegenerateModel.Request.get_fields_and_field_types() == {
         'robot': 'string', 'definition_yaml': 'string', 'activate': 'boolean'}
@@ -130,15 +130,6 @@ def test_interface_package_named_once():
         interfaces.INTERFACE_PACKAGE + '.srv')
 
 
-def test_interfaces_fields():
-    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
-    assert set(PlatformState.get_fields_and_field_types()) == {'header', 'pose', 'twist', 'accel'}
-    assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
-    assert isinstance(EvaluateInverseDynamics.Request().state, PlatformState)
-    assert set(RegenerateModel.Request.get_fields_and_field_types()) >= {
-        'robot', 'definition_yaml', 'activate'}
-
-
 def test_setup_py_installs_library_without_ros(monkeypatch):
     """`pip install .` (setup.py) installs the library, the CLI and the share files."""
     captured = _setup_kwargs(monkeypatch)
@@ -152,6 +143,7 @@ def test_setup_py_installs_library_without_ros(monkeypatch):
     scripts = captured['entry_points']['console_scripts']
     assert 'pkm_dynamics_node = pkm_dynamics.ros.node:main' in scripts
     assert 'pkm-dynamics = pkm_dynamics.cli:main' in scripts
+    assert 'data/*.yaml' in captured['package_data']['pkm_dynamics.generator']   # Job 2018 Table 5.7
 
 
 def test_default_config_yaml_matches_node_parameters():
