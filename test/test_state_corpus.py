@@ -19,12 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
-from pkm_dynamics.model import QUATERNION_TOLERANCE as MODEL_TOLERANCE
 from pkm_dynamics.rotations import QUATERNION_TOLERANCE
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -100,9 +99,23 @@ def test_corpus_case_on_both_backends(path):
         assert np.max(np.abs(a - b)) <= 1e-10 * scale
 
 
-def test_one_quaternion_rule():
-    assert MODEL_TOLERANCE is QUATERNION_TOLERANCE == 1e-6
-    assert not hasattr(pkm_dynamics, "QUATERNION_TOLERANCE") or pkm_dynamics.QUATERNION_TOLERANCE is QUATERNION_TOLERANCE
+@pytest.mark.parametrize("backend", ("c", "python"))
+def test_one_quaternion_rule(backend):
+    """The rule by its behaviour, at the edge of QUATERNION_TOLERANCE: just inside, the quaternion
+    is normalised (same efforts as the unit one); just outside, a StateError."""
+    m = model("6UPS", backend)
+    unit = np.array([0.02, -0.01, 0.03, 1.0]) / np.linalg.norm([0.02, -0.01, 0.03, 1.0])
+    rest = [[0.01, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 1.0], [0.2, 0.0, 0.0]]
+    pose = [0.01, -0.02, 0.6]
+    err, want = run_case(m, "inverse_dynamics", [pose, unit.tolist()] + rest)
+    assert err is None
+    for factor in (1 - 0.9 * QUATERNION_TOLERANCE, 1 + 0.9 * QUATERNION_TOLERANCE):
+        err, got = run_case(m, "inverse_dynamics", [pose, (factor * unit).tolist()] + rest)
+        assert err is None
+        np.testing.assert_allclose(got[0], want[0], rtol=1e-9, atol=1e-9)
+    for factor in (1 - 1.1 * QUATERNION_TOLERANCE, 1 + 1.1 * QUATERNION_TOLERANCE):
+        assert run_case(m, "inverse_dynamics", [pose, (factor * unit).tolist()] + rest)[0] == "StateError"
+    assert QUATERNION_TOLERANCE == 1e-6          # the value README.md and docs/robot-definition.md state
 
 
 # --------------------------------------------------------------------------------------- properties
@@ -130,21 +143,36 @@ def test_random_6ups_states_have_one_verdict(pos, quat, v, w, a, dw):
         assert verdicts[0][0] == "StateError"
 
 
+NORM_KINDS = ("unit", "inside tolerance", "outside tolerance")
+
+
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(scale=st.floats(0.0, 3.0), axis=st.lists(st.floats(-1.0, 1.0), min_size=4, max_size=4))
-def test_quaternion_norm_rule(scale, axis):
-    n = math.sqrt(sum(x * x for x in axis))
-    if n < 1e-3:
-        return
-    quat = [scale * x / n for x in axis]
+@given(kind=st.sampled_from(NORM_KINDS), about_z=st.booleans(), angle=st.floats(-0.1, 0.1),
+       tilt=st.floats(1e-3, 0.5), off=st.floats(0.0, 1.0), outside=st.floats(2.0, 3e5))
+@example(kind="unit", about_z=True, angle=0.05, tilt=0.1, off=0.0, outside=2.0)
+@example(kind="unit", about_z=False, angle=0.05, tilt=0.1, off=0.0, outside=2.0)
+@example(kind="inside tolerance", about_z=True, angle=-0.05, tilt=0.1, off=0.9, outside=2.0)
+@example(kind="inside tolerance", about_z=False, angle=-0.05, tilt=0.1, off=0.2, outside=2.0)
+@example(kind="outside tolerance", about_z=True, angle=0.0, tilt=0.1, off=0.0, outside=1.1)
+@example(kind="outside tolerance", about_z=True, angle=0.0, tilt=0.1, off=0.9, outside=3e5)
+def test_quaternion_norm_rule(kind, about_z, angle, tilt, off, outside):
+    """3RRR (planar: only rotations about z): a rotation about z with a unit quaternion, or one
+    off unit by at most QUATERNION_TOLERANCE, is evaluated; a tilted one violates the DOF rule; a
+    norm off by more than the tolerance is refused whatever the rotation. Each branch is drawn
+    (the examples make sure) and each outcome is asserted exactly."""
+    axis = np.array([0.0, 0.0, 1.0]) if about_z else np.array([math.sin(tilt), 0.0, math.cos(tilt)])
+    unit = np.append(math.sin(angle / 2) * axis, math.cos(angle / 2))
+    if not about_z:             # tilted by at least 1e-3 rad about x, whatever the turn about the axis
+        unit = np.append(math.sin(tilt / 2) * np.array([1.0, 0.0, 0.0]), math.cos(tilt / 2))
+    sign = 1.0 if off >= 0.5 else -1.0           # norms above and below 1
+    scale = {"unit": 1.0, "inside tolerance": 1.0 + sign * off * 0.99 * QUATERNION_TOLERANCE,
+             "outside tolerance": 1.0 + sign * outside * QUATERNION_TOLERANCE}[kind]
+    quat = (scale * unit).tolist()
+    want = "StateError" if kind == "outside tolerance" or not about_z else None
     m = model("3RRR", "python")
-    ok = abs(scale - 1.0) <= QUATERNION_TOLERANCE
     for entry in ("into", "regressor", "dynamics_terms"):
         err, _ = run_case(m, entry, [[0.01, 0.0, 0.0], quat] + [[0.0] * 3] * 4)
-        if not ok:
-            assert err == "StateError"
-        else:      # a unit quaternion of the planar robot: only rotations about z are allowed
-            assert err in (None, "StateError")
+        assert err == want, (entry, kind, about_z, scale, err)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
