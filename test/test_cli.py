@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics.definition import load_definition
+from pkm_dynamics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 PYTHON = str(REPO / ".venv" / "bin" / "python") if (REPO / ".venv" / "bin" / "python").is_file() else sys.executable
@@ -276,7 +277,6 @@ def test_definition_with_several_problems_is_one_line(robot_copy):
 @pytest.mark.parametrize("robot,duration,rate,rows", [("3RRR", 0.5, 100, 51), ("delta", 0.105, 100, 11),
                                                       ("6UPS", 0.2, 50, 11)])
 def test_trajectory_csv(models, tmp_path, robot, duration, rate, rows):
-    traj = pytest.importorskip("pkm_dynamics.trajectory")
     model = models[robot]
     csv_path = tmp_path / "efforts.csv"
     out = run("trajectory", robot, "--duration", duration, "--rate", rate, "--out", csv_path)
@@ -289,7 +289,7 @@ def test_trajectory_csv(models, tmp_path, robot, duration, rate, rows):
     assert body.shape == (rows, 1 + 2 * model.dof)
     assert np.allclose(body[:, 0], np.arange(rows) / rate, rtol=0, atol=1e-9)
     # the efforts are the Python API's along the library's trajectory
-    tr = traj.smooth_trajectory(model.definition, model.values, duration=duration, rate=rate)
+    tr = smooth_trajectory(model.definition, model.values, duration=duration, rate=rate)
     r = model.inverse_dynamics(tr.position, tr.quaternion, tr.linear_velocity, tr.angular_velocity,
                                tr.linear_acceleration, tr.angular_acceleration)
     assert np.allclose(body[:, 1:1 + model.dof], r.actuator_efforts, rtol=1e-8, atol=1e-8)
@@ -303,7 +303,6 @@ def test_trajectory_csv(models, tmp_path, robot, duration, rate, rows):
 
 
 def test_trajectory_table(models):
-    pytest.importorskip("pkm_dynamics.trajectory")
     out = run("trajectory", "3RRR", "--duration", "0.2", "--rate", "100")
     assert out.returncode == 0, out.stderr
     assert all(n in out.stdout for n in models["3RRR"].actuator_names)
@@ -313,7 +312,6 @@ def test_trajectory_table(models):
 @pytest.mark.parametrize("args", [["--duration", "100000", "--rate", "1000"], ["--rate", "inf"]],
                          ids=["too-many-samples", "inf-rate"])
 def test_trajectory_unusable_sampling_is_bad_input(args):
-    pytest.importorskip("pkm_dynamics.trajectory")
     assert_bad_input(run("trajectory", "3RRR", *args, timeout=60))
 
 
