@@ -1,9 +1,9 @@
-"""The evaluator's τ_s and J_s^qa take each leg's B⁻¹ from the IK (issue 10 §4: one leg inverse per
-call). Checked against an independent rendering: the same generator forming the leg inverses
-symbolically from the leg joints alone (build_source(inverse_input=False), the form the thesis
-comparison counts). Physics is test_reference.py's job; here the two code paths must agree, the
-generated leg functions must really contain no inverse of their own, and the geometry's constant
-cos/sin (G_TRIG) must be those of the MDH rows."""
+"""The evaluator's τ_s and J_s^qa take each leg's B⁻¹ from the IK (one leg inverse per call), so
+that B⁻¹ must be the inverse of the leg Jacobian B = S_t R_A ∂x_K/∂q. Checked here without the
+generated code: the coupling point x_K(q) from the tests' own forward kinematics of the MDH rows
+(test/mdh_fk.py), B by central differences of it. Physics is test_reference.py's job. Also: the
+generated leg functions contain no inverse of their own, and the geometry's constant cos/sin
+(G_TRIG) are those of the MDH rows."""
 
 import math
 from pathlib import Path
@@ -11,9 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mdh_fk import coupling_point
 from pkm_dynamics import load_model
-from pkm_dynamics.artifact import exec_verified
-from pkm_dynamics.generator.generate import build_source
 from pkm_dynamics.native import geometry_vector
 from pkm_dynamics.rotations import quaternion_rows
 from pkm_dynamics.trajectory import random_states
@@ -25,38 +24,41 @@ ROBOTS = [HERE.parent / "config" / "robots" / f"{r}.yaml" for r in ("6UPS", "3RR
 
 
 @pytest.fixture(scope="module", params=ROBOTS, ids=lambda p: p.stem)
-def pair(request):
-    model = load_model(request.param, backend="python")
-    source = build_source(model.definition, model.info["parameters"], inverse_input=False)[0]
-    return model, exec_verified(source.encode(), f"pkm_self_contained_{model.name}")
+def model(request):
+    return load_model(request.param, backend="python")
 
 
 def _rotation_rows(quaternion):
     return [list(r) for r in quaternion_rows(*quaternion)]
 
 
-def test_ik_inverse_path_agrees_with_symbolic_inverse(pair):
-    model, self_contained = pair
-    states = random_states(model.definition, model.values, n=12, rng=np.random.default_rng(11))
-    f, p = model._module, model._params
-    for k in range(12):
+def test_ik_leg_inverse_is_the_inverse_of_the_finite_difference_jacobian(model):
+    d, v = model.definition, model.values
+    free = ["xyz".index(c) for c in d.platform_dof if c in ("x", "y", "z")]
+    states = random_states(d, v, n=6, rng=np.random.default_rng(11))
+    h = 1e-6
+    for k in range(6):
         pos, rot = states.position[k].tolist(), _rotation_rows(states.quaternion[k].tolist())
-        legs = [s.solve_inverse(s.target(pos, rot), s.home) for s in model._solvers]
-        q, b_inv = [leg[0] for leg in legs], [leg[2] for leg in legs]
-        x = [v for row in rot for v in row] + [float(v) for a in (states.linear_velocity, states.angular_velocity,
-                                                                  states.linear_acceleration,
-                                                                  states.angular_acceleration) for v in a[k]]
-        for name in ("platform_wrench", "inverse_jacobian"):
-            got = np.array(getattr(f, name)(math.sin, math.cos, math.sqrt, x, q, b_inv, p))
-            want = np.array(getattr(self_contained, name)(math.sin, math.cos, math.sqrt, x, q, p))
-            scale = max(1.0, float(np.max(np.abs(want))))
-            assert np.max(np.abs(got - want)) <= 1e-10 * scale, (model.name, name, k, np.max(np.abs(got - want)))
+        for leg, solver in zip(v.legs, model._solvers):
+            target = np.asarray(pos) + np.asarray(rot) @ leg.coupling
+            q, _, b_inv = solver.solve_inverse(target.tolist(), solver.home)
+            x0 = leg.base_position + leg.base_rotation @ coupling_point(v.chain, d.coupling_joint, q)
+            assert np.max(np.abs(x0 - target)) <= 1e-9, (model.name, k, x0 - target)
+            columns = []
+            for j in range(len(q)):
+                up, down = list(q), list(q)
+                up[j] += h
+                down[j] -= h
+                dx = coupling_point(v.chain, d.coupling_joint, up) - coupling_point(v.chain, d.coupling_joint, down)
+                columns.append((leg.base_rotation @ dx)[free] / (2 * h))
+            b_fd = np.column_stack(columns)
+            product = np.asarray(b_inv).reshape(len(q), len(q)) @ b_fd
+            assert np.max(np.abs(product - np.eye(len(q)))) <= 1e-6, (model.name, k, product)
 
 
-def test_leg_functions_hold_no_inverse(pair):
+def test_leg_functions_hold_no_inverse(model):
     """The artifact's wrench and J-row leg functions read B and divide by nothing but constants; the
     self-contained form divides by the leg Jacobian's determinant."""
-    model, _ = pair
     counts = model.info["operation_counts"]["per_function"]
     legs = [n for n in counts if n.startswith(("_leg_wrench", "_leg_jrow"))]
     assert legs
@@ -69,8 +71,7 @@ def test_leg_functions_hold_no_inverse(pair):
     assert counts[[n for n in legs if n.startswith("_leg_jrow")][0]]["func"] == 0   # no sin/cos of q
 
 
-def test_geometry_carries_the_rows_constant_cos_sin(pair):
-    model, _ = pair
+def test_geometry_carries_the_rows_constant_cos_sin(model):
     n_t = model.definition.n_leg_joints
     g = geometry_vector(model._solvers, n_t)
     trig = g[-4 * n_t:]

@@ -5,7 +5,7 @@ import sys
 import numpy as np
 import pytest
 
-from pkm_dynamics import leg_frames
+from mdh_fk import frames, leg_point_in_base
 from pkm_dynamics.definition import load_definition, resolve_robot
 from pkm_dynamics.show import robot_geometry, show_pose
 
@@ -39,17 +39,22 @@ def test_png_at_a_pose(tmp_path):
     assert _red_pixels(img) > 500                  # the six actuators are highlighted
 
 
-def test_geometry_puts_every_leg_on_the_platform():
-    """What is drawn: each leg's polyline ends at its coupling point on the platform and starts at
-    its base frame; the numeric IK matches at the definition's home."""
-    d = load_definition(resolve_robot("delta"))
+@pytest.mark.parametrize("robot", ["delta", "6UPS", "3RPR"])
+def test_geometry_puts_every_leg_on_the_platform(robot):
+    """What is drawn, against the tests' own MDH forward kinematics (test/mdh_fk.py): each leg's
+    polyline is the chain of frame origins for the joint values drawn, it starts at the leg's base
+    and ends at the coupling point p_i of the platform, r + R p_i, computed here."""
+    d = load_definition(resolve_robot(robot))
     v = d.values()
-    pos = v.home_position + np.array([0.02, -0.03, 0.04])
+    pos = v.home_position + np.array([0.02, -0.03, 0.04]) * [c in d.platform_dof for c in ("x", "y", "z")]
     g = robot_geometry(d, v, pos, v.home_rotation)
     for i, (pts, leg) in enumerate(zip(g["legs"], v.legs)):
+        coupling = pos + v.home_rotation @ leg.coupling
+        origins = [leg.base_position + leg.base_rotation @ t[:3, 3] for t in frames(v.chain, d.coupling_joint, g["q"][i])]
         np.testing.assert_allclose(pts[0], leg.base_position, atol=1e-12)
-        np.testing.assert_allclose(pts[-1], pos + v.home_rotation @ leg.coupling, atol=1e-10)
-        np.testing.assert_allclose(pts[-1], g["coupling"][i], atol=1e-10)
+        np.testing.assert_allclose(pts[1:], origins, atol=1e-10)
+        np.testing.assert_allclose(pts[-1], coupling, atol=1e-10)
+        np.testing.assert_allclose(g["coupling"][i], coupling, atol=1e-12)
     actuated = [j for j in g["joints"] if j[3]]
     assert len(actuated) == len(v.legs)
 
@@ -90,10 +95,19 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, args, words):
 
 
 def test_show_pose_direct(tmp_path):
+    """The joint values ``show`` draws at home are the generated model's IK solution (another
+    implementation: Newton on the generated leg_ik, with the assembly-mode check) and put every
+    coupling point on the platform in the tests' own forward kinematics."""
     d = load_definition(resolve_robot("4PRRR"))
     v = d.values()
+    from pkm_dynamics import load_model
     from pkm_dynamics.rotations import matrix_to_quaternion
-    g = show_pose(d, v, v.home_position, matrix_to_quaternion(v.home_rotation), tmp_path / "p.png")
-    q_home = leg_frames.LegChains(d, v).solve_legs(v.home_position, v.home_rotation)
-    np.testing.assert_allclose(g["q"], q_home, atol=1e-12)
+    quaternion = matrix_to_quaternion(v.home_rotation)
+    g = show_pose(d, v, v.home_position, quaternion, tmp_path / "p.png")
+    model = load_model(resolve_robot("4PRRR"))
+    np.testing.assert_allclose(g["q"], model.inverse_dynamics(v.home_position, quaternion).leg_joint_positions,
+                               atol=1e-9)
+    for q, leg in zip(g["q"], v.legs):
+        np.testing.assert_allclose(leg_point_in_base(leg, v.chain, d.coupling_joint, q),
+                                   v.home_position + v.home_rotation @ leg.coupling, atol=1e-10)
     assert (tmp_path / "p.png").stat().st_size > 20_000
