@@ -1,13 +1,13 @@
-"""No silent assembly-mode switch (issue 8 item 3).
+"""No silent assembly-mode switch.
 
-- The delta example of the issue: home, the pose [0.346, -0.277, -0.286], home again. Home must
-  give [-1.84, -1.84, -1.84] every time (it gave [4.06, -0.22, -0.22] once leg 1 had jumped), and
-  the far pose is solved in the home mode (checked with the delta's own elbow/universal-joint
-  angles, not with the signature code) or refused as another mode.
+- A delta sequence: home, the far pose [0.346, -0.277, -0.286], home again. Home must give the
+  efforts of the independent Pinocchio reference (which solves its own leg IK by homotopy from the
+  definition's ik_seed) every time, and the far pose is solved in the home mode (checked with the
+  delta's own elbow/universal-joint angles, not with the signature code) or refused as another mode.
 - The branch signature separates the branches, checked per robot without knowing the robot: every
-  IK solution at home that Newton finds from random seeds and that differs from the home solution
-  (mod 2π) has another signature.
-- Per robot and backend: a warm start poisoned with another branch's solution gives the home
+  other IK solution at home, found by least squares on the tests' own MDH forward kinematics
+  (test/mdh_fk.py) from random seeds, has another signature than the home solution.
+- Per robot and backend: a warm start poisoned with such an other-branch solution gives the home
   efforts anyway and leaves the home branch in the Data. Without the check Newton converges at
   once to the poisoned branch and the efforts differ.
 """
@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mdh_fk import branch_offset, leg_point_in_base, other_solutions
 from pkm_dynamics import ArtifactError, IKError, load_model
-from pkm_dynamics.ik import IK_TOLERANCE
+from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 EXTRA_DIR = Path(__file__).resolve().parent / "robots"
@@ -64,11 +65,12 @@ def delta_mode_ok(q_legs):
 
 
 @pytest.mark.parametrize("backend", ["c", "python"])
-def test_delta_example_of_the_issue(backend):
+def test_delta_far_pose_and_back(backend):
     model = model_for(ROBOTS_DIR / "delta.yaml", backend)
     home = home_state(model)
     first = model.inverse_dynamics(*home).actuator_efforts
-    assert np.allclose(first, [-1.84, -1.84, -1.84], atol=5e-3)
+    reference = ReferenceModel(model.definition, model.values).inverse_dynamics(*home, *[[0.0] * 3] * 4)
+    np.testing.assert_allclose(first, reference["actuator_efforts"], rtol=1e-8, atol=1e-10)
     try:
         far = model.inverse_dynamics(FAR, IDENTITY)
     except IKError as exc:
@@ -85,7 +87,7 @@ def test_delta_example_of_the_issue(backend):
     assert all(delta_mode_ok(q) for q in batch.leg_joint_positions)
 
 
-def test_delta_example_same_on_both_backends():
+def test_delta_far_pose_same_on_both_backends():
     c, py = model_for(ROBOTS_DIR / "delta.yaml", "c"), model_for(ROBOTS_DIR / "delta.yaml", "python")
     for state in (home_state(c), (FAR, IDENTITY), home_state(c)):
         a, b = c.inverse_dynamics(*state), py.inverse_dynamics(*state)
@@ -93,39 +95,46 @@ def test_delta_example_same_on_both_backends():
         assert np.allclose(a.leg_joint_positions, b.leg_joint_positions, rtol=0, atol=1e-10)
 
 
-def ik_solutions_at_home(model, leg, n_seeds=150, seed=3):
-    """Distinct IK solutions (revolute joints mod 2π) of ``leg`` at home from random seeds."""
+_OTHER_BRANCHES = {}
+
+
+def other_branches_at_home(model, leg, n_seeds=30):
+    """Other IK solutions of ``leg`` at home, from the tests' own forward kinematics, each checked
+    to reach the coupling point and to differ from the model's home solution (mod 2π); computed
+    once per robot and leg (both backends share them)."""
+    key = (model.definition.name, leg)
+    if key not in _OTHER_BRANCHES:
+        _OTHER_BRANCHES[key] = _other_branches(model, leg, n_seeds)
+    return _OTHER_BRANCHES[key]
+
+
+def _other_branches(model, leg, n_seeds):
+    v, d = model.values, model.definition
     solver = model._solvers[leg]
-    pos, rot = model.home_position.tolist(), model.values.home_rotation.tolist()
-    target = solver.target(pos, rot)
-    revolute = [row["type"] == "R" for row in solver.chain]
-    rng = np.random.default_rng(seed)
-    found = {}
-    home = np.array(solver.home)
-    for _ in range(n_seeds):
-        q0 = home + rng.uniform(-math.pi, math.pi, len(home)) * np.where(revolute, 1.0, 0.0) \
-            + rng.uniform(-0.5, 0.5, len(home)) * np.where(revolute, 0.0, 1.0) * np.abs(home).max()
-        q0 = q0 * np.where(revolute, 1.0, rng.choice([-1.0, 1.0]))
-        q, res, _, b, x = solver._newton(target, q0.tolist())
-        if not res < IK_TOLERANCE:
-            continue
-        key = tuple(np.round(np.where(revolute, (np.array(q) - home + math.pi) % (2 * math.pi) - math.pi,
-                                      np.array(q) - home), 6))
-        found.setdefault(key, (q, solver.signature(q, x, b)))
-    return found
+    target = model.home_position + v.home_rotation @ v.legs[leg].coupling
+    home = np.asarray(solver.home)
+    assert np.max(np.abs(leg_point_in_base(v.legs[leg], v.chain, d.coupling_joint, home) - target)) <= 1e-9
+    found = other_solutions(v.legs[leg], v.chain, d.coupling_joint, target, home, n_seeds=n_seeds)
+    types = [row["type"] for row in v.chain[:len(home)]]
+    for q in found:
+        assert np.max(np.abs(leg_point_in_base(v.legs[leg], v.chain, d.coupling_joint, q) - target)) <= 1e-10
+        assert np.max(np.abs(branch_offset(q, home, types))) > 1e-4
+    return [q.tolist() for q in found], target.tolist()
 
 
 @pytest.mark.parametrize("robot", ROBOT_IDS)
 def test_signature_separates_the_branches(robot_file, robot):
     model = model_for(robot_file(robot), "python")
-    for leg in range(len(model._solvers)):
-        solver = model._solvers[leg]
-        found = ik_solutions_at_home(model, leg)
-        home_key = tuple([0.0] * len(solver.home))
-        assert home_key in found and found[home_key][1] == solver.branch
-        others = {k: v for k, v in found.items() if max(abs(x) for x in k) > 1e-4}
+    for leg, solver in enumerate(model._solvers):
+        others, target = other_branches_at_home(model, leg)
         assert others, f"leg {leg + 1}: no other branch found (the test would be vacuous)"
-        same = [v[0] for v in others.values() if v[1] == solver.branch]
+        _, b, x = solver._linearise(solver.home, target, math.sin, math.cos, math.sqrt)
+        assert solver.signature(solver.home, x, b) == solver.branch
+        same = []
+        for q in others:
+            _, b, x = solver._linearise(q, target, math.sin, math.cos, math.sqrt)
+            if solver.signature(q, x, b) == solver.branch:
+                same.append(q)
         assert not same, f"leg {leg + 1}: other solutions with the home signature: {same}"
 
 
@@ -135,7 +144,7 @@ def test_poisoned_warm_start_is_not_followed(robot_file, robot, backend):
     model = model_for(robot_file(robot), backend)
     home = home_state(model)
     want = model.inverse_dynamics(*home, data=model.create_data())
-    others = [v[0] for k, v in ik_solutions_at_home(model, 0).items() if max(abs(x) for x in k) > 1e-4]
+    others, _ = other_branches_at_home(model, 0)
     assert others
     for wrong in others:
         data = model.create_data()
