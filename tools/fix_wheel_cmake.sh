@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Rewrite the wheel builder's Python paths in the CMake files shipped by the ros-jazzy-* wheels
-# (see shared/ros2-wheels.md, pitfall 2). Idempotent.
+# (docs/ros2-wheels.md, "What the wheels get wrong", 2). Idempotent.
 set -euo pipefail
 VENV=${1:?usage: fix_wheel_cmake.sh VENV}
 PY="$VENV/bin/python"

@@ -1,7 +1,7 @@
 """Straight-line code blocks -> common-subexpression-eliminated Python source, and op counts.
 
 A :class:`Block` records staged assignments (``let``): intermediate results become symbols, so
-the expression trees stay small (generation-notes.md: staging is what keeps SymPy fast). One
+the expression trees stay small (docs/generation-notes.md: staging is what keeps SymPy fast). One
 ``sympy.cse`` over the whole block then recovers the remaining sharing, and the assignments are
 emitted in dependency order; anything the outputs do not need is dropped.
 

@@ -1,6 +1,6 @@
 """Definition -> generated NumPy/Python module + model.json: the artifact writer.
 
-Pipeline (method.md): leg model once (leg_model.py) -> per-leg projection and platform dynamics
+Pipeline (docs/method.md): leg model once (leg_model.py) -> per-leg projection and platform dynamics
 (projection.py) -> CSE'd straight-line code (codegen.py) -> artifact folder (format in
 artifact.py). Never imports the runtime (model.py): the base-parameter analysis evaluates the
 just-generated functions through base_parameters.GeneratedFunctions.

@@ -1,6 +1,6 @@
 """Platform dynamics in quasi-coordinates and the projection of the legs (Job 2018, §3.3.2).
 
-Per leg j (right-to-left, generation-notes.md): r = R_P p_j, coupling point velocity and
+Per leg j (right-to-left, docs/generation-notes.md): r = R_P p_j, coupling point velocity and
 acceleration v_K = v + ω×r, a_K = a + ω̇×r + ω×(ω×r); with B = S_t R_A J (the free translational
 rows of the leg Jacobian in frame 0, square by the method's restriction):
 q̇ = B⁻¹ S_t v_K, q̈ = B⁻¹ S_t (a_K − R_A J̇ q̇)   (no derivative of an inverse, eq. 3.43),
