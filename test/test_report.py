@@ -1,6 +1,11 @@
 """`pkm-dynamics report`: every method × parameter form is counted, beside the numbers of Job 2018."""
 
+from pathlib import Path
+
+from pkm_dynamics.generator.job2018 import METHODS, TABLE_FILE, method_labels, table_5_7
 from pkm_dynamics.report import build_report
+
+REPO = Path(__file__).resolve().parent.parent
 
 
 def test_report_rows_for_one_robot():
@@ -8,7 +13,9 @@ def test_report_rows_for_one_robot():
     for method in ("abdellatif", "constraint", "newton_euler"):
         for form in (1, 2, 3):
             assert f"| {method} | DynPar {form} |" in text
-    assert "| Job 2018: ParaDyn | DynPar 3 | 684 |" in text
+    job2018 = table_5_7()["3RPR"]
+    for method, (label, form) in method_labels().items():
+        assert f"| Job 2018: {label} | DynPar {form} | {job2018.tau[method]} |" in text
     goal = [line for line in text.splitlines() if line.startswith("| 3RPR |")]
     assert goal and "| yes |" in goal[0], goal
     # the counter's weights are stated, so the numbers can be reproduced
@@ -58,3 +65,16 @@ def test_count_operations_matches_a_hand_count():
     assert counts["wrench"]["calls"] == ["_leg"]
     assert counts["wrench"]["own"] == 2
     assert counts["wrench"]["weighted"] == 49
+
+
+def test_table_5_7_lives_in_one_data_file():
+    """The five robots with all three methods, and no copy of the numbers in the code that uses them."""
+    table = table_5_7()
+    assert sorted(table) == ["3RPR", "3RRR", "4PRRR", "6UPS", "delta"]
+    assert all(set(row.tau) == set(METHODS) for row in table.values())
+    assert table["6UPS"].jacobian == {"opensymoro": 6770, "abdellatif": 1060, "paradyn": 1097}   # the thesis's row
+    assert TABLE_FILE.is_file() and TABLE_FILE.parent.name == "data"
+    sources = list((REPO / "pkm_dynamics").rglob("*.py")) + list((REPO / "bench").glob("*.py"))
+    for path in sources:
+        text = path.read_text()
+        assert not ("4476" in text and "5229" in text), f"{path}: a copy of Table 5.7"
