@@ -56,3 +56,21 @@ def test_a_section_is_replaced_and_the_others_kept(tmp_path):
     assert list(sections) == ["one", "two"]
     assert "3 µs" in sections["one"] and "1 µs" not in text and "2 µs" in sections["two"]
     assert all(STAMP.search(body) for body in sections.values())
+
+
+def test_bench_core_writes_the_artifacts_own_counts(tmp_path, models):
+    """A tiny bench_core run writes its section with the operation counts of the current artifact
+    and a real compile time (read from provenance.json), not numbers from an older model."""
+    import subprocess
+
+    doc = tmp_path / "benchmarks.md"
+    out = subprocess.run([sys.executable, str(REPO / "bench" / "bench_core.py"), "--robots", "3RRR", "--repeat", "20",
+                          "--batch", "50", "--doc", str(doc)], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    section = dict(SECTION.findall(doc.read_text()))["core"]
+    assert STAMP.search(section)
+    row = [line for line in section.splitlines() if line.startswith("| 3RRR |")]
+    cells = [c.strip() for c in row[0].strip("|").split("|")]
+    ops = models["3RRR"].info["operation_counts"]
+    assert cells[3:5] == [str(ops["platform_wrench"]), str(ops["inverse_jacobian"])]
+    assert float(cells[2]) > 0                       # the compile seconds, never nan
