@@ -33,13 +33,15 @@ load shown.
 
 
 def commit():
-    """Short commit of the repository, with ``+dirty`` when the work tree has changes."""
+    """Short commit of the repository, with ``+dirty`` when tracked files other than
+    docs/benchmarks.md (which the benchmarks themselves write) have changes."""
     def git(*args):
         return subprocess.run(["git", "-C", str(REPO), *args], capture_output=True, text=True,
                               timeout=30).stdout.strip()
     try:
         sha = git("rev-parse", "--short=12", "HEAD") or "unknown"
-        return sha + ("+dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
+        changed = git("status", "--porcelain", "--untracked-files=no", "--", ".", ":(exclude)docs/benchmarks.md")
+        return sha + ("+dirty" if changed else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
