@@ -67,7 +67,7 @@ if(NOT PKM_DYNAMICS_INTERFACES_ONLY)
   # Executables where `ros2 run pkm_dynamics <exe>` looks (lib/<package>); the shebang is the
   # interpreter CMake found (the one whose site-packages PYTHON_INSTALL_DIR is), as setuptools does.
   get_executable_path(_python Python3::Interpreter CONFIGURE)
-  foreach(_entry "pkm_dynamics_node:pkm_dynamics.ros.node" "pkm-dynamics:pkm_dynamics.cli")
+  foreach(_entry "pkm_dynamics_node:pkm_dynamics.ros.node" "pkm-dynamics:pkm_dynamics.cli.main")
     string(REPLACE ":" ";" _entry "${_entry}")
     list(GET _entry 0 PKM_EXE_NAME)
     list(GET _entry 1 PKM_EXE_MODULE)

@@ -89,10 +89,10 @@ test-ros: venv
 
 demo: venv
 	$(ROSENV) cd $(CURDIR) && if [ -f pkm_dynamics/ros/demo.py ]; then \
-	  $(VPY) -m pkm_dynamics.ros.demo; else $(VPY) -m pkm_dynamics.demo; fi
+	  $(VPY) -m pkm_dynamics.ros.demo; else $(VPY) -m pkm_dynamics.cli.demo; fi
 
 demo-lib: venv
-	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.demo
+	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.cli.demo
 
 # every benchmark except the 10-minute soak (make soak)
 bench: venv

@@ -27,7 +27,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'pkm-dynamics = pkm_dynamics.cli:main',
+            'pkm-dynamics = pkm_dynamics.cli.main:main',
             'pkm_dynamics_node = pkm_dynamics.ros.node:main',
             'pkm_dynamics_sim = pkm_dynamics.ros.sim_node:main',
         ],

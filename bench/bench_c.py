@@ -34,7 +34,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.export import export  # noqa: E402
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 PEER_TOLERANCE = 1e-10
@@ -62,7 +62,7 @@ def peer_robot_text(model):
     """The numbers of one dimensioning as bench/pinocchio_peer reads them (see read_robot there)."""
     import pinocchio as pin
 
-    from pkm_dynamics.reference.pinocchio_reference import mdh_transform
+    from pkm_reference.pinocchio_reference import mdh_transform
 
     d, v = model.definition, model.values
     n = d.n_leg_joints

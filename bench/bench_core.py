@@ -21,9 +21,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.definition import load_definition, resolve_robot  # noqa: E402
+from pkm_dynamics.definition.robot import load_definition, resolve_robot  # noqa: E402
 from pkm_dynamics.generator.generate import generate_model  # noqa: E402
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
 SEED = {"3RPR": (684, 711, 1009), "3RRR": (955, 1103, 1288), "delta": (1905, 2072, 4634),

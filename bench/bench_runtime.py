@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from pkm_dynamics import load_model
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 
 def states_of(model, n, rate=1000.0):

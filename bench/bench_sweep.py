@@ -28,10 +28,10 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.cli_sweep import close_client, open_client  # noqa: E402
-from pkm_dynamics.sweep import (STANDARD_METRICS, metric_values, path_results, design_model,  # noqa: E402
-                                evaluate_designs, parse_column)
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics.cli.sweep import close_client, open_client  # noqa: E402
+from pkm_dynamics.sweep.evaluate import (STANDARD_METRICS, metric_values, path_results,  # noqa: E402
+                                         design_model, evaluate_designs, parse_column)
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 
 def random_designs(model, n, spread=0.05, seed=0):

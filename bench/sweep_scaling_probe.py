@@ -13,9 +13,10 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_sweep import random_designs  # noqa: E402
-from pkm_dynamics import load_model, sweep  # noqa: E402
-from pkm_dynamics.cli_sweep import close_client, open_client  # noqa: E402
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics.sweep import evaluate as sweep
+from pkm_dynamics.cli.sweep import close_client, open_client  # noqa: E402
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 
 def setup(n_designs):

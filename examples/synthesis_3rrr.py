@@ -25,8 +25,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.sweep import evaluate_designs  # noqa: E402
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics.sweep.evaluate import evaluate_designs  # noqa: E402
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 LINEAR_DENSITY = 3.0          # kg/m, the definition's aluminium tubes
 MAX_KAPPA = 100.0
@@ -110,7 +110,7 @@ def main():
     task = smooth_trajectory(model.definition, model.values, duration=2.0, rate=250.0, amplitude_scale=3.0)
     client = cluster = None
     if a.workers > 1:
-        from pkm_dynamics.cli_sweep import close_client, open_client
+        from pkm_dynamics.cli.sweep import close_client, open_client
 
         client, cluster = open_client(a.workers, None)
     try:
@@ -140,7 +140,7 @@ def main():
 
 
 def heat_map(model, task, x, client, out, n=25):
-    from pkm_dynamics.cli_sweep import plot_sweep
+    from pkm_dynamics.cli.sweep import plot_sweep
 
     l1, l2 = np.meshgrid(np.linspace(*BOUNDS["l1"], n), np.linspace(*BOUNDS["l2"], n), indexing="ij")
     designs = pd.DataFrame({"l1": l1.ravel(), "l2": l2.ravel(), "rb": x["rb"], "rp": x["rp"]})

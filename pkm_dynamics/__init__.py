@@ -14,28 +14,20 @@ The runtime imports neither SymPy nor rclpy; SymPy is needed only to generate a 
 # are in .ros_ws/install: extend_path joins every `pkm_dynamics` folder on sys.path.
 __path__ = __import__("pkgutil").extend_path(__path__, __name__)
 
-__version__ = "0.1.0"
+from pkm_dynamics.core.version import __version__  # noqa: E402,F401
 
-from .errors import (ArtifactError, DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,  # noqa: E402
-                     SingularityError, StateError)
-
-
-def load_model(robot, model_dir=None, fold_values=False, generate=True, **options):
-    """Load the precompiled model of ``robot`` (name or YAML path), generating it on first use.
-
-    Options: ``parameters`` (dynamics parameter form 1, 2 or 3 = base parameters; default 2),
-    ``max_condition`` (singularity threshold), ``backend`` ('auto', 'c', 'python').
-    """
-    from .loader import load_model as _load
-
-    return _load(robot, model_dir=model_dir, fold_values=fold_values, generate=generate, **options)
+from pkm_dynamics.core.errors import (ArtifactError, DefinitionError, IKError, OutsideLimitsError,  # noqa: E402
+                                      PkmDynamicsError, SingularityError, StateError)
 
 
 def __getattr__(name):
-    if name == "simulate":     # pkm_dynamics.simulate(model, initial_state, effort_fn, duration, dt)
-        import importlib
+    # Lazy, so that importing the generated interfaces (pkm_dynamics.msg) stays light.
+    import importlib
 
-        return importlib.import_module(".simulate", __name__)   # a callable module (see simulate.py)
+    if name == "load_model":
+        return importlib.import_module("pkm_dynamics.loading").load_model
+    if name == "simulate":     # pkm_dynamics.simulate(model, initial_state, effort_fn, duration, dt)
+        return importlib.import_module("pkm_dynamics.runtime.simulate")   # a callable module
     raise AttributeError(f"module 'pkm_dynamics' has no attribute {name!r}")
 
 

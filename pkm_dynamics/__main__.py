@@ -2,6 +2,6 @@
 
 import sys
 
-from .cli import main
+from pkm_dynamics.cli.main import main
 
 sys.exit(main())

@@ -62,8 +62,8 @@ def base_texts():
 
 
 def error_class(name):
-    """The project's exception class of that name (pkm_dynamics.errors or a subpackage's errors)."""
-    from pkm_dynamics import errors
+    """The project's exception class of that name (pkm_dynamics.core.errors or a subpackage's errors)."""
+    from pkm_dynamics.core import errors
     from pkm_dynamics.bags import errors as bag_errors
 
     for module in (errors, bag_errors):

@@ -23,8 +23,9 @@ import yaml
 
 import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
-from pkm_dynamics.artifact import MODEL_FILE, PROVENANCE_FILE, artifact_dir, manifest_sha256, read_artifact, seal
-from pkm_dynamics.definition import load_definition
+from pkm_dynamics.artifact.format import (MODEL_FILE, PROVENANCE_FILE, artifact_dir,
+                                          manifest_sha256, read_artifact, seal)
+from pkm_dynamics.definition.robot import load_definition
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = sorted(p.stem for p in (REPO / "config" / "robots").glob("*.yaml"))
@@ -152,7 +153,7 @@ def test_artifact_of_another_generator_format_is_regenerated(models, model_dir_c
     assert "format 0" in str(ei.value)
     assert_regen_message(ei.value, model.definition.source)
     fresh = load_model("3RRR", model_dir=base)
-    assert fresh.info["artifact_format"] == pkm_dynamics.artifact.ARTIFACT_FORMAT
+    assert fresh.info["artifact_format"] == pkm_dynamics.artifact.format.ARTIFACT_FORMAT
     assert rel(fresh.inverse_dynamics([0.01, 0, 0], [0, 0, 0, 1]).actuator_efforts,
                model.inverse_dynamics([0.01, 0, 0], [0, 0, 0, 1]).actuator_efforts) < 1e-12
 
@@ -245,7 +246,7 @@ def test_values_do_not_change_the_artifact_folder(models, robot_copy):
 
 def test_changed_structure_generates_its_own_correct_model(tmp_path, robot_copy, models):
     pytest.importorskip("pinocchio")
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
 
     path = robot_copy("3RRR", {"- {type: R, d: l1}": "- {type: R, d: l1, theta: 0.1}"})
     model = load_model(path, model_dir=tmp_path / "models")
@@ -355,7 +356,7 @@ def test_fold_values_gives_the_same_efforts(folded):
     assert fold.info["folded_values"] is True and regular.info["folded_values"] is False
     assert fold.model_path != regular.model_path
     assert fold.info["values_sha256"] == regular.values_sha256
-    from pkm_dynamics.reference.states import random_state
+    from pkm_reference.states import random_state
     rng = np.random.default_rng(3)
     states = [random_state(regular.values, regular.platform_dof, rng) for _ in range(8)]
     for s in states:
@@ -400,7 +401,7 @@ def test_fold_values_artifact_is_refused_for_other_definition_values(folded, rob
     assert artifact_dir(d, None, d.values().sha256()) == fold.model_path
     # a folded artifact read for other values is refused (not silently evaluated with the old ones)
     info, module = read_artifact(fold.model_path, other)
-    from pkm_dynamics.model import Model
+    from pkm_dynamics.runtime.model import Model
     with pytest.raises(ArtifactError):
         Model(other, info, module, other.values(), fold.model_path)
 
@@ -452,7 +453,7 @@ def test_swapped_parameter_names_are_refused_even_when_resealed(models, model_di
 
 # --------------------------------------------------------------------------------------- deterministic
 def _generate_in_subprocess(out, robots, hash_seed, parameters=(2,)):
-    code = ("import sys\nfrom pkm_dynamics.definition import load_definition, resolve_robot\n"
+    code = ("import sys\nfrom pkm_dynamics.definition.robot import load_definition, resolve_robot\n"
             "from pkm_dynamics.generator.generate import generate_model\n"
             f"for r in {list(robots)!r}:\n"
             f"    for f in {list(parameters)!r}:\n"
@@ -566,10 +567,10 @@ def test_generator_and_runtime_do_not_import_each_other():
 
 
 def test_generating_base_parameters_builds_no_runtime_model(tmp_path):
-    code = ("import sys\nfrom pkm_dynamics.definition import load_definition, resolve_robot\n"
+    code = ("import sys\nfrom pkm_dynamics.definition.robot import load_definition, resolve_robot\n"
             "from pkm_dynamics.generator.generate import generate_model\n"
             f"p = generate_model(load_definition(resolve_robot('3RRR')), {str(tmp_path)!r}, parameters=3)\n"
-            "assert 'pkm_dynamics.model' not in sys.modules, 'runtime imported by the generator'\n"
+            "assert 'pkm_dynamics.runtime.model' not in sys.modules, 'runtime imported by the generator'\n"
             "src = (p / 'model_functions.py').read_text()\n"
             "assert 'def base_parameters(C, B):' in src\nprint('ok')\n")
     out = subprocess.run([PYTHON, "-c", code], capture_output=True, text=True, timeout=300, cwd=REPO,

@@ -31,7 +31,7 @@ import yaml
 
 import pkm_dynamics
 from pkm_dynamics import load_model
-from pkm_dynamics.artifact import MODEL_FILE, seal
+from pkm_dynamics.artifact.format import MODEL_FILE, seal
 
 REPO = Path(__file__).resolve().parent.parent
 CASES = sorted((REPO / "test" / "corpus" / "artifacts").glob("*.yaml"))
@@ -128,7 +128,7 @@ def test_corpus_has_the_issue_cases():
 
 @pytest.mark.parametrize("path", CASES, ids=[p.stem for p in CASES])
 def test_tampered_artifact_is_refused_api_and_cli(models, tmp_path, capsys, path):
-    from pkm_dynamics.cli import main
+    from pkm_dynamics.cli.main import main
 
     case = _load_case(path)
     model = models[case["robot"]]

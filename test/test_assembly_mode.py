@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import ArtifactError, IKError, load_model
-from pkm_dynamics.ik import IK_TOLERANCE
+from pkm_dynamics.kinematics.ik import IK_TOLERANCE
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 EXTRA_DIR = Path(__file__).resolve().parent / "robots"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import IKError, OutsideLimitsError, SingularityError, load_model
-from pkm_dynamics.trajectory import random_states, smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import random_states, smooth_trajectory
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics.cli import main
+from pkm_dynamics.cli.main import main
 
 REPO = Path(__file__).resolve().parent.parent
 BAGS = REPO / "bags"
@@ -26,7 +26,7 @@ AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def definition_of(robot):
-    from pkm_dynamics.definition import load_definition
+    from pkm_dynamics.definition.robot import load_definition
     return load_definition(REPO / "config" / "robots" / f"{robot}.yaml")
 
 
@@ -153,7 +153,7 @@ def test_rosbags_reads_every_file(logs, robot, tmp_path):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_inputs_exercise_every_free_dof(robot):
     from pkm_dynamics.bags.reader import input_states, read_bag
-    from pkm_dynamics.rotations import quaternion_to_matrix
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
     bag = read_bag(BAGS / f"{robot}.mcap")
     s, parts = input_states(bag, "state"), input_states(bag, "parts")
     for a, b in zip(s.arrays(), parts.arrays()):
@@ -175,7 +175,7 @@ def test_inputs_exercise_every_free_dof(robot):
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_expected_efforts_are_the_pinocchio_reference(logs, robot):
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
     _, _, _, msgs = logs[robot]
     d = definition_of(robot)
     ref = ReferenceModel(d, d.values())
@@ -464,7 +464,7 @@ def test_info_prints_the_values_hash_of_the_loaded_definition(robot_copy, capsys
     the hash of the values it loaded, and say which values made the folder."""
     import random
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition import load_definition
+    from pkm_dynamics.definition.robot import load_definition
     mass = f"{random.uniform(3.0, 4.0):.9f}"                          # values no folder was made with
     heavier = robot_copy("3RRR", {"mass: 2.5": f"mass: {mass}"})      # same structure, other values
     folder = load_model(heavier).model_path

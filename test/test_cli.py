@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition import load_definition
+from pkm_dynamics.definition.robot import load_definition
 
 REPO = Path(__file__).resolve().parent.parent
 PYTHON = str(REPO / ".venv" / "bin" / "python") if (REPO / ".venv" / "bin" / "python").is_file() else sys.executable
@@ -276,7 +276,7 @@ def test_definition_with_several_problems_is_one_line(robot_copy):
 @pytest.mark.parametrize("robot,duration,rate,rows", [("3RRR", 0.5, 100, 51), ("delta", 0.105, 100, 11),
                                                       ("6UPS", 0.2, 50, 11)])
 def test_trajectory_csv(models, tmp_path, robot, duration, rate, rows):
-    traj = pytest.importorskip("pkm_dynamics.trajectory")
+    traj = pytest.importorskip("pkm_dynamics.kinematics.trajectory")
     model = models[robot]
     csv_path = tmp_path / "efforts.csv"
     out = run("trajectory", robot, "--duration", duration, "--rate", rate, "--out", csv_path)
@@ -303,7 +303,7 @@ def test_trajectory_csv(models, tmp_path, robot, duration, rate, rows):
 
 
 def test_trajectory_table(models):
-    pytest.importorskip("pkm_dynamics.trajectory")
+    pytest.importorskip("pkm_dynamics.kinematics.trajectory")
     out = run("trajectory", "3RRR", "--duration", "0.2", "--rate", "100")
     assert out.returncode == 0, out.stderr
     assert all(n in out.stdout for n in models["3RRR"].actuator_names)
@@ -313,7 +313,7 @@ def test_trajectory_table(models):
 @pytest.mark.parametrize("args", [["--duration", "100000", "--rate", "1000"], ["--rate", "inf"]],
                          ids=["too-many-samples", "inf-rate"])
 def test_trajectory_unusable_sampling_is_bad_input(args):
-    pytest.importorskip("pkm_dynamics.trajectory")
+    pytest.importorskip("pkm_dynamics.kinematics.trajectory")
     assert_bad_input(run("trajectory", "3RRR", *args, timeout=60))
 
 

@@ -17,7 +17,7 @@ import pytest
 
 from corpus_cases import (MARKER, REPO, as_bytes, base_texts, cases, content, distinctive_tokens, error_class,
                           make_bag)
-from pkm_dynamics.errors import MAX_DEFINITION_MESSAGE, MAX_MESSAGE, PkmDynamicsError
+from pkm_dynamics.core.errors import MAX_DEFINITION_MESSAGE, MAX_MESSAGE, PkmDynamicsError
 
 DEFINITIONS = cases("definitions")
 CLI = cases("cli")
@@ -47,7 +47,7 @@ def check_message(exc, expect, data, limit=MAX_MESSAGE):
 
 @pytest.mark.parametrize("cid, case", DEFINITIONS, ids=[c for c, _ in DEFINITIONS])
 def test_definition_case_via_api(cid, case, tmp_path):
-    from pkm_dynamics.definition import load_definition, load_definition_text
+    from pkm_dynamics.definition.robot import load_definition, load_definition_text
 
     data = content(case["input"])
     calls = [lambda: load_definition_text(data, source="<corpus>")]

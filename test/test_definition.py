@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics.definition import (RobotDefinition, definition_from_dict, load_definition,
-                                     load_definition_text, resolve_robot, robots_dirs)
-from pkm_dynamics.errors import DefinitionError
+from pkm_dynamics.definition.robot import (RobotDefinition, definition_from_dict, load_definition,
+                                           load_definition_text, resolve_robot, robots_dirs)
+from pkm_dynamics.core.errors import DefinitionError
 
 BASE = """\
 name: T3RRR
@@ -477,7 +477,7 @@ def test_a_wrong_container_type_is_one_problem(key, value):
 
 # ------------------------------------------------- issue 8 items 1, 2, 9: bounded, text-free, YAML 1.2
 def test_definition_error_messages_are_bounded_and_count_the_rest():
-    from pkm_dynamics.errors import MAX_DEFINITION_MESSAGE, MAX_PROBLEM, StateError
+    from pkm_dynamics.core.errors import MAX_DEFINITION_MESSAGE, MAX_PROBLEM, StateError
     exc = DefinitionError([f"legs[{i}].base: " + "x" * 300 for i in range(100)], "dir/\x1b[31mrobot\n.yaml")
     msg = str(exc)
     assert len(msg) <= MAX_DEFINITION_MESSAGE and msg.isprintable() and "\x1b" not in msg
@@ -516,14 +516,14 @@ def test_standard_tags_on_their_own_form(form, value):
 
 
 def test_yaml_11_forms_are_not_numbers():
-    from pkm_dynamics.definition_reader import parse_yaml
+    from pkm_dynamics.definition.reader import parse_yaml
     data, _, _ = parse_yaml("a: 017\nb: 1:30\nc: yes\nd: 0x1F\ne: 2001-12-14\nf: 1_000\ng: 1e3\nh: .5\ni: -0\n", "<t>")
     assert data == {"a": "017", "b": "1:30", "c": "yes", "d": "0x1F", "e": "2001-12-14", "f": "1_000",
                     "g": 1000.0, "h": 0.5, "i": 0}
 
 
 def test_size_limit_before_parsing_from_file_and_text(tmp_path, monkeypatch):
-    import pkm_dynamics.definition_reader as reader
+    import pkm_dynamics.definition.reader as reader
     big = "description: '" + "x" * 1_000_001 + "'\n"
 
     def never(*a):
@@ -541,7 +541,7 @@ def test_size_limit_before_parsing_from_file_and_text(tmp_path, monkeypatch):
 
 
 def test_shipped_robots_are_far_below_the_node_limit():
-    from pkm_dynamics.definition_reader import MAX_YAML_NODES, _Loader
+    from pkm_dynamics.definition.reader import MAX_YAML_NODES, _Loader
     for path in (Path(__file__).resolve().parent.parent / "config" / "robots").glob("*.yaml"):
         loader = _Loader(path.read_text(), str(path))
         loader.get_single_node()

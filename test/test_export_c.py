@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import IKError, OutsideLimitsError, SingularityError, StateError, load_model
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
-from pkm_dynamics.reference.states import Trajectory, random_state
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_reference.states import Trajectory, random_state
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -225,7 +225,7 @@ def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built
     b = built("3RRR", form)
     model = load_model(b.path, parameters=form)
     params = model.info["parameters"]
-    from pkm_dynamics.parameters import parameter_values, parameter_vector
+    from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
     want = np.array(parameter_vector(params, parameter_values(model.definition, model.values)))
     default, updated, status = b.run(b.driver, ["params"])
     assert np.array_equal(np.array([float(x) for x in default.split()]), want)       # bit for bit
@@ -375,7 +375,7 @@ def test_export_is_deterministic_and_cli_errors_are_one_line(built, tmp_path):
 
 def test_one_evaluator_text_in_the_artifact_and_the_export(built):
     """The artifact's model_functions.c (run by native.py) and the export hold the same kernel, once."""
-    from pkm_dynamics.generator import c_kernel
+    from pkm_dynamics.artifact import c_kernel
 
     b = built("3RRR")
     model = load_model(b.path)
@@ -458,17 +458,17 @@ def test_pinocchio_peer_agrees_with_the_c_library(tmp_path):
 
 
 def test_mjcf_is_dispatched_to_the_sim_exporter(tmp_path, monkeypatch):
-    """--lang mjcf calls pkm_dynamics.mjcf.export_mjcf(definition, values, out_dir) (the sim helper's)."""
+    """--lang mjcf calls pkm_dynamics.export.mjcf.export_mjcf(definition, values, out_dir) (the sim helper's)."""
     import types
 
     from pkm_dynamics.export import ExportError, export
 
     calls = []
-    fake = types.ModuleType("pkm_dynamics.mjcf")
+    fake = types.ModuleType("pkm_dynamics.export.mjcf")
     fake.export_mjcf = lambda definition, values, out_dir: calls.append((definition.name, out_dir)) or out_dir
-    monkeypatch.setitem(sys.modules, "pkm_dynamics.mjcf", fake)
+    monkeypatch.setitem(sys.modules, "pkm_dynamics.export.mjcf", fake)
     assert export("3RRR", "mjcf", tmp_path) == tmp_path and calls == [("3RRR", tmp_path)]
-    monkeypatch.setitem(sys.modules, "pkm_dynamics.mjcf", None)      # not installed: a clear error
+    monkeypatch.setitem(sys.modules, "pkm_dynamics.export.mjcf", None)      # not installed: a clear error
     with pytest.raises(ExportError, match="export_mjcf"):
         export("3RRR", "mjcf", tmp_path)
 

@@ -14,7 +14,7 @@ import pytest
 
 from pkm_dynamics import load_model
 from pkm_dynamics.export import export
-from pkm_dynamics.reference.states import Trajectory
+from pkm_reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 OCTAVE = shutil.which("octave-cli")

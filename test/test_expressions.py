@@ -1,4 +1,4 @@
-"""The safe expression parser of definition files (pkm_dynamics.expressions)."""
+"""The safe expression parser of definition files (pkm_dynamics.definition.expressions)."""
 
 import math
 import re
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from pkm_dynamics import expressions
-from pkm_dynamics.expressions import ExpressionError, parse
+from pkm_dynamics.definition import expressions
+from pkm_dynamics.definition.expressions import ExpressionError, parse
 
 CONSTS = {"l1": 0.4, "l2": 0.35, "rb": 0.6}
 

@@ -13,13 +13,13 @@ import pytest
 from test_forward_robots import ROBOTS, robot_models  # noqa: F401 (a fixture)
 
 def _reference(model):
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
 
     return ReferenceModel(model.definition, model.values)
 
 
 def _states(model, n=20, seed=0):
-    from pkm_dynamics.trajectory import random_states
+    from pkm_dynamics.kinematics.trajectory import random_states
 
     return random_states(model.definition, model.values, n=n, rng=seed)
 
@@ -64,7 +64,7 @@ def test_forward_of_reference_efforts(robot_models, robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_external_wrench_enters_on_the_free_rows(robot_models, robot):
     """τ_a = 0 and w_ext = the wrench the motion needs gives the motion; non-free rows are ignored."""
-    from pkm_dynamics.forward import free_rows
+    from pkm_dynamics.runtime.forward import free_rows
 
     model = robot_models(robot)
     st = _states(model, n=5, seed=2)
@@ -82,8 +82,8 @@ def test_external_wrench_enters_on_the_free_rows(robot_models, robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_kinetic_energy_matches_reference(robot_models, robot):
     """T = ½ ṡᵀ M ṡ with M of the code under test = Σ bodies' kinetic energy (Pinocchio)."""
-    from pkm_dynamics.forward import kinetic_energy, prepare
-    from pkm_dynamics.rotations import quaternion_to_matrix
+    from pkm_dynamics.runtime.forward import kinetic_energy, prepare
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
 
     model = robot_models(robot)
     ref = _reference(model)
@@ -99,12 +99,12 @@ def test_kinetic_energy_matches_reference(robot_models, robot):
 
 def _free_motion(model, duration, dt, v_scale, w_scale, seed=3):
     import pkm_dynamics
-    from pkm_dynamics.trajectory import free_masks
+    from pkm_dynamics.kinematics.trajectory import free_masks
 
     lin, ang = free_masks(model.platform_dof)
     rng = np.random.default_rng(seed)
     v, w = lin * rng.uniform(-v_scale, v_scale, 3), ang * rng.uniform(-w_scale, w_scale, 3)
-    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, v, w),
+    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, v, w),
                                 lambda t, s: np.zeros(model.dof), duration, dt)
     assert res.completed, res.message
     return res
@@ -112,8 +112,8 @@ def _free_motion(model, duration, dt, v_scale, w_scale, seed=3):
 
 def _energy_check_against_reference(model, res, k):
     """The simulator's T at sample k equals the reference's (Pinocchio) T there."""
-    from pkm_dynamics.forward import prepare
-    from pkm_dynamics.rotations import quaternion_to_matrix
+    from pkm_dynamics.runtime.forward import prepare
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
 
     prep = prepare(model, res.position[k], res.quaternion[k], res.linear_velocity[k], res.angular_velocity[k],
                    model.create_data())
@@ -151,7 +151,7 @@ def test_free_motion_conserves_kinetic_energy_10s(robot_models, robot):
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_motion_under_gravity_conserves_total_energy(robot_models, robot):
     """T + U constant, U = −Σ m g·r_S of every body (reference); gravity with in-plane parts."""
-    from pkm_dynamics.rotations import quaternion_to_matrix
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
 
     base = robot_models(robot)
     model = base.with_values(gravity=list(1.0 * np.array([0.6, -0.48, -0.64])))
@@ -169,7 +169,7 @@ def test_motion_under_gravity_conserves_total_energy(robot_models, robot):
 
 
 def test_bad_input_and_refused_states(robot_models):
-    from pkm_dynamics.errors import IKError, PkmDynamicsError, StateError
+    from pkm_dynamics.core.errors import IKError, PkmDynamicsError, StateError
 
     model = robot_models("3RRR")
     p, q = model.home_position, model.home_quaternion
@@ -194,8 +194,8 @@ def test_bad_input_and_refused_states(robot_models):
 def test_singular_state_is_refused():
     """A threshold every state exceeds: SingularityError, as the inverse dynamics gives."""
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition import resolve_robot
-    from pkm_dynamics.errors import SingularityError
+    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.core.errors import SingularityError
 
     strict = load_model(resolve_robot("3RRR"), max_condition=1.0)
     with pytest.raises(SingularityError):

@@ -14,9 +14,9 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pkm_dynamics.definition import definition_from_dict, load_definition_text
-from pkm_dynamics.errors import MAX_DEFINITION_MESSAGE, DefinitionError
-from pkm_dynamics.expressions import ExpressionError, parse
+from pkm_dynamics.definition.robot import definition_from_dict, load_definition_text
+from pkm_dynamics.core.errors import MAX_DEFINITION_MESSAGE, DefinitionError
+from pkm_dynamics.definition.expressions import ExpressionError, parse
 
 REPO = Path(__file__).resolve().parent.parent
 BASE_TEXT = (REPO / "config" / "robots" / "3RRR.yaml").read_text()

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.artifact import exec_verified
+from pkm_dynamics.artifact.format import exec_verified
 from pkm_dynamics.generator.generate import build_source
-from pkm_dynamics.native import geometry_vector
-from pkm_dynamics.rotations import quaternion_rows
-from pkm_dynamics.trajectory import random_states
+from pkm_dynamics.runtime.native import geometry_vector
+from pkm_dynamics.core.rotations import quaternion_rows
+from pkm_dynamics.kinematics.trajectory import random_states
 
 HERE = Path(__file__).resolve().parent
 # 3T3R in the leg frame, planar (reduced rows), 3T0R, and one robot outside config/robots

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.errors import DefinitionError
-from pkm_dynamics.ik import IK_TOLERANCE, PLANE_TOLERANCE
+from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics.kinematics.ik import IK_TOLERANCE, PLANE_TOLERANCE
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = sorted((REPO / "config" / "robots").glob("*.yaml")) + sorted((REPO / "test" / "robots").glob("*.yaml"))
@@ -79,8 +79,8 @@ def test_home_failures_give_the_same_message():
 def test_a_library_without_pkm_home_is_stale():
     """A library of the current layout and version but without pkm_home is refused by the layout check
     (the NumPy fallback with the reason, or ArtifactError for backend='c'), never an AttributeError."""
-    from pkm_dynamics import native
-    from pkm_dynamics.compiler import EVALUATOR_VERSION
+    from pkm_dynamics.runtime import native
+    from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
 
     class NoHome:
         def pkm_layout(self, dims):

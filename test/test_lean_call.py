@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import StateError, load_model
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 ROBOT = Path(__file__).resolve().parent.parent / "config" / "robots" / "6UPS.yaml"
 NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_velocity", "linear_acceleration",

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import ArtifactError, DefinitionError, IKError, load_model
-from pkm_dynamics.native import FallbackWarning
+from pkm_dynamics.runtime.native import FallbackWarning
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 

@@ -24,11 +24,11 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition import load_definition
+from pkm_dynamics.definition.robot import load_definition
 from pkm_dynamics.generator import methods
-from pkm_dynamics.parameters import parameter_names, parameter_values, parameter_vector
-from pkm_dynamics.rotations import EULER_CONVENTIONS, euler_to_matrix, skew
-from pkm_dynamics.trajectory import random_states
+from pkm_dynamics.definition.parameters import parameter_names, parameter_values, parameter_vector
+from pkm_dynamics.core.rotations import EULER_CONVENTIONS, euler_to_matrix, skew
+from pkm_dynamics.kinematics.trajectory import random_states
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
@@ -210,7 +210,7 @@ def test_euler_round_trip_and_rates(conv):
 
 
 def _quat(r):
-    from pkm_dynamics.rotations import matrix_to_quaternion
+    from pkm_dynamics.core.rotations import matrix_to_quaternion
 
     return matrix_to_quaternion(r)
 

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import ArtifactError, IKError, StateError, load_model
-from pkm_dynamics.model import Model
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.runtime.model import Model
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 ROBOTS = sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))

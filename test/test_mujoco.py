@@ -20,8 +20,8 @@ RIGID_BOUND = 1e-5        # after extrapolating the softness away
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition import resolve_robot
-    from pkm_dynamics.mjcf import export_mjcf
+    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.export.mjcf import export_mjcf
 
     root = tmp_path_factory.mktemp("mjcf")
     extra = write_extra_robot(root)
@@ -70,12 +70,12 @@ def test_mjcf_compiles_and_closes_the_loops_at_home(setup, robot):
         for j, q in enumerate(q_leg):
             assert md.joint(f"leg{i + 1}_q{j + 1}").qpos[0] == pytest.approx(q, abs=1e-9)
     # the export is deterministic
-    from pkm_dynamics.mjcf import mjcf_text
+    from pkm_dynamics.export.mjcf import mjcf_text
     assert mjcf_text(model.definition, model.values) == path.read_text()
 
 
 def _mujoco_acceleration(mm, md, model, x, result, impedance):
-    from pkm_dynamics.mjcf import platform_acceleration, qpos_qvel
+    from pkm_dynamics.export.mjcf import platform_acceleration, qpos_qvel
 
     mm.eq_solimp[:, 0:2] = impedance
     qpos, qvel = qpos_qvel(mm, model.definition, model.values, x[0], x[1], x[2], x[3], result.leg_joint_positions,
@@ -90,8 +90,8 @@ def _mujoco_acceleration(mm, md, model, x, result, impedance):
 
 @pytest.mark.parametrize("robot", MJ_ROBOTS)
 def test_mujoco_platform_acceleration_under_our_efforts(setup, robot):
-    from pkm_dynamics.mjcf import SOLVER
-    from pkm_dynamics.trajectory import random_states
+    from pkm_dynamics.export.mjcf import SOLVER
+    from pkm_dynamics.kinematics.trajectory import random_states
 
     model, _, mm, md = setup(robot)
     d_stiff = SOLVER["solimp"][0]
@@ -120,9 +120,9 @@ def test_mujoco_platform_acceleration_under_our_efforts(setup, robot):
 def _track(model, mm, md, use_feedforward, duration, omega=5.0, substeps=4):
     """MuJoCo along the built-in trajectory: τ = [τ_ff] + weak actuator-space PD (ω_n = 5 rad/s,
     updated every ``substeps`` MuJoCo steps, i.e. at 1 kHz); max pose errors."""
-    from pkm_dynamics.mjcf import platform_pose
-    from pkm_dynamics.simulate import actuator_inertia, rotation_error
-    from pkm_dynamics.trajectory import smooth_trajectory
+    from pkm_dynamics.export.mjcf import platform_pose
+    from pkm_dynamics.runtime.simulate import actuator_inertia, rotation_error
+    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
     dt = mm.opt.timestep * substeps
     tr = smooth_trajectory(model.definition, model.values, duration=duration, rate=1.0 / dt)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import PkmDynamicsError, load_model
-from pkm_dynamics.trajectory import random_states, smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import random_states, smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOT_PATHS = sorted((REPO / "config" / "robots").glob("*.yaml"))
@@ -109,8 +109,8 @@ def test_identification_round_trip(forms):
 def test_symbolic_groupings_give_the_base_values(forms):
     """The groupings in model.json (texts in the constants) evaluate to the numerically regrouped
     base parameters, also for another dimensioning (so they are the symbolic regrouping)."""
-    from pkm_dynamics import expressions
-    from pkm_dynamics.parameters import parameter_values
+    from pkm_dynamics.definition import expressions
+    from pkm_dynamics.definition.parameters import parameter_values
 
     m3 = forms[3]
     info = m3.info["base_parameters"]
@@ -145,8 +145,8 @@ def test_base_regrouping_follows_how_the_geometry_is_written(forms, tmp_path):
     """The generated regrouping p_base = f(constants, DynPar 2) is written in the constants: a
     definition with the same structure that writes a length differently (d: 1.001*(l1) instead of
     l1) gets its own DynPar 3 model, which agrees with DynPar 2, and the other one is refused for it."""
-    from pkm_dynamics.artifact import read_artifact
-    from pkm_dynamics.definition import load_definition
+    from pkm_dynamics.artifact.format import read_artifact
+    from pkm_dynamics.definition.robot import load_definition
 
     m3 = forms[3]
     d = m3.definition
@@ -175,7 +175,7 @@ def test_generated_regrouping_equals_the_least_squares_regrouping(forms):
     """p_base from the generated function equals the numeric least-squares regrouping at the same
     values (another dimensioning, tilted gravity); the latter is also the fallback for structures
     whose regrouping is not monomial in the constants."""
-    from pkm_dynamics.base_parameters import base_parameter_values
+    from pkm_dynamics.artifact.base_parameters import base_parameter_values
 
     m3 = forms[3]
     info = m3.info

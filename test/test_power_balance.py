@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition import load_definition
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
-from pkm_dynamics.reference.states import Trajectory
+from pkm_dynamics.definition.robot import load_definition
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 # config/robots and the structures outside it in test/robots (3-PRR, 3-PUU, 6-RUS)

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition import load_definition
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
-from pkm_dynamics.reference.states import random_gravity, random_state
+from pkm_dynamics.definition.robot import load_definition
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_reference.states import random_gravity, random_state
 
 REPO = Path(__file__).resolve().parent.parent
 # the five robots of config/robots, and structures outside it (test/robots: 3-PRR, 3-PUU, 6-RUS

@@ -1,6 +1,6 @@
 """`pkm-dynamics report`: every method × parameter form is counted, beside the numbers of Job 2018."""
 
-from pkm_dynamics.report import build_report
+from pkm_dynamics.generator.report import build_report
 
 
 def test_report_rows_for_one_robot():

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics import (ArtifactError, DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,
-                          SingularityError, StateError)
+from pkm_dynamics import (ArtifactError, DefinitionError, IKError, OutsideLimitsError,
+                          PkmDynamicsError, SingularityError, StateError)
 
 ROBOTS = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "config" / "robots").glob("*.yaml"))
 INPUTS = ("position", "quaternion_xyzw", "linear_velocity", "angular_velocity", "linear_acceleration",
@@ -285,7 +285,7 @@ def _kappa1(a):
 def test_condition_threshold_gives_singularity_error(fresh_model, still_works):
     """A threshold between the legs' κ₁ and J_s^qa's κ₁ at a pose (both from the Pinocchio reference)."""
     pytest.importorskip("pinocchio")
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
 
     base = fresh_model("3RRR")
     ref = ReferenceModel(base.definition, base.values)
@@ -315,7 +315,7 @@ def test_condition_threshold_gives_singularity_error(fresh_model, still_works):
 def _type2_singular_angle(model):
     """rz of the 3RRR at x = y = 0 where det J_s^qa of the Pinocchio reference changes sign."""
     pin = pytest.importorskip("pinocchio")
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
 
     ref = ReferenceModel(model.definition, model.values)
 
@@ -483,7 +483,7 @@ def test_with_values_reports_every_problem_at_once(m3):
 
 def test_changed_constant_changes_efforts_without_regeneration(models, fresh_model):
     pin = pytest.importorskip("pinocchio")  # noqa: F841
-    from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceModel
 
     base = fresh_model("3RRR")
     files = {p.name: (hashlib.sha256(p.read_bytes()).hexdigest(), p.stat().st_mtime_ns)

@@ -5,9 +5,9 @@ import sys
 import numpy as np
 import pytest
 
-from pkm_dynamics import leg_frames
-from pkm_dynamics.definition import load_definition, resolve_robot
-from pkm_dynamics.show import robot_geometry, show_pose
+from pkm_dynamics.kinematics import leg_frames
+from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.viz.show import robot_geometry, show_pose
 
 Image = pytest.importorskip("PIL.Image")
 
@@ -26,7 +26,7 @@ def _red_pixels(img):
 
 def test_png_at_a_pose(tmp_path):
     out = tmp_path / "robot.png"
-    from pkm_dynamics.cli import main
+    from pkm_dynamics.cli.main import main
     assert main(["show", "6UPS", "--pose-euler", "0.02", "0.01", "0.61", "0.05", "-0.03", "0.1",
                  "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -80,7 +80,7 @@ def test_gif_along_the_trajectory(tmp_path):
     (["urdf", "3RRR", "--out", "nofolder/x.urdf"], "does not exist"),
 ])
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, words):
-    from pkm_dynamics.cli import main
+    from pkm_dynamics.cli.main import main
     args = [str(tmp_path / a) if a.startswith(("x.", "nofolder/")) else a for a in args]
     assert main(args) == 2
     err = capsys.readouterr().err
@@ -92,7 +92,7 @@ def test_bad_input_one_line_exit_2(tmp_path, capsys, args, words):
 def test_show_pose_direct(tmp_path):
     d = load_definition(resolve_robot("4PRRR"))
     v = d.values()
-    from pkm_dynamics.rotations import matrix_to_quaternion
+    from pkm_dynamics.core.rotations import matrix_to_quaternion
     g = show_pose(d, v, v.home_position, matrix_to_quaternion(v.home_rotation), tmp_path / "p.png")
     q_home = leg_frames.LegChains(d, v).solve_legs(v.home_position, v.home_rotation)
     np.testing.assert_allclose(g["q"], q_home, atol=1e-12)

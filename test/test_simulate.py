@@ -11,10 +11,10 @@ from test_forward_robots import ROBOTS, robot_models  # noqa: F401 (a fixture)
 
 def _feedforward_run(model, duration, dt):
     import pkm_dynamics
-    from pkm_dynamics.simulate import Reference, feedforward, tracking_error
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, tracking_error
 
     ref = Reference(model, duration, dt=dt)
-    res = pkm_dynamics.simulate(model, ref.initial_state(), feedforward(model, ref), duration, dt)
+    res = pkm_dynamics.runtime.simulate(model, ref.initial_state(), feedforward(model, ref), duration, dt)
     assert res.completed, res.message
     assert res.t[-1] == pytest.approx(duration)
     return tracking_error(res, ref), res
@@ -43,10 +43,10 @@ def _plant_with_mass_error(model, error=0.05):
 
 def _closed_loop(model, controller, duration=1.0, dt=0.002):
     import pkm_dynamics
-    from pkm_dynamics.simulate import CONTROLLERS, Reference, tracking_error
+    from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, tracking_error
 
     ref = Reference(model, duration, dt=dt)
-    res = pkm_dynamics.simulate(_plant_with_mass_error(model), ref.initial_state(),
+    res = pkm_dynamics.runtime.simulate(_plant_with_mass_error(model), ref.initial_state(),
                                 CONTROLLERS[controller](model, ref), duration, dt)
     assert res.completed, res.message
     return tracking_error(res, ref)
@@ -75,15 +75,15 @@ def test_pd_with_feedforward_beats_pd_alone_under_mass_error_all(robot_models, r
 def test_computed_torque_recovers_from_an_offset(robot_models):
     """Task-space computed torque from 5 mm off: the error decays (a PD on the task error)."""
     import pkm_dynamics
-    from pkm_dynamics.simulate import Reference, computed_torque, tracking_error
-    from pkm_dynamics.trajectory import free_masks
+    from pkm_dynamics.runtime.simulate import Reference, computed_torque, tracking_error
+    from pkm_dynamics.kinematics.trajectory import free_masks
 
     model = robot_models("extra")
     ref = Reference(model, 1.0, dt=0.002)
     start = ref.initial_state()
     lin, _ = free_masks(model.platform_dof)
     start.position = start.position + 0.005 * lin / np.linalg.norm(lin)
-    res = pkm_dynamics.simulate(model, start, computed_torque(model, ref, natural_frequency=20.0), 1.0, 0.002)
+    res = pkm_dynamics.runtime.simulate(model, start, computed_torque(model, ref, natural_frequency=20.0), 1.0, 0.002)
     assert res.completed, res.message
     err_p, _ = tracking_error(res, ref)
     assert err_p[0] == pytest.approx(0.005, rel=1e-9)
@@ -96,7 +96,7 @@ def test_stops_cleanly_when_leaving_the_workspace(robot_models):
 
     model = robot_models("3RRR")
     push = np.full(model.dof, 50.0)
-    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
+    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
                                 lambda t, s: push, 5.0, 0.002)
     assert not res.completed
     assert res.reason in ("ik_failure", "singular", "invalid_state")
@@ -109,7 +109,7 @@ def test_controller_returning_nan_stops_the_run(robot_models):
     import pkm_dynamics
 
     model = robot_models("3RRR")
-    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
+    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
                                 lambda t, s: np.full(model.dof, np.nan if t > 0.01 else 0.0), 1.0, 0.002)
     assert res.reason == "invalid_effort" and 0.006 <= res.stop_time <= 0.012
     assert not np.any(np.isnan(res.actuator_efforts))
@@ -117,7 +117,7 @@ def test_controller_returning_nan_stops_the_run(robot_models):
 
 def test_bad_arguments(robot_models):
     import pkm_dynamics
-    from pkm_dynamics.errors import StateError
+    from pkm_dynamics.core.errors import StateError
 
     model = robot_models("3RRR")
     zero = lambda t, s: np.zeros(3)  # noqa: E731
@@ -125,7 +125,7 @@ def test_bad_arguments(robot_models):
     for args in ((good, zero, -1.0, 0.001), (good, zero, 1.0, 0.0), ((good[0], [0, 0, 0, np.nan]) + good[2:], zero,
                                                                      1.0, 0.01)):
         with pytest.raises(StateError):
-            pkm_dynamics.simulate(model, *args)
+            pkm_dynamics.runtime.simulate(model, *args)
 
 
 def _cli(*args, cwd=None):

@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 
 import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
-from pkm_dynamics.model import QUATERNION_TOLERANCE as MODEL_TOLERANCE
-from pkm_dynamics.rotations import QUATERNION_TOLERANCE
+from pkm_dynamics.runtime.model import QUATERNION_TOLERANCE as MODEL_TOLERANCE
+from pkm_dynamics.core.rotations import QUATERNION_TOLERANCE
 
 ROOT = Path(__file__).resolve().parent.parent
 CASES = sorted((ROOT / "test" / "corpus" / "states").glob("*.yaml"))

@@ -14,7 +14,7 @@
   fails when a Coriolis/centrifugal term is missing or has the wrong sign;
 - scaling every mass and inertia by λ scales every effort by λ.
 
-Random states respect the reduced DOF (pkm_dynamics.reference.states.random_state).
+Random states respect the reduced DOF (pkm_reference.states.random_state).
 """
 
 from pathlib import Path
@@ -24,8 +24,8 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel  # noqa: E402
-from pkm_dynamics.reference.states import matrix_to_quat_xyzw, random_gravity, random_state  # noqa: E402
+from pkm_reference.pinocchio_reference import ReferenceModel  # noqa: E402
+from pkm_reference.states import matrix_to_quat_xyzw, random_gravity, random_state  # noqa: E402
 
 ROBOTS = sorted(p.stem for p in (Path(__file__).resolve().parent.parent / "config" / "robots").glob("*.yaml"))
 AXES = ("x", "y", "z", "rx", "ry", "rz")

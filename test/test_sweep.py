@@ -14,10 +14,11 @@ import pandas as pd
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.cli import main
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
-from pkm_dynamics.sweep import SweepError, evaluate_designs, per_actuator, trajectory_from_bag
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.cli.main import main
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_dynamics.sweep.evaluate import (SweepError, evaluate_designs, per_actuator,
+                                         trajectory_from_bag)
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOT = REPO / "config" / "robots" / "3RRR.yaml"
@@ -310,7 +311,7 @@ def test_payload_models_reused_in_a_chunk_give_the_same_numbers(model, short_pat
 
 
 def test_cluster_slices_cover_every_design_once_in_equal_chunks():
-    from pkm_dynamics.sweep import cluster_slices
+    from pkm_dynamics.sweep.evaluate import cluster_slices
     for workers in (1, 2, 3, 8):
         for n in list(range(0, 300)) + [1000, 1001, 4097]:
             slices = cluster_slices(n, workers, largest=128)

@@ -14,10 +14,11 @@ import pandas as pd
 import pytest
 
 from pkm_dynamics import ArtifactError, load_model
-from pkm_dynamics.cli import main
-from pkm_dynamics.sweep import (STANDARD_METRICS, SweepError, design_table, evaluate_designs, package_model,
-                                package_model_load, run_chunks)
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.cli.main import main
+from pkm_dynamics.sweep.evaluate import (STANDARD_METRICS, SweepError, design_table,
+                                         evaluate_designs, package_model, package_model_load,
+                                         run_chunks)
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOT = REPO / "config" / "robots" / "3RRR.yaml"
@@ -30,7 +31,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def client():
-    from pkm_dynamics.cli_sweep import close_client, open_client
+    from pkm_dynamics.cli.sweep import close_client, open_client
 
     c, cluster = open_client(2, None)       # the CLI's LocalCluster: 2 processes on 127.0.0.1
     yield c
@@ -126,7 +127,7 @@ import resource, sys
 import numpy as np, pandas as pd
 from pkm_dynamics import load_model
 from pkm_dynamics import sweep
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 model = load_model("3RRR")
 tr = smooth_trajectory(model.definition, model.values, duration=2.0, rate=500.0)
 rng = np.random.default_rng(0)

@@ -13,10 +13,11 @@ import pandas as pd
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition import load_definition
-from pkm_dynamics.errors import PkmDynamicsError, StateError
-from pkm_dynamics.sweep import STANDARD_METRICS, _reason, evaluate_designs, metric_values, path_results
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.core.errors import PkmDynamicsError, StateError
+from pkm_dynamics.sweep.evaluate import (STANDARD_METRICS, _reason, evaluate_designs,
+                                         metric_values, path_results)
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 

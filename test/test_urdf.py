@@ -1,7 +1,7 @@
 """`pkm-dynamics urdf`: the URDF closes every leg on the platform (yourdfpy forward kinematics).
 
 At random IK-consistent states the leg joints come from the library (inverse_dynamics(...)
-.leg_joint_positions), the coupling-row angles from pkm_dynamics.leg_frames; yourdfpy, an
+.leg_joint_positions), the coupling-row angles from pkm_dynamics.kinematics.leg_frames; yourdfpy, an
 independent URDF parser and FK, must then put every leg's coupling point on the platform's
 (the platform itself hangs from leg 1) within 1e-9 m, and the platform at the commanded pose.
 """
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition import load_definition, resolve_robot
-from pkm_dynamics.leg_frames import LegChains
-from pkm_dynamics.trajectory import random_states
-from pkm_dynamics.urdf import joint_names, joint_positions, urdf_text
+from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.kinematics.leg_frames import LegChains
+from pkm_dynamics.kinematics.trajectory import random_states
+from pkm_dynamics.export.urdf import joint_names, joint_positions, urdf_text
 
 yourdfpy = pytest.importorskip("yourdfpy")
 

@@ -10,8 +10,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pkm_dynamics.definition import load_definition  # noqa: E402
-from pkm_dynamics.urdf import controllers_yaml, ros2_control_block  # noqa: E402
+from pkm_dynamics.definition.robot import load_definition  # noqa: E402
+from pkm_dynamics.export.urdf import controllers_yaml, ros2_control_block  # noqa: E402
 
 
 def files_of(definition):

@@ -10,6 +10,6 @@
 The node's recorder (parameter ``record_path``) is :mod:`pkm_dynamics.ros.recorder`.
 """
 
-from .errors import BagError
+from pkm_dynamics.bags.errors import BagError
 
 __all__ = ["BagError"]

@@ -1,6 +1,6 @@
 """The error of the bag tools: bad, empty or truncated files, missing topics, wrong robot."""
 
-from ..errors import PkmDynamicsError
+from pkm_dynamics.core.errors import PkmDynamicsError
 
 
 class BagError(PkmDynamicsError):

@@ -6,7 +6,7 @@ time) the log holds, all with that stamp as log and publish time:
 - ``/platform/pose``, ``/platform/twist``, ``/platform/accel`` (geometry_msgs *Stamped),
 - ``/pkm_dynamics/joint_efforts`` (sensor_msgs/msg/JointState): the expected efforts, actuator
   positions and velocities from the independent Pinocchio reference
-  (:mod:`pkm_dynamics.reference.pinocchio_reference`), never from the generated model.
+  (:mod:`pkm_reference.pinocchio_reference`), never from the generated model.
 
 The metadata record ``pkm_dynamics`` names the robot, its structure (definition) and values
 sha256, the generator version, the trajectory and the command that made the file; the creation
@@ -21,10 +21,10 @@ import tempfile
 
 import numpy as np
 
-from .errors import BagError
-from .reader import PART_TOPICS, PART_TYPES, STATE_TOPIC, STATE_TYPE
-from .writer import BagWriter, encode
-from . import schemas
+from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.bags.reader import PART_TOPICS, PART_TYPES, STATE_TOPIC, STATE_TYPE
+from pkm_dynamics.bags.writer import BagWriter, encode
+from pkm_dynamics.bags import schemas
 
 EPOCH_NS = 1_700_000_000_000_000_000      # 2023-11-14T22:13:20Z: the first stamp of every generated log
 NODE_NAME = "pkm_dynamics"                # pkm_dynamics.ros.node.PkmDynamicsNode's default name
@@ -37,9 +37,9 @@ OUTPUT_QOS = schemas.qos_profile("reliable", depth=10)     # the node's OUTPUT_Q
 def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0):
     """(t (N,), position, quaternion, v, w, a, dw) of a built-in motion exercising every free DOF.
 
-    ``smooth``: :func:`pkm_dynamics.trajectory.smooth_trajectory` (two sines per free coordinate
+    ``smooth``: :func:`pkm_dynamics.kinematics.trajectory.smooth_trajectory` (two sines per free coordinate
     under a start/stop envelope: at rest at both ends). ``sines``: the reference's own
-    :class:`pkm_dynamics.reference.states.Trajectory` (seed 0; moving from the first sample).
+    :class:`pkm_reference.states.Trajectory` (seed 0; moving from the first sample).
     """
     if not (np.isfinite(duration) and duration > 0 and np.isfinite(rate) and rate > 0):
         raise BagError(f"--duration and --rate must be > 0 (got {duration}, {rate})")
@@ -47,12 +47,12 @@ def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0):
     if n > 1_000_000:
         raise BagError(f"{n} samples is too many for a log (duration × rate ≤ 1e6)")
     if name == "smooth":
-        from ..trajectory import smooth_trajectory
+        from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
         tr = smooth_trajectory(definition, values, duration=duration, rate=rate)
         return (tr.t,) + tuple(np.asarray(a, dtype=float) for a in tr.arrays())
     if name == "sines":
-        from ..reference.states import Trajectory
+        from pkm_reference.states import Trajectory
 
         f = Trajectory(values, definition.platform_dof)
         t = np.arange(n) / rate
@@ -64,7 +64,7 @@ def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0):
 
 def expected_efforts(definition, values, states):
     """Pinocchio reference results (efforts, actuator positions, velocities), one state at a time."""
-    from ..reference.pinocchio_reference import ReferenceError_, ReferenceModel
+    from pkm_reference.pinocchio_reference import ReferenceError_, ReferenceModel
 
     ref = ReferenceModel(definition, values)
     out = {"actuator_efforts": [], "actuator_positions": [], "actuator_velocities": []}
@@ -109,8 +109,8 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
 
     The file is written next to ``out`` under a temporary name and renamed when complete.
     """
-    from .. import __version__
-    from ..definition import load_definition, resolve_robot
+    from pkm_dynamics.core.version import __version__
+    from pkm_dynamics.definition.robot import load_definition, resolve_robot
 
     out = os.fspath(out)
     folder = os.path.dirname(os.path.abspath(out))
@@ -140,7 +140,7 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
         "command": command or command_line(robot, out, duration, rate, trajectory_name),
         "created": datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat(),
         "kind": "reference",
-        "expected_from": f"Pinocchio {pin_version} reference (pkm_dynamics.reference.pinocchio_reference)",
+        "expected_from": f"Pinocchio {pin_version} reference (pkm_reference.pinocchio_reference)",
         "trajectory": trajectory_name,
         "duration": f"{duration:g}",
         "rate": f"{rate:g}",

@@ -13,12 +13,12 @@ import os
 
 import numpy as np
 
-from .errors import BagError
-from .reader import read_bag
+from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.bags.reader import read_bag
 
 
 def _rotation_vectors(quat, home_quat):
-    from ..rotations import quaternion_to_matrix
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
 
     r = quaternion_to_matrix(np.asarray(quat, float)) @ quaternion_to_matrix(np.asarray(home_quat, float)).T
     cos = np.clip((np.trace(r, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
@@ -35,12 +35,12 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
     import matplotlib
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
-    from .replay import replay
+    from pkm_dynamics.bags.replay import replay
 
     bag = read_bag(path, allow_truncated=allow_truncated)
     res = replay(path, robot=robot, model_dir=model_dir, bag=bag, allow_unhashed=allow_unhashed) if compute else None
     if res is None:
-        from .reader import efforts, input_states
+        from pkm_dynamics.bags.reader import efforts, input_states
 
         states, rec = input_states(bag), efforts(bag)
         names, units = rec.names, ["" for _ in rec.names]

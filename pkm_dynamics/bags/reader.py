@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
-from ..errors import excerpt
-from ..trajectory import StateArrays
-from .errors import BagError
+from pkm_dynamics.core.errors import excerpt
+from pkm_dynamics.kinematics.trajectory import StateArrays
+from pkm_dynamics.bags.errors import BagError
 
 STATE_TOPIC = "/platform/state"
 PART_TOPICS = ("/platform/pose", "/platform/twist", "/platform/accel")

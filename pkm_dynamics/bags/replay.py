@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import BagError
-from .reader import efforts, input_states, pair_by_stamp, read_bag
+from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.bags.reader import efforts, input_states, pair_by_stamp, read_bag
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
 ABS_FLOOR = 1e-12
@@ -95,7 +95,7 @@ def check_hashes(bag, model, allow_unhashed=False):
 
 def load_for_bag(bag, robot=None, model_dir=None, allow_unhashed=False):
     """(model, hashes checked): the model the log was made for (``robot`` overrides the recorded name)."""
-    from .. import load_model
+    from pkm_dynamics import load_model
 
     name = robot or bag.info.get("robot")
     if not name:

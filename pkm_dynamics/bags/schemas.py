@@ -22,7 +22,7 @@ import sys
 from functools import lru_cache
 from pathlib import Path
 
-from .errors import BagError
+from pkm_dynamics.bags.errors import BagError
 
 SEPARATOR = "=" * 80
 OWN_PACKAGE = "pkm_dynamics"      # the interface package (pkm_dynamics.ros.interfaces)

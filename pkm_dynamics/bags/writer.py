@@ -19,8 +19,8 @@ import threading
 
 import yaml
 
-from . import schemas
-from .errors import BagError
+from pkm_dynamics.bags import schemas
+from pkm_dynamics.bags.errors import BagError
 
 DEFAULT_CHUNK_SIZE = 256 * 1024
 
@@ -89,7 +89,7 @@ class BagWriter:
         give the final name when writing to a temporary file that is renamed afterwards)."""
         from mcap.writer import LIBRARY_IDENTIFIER, Writer
 
-        from .. import __version__
+        from pkm_dynamics.core.version import __version__
 
         self.path = os.fspath(path)
         self.name = name or os.path.basename(self.path)

@@ -2,12 +2,12 @@
 
 - ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (generator/c_kernel.py);
 - ``matlab``: MATLAB/Octave functions (matlab.py);
-- ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.mjcf.export_mjcf`.
+- ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.export.mjcf.export_mjcf`.
 """
 
 from pathlib import Path
 
-from ..errors import PkmDynamicsError
+from pkm_dynamics.core.errors import PkmDynamicsError
 
 LANGUAGES = ("c", "matlab", "mjcf")
 
@@ -25,25 +25,25 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     out = Path(out_dir)
     if lang == "mjcf":
         return _export_mjcf(robot, out)
-    from .model_source import load_source
+    from pkm_dynamics.export.model_source import load_source
 
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
     if lang == "c":
-        from .c_project import write_project
+        from pkm_dynamics.export.c_project import write_project
 
         return write_project(src, out)
-    from .matlab import write_functions
+    from pkm_dynamics.export.matlab import write_functions
 
     return write_functions(src, out)
 
 
 def _export_mjcf(robot, out):
-    from ..definition import load_definition, resolve_robot
+    from pkm_dynamics.definition.robot import load_definition, resolve_robot
 
     try:
-        from ..mjcf import export_mjcf
+        from pkm_dynamics.export.mjcf import export_mjcf
     except ImportError as exc:
-        raise ExportError(f"--lang mjcf needs pkm_dynamics.mjcf.export_mjcf, which is not available here ({exc})") \
+        raise ExportError(f"--lang mjcf needs pkm_dynamics.export.mjcf.export_mjcf, which is not available here ({exc})") \
             from None
     definition = load_definition(resolve_robot(robot))
     return Path(export_mjcf(definition, definition.values(), out))

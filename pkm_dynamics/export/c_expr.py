@@ -1,4 +1,4 @@
-"""Definition expressions (the safe parser's trees, :mod:`pkm_dynamics.expressions`) as C code.
+"""Definition expressions (the safe parser's trees, :mod:`pkm_dynamics.definition.expressions`) as C code.
 
 Only the parsed tree is translated, node by node (numbers, ``pi``, named constants, ``+ - * / **``,
 the whitelisted functions); no text of the definition reaches the C file except through it, and
@@ -28,7 +28,7 @@ def c_number(value):
 
 
 def expr_to_c(expr, constants="c"):
-    """C text of a parsed :class:`~pkm_dynamics.expressions.Expr`; ``constants`` is the struct."""
+    """C text of a parsed :class:`~pkm_dynamics.definition.expressions.Expr`; ``constants`` is the struct."""
     return _node(expr.node, constants)
 
 

@@ -11,15 +11,17 @@ Everything is deterministic (same definition and values -> same bytes).
 import math
 from pathlib import Path
 
-from .. import __version__
-from ..definition import MDH_KEYS
-from ..generator import c_kernel
-from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, universal_pairs
-from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
-from ..native import geometry_vector
-from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
-from . import c_templates, c_text
-from .c_expr import c_identifier, c_number, expr_to_c
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.definition.robot import MDH_KEYS
+from pkm_dynamics.artifact import c_kernel
+from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
+                                        universal_pairs)
+from pkm_dynamics.runtime.model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
+from pkm_dynamics.runtime.native import geometry_vector
+from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
+                                                parameter_values)
+from pkm_dynamics.export import c_templates, c_text
+from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 
 
 def prefix(definition):

@@ -177,7 +177,7 @@ check_required_components(pkm_X)
 
 
 def readme(definition, info):
-    from .c_project import prefix, substitute
+    from pkm_dynamics.export.c_project import prefix, substitute
 
     p = prefix(definition)
     text = README.replace("@ROBOT@", definition.name).replace("@DOF@", str(definition.dof))

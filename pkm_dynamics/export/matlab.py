@@ -13,9 +13,9 @@ Status codes are the C library's (v.status_names). The generated straight-line f
 
 from pathlib import Path
 
-from .c_expr import c_number
-from .c_project import _options, prefix
-from .matlab_code import translate_module
+from pkm_dynamics.export.c_expr import c_number
+from pkm_dynamics.export.c_project import _options, prefix
+from pkm_dynamics.export.matlab_code import translate_module
 
 STATUS_NAMES = ("OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
                 "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION", "INVALID_ARGUMENT",

@@ -10,7 +10,7 @@ own functions), a leg-function call ``(a, b,) = _f(sin, cos, sqrt, Q[i], X, P, o
 
 import ast
 
-from .c_expr import c_number
+from pkm_dynamics.export.c_expr import c_number
 
 _OPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "^"}
 _FUNCTIONS = ("sin", "cos", "sqrt")

@@ -8,9 +8,9 @@ artifact's ``model_functions.c``, the MATLAB functions a translation of ``model_
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import ArtifactError, DefinitionError
-from ..parameters import parameter_values, parameter_vector
-from ..generator import c_kernel
+from pkm_dynamics.core.errors import ArtifactError, DefinitionError
+from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
+from pkm_dynamics.artifact import c_kernel
 
 
 @dataclass
@@ -26,7 +26,7 @@ class ModelSource:
 
 def load_source(robot, model_dir=None, parameters=2):
     """The export inputs of ``robot`` (name or YAML path); DynPar 1 or 2 only."""
-    from ..model import load_model
+    from pkm_dynamics.loading import load_model
 
     if parameters not in (1, 2):
         raise DefinitionError([f"--parameters {parameters}: the export supports the parameter forms 1 and 2 (the "

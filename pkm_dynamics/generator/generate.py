@@ -23,13 +23,15 @@ from pathlib import Path
 
 import sympy as sp
 
-from .. import __version__
-from ..artifact import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE, ArtifactError, artifact_dir,
-                        exec_verified, geometry_sha256, manifest_text, read_manifest, read_verified,
-                        regressor_names, seal)
-from ..parameters import body_names, leg_names, leg_offset, parameter_names, parameter_values
-from . import codegen, csource, projection
-from .leg_model import build_leg_model
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE,
+                                          PROVENANCE_FILE, ArtifactError, artifact_dir,
+                                          exec_verified, geometry_sha256, manifest_text,
+                                          read_manifest, read_verified, regressor_names, seal)
+from pkm_dynamics.definition.parameters import (body_names, leg_names, leg_offset, parameter_names,
+                                                parameter_values)
+from pkm_dynamics.generator import codegen, csource, projection
+from pkm_dynamics.generator.leg_model import build_leg_model
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
@@ -107,9 +109,11 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     source of the generated regrouping function ``base_parameters(C, B)``: (info dict, source)."""
     import numpy as np
 
-    from ..base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity, grouping_texts,
-                                   independent_columns, regrouping, sample_count, symbolic_groupings)
-    from ..errors import PkmDynamicsError
+    from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings,
+                                                       generic_gravity, grouping_texts,
+                                                       independent_columns, regrouping,
+                                                       sample_count, symbolic_groupings)
+    from pkm_dynamics.core.errors import PkmDynamicsError
 
     reg = regressor_names(definition)
     layout = parameter_names(definition, 2)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..parameters import body_names
+from pkm_dynamics.definition.parameters import body_names
 
 
 @dataclass

@@ -4,10 +4,10 @@ import array
 import math
 import struct
 
-from pkm_dynamics.errors import PkmDynamicsError
-from pkm_dynamics.model import QUATERNION_TOLERANCE
+from pkm_dynamics.core.errors import PkmDynamicsError
+from pkm_dynamics.runtime.model import QUATERNION_TOLERANCE
 
-from .stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
+from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
 
 # status constant of EvaluateInverseDynamics per rejection reason (the rest is INTERNAL)
 STATUS_OF_REASON = {'non_finite': 'NON_FINITE', 'non_finite_output': 'NON_FINITE',
@@ -50,7 +50,7 @@ def state_vectors(pose, twist, accel):
 def state_vectors_of(values):
     """(position, quaternion_xyzw, v, w, a, dw) as float lists from the 19 floats of flat_state.
 
-    Checks finiteness and applies the library's quaternion rule (pkm_dynamics.model
+    Checks finiteness and applies the library's quaternion rule (pkm_dynamics.runtime.model
     QUATERNION_TOLERANCE): |norm - 1| <= tolerance is normalised, anything further off is a
     SampleError 'bad_quaternion'.
     """

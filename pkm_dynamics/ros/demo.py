@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from pkm_dynamics.ros.interfaces import PlatformState
 
 from rclpy.executors import MultiThreadedExecutor
-from .node import PkmDynamicsNode
+from pkm_dynamics.ros.node import PkmDynamicsNode
 
 
 def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):

@@ -31,20 +31,21 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from pkm_dynamics.errors import PkmDynamicsError
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
                                          RegenerateModel)
 
-from . import regen
-from .convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify, f64,
-                      fill_wrench, finite_lists, flat_state, leg_joint_names,
-                      platform_state_from_cdr, stamp_ns, state_vectors, state_vectors_of)
-from .matcher import StampMatcher
-from .params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
-from .stats import Stats, Throttle, diagnostic_values
-from .realtime import CpuLatencyRequest
-from .stream import StreamRunner, run_node_process
-from .trajectory import trajectory_efforts
+from pkm_dynamics.ros import regen
+from pkm_dynamics.ros.convert import (STATUS_OF_REASON, SampleError, all_finite, bounded, classify,
+                                      f64, fill_wrench, finite_lists, flat_state, leg_joint_names,
+                                      platform_state_from_cdr, stamp_ns, state_vectors,
+                                      state_vectors_of)
+from pkm_dynamics.ros.matcher import StampMatcher
+from pkm_dynamics.ros.params import MIB, PARAMETERS, PAYLOAD_PARAMS, validate
+from pkm_dynamics.ros.stats import Stats, Throttle, diagnostic_values
+from pkm_dynamics.ros.realtime import CpuLatencyRequest
+from pkm_dynamics.ros.stream import StreamRunner, run_node_process
+from pkm_dynamics.ros.trajectory import trajectory_efforts
 
 OUTPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE,
                         history=HistoryPolicy.KEEP_LAST, depth=10)
@@ -191,7 +192,7 @@ class PkmDynamicsNode(LifecycleNode):
         self._active_model = self._stream.model
         self._names = self._joint_names_for(self._active_model)
         if p['record_path']:      # an existing or unwritable file refuses configure (BagError)
-            from .recorder import Recorder
+            from pkm_dynamics.ros.recorder import Recorder
             self._recorder = Recorder(p['record_path'], Recorder.robot_info(
                 base, node_name=self.get_name(), base_frame=p['base_frame']),
                 clock=lambda: self.get_clock().now().nanoseconds, overwrite=False)
@@ -576,9 +577,9 @@ class PkmDynamicsNode(LifecycleNode):
                 or now - getattr(self, '_coupling_last', -1.0) < self.COUPLING_ANGLE_PERIOD):
             return
         self._coupling_last = now
-        from pkm_dynamics.leg_frames import LegChains
-        from pkm_dynamics.rotations import quaternion_to_matrix
-        from pkm_dynamics.urdf import joint_names
+        from pkm_dynamics.kinematics.leg_frames import LegChains
+        from pkm_dynamics.core.rotations import quaternion_to_matrix
+        from pkm_dynamics.export.urdf import joint_names
 
         cache = getattr(self, '_coupling_cache', None)
         if cache is None or cache[0] is not model.definition or cache[1] is not model.values:

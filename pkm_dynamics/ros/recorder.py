@@ -118,7 +118,7 @@ class Recorder:
     @staticmethod
     def robot_info(model, node_name='pkm_dynamics', base_frame='base', **extra):
         """The ``pkm_dynamics`` metadata of a recording made with ``model`` (a runtime Model)."""
-        from pkm_dynamics import __version__
+        from pkm_dynamics.core.version import __version__
         info = {
             'robot': model.name,
             'definition_sha256': model.structure_sha256,

@@ -20,8 +20,8 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
-from .stream import StreamRunner, spin_until_stopped
+from pkm_dynamics.ros.node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+from pkm_dynamics.ros.stream import StreamRunner, spin_until_stopped
 
 
 class RelayNode(Node):

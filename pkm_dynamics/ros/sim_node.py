@@ -1,4 +1,4 @@
-"""pkm_dynamics_sim: the robot as a simulated plant (forward dynamics, pkm_dynamics.simulate).
+"""pkm_dynamics_sim: the robot as a simulated plant (forward dynamics, pkm_dynamics.runtime.simulate).
 
 A managed (lifecycle) node: configure loads the model and puts the platform at home at rest,
 activate starts integrating, deactivate pauses, cleanup forgets the model; ``autostart``
@@ -72,7 +72,7 @@ class SimNode(LifecycleNode):
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
         from pkm_dynamics import load_model
-        from pkm_dynamics.simulate import Integrator
+        from pkm_dynamics.runtime.simulate import Integrator
 
         p = {name: self.get_parameter(name).value for name in PARAMETERS}
         try:
@@ -148,7 +148,7 @@ class SimNode(LifecycleNode):
             if not answered and time.monotonic() - self._published_at <= self._p['command_timeout']:
                 return
         if not self.stopped:
-            from pkm_dynamics.errors import PkmDynamicsError
+            from pkm_dynamics.core.errors import PkmDynamicsError
 
             try:
                 new, _ = self._stepper.step(self.t, self._dt, *self.state)
@@ -210,7 +210,7 @@ class SimNode(LifecycleNode):
 
 
 def main(args=None):
-    from .stream import run_node_process
+    from pkm_dynamics.ros.stream import run_node_process
 
     # one executor thread: the integration timer and the commands in turn
     return run_node_process('pkm_dynamics_sim', SimNode, args, num_threads=1)

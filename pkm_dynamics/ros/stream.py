@@ -34,7 +34,7 @@ import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from .realtime import set_fifo_priority
+from pkm_dynamics.ros.realtime import set_fifo_priority
 
 
 class _Sequence:
@@ -227,7 +227,7 @@ def run_node_process(label, make_node, args=None, num_threads=4):
     has one, ``request_stop``."""
     from rclpy.signals import SignalHandlerOptions
 
-    from .convert import bounded
+    from pkm_dynamics.ros.convert import bounded
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()

@@ -5,7 +5,7 @@ import math
 
 from hypothesis import given, settings, strategies as st
 
-from pkm_dynamics.model import QUATERNION_TOLERANCE
+from pkm_dynamics.runtime.model import QUATERNION_TOLERANCE
 from pkm_dynamics.ros.convert import SampleError, bounded, fill_wrench, state_vectors
 from pkm_dynamics.ros.stats import REASONS
 

@@ -25,7 +25,7 @@ def test_published_joint_states_close_every_chain(harness_factory, robot):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from pkm_dynamics.ros.interfaces import PlatformState
-    from pkm_dynamics.urdf import urdf_text
+    from pkm_dynamics.export.urdf import urdf_text
 
     h = harness_factory(robot=robot)
     model = load_model(robot)
@@ -65,5 +65,5 @@ def test_published_joint_states_close_every_chain(harness_factory, robot):
 
 
 def _matrix(quat):
-    from pkm_dynamics.rotations import quaternion_to_matrix
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
     return quaternion_to_matrix(quat)

@@ -151,7 +151,7 @@ def test_setup_py_installs_library_without_ros(monkeypatch):
     assert not any(p.startswith(('test', 'msg', 'srv')) for p in captured['packages'])
     scripts = captured['entry_points']['console_scripts']
     assert 'pkm_dynamics_node = pkm_dynamics.ros.node:main' in scripts
-    assert 'pkm-dynamics = pkm_dynamics.cli:main' in scripts
+    assert 'pkm-dynamics = pkm_dynamics.cli.main:main' in scripts
 
 
 def test_default_config_yaml_matches_node_parameters():

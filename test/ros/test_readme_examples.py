@@ -50,7 +50,8 @@ def test_the_section_has_every_example():
 
 @pytest.mark.parametrize('robot', ROBOTS)
 def test_readme_examples_per_robot(harness_factory, robot):
-    from pkm_dynamics.ros.interfaces import INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState
+    from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics,
+                                             PlatformState)
     from rclpy.parameter import Parameter
     sec = ros_section()
     state_yaml = states_by_robot(sec)[robot]

@@ -31,7 +31,7 @@ class _LoopController:
 
     def __init__(self, client, model, dt, omega=15.0):
         from pkm_dynamics.ros.interfaces import PlatformState
-        from pkm_dynamics.simulate import Reference
+        from pkm_dynamics.runtime.simulate import Reference
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         self.ref, self.dt = Reference(model, DURATION), dt
         self.kp, self.kd = omega ** 2, 2 * omega
@@ -42,7 +42,7 @@ class _LoopController:
         self.sub = client.create_subscription(PlatformState, '/plant/platform/state', self.on_state, qos)
 
     def on_state(self, msg):
-        from pkm_dynamics.simulate import rotation_error
+        from pkm_dynamics.runtime.simulate import rotation_error
         from ros_helpers import fill_vec
         t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
         p_r, q_r, v_r, w_r = self.ref(t)[:4]

@@ -1,0 +1,1 @@
+"""The ``pkm-dynamics`` command line (one module per command group, :mod:`.main` dispatches)."""

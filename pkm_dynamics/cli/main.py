@@ -1,0 +1,228 @@
+"""Command line: ``pkm-dynamics generate|info|eval|trajectory ROBOT ...``.
+
+Bad input (definition, state, IK, singularity, arguments) exits with code 2 and one line on
+stderr, never a traceback.
+"""
+
+import argparse
+import importlib
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
+
+
+def error_line(text):
+    """Write one bounded, printable line to stderr (why: callers parse it; no file text, no escapes)."""
+    sys.stderr.write(one_line(text, MAX_MESSAGE) + "\n")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        error_line(f"pkm-dynamics: error: {message} (see pkm-dynamics --help)")
+        raise SystemExit(2)
+
+
+def _parser():
+    p = _Parser(prog="pkm-dynamics", description="Symbolic inverse dynamics of parallel kinematic machines.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def robot_args(s):
+        s.add_argument("robot", help="robot name in config/robots (e.g. 6UPS) or a definition YAML path")
+        s.add_argument("--model-dir", help="folder of precompiled models (default: $PKM_DYNAMICS_CACHE or "
+                                           "~/.cache/pkm_dynamics/models)")
+        s.add_argument("--fold-values", action="store_true", help="bake the definition's values into the code "
+                                                                  "(fastest; values cannot change afterwards)")
+        s.add_argument("--parameters", type=int, choices=(1, 2, 3), default=2,
+                       help="dynamics parameters: 1 mass/CoM/inertia about the CoM, 2 first moments and inertia "
+                            "about the frame origin (default), 3 base (minimal) parameters")
+
+    g = sub.add_parser("generate", help="generate (or regenerate) the precompiled model")
+    robot_args(g)
+    g.add_argument("--json", action="store_true", help="print a JSON summary")
+    i = sub.add_parser("info", help="DOF, actuators, operation counts, provenance")
+    robot_args(i)
+    i.add_argument("--json", action="store_true")
+    e = sub.add_parser("eval", help="inverse dynamics of one platform state")
+    robot_args(e)
+    pose = e.add_mutually_exclusive_group()
+    pose.add_argument("--pose", nargs=7, type=float, metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
+                      help="position (m) and unit quaternion (default: home)")
+    pose.add_argument("--pose-euler", nargs=6, type=float, metavar=("X", "Y", "Z", "A", "B", "C"),
+                      help="position (m) and Euler angles (rad) in the robot's convention")
+    e.add_argument("--twist", nargs=6, type=float, default=[0.0] * 6, metavar=("VX", "VY", "VZ", "WX", "WY", "WZ"),
+                   help="linear velocity (m/s) and angular velocity (rad/s), frame 0")
+    e.add_argument("--accel", nargs=6, type=float, default=[0.0] * 6,
+                   metavar=("AX", "AY", "AZ", "DWX", "DWY", "DWZ"), help="linear (m/s²) and angular (rad/s²) "
+                                                                          "acceleration, frame 0")
+    e.add_argument("--json", action="store_true")
+    t = sub.add_parser("trajectory", help="efforts along a built-in smooth trajectory around home")
+    robot_args(t)
+    t.add_argument("--duration", type=float, default=2.0, help="s (default 2)")
+    t.add_argument("--rate", type=float, default=500.0, help="Hz (default 500)")
+    t.add_argument("--out", help="CSV file (default: print a short table)")
+    for module in _EXTENSIONS:       # further commands live next to their implementation
+        importlib.import_module(module).add_commands(sub, _COMMANDS)
+    return p
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except PkmDynamicsError as exc:
+        error_line(f"pkm-dynamics: {exc.reason}: {exc}")
+        return 2
+    except BrokenPipeError:      # the reader closed the pipe (| head): not an error
+        return 0
+    except OSError as exc:       # unwritable --out / --model-dir, missing folder, full disk
+        error_line(f"pkm-dynamics: error: {exc.strerror or type(exc).__name__}: {excerpt(exc.filename or '', 120)}")
+        return 2
+
+
+def _load(args):
+    from pkm_dynamics.loading import load_model
+
+    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
+
+
+def cmd_generate(args):
+    from pkm_dynamics.definition.robot import load_definition, resolve_robot
+    from pkm_dynamics.generator.generate import generate_model
+
+    definition = load_definition(resolve_robot(args.robot))
+    t0 = time.perf_counter()
+    if args.parameters == 3 and args.fold_values:
+        raise SystemExit(_fail("--fold-values cannot be combined with --parameters 3"))
+    path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
+    from pkm_dynamics.artifact.format import read_manifest, read_provenance
+
+    info = read_manifest(path)
+    summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
+               "values_sha256": info["values_sha256"],
+               "generation_seconds": read_provenance(path).get("generation_seconds", 0.0),
+               "weighted_operations": info["operation_counts"]["platform_wrench"]
+               + info["operation_counts"]["inverse_jacobian"]}
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"generated {definition.name} in {time.perf_counter() - t0:.2f} s -> {path}\n"
+              f"  weighted ops: platform wrench {info['operation_counts']['platform_wrench']}, "
+              f"inverse Jacobian {info['operation_counts']['inverse_jacobian']}")
+    return 0
+
+
+def cmd_info(args):
+    model = _load(args)
+    info = dict(model.info)
+    made_with = info.get("values_sha256")
+    info["values_sha256"] = model.values_sha256      # the loaded definition's values, as evaluated
+    other = made_with != model.values_sha256
+    if other:
+        info["artifact_values_sha256"] = made_with
+    if args.json:
+        print(json.dumps(info, indent=2))
+        return 0
+    oc = info["operation_counts"]
+    print(f"robot        {info['robot']}  ({info['description']})\n"
+          f"DOF          {info['dof']}  {info['platform_dof']}\n"
+          f"actuators    {', '.join(f'{n} ({t})' for n, t in zip(info['actuator_names'], info['actuator_types']))}\n"
+          f"structure    sha256 {info['structure_sha256']}\n"
+          f"values       sha256 {info['values_sha256']}{' (folded into the code)' if info['folded_values'] else ''}"
+          f"{f' (the model folder was generated with values sha256 {made_with})' if other else ''}\n"
+          f"generated    {info.get('created', '?')} by pkm_dynamics {info['generator_version']}, SymPy "
+          f"{info['sympy_version']}, in {info.get('generation_seconds', '?')} s\n"
+          f"model        {model.model_path}\n"
+          f"weighted ops ({oc['weights']}):\n"
+          f"  platform wrench tau_s   {oc['platform_wrench']}\n"
+          f"  inverse Jacobian J      {oc['inverse_jacobian']}\n"
+          f"  M, c, g                 {oc['dynamics_terms']}\n"
+          f"  leg IK step             {oc['leg_ik']}")
+    form = info.get("parameter_form", 2)
+    print(f"parameters   DynPar {form}"
+          + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",
+             3: ""}[form])
+    base = info.get("base_parameters")
+    if base:
+        print(f"base params  {base['count']} of {base['of']} (rank of the full regressor {base['rank_full']}), "
+              "regrouped DynPar 2 parameters:")
+        for g in base.get("groupings", base["groupings_at_definition_values"]):
+            print(f"  {g}")
+    return 0
+
+
+def cmd_eval(args):
+    from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
+
+    model = _load(args)
+    if args.pose:
+        pos, quat = args.pose[:3], args.pose[3:]
+    elif args.pose_euler:
+        pos = args.pose_euler[:3]
+        quat = matrix_to_quaternion(euler_to_matrix(args.pose_euler[3:], model.definition.euler))
+    else:
+        pos, quat = model.home_position, model.home_quaternion
+    r = model.inverse_dynamics(pos, quat, args.twist[:3], args.twist[3:], args.accel[:3], args.accel[3:])
+    if args.json:
+        print(json.dumps({"actuator_names": model.actuator_names, "effort": r.actuator_efforts.tolist(),
+                          "platform_wrench": r.platform_wrench.tolist(), "leg_joints": r.leg_joint_positions.tolist(),
+                          "actuator_position": r.actuator_positions.tolist(),
+                          "actuator_velocity": r.actuator_velocities.tolist()}))
+        return 0
+    unit = {"R": "N·m", "P": "N"}
+    for name, t, e, q in zip(model.actuator_names, model.actuator_types, r.actuator_efforts, r.actuator_positions):
+        print(f"{name:>14}  {e:+12.6f} {unit[t]:<4} at q = {q:+.6f} {'rad' if t == 'R' else 'm'}")
+    return 0
+
+
+def cmd_trajectory(args):
+    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+
+    model = _load(args)
+    if not (0 < args.duration < math.inf and 0 < args.rate < math.inf) or args.duration * args.rate > 1e7:
+        return _fail("--duration and --rate must be finite, > 0, and give at most 10 million samples")
+    try:
+        tr = smooth_trajectory(model.definition, model.values, duration=args.duration, rate=args.rate)
+    except (ValueError, OverflowError, MemoryError) as exc:
+        return _fail(f"cannot sample the trajectory: {exc}")
+    t0 = time.perf_counter()
+    r = model.inverse_dynamics(tr.position, tr.quaternion, tr.linear_velocity, tr.angular_velocity,
+                               tr.linear_acceleration, tr.angular_acceleration)
+    elapsed = time.perf_counter() - t0
+    if args.out:
+        header = "t," + ",".join(f"{n}_effort" for n in model.actuator_names) + "," + \
+                 ",".join(f"{n}_position" for n in model.actuator_names)
+        np.savetxt(args.out, np.column_stack([tr.t, r.actuator_efforts, r.actuator_positions]), delimiter=",",
+                   header=header, comments="", fmt="%.10g")
+        print(f"{len(tr.t)} states in {elapsed * 1e3:.1f} ms -> {args.out}")
+        return 0
+    print_effort_table(model, tr.t, r.actuator_efforts)
+    print(f"{len(tr.t)} states evaluated in {elapsed * 1e3:.1f} ms ({len(tr.t) / elapsed:,.0f} states/s)")
+    return 0
+
+
+def print_effort_table(model, t, efforts, rows=11):
+    unit = {"R": "N·m", "P": "N"}
+    heads = [f"{n} [{unit[k]}]" for n, k in zip(model.actuator_names, model.actuator_types)]
+    width = max(12, max(len(h) for h in heads) + 1)
+    print(f"{'t [s]':>7} " + "".join(f"{h:>{width}}" for h in heads))
+    for k in np.linspace(0, len(t) - 1, min(rows, len(t))).astype(int):
+        print(f"{t[k]:7.3f} " + "".join(f"{e:>{width}.4f}" for e in efforts[k]))
+
+
+def _fail(msg):
+    error_line(f"pkm-dynamics: error: {msg}")
+    return 2
+
+
+# modules with add_commands(subparsers, commands): each registers its subcommands
+_EXTENSIONS = ["pkm_dynamics.cli.bags", "pkm_dynamics.generator.report", "pkm_dynamics.cli.export", "pkm_dynamics.cli.simulate",
+               "pkm_dynamics.cli.viz", "pkm_dynamics.cli.sweep"]
+_COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
+
+if __name__ == "__main__":
+    sys.exit(main())

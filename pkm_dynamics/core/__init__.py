@@ -1,0 +1,1 @@
+"""Foundation shared by every stage: errors, rotations, the package version, numeric checks."""

@@ -1,0 +1,4 @@
+"""The package version, in a module of its own so that any stage can read it without importing the
+package's public API (which would import the loader)."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Robot definitions: read and validate the YAML contract, split structure from values."""

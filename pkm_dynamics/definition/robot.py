@@ -1,0 +1,464 @@
+"""Robot definition: load, validate, and split into *structure* and *values*.
+
+The format is the contract in ``robot-definition.md``. Loading collects every problem with its
+key path (``legs[2].base.euler[2]: unknown name at column 1 ...``) and raises one :class:`DefinitionError`.
+Expressions go through :mod:`pkm_dynamics.definition.expressions` only (never ``eval``/``sympify``).
+"""
+
+import hashlib
+import json
+import math
+import os
+import re
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pkm_dynamics.definition import expressions
+from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics.core.rotations import EULER_CONVENTIONS, euler_to_matrix  # noqa: F401 (re-exported)
+
+DOF_SETS = {
+    ("x", "y", "rz"): "2T1R", ("x", "y", "z"): "3T0R",
+    ("x", "y", "z", "rz"): "3T1R", ("x", "y", "z", "rx", "ry", "rz"): "3T3R",
+}
+MDH_KEYS = ("gamma", "b", "alpha", "d", "theta", "r")
+
+
+@dataclass(frozen=True)
+class Joint:
+    type: str                  # 'R' or 'P'
+    mdh: dict                  # key -> Expr for gamma, b, alpha, d, theta, r
+    limits: tuple = None       # optional (lo, hi) Expr of the joint variable q_j (rad for R, m for P): a value
+
+
+@dataclass(frozen=True)
+class Body:
+    mass: expressions.Expr
+    com: tuple                 # 3 Expr, in the body frame
+    inertia: tuple             # 6 Expr [xx, yy, zz, xy, xz, yz] about the CoM
+
+
+@dataclass(frozen=True)
+class Leg:
+    base_position: tuple       # 3 Expr, frame A_i origin in frame 0
+    base_euler: tuple          # 3 Expr, robot's Euler convention
+    coupling: tuple            # 3 Expr, B_i in frame P
+    active_joint: int          # 1-based
+    ik_seed: tuple             # floats, joints 1 .. coupling_joint-1
+    actuator_name: str
+
+
+@dataclass(frozen=True)
+class BodyValues:
+    mass: float
+    com: np.ndarray            # (3,)
+    inertia: np.ndarray        # (3, 3) about the CoM, body frame
+
+    def first_moment(self):
+        return self.mass * self.com
+
+    def inertia_about_origin(self):
+        """DynPar 2 inertia: about the body frame origin (Steiner)."""
+        c = self.com
+        return self.inertia + self.mass * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+
+
+@dataclass(frozen=True)
+class LegValues:
+    base_position: np.ndarray
+    base_rotation: np.ndarray
+    coupling: np.ndarray
+    active_joint: int
+    ik_seed: np.ndarray
+    actuator_name: str
+
+
+@dataclass(frozen=True)
+class Values:
+    """All numbers of one dimensioning of a structure (SI)."""
+
+    constants: dict
+    chain: list                # per row: dict type + MDH floats
+    links: list                # BodyValues
+    platform: BodyValues
+    legs: list                 # LegValues
+    gravity: np.ndarray
+    home_position: np.ndarray
+    home_rotation: np.ndarray
+    limits: tuple = ()         # per chain row: (lo, hi) floats or None (workspace only: not in the hash)
+
+    def canonical(self):
+        def arr(a):
+            return [float(x) for x in np.ravel(a)]
+        return {
+            "constants": {k: float(v) for k, v in sorted(self.constants.items())},
+            "chain": [{k: (v if k == "type" else float(v)) for k, v in row.items()} for row in self.chain],
+            "links": [[b.mass, arr(b.com), arr(b.inertia)] for b in self.links],
+            "platform": [self.platform.mass, arr(self.platform.com), arr(self.platform.inertia)],
+            "legs": [[arr(l.base_position), arr(l.base_rotation), arr(l.coupling)] for l in self.legs],
+            "gravity": arr(self.gravity),
+        }
+
+    def sha256(self):
+        """Hash of every number the dynamics depend on. Joint limits only bound the workspace
+        (they never change an effort), so they are not part of it."""
+        return _sha256(self.canonical())
+
+
+@dataclass(frozen=True)
+class RobotDefinition:
+    name: str
+    description: str
+    platform_dof: tuple
+    euler: str
+    gravity: tuple
+    constants: dict
+    chain: tuple
+    coupling_joint: int
+    links: tuple
+    platform: Body
+    legs: tuple
+    home_position: tuple
+    home_euler: tuple
+    source: str = field(default="<definition>", compare=False)
+
+    @property
+    def dof(self):
+        return len(self.platform_dof)
+
+    @property
+    def n_leg_joints(self):
+        return self.coupling_joint - 1
+
+    @property
+    def n_translational(self):
+        return sum(1 for c in self.platform_dof if c in ("x", "y", "z"))
+
+    @property
+    def actuator_names(self):
+        return [leg.actuator_name for leg in self.legs]
+
+    def chain_value_entries(self):
+        """(row index 0-based, key) of the MDH entries that are expressions of constants."""
+        return [(i, k) for i, j in enumerate(self.chain) for k in MDH_KEYS if not j.mdh[k].is_literal]
+
+    def structure(self):
+        """Normalized structure: what a generated model depends on (hashed)."""
+        rows = []
+        for j in self.chain:
+            rows.append({"type": j.type, **{k: (j.mdh[k].canonical() if j.mdh[k].is_literal else "<value>")
+                                            for k in MDH_KEYS}})
+        return {
+            "format": 1,
+            "platform_dof": list(self.platform_dof),
+            "chain": rows,
+            "coupling_joint": self.coupling_joint,
+            "legs": [{"active_joint": leg.active_joint} for leg in self.legs],
+        }
+
+    def structure_sha256(self):
+        return _sha256(self.structure())
+
+    def derived_cache(self):
+        """A dict for what is derived from this definition and kept (see :class:`_ValueGroups`):
+        not a field, so never compared, hashed or part of the structure."""
+        return self.__dict__.setdefault("_derived_cache", {})   # frozen dataclass: beside the fields
+
+    def values(self, constants=None, platform=None, links=None, gravity=None):
+        """Evaluate every value; keyword overrides replace constants/platform/links/gravity.
+
+        ``constants``: {name: number} (names of this definition only); ``platform``: a BodyValues
+        or {mass, com, inertia} (any subset; inertia as the 6 numbers [xx, yy, zz, xy, xz, yz] about
+        the CoM or a 3x3 matrix); ``links``: a list of such entries (None keeps a link); ``gravity``:
+        3 numbers. Every problem is reported at once in a DefinitionError. The arrays of the
+        result are read-only: groups of expressions whose constants did not change since the last
+        call are not evaluated again (:class:`_ValueGroups`), so results share them.
+        """
+        consts = self._merged_constants(constants)
+        problems = []
+        g = _ValueGroups(self, consts, problems)
+        chain = [{"type": j.type, **dict(zip(MDH_KEYS, g.numbers(("chain", i), [j.mdh[k] for k in MDH_KEYS],
+                                                                    f"chain[{i}].{{}}", MDH_KEYS)))}
+                 for i, j in enumerate(self.chain)]
+        limits = tuple(_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
+        body_values = [g.body(i, b, f"links[{i}]") for i, b in enumerate(self.links)]
+        plat = g.body("platform", self.platform, "platform")
+        if links is not None:
+            links = list(links) if isinstance(links, (list, tuple)) else None
+            if links is None or len(links) > len(body_values):
+                problems.append(f"links: expected a list of at most {len(body_values)} overrides")
+            else:
+                body_values = [_override_body(b, o, f"links[{i}]", problems) if o is not None else b
+                               for i, (b, o) in enumerate(zip(body_values, links + [None] * len(body_values)))]
+        if platform is not None:
+            plat = _override_body(plat, platform, "platform", problems)
+        legs = [self._leg_values(i, leg, g) for i, leg in enumerate(self.legs)]
+        grav = g.array("gravity", self.gravity, "gravity[{}]")
+        if gravity is not None:
+            grav = _read_only(_vector(gravity, 3, "gravity", problems, grav))
+        home_p = g.array("home.position", self.home_position, "home.position[{}]")
+        home_r = g.rotation("home.euler", self.home_euler, "home.euler[{}]")
+        if not problems:
+            for i, b in enumerate(body_values):
+                problems += g.body_problems(b, f"links[{i}]")
+            problems += g.body_problems(plat, "platform")
+        if problems:
+            raise DefinitionError(problems, self.source)
+        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits)
+
+    def _merged_constants(self, constants):
+        """The definition's constants with the overrides (DefinitionError naming each bad one)."""
+        consts = dict(self.constants)
+        problems = []
+        if constants is not None and not isinstance(constants, dict):
+            problems.append(f"constants: expected a mapping of names to numbers, got {type(constants).__name__}")
+            constants = {}
+        for k, v in (constants or {}).items():
+            if k not in consts:
+                problems.append(f"constants.{k}: unknown constant (known: {', '.join(consts) or 'none'})")
+            elif _number(v) is None:
+                problems.append(f"constants.{k}: expected a finite number, got {_brief(v)}")
+            else:
+                consts[k] = _number(v)
+        if problems:
+            raise DefinitionError(problems, self.source)
+        return consts
+
+    def _leg_values(self, i, leg, g):
+        p = f"legs[{i}]"
+        return LegValues(base_position=g.array((p, "position"), leg.base_position, p + ".base.position[{}]"),
+                         base_rotation=g.rotation((p, "euler"), leg.base_euler, p + ".base.euler[{}]"),
+                         coupling=g.array((p, "coupling"), leg.coupling, p + ".coupling[{}]"),
+                         active_joint=leg.active_joint, ik_seed=g.literal((p, "seed"), leg.ik_seed),
+                         actuator_name=leg.actuator_name)
+
+
+class _ValueGroups:
+    """The expression groups of one :meth:`RobotDefinition.values` call (a chain row, a body, a leg's
+    base position, ...). Each group's last result is kept on the definition with the bits of the
+    constants it reads: a group whose constants are unchanged (a design that sweeps other
+    constants, the literal parts) is not evaluated, converted or validated again. The kept results
+    are the same numbers a fresh evaluation gives (same code, same inputs); groups with a problem
+    are never kept. One entry per group bounds the memory; concurrent calls at worst evaluate twice.
+    """
+
+    def __init__(self, definition, consts, problems):
+        memo = definition.derived_cache()
+        self.memo, self.consts, self.problems, self.euler = memo, consts, problems, definition.euler
+
+    def _cached(self, tag, exprs):
+        """(key, kept value or None) of group ``tag``: the key packs the bits of the constants it reads."""
+        names = self.memo.get(("names", tag))
+        if names is None:
+            names = sorted(set().union(*(e.names for e in exprs)))
+            self.memo[("names", tag)] = names
+        key = struct.pack(f"{len(names)}d", *(self.consts.get(n, math.nan) for n in names))
+        kept = self.memo.get(tag)
+        return key, (kept[1] if kept is not None and kept[0] == key else None)
+
+    def _group(self, tag, exprs, path, build, labels=None):
+        key, value = self._cached(tag, exprs)
+        if value is None:
+            before = len(self.problems)
+            value = build([self.ev(e, path.format(labels[k] if labels else k)) for k, e in enumerate(exprs)])
+            if len(self.problems) == before:
+                self.memo[tag] = (key, value)
+        return value
+
+    def ev(self, expr, path):
+        try:
+            return expr.evaluate(self.consts)
+        except expressions.ExpressionError as exc:
+            self.problems.append(f"{path}: {exc}")
+            return 0.0
+
+    def numbers(self, tag, exprs, path, labels=None):
+        return self._group(tag, exprs, path, tuple, labels)
+
+    def array(self, tag, exprs, path):
+        return self._group(tag, exprs, path, lambda v: _read_only(np.array(v, dtype=float)))
+
+    def literal(self, tag, numbers):
+        return self._group(tag, (), "", lambda _: _read_only(np.array(numbers, dtype=float)))
+
+    def rotation(self, tag, exprs, path):
+        return self._group((tag, "R"), exprs, path, lambda v: _read_only(euler_to_matrix(v, self.euler)))
+
+    def body(self, tag, body, path):
+        exprs = (body.mass,) + tuple(body.com) + tuple(body.inertia)
+        return self._group(("body", tag), exprs, path + ".{}", lambda v: BodyValues(
+            mass=v[0], com=_read_only(np.array(v[1:4])), inertia=_read_only(_inertia_matrix(v[4:10]))), _BODY_KEYS)
+
+    def body_problems(self, b, path):
+        """_check_body of ``b``, kept per path with the bits of its mass and inertia."""
+        try:
+            key = struct.pack("10d", b.mass, *np.ravel(b.inertia))
+        except (struct.error, TypeError):      # a BodyValues given as an override that is not 1 + 3x3 numbers
+            return _check_body(b, path)
+        kept = self.memo.get(("check", path))
+        if kept is not None and kept[0] == key:
+            return list(kept[1])
+        problems = _check_body(b, path)
+        self.memo[("check", path)] = (key, tuple(problems))
+        return problems
+
+
+_BODY_KEYS = ["mass"] + [f"com[{k}]" for k in range(3)] + [f"inertia[{k}]" for k in range(6)]
+
+
+def _read_only(a):
+    a.flags.writeable = False
+    return a
+
+
+def _limit_values(joint, i, coupling_joint, groups, problems):
+    """(lo, hi) floats of chain row i's optional ``limits``, or None."""
+    if joint.limits is None:
+        return None
+    if i >= coupling_joint - 1:
+        problems.append(f"chain[{i}].limits: limits on the coupling joint and the rows after it are not supported "
+                        f"(their angles are not computed); limit the leg joints 1 .. {coupling_joint - 1}")
+        return None
+    lo, hi = groups.numbers(("limits", i), joint.limits, f"chain[{i}].limits[{{}}]")
+    if not lo < hi:
+        problems.append(f"chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
+    return (lo, hi)
+
+
+def _sha256(obj):
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def _number(v):
+    """float(v) for a finite real number (not bool), else None."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.floating, np.integer)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _brief(v):
+    r = repr(v)
+    return r if len(r) <= 60 else r[:57] + "..."
+
+
+def _vector(v, n, path, problems, default):
+    try:
+        a = [_number(x) for x in np.asarray(v, dtype=object).ravel()] if np.ndim(v) else [None]
+    except Exception:  # noqa: BLE001 - anything that is not a list of numbers
+        a = [None]
+    if len(a) != n or any(x is None for x in a):
+        problems.append(f"{path}: expected {n} finite numbers, got {_brief(v)}")
+        return default
+    return np.array(a, dtype=float)
+
+
+def _inertia_matrix(i6):
+    xx, yy, zz, xy, xz, yz = i6
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
+
+
+def _override_body(b, o, path, problems):
+    """Apply a {mass, com, inertia} override (or a whole BodyValues) to ``b``."""
+    if isinstance(o, BodyValues):
+        return o
+    if not isinstance(o, dict):
+        problems.append(f"{path}: expected a mapping with mass, com and/or inertia, got {_brief(o)}")
+        return b
+    for k in sorted(set(o) - {"mass", "com", "inertia"}, key=str):
+        problems.append(f"{path}.{k}: unknown key (allowed: mass, com, inertia)")
+    mass = b.mass
+    if "mass" in o:
+        mass = _number(o["mass"])
+        if mass is None:
+            problems.append(f"{path}.mass: expected a finite number, got {_brief(o['mass'])}")
+            mass = b.mass
+    com = _vector(o["com"], 3, f"{path}.com", problems, b.com) if "com" in o else b.com
+    inertia = b.inertia
+    if "inertia" in o:
+        if np.shape(o["inertia"]) == (3, 3):
+            m = _vector(o["inertia"], 9, f"{path}.inertia", problems, None)
+            if m is not None:
+                inertia = m.reshape(3, 3)
+                if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-12 * max(1.0, abs(inertia).max())):
+                    problems.append(f"{path}.inertia: the 3x3 inertia matrix is not symmetric")
+                inertia = 0.5 * (inertia + inertia.T)
+        else:
+            i6 = _vector(o["inertia"], 6, f"{path}.inertia", problems, None)
+            inertia = _inertia_matrix(i6) if i6 is not None else b.inertia
+    return BodyValues(mass, com, inertia)
+
+
+def _check_body(b, path):
+    problems = []
+    if not b.mass > 0:
+        problems.append(f"{path}.mass: must be > 0, got {b.mass}")
+    eig = np.linalg.eigvalsh(b.inertia)
+    if eig[0] <= 0:
+        problems.append(f"{path}.inertia: not positive definite (principal moments {np.round(eig, 9).tolist()})")
+    else:
+        tol = 1e-12 * eig.sum()
+        if eig[0] + eig[1] < eig[2] - tol:
+            problems.append(f"{path}.inertia: violates the triangle inequality "
+                            f"(principal moments {np.round(eig, 9).tolist()}: {eig[0]:.6g} + {eig[1]:.6g} < {eig[2]:.6g})")
+    return problems
+
+
+def load_definition(path):
+    """Load and validate a definition file (at most 1 MB, refused before parsing); raises
+    DefinitionError naming the file, never quoting its text."""
+    from pkm_dynamics.definition.reader import load_file
+
+    return load_file(path)
+
+
+def load_definition_text(text, source="<definition>"):
+    """Parse YAML text (str or UTF-8 bytes, at most 1 MB, refused before parsing; safe loader only)
+    and validate it; every problem in one DefinitionError (bounded, never quoting the text)."""
+    from pkm_dynamics.definition.reader import load_text
+
+    return load_text(text, source)
+
+
+def definition_from_dict(data, source="<definition>", _preliminary=()):
+    """Validate a parsed definition (a dict); raises DefinitionError listing every problem."""
+    from pkm_dynamics.definition.reader import read_definition
+
+    return read_definition(data, source, _preliminary)
+
+
+def robots_dirs():
+    """Where robot names are looked up: $PKM_DYNAMICS_ROBOTS_PATH, the source tree, the ament share."""
+    dirs = [Path(p) for p in os.environ.get("PKM_DYNAMICS_ROBOTS_PATH", "").split(os.pathsep) if p]
+    dirs.append(Path(__file__).resolve().parents[2] / "config" / "robots")
+    for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        if prefix:
+            dirs.append(Path(prefix) / "share" / "pkm_dynamics" / "config" / "robots")
+    return dirs
+
+
+def resolve_robot(robot):
+    """A robot name ('6UPS') or a path to a YAML file -> the file's Path."""
+    p = Path(robot)
+    if p.suffix in (".yaml", ".yml") or os.sep in str(robot):
+        try:
+            found = p.is_file()
+        except OSError as exc:               # e.g. a name too long for the file system
+            raise DefinitionError([f"cannot read ({exc.strerror})"], str(robot)) from None
+        if not found:
+            raise DefinitionError(["file not found"], str(robot))
+        return p
+    if not re.fullmatch(r"[A-Za-z0-9_.-]{1,100}", str(robot)):
+        raise DefinitionError(["not a robot name (letters, digits, _ . -) or a definition file path"], str(robot))
+    for d in robots_dirs():
+        f = d / f"{robot}.yaml"
+        if f.is_file():
+            return f
+    known = sorted({f.stem for d in robots_dirs() if d.is_dir() for f in d.glob("*.yaml")})
+    raise DefinitionError([f"unknown robot (known: {', '.join(known) or 'none'})"], str(robot))

@@ -1,0 +1,272 @@
+"""MuJoCo model (MJCF) of a robot definition: an independent simulator to check the dynamics against.
+
+Built from the definition's *numbers* (``definition.values()``) only; it shares no code with the
+generator or the runtime. Layout of ``DIR/<name>.xml``:
+
+- every leg i a chain of bodies ``leg<i>_body<j>`` (j = 1 .. coupling_joint-1), body j placed in
+  body j-1 (the first in the world, premultiplied by the leg base frame A_i) by the whole MDH row
+  ``T = Rz(gamma) Tz(b) Rx(alpha) Tx(d) Rz(theta) Tz(r)`` taken at the home IK value of its joint,
+  with a hinge (R) or slide (P) joint ``leg<i>_q<j>`` about/along its local z axis and
+  ``ref`` = that home value, so ``qpos`` *is* the MDH joint variable q_j and ``qpos0`` is the
+  assembled home configuration (Rz(θ) and Tz(r) commute with the joint motion, so the joint acts
+  at the row's end frame);
+- inertia exactly as in the definition: ``mass``, ``pos`` = CoM and ``fullinertia`` =
+  [xx, yy, zz, xy, xz, yz] about the CoM, in the body's own frame (MDH frame j, frame P);
+- the platform ``platform``: a free body (``freejoint``) for 3T3R robots. A reduced-DOF platform
+  instead carries the joints of its free coordinates (slides ``platform_x/y/z`` along the frame-0
+  axes, a hinge ``platform_rz`` about frame-0 z through the origin of P) in a massless carrier
+  body at home: in the real mechanism the coupling joints (the Delta's parallelograms, the
+  revolute couplings of a 3T1R robot) keep the platform from tilting; cut to point constraints
+  they would leave it free, so this guidance, which does no work, is given directly;
+- the loops closed by ``<equality><connect site1 site2>`` at the coupling points (a site at the
+  origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform);
+- the definition's optional joint ``limits`` as joint ``range`` (MuJoCo enforces them by soft
+  limit constraints; the library refuses such a state instead);
+- a ``motor`` (gear 1, no control limit) on every active joint, named after the actuator; no
+  geoms, contacts disabled, no joint damping, friction or armature.
+
+Solver settings (the constraints as stiff as MuJoCo allows, :data:`SOLVER`): ``solref`` = (2·dt, 1)
+(time constant at its lower bound 2·timestep, critical damping), ``solimp`` = (0.9999, 0.9999,
+0.001, 0.5, 2) (impedance at its maximum 0.9999, so a constraint yields at most about 1e-4 of the
+force it carries), timestep 0.25 ms, the RK4 integrator, the Newton solver with tolerance 1e-12.
+MuJoCo's constraint law J q̈ = −b J q̇ − k r has no J̇ q̇ term: along a motion the loop closures
+are held by this stabilisation, not exactly.
+"""
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from pkm_dynamics.core.errors import DefinitionError, IKError
+from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
+          "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
+IK_TOLERANCE = 1e-13       # m, home IK residual of the coupling points
+IK_ITERATIONS = 60
+
+
+def _num(x):
+    """Shortest text that reads back as exactly the same double."""
+    return repr(float(x))
+
+
+def _nums(xs):
+    return " ".join(_num(x) for x in xs)
+
+
+def row_transform(row, q):
+    """(R, p) of one MDH row with joint variable q added to theta (R) or r (P)."""
+    theta = row["theta"] + (q if row["type"] == "R" else 0.0)
+    r = row["r"] + (q if row["type"] == "P" else 0.0)
+    rz_g, rx_a, rz_t = axis_rotation("z", row["gamma"]), axis_rotation("x", row["alpha"]), axis_rotation("z", theta)
+    rot = rz_g @ rx_a @ rz_t
+    pos = rz_g @ np.array([0.0, 0.0, row["b"]]) + rz_g @ rx_a @ np.array([row["d"], 0.0, r])
+    return rot, pos
+
+
+def _leg_frames(values, leg, q):
+    """Frames 0..n of a leg in frame 0 for joints q (n = len(q)), plus the coupling point."""
+    rot, pos = np.asarray(leg.base_rotation, float), np.asarray(leg.base_position, float)
+    frames = []
+    for j, qj in enumerate(q):
+        r_j, p_j = row_transform(values.chain[j], qj)
+        pos, rot = pos + rot @ p_j, rot @ r_j
+        frames.append((rot, pos))
+    _, p_c = row_transform(values.chain[len(q)], 0.0)
+    return frames, pos + rot @ p_c
+
+
+def _coupling_jacobian(values, leg, q):
+    frames, point = _leg_frames(values, leg, q)
+    cols = []
+    for j, (rot, pos) in enumerate(frames):
+        z = rot[:, 2]
+        cols.append(np.cross(z, point - pos) if values.chain[j]["type"] == "R" else z)
+    return np.array(cols).T, point
+
+
+def home_ik(definition, values):
+    """Leg joints (n_legs, n) at home by Newton from ``ik_seed`` (the numbers of this module only)."""
+    rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
+    home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
+    out = []
+    for i, leg in enumerate(values.legs):
+        q = np.array(leg.ik_seed, dtype=float)
+        target = home_p + home_r @ np.asarray(leg.coupling, float)
+        for _ in range(IK_ITERATIONS):
+            jac, point = _coupling_jacobian(values, leg, q)
+            err = (target - point)[rows]
+            if np.linalg.norm(err) < IK_TOLERANCE:
+                break
+            q = q + np.linalg.lstsq(jac[rows], err, rcond=None)[0]
+        _, point = _coupling_jacobian(values, leg, q)
+        if not np.linalg.norm(target - point) < 1e-9:
+            raise IKError(f"legs[{i}]: the MJCF export's IK does not reach home from ik_seed "
+                          f"(residual {np.linalg.norm(target - point):.3g} m)")
+        out.append(q)
+    return np.array(out)
+
+
+def _inertial(parent, body):
+    i = np.asarray(body.inertia, dtype=float)
+    ET.SubElement(parent, "inertial", pos=_nums(body.com), mass=_num(body.mass),
+                  fullinertia=_nums([i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]]))
+
+
+def _quat_wxyz(rot):
+    x, y, z, w = matrix_to_quaternion(rot)
+    return [w, x, y, z]
+
+
+def _add_leg(world, definition, values, i, q_home):
+    parent = world
+    n = definition.coupling_joint - 1
+    leg = values.legs[i]
+    for j in range(n):
+        rot, pos = row_transform(values.chain[j], q_home[j])
+        if j == 0:
+            rb = np.asarray(leg.base_rotation, float)
+            rot, pos = rb @ rot, np.asarray(leg.base_position, float) + rb @ pos
+        body = ET.SubElement(parent, "body", name=f"leg{i + 1}_body{j + 1}", pos=_nums(pos), quat=_nums(_quat_wxyz(rot)))
+        _inertial(body, values.links[j])
+        kind = "hinge" if values.chain[j]["type"] == "R" else "slide"
+        joint = ET.SubElement(body, "joint", name=f"leg{i + 1}_q{j + 1}", type=kind, axis="0 0 1",
+                              ref=_num(q_home[j]))
+        limits = list(getattr(values, "limits", ()) or ())      # optional (lo, hi) per chain row
+        if j < len(limits) and limits[j] is not None:
+            joint.set("range", _nums(limits[j]))               # autolimits: a limited joint
+        parent = body
+    _, p_c = row_transform(values.chain[n], 0.0)
+    ET.SubElement(parent, "site", name=f"leg{i + 1}_coupling", pos=_nums(p_c))
+
+
+def _add_platform(world, definition, values):
+    free = [c for c in AXES if c in definition.platform_dof]
+    home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
+    if len(free) == 6:
+        body = ET.SubElement(world, "body", name="platform", pos=_nums(home_p), quat=_nums(_quat_wxyz(home_r)))
+        ET.SubElement(body, "freejoint", name="platform_free")
+    else:
+        carrier = ET.SubElement(world, "body", name="platform_carrier", pos=_nums(home_p))
+        for c in free:
+            axis = _nums(np.eye(3)["xyz".index(c[-1])])
+            ET.SubElement(carrier, "joint", name=f"platform_{c}", type="hinge" if c.startswith("r") else "slide",
+                          axis=axis)
+        body = ET.SubElement(carrier, "body", name="platform", quat=_nums(_quat_wxyz(home_r)))
+    _inertial(body, values.platform)
+    for i, leg in enumerate(values.legs):
+        ET.SubElement(body, "site", name=f"platform_coupling{i + 1}", pos=_nums(leg.coupling))
+
+
+def mjcf_text(definition, values=None):
+    """The MJCF document (str) of ``definition`` with ``values`` (default: its own)."""
+    values = definition.values() if values is None else values
+    free = [c for c in AXES if c in definition.platform_dof]
+    if any(c in ("rx", "ry") for c in free) and len(free) != 6:
+        raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
+                               "rotate about x/y)"], definition.source)
+    q_home = home_ik(definition, values)
+    dt = SOLVER["timestep"]
+    root = ET.Element("mujoco", model=definition.name)
+    ET.SubElement(root, "compiler", angle="radian", autolimits="true")
+    opt = ET.SubElement(root, "option", timestep=_num(dt), integrator=SOLVER["integrator"], solver=SOLVER["solver"],
+                        tolerance=_num(SOLVER["tolerance"]), iterations=str(SOLVER["iterations"]),
+                        gravity=_nums(values.gravity))
+    ET.SubElement(opt, "flag", contact="disable")
+    world = ET.SubElement(root, "worldbody")
+    for i in range(len(values.legs)):
+        _add_leg(world, definition, values, i, q_home[i])
+    _add_platform(world, definition, values)
+    eq = ET.SubElement(root, "equality")
+    solref, solimp = _nums([2 * dt, 1.0]), _nums(SOLVER["solimp"])
+    for i in range(len(values.legs)):
+        ET.SubElement(eq, "connect", name=f"loop{i + 1}", site1=f"leg{i + 1}_coupling",
+                      site2=f"platform_coupling{i + 1}", solref=solref, solimp=solimp)
+    act = ET.SubElement(root, "actuator")
+    for i, leg in enumerate(values.legs):
+        ET.SubElement(act, "motor", name=definition.actuator_names[i],
+                      joint=f"leg{i + 1}_q{leg.active_joint}", gear="1", ctrllimited="false")
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def export_mjcf(definition, values, out_dir):
+    """Write ``out_dir/<name>.xml`` (folder created) and return its Path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{definition.name}.xml"
+    path.write_text(mjcf_text(definition, values))
+    return path
+
+
+# ---- state mapping (used by the tests and by anyone driving the MJCF with this library's states) ----
+
+
+def qpos_qvel(mj_model, definition, values, position, quaternion_xyzw, linear_velocity, angular_velocity,
+              leg_q, leg_qd):
+    """MuJoCo qpos, qvel of a platform state and its leg joints (n_legs, n) and rates."""
+    import mujoco
+
+    qpos, qvel = np.array(mj_model.qpos0, dtype=float), np.zeros(mj_model.nv)
+    for i in range(len(leg_q)):
+        for j in range(len(leg_q[i])):
+            jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, f"leg{i + 1}_q{j + 1}")
+            qpos[mj_model.jnt_qposadr[jid]], qvel[mj_model.jnt_dofadr[jid]] = leg_q[i][j], leg_qd[i][j]
+    free = [c for c in AXES if c in definition.platform_dof]
+    x, y, z, w = (float(c) for c in quaternion_xyzw)
+    if len(free) == 6:
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
+        a, d = mj_model.jnt_qposadr[jid], mj_model.jnt_dofadr[jid]
+        qpos[a:a + 7] = list(position) + [w, x, y, z]
+        from pkm_dynamics.core.rotations import quaternion_to_matrix
+
+        qvel[d:d + 3] = linear_velocity
+        qvel[d + 3:d + 6] = quaternion_to_matrix([x, y, z, w]).T @ np.asarray(angular_velocity, float)  # body frame
+        return qpos, qvel
+    home_p = np.asarray(values.home_position, float)
+    home_rz = math.atan2(values.home_rotation[1][0], values.home_rotation[0][0])
+    for c in free:
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, f"platform_{c}")
+        k = "xyz".index(c[-1])
+        if c == "rz":
+            qpos[mj_model.jnt_qposadr[jid]] = _wrap(2 * math.atan2(z, w) - home_rz)
+            qvel[mj_model.jnt_dofadr[jid]] = angular_velocity[2]
+        else:
+            qpos[mj_model.jnt_qposadr[jid]] = position[k] - home_p[k]
+            qvel[mj_model.jnt_dofadr[jid]] = linear_velocity[k]
+    return qpos, qvel
+
+
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def platform_acceleration(mj_model, mj_data, definition):
+    """(linear, angular) acceleration of the platform in frame 0 from ``mj_data.qacc``."""
+    import mujoco
+
+    free = [c for c in AXES if c in definition.platform_dof]
+    lin, ang = np.zeros(3), np.zeros(3)
+    if len(free) == 6:
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
+        d = mj_model.jnt_dofadr[jid]
+        bid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "platform")
+        rot = np.asarray(mj_data.xmat[bid], float).reshape(3, 3)
+        return np.array(mj_data.qacc[d:d + 3]), rot @ np.array(mj_data.qacc[d + 3:d + 6])   # dω = R dω_body
+    for c in free:
+        jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, f"platform_{c}")
+        (ang if c == "rz" else lin)["xyz".index(c[-1])] = mj_data.qacc[mj_model.jnt_dofadr[jid]]
+    return lin, ang
+
+
+def platform_pose(mj_model, mj_data):
+    """(position, quaternion xyzw) of the platform body in frame 0."""
+    import mujoco
+
+    bid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "platform")
+    w, x, y, z = mj_data.xquat[bid]
+    return np.array(mj_data.xpos[bid]), np.array([x, y, z, w])

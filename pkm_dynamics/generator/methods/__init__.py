@@ -1,0 +1,297 @@
+"""The two reference projections of Job 2018 (§3.1, §3.2) as independent generators, and a driver.
+
+- ``constraint`` (ParaDyn style, :mod:`.method_constraint`): minimal coordinates z = (r_P, Euler
+  angles), J_z^{qj} = −B⁻¹A from the implicit constraints h(z, q_j) = 0, Euler-angle rates as
+  velocities, τ_z = τ_P,z + Σ J_z^{qjᵀ} τ_j and τ_a = (J_z^{qa})⁻ᵀ τ_z.
+- ``newton_euler`` (OpenSYMORO style, :mod:`.method_newton_euler`): recursive Newton–Euler on
+  the tree cut at the coupling joints, τ_a = τ_a,tree + J_qa^{qp ᵀ} τ_p (eq. 3.9), the platform's
+  virtual-joint forces (its wrench) among the passive τ_p.
+
+:func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
+:func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
+same counter as the main model). :func:`evaluate_method` loads that source as a module from a
+file in a temporary folder and evaluates the actuator efforts at one state, given the leg joint
+positions (from the main model's IK). Neither is part of the runtime model; they are
+cross-checks and the comparison columns of the operation-count report (issue 5).
+"""
+
+import importlib.util
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
+                                                parameter_values, parameter_vector)
+from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
+
+METHODS = ("constraint", "newton_euler")
+TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")
+SIGNATURE = "sin, cos, sqrt, X, Q, P"
+_DUMMY_C = "static void unused(void)"   # emit_function also writes C; these generators use the Python part
+
+
+class Setup:
+    """Symbols shared by both generators: parameters (same vector as the main model), MDH rows, legs."""
+
+    def __init__(self, definition):
+        self.definition = definition
+        self.names = parameter_names(definition)
+        self.sym = {n: sp.Symbol(n) for n in self.names}
+        self.loads = {s: f"P[{i}]" for i, s in enumerate(self.sym.values())}
+        self.n_t = definition.n_leg_joints
+        self.rows = []
+        for i, j in enumerate(definition.chain[:definition.coupling_joint]):
+            row = {"type": j.type}
+            for k, e in j.mdh.items():
+                row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else e.to_sympy({})
+            self.rows.append(row)
+        self.free = [TWIST_AXES.index(c) for c in definition.platform_dof]
+        self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
+        self.rot = [i - 3 for i in self.free if i >= 3]        # free rotation axes (0, 1, 2)
+        self.n = len(self.free)
+        self.legs = []
+        for i, leg in enumerate(definition.legs):
+            names = leg_names(i + 1)
+            q = [sp.Symbol(f"Q{i}_{k}") for k in range(self.n_t)]
+            self.loads.update({s: f"Q[{i}][{k}]" for k, s in enumerate(q)})
+            self.legs.append(LegSymbols(
+                rotation=sp.Matrix(3, 3, [self.sym[nm] for nm in names[:9]]),
+                coupling=sp.Matrix([self.sym[nm] for nm in names[9:12]]),
+                gravity=[self.sym[nm] for nm in names[12:15]],
+                q=q, active=leg.active_joint - 1))
+
+    def p(self, name):
+        return self.sym[name]
+
+    def body(self, suffix):
+        """(m, first moment h, inertia about the frame origin) of a body, DynPar 2 symbols."""
+        m, mx, my, mz, ixx, iyy, izz, ixy, ixz, iyz = (self.sym[n] for n in body_names(suffix))
+        inertia = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        return m, sp.Matrix([mx, my, mz]), inertia
+
+    def gravity(self):
+        return sp.Matrix([self.sym["g_x"], self.sym["g_y"], self.sym["g_z"]])
+
+    def use_parameter_form(self, form, dependent=()):
+        """Emit in DynPar 1 (substituting m·r_S and Steiner for the DynPar 2 symbols, loaded from
+        the DynPar 1 layout) or DynPar 3 (the regrouped-away DynPar 2 parameters set to zero)."""
+        from pkm_dynamics.generator.generate import dynpar1_substitution
+
+        if form == 1:
+            self.subs = dynpar1_substitution(self.definition)
+            names1 = parameter_names(self.definition, 1)
+            self.loads.update({sp.Symbol(n): f"P[{i}]" for i, n in enumerate(names1)})
+        else:
+            self.subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
+
+    def emit(self, name, block, outputs):
+        subs = getattr(self, "subs", None)
+        if subs:
+            block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
+            outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
+        py, _ = _emit(name, block, outputs, self.loads, self.n_t)
+        return py
+
+
+class LegSymbols:
+    def __init__(self, rotation, coupling, gravity, q, active):
+        self.rotation, self.coupling, self.gravity, self.q, self.active = rotation, coupling, gravity, q, active
+
+
+def _emit(name, block, outputs, loads, n_t):
+    from pkm_dynamics.generator.codegen import emit_function
+
+    return emit_function(name, SIGNATURE, block, outputs, loads, (), _DUMMY_C, n_t)
+
+
+def inverse(block, m):
+    """Explicit inverse of a small (≤ 3×3) matrix: staged entries, adjugate, one staged 1/det."""
+    m = block.let_matrix(m)
+    if m.shape == (1, 1):
+        return sp.Matrix([[block.let(1 / m[0, 0])]])
+    inv_det = block.let(1 / m.det(method="berkowitz"))
+    return (m.adjugate() * inv_det).applyfunc(block.let)
+
+
+def simplified_inverse(matrix):
+    """Adjugate and determinant of a generic (leg) Jacobian, each entry factored and trig-simplified.
+
+    Done once per robot on the generic leg (joint symbols only): the simplified entries are far
+    smaller than the raw ones (e.g. det = q3² sin q2 for the UPS leg), and every leg substitutes
+    its joints. Returns (adjugate, det); the inverse is adjugate / det.
+    """
+    def simp(e):
+        return sp.trigsimp(sp.factor(e))
+
+    return matrix.adjugate().applyfunc(simp), simp(matrix.det(method="berkowitz"))
+
+
+def staged_inverse(block, adjugate, det, subs):
+    """adjugate / det of a generic inverse at the substitution ``subs``, staged (one 1/det)."""
+    inv_det = block.let(1 / det.xreplace(subs))
+    return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
+
+
+def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
+    """(Python source, op counts) of ``method`` for ``definition``.
+
+    The source defines ``tau(sin, cos, sqrt, X, Q, P)`` and ``jacobian(sin, cos, sqrt, X, Q, P)``
+    (row-major n×n); the meaning of X and of the outputs is the method's (see its module).
+    ``counts`` is :func:`codegen.count_operations` of the source, plus ``seconds``.
+    ``euler`` (constraint method only) overrides the definition's convention for z; ``terms``
+    (constraint method only) adds ``dynamics_terms`` → M_z, c_z, g_z (eq. 3.27–3.29).
+    """
+    from pkm_dynamics.generator.codegen import count_operations
+
+    t0 = time.perf_counter()
+    setup = Setup(definition)
+    if parameters != 2:
+        setup.use_parameter_form(parameters, dependent)
+    if method == "constraint":
+        from pkm_dynamics.generator.methods import constraint as method_constraint
+
+        body = method_constraint.generate(setup, euler or definition.euler, terms)
+    elif method == "newton_euler":
+        if euler is not None or terms:
+            raise ValueError("the newton_euler method takes the platform state as R, v, ω (no Euler convention) "
+                             "and has no separate M, c, g")
+        from pkm_dynamics.generator.methods import newton_euler as method_newton_euler
+
+        body = method_newton_euler.generate(setup)
+    else:
+        raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
+    header = (f'"""Generated by pkm_dynamics.generator.methods: method {method!r} for robot {definition.name!r} '
+              f'(structure {definition.structure_sha256()[:16]}). Do not edit."""\n\n')
+    source = header + body
+    counts = count_operations(source)
+    counts["seconds"] = time.perf_counter() - t0
+    return source, counts
+
+
+_MODULES = {}
+
+
+def load_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
+    """The generated module of ``method`` (generated once per structure, method, convention, terms,
+    parameter form)."""
+    if method == "constraint":
+        euler = euler or definition.euler
+    key = (definition.structure_sha256(), definition.name, method, euler, bool(terms), parameters, tuple(dependent))
+    if key not in _MODULES:
+        source, counts = generate_method(definition, method, euler, terms, parameters, dependent)
+        with tempfile.TemporaryDirectory(prefix=f"pkm_method_{definition.name}_") as folder:
+            path = Path(folder) / f"{method}_functions.py"
+            path.write_text(source)
+            spec = importlib.util.spec_from_file_location(
+                f"pkm_method_{definition.name}_{method}_{euler}_{int(terms)}_dynpar{parameters}", path)
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        module.source = source
+        module.operation_counts = counts
+        _MODULES[key] = module
+    return _MODULES[key]
+
+
+# ---- run time ---------------------------------------------------------------------------------
+
+
+def matrix_to_euler(r, convention):
+    """Euler angles (a, b, c) with R = R_i(a) R_j(b) R_k(c) (moving axes), any of the 12 conventions."""
+    if convention not in EULER_CONVENTIONS:
+        raise ValueError(f"unknown Euler convention '{convention}'")
+    r = np.asarray(r, dtype=float)
+    i, j, k3 = ("xyz".index(c) for c in convention)
+    if i != k3:                       # Tait–Bryan: R[i, k] = s sin b
+        k = k3
+        s = 1.0 if (j - i) % 3 == 1 else -1.0
+        b = math.asin(max(-1.0, min(1.0, s * r[i, k])))
+        a = math.atan2(-s * r[j, k], r[k, k])
+        c = math.atan2(-s * r[i, j], r[i, i])
+    else:                             # proper Euler: R[i, i] = cos b
+        k = 3 - i - j
+        s = 1.0 if (j - i) % 3 == 1 else -1.0
+        b = math.atan2(math.hypot(r[i, j], r[i, k]), r[i, i])
+        a = math.atan2(r[j, i], -s * r[k, i])
+        c = math.atan2(r[i, j], s * r[i, k])
+    return np.array([a, b, c])
+
+
+def euler_rate_matrix(angles, convention):
+    """T(φ) with ω = T(φ) φ̇, ω in frame 0: the axes e_a1, R_a1 e_a2, R_a1 R_a2 e_a3."""
+    e = np.eye(3)
+    r1 = axis_rotation(convention[0], angles[0])
+    r12 = r1 @ axis_rotation(convention[1], angles[1])
+    return np.column_stack([e["xyz".index(convention[0])], r1 @ e["xyz".index(convention[1])],
+                            r12 @ e["xyz".index(convention[2])]])
+
+
+def minimal_state(definition, position, quaternion_xyzw, v, w, a, dw, euler=None):
+    """X = (z, ż, z̈) of the constraint method from a state in the conventions of robot-definition.md."""
+    euler = euler or definition.euler
+    free = [TWIST_AXES.index(c) for c in definition.platform_dof]
+    trans = [i for i in free if i < 3]
+    rot = [i - 3 for i in free if i >= 3]
+    rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
+    pos, v, w, a, dw = (np.asarray(x, float) for x in (position, v, w, a, dw))
+    if len(rot) == 3:
+        phi = matrix_to_euler(rm, euler)
+        t = euler_rate_matrix(phi, euler)
+        phid = np.linalg.solve(t, w)
+        # Ṫ φ̇ = (ω1 × t2) φ̇2 + (ω12 × t3) φ̇3 with ω1 = t1 φ̇1, ω12 = ω1 + t2 φ̇2
+        w1 = t[:, 0] * phid[0]
+        w12 = w1 + t[:, 1] * phid[1]
+        tdot = np.cross(w1, t[:, 1]) * phid[1] + np.cross(w12, t[:, 2]) * phid[2]
+        phidd = np.linalg.solve(t, dw - tdot)
+    elif rot == [2]:
+        phi, phid, phidd = [math.atan2(rm[1, 0], rm[0, 0])], [w[2]], [dw[2]]
+    else:
+        phi, phid, phidd = [], [], []
+    z = [pos[i] for i in trans] + list(phi)
+    zd = [v[i] for i in trans] + list(phid)
+    zdd = [a[i] for i in trans] + list(phidd)
+    return [float(x) for x in z + zd + zdd]
+
+
+def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
+                    angular_velocity=(0, 0, 0), linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0),
+                    leg_joint_positions=None, euler=None, parameters=2, base_parameters=None):
+    """Actuator efforts τ_a of one state by ``method``; ``leg_joint_positions`` (n_legs × n_t) from the IK.
+
+    ``parameters`` 1 or 2 evaluates the code of that form with ``values``; 3 needs
+    ``base_parameters`` (name -> value, e.g. ``load_model(..., parameters=3).base_parameters``).
+
+    constraint:   τ_a = (J_z^{qa})⁻ᵀ τ_z (numeric solve);
+    newton_euler: τ_a = τ_a,tree + (J_s^{qa})⁻ᵀ y with y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j (numeric solve).
+    """
+    if leg_joint_positions is None:
+        raise ValueError("leg_joint_positions are required (the main model's IK: "
+                         "load_model(...).inverse_dynamics(...).leg_joint_positions)")
+    vals = parameter_values(definition, values)
+    dependent = ()
+    if parameters == 3:
+        from pkm_dynamics.generator.generate import regressor_names
+
+        dependent = tuple(n for n in regressor_names(definition) if n not in base_parameters)
+        vals.update({n: 0.0 for n in dependent})
+        vals.update(base_parameters)
+    module = load_method(definition, method, euler, parameters=parameters, dependent=dependent)
+    params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
+    q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
+    n = definition.dof
+    if method == "constraint":
+        x = minimal_state(definition, position, quaternion_xyzw, linear_velocity, angular_velocity,
+                          linear_acceleration, angular_acceleration, euler)
+    else:
+        rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
+        x = [float(v) for v in list(rm.ravel()) + [*linear_velocity, *angular_velocity, *linear_acceleration,
+                                                     *angular_acceleration]]
+    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params), dtype=float)
+    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params), dtype=float).reshape(n, n)
+    if method == "constraint":
+        return np.linalg.solve(jac.T, tau)
+    n_legs = len(definition.legs)
+    return tau[:n_legs] + np.linalg.solve(jac.T, tau[n_legs:])

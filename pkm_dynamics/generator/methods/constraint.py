@@ -1,0 +1,267 @@
+"""ParaDyn-style projection through the implicit constraints (Job 2018, §3.2, eq. 3.12–3.36).
+
+Minimal coordinates z = (free components of r_P, free Euler angles φ): for 3T3R robots the three
+angles of the convention (R = R_a1(φ1) R_a2(φ2) R_a3(φ3), moving axes), for rz-only robots the one
+angle of R = Rz(φ), none for 3T0R. Velocities are ż (Euler-angle rates, never ω).
+
+Per leg j, with the coupling point reached along both ways (Job 2018, §2.1):
+    h_j(z, q_j) = S_t [ r_P + R(φ) p_j − r_Aj − R_Aj x_K(q_j) ] = 0
+(S_t: the free translational rows; B square by the method's restriction), so
+    A = ∂h/∂z = [I, S_t ∂(R p_j)/∂φ],   B = ∂h/∂q = −S_t R_A J(q),   J_z^{qj} = −B⁻¹A,
+    q̇_j = −B⁻¹A ż,   q̈_j = −B⁻¹(A z̈ + Ȧ ż + Ḃ q̇_j)   (the second time derivative of h),
+where A ż = ż_t + S_t Ṙ p_j and A z̈ + Ȧ ż = z̈_t + S_t R̈ p_j, with Ṙ = Σ ∂R/∂φ_k φ̇_k and R̈ its
+time derivative (symbolic differentiation of R(φ), staged once for all legs), and
+Ḃ q̇ = −S_t R_A Σ_k ∂(J q̇)/∂q_k q̇_k (no derivative of an inverse).
+Leg dynamics τ_j = M_j q̈_j + c_j + g_j (the leg Lagrange model shared by all methods, §3.2.2).
+Platform: Newton–Euler with ω = T(φ) φ̇ and ω̇ = T φ̈ + Ṫ φ̇ (Ṫφ̇ by differentiating T φ̇ w.r.t. φ;
+in frame P with T_b = Rᵀ T for three angles, in frame 0 for rz only), transformed to z:
+τ_P,z = Hᵀ [F; M], H = diag(I, T) reduced to the free rows.
+Projection (3.26): τ_z = τ_P,z + Σ_j J_z^{qjᵀ} τ_j, evaluated right to left as Aᵀ (K⁻ᵀ τ_j) with
+K = −B; the rotational rows Σ_j (∂R/∂φ_k p_j)ᵀ u_j are contracted once from Σ_j u_j p_jᵀ.
+J_z^{qa}: row e_aᵀ J_z^{qj} of every leg (3.32/3.33). τ_a = (J_z^{qa})⁻ᵀ τ_z at run time.
+
+Generated functions (X = (z, ż, z̈), Q the leg joints, P the main model's parameter vector):
+``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major), and with ``terms=True``
+``dynamics_terms`` → M_z (n×n, row-major), c_z, g_z with τ_z = M_z z̈ + c_z + g_z (3.25–3.29; z̈ in
+X is not used).
+"""
+
+import sympy as sp
+
+from pkm_dynamics.generator.codegen import Block
+from pkm_dynamics.generator.leg_model import build_leg_model
+from pkm_dynamics.generator.methods import inverse, simplified_inverse, staged_inverse
+
+
+def _axis(c):
+    return sp.Matrix([1 if c == a else 0 for a in "xyz"])
+
+
+def _rot(c, a):
+    ca, sa = sp.cos(a), sp.sin(a)
+    return {"x": sp.Matrix([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]),
+            "y": sp.Matrix([[ca, 0, sa], [0, 1, 0], [-sa, 0, ca]]),
+            "z": sp.Matrix([[ca, -sa, 0], [sa, ca, 0], [0, 0, 1]])}[c]
+
+
+def parametrisation(rot_free, euler, phi):
+    """R(φ) and T(φ) (ω = T φ̇ in frame 0) for the free rotations; unstaged expressions."""
+    if not rot_free:
+        return sp.eye(3), sp.zeros(3, 0)
+    if rot_free == [2]:
+        return _rot("z", phi[0]), _axis("z")
+    r1 = _rot(euler[0], phi[0])
+    r12 = r1 * _rot(euler[1], phi[1])
+    rot = r12 * _rot(euler[2], phi[2])
+    t = sp.Matrix.hstack(_axis(euler[0]), r1 * _axis(euler[1]), r12 * _axis(euler[2]))
+    return rot, t
+
+
+def _time_derivative(expr, coords, rates):
+    """d/dt of an expression of ``coords`` (one time derivative along ``rates``)."""
+    out = sp.zeros(*expr.shape)
+    for c, r in zip(coords, rates):
+        out += expr.diff(c) * r
+    return out
+
+
+# Code-shape choices (all give the same τ_z and J; weighted ops of the 6UPS with the shared codegen
+# of 2026-12-13, re-measure when codegen changes):
+# - simplified generic leg-Jacobian inverse: smaller J (1144 -> 994) but larger τ (4129 -> 4333:
+#   the raw adjugate shares subexpressions with J̇q̇ and M_j), so in J only;
+# - Σ_j u_j p_jᵀ accumulated before contracting with ∂R/∂φ_k: never larger (5118 -> 4920 before
+#   the codegen's factor_terms);
+# - platform Newton–Euler in frame P for three rotations (4217 -> 4129), in frame 0 for rz only
+#   (3RRR 865 -> 857).
+OPTIONS = {"simplify_inverse": ("jacobian",), "accumulate_moments": True, "platform_frame": None}
+
+
+def body_rate_matrix(rot_free, euler, phi):
+    """T_b(φ) = R(φ)ᵀ T(φ): ω in frame P, ω_P = T_b φ̇ (columns (R_{k+1}..R_3)ᵀ e_ak)."""
+    if not rot_free:
+        return sp.zeros(3, 0)
+    if rot_free == [2]:
+        return _axis("z")
+    r2, r3 = _rot(euler[1], phi[1]), _rot(euler[2], phi[2])
+    return sp.Matrix.hstack((r2 * r3).T * _axis(euler[0]), r3.T * _axis(euler[1]), _axis(euler[2]))
+
+
+def generate(setup, euler, terms=False):
+    n, n_t, trans, rot_free = setup.n, setup.n_t, setup.trans, setup.rot
+    n_tr = len(trans)
+    z = [sp.Symbol(f"z{k}") for k in range(n)]
+    zd = [sp.Symbol(f"zd{k}") for k in range(n)]
+    zdd = [sp.Symbol(f"zdd{k}") for k in range(n)]
+    setup.loads.update({s: f"X[{k + m * n}]" for m, group in enumerate((z, zd, zdd)) for k, s in enumerate(group)})
+    phi, phid, phidd = z[n_tr:], zd[n_tr:], zdd[n_tr:]
+    rot_raw, t_raw = parametrisation(rot_free, euler, phi)
+    tb_raw = body_rate_matrix(rot_free, euler, phi)
+    # ∂R/∂φ_k, and the first and second time derivatives of R(φ): d/dt h = A ż + B q̇ needs
+    # A_rot ż_rot = S_t Ṙ p_j, and d²/dt² h needs A_rot z̈_rot + Ȧ_rot ż_rot = S_t R̈ p_j.
+    d_rot_raw = [rot_raw.diff(f) for f in phi]
+    rdot_raw = sp.zeros(3, 3)
+    for dr, r in zip(d_rot_raw, phid):
+        rdot_raw += dr * r
+    rddot_raw = _time_derivative(rdot_raw, phi, phid)
+    for dr, r in zip(d_rot_raw, phidd):
+        rddot_raw += dr * r
+
+    generic_g = [sp.Symbol("gA_x"), sp.Symbol("gA_y"), sp.Symbol("gA_z")]
+
+    def symbol(name):
+        return generic_g["xyz".index(name[-1])] if name.startswith("gA_") else setup.p(name)
+
+    leg = build_leg_model(setup.rows, n_t, symbol)
+    jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
+    jdot_qd_generic = _time_derivative(jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)   # Ḃq̇ = −S_t R_A (.)
+    dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
+    if n_tr == 3:
+        adj, det = simplified_inverse(jac_generic)
+
+    def k_inverse(b, ls, qmap, simplified):
+        """K⁻¹, K = −B = S_t R_A J (B⁻¹ = −K⁻¹)."""
+        if n_tr == 3 and simplified:     # K⁻¹ = J⁻¹ R_Aᵀ, J⁻¹ the generic simplified one at this leg
+            return b.let_matrix(staged_inverse(b, adj, det, qmap) * ls.rotation.T)
+        jac = b.let_matrix(jac_generic.xreplace(qmap))
+        if n_tr == 3:                    # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, R_A kept apart
+            return b.let_matrix(inverse(b, jac) * ls.rotation.T)
+        return inverse(b, (ls.rotation * jac).extract(trans, list(range(n_t))))
+
+    def select(vec3):
+        return vec3.extract(trans, [0])
+
+    # ---- τ_z -------------------------------------------------------------------------------
+    b = Block("p")
+    rot = b.let_matrix(rot_raw)
+    acc = sp.zeros(3, 1)
+    for k, i in enumerate(trans):
+        acc[i] = zdd[k]
+    m, h, inertia = setup.body("P")
+    frame = OPTIONS["platform_frame"] or ("P" if len(phi) == 3 else "0")
+    if frame == "P":
+        # Newton–Euler in frame P: ω_P = T_b φ̇, ω̇_P = T_b φ̈ + Ṫ_b φ̇; τ_P,z = [(R F_P)_t; T_bᵀ M_P]
+        rates = tb_raw
+        ag = b.let_matrix(rot.T * (acc - setup.gravity()))
+        h_f, i_f = h, inertia
+    else:
+        # Newton–Euler in frame 0: ω = T φ̇, ω̇ = T φ̈ + Ṫ φ̇, h and I rotated; τ_P,z = [F_t; Tᵀ M]
+        rates = t_raw
+        ag = acc - setup.gravity()
+        h_f = b.let_matrix(rot * h)
+        i_f = b.let_matrix(rot * b.let_matrix(inertia * rot.T))
+    if phi:
+        rd_raw = rates * sp.Matrix(phid)
+        w = b.let_matrix(rd_raw)
+        dw = b.let_matrix(rates * sp.Matrix(phidd) + _time_derivative(rd_raw, phi, phid))
+    else:
+        w = dw = sp.zeros(3, 1)
+    force = b.let_matrix(m * ag + dw.cross(h_f) + w.cross(b.let_matrix(w.cross(h_f))))
+    moment = b.let_matrix(i_f * dw + w.cross(b.let_matrix(i_f * w)) + h_f.cross(ag))
+    if frame == "P":
+        force = b.let_matrix(rot * force)
+    tau_z = list(select(force)) + list(rates.T * moment)
+
+    rdot = b.let_matrix(rdot_raw)
+    rddot = b.let_matrix(rddot_raw)
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
+    zd_t, zdd_t = sp.Matrix(zd[:n_tr]), sp.Matrix(zdd[:n_tr])
+    moments = sp.zeros(3, 3)       # Σ_j u_j p_jᵀ: the rotational rows of Σ_j A_jᵀ u_j
+    for ls in setup.legs:
+        qmap = dict(zip(leg.q, ls.q))
+        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))           # −B⁻¹ A ż
+        subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
+        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
+        qdd = b.let_matrix(k_inv * (zdd_t + select(rddot * ls.coupling) - kdot_qd))  # −B⁻¹(A z̈ + Ȧż + Ḃq̇)
+        subs = {**subs_qd, **dict(zip(leg.qdd, qdd)), **dict(zip(generic_g, ls.gravity))}
+        tau_j = b.let_matrix(dyn_generic.xreplace(subs))
+        u = b.let_matrix(k_inv.T * tau_j)                                # −B⁻ᵀ τ_j
+        tau_z[:n_tr] = [acc_k + s for acc_k, s in zip(tau_z, list(u))]   # translational rows: Iᵀ u
+        if phi and not OPTIONS["accumulate_moments"]:
+            for k, dr in enumerate(d_rot):
+                tau_z[n_tr + k] += (u.T * select(b.let_matrix(dr * ls.coupling)))[0]
+        elif phi:
+            u3 = sp.zeros(3, 1)
+            for k, i in enumerate(trans):
+                u3[i] = u[k]
+            moments += u3 * ls.coupling.T
+    if phi and OPTIONS["accumulate_moments"]:
+        # rotational rows of Σ_j A_jᵀ u_j: Σ_j u_jᵀ (∂R/∂φ_k) p_j = Σ_ab (∂R/∂φ_k)_ab W_ab,
+        # W = Σ_j u_j p_jᵀ
+        w_acc = b.let_matrix(moments)
+        for k, dr in enumerate(d_rot):
+            tau_z[n_tr + k] += sum(dr[i, j] * w_acc[i, j] for i in range(3) for j in range(3))
+    py_tau = setup.emit("tau", b, tau_z)
+
+    # ---- J_z^{qa} = −B⁻¹ A, active rows ----------------------------------------------------
+    b = Block("p")
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
+    rows = []
+    for ls in setup.legs:
+        qmap = dict(zip(leg.q, ls.q))
+        row = k_inverse(b, ls, qmap, "jacobian" in OPTIONS["simplify_inverse"])[ls.active, :]
+        rows += list(row)
+        if phi:
+            r3 = sp.zeros(3, 1)
+            for k, i in enumerate(trans):
+                r3[i] = row[k]
+            rows += [(r3.T * b.let_matrix(dr * ls.coupling))[0] for dr in d_rot]
+    py_jac = setup.emit("jacobian", b, rows)
+    if not terms:
+        return py_tau + "\n\n" + py_jac
+
+    # ---- M_z, c_z, g_z (3.27–3.29): τ_z = M_z z̈ + c_z + g_z -----------------------------------
+    b = Block("p")
+    rot = b.let_matrix(rot_raw)
+    grav = setup.gravity()
+    if phi:
+        w_raw = tb_raw * sp.Matrix(phid)
+        dw_raw = tb_raw * sp.Matrix(phidd) + _time_derivative(w_raw, phi, phid)
+    else:
+        w_raw = dw_raw = sp.zeros(3, 1)
+    w = b.let_matrix(w_raw)
+    wh = b.let_matrix(w.cross(h))
+    iw = b.let_matrix(inertia * w)
+    ag_raw = rot.T * (acc - grav)
+    # platform in frame P (linear in z̈ and in g): columns of M_P,z from unit z̈, c from ż, g from g
+    def platform(ag_, dw_, with_velocity):
+        f = m * ag_ + dw_.cross(h) + (w.cross(wh) if with_velocity else sp.zeros(3, 1))
+        mo = inertia * dw_ + (w.cross(iw) if with_velocity else sp.zeros(3, 1)) + h.cross(ag_)
+        return list(select(rot * f)) + list(tb_raw.T * mo)
+
+    zero_zdd = {s_: 0 for s_ in zdd}
+    mass = [[0] * n for _ in range(n)]
+    for k in range(n):
+        unit = {s_: (1 if j == k else 0) for j, s_ in enumerate(zdd)}
+        col = platform((rot.T * acc).xreplace(unit), dw_raw.xreplace(unit) - dw_raw.xreplace(zero_zdd), False)
+        for i in range(n):
+            mass[i][k] = col[i]
+    cor = platform(sp.zeros(3, 1), dw_raw.xreplace(zero_zdd), True)
+    grv = platform(b.let_matrix(-rot.T * grav), sp.zeros(3, 1), False)
+    rdot = b.let_matrix(rdot_raw)
+    rddot0 = b.let_matrix(rddot_raw.xreplace(zero_zdd))
+    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
+    zd_t = sp.Matrix(zd[:n_tr])
+    for ls in setup.legs:
+        qmap = dict(zip(leg.q, ls.q))
+        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        # J_z^{qj} = −B⁻¹A = K⁻¹ [I, S_t ∂R/∂φ_k p_j]
+        a_mat = sp.Matrix.hstack(sp.eye(n_tr), *[select(b.let_matrix(dr * ls.coupling)) for dr in d_rot])
+        jz = b.let_matrix(k_inv * a_mat)
+        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))
+        subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
+        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
+        qdd0 = b.let_matrix(k_inv * (select(rddot0 * ls.coupling) - kdot_qd))      # J̇_z^{qj} ż
+        subs = {**subs_qd, **dict(zip(generic_g, ls.gravity))}
+        mj = b.let_matrix(leg.mass_matrix.xreplace(qmap))
+        mjz = b.let_matrix(mj * jz)
+        m_share = jz.T * mjz
+        c_share = jz.T * b.let_matrix(mj * qdd0 + leg.coriolis.xreplace(subs))
+        g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
+        for i in range(n):
+            for k in range(n):
+                mass[i][k] += b.let(m_share[i, k])
+            cor[i] += b.let(c_share[i])
+            grv[i] += b.let(g_share[i])
+    py_terms = setup.emit("dynamics_terms", b, [x for row in mass for x in row] + cor + grv)
+    return py_tau + "\n\n" + py_jac + "\n\n" + py_terms

@@ -1,0 +1,217 @@
+"""OpenSYMORO-style recursive Newton–Euler on the equivalent tree (Job 2018, §3.1, eq. 3.2–3.9).
+
+The loops are cut at the coupling joints: every leg is a serial chain (bodies 1 .. n_t, the
+massless coupling rows only give the cut frame K_j), the platform is a separate rigid body, a free
+body of the tree whose "virtual joints" are the quasi-coordinates s (v, ω in frame 0, reduced to the
+free DOF).
+
+Kinematics (3.3–3.5). The cut frames coincide, so the coupling point velocity computed along the
+leg equals the one computed from the platform: R_A J_K(q) q̇_j = v + ω × r_j (free translational
+rows S_t; J_K is the geometric Jacobian of the coupling point, columns z_k × (p_K − p_k) for R and
+z_k for P joints, from the frames of the forward recursion). With K_j = S_t R_A J_K (square by the
+method's restriction) this gives q̇_j = K_j⁻¹ S_t (v + ω × r_j) =: J_s^{qj} ṡ and, from the
+accelerations, q̈_j = K_j⁻¹ S_t (a + ω̇ × r_j + ω × (ω × r_j) − R_A a_K⁰), a_K⁰ the coupling point
+acceleration of the forward recursion with q̈ = 0 and no gravity.
+
+Dynamics (3.6–3.8). Forward recursion of ω_k, ω̇_k and the origin acceleration a_k (base
+acceleration −g: gravity enters as in Luh–Walker–Paul), body wrenches about the frame origin
+(DynPar 2): F_k = m a_k + ω̇ × h + ω × (ω × h), N_k = I_o ω̇ + ω × I_o ω + h × a_k, backward
+recursion f_k = F_k + R f_{k+1}, n_k = N_k + R n_{k+1} + p_{k+1} × R f_{k+1}, τ_k = z · (n_k or
+f_k). The platform's wrench w_P (force and moment about P, frame 0) is its own Newton–Euler.
+
+Projection (3.9): the passive coordinates are the passive leg joints q_p and the platform's s;
+J_qa^{qp} = J_s^{qp} J_qa^s with J_qa^s = (J_s^{qa})⁻¹, so
+    τ_a = τ_a,tree + J_qa^{qp ᵀ} τ_p = τ_a,tree + (J_s^{qa})⁻ᵀ y,   y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j,
+and J_s^{qp_j ᵀ} τ_p,j enters through the coupling point: f_j = S_tᵀ K_j⁻ᵀ τ̃_j (τ̃_j: the tree
+torques of leg j with the active entry zeroed), wrench [f_j; r_j × f_j]. The n×n solve is numeric.
+
+Generated functions (X: R row-major, v, ω, a, ω̇ in frame 0 — the main model's state vector;
+Q the leg joints; P the main model's parameter vector):
+``tau`` → (τ_a,tree (n_legs), y (n)), ``jacobian`` → J_s^{qa} (n×n, row-major).
+"""
+
+import sympy as sp
+
+from pkm_dynamics.generator.codegen import Block
+from pkm_dynamics.generator.leg_model import mdh_transform
+from pkm_dynamics.generator.methods import inverse, simplified_inverse, staged_inverse
+
+STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
+               + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
+EZ = sp.Matrix([0, 0, 1])
+
+
+def _state(setup):
+    syms = {nm: sp.Symbol(nm) for nm in STATE_NAMES}
+    setup.loads.update({s: f"X[{i}]" for i, s in enumerate(syms.values())})
+    rot = sp.Matrix(3, 3, [syms[f"r{i}{j}"] for i in range(3) for j in range(3)])
+    if not setup.rot:
+        rot = sp.eye(3)
+    elif setup.rot == [2]:
+        rot = sp.Matrix([[rot[0, 0], rot[0, 1], 0], [rot[1, 0], rot[1, 1], 0], [0, 0, 1]])
+
+    def vec(prefix, free):
+        return sp.Matrix([syms[prefix + a] if k in free else 0 for k, a in enumerate("xyz")])
+
+    return (rot, vec("v", setup.trans), vec("w", setup.rot), vec("a", setup.trans), vec("dw", setup.rot))
+
+
+class _Chain:
+    """Frames of the leg chain at the leg's joint symbols, staged: rotations, origins, Jacobian."""
+
+    def __init__(self, b, setup, ls):
+        n_t = setup.n_t
+        self.revolute = [setup.rows[k]["type"] == "R" for k in range(n_t)]
+        self.rot, self.org = [], []
+        for k in range(n_t):
+            r, o = mdh_transform(setup.rows[k], ls.q[k])
+            self.rot.append(b.let_matrix(r))
+            self.org.append(b.let_matrix(o))
+        _, self.p_k = mdh_transform(setup.rows[n_t], 0)          # coupling point in frame n_t
+        self.p_k = b.let_matrix(self.p_k)
+        # frames in A and the geometric Jacobian of the coupling point
+        r0, p0, axes, origins = sp.eye(3), sp.zeros(3, 1), [], []
+        for k in range(n_t):
+            p0 = b.let_matrix(p0 + r0 * self.org[k])
+            r0 = b.let_matrix(r0 * self.rot[k])
+            axes.append(r0[:, 2])
+            origins.append(p0)
+        self.r0 = r0
+        p_c = b.let_matrix(p0 + r0 * self.p_k)
+        cols = [axes[k].cross(b.let_matrix(p_c - origins[k])) if self.revolute[k] else axes[k] for k in range(n_t)]
+        self.jacobian = b.let_matrix(sp.Matrix.hstack(*cols))
+
+    def forward(self, b, qd, qdd, base_acc):
+        """ω_k, ω̇_k, a_k (origin) in frame k for k = 1..n_t."""
+        w, dw, a = sp.zeros(3, 1), sp.zeros(3, 1), base_acc
+        out = []
+        for k in range(len(self.rot)):
+            rt, p = self.rot[k].T, self.org[k]
+            a = rt * (a + dw.cross(p) + w.cross(w.cross(p)))
+            w_in = rt * w
+            if self.revolute[k]:
+                w = b.let_matrix(w_in + qd[k] * EZ)
+                dw = b.let_matrix(rt * dw + w_in.cross(qd[k] * EZ) + qdd[k] * EZ)
+                a = b.let_matrix(a)
+            else:
+                w = b.let_matrix(w_in)
+                dw = b.let_matrix(rt * dw)
+                a = b.let_matrix(a + 2 * w.cross(qd[k] * EZ) + qdd[k] * EZ)
+            out.append((w, dw, a))
+        return out
+
+
+class _Unstaged:
+    """A stand-in for a Block that keeps expressions as they are (for the generic chain)."""
+
+    @staticmethod
+    def let(e):
+        return e
+
+    @staticmethod
+    def let_matrix(m):
+        return m
+
+
+def generic_inverse(setup):
+    """Simplified adjugate and determinant of the generic leg's geometric Jacobian (joint symbols)."""
+    q = [sp.Symbol(f"q{k + 1}") for k in range(setup.n_t)]
+    jac = _Chain(_Unstaged, setup, type("L", (), {"q": q})()).jacobian
+    adj, det = simplified_inverse(jac)
+    return q, adj, det
+
+
+def _leg_kinematics(b, setup, ls, st, simplified=None):
+    """Chain, r_j, K_j⁻¹ (K_j = S_t R_A J_K) of one leg; ``simplified``: a generic_inverse()."""
+    rot = st[0]
+    trans = setup.trans
+    ch = _Chain(b, setup, ls)
+    r = b.let_matrix(rot * ls.coupling)
+    if len(trans) == 3:
+        if simplified is not None:
+            q, adj, det = simplified
+            j_inv = staged_inverse(b, adj, det, dict(zip(q, ls.q)))
+        else:
+            j_inv = inverse(b, ch.jacobian)
+        k_inv = b.let_matrix(j_inv * ls.rotation.T)
+    else:
+        k_inv = inverse(b, (ls.rotation * ch.jacobian).extract(trans, list(range(setup.n_t))))
+    return ch, r, k_inv
+
+
+def _expand(trans, vec):
+    out = sp.zeros(3, 1)
+    for k, i in enumerate(trans):
+        out[i] = vec[k]
+    return out
+
+
+def _reduce(setup, six):
+    return [six[i] for i in setup.free]
+
+
+# simplified generic inverse of the leg Jacobian in these functions: J only, as in
+# method_constraint.OPTIONS (6UPS: J 894 -> 708, but τ 3894 -> 4026 with it)
+OPTIONS = {"simplify_inverse": ("jacobian",)}
+
+
+def generate(setup):
+    st = _state(setup)
+    rot, v, w, a, dw = st
+    trans, n_t = setup.trans, setup.n_t
+
+    # ---- τ: tree torques and the projected passive forces -------------------------------------
+    b = Block("p")
+    m, h, inertia = setup.body("P")
+    rt = rot.T
+    wb = b.let_matrix(rt * w)
+    dwb = b.let_matrix(rt * dw)
+    ab = b.let_matrix(rt * (a - setup.gravity()))
+    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
+    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
+    y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    simplified = generic_inverse(setup) if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
+    tree_active = []
+    for ls in setup.legs:
+        ch, r, k_inv = _leg_kinematics(b, setup, ls, st, simplified if "tau" in OPTIONS["simplify_inverse"] else None)
+        sel = lambda vec: sp.Matrix([vec[i] for i in trans])           # noqa: E731
+        qd = b.let_matrix(k_inv * sel(v + w.cross(r)))
+        zero = [0] * n_t
+        bias = ch.forward(b, list(qd), zero, sp.zeros(3, 1))
+        w_n, dw_n, a_n = bias[-1]
+        a_k0 = b.let_matrix(ch.r0 * (a_n + dw_n.cross(ch.p_k) + w_n.cross(w_n.cross(ch.p_k))))
+        a_plat = a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r)))
+        qdd = b.let_matrix(k_inv * sel(a_plat - ls.rotation * a_k0))
+        g_a = sp.Matrix(ls.gravity)
+        frames = ch.forward(b, list(qd), list(qdd), -g_a)
+        # backward recursion
+        tau = [None] * n_t
+        f_next = n_next = None
+        for k in reversed(range(n_t)):
+            mk, hk, ik = setup.body(k + 1)
+            wk, dwk, ak = frames[k]
+            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
+            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
+            if f_next is not None:
+                rf = b.let_matrix(ch.rot[k + 1] * f_next)
+                f = f + rf
+                nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
+            f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
+            tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+        tree_active.append(tau[ls.active])
+        passive = sp.Matrix([0 if k == ls.active else tau[k] for k in range(n_t)])
+        f_c = b.let_matrix(_expand(trans, k_inv.T * passive))          # force at the coupling point
+        share = _reduce(setup, list(f_c) + list(r.cross(f_c)))
+        y = [yy + s for yy, s in zip(y, share)]
+    py_tau = setup.emit("tau", b, tree_active + y)
+
+    # ---- J_s^{qa}: active rows from the closure at the coupling points -------------------------
+    b = Block("p")
+    rows = []
+    for ls in setup.legs:
+        use = simplified if "jacobian" in OPTIONS["simplify_inverse"] else None
+        _, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
+        u = _expand(trans, k_inv[ls.active, :].T)
+        rows += _reduce(setup, list(u) + list(r.cross(u)))
+    py_jac = setup.emit("jacobian", b, rows)
+    return py_tau + "\n\n" + py_jac

@@ -1,0 +1,55 @@
+"""Load or generate: the one layer that knows both the generator and the runtime.
+
+Stages in data-flow order (README "Stages"). A module imports only earlier stages, with one
+deliberate exception: the writer generate.py uses artifact.py's format constants and verified
+loader (artifact.py itself imports nothing of the generator, the runtime or SymPy).
+
+| stage | files |
+|---|---|
+| definition | definition.py, definition_reader.py, expressions.py, parameters.py, rotations.py |
+| numeric leaves | ik.py (Newton on the generated leg_ik), trajectory.py (states) |
+| generation (SymPy) | generator/leg_model.py, projection.py, codegen.py, csource.py, generate.py (writer) |
+| artifact | artifact.py (format, verified reading), base_parameters.py (numerics on generated code) |
+| runtime | model.py (Model/Data), native.py (C evaluator) |
+| load or generate | loader.py (this file): ``load_model`` |
+| front ends | cli*.py, ros/, bags/ (through ``pkm_dynamics.load_model``) |
+
+The generator never imports the runtime, and the runtime never imports the generator: only this
+module does, and only when a model is missing.
+"""
+
+from pkm_dynamics.artifact import format as artifact
+from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.core.errors import ArtifactError
+
+
+def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=None, backend="auto",
+               parameters=2):
+    """The :class:`~pkm_dynamics.runtime.model.Model` of ``robot`` (a name in config/robots or a path).
+
+    The artifact is generated when its folder has no model.json or holds a model of another
+    artifact format (an older pkm_dynamics), if ``generate``; any other problem (stale structure,
+    edited or damaged files) is an :class:`ArtifactError` and never silently overwritten.
+    Concurrent first uses in several processes are safe: each generates, the first one's folder
+    is moved in and the others use it.
+    """
+    from pkm_dynamics.runtime.model import MAX_CONDITION, Model
+
+    path = resolve_robot(robot)
+    definition = load_definition(path)
+    values = definition.values()
+    target = artifact.artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
+    state = artifact.artifact_state(target)
+    if state == "missing" and not generate:
+        option = f" --parameters {parameters}" if parameters != 2 else ""
+        raise ArtifactError(f"no precompiled model for {definition.name} in {artifact.short_path(target.parent)}; "
+                            f"generate it with: pkm-dynamics generate {artifact.short_path(path)}{option}")
+    if state != "present":
+        if not generate:
+            artifact.read_artifact(target, definition)      # raises: says which format it found
+        from pkm_dynamics.generator.generate import generate_model  # SymPy only when generating
+
+        generate_model(definition, model_dir, fold_values=fold_values, values=values, parameters=parameters)
+    info, module = artifact.read_artifact(target, definition)
+    return Model(definition, info, module, values, target, MAX_CONDITION if max_condition is None else max_condition,
+                 backend)

@@ -1,0 +1,1 @@
+"""Dimensional synthesis: many dimensionings of one structure on a task trajectory."""

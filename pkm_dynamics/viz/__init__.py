@@ -1,0 +1,1 @@
+"""Pictures of a robot definition (``pkm-dynamics show``)."""
