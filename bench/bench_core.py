@@ -21,7 +21,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.definition.robot import load_definition, resolve_robot  # noqa: E402
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.generator.generate import generate_model  # noqa: E402
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 

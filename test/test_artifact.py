@@ -25,7 +25,7 @@ import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
 from pkm_dynamics.artifact.format import (MODEL_FILE, PROVENANCE_FILE, artifact_dir,
                                           manifest_sha256, read_artifact, seal)
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = sorted(p.stem for p in (REPO / "config" / "robots").glob("*.yaml"))

@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from pkm_dynamics.cli.main import main
+from pkm_reference.bags import make_reference_bag
 
 REPO = Path(__file__).resolve().parent.parent
 BAGS = REPO / "bags"
@@ -26,7 +27,7 @@ AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 def definition_of(robot):
-    from pkm_dynamics.definition.robot import load_definition
+    from pkm_dynamics.definition.load import load_definition
     return load_definition(REPO / "config" / "robots" / f"{robot}.yaml")
 
 
@@ -221,6 +222,17 @@ def plain(m):
     return m
 
 
+def same_message(a, b, rel=1e-12):
+    """Equal structure, text and integers; floats equal to ``rel`` (NumPy's sin/cos may differ in
+    the last bit between CPUs with other SIMD kernels, so the log made on one machine is compared
+    on another to that precision, not bit for bit)."""
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(same_message(x, y, rel) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return abs(a - b) <= rel * max(1.0, abs(a), abs(b))
+    return a == b
+
+
 def decoded(path):
     from pkm_dynamics.bags.reader import read_bag
     bag = read_bag(path)
@@ -230,19 +242,18 @@ def decoded(path):
 def test_make_bag_reproduces_the_committed_file(tmp_path):
     """Same inputs -> same decoded messages: regenerate 3RRR and compare with bags/3RRR.mcap."""
     out = tmp_path / "3RRR.mcap"
-    assert main(["make-bag", "3RRR", "--out", str(out)]) == 0
+    make_reference_bag("3RRR", out)
     a, b = decoded(BAGS / "3RRR.mcap"), decoded(out)
     assert a.keys() == b.keys()
     for topic in a:
         assert len(a[topic]) == len(b[topic]) == N
         for (ta, ma), (tb, mb) in zip(a[topic], b[topic]):
-            assert ta == tb and ma == mb, topic
+            assert ta == tb and same_message(ma, mb), topic
 
 
 def test_make_bag_options_and_cli(tmp_path, capsys):
     out = tmp_path / "d.mcap"
-    assert main(["make-bag", "delta", "--out", str(out), "--duration", "0.1", "--rate", "200",
-                 "--trajectory", "sines", "--compression", "lz4"]) == 0
+    make_reference_bag("delta", out, duration=0.1, rate=200, trajectory_name="sines", compression="lz4")
     _, summary, meta, msgs = mcap_read(out)
     assert summary.statistics.channel_message_counts and {len(v) for v in msgs.values()} == {21}
     assert {c.compression for c in summary.chunk_indexes} == {"lz4"}
@@ -253,6 +264,22 @@ def test_make_bag_options_and_cli(tmp_path, capsys):
     assert "OK: max relative error" in text and all(f"leg{i}_q1" in text for i in (1, 2, 3))
     assert main(["replay", str(out), "--tol", "1e-300"]) == 1
     assert "FAIL" in capsys.readouterr().out
+
+
+def test_make_bag_cli_expects_the_model_and_agrees_with_the_reference_log(tmp_path):
+    """The CLI's log carries the generated model's efforts (kind: model); on the same smooth
+    trajectory they agree with the committed log, whose efforts came from the Pinocchio reference."""
+    out = tmp_path / "3RRR.mcap"
+    assert main(["make-bag", "3RRR", "--out", str(out)]) == 0
+    _, _, meta, _ = mcap_read(out)
+    assert meta["pkm_dynamics"]["kind"] == "model"
+    assert meta["pkm_dynamics"]["expected_from"].startswith("pkm_dynamics ")
+    efforts = "/pkm_dynamics/joint_efforts"
+    mine, ref = decoded(out)[efforts], decoded(BAGS / "3RRR.mcap")[efforts]
+    assert len(mine) == len(ref) == N
+    a = np.array([dict(m)["effort"] for _, m in mine])
+    b = np.array([dict(m)["effort"] for _, m in ref])
+    assert np.max(np.abs(a - b)) <= 1e-8 * max(1.0, np.max(np.abs(b)))
 
 
 def test_plot_writes_png(tmp_path):
@@ -464,7 +491,7 @@ def test_info_prints_the_values_hash_of_the_loaded_definition(robot_copy, capsys
     the hash of the values it loaded, and say which values made the folder."""
     import random
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition.robot import load_definition
+    from pkm_dynamics.definition.load import load_definition
     mass = f"{random.uniform(3.0, 4.0):.9f}"                          # values no folder was made with
     heavier = robot_copy("3RRR", {"mass: 2.5": f"mass: {mass}"})      # same structure, other values
     folder = load_model(heavier).model_path

@@ -47,7 +47,7 @@ def check_message(exc, expect, data, limit=MAX_MESSAGE):
 
 @pytest.mark.parametrize("cid, case", DEFINITIONS, ids=[c for c, _ in DEFINITIONS])
 def test_definition_case_via_api(cid, case, tmp_path):
-    from pkm_dynamics.definition.robot import load_definition, load_definition_text
+    from pkm_dynamics.definition.load import load_definition, load_definition_text
 
     data = content(case["input"])
     calls = [lambda: load_definition_text(data, source="<corpus>")]

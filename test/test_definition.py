@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics.definition.robot import (RobotDefinition, definition_from_dict, load_definition,
-                                           load_definition_text, resolve_robot, robots_dirs)
+from pkm_dynamics.definition.robot import RobotDefinition
+from pkm_dynamics.definition.load import definition_from_dict, load_definition, load_definition_text, resolve_robot, robots_dirs
 from pkm_dynamics.core.errors import DefinitionError
 
 BASE = """\

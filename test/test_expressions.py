@@ -150,11 +150,13 @@ def test_names_and_canonical_form():
 
 
 def test_to_sympy_agrees_with_numeric_evaluation():
+    from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
+
     sp = pytest.importorskip("sympy")
     syms = {k: sp.Symbol(k) for k in CONSTS}
     for text in ("rb*cos(4*pi/3) + l1**2", "atan2(l1, -l2) / sqrt(l2)", "-l1 + 1e-3", "2**-3 * asin(0.5)"):
         e = parse(text, CONSTS)
-        value = float(e.to_sympy(syms).subs({syms[k]: v for k, v in CONSTS.items()}))
+        value = float(expression_to_sympy(e, syms).subs({syms[k]: v for k, v in CONSTS.items()}))
         assert value == pytest.approx(e.evaluate(CONSTS), rel=1e-14)
 
 

@@ -194,7 +194,7 @@ def test_bad_input_and_refused_states(robot_models):
 def test_singular_state_is_refused():
     """A threshold every state exceeds: SingularityError, as the inverse dynamics gives."""
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.definition.load import resolve_robot
     from pkm_dynamics.core.errors import SingularityError
 
     strict = load_model(resolve_robot("3RRR"), max_condition=1.0)

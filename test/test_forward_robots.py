@@ -59,7 +59,7 @@ def write_extra_robot(directory):
 def robot_models(tmp_path_factory):
     """``robot_models(name)``: the Model of a config/robots robot or of ``"extra"``, loaded once."""
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.definition.load import resolve_robot
 
     extra = write_extra_robot(tmp_path_factory.mktemp("robots"))
     cache = {}

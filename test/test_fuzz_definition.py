@@ -14,7 +14,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pkm_dynamics.definition.robot import definition_from_dict, load_definition_text
+from pkm_dynamics.definition.load import definition_from_dict, load_definition_text
 from pkm_dynamics.core.errors import MAX_DEFINITION_MESSAGE, DefinitionError
 from pkm_dynamics.definition.expressions import ExpressionError, parse
 

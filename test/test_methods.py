@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.generator import methods
 from pkm_dynamics.definition.parameters import parameter_names, parameter_values, parameter_vector
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, euler_to_matrix, skew

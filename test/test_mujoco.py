@@ -20,7 +20,7 @@ RIGID_BOUND = 1e-5        # after extrapolating the softness away
 @pytest.fixture(scope="module")
 def setup(tmp_path_factory):
     from pkm_dynamics import load_model
-    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.definition.load import resolve_robot
     from pkm_dynamics.export.mjcf import export_mjcf
 
     root = tmp_path_factory.mktemp("mjcf")

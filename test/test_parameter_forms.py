@@ -146,7 +146,7 @@ def test_base_regrouping_follows_how_the_geometry_is_written(forms, tmp_path):
     definition with the same structure that writes a length differently (d: 1.001*(l1) instead of
     l1) gets its own DynPar 3 model, which agrees with DynPar 2, and the other one is refused for it."""
     from pkm_dynamics.artifact.format import read_artifact
-    from pkm_dynamics.definition.robot import load_definition
+    from pkm_dynamics.definition.load import load_definition
 
     m3 = forms[3]
     d = m3.definition

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory
 

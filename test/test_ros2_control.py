@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.export.urdf import urdf_text
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics.kinematics import leg_frames
-from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.viz.show import robot_geometry, show_pose
 
 Image = pytest.importorskip("PIL.Image")

@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.sweep.evaluate import (STANDARD_METRICS, _reason, evaluate_designs,
                                          metric_values, path_results)

@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion, quaternion_to_matrix
 from pkm_dynamics.kinematics.trajectory import (ROTATION_AMPLITUDE, TRANSLATION_AMPLITUDE, States,
                                                 Trajectory, random_states, smooth_trajectory,

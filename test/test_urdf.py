@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.kinematics.leg_frames import LegChains
 from pkm_dynamics.kinematics.trajectory import random_states
 from pkm_dynamics.export.urdf import joint_names, joint_positions, urdf_text

@@ -10,7 +10,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pkm_dynamics.definition.robot import load_definition  # noqa: E402
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.export.urdf import controllers_yaml, ros2_control_block  # noqa: E402
 
 

@@ -5,8 +5,10 @@ time) the log holds, all with that stamp as log and publish time:
 - ``/platform/state`` (pkm_dynamics/msg/PlatformState),
 - ``/platform/pose``, ``/platform/twist``, ``/platform/accel`` (geometry_msgs *Stamped),
 - ``/pkm_dynamics/joint_efforts`` (sensor_msgs/msg/JointState): the expected efforts, actuator
-  positions and velocities from the independent Pinocchio reference
-  (:mod:`pkm_reference.pinocchio_reference`), never from the generated model.
+  positions and velocities from an *effort provider*. The command line uses the generated model
+  (:class:`ModelEfforts`, metadata ``kind: model``); the test tooling passes the independent
+  Pinocchio reference (``test/pkm_reference``, ``kind: reference``), which is how the logs in
+  ``bags/`` are made: a log whose expectations came from the code under test would check nothing.
 
 The metadata record ``pkm_dynamics`` names the robot, its structure (definition) and values
 sha256, the generator version, the trajectory and the command that made the file; the creation
@@ -25,6 +27,11 @@ from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import PART_TOPICS, PART_TYPES, STATE_TOPIC, STATE_TYPE
 from pkm_dynamics.bags.writer import BagWriter, encode
 from pkm_dynamics.bags import schemas
+from pkm_dynamics.core.errors import PkmDynamicsError
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.definition.load import load_definition, resolve_robot
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+from pkm_dynamics.loading import load_model
 
 EPOCH_NS = 1_700_000_000_000_000_000      # 2023-11-14T22:13:20Z: the first stamp of every generated log
 NODE_NAME = "pkm_dynamics"                # pkm_dynamics.ros.node.PkmDynamicsNode's default name
@@ -34,48 +41,53 @@ INPUT_QOS = schemas.qos_profile("reliable", depth=100)     # the node's reliable
 OUTPUT_QOS = schemas.qos_profile("reliable", depth=10)     # the node's OUTPUT_QOS
 
 
-def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0):
-    """(t (N,), position, quaternion, v, w, a, dw) of a built-in motion exercising every free DOF.
+def smooth_motion(definition, values, duration, rate):
+    """(t (N,), position, quaternion, v, w, a, dw) of the built-in smooth motion (two sines per free
+    coordinate under a start/stop envelope: at rest at both ends)."""
+    tr = smooth_trajectory(definition, values, duration=duration, rate=rate)
+    return (tr.t,) + tuple(np.asarray(a, dtype=float) for a in tr.arrays())
 
-    ``smooth``: :func:`pkm_dynamics.kinematics.trajectory.smooth_trajectory` (two sines per free coordinate
-    under a start/stop envelope: at rest at both ends). ``sines``: the reference's own
-    :class:`pkm_reference.states.Trajectory` (seed 0; moving from the first sample).
-    """
+
+MOTIONS = {"smooth": smooth_motion}
+
+
+def trajectory(definition, values, name="smooth", duration=2.0, rate=500.0, motions=None):
+    """(t (N,), position, quaternion, v, w, a, dw) of the motion ``name`` (a key of ``motions``,
+    default :data:`MOTIONS`): a callable (definition, values, duration, rate) -> those arrays."""
+    motions = MOTIONS if motions is None else motions
     if not (np.isfinite(duration) and duration > 0 and np.isfinite(rate) and rate > 0):
         raise BagError(f"--duration and --rate must be > 0 (got {duration}, {rate})")
     n = int(np.floor(duration * rate + 1e-9)) + 1
     if n > 1_000_000:
         raise BagError(f"{n} samples is too many for a log (duration × rate ≤ 1e6)")
-    if name == "smooth":
-        from pkm_dynamics.kinematics.trajectory import smooth_trajectory
-
-        tr = smooth_trajectory(definition, values, duration=duration, rate=rate)
-        return (tr.t,) + tuple(np.asarray(a, dtype=float) for a in tr.arrays())
-    if name == "sines":
-        from pkm_reference.states import Trajectory
-
-        f = Trajectory(values, definition.platform_dof)
-        t = np.arange(n) / rate
-        rows = [f(x) for x in t]
-        return (t,) + tuple(np.array([r[k] for r in rows], dtype=float)
-                            for k in ("position", "quaternion", "v", "w", "a", "dw"))
-    raise BagError(f"unknown trajectory {name!r} (one of: {', '.join(TRAJECTORIES)})")
+    if name not in motions:
+        raise BagError(f"unknown trajectory {name!r} (one of: {', '.join(motions)})")
+    return motions[name](definition, values, duration, rate)
 
 
-def expected_efforts(definition, values, states):
-    """Pinocchio reference results (efforts, actuator positions, velocities), one state at a time."""
-    from pkm_reference.pinocchio_reference import ReferenceError_, ReferenceModel
+class ModelEfforts:
+    """Effort provider: the generated model of the definition (the library's own inverse dynamics).
 
-    ref = ReferenceModel(definition, values)
-    out = {"actuator_efforts": [], "actuator_positions": [], "actuator_velocities": []}
-    for k in range(len(states[0])):
+    A provider is a callable (definition, values, states) -> dict of (N, n_a) arrays
+    ``actuator_efforts``, ``actuator_positions``, ``actuator_velocities``, with the text
+    attributes ``kind`` and ``description`` that go into the log's metadata.
+    """
+
+    kind = "model"
+
+    def __init__(self, robot):
+        self.robot = robot
+        self.description = f"pkm_dynamics {__version__} generated model"
+
+    def __call__(self, definition, values, states):
+        model = load_model(self.robot)
         try:
-            r = ref.inverse_dynamics(*(s[k] for s in states))
-        except ReferenceError_ as exc:
-            raise BagError(f"sample {k}: the Pinocchio reference cannot evaluate it ({exc})") from None
-        for key in out:
-            out[key].append(np.asarray(r[key], dtype=float))
-    return {k: np.array(v) for k, v in out.items()}
+            r = model.inverse_dynamics(*states)
+        except PkmDynamicsError as exc:
+            raise BagError(f"the generated model cannot evaluate the trajectory ({exc.reason}: {exc})") from None
+        return {"actuator_efforts": np.asarray(r.actuator_efforts, dtype=float),
+                "actuator_positions": np.asarray(r.actuator_positions, dtype=float),
+                "actuator_velocities": np.asarray(r.actuator_velocities, dtype=float)}
 
 
 def _header(stamp_ns, frame):
@@ -104,14 +116,13 @@ def command_line(robot, out, duration, rate, name):
 
 
 def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", compression="zstd",
-             command=None):
+             command=None, expected=None, motions=None):
     """Write the log of ``robot`` (name or YAML path) to ``out``; returns a summary dict.
 
-    The file is written next to ``out`` under a temporary name and renamed when complete.
+    ``expected``: the effort provider (default :class:`ModelEfforts` of ``robot``); ``motions``:
+    the trajectories by name (default :data:`MOTIONS`). The file is written next to ``out``
+    under a temporary name and renamed when complete.
     """
-    from pkm_dynamics.core.version import __version__
-    from pkm_dynamics.definition.robot import load_definition, resolve_robot
-
     out = os.fspath(out)
     folder = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(folder):
@@ -121,15 +132,11 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
     path = resolve_robot(robot)
     definition = load_definition(path)
     values = definition.values()
-    t, *states = trajectory(definition, values, trajectory_name, duration, rate)
-    ref = expected_efforts(definition, values, states)
+    t, *states = trajectory(definition, values, trajectory_name, duration, rate, motions)
+    expected = ModelEfforts(path) if expected is None else expected
+    ref = expected(definition, values, states)
     stamps = EPOCH_NS + np.round(t * 1e9).astype(np.int64)
     names = list(definition.actuator_names)
-    try:
-        import pinocchio
-        pin_version = pinocchio.__version__
-    except Exception:  # noqa: BLE001
-        pin_version = "unknown"
     info = {
         "robot": definition.name,
         "definition_sha256": definition.structure_sha256(),
@@ -139,8 +146,8 @@ def make_bag(robot, out, duration=2.0, rate=500.0, trajectory_name="smooth", com
         "generator_version": __version__,
         "command": command or command_line(robot, out, duration, rate, trajectory_name),
         "created": datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat(),
-        "kind": "reference",
-        "expected_from": f"Pinocchio {pin_version} reference (pkm_reference.pinocchio_reference)",
+        "kind": expected.kind,
+        "expected_from": expected.description,
         "trajectory": trajectory_name,
         "duration": f"{duration:g}",
         "rate": f"{rate:g}",

@@ -13,13 +13,13 @@ import time
 
 
 def add_commands(subparsers, commands):
-    m = subparsers.add_parser("make-bag", help="write an MCAP log of a trajectory with the expected efforts "
-                                               "(Pinocchio reference)")
+    m = subparsers.add_parser("make-bag", help="write an MCAP log of a trajectory with the efforts the "
+                                               "generated model expects")
     m.add_argument("robot", help="robot name in config/robots or a definition YAML path")
     m.add_argument("--out", required=True, help="MCAP file to write (e.g. bags/6UPS.mcap)")
     m.add_argument("--duration", type=float, default=2.0, help="s (default 2)")
     m.add_argument("--rate", type=float, default=500.0, help="Hz (default 500)")
-    m.add_argument("--trajectory", default="smooth", choices=("smooth", "sines"),
+    m.add_argument("--trajectory", default="smooth", choices=("smooth",),
                    help="built-in motion exercising every free DOF (default smooth: at rest at both ends)")
     m.add_argument("--compression", default="zstd", choices=("zstd", "lz4", "none"), help="chunk compression")
     m.add_argument("--json", action="store_true", help="print a JSON summary")

@@ -91,7 +91,7 @@ def _load(args):
 
 
 def cmd_generate(args):
-    from pkm_dynamics.definition.robot import load_definition, resolve_robot
+    from pkm_dynamics.definition.load import load_definition, resolve_robot
     from pkm_dynamics.generator.generate import generate_model
 
     definition = load_definition(resolve_robot(args.robot))

@@ -32,7 +32,7 @@ def add_commands(subparsers, commands):
 
 
 def _definition(robot):
-    from pkm_dynamics.definition.robot import load_definition, resolve_robot
+    from pkm_dynamics.definition.load import load_definition, resolve_robot
     return load_definition(resolve_robot(robot))
 
 

@@ -47,10 +47,6 @@ class Expr:
             raise ExpressionError(f"the expression evaluates to {value}")
         return value
 
-    def to_sympy(self, symbols):
-        """SymPy form; ``symbols`` maps constant names to SymPy objects."""
-        return _to_sympy(self.node, symbols)
-
     def canonical(self):
         """A normalized text (for hashing): the parsed tree, independent of spacing."""
         return _canonical(self.node)
@@ -207,27 +203,6 @@ def _evaluate(node, constants):
         return float(a ** b)
     except (ZeroDivisionError, OverflowError, TypeError) as exc:
         raise ExpressionError(f"{a:.6g} {kind} {b:.6g}: {exc}") from None
-
-
-def _to_sympy(node, symbols):
-    import sympy as sp
-
-    kind = node[0]
-    if kind == "num":
-        v = node[1]
-        return sp.Integer(int(v)) if v.is_integer() else sp.Rational(repr(v))
-    if kind == "pi":
-        return sp.pi
-    if kind == "name":
-        return symbols[node[1]]
-    if kind == "neg":
-        return -_to_sympy(node[1], symbols)
-    if kind == "call":
-        fn = getattr(sp, node[1])
-        return fn(*[_to_sympy(a, symbols) for a in node[2:]])
-    a, b = _to_sympy(node[1], symbols), _to_sympy(node[2], symbols)
-    return {"+": lambda: a + b, "-": lambda: a - b, "*": lambda: a * b,
-            "/": lambda: a / b, "**": lambda: a ** b}[kind]()
 
 
 def _canonical(node):

@@ -38,7 +38,7 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
 
 
 def _export_mjcf(robot, out):
-    from pkm_dynamics.definition.robot import load_definition, resolve_robot
+    from pkm_dynamics.definition.load import load_definition, resolve_robot
 
     try:
         from pkm_dynamics.export.mjcf import export_mjcf

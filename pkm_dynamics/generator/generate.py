@@ -32,6 +32,8 @@ from pkm_dynamics.definition.parameters import (body_names, leg_names, leg_offse
                                                 parameter_values)
 from pkm_dynamics.generator import codegen, csource, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
+from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
+from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
@@ -195,18 +197,6 @@ def _preference(reg):
     return order
 
 
-def dynpar1_substitution(definition):
-    """DynPar 2 symbols as expressions of DynPar 1 symbols (first moment m·r_S, Steiner)."""
-    subs = {}
-    for sfx in [str(k) for k in range(1, definition.n_leg_joints + 1)] + ["P"]:
-        m, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz = sp.symbols(body_names(sfx, 1))
-        two = dict(zip(body_names(sfx), [
-            m, m * cx, m * cy, m * cz, ixx + m * (cy * cy + cz * cz), iyy + m * (cx * cx + cz * cz),
-            izz + m * (cx * cx + cy * cy), ixy - m * cx * cy, ixz - m * cx * cz, iyz - m * cy * cz]))
-        subs.update({sp.Symbol(k): v for k, v in two.items() if k != f"m{sfx}"})
-    return subs
-
-
 def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_input=True):
     """Python and C source of the model and its op counts.
 
@@ -230,7 +220,7 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
     for i, j in enumerate(definition.chain[:definition.coupling_joint]):
         row = {"type": j.type}
         for k, e in j.mdh.items():
-            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else e.to_sympy({})
+            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
         rows.append(row)
 
     def symbol(name):

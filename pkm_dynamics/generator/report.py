@@ -9,7 +9,7 @@ this is a development command, not part of the runtime.
 import time
 from pathlib import Path
 
-from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
 # Job 2018, Table 5.7 (method.md): OpenSYMORO (DynPar 2), Abdellatif (DynPar 3), ParaDyn (DynPar 3)

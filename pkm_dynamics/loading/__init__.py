@@ -19,7 +19,7 @@ module does, and only when a model is missing.
 """
 
 from pkm_dynamics.artifact import format as artifact
-from pkm_dynamics.definition.robot import load_definition, resolve_robot
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.core.errors import ArtifactError
 
 

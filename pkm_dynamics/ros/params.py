@@ -155,7 +155,7 @@ def _payload_inertia(v):
 
 def _package_robot_dirs():
     """The package's robots folders (source tree and/or ament share), as the library finds them."""
-    from pkm_dynamics.definition.robot import robots_dirs
+    from pkm_dynamics.definition.load import robots_dirs
     found = [str(d.resolve()) for d in robots_dirs() if d.is_dir()]
     return list(dict.fromkeys(found)) or [str(Path(__file__).resolve().parents[2] / 'config' / 'robots')]
 

@@ -58,7 +58,7 @@ def _confined(robot, allowed_dirs):
     """The definition file of ``robot`` (a name or a path), only inside ``allowed_dirs`` and only
     if it is small enough; nothing of the file is read before these checks."""
     from pkm_dynamics import DefinitionError
-    from pkm_dynamics.definition.robot import resolve_robot
+    from pkm_dynamics.definition.load import resolve_robot
     try:
         path = Path(resolve_robot(robot)).resolve()
     except DefinitionError:
@@ -76,7 +76,7 @@ def _confined(robot, allowed_dirs):
 def prepare(robot, definition_yaml, request_dir, allowed_dirs=()):
     """Validate the request; return the absolute Path of the definition file to generate."""
     from pkm_dynamics import DefinitionError
-    from pkm_dynamics.definition.robot import load_definition, load_definition_text
+    from pkm_dynamics.definition.load import load_definition, load_definition_text
     if definition_yaml:
         raw = definition_yaml.encode('utf-8', 'surrogatepass')
         if len(raw) > MAX_DEFINITION_BYTES:

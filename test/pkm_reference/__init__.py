@@ -1,5 +1,6 @@
-"""Independent numeric references for validating generated models (tests, bag generation).
+"""Independent numeric references for validating generated models (tests, benches, the logs in bags/).
 
-Nothing in the library imports this package; it depends on Pinocchio (``pin``), which is a test
-dependency only.
+Test tooling only: it is not installed and nothing in ``pkm_dynamics`` imports it. It depends on
+Pinocchio (``pin``) and shares no code with the generator or the runtime except the definition
+reader (it is built from a definition's numbers, ``RobotDefinition.values()``).
 """

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pkm_dynamics import load_model
-from pkm_dynamics.definition.robot import resolve_robot
+from pkm_dynamics.definition.load import resolve_robot
 from ros_helpers import state_msg, trajectory, wait_for
 
 T0 = 1_700_000_000_000_000_000

@@ -27,6 +27,7 @@ import sympy as sp
 from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
                                                 parameter_values, parameter_vector)
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
+from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 METHODS = ("constraint", "newton_euler")
 TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -47,7 +48,7 @@ class Setup:
         for i, j in enumerate(definition.chain[:definition.coupling_joint]):
             row = {"type": j.type}
             for k, e in j.mdh.items():
-                row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else e.to_sympy({})
+                row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
             self.rows.append(row)
         self.free = [TWIST_AXES.index(c) for c in definition.platform_dof]
         self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
@@ -79,7 +80,7 @@ class Setup:
     def use_parameter_form(self, form, dependent=()):
         """Emit in DynPar 1 (substituting m·r_S and Steiner for the DynPar 2 symbols, loaded from
         the DynPar 1 layout) or DynPar 3 (the regrouped-away DynPar 2 parameters set to zero)."""
-        from pkm_dynamics.generator.generate import dynpar1_substitution
+        from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 
         if form == 1:
             self.subs = dynpar1_substitution(self.definition)
@@ -106,34 +107,6 @@ def _emit(name, block, outputs, loads, n_t):
     from pkm_dynamics.generator.codegen import emit_function
 
     return emit_function(name, SIGNATURE, block, outputs, loads, (), _DUMMY_C, n_t)
-
-
-def inverse(block, m):
-    """Explicit inverse of a small (≤ 3×3) matrix: staged entries, adjugate, one staged 1/det."""
-    m = block.let_matrix(m)
-    if m.shape == (1, 1):
-        return sp.Matrix([[block.let(1 / m[0, 0])]])
-    inv_det = block.let(1 / m.det(method="berkowitz"))
-    return (m.adjugate() * inv_det).applyfunc(block.let)
-
-
-def simplified_inverse(matrix):
-    """Adjugate and determinant of a generic (leg) Jacobian, each entry factored and trig-simplified.
-
-    Done once per robot on the generic leg (joint symbols only): the simplified entries are far
-    smaller than the raw ones (e.g. det = q3² sin q2 for the UPS leg), and every leg substitutes
-    its joints. Returns (adjugate, det); the inverse is adjugate / det.
-    """
-    def simp(e):
-        return sp.trigsimp(sp.factor(e))
-
-    return matrix.adjugate().applyfunc(simp), simp(matrix.det(method="berkowitz"))
-
-
-def staged_inverse(block, adjugate, det, subs):
-    """adjugate / det of a generic inverse at the substitution ``subs``, staged (one 1/det)."""
-    inv_det = block.let(1 / det.xreplace(subs))
-    return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
 
 
 def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
@@ -273,7 +246,7 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     vals = parameter_values(definition, values)
     dependent = ()
     if parameters == 3:
-        from pkm_dynamics.generator.generate import regressor_names
+        from pkm_dynamics.artifact.format import regressor_names
 
         dependent = tuple(n for n in regressor_names(definition) if n not in base_parameters)
         vals.update({n: 0.0 for n in dependent})

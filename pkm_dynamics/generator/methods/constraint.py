@@ -30,7 +30,7 @@ import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
 from pkm_dynamics.generator.leg_model import build_leg_model
-from pkm_dynamics.generator.methods import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
 
 
 def _axis(c):

@@ -34,7 +34,7 @@ import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
 from pkm_dynamics.generator.leg_model import mdh_transform
-from pkm_dynamics.generator.methods import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
 
 STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
                + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
