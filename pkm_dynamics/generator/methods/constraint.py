@@ -86,103 +86,126 @@ def body_rate_matrix(rot_free, euler, phi):
     return sp.Matrix.hstack((r2 * r3).T * _axis(euler[0]), r3.T * _axis(euler[1]), _axis(euler[2]))
 
 
-def generate(setup, euler, terms=False):
-    n, n_t, trans, rot_free = setup.n, setup.n_t, setup.trans, setup.rot
-    n_tr = len(trans)
-    z = [sp.Symbol(f"z{k}") for k in range(n)]
-    zd = [sp.Symbol(f"zd{k}") for k in range(n)]
-    zdd = [sp.Symbol(f"zdd{k}") for k in range(n)]
-    setup.loads.update({s: f"X[{k + m * n}]" for m, group in enumerate((z, zd, zdd)) for k, s in enumerate(group)})
-    phi, phid, phidd = z[n_tr:], zd[n_tr:], zdd[n_tr:]
-    rot_raw, t_raw = parametrisation(rot_free, euler, phi)
-    tb_raw = body_rate_matrix(rot_free, euler, phi)
-    # ∂R/∂φ_k, and the first and second time derivatives of R(φ): d/dt h = A ż + B q̇ needs
-    # A_rot ż_rot = S_t Ṙ p_j, and d²/dt² h needs A_rot z̈_rot + Ȧ_rot ż_rot = S_t R̈ p_j.
-    d_rot_raw = [rot_raw.diff(f) for f in phi]
-    rdot_raw = sp.zeros(3, 3)
-    for dr, r in zip(d_rot_raw, phid):
-        rdot_raw += dr * r
-    rddot_raw = _time_derivative(rdot_raw, phi, phid)
-    for dr, r in zip(d_rot_raw, phidd):
-        rddot_raw += dr * r
+class _ConstraintKinematics:
+    """What every block of the constraint method shares: the parametrisation R(φ) with its time
+    derivatives, the generic leg model and its coupling-point Jacobian, and K⁻¹ per leg."""
 
-    generic_g = [sp.Symbol("gA_x"), sp.Symbol("gA_y"), sp.Symbol("gA_z")]
+    def __init__(self, setup, euler):
+        n, trans = setup.n, setup.trans
+        self.setup, self.n, self.n_t, self.trans, self.n_tr = setup, n, setup.n_t, trans, len(trans)
+        self.z = [sp.Symbol(f"z{k}") for k in range(n)]
+        self.zd = [sp.Symbol(f"zd{k}") for k in range(n)]
+        self.zdd = [sp.Symbol(f"zdd{k}") for k in range(n)]
+        setup.loads.update({s: f"X[{k + m * n}]" for m, group in enumerate((self.z, self.zd, self.zdd))
+                            for k, s in enumerate(group)})
+        self.phi, self.phid, self.phidd = self.z[self.n_tr:], self.zd[self.n_tr:], self.zdd[self.n_tr:]
+        self.rot_raw, self.t_raw = parametrisation(setup.rot, euler, self.phi)
+        self.tb_raw = body_rate_matrix(setup.rot, euler, self.phi)
+        # ∂R/∂φ_k, and the first and second time derivatives of R(φ): d/dt h = A ż + B q̇ needs
+        # A_rot ż_rot = S_t Ṙ p_j, and d²/dt² h needs A_rot z̈_rot + Ȧ_rot ż_rot = S_t R̈ p_j.
+        self.d_rot_raw = [self.rot_raw.diff(f) for f in self.phi]
+        rdot_raw = sp.zeros(3, 3)
+        for dr, r in zip(self.d_rot_raw, self.phid):
+            rdot_raw += dr * r
+        rddot_raw = _time_derivative(rdot_raw, self.phi, self.phid)
+        for dr, r in zip(self.d_rot_raw, self.phidd):
+            rddot_raw += dr * r
+        self.rdot_raw, self.rddot_raw = rdot_raw, rddot_raw
+        self.generic_g = [sp.Symbol("gA_x"), sp.Symbol("gA_y"), sp.Symbol("gA_z")]
+        leg = build_leg_model(setup.rows, self.n_t, self._symbol)
+        self.leg = leg
+        self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
+        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
+        self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
+        if self.n_tr == 3:
+            self.adj, self.det = simplified_inverse(self.jac_generic)
 
-    def symbol(name):
-        return generic_g["xyz".index(name[-1])] if name.startswith("gA_") else setup.p(name)
+    def _symbol(self, name):
+        return self.generic_g["xyz".index(name[-1])] if name.startswith("gA_") else self.setup.p(name)
 
-    leg = build_leg_model(setup.rows, n_t, symbol)
-    jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
-    jdot_qd_generic = _time_derivative(jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)   # Ḃq̇ = −S_t R_A (.)
-    dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
-    if n_tr == 3:
-        adj, det = simplified_inverse(jac_generic)
-
-    def k_inverse(b, ls, qmap, simplified):
+    def k_inverse(self, b, ls, qmap, simplified):
         """K⁻¹, K = −B = S_t R_A J (B⁻¹ = −K⁻¹)."""
-        if n_tr == 3 and simplified:     # K⁻¹ = J⁻¹ R_Aᵀ, J⁻¹ the generic simplified one at this leg
-            return b.let_matrix(staged_inverse(b, adj, det, qmap) * ls.rotation.T)
-        jac = b.let_matrix(jac_generic.xreplace(qmap))
-        if n_tr == 3:                    # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, R_A kept apart
+        if self.n_tr == 3 and simplified:     # K⁻¹ = J⁻¹ R_Aᵀ, J⁻¹ the generic simplified one at this leg
+            return b.let_matrix(staged_inverse(b, self.adj, self.det, qmap) * ls.rotation.T)
+        jac = b.let_matrix(self.jac_generic.xreplace(qmap))
+        if self.n_tr == 3:                    # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, R_A kept apart
             return b.let_matrix(inverse(b, jac) * ls.rotation.T)
-        return inverse(b, (ls.rotation * jac).extract(trans, list(range(n_t))))
+        return inverse(b, (ls.rotation * jac).extract(self.trans, list(range(self.n_t))))
 
-    def select(vec3):
-        return vec3.extract(trans, [0])
+    def select(self, vec3):
+        return vec3.extract(self.trans, [0])
 
-    # ---- τ_z -------------------------------------------------------------------------------
-    b = Block("p")
-    rot = b.let_matrix(rot_raw)
+
+def generate(setup, euler, terms=False):
+    """Python source of ``tau`` and ``jacobian`` (and ``dynamics_terms`` with ``terms``)."""
+    kin = _ConstraintKinematics(setup, euler)
+    py_tau = setup.emit("tau", *_tau_block(kin))
+    py_jac = setup.emit("jacobian", *_jacobian_block(kin))
+    if not terms:
+        return py_tau + "\n\n" + py_jac
+    return py_tau + "\n\n" + py_jac + "\n\n" + setup.emit("dynamics_terms", *_terms_block(kin))
+
+
+def _platform_tau(kin, b):
+    """τ_P,z of the platform (Newton–Euler, in frame P for three angles, else frame 0)."""
+    setup, phi, trans = kin.setup, kin.phi, kin.trans
+    rot = b.let_matrix(kin.rot_raw)
     acc = sp.zeros(3, 1)
     for k, i in enumerate(trans):
-        acc[i] = zdd[k]
+        acc[i] = kin.zdd[k]
     m, h, inertia = setup.body("P")
     frame = OPTIONS["platform_frame"] or ("P" if len(phi) == 3 else "0")
     if frame == "P":
         # Newton–Euler in frame P: ω_P = T_b φ̇, ω̇_P = T_b φ̈ + Ṫ_b φ̇; τ_P,z = [(R F_P)_t; T_bᵀ M_P]
-        rates = tb_raw
+        rates = kin.tb_raw
         ag = b.let_matrix(rot.T * (acc - setup.gravity()))
         h_f, i_f = h, inertia
     else:
         # Newton–Euler in frame 0: ω = T φ̇, ω̇ = T φ̈ + Ṫ φ̇, h and I rotated; τ_P,z = [F_t; Tᵀ M]
-        rates = t_raw
+        rates = kin.t_raw
         ag = acc - setup.gravity()
         h_f = b.let_matrix(rot * h)
         i_f = b.let_matrix(rot * b.let_matrix(inertia * rot.T))
     if phi:
-        rd_raw = rates * sp.Matrix(phid)
+        rd_raw = rates * sp.Matrix(kin.phid)
         w = b.let_matrix(rd_raw)
-        dw = b.let_matrix(rates * sp.Matrix(phidd) + _time_derivative(rd_raw, phi, phid))
+        dw = b.let_matrix(rates * sp.Matrix(kin.phidd) + _time_derivative(rd_raw, phi, kin.phid))
     else:
         w = dw = sp.zeros(3, 1)
     force = b.let_matrix(m * ag + dw.cross(h_f) + w.cross(b.let_matrix(w.cross(h_f))))
     moment = b.let_matrix(i_f * dw + w.cross(b.let_matrix(i_f * w)) + h_f.cross(ag))
     if frame == "P":
         force = b.let_matrix(rot * force)
-    tau_z = list(select(force)) + list(rates.T * moment)
+    return list(kin.select(force)) + list(rates.T * moment)
 
-    rdot = b.let_matrix(rdot_raw)
-    rddot = b.let_matrix(rddot_raw)
-    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
-    zd_t, zdd_t = sp.Matrix(zd[:n_tr]), sp.Matrix(zdd[:n_tr])
+
+def _tau_block(kin):
+    """τ_z = τ_P,z + Σ_j J_z^{qjᵀ} τ_j (3.26), right to left: u_j = −B⁻ᵀ τ_j, then Aᵀ u_j."""
+    b = Block("p")
+    tau_z = _platform_tau(kin, b)
+    leg, n_tr, phi = kin.leg, kin.n_tr, kin.phi
+    rdot = b.let_matrix(kin.rdot_raw)
+    rddot = b.let_matrix(kin.rddot_raw)
+    d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
+    zd_t, zdd_t = sp.Matrix(kin.zd[:n_tr]), sp.Matrix(kin.zdd[:n_tr])
     moments = sp.zeros(3, 3)       # Σ_j u_j p_jᵀ: the rotational rows of Σ_j A_jᵀ u_j
-    for ls in setup.legs:
+    for ls in kin.setup.legs:
         qmap = dict(zip(leg.q, ls.q))
-        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
-        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))           # −B⁻¹ A ż
+        k_inv = kin.k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        qd = b.let_matrix(k_inv * (zd_t + kin.select(rdot * ls.coupling)))           # −B⁻¹ A ż
         subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
-        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
-        qdd = b.let_matrix(k_inv * (zdd_t + select(rddot * ls.coupling) - kdot_qd))  # −B⁻¹(A z̈ + Ȧż + Ḃq̇)
-        subs = {**subs_qd, **dict(zip(leg.qdd, qdd)), **dict(zip(generic_g, ls.gravity))}
-        tau_j = b.let_matrix(dyn_generic.xreplace(subs))
+        kdot_qd = kin.select(ls.rotation * b.let_matrix(kin.jdot_qd_generic.xreplace(subs_qd)))
+        qdd = b.let_matrix(k_inv * (zdd_t + kin.select(rddot * ls.coupling) - kdot_qd))  # −B⁻¹(A z̈ + Ȧż + Ḃq̇)
+        subs = {**subs_qd, **dict(zip(leg.qdd, qdd)), **dict(zip(kin.generic_g, ls.gravity))}
+        tau_j = b.let_matrix(kin.dyn_generic.xreplace(subs))
         u = b.let_matrix(k_inv.T * tau_j)                                # −B⁻ᵀ τ_j
         tau_z[:n_tr] = [acc_k + s for acc_k, s in zip(tau_z, list(u))]   # translational rows: Iᵀ u
         if phi and not OPTIONS["accumulate_moments"]:
             for k, dr in enumerate(d_rot):
-                tau_z[n_tr + k] += (u.T * select(b.let_matrix(dr * ls.coupling)))[0]
+                tau_z[n_tr + k] += (u.T * kin.select(b.let_matrix(dr * ls.coupling)))[0]
         elif phi:
             u3 = sp.zeros(3, 1)
-            for k, i in enumerate(trans):
+            for k, i in enumerate(kin.trans):
                 u3[i] = u[k]
             moments += u3 * ls.coupling.T
     if phi and OPTIONS["accumulate_moments"]:
@@ -191,68 +214,82 @@ def generate(setup, euler, terms=False):
         w_acc = b.let_matrix(moments)
         for k, dr in enumerate(d_rot):
             tau_z[n_tr + k] += sum(dr[i, j] * w_acc[i, j] for i in range(3) for j in range(3))
-    py_tau = setup.emit("tau", b, tau_z)
+    return b, tau_z
 
-    # ---- J_z^{qa} = −B⁻¹ A, active rows ----------------------------------------------------
+
+def _jacobian_block(kin):
+    """J_z^{qa} = −B⁻¹ A, the active row of every leg (3.32/3.33)."""
     b = Block("p")
-    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
+    d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
     rows = []
-    for ls in setup.legs:
-        qmap = dict(zip(leg.q, ls.q))
-        row = k_inverse(b, ls, qmap, "jacobian" in OPTIONS["simplify_inverse"])[ls.active, :]
+    for ls in kin.setup.legs:
+        qmap = dict(zip(kin.leg.q, ls.q))
+        row = kin.k_inverse(b, ls, qmap, "jacobian" in OPTIONS["simplify_inverse"])[ls.active, :]
         rows += list(row)
-        if phi:
+        if kin.phi:
             r3 = sp.zeros(3, 1)
-            for k, i in enumerate(trans):
+            for k, i in enumerate(kin.trans):
                 r3[i] = row[k]
             rows += [(r3.T * b.let_matrix(dr * ls.coupling))[0] for dr in d_rot]
-    py_jac = setup.emit("jacobian", b, rows)
-    if not terms:
-        return py_tau + "\n\n" + py_jac
+    return b, rows
 
-    # ---- M_z, c_z, g_z (3.27–3.29): τ_z = M_z z̈ + c_z + g_z -----------------------------------
-    b = Block("p")
-    rot = b.let_matrix(rot_raw)
+
+def _platform_terms(kin, b):
+    """M_P,z, c_P,z, g_P,z of the platform in frame P (linear in z̈ and in g): the columns of M
+    from unit z̈, c from ż, g from g."""
+    setup, phi, n = kin.setup, kin.phi, kin.n
+    rot = b.let_matrix(kin.rot_raw)
+    m, h, inertia = setup.body("P")
     grav = setup.gravity()
+    acc = sp.zeros(3, 1)
+    for k, i in enumerate(kin.trans):
+        acc[i] = kin.zdd[k]
     if phi:
-        w_raw = tb_raw * sp.Matrix(phid)
-        dw_raw = tb_raw * sp.Matrix(phidd) + _time_derivative(w_raw, phi, phid)
+        w_raw = kin.tb_raw * sp.Matrix(kin.phid)
+        dw_raw = kin.tb_raw * sp.Matrix(kin.phidd) + _time_derivative(w_raw, phi, kin.phid)
     else:
         w_raw = dw_raw = sp.zeros(3, 1)
     w = b.let_matrix(w_raw)
     wh = b.let_matrix(w.cross(h))
     iw = b.let_matrix(inertia * w)
-    ag_raw = rot.T * (acc - grav)
-    # platform in frame P (linear in z̈ and in g): columns of M_P,z from unit z̈, c from ż, g from g
+
     def platform(ag_, dw_, with_velocity):
         f = m * ag_ + dw_.cross(h) + (w.cross(wh) if with_velocity else sp.zeros(3, 1))
         mo = inertia * dw_ + (w.cross(iw) if with_velocity else sp.zeros(3, 1)) + h.cross(ag_)
-        return list(select(rot * f)) + list(tb_raw.T * mo)
+        return list(kin.select(rot * f)) + list(kin.tb_raw.T * mo)
 
-    zero_zdd = {s_: 0 for s_ in zdd}
+    zero_zdd = {s_: 0 for s_ in kin.zdd}
     mass = [[0] * n for _ in range(n)]
     for k in range(n):
-        unit = {s_: (1 if j == k else 0) for j, s_ in enumerate(zdd)}
+        unit = {s_: (1 if j == k else 0) for j, s_ in enumerate(kin.zdd)}
         col = platform((rot.T * acc).xreplace(unit), dw_raw.xreplace(unit) - dw_raw.xreplace(zero_zdd), False)
         for i in range(n):
             mass[i][k] = col[i]
     cor = platform(sp.zeros(3, 1), dw_raw.xreplace(zero_zdd), True)
     grv = platform(b.let_matrix(-rot.T * grav), sp.zeros(3, 1), False)
-    rdot = b.let_matrix(rdot_raw)
-    rddot0 = b.let_matrix(rddot_raw.xreplace(zero_zdd))
-    d_rot = [b.let_matrix(dr) for dr in d_rot_raw]
-    zd_t = sp.Matrix(zd[:n_tr])
-    for ls in setup.legs:
+    return mass, cor, grv, zero_zdd
+
+
+def _terms_block(kin):
+    """M_z, c_z, g_z (3.27–3.29), τ_z = M_z z̈ + c_z + g_z: platform plus J_z^{qjᵀ} (M_j, c_j, g_j)."""
+    b = Block("p")
+    mass, cor, grv, zero_zdd = _platform_terms(kin, b)
+    leg, n = kin.leg, kin.n
+    rdot = b.let_matrix(kin.rdot_raw)
+    rddot0 = b.let_matrix(kin.rddot_raw.xreplace(zero_zdd))
+    d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
+    zd_t = sp.Matrix(kin.zd[:kin.n_tr])
+    for ls in kin.setup.legs:
         qmap = dict(zip(leg.q, ls.q))
-        k_inv = k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
+        k_inv = kin.k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
         # J_z^{qj} = −B⁻¹A = K⁻¹ [I, S_t ∂R/∂φ_k p_j]
-        a_mat = sp.Matrix.hstack(sp.eye(n_tr), *[select(b.let_matrix(dr * ls.coupling)) for dr in d_rot])
+        a_mat = sp.Matrix.hstack(sp.eye(kin.n_tr), *[kin.select(b.let_matrix(dr * ls.coupling)) for dr in d_rot])
         jz = b.let_matrix(k_inv * a_mat)
-        qd = b.let_matrix(k_inv * (zd_t + select(rdot * ls.coupling)))
+        qd = b.let_matrix(k_inv * (zd_t + kin.select(rdot * ls.coupling)))
         subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
-        kdot_qd = select(ls.rotation * b.let_matrix(jdot_qd_generic.xreplace(subs_qd)))
-        qdd0 = b.let_matrix(k_inv * (select(rddot0 * ls.coupling) - kdot_qd))      # J̇_z^{qj} ż
-        subs = {**subs_qd, **dict(zip(generic_g, ls.gravity))}
+        kdot_qd = kin.select(ls.rotation * b.let_matrix(kin.jdot_qd_generic.xreplace(subs_qd)))
+        qdd0 = b.let_matrix(k_inv * (kin.select(rddot0 * ls.coupling) - kdot_qd))      # J̇_z^{qj} ż
+        subs = {**subs_qd, **dict(zip(kin.generic_g, ls.gravity))}
         mj = b.let_matrix(leg.mass_matrix.xreplace(qmap))
         mjz = b.let_matrix(mj * jz)
         m_share = jz.T * mjz
@@ -263,5 +300,4 @@ def generate(setup, euler, terms=False):
                 mass[i][k] += b.let(m_share[i, k])
             cor[i] += b.let(c_share[i])
             grv[i] += b.let(g_share[i])
-    py_terms = setup.emit("dynamics_terms", b, [x for row in mass for x in row] + cor + grv)
-    return py_tau + "\n\n" + py_jac + "\n\n" + py_terms
+    return b, [x for row in mass for x in row] + cor + grv
