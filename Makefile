@@ -89,10 +89,10 @@ test-ros: venv
 
 demo: venv
 	$(ROSENV) cd $(CURDIR) && if [ -f pkm_dynamics/ros/demo.py ]; then \
-	  $(VPY) -m pkm_dynamics.ros.demo; else $(VPY) -m pkm_dynamics.demo; fi
+	  $(VPY) -m pkm_dynamics.ros.demo; else $(VPY) -m pkm_dynamics.cli.demo; fi
 
 demo-lib: venv
-	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.demo
+	$(ROSENV) cd $(CURDIR) && $(VPY) -m pkm_dynamics.cli.demo
 
 # Every benchmark except the 10-minute soak (make soak). Each one replaces its own section of
 # docs/benchmarks.md (date, commit, machine and load included; bench/benchmarks_doc.py): core and

@@ -26,11 +26,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks_doc import Run, table  # noqa: E402  (bench/, the script's own folder)
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.artifact import read_provenance  # noqa: E402
-from pkm_dynamics.definition import load_definition, resolve_robot  # noqa: E402
+from pkm_dynamics.artifact.format import read_provenance  # noqa: E402
+from pkm_dynamics.definition.load import load_definition, resolve_robot  # noqa: E402
 from pkm_dynamics.generator.generate import generate_model  # noqa: E402
 from pkm_dynamics.generator.job2018 import table_5_7  # noqa: E402
-from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 ROBOTS = ["3RRR", "3RPR", "delta", "4PRRR", "6UPS"]
 

@@ -20,7 +20,7 @@ import pytest
 
 from mdh_fk import branch_offset, leg_point_in_base, other_solutions
 from pkm_dynamics import ArtifactError, IKError, load_model
-from pkm_dynamics.reference.pinocchio_reference import ReferenceModel
+from pkm_reference.pinocchio_reference import ReferenceModel
 
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "config" / "robots"
 EXTRA_DIR = Path(__file__).resolve().parent / "robots"

@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition import load_definition
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.definition.load import load_definition
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 PYTHON = str(REPO / ".venv" / "bin" / "python") if (REPO / ".venv" / "bin" / "python").is_file() else sys.executable

@@ -13,9 +13,9 @@ import pytest
 
 from mdh_fk import coupling_point
 from pkm_dynamics import load_model
-from pkm_dynamics.native import geometry_vector
-from pkm_dynamics.rotations import quaternion_rows
-from pkm_dynamics.trajectory import random_states
+from pkm_dynamics.core.rotations import quaternion_rows
+from pkm_dynamics.kinematics.trajectory import random_states
+from pkm_dynamics.runtime.native import geometry_vector
 
 HERE = Path(__file__).resolve().parent
 # 3T3R in the leg frame, planar (reduced rows), 3T0R, and one robot outside config/robots

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.rotations import axis_rotation, matrix_to_quaternion
+from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 STEP = 1e-6

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from pkm_dynamics.generator.job2018 import METHODS, TABLE_FILE, method_labels, table_5_7
-from pkm_dynamics.report import build_report
+from pkm_dynamics.generator.report import build_report
 
 REPO = Path(__file__).resolve().parent.parent
 
