@@ -1,4 +1,4 @@
-# Planar 3-PRR (2T1R), a structure that is not in config/robots (test robot, issue 8 item 13).
+# Planar 3-PRR (2T1R), a structure that is not in config/robots (a test robot).
 # Each leg: an active linear carriage on a straight rail in the base plane, a passive revolute
 # joint on the carriage, one rod, and the passive revolute coupling joint on the platform. The
 # rail of leg i runs tangentially (along y of A_i) at distance rb from the centre, x of A_i points

@@ -1,4 +1,4 @@
-# Linear Delta as 3-PUU (3T0R), a structure that is not in config/robots (test robot, issue 8 item 13).
+# Linear Delta as 3-PUU (3T0R), a structure that is not in config/robots (a test robot).
 # Each leg: an active vertical carriage (prismatic along z of A_i), a universal joint on the
 # carriage (q2 about the horizontal tangent of the base circle, q3 normal to it), one rod of length
 # l, and a universal coupling joint on the platform (massless, not in the dynamics), the single-rod

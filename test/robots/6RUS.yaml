@@ -1,4 +1,4 @@
-# 6-RUS hexapod (3T3R), a structure that is not in config/robots (test robot, issue 8 item 13).
+# 6-RUS hexapod (3T3R), a structure that is not in config/robots (a test robot).
 # Each leg: an active revolute crank (axis horizontal, tangent to the base circle), a universal
 # joint at the crank end (q2 parallel to the crank axis, q3 normal to it), one rod, and a spherical
 # coupling joint on the platform (massless, not in the dynamics). The six cranks sit in three pairs

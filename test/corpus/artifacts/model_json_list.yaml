@@ -1,6 +1,6 @@
-# Artifact corpus case (issue 8 item 7): applied to a fresh copy of the 3RRR artifact;
+# Artifact corpus case: applied to a fresh copy of the 3RRR artifact;
 # ops and fields are described in test/test_artifact_corpus.py.
-description: model.json is a JSON list (issue 8 item 7)
+description: model.json is a JSON list
 robot: 3RRR
 tamper:
 - op: replace

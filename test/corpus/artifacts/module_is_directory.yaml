@@ -1,4 +1,4 @@
-# Artifact corpus case (issue 8 item 7): applied to a fresh copy of the 3RRR artifact;
+# Artifact corpus case: applied to a fresh copy of the 3RRR artifact;
 # ops and fields are described in test/test_artifact_corpus.py.
 description: model_functions.py is a directory
 robot: 3RRR

@@ -1,6 +1,6 @@
-# Artifact corpus case (issue 8 item 7): applied to a fresh copy of the 3RRR artifact;
+# Artifact corpus case: applied to a fresh copy of the 3RRR artifact;
 # ops and fields are described in test/test_artifact_corpus.py.
-description: two parameter names swapped, checksum not updated (issue 8 item 7)
+description: two parameter names swapped, checksum not updated
 robot: 3RRR
 tamper:
 - op: swap

@@ -1,4 +1,4 @@
-description: delta at the far pose of issue 8 (home mode)
+description: delta at a far pose (home mode)
 robot: delta
 entry: inverse_dynamics
 input:

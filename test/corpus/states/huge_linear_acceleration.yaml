@@ -1,4 +1,4 @@
-description: 'linear_acceleration 1e308 (issue 8 item 5): the wrench overflows'
+description: 'linear_acceleration 1e308: the wrench overflows'
 robot: 3RRR
 entry: inverse_dynamics
 input:

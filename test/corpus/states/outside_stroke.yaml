@@ -1,4 +1,4 @@
-description: '6UPS at z = 5 m: leg stroke above its limit (issue 8 item 12)'
+description: '6UPS at z = 5 m: leg stroke above its limit'
 robot: 6UPS
 entry: inverse_dynamics
 input:
