@@ -1,4 +1,4 @@
-"""One semantics for both backends (issue 8 item 5), over the state corpus and random states.
+"""One semantics for both backends, over the state corpus and random states.
 
 ``test/corpus/states/*.yaml``: one case per file with ``description``, ``robot``, ``entry``
 (inverse_dynamics, batch, dynamics_terms, regressor, into), ``input`` (the state; ``position:
