@@ -412,10 +412,11 @@ def test_limits_give_the_python_verdicts(built):
 
 
 def test_assembly_mode_gives_the_python_verdicts(built):
-    """The delta of issue 8 (home, a far pose, home) and a warm start poisoned with another branch of
-    leg 1: the C library stays in the assembly mode of ik_seed as the Python model does."""
+    """A delta sequence (home, a far pose, home) and a warm start poisoned with another branch of
+    leg 1 (found by test_assembly_mode's own forward kinematics): the C library stays in the
+    assembly mode of ik_seed as the Python model does."""
     sys.path.insert(0, str(HERE))
-    from test_assembly_mode import FAR, ik_solutions_at_home
+    from test_assembly_mode import FAR, other_branches_at_home
 
     b = built("delta")
     model = load_model(b.path, backend="python")     # the NumPy evaluator: independent of the C kernel
@@ -424,7 +425,7 @@ def test_assembly_mode_gives_the_python_verdicts(built):
     far[:3] = FAR
     rows = [home, far, home, far, home] + good_rows(model, 10)
     compare(b.run(b.eval, stdin=lines_of(rows)), python_stream(model, rows), "delta far/home eval")
-    others = [v[0] for k, v in ik_solutions_at_home(model, 0).items() if max(abs(x) for x in k) > 1e-4]
+    others, _ = other_branches_at_home(model, 0)
     assert others
     for wrong in others:
         data = model.create_data()
