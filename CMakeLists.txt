@@ -64,21 +64,66 @@ if(NOT PKM_DYNAMICS_INTERFACES_ONLY)
     PATTERN "*.pyc" EXCLUDE
     PATTERN "*.so" EXCLUDE)
 
-  # Executables where `ros2 run pkm_dynamics <exe>` looks (lib/<package>); the shebang is the
-  # interpreter CMake found (the one whose site-packages PYTHON_INSTALL_DIR is), as setuptools does.
+  # Executables where `ros2 run pkm_dynamics <exe>` looks (lib/<package>): one per console script of
+  # setup.py (test/ros/test_packaging.py checks that they agree). The shebang is the interpreter
+  # CMake found (the one whose site-packages PYTHON_INSTALL_DIR is), as setuptools does.
+  # configure_file keeps the template's mode (0644); `ros2 run` lists only files with the execute
+  # bit (ros2pkg get_executable_paths), and `--symlink-install` links the installed name to this
+  # build-tree file, so the file itself gets mode 0755 (file(COPY ... FILE_PERMISSIONS), any CMake).
   get_executable_path(_python Python3::Interpreter CONFIGURE)
-  foreach(_entry "pkm_dynamics_node:pkm_dynamics.ros.node" "pkm-dynamics:pkm_dynamics.cli.main")
+  foreach(_entry
+      "pkm_dynamics_node:pkm_dynamics.ros.node"
+      "pkm_dynamics_sim:pkm_dynamics.ros.sim_node"
+      "pkm-dynamics:pkm_dynamics.cli.main")
     string(REPLACE ":" ";" _entry "${_entry}")
     list(GET _entry 0 PKM_EXE_NAME)
     list(GET _entry 1 PKM_EXE_MODULE)
     set(PKM_PYTHON "${_python}")
-    configure_file(resource/console_script.py.in "${CMAKE_CURRENT_BINARY_DIR}/scripts/${PKM_EXE_NAME}" @ONLY)
+    configure_file(resource/console_script.py.in
+      "${CMAKE_CURRENT_BINARY_DIR}/scripts_in/${PKM_EXE_NAME}" @ONLY)
+    file(COPY "${CMAKE_CURRENT_BINARY_DIR}/scripts_in/${PKM_EXE_NAME}"
+      DESTINATION "${CMAKE_CURRENT_BINARY_DIR}/scripts"
+      FILE_PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE
+      WORLD_READ WORLD_EXECUTE)
     install(PROGRAMS "${CMAKE_CURRENT_BINARY_DIR}/scripts/${PKM_EXE_NAME}"
       DESTINATION lib/${PROJECT_NAME})
   endforeach()
   # the CLI also on PATH after sourcing the install (ament's path hook adds <prefix>/bin)
   install(PROGRAMS "${CMAKE_CURRENT_BINARY_DIR}/scripts/pkm-dynamics" DESTINATION bin)
 
+  # `colcon test` / ctest: a fast subset of the pytest suite against the installed package, and the
+  # linters of Jazzy packages (ament_lint_auto has no wheel, so they are named one by one). The
+  # project's line length (120) and docstring style (a one-line summary that may run on, no
+  # trailing period rule) are set in resource/ament_flake8.ini and the pep257 ignore list.
+  if(BUILD_TESTING)
+    find_package(ament_cmake_pytest REQUIRED)
+    foreach(_fast test_expressions test_definition test_structure)
+      ament_add_pytest_test(${_fast} "test/${_fast}.py"
+        WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}"
+        ENV "PKM_DYNAMICS_CACHE=${CMAKE_CURRENT_BINARY_DIR}/models"
+        TIMEOUT 600)
+    endforeach()
+    find_package(ament_cmake_flake8 QUIET)
+    if(ament_cmake_flake8_FOUND)
+      ament_flake8(CONFIG_FILE "${CMAKE_CURRENT_SOURCE_DIR}/resource/ament_flake8.ini"
+        pkm_dynamics launch setup.py)
+    endif()
+    find_package(ament_cmake_pep257 QUIET)
+    if(ament_cmake_pep257_FOUND)
+      ament_pep257(pkm_dynamics --add-ignore D205 D209 D213 D400 D401 D403 D415)
+    endif()
+  endif()
+
+else()
+  # The dev venv's editable install owns the `pkm-dynamics` distribution metadata (its console
+  # scripts find their entry points through it). rosidl_generator_py installs a second
+  # pkm_dynamics egg-info without entry points; placed earlier on sys.path (PYTHONPATH after
+  # sourcing tools/ros_env.sh), it shadows the editable one. Install rules run in declaration
+  # order, so this one removes it after rosidl's rule has put it there.
+  install(CODE "file(GLOB _pkm_eggs \"\${CMAKE_INSTALL_PREFIX}/${PYTHON_INSTALL_DIR}/${PROJECT_NAME}-*.egg-info\")
+    if(_pkm_eggs)
+      file(REMOVE_RECURSE \${_pkm_eggs})
+    endif()")
 endif()
 
 # launch and config files also in the interfaces-only build: the ament index then names a complete

@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 from pkm_dynamics.definition import expressions
-from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, Body, Joint, Leg, RobotDefinition
+from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg, RobotDefinition
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 
@@ -405,7 +405,7 @@ def _read_chain(r, data, dof_t, dof_ok):
         raw_chain = []
     for i, row in enumerate(raw_chain):
         p = f"chain[{i}]"
-        if not r.keys(row, p, ("type",), MDH_KEYS + ("limits",)):
+        if not r.keys(row, p, ("type",), MDH_KEYS + ("limits",) + RATE_LIMIT_KEYS):
             chain.append(Joint("R", {k: expressions.parse(0) for k in MDH_KEYS}))
             continue
         jtype = row.get("type", "R")
@@ -413,7 +413,8 @@ def _read_chain(r, data, dof_t, dof_ok):
             r.err(f"{p}.type", f"expected 'R' or 'P', got {_kind(jtype)}")
             jtype = "R"
         limits = r.vector(row["limits"], f"{p}.limits", 2) if "limits" in row else None   # optional (runtime)
-        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}, limits))
+        rates = {k: r.expr(row[k], f"{p}.{k}") for k in RATE_LIMIT_KEYS if k in row}   # optional (exports)
+        chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}, limits, **rates))
 
     cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
     if cj is not None and chain and not 2 <= cj <= len(chain):

@@ -25,6 +25,9 @@ DOF_SETS = {
     ("x", "y", "z", "rz"): "3T1R", ("x", "y", "z", "rx", "ry", "rz"): "3T3R",
 }
 MDH_KEYS = ("gamma", "b", "alpha", "d", "theta", "r")
+# optional chain-row bounds of |effort| (N or N*m) and |q_j'| (m/s or rad/s): read by the exports
+# (URDF <limit>), never applied by the dynamics
+RATE_LIMIT_KEYS = ("effort_limit", "velocity_limit")
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,8 @@ class Joint:
     type: str                  # 'R' or 'P'
     mdh: dict                  # key -> Expr for gamma, b, alpha, d, theta, r
     limits: tuple = None       # optional (lo, hi) Expr of the joint variable q_j (rad for R, m for P): a value
+    effort_limit: expressions.Expr = None     # optional bound of |effort| (N for P, N*m for R): a value
+    velocity_limit: expressions.Expr = None   # optional bound of |q_j'| (m/s for P, rad/s for R): a value
 
 
 @dataclass(frozen=True)
@@ -89,6 +94,7 @@ class Values:
     home_position: np.ndarray
     home_rotation: np.ndarray
     limits: tuple = ()         # per chain row: (lo, hi) floats or None (workspace only: not in the hash)
+    rate_limits: tuple = ()    # per chain row: {effort_limit/velocity_limit: float} given (exports only: not hashed)
 
     def canonical(self):
         def arr(a):
@@ -184,6 +190,7 @@ class RobotDefinition:
                                                                     f"chain[{i}].{{}}", MDH_KEYS)))}
                  for i, j in enumerate(self.chain)]
         limits = tuple(_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
+        rates = tuple(_rate_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
         body_values = [g.body(i, b, f"links[{i}]") for i, b in enumerate(self.links)]
         plat = g.body("platform", self.platform, "platform")
         if links is not None:
@@ -207,7 +214,7 @@ class RobotDefinition:
             problems += g.body_problems(plat, "platform")
         if problems:
             raise DefinitionError(problems, self.source)
-        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits)
+        return Values(consts, chain, body_values, plat, legs, grav, home_p, home_r, limits, rates)
 
     def _merged_constants(self, constants):
         """The definition's constants with the overrides (DefinitionError naming each bad one)."""
@@ -326,6 +333,22 @@ def _limit_values(joint, i, coupling_joint, groups, problems):
     if not lo < hi:
         problems.append(f"chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
     return (lo, hi)
+
+
+def _rate_limit_values(joint, i, coupling_joint, groups, problems):
+    """{key: positive float} of chain row i's optional effort_limit / velocity_limit."""
+    given = [(k, getattr(joint, k)) for k in RATE_LIMIT_KEYS if getattr(joint, k) is not None]
+    if given and i >= coupling_joint - 1:
+        problems.append(f"chain[{i}].{given[0][0]}: limits on the coupling joint and the rows after it are not "
+                        f"supported (they carry no effort); limit the leg joints 1 .. {coupling_joint - 1}")
+        return {}
+    out = {}
+    for k, expr in given:
+        (value,) = groups.numbers((k, i), (expr,), f"chain[{i}].{k}")
+        if not value > 0:
+            problems.append(f"chain[{i}].{k}: expected a positive bound, got {value:.6g}")
+        out[k] = value
+    return out
 
 
 def _sha256(obj):

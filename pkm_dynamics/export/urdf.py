@@ -13,16 +13,26 @@ Frames: ``base`` is frame 0 (the robot base, REP-103); ``leg<i>_link<j>`` is MDH
 part of its MDH row as origin and axis z, so its position is the MDH joint variable. Link
 inertials: mass, CoM and inertia about the CoM in the link's own frame (the definition's values,
 already in MDH frame j / frame P); coupling rows are massless, as in the dynamics model.
+
+Joint limits: a row with ``limits`` gives its joints ``lower``/``upper`` (an R row is then
+``revolute``, otherwise ``continuous``); a P row without them gets +-PRISMATIC_RANGE, since URDF
+requires a range there. ``effort``/``velocity`` are the row's ``effort_limit``/``velocity_limit``;
+a bound the definition does not give is written as UNBOUNDED (the largest double, the value
+ros2_control's JointLimits::disable_all_limits uses for "no limit"), never 0: hardware_interface
+reads ``effort="0"`` as a limit of 0 and its saturation limiter clamps every effort command to 0,
+and it zeroes the effort that pushes a joint faster than ``velocity``.
 """
 
 import math
+import sys
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from pkm_dynamics.kinematics import leg_frames
 
-PRISMATIC_RANGE = 10.0      # m: URDF needs limits on prismatic joints; the model has none here
+PRISMATIC_RANGE = 10.0      # m: URDF needs a range on prismatic joints; a row without ``limits`` gets +-this
+UNBOUNDED = sys.float_info.max   # effort/velocity of a <limit> the definition leaves open (module docstring)
 
 
 def joint_names(definition):
@@ -71,13 +81,31 @@ def _link(name, body=None):
     return f'  <link name="{name}">\n{_inertial(body, "    ")}  </link>\n'
 
 
-def _joint(name, kind, parent, child, t, comment=""):
+def _limit(kind, position_limits, rates):
+    """The <limit> element of a joint (module docstring), or "" where URDF needs none."""
+    if kind == "fixed" or (kind == "continuous" and not rates):
+        return ""
+    effort = rates.get("effort_limit", UNBOUNDED)
+    velocity = rates.get("velocity_limit", UNBOUNDED)
+    if kind == "continuous":
+        return f'\n    <limit effort="{_num(effort)}" velocity="{_num(velocity)}"/>'
+    lo, hi = position_limits if position_limits is not None else (-PRISMATIC_RANGE, PRISMATIC_RANGE)
+    return (f'\n    <limit lower="{_num(lo)}" upper="{_num(hi)}" effort="{_num(effort)}" '
+            f'velocity="{_num(velocity)}"/>')
+
+
+def _joint(name, kind, parent, child, t, comment="", position_limits=None, rates=None):
     axis = '\n    <axis xyz="0 0 1"/>' if kind != "fixed" else ""
-    limit = (f'\n    <limit lower="{-PRISMATIC_RANGE}" upper="{PRISMATIC_RANGE}" effort="0" velocity="0"/>'
-             if kind == "prismatic" else "")
+    limit = _limit(kind, position_limits, rates or {})
     note = f"  <!-- {comment} -->\n" if comment else ""
     return (f'{note}  <joint name="{name}" type="{kind}">\n    <parent link="{parent}"/>\n'
             f'    <child link="{child}"/>\n    {_origin(t)}{axis}{limit}\n  </joint>\n')
+
+
+def _joint_kind(row_type, position_limits):
+    if row_type == "P":
+        return "prismatic"
+    return "revolute" if position_limits is not None else "continuous"
 
 
 def ros2_control_block(definition, plugin="mock_components/GenericSystem"):
@@ -102,10 +130,12 @@ def _leg_xml(definition, values, i, names, attachment):
         body = values.links[j - 1] if j < c else None
         role = ("actuated" if j == leg.active_joint else
                 "coupling joint" if j == c else "coupling row (massless)" if j > c else "passive")
+        position_limits = values.limits[j - 1] if j <= len(values.limits) else None
+        rates = values.rate_limits[j - 1] if j <= len(values.rate_limits) else {}
         out.append(_link(f"leg{i + 1}_link{j}", body))
-        out.append(_joint(names[j - 1], "continuous" if row["type"] == "R" else "prismatic",
+        out.append(_joint(names[j - 1], _joint_kind(row["type"], position_limits),
                           f"leg{i + 1}_link{j - 1}", f"leg{i + 1}_link{j}", leg_frames.mdh_offset(row),
-                          f"leg {i + 1}, MDH row {j}: {role}"))
+                          f"leg {i + 1}, MDH row {j}: {role}", position_limits, rates))
     if attachment is not None:
         out.append(_joint("platform_joint", "fixed", f"leg{i + 1}_link{len(values.chain)}", "platform",
                           attachment, "loop closure: the platform is carried by leg 1's last frame "

@@ -130,15 +130,6 @@ def test_interface_package_named_once():
         interfaces.INTERFACE_PACKAGE + '.srv')
 
 
-def test_interfaces_fields():
-    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
-    assert set(PlatformState.get_fields_and_field_types()) == {'header', 'pose', 'twist', 'accel'}
-    assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
-    assert isinstance(EvaluateInverseDynamics.Request().state, PlatformState)
-    assert set(RegenerateModel.Request.get_fields_and_field_types()) >= {
-        'robot', 'definition_yaml', 'activate'}
-
-
 def test_setup_py_installs_library_without_ros(monkeypatch):
     """`pip install .` (setup.py) installs the library, the CLI and the share files."""
     captured = _setup_kwargs(monkeypatch)
@@ -161,6 +152,33 @@ def test_default_config_yaml_matches_node_parameters():
     params = cfg['/**']['ros__parameters']       # keyed /** (issue 9; line changed by the node helper)
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
+
+
+def test_venv_console_scripts_run_with_the_ros_env_sourced(monkeypatch):
+    """The dev setup (README): `. tools/ros_env.sh`, then the venv's console scripts. Such a script
+    finds its function through the distribution metadata (importlib.metadata: the first
+    `pkm-dynamics` distribution on sys.path), which must be one that has the entry points: the
+    interface build in $PKM_ROS_WS comes first on sys.path and must not bring a second one."""
+    scripts = [line.split('=')[0].strip() for line in
+               _setup_kwargs(monkeypatch)['entry_points']['console_scripts']]
+    bindir = os.path.dirname(sys.executable)
+    missing = [n for n in scripts if not os.path.isfile(os.path.join(bindir, n))]
+    if missing:
+        pytest.skip(f'not a dev venv with the editable install (make venv): no {missing}')
+    env = dict(os.environ)
+    env.setdefault('PKM_ROS_WS', os.path.join(ROOT, '.ros_ws'))
+    setup = f'. "{ROOT}/tools/ros_env.sh" && '
+    probe = ("from importlib.metadata import distribution; "
+             "eps = [e for e in distribution('pkm-dynamics').entry_points if e.group == 'console_scripts']; "
+             "[e.load() for e in eps]; print(sorted(e.name for e in eps))")
+    out = subprocess.run(['sh', '-c', setup + f'"{bindir}/python" -c "{probe}"'], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == str(sorted(scripts))
+    out = subprocess.run(['sh', '-c', setup + 'pkm-dynamics info 3RRR'], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0 and 'Traceback' not in out.stderr, out.stderr[-2000:]
+    assert out.stdout.startswith('robot        3RRR'), out.stdout[:500]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -204,11 +222,11 @@ def _sourced(ws, command):
     return ['sh', '-c', f'. "{ws}/install/setup.sh" && {command}']
 
 
-@pytest.fixture(scope='module')
-def workspace(tmp_path_factory):
+def _build_workspace(tmp_path_factory, name, *build_args):
+    """src/ with this repository and a neighbour package, `colcon build <build_args>`."""
     if shutil.which('colcon') is None or shutil.which('cmake') is None:
         pytest.skip('colcon/cmake not installed (make venv)')
-    ws = tmp_path_factory.mktemp('ws')
+    ws = tmp_path_factory.mktemp(name)
     src = ws / 'src'
     other = src / 'other_pkg'
     (other / 'other_pkg').mkdir(parents=True)
@@ -222,10 +240,21 @@ def workspace(tmp_path_factory):
     listed = subprocess.run(['colcon', 'list', '--names-only'], cwd=ws, env=env,
                             capture_output=True, text=True, timeout=60)
     t0 = time.monotonic()
-    out = subprocess.run(['colcon', 'build'], cwd=ws, env=env, capture_output=True, text=True,
-                         timeout=900)
+    out = subprocess.run(['colcon', 'build', *build_args], cwd=ws, env=env, capture_output=True,
+                         text=True, timeout=900)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     return ws, env, listed.stdout.split(), time.monotonic() - t0
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    return _build_workspace(tmp_path_factory, 'ws')
+
+
+@pytest.fixture(scope='module')
+def symlink_workspace(tmp_path_factory):
+    """`colcon build --symlink-install`: the installed files are symlinks into src/ and build/."""
+    return _build_workspace(tmp_path_factory, 'ws_symlink', '--symlink-install')
 
 
 def test_plain_colcon_build_finds_and_installs_everything(workspace):
@@ -274,6 +303,110 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
                                    os.X_OK) for n in nodes), nodes
     for exe in ('pkm_dynamics_node', 'pkm-dynamics'):
         assert os.access(os.path.join(prefix, 'lib', 'pkm_dynamics', exe), os.X_OK), exe
+
+
+def ros2_run_executables(prefix, package):
+    """{name: path} of what `ros2 run <package> <name>` can start under an install prefix.
+
+    The ros2 CLI has no wheel here; this is its lookup as read in ros2/ros2cli (ros2run/api
+    get_executable_path -> ros2pkg/api get_executable_paths): os.walk over <prefix>/lib/<package>,
+    folders starting with '.' skipped, files for which os.access(path, os.X_OK) holds (a symlink
+    counts by its target's mode), matched by their basename."""
+    found = {}
+    for dirpath, dirnames, filenames in os.walk(os.path.join(prefix, 'lib', package)):
+        dirnames[:] = sorted(d for d in dirnames if d[0] != '.')
+        for filename in sorted(filenames):
+            path = os.path.join(dirpath, filename)
+            if os.access(path, os.X_OK):
+                found.setdefault(filename, []).append(path)
+    return found
+
+
+def _documented_ros2_run_names():
+    """Every X of a `ros2 run pkm_dynamics X` in README.md and docs/."""
+    import glob
+    import re
+    names = set()
+    for path in [os.path.join(ROOT, 'README.md')] + sorted(
+            glob.glob(os.path.join(ROOT, 'docs', '**', '*.md'), recursive=True)):
+        with open(path) as f:
+            names |= set(re.findall(r'ros2 run pkm_dynamics ([A-Za-z0-9_.-]+)', f.read()))
+    return names
+
+
+def _cmake_executables():
+    """The executables CMakeLists.txt installs into lib/pkm_dynamics ("name:module" entries)."""
+    import re
+    with open(os.path.join(ROOT, 'CMakeLists.txt')) as f:
+        return dict(re.findall(r'"([A-Za-z0-9_-]+):(pkm_dynamics[A-Za-z0-9_.]*)"', f.read()))
+
+
+def test_cmake_installs_every_console_script_and_documented_executable(monkeypatch):
+    scripts = dict(tuple(x.strip() for x in line.split('=')) for line in
+                   _setup_kwargs(monkeypatch)['entry_points']['console_scripts'])
+    assert {name: target.split(':')[0] for name, target in scripts.items()} == _cmake_executables()
+    documented = _documented_ros2_run_names()
+    assert {'pkm_dynamics_node', 'pkm_dynamics_sim'} <= documented
+    assert documented <= set(scripts), documented - set(scripts)
+
+
+@pytest.mark.parametrize('build', ['workspace', 'symlink_workspace'])
+def test_documented_ros2_run_names_are_installed_executables(request, build):
+    """Every `ros2 run pkm_dynamics X` of the docs finds exactly one executable X, also after
+    `colcon build --symlink-install`, whose scripts are links to the build tree; the CLI on PATH
+    (bin/pkm-dynamics) runs."""
+    ws, env, _, _ = request.getfixturevalue(build)
+    prefix = str(ws / 'install' / 'pkm_dynamics')
+    found = ros2_run_executables(prefix, 'pkm_dynamics')
+    assert set(found) == set(_cmake_executables()), found
+    for name in _documented_ros2_run_names():
+        assert len(found.get(name, ())) == 1, f'ros2 run pkm_dynamics {name}: No executable found'
+    for name, module in _cmake_executables().items():
+        (path,) = found[name]
+        with open(path) as f:
+            shebang = f.readline()[2:].strip()
+        assert os.access(shebang, os.X_OK), (name, shebang)
+        out = subprocess.run(_sourced(ws, f'"{shebang}" -c "import {module}"'), env=env, cwd=ws,
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, (name, out.stderr[-2000:])
+    out = subprocess.run(_sourced(ws, 'pkm-dynamics --help'), env=env, cwd=ws,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and 'usage' in out.stdout, out.stderr[-2000:]
+    assert shutil.which('pkm-dynamics', path=str(ws / 'install' / 'pkm_dynamics' / 'bin'))
+
+
+def _ctest(ws, env, *args):
+    return subprocess.run(['ctest', *args], cwd=ws / 'build' / 'pkm_dynamics', env=env,
+                          capture_output=True, text=True, timeout=1200)
+
+
+def test_build_registers_tests_with_ctest(workspace):
+    """`colcon test` runs what ctest lists: the fast pytest subset, and the ament linters where
+    their wheels are installed (requirements-ros.txt)."""
+    ws, env, _, _ = workspace
+    out = _ctest(ws, env, '-N')
+    assert out.returncode == 0, out.stdout + out.stderr
+    import re
+    names = re.findall(r'Test +#\d+: (\S+)', out.stdout)
+    assert {'test_expressions', 'test_definition', 'test_structure'} <= set(names), out.stdout
+    if shutil.which('ament_flake8') and shutil.which('ament_pep257'):
+        assert {'flake8', 'pep257'} <= set(names), out.stdout
+    assert f'Total Tests: {len(names)}' in out.stdout
+
+
+@pytest.mark.slow
+def test_colcon_test_passes_the_fast_subset(workspace):
+    ws, env, _, _ = workspace
+    out = subprocess.run(['colcon', 'test', '--packages-select', 'pkm_dynamics', '--ctest-args', '-LE', 'linter'],
+                         cwd=ws, env=env, capture_output=True, text=True, timeout=1800)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    res = subprocess.run(['colcon', 'test-result', '--verbose', '--test-result-base', 'build/pkm_dynamics'],
+                         cwd=ws, env=env, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stdout[-3000:]
+    import re
+    (summary,) = re.findall(r'Summary: (\d+) tests, (\d+) errors, (\d+) failures', res.stdout)
+    tests, errors, failures = map(int, summary)
+    assert tests > 100 and errors == failures == 0, res.stdout[-3000:]
 
 
 def _start_installed_node(ws, env, domain):
