@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition import load_definition
-from pkm_dynamics.errors import DefinitionError
-from pkm_dynamics.urdf import urdf_text
+from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics.export.urdf import urdf_text
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOT_FILES = sorted((REPO / "config" / "robots").glob("*.yaml")) + sorted((REPO / "test" / "robots").glob("*.yaml"))
