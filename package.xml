@@ -27,6 +27,7 @@
   <exec_depend>rosidl_default_runtime</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
@@ -38,22 +39,27 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
-  <!-- the MCAP recorder and bag tools; rosdep's key installs mcap-ros2-support (and mcap) by pip -->
-  <exec_depend>mcap-ros2-support</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>  <!-- sweep, sweep-plot -->
+  <exec_depend>python3-tqdm</exec_depend>  <!-- sweep progress -->
+  <!-- Optional features whose Python packages have only pip rosdep keys (bloom refuses those), so
+       they are not declared here; without them the feature fails with one line naming the pip
+       requirement (pkm_dynamics/core/optional.py, README "Optional features"):
+       MCAP bags (make-bag, replay, plot, sim-plot, the node's recorder): mcap-ros2-support;
+       sweep with workers or a scheduler: dask[distributed]. -->
   <!-- The generated C evaluator is compiled at run time (gcc/cc). rosdep has no plain gcc key;
        g++-static maps to g++ on Debian/Ubuntu (which pulls gcc), gcc on Arch, gcc-c++ on
        Fedora/RHEL/openSUSE. Without a compiler the library falls back to its NumPy module. -->
   <exec_depend>g++-static</exec_depend>
 
+  <test_depend>ament_cmake_pytest</test_depend>
+  <test_depend>ament_cmake_flake8</test_depend>
+  <test_depend>ament_cmake_pep257</test_depend>
   <test_depend>pinocchio</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-yourdfpy-pip</test_depend>
   <test_depend>python3-scipy</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <!-- independent references of the tests: rosbags (bag files), MuJoCo (simulation), pandas -->
-  <test_depend>python3-rosbags-pip</test_depend>
-  <test_depend>python3-mujoco-pip</test_depend>
-  <test_depend>python3-pandas</test_depend>
+  <!-- The tests that also need pip-only packages (yourdfpy, rosbags, mujoco, mcap) get them from
+       requirements.txt and skip without them. -->
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 

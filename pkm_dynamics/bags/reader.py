@@ -12,6 +12,7 @@ import numpy as np
 import yaml
 
 from pkm_dynamics.core.errors import excerpt
+from pkm_dynamics.core.optional import require
 from pkm_dynamics.kinematics.trajectory import StateArrays
 from pkm_dynamics.bags.errors import BagError
 
@@ -72,6 +73,7 @@ class EffortSeries:
 def read_bag(path, allow_truncated=False, topics=None):
     """Read and decode a log. Bad input (missing, empty, not MCAP, corrupt, truncated without
     ``allow_truncated``) raises :class:`BagError` with one readable line."""
+    require("mcap_ros2.decoder")
     from mcap.exceptions import EndOfFile
     from mcap.stream_reader import CRCValidationError
     from mcap.records import Channel, Footer, Header, Message, Metadata, Schema

@@ -20,6 +20,7 @@ import threading
 import yaml
 
 from pkm_dynamics.bags import schemas
+from pkm_dynamics.core.optional import require
 from pkm_dynamics.bags.errors import BagError
 
 DEFAULT_CHUNK_SIZE = 256 * 1024
@@ -87,6 +88,7 @@ class BagWriter:
     def __init__(self, path, chunk_size=DEFAULT_CHUNK_SIZE, compression="zstd", library=None, name=None):
         """``name``: the file name recorded in the rosbag2 metadata (default: that of ``path``;
         give the final name when writing to a temporary file that is renamed afterwards)."""
+        require("mcap_ros2")
         from mcap.writer import LIBRARY_IDENTIFIER, Writer
 
         from pkm_dynamics.core.version import __version__
@@ -219,6 +221,7 @@ _ENCODERS = {}
 def encode(type_name, message):
     """CDR bytes of ``message`` (nested dicts/objects with the fields of ``type_name``), using
     mcap_ros2's serializer on the schema text (no ROS installation needed)."""
+    require("mcap_ros2")
     from mcap_ros2._dynamic import serialize_dynamic
 
     type_name = schemas.full_name(type_name)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pkm_dynamics.core.optional import require
 from pkm_dynamics.sweep.evaluate import SweepError
 
 SWEEP_FORMAT = 1
@@ -218,6 +219,7 @@ def open_client(workers, scheduler):
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
     if scheduler is not None:
+        require("distributed")
         from distributed import Client
 
         if "://" not in scheduler:
@@ -230,6 +232,7 @@ def open_client(workers, scheduler):
     workers = (os.cpu_count() or 1) if workers is None else workers
     if workers <= 1:
         return None, None
+    require("distributed")
     import dask
     from distributed import Client, LocalCluster
 

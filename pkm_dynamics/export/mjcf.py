@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from pkm_dynamics.core.errors import DefinitionError, IKError
+from pkm_dynamics.core.optional import require
 from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -209,7 +210,7 @@ def export_mjcf(definition, values, out_dir):
 def qpos_qvel(mj_model, definition, values, position, quaternion_xyzw, linear_velocity, angular_velocity,
               leg_q, leg_qd):
     """MuJoCo qpos, qvel of a platform state and its leg joints (n_legs, n) and rates."""
-    import mujoco
+    mujoco = require("mujoco")
 
     qpos, qvel = np.array(mj_model.qpos0, dtype=float), np.zeros(mj_model.nv)
     for i in range(len(leg_q)):
@@ -247,7 +248,7 @@ def _wrap(a):
 
 def platform_acceleration(mj_model, mj_data, definition):
     """(linear, angular) acceleration of the platform in frame 0 from ``mj_data.qacc``."""
-    import mujoco
+    mujoco = require("mujoco")
 
     free = [c for c in AXES if c in definition.platform_dof]
     lin, ang = np.zeros(3), np.zeros(3)
@@ -265,7 +266,7 @@ def platform_acceleration(mj_model, mj_data, definition):
 
 def platform_pose(mj_model, mj_data):
     """(position, quaternion xyzw) of the platform body in frame 0."""
-    import mujoco
+    mujoco = require("mujoco")
 
     bid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "platform")
     w, x, y, z = mj_data.xquat[bid]

@@ -25,7 +25,8 @@ ROBOT = '3RRR'
 # time of writing: jazzy/distribution.yaml release packages, rosdep/python.yaml, rosdep/base.yaml).
 KNOWN_ROSDEP_KEYS = {
     # jazzy/distribution.yaml: repository -> released package
-    'ament_cmake': 'ament_cmake', 'ament_cmake_python': 'ament_cmake',
+    'ament_cmake': 'ament_cmake', 'ament_cmake_python': 'ament_cmake', 'ament_cmake_pytest': 'ament_cmake',
+    'ament_cmake_flake8': 'ament_lint', 'ament_cmake_pep257': 'ament_lint',
     'rosidl_default_generators': 'rosidl_defaults', 'rosidl_default_runtime': 'rosidl_defaults',
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'lifecycle_msgs': 'rcl_interfaces',
     'ament_index_python': 'ament_index', 'std_msgs': 'common_interfaces',
@@ -33,21 +34,32 @@ KNOWN_ROSDEP_KEYS = {
     'trajectory_msgs': 'common_interfaces', 'diagnostic_msgs': 'common_interfaces',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'pinocchio': 'pinocchio',
     'rosgraph_msgs': 'rcl_interfaces', 'std_srvs': 'common_interfaces',
-    # rosdep/python.yaml
+    'builtin_interfaces': 'rcl_interfaces',
+    # rosdep/python.yaml, each a system package (debian: python3-...), none a pip one
     'python3-numpy': 'python.yaml', 'python3-sympy': 'python.yaml', 'python3-yaml': 'python.yaml',
     'python3-matplotlib': 'python.yaml', 'python3-pil': 'python.yaml',
     'python3-pytest': 'python.yaml', 'python3-scipy': 'python.yaml',
-    'python3-hypothesis': 'python.yaml', 'python3-pandas': 'python.yaml',
-    'python3-rosbags-pip': 'python.yaml (pip: rosbags)', 'python3-mujoco-pip': 'python.yaml (pip: mujoco)',
-    'mcap-ros2-support': 'python.yaml (pip: mcap-ros2-support, which requires mcap)',
-    'python3-yourdfpy-pip': 'python.yaml (pip: yourdfpy)',
+    'python3-hypothesis': 'python.yaml', 'python3-pandas': 'python.yaml', 'python3-tqdm': 'python.yaml',
     # rosdep/base.yaml: no plain gcc key; g++-static -> g++ (Debian/Ubuntu), gcc (Arch), gcc-c++
     'g++-static': 'base.yaml',
 }
+# rosdep keys that install by pip (rosdistro rosdep/python.yaml `pip:` entries): bloom's debian
+# generator refuses them, so package.xml must not name them
+PIP_ROSDEP_KEYS = {'mcap-ros2-support', 'python3-rosbags-pip', 'python3-mujoco-pip', 'python3-yourdfpy-pip'}
 REQUIRED_RUN = ('rclpy', 'rcl_interfaces', 'lifecycle_msgs', 'ament_index_python', 'std_msgs',
                 'geometry_msgs', 'sensor_msgs', 'trajectory_msgs', 'diagnostic_msgs',
-                'python3-numpy', 'python3-sympy', 'python3-yaml', 'mcap-ros2-support',
+                'python3-numpy', 'python3-sympy', 'python3-yaml', 'python3-pandas', 'python3-tqdm',
                 'g++-static', 'rosidl_default_runtime')
+# what the library imports -> its rosdep key (the optional ones: pkm_dynamics.core.optional)
+IMPORT_KEYS = {'numpy': 'python3-numpy', 'sympy': 'python3-sympy', 'yaml': 'python3-yaml',
+               'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil', 'pandas': 'python3-pandas',
+               'tqdm': 'python3-tqdm', 'rclpy': 'rclpy', 'launch': 'launch', 'launch_ros': 'launch_ros',
+               'ament_index_python': 'ament_index_python', 'std_msgs': 'std_msgs',
+               'geometry_msgs': 'geometry_msgs', 'sensor_msgs': 'sensor_msgs',
+               'trajectory_msgs': 'trajectory_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
+               'lifecycle_msgs': 'lifecycle_msgs', 'rcl_interfaces': 'rcl_interfaces',
+               'rosgraph_msgs': 'rosgraph_msgs', 'std_srvs': 'std_srvs',
+               'builtin_interfaces': 'builtin_interfaces'}
 DEP_TAGS = ('depend', 'build_depend', 'build_export_depend', 'buildtool_depend', 'exec_depend',
             'test_depend', 'doc_depend')
 
@@ -81,12 +93,67 @@ def test_package_xml_keys_are_known_rosdep_keys():
     deps = [(e.tag, e.text.strip()) for e in root if e.tag in DEP_TAGS]
     unknown = sorted({k for _, k in deps if k not in KNOWN_ROSDEP_KEYS})
     assert not unknown, f'not a known rosdep key: {unknown}'
+    assert not PIP_ROSDEP_KEYS & {k for _, k in deps}, 'a pip rosdep key (bloom refuses it)'
     run = {k for t, k in deps if t in ('depend', 'exec_depend')}
     assert set(REQUIRED_RUN) <= run, set(REQUIRED_RUN) - run
     assert ('test_depend', 'pinocchio') in deps
     build = {k for t, k in deps if t in ('depend', 'build_depend', 'buildtool_depend')}
     assert {'ament_cmake', 'rosidl_default_generators', 'std_msgs', 'geometry_msgs'} <= build
     assert len(deps) == len(set(k for _, k in deps)), 'a key listed twice'
+
+
+def _library_imports():
+    """{top-level module: guarded} of every import in pkm_dynamics/ (module level or in a
+    function); guarded: every import of it sits in a try whose handler catches ImportError (or a
+    base class of it), i.e. the code has a fallback without it."""
+    catches = {'ImportError', 'ModuleNotFoundError', 'Exception', 'BaseException'}
+    found = {}
+
+    def visit(node, guarded):
+        if isinstance(node, ast.Try):
+            names = set()
+            for h in node.handlers:
+                types = h.type.elts if isinstance(h.type, ast.Tuple) else [h.type]
+                names |= {getattr(t, 'id', None) for t in types} if h.type is not None else {'BaseException'}
+            for child in node.body:
+                visit(child, guarded or bool(names & catches))
+            for child in node.handlers + node.orelse + node.finalbody:
+                visit(child, guarded)
+            return
+        mods = []
+        if isinstance(node, ast.Import):
+            mods = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            mods = [node.module]
+        for m in mods:
+            top = m.split('.')[0]
+            found[top] = found.get(top, True) and guarded
+        for child in ast.iter_child_nodes(node):
+            visit(child, guarded)
+
+    for dirpath, _, files in os.walk(os.path.join(ROOT, 'pkm_dynamics')):
+        for name in files:
+            if name.endswith('.py'):
+                with open(os.path.join(dirpath, name)) as f:
+                    visit(ast.parse(f.read()), False)
+    return found
+
+
+def test_package_xml_declares_what_the_library_imports():
+    """Every third-party package the installed library imports is an exec depend, or an optional
+    feature (pkm_dynamics.core.optional: a one-line error without it), or imported only where the
+    code falls back without it (zstd/lz4 compression, the rosbags type hash)."""
+    from pkm_dynamics.core.optional import OPTIONAL
+    own = {'pkm_dynamics'} | {d for d in os.listdir(os.path.join(ROOT, 'test'))
+                              if os.path.isdir(os.path.join(ROOT, 'test', d))}    # the tests' packages
+    imports = _library_imports()
+    third_party = {m: g for m, g in imports.items() if m not in sys.stdlib_module_names and m not in own}
+    run = {e.text.strip() for e in _package_xml() if e.tag in ('depend', 'exec_depend')}
+    undeclared = sorted(m for m, guarded in third_party.items()
+                        if not guarded and m not in OPTIONAL and IMPORT_KEYS.get(m) not in run)
+    assert not undeclared, f'imported but neither an exec depend nor optional: {undeclared}'
+    assert {'numpy', 'sympy', 'yaml', 'rclpy', 'mcap_ros2', 'distributed'} <= set(third_party)
+    assert not third_party['numpy'] and third_party['zstandard']       # the guard detection works
 
 
 def _setup_kwargs(monkeypatch):
