@@ -1,10 +1,11 @@
 """`pkm-dynamics export ROBOT --lang matlab`: the .m functions against the Python model (GNU Octave).
 
-Runs only where ``octave-cli`` is installed (the Debian package pulls ~135 packages: OpenMPI, PETSc,
-Trilinos, Qt; too heavy to install on the shared test machine, so it is optional). The structure
-test below runs everywhere.
+The numeric check needs ``octave-cli`` (Debian package ``octave``, which .ci/run installs). Where it
+is missing the check is skipped, except under CI=true, where a skip would hide that it never ran:
+there it fails. The structure test below runs everywhere.
 """
 
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -18,8 +19,6 @@ from pkm_reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 OCTAVE = shutil.which("octave-cli")
-needs_octave = pytest.mark.skipif(OCTAVE is None, reason="octave-cli is not installed: the MATLAB export is not "
-                                                         "run here (install GNU Octave to run this test)")
 TOL = 1e-12
 
 
@@ -46,6 +45,17 @@ def test_matlab_export_has_the_c_api_functions(tmp_path):
     m_lines = (out / "pkm_3RRR_gen_platform_wrench.m").read_text().splitlines()
     assignments = sum(1 for ln in py_lines if " = " in ln and not ln.lstrip().startswith("("))
     assert sum(1 for ln in m_lines if " = " in ln and not ln.startswith(("call_out", "function"))) >= assignments
+
+
+@pytest.fixture()
+def octave():
+    """The octave-cli path; a skip without it, a failure without it under CI=true."""
+    if OCTAVE is None:
+        message = "octave-cli is not installed: the MATLAB export is not run (apt-get install octave)"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(f"CI=true but {message}; .ci/run installs it")
+        pytest.skip(message)
+    return OCTAVE
 
 
 def run_octave(out, script):
@@ -88,13 +98,31 @@ end""")
         assert np.allclose(y.reshape(n, -1) @ p_vec, res.platform_wrench, atol=1e-10)   # τ_s = Y p
 
 
-@needs_octave
-def test_octave_matches_python_model_3rrr(tmp_path):
+def test_octave_matches_python_model_3rrr(octave, tmp_path):
     check_robot("3RRR", tmp_path)
 
 
-@needs_octave
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["3RPR", "4PRRR", "6UPS", "delta"])
-def test_octave_matches_python_model(robot, tmp_path):
+def test_octave_matches_python_model(robot, octave, tmp_path):
     check_robot(robot, tmp_path)
+
+
+@pytest.mark.parametrize("ci, outcome", [("true", "1 error"), ("", "1 skipped")])
+def test_missing_octave_fails_under_ci(tmp_path, ci, outcome):
+    """The check as CI runs it on a machine without Octave (PATH without octave-cli)."""
+    env = {k: v for k, v in os.environ.items() if k != "CI"}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                  if p and not os.path.exists(os.path.join(p, "octave-cli")))
+    if ci:
+        env["CI"] = ci
+    import sys
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "-p", "no:cacheprovider",
+                           f"{__file__}::test_octave_matches_python_model_3rrr"],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert outcome in proc.stdout and (proc.returncode != 0) == bool(ci), proc.stdout[-2000:]
+
+
+def test_ci_installs_octave():
+    text = (REPO / ".ci" / "run").read_text()
+    assert "apt-get install -y --no-install-recommends octave" in text and "command -v octave-cli" in text
