@@ -160,7 +160,7 @@ def test_to_sympy_agrees_with_numeric_evaluation():
 
 def test_definition_code_never_uses_eval_or_sympify():
     pkg = Path(expressions.__file__).parent
-    for name in ("expressions.py", "definition.py", "definition_reader.py"):
+    for name in ("expressions.py", "robot.py", "reader.py", "parameters.py"):
         src = (pkg / name).read_text()
         assert not re.search(r"(?<![\w.])(eval|exec|sympify|parse_expr|compile|__import__)\s*\(", src), name
         assert "yaml.load(" not in src and "unsafe_load" not in src and "FullLoader" not in src, name
