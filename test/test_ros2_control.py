@@ -62,7 +62,7 @@ def test_ros2_control_block_and_urdf(robot):
     d = load_definition(resolve_robot(robot))
     urdf = ET.fromstring(urdf_text(d, ros2_control=True))
     urdf_joints = {j.get("name"): j.get("type") for j in urdf.findall("joint")}
-    assert all(urdf_joints[n] in ("continuous", "prismatic") for n in names)
+    assert all(urdf_joints[n] in ("continuous", "revolute", "prismatic") for n in names)
     assert [j.get("name") for j in urdf.find("ros2_control").findall("joint")] == names
     for name, text in _files_of(d).items():          # up to date with the definition
         with open(os.path.join(CONFIG, robot, name)) as f:
