@@ -50,7 +50,7 @@ def _urdfdom_limit(joint):
     el = joint.find("limit")
     kind = joint.get("type")
     if el is None:
-        assert kind not in ("revolute", "prismatic"), f"urdfdom refuses {kind} joint {joint.get('name')} without <limit>"
+        assert kind not in ("revolute", "prismatic"), f"urdfdom refuses a {kind} joint without <limit>"
         return None
     assert el.get("effort") is not None and el.get("velocity") is not None, "urdfdom: effort and velocity required"
     return (float(el.get("lower", 0)), float(el.get("upper", 0)), float(el.get("effort")), float(el.get("velocity")))
