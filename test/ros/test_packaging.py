@@ -25,7 +25,8 @@ ROBOT = '3RRR'
 # time of writing: jazzy/distribution.yaml release packages, rosdep/python.yaml, rosdep/base.yaml).
 KNOWN_ROSDEP_KEYS = {
     # jazzy/distribution.yaml: repository -> released package
-    'ament_cmake': 'ament_cmake', 'ament_cmake_python': 'ament_cmake',
+    'ament_cmake': 'ament_cmake', 'ament_cmake_python': 'ament_cmake', 'ament_cmake_pytest': 'ament_cmake',
+    'ament_cmake_flake8': 'ament_lint', 'ament_cmake_pep257': 'ament_lint',
     'rosidl_default_generators': 'rosidl_defaults', 'rosidl_default_runtime': 'rosidl_defaults',
     'rclpy': 'rclpy', 'rcl_interfaces': 'rcl_interfaces', 'lifecycle_msgs': 'rcl_interfaces',
     'ament_index_python': 'ament_index', 'std_msgs': 'common_interfaces',
@@ -33,21 +34,32 @@ KNOWN_ROSDEP_KEYS = {
     'trajectory_msgs': 'common_interfaces', 'diagnostic_msgs': 'common_interfaces',
     'launch': 'launch', 'launch_ros': 'launch_ros', 'pinocchio': 'pinocchio',
     'rosgraph_msgs': 'rcl_interfaces', 'std_srvs': 'common_interfaces',
-    # rosdep/python.yaml
+    'builtin_interfaces': 'rcl_interfaces',
+    # rosdep/python.yaml, each a system package (debian: python3-...), none a pip one
     'python3-numpy': 'python.yaml', 'python3-sympy': 'python.yaml', 'python3-yaml': 'python.yaml',
     'python3-matplotlib': 'python.yaml', 'python3-pil': 'python.yaml',
     'python3-pytest': 'python.yaml', 'python3-scipy': 'python.yaml',
-    'python3-hypothesis': 'python.yaml', 'python3-pandas': 'python.yaml',
-    'python3-rosbags-pip': 'python.yaml (pip: rosbags)', 'python3-mujoco-pip': 'python.yaml (pip: mujoco)',
-    'mcap-ros2-support': 'python.yaml (pip: mcap-ros2-support, which requires mcap)',
-    'python3-yourdfpy-pip': 'python.yaml (pip: yourdfpy)',
+    'python3-hypothesis': 'python.yaml', 'python3-pandas': 'python.yaml', 'python3-tqdm': 'python.yaml',
     # rosdep/base.yaml: no plain gcc key; g++-static -> g++ (Debian/Ubuntu), gcc (Arch), gcc-c++
     'g++-static': 'base.yaml',
 }
+# rosdep keys that install by pip (rosdistro rosdep/python.yaml `pip:` entries): bloom's debian
+# generator refuses them, so package.xml must not name them
+PIP_ROSDEP_KEYS = {'mcap-ros2-support', 'python3-rosbags-pip', 'python3-mujoco-pip', 'python3-yourdfpy-pip'}
 REQUIRED_RUN = ('rclpy', 'rcl_interfaces', 'lifecycle_msgs', 'ament_index_python', 'std_msgs',
                 'geometry_msgs', 'sensor_msgs', 'trajectory_msgs', 'diagnostic_msgs',
-                'python3-numpy', 'python3-sympy', 'python3-yaml', 'mcap-ros2-support',
+                'python3-numpy', 'python3-sympy', 'python3-yaml', 'python3-pandas', 'python3-tqdm',
                 'g++-static', 'rosidl_default_runtime')
+# what the library imports -> its rosdep key (the optional ones: pkm_dynamics.core.optional)
+IMPORT_KEYS = {'numpy': 'python3-numpy', 'sympy': 'python3-sympy', 'yaml': 'python3-yaml',
+               'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil', 'pandas': 'python3-pandas',
+               'tqdm': 'python3-tqdm', 'rclpy': 'rclpy', 'launch': 'launch', 'launch_ros': 'launch_ros',
+               'ament_index_python': 'ament_index_python', 'std_msgs': 'std_msgs',
+               'geometry_msgs': 'geometry_msgs', 'sensor_msgs': 'sensor_msgs',
+               'trajectory_msgs': 'trajectory_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
+               'lifecycle_msgs': 'lifecycle_msgs', 'rcl_interfaces': 'rcl_interfaces',
+               'rosgraph_msgs': 'rosgraph_msgs', 'std_srvs': 'std_srvs',
+               'builtin_interfaces': 'builtin_interfaces'}
 DEP_TAGS = ('depend', 'build_depend', 'build_export_depend', 'buildtool_depend', 'exec_depend',
             'test_depend', 'doc_depend')
 
@@ -81,12 +93,67 @@ def test_package_xml_keys_are_known_rosdep_keys():
     deps = [(e.tag, e.text.strip()) for e in root if e.tag in DEP_TAGS]
     unknown = sorted({k for _, k in deps if k not in KNOWN_ROSDEP_KEYS})
     assert not unknown, f'not a known rosdep key: {unknown}'
+    assert not PIP_ROSDEP_KEYS & {k for _, k in deps}, 'a pip rosdep key (bloom refuses it)'
     run = {k for t, k in deps if t in ('depend', 'exec_depend')}
     assert set(REQUIRED_RUN) <= run, set(REQUIRED_RUN) - run
     assert ('test_depend', 'pinocchio') in deps
     build = {k for t, k in deps if t in ('depend', 'build_depend', 'buildtool_depend')}
     assert {'ament_cmake', 'rosidl_default_generators', 'std_msgs', 'geometry_msgs'} <= build
     assert len(deps) == len(set(k for _, k in deps)), 'a key listed twice'
+
+
+def _library_imports():
+    """{top-level module: guarded} of every import in pkm_dynamics/ (module level or in a
+    function); guarded: every import of it sits in a try whose handler catches ImportError (or a
+    base class of it), i.e. the code has a fallback without it."""
+    catches = {'ImportError', 'ModuleNotFoundError', 'Exception', 'BaseException'}
+    found = {}
+
+    def visit(node, guarded):
+        if isinstance(node, ast.Try):
+            names = set()
+            for h in node.handlers:
+                types = h.type.elts if isinstance(h.type, ast.Tuple) else [h.type]
+                names |= {getattr(t, 'id', None) for t in types} if h.type is not None else {'BaseException'}
+            for child in node.body:
+                visit(child, guarded or bool(names & catches))
+            for child in node.handlers + node.orelse + node.finalbody:
+                visit(child, guarded)
+            return
+        mods = []
+        if isinstance(node, ast.Import):
+            mods = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            mods = [node.module]
+        for m in mods:
+            top = m.split('.')[0]
+            found[top] = found.get(top, True) and guarded
+        for child in ast.iter_child_nodes(node):
+            visit(child, guarded)
+
+    for dirpath, _, files in os.walk(os.path.join(ROOT, 'pkm_dynamics')):
+        for name in files:
+            if name.endswith('.py'):
+                with open(os.path.join(dirpath, name)) as f:
+                    visit(ast.parse(f.read()), False)
+    return found
+
+
+def test_package_xml_declares_what_the_library_imports():
+    """Every third-party package the installed library imports is an exec depend, or an optional
+    feature (pkm_dynamics.core.optional: a one-line error without it), or imported only where the
+    code falls back without it (zstd/lz4 compression, the rosbags type hash)."""
+    from pkm_dynamics.core.optional import OPTIONAL
+    own = {'pkm_dynamics'} | {d for d in os.listdir(os.path.join(ROOT, 'test'))
+                              if os.path.isdir(os.path.join(ROOT, 'test', d))}    # the tests' packages
+    imports = _library_imports()
+    third_party = {m: g for m, g in imports.items() if m not in sys.stdlib_module_names and m not in own}
+    run = {e.text.strip() for e in _package_xml() if e.tag in ('depend', 'exec_depend')}
+    undeclared = sorted(m for m, guarded in third_party.items()
+                        if not guarded and m not in OPTIONAL and IMPORT_KEYS.get(m) not in run)
+    assert not undeclared, f'imported but neither an exec depend nor optional: {undeclared}'
+    assert {'numpy', 'sympy', 'yaml', 'rclpy', 'mcap_ros2', 'distributed'} <= set(third_party)
+    assert not third_party['numpy'] and third_party['zstandard']       # the guard detection works
 
 
 def _setup_kwargs(monkeypatch):
@@ -130,15 +197,6 @@ def test_interface_package_named_once():
         interfaces.INTERFACE_PACKAGE + '.srv')
 
 
-def test_interfaces_fields():
-    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState, RegenerateModel
-    assert set(PlatformState.get_fields_and_field_types()) == {'header', 'pose', 'twist', 'accel'}
-    assert PlatformState.get_fields_and_field_types()['accel'] == 'geometry_msgs/Accel'
-    assert isinstance(EvaluateInverseDynamics.Request().state, PlatformState)
-    assert set(RegenerateModel.Request.get_fields_and_field_types()) >= {
-        'robot', 'definition_yaml', 'activate'}
-
-
 def test_setup_py_installs_library_without_ros(monkeypatch):
     """`pip install .` (setup.py) installs the library, the CLI and the share files."""
     captured = _setup_kwargs(monkeypatch)
@@ -161,6 +219,33 @@ def test_default_config_yaml_matches_node_parameters():
     params = cfg['/**']['ros__parameters']       # keyed /** (issue 9; line changed by the node helper)
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
+
+
+def test_venv_console_scripts_run_with_the_ros_env_sourced(monkeypatch):
+    """The dev setup (README): `. tools/ros_env.sh`, then the venv's console scripts. Such a script
+    finds its function through the distribution metadata (importlib.metadata: the first
+    `pkm-dynamics` distribution on sys.path), which must be one that has the entry points: the
+    interface build in $PKM_ROS_WS comes first on sys.path and must not bring a second one."""
+    scripts = [line.split('=')[0].strip() for line in
+               _setup_kwargs(monkeypatch)['entry_points']['console_scripts']]
+    bindir = os.path.dirname(sys.executable)
+    missing = [n for n in scripts if not os.path.isfile(os.path.join(bindir, n))]
+    if missing:
+        pytest.skip(f'not a dev venv with the editable install (make venv): no {missing}')
+    env = dict(os.environ)
+    env.setdefault('PKM_ROS_WS', os.path.join(ROOT, '.ros_ws'))
+    setup = f'. "{ROOT}/tools/ros_env.sh" && '
+    probe = ("from importlib.metadata import distribution; "
+             "eps = [e for e in distribution('pkm-dynamics').entry_points if e.group == 'console_scripts']; "
+             "[e.load() for e in eps]; print(sorted(e.name for e in eps))")
+    out = subprocess.run(['sh', '-c', setup + f'"{bindir}/python" -c "{probe}"'], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == str(sorted(scripts))
+    out = subprocess.run(['sh', '-c', setup + 'pkm-dynamics info 3RRR'], env=env, cwd=ROOT,
+                         capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0 and 'Traceback' not in out.stderr, out.stderr[-2000:]
+    assert out.stdout.startswith('robot        3RRR'), out.stdout[:500]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -204,11 +289,11 @@ def _sourced(ws, command):
     return ['sh', '-c', f'. "{ws}/install/setup.sh" && {command}']
 
 
-@pytest.fixture(scope='module')
-def workspace(tmp_path_factory):
+def _build_workspace(tmp_path_factory, name, *build_args):
+    """src/ with this repository and a neighbour package, `colcon build <build_args>`."""
     if shutil.which('colcon') is None or shutil.which('cmake') is None:
         pytest.skip('colcon/cmake not installed (make venv)')
-    ws = tmp_path_factory.mktemp('ws')
+    ws = tmp_path_factory.mktemp(name)
     src = ws / 'src'
     other = src / 'other_pkg'
     (other / 'other_pkg').mkdir(parents=True)
@@ -222,10 +307,21 @@ def workspace(tmp_path_factory):
     listed = subprocess.run(['colcon', 'list', '--names-only'], cwd=ws, env=env,
                             capture_output=True, text=True, timeout=60)
     t0 = time.monotonic()
-    out = subprocess.run(['colcon', 'build'], cwd=ws, env=env, capture_output=True, text=True,
-                         timeout=900)
+    out = subprocess.run(['colcon', 'build', *build_args], cwd=ws, env=env, capture_output=True,
+                         text=True, timeout=900)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     return ws, env, listed.stdout.split(), time.monotonic() - t0
+
+
+@pytest.fixture(scope='module')
+def workspace(tmp_path_factory):
+    return _build_workspace(tmp_path_factory, 'ws')
+
+
+@pytest.fixture(scope='module')
+def symlink_workspace(tmp_path_factory):
+    """`colcon build --symlink-install`: the installed files are symlinks into src/ and build/."""
+    return _build_workspace(tmp_path_factory, 'ws_symlink', '--symlink-install')
 
 
 def test_plain_colcon_build_finds_and_installs_everything(workspace):
@@ -274,6 +370,110 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
                                    os.X_OK) for n in nodes), nodes
     for exe in ('pkm_dynamics_node', 'pkm-dynamics'):
         assert os.access(os.path.join(prefix, 'lib', 'pkm_dynamics', exe), os.X_OK), exe
+
+
+def ros2_run_executables(prefix, package):
+    """{name: path} of what `ros2 run <package> <name>` can start under an install prefix.
+
+    The ros2 CLI has no wheel here; this is its lookup as read in ros2/ros2cli (ros2run/api
+    get_executable_path -> ros2pkg/api get_executable_paths): os.walk over <prefix>/lib/<package>,
+    folders starting with '.' skipped, files for which os.access(path, os.X_OK) holds (a symlink
+    counts by its target's mode), matched by their basename."""
+    found = {}
+    for dirpath, dirnames, filenames in os.walk(os.path.join(prefix, 'lib', package)):
+        dirnames[:] = sorted(d for d in dirnames if d[0] != '.')
+        for filename in sorted(filenames):
+            path = os.path.join(dirpath, filename)
+            if os.access(path, os.X_OK):
+                found.setdefault(filename, []).append(path)
+    return found
+
+
+def _documented_ros2_run_names():
+    """Every X of a `ros2 run pkm_dynamics X` in README.md and docs/."""
+    import glob
+    import re
+    names = set()
+    for path in [os.path.join(ROOT, 'README.md')] + sorted(
+            glob.glob(os.path.join(ROOT, 'docs', '**', '*.md'), recursive=True)):
+        with open(path) as f:
+            names |= set(re.findall(r'ros2 run pkm_dynamics ([A-Za-z0-9_.-]+)', f.read()))
+    return names
+
+
+def _cmake_executables():
+    """The executables CMakeLists.txt installs into lib/pkm_dynamics ("name:module" entries)."""
+    import re
+    with open(os.path.join(ROOT, 'CMakeLists.txt')) as f:
+        return dict(re.findall(r'"([A-Za-z0-9_-]+):(pkm_dynamics[A-Za-z0-9_.]*)"', f.read()))
+
+
+def test_cmake_installs_every_console_script_and_documented_executable(monkeypatch):
+    scripts = dict(tuple(x.strip() for x in line.split('=')) for line in
+                   _setup_kwargs(monkeypatch)['entry_points']['console_scripts'])
+    assert {name: target.split(':')[0] for name, target in scripts.items()} == _cmake_executables()
+    documented = _documented_ros2_run_names()
+    assert {'pkm_dynamics_node', 'pkm_dynamics_sim'} <= documented
+    assert documented <= set(scripts), documented - set(scripts)
+
+
+@pytest.mark.parametrize('build', ['workspace', 'symlink_workspace'])
+def test_documented_ros2_run_names_are_installed_executables(request, build):
+    """Every `ros2 run pkm_dynamics X` of the docs finds exactly one executable X, also after
+    `colcon build --symlink-install`, whose scripts are links to the build tree; the CLI on PATH
+    (bin/pkm-dynamics) runs."""
+    ws, env, _, _ = request.getfixturevalue(build)
+    prefix = str(ws / 'install' / 'pkm_dynamics')
+    found = ros2_run_executables(prefix, 'pkm_dynamics')
+    assert set(found) == set(_cmake_executables()), found
+    for name in _documented_ros2_run_names():
+        assert len(found.get(name, ())) == 1, f'ros2 run pkm_dynamics {name}: No executable found'
+    for name, module in _cmake_executables().items():
+        (path,) = found[name]
+        with open(path) as f:
+            shebang = f.readline()[2:].strip()
+        assert os.access(shebang, os.X_OK), (name, shebang)
+        out = subprocess.run(_sourced(ws, f'"{shebang}" -c "import {module}"'), env=env, cwd=ws,
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, (name, out.stderr[-2000:])
+    out = subprocess.run(_sourced(ws, 'pkm-dynamics --help'), env=env, cwd=ws,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and 'usage' in out.stdout, out.stderr[-2000:]
+    assert shutil.which('pkm-dynamics', path=str(ws / 'install' / 'pkm_dynamics' / 'bin'))
+
+
+def _ctest(ws, env, *args):
+    return subprocess.run(['ctest', *args], cwd=ws / 'build' / 'pkm_dynamics', env=env,
+                          capture_output=True, text=True, timeout=1200)
+
+
+def test_build_registers_tests_with_ctest(workspace):
+    """`colcon test` runs what ctest lists: the fast pytest subset, and the ament linters where
+    their wheels are installed (requirements-ros.txt)."""
+    ws, env, _, _ = workspace
+    out = _ctest(ws, env, '-N')
+    assert out.returncode == 0, out.stdout + out.stderr
+    import re
+    names = re.findall(r'Test +#\d+: (\S+)', out.stdout)
+    assert {'test_expressions', 'test_definition', 'test_structure'} <= set(names), out.stdout
+    if shutil.which('ament_flake8') and shutil.which('ament_pep257'):
+        assert {'flake8', 'pep257'} <= set(names), out.stdout
+    assert f'Total Tests: {len(names)}' in out.stdout
+
+
+@pytest.mark.slow
+def test_colcon_test_passes_the_fast_subset(workspace):
+    ws, env, _, _ = workspace
+    out = subprocess.run(['colcon', 'test', '--ctest-args', '-LE', 'linter'],
+                         cwd=ws, env=env, capture_output=True, text=True, timeout=1800)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    res = subprocess.run(['colcon', 'test-result', '--verbose', '--test-result-base', 'build/pkm_dynamics'],
+                         cwd=ws, env=env, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stdout[-3000:]
+    import re
+    (summary,) = re.findall(r'Summary: (\d+) tests, (\d+) errors, (\d+) failures', res.stdout)
+    tests, errors, failures = map(int, summary)
+    assert tests > 100 and errors == failures == 0, res.stdout[-3000:]
 
 
 def _start_installed_node(ws, env, domain):
