@@ -126,7 +126,7 @@ FAULTS_SCRIPT = r'''
 import resource, sys
 import numpy as np, pandas as pd
 from pkm_dynamics import load_model
-from pkm_dynamics import sweep
+from pkm_dynamics.sweep import evaluate as sweep
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 model = load_model("3RRR")
 tr = smooth_trajectory(model.definition, model.values, duration=2.0, rate=500.0)
