@@ -96,6 +96,13 @@ class OutsideLimitsError(IKError):
     reason = "outside_limits"
 
 
+class ForwardKinematicsError(PkmDynamicsError):
+    """The platform pose of given actuator positions: Newton did not converge, or it converged on
+    another assembly mode of the platform than the one of the definition's home."""
+
+    reason = "fk_failure"
+
+
 class SingularityError(PkmDynamicsError):
     """A leg Jacobian or the inverse Jacobian J_s^qa is too ill-conditioned to give a torque."""
 

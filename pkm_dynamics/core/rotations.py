@@ -68,3 +68,13 @@ def matrix_to_quaternion(r):
 def skew(v):
     """Cross-product matrix of a 3-vector."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def rotation_vector_to_matrix(v):
+    """exp(skew(v)): the rotation by the angle |v| about the unit axis v/|v| (Rodrigues)."""
+    v = np.asarray(v, dtype=float)
+    angle = float(np.linalg.norm(v))
+    if angle == 0.0:
+        return np.eye(3)
+    k = skew(v / angle)
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)

@@ -1,0 +1,154 @@
+"""Forward kinematics of the PKM: the platform pose, twist and acceleration of given actuator
+positions, velocities and accelerations (what an encoder log gives).
+
+The inverse kinematics q_a(x) and its Jacobian J_s^qa (q̇_a = J_s^qa ṡ, ṡ = free rows of
+[v; ω] in frame 0) come from one inverse-dynamics call of the model, so the forward kinematics
+shares the leg IK, its assembly-mode check, the joint limits and the singularity guard. Newton on
+the loop closure, in the twist coordinates:
+
+    Δs = −J_s^qa(x)⁻¹ (q_a(x) − q_a,measured),   r_P ← r_P + Δs_lin,   R_P ← exp(skew(Δs_ang)) R_P
+
+(the rotation update on the left: Δs_ang is an angle vector in frame 0, as ω is). A rotation
+about an axis that is not free is never produced, so every iterate keeps the DOF rules.
+Velocities and accelerations follow from q̇_a = J ṡ and q̈_a = J s̈ + J̇ ṡ:
+
+    ṡ = J⁻¹ q̇_a,   s̈ = J⁻¹ (q̈_a − J̇ ṡ),   J̇ ṡ = q̈_a(x, ṡ, s̈ = 0) (the model's actuator
+    accelerations at zero platform acceleration).
+
+A PKM's forward kinematics has several solutions (assembly modes of the platform), separated by
+the parallel singularities det J_s^qa = 0. The mode is the one of the definition's home: a
+solution whose det J_s^qa has the other sign than at home is refused, never returned.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pkm_dynamics.core.errors import ForwardKinematicsError, IKError, StateError
+from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
+
+FK_TOLERANCE = 1e-12      # |q_a(x) − q_a| (m or rad) at which Newton stops
+FK_STALL_TOLERANCE = 1e-9  # a residual that stops shrinking ends Newton too (the leg IK's own
+                           # precision, 1e-12 m, is the floor) if it is below this
+FK_MAX_ITERATIONS = 50
+FK_MAX_STEP = 0.1         # m or rad per Newton step (a longer step is scaled down)
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+@dataclass(frozen=True)
+class PlatformMotion:
+    """The platform state of one sample, in the conventions of ``Model.inverse_dynamics``."""
+    position: np.ndarray              # (3,) m, origin of P in frame 0
+    quaternion: np.ndarray            # (4,) x, y, z, w
+    linear_velocity: np.ndarray       # (3,) m/s, frame 0
+    angular_velocity: np.ndarray      # (3,) rad/s, ω in frame 0
+    linear_acceleration: np.ndarray   # (3,) m/s²
+    angular_acceleration: np.ndarray  # (3,) rad/s², dω/dt
+    iterations: int                   # Newton iterations of the pose
+
+
+def _free_rows(model):
+    return [AXES.index(c) for c in model.definition.platform_dof]
+
+
+def _expand(model, s):
+    """Free coordinates (dof,) -> the twist-like 6-vector [lin; ang] with zeros elsewhere."""
+    full = np.zeros(6)
+    full[_free_rows(model)] = s
+    return full[:3], full[3:]
+
+
+def _evaluate(model, position, rotation, data, twist=None):
+    zero = np.zeros(3)
+    v, w = (zero, zero) if twist is None else _expand(model, twist)
+    return model.inverse_dynamics(position, matrix_to_quaternion(rotation), v, w, zero, zero, data=data)
+
+
+def home_mode_sign(model, data=None):
+    """sign(det J_s^qa) at the definition's home: the platform's assembly mode."""
+    values = model.values
+    r = _evaluate(model, np.asarray(values.home_position, float), np.asarray(values.home_rotation, float), data)
+    return float(np.sign(np.linalg.det(r.inverse_jacobian)))
+
+
+def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, mode_sign=None):
+    """Platform pose of the actuator positions q_a (n,) (m for prismatic, rad for revolute).
+
+    ``initial_pose``: (position (3,), quaternion (4,)) to start Newton from (the previous sample
+    along a stream; default the definition's home). ``data``: the Data of the IK warm start.
+    ``mode_sign``: :func:`home_mode_sign` of the model (computed when None; pass it along a stream).
+    Returns (position (3,), quaternion (4,), iterations). Raises ForwardKinematicsError (no
+    convergence, another assembly mode of the platform), SingularityError (J_s^qa or a leg
+    Jacobian singular on the way), StateError (q_a not (n,) finite numbers).
+    """
+    target = np.asarray(actuator_positions, dtype=float)
+    if target.shape != (len(model.actuator_names),) or not np.all(np.isfinite(target)):
+        raise StateError(f"actuator positions must be {len(model.actuator_names)} finite numbers")
+    if initial_pose is None:
+        position = np.array(model.values.home_position, dtype=float)
+        rotation = np.array(model.values.home_rotation, dtype=float)
+    else:
+        position = np.array(initial_pose[0], dtype=float)
+        rotation = quaternion_to_matrix(np.asarray(initial_pose[1], dtype=float) / np.linalg.norm(initial_pose[1]))
+    sign = home_mode_sign(model, data) if mode_sign is None else mode_sign
+    previous = np.inf
+    for iteration in range(1, FK_MAX_ITERATIONS + 1):
+        try:
+            r = _evaluate(model, position, rotation, data)
+        except IKError as exc:
+            raise ForwardKinematicsError(f"Newton left the workspace at iteration {iteration} ({exc})") from None
+        residual = np.asarray(r.actuator_positions) - target
+        jac = np.asarray(r.inverse_jacobian)
+        step = -np.linalg.solve(jac, residual)
+        error = np.max(np.abs(residual))
+        if error <= FK_TOLERANCE or (error <= FK_STALL_TOLERANCE and error > 0.5 * previous):
+            if np.sign(np.linalg.det(jac)) != sign:
+                raise ForwardKinematicsError("the actuator positions are reached in another assembly mode of "
+                                             "the platform (det J_s^qa has the other sign than at home)")
+            return position, matrix_to_quaternion(rotation), iteration
+        previous = error
+        longest = np.max(np.abs(step))
+        if longest > FK_MAX_STEP:
+            step *= FK_MAX_STEP / longest
+        lin, ang = _expand(model, step)
+        position = position + lin
+        rotation = rotation_vector_to_matrix(ang) @ rotation
+    raise ForwardKinematicsError(f"Newton did not converge in {FK_MAX_ITERATIONS} iterations "
+                                 f"(actuator residual {np.max(np.abs(residual)):.3g})")
+
+
+def platform_motion(model, actuator_positions, actuator_velocities, actuator_accelerations, data=None,
+                    initial_pose=None, mode_sign=None):
+    """Pose, twist and acceleration of the platform from q_a, q̇_a, q̈_a (each (n,)): a :class:`PlatformMotion`."""
+    position, quaternion, iterations = forward_kinematics(model, actuator_positions, data, initial_pose, mode_sign)
+    rotation = quaternion_to_matrix(quaternion)
+    qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_velocities, actuator_accelerations))
+    if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
+        raise StateError("actuator velocities and accelerations must be finite")
+    r = _evaluate(model, position, rotation, data)
+    jac = np.asarray(r.inverse_jacobian)
+    twist = np.linalg.solve(jac, qd)
+    bias = np.asarray(_evaluate(model, position, rotation, data, twist).actuator_accelerations)   # J̇ ṡ
+    accel = np.linalg.solve(jac, qdd - bias)
+    v, w = _expand(model, twist)
+    a, dw = _expand(model, accel)
+    return PlatformMotion(position, quaternion, v, w, a, dw, iterations)
+
+
+def platform_trajectory(model, actuator_positions, actuator_velocities, actuator_accelerations, data=None):
+    """:func:`platform_motion` of every sample of (N, n) arrays, warm-started along the samples
+    from home; returns the six (N, ·) arrays of ``Model.inverse_dynamics``'s batch input."""
+    q, qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_positions, actuator_velocities, actuator_accelerations))
+    if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape:
+        raise StateError("actuator positions, velocities and accelerations must be (N, n) arrays of one shape")
+    data = model.create_data() if data is None else data
+    sign = home_mode_sign(model, data)
+    pose = None
+    out = [[] for _ in range(6)]
+    for k in range(len(q)):
+        m = platform_motion(model, q[k], qd[k], qdd[k], data, pose, sign)
+        pose = (m.position, m.quaternion)
+        for acc, x in zip(out, (m.position, m.quaternion, m.linear_velocity, m.angular_velocity,
+                                 m.linear_acceleration, m.angular_acceleration)):
+            acc.append(x)
+    return tuple(np.array(x) for x in out)
