@@ -1,22 +1,10 @@
-"""Load or generate: the one layer that knows both the generator and the runtime.
+"""Load or generate: ``load_model``, the one layer that knows both the generator and the runtime.
 
-Stages in data-flow order (README "Stages"). A module imports only earlier stages, with one
-deliberate exception: the writer generate.py uses artifact.py's format constants and verified
-loader (artifact.py itself imports nothing of the generator, the runtime or SymPy).
-
-| stage | files |
-|---|---|
-| definition | definition.py, definition_reader.py, expressions.py, parameters.py, rotations.py |
-| numeric leaves | ik.py (Newton on the generated leg_ik), trajectory.py (states) |
-| generation (SymPy) | generator/leg_model.py, projection.py, codegen.py, csource.py, generate.py (writer) |
-| artifact | artifact.py (format, verified reading), base_parameters.py (numerics on generated code) |
-| runtime | model.py (Model/Data), native.py (C evaluator) |
-| load or generate | loader.py (this file): ``load_model`` |
-| front ends | cli*.py, ros/, bags/ (through ``pkm_dynamics.load_model``) |
-
-The generator never imports the runtime. The runtime imports no generator module itself; its
-compatibility alias ``model.load_model`` calls this module's ``load_model`` (a function-local
-import), which imports the generator, and only when a model is missing and ``generate`` is true.
+The generator and the runtime are independent siblings above the artifact format (README,
+"Layout"; the import contract in ``.importlinter``): neither imports the other. This module reads
+an artifact into a runtime Model and calls the generator only when the model folder is missing
+or holds another artifact format, and ``generate`` is true (a function-local import: SymPy is
+loaded only then).
 """
 
 from pkm_dynamics.artifact import format as artifact
