@@ -26,7 +26,7 @@ import stat
 import types
 from pathlib import Path
 
-from pkm_dynamics.core.errors import ArtifactError
+from pkm_dynamics.core.errors import MAX_MESSAGE, ArtifactError, one_line
 from pkm_dynamics.definition.parameters import body_names, parameter_names
 
 MODULE_FILE = "model_functions.py"
@@ -44,7 +44,6 @@ REQUIRED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics
 _FILE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,99}")
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 _MAX_PATH_TEXT = 160
-MAX_MESSAGE = 500           # every error is one line of at most this many characters
 
 
 def cache_dir():
@@ -120,7 +119,7 @@ def short_path(path):
 
 def _fail(path, what, regen):
     text = f"{short_path(path)}: {what}; {regen}"
-    return ArtifactError(text if len(text) <= MAX_MESSAGE else text[:MAX_MESSAGE - 3] + "...")
+    return ArtifactError(one_line(text, MAX_MESSAGE))
 
 
 def read_verified(folder, name, limit, regen):

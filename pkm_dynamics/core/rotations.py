@@ -2,9 +2,7 @@
 
 import numpy as np
 
-# The one quaternion rule of the package (library, CLI, node): a quaternion whose norm is off unit
-# by more than this is refused (StateError / rejected_bad_quaternion); within it, q is normalised.
-QUATERNION_TOLERANCE = 1e-6
+from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule lives in core.checks)
 
 EULER_CONVENTIONS = ("xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zxz", "zyz")
 

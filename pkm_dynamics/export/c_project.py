@@ -16,7 +16,8 @@ from pkm_dynamics.definition.robot import MDH_KEYS
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
                                         universal_pairs)
-from pkm_dynamics.runtime.model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
+from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
+from pkm_dynamics.runtime.model import MAX_CONDITION
 from pkm_dynamics.runtime.native import geometry_vector
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)

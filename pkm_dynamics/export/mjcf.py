@@ -39,10 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
+from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.core.errors import DefinitionError, IKError
 from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
           "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
 IK_TOLERANCE = 1e-13       # m, home IK residual of the coupling points
@@ -145,7 +145,7 @@ def _add_leg(world, definition, values, i, q_home):
 
 
 def _add_platform(world, definition, values):
-    free = [c for c in AXES if c in definition.platform_dof]
+    free = [c for c in TWIST_AXES if c in definition.platform_dof]
     home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
     if len(free) == 6:
         body = ET.SubElement(world, "body", name="platform", pos=_nums(home_p), quat=_nums(_quat_wxyz(home_r)))
@@ -165,7 +165,7 @@ def _add_platform(world, definition, values):
 def mjcf_text(definition, values=None):
     """The MJCF document (str) of ``definition`` with ``values`` (default: its own)."""
     values = definition.values() if values is None else values
-    free = [c for c in AXES if c in definition.platform_dof]
+    free = [c for c in TWIST_AXES if c in definition.platform_dof]
     if any(c in ("rx", "ry") for c in free) and len(free) != 6:
         raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
                                "rotate about x/y)"], definition.source)
@@ -216,7 +216,7 @@ def qpos_qvel(mj_model, definition, values, position, quaternion_xyzw, linear_ve
         for j in range(len(leg_q[i])):
             jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, f"leg{i + 1}_q{j + 1}")
             qpos[mj_model.jnt_qposadr[jid]], qvel[mj_model.jnt_dofadr[jid]] = leg_q[i][j], leg_qd[i][j]
-    free = [c for c in AXES if c in definition.platform_dof]
+    free = [c for c in TWIST_AXES if c in definition.platform_dof]
     x, y, z, w = (float(c) for c in quaternion_xyzw)
     if len(free) == 6:
         jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
@@ -249,7 +249,7 @@ def platform_acceleration(mj_model, mj_data, definition):
     """(linear, angular) acceleration of the platform in frame 0 from ``mj_data.qacc``."""
     import mujoco
 
-    free = [c for c in AXES if c in definition.platform_dof]
+    free = [c for c in TWIST_AXES if c in definition.platform_dof]
     lin, ang = np.zeros(3), np.zeros(3)
     if len(free) == 6:
         jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")

@@ -11,11 +11,11 @@ e_aᵀ B⁻¹ S_t [I, −S(r)] E = [u, r×u] E with u = e_aᵀ B⁻¹ S_t (eq. 3
 
 import sympy as sp
 
+from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.generator.leg_model import skew
 
 STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
                + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
-TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 class State:

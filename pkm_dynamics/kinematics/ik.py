@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from pkm_dynamics.core.checks import condition_1norm
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 IK_TOLERANCE = 1e-12       # m, norm of the coupling-point residual in the free directions
@@ -128,19 +129,6 @@ def _cross(a, b):
 
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def condition_1norm(b, inv):
-    """κ₁ = ‖B‖₁ ‖B⁻¹‖₁ (max column sums), elementwise for batches."""
-    n = len(b)
-
-    def norm1(m):
-        cols = [sum(abs(m[r][c]) for r in range(n)) for c in range(n)]
-        if all(isinstance(c, float) for c in cols):
-            return max(cols)
-        return functools.reduce(np.maximum, cols)
-
-    return norm1(b) * norm1(inv)
 
 
 class LegSolver:

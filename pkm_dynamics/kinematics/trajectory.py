@@ -31,10 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkm_dynamics.core.checks import TWIST_AXES, free_masks
 from pkm_dynamics.core.rotations import (axis_rotation, euler_to_matrix, matrix_to_quaternion,
                                          quaternion_to_matrix)
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
 TRANSLATION_AMPLITUDE = 0.02            # m, per free translational coordinate
 ROTATION_AMPLITUDE = np.radians(5.0)    # rad, per free rotational coordinate
 RAMP_TIME = 0.5                         # s, start/stop ramp (at most half the duration)
@@ -94,16 +94,6 @@ class Trajectory(StateArrays):
     angular_acceleration: np.ndarray
 
 
-def free_masks(platform_dof):
-    """(3,) 0/1 masks of the free translational and rotational axes of ``platform_dof``."""
-    unknown = set(platform_dof) - set(AXES)
-    if unknown:
-        raise ValueError(f"unknown platform_dof entries {sorted(unknown)} (allowed: {', '.join(AXES)})")
-    lin = np.array([c in platform_dof for c in AXES[:3]], dtype=float)
-    ang = np.array([c in platform_dof for c in AXES[3:]], dtype=float)
-    return lin, ang
-
-
 def smooth_trajectory(definition, values=None, duration=2.0, rate=500.0, amplitude_scale=1.0):
     """The built-in smooth trajectory around home, sampled at ``rate`` Hz for ``duration`` s.
 
@@ -129,7 +119,7 @@ def trajectory_at(definition, values, t, duration=2.0, amplitude_scale=1.0):
     env = _envelope(t, duration, min(RAMP_TIME, duration / 2))
     amp = np.concatenate([lin * TRANSLATION_AMPLITUDE, ang * ROTATION_AMPLITUDE]) * scale
     c, dc, ddc = (np.zeros((len(t), 6)) for _ in range(3))
-    for k, axis in enumerate(AXES):
+    for k, axis in enumerate(TWIST_AXES):
         if amp[k]:
             c[:, k], dc[:, k], ddc[:, k] = _coordinate(t, env, amp[k], _WAVES[axis])
     home_p = np.asarray(values.home_position, dtype=float)

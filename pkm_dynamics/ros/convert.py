@@ -4,8 +4,9 @@ import array
 import math
 import struct
 
-from pkm_dynamics.core.errors import PkmDynamicsError
-from pkm_dynamics.runtime.model import QUATERNION_TOLERANCE
+from pkm_dynamics.core import checks
+from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule: core.checks)
+from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, one_line
 
 from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
 
@@ -16,7 +17,6 @@ STATUS_OF_REASON = {'non_finite': 'NON_FINITE', 'non_finite_output': 'NON_FINITE
                     'singular': 'SINGULAR', 'outside_limits': 'OUTSIDE_LIMITS'}
 WRENCH_ROWS = {'x': 'force.x', 'y': 'force.y', 'z': 'force.z',
                'rx': 'torque.x', 'ry': 'torque.y', 'rz': 'torque.z'}
-MAX_MESSAGE = 500
 
 
 class SampleError(PkmDynamicsError):
@@ -50,21 +50,19 @@ def state_vectors(pose, twist, accel):
 def state_vectors_of(values):
     """(position, quaternion_xyzw, v, w, a, dw) as float lists from the 19 floats of flat_state.
 
-    Checks finiteness and applies the library's quaternion rule (pkm_dynamics.runtime.model
+    Checks finiteness and applies the library's quaternion rule (pkm_dynamics.core.checks
     QUATERNION_TOLERANCE): |norm - 1| <= tolerance is normalised, anything further off is a
     SampleError 'bad_quaternion'.
     """
     # fast path: the sum of finite numbers is finite (NaN/inf propagate); overflow falls through
-    if not math.isfinite(sum(values)) and not all(math.isfinite(x) for x in values):
+    if not checks.all_finite(values):
         bad = [n for n, i, j in _STATE_GROUPS if not all(math.isfinite(x) for x in values[i:j])]
         raise SampleError('non_finite', f'NaN/inf in {", ".join(bad)}')
     pos, quat = list(values[0:3]), list(values[3:7])
-    norm = math.sqrt(sum(c * c for c in quat))
-    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
-        raise SampleError('bad_quaternion', f'orientation is not a unit quaternion (norm '
-                          f'{norm:.9g}, tolerance {QUATERNION_TOLERANCE:g})')
-    if norm != 1.0:
-        quat = [c / norm for c in quat]
+    unit, problem = checks.unit_quaternion(quat)
+    if problem:
+        raise SampleError('bad_quaternion', f'orientation is {problem}')
+    quat = list(unit)
     return (pos, quat, list(values[7:10]), list(values[10:13]), list(values[13:16]),
             list(values[16:19]))
 
@@ -113,8 +111,7 @@ def classify(exc):
 
 def bounded(text, limit=MAX_MESSAGE):
     """One line of at most ``limit`` characters, control characters escaped (node boundary)."""
-    text = ''.join(c if c.isprintable() else repr(c)[1:-1] for c in str(text))
-    return text if len(text) <= limit else text[:limit - 3] + '...'
+    return one_line(text, limit)
 
 
 def leg_joint_names(n_legs, n_joints):
@@ -133,19 +130,12 @@ def fill_wrench(wrench, platform_dof, tau_s):
 
 
 def all_finite(*arrays):
-    for a in arrays:
-        for x in a.ravel().tolist():
-            if not math.isfinite(x):
-                return False
-    return True
+    return all(checks.all_finite(a.ravel().tolist()) for a in arrays)
 
 
 def finite_lists(*lists):
     """True if every float in the lists is finite (fast path: one sum per list)."""
-    for lst in lists:
-        if not math.isfinite(sum(lst)) and not all(math.isfinite(x) for x in lst):
-            return False
-    return True
+    return all(checks.all_finite(lst) for lst in lists)
 
 
 def f64(values):

@@ -8,19 +8,20 @@ eq. 3.49–3.52), τ_s = M(z) s̈ + c(z, ṡ) + g(z), solved for the acceleratio
 with ṡ the free components of [v; ω] (frame 0), J_s^qa the inverse Jacobian (q̇_a = J ṡ, so the
 actuators put τ_s = Jᵀ τ_a on the platform by virtual power) and w_ext = [F; M about the origin of
 P] in frame 0, reduced to the free rows. The kinematics (leg IK with the caller's warm start, the
-IK-branch, singularity and finiteness guards, J) come from ``Model.inverse_dynamics`` at zero
-acceleration; M, c, g from ``Model.dynamics_terms``. So forward and inverse dynamics share one set
+IK-branch, singularity and finiteness guards, J) come from the inverse dynamics at zero
+acceleration; M, c, g from the dynamics terms (both with the caller's Data). So forward and inverse dynamics share one set
 of guards, and a state the inverse dynamics refuses is refused here with the same exception.
 """
 
-import inspect
 from dataclasses import dataclass
 
 import numpy as np
 
+from pkm_dynamics.core.checks import free_rows
 from pkm_dynamics.core.errors import IKError, SingularityError, StateError
-
-AXES = ("x", "y", "z", "rx", "ry", "rz")
+from pkm_dynamics.runtime.data import default_data
+from pkm_dynamics.runtime.dynamics_terms import dynamics_terms
+from pkm_dynamics.runtime.inverse_dynamics import inverse_dynamics
 
 
 @dataclass
@@ -46,15 +47,10 @@ class PreparedState:
     actuator_velocities: np.ndarray
 
 
-def free_rows(platform_dof):
-    """Indices into [x, y, z, rx, ry, rz] of the free coordinates, in that order."""
-    return [AXES.index(c) for c in AXES if c in platform_dof]
-
-
 def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data):
     """Kinematics and M, c + g of one state (guards of ``inverse_dynamics``; warm start ``data``)."""
-    r = model.inverse_dynamics(position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
-    m, c, g = _dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data)
+    r = inverse_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
+    m, c, g = dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     return PreparedState(mass_matrix=m, bias=c + g, inverse_jacobian=np.asarray(r.inverse_jacobian, float),
                          leg_joint_positions=r.leg_joint_positions, leg_joint_velocities=r.leg_joint_velocities,
                          actuator_positions=r.actuator_positions, actuator_velocities=r.actuator_velocities)
@@ -86,8 +82,17 @@ def expand(model, reduced):
 
 def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, actuator_efforts,
                      external_wrench=None, data=None):
-    """Platform accelerations of one state ((3,), (4,) inputs) or a batch ((N, 3), (N, 4), ...)."""
-    data = data if data is not None else model.data
+    """Platform accelerations s̈ = M⁻¹ (J_s^qaᵀ τ_a + w_ext − c − g) of one state or a batch.
+
+    Arguments (SI, frame 0 = base): position (3,) or (N, 3) m of the origin of P;
+    quaternion_xyzw (4,) or (N, 4) of the orientation of P; linear_velocity and angular_velocity
+    (3,) or (N, 3) m/s, rad/s (ω, not Euler rates); actuator_efforts (n,) or (N, n) N·m / N in
+    leg order; external_wrench (6,) or (N, 6) [F; M about the origin of P] in frame 0 acting on
+    the platform (None: zero); ``data``: the Data whose warm start the IK uses (None: the calling
+    thread's default Data). Returns a :class:`ForwardDynamicsResult`; a state the inverse dynamics
+    refuses is refused with its exception (in a batch, naming the state).
+    """
+    data = default_data(model) if data is None else data
     batch = np.ndim(position) == 2
     n = np.shape(position)[0] if batch else None
     tau = _vectors(actuator_efforts, model.dof, "actuator_efforts", n)
@@ -133,29 +138,6 @@ def _vectors(x, width, name, n, allow_single=False):
     if not np.all(np.isfinite(a)):
         raise StateError(f"{name}: contains NaN or inf")
     return a
-
-
-def _dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data):
-    """M, c, g with the IK warm start of ``data`` (the inverse dynamics has just solved this state)."""
-    if _takes_data(model.dynamics_terms):
-        return model.dynamics_terms(position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
-    # a Model whose dynamics_terms warm-starts from model.data only: lend it the caller's Data
-    own = model.data
-    model.data = data
-    try:
-        return model.dynamics_terms(position, quaternion_xyzw, linear_velocity, angular_velocity)
-    finally:
-        model.data = own
-
-
-def _takes_data(fn, _cache={}):
-    key = getattr(fn, "__func__", fn)
-    if key not in _cache:
-        try:
-            _cache[key] = "data" in inspect.signature(fn).parameters
-        except (TypeError, ValueError):
-            _cache[key] = False
-    return _cache[key]
 
 
 def kinetic_energy(prepared, linear_velocity, angular_velocity, platform_dof):

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pkm_dynamics.core.checks import free_masks, unit_quaternion
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.runtime.forward import (expand, free_rows, kinetic_energy, prepare,
                                           solve_accelerations)
@@ -143,7 +144,10 @@ def _as_state(state):
     if [v.shape for v in out] != [(3,), (4,), (3,), (3,)] or not all(np.all(np.isfinite(v)) for v in out):
         raise StateError("initial_state: expected finite position (3,), quaternion (4,), linear_velocity (3,), "
                          "angular_velocity (3,)")
-    out[1] = out[1] / np.linalg.norm(out[1])
+    unit, problem = unit_quaternion(out[1].tolist())       # the library's one quaternion rule
+    if problem:
+        raise StateError(f"initial_state: quaternion is {problem}")
+    out[1] = np.array(unit)
     return out
 
 
@@ -353,8 +357,6 @@ def computed_torque(model, reference, natural_frequency=20.0, damping=1.0):
 
     e: position error and rotation vector of R_ref Rᵀ (frame 0); K_p = ω_n², K_d = 2 ζ ω_n.
     """
-    from pkm_dynamics.kinematics.trajectory import free_masks
-
     lin, ang = free_masks(model.platform_dof)
     kp, kd = natural_frequency ** 2, 2.0 * damping * natural_frequency
     data = model.create_data()

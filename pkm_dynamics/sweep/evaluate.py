@@ -48,6 +48,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from pkm_dynamics.core.checks import condition_1norm_stack
 from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError
 from pkm_dynamics.kinematics.trajectory import Trajectory
 
@@ -256,38 +257,11 @@ def energy(p):
     return float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(p.t))) if len(p.t) > 1 else 0.0
 
 
-def _kappa1(j):
-    """κ₁ = ‖J‖₁ ‖J⁻¹‖₁ of a stack (N, n, n); n = 3 by cofactors, as whole (9, N) array operations
-    (np.linalg.inv and reductions over the small axes cost ~1 µs per 3 × 3 matrix)."""
-    if j.shape[-1] != 3:
-        return np.abs(j).sum(axis=-2).max(axis=-1) * np.abs(np.linalg.inv(j)).sum(axis=-2).max(axis=-1)
-    a = np.ascontiguousarray(j.reshape(-1, 9).T)               # a[3 r + c] = J[:, r, c]
-    cof = a[_COF[0]] * a[_COF[1]] - a[_COF[2]] * a[_COF[3]]    # cof[3 r + c] = cofactor (r, c)
-    det = (a[0:3] * cof[0:3]).sum(axis=0)
-    norm_j = np.abs(a).reshape(3, 3, -1).sum(axis=0).max(axis=0)             # max column sum of |J|
-    norm_adj = np.abs(cof).reshape(3, 3, -1).sum(axis=1).max(axis=0)         # J⁻¹[c][r] = cof[r][c] / det
-    return norm_j * norm_adj / np.abs(det)
-
-
-def _cofactor_indices():
-    """Flat indices (a[r1 c1], a[r2 c2], a[r1 c2], a[r2 c1]) of the 3 × 3 cofactors, row-major."""
-    out = [[], [], [], []]
-    for r in range(3):
-        for c in range(3):
-            r1, r2, c1, c2 = (r + 1) % 3, (r + 2) % 3, (c + 1) % 3, (c + 2) % 3
-            for k, idx in enumerate((3 * r1 + c1, 3 * r2 + c2, 3 * r1 + c2, 3 * r2 + c1)):
-                out[k].append(idx)
-    return [np.array(v) for v in out]
-
-
-_COF = _cofactor_indices()
-
-
 def max_condition(p):
     """max over the states of κ₁(J_s^qa) = ‖J‖₁ ‖J⁻¹‖₁."""
     j = np.asarray(p.inverse_jacobian, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = _kappa1(j)
+        kappa = condition_1norm_stack(j)
     return float(np.max(kappa)) if np.all(np.isfinite(kappa)) else math.inf
 
 

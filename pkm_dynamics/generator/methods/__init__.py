@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
+from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
                                                 parameter_values, parameter_vector)
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
 
 METHODS = ("constraint", "newton_euler")
-TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")
 SIGNATURE = "sin, cos, sqrt, X, Q, P"
 _DUMMY_C = "static void unused(void)"   # emit_function also writes C; these generators use the Python part
 
