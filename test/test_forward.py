@@ -104,7 +104,7 @@ def _free_motion(model, duration, dt, v_scale, w_scale, seed=3):
     lin, ang = free_masks(model.platform_dof)
     rng = np.random.default_rng(seed)
     v, w = lin * rng.uniform(-v_scale, v_scale, 3), ang * rng.uniform(-w_scale, w_scale, 3)
-    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, v, w),
+    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, v, w),
                                 lambda t, s: np.zeros(model.dof), duration, dt)
     assert res.completed, res.message
     return res

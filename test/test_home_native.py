@@ -15,6 +15,7 @@ import pytest
 from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.kinematics.ik import IK_TOLERANCE, PLANE_TOLERANCE
+from pkm_dynamics.runtime.data import default_data
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOTS = sorted((REPO / "config" / "robots").glob("*.yaml")) + sorted((REPO / "test" / "robots").glob("*.yaml"))
@@ -38,7 +39,7 @@ def assert_same_home(c, py):
         assert math.hypot(*[e0[i] for i in s.rows]) < 10 * IK_TOLERANCE
         assert all(abs(e0[i]) <= PLANE_TOLERANCE for i in s.other)
         assert s.signature(list(q), x, b) == s.branch
-    assert [list(q) for q in c.data.q] == [list(q) for q in c._home_solution]     # the warm start is that home
+    assert [list(q) for q in default_data(c).q] == [list(q) for q in c._home_solution]     # the warm start is that home
 
 
 def test_home_of_the_definition(pair):

@@ -1,19 +1,27 @@
-"""Model/Data split (issue 10 §2, issue 8 item 6): the Model is immutable and shared, every
-scratch buffer and the warm start live in a Data, and the lean stream call
-``inverse_dynamics_into`` gives exactly what ``inverse_dynamics`` gives.
+"""Model/Data split: the Model is immutable all the way down and shared, every scratch buffer and
+the warm start live in a Data, and the lean stream call ``inverse_dynamics_into`` gives exactly
+what ``inverse_dynamics`` gives.
 
-The thread test is the one of the reliability issue: two threads share one Model, each with its
-own Data, each walks its own trajectory (so the warm starts differ), and every result must be
+The thread tests: two threads share one Model, each walks its own trajectory (so the warm starts
+differ), either with its own Data or on the default path (``data=None``), and every result must be
 bit-identical to the same trajectory evaluated serially with a fresh Data.
 """
 
+import dataclasses
+import gc
+import json
 import threading
+import types
+import weakref
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pkm_dynamics import ArtifactError, IKError, StateError, load_model
+from pkm_dynamics.core.checks import free_rows
+from pkm_dynamics.core.frozen import thaw
+from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.model import Model
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
@@ -142,11 +150,217 @@ def test_every_entry_point_takes_a_data(backend):
     """dynamics_terms and regressor use the Data they are given, never the model's default one."""
     model = model_for("3RRR", backend)
     state = ([0.01, -0.015, 0.0], [0.0, 0.0, np.sin(0.04), np.cos(0.04)], [0.2, -0.1, 0.0], [0.0, 0.0, 0.5])
-    default_q = model.data.q
+    default_q = default_data(model).q
     data = model.create_data()
     m, c, g = model.dynamics_terms(*state, data=data)
     y, names = model.regressor(*state, data=data)
     r = model.inverse_dynamics(*state, data=model.create_data())
-    assert data.q != default_q and model.data.q == default_q
+    assert data.q != default_q and default_data(model).q == default_q
     assert np.allclose(data.q, r.leg_joint_positions, atol=1e-12)
     assert np.allclose(y @ model.dynamics_parameters(), m @ [0, 0, 0] + c + g, atol=1e-9)
+
+
+# ---- immutable all the way down -------------------------------------------------------------------
+def _probe_key(mapping):
+    return next(iter(mapping), "__probe__")
+
+
+def mutation_attempts(value, where, seen):
+    """Yield (where, what happened) for every way ``value`` or anything inside it could be changed:
+    each attempt must fail; a mutable container anywhere is reported too."""
+    if id(value) in seen or value is None or isinstance(value, (str, bytes, int, float, complex, bool, slice,
+                                                                  Path, frozenset, type)):
+        return
+    seen.add(id(value))
+    if isinstance(value, (list, dict, set, bytearray)):
+        yield where, f"mutable {type(value).__name__}"
+        return
+    if isinstance(value, np.ndarray):
+        for attempt in (lambda: value.__setitem__(..., 0), lambda: value.fill(0),
+                        lambda: setattr(value.flags, "writeable", True)):
+            try:
+                attempt()
+            except (ValueError, TypeError):
+                continue
+            yield where, "array write succeeded"
+        return
+    if isinstance(value, types.MappingProxyType):
+        for attempt in (lambda: value.__setitem__(_probe_key(value), 99), lambda: value.__delitem__(_probe_key(value)),
+                        lambda: value.setdefault("__probe__", 1), lambda: value.update(x=1), lambda: value.pop("x")):
+            try:
+                attempt()
+            except (TypeError, AttributeError):
+                continue
+            yield where, "mapping write succeeded"
+        for k, v in value.items():
+            yield from mutation_attempts(v, f"{where}[{k!r}]", seen)
+        return
+    if isinstance(value, tuple):
+        for attempt in (lambda: value.append(1), lambda: value.__setitem__(0, 1)):
+            try:
+                attempt()
+            except (TypeError, AttributeError):
+                continue
+            yield where, "tuple write succeeded"
+        for k, v in enumerate(value):
+            yield from mutation_attempts(v, f"{where}[{k}]", seen)
+        return
+    names = ([f.name for f in dataclasses.fields(value)] if dataclasses.is_dataclass(value)
+             else [n for n in getattr(type(value), "__slots__", ())])
+    if not names and not dataclasses.is_dataclass(value):
+        yield where, f"unexpected {type(value).__name__}"
+        return
+    for name in names:
+        old = getattr(value, name)
+        try:
+            setattr(value, name, None)
+        except (AttributeError, TypeError):
+            pass
+        else:
+            object.__setattr__(value, name, old)      # leave the shared objects as they were
+            yield f"{where}.{name}", "attribute set"
+        yield from mutation_attempts(getattr(value, name), f"{where}.{name}", seen)
+
+
+PUBLIC_ATTRIBUTES = {"name", "dof", "platform_dof", "actuator_names", "actuator_types", "home_position",
+                     "home_quaternion", "definition", "values", "info", "structure_sha256", "values_sha256",
+                     "model_path", "max_condition", "backend", "backend_reason", "out_size", "out_layout",
+                     "base_parameters"}
+
+
+@pytest.mark.parametrize("backend", ["c", "python"])
+def test_model_is_immutable_all_the_way_down(backend):
+    model = model_for("6UPS", backend)
+    model.inverse_dynamics(model.home_position, model.home_quaternion)     # the default path ran once
+    public = {n for n in dir(model) if not n.startswith("_")}
+    attributes = {n for n in public if not callable(getattr(model, n))}
+    assert attributes == PUBLIC_ATTRIBUTES, attributes ^ PUBLIC_ATTRIBUTES   # nothing public left untested
+    for name in sorted(public):
+        with pytest.raises(AttributeError):
+            setattr(model, name, None)
+        with pytest.raises(AttributeError):
+            delattr(model, name)
+    with pytest.raises(AttributeError):
+        model.data = model.create_data()
+    assert not hasattr(model, "data")                  # no workspace on the Model
+    problems = [p for n in sorted(attributes) for p in mutation_attempts(getattr(model, n), n, set())]
+    assert not problems, problems
+    with pytest.raises(AttributeError):
+        model.actuator_names.append("X")
+    with pytest.raises(TypeError):
+        model.info["dof"] = 99
+    with pytest.raises(TypeError):
+        model.info["operation_counts"]["platform_wrench"] = 0
+    with pytest.raises(ValueError):
+        model.home_position[0] = 1.0
+    with pytest.raises(TypeError):
+        model.values.constants["rb"] = 1.0
+    with pytest.raises(TypeError):
+        model.definition.constants["rb"] = 1.0
+
+
+def test_with_values_of_a_frozen_model_still_takes_overrides():
+    model = model_for("3RRR", "auto")
+    heavier = model.with_values(platform={"mass": 3.0}).with_values(constants={"l1": 0.45})
+    assert heavier.values.platform.mass == 3.0 and heavier.values.constants["l1"] == 0.45
+    assert model.values.constants["l1"] == 0.4 and model.values.platform.mass != 3.0
+    json.dumps(thaw(heavier.info))                      # the plain form for JSON
+
+
+# ---- the default path (data=None) in two threads --------------------------------------------------
+def two_threads(work_per_thread):
+    """Run work_per_thread[i]() in thread i, both started together; their return values."""
+    got = [None] * len(work_per_thread)
+    errors = []
+    barrier = threading.Barrier(len(work_per_thread))
+
+    def worker(i):
+        barrier.wait()
+        try:
+            got[i] = work_per_thread[i]()
+        except Exception as exc:          # a spurious error is a failure of the test, never lost
+            errors.append(exc)
+
+    threads = [threading.Thread(target=worker, args=(i,)) for i in range(len(work_per_thread))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors, errors
+    return got
+
+
+def efforts_default(model, states, repeat):
+    return np.array([model.inverse_dynamics(*s).actuator_efforts for _ in range(repeat) for s in states])
+
+
+def efforts_with(model, data, states, repeat):
+    return np.array([model.inverse_dynamics(*s, data=data).actuator_efforts for _ in range(repeat) for s in states])
+
+
+def assert_same(got, want, what):
+    bad = np.flatnonzero(np.any(got != want, axis=tuple(range(1, got.ndim))))
+    assert bad.size == 0, f"{what}: {bad.size} of {len(got)} results differ from the one-thread run"
+
+
+@pytest.mark.parametrize("backend,robot,calls", [("c", "6UPS", 3000), ("python", "3RRR", 600)])
+def test_default_data_in_two_threads_is_exactly_one_thread(backend, robot, calls):
+    """Two threads on one Model with data=None: each gets exactly its one-thread results."""
+    model = model_for(robot, backend)
+    n = min(calls, 300)
+    inputs = [stream(model, n, 0), stream(model, n, 137)]
+    serial = [efforts_with(model, model.create_data(), s, calls // n) for s in inputs]
+    got = two_threads([lambda s=s: efforts_default(model, s, calls // n) for s in inputs])
+    for i in range(2):
+        assert_same(got[i], serial[i], f"thread {i}")
+    assert not np.array_equal(serial[0], serial[1])
+
+
+@pytest.mark.parametrize("backend", ["c", "python"])
+def test_default_data_batches_in_two_threads(backend):
+    model = model_for("6UPS" if backend == "c" else "3RRR", backend)
+    batches = []
+    for phase in (0, 61):
+        rows = stream(model, 40, phase)
+        batches.append([np.array([r[k] for r in rows]) for k in range(6)])
+    repeat = 60 if backend == "c" else 10
+
+    def run_batches(batch, data=None):
+        return np.array([model.inverse_dynamics(*batch, data=data).actuator_efforts for _ in range(repeat)])
+
+    serial = [run_batches(b, model.create_data()) for b in batches]
+    got = two_threads([lambda b=b: run_batches(b) for b in batches])
+    for i in range(2):
+        assert_same(got[i], serial[i], f"thread {i}")
+
+
+@pytest.mark.parametrize("backend", ["c", "python"])
+def test_default_forward_dynamics_in_two_threads(backend):
+    model = model_for("3RRR", backend)
+    inputs = [stream(model, 40, phase) for phase in (0, 137)]
+    tau = [np.array([model.inverse_dynamics(*s, data=model.create_data()).actuator_efforts for s in states])
+           for states in inputs]
+    repeat = 25 if backend == "c" else 10
+
+    def accelerations(states, efforts, data=None):
+        return np.array([model.forward_dynamics(*s[:4], t, data=data).platform_acceleration
+                         for _ in range(repeat) for s, t in zip(states, efforts)])
+
+    serial = [accelerations(s, t, model.create_data()) for s, t in zip(inputs, tau)]
+    got = two_threads([lambda s=s, t=t: accelerations(s, t) for s, t in zip(inputs, tau)])
+    for i in range(2):
+        assert_same(got[i], serial[i], f"thread {i}")
+    rows = free_rows(model.platform_dof)
+    np.testing.assert_allclose(serial[0][:40], [np.concatenate(s[4:6])[rows] for s in inputs[0]], atol=1e-6)
+
+
+def test_default_data_is_per_thread_and_dies_with_the_model():
+    model = model_for("3RRR", "auto")
+    mine = default_data(model)
+    assert default_data(model) is mine
+    theirs = two_threads([lambda: default_data(model)])[0]
+    assert theirs is not mine
+    ref = weakref.ref(model)
+    del model, mine, theirs
+    gc.collect()
+    assert ref() is None            # the per-thread table never keeps a model alive

@@ -26,12 +26,11 @@ def freeze(obj):
 
 
 def read_only(array):
-    """``array`` itself if it is already read-only, else a read-only copy (the caller's stays writable)."""
-    if not array.flags.writeable:
-        return array
-    copy = np.array(array)
-    copy.flags.writeable = False
-    return copy
+    """A read-only view of ``array`` whose base is read-only too (so the flag cannot simply be set
+    back); a writable ``array`` is copied first, so the caller's stays writable and unshared."""
+    base = array if not array.flags.writeable else np.array(array)
+    base.flags.writeable = False
+    return base.view()
 
 
 def thaw(obj):

@@ -32,7 +32,17 @@ class Expr:
     __slots__ = ("text", "node", "names")
 
     def __init__(self, text, node, names):
-        self.text, self.node, self.names = text, node, frozenset(names)
+        for slot, value in zip(self.__slots__, (text, node, frozenset(names))):
+            object.__setattr__(self, slot, value)
+
+    def __setattr__(self, name, value):     # immutable: definitions and models share their expressions
+        raise AttributeError(f"an Expr is immutable (tried to set {name!r})")
+
+    def __delattr__(self, name):
+        raise AttributeError(f"an Expr is immutable (tried to delete {name!r})")
+
+    def __reduce__(self):
+        return Expr, (self.text, self.node, self.names)
 
     @property
     def is_literal(self):

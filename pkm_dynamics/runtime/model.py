@@ -16,7 +16,7 @@ inverse_dynamics.py (τ_a of one state, a batch, the stream call), dynamics_term
 regressor.py (τ_s = Y p), forward.py (platform accelerations from τ_a), simulate.py.
 
 The calls without ``data`` (``data=None``) use the calling thread's own default Data of the
-model (:func:`~pkm_dynamics.runtime.data.default_data`, also ``model.data``): convenient and
+model (:func:`~pkm_dynamics.runtime.data.default_data`, kept outside the Model): convenient and
 safe in any number of threads, each thread getting exactly the results it would get alone. Pass
 your own Data to control the warm start (one per stream), or to reset it (``data.reset()``).
 
@@ -69,7 +69,8 @@ class Model:
     ``structure_sha256``, ``values_sha256``, ``model_path``, ``max_condition``, ``backend``
     ('c' or 'python'), ``backend_reason`` (None for 'c', else why the NumPy fallback runs),
     ``out_size`` and ``out_layout`` (the flat stream result), ``base_parameters`` (DynPar 3
-    models: name -> p_base, else None) and ``data``, the calling thread's default Data.
+    models: name -> p_base, else None). It holds no workspace: ``create_data()`` gives one, and
+    ``data=None`` uses :func:`~pkm_dynamics.runtime.data.default_data` (per thread).
     """
 
     def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto",
@@ -136,11 +137,6 @@ class Model:
     def values_sha256(self):
         """sha256 of the values (Values.sha256), computed on first use: a design of a sweep never needs it."""
         return self.values.sha256()
-
-    @property
-    def data(self):
-        """The calling thread's default Data of this model (what ``data=None`` uses)."""
-        return default_data(self)
 
     def __setattr__(self, name, value):
         if self.__dict__.get("_frozen"):
