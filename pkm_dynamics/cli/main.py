@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
+from pkm_dynamics.core.frozen import thaw
 
 
 def error_line(text):
@@ -118,7 +119,7 @@ def cmd_generate(args):
 
 def cmd_info(args):
     model = _load(args)
-    info = dict(model.info)
+    info = thaw(model.info)          # plain dicts and lists for json
     made_with = info.get("values_sha256")
     info["values_sha256"] = model.values_sha256      # the loaded definition's values, as evaluated
     other = made_with != model.values_sha256

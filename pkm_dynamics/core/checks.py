@@ -144,8 +144,10 @@ def free_rows(platform_dof):
     return lin + [3 + i for i in ang]
 
 
-def dof_violation(platform_dof, home_position, position, rotation, motion):
+def dof_violation(platform_dof, free, home_position, position, rotation, motion):
     """None, or (k, the problem) for the first state that breaks the DOF rules of ``platform_dof``.
+
+    ``free``: :func:`free_axes` of ``platform_dof`` (the caller keeps it: this runs on every call).
 
     ``position`` (3,) or (N, 3) m and ``rotation`` (3, 3) or (N, 3, 3) of P in frame 0, ``motion``
     the four (3,)/(N, 3) vectors v, ω, a, ω̇ (frame 0), ``home_position`` (3,). A translational
@@ -154,7 +156,7 @@ def dof_violation(platform_dof, home_position, position, rotation, motion):
     only rz free), each within DOF_TOLERANCE; k is 0 for one state. Plain float sequences are
     checked without NumPy (the one-state stream call).
     """
-    lin, ang = free_axes(platform_dof)
+    lin, ang = free
     if len(lin) == 3 and len(ang) == 3:
         return None                  # 3T3R: nothing is fixed
     if not isinstance(position, np.ndarray) or position.ndim == 1:

@@ -276,29 +276,28 @@ def out_layout(n, n_legs, n_t):
 
 
 def result_single(model, flat):
-    """The InverseDynamicsResult of one flat result (views into ``flat``)."""
-    return _result(model, flat[None, :], single=True)
+    """The InverseDynamicsResult of one flat result (views into ``flat``; the stream's hot path, so
+    plain 1-D slices rather than :func:`result_batch` of one row)."""
+    lay, nl, nt = model.out_layout, len(model._solvers), model._n_t
+    qdd = flat[lay["leg_joint_accelerations"]].reshape(nl, nt)
+    return InverseDynamicsResult(
+        actuator_efforts=flat[lay["actuator_efforts"]], platform_wrench=flat[lay["platform_wrench"]],
+        leg_joint_positions=flat[lay["leg_joint_positions"]].reshape(nl, nt),
+        leg_joint_velocities=flat[lay["leg_joint_velocities"]].reshape(nl, nt), leg_joint_accelerations=qdd,
+        actuator_positions=flat[lay["actuator_positions"]], actuator_velocities=flat[lay["actuator_velocities"]],
+        actuator_accelerations=qdd[np.arange(nl), model._active],
+        inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(model.dof, model.dof))
 
 
 def result_batch(model, flat):
     """The InverseDynamicsResult of (N, out_size) rows."""
-    return _result(model, flat, single=False)
-
-
-def _result(model, flat, single):
     lay, nl, nt, n = model.out_layout, len(model._solvers), model._n_t, model.dof
     m = flat.shape[0]
-
-    def field(name, *shape):
-        v = flat[:, lay[name]].reshape((m,) + shape)
-        return v[0] if single else v
-
-    qdd = flat[:, lay["leg_joint_accelerations"]].reshape(m, nl, nt)[:, np.arange(nl), model._active]
+    qdd = flat[:, lay["leg_joint_accelerations"]].reshape(m, nl, nt)
     return InverseDynamicsResult(
-        actuator_efforts=field("actuator_efforts", n), platform_wrench=field("platform_wrench", n),
-        leg_joint_positions=field("leg_joint_positions", nl, nt),
-        leg_joint_velocities=field("leg_joint_velocities", nl, nt),
-        leg_joint_accelerations=field("leg_joint_accelerations", nl, nt),
-        actuator_positions=field("actuator_positions", n), actuator_velocities=field("actuator_velocities", n),
-        actuator_accelerations=qdd[0] if single else qdd,
-        inverse_jacobian=field("inverse_jacobian", n, n))
+        actuator_efforts=flat[:, lay["actuator_efforts"]], platform_wrench=flat[:, lay["platform_wrench"]],
+        leg_joint_positions=flat[:, lay["leg_joint_positions"]].reshape(m, nl, nt),
+        leg_joint_velocities=flat[:, lay["leg_joint_velocities"]].reshape(m, nl, nt), leg_joint_accelerations=qdd,
+        actuator_positions=flat[:, lay["actuator_positions"]], actuator_velocities=flat[:, lay["actuator_velocities"]],
+        actuator_accelerations=qdd[:, np.arange(nl), model._active],
+        inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, n, n))

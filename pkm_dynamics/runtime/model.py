@@ -94,6 +94,7 @@ class Model:
         self.out_size = self.out_layout["leg_joint_positions"].stop
         lin_free, ang_free = free_axes(self.platform_dof)
         self._lin_free, self._ang_free = tuple(lin_free), tuple(ang_free)
+        self._free = (self._lin_free, self._ang_free)
         self._twist_index = tuple([9 + i for i in lin_free] + [12 + i for i in ang_free])
         self.home_position = read_only(np.array(values.home_position, dtype=float))
         self.home_quaternion = read_only(matrix_to_quaternion(values.home_rotation))

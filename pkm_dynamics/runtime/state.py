@@ -68,7 +68,7 @@ def rotations(quaternions):
 
 def check_dof(model, position, rotation, motion):
     """StateError if the state(s) break the DOF rules of ``model.platform_dof`` (core.checks)."""
-    found = dof_violation(model.platform_dof, model.home_position, position, rotation, motion)
+    found = dof_violation(model.platform_dof, model._free, model.home_position, position, rotation, motion)
     if found:
         raise StateError(prefix(position, found[0]) + found[1])
 
