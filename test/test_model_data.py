@@ -233,7 +233,7 @@ def test_model_is_immutable_all_the_way_down(backend):
     model = model_for("6UPS", backend)
     model.inverse_dynamics(model.home_position, model.home_quaternion)     # the default path ran once
     public = {n for n in dir(model) if not n.startswith("_")}
-    attributes = {n for n in public if not callable(getattr(model, n))}
+    attributes = {n for n in public if not callable(getattr(model, n))} - {"data"}   # per-thread Data: below
     assert attributes == PUBLIC_ATTRIBUTES, attributes ^ PUBLIC_ATTRIBUTES   # nothing public left untested
     for name in sorted(public):
         with pytest.raises(AttributeError):
@@ -242,7 +242,8 @@ def test_model_is_immutable_all_the_way_down(backend):
             delattr(model, name)
     with pytest.raises(AttributeError):
         model.data = model.create_data()
-    assert not hasattr(model, "data")                  # no workspace on the Model
+    assert "data" not in vars(model)                    # no workspace on the Model: model.data is per thread
+    assert model.data is default_data(model) and two_threads([lambda: model.data])[0] is not model.data
     problems = [p for n in sorted(attributes) for p in mutation_attempts(getattr(model, n), n, set())]
     assert not problems, problems
     with pytest.raises(AttributeError):

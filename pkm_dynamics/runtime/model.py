@@ -16,9 +16,9 @@ inverse_dynamics.py (τ_a of one state, a batch, the stream call), dynamics_term
 regressor.py (τ_s = Y p), forward.py (platform accelerations from τ_a), simulate.py.
 
 The calls without ``data`` (``data=None``) use the calling thread's own default Data of the
-model (:func:`~pkm_dynamics.runtime.data.default_data`, kept outside the Model): convenient and
-safe in any number of threads, each thread getting exactly the results it would get alone. Pass
-your own Data to control the warm start (one per stream), or to reset it (``data.reset()``).
+model (``model.data``, :func:`~pkm_dynamics.runtime.data.default_data`, kept outside the
+Model): convenient and safe in any number of threads, each thread getting exactly the results
+it would get alone. Pass your own Data to control the warm start (one per stream).
 
 Conventions (docs/robot-definition.md): SI units; frame 0 = robot base; the pose is the position
 of the platform origin P in frame 0 and the orientation of P in frame 0 as a unit quaternion
@@ -70,7 +70,8 @@ class Model:
     ('c' or 'python'), ``backend_reason`` (None for 'c', else why the NumPy fallback runs),
     ``out_size`` and ``out_layout`` (the flat stream result), ``base_parameters`` (DynPar 3
     models: name -> p_base, else None). It holds no workspace: ``create_data()`` gives one, and
-    ``data=None`` uses :func:`~pkm_dynamics.runtime.data.default_data` (per thread).
+    ``data=None`` uses the calling thread's own default Data (``model.data``, a read-only property
+    over :func:`~pkm_dynamics.runtime.data.default_data`).
     """
 
     def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto",
@@ -138,6 +139,12 @@ class Model:
     def values_sha256(self):
         """sha256 of the values (Values.sha256), computed on first use: a design of a sweep never needs it."""
         return self.values.sha256()
+
+    @property
+    def data(self):
+        """The calling thread's default Data of this model, what ``data=None`` uses (kept outside the
+        Model by :func:`~pkm_dynamics.runtime.data.default_data`; another thread sees its own)."""
+        return default_data(self)
 
     def __setattr__(self, name, value):
         if self.__dict__.get("_frozen"):
