@@ -176,35 +176,31 @@ def mutation_attempts(value, where, seen):
         yield where, f"mutable {type(value).__name__}"
         return
     if isinstance(value, np.ndarray):
-        for attempt in (lambda: value.__setitem__(..., 0), lambda: value.fill(0),
-                        lambda: setattr(value.flags, "writeable", True)):
-            try:
-                attempt()
-            except (ValueError, TypeError):
-                continue
-            yield where, "array write succeeded"
+        attempts = (lambda: value.__setitem__(..., 0), lambda: value.fill(0),
+                    lambda: setattr(value.flags, "writeable", True))
+        children = ()
+    elif isinstance(value, types.MappingProxyType):
+        attempts = (lambda: value.__setitem__(_probe_key(value), 99), lambda: value.__delitem__(_probe_key(value)),
+                    lambda: value.setdefault("__probe__", 1), lambda: value.update(x=1), lambda: value.pop("x"))
+        children = [(f"{where}[{k!r}]", v) for k, v in value.items()]
+    elif isinstance(value, tuple):
+        attempts = (lambda: value.append(1), lambda: value.__setitem__(0, 1))
+        children = [(f"{where}[{k}]", v) for k, v in enumerate(value)]
+    else:
+        yield from attribute_attempts(value, where, seen)
         return
-    if isinstance(value, types.MappingProxyType):
-        for attempt in (lambda: value.__setitem__(_probe_key(value), 99), lambda: value.__delitem__(_probe_key(value)),
-                        lambda: value.setdefault("__probe__", 1), lambda: value.update(x=1), lambda: value.pop("x")):
-            try:
-                attempt()
-            except (TypeError, AttributeError):
-                continue
-            yield where, "mapping write succeeded"
-        for k, v in value.items():
-            yield from mutation_attempts(v, f"{where}[{k!r}]", seen)
-        return
-    if isinstance(value, tuple):
-        for attempt in (lambda: value.append(1), lambda: value.__setitem__(0, 1)):
-            try:
-                attempt()
-            except (TypeError, AttributeError):
-                continue
-            yield where, "tuple write succeeded"
-        for k, v in enumerate(value):
-            yield from mutation_attempts(v, f"{where}[{k}]", seen)
-        return
+    for attempt in attempts:
+        try:
+            attempt()
+        except (ValueError, TypeError, AttributeError):
+            continue
+        yield where, f"a write to a {type(value).__name__} succeeded"
+    for child_where, child in children:
+        yield from mutation_attempts(child, child_where, seen)
+
+
+def attribute_attempts(value, where, seen):
+    """mutation_attempts of an object with fields (a dataclass) or slots: set each, then look inside."""
     names = ([f.name for f in dataclasses.fields(value)] if dataclasses.is_dataclass(value)
              else [n for n in getattr(type(value), "__slots__", ())])
     if not names and not dataclasses.is_dataclass(value):
@@ -228,9 +224,12 @@ PUBLIC_ATTRIBUTES = {"name", "dof", "platform_dof", "actuator_names", "actuator_
                      "base_parameters"}
 
 
-@pytest.mark.parametrize("backend", ["c", "python"])
-def test_model_is_immutable_all_the_way_down(backend):
-    model = model_for("6UPS", backend)
+@pytest.mark.parametrize("backend,parameters", [("c", 2), ("python", 2), ("auto", 3)])
+def test_model_is_immutable_all_the_way_down(backend, parameters):
+    """Every public attribute of a Model (a DynPar 3 one has base_parameters too) resists rebinding,
+    deletion and every write into what it holds, all the way down."""
+    model = (model_for("6UPS", backend) if parameters == 2 else
+             load_model(ROBOTS_DIR / "3RRR.yaml", backend=backend, parameters=parameters))
     model.inverse_dynamics(model.home_position, model.home_quaternion)     # the default path ran once
     public = {n for n in dir(model) if not n.startswith("_")}
     attributes = {n for n in public if not callable(getattr(model, n))} - {"data"}   # per-thread Data: below
@@ -255,9 +254,11 @@ def test_model_is_immutable_all_the_way_down(backend):
     with pytest.raises(ValueError):
         model.home_position[0] = 1.0
     with pytest.raises(TypeError):
-        model.values.constants["rb"] = 1.0
+        model.values.constants[next(iter(model.values.constants))] = 1.0
     with pytest.raises(TypeError):
-        model.definition.constants["rb"] = 1.0
+        model.definition.constants[next(iter(model.definition.constants))] = 1.0
+    if parameters == 3:
+        assert isinstance(model.base_parameters, types.MappingProxyType) and model.base_parameters
 
 
 def test_with_values_of_a_frozen_model_still_takes_overrides():
