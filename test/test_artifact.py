@@ -79,7 +79,7 @@ def test_model_json_provenance(models, robot):
     assert info["manifest_sha256"] == manifest_sha256(info)
     # actuator names from the YAML itself: actuator_name or leg<i>_q<active_joint>
     want = [leg.get("actuator_name", f"leg{i}_q{leg['active_joint']}") for i, leg in enumerate(raw["legs"], 1)]
-    assert info["actuator_names"] == want == model.actuator_names
+    assert info["actuator_names"] == want == list(model.actuator_names)
     assert info["dof"] == len(raw["platform_dof"]) == model.dof
     oc = info["operation_counts"]
     for f in FUNCTIONS:
@@ -557,12 +557,12 @@ def _imported_modules(path):
 
 
 def test_generator_and_runtime_do_not_import_each_other():
-    """Issue 10 §2: only loader.py knows both; the generator finds base parameters without a Model."""
+    """Only loading/ knows both; the generator finds base parameters without a Model."""
     pkg = REPO / "pkm_dynamics"
-    for f in sorted((pkg / "generator").glob("*.py")) + [pkg / "base_parameters.py", pkg / "artifact.py"]:
-        bad = [m for m in _imported_modules(f) if m.split(".")[-1] in ("model", "loader", "native")]
+    for f in sorted((pkg / "generator").rglob("*.py")) + sorted((pkg / "artifact").glob("*.py")):
+        bad = [m for m in _imported_modules(f) if "runtime" in m or "loading" in m]
         assert not bad, (f.name, bad)
-    for f in (pkg / "model.py", pkg / "native.py", pkg / "artifact.py", pkg / "base_parameters.py"):
+    for f in sorted((pkg / "runtime").glob("*.py")) + sorted((pkg / "artifact").glob("*.py")):
         assert not [m for m in _imported_modules(f) if "generator" in m or m == "sympy"], f.name
 
 

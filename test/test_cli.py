@@ -95,7 +95,7 @@ def test_info(models, robot):
     assert js.returncode == 0, js.stderr
     parsed = json.loads(js.stdout)
     assert parsed["structure_sha256"] == model.definition.structure_sha256()
-    assert parsed["actuator_names"] == model.actuator_names and parsed["dof"] == model.dof
+    assert parsed["actuator_names"] == list(model.actuator_names) and parsed["dof"] == model.dof
 
 
 # --------------------------------------------------------------------------------------- eval
@@ -125,7 +125,7 @@ def test_eval_json_equals_python_api(models, robot):
     for k in ("effort", "platform_wrench", "leg_joints", "actuator_names"):
         assert k in res, k
     r = model.inverse_dynamics(pos, quat, twist[:3], twist[3:], accel[:3], accel[3:])
-    assert res["actuator_names"] == model.actuator_names
+    assert res["actuator_names"] == list(model.actuator_names)
     assert np.linalg.norm(r.actuator_efforts) > 1e-3
     assert rel(res["effort"], r.actuator_efforts, 1e-12) <= 1e-10
     assert rel(res["platform_wrench"], r.platform_wrench, 1e-12) <= 1e-10

@@ -26,7 +26,7 @@ def test_evaluate_good(harness_factory, robot):
     assert res.status == res.OK, res.message
     r = model.inverse_dynamics(*s, data=model.create_data())
     a = res.actuators
-    assert list(a.name) == model.actuator_names
+    assert list(a.name) == list(model.actuator_names)
     np.testing.assert_allclose(a.effort, r.actuator_efforts, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(a.position, r.actuator_positions, atol=1e-12)
     np.testing.assert_allclose(a.velocity, r.actuator_velocities, rtol=1e-9, atol=1e-12)
@@ -109,7 +109,7 @@ def test_trajectory_in_joint_trajectory_out(harness_factory, robot):
     assert wait_for(lambda: len(h.trajectories) == 1, 20)
     out = h.trajectories[0]
     assert out.header.stamp.sec == 42
-    assert list(out.joint_names) == model.actuator_names
+    assert list(out.joint_names) == list(model.actuator_names)
     assert len(out.points) == len(states)
     batch = [np.array([s[i] for s in states]) for i in range(6)]
     r = model.inverse_dynamics(*batch, data=model.create_data())

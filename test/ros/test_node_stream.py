@@ -14,7 +14,7 @@ def check_against_library(h, model, states, received):
     received = sorted(received, key=lambda m: (m.header.stamp.sec, m.header.stamp.nanosec))
     for k, (js, r) in enumerate(zip(received, ref)):
         assert js.header.stamp.sec * 10**9 + js.header.stamp.nanosec == T0 + k * 5_000_000
-        assert list(js.name) == model.actuator_names
+        assert list(js.name) == list(model.actuator_names)
         np.testing.assert_allclose(js.effort, r.actuator_efforts, rtol=1e-9, atol=1e-9)
         np.testing.assert_allclose(js.position, r.actuator_positions, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(js.velocity, r.actuator_velocities, rtol=1e-9, atol=1e-12)
