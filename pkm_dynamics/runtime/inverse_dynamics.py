@@ -164,15 +164,15 @@ def evaluate_one(model, data, vals):
     """One validated state (19 floats: position, quaternion, v, ω, a, ω̇) -> the flat result in
     ``data``'s buffer (layout ``model.out_layout``); the warm start of ``data`` moves on success."""
     pos, rot = vals[:3], rotation_rows(vals[3:7])
-    check_dof(model, pos, rot, (vals[7:10], vals[10:13], vals[13:16], vals[16:19]))
+    if not model._all_free:
+        check_dof(model, pos, rot, (vals[7:10], vals[10:13], vals[13:16], vals[16:19]))
     ws = data._ws
     if ws is not None:
         native.pack_state(ws.state, 0, *rot[0], *rot[1], *rot[2], *vals[7:], *pos)
         model._native.evaluate(ws)
         return ws.out_array
     x = [*rot[0], *rot[1], *rot[2], *vals[7:]]
-    flat, data._q = evaluate_numpy(model, data._q, pos, rot, x, one_state=True)
-    data.out[:] = flat[0]
+    data.out[:], data._q = evaluate_numpy(model, data._q, pos, rot, x, one_state=True)
     return data.out
 
 
@@ -193,14 +193,16 @@ def evaluate_numpy(model, q_start, pos, rot, x, one_state):
 
     ``q_start``: the warm start (leg joints per leg). ``one_state``: ``pos`` (3,), ``rot`` 3 rows
     and ``x`` (21,) [R row-major, v, ω, a, ω̇] are Python floats (the generated code runs on floats,
-    many times faster than on arrays of one), else (N, 3), (N, 3, 3) and (N, 21) arrays, each state
-    from ``q_start`` (the batch IK is vectorised, not chained). Returns ((N, out_size) rows, the
-    last state's leg joints); errors name the state in a batch.
+    many times faster than on arrays of one) and the result is one row (out_size,); else (N, 3),
+    (N, 3, 3) and (N, 21) arrays, each state from ``q_start`` (the batch IK is vectorised, not
+    chained), and (N, out_size) rows. After the IK every step is the same code for both (arrays
+    with or without the leading axis N). Returns (rows, the last state's leg joints); errors name
+    the state in a batch.
     """
     solvers = model._solvers
     if one_state:
         legs = [s.solve_inverse(s.target(pos, rot), q0) for s, q0 in zip(solvers, q_start)]
-        lib, cols, m = math, x, 1
+        lib, cols, m = math, x, None
     else:
         m = pos.shape[0]
         target_rot = [[rot[:, i, j] for j in range(3)] for i in range(3)]
@@ -209,40 +211,38 @@ def evaluate_numpy(model, q_start, pos, rot, x, one_state):
         lib, cols = np, [x[:, k] for k in range(21)]
     q_legs, b_inv = [q for q, _, _ in legs], [bi for _, _, bi in legs]
     pw, jinv = _generated_terms(model, lib, cols, q_legs, b_inv, m)
-    twist = np.array([[x[i] for i in model._twist_index]]) if one_state else x[:, model._twist_index]
     with np.errstate(all="ignore"):
-        efforts = solve_efforts(jinv, pw[:, :model.dof], model.max_condition, one_state)
+        efforts = solve_efforts(jinv, pw[..., :model.dof], model.max_condition, one_state)
         for s, q in zip(solvers, q_legs):
             s.check_limits(q) if one_state else s.check_limits_batch(q)
-        q_flat = _rows([v for q in q_legs for v in q], m, one_state)
-        q_a = q_flat[:, [i * model._n_t + a for i, a in enumerate(model._active)]]
-        qd_a = np.matmul(jinv, twist[..., None])[..., 0]
-        flat = np.concatenate([efforts, q_a, qd_a, pw, jinv.reshape(m, -1), q_flat], axis=1)
-    bad = first_non_finite(flat)
-    if bad is not None:
-        raise StateError(("" if one_state else f"state {bad}: ") + native.NON_FINITE)
-    nt = model._n_t
-    return flat, [q_flat[-1, i * nt:(i + 1) * nt].tolist() for i in range(len(q_legs))]
+        q_flat = _rows([v for q in q_legs for v in q], m)
+        q_a = q_flat[..., model._active_index]
+        qd_a = np.matmul(jinv, np.asarray(x)[..., model._twist_index, None])[..., 0]      # q̇_a = J_s^qa ṡ
+        flat = np.concatenate([efforts, q_a, qd_a, pw, jinv.reshape(jinv.shape[:-2] + (-1,)), q_flat], axis=-1)
+    if not np.isfinite(flat).all():
+        raise StateError(("" if one_state else f"state {first_non_finite(flat)}: ") + native.NON_FINITE)
+    nt, last = model._n_t, q_flat if one_state else q_flat[-1]
+    return flat, [last[i * nt:(i + 1) * nt].tolist() for i in range(len(q_legs))]
 
 
 def _generated_terms(model, lib, cols, q_legs, b_inv, m):
-    """(τ_s rows (m, n_pw), J_s^qa (m, n, n)) from the generated platform_wrench and inverse_jacobian
-    (``lib``: math for one state of floats, np for arrays)."""
+    """(τ_s (n_pw,) or (m, n_pw), J_s^qa (n, n) or (m, n, n)) from the generated platform_wrench and
+    inverse_jacobian (``lib``: math for one state of floats, m None; np for arrays of m states)."""
     f, n, params = model._module, model.dof, model._params
     try:
         with np.errstate(all="ignore"):
-            pw = _rows(f.platform_wrench(lib.sin, lib.cos, lib.sqrt, cols, q_legs, b_inv, params), m, lib is math)
-            jinv = _rows(f.inverse_jacobian(lib.sin, lib.cos, lib.sqrt, cols, q_legs, b_inv, params), m,
-                         lib is math).reshape(m, n, n)
+            pw = _rows(f.platform_wrench(lib.sin, lib.cos, lib.sqrt, cols, q_legs, b_inv, params), m)
+            jinv = _rows(f.inverse_jacobian(lib.sin, lib.cos, lib.sqrt, cols, q_legs, b_inv, params), m)
     except (OverflowError, ZeroDivisionError, ValueError):      # Python floats raise where NumPy gives inf/NaN
         raise StateError(native.NON_FINITE) from None
-    return pw, jinv
+    return pw, jinv.reshape(jinv.shape[:-1] + (n, n))
 
 
-def _rows(values, m, floats):
-    """(m, len(values)) float array of a generated function's outputs (floats, or arrays and scalars)."""
-    if floats:
-        return np.array(values, dtype=float).reshape(1, -1)
+def _rows(values, m):
+    """A generated function's outputs as a float array: (k,) of floats (m None), else (m, k) of
+    arrays and scalars (a constant output is a scalar, broadcast over the states)."""
+    if m is None:
+        return np.array(values, dtype=float)
     return np.stack([np.broadcast_to(np.asarray(v, float), (m,)) for v in values], axis=1)
 
 

@@ -11,7 +11,8 @@ Model/Data split as in Pinocchio:
 - a :class:`~pkm_dynamics.runtime.data.Data` (``model.create_data()``) holds everything a call
   writes: the IK warm start and every scratch buffer, including the C evaluator's buffers.
 
-The algorithms are free functions, one module each (the Model's methods are thin wrappers):
+The algorithms are free functions, one module each, taking the model first; the Model's methods
+are those functions (``model.inverse_dynamics(...)`` is ``inverse_dynamics(model, ...)``):
 inverse_dynamics.py (τ_a of one state, a batch, the stream call), dynamics_terms.py (M, c, g),
 regressor.py (τ_s = Y p), forward.py (platform accelerations from τ_a), simulate.py.
 
@@ -91,12 +92,14 @@ class Model:
         self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
         self._active = tuple(leg.active_joint - 1 for leg in definition.legs)
         self._n_t = definition.n_leg_joints
+        self._active_index = read_only(np.array([i * self._n_t + a for i, a in enumerate(self._active)]))  # q_a in q
         self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t))
         self.out_size = self.out_layout["leg_joint_positions"].stop
         lin_free, ang_free = free_axes(self.platform_dof)
         self._lin_free, self._ang_free = tuple(lin_free), tuple(ang_free)
         self._free = (self._lin_free, self._ang_free)
-        self._twist_index = tuple([9 + i for i in lin_free] + [12 + i for i in ang_free])
+        self._all_free = len(self.platform_dof) == 6        # 3T3R: no DOF rule to check
+        self._twist_index = read_only(np.array([9 + i for i in lin_free] + [12 + i for i in ang_free]))   # ṡ in x
         self.home_position = read_only(np.array(values.home_position, dtype=float))
         self.home_quaternion = read_only(matrix_to_quaternion(values.home_rotation))
         self._check_home_rules()
@@ -280,49 +283,16 @@ class Model:
         """A new :class:`Data` (warm start at the home solution, own buffers) for one thread/stream."""
         return Data(self)
 
-    # ---- the algorithms (free functions in their modules; these wrappers are the public API) ----
-    def inverse_dynamics(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
-                         linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), data=None):
-        """τ_a of one state or a batch: see :func:`pkm_dynamics.runtime.inverse_dynamics.inverse_dynamics`."""
-        return inverse.inverse_dynamics(self, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                        linear_acceleration, angular_acceleration, data)
-
-    def inverse_dynamics_into(self, data, out, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                              linear_acceleration, angular_acceleration):
-        """The stream call into ``out``: see :func:`pkm_dynamics.runtime.inverse_dynamics.inverse_dynamics_into`."""
-        return inverse.inverse_dynamics_into(self, data, out, position, quaternion_xyzw, linear_velocity,
-                                             angular_velocity, linear_acceleration, angular_acceleration)
-
-    def prepare_batch(self, position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration,
-                      angular_acceleration):
-        """States checked once for many models: see :func:`pkm_dynamics.runtime.inverse_dynamics.prepare_batch`."""
-        return inverse.prepare_batch(self, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                     linear_acceleration, angular_acceleration)
-
-    def inverse_dynamics_prepared(self, batch, data=None):
-        """See :func:`pkm_dynamics.runtime.inverse_dynamics.inverse_dynamics_prepared`."""
-        return inverse.inverse_dynamics_prepared(self, batch, data)
-
-    def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
-                       data=None):
-        """(M, c, g) at one state: see :func:`pkm_dynamics.runtime.dynamics_terms.dynamics_terms`."""
-        return terms.dynamics_terms(self, position, quaternion_xyzw, linear_velocity, angular_velocity, data)
-
-    def regressor(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
-                  linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), base=False, data=None):
-        """(Y, names) with τ_s = Y p: see :func:`pkm_dynamics.runtime.regressor.regressor`."""
-        return linear.regressor(self, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                linear_acceleration, angular_acceleration, base, data)
-
-    def dynamics_parameters(self):
-        """DynPar 2 values of the regressor columns (links, then platform) for the current values."""
-        return linear.dynamics_parameters(self)
-
-    def forward_dynamics(self, position, quaternion_xyzw, linear_velocity, angular_velocity, actuator_efforts,
-                         external_wrench=None, data=None):
-        """Platform accelerations under τ_a: see :func:`pkm_dynamics.runtime.forward.forward_dynamics`."""
-        return forward.forward_dynamics(self, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                        actuator_efforts, external_wrench, data)
+    # ---- the algorithms: the free functions themselves, bound as methods (model first, as Pinocchio's
+    # algorithms take the model first; no wrapper frame on the stream's hot path) -----------------------
+    inverse_dynamics = inverse.inverse_dynamics
+    inverse_dynamics_into = inverse.inverse_dynamics_into
+    prepare_batch = inverse.prepare_batch
+    inverse_dynamics_prepared = inverse.inverse_dynamics_prepared
+    dynamics_terms = terms.dynamics_terms
+    regressor = linear.regressor
+    dynamics_parameters = linear.dynamics_parameters
+    forward_dynamics = forward.forward_dynamics
 
     def leg_offset(self, i):
         return leg_offset(self.definition, i)
