@@ -342,16 +342,23 @@ def test_default_forward_dynamics_in_two_threads(backend):
     inputs = [stream(model, 40, phase) for phase in (0, 137)]
     tau = [np.array([model.inverse_dynamics(*s, data=model.create_data()).actuator_efforts for s in states])
            for states in inputs]
-    repeat = 25 if backend == "c" else 10
+    repeat = 25 if backend == "c" else 5      # C: 2 x 1000 single-state calls, 2 x 1000 states in batches
 
     def accelerations(states, efforts, data=None):
         return np.array([model.forward_dynamics(*s[:4], t, data=data).platform_acceleration
                          for _ in range(repeat) for s, t in zip(states, efforts)])
 
-    serial = [accelerations(s, t, model.create_data()) for s, t in zip(inputs, tau)]
-    got = two_threads([lambda s=s, t=t: accelerations(s, t) for s, t in zip(inputs, tau)])
-    for i in range(2):
-        assert_same(got[i], serial[i], f"thread {i}")
+    def batch_accelerations(states, efforts, data=None):
+        arrays = [np.array([s[k] for s in states]) for k in range(4)]
+        return np.array([model.forward_dynamics(*arrays, efforts, data=data).platform_acceleration
+                         for _ in range(repeat)])
+
+    for run in (accelerations, batch_accelerations):
+        serial = [run(s, t, model.create_data()) for s, t in zip(inputs, tau)]
+        got = two_threads([lambda s=s, t=t: run(s, t) for s, t in zip(inputs, tau)])
+        for i in range(2):
+            assert_same(got[i], serial[i], f"{run.__name__}, thread {i}")
+    serial = [accelerations(s, t, model.create_data()) for s, t in zip(inputs[:1], tau[:1])]
     rows = free_rows(model.platform_dof)
     np.testing.assert_allclose(serial[0][:40], [np.concatenate(s[4:6])[rows] for s in inputs[0]], atol=1e-6)
 

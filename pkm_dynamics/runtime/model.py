@@ -39,6 +39,7 @@ import warnings
 
 import numpy as np
 
+from pkm_dynamics.artifact.base_parameters import base_parameter_values
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, free_axes
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError, PkmDynamicsError, StateError
 from pkm_dynamics.core.frozen import freeze, read_only, thaw
@@ -123,8 +124,6 @@ class Model:
         self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         base = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base from the generated regrouping function
-            from pkm_dynamics.artifact.base_parameters import base_parameter_values
-
             base = base_parameter_values(module, self.definition, values, info)
             vals = parameter_values(self.definition, values)
             vals.update({n: 0.0 for n in info["base_parameters"]["dependent"]})
