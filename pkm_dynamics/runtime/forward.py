@@ -48,7 +48,12 @@ class PreparedState:
 
 
 def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data):
-    """Kinematics and M, c + g of one state (guards of ``inverse_dynamics``; warm start ``data``)."""
+    """Kinematics, J_s^qa and M, c + g of one state, with the inverse dynamics' guards.
+
+    position (3,) m and quaternion_xyzw (4,) of P in frame 0, linear_velocity (3,) m/s and
+    angular_velocity (3,) rad/s (ω) in frame 0; ``data``: the Data whose warm start the IK uses
+    and moves on (required here). Returns a :class:`PreparedState`.
+    """
     r = inverse_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     m, c, g = dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     return PreparedState(mass_matrix=m, bias=c + g, inverse_jacobian=np.asarray(r.inverse_jacobian, float),
@@ -57,7 +62,12 @@ def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity,
 
 
 def solve_accelerations(prepared, actuator_efforts, wrench_rows):
-    """s̈ = M⁻¹ (Jᵀ τ_a + w_ext − c − g) by Cholesky (M is symmetric positive definite)."""
+    """s̈ = M⁻¹ (Jᵀ τ_a + w_ext − c − g) by Cholesky (M is symmetric positive definite).
+
+    ``prepared``: a :class:`PreparedState`; ``actuator_efforts`` τ_a (dof,) N·m / N in leg order;
+    ``wrench_rows`` w_ext (dof,), the free rows of [F; M about P] in frame 0. Returns s̈ (dof,),
+    the free rows of [dv/dt; dω/dt] in frame 0.
+    """
     rhs = prepared.inverse_jacobian.T @ actuator_efforts + wrench_rows - prepared.bias
     m = prepared.mass_matrix
     try:
@@ -74,7 +84,8 @@ def solve_accelerations(prepared, actuator_efforts, wrench_rows):
 
 
 def expand(model, reduced):
-    """(3,), (3,) full linear and angular vectors from the free rows ``reduced`` (zeros elsewhere)."""
+    """(..., 3), (..., 3) full linear and angular vectors (frame 0) from the free rows ``reduced``
+    (..., dof) in the order x y z rx ry rz (zeros on the axes that are not free)."""
     full = np.zeros(reduced.shape[:-1] + (6,))
     full[..., free_rows(model.platform_dof)] = reduced
     return full[..., :3], full[..., 3:]

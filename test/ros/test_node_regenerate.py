@@ -139,7 +139,7 @@ def test_regenerate_other_robot_by_name(harness_factory):
     s = trajectory(ups, 2)[1]
     h.pub(PlatformState, '/platform/state').publish(state_msg(s, T0))
     assert wait_for(lambda: len(h.efforts) == 1)
-    assert list(h.efforts[0].name) == ups.actuator_names
+    assert list(h.efforts[0].name) == list(ups.actuator_names)
     ref = ups.inverse_dynamics(*s, data=ups.create_data())
     np.testing.assert_allclose(h.efforts[0].effort, ref.actuator_efforts, rtol=1e-9, atol=1e-9)
 
