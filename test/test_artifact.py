@@ -453,7 +453,7 @@ def test_swapped_parameter_names_are_refused_even_when_resealed(models, model_di
 
 # --------------------------------------------------------------------------------------- deterministic
 def _generate_in_subprocess(out, robots, hash_seed, parameters=(2,)):
-    code = ("import sys\nfrom pkm_dynamics.definition.robot import load_definition, resolve_robot\n"
+    code = ("import sys\nfrom pkm_dynamics.definition.load import load_definition, resolve_robot\n"
             "from pkm_dynamics.generator.generate import generate_model\n"
             f"for r in {list(robots)!r}:\n"
             f"    for f in {list(parameters)!r}:\n"
@@ -567,7 +567,7 @@ def test_generator_and_runtime_do_not_import_each_other():
 
 
 def test_generating_base_parameters_builds_no_runtime_model(tmp_path):
-    code = ("import sys\nfrom pkm_dynamics.definition.robot import load_definition, resolve_robot\n"
+    code = ("import sys\nfrom pkm_dynamics.definition.load import load_definition, resolve_robot\n"
             "from pkm_dynamics.generator.generate import generate_model\n"
             f"p = generate_model(load_definition(resolve_robot('3RRR')), {str(tmp_path)!r}, parameters=3)\n"
             "assert 'pkm_dynamics.runtime.model' not in sys.modules, 'runtime imported by the generator'\n"

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pkm_dynamics.definition.robot import load_definition
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.export.urdf import urdf_text
 

@@ -312,7 +312,7 @@ def frozen_values(values):
                               platform=platform, legs=legs, gravity=read_only(np.asarray(values.gravity, float)),
                               home_position=read_only(np.asarray(values.home_position, float)),
                               home_rotation=read_only(np.asarray(values.home_rotation, float)),
-                              limits=freeze(values.limits))
+                              limits=freeze(values.limits), rate_limits=freeze(values.rate_limits))
     object.__setattr__(out, "_pkm_frozen", True)
     return out
 
