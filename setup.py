@@ -10,6 +10,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'tools']),
+    # the C evaluator and the exported C project's fixed files, read with importlib.resources
+    package_data={package_name: ['artifact/c/*.c', 'artifact/c/*.h', 'export/c/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         (share, ['package.xml']),

@@ -18,22 +18,12 @@ from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, univer
 from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
 from ..native import geometry_vector
 from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
-from . import c_templates, c_text
 from .c_expr import c_identifier, c_number, expr_to_c
-
-
-def prefix(definition):
-    return f"pkm_{definition.name}"
+from .c_text import fill, prefix, readme, substitute
 
 
 def fields(form):
     return BODY_PARAMS_1 if form == 1 else BODY_PARAMS
-
-
-def substitute(text, definition, pieces=None):
-    for key, value in (pieces or {}).items():
-        text = text.replace(f"@{key}@", value)
-    return text.replace("pkm_X", prefix(definition)).replace("PKM_X", prefix(definition).upper())
 
 
 def _strings(items):
@@ -67,10 +57,9 @@ def header(src):
                    "   Ixx .. Iyz (kg m^2), Steiner included."}[form]
     const_fields = "\n".join(f"    double {c_identifier(c)};   /* default {c_number(v)} */"
                              for c, v in d.constants.items()) or "    double unused_;   /* no constants */"
-    types = substitute(c_templates.HEADER_TYPES, d, {
+    return fill("pkm_X.h", d, {
+        "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields})
-    return c_text.HEADER.format(guard=f"{p}_H", robot=d.name, description=d.description, defines=defines,
-                                types=types, version=__version__)
 
 
 def _pack(src):
@@ -199,6 +188,8 @@ def source(src):
               f"        if (!pkm_X_finite(k, {len(consts)})) return 0;\n    }}") if consts else ""
     free = set(d.platform_dof)
     pieces = {
+        "VERSION": __version__, "ROBOT": d.name, "STRUCTURE": src.info["structure_sha256"],
+        "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions), "KERNEL": c_kernel.KERNEL,
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
@@ -207,13 +198,11 @@ def source(src):
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
-    api = substitute(c_templates.SOURCE_API, d, pieces)
-    defaults = substitute("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
-                          + "\n    if (v) *v = defaults;\n}\n", d)
-    return c_text.SOURCE.format(robot=d.name, structure=src.info["structure_sha256"], version=__version__,
-                                header=f"{prefix(d)}.h", layout=c_kernel.layout_defines(d),
-                                functions="\n".join(src.c_functions), kernel=c_kernel.KERNEL,
-                                api=api, defaults=defaults)
+    pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
+                          + "\n    if (v) *v = defaults;\n}\n")
+    generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS")
+    pieces.update({k: substitute(pieces[k], d) for k in generated})     # these call the pkm_X helpers
+    return fill("pkm_X.c", d, pieces)
 
 
 def write_project(src, out_dir):
@@ -223,10 +212,10 @@ def write_project(src, out_dir):
     files = {
         f"include/{name}.h": header(src),
         f"src/{name}.c": source(src),
-        f"tools/{name}_eval.c": substitute(c_text.EVAL_TOOL, d),
-        "CMakeLists.txt": substitute(c_text.CMAKE, d).replace("@VERSION@", __version__),
-        f"cmake/{name}Config.cmake.in": substitute(c_text.CMAKE_CONFIG, d),
-        "README.md": c_text.readme(d, src.info),
+        f"tools/{name}_eval.c": fill("pkm_X_eval.c", d),
+        "CMakeLists.txt": fill("CMakeLists.txt.in", d, {"VERSION": __version__}),
+        f"cmake/{name}Config.cmake.in": fill("pkm_XConfig.cmake.in", d),
+        "README.md": readme(d, src.info),
     }
     for rel, text in files.items():
         path = out / rel
