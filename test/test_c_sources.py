@@ -1,0 +1,114 @@
+"""The C evaluator and the exported project's fixed files are real C files, shipped as package data.
+
+- pkm_dynamics/artifact/c/pkm_kernel.c and pkm_abi.c compile on their own as C99 with the
+  artifact's compile flags and -Wall -Wextra -Werror -pedantic, for the layout of every robot in
+  config/robots and of robots outside it;
+- the artifact's model_functions.c and the export's source hold the kernel text of that file;
+- `pip install .` (setup.py's build_py) copies the C files next to the modules, and the installed
+  modules read them from there.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pkm_dynamics.compiler import COMPILE_FLAGS
+from pkm_dynamics.definition import load_definition, load_definition_text
+from pkm_dynamics.export import c_text
+from pkm_dynamics.generator import c_kernel
+
+REPO = Path(__file__).resolve().parent.parent
+KERNEL_DIR = REPO / "pkm_dynamics" / "artifact" / "c"
+EXPORT_DIR = REPO / "pkm_dynamics" / "export" / "c"
+WARNINGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"]
+ROBOTS = sorted(p.stem for p in (REPO / "config" / "robots").glob("*.yaml"))
+EXPORT_TEMPLATES = ("pkm_X.h", "pkm_X.c", "pkm_X_eval.c", "CMakeLists.txt.in", "pkm_XConfig.cmake.in",
+                    "README.md.in")
+
+
+def outside_definition():
+    """A robot outside config/robots: the 3RRR actuated at its middle joint, no named constants used."""
+    text = (REPO / "config" / "robots" / "3RRR.yaml").read_text()
+    for old, new in (("name: 3RRR", "name: RRR_mid"), ("active_joint: 1", "active_joint: 2")):
+        assert old in text, old
+        text = text.replace(old, new)
+    return load_definition_text(text)
+
+
+def compile_alone(name, layout, tmp_path, extra=()):
+    gcc = shutil.which("gcc")
+    if not gcc:
+        pytest.skip("no C compiler (gcc) on PATH")
+    header = tmp_path / "layout.h"
+    header.write_text(layout)
+    cmd = [gcc, *COMPILE_FLAGS, *WARNINGS, *extra, "-include", str(header), str(KERNEL_DIR / name),
+           "-o", str(tmp_path / (name + ".so")), "-lm"]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("name", ["pkm_kernel.c", "pkm_abi.c"])
+@pytest.mark.parametrize("robot", ROBOTS + ["RRR_mid"])
+def test_kernel_compiles_alone_without_warnings(name, robot, tmp_path):
+    definition = outside_definition() if robot == "RRR_mid" else load_definition(
+        REPO / "config" / "robots" / f"{robot}.yaml")
+    proc = compile_alone(name, c_kernel.layout_defines(definition), tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def test_kernel_alone_needs_the_layout(tmp_path):
+    """pkm_kernel.h stops with a clear error when the layout is missing (not a cascade of errors)."""
+    proc = compile_alone("pkm_kernel.c", "/* no layout */\n", tmp_path)
+    assert proc.returncode != 0 and "define the robot's layout" in proc.stderr, proc.stderr[-2000:]
+
+
+def test_model_file_holds_the_text_after_the_include_line():
+    for name, pasted in (("pkm_kernel.c", c_kernel.KERNEL), ("pkm_abi.c", c_kernel.ARTIFACT_ABI)):
+        text = (KERNEL_DIR / name).read_text()
+        assert text.endswith(pasted) and "#include" not in pasted, name
+        assert text[:-len(pasted)].rstrip().endswith('#include "pkm_kernel.h"' if name == "pkm_kernel.c"
+                                                      else '#include "pkm_kernel.c"'), name
+    assert "static int pkm_core_evaluate(" in c_kernel.KERNEL and "int pkm_evaluate(" in c_kernel.ARTIFACT_ABI
+
+
+def test_template_pieces_are_filled_once():
+    """A piece's text is not scanned for markers or placeholders; a piece without a marker is an error."""
+    definition = outside_definition()
+    text = c_text.fill("CMakeLists.txt.in", definition, {"VERSION": "@VERSION@ pkm_X"})
+    assert "project(pkm_RRR_mid VERSION @VERSION@ pkm_X LANGUAGES C)" in text
+    assert "@PACKAGE_INIT@" in c_text.fill("pkm_XConfig.cmake.in", definition)     # CMake's own marker stays
+    with pytest.raises(RuntimeError, match="no marker for NOT_THERE"):
+        c_text.fill("CMakeLists.txt.in", definition, {"VERSION": "1", "NOT_THERE": "x"})
+
+
+def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
+    """The `pip install .` layout: setup.py's build_py into a fresh folder, then a Python whose
+    path has only that folder for pkm_dynamics reads the kernel and every template from it."""
+    src = tmp_path / "src"
+    shutil.copytree(REPO / "pkm_dynamics", src / "pkm_dynamics",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.so"))
+    shutil.copy(REPO / "setup.py", src / "setup.py")
+    lib = tmp_path / "lib"
+    proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(lib)], cwd=src,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c"):
+        assert (lib / "pkm_dynamics" / "artifact" / "c" / name).is_file(), name
+    for name in EXPORT_TEMPLATES:
+        assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name
+    probe = ("import sys\nfrom importlib import resources\n"
+             "from pkm_dynamics.generator import c_kernel\nfrom pkm_dynamics.export import c_text\n"
+             "print(resources.files('pkm_dynamics'))\n"
+             "print(len(c_kernel.KERNEL), len(c_kernel.ARTIFACT_ABI))\n"
+             f"print(sum(len(c_text.template(n)) for n in {EXPORT_TEMPLATES!r}))\n")
+    env = dict(os.environ, PYTHONPATH=str(lib))
+    proc = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    root, sizes, templates = proc.stdout.splitlines()[-3:]
+    assert Path(root) == lib / "pkm_dynamics"
+    assert sizes == f"{len(c_kernel.KERNEL)} {len(c_kernel.ARTIFACT_ABI)}"
+    assert int(templates) == sum(len((EXPORT_DIR / n).read_text()) for n in EXPORT_TEMPLATES)
