@@ -9,6 +9,7 @@
 """
 
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -112,3 +113,38 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     assert Path(root) == lib / "pkm_dynamics"
     assert sizes == f"{len(c_kernel.KERNEL)} {len(c_kernel.ARTIFACT_ABI)}"
     assert int(templates) == sum(len((EXPORT_DIR / n).read_text()) for n in EXPORT_TEMPLATES)
+
+
+def test_exported_option_defaults_are_the_python_constants(tmp_path):
+    """pkm_X_default_values() and the header's PKM_X_DEFAULT_* macros carry the runtime's constants
+    (ik.py, model.py, rotations.py), in the field order of pkm_X_options; the kernel's opts[] are
+    its first five fields."""
+    from pkm_dynamics import ik, model, rotations
+    from pkm_dynamics.export import export
+
+    gcc = shutil.which("gcc")
+    if not gcc:
+        pytest.skip("no C compiler (gcc) on PATH")
+    want = {"ik_tolerance": ik.IK_TOLERANCE, "plane_tolerance": ik.PLANE_TOLERANCE,
+            "max_iterations": ik.MAX_ITERATIONS, "max_step": ik.MAX_STEP, "max_condition": model.MAX_CONDITION,
+            "quaternion_tolerance": rotations.QUATERNION_TOLERANCE, "dof_tolerance": model.DOF_TOLERANCE}
+    template = (EXPORT_DIR / "pkm_X.h").read_text()
+    struct = template[template.index("typedef struct pkm_X_options {"):template.index("} pkm_X_options;")]
+    fields = re.findall(r"double (\w+);", struct)
+    assert fields == list(want) and tuple(fields[:5]) == c_kernel.OPTIONS
+    out = export(REPO / "config" / "robots" / "3RRR.yaml", "c", tmp_path / "export")
+    header = (out / "include" / "pkm_3RRR.h").read_text()
+    for name, value in want.items():
+        m = re.search(rf"^#define PKM_3RRR_DEFAULT_{name.upper()} (\S+)$", header, re.M)
+        assert m and float(m.group(1)) == value, name
+    probe = tmp_path / "probe.c"
+    prints = "".join(f'    printf("%.17g\\n", v.options.{name});\n' for name in want)
+    probe.write_text('#include "pkm_3RRR.h"\n#include <stdio.h>\nint main(void)\n{\n    pkm_3RRR_values v;\n'
+                     '    int k;\n    pkm_3RRR_default_values(&v);\n' + prints
+                     + '    for (k = 0; k < 5; k++) printf("%.17g\\n", v.packed_options[k]);\n    return 0;\n}\n')
+    exe = tmp_path / "probe"
+    proc = subprocess.run([gcc, *WARNINGS, "-I", str(out / "include"), str(probe), str(out / "src" / "pkm_3RRR.c"),
+                           "-lm", "-o", str(exe)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    printed = [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()]
+    assert printed == list(want.values()) + list(want.values())[:5]

@@ -22,6 +22,14 @@ from .c_expr import c_identifier, c_number, expr_to_c
 from .c_text import fill, prefix, readme, substitute
 
 
+# pkm_X_options in field order with the Python runtime's defaults (the first five are the
+# kernel's opts[], c_kernel.OPTIONS); the header's PKM_X_DEFAULT_<FIELD> macros are these numbers
+DEFAULT_OPTIONS = (("ik_tolerance", IK_TOLERANCE), ("plane_tolerance", PLANE_TOLERANCE),
+                   ("max_iterations", float(MAX_ITERATIONS)), ("max_step", MAX_STEP),
+                   ("max_condition", MAX_CONDITION), ("quaternion_tolerance", QUATERNION_TOLERANCE),
+                   ("dof_tolerance", DOF_TOLERANCE))
+
+
 def fields(form):
     return BODY_PARAMS_1 if form == 1 else BODY_PARAMS
 
@@ -51,6 +59,7 @@ def header(src):
         (f"{p}_CHAIN_NAMES", _strings(chain or [""])), (f"{p}_PARAMETER_NAMES", _strings(info["parameters"])),
         (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
     ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
+    macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
     body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
                 2: "   DynPar 2: m (kg), first moment mx my mz = m r_S (kg m), inertia about the body frame origin\n"
@@ -167,17 +176,17 @@ def _defaults(src):
                              for lim in lims[:n_t]) + "}"
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
     geometry = "{" + ", ".join(_limit_number(x) for x in geometry_vector(src.model._solvers, n_t)) + "}"
-    options = arr(_options())
-    packed_options = arr(_options()[:5])
+    macros = _default_option_macros("PKM_X")
+    options = "{" + ", ".join(macros) + "}"
+    packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
              arr(src.parameters), geometry, packed_options, "1"]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 
-def _options():
-    return [IK_TOLERANCE, PLANE_TOLERANCE, float(MAX_ITERATIONS), MAX_STEP, MAX_CONDITION, QUATERNION_TOLERANCE,
-            DOF_TOLERANCE]
+def _default_option_macros(p):
+    return [f"{p}_DEFAULT_{name.upper()}" for name, _ in DEFAULT_OPTIONS]
 
 
 def source(src):

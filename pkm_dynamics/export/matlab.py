@@ -14,7 +14,7 @@ Status codes are the C library's (v.status_names). The generated straight-line f
 from pathlib import Path
 
 from .c_expr import c_number
-from .c_project import _options, prefix
+from .c_project import DEFAULT_OPTIONS, prefix
 from .matlab_code import translate_module
 
 STATUS_NAMES = ("OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
@@ -36,8 +36,6 @@ def default_values(src):
     free = set(d.platform_dof)
     geometry = ";\n    ".join(_row([*lg.base_rotation.ravel(), *lg.base_position, *lg.coupling]) for lg in v.legs)
     q_home = ";\n    ".join(_row(q) for q in src.model.create_data().q)
-    names = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max_condition",
-             "quaternion_tolerance", "dof_tolerance")
     return "\n".join([
         f"function v = {p}_default_values()",
         f"% Values of robot {d.name} (structure {src.info['structure_sha256'][:16]}): the parameter vector of the",
@@ -59,7 +57,7 @@ def default_values(src):
         f"v.active = {_row([lg.active_joint for lg in d.legs])};",
         f"v.actuator_names = {_cell(d.actuator_names)};",
         f"v.status_names = {_cell(STATUS_NAMES)};",
-    ] + [f"v.options.{n} = {c_number(x)};" for n, x in zip(names, _options())] + ["end", ""])
+    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + ["end", ""])
 
 
 STATE = r"""function [X, pos, status] = pkm_X_state(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc)

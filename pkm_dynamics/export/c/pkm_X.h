@@ -34,7 +34,7 @@ typedef enum pkm_X_status {
     PKM_X_OUTSIDE_JOINT_LIMITS = 7, /* a leg joint outside its limits (values.joint_limits)        */
     PKM_X_NONFINITE_INPUT = 8,     /* NaN or inf in the state                                      */
     PKM_X_BAD_QUATERNION = 9,      /* | |q| - 1 | > quaternion_tolerance                           */
-    PKM_X_DOF_VIOLATION = 10,      /* motion in a direction that is not a platform DOF (> 1e-9)   */
+    PKM_X_DOF_VIOLATION = 10,      /* motion in a non-free direction (> dof_tolerance)           */
     PKM_X_INVALID_ARGUMENT = 11,   /* NULL pointer, index out of range                             */
     PKM_X_INVALID_VALUES = 12,     /* non-finite value, mass <= 0, values not updated              */
     PKM_X_NOT_INITIALISED = 13     /* workspace not initialised by pkm_X_workspace_init()          */
@@ -66,15 +66,16 @@ typedef struct pkm_X_leg {
     double ik_seed[PKM_X_N_LEG_JOINTS];   /* assembly mode: IK start at home (values_update) */
 } pkm_X_leg;
 
-/* Numerical settings (defaults as the Python runtime: pkm_dynamics/ik.py, model.py). */
+/* Numerical settings. The defaults are the Python runtime's (pkm_dynamics/ik.py, model.py), also
+   given as the macros PKM_X_DEFAULT_<FIELD> above. */
 typedef struct pkm_X_options {
-    double ik_tolerance;          /* m, coupling-point residual (1e-12)                    */
-    double plane_tolerance;       /* m, residual in a direction the leg cannot move (1e-9) */
-    double max_iterations;        /* Newton iterations per leg (60)                        */
-    double max_step;              /* rad or m per Newton step (0.5)                        */
-    double max_condition;         /* 1-norm condition of a leg Jacobian or J_s^qa (1e6)    */
-    double quaternion_tolerance;  /* allowed | |q| - 1 | before normalising (1e-6)         */
-    double dof_tolerance;         /* allowed motion in a non-free direction (1e-9)         */
+    double ik_tolerance;          /* m, coupling-point residual                       */
+    double plane_tolerance;       /* m, residual in a direction the leg cannot move   */
+    double max_iterations;        /* Newton iterations per leg (1 .. 999)              */
+    double max_step;              /* rad or m per Newton step                          */
+    double max_condition;         /* 1-norm condition of a leg Jacobian or J_s^qa      */
+    double quaternion_tolerance;  /* allowed | |q| - 1 | before normalising            */
+    double dof_tolerance;         /* allowed motion in a non-free direction            */
 } pkm_X_options;
 
 /* All values of one dimensioning (read-only while evaluating; share it between threads).
