@@ -59,6 +59,8 @@ _ament_cmake_python_get_python_install_dir()
 install(FILES pkm_dynamics/__init__.py DESTINATION "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}")
 
 if(NOT PKM_DYNAMICS_INTERFACES_ONLY)
+  # the whole tree: the modules and their package data (the C evaluator in artifact/c/, the C
+  # export's fixed files in export/c/, read with importlib.resources next to the modules)
   install(DIRECTORY pkm_dynamics/ DESTINATION "${PYTHON_INSTALL_DIR}/${PROJECT_NAME}"
     PATTERN "__pycache__" EXCLUDE
     PATTERN "*.pyc" EXCLUDE

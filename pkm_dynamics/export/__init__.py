@@ -1,6 +1,6 @@
 """Exports of a generated model for use outside Python (a later stage than the runtime).
 
-- ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (generator/c_kernel.py);
+- ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (artifact/c/pkm_kernel.c);
 - ``matlab``: MATLAB/Octave functions (matlab.py);
 - ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.mjcf.export_mjcf`.
 """

@@ -1,9 +1,12 @@
 """``pkm-dynamics export ROBOT --lang c``: a self-contained C99 project of one model.
 
     DIR/include/pkm_<name>.h      documented API (values, state, result, workspace, status codes)
-    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (generator/c_kernel.py)
+    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (artifact/c/pkm_kernel.c)
     DIR/tools/pkm_<name>_eval.c   stdin states -> stdout efforts (reference consumer, test tool)
     DIR/CMakeLists.txt, DIR/cmake/pkm_<name>Config.cmake.in, DIR/README.md
+
+The fixed text of these files is in pkm_dynamics/export/c/ (c_text.py fills it); this module
+generates the robot-specific pieces.
 
 Everything is deterministic (same definition and values -> same bytes).
 """

@@ -1,4 +1,4 @@
-"""C form of a generated model: the same CSE'd functions plus the one evaluator (c_kernel.py).
+"""C form of a generated model: the same CSE'd functions plus the one evaluator (artifact/c/, c_kernel.py).
 
 The evaluator runs the whole single-state pipeline in C — leg IK (Newton with the generated
 coupling-point Jacobian), the platform wrench, J_s^qa, its inverse with a condition check and

@@ -238,10 +238,15 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
         assert (inst / 'setup.bash').is_file()
     probe = textwrap.dedent('''\
         import json, os, pkm_dynamics, pkm_dynamics.msg, pkm_dynamics.srv, pkm_dynamics.ros.node
+        from importlib import resources
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
         from ament_index_python.resources import get_resource
+        from pkm_dynamics.generator import c_kernel
+        c_root = resources.files('pkm_dynamics')
         print(json.dumps({
             'lib': pkm_dynamics.ros.node.__file__, 'msg': pkm_dynamics.msg.__file__,
+            'c_root': str(c_root), 'kernel': len(c_kernel.KERNEL),
+            'c_files': sorted(f'{d}/{p.name}' for d in ('artifact/c', 'export/c') for p in (c_root / d).iterdir()),
             'prefix': get_package_prefix('pkm_dynamics'),
             'share': get_package_share_directory('pkm_dynamics'),
             'interfaces': get_resource('rosidl_interfaces', 'pkm_dynamics')[0].split()}))
@@ -255,6 +260,11 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
     prefix = str(inst / 'pkm_dynamics')
     assert info['prefix'] == prefix
     assert info['lib'].startswith(prefix) and info['msg'].startswith(prefix), info
+    # the C evaluator and the export's templates (package data) are installed next to the modules
+    c_files = {f'{d}/{name}' for d in ('artifact/c', 'export/c')
+               for name in os.listdir(os.path.join(ROOT, 'pkm_dynamics', *d.split('/')))}
+    assert info['c_root'].startswith(prefix) and c_files <= set(info['c_files']), info['c_files']
+    assert 'artifact/c/pkm_kernel.c' in c_files and info['kernel'] > 1000
     sources = {f'{sub}/{name}' for sub in ('msg', 'srv')
                for name in os.listdir(os.path.join(ROOT, 'msg_schemas', sub))}
     assert {'msg/PlatformState.msg', 'srv/EvaluateInverseDynamics.srv',
