@@ -66,7 +66,7 @@ typedef struct pkm_X_leg {
     double ik_seed[PKM_X_N_LEG_JOINTS];   /* assembly mode: IK start at home (values_update) */
 } pkm_X_leg;
 
-/* Numerical settings. The defaults are the Python runtime's (pkm_dynamics/ik.py, model.py), also
+/* Numerical settings. The defaults are the Python runtime's (ik.py, model.py, rotations.py), also
    given as the macros PKM_X_DEFAULT_<FIELD> above. */
 typedef struct pkm_X_options {
     double ik_tolerance;          /* m, coupling-point residual                       */
