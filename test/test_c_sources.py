@@ -148,3 +148,36 @@ def test_exported_option_defaults_are_the_python_constants(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     printed = [float(x) for x in subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()]
     assert printed == list(want.values()) + list(want.values())[:5]
+
+
+def test_status_names_have_one_home(tmp_path):
+    """The export's status codes: the kernel's (c_kernel.STATUS) first, then the API's; the C
+    library's pkm_X_status_name() (compiled and run), the MATLAB export's v.status_names and the
+    count PKM_X_N_STATUS all give the enum of the header template, and every code has a sentence."""
+    from pkm_dynamics.export import export
+
+    gcc = shutil.which("gcc")
+    if not gcc:
+        pytest.skip("no C compiler (gcc) on PATH")
+    names = c_text.status_names()
+    assert names[:len(c_kernel.STATUS)] == tuple(c_kernel.STATUS[k] for k in sorted(c_kernel.STATUS))
+    assert names[6:8] == ("OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS") and names[-1] == "NOT_INITIALISED"
+    out = export(REPO / "config" / "robots" / "3RRR.yaml", "c", tmp_path / "c")
+    header = (out / "include" / "pkm_3RRR.h").read_text()
+    assert f"#define PKM_3RRR_N_STATUS {len(names)}\n" in header
+    probe = tmp_path / "probe.c"
+    probe.write_text('#include "pkm_3RRR.h"\n#include <stdio.h>\nint main(void)\n{\n    int k;\n'
+                     '    for (k = 0; k <= PKM_3RRR_N_STATUS; k++)\n'
+                     '        printf("%s|%s\\n", pkm_3RRR_status_name((pkm_3RRR_status)k),'
+                     ' pkm_3RRR_status_string((pkm_3RRR_status)k));\n    return 0;\n}\n')
+    exe = tmp_path / "probe"
+    proc = subprocess.run([gcc, *WARNINGS, "-I", str(out / "include"), str(probe), str(out / "src" / "pkm_3RRR.c"),
+                           "-lm", "-o", str(exe)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rows = [line.split("|") for line in subprocess.run([str(exe)], capture_output=True, text=True,
+                                                       timeout=60).stdout.splitlines()]
+    assert [r[0] for r in rows] == [*names, "UNKNOWN"]
+    assert all(r[1] and r[1] != "unknown status" for r in rows[:-1]) and rows[-1][1] == "unknown status"
+    matlab = export(REPO / "config" / "robots" / "3RRR.yaml", "matlab", tmp_path / "m")
+    text = "\n".join(p.read_text() for p in sorted(matlab.glob("*.m")))
+    assert "v.status_names = {" + ", ".join(f"'{n}'" for n in names) + "};" in text

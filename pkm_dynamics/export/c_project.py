@@ -22,7 +22,7 @@ from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
 from ..native import geometry_vector
 from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
 from .c_expr import c_identifier, c_number, expr_to_c
-from .c_text import fill, prefix, readme, substitute
+from .c_text import fill, prefix, readme, status_names, substitute
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the
@@ -55,7 +55,7 @@ def header(src):
         (f"{p}_N_GEOMETRY", str(c_kernel.geometry_size(len(d.legs), d.n_leg_joints))),
         (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
         (f"{p}_N_PARAMETERS", str(len(info["parameters"]))),
-        (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))),
+        (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))), (f"{p}_N_STATUS", str(len(status_names()))),
         (f"{p}_ACTUATOR_NAMES", _strings(d.actuator_names)),
         (f"{p}_ACTUATOR_TYPES", '"' + "".join(info["actuator_types"]) + '"'),
         (f"{p}_PLATFORM_DOF_NAMES", _strings(d.platform_dof)), (f"{p}_CONSTANT_NAMES", _strings(consts or [""])),
@@ -207,6 +207,7 @@ def source(src):
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
         "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
                                         for i, c in enumerate(d.constants)),
+        "STATUS_NAMES": ", ".join(f'"{n}"' for n in status_names()),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }

@@ -43,6 +43,18 @@ def fill(name, definition, pieces=None):
     return markers.sub(lambda m: pieces[m.group(1)], text)
 
 
+def status_names():
+    """The exported API's status names in code order (0 = OK), read from the ``pkm_X_status`` enum
+    of the header template: the one list of them (the kernel's statuses c_kernel.STATUS come first,
+    then the API's own)."""
+    text = template("pkm_X.h")
+    enum = text[text.index("typedef enum pkm_X_status {"):text.index("} pkm_X_status;")]
+    codes = [(int(code), name) for name, code in re.findall(r"PKM_X_(\w+) = (\d+)", enum)]
+    if [code for code, _ in codes] != list(range(len(codes))):
+        raise RuntimeError("export/c/pkm_X.h: the pkm_X_status codes are not 0, 1, 2, ...")
+    return tuple(name for _, name in codes)
+
+
 def readme(definition, info):
     """README.md of the exported project."""
     return fill("README.md.in", definition, {

@@ -15,11 +15,9 @@ from pathlib import Path
 
 from .c_expr import c_number
 from .c_project import DEFAULT_OPTIONS, prefix
+from .c_text import status_names
 from .matlab_code import translate_module
 
-STATUS_NAMES = ("OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
-                "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION", "INVALID_ARGUMENT",
-                "INVALID_VALUES", "NOT_INITIALISED")
 
 
 def _row(xs):
@@ -56,7 +54,7 @@ def default_values(src):
         f"v.twist_index = {_row([('x', 'y', 'z', 'rx', 'ry', 'rz').index(a) + 1 for a in d.platform_dof])};",
         f"v.active = {_row([lg.active_joint for lg in d.legs])};",
         f"v.actuator_names = {_cell(d.actuator_names)};",
-        f"v.status_names = {_cell(STATUS_NAMES)};",
+        f"v.status_names = {_cell(status_names())};",
     ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + ["end", ""])
 
 

@@ -403,10 +403,8 @@ pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
 
 const char *pkm_X_status_name(pkm_X_status status)
 {
-    static const char *const names[] = {"OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR",
-        "PARALLEL_SINGULAR", "NONFINITE_RESULT", "OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION",
-        "INVALID_ARGUMENT", "INVALID_VALUES", "NOT_INITIALISED"};
-    return (int)status >= 0 && (int)status < 14 ? names[status] : "UNKNOWN";
+    static const char *const names[] = {@STATUS_NAMES@};   /* the enum's names, in code order */
+    return (int)status >= 0 && (int)status < (int)(sizeof names / sizeof names[0]) ? names[status] : "UNKNOWN";
 }
 
 const char *pkm_X_status_string(pkm_X_status status)
@@ -425,7 +423,7 @@ const char *pkm_X_status_string(pkm_X_status status)
         "invalid argument (NULL pointer or index out of range)",
         "invalid values (non-finite, mass <= 0, or not updated)",
         "workspace not initialised (call pkm_X_workspace_init)"};
-    return (int)status >= 0 && (int)status < 14 ? text[status] : "unknown status";
+    return (int)status >= 0 && (int)status < (int)(sizeof text / sizeof text[0]) ? text[status] : "unknown status";
 }
 
 @DEFAULTS@
