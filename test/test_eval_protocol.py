@@ -2,8 +2,8 @@
 
 Whatever a line holds (NUL bytes, lines of any length, empty lines, random bytes), the tool prints
 exactly one line for it, either the efforts or ``error <STATUS> <reason>``; it answers each line
-before it reads the next (a coprocess). Checked on 3RRR and on a robot outside config/robots,
-against the efforts of the same state given alone, with hypothesis fuzzing the input bytes.
+before it reads the next (a coprocess). Checked on 3RRR (under AddressSanitizer/UBSan) and on a
+robot outside config/robots, against the Python model's efforts, with hypothesis fuzzing the input.
 """
 
 import os
@@ -22,7 +22,10 @@ from pkm_dynamics import load_model
 from pkm_dynamics.reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
-STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2"]
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# the 3RRR tool runs under AddressSanitizer/UBSan (a read past the line buffer aborts it), the other at -O2
+SANITIZERS = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-g", "-O1"]
+SANITIZER_ENV = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=0", UBSAN_OPTIONS="print_stacktrace=1")
 ERROR_LINE = re.compile(r"error [A-Z_]+ [^\n]+")
 STATUS_NAMES = {"OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
                 "NONFINITE_RESULT", "OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS", "NONFINITE_INPUT",
@@ -34,14 +37,14 @@ pytestmark = pytest.mark.skipif(not shutil.which("gcc"), reason="no C compiler (
 class EvalTool:
     """The exported eval tool of one robot, built with the strict flags, and two states it solves."""
 
-    def __init__(self, path, root):
+    def __init__(self, path, root, sanitize):
         from pkm_dynamics.export import export
 
         model = load_model(path)
         out = export(path, "c", root / "export")
         prefix = f"pkm_{model.definition.name}"
         self.exe = root / f"{prefix}_eval"
-        proc = subprocess.run(["gcc", *STRICT, "-I", str(out / "include"), str(out / "tools" / f"{prefix}_eval.c"),
+        proc = subprocess.run(["gcc", *STRICT, *(SANITIZERS if sanitize else ["-O2"]), "-I", str(out / "include"), str(out / "tools" / f"{prefix}_eval.c"),
                                str(out / "src" / f"{prefix}.c"), "-lm", "-o", str(self.exe)],
                               capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, proc.stderr[-3000:]
@@ -58,8 +61,8 @@ class EvalTool:
             np.testing.assert_allclose(np.array(answer.split(), float), want.actuator_efforts, rtol=1e-9, atol=1e-9)
 
     def run(self, data):
-        proc = subprocess.run([str(self.exe)], input=data, capture_output=True, timeout=120)
-        assert proc.returncode == 0, proc.stderr[-2000:]
+        proc = subprocess.run([str(self.exe)], input=data, capture_output=True, timeout=120, env=SANITIZER_ENV)
+        assert proc.returncode == 0 and proc.stderr == b"", proc.stderr[-2000:]
         assert proc.stdout == b"" or proc.stdout.endswith(b"\n")
         return proc.stdout.decode("ascii").split("\n")[:-1]
 
@@ -87,7 +90,7 @@ def tool(request, tmp_path_factory):
     if request.param not in _TOOLS:
         root = tmp_path_factory.mktemp(f"eval_{request.param}")
         path = outside_robot(root) if request.param == "RRR_mid" else REPO / "config" / "robots" / "3RRR.yaml"
-        _TOOLS[request.param] = EvalTool(path, root)
+        _TOOLS[request.param] = EvalTool(path, root, sanitize=request.param == "3RRR")
     return _TOOLS[request.param]
 
 
@@ -149,7 +152,8 @@ def test_empty_lines_crlf_and_a_last_line_without_newline(tool):
 
 def test_coprocess_gets_each_answer_before_writing_the_next_line(tool):
     """Write one line, wait for its answer (10 s at most), then the next: stdout is flushed per line."""
-    proc = subprocess.Popen([str(tool.exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen([str(tool.exe)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=SANITIZER_ENV)
     try:
         fd = proc.stdout.fileno()
         pending = b""
