@@ -70,8 +70,8 @@ def test_model_file_holds_the_text_after_the_include_line():
     for name, pasted in (("pkm_kernel.c", c_kernel.KERNEL), ("pkm_abi.c", c_kernel.ARTIFACT_ABI)):
         text = (KERNEL_DIR / name).read_text()
         assert text.endswith(pasted) and "#include" not in pasted, name
-        assert text[:-len(pasted)].rstrip().endswith('#include "pkm_kernel.h"' if name == "pkm_kernel.c"
-                                                      else '#include "pkm_kernel.c"'), name
+        include = '#include "pkm_kernel.h"' if name == "pkm_kernel.c" else '#include "pkm_kernel.c"'
+        assert text[:-len(pasted)].rstrip().endswith(include), name
     assert "static int pkm_core_evaluate(" in c_kernel.KERNEL and "int pkm_evaluate(" in c_kernel.ARTIFACT_ABI
 
 

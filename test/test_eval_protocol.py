@@ -44,8 +44,9 @@ class EvalTool:
         out = export(path, "c", root / "export")
         prefix = f"pkm_{model.definition.name}"
         self.exe = root / f"{prefix}_eval"
-        proc = subprocess.run(["gcc", *STRICT, *(SANITIZERS if sanitize else ["-O2"]), "-I", str(out / "include"), str(out / "tools" / f"{prefix}_eval.c"),
-                               str(out / "src" / f"{prefix}.c"), "-lm", "-o", str(self.exe)],
+        sources = [out / "tools" / f"{prefix}_eval.c", out / "src" / f"{prefix}.c"]
+        proc = subprocess.run(["gcc", *STRICT, *(SANITIZERS if sanitize else ["-O2"]), "-I", str(out / "include"),
+                               *map(str, sources), "-lm", "-o", str(self.exe)],
                               capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0, proc.stderr[-3000:]
         self.n_actuators = len(model.definition.actuator_names)

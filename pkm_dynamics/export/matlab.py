@@ -19,7 +19,6 @@ from .c_text import status_names
 from .matlab_code import translate_module
 
 
-
 def _row(xs):
     return "[" + ", ".join(c_number(x) for x in xs) + "]"
 
