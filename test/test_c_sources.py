@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from pkm_dynamics.compiler import COMPILE_FLAGS
-from pkm_dynamics.definition import load_definition, load_definition_text
+from pkm_dynamics.artifact import c_kernel
+from pkm_dynamics.artifact.compiler import COMPILE_FLAGS
+from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_dynamics.export import c_text
-from pkm_dynamics.generator import c_kernel
 
 REPO = Path(__file__).resolve().parent.parent
 KERNEL_DIR = REPO / "pkm_dynamics" / "artifact" / "c"
@@ -101,7 +101,7 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     for name in EXPORT_TEMPLATES:
         assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name
     probe = ("import sys\nfrom importlib import resources\n"
-             "from pkm_dynamics.generator import c_kernel\nfrom pkm_dynamics.export import c_text\n"
+             "from pkm_dynamics.artifact import c_kernel\nfrom pkm_dynamics.export import c_text\n"
              "print(resources.files('pkm_dynamics'))\n"
              "print(len(c_kernel.KERNEL), len(c_kernel.ARTIFACT_ABI))\n"
              f"print(sum(len(c_text.template(n)) for n in {EXPORT_TEMPLATES!r}))\n")
@@ -117,9 +117,11 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
 
 def test_exported_option_defaults_are_the_python_constants(tmp_path):
     """pkm_X_default_values() and the header's PKM_X_DEFAULT_* macros carry the runtime's constants
-    (ik.py, model.py, rotations.py), in the field order of pkm_X_options; the kernel's opts[] are
+    (kinematics/ik.py, runtime/model.py, core/rotations.py), in the field order of pkm_X_options; the kernel's opts[] are
     its first five fields."""
-    from pkm_dynamics import ik, model, rotations
+    from pkm_dynamics.core import rotations
+    from pkm_dynamics.kinematics import ik
+    from pkm_dynamics.runtime import model
     from pkm_dynamics.export import export
 
     gcc = shutil.which("gcc")

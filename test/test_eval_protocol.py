@@ -19,7 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pkm_dynamics import load_model
-from pkm_dynamics.reference.states import Trajectory
+from pkm_reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
 STRICT = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]

@@ -12,17 +12,20 @@ Everything is deterministic (same definition and values -> same bytes).
 """
 
 import math
+import textwrap
 from pathlib import Path
 
-from .. import __version__
-from ..definition import MDH_KEYS
-from ..generator import c_kernel
-from ..ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, universal_pairs
-from ..model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
-from ..native import geometry_vector
-from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
-from .c_expr import c_identifier, c_number, expr_to_c
-from .c_text import fill, prefix, readme, status_names, substitute
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.definition.robot import MDH_KEYS
+from pkm_dynamics.artifact import c_kernel
+from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
+                                        universal_pairs)
+from pkm_dynamics.runtime.model import DOF_TOLERANCE, MAX_CONDITION, QUATERNION_TOLERANCE
+from pkm_dynamics.runtime.native import geometry_vector
+from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
+                                                parameter_values)
+from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
+from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the
@@ -207,7 +210,7 @@ def source(src):
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
         "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
                                         for i, c in enumerate(d.constants)),
-        "STATUS_NAMES": ", ".join(f'"{n}"' for n in status_names()),
+        "STATUS_NAMES": "\n        ".join(textwrap.wrap(", ".join(f'"{n}"' for n in status_names()), 100)),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }

@@ -13,10 +13,10 @@ Status codes are the C library's (v.status_names). The generated straight-line f
 
 from pathlib import Path
 
-from .c_expr import c_number
-from .c_project import DEFAULT_OPTIONS, prefix
-from .c_text import status_names
-from .matlab_code import translate_module
+from pkm_dynamics.export.c_expr import c_number
+from pkm_dynamics.export.c_project import DEFAULT_OPTIONS, prefix
+from pkm_dynamics.export.c_text import status_names
+from pkm_dynamics.export.matlab_code import translate_module
 
 
 def _row(xs):

@@ -151,7 +151,7 @@ def test_setup_py_installs_library_without_ros(monkeypatch):
     assert not any(p.startswith(('test', 'msg', 'srv')) for p in captured['packages'])
     scripts = captured['entry_points']['console_scripts']
     assert 'pkm_dynamics_node = pkm_dynamics.ros.node:main' in scripts
-    assert 'pkm-dynamics = pkm_dynamics.cli:main' in scripts
+    assert 'pkm-dynamics = pkm_dynamics.cli.main:main' in scripts
 
 
 def test_default_config_yaml_matches_node_parameters():
@@ -241,7 +241,7 @@ def test_plain_colcon_build_finds_and_installs_everything(workspace):
         from importlib import resources
         from ament_index_python.packages import get_package_prefix, get_package_share_directory
         from ament_index_python.resources import get_resource
-        from pkm_dynamics.generator import c_kernel
+        from pkm_dynamics.artifact import c_kernel
         c_root = resources.files('pkm_dynamics')
         print(json.dumps({
             'lib': pkm_dynamics.ros.node.__file__, 'msg': pkm_dynamics.msg.__file__,

@@ -1,5 +1,5 @@
 /* pkm_abi.c: the exported symbols of the artifact's library (model_functions.so), which
-   pkm_dynamics/native.py binds with ctypes. Each is a thin wrapper of a kernel entry point.
+   pkm_dynamics/runtime/native.py binds with ctypes. Each is a thin wrapper of a kernel entry point.
 
    The text after the #include line below follows the kernel in model_functions.c; the include
    is there to compile this file on its own, with the kernel it wraps (see pkm_kernel.h). */

@@ -1,17 +1,20 @@
 /* pkm_kernel.c: the one evaluator of a generated model, shared by the artifact's library
-   (model_functions.c, bound by pkm_dynamics/native.py) and the exported C project.
+   (model_functions.c, bound by pkm_dynamics/runtime/native.py) and the exported C project.
 
    It wraps the generated straight-line functions (leg_ik, platform_wrench, inverse_jacobian) in
    the fixed pipeline: leg IK by Newton with the generated coupling-point Jacobian (2x2/3x3 leg
-   systems by the adjugate, as ik.py's solve_small), the plane and leg-condition checks, the branch
-   signature of the assembly mode (ik.py's module docstring), J_s^qa and its inverse with the
+   systems by the adjugate, as kinematics/ik.py's solve_small), the plane and leg-condition checks,
+   the branch signature of the assembly mode (kinematics/ik.py's module docstring), J_s^qa and its inverse with the
    condition check, the joint limits, tau_a = J^-T tau_s. Everything is reentrant: no globals
    (constant tables only), no allocation, no I/O, bounded loops; the caller owns the warm start Q
    and the vectors P, G. The layout of G, opts, info and the status codes is documented in
-   pkm_dynamics/generator/c_kernel.py, which emits the layout macros this text uses.
+   pkm_dynamics/artifact/c_kernel.py, which emits the layout macros this text uses.
 
    The text after the #include line below is pasted verbatim into a model's C file; the include
-   is there to compile this file on its own (see pkm_kernel.h). */
+   is there to compile this file on its own (see pkm_kernel.h). The module paths that comments in
+   the pasted text name are those of the package layout when the text was last changed; the text
+   is kept byte for byte, since a cached model's library is rebuilt only when EVALUATOR_VERSION
+   changes. */
 #include "pkm_kernel.h"
 
 /* ---- evaluator kernel (pkm_dynamics/generator/c_kernel.py): reentrant, no globals, no allocation ---- */

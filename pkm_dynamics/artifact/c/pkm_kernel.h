@@ -2,7 +2,7 @@
    and what it gives.
 
    pkm_kernel.c and pkm_abi.c are not separate translation units of a model: the Python side
-   (pkm_dynamics/generator/c_kernel.py) pastes their text after their #include line into one file
+   (pkm_dynamics/artifact/c_kernel.py) pastes their text after their #include line into one file
    after the robot's layout and generated functions (the artifact's model_functions.c, the
    export's src/pkm_<name>.c). This header stands in for those parts when the kernel is compiled
    on its own (the tests compile it as C99 with -Wall -Wextra -Werror -pedantic): define the
@@ -18,7 +18,7 @@
 #if !defined(DOF) || !defined(NLEGS) || !defined(NT) || !defined(NOUT) || !defined(NINFO) || !defined(N_OTHER) \
     || !defined(G_CHAIN) || !defined(G_UPAIR) || !defined(G_LIMITS) || !defined(G_HOME) || !defined(G_BRANCH) \
     || !defined(G_TRIG) || !defined(G_SIZE) || !defined(EVALUATOR_VERSION)
-#error "define the robot's layout (pkm_dynamics/generator/c_kernel.py layout_defines) before pkm_kernel.h"
+#error "define the robot's layout (pkm_dynamics/artifact/c_kernel.py layout_defines) before pkm_kernel.h"
 #endif
 
 /* The generated straight-line functions the kernel calls (static in a model's file, where they

@@ -403,7 +403,8 @@ pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
 
 const char *pkm_X_status_name(pkm_X_status status)
 {
-    static const char *const names[] = {@STATUS_NAMES@};   /* the enum's names, in code order */
+    /* the enum's names, in code order */
+    static const char *const names[] = {@STATUS_NAMES@};
     return (int)status >= 0 && (int)status < (int)(sizeof names / sizeof names[0]) ? names[status] : "UNKNOWN";
 }
 

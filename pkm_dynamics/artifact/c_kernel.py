@@ -1,0 +1,106 @@
+"""The Python side of the one C evaluator: its layout, and its text for a model's C file.
+
+The evaluator itself is C, in ``pkm_dynamics/artifact/c/`` (package data): ``pkm_kernel.c`` (the
+static ``pkm_core_*`` pipeline: leg IK, plane, condition and assembly-mode checks, J_s^qa, joint
+limits, τ_a = J⁻ᵀ τ_s), ``pkm_abi.c`` (the artifact's exported symbols ``pkm_evaluate``,
+``pkm_evaluate_packed``, ``pkm_evaluate_batch``, ``pkm_home``, ``pkm_layout``: what native.py
+binds) and ``pkm_kernel.h`` (what the kernel needs, to compile it on its own). This module reads
+them (:data:`KERNEL`, :data:`ARTIFACT_ABI`) and emits the robot-specific layout macros and tables
+(:func:`layout_defines`) that the kernel text uses.
+
+- csource.c_module emits ``layout_defines + generated functions + KERNEL + ARTIFACT_ABI``; the
+  export (pkm_dynamics/export/c_project.py, a later stage) emits the same ``layout_defines`` and
+  ``KERNEL`` with its public API instead of the ABI.
+
+G (geometry vector, built by native.geometry_vector for the runtime, by the export's
+values_update): per leg R_A (9), a (3), p_K (3); the leg joints' MDH rows (6 each: gamma b alpha d
+theta r), universal-pair flags (NT), limits (lo, hi per joint, ±inf if none), the home solution
+(NLEGS*NT), the home branch signature per leg, and cos/sin of the rows' constant angles (4 each:
+cos gamma, sin gamma, cos alpha, sin alpha; pkm_core_pack_trig), so that the branch signature of
+every call evaluates only the joint angles' cos/sin.
+
+Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
+after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
+NLEGS*NT*NT), which therefore contain no leg inverse of their own.
+"""
+
+import re
+from importlib import resources
+
+from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
+
+# opts[] layout: IK tolerance, plane tolerance, max iterations, max step, max condition
+OPTIONS = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max_condition")
+# kernel status codes (native.raise_status turns them into exceptions; the export's enum starts with them)
+STATUS = {0: "OK", 1: "IK_NOT_CONVERGED", 2: "OFF_MOTION_SPACE", 3: "LEG_SINGULAR", 4: "PARALLEL_SINGULAR",
+          5: "NONFINITE_RESULT", 6: "OTHER_ASSEMBLY_MODE", 7: "OUTSIDE_JOINT_LIMITS"}
+NINFO = 5     # info = {leg or -1, residual / condition / branch bits / q_j, joint, bound, leg_ik evaluations}
+GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor",
+                       "base_regressor")
+_LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
+
+
+def geometry_size(n_legs, n_t):
+    """len(G) (the G_SIZE macro)."""
+    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t
+
+
+def layout_defines(definition):
+    """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types)."""
+    n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
+    rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
+    other = [i for i in range(3) if i not in rows] or [-1]
+    twist = [9 + i for i in rows] + [12 + i for i, c in enumerate(("rx", "ry", "rz")) if c in definition.platform_dof]
+    return "\n".join([
+        f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
+        "#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)",
+        f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
+        f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}",
+        "#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
+        "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
+        "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)",
+        f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
+        f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
+        f"static const int JTYPE[{n_t}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_t])}}};",
+        f"static const int ACTIVE[{n_legs}] = {{{', '.join(str(leg.active_joint - 1) for leg in definition.legs)}}};",
+        f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def generated_functions(c_text):
+    """The generated straight-line functions of a ``model_functions.c`` text, in file order.
+
+    They are the blocks codegen emits: ``static void NAME(...) {`` .. a line ``}``, NAME one of
+    :data:`GENERATED_FUNCTIONS` or a leg helper (``_leg_wrench``, ``_leg_jrow_a3``, ...).
+    """
+    blocks, current = [], None
+    for line in c_text.splitlines():
+        if current is None:
+            m = re.match(r"static void (\w+)\(", line)
+            if m and (m.group(1) in GENERATED_FUNCTIONS or _LEG_HELPER.match(m.group(1))):
+                current = [line]
+            continue
+        current.append(line)
+        if line == "}":
+            blocks.append("\n".join(current) + "\n")
+            current = None
+    return blocks
+
+
+def kernel_file(name):
+    """The text of ``pkm_dynamics/artifact/c/<name>`` (package data, next to the installed modules)."""
+    return (resources.files("pkm_dynamics.artifact") / "c" / name).read_text(encoding="utf-8")
+
+
+def pasted_text(name):
+    """What a model's C file holds of ``artifact/c/<name>``: the text after its one ``#include "..."``
+    line (that include, and the comment above it, serve compiling the file on its own)."""
+    head, include, body = kernel_file(name).partition('\n#include "')
+    if not include or "\n" not in body:
+        raise RuntimeError(f"artifact/c/{name} has no #include line to paste after")
+    return body.split("\n", 1)[1]
+
+
+# the kernel's static pkm_core_* functions, and the artifact's exported ABI (pkm_evaluate,
+# pkm_evaluate_packed, pkm_evaluate_batch, pkm_home, pkm_layout: what native.py binds)
+KERNEL = pasted_text("pkm_kernel.c")
+ARTIFACT_ABI = pasted_text("pkm_abi.c")
