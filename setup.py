@@ -10,8 +10,10 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'tools']),
-    # data files read by the library (Job 2018's Table 5.7 for the report and the benches)
-    package_data={'pkm_dynamics.generator': ['data/*.yaml']},
+    # package data read with importlib.resources: Job 2018's Table 5.7 (the report and the benches),
+    # the C evaluator and the exported C project's fixed files
+    package_data={'pkm_dynamics.generator': ['data/*.yaml'],
+                  package_name: ['artifact/c/*.c', 'artifact/c/*.h', 'export/c/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         (share, ['package.xml']),

@@ -1,14 +1,18 @@
 """``pkm-dynamics export ROBOT --lang c``: a self-contained C99 project of one model.
 
     DIR/include/pkm_<name>.h      documented API (values, state, result, workspace, status codes)
-    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (generator/c_kernel.py)
+    DIR/src/pkm_<name>.c          generated functions + the shared evaluator kernel (artifact/c/pkm_kernel.c)
     DIR/tools/pkm_<name>_eval.c   stdin states -> stdout efforts (reference consumer, test tool)
     DIR/CMakeLists.txt, DIR/cmake/pkm_<name>Config.cmake.in, DIR/README.md
+
+The fixed text of these files is in pkm_dynamics/export/c/ (c_text.py fills it); this module
+generates the robot-specific pieces.
 
 Everything is deterministic (same definition and values -> same bytes).
 """
 
 import math
+import textwrap
 from pathlib import Path
 
 from pkm_dynamics.core.version import __version__
@@ -21,22 +25,20 @@ from pkm_dynamics.runtime.model import MAX_CONDITION
 from pkm_dynamics.runtime.native import geometry_vector
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
-from pkm_dynamics.export import c_templates, c_text
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
+from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 
 
-def prefix(definition):
-    return f"pkm_{definition.name}"
+# pkm_X_options in field order with the Python runtime's defaults (the first five are the
+# kernel's opts[], c_kernel.OPTIONS); the header's PKM_X_DEFAULT_<FIELD> macros are these numbers
+DEFAULT_OPTIONS = (("ik_tolerance", IK_TOLERANCE), ("plane_tolerance", PLANE_TOLERANCE),
+                   ("max_iterations", float(MAX_ITERATIONS)), ("max_step", MAX_STEP),
+                   ("max_condition", MAX_CONDITION), ("quaternion_tolerance", QUATERNION_TOLERANCE),
+                   ("dof_tolerance", DOF_TOLERANCE))
 
 
 def fields(form):
     return BODY_PARAMS_1 if form == 1 else BODY_PARAMS
-
-
-def substitute(text, definition, pieces=None):
-    for key, value in (pieces or {}).items():
-        text = text.replace(f"@{key}@", value)
-    return text.replace("pkm_X", prefix(definition)).replace("PKM_X", prefix(definition).upper())
 
 
 def _strings(items):
@@ -57,23 +59,23 @@ def header(src):
         (f"{p}_N_GEOMETRY", str(c_kernel.geometry_size(len(d.legs), d.n_leg_joints))),
         (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
         (f"{p}_N_PARAMETERS", str(len(info["parameters"]))),
-        (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))),
+        (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))), (f"{p}_N_STATUS", str(len(status_names()))),
         (f"{p}_ACTUATOR_NAMES", _strings(d.actuator_names)),
         (f"{p}_ACTUATOR_TYPES", '"' + "".join(info["actuator_types"]) + '"'),
         (f"{p}_PLATFORM_DOF_NAMES", _strings(d.platform_dof)), (f"{p}_CONSTANT_NAMES", _strings(consts or [""])),
         (f"{p}_CHAIN_NAMES", _strings(chain or [""])), (f"{p}_PARAMETER_NAMES", _strings(info["parameters"])),
         (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
     ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
+    macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
     body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
                 2: "   DynPar 2: m (kg), first moment mx my mz = m r_S (kg m), inertia about the body frame origin\n"
                    "   Ixx .. Iyz (kg m^2), Steiner included."}[form]
     const_fields = "\n".join(f"    double {c_identifier(c)};   /* default {c_number(v)} */"
                              for c, v in d.constants.items()) or "    double unused_;   /* no constants */"
-    types = substitute(c_templates.HEADER_TYPES, d, {
+    return fill("pkm_X.h", d, {
+        "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields})
-    return c_text.HEADER.format(guard=f"{p}_H", robot=d.name, description=d.description, defines=defines,
-                                types=types, version=__version__)
 
 
 def _pack(src):
@@ -181,17 +183,17 @@ def _defaults(src):
                              for lim in lims[:n_t]) + "}"
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
     geometry = "{" + ", ".join(_limit_number(x) for x in geometry_vector(src.model._solvers, n_t)) + "}"
-    options = arr(_options())
-    packed_options = arr(_options()[:5])
+    macros = _default_option_macros("PKM_X")
+    options = "{" + ", ".join(macros) + "}"
+    packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
              arr(src.parameters), geometry, packed_options, "1"]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 
-def _options():
-    return [IK_TOLERANCE, PLANE_TOLERANCE, float(MAX_ITERATIONS), MAX_STEP, MAX_CONDITION, QUATERNION_TOLERANCE,
-            DOF_TOLERANCE]
+def _default_option_macros(p):
+    return [f"{p}_DEFAULT_{name.upper()}" for name, _ in DEFAULT_OPTIONS]
 
 
 def source(src):
@@ -202,21 +204,22 @@ def source(src):
               f"        if (!pkm_X_finite(k, {len(consts)})) return 0;\n    }}") if consts else ""
     free = set(d.platform_dof)
     pieces = {
+        "VERSION": __version__, "ROBOT": d.name, "STRUCTURE": src.info["structure_sha256"],
+        "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions), "KERNEL": c_kernel.KERNEL,
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
         "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
                                         for i, c in enumerate(d.constants)),
+        "STATUS_NAMES": "\n        ".join(textwrap.wrap(", ".join(f'"{n}"' for n in status_names()), 100)),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
-    api = substitute(c_templates.SOURCE_API, d, pieces)
-    defaults = substitute("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
-                          + "\n    if (v) *v = defaults;\n}\n", d)
-    return c_text.SOURCE.format(robot=d.name, structure=src.info["structure_sha256"], version=__version__,
-                                header=f"{prefix(d)}.h", layout=c_kernel.layout_defines(d),
-                                functions="\n".join(src.c_functions), kernel=c_kernel.KERNEL,
-                                api=api, defaults=defaults)
+    pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
+                          + "\n    if (v) *v = defaults;\n}\n")
+    generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS")
+    pieces.update({k: substitute(pieces[k], d) for k in generated})     # these call the pkm_X helpers
+    return fill("pkm_X.c", d, pieces)
 
 
 def write_project(src, out_dir):
@@ -226,10 +229,10 @@ def write_project(src, out_dir):
     files = {
         f"include/{name}.h": header(src),
         f"src/{name}.c": source(src),
-        f"tools/{name}_eval.c": substitute(c_text.EVAL_TOOL, d),
-        "CMakeLists.txt": substitute(c_text.CMAKE, d).replace("@VERSION@", __version__),
-        f"cmake/{name}Config.cmake.in": substitute(c_text.CMAKE_CONFIG, d),
-        "README.md": c_text.readme(d, src.info),
+        f"tools/{name}_eval.c": fill("pkm_X_eval.c", d),
+        "CMakeLists.txt": fill("CMakeLists.txt.in", d, {"VERSION": __version__}),
+        f"cmake/{name}Config.cmake.in": fill("pkm_XConfig.cmake.in", d),
+        "README.md": readme(d, src.info),
     }
     for rel, text in files.items():
         path = out / rel
