@@ -223,10 +223,10 @@ def open_client(workers, scheduler):
         if "://" not in scheduler:
             raise SweepError(f"--scheduler {scheduler!r}: expected an address like tcp://host:8786")
         try:
+            check_scheduler(scheduler)
             return Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s"), None
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"--scheduler {scheduler}: no Dask scheduler answers within {SCHEDULER_TIMEOUT_S} s "
-                             f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]})") from None
+            raise _no_scheduler(scheduler, exc) from None
     workers = (os.cpu_count() or 1) if workers is None else workers
     if workers <= 1:
         return None, None
@@ -238,6 +238,44 @@ def open_client(workers, scheduler):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
                                host="127.0.0.1", silence_logs=logging.ERROR)     # this machine only: loopback
     return Client(cluster), cluster
+
+
+def _no_scheduler(scheduler, exc):
+    return SweepError(f"--scheduler {scheduler}: no Dask scheduler answers within {SCHEDULER_TIMEOUT_S} s "
+                      f"({type(exc).__name__}: {' '.join(str(exc).split())[:160]})")
+
+
+def check_scheduler(address):
+    """Raise SweepError unless a Dask scheduler completes the handshake and names itself one within
+    SCHEDULER_TIMEOUT_S. Why a probe of its own: the Client bounds only the TCP connect, so a peer that
+    accepts and stays silent blocks it, and one that answers other bytes (HTTP) has them read as
+    frame lengths (a MemoryError from an exabyte allocation)."""
+    import asyncio
+
+    from distributed import Security
+    from distributed.comm import connect
+
+    async def identity():
+        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S, **Security().get_connection_args("client"))
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        reply = asyncio.run(asyncio.wait_for(identity(), SCHEDULER_TIMEOUT_S))
+    except Exception as exc:  # noqa: BLE001 - whatever the peer sends is one line, never a traceback
+        if isinstance(exc, MemoryError):        # frame lengths read from bytes of another protocol
+            exc = MemoryError("the peer's bytes are not the Dask protocol")
+        elif isinstance(exc, TimeoutError) and not str(exc):
+            exc = TimeoutError("no Dask handshake from the peer")
+        raise _no_scheduler(address, exc) from None
+    kind = reply.get("type") if isinstance(reply, dict) else None
+    if kind != "Scheduler":
+        what = f"a {kind[:40]}" if isinstance(kind, str) else "not a scheduler"
+        raise SweepError(f"--scheduler {address}: the peer answers the Dask protocol but is {what} "
+                         "(expected the scheduler's address)")
 
 
 def close_client(client, cluster):

@@ -5,6 +5,7 @@ not answer is one line and exit 2 within 10 s, the package refuses bytes that do
 import os
 import signal
 import socket
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -96,6 +97,64 @@ def test_unreachable_scheduler_is_one_line_within_10_s(capsys, tmp_path):
     assert code == 2 and elapsed < 10, (code, elapsed)
     assert len(err) == 1 and err[0].startswith("pkm-dynamics: sweep: --scheduler tcp://127.0.0.1:"), err
     assert "no Dask scheduler" in err[0] and len(err[0]) <= 500 and not (tmp_path / "r.csv").exists()
+
+
+class Listener:
+    """A TCP listener on 127.0.0.1 that is not a Dask scheduler: ``silent`` accepts and never answers,
+    ``http`` answers a request like a web server, ``garbage`` sends HTTP bytes straight away."""
+
+    def __init__(self, mode):
+        self.mode, self.sock, self.peers = mode, socket.socket(), []
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.listen(4)
+        self.address = f"tcp://127.0.0.1:{self.sock.getsockname()[1]}"
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self):
+        while True:
+            try:
+                peer, _ = self.sock.accept()
+            except OSError:
+                return
+            self.peers.append(peer)
+            if self.mode == "http":
+                peer.settimeout(10)
+                try:
+                    peer.recv(65536)
+                    peer.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: keep-alive\r\n\r\n")
+                except OSError:
+                    pass
+            elif self.mode == "garbage":
+                peer.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: text/html\r\n\r\n<html></html>" * 20)
+
+    def close(self):
+        for s in self.peers + [self.sock]:
+            s.close()
+
+
+@pytest.mark.parametrize("mode", ["silent", "http", "garbage"])
+def test_a_peer_that_is_not_a_scheduler_is_one_line_within_5_s(mode, model, capsys, tmp_path):
+    listener = Listener(mode)
+    try:
+        t0 = time.monotonic()
+        code = main(["sweep", str(ROBOT), "--grid", "l1=0.38:0.42:3", "--scheduler", listener.address,
+                     "--no-progress", "--out", str(tmp_path / "r.csv")])
+        elapsed = time.monotonic() - t0
+    finally:
+        listener.close()
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and elapsed < 5 + 2, (code, elapsed, err)    # 5 s documented, 2 s for loading the model
+    assert len(err) == 1 and err[0].startswith(f"pkm-dynamics: sweep: --scheduler {listener.address}: "), err
+    assert "no Dask scheduler" in err[0] and len(err[0]) <= 500 and not (tmp_path / "r.csv").exists()
+    assert listener.peers, "the probe never connected"
+
+
+def test_a_worker_address_is_not_a_scheduler(client, capsys, tmp_path):
+    worker = next(iter(client.scheduler_info()["workers"]))
+    code = main(["sweep", str(ROBOT), "--grid", "l1=0.38:0.42:3", "--scheduler", worker, "--no-progress",
+                 "--out", str(tmp_path / "r.csv")])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(err) == 1 and "is a Worker" in err[0], err
 
 
 def test_cli_on_an_existing_scheduler(model, client, capsys, tmp_path):
