@@ -14,6 +14,8 @@ import time
 
 import numpy as np
 
+from .cli import error_line
+
 SIM_STATE_TOPIC = "/sim/platform/state"
 CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")
 
@@ -42,7 +44,7 @@ def add_commands(sub, commands):
 
 
 def _fail(msg):
-    sys.stderr.write(f"pkm-dynamics: error: {msg}\n")
+    error_line(f"pkm-dynamics: error: {msg}")
     return 2
 
 
@@ -70,17 +72,21 @@ def cmd_simulate(args):
     t0 = time.perf_counter()
     res = simulate(plant, ref.initial_state(), controller, args.duration, dt)
     elapsed = time.perf_counter() - t0
-    err_p, err_r = tracking_error(res, ref)
-    print(f"{model.name}: {args.controller}, {len(res.t)} samples in {elapsed:.2f} s; {res.reason}: {res.message}\n"
-          f"  max tracking error {err_p.max():.3g} m, {err_r.max():.3g} rad; "
-          f"max |effort| {np.abs(res.actuator_efforts).max():.4g}")
+    print(f"{model.name}: {args.controller}, {len(res.t)} samples in {elapsed:.2f} s; {res.reason}: {res.message}")
+    if len(res.t):
+        err_p, err_r = tracking_error(res, ref)
+        print(f"  max tracking error {err_p.max():.3g} m, {err_r.max():.3g} rad; "
+              f"max |effort| {np.abs(res.actuator_efforts).max():.4g}")
     if args.out:
         command = shlex.join(["pkm-dynamics", "simulate", str(args.robot), "--controller", args.controller,
                               "--duration", f"{args.duration:g}", "--rate", f"{args.rate:g}", "--out", args.out])
         write_simulation_bag(args.out, model, res, ref, {"controller": args.controller, "command": command,
                                                          "mass_error": f"{args.mass_error:g}"})
         print(f"  -> {args.out}")
-    return 0 if res.completed else 3
+    if res.completed:
+        return 0
+    error_line(f"pkm-dynamics: {res.reason}: {res.message}")      # exit 3: stopped early, with the reason
+    return 3
 
 
 def write_simulation_bag(out, model, result, reference, extra):

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import IKError, SingularityError, StateError
+from .model import input_ndim
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -88,7 +89,7 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
                      external_wrench=None, data=None):
     """Platform accelerations of one state ((3,), (4,) inputs) or a batch ((N, 3), (N, 4), ...)."""
     data = data if data is not None else model.data
-    batch = np.ndim(position) == 2
+    batch = input_ndim(position) == 2
     n = np.shape(position)[0] if batch else None
     tau = _vectors(actuator_efforts, model.dof, "actuator_efforts", n)
     wrench = _vectors(np.zeros(6) if external_wrench is None else external_wrench, 6, "external_wrench", n,
@@ -98,8 +99,9 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
         prep = prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data)
         s_dd = solve_accelerations(prep, tau, wrench[rows])
         return _result(model, s_dd, prep.leg_joint_positions, prep.actuator_positions, prep.actuator_velocities)
-    arrays = [np.asarray(x, dtype=float) for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
-    if any(a.ndim != 2 or a.shape[0] != n for a in arrays):
+    arrays = [np.asarray(x, dtype=float) if input_ndim(x) == 2 else None
+              for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
+    if any(a is None or a.shape[0] != n for a in arrays):
         raise StateError("inputs must all be single states ((3,), (4,)) or all batches of the same length N")
     wrenches = wrench if wrench.ndim == 2 else np.broadcast_to(wrench, (n, 6))
     out, legs, qa, qad = [], [], [], []

@@ -27,6 +27,7 @@ Hannover, eq. 3.48–3.54)
 
 import functools
 import math
+import numbers
 import warnings
 from dataclasses import dataclass
 
@@ -36,7 +37,8 @@ from .errors import ArtifactError, DefinitionError, PkmDynamicsError, Singularit
 from . import native
 from .ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from .parameters import combine_payload, leg_offset, parameter_values, parameter_vector
-from .rotations import QUATERNION_TOLERANCE, matrix_to_quaternion, quaternion_rows, quaternion_to_matrix
+from .rotations import (QUATERNION_TOLERANCE, matrix_to_quaternion, quaternion_rows, quaternion_to_matrix,
+                        unit_quaternion)
 
 __all__ = ["Model", "Data", "InverseDynamicsResult", "PreparedBatch", "load_model", "QUATERNION_TOLERANCE",
            "DOF_TOLERANCE", "MAX_CONDITION"]
@@ -124,7 +126,7 @@ class Model:
                  _overrides=None, _library=None):
         self.definition, self.info, self._module = definition, info, module
         self._overrides = dict(_overrides or {})
-        self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
+        self.values, self.model_path, self.max_condition = values, model_path, _checked_max_condition(max_condition)
         if info.get("folded_values") and values.sha256() != info["values_sha256"]:
             raise ArtifactError(f"{model_path}: this model has its values folded in (--fold-values); other "
                                 "values need the regular model (generate without --fold-values)")
@@ -378,7 +380,7 @@ class Model:
         """
         data = self.data if data is None else data
         raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
-        if np.ndim(position) == 1:
+        if input_ndim(position) == 1:
             flat = self._evaluate_flat(data, _state_floats(raw))
             return self._result_single(flat.copy())
         arrays = [_array(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
@@ -725,14 +727,30 @@ def _state_floats(raw):
 
 def _quaternion_rotation(q):
     """Rows of R for a quaternion within QUATERNION_TOLERANCE of unit length (normalised)."""
-    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
-        raise StateError(f"quaternion is not a unit quaternion (norm {norm:.9g}, tolerance {QUATERNION_TOLERANCE})")
-    return quaternion_rows(q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm)
+    return quaternion_rows(*unit_quaternion(q))
 
 
 def _state(a, k):
     return f"state {k}: " if np.ndim(a) == 2 else ""
+
+
+def _checked_max_condition(x):
+    """``max_condition`` as a float: finite and >= 1 (κ₁ >= 1 for every matrix, so a smaller bound
+    refuses every state, and NaN or inf would let a singular Jacobian through)."""
+    value = float(x) if isinstance(x, numbers.Real) and not isinstance(x, bool) else math.nan
+    if not (math.isfinite(value) and value >= 1.0):
+        raise StateError(f"max_condition: expected a finite number >= 1 (a bound on the condition number "
+                         f"kappa_1), got {_brief(x)}")
+    return value
+
+
+def input_ndim(x):
+    """Dimensions of an input array, -1 for a ragged or non-numeric one (why: np.ndim raises a bare
+    ValueError on ragged lists; -1 sends them to the checks that raise StateError)."""
+    try:
+        return np.ndim(x)
+    except (TypeError, ValueError):
+        return -1
 
 
 def _array(x, width, name):

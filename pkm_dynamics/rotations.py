@@ -1,6 +1,10 @@
 """Rotation helpers (NumPy): Euler angles in any of the 12 conventions, quaternions (x, y, z, w)."""
 
+import math
+
 import numpy as np
+
+from .errors import StateError
 
 # The one quaternion rule of the package (library, CLI, node): a quaternion whose norm is off unit
 # by more than this is refused (StateError / rejected_bad_quaternion); within it, q is normalised.
@@ -37,6 +41,15 @@ def quaternion_rows(x, y, z, w):
     return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
             (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
             (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+def unit_quaternion(q):
+    """(x, y, z, w) floats of the quaternion ``q`` normalised, by the package's quaternion rule
+    (QUATERNION_TOLERANCE); StateError if its norm is further off unit (or not finite)."""
+    norm = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise StateError(f"quaternion is not a unit quaternion (norm {norm:.9g}, tolerance {QUATERNION_TOLERANCE})")
+    return q[0] / norm, q[1] / norm, q[2] / norm, q[3] / norm
 
 
 def quaternion_to_matrix(q):

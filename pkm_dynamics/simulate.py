@@ -11,7 +11,8 @@ The leg joints come from the IK of every stage, warm-started from the previous o
 :class:`~pkm_dynamics.model.Data` for the whole run). The run stops cleanly, with the time and the
 reason, when the model refuses a state (IK failure or another assembly mode: ``ik_failure``;
 singular leg or inverse Jacobian: ``singular``; a state outside the DOF or the joint limits:
-the model's reason) or the controller returns unusable efforts (``invalid_effort``).
+the model's reason), the controller returns unusable efforts (``invalid_effort``) or the platform
+drifts farther from home than the robot can reach (``outside_workspace``, :func:`workspace_radius`).
 
 ``effort_fn(t, state) -> τ_a`` is the controller; it sees a :class:`SimState` (the platform state
 plus the actuator and leg joint positions and velocities of the current stage). By default it is
@@ -30,6 +31,7 @@ import numpy as np
 
 from .errors import PkmDynamicsError, StateError
 from .forward import expand, free_rows, kinetic_energy, prepare, solve_accelerations
+from .rotations import unit_quaternion
 
 MAX_STEPS = 10_000_000
 
@@ -138,11 +140,17 @@ def _as_state(state):
         vals = list(state)[:4]
     else:
         vals = [getattr(state, k) for k in ("position", "quaternion", "linear_velocity", "angular_velocity")]
-    out = [np.array(v, dtype=float) for v in vals]
+    try:
+        out = [np.array(v, dtype=float) for v in vals]
+    except (TypeError, ValueError):
+        out = []
     if [v.shape for v in out] != [(3,), (4,), (3,), (3,)] or not all(np.all(np.isfinite(v)) for v in out):
         raise StateError("initial_state: expected finite position (3,), quaternion (4,), linear_velocity (3,), "
                          "angular_velocity (3,)")
-    out[1] = out[1] / np.linalg.norm(out[1])
+    try:
+        out[1] = np.array(unit_quaternion(out[1]))
+    except StateError as exc:
+        raise StateError(f"initial_state: {exc}") from None
     return out
 
 
@@ -207,18 +215,53 @@ class _ControllerError(PkmDynamicsError):
     reason = "invalid_effort"
 
 
+class _WorkspaceError(PkmDynamicsError):
+    reason = "outside_workspace"
+
+
+def workspace_radius(model):
+    """m: how far from home the platform of this robot can be, at most: the largest base distance
+    from the origin plus the largest coupling distance plus the leg's lengths (|b| + |d| + |r| of
+    every MDH row, and the stroke limit of a limited prismatic joint). Why: a prismatic joint without
+    ``limits`` gives the IK no bound, so a run that drifts off (an open loop on a wrong model) would
+    otherwise be 'completed' kilometres away."""
+    v = model.values
+    legs = max(float(np.linalg.norm(leg.base_position)) for leg in v.legs) + \
+        max(float(np.linalg.norm(leg.coupling)) for leg in v.legs)
+    rows = 0.0
+    for k, row in enumerate(v.chain):
+        rows += abs(row.get("b", 0.0)) + abs(row.get("d", 0.0)) + abs(row.get("r", 0.0))
+        limit = v.limits[k] if k < len(v.limits or ()) else None
+        if row.get("type") == "P" and limit is not None:
+            rows += max(abs(limit[0]), abs(limit[1]))
+    return legs + rows
+
+
+def _check_workspace(model, p, bound):
+    distance = float(np.linalg.norm(p - model.home_position))
+    if not distance <= bound:
+        raise _WorkspaceError(f"the platform is {distance:.3g} m from home, beyond the workspace radius "
+                              f"{bound:.3g} m (max_distance)")
+
+
 def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None, data=None,
-             zero_order_hold=False):
+             zero_order_hold=False, max_distance=None):
     """Integrate from ``initial_state`` for ``duration`` s with fixed steps ``dt``; see the module text.
 
-    ``initial_state``: an object or dict with position, quaternion (xyzw), linear_velocity,
+    ``initial_state``: an object or dict with position, quaternion (xyzw; the package's quaternion
+    rule: a norm off unit by more than QUATERNION_TOLERANCE is a StateError), linear_velocity,
     angular_velocity, or a tuple in that order. ``external_wrench``: constant [F; M about P] in
     frame 0 (6 numbers). ``data``: the IK warm start (default: a new one from the model).
-    Returns a :class:`SimulationResult`; never raises for a state the model refuses.
+    ``max_distance``: m from home beyond which the run stops with ``outside_workspace`` (default:
+    :func:`workspace_radius`). Returns a :class:`SimulationResult`; never raises for a state the
+    model refuses.
     """
     duration, dt = float(duration), float(dt)
     if not (math.isfinite(duration) and duration > 0 and math.isfinite(dt) and dt > 0):
         raise StateError(f"duration and dt must be finite and > 0, got {duration}, {dt}")
+    bound = workspace_radius(model) if max_distance is None else float(max_distance)
+    if not (math.isfinite(bound) and bound > 0):
+        raise StateError(f"max_distance must be finite and > 0, got {max_distance}")
     n_steps = int(math.floor(duration / dt + 1e-9))
     if n_steps > MAX_STEPS:
         raise StateError(f"duration / dt gives {n_steps} steps (at most {MAX_STEPS})")
@@ -233,6 +276,7 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     for i in range(n_steps + 1):
         t = i * dt
         try:
+            _check_workspace(model, p, bound)
             if i < n_steps:
                 new, (a, dw, tau, prep) = stepper.step(t, dt, p, q, v, w)
             else:             # the last sample: its accelerations and efforts, no step beyond duration

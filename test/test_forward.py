@@ -189,6 +189,12 @@ def test_bad_input_and_refused_states(robot_models):
         model.forward_dynamics(np.array([p, [2.0, 0, 0]]), np.array([q, q]), np.zeros((2, 3)), np.zeros((2, 3)),
                                np.zeros((2, 3)), data=model.create_data())
     assert "state 1" in str(err.value)
+    for ragged in ([p.tolist(), [0.0, 0.0]], [[0.0, 0.0], p.tolist()]):   # nested lists of unequal length
+        with pytest.raises(StateError):
+            model.forward_dynamics(ragged, [q.tolist()] * 2, np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3)))
+    with pytest.raises(StateError):
+        model.forward_dynamics(np.array([p, p]), [q.tolist(), [0.0, 0.0, 1.0]], np.zeros((2, 3)), np.zeros((2, 3)),
+                               np.zeros((2, 3)))
 
 
 def test_singular_state_is_refused():

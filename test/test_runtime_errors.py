@@ -597,3 +597,17 @@ def test_outside_limits_is_its_own_ik_error(fresh_model, backend):
     with pytest.raises(IKError) as ei:
         r3.inverse_dynamics(r3.home_position + [5.0, 0.0, 0.0], r3.home_quaternion)
     assert type(ei.value) is IKError and ei.value.reason == "ik_failure"
+
+
+@pytest.mark.parametrize("bad", [float("nan"), -1.0, 0.0, 0.5, float("inf"), "1e6", True, None])
+def test_max_condition_must_be_a_finite_bound_at_least_1(bad):
+    """κ₁ >= 1 for every matrix: a bound below 1 refuses every state, NaN or inf lets singular ones through."""
+    from pkm_dynamics import load_model
+
+    if bad is None:                  # None is load_model's "the default"
+        assert load_model("3RRR", max_condition=bad).max_condition == 1e6
+        return
+    with pytest.raises(StateError, match="max_condition: expected a finite number >= 1") as ei:
+        load_model("3RRR", max_condition=bad)
+    check_error(ei, StateError)
+    assert load_model("3RRR", max_condition=1e8).max_condition == 1e8

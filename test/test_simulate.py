@@ -158,3 +158,50 @@ def test_cli_simulate_bad_arguments(tmp_path):
         r = _cli("simulate", "3RRR", *args)
         assert r.returncode == 2, (args, r.stderr)
         assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("robot, rate", [("3RRR", "1"), ("3RRR", "0.5"), ("6UPS", "2")])
+def test_cli_simulate_a_failing_first_step_is_exit_3_with_the_reason(robot, rate):
+    r = _cli("simulate", robot, "--rate", rate, "--duration", "4")
+    assert r.returncode == 3, r.stderr
+    err = r.stderr.splitlines()
+    assert len(err) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert err[0].startswith(("pkm-dynamics: ik_failure: stopped at t = 0 s", "pkm-dynamics: outside_limits: "
+                                                                               "stopped at t = 0 s")), err
+    assert "0 samples" in r.stdout
+
+
+def test_an_initial_quaternion_off_unit_is_refused_by_the_package_rule(robot_models):
+    import pkm_dynamics
+    from pkm_dynamics.errors import StateError
+    from pkm_dynamics.rotations import QUATERNION_TOLERANCE
+
+    model = robot_models("3RRR")
+    zero = lambda t, s: np.zeros(3)  # noqa: E731
+    for scale in (5.0, 1 + 10 * QUATERNION_TOLERANCE, 1e-3):
+        state = (model.home_position, scale * np.asarray(model.home_quaternion), np.zeros(3), np.zeros(3))
+        with pytest.raises(StateError, match="initial_state: quaternion is not a unit quaternion"):
+            pkm_dynamics.simulate(model, state, zero, 0.01, 0.001)
+    within = (model.home_position, (1 + 0.1 * QUATERNION_TOLERANCE) * np.asarray(model.home_quaternion),
+              np.zeros(3), np.zeros(3))
+    res = pkm_dynamics.simulate(model, within, zero, 0.004, 0.001)
+    assert abs(np.linalg.norm(res.quaternion[0]) - 1.0) < 1e-15     # within the tolerance: normalised
+
+
+def test_an_open_loop_that_drifts_off_stops_outside_the_workspace(robot_models):
+    """4PRRR: its vertical axes have no limits, so the IK holds at any height; a plant with 5 times
+    the platform mass under the model's feedforward falls, and the run stops at the workspace radius
+    (bases + couplings + link lengths: 0.6 + 0.15 + 0.40 + 0.35 m) instead of completing."""
+    import pkm_dynamics
+    from pkm_dynamics.simulate import Reference, feedforward, workspace_radius
+
+    model = robot_models("4PRRR")
+    assert workspace_radius(model) == pytest.approx(0.6 + 0.15 + 0.40 + 0.35)
+    plant = model.with_values(platform=replace(model.values.platform, mass=5 * model.values.platform.mass))
+    ref = Reference(model, 2.0, dt=0.002)
+    res = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002)
+    assert res.reason == "outside_workspace" and 0.5 < res.stop_time < 2.0, res.message
+    assert np.all(np.linalg.norm(res.position - model.home_position, axis=1) <= workspace_radius(model))
+    assert res.position[-1, 2] < model.home_position[2] - 1.0          # it fell: gravity beats 1/5 of the lift
+    short = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002, max_distance=0.1)
+    assert short.reason == "outside_workspace" and short.stop_time < res.stop_time

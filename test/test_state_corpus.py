@@ -74,8 +74,13 @@ def case_state(case, m):
     state = [inp.get(k, zero) for k in KEYS]
     if state[0] == "home":
         state[0] = m.home_position.tolist()
-    return [np.asarray(s, dtype=float) if batch else [float(v) for v in s] if isinstance(s, list) else s
-            for s in state]
+    return [_batch_array(s) if batch else [float(v) for v in s] if isinstance(s, list) else s for s in state]
+
+
+def _batch_array(rows):
+    """An (N, width) array, or the nested lists as they are when they are ragged (a case of its own)."""
+    widths = {len(r) for r in rows}
+    return np.asarray(rows, dtype=float) if len(widths) == 1 else rows
 
 
 def test_corpus_is_there():
