@@ -8,6 +8,7 @@ message. The accepted tree is converted into a tiny immutable form that can be e
 """
 
 import ast
+import datetime
 import math
 import re
 
@@ -20,6 +21,17 @@ _BINARY = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**
 _MAX_LENGTH = 500
 MAX_DEPTH = 60           # nesting depth of the parsed tree
 MAX_EXPONENT = 100       # |exponent| of a constant-free exponent (10**10**10 must not hang SymPy)
+
+
+# The number literals of the grammar (docs/robot-definition.md, "YAML dialect"): decimal digits with
+# an optional point and exponent. Python's other literal forms (0x1F, 0b11, 0o17, 1_000, 1e3_0) parse
+# under ast but are refused: the docs call the YAML 1.1 forms errors, never silently 31 or 1000.
+_DECIMAL = re.compile(r"^(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$")
+# Scalars that read as arithmetic but are dates or times (2001-12-14 would be 1975, 1:30 is YAML 1.1's
+# sexagesimal 90): refused with the reason before parsing.
+_DATE = re.compile(r"^[0-9]{4}-[0-9]{1,2}-[0-9]{1,2}(?:(?:[Tt]|[ \t]+)[0-9]{1,2}:[0-9]{2}(?::[0-9]{2}(?:\.[0-9]*)?)?"
+                   r"(?:[ \t]*Z|[-+][0-9]{1,2}(?::?[0-9]{2})?)?)?$")
+_TIME = re.compile(r"^[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?$")
 
 
 class ExpressionError(ValueError):
@@ -81,14 +93,22 @@ def parse(value, constants=()):
     if len(text) > _MAX_LENGTH:
         raise ExpressionError(f"expression longer than {_MAX_LENGTH} characters ({len(text)} characters)")
     lead = len(value) - len(value.lstrip())
+    if _DATE.match(text):
+        raise ExpressionError("the text is not a valid expression: it has the form of a date (YYYY-MM-DD), "
+                              "and a date is not a number (write the value as a decimal number)")
+    if _TIME.match(text):
+        raise ExpressionError("the text is not a valid expression: it has the form of a time or a YAML 1.1 "
+                              "sexagesimal number (digits and ':'), which is not a number here")
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        why = re.sub(r"'[^']{2,}'", "'...'", " ".join(str(exc.msg).split()))[:100]
+        why = re.sub(r"'[^']{2,}'", "'...'", " ".join(str(exc.msg).split()))
+        why = re.sub(r"; use an 0o prefix for octal integers", "", why)[:100]     # 0o is not in the grammar
         where = f" at column {exc.offset + lead}" if exc.offset else ""
         raise ExpressionError(f"the text is not a valid expression ({why}){where}") from None
     except (ValueError, RecursionError, MemoryError):
         raise ExpressionError("the text is not a valid expression") from None
+    _check_literals(tree, text, lead)
     names = set()
     try:
         node = _convert(tree.body, lead, set(constants), names, 0)
@@ -100,9 +120,28 @@ def parse(value, constants=()):
     return expr
 
 
+def _check_literals(tree, text, lead):
+    """ExpressionError at the first number literal that is not decimal (``_DECIMAL``)."""
+    for n in ast.walk(tree):      # iterative: no recursion on deep trees
+        if isinstance(n, ast.Constant) and isinstance(n.value, (int, float)) and not isinstance(n.value, bool):
+            literal = ast.get_source_segment(text, n) or ""
+            if _DECIMAL.match(literal):
+                continue
+            at = f"at column {n.col_offset + lead + 1}"
+            if "_" in literal:
+                why = "digit-group underscores are not allowed"
+            elif literal[:2].lower() in ("0x", "0b", "0o"):
+                why = "hexadecimal, binary and octal literals are not allowed"
+            else:
+                why = "only decimal digits with an optional point and exponent are numbers"
+            raise ExpressionError(f"the number {at} is not a decimal literal ({why})")
+
+
 def _what(value):
     if value is None:
         return "null"
+    if isinstance(value, (datetime.date, datetime.time)):
+        return "a date or time (a YAML timestamp), which is not a number"
     if isinstance(value, bool):
         return "true" if value else "false"
     return {list: "a list", dict: "a mapping", tuple: "a tuple"}.get(type(value), f"a {type(value).__name__}")

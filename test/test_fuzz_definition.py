@@ -142,3 +142,49 @@ def test_random_expression_text_gives_only_expression_errors(text):
         assert len(str(exc)) <= 300 and "\n" not in str(exc) and str(exc).isprintable(), str(exc)
     else:
         assert math.isfinite(v)
+
+
+# ------------------------------------------------------------------- number literals, dates, times
+DECIMAL_SPEC = r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?"    # docs/robot-definition.md, "YAML dialect"
+
+
+@FUZZ
+@given(st.one_of(st.sampled_from(["0x1F", "0b11", "0o17", "1_000", "1e3_0", "0X1f", "1.5_5", "0_0", "1e-3", ".5", "5."]),
+                 st.text(alphabet="0123456789_.eExXbBoOaAfF+-", min_size=1, max_size=12)))
+def test_a_number_literal_is_accepted_only_in_decimal_form(token):
+    """Python's other literals (0x1F, 0b11, 0o17, 1_000, 1e3_0) are refused; a decimal literal is its float."""
+    import re
+
+    try:
+        value = parse(token).evaluate({})
+    except ExpressionError as exc:
+        assert len(str(exc)) <= 300 and "\n" not in str(exc), str(exc)
+        if re.fullmatch(DECIMAL_SPEC, token) and math.isfinite(float(token)):
+            raise AssertionError(f"a decimal literal was refused: {exc}") from None
+        return
+    # accepted: every literal in it is decimal (signs are operators), and the value is Python's float
+    literals = re.findall(r"[0-9.][0-9A-Za-z_.]*(?:(?<=[eE])[-+][0-9A-Za-z_.]*)?", token)
+    assert all(re.fullmatch(DECIMAL_SPEC, t) for t in literals), (token, literals)
+    if re.fullmatch(DECIMAL_SPEC, token):
+        assert value == float(token)
+
+
+@FUZZ
+@given(st.one_of(st.dates().map(str), st.datetimes().map(str), st.datetimes().map(lambda d: d.isoformat()),
+                 st.times().map(str), st.tuples(st.integers(0, 99), st.integers(0, 59)).map(lambda t: f"{t[0]}:{t[1]:02d}")))
+def test_dates_and_times_are_refused_with_the_reason(text):
+    with pytest.raises(ExpressionError) as err:
+        parse(text).evaluate({})
+    assert "has the form of a date" in str(err.value) or "has the form of a time" in str(err.value), str(err.value)
+
+
+def test_date_objects_are_refused_with_the_reason_and_the_key_path():
+    """A dict built in Python may hold datetime objects (a YAML 1.1 loader makes them from dates)."""
+    import datetime
+
+    for when in (datetime.date(2001, 12, 14), datetime.datetime(2001, 12, 14, 21, 59), datetime.time(12, 30)):
+        d = copy.deepcopy(BASE)
+        d["platform"]["mass"] = when
+        with pytest.raises(DefinitionError) as err:
+            definition_from_dict(d)
+        assert "platform.mass: expected a number or an expression string, got a date or time" in str(err.value)
