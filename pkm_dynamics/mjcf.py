@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import DefinitionError, IKError
+from .export.output import write_files
 from .rotations import axis_rotation, matrix_to_quaternion
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -196,11 +197,9 @@ def mjcf_text(definition, values=None):
 
 def export_mjcf(definition, values, out_dir):
     """Write ``out_dir/<name>.xml`` (folder created) and return its Path."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{definition.name}.xml"
-    path.write_text(mjcf_text(definition, values))
-    return path
+    name = f"{definition.name}.xml"
+    write_files(out_dir, {name: mjcf_text(definition, values)})
+    return Path(out_dir) / name
 
 
 # ---- state mapping (used by the tests and by anyone driving the MJCF with this library's states) ----

@@ -3,6 +3,9 @@
 - ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (generator/c_kernel.py);
 - ``matlab``: MATLAB/Octave functions (matlab.py);
 - ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.mjcf.export_mjcf`.
+
+Every exporter writes through :func:`pkm_dynamics.export.output.write_files` (never through a
+link planted in the output folder, never into the current folder for an empty ``--out``).
 """
 
 from pathlib import Path
@@ -22,7 +25,9 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     """Write the export of ``robot`` (name or YAML path) in ``lang`` into ``out_dir``; returns the Path."""
     if lang not in LANGUAGES:
         raise ExportError(f"unknown export language {lang!r} (known: {', '.join(LANGUAGES)})")
-    out = Path(out_dir)
+    from .output import checked_out_dir     # refuses an empty --out before any work (output.py)
+
+    out = Path(checked_out_dir(out_dir))
     if lang == "mjcf":
         return _export_mjcf(robot, out)
     from .model_source import load_source

@@ -20,6 +20,7 @@ from ..native import geometry_vector
 from ..parameters import BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names, parameter_values
 from . import c_templates, c_text
 from .c_expr import c_identifier, c_number, expr_to_c
+from .output import write_files
 
 
 def prefix(definition):
@@ -228,8 +229,5 @@ def write_project(src, out_dir):
         f"cmake/{name}Config.cmake.in": substitute(c_text.CMAKE_CONFIG, d),
         "README.md": c_text.readme(d, src.info),
     }
-    for rel, text in files.items():
-        path = out / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+    write_files(out, files)
     return out

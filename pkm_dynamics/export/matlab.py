@@ -16,6 +16,7 @@ from pathlib import Path
 from .c_expr import c_number
 from .c_project import _options, prefix
 from .matlab_code import translate_module
+from .output import write_files
 
 STATUS_NAMES = ("OK", "IK_NOT_CONVERGED", "OFF_MOTION_SPACE", "LEG_SINGULAR", "PARALLEL_SINGULAR",
                 "NONFINITE_RESULT", "OUTSIDE_JOINT_LIMITS", "OTHER_ASSEMBLY_MODE", "NONFINITE_INPUT", "BAD_QUATERNION", "DOF_VIOLATION", "INVALID_ARGUMENT",
@@ -187,7 +188,6 @@ end
 def write_functions(src, out_dir):
     """Write the .m files of ``src`` (a ModelSource) into ``out_dir``; returns the Path."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     p = prefix(src.definition)
     files = translate_module(src.python_source, p)
     files[f"{p}_default_values.m"] = default_values(src)
@@ -195,6 +195,5 @@ def write_functions(src, out_dir):
                        ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN),
                        ("regressor", REGRESSOR)):
         files[f"{p}_{name}.m"] = text.replace("pkm_X", p)
-    for name, text in sorted(files.items()):
-        (out / name).write_text(text)
+    write_files(out, dict(sorted(files.items())))
     return out
