@@ -8,11 +8,12 @@ Designs: the full factorial of the ``--grid`` columns (``COUNT`` values from ``S
 inclusive), and ``--random N`` rows uniform in the ``--range`` boxes (seeded by ``--seed``); given
 both, every random row is combined with every grid point. Column names: pkm_dynamics.sweep.
 
-Resumable: chunk results are written atomically (temporary file + rename) into the folder
-``<out>.chunks-<key>/`` next to ``--out``, ``key`` a hash of the designs, the trajectory, the
-chunk size, the metrics and the model's structure, values and evaluator; a rerun with the same
-arguments skips the chunks already there, so a kill -9 loses at most the chunks in flight. The
-output file is assembled from the chunks at the end (also atomically).
+Resumable: chunk results are written atomically (temporary file + rename), each with the SHA-256
+of its bytes (an edited chunk is recomputed), into the folder ``<out>.chunks-<key>/`` next to
+``--out``, ``key`` a hash of the designs, the trajectory, the chunk size, the metrics and the
+model's structure, values and evaluator; a rerun with the same arguments skips the chunks already
+there, so a kill -9 loses at most the chunks in flight. The output file is assembled from the
+chunks at the end (also atomically).
 
 Bad ranges, unknown names, an unreadable trajectory and a scheduler that does not answer give exit
 2 and one line (SweepError).
@@ -174,7 +175,9 @@ def sweep_key(model, table, trajectory, chunk_size, metric_names):
 
 
 class ChunkStore:
-    """Chunk files ``chunk-<i>.parquet`` in one folder, each written atomically."""
+    """Chunk files ``chunk-<i>.parquet`` in one folder, each written atomically, each with the
+    SHA-256 of its bytes in ``chunk-<i>.sha256`` (written after it): a chunk whose results were
+    edited, or whose checksum is missing (killed between the two writes), is recomputed."""
 
     def __init__(self, out, key):
         self.folder = out.parent / f"{out.name}.chunks-{key[:16]}"
@@ -182,13 +185,22 @@ class ChunkStore:
     def path(self, i):
         return self.folder / f"chunk-{i:06d}.parquet"
 
+    def checksum_path(self, i):
+        return self.path(i).with_suffix(".sha256")
+
     def load(self, i, expected):
-        """The stored chunk ``i`` if it is readable and holds exactly the designs ``expected``."""
+        """The stored chunk ``i`` if its bytes match its checksum and it holds exactly the designs
+        ``expected``; otherwise None (recomputed)."""
+        import io
+
         import pandas as pd
 
         try:
-            df = pd.read_parquet(self.path(i))
-        except Exception:  # noqa: BLE001 - a missing or unreadable chunk is recomputed
+            data = self.path(i).read_bytes()
+            if hashlib.sha256(data).hexdigest() != self.checksum_path(i).read_text(encoding="ascii").strip():
+                return None
+            df = pd.read_parquet(io.BytesIO(data))
+        except Exception:  # noqa: BLE001 - a missing, unreadable or edited chunk is recomputed
             return None
         cols = list(expected.columns)
         if len(df) != len(expected) or list(df.columns[:len(cols)]) != cols or not np.array_equal(
@@ -197,8 +209,15 @@ class ChunkStore:
         return df
 
     def save(self, i, df):
+        import io
+
+        buf = io.BytesIO()
+        df.to_parquet(buf, index=False)
+        data = buf.getvalue()
         self.folder.mkdir(parents=True, exist_ok=True)
-        _atomic_write(self.path(i), lambda p: df.to_parquet(p, index=False))
+        _atomic_write(self.path(i), lambda p: p.write_bytes(data))
+        _atomic_write(self.checksum_path(i), lambda p: p.write_text(hashlib.sha256(data).hexdigest() + "\n",
+                                                                    encoding="ascii"))
 
 
 def _atomic_write(path, write):
@@ -375,6 +394,11 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
     missing = [c for c in (x, y, color, "feasible") if c not in results.columns]
     if missing:
         raise SweepError(f"column {missing[0]!r} is not in the results (columns: {', '.join(map(str, results.columns))[:300]})")
+    for option, column in (("--x", x), ("--y", y), ("--color", color)):
+        if not _numeric(results[column]):
+            numeric = [str(c) for c in results.columns if _numeric(results[c])]
+            raise SweepError(f"{option} {column!r}: not a number column (a {results[column].dtype} column); "
+                             f"number columns: {', '.join(numeric)[:300]}")
     feasible = results["feasible"].astype(bool).to_numpy()
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     if _is_grid(results[x].to_numpy(), results[y].to_numpy()):
@@ -403,6 +427,12 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
     finally:
         plt.close(fig)
     return {"kind": kind, "designs": len(results), "infeasible": int((~feasible).sum())}
+
+
+def _numeric(series):
+    import pandas as pd
+
+    return pd.api.types.is_numeric_dtype(series)
 
 
 def pd_index(ys, xs, y, x):

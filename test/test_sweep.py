@@ -249,6 +249,42 @@ def test_cli_grid_random_resume_and_plot(capsys, tmp_path):
     assert code == 2 and "'nope'" in err and err.count("\n") == 1
 
 
+def test_cli_resume_recomputes_a_chunk_whose_results_were_edited(capsys, tmp_path):
+    """The design columns of an edited chunk still match; its checksum does not, so it is recomputed."""
+    out = tmp_path / "r.parquet"
+    args = ["sweep", str(ROBOT), "--grid", "l1=0.3:0.5:4", "--duration", "0.3", "--rate", "100", "--workers", "1",
+            "--chunk-size", "2", "--no-progress", "--out", str(out)]
+    code, _, err = run_cli(capsys, *args)
+    assert code == 0, err
+    first = pd.read_parquet(out)
+    chunk = sorted(next(tmp_path.glob("r.parquet.chunks-*")).glob("chunk-*.parquet"))[1]
+    edited = pd.read_parquet(chunk)
+    edited["peak_effort_leg1_q1"] = 1e-9                     # results edited, design column l1 unchanged
+    edited.to_parquet(chunk, index=False)
+    code, _, err = run_cli(capsys, *args)
+    assert code == 0 and "2 chunks, 1 already done" in err, err
+    pd.testing.assert_frame_equal(pd.read_parquet(out), first, check_exact=True)
+    chunk.with_suffix(".sha256").unlink()                   # killed between the chunk and its checksum
+    code, _, err = run_cli(capsys, *args)
+    assert code == 0 and "2 chunks, 1 already done" in err, err
+    code, _, err = run_cli(capsys, *args)
+    assert code == 0 and "2 chunks, 2 already done" in err, err
+
+
+def test_sweep_plot_refuses_a_text_column(capsys, tmp_path):
+    res = pd.DataFrame({"l1": np.repeat([0.2, 0.3], 2), "l2": np.tile([0.2, 0.3], 2), "feasible": [False, True, True, True],
+                        "reason": ["ik_failure: leg 1", "", "", ""], "energy": np.arange(4.0)})
+    res.to_csv(tmp_path / "r.csv", index=False)
+    res.to_parquet(tmp_path / "r.parquet", index=False)
+    for results in ("r.csv", "r.parquet"):
+        for option in ("--color", "--x"):
+            argv = {"--x": "l1", "--y": "l2", "--color": "energy", option: "reason"}
+            code, _, err = run_cli(capsys, "sweep-plot", str(tmp_path / results), *[a for kv in argv.items() for a in kv],
+                                   "--out", str(tmp_path / "m.png"))
+            assert code == 2 and err.count("\n") == 1 and f"{option} 'reason': not a number column" in err, err
+            assert "energy" in err and not (tmp_path / "m.png").exists()
+
+
 def test_sweep_plot_marks_infeasible_designs(capsys, tmp_path):
     import matplotlib.image
 
