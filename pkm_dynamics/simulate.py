@@ -12,7 +12,7 @@ The leg joints come from the IK of every stage, warm-started from the previous o
 reason, when the model refuses a state (IK failure or another assembly mode: ``ik_failure``;
 singular leg or inverse Jacobian: ``singular``; a state outside the DOF or the joint limits:
 the model's reason), the controller returns unusable efforts (``invalid_effort``) or the platform
-drifts farther from home than the robot can reach (``outside_workspace``, :func:`workspace_radius`).
+leaves the robot's reach (``outside_workspace``, :func:`workspace_radius`).
 
 ``effort_fn(t, state) -> τ_a`` is the controller; it sees a :class:`SimState` (the platform state
 plus the actuator and leg joint positions and velocities of the current stage). By default it is
@@ -220,11 +220,12 @@ class _WorkspaceError(PkmDynamicsError):
 
 
 def workspace_radius(model):
-    """m: how far from home the platform of this robot can be, at most: the largest base distance
-    from the origin plus the largest coupling distance plus the leg's lengths (|b| + |d| + |r| of
-    every MDH row, and the stroke limit of a limited prismatic joint). Why: a prismatic joint without
-    ``limits`` gives the IK no bound, so a run that drifts off (an open loop on a wrong model) would
-    otherwise be 'completed' kilometres away."""
+    """m: the robot's reach, a bound on the distance of the platform origin P from the origin of
+    frame 0: the largest base distance plus the largest coupling distance plus the leg's lengths
+    (|b| + |d| + |r| of every MDH row, and the stroke limit of a limited prismatic joint), by the
+    triangle inequality P = A_i + (B_i - A_i) - R c_i. A prismatic joint without ``limits`` has no
+    stroke bound, so there it is the robot's size, not a proof; why a bound at all: without one, a
+    run that drifts off (an open loop on a wrong model) is 'completed' kilometres away."""
     v = model.values
     legs = max(float(np.linalg.norm(leg.base_position)) for leg in v.legs) + \
         max(float(np.linalg.norm(leg.coupling)) for leg in v.legs)
@@ -237,10 +238,10 @@ def workspace_radius(model):
     return legs + rows
 
 
-def _check_workspace(model, p, bound):
-    distance = float(np.linalg.norm(p - model.home_position))
+def _check_workspace(p, bound):
+    distance = float(np.linalg.norm(p))
     if not distance <= bound:
-        raise _WorkspaceError(f"the platform is {distance:.3g} m from home, beyond the workspace radius "
+        raise _WorkspaceError(f"the platform is {distance:.3g} m from the base origin, beyond the robot's reach "
                               f"{bound:.3g} m (max_distance)")
 
 
@@ -252,8 +253,8 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     rule: a norm off unit by more than QUATERNION_TOLERANCE is a StateError), linear_velocity,
     angular_velocity, or a tuple in that order. ``external_wrench``: constant [F; M about P] in
     frame 0 (6 numbers). ``data``: the IK warm start (default: a new one from the model).
-    ``max_distance``: m from home beyond which the run stops with ``outside_workspace`` (default:
-    :func:`workspace_radius`). Returns a :class:`SimulationResult`; never raises for a state the
+    ``max_distance``: m from the origin of frame 0 beyond which the run stops with
+    ``outside_workspace`` (default: the robot's reach, :func:`workspace_radius`). Returns a :class:`SimulationResult`; never raises for a state the
     model refuses.
     """
     duration, dt = float(duration), float(dt)
@@ -276,7 +277,7 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     for i in range(n_steps + 1):
         t = i * dt
         try:
-            _check_workspace(model, p, bound)
+            _check_workspace(p, bound)
             if i < n_steps:
                 new, (a, dw, tau, prep) = stepper.step(t, dt, p, q, v, w)
             else:             # the last sample: its accelerations and efforts, no step beyond duration

@@ -190,8 +190,8 @@ def test_an_initial_quaternion_off_unit_is_refused_by_the_package_rule(robot_mod
 
 def test_an_open_loop_that_drifts_off_stops_outside_the_workspace(robot_models):
     """4PRRR: its vertical axes have no limits, so the IK holds at any height; a plant with 5 times
-    the platform mass under the model's feedforward falls, and the run stops at the workspace radius
-    (bases + couplings + link lengths: 0.6 + 0.15 + 0.40 + 0.35 m) instead of completing."""
+    the platform mass under the model's feedforward falls, and the run stops at the robot's reach from
+    the base origin (bases + couplings + link lengths: 0.6 + 0.15 + 0.40 + 0.35 m) instead of completing."""
     import pkm_dynamics
     from pkm_dynamics.simulate import Reference, feedforward, workspace_radius
 
@@ -201,7 +201,7 @@ def test_an_open_loop_that_drifts_off_stops_outside_the_workspace(robot_models):
     ref = Reference(model, 2.0, dt=0.002)
     res = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002)
     assert res.reason == "outside_workspace" and 0.5 < res.stop_time < 2.0, res.message
-    assert np.all(np.linalg.norm(res.position - model.home_position, axis=1) <= workspace_radius(model))
+    assert np.all(np.linalg.norm(res.position, axis=1) <= workspace_radius(model))
     assert res.position[-1, 2] < model.home_position[2] - 1.0          # it fell: gravity beats 1/5 of the lift
-    short = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002, max_distance=0.1)
+    short = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002, max_distance=0.4)
     assert short.reason == "outside_workspace" and short.stop_time < res.stop_time
