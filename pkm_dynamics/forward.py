@@ -19,7 +19,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import IKError, SingularityError, StateError
-from .model import input_ndim
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 
@@ -89,7 +88,7 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
                      external_wrench=None, data=None):
     """Platform accelerations of one state ((3,), (4,) inputs) or a batch ((N, 3), (N, 4), ...)."""
     data = data if data is not None else model.data
-    batch = input_ndim(position) == 2
+    batch = _is_batch(position)
     n = np.shape(position)[0] if batch else None
     tau = _vectors(actuator_efforts, model.dof, "actuator_efforts", n)
     wrench = _vectors(np.zeros(6) if external_wrench is None else external_wrench, 6, "external_wrench", n,
@@ -99,9 +98,11 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
         prep = prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data)
         s_dd = solve_accelerations(prep, tau, wrench[rows])
         return _result(model, s_dd, prep.leg_joint_positions, prep.actuator_positions, prep.actuator_velocities)
-    arrays = [np.asarray(x, dtype=float) if input_ndim(x) == 2 else None
-              for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
-    if any(a is None or a.shape[0] != n for a in arrays):
+    try:
+        arrays = [np.asarray(x, dtype=float) for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
+    except (TypeError, ValueError):       # ragged or non-numeric lists
+        arrays = []
+    if len(arrays) != 4 or any(a.ndim != 2 or a.shape[0] != n for a in arrays):
         raise StateError("inputs must all be single states ((3,), (4,)) or all batches of the same length N")
     wrenches = wrench if wrench.ndim == 2 else np.broadcast_to(wrench, (n, 6))
     out, legs, qa, qad = [], [], [], []
@@ -121,6 +122,14 @@ def _result(model, s_dd, legs, qa, qad):
     lin, ang = expand(model, s_dd)
     return ForwardDynamicsResult(linear_acceleration=lin, angular_acceleration=ang, platform_acceleration=s_dd,
                                  leg_joint_positions=legs, actuator_positions=qa, actuator_velocities=qad)
+
+
+def _is_batch(position):
+    """True for (N, 3) positions; a ragged list is a StateError (np.ndim raises a bare ValueError)."""
+    try:
+        return np.ndim(position) == 2
+    except (TypeError, ValueError):
+        raise StateError("position: expected 3 numbers per state, got a ragged or non-numeric list") from None
 
 
 def _vectors(x, width, name, n, allow_single=False):

@@ -380,7 +380,7 @@ class Model:
         """
         data = self.data if data is None else data
         raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
-        if input_ndim(position) == 1:
+        if _ndim(position) == 1:
             flat = self._evaluate_flat(data, _state_floats(raw))
             return self._result_single(flat.copy())
         arrays = [_array(x, w, n) for x, w, n in zip(raw, _WIDTHS, _INPUT_NAMES)]
@@ -744,7 +744,7 @@ def _checked_max_condition(x):
     return value
 
 
-def input_ndim(x):
+def _ndim(x):
     """Dimensions of an input array, -1 for a ragged or non-numeric one (why: np.ndim raises a bare
     ValueError on ragged lists; -1 sends them to the checks that raise StateError)."""
     try:
