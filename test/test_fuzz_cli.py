@@ -13,8 +13,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pkm_dynamics.cli import main
-from pkm_dynamics.errors import MAX_MESSAGE
+from pkm_dynamics.cli.main import main
+from pkm_dynamics.core.errors import MAX_MESSAGE
 
 FUZZ = settings(max_examples=40, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

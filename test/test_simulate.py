@@ -11,10 +11,10 @@ from test_forward_robots import ROBOTS, robot_models  # noqa: F401 (a fixture)
 
 def _feedforward_run(model, duration, dt):
     import pkm_dynamics
-    from pkm_dynamics.simulate import Reference, feedforward, tracking_error
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, tracking_error
 
     ref = Reference(model, duration, dt=dt)
-    res = pkm_dynamics.simulate(model, ref.initial_state(), feedforward(model, ref), duration, dt)
+    res = pkm_dynamics.runtime.simulate(model, ref.initial_state(), feedforward(model, ref), duration, dt)
     assert res.completed, res.message
     assert res.t[-1] == pytest.approx(duration)
     return tracking_error(res, ref), res
@@ -43,10 +43,10 @@ def _plant_with_mass_error(model, error=0.05):
 
 def _closed_loop(model, controller, duration=1.0, dt=0.002):
     import pkm_dynamics
-    from pkm_dynamics.simulate import CONTROLLERS, Reference, tracking_error
+    from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, tracking_error
 
     ref = Reference(model, duration, dt=dt)
-    res = pkm_dynamics.simulate(_plant_with_mass_error(model), ref.initial_state(),
+    res = pkm_dynamics.runtime.simulate(_plant_with_mass_error(model), ref.initial_state(),
                                 CONTROLLERS[controller](model, ref), duration, dt)
     assert res.completed, res.message
     return tracking_error(res, ref)
@@ -75,15 +75,15 @@ def test_pd_with_feedforward_beats_pd_alone_under_mass_error_all(robot_models, r
 def test_computed_torque_recovers_from_an_offset(robot_models):
     """Task-space computed torque from 5 mm off: the error decays (a PD on the task error)."""
     import pkm_dynamics
-    from pkm_dynamics.simulate import Reference, computed_torque, tracking_error
-    from pkm_dynamics.trajectory import free_masks
+    from pkm_dynamics.runtime.simulate import Reference, computed_torque, tracking_error
+    from pkm_dynamics.kinematics.trajectory import free_masks
 
     model = robot_models("extra")
     ref = Reference(model, 1.0, dt=0.002)
     start = ref.initial_state()
     lin, _ = free_masks(model.platform_dof)
     start.position = start.position + 0.005 * lin / np.linalg.norm(lin)
-    res = pkm_dynamics.simulate(model, start, computed_torque(model, ref, natural_frequency=20.0), 1.0, 0.002)
+    res = pkm_dynamics.runtime.simulate(model, start, computed_torque(model, ref, natural_frequency=20.0), 1.0, 0.002)
     assert res.completed, res.message
     err_p, _ = tracking_error(res, ref)
     assert err_p[0] == pytest.approx(0.005, rel=1e-9)
@@ -96,7 +96,7 @@ def test_stops_cleanly_when_leaving_the_workspace(robot_models):
 
     model = robot_models("3RRR")
     push = np.full(model.dof, 50.0)
-    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
+    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
                                 lambda t, s: push, 5.0, 0.002)
     assert not res.completed
     assert res.reason in ("ik_failure", "singular", "invalid_state")
@@ -109,7 +109,7 @@ def test_controller_returning_nan_stops_the_run(robot_models):
     import pkm_dynamics
 
     model = robot_models("3RRR")
-    res = pkm_dynamics.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
+    res = pkm_dynamics.runtime.simulate(model, (model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3)),
                                 lambda t, s: np.full(model.dof, np.nan if t > 0.01 else 0.0), 1.0, 0.002)
     assert res.reason == "invalid_effort" and 0.006 <= res.stop_time <= 0.012
     assert not np.any(np.isnan(res.actuator_efforts))
@@ -117,7 +117,7 @@ def test_controller_returning_nan_stops_the_run(robot_models):
 
 def test_bad_arguments(robot_models):
     import pkm_dynamics
-    from pkm_dynamics.errors import StateError
+    from pkm_dynamics.core.errors import StateError
 
     model = robot_models("3RRR")
     zero = lambda t, s: np.zeros(3)  # noqa: E731
@@ -125,7 +125,7 @@ def test_bad_arguments(robot_models):
     for args in ((good, zero, -1.0, 0.001), (good, zero, 1.0, 0.0), ((good[0], [0, 0, 0, np.nan]) + good[2:], zero,
                                                                      1.0, 0.01)):
         with pytest.raises(StateError):
-            pkm_dynamics.simulate(model, *args)
+            pkm_dynamics.runtime.simulate(model, *args)
 
 
 def _cli(*args, cwd=None):
@@ -173,18 +173,18 @@ def test_cli_simulate_a_failing_first_step_is_exit_3_with_the_reason(robot, rate
 
 def test_an_initial_quaternion_off_unit_is_refused_by_the_package_rule(robot_models):
     import pkm_dynamics
-    from pkm_dynamics.errors import StateError
-    from pkm_dynamics.rotations import QUATERNION_TOLERANCE
+    from pkm_dynamics.core.errors import StateError
+    from pkm_dynamics.core.rotations import QUATERNION_TOLERANCE
 
     model = robot_models("3RRR")
     zero = lambda t, s: np.zeros(3)  # noqa: E731
     for scale in (5.0, 1 + 10 * QUATERNION_TOLERANCE, 1e-3):
         state = (model.home_position, scale * np.asarray(model.home_quaternion), np.zeros(3), np.zeros(3))
         with pytest.raises(StateError, match="initial_state: quaternion is not a unit quaternion"):
-            pkm_dynamics.simulate(model, state, zero, 0.01, 0.001)
+            pkm_dynamics.runtime.simulate(model, state, zero, 0.01, 0.001)
     within = (model.home_position, (1 + 0.1 * QUATERNION_TOLERANCE) * np.asarray(model.home_quaternion),
               np.zeros(3), np.zeros(3))
-    res = pkm_dynamics.simulate(model, within, zero, 0.004, 0.001)
+    res = pkm_dynamics.runtime.simulate(model, within, zero, 0.004, 0.001)
     assert abs(np.linalg.norm(res.quaternion[0]) - 1.0) < 1e-15     # within the tolerance: normalised
 
 
@@ -193,15 +193,15 @@ def test_an_open_loop_that_drifts_off_stops_outside_the_workspace(robot_models):
     the platform mass under the model's feedforward falls, and the run stops at the robot's reach from
     the base origin (bases + couplings + link lengths: 0.6 + 0.15 + 0.40 + 0.35 m) instead of completing."""
     import pkm_dynamics
-    from pkm_dynamics.simulate import Reference, feedforward, workspace_radius
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, workspace_radius
 
     model = robot_models("4PRRR")
     assert workspace_radius(model) == pytest.approx(0.6 + 0.15 + 0.40 + 0.35)
     plant = model.with_values(platform=replace(model.values.platform, mass=5 * model.values.platform.mass))
     ref = Reference(model, 2.0, dt=0.002)
-    res = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002)
+    res = pkm_dynamics.runtime.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002)
     assert res.reason == "outside_workspace" and 0.5 < res.stop_time < 2.0, res.message
     assert np.all(np.linalg.norm(res.position, axis=1) <= workspace_radius(model))
     assert res.position[-1, 2] < model.home_position[2] - 1.0          # it fell: gravity beats 1/5 of the lift
-    short = pkm_dynamics.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002, max_distance=0.4)
+    short = pkm_dynamics.runtime.simulate(plant, ref.initial_state(), feedforward(model, ref), 2.0, 0.002, max_distance=0.4)
     assert short.reason == "outside_workspace" and short.stop_time < res.stop_time

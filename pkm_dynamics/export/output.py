@@ -13,8 +13,8 @@ import os
 import stat
 from pathlib import PurePosixPath
 
-from ..errors import excerpt
-from . import ExportError
+from pkm_dynamics.core.errors import excerpt
+from pkm_dynamics.export import ExportError
 
 _DIR_FLAGS = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_NOFOLLOW", 0)
 
