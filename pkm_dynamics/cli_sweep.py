@@ -270,12 +270,16 @@ def check_scheduler(address):
     accepts and stays silent blocks it, and one that answers other bytes (HTTP) has them read as
     frame lengths (a MemoryError from an exabyte allocation)."""
     import asyncio
+    import socket
 
     from distributed import Security
-    from distributed.comm import connect
+    from distributed.comm import connect, get_address_host_port
+
+    deadline = time.monotonic() + SCHEDULER_TIMEOUT_S
 
     async def identity():
-        comm = await connect(address, timeout=SCHEDULER_TIMEOUT_S, **Security().get_connection_args("client"))
+        comm = await connect(address, timeout=max(0.1, deadline - time.monotonic()),
+                             **Security().get_connection_args("client"))
         try:
             await comm.write({"op": "identity", "reply": True})
             return await comm.read()
@@ -283,7 +287,11 @@ def check_scheduler(address):
             comm.abort()
 
     try:
-        reply = asyncio.run(asyncio.wait_for(identity(), SCHEDULER_TIMEOUT_S))
+        try:      # a refused port fails at once (Dask's connect retries it until the timeout)
+            socket.create_connection(get_address_host_port(address), timeout=SCHEDULER_TIMEOUT_S).close()
+        except ValueError:     # an address without host and port (inproc://): Dask's connect decides
+            pass
+        reply = asyncio.run(asyncio.wait_for(identity(), max(0.1, deadline - time.monotonic())))
     except Exception as exc:  # noqa: BLE001 - whatever the peer sends is one line, never a traceback
         if isinstance(exc, MemoryError):        # frame lengths read from bytes of another protocol
             exc = MemoryError("the peer's bytes are not the Dask protocol")
