@@ -27,6 +27,7 @@ from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body
                                                 parameter_values)
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
+from pkm_dynamics.export.output import write_files
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the
@@ -234,8 +235,5 @@ def write_project(src, out_dir):
         f"cmake/{name}Config.cmake.in": fill("pkm_XConfig.cmake.in", d),
         "README.md": readme(d, src.info),
     }
-    for rel, text in files.items():
-        path = out / rel
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+    write_files(out, files)
     return out

@@ -23,7 +23,7 @@ def substitute(text, definition):
 
 def template(name):
     """The text of ``pkm_dynamics/export/c/<name>`` (package data)."""
-    return (resources.files("pkm_dynamics") / "export" / "c" / name).read_text(encoding="utf-8")
+    return (resources.files("pkm_dynamics.export") / "c" / name).read_text(encoding="utf-8")
 
 
 def fill(name, definition, pieces=None):

@@ -17,6 +17,7 @@ from pkm_dynamics.export.c_expr import c_number
 from pkm_dynamics.export.c_project import DEFAULT_OPTIONS, prefix
 from pkm_dynamics.export.c_text import status_names
 from pkm_dynamics.export.matlab_code import translate_module
+from pkm_dynamics.export.output import write_files
 
 
 def _row(xs):
@@ -182,7 +183,6 @@ end
 def write_functions(src, out_dir):
     """Write the .m files of ``src`` (a ModelSource) into ``out_dir``; returns the Path."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     p = prefix(src.definition)
     files = translate_module(src.python_source, p)
     files[f"{p}_default_values.m"] = default_values(src)
@@ -190,6 +190,5 @@ def write_functions(src, out_dir):
                        ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN),
                        ("regressor", REGRESSOR)):
         files[f"{p}_{name}.m"] = text.replace("pkm_X", p)
-    for name, text in sorted(files.items()):
-        (out / name).write_text(text)
+    write_files(out, dict(sorted(files.items())))
     return out

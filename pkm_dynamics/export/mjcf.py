@@ -42,6 +42,7 @@ import numpy as np
 from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.core.errors import DefinitionError, IKError
 from pkm_dynamics.core.optional import require
+from pkm_dynamics.export.output import write_files
 from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
 
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
@@ -197,11 +198,9 @@ def mjcf_text(definition, values=None):
 
 def export_mjcf(definition, values, out_dir):
     """Write ``out_dir/<name>.xml`` (folder created) and return its Path."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{definition.name}.xml"
-    path.write_text(mjcf_text(definition, values))
-    return path
+    name = f"{definition.name}.xml"
+    write_files(out_dir, {name: mjcf_text(definition, values)})
+    return Path(out_dir) / name
 
 
 # ---- state mapping (used by the tests and by anyone driving the MJCF with this library's states) ----

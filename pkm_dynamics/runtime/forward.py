@@ -19,6 +19,7 @@ import numpy as np
 
 from pkm_dynamics.core.checks import free_rows
 from pkm_dynamics.core.errors import IKError, SingularityError, StateError
+from pkm_dynamics.runtime.state import input_ndim
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import dynamics_terms
 from pkm_dynamics.runtime.inverse_dynamics import inverse_dynamics
@@ -104,7 +105,7 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
     refuses is refused with its exception (in a batch, naming the state).
     """
     data = default_data(model) if data is None else data
-    batch = np.ndim(position) == 2
+    batch = _is_batch(position)
     n = np.shape(position)[0] if batch else None
     tau = _vectors(actuator_efforts, model.dof, "actuator_efforts", n)
     wrench = _vectors(np.zeros(6) if external_wrench is None else external_wrench, 6, "external_wrench", n,
@@ -114,8 +115,11 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
         prep = prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data)
         s_dd = solve_accelerations(prep, tau, wrench[rows])
         return _result(model, s_dd, prep.leg_joint_positions, prep.actuator_positions, prep.actuator_velocities)
-    arrays = [np.asarray(x, dtype=float) for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
-    if any(a.ndim != 2 or a.shape[0] != n for a in arrays):
+    try:
+        arrays = [np.asarray(x, dtype=float) for x in (position, quaternion_xyzw, linear_velocity, angular_velocity)]
+    except (TypeError, ValueError):       # ragged or non-numeric lists
+        arrays = []
+    if len(arrays) != 4 or any(a.ndim != 2 or a.shape[0] != n for a in arrays):
         raise StateError("inputs must all be single states ((3,), (4,)) or all batches of the same length N")
     wrenches = wrench if wrench.ndim == 2 else np.broadcast_to(wrench, (n, 6))
     out, legs, qa, qad = [], [], [], []
@@ -135,6 +139,14 @@ def _result(model, s_dd, legs, qa, qad):
     lin, ang = expand(model, s_dd)
     return ForwardDynamicsResult(linear_acceleration=lin, angular_acceleration=ang, platform_acceleration=s_dd,
                                  leg_joint_positions=legs, actuator_positions=qa, actuator_velocities=qad)
+
+
+def _is_batch(position):
+    """True for (N, 3) positions; a ragged list is a StateError (np.ndim raises a bare ValueError)."""
+    ndim = input_ndim(position)
+    if ndim < 0:
+        raise StateError("position: expected 3 numbers per state, got a ragged or non-numeric list")
+    return ndim == 2
 
 
 def _vectors(x, width, name, n, allow_single=False):

@@ -25,7 +25,7 @@ from pkm_dynamics.core.checks import DOF_TOLERANCE, condition_1norm, first_non_f
 from pkm_dynamics.core.errors import SingularityError, StateError
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
-from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, check_dof, rotation_rows,
+from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, check_dof, input_ndim, rotation_rows,
                                         rotations, state_floats)
 
 BATCH_SHAPES = "inputs must all be single states ((3,), (4,)) or all batches of the same length N"
@@ -84,7 +84,7 @@ def inverse_dynamics(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0)
     """
     data = default_data(model) if data is None else data
     raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
-    if np.ndim(position) == 1:
+    if input_ndim(position) == 1:
         return result_single(model, evaluate_one(model, data, state_floats(raw)).copy())
     arrays = batch_arrays(raw, BATCH_SHAPES)
     rot = rotations(arrays[1])

@@ -35,6 +35,7 @@ Hannover, eq. 3.48–3.54)
 import dataclasses
 import functools
 import math
+import numbers
 import warnings
 
 import numpy as np
@@ -81,7 +82,7 @@ class Model:
         definition, values = frozen_definition(definition), frozen_values(values)
         self.definition, self.info, self._module = definition, freeze(info), module
         self._overrides = freeze(_overrides or {})
-        self.values, self.model_path, self.max_condition = values, model_path, float(max_condition)
+        self.values, self.model_path, self.max_condition = values, model_path, _checked_max_condition(max_condition)
         if info.get("folded_values") and values.sha256() != info["values_sha256"]:
             raise ArtifactError(f"{model_path}: this model has its values folded in (--fold-values); other "
                                 "values need the regular model (generate without --fold-values)")
@@ -326,3 +327,13 @@ def frozen_definition(definition):
                               links=tuple(definition.links), legs=tuple(definition.legs))
     object.__setattr__(out, "_pkm_frozen", True)
     return out
+
+
+def _checked_max_condition(x):
+    """``max_condition`` as a float: finite and >= 1 (κ₁ >= 1 for every matrix, so a smaller bound
+    refuses every state, and NaN or inf would let a singular Jacobian through)."""
+    value = float(x) if isinstance(x, numbers.Real) and not isinstance(x, bool) else math.nan
+    if not (math.isfinite(value) and value >= 1.0):
+        raise StateError(f"max_condition: expected a finite number >= 1 (a bound on the condition number "
+                         f"kappa_1), got {brief(x)}")
+    return value

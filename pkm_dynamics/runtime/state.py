@@ -101,6 +101,15 @@ def prefix(a, k):
     return f"state {k}: " if np.ndim(a) == 2 else ""
 
 
+def input_ndim(x):
+    """Dimensions of an input array, -1 for a ragged or non-numeric one (np.ndim raises a bare
+    ValueError on ragged lists; -1 sends them to the shape checks, which raise StateError)."""
+    try:
+        return np.ndim(x)
+    except (TypeError, ValueError):
+        return -1
+
+
 def brief(x):
     """repr of ``x`` shortened to 80 characters (a message never carries a whole input)."""
     text = repr(x)
