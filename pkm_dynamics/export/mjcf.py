@@ -1,7 +1,8 @@
 """MuJoCo model (MJCF) of a robot definition: an independent simulator to check the dynamics against.
 
 Built from the definition's *numbers* (``definition.values()``) only; it shares no code with the
-generator or the runtime. Layout of ``DIR/<name>.xml``:
+generator or the runtime dynamics (the home configuration comes from the numeric leg kinematics of
+pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xml``:
 
 - every leg i a chain of bodies ``leg<i>_body<j>`` (j = 1 .. coupling_joint-1), body j placed in
   body j-1 (the first in the world, premultiplied by the leg base frame A_i) by the whole MDH row
@@ -39,14 +40,14 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.core.errors import DefinitionError, IKError
-from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
+from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics.core.rotations import matrix_to_quaternion
+from pkm_dynamics.kinematics.chain import row_transform
+from pkm_dynamics.kinematics.leg_frames import LegChains
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
           "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
-IK_TOLERANCE = 1e-13       # m, home IK residual of the coupling points
-IK_ITERATIONS = 60
 
 
 def _num(x):
@@ -58,57 +59,9 @@ def _nums(xs):
     return " ".join(_num(x) for x in xs)
 
 
-def row_transform(row, q):
-    """(R, p) of one MDH row with joint variable q added to theta (R) or r (P)."""
-    theta = row["theta"] + (q if row["type"] == "R" else 0.0)
-    r = row["r"] + (q if row["type"] == "P" else 0.0)
-    rz_g, rx_a, rz_t = axis_rotation("z", row["gamma"]), axis_rotation("x", row["alpha"]), axis_rotation("z", theta)
-    rot = rz_g @ rx_a @ rz_t
-    pos = rz_g @ np.array([0.0, 0.0, row["b"]]) + rz_g @ rx_a @ np.array([row["d"], 0.0, r])
-    return rot, pos
-
-
-def _leg_frames(values, leg, q):
-    """Frames 0..n of a leg in frame 0 for joints q (n = len(q)), plus the coupling point."""
-    rot, pos = np.asarray(leg.base_rotation, float), np.asarray(leg.base_position, float)
-    frames = []
-    for j, qj in enumerate(q):
-        r_j, p_j = row_transform(values.chain[j], qj)
-        pos, rot = pos + rot @ p_j, rot @ r_j
-        frames.append((rot, pos))
-    _, p_c = row_transform(values.chain[len(q)], 0.0)
-    return frames, pos + rot @ p_c
-
-
-def _coupling_jacobian(values, leg, q):
-    frames, point = _leg_frames(values, leg, q)
-    cols = []
-    for j, (rot, pos) in enumerate(frames):
-        z = rot[:, 2]
-        cols.append(np.cross(z, point - pos) if values.chain[j]["type"] == "R" else z)
-    return np.array(cols).T, point
-
-
 def home_ik(definition, values):
-    """Leg joints (n_legs, n) at home by Newton from ``ik_seed`` (the numbers of this module only)."""
-    rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
-    home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
-    out = []
-    for i, leg in enumerate(values.legs):
-        q = np.array(leg.ik_seed, dtype=float)
-        target = home_p + home_r @ np.asarray(leg.coupling, float)
-        for _ in range(IK_ITERATIONS):
-            jac, point = _coupling_jacobian(values, leg, q)
-            err = (target - point)[rows]
-            if np.linalg.norm(err) < IK_TOLERANCE:
-                break
-            q = q + np.linalg.lstsq(jac[rows], err, rcond=None)[0]
-        _, point = _coupling_jacobian(values, leg, q)
-        if not np.linalg.norm(target - point) < 1e-9:
-            raise IKError(f"legs[{i}]: the MJCF export's IK does not reach home from ik_seed "
-                          f"(residual {np.linalg.norm(target - point):.3g} m)")
-        out.append(q)
-    return np.array(out)
+    """Leg joints (n_legs, n) at home from ``ik_seed`` (the numeric leg IK of kinematics/)."""
+    return LegChains(definition, values).solve_legs(values.home_position, values.home_rotation)
 
 
 def _inertial(parent, body):

@@ -29,38 +29,10 @@ import math
 
 import numpy as np
 
-from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
-
-IK_TOLERANCE = 1e-12       # m, norm of the coupling-point residual in the free directions
-PLANE_TOLERANCE = 1e-9     # m, residual allowed in the non-free direction (planar robots)
-MAX_ITERATIONS = 60
-MAX_STEP = 0.5             # rad or m per Newton step (keeps a bad start from jumping branches)
-
-
-def solve_small(b, e):
-    """x with b x = e for a 2x2 or 3x3 ``b`` (nested lists) of floats or arrays, and b⁻¹."""
-    if len(e) == 2:
-        (a, bb), (c, d) = b
-        det = a * d - bb * c
-        inv = [[d, -bb], [-c, a]]
-    else:
-        (a, bb, c), (d, ee, f), (g, h, i) = b
-        inv = [[ee * i - f * h, c * h - bb * i, bb * f - c * ee],
-               [f * g - d * i, a * i - c * g, c * d - a * f],
-               [d * h - ee * g, bb * g - a * h, a * ee - bb * d]]
-        det = a * inv[0][0] + bb * inv[1][0] + c * inv[2][0]
-    if isinstance(det, float):
-        inv_det = 1.0 / det if det != 0.0 else math.inf
-    else:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            inv_det = 1.0 / det
-    inv = [[x * inv_det for x in row] for row in inv]
-    if len(e) == 2:
-        x = [inv[0][0] * e[0] + inv[0][1] * e[1], inv[1][0] * e[0] + inv[1][1] * e[1]]
-    else:
-        x = [r[0] * e[0] + r[1] * e[1] + r[2] * e[2] for r in inv]
-    return x, inv
-
+from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError
+from pkm_dynamics.kinematics.chain import chain_frames
+from pkm_dynamics.kinematics.leg_ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,  # noqa: F401
+                                            newton, solve_small)
 
 def det_small(b):
     """det of a 2x2 or 3x3 nested list (floats or arrays)."""
@@ -68,35 +40,6 @@ def det_small(b):
         return b[0][0] * b[1][1] - b[0][1] * b[1][0]
     (a, bb, c), (d, e, f), (g, h, i) = b
     return a * (e * i - f * h) - bb * (d * i - f * g) + c * (d * h - e * g)
-
-
-def _matmul3(a, b):
-    return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)] for i in range(3)]
-
-
-def chain_frames(rows, q, sin=math.sin, cos=math.cos):
-    """(z axes, origins) of MDH frames 1..len(q) in the leg base frame A at joints ``q``.
-
-    ``rows``: per joint a dict with ``type`` ('R'/'P') and the floats gamma, b, alpha, d, theta, r;
-    T = Rz(gamma) Tz(b) Rx(alpha) Tx(d) Rz(theta) Tz(r) with q_j added to theta (R) or r (P).
-    """
-    rot = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    org = [0.0, 0.0, 0.0]
-    axes, origins = [], []
-    for row, qj in zip(rows, q):
-        cg, sg, ca, sa = math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])
-        const = [[cg, -sg * ca, sg * sa], [sg, cg * ca, -cg * sa], [0.0, sa, ca]]    # Rz(gamma) Rx(alpha)
-        org = [org[i] + rot[i][2] * row["b"] for i in range(3)]
-        rot = _matmul3(rot, const)
-        org = [org[i] + rot[i][0] * row["d"] for i in range(3)]
-        theta, r = (row["theta"] + qj, row["r"]) if row["type"] == "R" else (row["theta"], row["r"] + qj)
-        z = [rot[i][2] for i in range(3)]
-        org = [org[i] + z[i] * r for i in range(3)]
-        ct, st = cos(theta), sin(theta)
-        rot = [[rot[i][0] * ct + rot[i][1] * st, rot[i][1] * ct - rot[i][0] * st, rot[i][2]] for i in range(3)]
-        axes.append(z)
-        origins.append(org)
-    return axes, origins
 
 
 def universal_pairs(rows, tolerance=1e-9):
@@ -209,26 +152,17 @@ class LegSolver:
         names += [f"the universal joint {k + 1}-{k + 2} branch" for m, k in enumerate(self.pairs) if diff & (2 << m)]
         return " and ".join(names)
 
+    def _linearised_rows(self, target, sin, cos, sqrt):
+        """linearise(q) for leg_ik.newton: the free rows of the coupling-point residual, B, (e0, x)."""
+        def linearise(q):
+            e0, b, x = self._linearise(q, target, sin, cos, sqrt)
+            return [e0[i] for i in self.rows], b, (e0, x)
+        return linearise
+
     def _newton(self, target, q0):
         """Newton from ``q0`` for one state; (q, residual, e0, b, x) at the last linearisation."""
-        q = list(q0)
-        rows = self.rows
-        for it in range(MAX_ITERATIONS):
-            e0, b, x = self._linearise(q, target, math.sin, math.cos, math.sqrt)
-            err = [e0[i] for i in rows]
-            res = math.sqrt(math.fsum([e * e for e in err]))
-            if it == 0 and not math.isfinite(res):
-                raise StateError(f"leg {self.leg + 1}: non-finite intermediate result (inverse kinematics "
-                                 "residual): an input is too large")
-            if res < IK_TOLERANCE:
-                return q, res, e0, b, x
-            dq, _ = solve_small(b, err)
-            step = math.sqrt(sum(d * d for d in dq))
-            if not math.isfinite(step):
-                break
-            scale = min(1.0, MAX_STEP / max(step, 1e-300))
-            q = [qi + scale * d for qi, d in zip(q, dq)]
-        return q, res if math.isfinite(res) else math.inf, e0, b, x
+        q, res, _, b, (e0, x) = newton(self._linearised_rows(target, math.sin, math.cos, math.sqrt), q0, self.leg)
+        return q, res, e0, b, x
 
     def solve(self, target, q0):
         """Newton from ``q0`` for one state (floats); returns (q, κ₁ of B).
@@ -288,23 +222,9 @@ class LegSolver:
                 f"(limits [{lo:.6g}, {hi:.6g}] {unit})")
 
     def _newton_batch(self, target, q0):
-        q = [np.array(v, dtype=float) for v in q0]
-        rows = self.rows
+        q, res, err, b, (e0, x) = newton(self._linearised_rows(target, np.sin, np.cos, np.sqrt), q0, self.leg,
+                                         batch=True)
         with np.errstate(all="ignore"):
-            for it in range(MAX_ITERATIONS):
-                e0, b, x = self._linearise(q, target, np.sin, np.cos, np.sqrt)
-                err = [e0[i] for i in rows]
-                res = np.sqrt(sum(e * e for e in err))
-                if it == 0 and not np.all(np.isfinite(res)):
-                    k = int(np.argmax(~np.isfinite(res)))
-                    raise StateError(f"state {k}: leg {self.leg + 1}: non-finite intermediate result (inverse "
-                                     "kinematics residual): an input is too large")
-                if np.all(res < IK_TOLERANCE):
-                    break
-                dq, _ = solve_small(b, err)
-                step = np.sqrt(sum(d * d for d in dq))
-                scale = np.where(np.isfinite(step), np.minimum(1.0, MAX_STEP / np.maximum(step, 1e-300)), 0.0)
-                q = [qi + scale * np.nan_to_num(d) for qi, d in zip(q, dq)]
             _, inv = solve_small(b, err)
             kappa = condition_1norm(b, inv)
         return q, res, e0, b, x, kappa, [v for row in inv for v in row]

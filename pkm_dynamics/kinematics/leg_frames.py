@@ -1,7 +1,8 @@
 """Numeric forward kinematics of the legs from a definition's values (no generated model needed).
 
 What the URDF export and the viewer need: the MDH frames of every leg in frame 0, the leg joint
-positions that put a coupling point where the platform needs it (a Newton solve from the
+positions that put a coupling point where the platform needs it (ik.LegSolver, the runtime's
+Newton with its assembly-mode check, on the numeric MDH kinematics of chain.py, from the
 definition's ``ik_seed``, so `pkm-dynamics show` works before anything is generated), and the
 angles of the passive coupling rows that close each leg's chain on the platform.
 
@@ -15,40 +16,12 @@ import math
 
 import numpy as np
 
-from pkm_dynamics.core.errors import IKError, StateError
-from pkm_dynamics.core.rotations import axis_rotation
+from pkm_dynamics.core.errors import StateError
+from pkm_dynamics.kinematics.chain import coupling_point_kinematics, joint_motion, mdh_offset  # noqa: F401 (URDF)
+from pkm_dynamics.kinematics.ik import LegSolver
+from pkm_dynamics.kinematics.leg_ik import least_squares_step, newton
 
-TOL = 1e-11          # m and rad: the closure the solvers reach (float64 limit ~1e-15 relative)
-MAX_ITER = 60
-
-
-def mdh_offset(row):
-    """4x4 of one MDH row with the joint variable at zero: Rz(γ)·Tz(b)·Rx(α)·Tx(d)·Rz(θ)·Tz(r).
-
-    The joint variable acts after it, about/along the new z axis (Rz(q) commutes with Tz(r),
-    Tz(q) with Tz(r)), which is exactly a URDF joint with this origin and axis (0, 0, 1).
-    """
-    t = np.eye(4)
-    for axis, rot, shift in (("z", row["gamma"], (0, 0, row["b"])), ("x", row["alpha"], (row["d"], 0, 0)),
-                             ("z", row["theta"], (0, 0, row["r"]))):
-        step = np.eye(4)
-        step[:3, :3] = axis_rotation(axis, rot)
-        t = t @ step
-        step = np.eye(4)
-        step[:3, 3] = shift
-        t = t @ step
-    return t
-
-
-def joint_motion(joint_type, q):
-    """4x4 of the joint variable: Rz(q) for 'R', Tz(q) for 'P'."""
-    t = np.eye(4)
-    if joint_type == "R":
-        c, s = math.cos(q), math.sin(q)
-        t[0, 0], t[0, 1], t[1, 0], t[1, 1] = c, -s, s, c
-    else:
-        t[2, 3] = q
-    return t
+CLOSURE_TOLERANCE = 1e-11    # m and rad: the closure the coupling-angle solve reaches
 
 
 def pose_matrix(position, rotation):
@@ -90,16 +63,6 @@ def _joint_columns(frames, types, point):
     return np.array(cols).T
 
 
-def _newton(residual_and_jacobian, q, what):
-    """Gauss-Newton (least squares steps) until the residual is below TOL."""
-    for _ in range(MAX_ITER):
-        err, jac = residual_and_jacobian(q)
-        if np.linalg.norm(err) < TOL:
-            return q
-        q = q + np.linalg.lstsq(jac, err, rcond=None)[0]
-    raise what(np.linalg.norm(err))
-
-
 class LegChains:
     """The legs of one definition with one set of values, ready for repeated kinematics."""
 
@@ -110,6 +73,7 @@ class LegChains:
         self.bases = [leg_base(leg) for leg in values.legs]
         self.n_leg = definition.n_leg_joints
         self._attachments = None
+        self._solvers = None
 
     def frames(self, leg_index, q):
         """World 4x4 of frames A_i, 1, ..., len(q) of one leg for joint variables q (up to the
@@ -121,19 +85,30 @@ class LegChains:
             out.append(t)
         return out
 
+    @property
+    def solvers(self):
+        """ik.LegSolver per leg on the numeric coupling-point kinematics, its assembly mode that of
+        ``ik_seed`` at home (an IKError if Newton does not converge there); no condition limit."""
+        if self._solvers is None:
+            d, v = self.definition, self.values
+            leg_ik = coupling_point_kinematics(v.chain[:d.coupling_joint])
+            free = [i for i, c in enumerate("xyz") if c in d.platform_dof]
+            home_p = np.asarray(v.home_position, float)
+            home_r = np.asarray(v.home_rotation, float)
+            solvers = []
+            for i, leg in enumerate(v.legs):
+                s = LegSolver(leg_ik, None, leg.base_rotation, leg.base_position, leg.coupling, free, self.n_leg, i,
+                              math.inf, v.chain[:self.n_leg])
+                q_home, _ = s.solve(s.target(home_p, home_r), [float(x) for x in leg.ik_seed])
+                solvers.append(s.with_home(q_home))
+            self._solvers = solvers
+        return self._solvers
+
     def solve_leg(self, leg_index, coupling_world, seed):
         """Leg joints 1 .. coupling_joint-1 that put the coupling point (origin of frame
-        coupling_joint) at ``coupling_world``, from ``seed``."""
-        m = self.n_leg
-
-        def residual(q):
-            f = self.frames(leg_index, np.concatenate([q, [0.0]]))
-            return coupling_world - f[-1][:3, 3], _joint_columns(f[1:m + 1], self.types, f[-1][:3, 3])[:3]
-
-        def fail(res):
-            return IKError(f"leg {leg_index + 1}: no leg joint positions reach the coupling point "
-                           f"(residual {res:.3g} m): outside the workspace?")
-        return _newton(residual, np.array(seed, dtype=float), fail)
+        coupling_joint) at ``coupling_world``, from ``seed``, in the assembly mode of ``ik_seed``."""
+        q, _ = self.solvers[leg_index].solve([float(x) for x in coupling_world], [float(x) for x in seed])
+        return np.array(q, dtype=float)
 
     def solve_legs(self, position, rotation, seeds=None):
         """Leg joint positions (n_legs, coupling_joint-1) of a platform pose, each leg from its
@@ -163,16 +138,17 @@ class LegChains:
         m, x = self.n_leg, self.attachments
         out = []
         for i, q_leg in enumerate(np.asarray(leg_joint_positions, float)):
-            def residual(qc, i=i, q_leg=q_leg):
+            def linearise(qc, i=i, q_leg=q_leg):
                 f = self.frames(i, np.concatenate([q_leg, qc]))
                 carried = f[-1] @ x[i]
                 err = np.concatenate([target[:3, 3] - carried[:3, 3],
                                       rotation_error(target[:3, :3], carried[:3, :3])])
-                return err, _joint_columns(f[m + 1:], self.types[m:], carried[:3, 3])
+                return err, _joint_columns(f[m + 1:], self.types[m:], carried[:3, 3]), None
 
-            def fail(res, i=i):
-                return StateError(f"leg {i + 1}: the coupling joints cannot carry the platform at "
-                                  f"this pose (residual {res:.3g})")
             qc0 = np.zeros(len(self.types) - m) if start is None else np.array(start[i], float)
-            out.append(_newton(residual, qc0, fail))
+            qc, res, _, _, _ = newton(linearise, list(qc0), i, least_squares_step, tolerance=CLOSURE_TOLERANCE)
+            if not res < CLOSURE_TOLERANCE:
+                raise StateError(f"leg {i + 1}: the coupling joints cannot carry the platform at "
+                                 f"this pose (residual {res:.3g})")
+            out.append(qc)
         return np.array(out)
