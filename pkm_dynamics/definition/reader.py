@@ -351,8 +351,9 @@ def _read_constants(raw_consts, pre):
     return constants, bad
 
 
-def _read_legs(r, raw_legs, dof_t, cj, zero3):
-    """The Leg list of ``legs`` (``dof_t``: the platform DOF when valid; ``cj``: coupling joint or None)."""
+def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
+    """The Leg list of ``legs`` (``dof_t``: the platform DOF when valid; ``cj``: coupling joint or None;
+    ``n_rows``: the number of chain rows)."""
     legs = []
     if not isinstance(raw_legs, list):
         r.err("legs", f"expected a list of legs, got {_kind(raw_legs)}")
@@ -362,7 +363,7 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3):
               f"actuated legs, got {len(raw_legs)}")
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
-        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name",)):
+        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name", "coupling_euler")):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
             continue
         bp = be = zero3
@@ -374,18 +375,25 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3):
         if aj is not None and cj is not None and not 1 <= aj < cj:
             r.err(f"{p}.active_joint", f"the actuated joint must be a leg joint before the coupling joint "
                   f"{cj} (1 .. {cj - 1}), got {aj}")
+        frame = r.vector(leg["coupling_euler"], f"{p}.coupling_euler") if "coupling_euler" in leg else None
         seed = leg.get("ik_seed", [])
         if not isinstance(seed, list) or not all(_is_number(s) for s in seed):
             r.err(f"{p}.ik_seed", f"expected a list of numbers, got {_kind(seed)}")
             seed = []
-        elif cj is not None and "ik_seed" in leg and len(seed) != cj - 1:
-            r.err(f"{p}.ik_seed", f"expected coupling_joint-1 = {cj - 1} numbers (joints 1 .. {cj - 1}), "
+        elif cj is not None and "ik_seed" in leg and len(seed) != cj - 1 and not (frame and len(seed) == n_rows):
+            also = f" or all {n_rows} chain joints" if frame else ""
+            r.err(f"{p}.ik_seed", f"expected coupling_joint-1 = {cj - 1} numbers (joints 1 .. {cj - 1}){also}, "
                   f"got {len(seed)}")
         aname = leg.get("actuator_name", f"leg{i + 1}_q{aj}" if aj is not None else f"leg{i + 1}")
         if not isinstance(aname, str) or not _IDENT.match(aname):
             r.err(f"{p}.actuator_name", f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(aname)}")
             aname = f"leg{i + 1}"
-        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname))
+        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame))
+    with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
+    if with_frame and len(with_frame) != len(legs):
+        k = next(i for i in range(len(legs)) if i not in with_frame)
+        r.err(f"legs[{k}].coupling_euler", f"missing: coupling_euler is given on every leg or on none "
+              f"(legs[{with_frame[0]}] has it)")
     first = {}
     for i, leg in enumerate(legs):
         if leg.actuator_name in first:
@@ -396,8 +404,31 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3):
     return legs
 
 
+def _full_frame(data):
+    """True when a leg gives ``coupling_euler`` (the extension beyond the method restriction)."""
+    legs = data.get("legs")
+    return isinstance(legs, list) and any(isinstance(leg, dict) and "coupling_euler" in leg for leg in legs)
+
+
+def _check_coupling_rows(r, raw_chain, chain, cj):
+    """Full-frame legs: the rows from the coupling joint on are revolute and pass through B_i."""
+    if len(chain) > 6:
+        r.err("chain", f"with coupling_euler the leg IK has 6 equations, so at most 6 chain rows, got {len(chain)}")
+    for k in range(cj - 1, len(chain)):
+        raw = raw_chain[k] if isinstance(raw_chain[k], dict) else {}
+        if raw.get("type", "R") != "R":
+            r.err(f"chain[{k}].type", f"with coupling_euler the rows from the coupling joint ({cj}) on must be "
+                  "revolute (R)")
+        for key in ("b", "d", "r"):
+            e = chain[k].mdh[key]
+            if not (e.is_literal and e.evaluate({}) == 0):
+                r.err(f"chain[{k}].{key}", f"with coupling_euler the rows from the coupling joint ({cj}) on must "
+                      "have b = d = r = 0 (they pass through B_i)")
+
+
 def _read_chain(r, data, dof_t, dof_ok):
-    """(Joint rows of ``chain``, the coupling joint or None) with the method restriction checked."""
+    """(Joint rows of ``chain``, the coupling joint or None) with the method restriction checked
+    (or, for full-frame legs, the rows from the coupling joint on)."""
     chain = []
     raw_chain = data.get("chain")
     if not isinstance(raw_chain, list) or not raw_chain:
@@ -424,7 +455,9 @@ def _read_chain(r, data, dof_t, dof_ok):
         r.err(f"chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
               "spherical couplings are written as consecutive R rows)")
     n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
-    if cj is not None and dof_ok and cj - 1 != n_t:
+    if cj is not None and _full_frame(data):
+        _check_coupling_rows(r, raw_chain, chain, cj)
+    elif cj is not None and dof_ok and cj - 1 != n_t:
         r.err("coupling_joint", f"method restriction (Job 2018, §5.5.1): the leg has {cj - 1} joint(s) before the "
               f"coupling joint but the platform has {n_t} translational DOF ({', '.join(dof_t)}); the leg "
               "Jacobian of the coupling point must be square")
@@ -477,7 +510,7 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
     platform = r.body(data.get("platform"), "platform")
 
     zero3 = tuple(expressions.parse(0) for _ in range(3))
-    legs = _read_legs(r, data.get("legs"), dof_t if dof_ok else None, cj, zero3)
+    legs = _read_legs(r, data.get("legs"), dof_t if dof_ok else None, cj, zero3, len(chain))
     hp = he = zero3
     home = data.get("home")
     if "home" in data and r.keys(home, "home", ("position", "euler")):

@@ -47,8 +47,9 @@ class Leg:
     base_euler: tuple          # 3 Expr, robot's Euler convention
     coupling: tuple            # 3 Expr, B_i in frame P
     active_joint: int          # 1-based
-    ik_seed: tuple             # floats, joints 1 .. coupling_joint-1
+    ik_seed: tuple             # floats, joints 1 .. coupling_joint-1 (full frame: or all chain joints)
     actuator_name: str
+    coupling_euler: tuple = None   # 3 Expr: last chain frame in frame P (full-frame legs), or None
 
 
 @dataclass(frozen=True)
@@ -74,6 +75,7 @@ class LegValues:
     active_joint: int
     ik_seed: np.ndarray
     actuator_name: str
+    coupling_rotation: np.ndarray = None    # (3, 3) last chain frame in frame P (full-frame legs)
 
 
 @dataclass(frozen=True)
@@ -100,7 +102,8 @@ class Values:
             "platform": [self.platform.mass, arr(self.platform.com), arr(self.platform.inertia)],
             "legs": [[arr(l.base_position), arr(l.base_rotation), arr(l.coupling)] for l in self.legs],
             "gravity": arr(self.gravity),
-        }
+        } | ({"coupling_rotations": [arr(leg.coupling_rotation) for leg in self.legs]}
+             if self.legs and self.legs[0].coupling_rotation is not None else {})
 
     def sha256(self):
         """Hash of every number the dynamics depend on. Joint limits only bound the workspace
@@ -134,6 +137,16 @@ class RobotDefinition:
         return self.coupling_joint - 1
 
     @property
+    def full_frame(self):
+        """True when the legs fix the last chain frame to the platform (``coupling_euler``)."""
+        return bool(self.legs) and self.legs[0].coupling_euler is not None
+
+    @property
+    def n_chain_joints(self):
+        """Joints the leg IK solves: the whole chain for full-frame legs, else the leg joints."""
+        return len(self.chain) if self.full_frame else self.n_leg_joints
+
+    @property
     def n_translational(self):
         return sum(1 for c in self.platform_dof if c in ("x", "y", "z"))
 
@@ -157,7 +170,7 @@ class RobotDefinition:
             "chain": rows,
             "coupling_joint": self.coupling_joint,
             "legs": [{"active_joint": leg.active_joint} for leg in self.legs],
-        }
+        } | ({"coupling_frame": "fixed to the platform"} if self.full_frame else {})
 
     def structure_sha256(self):
         return _sha256(self.structure())
@@ -233,7 +246,9 @@ class RobotDefinition:
                          base_rotation=g.rotation((p, "euler"), leg.base_euler, p + ".base.euler[{}]"),
                          coupling=g.array((p, "coupling"), leg.coupling, p + ".coupling[{}]"),
                          active_joint=leg.active_joint, ik_seed=g.literal((p, "seed"), leg.ik_seed),
-                         actuator_name=leg.actuator_name)
+                         actuator_name=leg.actuator_name,
+                         coupling_rotation=None if leg.coupling_euler is None else
+                         g.rotation((p, "coupling_euler"), leg.coupling_euler, p + ".coupling_euler[{}]"))
 
 
 class _ValueGroups:

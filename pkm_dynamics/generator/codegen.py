@@ -146,12 +146,13 @@ def lower(block, outputs):
     return [(sym, defs[sym]) for sym in order], outs, used
 
 
-def emit_function(name, signature, block, outputs, loads, calls=(), c_signature=None, n_t=None):
+def emit_function(name, signature, block, outputs, loads, calls=(), c_signature=None, n_t=None, b_size=None):
     """(Python source, C source) of one straight-line function.
 
     ``loads`` maps input symbols to the code that reads them (``X[3]``, ``P[o + 2]``: the same
     text in both languages); only those used are emitted. ``calls`` (:class:`Call`) are leg
-    function calls whose outputs the block and outputs may use.
+    function calls whose outputs the block and outputs may use. In C, leg i's joints start at
+    ``Q + i·n_t`` and its B at ``B + i·b_size`` (default n_t², the B⁻¹ of a square leg Jacobian).
     """
     order, outs, used = lower(block, outputs)
     loaded = sorted(used & set(loads), key=str)
@@ -164,7 +165,7 @@ def emit_function(name, signature, block, outputs, loads, calls=(), c_signature=
     py.append("    return (" + ", ".join(to_code(o) for o in outs) + ("," if len(outs) == 1 else "") + ")")
     cc = [f"    const double {s} = {loads[s]};" for s in loaded]
     for k, c in enumerate(calls):
-        b = f"B + {c.leg * n_t * n_t}, " if c.inverse else ""
+        b = f"B + {c.leg * (n_t * n_t if b_size is None else b_size)}, " if c.inverse else ""
         cc.append(f"    double _r{k}[{len(c.outs)}];")
         cc.append(f"    {c.fn}(Q + {c.leg * n_t}, {b}X, P, {c.offset}, _r{k});")
         cc += [f"    const double {o} = _r{k}[{j}];" for j, o in enumerate(c.outs)]

@@ -30,7 +30,7 @@ from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FI
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.definition.parameters import (body_names, leg_names, leg_offset, parameter_names,
                                                 parameter_values)
-from pkm_dynamics.generator import codegen, csource, projection
+from pkm_dynamics.generator import codegen, csource, full_frame, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
@@ -58,6 +58,9 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
     if parameters == 3 and fold_values:
         raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
+    if parameters == 3 and definition.full_frame:
+        raise ArtifactError(f"{definition.name}: DynPar 3 (--parameters 3) of full-frame legs (coupling_euler) is "
+                            "not implemented yet; use --parameters 1 or 2")
     values = values or definition.values()
     names = parameter_names(definition, 1 if parameters == 1 else 2)
     numbers = parameter_values(definition, values)
@@ -241,11 +244,18 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
     n = definition.dof
     loads_shared = {s: f"P[{index[nm]}]" for nm, s in layout.items()}
     loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
-    loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q)}
-    b_inv, loads_b = projection.leg_inverse_symbols(n_t)
+    frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
+    loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
+    if frame is None:
+        b_inv, loads_b = projection.leg_inverse_symbols(n_t)
+    else:
+        b_inv, loads_b = full_frame.frame_inverse_symbols(len(frame.q))
     sig_leg, c_sig_leg, sig_top, c_sig_top = (SIG_LEG_B, C_SIG_LEG_B, SIG_TOP_B, C_SIG_TOP_B) if inverse_input \
         else (SIG_LEG, C_SIG_LEG, SIG_TOP, C_SIG_TOP)
     if not inverse_input:
+        if frame is not None:
+            raise ArtifactError(f"{definition.name}: full-frame legs take J_B⁺ from the IK; there is no form "
+                                "without it")
         b_inv = None
     loads = {**st.loads, **loads_shared, **loads_leg, **loads_q, **loads_b}
 
@@ -268,7 +278,8 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
             if subs:
                 block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
                 outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
-        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature, n_t)
+        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature,
+                                      *((n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))))
         py_parts.append(py)
         c_parts.append(c)
 
@@ -281,6 +292,10 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
          c_signature=C_SIG_IK)
     for v in leg_variants:
         sfx = "" if v is None else f"_{v + 1}"
+        if frame is not None:
+            _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, b_inv, actives,
+                                      [shared[nm] for nm in reg_names[:n_link_params]])
+            continue
         b = codegen.Block("t")
         wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp, b_inv)
         emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
@@ -338,11 +353,12 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
         mo = [f"m{i}_{k}" for k in range(n * n)]
         co = [f"c{i}_{k}" for k in range(n)]
         go = [f"g{i}_{k}" for k in range(n)]
-        calls.append(call("_leg_terms", i, mo + co + go))
+        calls.append(call("_leg_terms", i, mo + co + go, inverse=frame is not None))
         m_acc = [a + sp.Symbol(x) for a, x in zip(m_acc, mo)]
         cor = [a + sp.Symbol(x) for a, x in zip(cor, co)]
         grav = [a + sp.Symbol(x) for a, x in zip(grav, go)]
-    emit("dynamics_terms", SIG_TOP, b, m_acc + cor + grav, calls, c_signature=C_SIG_TOP.format("dynamics_terms"))
+    top, c_top = (SIG_TOP, C_SIG_TOP) if frame is None else (SIG_TOP_B, C_SIG_TOP_B)   # full frame: J_B⁺ from the IK
+    emit("dynamics_terms", top, b, m_acc + cor + grav, calls, c_signature=c_top.format("dynamics_terms"))
 
     # parameter-linear form τ_s = Y p (DynPar 2 columns: links shared by the legs, then the platform)
     def regressor_rows():
@@ -352,30 +368,65 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
         rows, calls = [[0] * n_link_params + list(row) for row in y_plat], []
         for i in range(n_legs):
             outs = [f"y{i}_{k}" for k in range(n * n_link_params)]
-            calls.append(call("_leg_regressor", i, outs))
+            calls.append(call("_leg_regressor", i, outs, inverse=frame is not None))
             for r in range(n):
                 for c in range(n_link_params):
                     rows[r][c] = rows[r][c] + sp.Symbol(outs[r * n_link_params + c])
         return b, rows, calls
 
     b, rows, calls = regressor_rows()
-    emit("regressor", SIG_TOP, b, [x for row in rows for x in row], calls, c_signature=C_SIG_TOP.format("regressor"))
+    emit("regressor", top, b, [x for row in rows for x in row], calls, c_signature=c_top.format("regressor"))
     if form == 3:   # the base regressor Y_b: τ_s = Y_b p_base
         keep = [c for c, nm in enumerate(reg_names) if nm not in set(dependent)]
         b, rows, calls = regressor_rows()
-        emit("base_regressor", SIG_TOP, b, [rows[r][c] for r in range(n) for c in keep], calls,
-             c_signature=C_SIG_TOP.format("base_regressor"))
+        emit("base_regressor", top, b, [rows[r][c] for r in range(n) for c in keep], calls,
+             c_signature=c_top.format("base_regressor"))
 
     header = (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
               f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"
               "Functions take sin, cos, sqrt (math.* for one state, numpy.* for a batch), the state X\n"
               "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P;\n"
               "platform_wrench and inverse_jacobian also B, per leg B^-1 (row-major) of the IK's free-row\n"
-              "leg Jacobian B = S_t R_A dx_K/dq at Q.\n"
-              '"""\n\n')
+              + ("leg Jacobian B = S_t R_A dx_K/dq at Q.\n" if frame is None else
+                 "leg Jacobian B = S_t R_A dx_K/dq at Q (full-frame legs: Q all chain joints, B per leg\n"
+                 "J_B^+ (n x 6, row-major) of the last frame's Jacobian, also for dynamics_terms and regressor).\n")
+              + '"""\n\n')
     source = header + "\n\n".join(py_parts)
     c_source = csource.c_module(definition, c_parts)
     return source, c_source, codegen.count_operations(source)
+
+
+def _frame_kinematics(definition, shared, m):
+    """Frame kinematics (full_frame.frame_kinematics) of all chain rows of a full-frame leg."""
+    rows = []
+    for i, j in enumerate(definition.chain):
+        row = {"type": j.type}
+        for k, e in j.mdh.items():
+            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else e.to_sympy({})
+        rows.append(row)
+    return full_frame.frame_kinematics(rows, m)
+
+
+def _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, k_inv, actives, link_params):
+    """The leg functions of a full-frame leg (generator/full_frame.py); all take J_B⁺ (argument B)."""
+    b = codegen.Block("t")
+    wrench, qd, qdd = full_frame.leg_wrench_block(b, st, leg, frame, lp, k_inv)
+    emit(f"_leg_wrench{sfx}", SIG_LEG_B, b, wrench + qd + qdd, leg_index=v,
+         c_signature=C_SIG_LEG_B.format(f"_leg_wrench{sfx}"))
+    for a in actives:
+        if v is not None and definition.legs[v].active_joint != a:
+            continue
+        b = codegen.Block("t")
+        emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG_B, b, full_frame.leg_jacobian_row_block(b, st, frame, lp, k_inv, a),
+             leg_index=v, c_signature=C_SIG_LEG_B.format(f"_leg_jrow_a{a}{sfx}"))
+    b = codegen.Block("t")
+    mass, cor, grav = full_frame.leg_terms_block(b, st, leg, frame, lp, k_inv)
+    emit(f"_leg_terms{sfx}", SIG_LEG_B, b, [x for row in mass.tolist() for x in row] + cor + grav, leg_index=v,
+         c_signature=C_SIG_LEG_B.format(f"_leg_terms{sfx}"))
+    b = codegen.Block("t")
+    y = full_frame.leg_regressor_block(b, st, leg, frame, lp, k_inv, link_params)
+    emit(f"_leg_regressor{sfx}", SIG_LEG_B, b, [x for row in y for x in row], leg_index=v,
+         c_signature=C_SIG_LEG_B.format(f"_leg_regressor{sfx}"))
 
 
 def _write_atomically(target, source, info, c_source, provenance):

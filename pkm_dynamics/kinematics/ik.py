@@ -122,6 +122,10 @@ class LegSolver:
         other.branch = int(branch)
         return other
 
+    def start(self, target, seed):
+        """The Newton start from an ``ik_seed`` (the leg joints themselves)."""
+        return list(seed)
+
     def target(self, position, rotation):
         """Coupling point in frame 0 for a platform pose (lists of floats or arrays)."""
         p = self.p

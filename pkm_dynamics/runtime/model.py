@@ -35,6 +35,7 @@ import numpy as np
 from pkm_dynamics.core.errors import (ArtifactError, DefinitionError, PkmDynamicsError,
                                       SingularityError, StateError)
 from pkm_dynamics.runtime import native
+from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
                                         LegSolver)
 from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, parameter_values,
@@ -141,14 +142,17 @@ class Model:
         self._twist_index = [9 + i for i in self._lin_free] + [12 + i for i in self._ang_free]
         chain = values.chain[:self._n_t]
         limits = list(getattr(values, "limits", ()) or ())[:self._n_t] or None
-        self._solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position,
-                                   leg.coupling, self._lin_free, self._n_t, i, self.max_condition, chain, limits)
-                         for i, leg in enumerate(values.legs)]
+        if definition.full_frame:       # all chain joints for the last frame (kinematics/full_frame.py)
+            self._solvers = full_frame_solvers(definition, values, self.max_condition)
+        else:
+            self._solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position,
+                                       leg.coupling, self._lin_free, self._n_t, i, self.max_condition, chain, limits)
+                             for i, leg in enumerate(values.legs)]
         self.home_position = np.array(values.home_position, dtype=float)
         self.home_quaternion = matrix_to_quaternion(values.home_rotation)
         self._check_home_rules()
-        geometry = native.geometry_vector(self._solvers, self._n_t)     # its home is written by _solve_home
-        lib, self.backend_reason = self._library(backend, len(geometry), _library)
+        geometry = None if definition.full_frame else native.geometry_vector(self._solvers, self._n_t)
+        lib, self.backend_reason = self._library(backend, len(geometry or ()), _library)
         self._home_solution, self._solvers, geometry = self._solve_home(lib, geometry)
         self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         self.base_parameters = None
@@ -191,6 +195,13 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
+        if self.definition.full_frame:
+            reason = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
+            if backend == "c":
+                raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
+            warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
+                          native.FallbackWarning, stacklevel=4)
+            return None, reason
         lib, reason = (library, None) if library is not None else native.load_library(self.model_path,
                                                                                        self.info.get("c_library"))
         reason = reason or native.layout_mismatch(lib, self.out_size, g_size)
@@ -248,7 +259,8 @@ class Model:
         for i, (s, seed) in enumerate(zip(self._solvers, seeds)):
             limit, s.max_condition = s.max_condition, math.inf   # home may be checked against any threshold
             try:
-                sol.append(s.solve(s.target(pos, rot), seed)[0])
+                target = s.target(pos, rot)
+                sol.append(s.solve(target, s.start(target, seed))[0])
             except PkmDynamicsError as exc:
                 raise self._home_error(i, exc) from None
             finally:
@@ -442,7 +454,7 @@ class Model:
                 s.check_limits(q)
             twist = np.array([x[i] for i in self._twist_index])
             flat = np.concatenate([efforts, [q[a] for q, a in zip(q_legs, self._active)], jinv @ twist, pw,
-                                   jinv.ravel(), [v for q in q_legs for v in q]])
+                                   jinv.ravel(), [v for q in q_legs for v in q[:self._n_t]]])
         if not np.all(np.isfinite(flat)):
             raise StateError(native.NON_FINITE)
         data._q = q_legs
@@ -577,22 +589,24 @@ class Model:
             efforts = self._solve_efforts(jinv, pw[:, :n])
             for s, q in zip(self._solvers, q_legs):
                 s.check_limits_batch(q)
-            q_flat = rows([v for q in q_legs for v in q])
+            q_flat = rows([v for q in q_legs for v in q[:self._n_t]])
             q_a = q_flat[:, [i * self._n_t + a for i, a in enumerate(self._active)]]
             qd_a = np.matmul(jinv, x[:, self._twist_index][..., None])[..., 0]
             flat = np.concatenate([efforts, q_a, qd_a, pw, jinv.reshape(m, -1), q_flat], axis=1)
         finite = np.all(np.isfinite(flat), axis=1)
         if not np.all(finite):
             raise StateError(f"state {int(np.argmin(finite))}: {native.NON_FINITE}")
-        return flat, [q_flat[-1, i * self._n_t:(i + 1) * self._n_t].tolist() for i in range(len(q_legs))]
+        return flat, [[float(np.broadcast_to(v, (m,))[-1]) for v in q] for q in q_legs]
 
     def _solve_legs(self, pos, rot, data):
-        """Leg IK of one state (floats) from data's warm start; data.q updated on success."""
-        q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(self._solvers, data.q)]
+        """Leg IK of one state (floats) from data's warm start; data.q updated on success. Returns the
+        leg joints, with J_B⁺ of every leg for full-frame legs ((q_legs, B), the generated terms' input)."""
+        legs = [s.solve_inverse(s.target(pos, rot), q0) for s, q0 in zip(self._solvers, data.q)]
+        q_legs = [q for q, _, _ in legs]
         for s, q in zip(self._solvers, q_legs):
             s.check_limits(q)
         data.q = q_legs
-        return q_legs
+        return (q_legs, [b for _, _, b in legs]) if self.definition.full_frame else q_legs
 
     def dynamics_terms(self, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
                        data=None):
@@ -647,10 +661,12 @@ class Model:
         return y.reshape(self.dof, len(names)), names
 
     def _call_checked(self, fn, x, q_legs):
-        """A generated function at one state as a float array; a non-finite value is a StateError."""
+        """A generated function at one state as a float array; a non-finite value is a StateError.
+        ``q_legs``: _solve_legs' result (with J_B⁺ for full-frame legs)."""
+        legs = q_legs if self.definition.full_frame else (q_legs,)
         try:
             with np.errstate(all="ignore"):
-                out = np.array(fn(math.sin, math.cos, math.sqrt, x, q_legs, self._params), dtype=float)
+                out = np.array(fn(math.sin, math.cos, math.sqrt, x, *legs, self._params), dtype=float)
         except (OverflowError, ZeroDivisionError, ValueError):
             raise StateError(native.NON_FINITE) from None
         if not np.all(np.isfinite(out)):

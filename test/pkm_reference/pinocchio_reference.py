@@ -11,7 +11,10 @@ torques from RNEA, the platform from Newton–Euler, and everything is combined 
 
     q_j' = K_j s',   tau_s = w_P + sum_j K_j^T tau_j,   q_a' = J^-1 s',   tau_a = J^-T \\ tau_s
 
-with s' the free components of [v; omega] (frame 0, moment about the origin of P).
+with s' the free components of [v; omega] (frame 0, moment about the origin of P). A full-frame
+leg (``coupling_euler``) is the whole chain, massless after the coupling joint, whose last frame is
+fixed to the platform: its IK solves position and orientation of that frame, and
+K_j = J⁺ [I, -skew(r); 0, I] from its 6 x n frame Jacobian J (results: all chain joints).
 
 Never imported by the library itself (Pinocchio is a test dependency).
 """
@@ -71,7 +74,9 @@ def _slerp_rotation(r0, r1, t):
 
 
 class _Leg:
-    def __init__(self, chain, n, links, leg, gravity):
+    def __init__(self, chain, n, links, leg, gravity, full_frame=False):
+        """``n`` joints (the leg joints, or all chain rows of a full-frame leg, whose rows from
+        ``len(links)`` on are massless and whose frame "coupling" is then the last frame)."""
         self.model = pin.Model()
         parent = 0
         for j in range(n):
@@ -81,13 +86,17 @@ class _Leg:
                 placement = pin.SE3(leg.base_rotation, leg.base_position) * placement
             jm = pin.JointModelRZ() if row["type"] == "R" else pin.JointModelPZ()
             jid = self.model.addJoint(parent, jm, placement, f"q{j + 1}")
-            body = links[j]
-            self.model.appendBodyToJoint(jid, pin.Inertia(body.mass, np.array(body.com), np.array(body.inertia)),
-                                         pin.SE3.Identity())
+            if j < len(links):
+                body = links[j]
+                self.model.appendBodyToJoint(jid, pin.Inertia(body.mass, np.array(body.com),
+                                                              np.array(body.inertia)), pin.SE3.Identity())
             parent = jid
-        # coupling point: origin of frame coupling_joint (independent of its joint variable)
-        self.frame = self.model.addFrame(pin.Frame("coupling", parent, mdh_transform(chain[n]),
-                                                   pin.FrameType.OP_FRAME))
+        # coupling point: origin of frame coupling_joint (independent of its joint variable); for a
+        # full-frame leg the last frame itself, which is fixed to the platform
+        placement = pin.SE3.Identity() if full_frame else mdh_transform(chain[n])
+        self.frame = self.model.addFrame(pin.Frame("coupling", parent, placement, pin.FrameType.OP_FRAME))
+        self.full_frame = full_frame
+        self.frame_rotation = None if leg.coupling_rotation is None else np.asarray(leg.coupling_rotation, float)
         self.model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
         self.data = self.model.createData()
         self.n = n
@@ -104,6 +113,26 @@ class _Leg:
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
         return pin.getFrameJacobian(self.model, self.data, self.frame, pin.LOCAL_WORLD_ALIGNED)[:3].copy()
+
+    def frame_jacobian(self, q):
+        """6 x n Jacobian of the coupling frame (linear velocity of its origin; angular), frame 0."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return pin.getFrameJacobian(self.model, self.data, self.frame, pin.LOCAL_WORLD_ALIGNED).copy()
+
+    def frame_newton(self, q, target, rotation):
+        """Gauss-Newton on position and orientation of the coupling frame (full-frame legs)."""
+        q = np.array(q, dtype=float)
+        err = np.inf
+        for _ in range(IK_MAX_ITER):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            pose = self.data.oMf[self.frame]
+            e = np.concatenate([target - pose.translation, pin.log3(rotation @ pose.rotation.T)])
+            err = np.linalg.norm(e)
+            if err < IK_TOL:
+                return q, err, e
+            q = q + np.linalg.lstsq(self.frame_jacobian(q), e, rcond=None)[0]
+        return q, err, e
 
     def newton(self, q, target, rows):
         q = np.array(q, dtype=float)
@@ -129,14 +158,18 @@ class ReferenceModel:
         self.dof = tuple(definition.platform_dof)
         self.cols = [AXES.index(c) for c in self.dof]
         self.trows = [i for i in self.cols if i < 3]
-        self.n = definition.coupling_joint - 1
-        self.legs = [_Leg(v.chain, self.n, v.links, leg, v.gravity) for leg in v.legs]
+        self.full_frame = v.legs[0].coupling_rotation is not None
+        self.n = len(v.chain) if self.full_frame else definition.coupling_joint - 1
+        self.legs = [_Leg(v.chain, self.n, v.links, leg, v.gravity, self.full_frame) for leg in v.legs]
         self.home_position = np.asarray(v.home_position, dtype=float)
         self.home_rotation = np.asarray(v.home_rotation, dtype=float)
         self.q_home = []
         for i, leg in enumerate(self.legs):
             target = self.home_position + self.home_rotation @ leg.coupling
-            q, err, _ = leg.newton(leg.seed, target, self.trows)
+            if self.full_frame and len(leg.seed) != self.n:
+                raise ReferenceError_(f"leg {i + 1}: the reference needs an ik_seed of all {self.n} chain joints")
+            q, err, _ = (leg.frame_newton(leg.seed, target, self.home_rotation @ leg.frame_rotation)
+                         if self.full_frame else leg.newton(leg.seed, target, self.trows))
             if not err < IK_TOL:
                 raise ReferenceError_(f"leg {i + 1}: IK does not converge at home from ik_seed (residual {err:.3g} m)")
             self.q_home.append(q)
@@ -166,7 +199,10 @@ class ReferenceModel:
                 t = k / steps
                 p_t = self.home_position + t * (position - self.home_position)
                 r_t = _slerp_rotation(self.home_rotation, rotation, t)
-                q, err, e = leg.newton(q, p_t + r_t @ leg.coupling, self.trows)
+                if self.full_frame:
+                    q, err, e = leg.frame_newton(q, p_t + r_t @ leg.coupling, r_t @ leg.frame_rotation)
+                else:
+                    q, err, e = leg.newton(q, p_t + r_t @ leg.coupling, self.trows)
                 if not err < IK_TOL:
                     raise ReferenceError_(f"leg {i + 1}: IK failed (residual {err:.3g} m)")
             if np.max(np.abs(e)) > 1e-9:
@@ -175,8 +211,13 @@ class ReferenceModel:
         return out
 
     def _leg_terms(self, i, q, r):
-        """Leg Jacobian rows and K_j = dq_j/ds (n x dof) for coupling vector r = R c_i (frame 0)."""
+        """Leg Jacobian rows and K_j = dq_j/ds (n x dof) for coupling vector r = R c_i (frame 0);
+        full-frame legs: the 6 x n frame Jacobian and K_j = J⁺ G (G the rigid-body transfer)."""
         leg = self.legs[i]
+        if self.full_frame:
+            jr = leg.frame_jacobian(q)
+            g = np.block([[np.eye(3), -_skew(r)], [np.zeros((3, 3)), np.eye(3)]])[:, self.cols]
+            return jr, np.linalg.lstsq(jr, g, rcond=None)[0]
         jr = leg.jacobian(q)[self.trows]
         js = np.hstack([np.eye(3), -_skew(r)])[np.ix_(self.trows, self.cols)]
         return jr, np.linalg.solve(jr, js)
@@ -221,13 +262,7 @@ class ReferenceModel:
             q = q_all[i]
             r = rotation @ leg.coupling
             jr, kmat = self._leg_terms(i, q, r)
-            v_k = v + np.cross(w, r)
-            a_k = a + np.cross(dw, r) + np.cross(w, np.cross(w, r))
-            qd = np.linalg.solve(jr, v_k[self.trows])
-            pin.forwardKinematics(leg.model, leg.data, q, qd, np.zeros(self.n))
-            pin.updateFramePlacements(leg.model, leg.data)
-            a0 = pin.getFrameClassicalAcceleration(leg.model, leg.data, leg.frame, pin.LOCAL_WORLD_ALIGNED).linear
-            qdd = np.linalg.solve(jr, (a_k - a0)[self.trows])
+            qd, qdd = self._leg_motion(leg, q, jr, r, v, w, a, dw)
             tau = pin.rnea(leg.model, leg.data, q, qd, qdd).copy()
             tau_s += kmat.T @ tau
             jinv[i] = kmat[leg.active]
@@ -245,6 +280,22 @@ class ReferenceModel:
             "actuator_velocities": jinv @ sdot,
             "inverse_jacobian": jinv,
         }
+
+    def _leg_motion(self, leg, q, jr, r, v, w, a, dw):
+        """Leg joint rates and accelerations from the platform motion (classical acceleration of the
+        coupling point, or of the coupling frame for full-frame legs)."""
+        v_k = v + np.cross(w, r)
+        a_k = a + np.cross(dw, r) + np.cross(w, np.cross(w, r))
+        if self.full_frame:
+            qd = np.linalg.lstsq(jr, np.concatenate([v_k, w]), rcond=None)[0]
+        else:
+            qd = np.linalg.solve(jr, v_k[self.trows])
+        pin.forwardKinematics(leg.model, leg.data, q, qd, np.zeros(self.n))
+        pin.updateFramePlacements(leg.model, leg.data)
+        a0 = pin.getFrameClassicalAcceleration(leg.model, leg.data, leg.frame, pin.LOCAL_WORLD_ALIGNED)
+        if self.full_frame:
+            return qd, np.linalg.lstsq(jr, np.concatenate([a_k - a0.linear, dw - a0.angular]), rcond=None)[0]
+        return qd, np.linalg.solve(jr, (a_k - a0.linear)[self.trows])
 
     def energy(self, q_legs, qd_legs, position, rotation, v, w):
         """(T, U): kinetic and potential energy of all leg bodies and the platform."""

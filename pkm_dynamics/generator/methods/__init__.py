@@ -26,6 +26,7 @@ import sympy as sp
 
 from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
                                                 parameter_values, parameter_vector)
+from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
 
 METHODS = ("constraint", "newton_euler")
@@ -145,6 +146,9 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     ``euler`` (constraint method only) overrides the definition's convention for z; ``terms``
     (constraint method only) adds ``dynamics_terms`` → M_z, c_z, g_z (eq. 3.27–3.29).
     """
+    if definition.full_frame:
+        raise ArtifactError(f"{definition.name}: the {method} projection of full-frame legs (coupling_euler) is "
+                            "not implemented yet; the main (abdellatif) model supports them")
     from pkm_dynamics.generator.codegen import count_operations
 
     t0 = time.perf_counter()

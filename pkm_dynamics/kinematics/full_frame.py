@@ -1,0 +1,215 @@
+"""Leg IK of a full-frame leg (robot-definition.md, ``coupling_euler``): all chain joints for the
+position of B_i and the orientation of the last chain frame, which is fixed to the platform.
+
+Six equations [x_B(q) − x_B*; log(R* R(q)ᵀ)] (frame 0) of rank n (the chain length) on the
+platform's DOF manifold, solved by the Newton of leg_ik.py with least-squares steps and the same
+tolerance, iteration count and step limit as the coupling-point IK. The model then uses
+J_B⁺ (n × 6, frame 0), the left inverse of the frame Jacobian at the solution: q̇ = J_B⁺ t_B.
+
+Assembly mode (fixed at home, checked on every solution, one retry from the home solution as
+ik.LegSolver does): bit 0 is the sign of det of the n rows of J_B that are best conditioned at
+home; then one bit per universal joint of the chain whose axes meet away from B_i (ik.py's rule);
+then one bit per three consecutive revolute rows whose axes meet at B_i (a spherical coupling):
+the sign of (z_k × z_k+1) · z_k+2, which vanishes only where the three axes are coplanar.
+"""
+
+import itertools
+import math
+
+import numpy as np
+
+from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError
+from pkm_dynamics.kinematics.chain import chain_frames, chain_transforms, frame_jacobian
+from pkm_dynamics.kinematics.ik import universal_pairs
+from pkm_dynamics.kinematics.leg_ik import IK_TOLERANCE, least_squares_step, newton
+
+AT_POINT = 1e-9           # m (relative to the chain size): an axis intersection "at B_i"
+
+
+def rotation_log(r):
+    """Axis-angle vector of the rotation matrix ``r`` (for residuals near zero and up to π)."""
+    c = min(1.0, max(-1.0, (r[0, 0] + r[1, 1] + r[2, 2] - 1.0) / 2.0))
+    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]]) / 2.0
+    s = float(np.linalg.norm(v))
+    if s < 1e-300:
+        return np.zeros(3)
+    return v / s * math.atan2(s, c)
+
+
+def _spherical_triples(rows, m, scale):
+    """0-based k of three consecutive revolute rows k, k+1, k+2 whose axes all pass through B_i."""
+    axes, origins = chain_frames(rows, [0.0] * len(rows))
+    b = np.array(origins[m - 1])
+    triples = []
+    for k in range(len(rows) - 2):
+        if all(rows[j]["type"] == "R" for j in (k, k + 1, k + 2)) and \
+                all(_through(axes[j], origins[j], b, scale) for j in (k, k + 1, k + 2)):
+            triples.append(k)
+    return triples
+
+
+def _through(axis, origin, point, scale):
+    r = np.asarray(point) - np.asarray(origin)
+    return np.linalg.norm(np.cross(axis, r)) < AT_POINT * scale
+
+
+class FullFrameLegSolver:
+    """IK of one full-frame leg from the definition's numbers; the interface of ik.LegSolver
+    (``target``, ``solve``, ``solve_inverse``, ``with_home``, ``check_limits``), with
+    ``solve_inverse`` returning J_B⁺ (n × 6, row-major) instead of B⁻¹."""
+
+    def __init__(self, rows, m, base_rotation, base_position, coupling, coupling_rotation, leg_index,
+                 max_condition, limits=None):
+        self.chain = [dict(r) for r in rows]
+        self.n, self.m, self.leg = len(rows), m, leg_index
+        self.ra = np.array(base_rotation, float)
+        self.a = np.array(base_position, float)
+        self.p = np.array(coupling, float)
+        self.rc = np.array(coupling_rotation, float)
+        self.max_condition = max_condition
+        self.limits = list(limits) if limits else [None] * m
+        scale = 1.0 + sum(abs(r[k]) for r in self.chain for k in ("b", "d", "r"))
+        _, origins = chain_frames(self.chain, [0.0] * self.n)
+        b0 = np.array(origins[m - 1])
+        self.pairs = [k for k in universal_pairs(self.chain)
+                      if np.linalg.norm(np.array(origins[k + 1]) - b0) > AT_POINT * scale]
+        self.triples = _spherical_triples(self.chain, m, scale)
+        self.rows6 = None
+        self.home, self.branch = None, None
+
+    def target(self, position, rotation):
+        """(B_i, orientation of the last frame) in frame 0 for a platform pose (one state, or N
+        states as [x, y, z] arrays and a nested 3 x 3 list of arrays: then (3, N) and (3, 3, N))."""
+        p, r = np.asarray(position, float), np.asarray(rotation, float)
+        if r.ndim == 3:
+            return p + np.einsum("ijk,j->ik", r, self.p), np.einsum("ijk,jl->ilk", r, self.rc)
+        return p + r @ self.p, r @ self.rc
+
+    def _linearise(self, target, q):
+        frames = chain_transforms(self.chain, list(q))
+        point_a = np.array(frames[self.m - 1][1])
+        jac_a, _ = frame_jacobian(self.chain, list(q), point_a)
+        rot = self.ra @ np.array(frames[-1][0])
+        err = np.concatenate([target[0] - (self.a + self.ra @ point_a), rotation_log(target[1] @ rot.T)])
+        jac = np.vstack([self.ra @ jac_a[:3], self.ra @ jac_a[3:]])
+        return err, jac, (frames, point_a)
+
+    def _newton(self, target, q0):
+        q, res, _, jac, (frames, point) = newton(lambda q: self._linearise(target, q), [float(v) for v in q0],
+                                                 self.leg, least_squares_step)
+        return q, res, jac, frames, point
+
+    def start(self, target, seed):
+        """The full start from an ``ik_seed``: all chain joints, or the leg joints with the coupling
+        rows from a least-squares orientation fit at the seed (its residual need not vanish)."""
+        seed = [float(v) for v in seed]
+        if len(seed) == self.n:
+            return seed
+
+        def orientation(qc):
+            err, jac, aux = self._linearise(target, seed + list(qc))
+            return err[3:], jac[3:, self.m:], aux
+        qc, _, _, _, _ = newton(orientation, [0.0] * (self.n - self.m), self.leg, least_squares_step)
+        return seed + [float(v) for v in qc]
+
+    def _regular(self, jac):
+        """(κ₁ = ‖J_B‖₁ ‖J_B⁺‖₁, J_B⁺) or a SingularityError."""
+        pinv = np.linalg.pinv(jac)
+        kappa = float(np.linalg.norm(jac, 1) * np.linalg.norm(pinv, 1))
+        if not kappa <= self.max_condition or np.linalg.matrix_rank(jac) < self.n:
+            raise SingularityError(f"leg {self.leg + 1}: leg frame Jacobian is singular or ill-conditioned "
+                                   f"(condition {kappa:.3g} > {self.max_condition:.3g})")
+        return kappa, pinv
+
+    def signature(self, q, jac, frames, point):
+        """Branch signature (module docstring) of the solution ``q``."""
+        sig = int(np.linalg.det(jac[self.rows6]) > 0)
+        axes = [np.array([rot[0][2], rot[1][2], rot[2][2]]) for rot, _ in frames]
+        origins = [np.array(org) for _, org in frames]
+        for bit, k in enumerate(self.pairs):
+            sig |= int(np.dot(np.cross(axes[k], point - origins[k + 1]), axes[k + 1]) > 0) << (1 + bit)
+        for bit, k in enumerate(self.triples):
+            sig |= int(np.dot(np.cross(axes[k], axes[k + 1]), axes[k + 2]) > 0) << (1 + len(self.pairs) + bit)
+        return sig
+
+    def with_home(self, home, branch=None):
+        """This solver with the assembly mode of the home solution ``home`` (all chain joints)."""
+        other = FullFrameLegSolver.__new__(FullFrameLegSolver)
+        other.__dict__.update(self.__dict__)
+        other.home = [float(v) for v in home]
+        _, jac, aux = self._linearise((np.zeros(3), np.eye(3)), other.home)
+        other.rows6 = max(itertools.combinations(range(6), self.n), key=lambda r: abs(np.linalg.det(jac[list(r)])))
+        other.rows6 = list(other.rows6)
+        other.branch = other.signature(other.home, jac, *aux) if branch is None else int(branch)
+        return other
+
+    def solve(self, target, q0):
+        q, kappa, _ = self.solve_inverse(target, q0)
+        return q, kappa
+
+    def solve_inverse(self, target, q0):
+        """(q of all chain joints, κ₁, J_B⁺ row-major) from the start ``q0``; IKError (no convergence,
+        another assembly mode) or SingularityError as ik.LegSolver."""
+        q, res, jac, frames, point = self._newton(target, q0)
+        if not res < IK_TOLERANCE:
+            raise IKError(f"leg {self.leg + 1}: inverse kinematics did not converge (residual {res:.3g}): "
+                          "pose outside the workspace or at a leg singularity")
+        kappa, pinv = self._regular(jac)
+        if self.branch is not None:
+            diff = self.signature(q, jac, frames, point) ^ self.branch
+            if diff:
+                q2, res2, jac2, frames2, point2 = self._newton(target, self.home)
+                if res2 < IK_TOLERANCE and self.signature(q2, jac2, frames2, point2) == self.branch:
+                    kappa, pinv = self._regular(jac2)
+                    return q2, kappa, [float(v) for v in pinv.ravel()]
+                raise IKError(f"leg {self.leg + 1}: the pose is reachable only in another assembly mode "
+                              f"({self.branch_names(diff)} differs from the mode of ik_seed at home)")
+        return q, kappa, [float(v) for v in pinv.ravel()]
+
+    def branch_names(self, diff):
+        names = ["the sign of det of the leg frame Jacobian (elbow)"] if diff & 1 else []
+        names += [f"the universal joint {k + 1}-{k + 2} branch" for b, k in enumerate(self.pairs) if diff & (2 << b)]
+        names += [f"the spherical coupling {k + 1}-{k + 3} branch" for b, k in enumerate(self.triples)
+                  if diff & (2 << (len(self.pairs) + b))]
+        return " and ".join(names)
+
+    def check_limits(self, q):
+        for j, lim in enumerate(self.limits):
+            if lim is not None and not lim[0] <= q[j] <= lim[1]:
+                what, unit = ("stroke", "m") if self.chain[j]["type"] == "P" else ("angle", "rad")
+                raise OutsideLimitsError(f"outside the workspace: leg {self.leg + 1} joint {j + 1} {what} "
+                                         f"{q[j]:.3g} (limits [{lim[0]:.6g}, {lim[1]:.6g}] {unit})")
+
+    def solve_batch_inverse(self, target, q0):
+        """:meth:`solve_inverse` for N states (arrays), each from its start; errors name the state."""
+        points, rotations = np.asarray(target[0], float), np.asarray(target[1], float)
+        n_states = points.shape[-1]
+        starts = np.broadcast_to(np.asarray(q0, float), (self.n, n_states))
+        q, kappa, inv = [], [], []
+        for k in range(n_states):
+            try:
+                qk, kk, ik = self.solve_inverse((points[:, k], rotations[:, :, k]), starts[:, k])
+            except (IKError, SingularityError) as exc:
+                raise type(exc)(f"state {k}: {exc}") from None
+            q.append(qk)
+            kappa.append(kk)
+            inv.append(ik)
+        return list(np.array(q).T), np.array(kappa), list(np.array(inv).T)
+
+    def solve_batch(self, target, q0):
+        return self.solve_batch_inverse(target, q0)[:2]
+
+    def check_limits_batch(self, q):
+        for k in range(np.shape(q[0])[0]):
+            try:
+                self.check_limits([float(v[k]) for v in q])
+            except OutsideLimitsError as exc:
+                raise OutsideLimitsError(f"state {k}: {exc}") from None
+
+
+def full_frame_solvers(definition, values, max_condition):
+    """One FullFrameLegSolver per leg of a full-frame definition (its assembly mode not yet fixed)."""
+    m = definition.n_leg_joints
+    limits = list(getattr(values, "limits", ()) or ())[:m] or None
+    return [FullFrameLegSolver(values.chain, m, leg.base_rotation, leg.base_position, leg.coupling,
+                               leg.coupling_rotation, i, max_condition, limits) for i, leg in enumerate(values.legs)]
