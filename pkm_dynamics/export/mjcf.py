@@ -122,6 +122,9 @@ def mjcf_text(definition, values=None):
     if any(c in ("rx", "ry") for c in free) and len(free) != 6:
         raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
                                "rotate about x/y)"], definition.source)
+    if definition.full_frame:
+        raise DefinitionError(["legs[0].coupling_euler: full-frame legs have no MJCF layout yet (the loop "
+                               "closure would need the frame, not only the coupling point)"], definition.source)
     q_home = home_ik(definition, values)
     dt = SOLVER["timestep"]
     root = ET.Element("mujoco", model=definition.name)

@@ -7,13 +7,15 @@ tolerance, iteration count and step limit as the coupling-point IK. The model th
 J_B⁺ (n × 6, frame 0), the left inverse of the frame Jacobian at the solution: q̇ = J_B⁺ t_B.
 
 Assembly mode (fixed at home, checked on every solution, one retry from the home solution as
-ik.LegSolver does): bit 0 is the sign of det of the n rows of J_B that are best conditioned at
-home; then one bit per universal joint of the chain whose axes meet away from B_i (ik.py's rule);
-then one bit per three consecutive revolute rows whose axes meet at B_i (a spherical coupling):
-the sign of (z_k × z_k+1) · z_k+2, which vanishes only where the three axes are coplanar.
+ik.LegSolver does), one bit per feature of the chain found from its geometry at q = 0:
+- an elbow, two consecutive parallel revolute axes k, k+1 at a distance, B_i not on axis k+1:
+  the sign of ((o_k+1 − o_k) × (x_B − o_k+1)) · z_k (which side of the plane of the two axes B_i
+  is on; it changes only where B_i crosses that plane, a leg singularity);
+- a universal joint whose axes meet away from B_i: ik.py's rule;
+- three consecutive revolute rows whose axes meet at B_i (a spherical coupling): the sign of
+  (z_k × z_k+1) · z_k+2, which vanishes only where the three axes are coplanar.
 """
 
-import itertools
 import math
 
 import numpy as np
@@ -48,6 +50,20 @@ def _spherical_triples(rows, m, scale):
     return triples
 
 
+def _elbows(rows, m, scale):
+    """0-based k of consecutive parallel revolute rows k, k+1 at a distance, B_i not on axis k+1."""
+    axes, origins = chain_frames(rows, [0.0] * len(rows))
+    b = np.array(origins[m - 1])
+    out = []
+    for k in range(min(len(rows), m) - 1):
+        offset = np.array(origins[k + 1]) - np.array(origins[k])
+        if rows[k]["type"] == rows[k + 1]["type"] == "R" and np.linalg.norm(np.cross(axes[k], axes[k + 1])) < 1e-9 \
+                and np.linalg.norm(np.cross(axes[k], offset)) > AT_POINT * scale \
+                and not _through(axes[k + 1], origins[k + 1], b, scale):
+            out.append(k)
+    return out
+
+
 def _through(axis, origin, point, scale):
     r = np.asarray(point) - np.asarray(origin)
     return np.linalg.norm(np.cross(axis, r)) < AT_POINT * scale
@@ -74,7 +90,7 @@ class FullFrameLegSolver:
         self.pairs = [k for k in universal_pairs(self.chain)
                       if np.linalg.norm(np.array(origins[k + 1]) - b0) > AT_POINT * scale]
         self.triples = _spherical_triples(self.chain, m, scale)
-        self.rows6 = None
+        self.elbows = _elbows(self.chain, m, scale)
         self.home, self.branch = None, None
 
     def target(self, position, rotation):
@@ -123,14 +139,12 @@ class FullFrameLegSolver:
 
     def signature(self, q, jac, frames, point):
         """Branch signature (module docstring) of the solution ``q``."""
-        sig = int(np.linalg.det(jac[self.rows6]) > 0)
         axes = [np.array([rot[0][2], rot[1][2], rot[2][2]]) for rot, _ in frames]
         origins = [np.array(org) for _, org in frames]
-        for bit, k in enumerate(self.pairs):
-            sig |= int(np.dot(np.cross(axes[k], point - origins[k + 1]), axes[k + 1]) > 0) << (1 + bit)
-        for bit, k in enumerate(self.triples):
-            sig |= int(np.dot(np.cross(axes[k], axes[k + 1]), axes[k + 2]) > 0) << (1 + len(self.pairs) + bit)
-        return sig
+        bits = [np.dot(np.cross(origins[k + 1] - origins[k], point - origins[k + 1]), axes[k]) for k in self.elbows]
+        bits += [np.dot(np.cross(axes[k], point - origins[k + 1]), axes[k + 1]) for k in self.pairs]
+        bits += [np.dot(np.cross(axes[k], axes[k + 1]), axes[k + 2]) for k in self.triples]
+        return sum(int(v > 0) << bit for bit, v in enumerate(bits))
 
     def with_home(self, home, branch=None):
         """This solver with the assembly mode of the home solution ``home`` (all chain joints)."""
@@ -138,8 +152,6 @@ class FullFrameLegSolver:
         other.__dict__.update(self.__dict__)
         other.home = [float(v) for v in home]
         _, jac, aux = self._linearise((np.zeros(3), np.eye(3)), other.home)
-        other.rows6 = max(itertools.combinations(range(6), self.n), key=lambda r: abs(np.linalg.det(jac[list(r)])))
-        other.rows6 = list(other.rows6)
         other.branch = other.signature(other.home, jac, *aux) if branch is None else int(branch)
         return other
 
@@ -167,11 +179,9 @@ class FullFrameLegSolver:
         return q, kappa, [float(v) for v in pinv.ravel()]
 
     def branch_names(self, diff):
-        names = ["the sign of det of the leg frame Jacobian (elbow)"] if diff & 1 else []
-        names += [f"the universal joint {k + 1}-{k + 2} branch" for b, k in enumerate(self.pairs) if diff & (2 << b)]
-        names += [f"the spherical coupling {k + 1}-{k + 3} branch" for b, k in enumerate(self.triples)
-                  if diff & (2 << (len(self.pairs) + b))]
-        return " and ".join(names)
+        names = ([f"the elbow {k + 1}-{k + 2}" for k in self.elbows] + [f"the universal joint {k + 1}-{k + 2} branch"
+                 for k in self.pairs] + [f"the spherical coupling {k + 1}-{k + 3} branch" for k in self.triples])
+        return " and ".join(name for bit, name in enumerate(names) if diff & (1 << bit)) or "the branch"
 
     def check_limits(self, q):
         for j, lim in enumerate(self.limits):

@@ -18,6 +18,7 @@ import numpy as np
 
 from pkm_dynamics.core.errors import StateError
 from pkm_dynamics.kinematics.chain import coupling_point_kinematics, joint_motion, mdh_offset  # noqa: F401 (URDF)
+from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import LegSolver
 from pkm_dynamics.kinematics.leg_ik import least_squares_step, newton
 
@@ -95,11 +96,15 @@ class LegChains:
             free = [i for i, c in enumerate("xyz") if c in d.platform_dof]
             home_p = np.asarray(v.home_position, float)
             home_r = np.asarray(v.home_rotation, float)
+            if d.full_frame:
+                cold = full_frame_solvers(d, v, math.inf)
+            else:
+                cold = [LegSolver(leg_ik, None, leg.base_rotation, leg.base_position, leg.coupling, free, self.n_leg,
+                                  i, math.inf, v.chain[:self.n_leg]) for i, leg in enumerate(v.legs)]
             solvers = []
-            for i, leg in enumerate(v.legs):
-                s = LegSolver(leg_ik, None, leg.base_rotation, leg.base_position, leg.coupling, free, self.n_leg, i,
-                              math.inf, v.chain[:self.n_leg])
-                q_home, _ = s.solve(s.target(home_p, home_r), [float(x) for x in leg.ik_seed])
+            for s, leg in zip(cold, v.legs):
+                target = s.target(home_p, home_r)
+                q_home, _ = s.solve(target, s.start(target, [float(x) for x in leg.ik_seed]))
                 solvers.append(s.with_home(q_home))
             self._solvers = solvers
         return self._solvers
@@ -112,11 +117,15 @@ class LegChains:
 
     def solve_legs(self, position, rotation, seeds=None):
         """Leg joint positions (n_legs, coupling_joint-1) of a platform pose, each leg from its
-        ``ik_seed`` (or from ``seeds``, e.g. the previous pose's solution)."""
+        ``ik_seed`` (or from ``seeds``, e.g. the previous pose's solution; full-frame legs solve all
+        chain joints for the last frame and return the leg joints)."""
         position, rotation = np.asarray(position, float), np.asarray(rotation, float)
-        return np.array([self.solve_leg(i, position + rotation @ leg.coupling,
-                                        leg.ik_seed if seeds is None else seeds[i])
-                         for i, leg in enumerate(self.values.legs)])
+        out = []
+        for s, leg, seed in zip(self.solvers, self.values.legs, seeds if seeds is not None else [None] * len(self.bases)):
+            target = s.target(position, rotation)
+            start = s.start(target, [float(x) for x in (leg.ik_seed if seed is None else seed)])
+            out.append(np.array(s.solve(target, start)[0][:self.n_leg], dtype=float))
+        return np.array(out)
 
     @property
     def attachments(self):

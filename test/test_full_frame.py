@@ -1,0 +1,228 @@
+"""Full-frame legs (robot-definition.md "Extensions beyond the method restriction", coupling_euler):
+the definition checks, and the generated model of two robots outside config/robots checked against
+the independent Pinocchio reference (test/pkm_reference, its own frame IK and RNEA on the whole
+leg chain) and against the power balance, on random IK-consistent states."""
+
+import copy
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics.definition.robot import load_definition, load_definition_text
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_reference.states import Trajectory, random_gravity, random_state
+
+ROBOTS = Path(__file__).resolve().parent / "robots" / "full_frame"
+SCHOENFLIES = ROBOTS / "4RUU.yaml"
+HEXAPOD = ROBOTS / "6RRRRRR.yaml"
+# the links the method's restriction leaves out: the universal-joint crosses at the platform
+# (4-RUU body 4) and the two wrist links (6-RRRRRR bodies 4 and 5)
+EXTRA_LINKS = {"4RUU": [3], "6RRRRRR": [3, 4]}
+RTOL = 1e-9
+H = 1e-3
+
+
+def _data(path=SCHOENFLIES):
+    return yaml.safe_load(path.read_text())
+
+
+def _load(data):
+    return load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/T4RUU.yaml")
+
+
+def _problems(data):
+    with pytest.raises(DefinitionError) as exc:
+        _load(data)
+    return exc.value.problems
+
+
+def test_definition_reads_coupling_euler():
+    d = _load(_data())
+    assert d.full_frame and d.n_leg_joints == 4 and d.n_chain_joints == 5
+    r = d.values().legs[1].coupling_rotation
+    assert np.allclose(r, [[0, -1, 0], [1, 0, 0], [0, 0, 1]], atol=1e-15)      # zyx [pi/2, 0, 0]
+    plain = load_definition("config/robots/delta.yaml")
+    assert not plain.full_frame and "coupling_frame" not in plain.structure()
+
+
+def test_coupling_euler_on_every_leg_or_none():
+    data = _data()
+    del data["legs"][2]["coupling_euler"]
+    assert any(p.startswith("legs[2].coupling_euler: missing") for p in _problems(data)), _problems(data)
+
+
+def test_without_coupling_euler_the_restriction_holds():
+    data = _data()
+    for leg in data["legs"]:
+        del leg["coupling_euler"]
+    assert any(p.startswith("coupling_joint: method restriction (Job 2018, §5.5.1)") for p in _problems(data))
+
+
+def test_coupling_rows_must_pass_through_the_coupling_point():
+    data = _data()
+    data["chain"][4]["d"] = 0.01
+    data["chain"][4]["type"] = "P"
+    problems = _problems(data)
+    assert any(p.startswith("chain[4].d: with coupling_euler the rows from the coupling joint (5) on must have "
+                            "b = d = r = 0") for p in problems), problems
+    assert any(p.startswith("chain[4].type: with coupling_euler") for p in problems), problems
+
+
+def test_seed_and_angles_checked_with_key_paths():
+    data = _data()
+    data["legs"][0]["ik_seed"] = [0.1, 0.2, 0.3]
+    data["legs"][1]["coupling_euler"] = [0, "foo", 0]
+    problems = _problems(data)
+    assert any(p.startswith("legs[0].ik_seed: expected coupling_joint-1 = 4 numbers (joints 1 .. 4) or all 5 chain "
+                            "joints, got 3") for p in problems), problems
+    assert any(p.startswith("legs[1].coupling_euler[1]: unknown name") for p in problems), problems
+    seed_of_leg_joints = _data()
+    for leg in seed_of_leg_joints["legs"]:
+        leg["ik_seed"] = leg["ik_seed"][:4]
+    _load(seed_of_leg_joints)
+
+
+@pytest.fixture(scope="module", params=[SCHOENFLIES, HEXAPOD], ids=lambda p: p.stem)
+def robot(request):
+    d = load_definition(request.param)
+    g = random_gravity(np.random.default_rng(11))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator yet)
+        model = load_model(str(request.param)).with_values(gravity=list(g))
+    return request.param.stem, d, model, g
+
+
+def _compare(model, ref, d, states):
+    """Max relative deviation of efforts, wrench, leg motion and J_s^qa from the reference."""
+    m = d.n_leg_joints
+    worst = 0.0
+    for s in states:
+        o = ref.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        assert np.max(np.abs(o["leg_joint_torques"][:, m:])) < 1e-12     # massless coupling rows
+        for ours, theirs in ((r.actuator_efforts, o["actuator_efforts"]), (r.platform_wrench, o["platform_wrench"]),
+                             (r.leg_joint_positions, o["leg_joint_positions"][:, :m]),
+                             (r.leg_joint_velocities, o["leg_joint_velocities"][:, :m]),
+                             (r.leg_joint_accelerations, o["leg_joint_accelerations"][:, :m]),
+                             (r.inverse_jacobian, o["inverse_jacobian"])):
+            worst = max(worst, float(np.max(np.abs(ours - theirs)) / np.max(np.abs(theirs))))
+    return worst
+
+
+def _states(d, values, n=12, seed=5):
+    rng = np.random.default_rng(seed)
+    return [random_state(values, d.platform_dof, rng) for _ in range(n)]
+
+
+def test_against_the_pinocchio_reference(robot):
+    name, d, model, g = robot
+    values = d.values(gravity=g)
+    worst = _compare(model, ReferenceModel(d, values), d, _states(d, values))
+    print(f"\n{name}: max relative deviation from the Pinocchio reference {worst:.2e}")
+    assert worst < RTOL
+
+
+def _perturbed_links(values, indices):
+    """Link overrides with the inertia of ``indices`` scaled and tilted (still positive definite)."""
+    out = [None] * len(values.links)
+    for k in indices:
+        b = values.links[k]
+        out[k] = {"inertia": (np.asarray(b.inertia) * 4.0 + np.trace(b.inertia) * np.eye(3)).tolist()}
+    return out
+
+
+def test_the_reference_sees_the_extra_links(robot):
+    """The check can fail: with the extra links' inertia perturbed in the model only, the reference
+    disagrees far beyond the tolerance."""
+    name, d, model, g = robot
+    values = d.values(gravity=g)
+    perturbed = model.with_values(links=_perturbed_links(values, EXTRA_LINKS[name]))
+    worst = _compare(perturbed, ReferenceModel(d, values), d, _states(d, values, n=4))
+    print(f"\n{name}: extra links' inertia perturbed: deviation {worst:.2e}")
+    assert worst > 1e3 * RTOL
+
+
+def _power_residual(model, ref, traj):
+    powers, rates = [], []
+    for t in np.linspace(0.0, 2.0, 7):
+        s = traj(t)
+        r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        powers.append(float(r.actuator_efforts @ r.actuator_velocities))
+        e = []
+        for k in (-2, -1, 1, 2):
+            u = traj(t + k * H)
+            o = ref.inverse_dynamics(u["position"], u["quaternion"], u["v"], u["w"], u["a"], u["dw"])
+            e.append(sum(ref.energy(o["leg_joint_positions"], o["leg_joint_velocities"], u["position"],
+                                    u["rotation"], u["v"], u["w"])))
+        rates.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * H))
+    powers, rates = np.array(powers), np.array(rates)
+    assert np.max(np.abs(powers)) > 1e-3
+    return float(np.max(np.abs(powers - rates)) / np.max(np.abs(powers)))
+
+
+def test_power_balance(robot):
+    """τ_a·q̇_a = d/dt (T + U) (Pinocchio energies of the whole leg chains and the platform)."""
+    name, d, model, g = robot
+    values = d.values(gravity=g)
+    ref = ReferenceModel(d, values)
+    traj = Trajectory(values, d.platform_dof, amplitude=0.02, angle=np.radians(5.0), seed=3)
+    res = _power_residual(model, ref, traj)
+    perturbed = _power_residual(model.with_values(links=_perturbed_links(values, EXTRA_LINKS[name])), ref, traj)
+    print(f"\n{name}: power balance residual {res:.2e}; with the extra links' inertia perturbed {perturbed:.2e}")
+    assert res < 1e-6
+    assert perturbed > 1e-5      # the balance sees the extra links too
+
+
+def test_terms_and_regressor_agree_with_the_wrench(robot):
+    name, d, model, g = robot
+    s = _states(d, d.values(gravity=g), n=1, seed=9)[0]
+    r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+    mass, c, grav = model.dynamics_terms(s["position"], s["quaternion"], s["v"], s["w"])
+    sdd = np.concatenate([s["a"], s["dw"]])[[("x", "y", "z", "rx", "ry", "rz").index(a) for a in d.platform_dof]]
+    assert np.allclose(mass @ sdd + c + grav, r.platform_wrench, rtol=1e-10, atol=1e-10)
+    y, _ = model.regressor(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+    assert np.allclose(y @ model.dynamics_parameters(), r.platform_wrench, rtol=1e-10, atol=1e-10)
+
+
+def test_batch_equals_single_states(robot):
+    name, d, model, g = robot
+    states = _states(d, d.values(gravity=g), n=3, seed=13)
+    stack = {k: np.array([s[k] for s in states]) for k in ("position", "quaternion", "v", "w", "a", "dw")}
+    batch = model.inverse_dynamics(stack["position"], stack["quaternion"], stack["v"], stack["w"], stack["a"],
+                                   stack["dw"])
+    for k, s in enumerate(states):
+        one = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-12)
+
+
+def test_c_evaluator_refuses_and_the_numpy_fallback_says_why():
+    with pytest.raises(ArtifactError, match="full-frame legs .coupling_euler. are not supported by the C evaluator"):
+        load_model(str(SCHOENFLIES), backend="c")
+    with pytest.warns(Warning, match="using the NumPy fallback backend"):
+        model = load_model(str(SCHOENFLIES))
+    assert model.backend == "python"
+
+
+def test_the_assembly_mode_of_ik_seed_is_kept():
+    """A start in the other elbow at home lands back in the mode of ik_seed (one retry from home),
+    as for the coupling-point IK."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = load_model(str(SCHOENFLIES))
+    solver = model._solvers[0]
+    home = solver.home
+    target = solver.target(model.home_position, model.values.home_rotation)
+    other = copy.copy(home)
+    other[1] = -home[1]          # the mirrored elbow of the planar R-R part
+    q, _ = solver.solve(target, other)
+    assert np.allclose(q, home, atol=1e-9)
+    assert solver.elbows == [0] and solver.pairs == [1]         # the planar R-R elbow, the lower cross
+    flipped = copy.copy(solver)
+    flipped.branch = solver.branch ^ 1
+    with pytest.raises(Exception, match="another assembly mode"):
+        flipped.solve(target, home)
