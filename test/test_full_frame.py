@@ -189,6 +189,15 @@ def test_terms_and_regressor_agree_with_the_wrench(robot):
     assert np.allclose(y @ model.dynamics_parameters(), r.platform_wrench, rtol=1e-10, atol=1e-10)
 
 
+def test_forward_dynamics_inverts_the_inverse_dynamics(robot):
+    name, d, model, g = robot
+    s = _states(d, d.values(gravity=g), n=1, seed=17)[0]
+    r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+    f = model.forward_dynamics(s["position"], s["quaternion"], s["v"], s["w"], r.actuator_efforts)
+    assert np.allclose(f.linear_acceleration, s["a"], atol=1e-9) and np.allclose(f.angular_acceleration, s["dw"],
+                                                                                  atol=1e-9)
+
+
 def test_batch_equals_single_states(robot):
     name, d, model, g = robot
     states = _states(d, d.values(gravity=g), n=3, seed=13)
@@ -226,3 +235,17 @@ def test_the_assembly_mode_of_ik_seed_is_kept():
     flipped.branch = solver.branch ^ 1
     with pytest.raises(Exception, match="another assembly mode"):
         flipped.solve(target, home)
+
+
+def test_exports_that_do_not_handle_them_refuse(tmp_path):
+    from pkm_dynamics.export import ExportError, export
+    from pkm_dynamics.export.mjcf import mjcf_text
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for lang in ("c", "matlab"):
+            with pytest.raises(ExportError, match="full-frame legs"):
+                export(str(SCHOENFLIES), lang, tmp_path / lang)
+    d = load_definition(SCHOENFLIES)
+    with pytest.raises(DefinitionError, match="full-frame legs have no MJCF layout"):
+        mjcf_text(d)

@@ -28,6 +28,9 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     from pkm_dynamics.export.model_source import load_source
 
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
+    if src.definition.full_frame:       # the exports run the C evaluator's coupling-point IK
+        raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
+                          "supported yet (the evaluator's IK solves the coupling point only)")
     if lang == "c":
         from pkm_dynamics.export.c_project import write_project
 
