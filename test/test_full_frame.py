@@ -249,3 +249,19 @@ def test_exports_that_do_not_handle_them_refuse(tmp_path):
     d = load_definition(SCHOENFLIES)
     with pytest.raises(DefinitionError, match="full-frame legs have no MJCF layout"):
         mjcf_text(d)
+
+
+def test_base_parameters_give_the_same_efforts():
+    """DynPar 3 (base parameters, regrouped on random states with the full-frame IK) against DynPar 2."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        two, three = load_model(str(SCHOENFLIES)), load_model(str(SCHOENFLIES), parameters=3)
+    info = three.info["base_parameters"]
+    assert 0 < info["count"] < info["of"] and info["regrouping_residual"] < 1e-9
+    for s in _states(two.definition, two.values, n=3, seed=21):
+        a = two.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        b = three.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        assert np.allclose(b.actuator_efforts, a.actuator_efforts, rtol=1e-9, atol=1e-9)
+        y, names = three.regressor(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"], base=True)
+        assert np.allclose(y @ np.array([three.base_parameters[n] for n in names]), a.platform_wrench,
+                           rtol=1e-9, atol=1e-9)

@@ -41,12 +41,19 @@ class GeneratedFunctions:
         self.params = parameter_vector(names, parameter_values(definition, values))
         lin_free = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
         n_t = definition.n_leg_joints
-        self.solvers = [LegSolver(module.leg_ik, self.params, leg.base_rotation, leg.base_position, leg.coupling,
-                                  lin_free, n_t, i, MAX_CONDITION) for i, leg in enumerate(values.legs)]
+        if definition.full_frame:       # all chain joints for the last frame; the terms take J_B⁺
+            from pkm_dynamics.kinematics.full_frame import full_frame_solvers
+
+            self.solvers = full_frame_solvers(definition, values, MAX_CONDITION)
+        else:
+            self.solvers = [LegSolver(module.leg_ik, self.params, leg.base_rotation, leg.base_position, leg.coupling,
+                                      lin_free, n_t, i, MAX_CONDITION) for i, leg in enumerate(values.legs)]
         pos = [float(x) for x in values.home_position]
         rot = [[float(x) for x in row] for row in values.home_rotation]
-        self.home = [s.solve(s.target(pos, rot), [float(x) for x in leg.ik_seed])[0]
-                     for s, leg in zip(self.solvers, values.legs)]
+        self.home = []
+        for s, leg in zip(self.solvers, values.legs):
+            target = s.target(pos, rot)
+            self.home.append(s.solve(target, s.start(target, [float(x) for x in leg.ik_seed]))[0])
 
     def regressor_samples(self, n_states, rng):
         """Stacked regressor rows (n_states·dof, n_params) at random IK-consistent states near home."""
@@ -55,15 +62,18 @@ class GeneratedFunctions:
 
         s = random_states(self.definition, self.values, n=n_states, rng=rng)
         rot = quaternion_to_matrix(s.quaternion)
-        q_legs = []
+        q_legs, b_legs = [], []
         for solver, q0 in zip(self.solvers, self.home):
             target = solver.target([s.position[:, i] for i in range(3)],
                                    [[rot[:, i, j] for j in range(3)] for i in range(3)])
-            q_legs.append(solver.solve_batch(target, [np.full(n_states, v) for v in q0])[0])
+            q, _, b = solver.solve_batch_inverse(target, [np.full(n_states, v) for v in q0])
+            q_legs.append(q)
+            b_legs.append(b)
         x = ([rot[:, i, j] for i in range(3) for j in range(3)]
              + [m[:, i] for m in (s.linear_velocity, s.angular_velocity, s.linear_acceleration,
                                   s.angular_acceleration) for i in range(3)])
-        flat = self.module.regressor(np.sin, np.cos, np.sqrt, x, q_legs, self.params)
+        legs = (q_legs, b_legs) if self.definition.full_frame else (q_legs,)
+        flat = self.module.regressor(np.sin, np.cos, np.sqrt, x, *legs, self.params)
         cols = np.array([np.broadcast_to(np.asarray(v, float), (n_states,)) for v in flat])   # (dof·np, N)
         dof = self.definition.dof
         n_par = cols.shape[0] // dof

@@ -58,9 +58,6 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
     if parameters == 3 and fold_values:
         raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
-    if parameters == 3 and definition.full_frame:
-        raise ArtifactError(f"{definition.name}: DynPar 3 (--parameters 3) of full-frame legs (coupling_euler) is "
-                            "not implemented yet; use --parameters 1 or 2")
     values = values or definition.values()
     names = parameter_names(definition, 1 if parameters == 1 else 2)
     numbers = parameter_values(definition, values)
