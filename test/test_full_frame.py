@@ -246,9 +246,67 @@ def test_exports_that_do_not_handle_them_refuse(tmp_path):
         for lang in ("c", "matlab"):
             with pytest.raises(ExportError, match="full-frame legs"):
                 export(str(SCHOENFLIES), lang, tmp_path / lang)
-    d = load_definition(SCHOENFLIES)
-    with pytest.raises(DefinitionError, match="full-frame legs have no MJCF layout"):
-        mjcf_text(d)
+    data = _data()
+    data["chain"].append({"type": "R", "alpha": "pi/2"})     # a universal coupling (rows 5, 6)
+    for leg in data["legs"]:
+        leg["ik_seed"] = leg["ik_seed"][:4]
+    with pytest.raises(DefinitionError, match="a universal coupling of full-frame legs"):
+        mjcf_text(_load(data))
+
+
+def _mujoco_error(mm, md, model, ref, states):
+    """Max relative platform-acceleration error of MuJoCo under our efforts, extrapolated to rigid
+    constraints (two impedances, as test_mujoco.py), and the raw one."""
+    import mujoco
+
+    from pkm_dynamics.export.mjcf import SOLVER, platform_acceleration, qpos_qvel
+
+    d_stiff = SOLVER["solimp"][0]
+    d_soft = 1 - 10 * (1 - d_stiff)
+    m, raw, rigid = model.definition.n_leg_joints, [], []
+    for x in states:
+        res = model.inverse_dynamics(*x)
+        o = ref.inverse_dynamics(*x)
+        acc = []
+        for impedance in (d_stiff, d_soft):
+            mm.eq_solimp[:, 0:2] = impedance
+            md.qpos[:], md.qvel[:] = qpos_qvel(mm, model.definition, model.values, x[0], x[1], x[2], x[3],
+                                               o["leg_joint_positions"][:, :m], o["leg_joint_velocities"][:, :m])
+            md.ctrl[:] = res.actuator_efforts
+            mujoco.mj_forward(mm, md)
+            acc.append(np.concatenate(platform_acceleration(mm, md, model.definition)))
+        e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
+        a_rigid = acc[0] - e_stiff * (acc[1] - acc[0]) / (e_soft - e_stiff)
+        want = np.concatenate(x[4:])
+        raw.append(np.linalg.norm(acc[0] - want) / np.linalg.norm(want))
+        rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))
+    mm.eq_solimp[:, 0:2] = d_stiff
+    return max(rigid), max(raw)
+
+
+def test_mujoco_under_our_efforts(robot, tmp_path):
+    """MuJoCo on the exported MJCF (the coupling row a revolute joint: two connects on its axis)
+    reaches the platform acceleration our efforts are for; with the extra links' inertia perturbed
+    in the MJCF only, it does not."""
+    mujoco = pytest.importorskip("mujoco")
+    from pkm_dynamics.export.mjcf import export_mjcf
+    from pkm_dynamics.kinematics.trajectory import random_states
+
+    name, d, model, g = robot
+    ref = ReferenceModel(d, model.values)
+    st = random_states(d, model.values, n=6, rng=7)
+    states = [[a[k] for a in st.arrays()] for k in range(6)]
+    errors = {}
+    for label, values in (("as defined", model.values),
+                          ("perturbed", model.with_values(links=_perturbed_links(model.values,
+                                                                                 EXTRA_LINKS[name])).values)):
+        mm = mujoco.MjModel.from_xml_path(str(export_mjcf(d, values, tmp_path / label.replace(" ", "_"))))
+        errors[label] = _mujoco_error(mm, mujoco.MjData(mm), model, ref, states)
+    print(f"\nMUJOCO {name}: platform acceleration rel. error extrapolated to rigid constraints "
+          f"{errors['as defined'][0]:.3g} (raw {errors['as defined'][1]:.3g}); with the extra links' inertia "
+          f"perturbed {errors['perturbed'][0]:.3g}")
+    assert errors["as defined"][0] < 5e-5 and errors["as defined"][1] < 1e-2
+    assert errors["perturbed"][0] > 10 * errors["as defined"][0]
 
 
 def test_base_parameters_give_the_same_efforts():

@@ -20,7 +20,11 @@ pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xm
   revolute couplings of a 3T1R robot) keep the platform from tilting; cut to point constraints
   they would leave it free, so this guidance, which does no work, is given directly;
 - the loops closed by ``<equality><connect site1 site2>`` at the coupling points (a site at the
-  origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform);
+  origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform); a
+  full-frame leg (``coupling_euler``) with one coupling row is a revolute joint between its last
+  body and the platform: a second connect at :data:`HINGE_ARM` along that axis (on the leg, the
+  last row's z axis; on the platform, z of the coupling frame). The coupling rows stay massless
+  and out of the model, as for the other robots;
 - the definition's optional joint ``limits`` as joint ``range`` (MuJoCo enforces them by soft
   limit constraints; the library refuses such a state instead);
 - a ``motor`` (gear 1, no control limit) on every active joint, named after the actuator; no
@@ -46,6 +50,7 @@ from pkm_dynamics.kinematics.chain import row_transform
 from pkm_dynamics.kinematics.leg_frames import LegChains
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
+HINGE_ARM = 0.05          # m: the second point on a full-frame leg's coupling axis
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
           "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
 
@@ -62,6 +67,20 @@ def _nums(xs):
 def home_ik(definition, values):
     """Leg joints (n_legs, n) at home from ``ik_seed`` (the numeric leg IK of kinematics/)."""
     return LegChains(definition, values).solve_legs(values.home_position, values.home_rotation)
+
+
+def _coupling_hinge(definition):
+    """True for full-frame legs with one coupling row (a revolute joint between the last leg body and
+    the platform: two connects on its axis); other full-frame couplings are a DefinitionError, except
+    three rows through B_i (a spherical joint: the one connect at B_i, as for the other robots)."""
+    if not definition.full_frame:
+        return False
+    rows = len(definition.chain) - definition.n_leg_joints
+    if rows == 2:
+        raise DefinitionError([f"coupling_joint: a universal coupling of full-frame legs (rows "
+                               f"{definition.coupling_joint} .. {len(definition.chain)}) has no MJCF layout yet "
+                               "(MuJoCo has no equality constraint for it)"], definition.source)
+    return rows == 1
 
 
 def _inertial(parent, body):
@@ -93,8 +112,10 @@ def _add_leg(world, definition, values, i, q_home):
         if j < len(limits) and limits[j] is not None:
             joint.set("range", _nums(limits[j]))               # autolimits: a limited joint
         parent = body
-    _, p_c = row_transform(values.chain[n], 0.0)
+    r_c, p_c = row_transform(values.chain[n], 0.0)
     ET.SubElement(parent, "site", name=f"leg{i + 1}_coupling", pos=_nums(p_c))
+    if _coupling_hinge(definition):      # a point on the coupling axis, HINGE_ARM from B_i
+        ET.SubElement(parent, "site", name=f"leg{i + 1}_axis", pos=_nums(p_c + HINGE_ARM * r_c[:, 2]))
 
 
 def _add_platform(world, definition, values):
@@ -113,6 +134,9 @@ def _add_platform(world, definition, values):
     _inertial(body, values.platform)
     for i, leg in enumerate(values.legs):
         ET.SubElement(body, "site", name=f"platform_coupling{i + 1}", pos=_nums(leg.coupling))
+        if _coupling_hinge(definition):
+            axis = np.asarray(leg.coupling_rotation, float)[:, 2]
+            ET.SubElement(body, "site", name=f"platform_axis{i + 1}", pos=_nums(leg.coupling + HINGE_ARM * axis))
 
 
 def mjcf_text(definition, values=None):
@@ -122,9 +146,7 @@ def mjcf_text(definition, values=None):
     if any(c in ("rx", "ry") for c in free) and len(free) != 6:
         raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
                                "rotate about x/y)"], definition.source)
-    if definition.full_frame:
-        raise DefinitionError(["legs[0].coupling_euler: full-frame legs have no MJCF layout yet (the loop "
-                               "closure would need the frame, not only the coupling point)"], definition.source)
+    hinge = _coupling_hinge(definition)
     q_home = home_ik(definition, values)
     dt = SOLVER["timestep"]
     root = ET.Element("mujoco", model=definition.name)
@@ -142,6 +164,9 @@ def mjcf_text(definition, values=None):
     for i in range(len(values.legs)):
         ET.SubElement(eq, "connect", name=f"loop{i + 1}", site1=f"leg{i + 1}_coupling",
                       site2=f"platform_coupling{i + 1}", solref=solref, solimp=solimp)
+        if hinge:
+            ET.SubElement(eq, "connect", name=f"loop{i + 1}_axis", site1=f"leg{i + 1}_axis",
+                          site2=f"platform_axis{i + 1}", solref=solref, solimp=solimp)
     act = ET.SubElement(root, "actuator")
     for i, leg in enumerate(values.legs):
         ET.SubElement(act, "motor", name=definition.actuator_names[i],
