@@ -323,3 +323,13 @@ def test_base_parameters_give_the_same_efforts():
         y, names = three.regressor(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"], base=True)
         assert np.allclose(y @ np.array([three.base_parameters[n] for n in names]), a.platform_wrench,
                            rtol=1e-9, atol=1e-9)
+
+
+def test_info_says_what_kind_of_robot_it_is(capsys):
+    from pkm_dynamics.cli.main import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["info", str(SCHOENFLIES)]) == 0
+    assert "full frame, beyond Job 2018's restriction (coupling_euler): 4 joints with mass before the coupling " \
+           "joint for 3 translational DOF, the IK solves all 5 chain joints" in capsys.readouterr().out

@@ -142,6 +142,11 @@ def cmd_info(args):
           f"  inverse Jacobian J      {oc['inverse_jacobian']}\n"
           f"  M, c, g                 {oc['dynamics_terms']}\n"
           f"  leg IK step             {oc['leg_ik']}")
+    if model.definition.full_frame:
+        d = model.definition
+        print(f"legs         full frame, beyond Job 2018's restriction (coupling_euler): {d.n_leg_joints} joints with "
+              f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
+              f"{d.n_chain_joints} chain joints")
     form = info.get("parameter_form", 2)
     print(f"parameters   DynPar {form}"
           + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",
