@@ -43,7 +43,8 @@ def test_chain_transforms_match_the_elementary_product():
         dq[j] = eps
         plus, minus = chain.chain_transforms(rows, list(q + dq))[-1], chain.chain_transforms(rows, list(q - dq))[-1]
         assert np.allclose(jac[:3, j], (np.array(plus[1]) - np.array(minus[1])) / (2 * eps), atol=1e-8)
-        w = (np.array(plus[0]) - np.array(minus[0])) / (2 * eps) @ np.array(chain.chain_transforms(rows, list(q))[-1][0]).T
+        rot = np.array(chain.chain_transforms(rows, list(q))[-1][0])
+        w = (np.array(plus[0]) - np.array(minus[0])) / (2 * eps) @ rot.T
         assert np.allclose(jac[3:, j], [w[2, 1], w[0, 2], w[1, 0]], atol=1e-8)
 
 

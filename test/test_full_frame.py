@@ -194,8 +194,8 @@ def test_forward_dynamics_inverts_the_inverse_dynamics(robot):
     s = _states(d, d.values(gravity=g), n=1, seed=17)[0]
     r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
     f = model.forward_dynamics(s["position"], s["quaternion"], s["v"], s["w"], r.actuator_efforts)
-    assert np.allclose(f.linear_acceleration, s["a"], atol=1e-9) and np.allclose(f.angular_acceleration, s["dw"],
-                                                                                  atol=1e-9)
+    assert np.allclose(f.linear_acceleration, s["a"], atol=1e-9)
+    assert np.allclose(f.angular_acceleration, s["dw"], atol=1e-9)
 
 
 def test_batch_equals_single_states(robot):

@@ -270,13 +270,15 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
 
     py_parts, c_parts = [], []
 
+    # C: per leg n_t joints and B⁻¹ (n_t²), or all chain joints and J_B⁺ (6 per joint) for full-frame legs
+    c_leg_layout = (n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))
+
     def emit(name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
         for subs in (param_subs, fold_map(leg_index)):
             if subs:
                 block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
                 outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
-        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature,
-                                      *((n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))))
+        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature, *c_leg_layout)
         py_parts.append(py)
         c_parts.append(c)
 

@@ -34,6 +34,7 @@ from pkm_dynamics.kinematics.chain import chain_frames
 from pkm_dynamics.kinematics.leg_ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,  # noqa: F401
                                             newton, solve_small)
 
+
 def det_small(b):
     """det of a 2x2 or 3x3 nested list (floats or arrays)."""
     if len(b) == 2:

@@ -121,7 +121,8 @@ class LegChains:
         chain joints for the last frame and return the leg joints)."""
         position, rotation = np.asarray(position, float), np.asarray(rotation, float)
         out = []
-        for s, leg, seed in zip(self.solvers, self.values.legs, seeds if seeds is not None else [None] * len(self.bases)):
+        seeds = [None] * len(self.bases) if seeds is None else seeds
+        for s, leg, seed in zip(self.solvers, self.values.legs, seeds):
             target = s.target(position, rotation)
             start = s.start(target, [float(x) for x in (leg.ik_seed if seed is None else seed)])
             out.append(np.array(s.solve(target, start)[0][:self.n_leg], dtype=float))
