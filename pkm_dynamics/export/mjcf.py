@@ -1,7 +1,8 @@
 """MuJoCo model (MJCF) of a robot definition: an independent simulator to check the dynamics against.
 
 Built from the definition's *numbers* (``definition.values()``) only; it shares no code with the
-generator or the runtime. Layout of ``DIR/<name>.xml``:
+generator or the runtime dynamics (the home configuration comes from the numeric leg kinematics of
+pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xml``:
 
 - every leg i a chain of bodies ``leg<i>_body<j>`` (j = 1 .. coupling_joint-1), body j placed in
   body j-1 (the first in the world, premultiplied by the leg base frame A_i) by the whole MDH row
@@ -19,7 +20,11 @@ generator or the runtime. Layout of ``DIR/<name>.xml``:
   revolute couplings of a 3T1R robot) keep the platform from tilting; cut to point constraints
   they would leave it free, so this guidance, which does no work, is given directly;
 - the loops closed by ``<equality><connect site1 site2>`` at the coupling points (a site at the
-  origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform);
+  origin of frame ``coupling_joint`` on the last leg body, one at B_i on the platform); a
+  full-frame leg (``coupling_euler``) with one coupling row is a revolute joint between its last
+  body and the platform: a second connect at :data:`HINGE_ARM` along that axis (on the leg, the
+  last row's z axis; on the platform, z of the coupling frame). The coupling rows stay massless
+  and out of the model, as for the other robots;
 - the definition's optional joint ``limits`` as joint ``range`` (MuJoCo enforces them by soft
   limit constraints; the library refuses such a state instead);
 - a ``motor`` (gear 1, no control limit) on every active joint, named after the actuator; no
@@ -40,15 +45,16 @@ from pathlib import Path
 import numpy as np
 
 from pkm_dynamics.core.checks import TWIST_AXES
-from pkm_dynamics.core.errors import DefinitionError, IKError
+from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.optional import require
+from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.export.output import write_files
-from pkm_dynamics.core.rotations import axis_rotation, matrix_to_quaternion
+from pkm_dynamics.kinematics.chain import row_transform
+from pkm_dynamics.kinematics.leg_frames import LegChains
 
+HINGE_ARM = 0.05          # m: the second point on a full-frame leg's coupling axis
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
           "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
-IK_TOLERANCE = 1e-13       # m, home IK residual of the coupling points
-IK_ITERATIONS = 60
 
 
 def _num(x):
@@ -60,57 +66,23 @@ def _nums(xs):
     return " ".join(_num(x) for x in xs)
 
 
-def row_transform(row, q):
-    """(R, p) of one MDH row with joint variable q added to theta (R) or r (P)."""
-    theta = row["theta"] + (q if row["type"] == "R" else 0.0)
-    r = row["r"] + (q if row["type"] == "P" else 0.0)
-    rz_g, rx_a, rz_t = axis_rotation("z", row["gamma"]), axis_rotation("x", row["alpha"]), axis_rotation("z", theta)
-    rot = rz_g @ rx_a @ rz_t
-    pos = rz_g @ np.array([0.0, 0.0, row["b"]]) + rz_g @ rx_a @ np.array([row["d"], 0.0, r])
-    return rot, pos
-
-
-def _leg_frames(values, leg, q):
-    """Frames 0..n of a leg in frame 0 for joints q (n = len(q)), plus the coupling point."""
-    rot, pos = np.asarray(leg.base_rotation, float), np.asarray(leg.base_position, float)
-    frames = []
-    for j, qj in enumerate(q):
-        r_j, p_j = row_transform(values.chain[j], qj)
-        pos, rot = pos + rot @ p_j, rot @ r_j
-        frames.append((rot, pos))
-    _, p_c = row_transform(values.chain[len(q)], 0.0)
-    return frames, pos + rot @ p_c
-
-
-def _coupling_jacobian(values, leg, q):
-    frames, point = _leg_frames(values, leg, q)
-    cols = []
-    for j, (rot, pos) in enumerate(frames):
-        z = rot[:, 2]
-        cols.append(np.cross(z, point - pos) if values.chain[j]["type"] == "R" else z)
-    return np.array(cols).T, point
-
-
 def home_ik(definition, values):
-    """Leg joints (n_legs, n) at home by Newton from ``ik_seed`` (the numbers of this module only)."""
-    rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
-    home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
-    out = []
-    for i, leg in enumerate(values.legs):
-        q = np.array(leg.ik_seed, dtype=float)
-        target = home_p + home_r @ np.asarray(leg.coupling, float)
-        for _ in range(IK_ITERATIONS):
-            jac, point = _coupling_jacobian(values, leg, q)
-            err = (target - point)[rows]
-            if np.linalg.norm(err) < IK_TOLERANCE:
-                break
-            q = q + np.linalg.lstsq(jac[rows], err, rcond=None)[0]
-        _, point = _coupling_jacobian(values, leg, q)
-        if not np.linalg.norm(target - point) < 1e-9:
-            raise IKError(f"legs[{i}]: the MJCF export's IK does not reach home from ik_seed "
-                          f"(residual {np.linalg.norm(target - point):.3g} m)")
-        out.append(q)
-    return np.array(out)
+    """Leg joints (n_legs, n) at home from ``ik_seed`` (the numeric leg IK of kinematics/)."""
+    return LegChains(definition, values).solve_legs(values.home_position, values.home_rotation)
+
+
+def _coupling_hinge(definition):
+    """True for full-frame legs with one coupling row (a revolute joint between the last leg body and
+    the platform: two connects on its axis); other full-frame couplings are a DefinitionError, except
+    three rows through B_i (a spherical joint: the one connect at B_i, as for the other robots)."""
+    if not definition.full_frame:
+        return False
+    rows = len(definition.chain) - definition.n_leg_joints
+    if rows == 2:
+        raise DefinitionError([f"coupling_joint: a universal coupling of full-frame legs (rows "
+                               f"{definition.coupling_joint} .. {len(definition.chain)}) has no MJCF layout yet "
+                               "(MuJoCo has no equality constraint for it)"], definition.source)
+    return rows == 1
 
 
 def _inertial(parent, body):
@@ -142,8 +114,10 @@ def _add_leg(world, definition, values, i, q_home):
         if j < len(limits) and limits[j] is not None:
             joint.set("range", _nums(limits[j]))               # autolimits: a limited joint
         parent = body
-    _, p_c = row_transform(values.chain[n], 0.0)
+    r_c, p_c = row_transform(values.chain[n], 0.0)
     ET.SubElement(parent, "site", name=f"leg{i + 1}_coupling", pos=_nums(p_c))
+    if _coupling_hinge(definition):      # a point on the coupling axis, HINGE_ARM from B_i
+        ET.SubElement(parent, "site", name=f"leg{i + 1}_axis", pos=_nums(p_c + HINGE_ARM * r_c[:, 2]))
 
 
 def _add_platform(world, definition, values):
@@ -162,6 +136,9 @@ def _add_platform(world, definition, values):
     _inertial(body, values.platform)
     for i, leg in enumerate(values.legs):
         ET.SubElement(body, "site", name=f"platform_coupling{i + 1}", pos=_nums(leg.coupling))
+        if _coupling_hinge(definition):
+            axis = np.asarray(leg.coupling_rotation, float)[:, 2]
+            ET.SubElement(body, "site", name=f"platform_axis{i + 1}", pos=_nums(leg.coupling + HINGE_ARM * axis))
 
 
 def mjcf_text(definition, values=None):
@@ -171,6 +148,7 @@ def mjcf_text(definition, values=None):
     if any(c in ("rx", "ry") for c in free) and len(free) != 6:
         raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
                                "rotate about x/y)"], definition.source)
+    hinge = _coupling_hinge(definition)
     q_home = home_ik(definition, values)
     dt = SOLVER["timestep"]
     root = ET.Element("mujoco", model=definition.name)
@@ -188,6 +166,9 @@ def mjcf_text(definition, values=None):
     for i in range(len(values.legs)):
         ET.SubElement(eq, "connect", name=f"loop{i + 1}", site1=f"leg{i + 1}_coupling",
                       site2=f"platform_coupling{i + 1}", solref=solref, solimp=solimp)
+        if hinge:
+            ET.SubElement(eq, "connect", name=f"loop{i + 1}_axis", site1=f"leg{i + 1}_axis",
+                          site2=f"platform_axis{i + 1}", solref=solref, solimp=solimp)
     act = ET.SubElement(root, "actuator")
     for i, leg in enumerate(values.legs):
         ET.SubElement(act, "motor", name=definition.actuator_names[i],

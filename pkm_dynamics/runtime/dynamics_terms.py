@@ -49,20 +49,23 @@ def dynamics_terms(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), 
 
 def solve_legs(model, data, pos, rot):
     """Leg IK of one state (position 3 floats, R as 3 rows of floats, frame 0) from ``data``'s warm
-    start, with the assembly-mode, condition and limit checks; ``data.q`` moves on success."""
-    q_legs = [s.solve(s.target(pos, rot), q0)[0] for s, q0 in zip(model._solvers, data.q)]
+    start, with the assembly-mode, condition and limit checks; ``data.q`` moves on success. Returns
+    the leg joints, and for full-frame legs (q_legs, J_B⁺ of every leg): the generated terms' input."""
+    legs = [s.solve_inverse(s.target(pos, rot), q0) for s, q0 in zip(model._solvers, data.q)]
+    q_legs = [q for q, _, _ in legs]
     for s, q in zip(model._solvers, q_legs):
         s.check_limits(q)
     data.q = q_legs
-    return q_legs
+    return (q_legs, [b for _, _, b in legs]) if model.definition.full_frame else q_legs
 
 
 def call_generated(model, fn, x, q_legs):
     """A generated function at one state (x: 21 floats [R row-major, v, ω, a, ω̇], the leg joints)
-    as a float array; a non-finite value is a StateError."""
+    as a float array; a non-finite value is a StateError. ``q_legs``: :func:`solve_legs`' result."""
+    legs = q_legs if model.definition.full_frame else (q_legs,)
     try:
         with np.errstate(all="ignore"):
-            out = np.array(fn(math.sin, math.cos, math.sqrt, x, q_legs, model._params), dtype=float)
+            out = np.array(fn(math.sin, math.cos, math.sqrt, x, *legs, model._params), dtype=float)
     except (OverflowError, ZeroDivisionError, ValueError):
         raise StateError(native.NON_FINITE) from None
     if not np.all(np.isfinite(out)):

@@ -215,14 +215,15 @@ def evaluate_numpy(model, q_start, pos, rot, x, one_state):
         efforts = solve_efforts(jinv, pw[..., :model.dof], model.max_condition, one_state)
         for s, q in zip(solvers, q_legs):
             s.check_limits(q) if one_state else s.check_limits_batch(q)
-        q_flat = _rows([v for q in q_legs for v in q], m)
+        q_flat = _rows([v for q in q_legs for v in q[:model._n_t]], m)     # full-frame legs: all chain joints in q
         q_a = q_flat[..., model._active_index]
         qd_a = np.matmul(jinv, np.asarray(x)[..., model._twist_index, None])[..., 0]      # q̇_a = J_s^qa ṡ
         flat = np.concatenate([efforts, q_a, qd_a, pw, jinv.reshape(jinv.shape[:-2] + (-1,)), q_flat], axis=-1)
     if not np.isfinite(flat).all():
         raise StateError(("" if one_state else f"state {first_non_finite(flat)}: ") + native.NON_FINITE)
-    nt, last = model._n_t, q_flat if one_state else q_flat[-1]
-    return flat, [last[i * nt:(i + 1) * nt].tolist() for i in range(len(q_legs))]
+    if one_state:
+        return flat, [[float(v) for v in q] for q in q_legs]
+    return flat, [[float(np.broadcast_to(v, (m,))[-1]) for v in q] for q in q_legs]
 
 
 def _generated_terms(model, lib, cols, q_legs, b_inv, m):

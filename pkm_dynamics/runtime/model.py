@@ -47,6 +47,7 @@ from pkm_dynamics.core.frozen import freeze, read_only, thaw
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, parameter_values,
                                                 parameter_vector)
+from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from pkm_dynamics.runtime import dynamics_terms as terms
 from pkm_dynamics.runtime import forward, native
@@ -113,12 +114,17 @@ class Model:
         """The leg solvers with the home assembly mode, the base parameters and the C evaluator."""
         chain = values.chain[:self._n_t]
         limits = list(getattr(values, "limits", ()) or ())[:self._n_t] or None
-        solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position, leg.coupling,
-                             list(self._lin_free), self._n_t, i, self.max_condition, chain, limits)
-                   for i, leg in enumerate(values.legs)]
+        full_frame = self.definition.full_frame
+        if full_frame:       # all chain joints for the last frame (kinematics/full_frame.py)
+            solvers = full_frame_solvers(self.definition, values, self.max_condition)
+        else:
+            solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position, leg.coupling,
+                                 list(self._lin_free), self._n_t, i, self.max_condition, chain, limits)
+                       for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
-        geometry = native.geometry_vector(self._solvers, self._n_t)     # its home is written by _solve_home
-        lib, self.backend_reason = self._library(backend, len(geometry), library)
+        # its home is written by _solve_home
+        geometry = None if full_frame else native.geometry_vector(self._solvers, self._n_t)
+        lib, self.backend_reason = self._library(backend, len(geometry or ()), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)
         self._solvers = tuple(solvers)
@@ -167,6 +173,13 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
+        if self.definition.full_frame:
+            reason = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
+            if backend == "c":
+                raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
+            warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
+                          native.FallbackWarning, stacklevel=4)
+            return None, reason
         c_library = thaw(self.info.get("c_library"))        # a plain dict: the loader checks its types
         lib, reason = (library, None) if library is not None else native.load_library(self.model_path, c_library)
         reason = reason or native.layout_mismatch(lib, self.out_size, g_size)
@@ -224,7 +237,8 @@ class Model:
         for i, (s, seed) in enumerate(zip(self._solvers, seeds)):
             limit, s.max_condition = s.max_condition, math.inf   # home may be checked against any threshold
             try:
-                sol.append(s.solve(s.target(pos, rot), seed)[0])
+                target = s.target(pos, rot)
+                sol.append(s.solve(target, s.start(target, seed))[0])
             except PkmDynamicsError as exc:
                 raise self._home_error(i, exc) from None
             finally:
