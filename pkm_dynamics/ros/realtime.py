@@ -67,3 +67,47 @@ class CpuLatencyRequest:
         fd, self._fd = self._fd, None
         if fd is not None:
             os.close(fd)
+
+
+class RealtimeKnobs:
+    """The node's two knobs together: the stream threads' SCHED_FIFO ``priority`` (applied by
+    stream.StreamRunner, which reports a refusal) and the CPU latency request held while active;
+    ``status`` says what took effect, for /diagnostics (a refusal is shown, not hidden)."""
+
+    def __init__(self, priority, cpu_dma_latency_us):
+        self.priority = int(priority)
+        self._latency = CpuLatencyRequest(cpu_dma_latency_us)
+        self.latency_refused = ''
+
+    @property
+    def latency_held(self):
+        return self._latency.held
+
+    def hold(self):
+        """Hold the CPU latency request (on activate); a one-line reason if refused, else None."""
+        refused = self._latency.hold()
+        if refused:
+            self.latency_refused = refused
+        return refused
+
+    def release(self):
+        self._latency.release()
+
+    def status(self, priority_refused=''):
+        """{'stream_scheduling': ..., 'cpu_dma_latency': ...} as /diagnostics shows them."""
+        if not self.priority:
+            scheduling = 'normal'
+        elif priority_refused:
+            scheduling = f'normal ({priority_refused})'
+        else:
+            scheduling = f'SCHED_FIFO {self.priority}'
+        latency = self._latency.microseconds
+        if latency < 0:
+            request = 'none'
+        elif self._latency.held:
+            request = f'{latency} us held'
+        elif self.latency_refused:
+            request = f'not held ({self.latency_refused})'
+        else:
+            request = f'{latency} us while active'
+        return {'stream_scheduling': scheduling, 'cpu_dma_latency': request}

@@ -175,3 +175,96 @@ def load(path, model_dir=''):
     """Load the freshly generated model in-process without ever generating here."""
     from pkm_dynamics import load_model
     return load_model(str(path), model_dir=model_dir or None, generate=False)
+
+
+class Regenerator:
+    """The node's ``~/regenerate_model`` service: one request at a time (a second gets BUSY), the
+    generation in a limited child process, the result installed through ``install(base, robot)``
+    (which raises RegenError when the node cannot take it, e.g. it was cleaned up meanwhile).
+
+    ``params()`` returns the node's current validated parameters; ``not_ready()`` a reason why a
+    model cannot be activated now ('' when it can), asked before generating. Definitions sent as text are
+    written to a private temporary folder, created on the first such request and removed by
+    ``close`` (the node's shutdown): no file outlives the node."""
+
+    def __init__(self, params, install, not_ready, stats, logger):
+        import threading
+        self._params, self._install, self._stats, self._logger = params, install, stats, logger
+        self._not_ready = not_ready
+        self._lock = threading.Lock()
+        self._cancel = threading.Event()
+        self._request_dir = None
+
+    def cancel(self):
+        """Kill a running generation (SIGTERM of the node: shutdown never waits for it)."""
+        self._cancel.set()
+
+    def close(self):
+        import shutil
+        self.cancel()
+        with self._lock:             # a running request ends first (cancelled: at once)
+            if self._request_dir is not None:
+                shutil.rmtree(self._request_dir, ignore_errors=True)
+                self._request_dir = None
+
+    def _requests(self):
+        import tempfile
+        if self._request_dir is None:
+            self._request_dir = tempfile.mkdtemp(prefix='pkm_dynamics_requests_')
+        return self._request_dir
+
+    def handle(self, request, cls):
+        """The RegenerateModel response to ``request`` (``cls``: RegenerateModel.Response)."""
+        if not self._params()['allow_regeneration']:
+            return cls(status=cls.DISABLED, message='regeneration is off (parameter '
+                       'allow_regeneration is false); the current model stays active')
+        if not self._lock.acquire(blocking=False):
+            return cls(status=cls.BUSY, message='busy: another regeneration is running; the '
+                       'current model stays active')
+        try:
+            if self._cancel.is_set():
+                return cls(status=cls.FAILED, message='the node is stopping')
+            return self._regenerate(request, cls)
+        finally:
+            self._lock.release()
+
+    def _regenerate(self, request, cls):
+        p = self._params()
+        response = cls()
+        what = 'definition_yaml' if request.definition_yaml else bounded(repr(request.robot), 80)
+        self._stats.regeneration = f'running ({what})'
+        try:
+            refused = self._not_ready() if request.activate else ''
+            if refused:
+                raise RegenError(refused, 'REFUSED')
+            path = prepare(request.robot, request.definition_yaml,
+                           self._requests() if request.definition_yaml else '',
+                           p['definition_dirs'])
+            summary = generate(path, p['model_dir'], p['regeneration_timeout'],
+                               p['regeneration_memory_mib'] * (1 << 20), self._cancel)
+            response.model_path = str(summary.get('model_path', ''))[:400]
+            response.definition_sha256 = str(summary.get('definition_sha256', ''))[:64]
+            response.generation_seconds = float(summary.get('generation_seconds', 0.0))
+            response.weighted_operations = int(summary.get('weighted_operations', 0))
+            msg = f'generated {path.name} in {response.generation_seconds:.2f} s'
+            if request.activate:
+                base = load(path, p['model_dir'])
+                self._install(base, request.robot if not request.definition_yaml else path)
+                response.active = True
+                msg += f'; activated {base.name} ({base.structure_sha256[:12]})'
+            response.success, response.status = True, cls.OK
+            response.message = bounded(msg)
+            self._stats.inc('regenerations_ok')
+            self._stats.regeneration = bounded(f'idle (last ok: {msg})')
+            self._logger.info(f'regeneration: {response.message}')
+        except Exception as exc:  # noqa: BLE001 - the old model stays
+            status = getattr(exc, 'status', 'FAILED')
+            text = str(exc) if isinstance(exc, RegenError) else f'{type(exc).__name__}: {exc}'
+            keep = {k: getattr(response, k) for k in ('model_path', 'definition_sha256',
+                                                       'generation_seconds', 'weighted_operations')}
+            response = cls(status=getattr(cls, status, cls.FAILED), success=False,
+                           message=bounded(f'{text}; the current model stays active'), **keep)
+            self._stats.inc('regenerations_failed')
+            self._stats.regeneration = bounded(f'idle (last failed: {text})')
+            self._logger.warn(f'regeneration failed: {bounded(text, 300)}')
+        return response

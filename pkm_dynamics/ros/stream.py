@@ -1,14 +1,21 @@
 """The stream's hot path on public rclpy APIs only: plain nodes (``<name>_stream``, and one
-``<name>_stream_<lane>`` per further lane; same namespace and context as the main node) that hold
-just the stream subscriptions, each served by its own SingleThreadedExecutor on its own thread.
+``<name>_stream_<lane>`` per further lane; the main node's namespace and context) that hold just
+the stream subscriptions, each served by its own SingleThreadedExecutor on its own thread.
 
 Why separate nodes: an rclpy executor rebuilds its wait set over every entity of every node it
 serves, twice per message (the executor's guard condition fires after each callback). The main
 node has services, parameter services, timers and lifecycle services; serving the stream from
-the same executor cost more per sample than the dynamics. Every idle subscription and every QoS
-event handler on the stream node costs too (measured, README "Threads and performance"), so a
-hot topic gets a lane of its own. (rclpy.experimental.EventsExecutor was tried in its place: see
-the README.)
+the same executor cost more per sample than the dynamics, and a plain relay served by the
+MultiThreadedExecutor missed the latency targets by two orders of magnitude (README "Threads
+and performance", bench/bench_node.py's "relay (executor)" row). Every idle subscription and
+every QoS event handler on the stream node costs too, so a hot topic gets a lane of its own.
+
+Names and remapping: a stream node ignores the process's global ROS arguments
+(``use_global_arguments=False``): ``-r __node:=dyn1`` or a launch file's ``name=`` renames only the
+main node, and the stream nodes take the unique names derived from it. Their topics are the
+main node's resolved names (``Node.resolve_topic_name``), so every remap rule of the main node,
+global or node-targeted (``-r pkm_dynamics:platform/state:=/robot1/state``), applies to every
+input exactly as it would to a subscription of the main node itself.
 
 Lost input is counted from the publication sequence numbers rclpy passes with each message
 (the MessageInfo of a two-argument callback): a gap while the topic has exactly one publisher
@@ -23,7 +30,8 @@ Every callback is wrapped: an exception is logged (throttled), counted in ``erro
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
 callback that does not return. ``priority`` > 0 runs the lane threads under SCHED_FIFO
 (realtime.py); where that is refused, they run at normal priority and ``priority_refused`` says
-why.
+why. ``stop`` destroys everything ``start`` and ``subscribe`` created: the stream nodes, their
+subscriptions, executors and threads.
 """
 import signal
 import sys
@@ -61,13 +69,13 @@ class _Lane:
 
     def __init__(self, parent, name):
         self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
-                                      context=parent.context, start_parameter_services=False)
+                                      context=parent.context, start_parameter_services=False,
+                                      use_global_arguments=False)
         # A new node's only waitables are the QoS event loggers of its /parameter_events
-        # publisher (this node has no parameter services, nothing changes its parameters):
-        # each would be polled in Python for every stream message (README "Threads and
-        # performance").
-        for waitable in list(self.node.waitables):
-            self.node.remove_waitable(waitable)
+        # publisher; nothing changes this node's parameters (no parameter services), so the
+        # publisher goes, and with it the two waitables the executor would poll per message.
+        for pub in list(self.node.publishers):
+            self.node.destroy_publisher(pub)
         self.executor = SingleThreadedExecutor(context=parent.context)
         self.executor.add_node(self.node)
         self.thread = None
@@ -85,7 +93,7 @@ class StreamRunner:
         self.priority_refused = ''        # why set_fifo_priority failed, if it did
         self._lanes = {}
         self.node = self._lane('').node
-        self._log_error = log_error or (lambda text: self.node.get_logger().error(text))
+        self._log_error = log_error or (lambda text: parent.get_logger().error(text))
         self.errors = 0
         self.last_error = ''
         self.dead_reason = ''
@@ -108,8 +116,10 @@ class StreamRunner:
         bytes (rclpy's raw subscription). ``events``: SubscriptionEventCallbacks
         keywords (e.g. incompatible_qos=...), and only these: rclpy's default incompatible-QoS
         and incompatible-type loggers are off, since each handler is one more waitable the
-        lane's executor polls for every message (node._check_input_qos checks the graph)."""
+        lane's executor polls for every message (input_qos.InputQosCheck checks the graph).
+        ``topic`` is resolved by the main node: its remap rules apply (module docstring)."""
         where = self._lane(lane)
+        topic = self._parent.resolve_topic_name(topic)
         seq = _Sequence()
         seq.subscription = where.node.create_subscription(
             msg_type, topic, self._guarded(topic, callback, seq, where, with_info), qos,
@@ -163,7 +173,7 @@ class StreamRunner:
         refused = set_fifo_priority(self.priority)
         if refused and not self.priority_refused:
             self.priority_refused = refused
-            self.node.get_logger().warning(refused)
+            self._parent.get_logger().warning(refused)
         try:
             lane.executor.spin()
         except ExternalShutdownException:
@@ -175,38 +185,51 @@ class StreamRunner:
 
     def stop(self):
         """Stop the executors, join their threads, destroy the stream nodes (idempotent)."""
-        for lane in self._lanes.values():
-            try:
-                lane.executor.shutdown()
-            except Exception:  # noqa: BLE001 - context already shut down
-                pass
-        for lane in self._lanes.values():
+        lanes, self._lanes = list(self._lanes.values()), {}
+        for lane in lanes:
+            if lane.executor.context.ok():
+                lane.executor.shutdown(timeout_sec=5)
+        for lane in lanes:
             if lane.thread is not None and lane.thread is not threading.current_thread():
                 lane.thread.join(timeout=5)
-            try:
-                lane.node.destroy_node()
-            except Exception:  # noqa: BLE001 - already destroyed
-                pass
+            lane.node.destroy_node()
 
 
 def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     """Process main loop shared by the node and the bench relay: freeze start-up objects out of
     the cyclic GC (a full collection stalled the stream for tens of ms), spin a stock
     MultiThreadedExecutor in a thread until ``stop`` (an Event set by SIGINT/SIGTERM), then call
-    ``on_stop`` (cancels a running regeneration, so shutdown never waits for it), shut down."""
+    ``on_stop`` (cancels a running regeneration, so shutdown never waits for it), shut down.
+
+    Returns the process's exit status: 0 for a requested stop (``stop`` set, KeyboardInterrupt,
+    or rclpy shut down: the context is no longer ok), 1 if the executor stopped by itself (a
+    callback raised into it), so that a launch file's respawn policy sees the failure."""
     import gc
 
     from rclpy.executors import MultiThreadedExecutor
 
     gc.collect()
     gc.freeze()
+    name = node.get_name()
     executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
     executor.add_node(node)
-    thread = threading.Thread(target=executor.spin, daemon=True)
+    failure = []
+
+    def spin():
+        try:
+            executor.spin()
+        except ExternalShutdownException:
+            pass
+        except BaseException as exc:  # noqa: BLE001 - reported below, and in the exit status
+            failure.append(f'{type(exc).__name__}: {exc}')
+
+    thread = threading.Thread(target=spin, daemon=True, name=f'{name}_executor')
     thread.start()
+    requested = True
     try:
         while not stop.wait(0.2):
             if not thread.is_alive():
+                requested = not node.context.ok() and not failure
                 break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -217,6 +240,12 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
         thread.join(timeout=10)
         close()
         rclpy.try_shutdown(context=node.context)
+    if not requested:
+        from .convert import bounded
+        print(f'{name}: the executor stopped unrequested: '
+              f'{bounded(failure[0] if failure else "no reason given", 300)}',
+              file=sys.stderr, flush=True)
+    return 0 if requested else 1
 
 
 def run_node_process(label, make_node, args=None, num_threads=4):
@@ -224,7 +253,7 @@ def run_node_process(label, make_node, args=None, num_threads=4):
     an Event, so that spin_until_stopped can cancel a running regeneration first), the node from
     ``make_node()`` — refused with one bounded line on stderr and exit 2 if it cannot start (a bad
     parameter, a missing model) — then spin_until_stopped with the node's ``close`` and, if it
-    has one, ``request_stop``."""
+    has one, ``request_stop``; its exit status (0 only for a requested stop) is returned."""
     from rclpy.signals import SignalHandlerOptions
 
     from .convert import bounded
@@ -239,5 +268,5 @@ def run_node_process(label, make_node, args=None, num_threads=4):
         print(f'{label}: {bounded(exc)}', file=sys.stderr, flush=True)
         rclpy.try_shutdown()
         return 2
-    spin_until_stopped(node, stop, node.close, num_threads, getattr(node, 'request_stop', None))
-    return 0
+    return spin_until_stopped(node, stop, node.close, num_threads,
+                              getattr(node, 'request_stop', None))

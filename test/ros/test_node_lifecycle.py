@@ -74,9 +74,8 @@ def test_parameters_sim_time_robot_and_descriptors(harness_factory):
     assert n.set_parameters([Parameter('use_sim_time', value=True)])[0].successful
     assert n.get_parameter('use_sim_time').value is True
     assert not n.set_parameters([Parameter('robot', value='6UPS')])[0].successful
-    from rclpy.exceptions import ParameterUninitializedException
-    with pytest.raises(ParameterUninitializedException):     # not set: no [''] sentinel
-        n.get_parameter('joint_names')
+    assert n.get_parameter('joint_names').type_ == Parameter.Type.STRING_ARRAY
+    assert list(n.get_parameter('joint_names').value) == []   # empty: the definition's names
     assert n.set_parameters([Parameter('joint_names', value=['a', 'b', 'c'])])[0].successful
     d = n.describe_parameter('sync_tolerance')
     assert d.floating_point_range[0].from_value == 0.0 and d.floating_point_range[0].to_value == 1.0
@@ -113,7 +112,7 @@ def test_stream_callback_failure_is_counted_and_shown(harness_factory, monkeypat
     h = harness_factory(robot='3RRR')
     model = load_model('3RRR')
     s = trajectory(model, 3)
-    real = h.node._process
+    real = h.node.stream.process
     calls = []
 
     def broken(*a):
@@ -121,7 +120,7 @@ def test_stream_callback_failure_is_counted_and_shown(harness_factory, monkeypat
         if len(calls) == 1:
             raise RuntimeError('injected failure')
         return real(*a)
-    monkeypatch.setattr(h.node, '_process', broken)
+    monkeypatch.setattr(h.node.stream, 'process', broken)
     pub = h.pub(PlatformState, '/platform/state')
     pub.publish(state_msg(s[0], T0))
     assert wait_for(lambda: h.node._runner.errors == 1)
@@ -138,12 +137,12 @@ def test_watchdog_error_when_samples_are_not_served(harness_factory, monkeypatch
     h = harness_factory(robot='3RRR')
     s = trajectory(load_model('3RRR'), 2)
     release = threading.Event()
-    real = h.node._process
+    real = h.node.stream.process
 
     def stuck(*a):
         release.wait(5)
         return real(*a)
-    monkeypatch.setattr(h.node, '_process', stuck)
+    monkeypatch.setattr(h.node.stream, 'process', stuck)
     h.diagnostics.clear()
     h.pub(PlatformState, '/platform/state').publish(state_msg(s[0], T0))
     try:
@@ -154,7 +153,7 @@ def test_watchdog_error_when_samples_are_not_served(harness_factory, monkeypatch
     err = [d.status[0] for d in h.diagnostics if d.status[0].level == DiagnosticStatus.ERROR][0]
     assert 'not served' in err.message
     assert wait_for(lambda: len(h.efforts) == 1)
-    assert wait_for(lambda: h.node._watchdog_problem == '')
+    assert wait_for(lambda: h.node._watchdog.problem == '')
 
 
 def test_leg_joint_states_have_the_efforts_stamp(harness_factory):

@@ -176,7 +176,7 @@ def test_parameter_validation(harness_factory):
     good = n.set_parameters([Parameter('sync_tolerance', value=0.002),
                              Parameter('joint_names', value=['a', 'b', 'c'])])
     assert all(r.successful for r in good)
-    assert n._matcher.tolerance_ns == 2_000_000
+    assert n.stream.matcher.tolerance_ns == 2_000_000
 
 
 def test_bad_startup_parameter_refused(ros_context):

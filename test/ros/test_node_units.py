@@ -105,6 +105,9 @@ class _NaNModel:
     def __getattr__(self, k):
         return getattr(self._m, k)
 
+    def with_payload(self, *payload):     # the stream core applies the payload to a base model
+        return _NaNModel(self._m.with_payload(*payload), self._mode)
+
     def inverse_dynamics(self, *args, **kw):
         if self._mode == 'raise':
             raise ZeroDivisionError('boom')
@@ -124,13 +127,13 @@ class _NaNModel:
 def test_node_never_publishes_nan_nor_crashes(harness_factory, mode, reason):
     from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='3RRR')
-    real = h.node._stream.model
+    real = h.node.stream.base
     good = trajectory(real, 2)
-    h.node._stream.put(_NaNModel(real, mode))
+    h.node.stream.install(_NaNModel(real, mode))
     pub = h.pub(PlatformState, '/platform/state')
     pub.publish(state_msg(good[0], T0))
     assert wait_for(lambda: h.node.stats.snapshot()['rejected'][reason] == 1)   # counted after samples_in
-    h.node._stream.put(real)
+    h.node.stream.install(real)
     pub.publish(state_msg(good[1], T0 + 1))
     assert wait_for(lambda: len(h.efforts) == 1)
     assert all(np.isfinite(h.efforts[0].effort))

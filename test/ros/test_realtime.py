@@ -91,11 +91,11 @@ def test_node_holds_the_cpu_latency_while_active(harness_factory, tmp_path, monk
     target.write_bytes(b'')
     monkeypatch.setattr(realtime, 'CPU_DMA_LATENCY', str(target))
     h = harness_factory(robot='3RRR', cpu_dma_latency_us=5)
-    assert h.node._cpu_latency.held and struct.unpack('=i', target.read_bytes()) == (5,)
+    assert h.node._realtime.latency_held and struct.unpack('=i', target.read_bytes()) == (5,)
     from rclpy.lifecycle import TransitionCallbackReturn as R
     assert h.node.trigger_deactivate() == R.SUCCESS
-    assert not h.node._cpu_latency.held                   # released with the publishing
-    assert h.node.trigger_activate() == R.SUCCESS and h.node._cpu_latency.held
+    assert not h.node._realtime.latency_held                   # released with the publishing
+    assert h.node.trigger_activate() == R.SUCCESS and h.node._realtime.latency_held
     h.diagnostics.clear()
     h.node.publish_diagnostics()
     assert wait_for(lambda: len(h.diagnostics) >= 1)
@@ -115,7 +115,7 @@ def test_node_refused_knobs_warn_show_and_stream_on(harness_factory, tmp_path, m
     h = harness_factory(robot='3RRR', realtime_priority=10, cpu_dma_latency_us=0)
     runner = h.node._runner
     assert wait_for(lambda: runner.alive)
-    assert 'refused' in runner.priority_refused and not h.node._cpu_latency.held
+    assert 'refused' in runner.priority_refused and not h.node._realtime.latency_held
     for lane in runner._lanes.values():
         assert os.sched_getscheduler(lane.thread.native_id) == os.SCHED_OTHER
     states = trajectory(load_model('3RRR'), 5)

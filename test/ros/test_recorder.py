@@ -38,7 +38,7 @@ def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
 
     h = harness_factory(robot='6UPS')
     path = tmp_path / 'session.mcap'
-    rec = Recorder(path, Recorder.robot_info(h.node._base, node_name=h.node.get_name()), chunk_size=8192)
+    rec = Recorder(path, Recorder.robot_info(h.node.stream.base, node_name=h.node.get_name()), chunk_size=8192)
     rnode = rclpy.create_node('pkm_recorder_test', context=h.node.context)
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     subs = [rnode.create_subscription(PlatformState, '/platform/state',
@@ -60,7 +60,7 @@ def test_recorder_in_a_real_node_then_offline_replay(harness_factory, tmp_path):
     assert rec.write('/platform/state', PlatformState()) is False        # after close: ignored
     bag = read_bag(path)
     assert bag.complete and bag.profile == 'ros2' and bag.info['robot'] == '6UPS'
-    assert bag.info['definition_sha256'] == h.node._base.structure_sha256
+    assert bag.info['definition_sha256'] == h.node.stream.base.structure_sha256
     assert bag.count('/platform/state') == bag.count('/pkm_dynamics/joint_efforts') == len(states)
     s = input_states(bag)
     assert list(s.stamp_ns) == sorted(s.stamp_ns)

@@ -41,7 +41,7 @@ def replay_through_node(harness_factory, robot, step):
     assert info['robot'] == robot and len(raw) == len(rec.stamp_ns) == 1001
     raw = raw[::step]
     h = harness_factory(robot=info['robot'])
-    assert h.node._base.structure_sha256 == info['definition_sha256']
+    assert h.node.stream.base.structure_sha256 == info['definition_sha256']
     pub = h.pub(PlatformState, '/platform/state')
     for k, (_, data) in enumerate(raw):
         assert wait_for(lambda: len(h.efforts) > k - WINDOW, 20), f'{robot}: node stalled at sample {k}'

@@ -1,0 +1,173 @@
+"""The node's stream core without ROS: one active Model, the stream's Data, the input checks, the
+stamp matcher of the pose/twist/accel triple and the counters.
+
+``InverseDynamicsStream.process(frame_id, values)`` takes one sample (the 19 floats of
+``convert.flat_state``) and returns a ``Sample`` to publish or a ``Rejected`` with the reason
+(one of ``stats.REASONS``) and a one-line detail; it never raises on a sample. The ROS node only
+converts messages, publishes what comes back and logs the reasons.
+
+Models: the core holds exactly one Model per active model (the base model of the definition with
+the payload applied); a payload change or a regenerated base model replaces it in one attribute
+assignment. The stream keeps its own Data (warm start) and result buffer for that Model and
+renews both when the Model changes; every other caller (the evaluate service, trajectories) uses
+``model`` with a Data of its own (``Model.create_data``), so no Data is ever shared between
+threads. The stream itself is served by up to two threads (platform/state and the triple): one
+lock serialises their use of the stream Data.
+"""
+import threading
+import time
+from collections import namedtuple
+
+import numpy as np
+
+from .convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
+from .matcher import StampMatcher
+from .stats import Stats
+
+Sample = namedtuple('Sample', 'model names effort position velocity legs_q legs_qd leg_shape')
+Rejected = namedtuple('Rejected', 'reason detail count', defaults=(1,))
+NO_PAYLOAD = (0.0, (0.0, 0.0, 0.0), (0.0,) * 6)
+
+
+def check_joint_names(names, model):
+    """Raise ValueError if a joint_names override does not fit ``model``'s actuators."""
+    if names and len(names) != model.dof:
+        raise ValueError(f'joint_names: {len(names)} names for {model.dof} actuators of '
+                         f'{model.name}')
+
+
+class InverseDynamicsStream:
+    """The stream of one node between configure and cleanup (see the module docstring)."""
+
+    def __init__(self, base, base_frame='base', joint_names=(), payload=NO_PAYLOAD,
+                 sync_tolerance=0.0, stats=None, matcher_capacity=200):
+        check_joint_names(joint_names, base)
+        self.stats = stats if stats is not None else Stats()
+        self.base_frame = base_frame
+        self._joint_names = list(joint_names)
+        self._payload = payload
+        self._base = base
+        self._model = base.with_payload(*payload)
+        self._work = None               # (model, data, out) of the stream thread(s)
+        self._names = None              # (model, joint_names, names) of names_for
+        self._lock = threading.Lock()
+        self.matcher = StampMatcher(int(round(sync_tolerance * 1e9)), capacity=matcher_capacity)
+
+    # ---- the active model ------------------------------------------------------------------
+    @property
+    def base(self):
+        """The base model (definition, no payload) the active model was made from."""
+        return self._base
+
+    @property
+    def model(self):
+        """The active Model (payload applied); callers other than the stream bring their Data."""
+        return self._model
+
+    def set_payload(self, payload):
+        """Apply ``(mass, com, inertia)`` from the next sample on (one new Model)."""
+        if payload != self._payload:
+            model = self._base.with_payload(*payload)
+            self._payload, self._model = payload, model
+
+    def install(self, base):
+        """Switch to a new base model (regeneration), the payload kept; joint_names must fit."""
+        check_joint_names(self._joint_names, base)
+        model = base.with_payload(*self._payload)
+        self._base, self._model = base, model
+
+    def set_settings(self, base_frame, joint_names, sync_tolerance):
+        """The run-time parameters the core checks against (validated by the caller)."""
+        check_joint_names(joint_names, self._base)
+        self.base_frame = base_frame
+        self._joint_names = list(joint_names)
+        self.matcher.tolerance_ns = int(round(sync_tolerance * 1e9))
+
+    def names_for(self, model):
+        """Actuator names of ``model``: the joint_names override where it fits, else the
+        definition's. The same list object while neither changes (the node then reuses its
+        output message)."""
+        cached = self._names
+        if cached is not None and cached[0] is model and cached[1] is self._joint_names:
+            return cached[2]
+        names = self._joint_names
+        names = list(names) if names and len(names) == model.dof else list(model.actuator_names)
+        self._names = (model, self._joint_names, names)
+        return names
+
+    # ---- checks ----------------------------------------------------------------------------
+    def check_frame(self, frame_id):
+        if frame_id != self.base_frame:
+            raise SampleError('frame_id', f'frame_id {frame_id[:64]!r} != base_frame '
+                              f'{self.base_frame!r}')
+
+    def _reject(self, reason, detail, n=1):
+        self.stats.reject(reason, n)
+        return Rejected(reason, detail, n)
+
+    # ---- the stream ------------------------------------------------------------------------
+    def add_part(self, kind, stamp_ns, msg):
+        """One pose/twist/accel message into the matcher: ``(matched, rejections)``, matched a
+        dict kind -> msg when the triple is complete (else None), rejections a list of
+        ``Rejected`` (time jumps, messages dropped unmatched)."""
+        m = self.matcher
+        rejections = []
+        with self._lock:
+            before, jumps = m.dropped_total, m.time_jumps
+            out = m.add(kind, stamp_ns, msg)
+            jumped, lost = m.time_jumps - jumps, m.dropped_total - before
+        if jumped:
+            rejections.append(self._reject(
+                'time_jump', f'{kind} stamp {stamp_ns // 1_000_000_000} s jumped; the matcher '
+                'restarted from the new time', jumped))
+        if lost:
+            rejections.append(self._reject(
+                'unmatched', f'{lost} pose/twist/accel message(s) without partners within '
+                'sync_tolerance', lost))
+        matched = None if out is None else {k: v[1] for k, v in out.items()}
+        return matched, rejections
+
+    def process(self, frame_id, values, other_frame_ids=()):
+        """One sample; ``values``: the 19 floats of convert.flat_state. A Sample or a Rejected."""
+        t0 = time.perf_counter()
+        self.stats.inc('samples_in')
+        with self._lock:
+            model = self._model
+            work = self._work
+            if work is None or work[0] is not model:
+                if work is not None:
+                    self.stats.inc('model_swaps')
+                # the stream's own Data (warm start) and buffer: the lean call allocates nothing
+                work = self._work = (model, model.create_data(), np.empty(model.out_size))
+            _, data, out = work
+            try:
+                self.check_frame(frame_id)
+                for other in other_frame_ids:
+                    self.check_frame(other)
+                model.inverse_dynamics_into(data, out, *state_vectors_of(values))
+                lay = model.out_layout
+                effort = out[lay['actuator_efforts']].tolist()
+                position = out[lay['actuator_positions']].tolist()
+                velocity = out[lay['actuator_velocities']].tolist()
+                legs_q = out[lay['leg_joint_positions']].tolist()
+                legs_qd = out[lay['leg_joint_velocities']].tolist()
+                if not finite_lists(effort, position, velocity, legs_q, legs_qd):
+                    raise SampleError('non_finite_output', 'result contains NaN/inf')
+            except Exception as exc:  # noqa: BLE001 - a sample never ends the stream
+                return self._reject(classify(exc), str(exc))
+        leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
+        self.stats.inc('samples_out')
+        self.stats.latency(time.perf_counter() - t0)
+        return Sample(model, self.names_for(model), effort, position, velocity, legs_q, legs_qd,
+                      leg_shape)
+
+    def evaluate(self, frame_id, values):
+        """``(model, InverseDynamicsResult)`` of one state with a Data of its own (the evaluate
+        service); raises SampleError or the library's errors (see convert.classify)."""
+        model = self._model
+        self.check_frame(frame_id)
+        r = model.inverse_dynamics(*state_vectors_of(values), data=model.create_data())
+        if not all_finite(r.actuator_efforts, r.actuator_positions, r.actuator_velocities,
+                          r.platform_wrench, r.leg_joint_positions, r.leg_joint_velocities):
+            raise SampleError('non_finite_output', 'result contains NaN/inf')
+        return model, r
