@@ -117,7 +117,7 @@ class Client:
         self.rx_dds[stamp] = info['received_timestamp']
 
     def stop(self):
-        self.receiver.stop()
+        self.receiver.close()
         self.ex.shutdown()
         self.thread.join(timeout=10)
         self.node.destroy_node()

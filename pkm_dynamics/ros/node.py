@@ -97,7 +97,7 @@ class PkmDynamicsNode(LifecycleNode):
                                   self.get_logger())
         self._create_interfaces()
         self._diag_lock = threading.Lock()     # the 1 Hz timer and the watchdog both publish
-        self._watchdog = StreamWatchdog(self.get_name(), lambda: self._runner,
+        self._watchdog = StreamWatchdog(self.get_name(), self._running_stream,
                                         lambda: self.context.ok() and self.pub_efforts.is_activated,
                                         self._on_watchdog, self._log_throttled)
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -138,6 +138,10 @@ class PkmDynamicsNode(LifecycleNode):
             self.close()
             raise StartupError(problem)
 
+    def _running_stream(self):
+        runner = self._runner
+        return runner if runner is not None and runner.running else None
+
     @property
     def lifecycle_state(self):
         """rclpy's lifecycle state label ('unconfigured', 'inactive', 'active', 'finalized')."""
@@ -166,9 +170,12 @@ class PkmDynamicsNode(LifecycleNode):
             from .recording import NodeRecording
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
                                             self.stats, self._warn)
-        self._runner = runner = StreamRunner(self, log_error=self._log_throttled,
-                                             on_gap=self._on_sequence_gap,
-                                             priority=p['realtime_priority'])
+        if self._runner is None:      # its stream nodes stay until close (StreamRunner.stop)
+            self._runner = StreamRunner(self, log_error=self._log_throttled,
+                                        on_gap=self._on_sequence_gap,
+                                        priority=p['realtime_priority'])
+        runner = self._runner
+        self._reported_stream_errors = 0
         # platform/state alone on the default lane (a raw subscription), the matched triple on
         # a lane of its own: each executor then waits on its own topics only
         qos = INPUT_QOS[p['input_qos']]
@@ -225,9 +232,8 @@ class PkmDynamicsNode(LifecycleNode):
     def _teardown(self):
         with self._config_lock:
             self._realtime.release()
-            runner, self._runner = self._runner, None
-            if runner is not None:
-                runner.stop()
+            if self._runner is not None:
+                self._runner.stop()
             recording, self._recording = self._recording, None
             if recording is not None:
                 recording.close()
@@ -473,7 +479,7 @@ class PkmDynamicsNode(LifecycleNode):
                 self.get_logger().error(f'diagnostics: {exc}')
 
     def _diagnostics(self):
-        state, runner, stream = self.lifecycle_state, self._runner, self.stream
+        state, runner, stream = self.lifecycle_state, self._running_stream(), self.stream
         st = DiagnosticStatus(name=f'{self.get_name()}: inverse dynamics')
         st.level, st.message = self._diagnostic_level(state, runner)
         extra = {'lifecycle_state': state, 'payload_mass': self._p['payload_mass'],
@@ -521,6 +527,8 @@ class PkmDynamicsNode(LifecycleNode):
         else:
             self._teardown()
         self._regen.close()
+        if self._runner is not None:
+            self._runner.close()
         self.get_logger().info('stopped')
         self.destroy_node()
 

@@ -52,7 +52,7 @@ class RelayNode(Node):
 
     def destroy_node(self):
         if self.stream is not None:
-            self.stream.stop()
+            self.stream.close()
         return super().destroy_node()
 
 

@@ -35,6 +35,8 @@ from std_srvs.srv import Trigger
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
+from .lifecycle_guard import guard_change_state
+
 PARAMETERS = {
     'robot': ('3RRR', 'robot name in config/robots or a definition YAML path'),
     'model_dir': ('', 'folder of precompiled models (empty: the default cache)'),
@@ -51,6 +53,7 @@ PARAMETERS = {
 class SimNode(LifecycleNode):
     def __init__(self, node_name='pkm_dynamics_sim', **kwargs):
         super().__init__(node_name, **kwargs)
+        guard_change_state(self)      # a transition in the wrong state: success false, never fatal
         for name, (default, desc) in PARAMETERS.items():
             self.declare_parameter(name, default)
         self._lock = threading.Lock()

@@ -63,9 +63,10 @@ class _Sequence:
 
 
 class _Lane:
-    """One stream node with its own SingleThreadedExecutor and thread."""
+    """One stream node (kept from the first subscription to ``close``) with, while running, its
+    own SingleThreadedExecutor and thread."""
 
-    __slots__ = ('node', 'executor', 'thread', 'busy_since')
+    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions')
 
     def __init__(self, parent, name):
         self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
@@ -76,31 +77,43 @@ class _Lane:
         # publisher goes, and with it the two waitables the executor would poll per message.
         for pub in list(self.node.publishers):
             self.node.destroy_publisher(pub)
-        self.executor = SingleThreadedExecutor(context=parent.context)
-        self.executor.add_node(self.node)
-        self.thread = None
-        self.busy_since = None
+        self.executor = self.thread = self.busy_since = None
+        self.subscriptions = []
 
 
 class StreamRunner:
     """Subscriptions of ``parent``'s stream on dedicated nodes, executors and threads: the
     default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
-    (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone."""
+    (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone.
+
+    ``subscribe`` ... ``start`` serves them; ``stop`` ends the threads and executors and
+    destroys the subscriptions, keeping the stream nodes for the next ``subscribe``/``start``
+    (a lifecycle cleanup and configure: creating and destroying an rclpy node leaks about
+    100 kB in rcl/rmw each time, measured, where subscriptions and executors leak nothing);
+    ``close`` also destroys the nodes."""
 
     def __init__(self, parent, log_error=None, on_gap=None, priority=0):
         self._parent = parent
         self.priority = priority          # SCHED_FIFO priority of the lane threads (0 = normal)
         self.priority_refused = ''        # why set_fifo_priority failed, if it did
         self._lanes = {}
-        self.node = self._lane('').node
         self._log_error = log_error or (lambda text: parent.get_logger().error(text))
+        self._on_gap = on_gap
+        self._lock = threading.Lock()
+        self.running = False
+        self._reset_counts()
+
+    def _reset_counts(self):
         self.errors = 0
         self.last_error = ''
         self.dead_reason = ''
         self.last_served = None
         self.gaps = 0
-        self._on_gap = on_gap
-        self._lock = threading.Lock()
+
+    @property
+    def node(self):
+        """The default lane's stream node (``<name>_stream``)."""
+        return self._lane('').node
 
     def _lane(self, lane):
         if lane not in self._lanes:
@@ -125,6 +138,7 @@ class StreamRunner:
             msg_type, topic, self._guarded(topic, callback, seq, where, with_info), qos,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events),
             raw=raw)
+        where.subscriptions.append(seq.subscription)
         return seq.subscription
 
     def _guarded(self, topic, callback, seq, lane, with_info):
@@ -159,15 +173,24 @@ class StreamRunner:
 
     @property
     def alive(self):
-        """True while every lane's thread runs (False before start and after one died)."""
-        return all(lane.thread is not None and lane.thread.is_alive()
-                   for lane in self._lanes.values())
+        """True while every lane in use has its thread running (False before start and after
+        one died)."""
+        lanes = self._serving()
+        return bool(lanes) and all(lane.thread is not None and lane.thread.is_alive()
+                                   for lane in lanes)
+
+    def _serving(self):
+        return [lane for lane in self._lanes.values() if lane.subscriptions]
 
     def start(self):
-        for lane in self._lanes.values():
+        self._reset_counts()
+        for lane in self._serving():
+            lane.executor = SingleThreadedExecutor(context=self._parent.context)
+            lane.executor.add_node(lane.node)
             lane.thread = threading.Thread(target=self._spin, args=(lane,), daemon=True,
                                            name=lane.node.get_name())
             lane.thread.start()
+        self.running = True
 
     def _spin(self, lane):
         refused = set_fifo_priority(self.priority)
@@ -184,14 +207,28 @@ class StreamRunner:
             self._log_error(self.dead_reason)
 
     def stop(self):
-        """Stop the executors, join their threads, destroy the stream nodes (idempotent)."""
-        lanes, self._lanes = list(self._lanes.values()), {}
+        """End the threads and executors, destroy the subscriptions; the nodes stay
+        (idempotent)."""
+        self.running = False
+        lanes = list(self._lanes.values())
         for lane in lanes:
-            if lane.executor.context.ok():
+            if lane.executor is not None and lane.executor.context.ok():
                 lane.executor.shutdown(timeout_sec=5)
         for lane in lanes:
             if lane.thread is not None and lane.thread is not threading.current_thread():
                 lane.thread.join(timeout=5)
+            if lane.executor is not None:
+                lane.executor.remove_node(lane.node)
+            lane.executor = lane.thread = lane.busy_since = None
+            for sub in lane.subscriptions:
+                lane.node.destroy_subscription(sub)
+            lane.subscriptions.clear()
+
+    def close(self):
+        """stop, then destroy the stream nodes (idempotent)."""
+        self.stop()
+        lanes, self._lanes = list(self._lanes.values()), {}
+        for lane in lanes:
             lane.node.destroy_node()
 
 
