@@ -1,0 +1,376 @@
+"""What a ROS user sees of the node in the graph and through its lifecycle: unique node names,
+remap rules that reach every input, repeated configure/cleanup without leaks, lifecycle
+requests in the wrong state answered with success: false, exit statuses, `ros2 param dump`,
+temporary files, regeneration across a cleanup, and the shutdown log."""
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from pkm_dynamics import load_model
+from ros_helpers import state_msg, trajectory, wait_for, wait_matched
+
+T0 = 1_700_000_000_000_000_000
+HERE = Path(__file__).resolve().parent
+INPUTS = ('platform/state', 'platform/pose', 'platform/twist', 'platform/accel')
+
+
+def _context(domain, *ros_args):
+    import rclpy
+    from rclpy.context import Context
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain, args=['test', '--ros-args', *ros_args])
+    return ctx
+
+
+def _observer(ctx):
+    """A node outside the node under test's global arguments (`-r __node:=...` renames every
+    node of a context that uses them)."""
+    import rclpy
+    return rclpy.create_node('graph_observer', context=ctx, use_global_arguments=False)
+
+
+def _names(observer):
+    return sorted(n for n, ns in observer.get_node_names_and_namespaces() if n != 'graph_observer')
+
+
+def _node(ctx, **params):
+    from rclpy.parameter import Parameter
+    from pkm_dynamics.ros.node import PkmDynamicsNode
+    load_model(params.get('robot', '3RRR'))
+    return PkmDynamicsNode(context=ctx, parameter_overrides=[Parameter(k, value=v)
+                                                             for k, v in params.items()])
+
+
+def _spin(ctx, *nodes):
+    from conftest import Spinner
+    spinner = Spinner(ctx)
+    for n in nodes:
+        spinner.add(n)
+    return spinner.start()
+
+
+def test_stream_nodes_take_unique_names_from_a_renamed_node(ros_domain):
+    """Item: three nodes shared one name under `-r __node:=dyn1` (a launch file's name=)."""
+    import rclpy
+    ctx = _context(ros_domain, '-r', '__node:=dyn1', '-r', '__ns:=/arm1')
+    node = observer = None
+    try:
+        node, observer = _node(ctx, robot='3RRR'), _observer(ctx)
+        expected = ['dyn1', 'dyn1_stream', 'dyn1_stream_parts']
+        assert wait_for(lambda: _names(observer) == expected, 10), _names(observer)
+        assert {ns for n, ns in observer.get_node_names_and_namespaces()
+                if n.startswith('dyn1')} == {'/arm1'}
+        subs = observer.get_subscriptions_info_by_topic('/arm1/platform/state')
+        assert [(s.node_name, s.node_namespace) for s in subs] == [('dyn1_stream', '/arm1')]
+    finally:
+        for n in (node, observer):
+            if n is not None:
+                getattr(n, 'close', n.destroy_node)()
+        rclpy.shutdown(context=ctx)
+
+
+def test_node_targeted_remaps_apply_to_every_input(ros_domain):
+    """Item: `-r pkm_dynamics:platform/state:=/robot1/state` was ignored (the subscription
+    lived on the stream node); every input follows the main node's rules now, and a sample sent
+    on the remapped topic is answered."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from pkm_dynamics.ros.interfaces import PlatformState
+    remaps = []
+    for topic in INPUTS:
+        remaps += ['-r', f'pkm_dynamics:{topic}:=/robot1/{topic.split("/")[1]}']
+    ctx = _context(ros_domain, *remaps)
+    node = observer = spinner = None
+    try:
+        node, observer = _node(ctx, robot='3RRR'), _observer(ctx)
+        for topic in INPUTS:
+            remapped = '/robot1/' + topic.split('/')[1]
+            assert wait_for(lambda: len(observer.get_subscriptions_info_by_topic(remapped)) == 1,
+                            10), remapped
+            assert observer.get_subscriptions_info_by_topic('/' + topic) == [], topic
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        efforts = []
+        sub = observer.create_subscription(JointState, '/pkm_dynamics/joint_efforts',
+                                           efforts.append, qos)
+        pub = observer.create_publisher(PlatformState, '/robot1/state', qos)
+        spinner = _spin(ctx, node, observer)
+        wait_matched([pub, sub])
+        pub.publish(state_msg(trajectory(load_model('3RRR'), 1)[0], T0))
+        assert wait_for(lambda: len(efforts) == 1, 10)
+    finally:
+        if spinner is not None:
+            spinner.stop()
+        for n in (node, observer):
+            if n is not None:
+                getattr(n, 'close', n.destroy_node)()
+        rclpy.shutdown(context=ctx)
+
+
+def _own_threads():
+    """Threads other than the MultiThreadedExecutor's pool (it grows lazily to num_threads)."""
+    return sorted(t.name for t in threading.enumerate()
+                  if not t.name.startswith('ThreadPoolExecutor'))
+
+
+def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinner):
+    """Item: cleanup left the stream nodes and subscriptions behind, and each cycle added more."""
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+    node = spinner.add(_node(ros_context, robot='3RRR', autostart=False))
+    observer = spinner.add(_observer(ros_context))
+    spinner.start()
+
+    def subscriptions():
+        return {t: len(observer.get_subscriptions_info_by_topic('/' + t)) for t in INPUTS}
+
+    assert node.trigger_configure() == R.SUCCESS
+    configured = _own_threads()
+    assert {'pkm_dynamics_stream', 'pkm_dynamics_stream_parts'} <= set(configured)
+    for k in range(10):
+        assert node.trigger_cleanup() == R.SUCCESS, k
+        assert wait_for(lambda: set(subscriptions().values()) == {0}, 5), subscriptions()
+        assert not {'pkm_dynamics_stream', 'pkm_dynamics_stream_parts'} & set(_own_threads())
+        assert node.trigger_configure() == R.SUCCESS, k
+    expected = ['pkm_dynamics', 'pkm_dynamics_stream', 'pkm_dynamics_stream_parts']
+    assert wait_for(lambda: _names(observer) == expected, 5), _names(observer)
+    assert wait_for(lambda: subscriptions() == {t: 1 for t in INPUTS}, 5), subscriptions()
+    assert _own_threads() == configured
+    assert node.trigger_activate() == R.SUCCESS and node.lifecycle_state == 'active'
+
+
+def test_lifecycle_cycles_keep_rss_flat():
+    """Issue item: 60 deactivate-cleanup-configure-activate cycles grew RSS by ~350 kB each
+    (creating and destroying the stream nodes). Measured in a process of its own; the bound
+    (1.5 MB over 30 cycles, 50 kB per cycle) is 7x below that growth and well above the noise
+    (about 0.1 MB)."""
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '40'],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    at = {r['cycle']: r for r in rows}
+    growth_kib = at[40]['rss_kib'] - at[10]['rss_kib']
+    assert growth_kib < 1536, growth_kib
+    own = [[t for t in r['threads'] if not t.startswith('ThreadPoolExecutor')] for r in rows]
+    assert own[9] == own[-1], (own[9], own[-1])
+
+
+def _change_state(h, name, label='', transition_id=0):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    req = ChangeState.Request(transition=Transition(id=transition_id, label=label))
+    return h.call(ChangeState, f'/{name}/change_state', req).success
+
+
+def _get_state(h, name):
+    from lifecycle_msgs.srv import GetState
+    return h.call(GetState, f'/{name}/get_state', GetState.Request()).current_state.label
+
+
+# the transitions a primary state does not have, by label and by id (1 configure, 2 cleanup,
+# 3 activate, 4 deactivate, 5/6/7 shutdown from unconfigured/inactive/active)
+INVALID = {'unconfigured': (['cleanup', 'activate', 'deactivate'], [2, 3, 4, 6, 7]),
+           'inactive': (['configure', 'deactivate'], [1, 4, 5, 7]),
+           'active': (['configure', 'cleanup', 'activate'], [1, 2, 3, 5, 6])}
+
+
+def _refuse_every_invalid_transition(h, name, node):
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+    for state, step in (('unconfigured', node.trigger_configure),
+                        ('inactive', node.trigger_activate), ('active', None)):
+        labels, ids = INVALID[state]
+        for label in labels:
+            assert _change_state(h, name, label=label) is False, (state, label)
+            assert _get_state(h, name) == state, (state, label)
+        for tid in ids:
+            assert _change_state(h, name, transition_id=tid) is False, (state, tid)
+            assert _get_state(h, name) == state, (state, tid)
+        if step is not None:
+            assert step() == R.SUCCESS
+    assert _change_state(h, name, label='deactivate') is True     # valid ones still work
+    assert _get_state(h, name) == 'inactive'
+
+
+def test_invalid_lifecycle_requests_answer_false_and_the_node_runs_on(harness_factory):
+    """Issue item: configure on the active node (and every other invalid transition) raised
+    RCLError in the change_state callback and ended the executor (rclpy#1209)."""
+    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics
+    h = harness_factory(robot='3RRR', autostart=False)
+    _refuse_every_invalid_transition(h, 'pkm_dynamics', h.node)
+    req = EvaluateInverseDynamics.Request(state=state_msg(trajectory(load_model('3RRR'), 1)[0], T0))
+    assert h.call(EvaluateInverseDynamics, '/pkm_dynamics/evaluate', req).status == 0
+
+
+def test_invalid_lifecycle_requests_never_end_the_sim_node(ros_context, spinner):
+    from test_sim_node import _make_sim
+    from conftest import NodeHarness
+    sim = _make_sim(ros_context, autostart=False)
+    spinner.add(sim)
+    h = NodeHarness.__new__(NodeHarness)          # only its client and call()
+    import rclpy
+    h.client, h._clients = rclpy.create_node('lifecycle_client', context=ros_context), {}
+    spinner.add(h.client)
+    spinner.start()
+    _refuse_every_invalid_transition(h, 'plant/pkm_dynamics_sim', sim)
+    assert spinner.thread.is_alive()
+
+
+def _env(domain):
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain))
+
+
+@pytest.mark.parametrize('module,name,sig', [('node', 'pkm_dynamics', signal.SIGTERM),
+                                              ('sim_node', 'pkm_dynamics_sim', signal.SIGINT)])
+def test_executables_survive_invalid_requests_and_exit_zero_when_asked(
+        ros_context, ros_domain, spinner, module, name, sig):
+    """The process after an invalid request: still serving, and a requested stop exits 0."""
+    from conftest import NodeHarness
+    import rclpy
+    load_model('3RRR')
+    proc = subprocess.Popen([sys.executable, '-m', f'pkm_dynamics.ros.{module}', '--ros-args',
+                             '-p', 'robot:=3RRR', '--log-level', 'info'], env=_env(ros_domain),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        h = NodeHarness.__new__(NodeHarness)
+        h.client, h._clients = rclpy.create_node('lifecycle_client', context=ros_context), {}
+        spinner.add(h.client)
+        spinner.start()
+        assert wait_for(lambda: _get_state(h, name) == 'active', 60)
+        assert _change_state(h, name, label='configure') is False
+        assert _change_state(h, name, label='activate') is False
+        time.sleep(0.5)
+        assert proc.poll() is None and _get_state(h, name) == 'active'
+        proc.send_signal(sig)
+        assert proc.wait(timeout=30) == 0, proc.stderr.read()[-2000:]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+EXECUTOR_DIES = '''
+import sys, threading
+import rclpy
+from rclpy.node import Node
+from pkm_dynamics.ros.stream import run_node_process
+
+class Failing(Node):
+    def __init__(self):
+        super().__init__("failing")
+        self.create_timer(0.05, self.tick)
+        self.n = 0
+        self.close = self.destroy_node
+
+    def tick(self):
+        self.n += 1
+        if self.n == 3:
+            if sys.argv[1] == "raise":
+                raise RuntimeError("a callback raised into the executor")
+            rclpy.shutdown()
+
+sys.exit(run_node_process("failing", Failing))
+'''
+
+
+@pytest.mark.parametrize('how,status', [('raise', 1), ('shutdown', 0)])
+def test_exit_status_says_whether_the_stop_was_requested(ros_domain, how, status):
+    """The executables' main loop (stream.run_node_process): an executor that ends by itself
+    exits 1 (a launch file's respawn sees the failure); rclpy shut down exits 0."""
+    out = subprocess.run([sys.executable, '-c', EXECUTOR_DIES, how], env=_env(ros_domain),
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == status, out.stderr[-2000:]
+    if status:
+        assert 'stopped unrequested' in out.stderr and 'a callback raised' in out.stderr
+
+
+def test_param_dump_lists_every_parameter(harness_factory):
+    """`ros2 param dump /pkm_dynamics` (ros2cli ros2param/verb/dump.py) calls list_parameters,
+    then get_parameters with every listed name, and prints the values it gets back; one
+    parameter without a value made get_parameters answer nothing, so the dump printed
+    `ros__parameters: {}`. The same two service calls stand in for the CLI (not installed)."""
+    from rcl_interfaces.msg import ParameterType
+    from rcl_interfaces.srv import GetParameters, ListParameters
+    from pkm_dynamics.ros.params import PARAMETERS
+    h = harness_factory(robot='3RRR')
+    names = sorted(h.call(ListParameters, '/pkm_dynamics/list_parameters',
+                          ListParameters.Request()).result.names)
+    assert set(PARAMETERS) <= set(names)
+    values = h.call(GetParameters, '/pkm_dynamics/get_parameters',
+                    GetParameters.Request(names=names)).values
+    assert len(values) == len(names)
+    assert all(v.type != ParameterType.PARAMETER_NOT_SET for v in values), [
+        n for n, v in zip(names, values) if v.type == ParameterType.PARAMETER_NOT_SET]
+    joint_names = values[names.index('joint_names')]
+    assert joint_names.type == ParameterType.PARAMETER_STRING_ARRAY
+    assert list(joint_names.string_array_value) == []
+
+
+def test_no_temporary_files_outlive_the_node(ros_context, tmp_path, monkeypatch):
+    """Item: every start left an empty pkm_dynamics_requests_* folder in the temp folder. It is
+    made only for a definition sent as text, and removed with the node."""
+    import tempfile
+    from pkm_dynamics.ros import regen
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    from test_node_regenerate import heavier_3rrr_text
+    monkeypatch.setattr(tempfile, 'tempdir', str(tmp_path))
+    node = _node(ros_context, robot='3RRR', allow_regeneration=True)
+    assert list(tmp_path.iterdir()) == []
+
+    def refuse(*args, **kwargs):
+        assert len(list(tmp_path.glob('pkm_dynamics_requests_*/*.yaml'))) == 1
+        raise regen.RegenError('stood in for a failed generation')
+    monkeypatch.setattr(regen, 'generate', refuse)
+    req = RegenerateModel.Request(definition_yaml=heavier_3rrr_text(4.0), activate=True)
+    res = node._regen.handle(req, RegenerateModel.Response)
+    assert not res.success and 'stood in' in res.message
+    node.close()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_regenerate_with_activate_across_a_cleanup_is_refused_clearly(harness_factory,
+                                                                      monkeypatch):
+    """Issue item: a cleanup during the generation made the reply
+    `AttributeError: 'NoneType' object has no attribute 'put'`."""
+    from rclpy.lifecycle import TransitionCallbackReturn as R
+    from pkm_dynamics.ros import regen
+    from pkm_dynamics.ros.interfaces import RegenerateModel
+    h = harness_factory(robot='3RRR', allow_regeneration=True)
+
+    def generate_then_cleanup(*args, **kwargs):
+        assert h.node.trigger_deactivate() == R.SUCCESS
+        assert h.node.trigger_cleanup() == R.SUCCESS
+        return {'model_path': 'stood-in', 'definition_sha256': '0' * 64}
+    monkeypatch.setattr(regen, 'generate', generate_then_cleanup)
+    req = RegenerateModel.Request(robot='3RRR', activate=True)
+    res = h.call(RegenerateModel, '/pkm_dynamics/regenerate_model', req)
+    assert not res.success and res.status == res.REFUSED and not res.active, res.message
+    assert 'cleaned up' in res.message and 'Error' not in res.message, res.message
+    assert h.node.lifecycle_state == 'unconfigured'
+    assert h.node.trigger_configure() == R.SUCCESS
+
+
+def test_shutdown_is_logged(ros_context, capfd):
+    node = _node(ros_context, robot='3RRR')
+    node.close()
+    err = capfd.readouterr().err
+    assert re.search(r'shutting down: \d+ samples in, \d+ out, \d+ rejected', err), err[-1000:]
+    assert 'stopped' in err
+
+
+def test_readme_parameter_table_is_the_declared_parameters():
+    """Item: the README documented a parameter that does not exist; its table lists exactly
+    the declared parameters."""
+    from pkm_dynamics.ros.params import PARAMETERS
+    text = (HERE.parents[1] / 'README.md').read_text()
+    table = text.split('### Parameters', 1)[1].split('\n\n', 1)[0]
+    rows = [line for line in table.splitlines() if line.startswith('| `')]
+    documented = [name for row in rows for name in re.findall(r'`([a-z_]+)`', row.split('|')[1])]
+    assert sorted(documented) == sorted(PARAMETERS)
+    assert len(documented) == len(set(documented))
