@@ -243,8 +243,9 @@ def test_executables_survive_invalid_requests_and_exit_zero_when_asked(
         spinner.add(h.client)
         spinner.start()
         assert wait_for(lambda: _get_state(h, name) == 'active', 60)
+        assert _change_state(h, name, transition_id=1) is False       # configure
+        assert _change_state(h, name, transition_id=3) is False       # activate
         assert _change_state(h, name, label='configure') is False
-        assert _change_state(h, name, label='activate') is False
         time.sleep(0.5)
         assert proc.poll() is None and _get_state(h, name) == 'active'
         proc.send_signal(sig)
@@ -365,8 +366,9 @@ def test_shutdown_is_logged(ros_context, capfd):
 
 
 def test_readme_parameter_table_is_the_declared_parameters():
-    """Item: the README documented a parameter that does not exist; its table lists exactly
-    the declared parameters."""
+    """Item: the README documented a `~/joint_trajectory` parameter that does not exist. Its
+    table lists exactly the declared parameters, and every sentence that sends the reader to a
+    parameter of the node names a declared one."""
     from pkm_dynamics.ros.params import PARAMETERS
     text = (HERE.parents[1] / 'README.md').read_text()
     table = text.split('### Parameters', 1)[1].split('\n\n', 1)[0]
@@ -374,3 +376,8 @@ def test_readme_parameter_table_is_the_declared_parameters():
     documented = [name for row in rows for name in re.findall(r'`([a-z_]+)`', row.split('|')[1])]
     assert sorted(documented) == sorted(PARAMETERS)
     assert len(documented) == len(set(documented))
+    prose = ' '.join(text.split())
+    for sentence in re.split(r'(?<=[.;])\s', prose):
+        if re.search(r"node's parameter|see the parameter table", sentence):
+            named = set(re.findall(r'`([a-z_]+)`', sentence))
+            assert named & set(PARAMETERS), sentence
