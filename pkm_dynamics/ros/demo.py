@@ -14,9 +14,11 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from rclpy.executors import MultiThreadedExecutor
+
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from rclpy.executors import MultiThreadedExecutor
+from .convert import platform_state_msg
 from .node import PkmDynamicsNode
 
 
@@ -35,20 +37,6 @@ def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):
     return pos, quat, vel, [0.0, 0.0, thd], acc, [0.0, 0.0, thdd]
 
 
-def _msg(state, stamp_ns, frame):
-    pos, quat, v, w, a, dw = state
-    m = PlatformState()
-    m.header.frame_id = frame
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-    p, o = m.pose.position, m.pose.orientation
-    p.x, p.y, p.z = pos
-    o.x, o.y, o.z, o.w = quat
-    for vec, val in ((m.twist.linear, v), (m.twist.angular, w), (m.accel.linear, a),
-                     (m.accel.angular, dw)):
-        vec.x, vec.y, vec.z = val
-    return m
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--robot', default='3RRR')
@@ -60,7 +48,8 @@ def main(argv=None):
     from pkm_dynamics import load_model
     load_model(args.robot)          # generated here (the node itself never runs SymPy)
     node = PkmDynamicsNode(parameter_overrides=[Parameter('robot', value=args.robot)])
-    model = node._active_model
+    model = node.stream.model
+    frame = node.get_parameter('base_frame').value
     driver = rclpy.create_node('pkm_dynamics_demo')
     received = []   # (receive ns, JointState)
     qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -82,7 +71,7 @@ def main(argv=None):
         names = model.actuator_names
         unit = ['N' if t == 'P' else 'N*m' for t in model.actuator_types]
         print(f'pkm_dynamics demo: {model.name}, {args.rate:g} Hz over platform/state for '
-              f'{args.seconds:g} s (frame {node._p["base_frame"]!r})')
+              f'{args.seconds:g} s (frame {frame!r})')
         head = f'{"t [s]":>6} {"x [m]":>8} {"y [m]":>8} {"rz [rad]":>8} ' + ' '.join(
             f'{n + " [" + u + "]":>15}' for n, u in zip(names, unit)) + f' {"latency [ms]":>13}'
         print(head)
@@ -95,7 +84,7 @@ def main(argv=None):
         for k in range(n):
             t = k * period
             state = circle_state(t, model.home_position, free)
-            pub.publish(_msg(state, time.time_ns(), node._p['base_frame']))
+            pub.publish(platform_state_msg(state, time.time_ns(), frame))
             time.sleep(max(0.0, t_start + (k + 1) * period - time.monotonic()))
             if received and (k + 1) % max(1, int(args.rate / 4)) == 0:
                 rx, js = received[-1]

@@ -52,17 +52,8 @@ def fill_vec(v, xyz):
 
 
 def state_msg(state, stamp_ns, frame='base'):
-    from pkm_dynamics.ros.interfaces import PlatformState
-    pos, quat, v, w, a, dw = state
-    m = PlatformState()
-    m.header.frame_id = frame
-    m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
-    fill_pose(m.pose, pos, quat)
-    fill_vec(m.twist.linear, v)
-    fill_vec(m.twist.angular, w)
-    fill_vec(m.accel.linear, a)
-    fill_vec(m.accel.angular, dw)
-    return m
+    from pkm_dynamics.ros.convert import platform_state_msg
+    return platform_state_msg(state, stamp_ns, frame)
 
 
 def part_msgs(state, stamp_ns, frame='base'):

@@ -28,3 +28,19 @@ def test_bench_sweep_runs():
                          timeout=300)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     assert 'results identical to serial: True' in out.stdout
+
+
+def test_benchmarks_import_no_test_helpers():
+    """A benchmark runs from a checkout without the test tree on its path: it imports the
+    library and its ROS package only (the motion: pkm_dynamics.trajectory; the messages:
+    pkm_dynamics.ros.convert)."""
+    import ast
+    test_modules = {p.stem for p in (ROOT / 'test').rglob('*.py')}
+    for path in (ROOT / 'bench').glob('*.py'):
+        tree = ast.parse(path.read_text())
+        imported = {alias.name.split('.')[0] for node in ast.walk(tree)
+                    if isinstance(node, ast.Import) for alias in node.names}
+        imported |= {node.module.split('.')[0] for node in ast.walk(tree)
+                     if isinstance(node, ast.ImportFrom) and node.module}
+        assert not imported & test_modules, (path.name, imported & test_modules)
+        assert "'test'" not in path.read_text(), path.name
