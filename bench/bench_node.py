@@ -44,7 +44,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from pkm_dynamics import load_model
-from pkm_dynamics.ros.convert import platform_state_msg
+from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.stream import StreamRunner
 from pkm_dynamics.trajectory import smooth_trajectory

@@ -18,7 +18,7 @@ from rclpy.executors import MultiThreadedExecutor
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .convert import platform_state_msg
+from .messages import platform_state_msg
 from .node import PkmDynamicsNode
 
 

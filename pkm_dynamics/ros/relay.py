@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+from .qos import OUTPUT_QOS, RELIABLE_INPUT_QOS
 from .stream import StreamRunner, spin_until_stopped
 
 

@@ -52,7 +52,7 @@ def fill_vec(v, xyz):
 
 
 def state_msg(state, stamp_ns, frame='base'):
-    from pkm_dynamics.ros.convert import platform_state_msg
+    from pkm_dynamics.ros.messages import platform_state_msg
     return platform_state_msg(state, stamp_ns, frame)
 
 

@@ -33,7 +33,7 @@ def test_bench_sweep_runs():
 def test_benchmarks_import_no_test_helpers():
     """A benchmark runs from a checkout without the test tree on its path: it imports the
     library and its ROS package only (the motion: pkm_dynamics.trajectory; the messages:
-    pkm_dynamics.ros.convert)."""
+    pkm_dynamics.ros.messages)."""
     import ast
     test_modules = {p.stem for p in (ROOT / 'test').rglob('*.py')}
     for path in (ROOT / 'bench').glob('*.py'):

@@ -32,7 +32,7 @@ def test_published_joint_states_close_every_chain(harness_factory, robot):
     got = []
     h.client.create_subscription(JointState, '/pkm_dynamics/leg_joint_states', got.append,
                                  QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
-    assert wait_for(lambda: h.node.pub_legs.get_subscription_count() > 0)
+    assert wait_for(lambda: h.node.outputs.legs.get_subscription_count() > 0)
     states = trajectory(model, 6, dt=0.05)
     pub = h.pub(PlatformState, '/platform/state')
     for k, s in enumerate(states):
