@@ -2,7 +2,7 @@
 
 ``validate(name, value)`` returns the normalised value or raises ``ValueError`` with a reason;
 the node uses it in its on-set-parameters callback so that a bad value is refused.
-``PARAMETERS[name]`` is a ``Spec``: default (None = an array type without a default value),
+``PARAMETERS[name]`` is a ``Spec``: default,
 description, check, read_only (refused at run time), range (lo, hi) for the descriptor, and the
 type name for defaults that cannot carry one ('string_array').
 """
@@ -179,7 +179,7 @@ PARAMETERS = {
                            _sync_tolerance, False, (0.0, 1.0)),
     'effort_command_topic': Spec('', 'if set, also publish std_msgs/Float64MultiArray efforts there '
                                  '(JointGroupEffortController)', _topic, True),
-    'joint_names': Spec(None, 'override of the actuator names (not set = from the definition)',
+    'joint_names': Spec([], 'override of the actuator names (empty = from the definition)',
                         _joint_names, False, None, 'string_array'),
     'zero_on_shutdown': Spec(False, 'publish zero efforts once on deactivate/shutdown (a Delta or '
                              'hexapod then drops under gravity)', _bool('zero_on_shutdown'), False),

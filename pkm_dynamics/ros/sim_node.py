@@ -36,6 +36,7 @@ from std_srvs.srv import Trigger
 from pkm_dynamics.ros.interfaces import PlatformState
 
 from .lifecycle_guard import guard_change_state
+from .messages import platform_state_msg
 
 PARAMETERS = {
     'robot': ('3RRR', 'robot name in config/robots or a definition YAML path'),
@@ -177,15 +178,9 @@ class SimNode(LifecycleNode):
             self.pub_clock.publish(Clock(clock=stamp))
         else:
             stamp = self.get_clock().now().to_msg()
-        (p, q, v, w), (a, dw) = self.state, self.acceleration
-        msg = PlatformState()
-        msg.header.stamp, msg.header.frame_id = stamp, self._p['base_frame']
-        pos, ori = msg.pose.position, msg.pose.orientation
-        pos.x, pos.y, pos.z = (float(c) for c in p)
-        ori.x, ori.y, ori.z, ori.w = (float(c) for c in q)
-        for vec, val in ((msg.twist.linear, v), (msg.twist.angular, w), (msg.accel.linear, a),
-                         (msg.accel.angular, dw)):
-            vec.x, vec.y, vec.z = (float(c) for c in val)
+        msg = platform_state_msg(tuple(self.state) + tuple(self.acceleration), 0,
+                                 self._p['base_frame'])
+        msg.header.stamp = stamp
         self.pub_state.publish(msg)
         js = JointState()
         js.header = msg.header
