@@ -47,7 +47,7 @@ from pkm_dynamics import load_model
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.stream import StreamRunner
-from pkm_dynamics.trajectory import smooth_trajectory
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 TICK = os.sysconf('SC_CLK_TCK')
 

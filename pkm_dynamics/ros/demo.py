@@ -10,16 +10,15 @@ import threading
 import time
 
 import rclpy
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from rclpy.executors import MultiThreadedExecutor
-
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .messages import platform_state_msg
-from .node import PkmDynamicsNode
+from pkm_dynamics.ros.messages import platform_state_msg
+from pkm_dynamics.ros.node import PkmDynamicsNode
 
 
 def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):

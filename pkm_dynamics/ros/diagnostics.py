@@ -3,8 +3,8 @@
 regeneration), and the key/values of stats.diagnostic_values."""
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from .convert import bounded
-from .stats import diagnostic_values
+from pkm_dynamics.ros.convert import bounded
+from pkm_dynamics.ros.stats import diagnostic_values
 
 
 class NodeDiagnostics:

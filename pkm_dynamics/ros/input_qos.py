@@ -7,7 +7,7 @@ offered QoS (``rclpy.qos.qos_check_compatible``, counted in ``incompatible_qos``
 message type, is logged once while it exists."""
 from rclpy.qos import QoSCompatibility, qos_check_compatible
 
-from .convert import bounded
+from pkm_dynamics.ros.convert import bounded
 
 
 class InputQosCheck:

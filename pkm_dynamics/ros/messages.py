@@ -3,7 +3,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
 
-from .convert import (STATUS_OF_REASON, bounded, classify, f64, fill_wrench, flat_state,
+from pkm_dynamics.ros.convert import (STATUS_OF_REASON, bounded, classify, f64, fill_wrench, flat_state,
                       leg_joint_names)
 
 

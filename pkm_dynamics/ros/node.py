@@ -25,26 +25,26 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from pkm_dynamics.errors import PkmDynamicsError
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
                                          RegenerateModel)
 
-from .convert import bounded, classify, flat_state, platform_state_from_cdr, stamp_ns
-from .diagnostics import NodeDiagnostics
-from .input_qos import InputQosCheck
-from .lifecycle_guard import guard_change_state, lifecycle_state
-from .messages import evaluate_response
-from .node_parameters import declare_parameters
-from .params import PARAMETERS, PAYLOAD_PARAMS, validate
-from .qos import INPUT_QOS, OUTPUT_QOS, RELIABLE_INPUT_QOS
-from .realtime import RealtimeKnobs
-from .regen import Regenerator, RegenError
-from .stats import Stats, Throttle
-from .stream import StreamRunner, run_node_process
-from .stream_core import InverseDynamicsStream, Rejected, check_joint_names
-from .outputs import StreamOutputs
-from .trajectory import trajectory_efforts
-from .watchdog import StreamWatchdog
+from pkm_dynamics.ros.convert import bounded, classify, flat_state, platform_state_from_cdr, stamp_ns
+from pkm_dynamics.ros.diagnostics import NodeDiagnostics
+from pkm_dynamics.ros.input_qos import InputQosCheck
+from pkm_dynamics.ros.lifecycle_guard import guard_change_state, lifecycle_state
+from pkm_dynamics.ros.messages import evaluate_response
+from pkm_dynamics.ros.node_parameters import declare_parameters
+from pkm_dynamics.ros.params import PARAMETERS, PAYLOAD_PARAMS, validate
+from pkm_dynamics.ros.qos import INPUT_QOS, OUTPUT_QOS, RELIABLE_INPUT_QOS
+from pkm_dynamics.ros.realtime import RealtimeKnobs
+from pkm_dynamics.ros.regen import Regenerator, RegenError
+from pkm_dynamics.ros.stats import Stats, Throttle
+from pkm_dynamics.ros.stream import StreamRunner, run_node_process
+from pkm_dynamics.ros.stream_core import InverseDynamicsStream, Rejected, check_joint_names
+from pkm_dynamics.ros.outputs import StreamOutputs
+from pkm_dynamics.ros.trajectory import trajectory_efforts
+from pkm_dynamics.ros.watchdog import StreamWatchdog
 
 STREAM_INPUT_TYPES = {'pose': 'geometry_msgs/msg/PoseStamped',
                       'twist': 'geometry_msgs/msg/TwistStamped',
@@ -148,7 +148,7 @@ class PkmDynamicsNode(LifecycleNode):
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
                                        stats=self.stats)
         if p['record_path']:
-            from .recording import NodeRecording
+            from pkm_dynamics.ros.recording import NodeRecording
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
                                             self.stats, self._warn)
         if self._runner is None:      # its stream nodes stay until close (StreamRunner.stop)

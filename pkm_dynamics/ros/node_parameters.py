@@ -4,7 +4,7 @@ read_only), each with a value: a parameter without one would empty ``ros2 param 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from .params import PARAMETERS, validate
+from pkm_dynamics.ros.params import PARAMETERS, validate
 
 
 def _descriptor(name, spec):

@@ -4,10 +4,10 @@ publishers: nothing goes out unless the node is active."""
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from .convert import f64, leg_joint_names
-from .coupling import CouplingAnglePublisher
-from .messages import effort_command
-from .qos import OUTPUT_QOS
+from pkm_dynamics.ros.convert import f64, leg_joint_names
+from pkm_dynamics.ros.coupling import CouplingAnglePublisher
+from pkm_dynamics.ros.messages import effort_command
+from pkm_dynamics.ros.qos import OUTPUT_QOS
 
 
 class StreamOutputs:

@@ -4,7 +4,7 @@ happen, in a rosbag2-compatible MCAP file (same layout as ``pkm-dynamics make-ba
 
 How the node uses it (``record_path`` non-empty)::
 
-    from .recorder import Recorder
+    from pkm_dynamics.ros.recorder import Recorder
     # __init__, after the model is loaded:
     self._recorder = Recorder(p['record_path'], Recorder.robot_info(base, node_name=self.get_name(),
                                                                     base_frame=p['base_frame']))
@@ -118,7 +118,7 @@ class Recorder:
     @staticmethod
     def robot_info(model, node_name='pkm_dynamics', base_frame='base', **extra):
         """The ``pkm_dynamics`` metadata of a recording made with ``model`` (a runtime Model)."""
-        from pkm_dynamics import __version__
+        from pkm_dynamics.core.version import __version__
         info = {
             'robot': model.name,
             'definition_sha256': model.structure_sha256,

@@ -1,7 +1,7 @@
 """The node's ``record_path`` wiring: opens the recorder (recorder.py) on configure, records a
 message without ever disturbing the stream (a failure or a full queue is counted in
 ``record_errors`` and logged, throttled), flushes once a second and closes on cleanup."""
-from .recorder import Recorder
+from pkm_dynamics.ros.recorder import Recorder
 
 
 class NodeRecording:

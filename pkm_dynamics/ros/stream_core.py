@@ -20,9 +20,9 @@ from collections import namedtuple
 
 import numpy as np
 
-from .convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
-from .matcher import StampMatcher
-from .stats import Stats
+from pkm_dynamics.ros.convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
+from pkm_dynamics.ros.matcher import StampMatcher
+from pkm_dynamics.ros.stats import Stats
 
 Sample = namedtuple('Sample', 'model names effort position velocity legs_q legs_qd leg_shape')
 Rejected = namedtuple('Rejected', 'reason detail count', defaults=(1,))
