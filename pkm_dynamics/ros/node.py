@@ -28,13 +28,13 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
                                          RegenerateModel)
-
 from pkm_dynamics.ros.convert import bounded, classify, flat_state, platform_state_from_cdr, stamp_ns
 from pkm_dynamics.ros.diagnostics import NodeDiagnostics
 from pkm_dynamics.ros.input_qos import InputQosCheck
 from pkm_dynamics.ros.lifecycle_guard import guard_change_state, lifecycle_state
 from pkm_dynamics.ros.messages import evaluate_response
 from pkm_dynamics.ros.node_parameters import declare_parameters
+from pkm_dynamics.ros.outputs import StreamOutputs
 from pkm_dynamics.ros.params import PARAMETERS, PAYLOAD_PARAMS, validate
 from pkm_dynamics.ros.qos import INPUT_QOS, OUTPUT_QOS, RELIABLE_INPUT_QOS
 from pkm_dynamics.ros.realtime import RealtimeKnobs
@@ -42,7 +42,6 @@ from pkm_dynamics.ros.regen import Regenerator, RegenError
 from pkm_dynamics.ros.stats import Stats, Throttle
 from pkm_dynamics.ros.stream import StreamRunner, run_node_process
 from pkm_dynamics.ros.stream_core import InverseDynamicsStream, Rejected, check_joint_names
-from pkm_dynamics.ros.outputs import StreamOutputs
 from pkm_dynamics.ros.trajectory import trajectory_efforts
 from pkm_dynamics.ros.watchdog import StreamWatchdog
 
