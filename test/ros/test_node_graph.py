@@ -162,6 +162,19 @@ def test_lifecycle_cycles_keep_rss_flat():
     assert own[9] == own[-1], (own[9], own[-1])
 
 
+class _Caller:
+    """A client node with NodeHarness's service call (the node under test may be in another
+    process)."""
+
+    def __init__(self, ctx, spinner, node=None):
+        import rclpy
+        from conftest import NodeHarness
+        self.call = NodeHarness.call.__get__(self)
+        self.client, self._clients = rclpy.create_node('lifecycle_client', context=ctx), {}
+        self.node = node if node is not None else self.client
+        spinner.add(self.client)
+
+
 def _change_state(h, name, label='', transition_id=0):
     from lifecycle_msgs.msg import Transition
     from lifecycle_msgs.srv import ChangeState
@@ -169,9 +182,24 @@ def _change_state(h, name, label='', transition_id=0):
     return h.call(ChangeState, f'/{name}/change_state', req).success
 
 
-def _get_state(h, name):
+def _get_state(h, name, timeout=60.0):
     from lifecycle_msgs.srv import GetState
-    return h.call(GetState, f'/{name}/get_state', GetState.Request()).current_state.label
+    return h.call(GetState, f'/{name}/get_state', GetState.Request(),
+                  timeout=timeout).current_state.label
+
+
+def _wait_state(h, name, state, timeout=90.0):
+    """Ask until ``state`` is reported: a request sent while the server has not yet matched
+    the client's reply reader is never answered (DDS discovery), so each try is short."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            if _get_state(h, name, timeout=5.0) == state:
+                return True
+        except AssertionError:
+            pass
+        time.sleep(0.2)
+    return False
 
 
 # the transitions a primary state does not have, by label and by id (1 configure, 2 cleanup,
@@ -210,13 +238,8 @@ def test_invalid_lifecycle_requests_answer_false_and_the_node_runs_on(harness_fa
 
 def test_invalid_lifecycle_requests_never_end_the_sim_node(ros_context, spinner):
     from test_sim_node import _make_sim
-    from conftest import NodeHarness
-    sim = _make_sim(ros_context, autostart=False)
-    spinner.add(sim)
-    h = NodeHarness.__new__(NodeHarness)          # only its client and call()
-    import rclpy
-    h.client, h._clients = rclpy.create_node('lifecycle_client', context=ros_context), {}
-    spinner.add(h.client)
+    sim = spinner.add(_make_sim(ros_context, autostart=False))
+    h = _Caller(ros_context, spinner, sim)
     spinner.start()
     _refuse_every_invalid_transition(h, 'plant/pkm_dynamics_sim', sim)
     assert spinner.thread.is_alive()
@@ -231,18 +254,14 @@ def _env(domain):
 def test_executables_survive_invalid_requests_and_exit_zero_when_asked(
         ros_context, ros_domain, spinner, module, name, sig):
     """The process after an invalid request: still serving, and a requested stop exits 0."""
-    from conftest import NodeHarness
-    import rclpy
     load_model('3RRR')
     proc = subprocess.Popen([sys.executable, '-m', f'pkm_dynamics.ros.{module}', '--ros-args',
                              '-p', 'robot:=3RRR', '--log-level', 'info'], env=_env(ros_domain),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        h = NodeHarness.__new__(NodeHarness)
-        h.client, h._clients = rclpy.create_node('lifecycle_client', context=ros_context), {}
-        spinner.add(h.client)
+        h = _Caller(ros_context, spinner)
         spinner.start()
-        assert wait_for(lambda: _get_state(h, name) == 'active', 60)
+        assert _wait_state(h, name, 'active')
         assert _change_state(h, name, transition_id=1) is False       # configure
         assert _change_state(h, name, transition_id=3) is False       # activate
         assert _change_state(h, name, label='configure') is False
