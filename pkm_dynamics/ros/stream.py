@@ -30,8 +30,8 @@ Every callback is wrapped: an exception is logged (throttled), counted in ``erro
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
 callback that does not return. ``priority`` > 0 runs the lane threads under SCHED_FIFO
 (realtime.py); where that is refused, they run at normal priority and ``priority_refused`` says
-why. ``stop`` destroys everything ``start`` and ``subscribe`` created: the stream nodes, their
-subscriptions, executors and threads.
+why. ``stop`` ends the threads and executors and destroys the subscriptions; the stream nodes
+stay for the next ``subscribe``/``start`` until ``close`` (see StreamRunner).
 """
 import signal
 import sys
@@ -86,7 +86,7 @@ class StreamRunner:
     default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
     (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone.
 
-    ``subscribe`` ... ``start`` serves them; ``stop`` ends the threads and executors and
+    ``subscribe`` adds subscriptions, ``start`` serves them; ``stop`` ends the threads and executors and
     destroys the subscriptions, keeping the stream nodes for the next ``subscribe``/``start``
     (a lifecycle cleanup and configure: creating and destroying an rclpy node leaks about
     100 kB in rcl/rmw each time, measured, where subscriptions and executors leak nothing);
