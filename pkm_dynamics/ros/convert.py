@@ -155,4 +155,3 @@ def f64(values):
 
 def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
-

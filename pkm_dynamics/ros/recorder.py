@@ -4,7 +4,7 @@ happen, in a rosbag2-compatible MCAP file (same layout as ``pkm-dynamics make-ba
 
 How the node uses it (``record_path`` non-empty)::
 
-    from pkm_dynamics.ros.recorder import Recorder
+    from .recorder import Recorder
     # __init__, after the model is loaded:
     self._recorder = Recorder(p['record_path'], Recorder.robot_info(base, node_name=self.get_name(),
                                                                     base_frame=p['base_frame']))
