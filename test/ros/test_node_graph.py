@@ -58,7 +58,8 @@ def _spin(ctx, *nodes):
 
 
 def test_stream_nodes_take_unique_names_from_a_renamed_node(ros_domain):
-    """Item: three nodes shared one name under `-r __node:=dyn1` (a launch file's name=)."""
+    """Under `-r __node:=dyn1` (what a launch file's name= passes) every node of the process has
+    a name of its own, all in the main node's namespace."""
     import rclpy
     ctx = _context(ros_domain, '-r', '__node:=dyn1', '-r', '__ns:=/arm1')
     node = observer = None
@@ -78,9 +79,9 @@ def test_stream_nodes_take_unique_names_from_a_renamed_node(ros_domain):
 
 
 def test_node_targeted_remaps_apply_to_every_input(ros_domain):
-    """Item: `-r pkm_dynamics:platform/state:=/robot1/state` was ignored (the subscription
-    lived on the stream node); every input follows the main node's rules now, and a sample sent
-    on the remapped topic is answered."""
+    """`-r pkm_dynamics:platform/state:=/robot1/state` targets the main node, and the inputs
+    (subscriptions of the stream nodes) follow it: every input listens on the remapped name only,
+    and a sample sent there is answered."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
@@ -122,7 +123,8 @@ def _own_threads():
 
 
 def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinner):
-    """Item: cleanup left the stream nodes and subscriptions behind, and each cycle added more."""
+    """Cleanup removes the stream's subscriptions and threads; ten configure/cleanup cycles
+    leave one node of each name and one subscription per input."""
     from rclpy.lifecycle import TransitionCallbackReturn as R
     node = spinner.add(_node(ros_context, robot='3RRR', autostart=False))
     observer = spinner.add(_observer(ros_context))
@@ -147,10 +149,10 @@ def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinn
 
 
 def test_lifecycle_cycles_keep_rss_flat():
-    """Issue item: 60 deactivate-cleanup-configure-activate cycles grew RSS by ~350 kB each
-    (creating and destroying the stream nodes). Measured in a process of its own; the bound
-    (1.5 MB over 30 cycles, 50 kB per cycle) is 7x below that growth and well above the noise
-    (about 0.1 MB)."""
+    """Deactivate-cleanup-configure-activate cycles keep RSS flat. Creating and destroying an
+    rclpy node costs 0.1 MB that rcl/rmw keep (two stream nodes: 0.2-0.35 MB per cycle), so the
+    bound (1.5 MB over cycles 10..40, 50 kB per cycle) catches a node made per cycle and stays
+    well above the noise (about 0.1 MB). Measured in a process of its own."""
     out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '40'],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
@@ -227,8 +229,9 @@ def _refuse_every_invalid_transition(h, name, node):
 
 
 def test_invalid_lifecycle_requests_answer_false_and_the_node_runs_on(harness_factory):
-    """Issue item: configure on the active node (and every other invalid transition) raised
-    RCLError in the change_state callback and ended the executor (rclpy#1209)."""
+    """Every transition that is invalid in the current state (configure on the active node,
+    ...), by label and by id, answers success: false; rclpy 7.1.6 raises RCLError in the
+    change_state callback there (rclpy#1209), which must not reach the executor."""
     from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics
     h = harness_factory(robot='3RRR', autostart=False)
     _refuse_every_invalid_transition(h, 'pkm_dynamics', h.node)
@@ -312,8 +315,8 @@ def test_exit_status_says_whether_the_stop_was_requested(ros_domain, how, status
 
 def test_param_dump_lists_every_parameter(harness_factory):
     """`ros2 param dump /pkm_dynamics` (ros2cli ros2param/verb/dump.py) calls list_parameters,
-    then get_parameters with every listed name, and prints the values it gets back; one
-    parameter without a value made get_parameters answer nothing, so the dump printed
+    then get_parameters with every listed name, and prints the values it gets back; a single
+    parameter without a value makes get_parameters answer nothing, and the dump prints
     `ros__parameters: {}`. The same two service calls stand in for the CLI (not installed)."""
     from rcl_interfaces.msg import ParameterType
     from rcl_interfaces.srv import GetParameters, ListParameters
@@ -333,8 +336,8 @@ def test_param_dump_lists_every_parameter(harness_factory):
 
 
 def test_no_temporary_files_outlive_the_node(ros_context, tmp_path, monkeypatch):
-    """Item: every start left an empty pkm_dynamics_requests_* folder in the temp folder. It is
-    made only for a definition sent as text, and removed with the node."""
+    """No pkm_dynamics_requests_* folder outlives the node: it is made only for a definition
+    sent as text, and removed with the node."""
     import tempfile
     from pkm_dynamics.ros import regen
     from pkm_dynamics.ros.interfaces import RegenerateModel
@@ -356,8 +359,8 @@ def test_no_temporary_files_outlive_the_node(ros_context, tmp_path, monkeypatch)
 
 def test_regenerate_with_activate_across_a_cleanup_is_refused_clearly(harness_factory,
                                                                       monkeypatch):
-    """Issue item: a cleanup during the generation made the reply
-    `AttributeError: 'NoneType' object has no attribute 'put'`."""
+    """A cleanup during the generation: the reply says the model is not activated and why
+    (REFUSED), never an exception text; the node configures again."""
     from rclpy.lifecycle import TransitionCallbackReturn as R
     from pkm_dynamics.ros import regen
     from pkm_dynamics.ros.interfaces import RegenerateModel
@@ -385,9 +388,8 @@ def test_shutdown_is_logged(ros_context, capfd):
 
 
 def test_readme_parameter_table_is_the_declared_parameters():
-    """Item: the README documented a `~/joint_trajectory` parameter that does not exist. Its
-    table lists exactly the declared parameters, and every sentence that sends the reader to a
-    parameter of the node names a declared one."""
+    """The README's parameter table lists exactly the declared parameters, and every sentence
+    that sends the reader to a parameter of the node names a declared one."""
     from pkm_dynamics.ros.params import PARAMETERS
     text = (HERE.parents[1] / 'README.md').read_text()
     table = text.split('### Parameters', 1)[1].split('\n\n', 1)[0]
