@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from pkm_dynamics.ros.node import OUTPUT_QOS, RELIABLE_INPUT_QOS
+from pkm_dynamics.ros.qos import OUTPUT_QOS, RELIABLE_INPUT_QOS
 from pkm_dynamics.ros.stream import StreamRunner, spin_until_stopped
 
 
@@ -52,7 +52,7 @@ class RelayNode(Node):
 
     def destroy_node(self):
         if self.stream is not None:
-            self.stream.stop()
+            self.stream.close()
         return super().destroy_node()
 
 

@@ -34,6 +34,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from pkm_dynamics.ros.interfaces import PlatformState
+from pkm_dynamics.ros.lifecycle_guard import guard_change_state
+from pkm_dynamics.ros.messages import platform_state_msg
 
 PARAMETERS = {
     'robot': ('3RRR', 'robot name in config/robots or a definition YAML path'),
@@ -51,6 +53,7 @@ PARAMETERS = {
 class SimNode(LifecycleNode):
     def __init__(self, node_name='pkm_dynamics_sim', **kwargs):
         super().__init__(node_name, **kwargs)
+        guard_change_state(self)      # a transition in the wrong state: success false, never fatal
         for name, (default, desc) in PARAMETERS.items():
             self.declare_parameter(name, default)
         self._lock = threading.Lock()
@@ -174,15 +177,9 @@ class SimNode(LifecycleNode):
             self.pub_clock.publish(Clock(clock=stamp))
         else:
             stamp = self.get_clock().now().to_msg()
-        (p, q, v, w), (a, dw) = self.state, self.acceleration
-        msg = PlatformState()
-        msg.header.stamp, msg.header.frame_id = stamp, self._p['base_frame']
-        pos, ori = msg.pose.position, msg.pose.orientation
-        pos.x, pos.y, pos.z = (float(c) for c in p)
-        ori.x, ori.y, ori.z, ori.w = (float(c) for c in q)
-        for vec, val in ((msg.twist.linear, v), (msg.twist.angular, w), (msg.accel.linear, a),
-                         (msg.accel.angular, dw)):
-            vec.x, vec.y, vec.z = (float(c) for c in val)
+        msg = platform_state_msg(tuple(self.state) + tuple(self.acceleration), 0,
+                                 self._p['base_frame'])
+        msg.header.stamp = stamp
         self.pub_state.publish(msg)
         js = JointState()
         js.header = msg.header
