@@ -43,11 +43,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'test', 'ros'))
-from ros_helpers import state_msg, trajectory  # noqa: E402
-from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.ros.interfaces import PlatformState  # noqa: E402
-from pkm_dynamics.ros.stream import StreamRunner  # noqa: E402
+from pkm_dynamics import load_model
+from pkm_dynamics.ros.interfaces import PlatformState
+from pkm_dynamics.ros.motion import state_msg, trajectory
+from pkm_dynamics.ros.stream import StreamRunner
 
 TICK = os.sysconf('SC_CLK_TCK')
 

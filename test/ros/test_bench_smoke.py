@@ -28,3 +28,18 @@ def test_bench_sweep_runs():
                          timeout=300)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     assert 'results identical to serial: True' in out.stdout
+
+
+def test_benchmarks_do_not_depend_on_test_code():
+    """bench/ runs from an installed package or a source tree without test/: no test module on
+    its import path, no import of a test helper (the motion lives in pkm_dynamics.ros.motion)."""
+    import ast
+    test_modules = {p.stem for p in (ROOT / 'test').rglob('*.py')}
+    for script in sorted((ROOT / 'bench').glob('*.py')):
+        text = script.read_text()
+        assert "'test'" not in text and '"test"' not in text, f'{script.name} puts test/ on sys.path'
+        for node in ast.walk(ast.parse(text)):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
+            for name in names:
+                assert name.split('.')[0] not in test_modules, f'{script.name} imports {name}'
