@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 import rclpy
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -35,56 +36,99 @@ from std_srvs.srv import Trigger
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
+from .convert import bounded
+from .descriptors import declare_parameters
+from .params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
+
+RATE_RANGE = (1.0, 1.0e5)                 # Hz
+COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
+
+# Every parameter is checked when set (at start-up and at run time) and refused with a reason;
+# a value that is accepted is applied at once (rate: the timer's period, from the next tick), except
+# the read-only ones, which take effect at configure and cannot change while the node runs.
 PARAMETERS = {
-    'robot': ('3RRR', 'robot name in config/robots or a definition YAML path'),
-    'model_dir': ('', 'folder of precompiled models (empty: the default cache)'),
-    'rate': (1000.0, 'integration rate [Hz]: one RK4 step of 1/rate s per tick'),
-    'command_timeout': (0.1, 'a command older than this [s] counts as zero efforts'),
-    'publish_clock': (False, 'publish /clock with the simulation time (for use_sim_time)'),
-    'base_frame': ('base', 'frame_id of platform/state (frame 0)'),
-    'autostart': (True, 'configure and activate at startup'),
-    'lockstep': (False, 'step only once a command newer than the last published state arrived (or '
-                        'command_timeout passed): deterministic loops on a loaded machine'),
+    'robot': Spec('3RRR', 'robot name in config/robots or a definition YAML path (read-only)',
+                  _robot, True),
+    'model_dir': Spec('', 'folder of precompiled models (empty: the default cache; read-only)',
+                      _model_dir, True),
+    'rate': Spec(1000.0, 'integration rate [Hz]: one RK4 step of 1/rate s per tick',
+                 _ranged('rate', *RATE_RANGE), False, RATE_RANGE),
+    'command_timeout': Spec(0.1, 'a command older than this [s] counts as zero efforts',
+                            _ranged('command_timeout', *COMMAND_TIMEOUT_RANGE), False,
+                            COMMAND_TIMEOUT_RANGE),
+    'publish_clock': Spec(False, 'publish /clock with the simulation time (for use_sim_time)',
+                          _bool('publish_clock'), False),
+    'base_frame': Spec('base', 'frame_id of platform/state (frame 0)', _base_frame, False),
+    'autostart': Spec(True, 'configure and activate at startup (read-only)', _bool('autostart'),
+                      True),
+    'lockstep': Spec(False, 'step only once a command newer than the last published state arrived '
+                     '(or command_timeout passed): deterministic loops on a loaded machine',
+                     _bool('lockstep'), False),
 }
+
+
+def check_parameters(values):
+    """The checked values of ``values`` (name -> value) or ValueError with the reason."""
+    return {name: PARAMETERS[name].check(value) for name, value in values.items()}
 
 
 class SimNode(LifecycleNode):
     def __init__(self, node_name='pkm_dynamics_sim', **kwargs):
         super().__init__(node_name, **kwargs)
-        for name, (default, desc) in PARAMETERS.items():
-            self.declare_parameter(name, default)
+        try:
+            declare_parameters(self, PARAMETERS)
+            self._p = check_parameters({name: self.get_parameter(name).value for name in PARAMETERS})
+        except Exception as exc:
+            self.destroy_node()
+            raise ValueError(f'node {node_name!r}: {bounded(exc)}') from None
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
         self._model = self._stepper = self._timer = None
+        self._dt = 1.0 / self._p['rate']
         self._command, self._command_time = None, -np.inf
         self._published_at = -np.inf
+        self._configure_error = ''
         self.dropped_commands = 0
         self.create_subscription(Float64MultiArray, 'effort_commands', self._on_command, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.pub_state = self.create_publisher(PlatformState, 'platform/state', 10)
         self.pub_legs = self.create_publisher(JointState, '~/leg_joint_states', 10)
         self.pub_clock = self.create_publisher(Clock, '/clock', 10)
-        if self.get_parameter('autostart').value:
-            if (self.trigger_configure() != TransitionCallbackReturn.SUCCESS
-                    or self.trigger_activate() != TransitionCallbackReturn.SUCCESS):
+        if self._p['autostart']:
+            if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 self.destroy_node()
-                raise RuntimeError(f'node {node_name!r}: autostart failed (see the log)')
+                raise RuntimeError(f'node {node_name!r}: autostart failed: {self._configure_error}')
+            if self.trigger_activate() != TransitionCallbackReturn.SUCCESS:
+                self.destroy_node()
+                raise RuntimeError(f'node {node_name!r}: autostart failed to activate')
+
+    def _on_set_parameters(self, params):
+        """Check every changed parameter (rclpy has already refused read-only ones and values out
+        of a descriptor's range) and apply them together, or refuse them all with the reason."""
+        try:
+            changed = check_parameters({prm.name: prm.value for prm in params if prm.name in PARAMETERS})
+        except ValueError as exc:
+            return SetParametersResult(successful=False, reason=bounded(exc))
+        self._p = {**self._p, **changed}
+        if 'rate' in changed:
+            self._dt = 1.0 / self._p['rate']
+            timer = self._timer
+            if timer is not None:
+                timer.timer_period_ns = int(round(self._dt * 1e9))
+        return SetParametersResult(successful=True)
 
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
         from pkm_dynamics import load_model
         from pkm_dynamics.simulate import Integrator
 
-        p = {name: self.get_parameter(name).value for name in PARAMETERS}
         try:
-            if not (0 < float(p['rate']) <= 1e5 and 0 <= float(p['command_timeout']) < 1e6):
-                raise ValueError(f"rate must be in (0, 1e5] Hz and command_timeout >= 0 s, got {p['rate']}, "
-                                 f"{p['command_timeout']}")
-            model = load_model(p['robot'], model_dir=p['model_dir'] or None)
+            model = load_model(self._p['robot'], model_dir=self._p['model_dir'] or None)
         except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
-            self.get_logger().error(f'configure failed: {" ".join(str(exc).split())[:400]}')
+            self._configure_error = bounded(exc, 400)
+            self.get_logger().error(f'configure failed: {self._configure_error}')
             return TransitionCallbackReturn.FAILURE
-        self._p, self._model = p, model
-        self._dt = 1.0 / float(p['rate'])
+        self._model = model
         self._stepper = Integrator(model, self._efforts, np.zeros(model.dof), model.create_data(), True)
         self._reset_state()
         return TransitionCallbackReturn.SUCCESS
@@ -150,9 +194,10 @@ class SimNode(LifecycleNode):
         if not self.stopped:
             from pkm_dynamics.errors import PkmDynamicsError
 
+            dt = self._dt                       # one value over the step (rate may change meanwhile)
             try:
-                new, _ = self._stepper.step(self.t, self._dt, *self.state)
-                a, dw, prep, _ = self._stepper.derivative(self.t + self._dt, *new)
+                new, _ = self._stepper.step(self.t, dt, *self.state)
+                a, dw, prep, _ = self._stepper.derivative(self.t + dt, *new)
             except PkmDynamicsError as exc:
                 self.stopped = f'{exc.reason}: {" ".join(str(exc).split())}'[:400]
                 self.get_logger().error(f'simulation stopped at t = {self.t:.4f} s ({self.stopped}); '
@@ -160,7 +205,7 @@ class SimNode(LifecycleNode):
                 self.acceleration = (np.zeros(3), np.zeros(3))
                 self.state = self.state[:2] + (np.zeros(3), np.zeros(3))
             else:
-                self.state, self.t = new, self.t + self._dt
+                self.state, self.t = new, self.t + dt
                 self.legs = (prep.leg_joint_positions, prep.leg_joint_velocities)
                 self.acceleration = (a, dw)
         self._publish()
@@ -205,6 +250,8 @@ class SimNode(LifecycleNode):
         return response
 
     def close(self):
+        self.get_logger().info(f'shutting down at simulation time t = {self.t:.3f} s' if self._model
+                               is not None else 'shutting down (not configured)')
         self._stop_timer()
         self.destroy_node()
 
@@ -212,8 +259,11 @@ class SimNode(LifecycleNode):
 def main(args=None):
     from .stream import run_node_process
 
-    # one executor thread: the integration timer and the commands in turn
-    return run_node_process('pkm_dynamics_sim', SimNode, args, num_threads=1)
+    # Every callback of this node (timer, commands, reset, lifecycle and parameter services) is in
+    # its default MutuallyExclusiveCallbackGroup, so one runs at a time: the integration timer and
+    # the commands in turn. (The executor is rclpy's MultiThreadedExecutor; with one thread it
+    # warns to use a SingleThreadedExecutor, with two the group still serialises them.)
+    return run_node_process('pkm_dynamics_sim', SimNode, args, num_threads=2)
 
 
 if __name__ == '__main__':

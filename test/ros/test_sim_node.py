@@ -133,7 +133,87 @@ def _stop(sim):
     time.sleep(0.05)
 
 
-def test_sim_node_refuses_bad_parameters(ros_context):
-    for params in ({'rate': 0.0}, {'robot': 'no_such_robot'}):
-        with pytest.raises(RuntimeError, match='autostart failed'):
+def test_sim_node_refuses_bad_parameters_at_startup_with_the_reason(ros_context):
+    cases = (({'rate': 1e-10}, ValueError, 'rate out of range'),
+             ({'rate': 0.0}, ValueError, 'rate out of range'),
+             ({'command_timeout': -5.0}, ValueError, 'command_timeout out of range'),
+             ({'base_frame': ''}, ValueError, 'base_frame'),
+             ({'robot': 'no_such_robot'}, RuntimeError, 'autostart failed: no_such_robot: unknown robot'))
+    for params, error, reason in cases:
+        with pytest.raises(error, match=reason):
             _make_sim(ros_context, **params)
+
+
+def _set(node, **values):
+    from rclpy.parameter import Parameter
+    return [(r.successful, r.reason) for r in node.set_parameters(
+        [Parameter(k, value=v) for k, v in values.items()])]
+
+
+def test_sim_node_run_time_parameters_are_refused_with_a_reason_or_applied(ros_context, spinner):
+    """What `ros2 param set` does (the parameter service calls Node.set_parameters): a bad value is
+    refused with a reason and changes nothing, a good one is applied from the next tick, a
+    read-only one is refused; the next configure still succeeds."""
+    import rclpy
+    from rclpy.lifecycle import TransitionCallbackReturn
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from pkm_dynamics.ros.interfaces import PlatformState
+
+    sim = _make_sim(ros_context, rate=100.0, publish_clock=True)
+    client = rclpy.create_node('sim_param_client', context=ros_context)
+    states = []
+    sub = client.create_subscription(PlatformState, '/plant/platform/state', states.append,
+                                     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    spinner.add(sim)
+    spinner.add(client)
+    spinner.start()
+    wait_matched([sub], timeout=20)
+    for values, reason in (({'rate': -1.0}, 'rate out of range'),
+                           ({'rate': 1e-10}, 'rate out of range'),
+                           ({'command_timeout': -5.0}, 'command_timeout out of range'),
+                           ({'base_frame': ''}, 'base_frame'),
+                           ({'base_frame': '/world'}, 'base_frame'),
+                           ({'lockstep': 1}, 'Wrong parameter type'),
+                           ({'robot': '6UPS'}, 'read-only'),
+                           ({'autostart': False}, 'read-only')):
+        [(ok, why)] = _set(sim, **values)
+        assert not ok and reason in why, (values, why)
+    assert sim.get_parameter('rate').value == 100.0 and sim.get_parameter('base_frame').value == 'base'
+    assert sim.get_parameter('command_timeout').value == 0.1 and sim.get_parameter('robot').value == ROBOT
+    assert _set(sim, rate=10.0, base_frame='plant_base', command_timeout=0.5) == [(True, '')] * 3
+    assert sim._timer.timer_period_ns == 100_000_000
+    n = len(states)
+    assert wait_for(lambda: len(states) >= n + 3, timeout=10)
+    last = states[-2:]
+    dt = [(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec) for m in last]
+    assert dt[1] - dt[0] == pytest.approx(0.1, abs=1e-9)        # one step of 1/rate s per tick
+    assert last[-1].header.frame_id == 'plant_base'
+    assert sim._p['command_timeout'] == 0.5
+    _stop(sim)
+    assert sim.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
+    assert sim.trigger_configure() == TransitionCallbackReturn.SUCCESS
+    assert sim.trigger_activate() == TransitionCallbackReturn.SUCCESS
+    assert sim._timer.timer_period_ns == 100_000_000          # the applied rate, kept
+    _stop(sim)
+
+
+def test_sim_executable_warns_nothing_and_logs_its_shutdown(ros_domain):
+    """The installed executable's main(): no rclpy warning at start, a log line at shutdown
+    (SIGINT), exit 0."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_domain))          # the default warning filters
+    proc = subprocess.Popen([sys.executable, '-m', 'pkm_dynamics.ros.sim_node', '--ros-args', '-p',
+                             f'robot:={ROBOT}', '-p', 'rate:=100.0'], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        time.sleep(4.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0, out
+    assert 'Warning' not in out and 'warn' not in out.lower(), out
+    assert 'shutting down at simulation time t = ' in out, out
