@@ -1,30 +1,70 @@
-"""Soak test of pkm_dynamics_node (not part of make test): 6UPS at 1 kHz for 10 minutes through
-the node while it records (record_path), then kill -9 and count what the recording kept.
+"""Soak test of pkm_dynamics_node (not part of make test): 6UPS at 1 kHz through the node, once
+while it records (record_path) and once without, with lifecycle transitions (valid and invalid)
+and parameter changes (accepted and refused) sent during the stream.
 
-    python bench/soak.py [--minutes 10] [--rate 1000] [--robot 6UPS]
-Prints per minute: sent, answered, lost, median/p99 latency, node RSS; then the RSS growth after
-the first minute (target <= 5 MB; for runs of one minute: over the second half), and after the
-kill -9 the messages the recording kept (read with allow_truncated=True).
+    python bench/soak.py [--minutes 10] [--rate 1000] [--robot 6UPS] [--recording both|on|off]
+                         [--transition-period 4] [--parameter-period 3] [--no-invalid-transitions]
+
+Each phase (``--minutes`` each) runs a node process on a private domain id. While this process
+publishes platform/state at ``--rate``, a control thread sends, every ``--transition-period`` s,
+the next lifecycle request of a cycle (configure/activate/deactivate in the wrong state, which the
+node must refuse with success false and survive; deactivate then activate; without recording
+also deactivate, cleanup, configure, activate), and every ``--parameter-period`` s a parameter
+change (payload_mass and sync_tolerance, applied between two samples; a negative mass and the
+read-only robot, which must be refused). Samples sent between a deactivate request and the
+answer to the next activate are inside an inactive window and not expected back.
+
+Prints per minute: sent, answered, lost, median/p99/max latency; per phase: the samples lost
+outside the inactive windows (target 0), whether the node is alive at the end (target: yes), the
+node's RSS growth per hour after the warm-up (a least-squares slope over the RSS taken every 10 s,
+or 20 times per phase if shorter, after the first minute, or after the first half of a shorter phase; target < 5 MB/h) and its
+thread count. The recording phase ends with kill -9 and counts what the recording kept (read
+with allow_truncated=True); the other with SIGINT (target: exit 0). Exit status 0 only if every
+target is met.
 """
 import argparse
 import os
+import signal
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_node import Client, state_msg, trajectory  # noqa: E402
+from bench_node import Client  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
+from pkm_dynamics.ros.motion import state_msg, trajectory  # noqa: E402
+
+RSS_GROWTH_TARGET = 5.0          # MB per hour after the warm-up
+IN_FLIGHT_S = 0.02               # a sample sent this shortly before a deactivate may meet it
 
 
-def rss_mb(pid):
-    with open(f'/proc/{pid}/status') as f:
-        for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024.0
-    return float('nan')
+def proc_status(pid):
+    """(RSS in MB, thread count) of process ``pid`` (NaN, 0 once it is gone)."""
+    rss, threads = float('nan'), 0
+    try:
+        with open(f'/proc/{pid}/status') as f:
+            for line in f:
+                if line.startswith('VmRSS:'):
+                    rss = int(line.split()[1]) / 1024.0
+                elif line.startswith('Threads:'):
+                    threads = int(line.split()[1])
+    except OSError:
+        pass
+    return rss, threads
+
+
+def growth_per_hour(samples, start):
+    """Least-squares slope (MB/h) of (t, rss) samples with t >= start."""
+    pts = [(t, r) for t, r, _ in samples if t >= start and r == r]
+    if len(pts) < 3:
+        return float('nan')
+    mt = statistics.fmean(t for t, _ in pts)
+    mr = statistics.fmean(r for _, r in pts)
+    var = sum((t - mt) ** 2 for t, _ in pts)
+    return 3600.0 * sum((t - mt) * (r - mr) for t, r in pts) / var if var else float('nan')
 
 
 def _summary(label, sent, rx):
@@ -32,9 +72,92 @@ def _summary(label, sent, rx):
     p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else float('nan')
     med = statistics.median(lat) if lat else float('nan')
     worst = lat[-1] if lat else float('nan')
-    late = sum(1 for x in lat if x > 5.0)
-    return (f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} {med:9.3f} {p99:8.3f} '
-            f'{worst:8.1f} {late:7d}')
+    return f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} {med:9.3f} {p99:8.3f} {worst:8.1f}'
+
+
+class Control:
+    """Lifecycle requests and parameter changes to the node, from a thread of their own (the
+    publishing loop never waits for a service); every request and its answer in ``log``."""
+
+    def __init__(self, node, name, recording, invalid):
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+        from rcl_interfaces.srv import SetParameters
+        self.change = node.create_client(ChangeState, f'/{name}/change_state')
+        self.params = node.create_client(SetParameters, f'/{name}/set_parameters')
+        t = Transition
+        deactivate, activate = ('deactivate', t.TRANSITION_DEACTIVATE, True), ('activate', t.TRANSITION_ACTIVATE, True)
+        # steps, one every transition period; the requests of a step go back to back, so an
+        # inactive window lasts only as long as the node takes to answer them
+        self.steps = [[deactivate] + ([('deactivate', t.TRANSITION_DEACTIVATE, False)] if invalid else [])
+                      + [activate]]
+        if invalid:
+            self.steps += [[('configure', t.TRANSITION_CONFIGURE, False)],
+                           [('activate', t.TRANSITION_ACTIVATE, False)],
+                           [('cleanup', t.TRANSITION_CLEANUP, False)]]
+        if not recording:           # a recording is never reopened: configure refuses its file
+            self.steps.append([deactivate, ('cleanup', t.TRANSITION_CLEANUP, True),
+                               ('configure', t.TRANSITION_CONFIGURE, True), activate])
+        self.windows = []            # (start_ns, end_ns) of the inactive windows
+        self.log = []                # (t, what, expected, got)
+        self.failures = []
+        self.stop = threading.Event()
+
+    def _call(self, client, request, timeout=10.0):
+        if not client.wait_for_service(timeout_sec=timeout):
+            return None
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _: done.set())
+        return future.result() if done.wait(timeout) else None
+
+    def transition(self, label, transition_id, expected, t0):
+        from lifecycle_msgs.srv import ChangeState
+        req = ChangeState.Request()
+        req.transition.id = transition_id
+        before = time.time_ns()
+        if label == 'deactivate' and expected:
+            self.windows.append([before - int(IN_FLIGHT_S * 1e9), None])
+        res = self._call(self.change, req)
+        got = None if res is None else bool(res.success)
+        if label == 'activate' and expected and self.windows and self.windows[-1][1] is None:
+            self.windows[-1][1] = time.time_ns()
+        self._record(t0, f'lifecycle {label}', expected, got)
+
+    def parameter(self, name, value, expected, t0):
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        res = self._call(self.params, req)
+        got = None if res is None else bool(res.results[0].successful)
+        self._record(t0, f'parameter {name}={value!r}', expected, got)
+
+    def _record(self, t0, what, expected, got):
+        self.log.append((time.monotonic() - t0, what, expected, got))
+        if got is not expected:
+            self.failures.append(f'{time.monotonic() - t0:7.1f} s {what}: expected '
+                                 f'{"success" if expected else "refusal"}, got '
+                                 f'{"no answer" if got is None else "success" if got else "refusal"}')
+
+    def run(self, t0, transition_period, parameter_period, proc):
+        changes = [('payload_mass', 0.5, True), ('sync_tolerance', 0.001, True),
+                   ('payload_mass', -1.0, False), ('robot', '3RRR', False),
+                   ('payload_mass', 0.0, True), ('sync_tolerance', 0.0, True)]
+        k_t = k_p = 0
+        next_t, next_p = t0 + transition_period, t0 + parameter_period
+        while not self.stop.wait(0.05) and proc.poll() is None:
+            now = time.monotonic()
+            if now >= next_t:
+                for request in self.steps[k_t % len(self.steps)]:
+                    self.transition(*request, t0)
+                k_t, next_t = k_t + 1, now + transition_period
+            elif now >= next_p:
+                self.parameter(*changes[k_p % len(changes)], t0)
+                k_p, next_p = k_p + 1, now + parameter_period
+        if self.windows and self.windows[-1][1] is None:     # left inactive: finish the window
+            self.transition('activate', 3, True, t0)
+            if self.windows[-1][1] is None:
+                self.windows[-1][1] = time.time_ns()
 
 
 def publish(pub, states, rate, seconds, sent, on_tick):
@@ -49,65 +172,93 @@ def publish(pub, states, rate, seconds, sent, on_tick):
             time.sleep(delay)
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument('--robot', default='6UPS')
-    ap.add_argument('--rate', type=float, default=1000.0)
-    ap.add_argument('--minutes', type=float, default=10.0)
-    args = ap.parse_args()
+def run_phase(args, states, recording):
     import domain_coordinator
-    model = load_model(args.robot)
-    states = trajectory(model, 2000, dt=1.0 / args.rate)
-    bag = os.path.join(tempfile.mkdtemp(prefix='pkm_soak_'), 'soak.mcap')
+    bag = os.path.join(tempfile.mkdtemp(prefix='pkm_soak_'), 'soak.mcap') if recording else ''
+    label = 'recording' if recording else 'no recording'
+    cmd = [sys.executable, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p', f'robot:={args.robot}']
+    if recording:
+        cmd += ['-p', f'record_path:={bag}']
     with domain_coordinator.domain_id() as domain:
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
-        proc = subprocess.Popen([sys.executable, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p',
-                                 f'robot:={args.robot}', '-p', f'record_path:={bag}'], env=env)
+        proc = subprocess.Popen(cmd, env=env)
         client = Client(domain, 'soak_client')
-        pub, rx = client.pub, client.rx
-        from diagnostic_msgs.msg import DiagnosticArray
-        counters = {}
-        client.node.create_subscription(DiagnosticArray, '/diagnostics', lambda m: counters.update(
-            {kv.key: kv.value for st in m.status for kv in st.values}), 10)
+        control = Control(client.node, 'pkm_dynamics', recording, args.invalid_transitions)
         try:
             end = time.monotonic() + 60
-            while pub.get_subscription_count() < 1 and time.monotonic() < end:
+            while client.pub.get_subscription_count() < 1 and time.monotonic() < end:
                 time.sleep(0.05)
-            run(args, pub, states, rx, proc.pid)
-            time.sleep(1.2)                      # one more /diagnostics
-            print(f'node /diagnostics: samples_in {counters.get("samples_in")}, input_lost '
-                  f'{counters.get("input_lost")}, rejected_total {counters.get("rejected_total")}, '
-                  f'record_errors {counters.get("record_errors")}')
+            result = stream(args, client, control, proc, label, states)
+            alive = proc.poll() is None
+            result['alive'] = alive
+            if not alive:
+                print(f'{label}: the node DIED (exit status {proc.returncode})')
         finally:
-            time.sleep(1.5)                      # the node flushes its recording once a second
-            proc.kill()                          # kill -9: what did the recording keep?
-            proc.wait()
+            if recording:
+                time.sleep(1.5)                      # the node flushes its recording once a second
+                proc.kill()                          # kill -9: what did the recording keep?
+                proc.wait()
+            elif proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+                try:
+                    result['exit'] = proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    result['exit'] = 'hung'
             client.stop()
-    report_recording(bag)
+    if recording:
+        report_recording(bag)
+    return result
 
 
-def run(args, pub, states, rx, pid):
-    sent, minute, rss = [], [], []
-    per_minute = int(60 * args.rate)
-    sample_every = int(10 * args.rate)
+def stream(args, client, control, proc, label, states):
+    sent, rss = [], []
+    sample_every = int(min(10.0, args.minutes * 3.0) * args.rate)   # >= 20 RSS samples per phase
+    t0 = time.monotonic()
 
     def tick(k):
         if k % sample_every == 0:
-            rss.append((k / args.rate, rss_mb(pid)))
-    print(f'soak: {args.robot} at {args.rate:g} Hz for {args.minutes:g} min, recording')
-    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"median ms":>9} {"p99 ms":>8} '
-          f'{"max ms":>8} {">5 ms":>7}')
-    publish(pub, states, args.rate, args.minutes * 60, sent, tick)
+            rss.append((k / args.rate,) + proc_status(proc.pid))
+    print(f'soak: {args.robot} at {args.rate:g} Hz for {args.minutes:g} min, {label}, lifecycle '
+          f'request every {args.transition_period:g} s, parameter change every '
+          f'{args.parameter_period:g} s', flush=True)
+    ctl = threading.Thread(target=control.run, args=(t0, args.transition_period,
+                                                     args.parameter_period, proc), daemon=True)
+    ctl.start()
+    publish(client.pub, states, args.rate, args.minutes * 60, sent, tick)
+    control.stop.set()
+    ctl.join(timeout=30)
     time.sleep(2.0)
-    for m in range(0, len(sent), per_minute):
-        minute.append(_summary(str(m // per_minute + 1), sent[m:m + per_minute], rx))
-        print(minute[-1], flush=True)
-    print(_summary('total', sent, rx))
-    rss.append((len(sent) / args.rate, rss_mb(pid)))
+    rss.append((len(sent) / args.rate,) + proc_status(proc.pid))
+    return report(args, sent, client.rx, rss, control)
+
+
+def report(args, sent, rx, rss, control):
+    per_minute = int(60 * args.rate)
+    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"median ms":>9} {"p99 ms":>8} {"max ms":>8}')
+    windows = [(a, b if b is not None else float('inf')) for a, b in control.windows]
+    outside = [s for s in sent if not any(a <= s <= b for a, b in windows)]
+    for m in range(0, len(outside), per_minute):
+        print(_summary(str(m // per_minute + 1), outside[m:m + per_minute], rx), flush=True)
+    print(_summary('total', outside, rx) + '   (outside the inactive windows)')
+    lost = sum(1 for s in outside if s not in rx)
+    inside = len(sent) - len(outside)
+    answered_inside = sum(1 for s in sent if s in rx) - (len(outside) - lost)
+    print(f'inactive windows: {len(windows)}, {inside} samples sent inside ({answered_inside} answered '
+          f'anyway, in flight)')
+    refused = sum(1 for *_, exp, got in control.log if exp is False and got is False)
+    print(f'control: {len(control.log)} requests, {refused} refused as expected, '
+          f'{len(control.failures)} not as expected')
+    for line in control.failures[:10]:
+        print('   ', line)
     start = 60.0 if args.minutes > 1.5 else args.minutes * 30.0
-    base = [r for t, r in rss if t >= start]
-    print('node RSS MB: ' + ', '.join(f'{t:.0f}s {r:.1f}' for t, r in rss))
-    print(f'RSS growth after {start:.0f} s: {base[-1] - base[0]:+.2f} MB (target <= 5 MB)')
+    growth = growth_per_hour(rss, start)
+    print('node RSS MB: ' + ', '.join(f'{t:.0f}s {r:.1f}' for t, r, _ in rss))
+    threads = [n for *_, n in rss if n]
+    print(f'RSS growth after {start:.0f} s: {growth:+.2f} MB/h (target < {RSS_GROWTH_TARGET:g}); threads '
+          f'{threads[0] if threads else "?"} -> {threads[-1] if threads else "?"} (max {max(threads, default=0)})')
+    return {'lost': lost, 'growth': growth, 'control_failures': len(control.failures),
+            'threads': (threads[0], threads[-1]) if threads else None}
 
 
 def report_recording(bag):
@@ -116,6 +267,31 @@ def report_recording(bag):
     print(f'after kill -9: {os.path.getsize(bag)} bytes, complete={b.complete}, '
           f'/platform/state {b.count("/platform/state")}, '
           f'/pkm_dynamics/joint_efforts {b.count("/pkm_dynamics/joint_efforts")} messages kept')
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--robot', default='6UPS')
+    ap.add_argument('--rate', type=float, default=1000.0)
+    ap.add_argument('--minutes', type=float, default=10.0, help='per phase')
+    ap.add_argument('--recording', choices=('both', 'on', 'off'), default='both')
+    ap.add_argument('--transition-period', type=float, default=4.0)
+    ap.add_argument('--parameter-period', type=float, default=3.0)
+    ap.add_argument('--no-invalid-transitions', dest='invalid_transitions', action='store_false')
+    args = ap.parse_args(argv)
+    states = trajectory(load_model(args.robot), 2000, dt=1.0 / args.rate)
+    phases = {'both': (True, False), 'on': (True,), 'off': (False,)}[args.recording]
+    verdicts = []
+    for recording in phases:
+        r = run_phase(args, states, recording)
+        ok = (r['lost'] == 0 and r['alive'] and r['growth'] < RSS_GROWTH_TARGET
+              and r['control_failures'] == 0 and r.get('exit', 0) == 0)
+        verdicts.append(ok)
+        print(f'== {"recording" if recording else "no recording"}: lost outside the inactive windows '
+              f'{r["lost"]}, node alive at the end: {"yes" if r["alive"] else "NO"}, RSS growth '
+              f'{r["growth"]:+.2f} MB/h, exit {r.get("exit", "kill -9")}: {"PASS" if ok else "FAIL"}',
+              flush=True)
+    return 0 if all(verdicts) else 1
 
 
 if __name__ == '__main__':

@@ -36,15 +36,23 @@ cannot keep up) the message is not recorded, ``dropped`` counts it and ``write``
 the caller counts it (the node: ``record_errors``). A failed file write is kept and raised as a
 ``BagError`` by every later ``write``/``flush``.
 
-Crash safety: messages are collected in chunks of ``chunk_size`` bytes (compressed with zstd, else
-lz4, else none) and every completed chunk goes straight to the OS (no user-space buffering).
-``flush()`` returns once everything written before it is on its way to the OS (it waits for the
-writer thread), and the writer thread closes the chunk being built every ``flush_interval`` s
-even when no message comes. A kill -9 therefore loses at most the messages of the last
-``flush_interval`` s (plus at most ``chunk_size`` bytes); the rest is read back with
-``pkm_dynamics.bags.reader.read_bag(path, allow_truncated=True)`` (the summary is missing, the
-data section is intact). ``close()`` drains the queue and writes the rosbag2 metadata record,
-the summary (Statistics, indexes) and the footer.
+Crash safety: messages are collected in chunks of at most ``chunk_size`` bytes and every completed
+chunk goes straight to the OS (no user-space buffering). ``flush()`` returns once everything
+written before it is on its way to the OS (it waits for the writer thread), and the writer thread
+closes the chunk being built every ``flush_interval`` s even when no message comes. A kill -9
+therefore loses at most the messages of the last ``flush_interval`` s (plus at most ``chunk_size``
+bytes); the rest is read back with ``pkm_dynamics.bags.reader.read_bag(path, allow_truncated=True)``
+(the summary is missing, the data section is intact). ``close()`` drains the queue and writes the
+rosbag2 metadata record, the summary (Statistics, indexes) and the footer.
+
+Memory: the MCAP writer keeps one chunk index (about 600 bytes with three topics, measured) per
+chunk written until ``close()``, for the file's summary. That is the only thing a recording
+accumulates, so the number of chunks bounds it: the default ``chunk_size`` (4 MiB) is more than a
+``flush_interval`` of the node's stream (1 kHz of 6UPS samples and efforts: about 0.6 MB/s), so
+chunks close once per flush_interval and the index grows by about 2 MB per recorded hour (64 KiB
+chunks closed ten times a second: about 20 MB per hour). The chunks are compressed with lz4
+(``compression``; none if lz4 is missing): lz4 releases the GIL while it compresses a chunk, zstd
+holds it for about 1 ms per MB, which would stall the stream thread once a second.
 
 Errors: a file that cannot be created raises ``pkm_dynamics.bags.BagError`` (a PkmDynamicsError,
 reason 'bag') from the constructor, so the node can refuse the parameter with that message.
@@ -57,7 +65,7 @@ import time
 from pkm_dynamics.bags import BagError, schemas
 from pkm_dynamics.bags.writer import BagWriter
 
-DEFAULT_CHUNK_SIZE = 64 * 1024
+DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024   # bytes: chunks close on the flush interval (see Memory)
 DEFAULT_FLUSH_INTERVAL = 1.0
 DEFAULT_MAX_PENDING = 16384     # messages (at 1 kHz and ~3 messages per sample: ~5 s of disk stall)
 _FLUSH, _CLOSE = object(), object()
@@ -77,7 +85,7 @@ def _type_name(msg):
 class Recorder:
     """Record ROS messages into ``path`` (see the module docstring for how the node calls it)."""
 
-    def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='zstd',
+    def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='lz4',
                  flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns, overwrite=True,
                  max_pending=DEFAULT_MAX_PENDING):
         folder = os.path.dirname(os.path.abspath(os.fspath(path)))

@@ -251,3 +251,36 @@ def test_kill_9_loses_at_most_the_last_chunk(tmp_path):
     assert got == [float(k) for k in range(len(got))]        # in order, no gaps, nothing garbled
     # the chunk being built is all that can be lost: chunk_size 2048 B holds < 100 such messages
     assert len(got) < flushed + 100 + 50
+
+
+def test_recorder_memory_per_recorded_hour_is_bounded(tmp_path):
+    """A 1 kHz recording of a 6UPS-sized stream (state in, efforts out), flushed once per second
+    as the node does: the memory it keeps (the MCAP writer's chunk indexes, traced with
+    tracemalloc) grows by less than 5 MB per recorded hour, extrapolated from 30 recorded
+    seconds after a warm-up of 5."""
+    import tracemalloc
+    from pkm_dynamics.ros.recorder import Recorder
+    state, efforts = bytes(range(180)), bytes(range(200)) + bytes(100)
+    rec = Recorder(tmp_path / 'hour.mcap', {'robot': 'memory-test'}, clock=lambda: 0,
+                   flush_interval=None)
+
+    def record(seconds, t0):
+        for s in range(seconds):
+            for k in range(1000):
+                t = (t0 + s) * 1_000_000_000 + k * 1_000_000
+                rec.write('/platform/state', state, t, 'pkm_dynamics/msg/PlatformState')
+                rec.write('/pkm_dynamics/joint_efforts', efforts, t, 'sensor_msgs/msg/JointState')
+            rec.flush()
+    record(5, 0)
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        record(30, 5)
+        growth = tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+        rec.close()
+    per_hour_mb = growth * 120 / 1e6
+    print(f'\nrecorder memory: {per_hour_mb:.2f} MB per recorded hour')
+    assert rec.dropped == 0
+    assert per_hour_mb < 5.0, f'{per_hour_mb:.1f} MB per recorded hour'
