@@ -43,3 +43,16 @@ def test_benchmarks_do_not_depend_on_test_code():
                      else [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
             for name in names:
                 assert name.split('.')[0] not in test_modules, f'{script.name} imports {name}'
+
+
+@pytest.mark.slow
+def test_soak_short_mode():
+    """bench/soak.py for half a minute per phase (recording, then not), lifecycle requests valid
+    and invalid every 4 s and parameter changes every 3 s during the 1 kHz stream: every target
+    met (0 lost outside the inactive windows, the node alive, RSS growth < 5 MB/h, the requests
+    answered as expected, exit 0 on SIGINT)."""
+    out = subprocess.run([sys.executable, str(ROOT / 'bench' / 'soak.py'), '--minutes', '0.5'],
+                         capture_output=True, text=True, timeout=600, env=dict(os.environ))
+    verdicts = [line for line in out.stdout.splitlines() if line.startswith('== ')]
+    assert len(verdicts) == 2 and out.returncode == 0, '\n'.join(out.stdout.splitlines()[-40:])
+    assert all(line.endswith('PASS') for line in verdicts), verdicts
