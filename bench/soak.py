@@ -17,10 +17,10 @@ answer to the next activate are inside an inactive window and not expected back.
 Prints per minute: sent, answered, lost, median/p99/max latency; per phase: the samples lost
 outside the inactive windows (target 0), whether the node is alive at the end (target: yes), the
 node's RSS growth per hour after the warm-up (a least-squares slope over the RSS taken every 10 s,
-or 20 times per phase if shorter, after the first minute, or after the first half of a shorter phase; target < 5 MB/h) and its
-thread count. The recording phase ends with kill -9 and counts what the recording kept (read
-with allow_truncated=True); the other with SIGINT (target: exit 0). Exit status 0 only if every
-target is met.
+or 20 times per phase if shorter, after the first minute, or after the first half of a shorter
+phase; target < 5 MB/h) and its thread count. The recording phase ends with kill -9 and counts
+what the recording kept (read with allow_truncated=True); the other with SIGINT (target: exit 0).
+Exit status 0 only if every target is met.
 """
 import argparse
 import os
