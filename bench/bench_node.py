@@ -44,9 +44,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from pkm_dynamics import load_model
+from pkm_dynamics.ros.convert import platform_state_msg
 from pkm_dynamics.ros.interfaces import PlatformState
-from pkm_dynamics.ros.motion import state_msg, trajectory
 from pkm_dynamics.ros.stream import StreamRunner
+from pkm_dynamics.trajectory import smooth_trajectory
 
 TICK = os.sysconf('SC_CLK_TCK')
 
@@ -73,7 +74,7 @@ class SerializedStates:
     patched in (the measuring process then spends no Python per message on building them)."""
 
     def __init__(self, states):
-        self._cdr = [serialize_message(state_msg(s, 0)) for s in states]
+        self._cdr = [serialize_message(platform_state_msg(s, 0)) for s in states]
         probe = 1_734_000_000_123_456_789
         back = deserialize_message(self.at(0, probe), PlatformState).header.stamp
         if any(c[:2] != b'\x00\x01' for c in self._cdr) or (back.sec, back.nanosec) != divmod(
@@ -395,7 +396,9 @@ def main():
 
     from pkm_dynamics.ros.realtime import CpuLatencyRequest
     model = load_model(args.robot)        # generates into the cache once, before timing
-    states = trajectory(model, 1000, dt=1.0 / args.rate)
+    motion = smooth_trajectory(model.definition, model.values, duration=1000 / args.rate,
+                               rate=args.rate)          # the library's built-in motion, 1000 states
+    states = list(zip(*(a.tolist() for a in motion.arrays())))
     gc.collect()
     gc.freeze()                           # no full-GC stalls in the measuring process either
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')

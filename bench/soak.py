@@ -35,7 +35,8 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_node import Client  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
-from pkm_dynamics.ros.motion import state_msg, trajectory  # noqa: E402
+from pkm_dynamics.ros.convert import platform_state_msg  # noqa: E402
+from pkm_dynamics.trajectory import smooth_trajectory  # noqa: E402
 
 RSS_GROWTH_TARGET = 5.0          # MB per hour after the warm-up
 IN_FLIGHT_S = 0.02               # a sample sent this shortly before a deactivate may meet it
@@ -164,7 +165,7 @@ def publish(pub, states, rate, seconds, sent, on_tick):
     period, t0 = 1.0 / rate, time.monotonic()
     for k in range(int(seconds * rate)):
         stamp = time.time_ns()
-        pub.publish(state_msg(states[k % len(states)], stamp))
+        pub.publish(platform_state_msg(states[k % len(states)], stamp))
         sent.append(stamp)
         on_tick(k)
         delay = t0 + (k + 1) * period - time.monotonic()
@@ -279,7 +280,10 @@ def main(argv=None):
     ap.add_argument('--parameter-period', type=float, default=3.0)
     ap.add_argument('--no-invalid-transitions', dest='invalid_transitions', action='store_false')
     args = ap.parse_args(argv)
-    states = trajectory(load_model(args.robot), 2000, dt=1.0 / args.rate)
+    model = load_model(args.robot)
+    motion = smooth_trajectory(model.definition, model.values, duration=2000 / args.rate,
+                               rate=args.rate)          # the library's built-in motion, 2000 states
+    states = list(zip(*(a.tolist() for a in motion.arrays())))
     phases = {'both': (True, False), 'on': (True,), 'off': (False,)}[args.recording]
     verdicts = []
     for recording in phases:

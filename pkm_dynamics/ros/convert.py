@@ -155,3 +155,20 @@ def f64(values):
 
 def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def platform_state_msg(state, stamp_ns, frame='base'):
+    """A PlatformState of ``state`` = (position, quaternion_xyzw, v, w, a, dw) (the argument
+    order of ``Model.inverse_dynamics``; any sequences of floats) stamped ``stamp_ns``."""
+    from pkm_dynamics.ros.interfaces import PlatformState
+    pos, quat, v, w, a, dw = state
+    m = PlatformState()
+    m.header.frame_id = frame
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(int(stamp_ns), 1_000_000_000)
+    p, o = m.pose.position, m.pose.orientation
+    p.x, p.y, p.z = (float(c) for c in pos)
+    o.x, o.y, o.z, o.w = (float(c) for c in quat)
+    for vec, val in ((m.twist.linear, v), (m.twist.angular, w), (m.accel.linear, a),
+                     (m.accel.angular, dw)):
+        vec.x, vec.y, vec.z = (float(c) for c in val)
+    return m

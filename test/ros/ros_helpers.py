@@ -1,8 +1,59 @@
-"""Helpers of the ROS tests: message builders, waiting, reference results. The motion and its
-PlatformState messages are the library's (pkm_dynamics.ros.motion, shared with bench/)."""
+"""Helpers of the ROS tests: trajectories with exact derivatives, message builders, waiting."""
+import math
 import time
 
-from pkm_dynamics.ros.motion import fill_pose, fill_vec, state_msg, trajectory  # noqa: F401
+import numpy as np
+
+
+def axis_angle_quat(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    s = math.sin(angle / 2)
+    return [axis[0] * s, axis[1] * s, axis[2] * s, math.cos(angle / 2)]
+
+
+def trajectory(model, n, dt=0.005, amp=0.02, rot_amp=0.05):
+    """n states (pos, quat, v, w, a, dw) of a smooth motion around home inside the workspace.
+
+    Translation: a sine per free axis; rotation: about one fixed free axis (so omega = axis *
+    theta' exactly). Only free DOF move, so reduced-DOF robots accept it.
+    """
+    free = set(model.platform_dof)
+    home = np.asarray(model.home_position, float)
+    lin = np.array([c in free for c in 'xyz'], float)
+    ang = np.array([c in free for c in ('rx', 'ry', 'rz')], float)
+    axis = ang * np.array([0.3, -0.5, 1.0])
+    f = np.array([1.1, 0.7, 0.9]) * 2 * math.pi
+    ph = np.array([0.0, 0.5, 1.0])
+    fr, out = 1.3 * 2 * math.pi, []
+    for k in range(n):
+        t = k * dt
+        pos = home + lin * amp * np.sin(f * t + ph)
+        v = lin * amp * f * np.cos(f * t + ph)
+        a = -lin * amp * f ** 2 * np.sin(f * t + ph)
+        if axis.any():
+            u = axis / np.linalg.norm(axis)
+            th, thd, thdd = (rot_amp * math.sin(fr * t), rot_amp * fr * math.cos(fr * t),
+                             -rot_amp * fr ** 2 * math.sin(fr * t))
+            quat, w, dw = axis_angle_quat(u, th), u * thd, u * thdd
+        else:
+            quat, w, dw = [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3)
+        out.append((pos.tolist(), list(quat), v.tolist(), list(w), a.tolist(), list(dw)))
+    return out
+
+
+def fill_pose(pose, pos, quat):
+    pose.position.x, pose.position.y, pose.position.z = pos
+    o = pose.orientation
+    o.x, o.y, o.z, o.w = quat
+
+
+def fill_vec(v, xyz):
+    v.x, v.y, v.z = (float(c) for c in xyz)
+
+
+def state_msg(state, stamp_ns, frame='base'):
+    from pkm_dynamics.ros.convert import platform_state_msg
+    return platform_state_msg(state, stamp_ns, frame)
 
 
 def part_msgs(state, stamp_ns, frame='base'):

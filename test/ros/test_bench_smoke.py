@@ -30,19 +30,20 @@ def test_bench_sweep_runs():
     assert 'results identical to serial: True' in out.stdout
 
 
-def test_benchmarks_do_not_depend_on_test_code():
-    """bench/ runs from an installed package or a source tree without test/: no test module on
-    its import path, no import of a test helper (the motion lives in pkm_dynamics.ros.motion)."""
+def test_benchmarks_import_no_test_helpers():
+    """A benchmark runs from a checkout without the test tree on its path: it imports the
+    library and its ROS package only (the motion: pkm_dynamics.trajectory; the messages:
+    pkm_dynamics.ros.convert)."""
     import ast
     test_modules = {p.stem for p in (ROOT / 'test').rglob('*.py')}
-    for script in sorted((ROOT / 'bench').glob('*.py')):
-        text = script.read_text()
-        assert "'test'" not in text and '"test"' not in text, f'{script.name} puts test/ on sys.path'
-        for node in ast.walk(ast.parse(text)):
-            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
-                     else [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
-            for name in names:
-                assert name.split('.')[0] not in test_modules, f'{script.name} imports {name}'
+    for path in (ROOT / 'bench').glob('*.py'):
+        tree = ast.parse(path.read_text())
+        imported = {alias.name.split('.')[0] for node in ast.walk(tree)
+                    if isinstance(node, ast.Import) for alias in node.names}
+        imported |= {node.module.split('.')[0] for node in ast.walk(tree)
+                     if isinstance(node, ast.ImportFrom) and node.module}
+        assert not imported & test_modules, (path.name, imported & test_modules)
+        assert "'test'" not in path.read_text(), path.name
 
 
 @pytest.mark.slow

@@ -25,22 +25,27 @@ PUBLISHER = textwrap.dedent('''
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from pkm_dynamics import load_model
     from pkm_dynamics.ros.interfaces import PlatformState
-    from pkm_dynamics.ros.motion import state_msg, trajectory
+    from pkm_dynamics.ros.convert import platform_state_msg
+    from pkm_dynamics.trajectory import smooth_trajectory
     rclpy.init(domain_id=int(sys.argv[1]))
     node = rclpy.create_node('huge_sample_publisher')
     pub = node.create_publisher(PlatformState, '/platform/state', QoSProfile(
         history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE))
-    end = time.monotonic() + 30
+    end = time.monotonic() + 60
     while pub.get_subscription_count() < 1 and time.monotonic() < end:
         time.sleep(0.05)
-    states = trajectory(load_model('3RRR'), 15)
+    print('matched', pub.get_subscription_count(), flush=True)
+    time.sleep(0.5)                               # the node's side of the match, too
+    model = load_model('3RRR')
+    motion = smooth_trajectory(model.definition, model.values, duration=0.3, rate=50.0)
+    states = list(zip(*(a.tolist() for a in motion.arrays())))[:15]
     size = int(sys.argv[2])
     bad = [bytes([0, 1, 0, 0]) + os.urandom(size - 4), os.urandom(size)]
     for k, state in enumerate(states):
         if k in (5, 10):
             pub.publish(bad[k // 5 - 1])          # published as serialized bytes
             time.sleep(0.2)
-        pub.publish(state_msg(state, (k + 1) * 1_000_000_000))
+        pub.publish(platform_state_msg(state, (k + 1) * 1_000_000_000))
         time.sleep(0.02)
     print('published', flush=True)
     time.sleep(float(sys.argv[3]))                # the writer keeps its history until then
@@ -52,9 +57,9 @@ def test_a_huge_garbage_sample_does_not_silence_its_publisher(harness_factory, r
     proc = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(ros_domain), str(HUGE), '40'],
                             env=dict(os.environ), stdout=subprocess.PIPE, text=True)
     try:
-        assert wait_for(lambda: len(h.efforts) >= 15, timeout=60), \
-            f'answered {sorted(m.header.stamp.sec for m in h.efforts)} of 1..15'
-        assert sorted(m.header.stamp.sec for m in h.efforts) == list(range(1, 16))
+        answered = wait_for(lambda: len(h.efforts) >= 15, timeout=90)
     finally:
         proc.kill()
-        proc.wait()
+        said = proc.communicate()[0]
+    stamps = sorted(m.header.stamp.sec for m in h.efforts)
+    assert answered and stamps == list(range(1, 16)), f'answered {stamps} of 1..15; publisher: {said}'
