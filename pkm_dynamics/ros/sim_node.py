@@ -35,7 +35,7 @@ from std_srvs.srv import Trigger
 
 from pkm_dynamics.ros.interfaces import PlatformState
 
-from .convert import bounded
+from .convert import bounded, platform_state_msg
 from .descriptors import declare_parameters
 from .params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
 
@@ -210,23 +210,11 @@ class SimNode(LifecycleNode):
         self._publish()
 
     def _publish(self):
-        from builtin_interfaces.msg import Time
-
-        if self._p['publish_clock']:
-            sec, nsec = divmod(int(round(self.t * 1e9)), 1_000_000_000)
-            stamp = Time(sec=sec, nanosec=nsec)
-            self.pub_clock.publish(Clock(clock=stamp))
-        else:
-            stamp = self.get_clock().now().to_msg()
-        (p, q, v, w), (a, dw) = self.state, self.acceleration
-        msg = PlatformState()
-        msg.header.stamp, msg.header.frame_id = stamp, self._p['base_frame']
-        pos, ori = msg.pose.position, msg.pose.orientation
-        pos.x, pos.y, pos.z = (float(c) for c in p)
-        ori.x, ori.y, ori.z, ori.w = (float(c) for c in q)
-        for vec, val in ((msg.twist.linear, v), (msg.twist.angular, w), (msg.accel.linear, a),
-                         (msg.accel.angular, dw)):
-            vec.x, vec.y, vec.z = (float(c) for c in val)
+        clock = self._p['publish_clock']
+        stamp_ns = int(round(self.t * 1e9)) if clock else self.get_clock().now().nanoseconds
+        msg = platform_state_msg(self.state + self.acceleration, stamp_ns, self._p['base_frame'])
+        if clock:
+            self.pub_clock.publish(Clock(clock=msg.header.stamp))
         self.pub_state.publish(msg)
         js = JointState()
         js.header = msg.header
