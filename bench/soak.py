@@ -161,9 +161,12 @@ class Control:
                 self.windows[-1][1] = time.time_ns()
 
 
-def publish(pub, states, rate, seconds, sent, on_tick):
+def publish(pub, states, rate, seconds, sent, on_tick, alive):
+    """Publish at ``rate`` for ``seconds``; stop early (within a second) once ``alive()`` is false."""
     period, t0 = 1.0 / rate, time.monotonic()
     for k in range(int(seconds * rate)):
+        if k % int(rate) == 0 and not alive():
+            return
         stamp = time.time_ns()
         pub.publish(platform_state_msg(states[k % len(states)], stamp))
         sent.append(stamp)
@@ -226,7 +229,7 @@ def stream(args, client, control, proc, label, states):
     ctl = threading.Thread(target=control.run, args=(t0, args.transition_period,
                                                      args.parameter_period, proc), daemon=True)
     ctl.start()
-    publish(client.pub, states, args.rate, args.minutes * 60, sent, tick)
+    publish(client.pub, states, args.rate, args.minutes * 60, sent, tick, lambda: proc.poll() is None)
     control.stop.set()
     ctl.join(timeout=30)
     time.sleep(2.0)
