@@ -188,21 +188,22 @@ def run_phase(args, states, recording):
         proc = subprocess.Popen(cmd, env=env)
         client = Client(domain, 'soak_client')
         control = Control(client.node, 'pkm_dynamics', recording, args.invalid_transitions)
+        result = {'alive': False}
         try:
             end = time.monotonic() + 60
             while client.pub.get_subscription_count() < 1 and time.monotonic() < end:
                 time.sleep(0.05)
             result = stream(args, client, control, proc, label, states)
-            alive = proc.poll() is None
-            result['alive'] = alive
-            if not alive:
-                print(f'{label}: the node DIED (exit status {proc.returncode})')
+            result['alive'] = proc.poll() is None
         finally:
-            if recording:
+            if proc.poll() is not None:
+                result['alive'], result['exit'] = False, proc.returncode
+                print(f'{label}: the node DIED (exit status {proc.returncode})')
+            elif recording:
                 time.sleep(1.5)                      # the node flushes its recording once a second
                 proc.kill()                          # kill -9: what did the recording keep?
                 proc.wait()
-            elif proc.poll() is None:
+            else:
                 proc.send_signal(signal.SIGINT)
                 try:
                     result['exit'] = proc.wait(timeout=30)
