@@ -33,11 +33,10 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from pkm_dynamics.ros.convert import bounded, platform_state_msg
+from pkm_dynamics.ros.descriptors import declare_parameters
 from pkm_dynamics.ros.interfaces import PlatformState
-
-from .convert import bounded, platform_state_msg
-from .descriptors import declare_parameters
-from .params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
+from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
