@@ -89,3 +89,12 @@ def test_unreachable_actuator_positions_and_bad_input():
         forward_kinematics(model, [0.6] * 5)
     with pytest.raises(StateError):
         forward_kinematics(model, [np.nan] * 6)
+
+
+def test_the_model_method_is_the_free_function():
+    model = load_model("3RPR")
+    home = model.inverse_dynamics(model.values.home_position, model.home_quaternion)
+    pos, quat, _ = model.forward_kinematics(home.actuator_positions)
+    assert np.max(np.abs(pos - model.values.home_position)) < 1e-9
+    m = model.platform_motion(home.actuator_positions, np.zeros(3), np.zeros(3))
+    assert np.allclose(m.linear_velocity, 0) and np.allclose(m.angular_acceleration, 0)

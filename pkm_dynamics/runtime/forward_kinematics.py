@@ -20,6 +20,7 @@ the parallel singularities det J_s^qa = 0. The mode is the one of the definition
 solution whose det J_s^qa has the other sign than at home is refused, never returned.
 """
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,11 +65,18 @@ def _evaluate(model, position, rotation, data, twist=None):
     return model.inverse_dynamics(position, matrix_to_quaternion(rotation), v, w, zero, zero, data=data)
 
 
+_MODE_SIGNS = weakref.WeakKeyDictionary()   # Model -> sign at home (a Model is immutable, so is its home)
+
+
 def home_mode_sign(model, data=None):
-    """sign(det J_s^qa) at the definition's home: the platform's assembly mode."""
-    values = model.values
-    r = _evaluate(model, np.asarray(values.home_position, float), np.asarray(values.home_rotation, float), data)
-    return float(np.sign(np.linalg.det(r.inverse_jacobian)))
+    """sign(det J_s^qa) at the definition's home: the platform's assembly mode (once per model)."""
+    sign = _MODE_SIGNS.get(model)
+    if sign is None:
+        values = model.values
+        r = _evaluate(model, np.asarray(values.home_position, float), np.asarray(values.home_rotation, float),
+                      model.create_data())
+        sign = _MODE_SIGNS[model] = float(np.sign(np.linalg.det(r.inverse_jacobian)))
+    return sign
 
 
 def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, mode_sign=None):

@@ -51,6 +51,7 @@ from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from pkm_dynamics.runtime import dynamics_terms as terms
 from pkm_dynamics.runtime import forward, native
+from pkm_dynamics.runtime import forward_kinematics as fk
 from pkm_dynamics.runtime import inverse_dynamics as inverse
 from pkm_dynamics.runtime import regressor as linear
 from pkm_dynamics.runtime.data import Data, default_data
@@ -307,6 +308,8 @@ class Model:
     regressor = linear.regressor
     dynamics_parameters = linear.dynamics_parameters
     forward_dynamics = forward.forward_dynamics
+    forward_kinematics = fk.forward_kinematics
+    platform_motion = fk.platform_motion
 
     def leg_offset(self, i):
         return leg_offset(self.definition, i)
