@@ -19,6 +19,10 @@ import math
 import numpy as np
 
 from pkm_dynamics.core.errors import ArtifactError, PkmDynamicsError
+from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
+from pkm_dynamics.kinematics.ik import LegSolver
+from pkm_dynamics.core.rotations import quaternion_to_matrix
+from pkm_dynamics.kinematics.trajectory import random_states
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
 FIT_TOLERANCE = 1e-8        # relative residual of Y_d = Y_b β that proves the regrouping exact
@@ -34,9 +38,6 @@ class GeneratedFunctions:
     """
 
     def __init__(self, module, definition, values, names):
-        from pkm_dynamics.kinematics.ik import LegSolver
-        from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
-
         self.module, self.definition, self.values = module, definition, values
         self.params = parameter_vector(names, parameter_values(definition, values))
         lin_free = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
@@ -57,9 +58,6 @@ class GeneratedFunctions:
 
     def regressor_samples(self, n_states, rng):
         """Stacked regressor rows (n_states·dof, n_params) at random IK-consistent states near home."""
-        from pkm_dynamics.core.rotations import quaternion_to_matrix
-        from pkm_dynamics.kinematics.trajectory import random_states
-
         s = random_states(self.definition, self.values, n=n_states, rng=rng)
         rot = quaternion_to_matrix(s.quaternion)
         q_legs, b_legs = [], []
@@ -117,8 +115,6 @@ def base_parameter_values(module, definition, values, info):
     evaluated when the artifact has it; only a structure whose regrouping coefficients are not
     monomials in the constants falls back to the least-squares regrouping at a few random states.
     """
-    from pkm_dynamics.definition.parameters import parameter_values
-
     base = info["base_parameters"]
     reg, ind = info["regressor_parameters"], base["independent"]
     vals = parameter_values(definition, values)

@@ -15,11 +15,11 @@ import numpy as np
 
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import read_bag
+from pkm_dynamics.core.rotations import quaternion_to_matrix
+from pkm_dynamics.bags.replay import replay
 
 
 def _rotation_vectors(quat, home_quat):
-    from pkm_dynamics.core.rotations import quaternion_to_matrix
-
     r = quaternion_to_matrix(np.asarray(quat, float)) @ quaternion_to_matrix(np.asarray(home_quat, float)).T
     cos = np.clip((np.trace(r, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
     ang = np.arccos(cos)
@@ -35,7 +35,6 @@ def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow
     import matplotlib
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt
-    from pkm_dynamics.bags.replay import replay
 
     bag = read_bag(path, allow_truncated=allow_truncated)
     res = replay(path, robot=robot, model_dir=model_dir, bag=bag, allow_unhashed=allow_unhashed) if compute else None

@@ -17,6 +17,7 @@ import numpy as np
 
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import efforts, input_states, pair_by_stamp, read_bag
+from pkm_dynamics import load_model
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
 ABS_FLOOR = 1e-12
@@ -95,8 +96,6 @@ def check_hashes(bag, model, allow_unhashed=False):
 
 def load_for_bag(bag, robot=None, model_dir=None, allow_unhashed=False):
     """(model, hashes checked): the model the log was made for (``robot`` overrides the recorded name)."""
-    from pkm_dynamics import load_model
-
     name = robot or bag.info.get("robot")
     if not name:
         raise BagError(f"{bag.path}: no pkm_dynamics metadata naming the robot; give --robot")

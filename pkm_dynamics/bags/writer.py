@@ -22,6 +22,7 @@ import yaml
 from pkm_dynamics.bags import schemas
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.core.version import __version__
 
 DEFAULT_CHUNK_SIZE = 256 * 1024
 
@@ -91,7 +92,6 @@ class BagWriter:
         require("mcap_ros2")
         from mcap.writer import LIBRARY_IDENTIFIER, Writer
 
-        from pkm_dynamics.core.version import __version__
 
         self.path = os.fspath(path)
         self.name = name or os.path.basename(self.path)

@@ -10,6 +10,10 @@ Bad input (file, robot, topics, hash mismatch) raises BagError: one line on stde
 import json
 import math
 import time
+from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.bags.make import command_line, make_bag
+from pkm_dynamics.bags.replay import replay
+from pkm_dynamics.bags.plot import plot_bag
 
 
 def add_commands(subparsers, commands):
@@ -53,15 +57,11 @@ def add_commands(subparsers, commands):
 
 
 def _positive(x, name):
-    from pkm_dynamics.bags.errors import BagError
-
     if not (math.isfinite(x) and x > 0):
         raise BagError(f"{name} must be a finite number > 0, got {x}")
 
 
 def cmd_make_bag(args):
-    from pkm_dynamics.bags.make import command_line, make_bag
-
     _positive(args.duration, "--duration")
     _positive(args.rate, "--rate")
     t0 = time.perf_counter()
@@ -77,8 +77,6 @@ def cmd_make_bag(args):
 
 
 def cmd_replay(args):
-    from pkm_dynamics.bags.replay import replay
-
     _positive(args.tol, "--tol")
     t0 = time.perf_counter()
     r = replay(args.bag, robot=args.robot, tol=args.tol, model_dir=args.model_dir, source=args.inputs,
@@ -107,8 +105,6 @@ def _median(a):
 
 
 def cmd_plot(args):
-    from pkm_dynamics.bags.plot import plot_bag
-
     s = plot_bag(args.bag, args.out, robot=args.robot, model_dir=args.model_dir, compute=not args.no_compute,
                  allow_truncated=args.allow_truncated, allow_unhashed=args.allow_unhashed)
     extra = f", max relative error {s['max_rel']:.1e}" if s["max_rel"] is not None else ""

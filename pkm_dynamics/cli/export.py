@@ -5,6 +5,8 @@
     pkm-dynamics export ROBOT --lang mjcf --out DIR     # MuJoCo model (pkm_dynamics.export.mjcf)
 """
 
+from pkm_dynamics.export import export
+
 
 def add_commands(subparsers, commands):
     x = subparsers.add_parser("export", help="export a model as a C99 library, MATLAB/Octave functions or MJCF")
@@ -19,8 +21,6 @@ def add_commands(subparsers, commands):
 
 
 def cmd_export(args):
-    from pkm_dynamics.export import export
-
     out = export(args.robot, args.lang, args.out, model_dir=args.model_dir, parameters=args.parameters)
     print(f"exported {args.robot} ({args.lang}) -> {out}")
     return 0

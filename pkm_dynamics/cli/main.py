@@ -15,6 +15,11 @@ import numpy as np
 
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
 from pkm_dynamics.core.frozen import thaw
+from pkm_dynamics.loading import load_model
+from pkm_dynamics.definition.load import load_definition, resolve_robot
+from pkm_dynamics.artifact.format import read_manifest, read_provenance
+from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 
 def error_line(text):
@@ -86,13 +91,10 @@ def main(argv=None):
 
 
 def _load(args):
-    from pkm_dynamics.loading import load_model
-
     return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
 
 
 def cmd_generate(args):
-    from pkm_dynamics.definition.load import load_definition, resolve_robot
     from pkm_dynamics.generator.generate import generate_model
 
     definition = load_definition(resolve_robot(args.robot))
@@ -100,7 +102,6 @@ def cmd_generate(args):
     if args.parameters == 3 and args.fold_values:
         raise SystemExit(_fail("--fold-values cannot be combined with --parameters 3"))
     path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
-    from pkm_dynamics.artifact.format import read_manifest, read_provenance
 
     info = read_manifest(path)
     summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
@@ -162,8 +163,6 @@ def cmd_info(args):
 
 
 def cmd_eval(args):
-    from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
-
     model = _load(args)
     if args.pose:
         pos, quat = args.pose[:3], args.pose[3:]
@@ -186,8 +185,6 @@ def cmd_eval(args):
 
 
 def cmd_trajectory(args):
-    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
-
     model = _load(args)
     if not (0 < args.duration < math.inf and 0 < args.rate < math.inf) or args.duration * args.rate > 1e7:
         return _fail("--duration and --rate must be finite, > 0, and give at most 10 million samples")
@@ -226,8 +223,8 @@ def _fail(msg):
 
 
 # modules with add_commands(subparsers, commands): each registers its subcommands
-_EXTENSIONS = ["pkm_dynamics.cli.bags", "pkm_dynamics.generator.report", "pkm_dynamics.cli.export", "pkm_dynamics.cli.simulate",
-               "pkm_dynamics.cli.viz", "pkm_dynamics.cli.sweep"]
+_EXTENSIONS = ["pkm_dynamics.cli.bags", "pkm_dynamics.cli.report", "pkm_dynamics.cli.export",
+               "pkm_dynamics.cli.simulate", "pkm_dynamics.cli.viz", "pkm_dynamics.cli.sweep"]
 _COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
 
 if __name__ == "__main__":

@@ -9,12 +9,18 @@ controller applied, with the simulated actuator positions and velocities), and
 
 import os
 import shlex
-import sys
 import time
 
 import numpy as np
 
 from pkm_dynamics.cli.main import error_line
+from pkm_dynamics.loading import load_model
+from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, rotation_error, simulate, tracking_error
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, OUTPUT_QOS, state_dicts)
+from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
+from pkm_dynamics.bags.writer import BagWriter, encode
+from pkm_dynamics.bags.errors import BagError
 
 SIM_STATE_TOPIC = "/sim/platform/state"
 CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")
@@ -51,8 +57,6 @@ def _fail(msg):
 def cmd_simulate(args):
     from dataclasses import replace
 
-    from pkm_dynamics.loading import load_model
-    from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, simulate, tracking_error
 
     if not (0 < args.duration < 1e4 and 0 < args.rate <= 1e5) or args.duration * args.rate > 1e6:
         return _fail("--duration and --rate must be > 0 and give at most 1e6 steps")
@@ -91,12 +95,6 @@ def cmd_simulate(args):
 
 def write_simulation_bag(out, model, result, reference, extra):
     """The log of a run (module docstring): reference input, applied efforts, simulated state."""
-    from pkm_dynamics.core.version import __version__
-    from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, OUTPUT_QOS,
-                                        state_dicts)
-    from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE
-    from pkm_dynamics.bags.writer import BagWriter, encode
-
     names = list(model.actuator_names)
     info = {"robot": model.name, "definition_sha256": model.structure_sha256, "values_sha256": model.values_sha256,
             "generator": "pkm_dynamics simulate", "generator_version": __version__, "kind": "simulation",
@@ -124,10 +122,6 @@ def write_simulation_bag(out, model, result, reference, extra):
 
 def tracking_series(path):
     """(t, position error (N,), rotation error (N,), efforts (N, n), names, info) of a simulate log."""
-    from pkm_dynamics.bags.errors import BagError
-    from pkm_dynamics.bags.reader import STATE_TOPIC, efforts, input_states, read_bag
-    from pkm_dynamics.runtime.simulate import rotation_error
-
     bag = read_bag(path)
     if bag.info.get("kind") != "simulation" or not bag.count(SIM_STATE_TOPIC):
         raise BagError(f"{path}: not a 'pkm-dynamics simulate' log (no {SIM_STATE_TOPIC})")
@@ -144,7 +138,6 @@ def _sim_states(bag):
     """The simulated states, read like the inputs (the same message type on another topic)."""
     from dataclasses import replace
 
-    from pkm_dynamics.bags.reader import STATE_TOPIC, input_states
 
     return input_states(replace(bag, topics={STATE_TOPIC: bag.topics[SIM_STATE_TOPIC]},
                                 messages={STATE_TOPIC: bag.messages[SIM_STATE_TOPIC]}))

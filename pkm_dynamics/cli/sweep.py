@@ -31,6 +31,9 @@ import numpy as np
 
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.sweep.evaluate import SweepError
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.loading import load_model
 
 SWEEP_FORMAT = 1
 SCHEDULER_TIMEOUT_S = 5
@@ -145,7 +148,6 @@ def designs_from_args(args):
 
 def load_trajectory(args, model):
     from pkm_dynamics.sweep.evaluate import trajectory_from_bag
-    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
     if args.trajectory == "builtin":
         try:
@@ -162,7 +164,6 @@ def load_trajectory(args, model):
 def sweep_key(model, table, trajectory, chunk_size, metric_names):
     """Hash of everything the chunk results depend on."""
     h = hashlib.sha256()
-    from pkm_dynamics.core.version import __version__
 
     head = {"format": SWEEP_FORMAT, "version": __version__, "module": model.info.get("module_sha256"),
             "structure": model.structure_sha256, "values": model.values_sha256,
@@ -319,7 +320,6 @@ def close_client(client, cluster):
 def cmd_sweep(args):
     import pandas as pd
 
-    from pkm_dynamics.loading import load_model
     from pkm_dynamics.sweep.evaluate import (chunk_slices, metric_columns, metric_table,
                                              parse_column, run_chunks)
 

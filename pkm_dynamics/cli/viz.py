@@ -8,6 +8,10 @@ Both read only the definition (no generated model is needed).
 """
 
 import sys
+from pkm_dynamics.definition.load import load_definition, resolve_robot
+from pkm_dynamics.export.urdf import urdf_text
+from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
+from pkm_dynamics.viz import show
 
 
 def add_commands(subparsers, commands):
@@ -32,12 +36,10 @@ def add_commands(subparsers, commands):
 
 
 def _definition(robot):
-    from pkm_dynamics.definition.load import load_definition, resolve_robot
     return load_definition(resolve_robot(robot))
 
 
 def cmd_urdf(args):
-    from pkm_dynamics.export.urdf import urdf_text
     if args.out:
         from pkm_dynamics.viz.show import check_folder
         check_folder(args.out)
@@ -51,7 +53,6 @@ def cmd_urdf(args):
 
 
 def _pose(args, definition, values):
-    from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
     if args.pose:
         return args.pose[:3], args.pose[3:]
     if args.pose_euler:
@@ -60,7 +61,6 @@ def _pose(args, definition, values):
 
 
 def cmd_show(args):
-    from pkm_dynamics.viz import show
     show.check_output(args.out, args.trajectory)
     definition = _definition(args.robot)
     values = definition.values()

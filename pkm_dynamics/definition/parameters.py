@@ -14,6 +14,7 @@ makes one symbol per name) and the runtime (which fills in the numbers):
 """
 
 import numpy as np
+from pkm_dynamics.definition.robot import BodyValues
 
 BODY_PARAMS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
 # DynPar 1: mass, CoM r_S, inertia about the CoM (used with ``form=1``)
@@ -109,8 +110,6 @@ def parameter_vector(names, values_by_name):
 
 def combine_payload(platform, mass, com, inertia):
     """Platform + a rigidly attached payload (com in frame P, inertia about its CoM) as one body."""
-    from pkm_dynamics.definition.robot import BodyValues
-
     com = np.asarray(com, dtype=float)
     i_p = np.asarray(inertia, dtype=float)
     if i_p.shape == (6,):

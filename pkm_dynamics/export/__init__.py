@@ -10,15 +10,12 @@ link planted in the output folder, never into the current folder for an empty ``
 
 from pathlib import Path
 
-from pkm_dynamics.core.errors import PkmDynamicsError
+from pkm_dynamics.export.errors import ExportError
+from pkm_dynamics.export.model_source import load_source
+from pkm_dynamics.export.matlab import write_functions
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 
 LANGUAGES = ("c", "matlab", "mjcf")
-
-
-class ExportError(PkmDynamicsError):
-    """An export could not be written (unknown language, missing exporter, unsupported model)."""
-
-    reason = "export"
 
 
 def export(robot, lang, out_dir, model_dir=None, parameters=2):
@@ -30,7 +27,6 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     out = Path(checked_out_dir(out_dir))
     if lang == "mjcf":
         return _export_mjcf(robot, out)
-    from pkm_dynamics.export.model_source import load_source
 
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
     if src.definition.full_frame:       # the exports run the C evaluator's coupling-point IK
@@ -40,14 +36,11 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
         from pkm_dynamics.export.c_project import write_project
 
         return write_project(src, out)
-    from pkm_dynamics.export.matlab import write_functions
 
     return write_functions(src, out)
 
 
 def _export_mjcf(robot, out):
-    from pkm_dynamics.definition.load import load_definition, resolve_robot
-
     try:
         from pkm_dynamics.export.mjcf import export_mjcf
     except ImportError as exc:

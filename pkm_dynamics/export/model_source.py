@@ -11,6 +11,7 @@ from pathlib import Path
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError
 from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
 from pkm_dynamics.artifact import c_kernel
+from pkm_dynamics.loading import load_model
 
 
 @dataclass
@@ -26,8 +27,6 @@ class ModelSource:
 
 def load_source(robot, model_dir=None, parameters=2):
     """The export inputs of ``robot`` (name or YAML path); DynPar 1 or 2 only."""
-    from pkm_dynamics.loading import load_model
-
     if parameters not in (1, 2):
         raise DefinitionError([f"--parameters {parameters}: the export supports the parameter forms 1 and 2 (the "
                                "base parameters of form 3 are fitted per value set, which a C setter cannot redo)"],

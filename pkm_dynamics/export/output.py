@@ -14,7 +14,7 @@ import stat
 from pathlib import PurePosixPath
 
 from pkm_dynamics.core.errors import excerpt
-from pkm_dynamics.export import ExportError
+from pkm_dynamics.export.errors import ExportError
 
 _DIR_FLAGS = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0) | getattr(os, "O_NOFOLLOW", 0)
 

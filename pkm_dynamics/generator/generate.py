@@ -28,12 +28,16 @@ from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FI
                                           PROVENANCE_FILE, ArtifactError, artifact_dir,
                                           exec_verified, geometry_sha256, manifest_text,
                                           read_manifest, read_verified, regressor_names, seal)
-from pkm_dynamics.definition.parameters import (body_names, leg_names, leg_offset, parameter_names,
+from pkm_dynamics.definition.parameters import (leg_names, leg_offset, parameter_names,
                                                 parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
+from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity,
+                                                   grouping_texts, independent_columns, regrouping,
+                                                   sample_count, symbolic_groupings)
+from pkm_dynamics.core.errors import PkmDynamicsError
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
@@ -111,11 +115,6 @@ def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     source of the generated regrouping function ``base_parameters(C, B)``: (info dict, source)."""
     import numpy as np
 
-    from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings,
-                                                       generic_gravity, grouping_texts,
-                                                       independent_columns, regrouping,
-                                                       sample_count, symbolic_groupings)
-    from pkm_dynamics.core.errors import PkmDynamicsError
 
     reg = regressor_names(definition)
     layout = parameter_names(definition, 2)

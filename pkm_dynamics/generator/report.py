@@ -7,10 +7,10 @@ this is a development command, not part of the runtime.
 """
 
 import time
-from pathlib import Path
 
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.generator.job2018 import method_labels, table_5_7
+from pkm_dynamics.definition.parameters import parameter_names
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
 KINDS = ("add", "mul", "div", "func", "assign")
@@ -29,7 +29,6 @@ def totals(counts, name):
 
 def abdellatif_counts(definition, form, dependent=()):
     from pkm_dynamics.generator.generate import build_source
-    from pkm_dynamics.definition.parameters import parameter_names
 
     t0 = time.perf_counter()
     names = parameter_names(definition, 1 if form == 1 else 2)
@@ -53,7 +52,6 @@ def _fmt(breakdown):
 
 def build_report(robots=ROBOTS, forms=(1, 2, 3)):
     from pkm_dynamics.generator.generate import base_parameter_analysis
-    from pkm_dynamics.definition.parameters import parameter_names
 
     lines = [
         "# Operation counts of the generated code",
@@ -113,19 +111,3 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
                          f"{seed_j if seed_j else '—'} |")
         lines.append("")
     return "\n".join(lines)
-
-
-def cmd_report(args):
-    text = build_report(args.robots)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text + "\n")
-    print(f"wrote {out}")
-    return 0
-
-
-def add_commands(sub, commands):
-    p = sub.add_parser("report", help="write the operation-count comparison (docs/operation_counts.md)")
-    p.add_argument("--out", default="docs/operation_counts.md")
-    p.add_argument("--robots", nargs="+", default=ROBOTS)
-    commands["report"] = cmd_report

@@ -10,6 +10,7 @@ loaded only then).
 from pkm_dynamics.artifact import format as artifact
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.core.errors import ArtifactError
+from pkm_dynamics.runtime.model import MAX_CONDITION, Model
 
 
 def load_model(robot, model_dir=None, fold_values=False, generate=True, max_condition=None, backend="auto",
@@ -22,8 +23,6 @@ def load_model(robot, model_dir=None, fold_values=False, generate=True, max_cond
     Concurrent first uses in several processes are safe: each generates, the first one's folder
     is moved in and the others use it.
     """
-    from pkm_dynamics.runtime.model import MAX_CONDITION, Model
-
     path = resolve_robot(robot)
     definition = load_definition(path)
     values = definition.values()

@@ -7,8 +7,8 @@ import struct
 from pkm_dynamics.core import checks
 from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule: core.checks)
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, one_line
-
 from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
+from pkm_dynamics.ros.interfaces import PlatformState
 
 # status constant of EvaluateInverseDynamics per rejection reason (the rest is INTERNAL)
 STATUS_OF_REASON = {'non_finite': 'NON_FINITE', 'non_finite_output': 'NON_FINITE',
@@ -89,7 +89,6 @@ def platform_state_from_cdr(data):
         return header, _STATE_VALUES.unpack_from(data, start)
     from rclpy.serialization import deserialize_message
 
-    from pkm_dynamics.ros.interfaces import PlatformState
     try:
         msg = deserialize_message(bytes(data), PlatformState)
     except Exception as exc:  # noqa: BLE001 - rclpy raises several types here
@@ -99,7 +98,6 @@ def platform_state_from_cdr(data):
 
 def classify(exc):
     """Stats reason of a library exception."""
-    from pkm_dynamics import PkmDynamicsError
     if isinstance(exc, SampleError):
         return exc.reason
     if isinstance(exc, PkmDynamicsError):

@@ -19,6 +19,7 @@ from pkm_dynamics.ros.interfaces import PlatformState
 
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.node import PkmDynamicsNode
+from pkm_dynamics import load_model
 
 
 def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):
@@ -44,7 +45,6 @@ def main(argv=None):
     args = ap.parse_args(argv)
 
     rclpy.init()
-    from pkm_dynamics import load_model
     load_model(args.robot)          # generated here (the node itself never runs SymPy)
     node = PkmDynamicsNode(parameter_overrides=[Parameter('robot', value=args.robot)])
     model = node.stream.model

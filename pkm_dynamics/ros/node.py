@@ -44,6 +44,7 @@ from pkm_dynamics.ros.stream import StreamRunner, run_node_process
 from pkm_dynamics.ros.stream_core import InverseDynamicsStream, Rejected, check_joint_names
 from pkm_dynamics.ros.trajectory import trajectory_efforts
 from pkm_dynamics.ros.watchdog import StreamWatchdog
+from pkm_dynamics import load_model
 
 STREAM_INPUT_TYPES = {'pose': 'geometry_msgs/msg/PoseStamped',
                       'twist': 'geometry_msgs/msg/TwistStamped',
@@ -140,7 +141,6 @@ class PkmDynamicsNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _configure(self):
-        from pkm_dynamics import load_model
         p = self._p
         base = load_model(p['robot'], model_dir=p['model_dir'] or None, generate=False)
         stream = InverseDynamicsStream(base, p['base_frame'], p['joint_names'],

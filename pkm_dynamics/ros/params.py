@@ -10,6 +10,7 @@ import math
 import re
 from collections import namedtuple
 from pathlib import Path
+from pkm_dynamics.definition.load import robots_dirs
 
 Spec = namedtuple('Spec', 'default description check read_only range type', defaults=(None, None))
 INPUT_QOS = ('reliable', 'sensor_data', 'latest')
@@ -155,7 +156,6 @@ def _payload_inertia(v):
 
 def _package_robot_dirs():
     """The package's robots folders (source tree and/or ament share), as the library finds them."""
-    from pkm_dynamics.definition.load import robots_dirs
     found = [str(d.resolve()) for d in robots_dirs() if d.is_dir()]
     return list(dict.fromkeys(found)) or [str(Path(__file__).resolve().parents[2] / 'config' / 'robots')]
 

@@ -64,6 +64,7 @@ import time
 
 from pkm_dynamics.bags import BagError, schemas
 from pkm_dynamics.bags.writer import BagWriter
+from pkm_dynamics.core.version import __version__
 
 DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024   # bytes: chunks close on the flush interval (see Memory)
 DEFAULT_FLUSH_INTERVAL = 1.0
@@ -126,7 +127,6 @@ class Recorder:
     @staticmethod
     def robot_info(model, node_name='pkm_dynamics', base_frame='base', **extra):
         """The ``pkm_dynamics`` metadata of a recording made with ``model`` (a runtime Model)."""
-        from pkm_dynamics.core.version import __version__
         info = {
             'robot': model.name,
             'definition_sha256': model.structure_sha256,

@@ -19,6 +19,8 @@ from pathlib import Path
 from pkm_dynamics.core.errors import PkmDynamicsError
 
 from pkm_dynamics.ros.convert import bounded
+from pkm_dynamics import DefinitionError, load_model
+from pkm_dynamics.definition.load import load_definition, load_definition_text, resolve_robot
 
 MAX_DEFINITION_BYTES = 1 << 20
 GENERATION_TIMEOUT = 300.0
@@ -57,8 +59,6 @@ def _inside(path, dirs):
 def _confined(robot, allowed_dirs):
     """The definition file of ``robot`` (a name or a path), only inside ``allowed_dirs`` and only
     if it is small enough; nothing of the file is read before these checks."""
-    from pkm_dynamics import DefinitionError
-    from pkm_dynamics.definition.load import resolve_robot
     try:
         path = Path(resolve_robot(robot)).resolve()
     except DefinitionError:
@@ -75,8 +75,6 @@ def _confined(robot, allowed_dirs):
 
 def prepare(robot, definition_yaml, request_dir, allowed_dirs=()):
     """Validate the request; return the absolute Path of the definition file to generate."""
-    from pkm_dynamics import DefinitionError
-    from pkm_dynamics.definition.load import load_definition, load_definition_text
     if definition_yaml:
         raw = definition_yaml.encode('utf-8', 'surrogatepass')
         if len(raw) > MAX_DEFINITION_BYTES:
@@ -173,7 +171,6 @@ def generate(path, model_dir='', timeout=GENERATION_TIMEOUT, memory_bytes=MEMORY
 
 def load(path, model_dir=''):
     """Load the freshly generated model in-process without ever generating here."""
-    from pkm_dynamics import load_model
     return load_model(str(path), model_dir=model_dir or None, generate=False)
 
 

@@ -39,6 +39,9 @@ from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.lifecycle_guard import guard_change_state
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
+from pkm_dynamics.ros.stream import run_node_process
+from pkm_dynamics import load_model
+from pkm_dynamics.runtime.simulate import Integrator
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
@@ -120,9 +123,6 @@ class SimNode(LifecycleNode):
 
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
-        from pkm_dynamics import load_model
-        from pkm_dynamics.runtime.simulate import Integrator
-
         try:
             model = load_model(self._p['robot'], model_dir=self._p['model_dir'] or None)
         except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
@@ -246,8 +246,6 @@ class SimNode(LifecycleNode):
 
 
 def main(args=None):
-    from pkm_dynamics.ros.stream import run_node_process
-
     # Every callback of this node (timer, commands, reset, lifecycle and parameter services) is in
     # its default MutuallyExclusiveCallbackGroup, so one runs at a time: the integration timer and
     # the commands in turn. (The executor is rclpy's MultiThreadedExecutor; with one thread it

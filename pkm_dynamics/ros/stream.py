@@ -43,6 +43,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from pkm_dynamics.ros.realtime import set_fifo_priority
+from pkm_dynamics.ros.convert import bounded
 
 
 class _Sequence:
@@ -278,7 +279,6 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
         close()
         rclpy.try_shutdown(context=node.context)
     if not requested:
-        from pkm_dynamics.ros.convert import bounded
         print(f'{name}: the executor stopped unrequested: '
               f'{bounded(failure[0] if failure else "no reason given", 300)}',
               file=sys.stderr, flush=True)
@@ -292,8 +292,6 @@ def run_node_process(label, make_node, args=None, num_threads=4):
     parameter, a missing model) — then spin_until_stopped with the node's ``close`` and, if it
     has one, ``request_stop``; its exit status (0 only for a requested stop) is returned."""
     from rclpy.signals import SignalHandlerOptions
-
-    from pkm_dynamics.ros.convert import bounded
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()

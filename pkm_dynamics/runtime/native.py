@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
+from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
@@ -55,8 +55,6 @@ def load_library(folder, lib_info):
 
 def _rebuild(folder, lib_info):
     """Build the evaluator from the artifact's verified C source into a private temporary folder."""
-    from pkm_dynamics.artifact.compiler import C_FILE, compile_library, find_compiler
-
     why = "the compiled library is missing" if lib_info.get("available") else (
         f"it was not built at generation ({lib_info.get('reason', 'unknown reason')})")
     if not find_compiler():

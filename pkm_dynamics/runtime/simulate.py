@@ -34,6 +34,8 @@ from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.runtime.forward import (expand, free_rows, kinetic_energy, prepare,
                                           solve_accelerations)
 
+from pkm_dynamics.kinematics.trajectory import trajectory_at
+
 MAX_STEPS = 10_000_000
 
 
@@ -318,8 +320,6 @@ class Reference:
     def __init__(self, model, duration, amplitude_scale=1.0, dt=None):
         """``dt``: the simulation step; the samples at every half step (the RK4 stage times) are
         then computed at once and looked up (the same numbers, sampled once)."""
-        from pkm_dynamics.kinematics.trajectory import trajectory_at
-
         self.definition, self.values = model.definition, model.values
         self.duration, self.amplitude_scale = float(duration), float(amplitude_scale)
         self._grid, self._h = None, None
@@ -331,8 +331,6 @@ class Reference:
 
     def __call__(self, t):
         """(position, quaternion, v, ω, a, dω/dt) at time t (at rest outside [0, duration])."""
-        from pkm_dynamics.kinematics.trajectory import trajectory_at
-
         if self._grid is not None:
             k = int(round(t / self._h))
             if 0 <= k < len(self._grid[0]) and abs(k * self._h - t) <= 1e-12 * max(1.0, abs(t)):

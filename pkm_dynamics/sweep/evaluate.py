@@ -51,6 +51,7 @@ import numpy as np
 from pkm_dynamics.core.checks import condition_1norm_stack
 from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError
 from pkm_dynamics.kinematics.trajectory import Trajectory
+from pkm_dynamics.bags.reader import input_states, read_bag
 
 DEFAULT_CHUNK_SIZE = 64
 # The largest chunk on a cluster: each task costs the client/scheduler a few ms of CPU (on a 2-core
@@ -622,8 +623,6 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
 
 def trajectory_from_bag(path):
     """The platform inputs of an MCAP log as a :class:`Trajectory` (t from the stamps, first = 0)."""
-    from pkm_dynamics.bags.reader import input_states, read_bag
-
     series = input_states(read_bag(path))
     if len(series) == 0:
         raise SweepError(f"{path}: no platform states")

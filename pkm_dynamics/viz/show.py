@@ -16,6 +16,7 @@ import numpy as np
 from pkm_dynamics.kinematics import leg_frames
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 
 class ShowError(PkmDynamicsError):
@@ -117,7 +118,6 @@ def show_pose(definition, values, position, quaternion, out):
 def show_trajectory(definition, values, out, frames=GIF_FRAMES, duration=2.0):
     """Write a GIF along the built-in smooth trajectory (pkm_dynamics/trajectory.py)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
-    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
     traj = smooth_trajectory(definition, values, duration=duration, rate=(frames - 1) / duration)
     poses, seeds = [], None
     for p, r in zip(traj.position, traj.rotation):
