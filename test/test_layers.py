@@ -50,3 +50,33 @@ def test_the_contract_fails_on_an_upward_import_a_heavy_runtime_or_a_cycle(packa
     out = lint(package_copy)
     assert out.returncode != 0
     assert broken in out.stdout and "BROKEN" in out.stdout
+
+
+# Dependencies that may be imported inside a function: heavy or optional ones, so that importing a
+# module (or starting the CLI) does not load them. Each such import carries its reason as a comment.
+LAZY = ("matplotlib", "PIL", "pandas", "dask", "distributed", "tqdm", "mcap", "mcap_ros2", "zstandard", "lz4",
+        "rosbags", "mujoco", "pinocchio", "rclpy", "std_msgs", "builtin_interfaces", "yourdfpy",
+        "pkm_dynamics.generator", "pkm_dynamics.sweep", "pkm_dynamics.ros.recording", "pkm_dynamics.export.mjcf")
+
+
+def function_local_imports():
+    import ast
+
+    for path in sorted((REPO / "pkm_dynamics").rglob("*.py")):
+        if path.name in ("__init__.py", "__main__.py") and path.parent.name == "pkm_dynamics":
+            continue            # the package root is lazy on purpose (the interfaces import it)
+        text = path.read_text()
+        lines = text.splitlines()
+        for fn in ast.walk(ast.parse(text)):
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                for node in ast.walk(fn):
+                    if isinstance(node, (ast.Import, ast.ImportFrom)):
+                        module = node.module if isinstance(node, ast.ImportFrom) else node.names[0].name
+                        yield path.relative_to(REPO), node.lineno, module or "", lines[node.lineno - 1]
+
+
+def test_function_local_imports_are_heavy_or_optional_dependencies_with_a_reason():
+    bad = [f"{p}:{n} {m}" for p, n, m, line in function_local_imports()
+           if not (any(m == k or m.startswith(k + ".") for k in LAZY) and "#" in line)]
+    generator_inside = [b for b in bad if b.startswith("pkm_dynamics/generator/") and "pkm_dynamics.generator" in b]
+    assert [b for b in bad if b not in generator_inside] == []

@@ -23,6 +23,8 @@ from pkm_dynamics.definition.parameters import parameter_values, parameter_vecto
 from pkm_dynamics.kinematics.ik import LegSolver
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.kinematics.trajectory import random_states
+from fractions import Fraction
+from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
 FIT_TOLERANCE = 1e-8        # relative residual of Y_d = Y_b β that proves the regrouping exact
@@ -43,8 +45,6 @@ class GeneratedFunctions:
         lin_free = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
         n_t = definition.n_leg_joints
         if definition.full_frame:       # all chain joints for the last frame; the terms take J_B⁺
-            from pkm_dynamics.kinematics.full_frame import full_frame_solvers
-
             self.solvers = full_frame_solvers(definition, values, MAX_CONDITION)
         else:
             self.solvers = [LegSolver(module.leg_ik, self.params, leg.base_rotation, leg.base_position, leg.coupling,
@@ -162,7 +162,6 @@ def symbolic_groupings(functions_at, definition, reg_names, independent, n_sets=
     terms (dependent name, sign, Fraction a, {constant: exponent}); a coefficient that does not fit
     (a sum of terms) has ``None`` instead of a and its number at the definition's values.
     """
-    from fractions import Fraction
 
     index = {n: i for i, n in enumerate(reg_names)}
     ind = [index[n] for n in independent]

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from pkm_dynamics.core.errors import MAX_MESSAGE, ArtifactError, one_line
 from pkm_dynamics.definition.parameters import body_names, parameter_names
+import ctypes
 
 MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"
@@ -351,7 +352,6 @@ def _check_against_definition(path, info, definition, regen):
 def load_verified_library(folder, lib_info):
     """The CDLL of the artifact's C library, loaded from the very bytes whose sha256 was checked
     (a private memory file: a library swapped on disk after the check is never mapped)."""
-    import ctypes
 
     regen = "regenerate the model with pkm-dynamics generate"
     data = read_verified(folder, lib_info.get("file"), MAX_CODE_BYTES, regen)

@@ -14,7 +14,7 @@ import os
 import numpy as np
 
 from pkm_dynamics.bags.errors import BagError
-from pkm_dynamics.bags.reader import read_bag
+from pkm_dynamics.bags.reader import efforts, input_states, read_bag
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.bags.replay import replay
 
@@ -32,15 +32,13 @@ def _rotation_vectors(quat, home_quat):
 def plot_bag(path, out, robot=None, model_dir=None, compute=True, dpi=110, allow_truncated=False,
              allow_unhashed=False):
     """Write the figure of ``path`` to ``out`` (PNG); returns a short summary dict."""
-    import matplotlib
+    import matplotlib   # matplotlib: only when a picture is drawn
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt   # matplotlib: only when a picture is drawn
 
     bag = read_bag(path, allow_truncated=allow_truncated)
     res = replay(path, robot=robot, model_dir=model_dir, bag=bag, allow_unhashed=allow_unhashed) if compute else None
     if res is None:
-        from pkm_dynamics.bags.reader import efforts, input_states
-
         states, rec = input_states(bag), efforts(bag)
         names, units = rec.names, ["" for _ in rec.names]
         t_rec, recorded, computed = (rec.stamp_ns - states.stamp_ns[0]) * 1e-9, rec.effort, None

@@ -15,6 +15,7 @@ from pkm_dynamics.core.errors import excerpt
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.kinematics.trajectory import StateArrays
 from pkm_dynamics.bags.errors import BagError
+from collections import defaultdict, deque
 
 STATE_TOPIC = "/platform/state"
 PART_TOPICS = ("/platform/pose", "/platform/twist", "/platform/accel")
@@ -74,11 +75,11 @@ def read_bag(path, allow_truncated=False, topics=None):
     """Read and decode a log. Bad input (missing, empty, not MCAP, corrupt, truncated without
     ``allow_truncated``) raises :class:`BagError` with one readable line."""
     require("mcap_ros2.decoder")
-    from mcap.exceptions import EndOfFile
-    from mcap.stream_reader import CRCValidationError
-    from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
-    from mcap_ros2.decoder import DecoderFactory
+    from mcap.exceptions import EndOfFile   # mcap: optional (MCAP logs)
+    from mcap.stream_reader import CRCValidationError   # mcap: optional (MCAP logs)
+    from mcap.records import Channel, Footer, Header, Message, Metadata, Schema   # mcap: optional (MCAP logs)
+    from mcap.stream_reader import StreamReader   # mcap: optional (MCAP logs)
+    from mcap_ros2.decoder import DecoderFactory   # mcap-ros2-support: optional (MCAP logs)
 
     path = os.fspath(path)
     try:
@@ -159,7 +160,7 @@ def _finish(bag, allow_truncated):
 
 def _damage(exc):
     """What is damaged, without the file's bytes (mcap messages may quote them)."""
-    from mcap.stream_reader import CRCValidationError
+    from mcap.stream_reader import CRCValidationError   # mcap: optional (MCAP logs)
 
     if isinstance(exc, CRCValidationError):
         return f"CRC mismatch in a {type(exc.record).__name__} record"
@@ -186,7 +187,6 @@ def _series(msgs, topic, get):
 def pair_by_stamp(a, b):
     """[(i, j)]: the k-th occurrence of a stamp in ``a`` with its k-th occurrence in ``b`` (why: a
     stamp may repeat, e.g. a paused clock; a dict by stamp would pair every repeat with the last)."""
-    from collections import defaultdict, deque
 
     where = defaultdict(deque)
     for j, s in enumerate(b):

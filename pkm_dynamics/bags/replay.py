@@ -18,6 +18,7 @@ import numpy as np
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import efforts, input_states, pair_by_stamp, read_bag
 from pkm_dynamics import load_model
+from dataclasses import replace
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
 ABS_FLOOR = 1e-12
@@ -123,8 +124,6 @@ def match_efforts(bag, states, require_all=True):
 
 
 def _subset(states, keep):
-    from dataclasses import replace
-
     return replace(states, stamp_ns=states.stamp_ns[keep], frame_id=[states.frame_id[k] for k in keep],
                    **{f: getattr(states, f)[keep] for f in ("position", "quaternion", "linear_velocity",
                                                              "angular_velocity", "linear_acceleration",

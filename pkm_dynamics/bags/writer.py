@@ -58,7 +58,7 @@ class _DirectFile:
 
 
 def _compression(name):
-    from mcap.writer import CompressionType
+    from mcap.writer import CompressionType   # mcap: optional (MCAP logs)
 
     name = (name or "none").lower()
     kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
@@ -90,7 +90,7 @@ class BagWriter:
         """``name``: the file name recorded in the rosbag2 metadata (default: that of ``path``;
         give the final name when writing to a temporary file that is renamed afterwards)."""
         require("mcap_ros2")
-        from mcap.writer import LIBRARY_IDENTIFIER, Writer
+        from mcap.writer import LIBRARY_IDENTIFIER, Writer   # mcap: optional (MCAP logs)
 
 
         self.path = os.fspath(path)
@@ -222,7 +222,7 @@ def encode(type_name, message):
     """CDR bytes of ``message`` (nested dicts/objects with the fields of ``type_name``), using
     mcap_ros2's serializer on the schema text (no ROS installation needed)."""
     require("mcap_ros2")
-    from mcap_ros2._dynamic import serialize_dynamic
+    from mcap_ros2._dynamic import serialize_dynamic   # mcap-ros2-support: optional (MCAP logs)
 
     type_name = schemas.full_name(type_name)
     enc = _ENCODERS.get(type_name)

@@ -14,6 +14,7 @@ from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.make import command_line, make_bag
 from pkm_dynamics.bags.replay import replay
 from pkm_dynamics.bags.plot import plot_bag
+import numpy as np
 
 
 def add_commands(subparsers, commands):
@@ -99,8 +100,6 @@ def cmd_replay(args):
 
 
 def _median(a):
-    import numpy as np
-
     return np.median(a)
 
 

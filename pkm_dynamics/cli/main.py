@@ -95,7 +95,7 @@ def _load(args):
 
 
 def cmd_generate(args):
-    from pkm_dynamics.generator.generate import generate_model
+    from pkm_dynamics.generator.generate import generate_model   # SymPy: only when a model is generated
 
     definition = load_definition(resolve_robot(args.robot))
     t0 = time.perf_counter()

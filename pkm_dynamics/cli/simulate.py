@@ -21,6 +21,7 @@ from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, 
 from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
 from pkm_dynamics.bags.writer import BagWriter, encode
 from pkm_dynamics.bags.errors import BagError
+from dataclasses import replace
 
 SIM_STATE_TOPIC = "/sim/platform/state"
 CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")
@@ -55,8 +56,6 @@ def _fail(msg):
 
 
 def cmd_simulate(args):
-    from dataclasses import replace
-
 
     if not (0 < args.duration < 1e4 and 0 < args.rate <= 1e5) or args.duration * args.rate > 1e6:
         return _fail("--duration and --rate must be > 0 and give at most 1e6 steps")
@@ -136,7 +135,6 @@ def tracking_series(path):
 
 def _sim_states(bag):
     """The simulated states, read like the inputs (the same message type on another topic)."""
-    from dataclasses import replace
 
 
     return input_states(replace(bag, topics={STATE_TOPIC: bag.topics[SIM_STATE_TOPIC]},
@@ -144,10 +142,10 @@ def _sim_states(bag):
 
 
 def cmd_sim_plot(args):
-    import matplotlib
+    import matplotlib   # matplotlib: only when a picture is drawn
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt   # matplotlib: only when a picture is drawn
 
     t, err_p, err_r, eff, names, info = tracking_series(args.log)
     out = args.out or os.path.splitext(args.log)[0] + ".png"

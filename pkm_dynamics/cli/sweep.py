@@ -34,6 +34,10 @@ from pkm_dynamics.sweep.evaluate import SweepError
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.loading import load_model
+import logging
+import asyncio
+import socket
+import io
 
 SWEEP_FORMAT = 1
 SCHEDULER_TIMEOUT_S = 5
@@ -117,7 +121,7 @@ def range_columns(specs):
 
 def designs_from_args(args):
     """The design table (DataFrame) the arguments describe."""
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     grid, ranges = grid_columns(args.grid), range_columns(args.range)
     if args.random is not None and (args.random < 1 or not ranges):
@@ -147,7 +151,7 @@ def designs_from_args(args):
 
 
 def load_trajectory(args, model):
-    from pkm_dynamics.sweep.evaluate import trajectory_from_bag
+    from pkm_dynamics.sweep.evaluate import trajectory_from_bag   # pandas/Dask: only for sweeps
 
     if args.trajectory == "builtin":
         try:
@@ -193,9 +197,8 @@ class ChunkStore:
     def load(self, i, expected):
         """The stored chunk ``i`` if its bytes match its checksum and it holds exactly the designs
         ``expected``; otherwise None (recomputed)."""
-        import io
 
-        import pandas as pd
+        import pandas as pd   # pandas: only for sweeps
 
         try:
             data = self.path(i).read_bytes()
@@ -211,8 +214,6 @@ class ChunkStore:
         return df
 
     def save(self, i, df):
-        import io
-
         buf = io.BytesIO()
         df.to_parquet(buf, index=False)
         data = buf.getvalue()
@@ -235,12 +236,11 @@ def _atomic_write(path, write):
 # ---- the cluster ----------------------------------------------------------------------------------
 def open_client(workers, scheduler):
     """(client, cluster) for the options: (None, None) = serial."""
-    import logging
 
     logging.getLogger("distributed").setLevel(logging.ERROR)
     if scheduler is not None:
         require("distributed")
-        from distributed import Client
+        from distributed import Client   # Dask: only for sweeps on a cluster
 
         if "://" not in scheduler:
             raise SweepError(f"--scheduler {scheduler!r}: expected an address like tcp://host:8786")
@@ -253,8 +253,8 @@ def open_client(workers, scheduler):
     if workers <= 1:
         return None, None
     require("distributed")
-    import dask
-    from distributed import Client, LocalCluster
+    import dask   # Dask: only for sweeps on a cluster
+    from distributed import Client, LocalCluster   # Dask: only for sweeps on a cluster
 
     # no sampling profiler in the workers (a stack sample every 10 ms, holding the GIL of the evaluation)
     with dask.config.set({"distributed.worker.profile.enabled": False}):
@@ -273,11 +273,9 @@ def check_scheduler(address):
     SCHEDULER_TIMEOUT_S. Why a probe of its own: the Client bounds only the TCP connect, so a peer that
     accepts and stays silent blocks it, and one that answers other bytes (HTTP) has them read as
     frame lengths (a MemoryError from an exabyte allocation)."""
-    import asyncio
-    import socket
 
-    from distributed import Security
-    from distributed.comm import connect, get_address_host_port
+    from distributed import Security   # Dask: only for sweeps on a cluster
+    from distributed.comm import connect, get_address_host_port   # Dask: only for sweeps on a cluster
 
     deadline = time.monotonic() + SCHEDULER_TIMEOUT_S
 
@@ -318,9 +316,9 @@ def close_client(client, cluster):
 
 # ---- commands -------------------------------------------------------------------------------------
 def cmd_sweep(args):
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
-    from pkm_dynamics.sweep.evaluate import (chunk_slices, metric_columns, metric_table,
+    from pkm_dynamics.sweep.evaluate import (chunk_slices, metric_columns, metric_table,   # pandas/Dask: only for sweeps
                                              parse_column, run_chunks)
 
     out = Path(args.out)
@@ -362,7 +360,7 @@ def cmd_sweep(args):
 
 
 def read_results(path):
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     path = Path(path)
     try:
@@ -398,10 +396,10 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
     """Heat map (x, y on a full grid; a cell shows the smallest ``color`` of its feasible designs over
     the other columns) or scatter; infeasible designs (cells) marked with grey crosses. ``mark``:
     an (x, y, label) point to highlight (e.g. an optimum)."""
-    import matplotlib
+    import matplotlib   # matplotlib: only when a picture is drawn
 
     matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt   # matplotlib: only when a picture is drawn
 
     missing = [c for c in (x, y, color, "feasible") if c not in results.columns]
     if missing:
@@ -442,12 +440,12 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
 
 
 def _numeric(series):
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     return pd.api.types.is_numeric_dtype(series)
 
 
 def pd_index(ys, xs, y, x):
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     return pd.MultiIndex.from_product([ys, xs], names=[y, x])

@@ -12,6 +12,7 @@ from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.export.urdf import urdf_text
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
 from pkm_dynamics.viz import show
+from pkm_dynamics.viz.show import check_folder
 
 
 def add_commands(subparsers, commands):
@@ -41,7 +42,6 @@ def _definition(robot):
 
 def cmd_urdf(args):
     if args.out:
-        from pkm_dynamics.viz.show import check_folder
         check_folder(args.out)
     text = urdf_text(_definition(args.robot), ros2_control=args.ros2_control)
     if args.out:

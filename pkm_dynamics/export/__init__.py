@@ -11,9 +11,11 @@ link planted in the output folder, never into the current folder for an empty ``
 from pathlib import Path
 
 from pkm_dynamics.export.errors import ExportError
+from pkm_dynamics.export.output import checked_out_dir
 from pkm_dynamics.export.model_source import load_source
 from pkm_dynamics.export.matlab import write_functions
 from pkm_dynamics.definition.load import load_definition, resolve_robot
+from pkm_dynamics.export.c_project import write_project
 
 LANGUAGES = ("c", "matlab", "mjcf")
 
@@ -22,9 +24,7 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     """Write the export of ``robot`` (name or YAML path) in ``lang`` into ``out_dir``; returns the Path."""
     if lang not in LANGUAGES:
         raise ExportError(f"unknown export language {lang!r} (known: {', '.join(LANGUAGES)})")
-    from pkm_dynamics.export.output import checked_out_dir     # refuses an empty --out before any work
-
-    out = Path(checked_out_dir(out_dir))
+    out = Path(checked_out_dir(out_dir))        # refuses an empty --out before any work
     if lang == "mjcf":
         return _export_mjcf(robot, out)
 
@@ -33,8 +33,6 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
         raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
                           "supported yet (the evaluator's IK solves the coupling point only)")
     if lang == "c":
-        from pkm_dynamics.export.c_project import write_project
-
         return write_project(src, out)
 
     return write_functions(src, out)
@@ -42,7 +40,7 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
 
 def _export_mjcf(robot, out):
     try:
-        from pkm_dynamics.export.mjcf import export_mjcf
+        from pkm_dynamics.export.mjcf import export_mjcf   # MuJoCo: optional
     except ImportError as exc:
         raise ExportError(f"--lang mjcf needs pkm_dynamics.export.mjcf.export_mjcf, which is not available here ({exc})") \
             from None

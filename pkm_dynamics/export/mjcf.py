@@ -47,7 +47,7 @@ import numpy as np
 from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.optional import require
-from pkm_dynamics.core.rotations import matrix_to_quaternion
+from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix
 from pkm_dynamics.export.output import write_files
 from pkm_dynamics.kinematics.chain import row_transform
 from pkm_dynamics.kinematics.leg_frames import LegChains
@@ -203,8 +203,6 @@ def qpos_qvel(mj_model, definition, values, position, quaternion_xyzw, linear_ve
         jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
         a, d = mj_model.jnt_qposadr[jid], mj_model.jnt_dofadr[jid]
         qpos[a:a + 7] = list(position) + [w, x, y, z]
-        from pkm_dynamics.core.rotations import quaternion_to_matrix
-
         qvel[d:d + 3] = linear_velocity
         qvel[d + 3:d + 6] = quaternion_to_matrix([x, y, z, w]).T @ np.asarray(angular_velocity, float)  # body frame
         return qpos, qvel

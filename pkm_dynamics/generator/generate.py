@@ -38,6 +38,7 @@ from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_
                                                    grouping_texts, independent_columns, regrouping,
                                                    sample_count, symbolic_groupings)
 from pkm_dynamics.core.errors import PkmDynamicsError
+import numpy as np
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
@@ -113,7 +114,6 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
 def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     """Independent regressor columns of a structure (random states, dimensionings, gravity) and the
     source of the generated regrouping function ``base_parameters(C, B)``: (info dict, source)."""
-    import numpy as np
 
 
     reg = regressor_names(definition)

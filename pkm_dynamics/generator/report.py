@@ -11,6 +11,8 @@ import time
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.generator.job2018 import method_labels, table_5_7
 from pkm_dynamics.definition.parameters import parameter_names
+from pkm_dynamics.generator.generate import base_parameter_analysis, build_source
+from pkm_dynamics.generator import methods
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
 KINDS = ("add", "mul", "div", "func", "assign")
@@ -28,8 +30,6 @@ def totals(counts, name):
 
 
 def abdellatif_counts(definition, form, dependent=()):
-    from pkm_dynamics.generator.generate import build_source
-
     t0 = time.perf_counter()
     names = parameter_names(definition, 1 if form == 1 else 2)
     # τ and J from the leg joints alone (leg inverses formed symbolically), as Job 2018 counts them;
@@ -39,8 +39,6 @@ def abdellatif_counts(definition, form, dependent=()):
 
 
 def method_counts(definition, method, form, dependent=()):
-    from pkm_dynamics.generator import methods
-
     t0 = time.perf_counter()
     _, counts = methods.generate_method(definition, method, parameters=form, dependent=dependent)
     return counts, "tau", "jacobian", time.perf_counter() - t0
@@ -51,8 +49,6 @@ def _fmt(breakdown):
 
 
 def build_report(robots=ROBOTS, forms=(1, 2, 3)):
-    from pkm_dynamics.generator.generate import base_parameter_analysis
-
     lines = [
         "# Operation counts of the generated code",
         "",

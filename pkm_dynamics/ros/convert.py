@@ -77,7 +77,7 @@ def platform_state_from_cdr(data):
     subscription's bytes): plain little-endian CDR, which the ROS 2 middlewares write, is read
     with struct (no message objects but the header); anything else goes through
     rclpy.serialization. A buffer that decodes to no PlatformState raises ValueError."""
-    from std_msgs.msg import Header
+    from std_msgs.msg import Header   # ROS messages: only where a message is built
     if data[:2] == _CDR_LE and len(data) >= 16:
         sec, nanosec, n = _HEADER_START.unpack_from(data, 4)
         end = 16 + n
@@ -87,7 +87,7 @@ def platform_state_from_cdr(data):
         header = Header(frame_id=data[16:end - 1].decode('utf-8'))
         header.stamp.sec, header.stamp.nanosec = sec, nanosec
         return header, _STATE_VALUES.unpack_from(data, start)
-    from rclpy.serialization import deserialize_message
+    from rclpy.serialization import deserialize_message   # rclpy: the ROS process setup, not needed to import the module
 
     try:
         msg = deserialize_message(bytes(data), PlatformState)

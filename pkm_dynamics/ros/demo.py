@@ -20,6 +20,7 @@ from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.node import PkmDynamicsNode
 from pkm_dynamics import load_model
+import gc
 
 
 def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):
@@ -55,7 +56,6 @@ def main(argv=None):
     driver.create_subscription(JointState, '/pkm_dynamics/joint_efforts',
                                lambda m: received.append((time.time_ns(), m)), qos)
     pub = driver.create_publisher(PlatformState, 'platform/state', qos)
-    import gc
     gc.collect()
     gc.freeze()     # as in pkm_dynamics_node: no full-GC stalls in the stream
     executor = MultiThreadedExecutor(num_threads=4)

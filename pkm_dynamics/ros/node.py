@@ -147,7 +147,7 @@ class PkmDynamicsNode(LifecycleNode):
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
                                        stats=self.stats)
         if p['record_path']:
-            from pkm_dynamics.ros.recording import NodeRecording
+            from pkm_dynamics.ros.recording import NodeRecording   # mcap: optional (recording)
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
                                             self.stats, self._warn)
         if self._runner is None:      # its stream nodes stay until close (StreamRunner.stop)

@@ -21,6 +21,10 @@ from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.convert import bounded
 from pkm_dynamics import DefinitionError, load_model
 from pkm_dynamics.definition.load import load_definition, load_definition_text, resolve_robot
+import threading
+import shutil
+import tempfile
+import pkm_dynamics
 
 MAX_DEFINITION_BYTES = 1 << 20
 GENERATION_TIMEOUT = 300.0
@@ -144,7 +148,6 @@ def _run_child(cmd, env, timeout, memory_bytes, cancel):
 
 def generate(path, model_dir='', timeout=GENERATION_TIMEOUT, memory_bytes=MEMORY_LIMIT, cancel=None):
     """Run the generator in a limited child process; return its JSON summary (dict)."""
-    import pkm_dynamics
     cmd = [sys.executable, '-m', 'pkm_dynamics', 'generate', str(path), '--json']
     if model_dir:
         cmd += ['--model-dir', str(model_dir)]
@@ -185,7 +188,6 @@ class Regenerator:
     ``close`` (the node's shutdown): no file outlives the node."""
 
     def __init__(self, params, install, not_ready, stats, logger):
-        import threading
         self._params, self._install, self._stats, self._logger = params, install, stats, logger
         self._not_ready = not_ready
         self._lock = threading.Lock()
@@ -197,7 +199,6 @@ class Regenerator:
         self._cancel.set()
 
     def close(self):
-        import shutil
         self.cancel()
         with self._lock:             # a running request ends first (cancelled: at once)
             if self._request_dir is not None:
@@ -205,7 +206,6 @@ class Regenerator:
                 self._request_dir = None
 
     def _requests(self):
-        import tempfile
         if self._request_dir is None:
             self._request_dir = tempfile.mkdtemp(prefix='pkm_dynamics_requests_')
         return self._request_dir

@@ -57,7 +57,7 @@ class RelayNode(Node):
 
 
 def main(argv=None):
-    from rclpy.signals import SignalHandlerOptions
+    from rclpy.signals import SignalHandlerOptions   # rclpy: the ROS process setup, not needed to import the module
     argv = sys.argv[1:] if argv is None else argv
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     n = int(argv[0]) if argv and argv[0].isdigit() else 6

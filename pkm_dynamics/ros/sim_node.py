@@ -42,6 +42,7 @@ from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _range
 from pkm_dynamics.ros.stream import run_node_process
 from pkm_dynamics import load_model
 from pkm_dynamics.runtime.simulate import Integrator
+from pkm_dynamics.core.errors import PkmDynamicsError
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
@@ -193,8 +194,6 @@ class SimNode(LifecycleNode):
             if not answered and time.monotonic() - self._published_at <= self._p['command_timeout']:
                 return
         if not self.stopped:
-            from pkm_dynamics.core.errors import PkmDynamicsError
-
             dt = self._dt                       # one value over the step (rate may change meanwhile)
             try:
                 new, _ = self._stepper.step(self.t, dt, *self.state)

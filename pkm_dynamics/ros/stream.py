@@ -44,6 +44,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from pkm_dynamics.ros.realtime import set_fifo_priority
 from pkm_dynamics.ros.convert import bounded
+import gc
 
 
 class _Sequence:
@@ -242,9 +243,8 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     Returns the process's exit status: 0 for a requested stop (``stop`` set, KeyboardInterrupt,
     or rclpy shut down: the context is no longer ok), 1 if the executor stopped by itself (a
     callback raised into it), so that a launch file's respawn policy sees the failure."""
-    import gc
 
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import MultiThreadedExecutor   # rclpy: the ROS process setup, not needed to import the module
 
     gc.collect()
     gc.freeze()
@@ -291,7 +291,7 @@ def run_node_process(label, make_node, args=None, num_threads=4):
     ``make_node()`` — refused with one bounded line on stderr and exit 2 if it cannot start (a bad
     parameter, a missing model) — then spin_until_stopped with the node's ``close`` and, if it
     has one, ``request_stop``; its exit status (0 only for a requested stop) is returned."""
-    from rclpy.signals import SignalHandlerOptions
+    from rclpy.signals import SignalHandlerOptions   # rclpy: the ROS process setup, not needed to import the module
 
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()

@@ -26,6 +26,7 @@ import numpy as np
 
 from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
+from pkm_dynamics.artifact.format import load_verified_library
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
@@ -46,8 +47,6 @@ def load_library(folder, lib_info):
             key = (str(folder / lib_info["file"]), lib_info.get("sha256"))
             if key in _LIBS:
                 return _LIBS[key], None
-            from pkm_dynamics.artifact.format import load_verified_library
-
             # checked bytes only, confined to the folder; a mismatch is an ArtifactError, never rebuilt
             return _bind(load_verified_library(folder, lib_info), key), None
         return _rebuild(folder, lib_info)

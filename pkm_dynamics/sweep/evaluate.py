@@ -52,6 +52,10 @@ from pkm_dynamics.core.checks import condition_1norm_stack
 from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError
 from pkm_dynamics.kinematics.trajectory import Trajectory
 from pkm_dynamics.bags.reader import input_states, read_bag
+import ctypes
+import platform
+import shutil
+from pkm_dynamics.loading import load_model
 
 DEFAULT_CHUNK_SIZE = 64
 # The largest chunk on a cluster: each task costs the client/scheduler a few ms of CPU (on a 2-core
@@ -116,7 +120,7 @@ def parse_column(model, name):
 
 def design_table(designs):
     """``designs`` as a pandas DataFrame with a fresh 0..n-1 index (SweepError if unusable)."""
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     if isinstance(designs, pd.DataFrame):
         table = designs.reset_index(drop=True)
@@ -355,7 +359,7 @@ def evaluate_design(base, columns, row, trajectory, metrics, payload_models=None
 
 def evaluate_chunk(base, table, trajectory, metrics):
     """The result rows (DataFrame) of the designs in ``table`` (a DataFrame slice)."""
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     columns = [parse_column(base, c) for c in table.columns]
     names = metric_columns(metrics, base.actuator_names)
@@ -446,8 +450,6 @@ def _install(package, root):
         try:
             os.rename(tmp, final)
         except OSError:                  # another process installed it first
-            import shutil
-
             shutil.rmtree(tmp, ignore_errors=True)
     for name, data in package.files:     # never run bytes that are not the ones sent
         if hashlib.sha256((final / package.folder / name).read_bytes()).digest() != hashlib.sha256(data).digest():
@@ -459,8 +461,6 @@ def package_model_load(package):
     """The base Model of ``package`` in this process (installed and loaded once per process)."""
     key = package.digest
     if key not in _WORKER_MODELS:
-        from pkm_dynamics.loading import load_model
-
         root = Path(tempfile.gettempdir()) / f"pkm_dynamics_sweep-{os.getuid() if hasattr(os, 'getuid') else 0}"
         final = _install(package, root)
         model = load_model(final / f"{package.robot}.yaml", model_dir=final, generate=False, **package.options)
@@ -491,8 +491,6 @@ def keep_heap_memory():
     (bench/sweep_scaling_probe.py, docs/scaling.md). With both thresholds at 16 MiB, each design
     reuses the heap it freed. A no-op where the C library is not glibc (no ``mallopt``).
     Returns True if applied; runs once per process (cached)."""
-    import ctypes
-    import platform
 
     if platform.libc_ver()[0] != "glibc":
         return False
@@ -548,7 +546,7 @@ def cluster_slices(n, workers, largest=CLUSTER_CHUNK_SIZE):
 def run_chunks(model, table, slices, trajectory, metrics, client=None, progress=True, on_chunk=None):
     """Evaluate ``table[s]`` for each slice; {slice index: result DataFrame}. ``on_chunk(i, df)``
     is called as each chunk finishes (in completion order)."""
-    from tqdm import tqdm
+    from tqdm import tqdm   # tqdm: only for a sweep's progress bar
 
     results = {}
     bar = tqdm(total=sum(s.stop - s.start for s in slices.values()), unit="design", disable=not progress,
@@ -572,7 +570,7 @@ def _done(results, i, on_chunk, bar):
 
 
 def _run_on_cluster(client, model, table, slices, trajectory, metrics, results, on_chunk, bar):
-    from distributed import as_completed
+    from distributed import as_completed   # Dask: only for sweeps on a cluster
 
     package, traj = client.scatter([package_model(model), trajectory], broadcast=True, hash=False)   # own keys per run
     token = hashlib.sha256(os.urandom(16)).hexdigest()[:12]
@@ -602,7 +600,7 @@ def evaluate_designs(model, designs, trajectory, metrics=None, client=None, chun
     and the metric columns. ``client``: a ``dask.distributed.Client`` (None: in this process).
     ``chunk_size``: designs per task (default: 64; with a client :func:`cluster_slices`: equal
     chunks of at most 128, a multiple of the worker count)."""
-    import pandas as pd
+    import pandas as pd   # pandas: only for sweeps
 
     table = design_table(designs)
     for c in table.columns:

@@ -93,9 +93,9 @@ def _title(definition, position):
 
 
 def _figure():
-    import matplotlib
+    import matplotlib   # matplotlib: only when a picture is drawn
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt   # matplotlib: only when a picture is drawn
     fig = plt.figure(figsize=(7, 6.5), dpi=100)
     return plt, fig, fig.add_subplot(projection="3d")
 
@@ -117,7 +117,7 @@ def show_pose(definition, values, position, quaternion, out):
 
 def show_trajectory(definition, values, out, frames=GIF_FRAMES, duration=2.0):
     """Write a GIF along the built-in smooth trajectory (pkm_dynamics/trajectory.py)."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.animation import FuncAnimation, PillowWriter   # matplotlib: only when a picture is drawn
     traj = smooth_trajectory(definition, values, duration=duration, rate=(frames - 1) / duration)
     poses, seeds = [], None
     for p, r in zip(traj.position, traj.rotation):

@@ -30,6 +30,11 @@ from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter
 from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
+from pkm_dynamics.generator.codegen import count_operations, emit_function
+from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
+from pkm_dynamics.generator.methods import (constraint as method_constraint,
+                                            newton_euler as method_newton_euler)
+from pkm_dynamics.artifact.format import regressor_names
 
 METHODS = ("constraint", "newton_euler")
 SIGNATURE = "sin, cos, sqrt, X, Q, P"
@@ -81,7 +86,6 @@ class Setup:
     def use_parameter_form(self, form, dependent=()):
         """Emit in DynPar 1 (substituting m·r_S and Steiner for the DynPar 2 symbols, loaded from
         the DynPar 1 layout) or DynPar 3 (the regrouped-away DynPar 2 parameters set to zero)."""
-        from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 
         if form == 1:
             self.subs = dynpar1_substitution(self.definition)
@@ -105,8 +109,6 @@ class LegSymbols:
 
 
 def _emit(name, block, outputs, loads, n_t):
-    from pkm_dynamics.generator.codegen import emit_function
-
     return emit_function(name, SIGNATURE, block, outputs, loads, (), _DUMMY_C, n_t)
 
 
@@ -122,22 +124,17 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     if definition.full_frame:
         raise ArtifactError(f"{definition.name}: the {method} projection of full-frame legs (coupling_euler) is "
                             "not implemented yet; the main (abdellatif) model supports them")
-    from pkm_dynamics.generator.codegen import count_operations
 
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
         setup.use_parameter_form(parameters, dependent)
     if method == "constraint":
-        from pkm_dynamics.generator.methods import constraint as method_constraint
-
         body = method_constraint.generate(setup, euler or definition.euler, terms)
     elif method == "newton_euler":
         if euler is not None or terms:
             raise ValueError("the newton_euler method takes the platform state as R, v, ω (no Euler convention) "
                              "and has no separate M, c, g")
-        from pkm_dynamics.generator.methods import newton_euler as method_newton_euler
-
         body = method_newton_euler.generate(setup)
     else:
         raise ValueError(f"unknown method {method!r} (known: {', '.join(METHODS)})")
@@ -250,8 +247,6 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     vals = parameter_values(definition, values)
     dependent = ()
     if parameters == 3:
-        from pkm_dynamics.artifact.format import regressor_names
-
         dependent = tuple(n for n in regressor_names(definition) if n not in base_parameters)
         vals.update({n: 0.0 for n in dependent})
         vals.update(base_parameters)
