@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The exported C library against a C++ Pinocchio pipeline (issue 10 §4).
+"""The exported C library against a C++ Pinocchio pipeline.
 
     .venv/bin/python bench/bench_c.py [--robots 6UPS 3RRR] [--passes 5] [--batch 20000] [--skip-peer]
                                       [--doc docs/benchmarks.md]

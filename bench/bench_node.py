@@ -22,7 +22,7 @@ machine's idle states alone) for relay and node alike, and runs relay and node o
 (``taskset``) and itself on the others (``--node-cpus ''``: no pinning), and runs itself under
 SCHED_FIFO 50 with the stream threads of relay and node at the same priority (``--priority``; the
 node's realtime_priority; 0: normal scheduling). README "Threads and performance" has the figures.
-Targets (issue 9): no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
+Targets: no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
 """
 import argparse
 import gc

@@ -1,4 +1,4 @@
-"""The precompiled model artifact (issue 2, "Precompiled model artifact").
+"""The precompiled model artifact.
 
 model.json provenance fields; loading never imports SymPy; a stale or edited artifact is refused
 with a message that says how to regenerate; the artifact folder follows the structure (not the

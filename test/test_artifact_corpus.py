@@ -1,4 +1,4 @@
-"""Tampered artifacts (issue 8 item 7): test/corpus/artifacts/*.yaml, each through the API and the CLI.
+"""Tampered artifacts: test/corpus/artifacts/*.yaml, each through the API and the CLI.
 
 A case is ``description``, ``robot`` (a config/robots name), ``tamper`` (a list of ops applied in
 order to a fresh copy of that robot's artifact) and ``expect: {error, match}``. Ops:

@@ -398,7 +398,7 @@ def test_console_error_has_no_traceback(tmp_path):
     assert p.returncode == 2 and "Traceback" not in p.stderr and p.stderr.count("\n") == 1, p.stderr
 
 
-# ----------------------------------------------------------------- issue 8 item 11 (bags and CLI)
+# ----------------------------------------------------------------- bags and CLI
 def edited_copy(path, edit, info_change=None):
     """A copy of bags/3RRR.mcap: ``edit(topic, index, msg)`` changes decoded messages in place
     (re-encoded); ``info_change`` {key: value or None} changes the pkm_dynamics record."""

@@ -1,7 +1,7 @@
 """The command line ``python -m pkm_dynamics generate|info|eval|trajectory`` in subprocesses.
 
 Output fields and values against the Python API; bad input always exits with code 2 and exactly
-one line on stderr, never a traceback (issue 2, CLI).
+one line on stderr, never a traceback.
 """
 
 import csv

@@ -475,7 +475,7 @@ def test_a_wrong_container_type_is_one_problem(key, value):
     assert len(problems) == 1 and problems[0].startswith(f"{key}: expected a")
 
 
-# ------------------------------------------------- issue 8 items 1, 2, 9: bounded, text-free, YAML 1.2
+# ------------------------------------------------- bounded, text-free, YAML 1.2
 def test_definition_error_messages_are_bounded_and_count_the_rest():
     from pkm_dynamics.core.errors import MAX_DEFINITION_MESSAGE, MAX_PROBLEM, StateError
     exc = DefinitionError([f"legs[{i}].base: " + "x" * 300 for i in range(100)], "dir/\x1b[31mrobot\n.yaml")

@@ -476,7 +476,7 @@ def test_mjcf_is_dispatched_to_the_sim_exporter(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("robot", FAST + ["6UPS"])
 def test_forward_dynamics_inverts_the_validated_inverse_model(built, robot):
-    """Issue 11: forward dynamics exists in the C library too. The accelerations it returns under
+    """Forward dynamics exists in the C library too. The accelerations it returns under
     efforts τ_a and an external wrench must make the (Pinocchio-checked) Python inverse model need
     exactly τ_s = J_s^qaᵀ τ_a + w_ext, and equal the Python forward dynamics."""
     b = built(robot)

@@ -1,4 +1,4 @@
-"""The home IK of a C-backed Model is the library's pkm_home (issue 12 throughput): the same assembly
+"""The home IK of a C-backed Model is the library's pkm_home: the same assembly
 mode as the Python home IK of the NumPy fallback, an IK solution by the Python solver's own
 residual, and the same verdict when home cannot be reached.
 

@@ -1,4 +1,4 @@
-"""The lean stream call (issue 10 §2/§4): one validation pass over the 19 input numbers, one foreign
+"""The lean stream call: one validation pass over the 19 input numbers, one foreign
 argument (pkm_evaluate_packed). Its errors must still name the offending input, as the per-input
 validation does, and the packed call must be the eight-argument pkm_evaluate bit for bit."""
 

@@ -1,4 +1,4 @@
-"""Optional joint limits (issue 8 item 12) and the never-silent C/NumPy backend choice (issue 10 §2).
+"""Optional joint limits and the never-silent C/NumPy backend choice.
 
 Limits: the 6UPS has a stroke of [0.45, 0.80] m, so z = 5 m is outside the workspace on both
 backends, single and batch; the leg length that the message reports is checked against the

@@ -1,4 +1,4 @@
-"""The two reference projections (issue 5, "Alternative projections") against the main model.
+"""The two reference projections against the main model.
 
 - main model (Abdellatif, quasi-coordinates), ``constraint`` (ParaDyn, §3.2) and ``newton_euler``
   (OpenSYMORO, §3.1) give the same actuator efforts (≤ 1e-9 relative) on all five robots at random

@@ -1,4 +1,4 @@
-"""Power balance τ_a·q̇_a = d/dt(T + U) along a smooth trajectory (issue 2, Validation 2).
+"""Power balance τ_a·q̇_a = d/dt(T + U) along a smooth trajectory.
 
 T and U are summed over every leg body (Pinocchio kinetic/potential energy of the serial leg
 models) and the platform; d/dt by a 5-point central difference. This is independent of any

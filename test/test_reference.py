@@ -1,4 +1,4 @@
-"""Generated model vs. the independent Pinocchio reference (issue 2, Validation 1; issue 8 item 13).
+"""Generated model vs. the independent Pinocchio reference.
 
 For each robot of config/robots and test/robots: random IK-consistent states near home (poses within ±2 cm / ±5°
 respecting the reduced DOF, random twists and accelerations in the free directions), several random
@@ -235,7 +235,7 @@ def _form_cases():
 
 @pytest.mark.parametrize("name,form", list(_form_cases()))
 def test_random_full_inertias_in_every_parameter_form(name, form):
-    """Issue 8 item 13: random full inertias (non-zero products) and 3-D CoMs of every link and the
+    """Random full inertias (non-zero products) and 3-D CoMs of every link and the
     platform, in DynPar 1, 2 and 3, against Pinocchio (catches a wrong sign of a product-of-inertia
     or first-moment term, which diagonal inertias and on-axis CoMs cannot)."""
     from pkm_dynamics import load_model

@@ -1,4 +1,4 @@
-"""Bad input at run time (issue 2, Validation 4): every error is a clear PkmDynamicsError.
+"""Bad input at run time: every error is a clear PkmDynamicsError.
 
 NaN/inf in every input, wrong shapes, non-unit quaternions, reduced-DOF violations, poses outside
 the workspace (IKError naming the leg), singular poses (a deterministic threshold between the leg

@@ -1,4 +1,4 @@
-"""Structural properties of the generated dynamics (issue 2, Validation 3), all five robots.
+"""Structural properties of the generated dynamics, all five robots.
 
 ``model.dynamics_terms(pos, quat, v, w)`` returns (M, c, g) in quasi-coordinates with
 τ_s = M s̈ + c + g. Checks that would catch a wrong sign, a swapped frame or a missing term:

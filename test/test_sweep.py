@@ -1,4 +1,4 @@
-"""Design sweeps (issue 12): evaluate_designs against the independent Pinocchio reference, infeasible
+"""Design sweeps: evaluate_designs against the independent Pinocchio reference, infeasible
 designs as rows, design column names, pluggable metrics, bag trajectories, the CLI (resume after
 kill -9, bad input), sweep-plot. Dask: test_sweep_dask.py."""
 

@@ -1,4 +1,4 @@
-"""The sweep's fast path gives the plain path's results bit for bit (issue 12 benchmark work).
+"""The sweep's fast path gives the plain path's results bit for bit.
 
 evaluate_designs keeps groups of values whose constants did not change (RobotDefinition.values),
 reuses the C library and the chain's universal pairs in with_values, and checks and converts the

@@ -94,7 +94,7 @@ class Recorder:
             os.makedirs(folder, exist_ok=True)
         except OSError as exc:
             raise BagError(f'record_path {path}: cannot create folder {folder} ({exc.strerror})') from None
-        if not overwrite:        # the node never truncates an earlier recording (issue 8 item 11)
+        if not overwrite:        # the node never truncates an earlier recording
             try:
                 os.close(os.open(os.fspath(path), os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644))
             except FileExistsError:

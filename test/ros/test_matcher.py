@@ -124,7 +124,7 @@ def _stream(m, t0, n, step=MS):
 
 
 def test_one_stamp_far_ahead_does_not_kill_the_input():
-    """issue 8 item 4: one PoseStamped at sec = 2e9 made every later triple unmatched."""
+    """One PoseStamped at sec = 2e9 made every later triple unmatched."""
     m = StampMatcher(0)
     assert _stream(m, 10 * SEC, 5) == 5
     assert feed(m, 'pose', 2 * 10**9 * SEC) is None

@@ -108,7 +108,7 @@ def test_singular_pose_counted(harness_factory):
 
 
 def test_one_quaternion_rule(harness_factory):
-    """The library's rule (issue 8 item 11): |norm - 1| <= QUATERNION_TOLERANCE is normalised and
+    """The library's rule: |norm - 1| <= QUATERNION_TOLERANCE is normalised and
     gives the unit quaternion's result; norm 2, 1000 or 1e-5 are rejected as bad_quaternion."""
     from pkm_dynamics.runtime.model import QUATERNION_TOLERANCE
     from pkm_dynamics.ros.interfaces import PlatformState

@@ -212,7 +212,7 @@ def test_recorder_stamps_with_the_node_clock(harness_factory, tmp_path):
 
 
 def test_dropped_input_is_counted_with_input_qos_latest(harness_factory):
-    """issue 8 item 10: a burst into a KEEP_LAST 1 input loses samples; every one of them is
+    """A burst into a KEEP_LAST 1 input loses samples; every one of them is
     counted (publication sequence gaps), so served + lost == sent, and /diagnostics shows it."""
     from pkm_dynamics.ros.interfaces import PlatformState
     h = harness_factory(robot='6UPS', input_qos='latest')

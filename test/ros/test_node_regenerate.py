@@ -152,7 +152,7 @@ def test_regeneration_is_off_by_default(harness_factory):
 
 
 def test_paths_outside_definition_dirs_and_big_definitions_are_refused(harness_factory, tmp_path):
-    """issue 8 items 1/2: a readable non-definition file never comes back in the reply."""
+    """A readable non-definition file never comes back in the reply."""
     from pkm_dynamics.ros.interfaces import RegenerateModel
     R = RegenerateModel.Response
     secret = tmp_path / 'id_rsa'

@@ -153,7 +153,7 @@ def test_three_topics_frame_mismatch_counted(harness_factory):
 
 
 def test_state_lane_waits_on_platform_state_alone(harness_factory):
-    """issue 9 performance: the executor serving platform/state waits on that one subscription
+    """The executor serving platform/state waits on that one subscription
     and no event handler (each idle entity is polled for every message); the matched triple is
     served by a stream node of its own."""
     h = harness_factory(robot='3RRR')

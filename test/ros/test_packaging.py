@@ -1,4 +1,4 @@
-"""Packaging (issue 9): one ament_cmake package that a plain `colcon build` in any workspace builds.
+"""Packaging: one ament_cmake package that a plain `colcon build` in any workspace builds.
 
 The workspace test is what a ROS user does: src/ holds this repository and another package, a
 plain `colcon build` (no flags, the ROS 2 wheels of .venv as the underlay), source
@@ -217,7 +217,7 @@ def test_default_config_yaml_matches_node_parameters():
     import yaml
     with open(os.path.join(ROOT, 'config', 'pkm_dynamics.yaml')) as f:
         cfg = yaml.safe_load(f)
-    params = cfg['/**']['ros__parameters']       # keyed /** (issue 9; line changed by the node helper)
+    params = cfg['/**']['ros__parameters']       # keyed /**
     from pkm_dynamics.ros.params import PARAMETERS
     assert set(params) <= set(PARAMETERS), set(params) - set(PARAMETERS)
 

@@ -103,7 +103,7 @@ def test_replay_three_stamped_topics_through_node(harness_factory):
 
 
 def test_looped_playback_through_the_three_topics_keeps_working(harness_factory):
-    """issue 8 item 4: a bag played in a loop (`ros2 bag play --loop`) jumps back in time at every
+    """A bag played in a loop (`ros2 bag play --loop`) jumps back in time at every
     loop; the matcher restarts (rejected_time_jump) and goes on answering: per loop at most the
     first set is lost."""
     from mcap.reader import make_reader

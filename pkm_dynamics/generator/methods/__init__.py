@@ -12,7 +12,7 @@
 same counter as the main model). :func:`evaluate_method` loads that source as a module from a
 file in a temporary folder and evaluates the actuator efforts at one state, given the leg joint
 positions (from the main model's IK). Neither is part of the runtime model; they are
-cross-checks and the comparison columns of the operation-count report (issue 5).
+cross-checks and the comparison columns of the operation-count report.
 """
 
 import importlib.util
