@@ -13,10 +13,10 @@ import subprocess
 C_FILE = "model_functions.c"
 SO_FILE = "model_functions.so"
 COMPILE_FLAGS = ["-O2", "-fPIC", "-shared", "-fno-math-errno"]
-# layout of pkm_evaluate's arguments (G, out, info) and status codes of the one kernel in
-# artifact/c/pkm_kernel.c (its layout: artifact/c_kernel.py); bumped with that text, recorded in model.json's c_library and checked by
-# native.py on load (5: pkm_home exported, the runtime's home solve; 4: the IK's leg inverses passed to platform_wrench/inverse_jacobian, G_TRIG;
-# 3: the shared kernel, adjugate leg inverses, NINFO 5 with the leg_ik count)
+# The version of pkm_evaluate's argument layout (G, out, info) and status codes of the one kernel in
+# artifact/c/pkm_kernel.c (its layout: artifact/c_kernel.py). Bumped with that text (the history of
+# the numbers is in CHANGELOG.rst); recorded in model.json's c_library and checked by native.py on
+# load, so a library of another layout is never called.
 EVALUATOR_VERSION = 5
 
 

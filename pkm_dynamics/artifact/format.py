@@ -33,11 +33,9 @@ import ctypes
 MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"
 PROVENANCE_FILE = "provenance.json"
-# bumped whenever the generated functions or model.json change shape; an artifact of another
-# format is regenerated on load (or refused when generation is not allowed)
-# (8: the library exports pkm_home, the home IK of every Model; 7: platform_wrench/inverse_jacobian
-# take the IK's leg inverses B; 6: one C kernel shared with the export; 5: verified manifest; 4:
-# branch signatures, limits)
+# Bumped whenever the generated functions or model.json change shape (the history of the numbers is
+# in CHANGELOG.rst): an artifact of another format is regenerated on load (or refused when
+# generation is not allowed), never read with the wrong layout.
 ARTIFACT_FORMAT = 8
 MAX_MANIFEST_BYTES = 4 << 20
 MAX_CODE_BYTES = 256 << 20
