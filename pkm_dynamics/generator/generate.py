@@ -390,7 +390,7 @@ def _frame_kinematics(definition, shared, m):
     for i, j in enumerate(definition.chain):
         row = {"type": j.type}
         for k, e in j.mdh.items():
-            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else e.to_sympy({})
+            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
         rows.append(row)
     return full_frame.frame_kinematics(rows, m)
 
