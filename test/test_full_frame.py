@@ -87,7 +87,9 @@ def test_seed_and_angles_checked_with_key_paths():
     _load(seed_of_leg_joints)
 
 
-@pytest.fixture(scope="module", params=[SCHOENFLIES, HEXAPOD], ids=lambda p: p.stem)
+# The hexapod's generation takes minutes (20 000 weighted operations in τ_s): its checks are slow ones.
+@pytest.fixture(scope="module", params=[SCHOENFLIES, pytest.param(HEXAPOD, marks=pytest.mark.slow)],
+                ids=lambda p: p.stem)
 def robot(request):
     d = load_definition(request.param)
     g = random_gravity(np.random.default_rng(11))
