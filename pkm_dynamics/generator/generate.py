@@ -206,182 +206,215 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
     forms it symbolically from Q alone (what `pkm-dynamics report` counts beside Job 2018, whose
     τ takes only the leg joints).
     """
-    index = {n: i for i, n in enumerate(names)}
-    shared = {n: sp.Symbol(n) for n in parameter_names(definition, 2)}
-    layout = {n: sp.Symbol(n) for n in names}
-    if form == 1:
-        param_subs = dynpar1_substitution(definition)
-    else:
-        param_subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
-    generic_leg = {n: sp.Symbol(n) for n in _GENERIC_LEG}
-    n_t = definition.n_leg_joints
-    rows = []
-    for i, j in enumerate(definition.chain[:definition.coupling_joint]):
-        row = {"type": j.type}
-        for k, e in j.mdh.items():
-            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
-        rows.append(row)
+    src = _SourceBuilder(definition, names, numbers, form, dependent, inverse_input)
+    src.leg_functions()
+    src.platform_wrench()
+    src.inverse_jacobian()
+    src.dynamics_terms()
+    src.regressors(form, dependent)
+    source = src.header() + "\n\n".join(src.py_parts)
+    c_source = csource.c_module(definition, src.c_parts)
+    return source, c_source, codegen.count_operations(source)
 
-    def symbol(name):
-        return generic_leg[name] if name.startswith(("gA_", "RA_", "pK_")) else shared[name]
 
-    leg = build_leg_model(rows, n_t, symbol)
-    st = projection.State(definition.platform_dof)
-    n = definition.dof
-    loads_shared = {s: f"P[{index[nm]}]" for nm, s in layout.items()}
-    loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
-    frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
-    loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
-    if frame is None:
-        b_inv, loads_b = projection.leg_inverse_symbols(n_t)
-    else:
-        b_inv, loads_b = full_frame.frame_inverse_symbols(len(frame.q))
-    sig_leg, c_sig_leg, sig_top, c_sig_top = (SIG_LEG_B, C_SIG_LEG_B, SIG_TOP_B, C_SIG_TOP_B) if inverse_input \
-        else (SIG_LEG, C_SIG_LEG, SIG_TOP, C_SIG_TOP)
-    if not inverse_input:
-        if frame is not None:
-            raise ArtifactError(f"{definition.name}: full-frame legs take J_B⁺ from the IK; there is no form "
-                                "without it")
-        b_inv = None
-    loads = {**st.loads, **loads_shared, **loads_leg, **loads_q, **loads_b}
+class _SourceBuilder:
+    """The symbols, loads and emitted parts of one generated model (what every function shares)."""
 
-    def lp(name):
-        return generic_leg[name]
+    def __init__(self, definition, names, numbers, form, dependent, inverse_input):
+        self.definition, self.numbers, self.inverse_input = definition, numbers, inverse_input
+        index = {n: i for i, n in enumerate(names)}
+        self.shared = shared = {n: sp.Symbol(n) for n in parameter_names(definition, 2)}
+        self.layout = {n: sp.Symbol(n) for n in names}
+        if form == 1:
+            self.param_subs = dynpar1_substitution(definition)
+        else:
+            self.param_subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
+        self.generic_leg = generic_leg = {n: sp.Symbol(n) for n in _GENERIC_LEG}
+        self.n_t = n_t = definition.n_leg_joints
+        rows = []
+        for i, j in enumerate(definition.chain[:definition.coupling_joint]):
+            row = {"type": j.type}
+            for k, e in j.mdh.items():
+                row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
+            rows.append(row)
 
-    def fold_map(leg_index=None):
-        if numbers is None:
+        def symbol(name):
+            return generic_leg[name] if name.startswith(("gA_", "RA_", "pK_")) else shared[name]
+
+        self.leg = leg = build_leg_model(rows, n_t, symbol)
+        self.state = projection.State(definition.platform_dof)
+        self.n = definition.dof
+        loads_shared = {s: f"P[{index[nm]}]" for nm, s in self.layout.items()}
+        loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
+        self.frame = frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
+        loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
+        if frame is None:
+            self.b_inv, loads_b = projection.leg_inverse_symbols(n_t)
+        else:
+            self.b_inv, loads_b = full_frame.frame_inverse_symbols(len(frame.q))
+        self.signatures = (SIG_LEG_B, C_SIG_LEG_B, SIG_TOP_B, C_SIG_TOP_B) if inverse_input \
+            else (SIG_LEG, C_SIG_LEG, SIG_TOP, C_SIG_TOP)
+        if not inverse_input:
+            if frame is not None:
+                raise ArtifactError(f"{definition.name}: full-frame legs take J_B⁺ from the IK; there is no form "
+                                    "without it")
+            self.b_inv = None
+        self.loads = {**self.state.loads, **loads_shared, **loads_leg, **loads_q, **loads_b}
+        self.py_parts, self.c_parts = [], []
+        # C: per leg n_t joints and B⁻¹ (n_t²), or all chain joints and J_B⁺ (6 per joint) for full-frame legs
+        self.c_leg_layout = (n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))
+        self.reg_names = regressor_names(definition)
+        self.n_link_params = len(self.reg_names) - 10
+        # the top-level terms of full-frame legs take J_B⁺ from the IK too
+        self.terms_signatures = (SIG_TOP, C_SIG_TOP) if frame is None else (SIG_TOP_B, C_SIG_TOP_B)
+
+    def leg_parameter(self, name):
+        return self.generic_leg[name]
+
+    def fold_map(self, leg_index=None):
+        if self.numbers is None:
             return None
-        m = {s: sp.Float(numbers[nm]) for nm, s in layout.items()}
+        m = {s: sp.Float(self.numbers[nm]) for nm, s in self.layout.items()}
         if leg_index is not None:
-            for g, real in zip(generic_leg.values(), leg_names(leg_index + 1)):
-                m[g] = sp.Float(numbers[real])
+            for g, real in zip(self.generic_leg.values(), leg_names(leg_index + 1)):
+                m[g] = sp.Float(self.numbers[real])
         return m
 
-    py_parts, c_parts = [], []
-
-    # C: per leg n_t joints and B⁻¹ (n_t²), or all chain joints and J_B⁺ (6 per joint) for full-frame legs
-    c_leg_layout = (n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))
-
-    def emit(name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
-        for subs in (param_subs, fold_map(leg_index)):
+    def emit(self, name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
+        for subs in (self.param_subs, self.fold_map(leg_index)):
             if subs:
                 block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
                 outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
-        py, c = codegen.emit_function(name, signature, block, outputs, loads, calls, c_signature, *c_leg_layout)
-        py_parts.append(py)
-        c_parts.append(c)
+        py, c = codegen.emit_function(name, signature, block, outputs, self.loads, calls, c_signature,
+                                      *self.c_leg_layout)
+        self.py_parts.append(py)
+        self.c_parts.append(c)
 
-    reg_names = regressor_names(definition)
-    n_link_params = len(reg_names) - 10
-    # leg functions: one generic leg (parameters at offset o), or one per leg when folded
-    leg_variants = [None] if numbers is None else list(range(len(definition.legs)))
-    actives = sorted({lg.active_joint for lg in definition.legs})
-    emit("leg_ik", "sin, cos, sqrt, q, P", codegen.Block("k"), list(leg.coupling_point) + list(leg.jacobian),
-         c_signature=C_SIG_IK)
-    for v in leg_variants:
-        sfx = "" if v is None else f"_{v + 1}"
-        if frame is not None:
-            _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, b_inv, actives,
-                                      [shared[nm] for nm in reg_names[:n_link_params]])
-            continue
-        b = codegen.Block("t")
-        wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp, b_inv)
-        emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
-             c_signature=c_sig_leg.format(f"_leg_wrench{sfx}"))
-        for a in actives:
-            if v is not None and definition.legs[v].active_joint != a:
-                continue
-            b = codegen.Block("t")
-            emit(f"_leg_jrow_a{a}{sfx}", sig_leg, b, projection.leg_jacobian_row_block(b, st, leg, lp, a, b_inv),
-                 leg_index=v, c_signature=c_sig_leg.format(f"_leg_jrow_a{a}{sfx}"))
-        b = codegen.Block("t")
-        mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
-        emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
-             leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_terms{sfx}"))
-        b = codegen.Block("t")
-        y = projection.leg_regressor_block(b, st, leg, lp, [shared[nm] for nm in reg_names[:n_link_params]])
-        emit(f"_leg_regressor{sfx}", SIG_LEG, b, [x for row in y for x in row], leg_index=v,
-             c_signature=C_SIG_LEG.format(f"_leg_regressor{sfx}"))
-
-    def call(fn, i, outs, inverse=False):
-        if numbers is None:
-            return codegen.Call(fn, i, leg_offset(definition, i), outs, inverse)
+    def call(self, fn, i, outs, inverse=False):
+        if self.numbers is None:
+            return codegen.Call(fn, i, leg_offset(self.definition, i), outs, inverse)
         return codegen.Call(f"{fn}_{i + 1}", i, 0, outs, inverse)
 
-    n_legs = len(definition.legs)
-    # τ_s = τ_P + Σ J_s^{qj ᵀ} τ_j  (eq. 3.48)
-    b = codegen.Block("p")
-    plat = projection.platform_wrench_block(b, st, lambda s: shared[s])
-    calls, wsum, qds, qdds = [], list(plat), [], []
-    for i in range(n_legs):
-        w = [f"w{i}_{k}" for k in range(n)]
-        qd = [f"qd{i}_{k}" for k in range(n_t)]
-        qdd = [f"qdd{i}_{k}" for k in range(n_t)]
-        calls.append(call("_leg_wrench", i, w + qd + qdd, inverse=inverse_input))
-        wsum = [acc + sp.Symbol(x) for acc, x in zip(wsum, w)]
-        qds += [sp.Symbol(x) for x in qd]
-        qdds += [sp.Symbol(x) for x in qdd]
-    emit("platform_wrench", sig_top, b, wsum + qds + qdds, calls, c_signature=c_sig_top.format("platform_wrench"))
+    def leg_functions(self):
+        """leg_ik, then per leg model (one generic leg at parameter offset o, or one per leg when
+        the values are folded) its wrench, active Jacobian rows, M/c/g and regressor."""
+        definition, leg, st, lp = self.definition, self.leg, self.state, self.leg_parameter
+        sig_leg, c_sig_leg = self.signatures[:2]
+        link_params = [self.shared[nm] for nm in self.reg_names[:self.n_link_params]]
+        leg_variants = [None] if self.numbers is None else list(range(len(definition.legs)))
+        actives = sorted({lg.active_joint for lg in definition.legs})
+        self.emit("leg_ik", "sin, cos, sqrt, q, P", codegen.Block("k"), list(leg.coupling_point) + list(leg.jacobian),
+                  c_signature=C_SIG_IK)
+        for v in leg_variants:
+            sfx = "" if v is None else f"_{v + 1}"
+            if self.frame is not None:
+                _full_frame_leg_functions(self.emit, sfx, v, definition, st, leg, self.frame, lp, self.b_inv, actives,
+                                          link_params)
+                continue
+            b = codegen.Block("t")
+            wrench, qd, qdd = projection.leg_wrench_block(b, st, leg, lp, self.b_inv)
+            self.emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
+                      c_signature=c_sig_leg.format(f"_leg_wrench{sfx}"))
+            for a in actives:
+                if v is not None and definition.legs[v].active_joint != a:
+                    continue
+                b = codegen.Block("t")
+                self.emit(f"_leg_jrow_a{a}{sfx}", sig_leg, b,
+                          projection.leg_jacobian_row_block(b, st, leg, lp, a, self.b_inv),
+                          leg_index=v, c_signature=c_sig_leg.format(f"_leg_jrow_a{a}{sfx}"))
+            b = codegen.Block("t")
+            mass, cor, grav = projection.leg_terms_block(b, st, leg, lp)
+            self.emit(f"_leg_terms{sfx}", SIG_LEG, b, [x for row in mass.tolist() for x in row] + cor + grav,
+                      leg_index=v, c_signature=C_SIG_LEG.format(f"_leg_terms{sfx}"))
+            b = codegen.Block("t")
+            y = projection.leg_regressor_block(b, st, leg, lp, link_params)
+            self.emit(f"_leg_regressor{sfx}", SIG_LEG, b, [x for row in y for x in row], leg_index=v,
+                      c_signature=C_SIG_LEG.format(f"_leg_regressor{sfx}"))
 
-    # J_s^{qa}: active rows of every leg (eq. 3.45/3.46)
-    b = codegen.Block("p")
-    calls, rows_out = [], []
-    for i, lg in enumerate(definition.legs):
-        outs = [f"j{i}_{k}" for k in range(n)]
-        calls.append(call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=inverse_input))
-        rows_out += [sp.Symbol(x) for x in outs]
-    emit("inverse_jacobian", sig_top, b, rows_out, calls, c_signature=c_sig_top.format("inverse_jacobian"))
-
-    # explicit M, c, g in quasi-coordinates (eq. 3.49–3.52)
-    b = codegen.Block("p")
-    mass, cor, grav = projection.platform_terms_block(b, st, lambda s: shared[s])
-    m_acc = [x for row in mass for x in row]
-    calls = []
-    for i in range(n_legs):
-        mo = [f"m{i}_{k}" for k in range(n * n)]
-        co = [f"c{i}_{k}" for k in range(n)]
-        go = [f"g{i}_{k}" for k in range(n)]
-        calls.append(call("_leg_terms", i, mo + co + go, inverse=frame is not None))
-        m_acc = [a + sp.Symbol(x) for a, x in zip(m_acc, mo)]
-        cor = [a + sp.Symbol(x) for a, x in zip(cor, co)]
-        grav = [a + sp.Symbol(x) for a, x in zip(grav, go)]
-    top, c_top = (SIG_TOP, C_SIG_TOP) if frame is None else (SIG_TOP_B, C_SIG_TOP_B)   # full frame: J_B⁺ from the IK
-    emit("dynamics_terms", top, b, m_acc + cor + grav, calls, c_signature=c_top.format("dynamics_terms"))
-
-    # parameter-linear form τ_s = Y p (DynPar 2 columns: links shared by the legs, then the platform)
-    def regressor_rows():
+    def platform_wrench(self):
+        """τ_s = τ_P + Σ J_s^{qj ᵀ} τ_j  (eq. 3.48), with the leg rates q̇_j, q̈_j."""
+        n, n_t = self.n, self.n_t
+        sig_top, c_sig_top = self.signatures[2:]
         b = codegen.Block("p")
-        y_plat = projection.platform_regressor_block(b, st, lambda s: shared[s],
-                                                     [shared[nm] for nm in reg_names[-10:]])
-        rows, calls = [[0] * n_link_params + list(row) for row in y_plat], []
-        for i in range(n_legs):
-            outs = [f"y{i}_{k}" for k in range(n * n_link_params)]
-            calls.append(call("_leg_regressor", i, outs, inverse=frame is not None))
+        plat = projection.platform_wrench_block(b, self.state, lambda s: self.shared[s])
+        calls, wsum, qds, qdds = [], list(plat), [], []
+        for i in range(len(self.definition.legs)):
+            w = [f"w{i}_{k}" for k in range(n)]
+            qd = [f"qd{i}_{k}" for k in range(n_t)]
+            qdd = [f"qdd{i}_{k}" for k in range(n_t)]
+            calls.append(self.call("_leg_wrench", i, w + qd + qdd, inverse=self.inverse_input))
+            wsum = [acc + sp.Symbol(x) for acc, x in zip(wsum, w)]
+            qds += [sp.Symbol(x) for x in qd]
+            qdds += [sp.Symbol(x) for x in qdd]
+        self.emit("platform_wrench", sig_top, b, wsum + qds + qdds, calls,
+                  c_signature=c_sig_top.format("platform_wrench"))
+
+    def inverse_jacobian(self):
+        """J_s^{qa}: the active rows of every leg (eq. 3.45/3.46)."""
+        sig_top, c_sig_top = self.signatures[2:]
+        b = codegen.Block("p")
+        calls, rows_out = [], []
+        for i, lg in enumerate(self.definition.legs):
+            outs = [f"j{i}_{k}" for k in range(self.n)]
+            calls.append(self.call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=self.inverse_input))
+            rows_out += [sp.Symbol(x) for x in outs]
+        self.emit("inverse_jacobian", sig_top, b, rows_out, calls, c_signature=c_sig_top.format("inverse_jacobian"))
+
+    def dynamics_terms(self):
+        """Explicit M, c, g in quasi-coordinates (eq. 3.49–3.52)."""
+        n = self.n
+        b = codegen.Block("p")
+        mass, cor, grav = projection.platform_terms_block(b, self.state, lambda s: self.shared[s])
+        m_acc = [x for row in mass for x in row]
+        calls = []
+        for i in range(len(self.definition.legs)):
+            mo = [f"m{i}_{k}" for k in range(n * n)]
+            co = [f"c{i}_{k}" for k in range(n)]
+            go = [f"g{i}_{k}" for k in range(n)]
+            calls.append(self.call("_leg_terms", i, mo + co + go, inverse=self.frame is not None))
+            m_acc = [a + sp.Symbol(x) for a, x in zip(m_acc, mo)]
+            cor = [a + sp.Symbol(x) for a, x in zip(cor, co)]
+            grav = [a + sp.Symbol(x) for a, x in zip(grav, go)]
+        top, c_top = self.terms_signatures
+        self.emit("dynamics_terms", top, b, m_acc + cor + grav, calls, c_signature=c_top.format("dynamics_terms"))
+
+    def _regressor_rows(self):
+        """Y of τ_s = Y p: DynPar 2 columns, the links shared by the legs, then the platform."""
+        n, n_link = self.n, self.n_link_params
+        b = codegen.Block("p")
+        y_plat = projection.platform_regressor_block(b, self.state, lambda s: self.shared[s],
+                                                     [self.shared[nm] for nm in self.reg_names[-10:]])
+        rows, calls = [[0] * n_link + list(row) for row in y_plat], []
+        for i in range(len(self.definition.legs)):
+            outs = [f"y{i}_{k}" for k in range(n * n_link)]
+            calls.append(self.call("_leg_regressor", i, outs, inverse=self.frame is not None))
             for r in range(n):
-                for c in range(n_link_params):
-                    rows[r][c] = rows[r][c] + sp.Symbol(outs[r * n_link_params + c])
+                for c in range(n_link):
+                    rows[r][c] = rows[r][c] + sp.Symbol(outs[r * n_link + c])
         return b, rows, calls
 
-    b, rows, calls = regressor_rows()
-    emit("regressor", top, b, [x for row in rows for x in row], calls, c_signature=c_top.format("regressor"))
-    if form == 3:   # the base regressor Y_b: τ_s = Y_b p_base
-        keep = [c for c, nm in enumerate(reg_names) if nm not in set(dependent)]
-        b, rows, calls = regressor_rows()
-        emit("base_regressor", top, b, [rows[r][c] for r in range(n) for c in keep], calls,
-             c_signature=c_top.format("base_regressor"))
+    def regressors(self, form, dependent):
+        """The regressor, and for DynPar 3 the base regressor Y_b (τ_s = Y_b p_base)."""
+        top, c_top = self.terms_signatures
+        b, rows, calls = self._regressor_rows()
+        self.emit("regressor", top, b, [x for row in rows for x in row], calls, c_signature=c_top.format("regressor"))
+        if form == 3:
+            keep = [c for c, nm in enumerate(self.reg_names) if nm not in set(dependent)]
+            b, rows, calls = self._regressor_rows()
+            self.emit("base_regressor", top, b, [rows[r][c] for r in range(self.n) for c in keep], calls,
+                      c_signature=c_top.format("base_regressor"))
 
-    header = (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
-              f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"
-              "Functions take sin, cos, sqrt (math.* for one state, numpy.* for a batch), the state X\n"
-              "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P;\n"
-              "platform_wrench and inverse_jacobian also B, per leg B^-1 (row-major) of the IK's free-row\n"
-              + ("leg Jacobian B = S_t R_A dx_K/dq at Q.\n" if frame is None else
-                 "leg Jacobian B = S_t R_A dx_K/dq at Q (full-frame legs: Q all chain joints, B per leg\n"
-                 "J_B^+ (n x 6, row-major) of the last frame's Jacobian, also for dynamics_terms and regressor).\n")
-              + '"""\n\n')
-    source = header + "\n\n".join(py_parts)
-    c_source = csource.c_module(definition, c_parts)
-    return source, c_source, codegen.count_operations(source)
+    def header(self):
+        definition = self.definition
+        return (f'"""Generated by pkm_dynamics {__version__} for robot {definition.name!r} '
+                f"(structure {definition.structure_sha256()[:16]}). Do not edit.\n\n"
+                "Functions take sin, cos, sqrt (math.* for one state, numpy.* for a batch), the state X\n"
+                "(R row-major, v, w, a, dw in frame 0), the leg joints Q and the parameter vector P;\n"
+                "platform_wrench and inverse_jacobian also B, per leg B^-1 (row-major) of the IK's free-row\n"
+                + ("leg Jacobian B = S_t R_A dx_K/dq at Q.\n" if self.frame is None else
+                   "leg Jacobian B = S_t R_A dx_K/dq at Q (full-frame legs: Q all chain joints, B per leg\n"
+                   "J_B^+ (n x 6, row-major) of the last frame's Jacobian, also for dynamics_terms and regressor).\n")
+                + '"""\n\n')
 
 
 def _frame_kinematics(definition, shared, m):
