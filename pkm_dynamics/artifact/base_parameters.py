@@ -15,16 +15,16 @@ Stage: artifact-stage numerics. It evaluates generated functions (ik.py's Newton
 """
 
 import math
+from fractions import Fraction
 
 import numpy as np
 
 from pkm_dynamics.core.errors import ArtifactError, PkmDynamicsError
-from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
-from pkm_dynamics.kinematics.ik import LegSolver
 from pkm_dynamics.core.rotations import quaternion_to_matrix
-from pkm_dynamics.kinematics.trajectory import random_states
-from fractions import Fraction
+from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
+from pkm_dynamics.kinematics.ik import LegSolver
+from pkm_dynamics.kinematics.trajectory import random_states
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
 FIT_TOLERANCE = 1e-8        # relative residual of Y_d = Y_b β that proves the regrouping exact

@@ -18,6 +18,7 @@ written, so a planted ``.pyc`` never runs. Every problem is an :class:`ArtifactE
 bounded line that names the folder and the field, never the file's contents.
 """
 
+import ctypes
 import hashlib
 import json
 import os
@@ -28,7 +29,6 @@ from pathlib import Path
 
 from pkm_dynamics.core.errors import MAX_MESSAGE, ArtifactError, one_line
 from pkm_dynamics.definition.parameters import body_names, parameter_names
-import ctypes
 
 MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"

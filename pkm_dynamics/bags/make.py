@@ -23,10 +23,10 @@ import tempfile
 
 import numpy as np
 
+from pkm_dynamics.bags import schemas
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import PART_TOPICS, PART_TYPES, STATE_TOPIC, STATE_TYPE
 from pkm_dynamics.bags.writer import BagWriter, encode
-from pkm_dynamics.bags import schemas
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.load import load_definition, resolve_robot

@@ -15,8 +15,8 @@ import numpy as np
 
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import efforts, input_states, read_bag
-from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.bags.replay import replay
+from pkm_dynamics.core.rotations import quaternion_to_matrix
 
 
 def _rotation_vectors(quat, home_quat):

@@ -6,16 +6,16 @@ crash (no summary, a torn last record) is readable up to its last complete chunk
 """
 
 import os
+from collections import defaultdict, deque
 from dataclasses import dataclass, field
 
 import numpy as np
 import yaml
 
+from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.core.errors import excerpt
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.kinematics.trajectory import StateArrays
-from pkm_dynamics.bags.errors import BagError
-from collections import defaultdict, deque
 
 STATE_TOPIC = "/platform/state"
 PART_TOPICS = ("/platform/pose", "/platform/twist", "/platform/accel")

@@ -12,13 +12,13 @@ when max rel ≤ tol.
 
 import re
 from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 
+from pkm_dynamics import load_model
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.reader import efforts, input_states, pair_by_stamp, read_bag
-from pkm_dynamics import load_model
-from dataclasses import replace
 
 REL_FLOOR = 1e-6        # of the peak effort of the log
 ABS_FLOOR = 1e-12

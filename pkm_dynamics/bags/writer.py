@@ -20,8 +20,8 @@ import threading
 import yaml
 
 from pkm_dynamics.bags import schemas
-from pkm_dynamics.core.optional import require
 from pkm_dynamics.bags.errors import BagError
+from pkm_dynamics.core.optional import require
 from pkm_dynamics.core.version import __version__
 
 DEFAULT_CHUNK_SIZE = 256 * 1024

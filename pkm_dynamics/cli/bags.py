@@ -10,11 +10,13 @@ Bad input (file, robot, topics, hash mismatch) raises BagError: one line on stde
 import json
 import math
 import time
+
+import numpy as np
+
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.make import command_line, make_bag
-from pkm_dynamics.bags.replay import replay
 from pkm_dynamics.bags.plot import plot_bag
-import numpy as np
+from pkm_dynamics.bags.replay import replay
 
 
 def add_commands(subparsers, commands):

@@ -13,13 +13,13 @@ import time
 
 import numpy as np
 
+from pkm_dynamics.artifact.format import read_manifest, read_provenance
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
 from pkm_dynamics.core.frozen import thaw
-from pkm_dynamics.loading import load_model
-from pkm_dynamics.definition.load import load_definition, resolve_robot
-from pkm_dynamics.artifact.format import read_manifest, read_provenance
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+from pkm_dynamics.loading import load_model
 
 
 def error_line(text):

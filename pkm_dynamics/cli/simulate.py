@@ -10,18 +10,18 @@ controller applied, with the simulated actuator positions and velocities), and
 import os
 import shlex
 import time
+from dataclasses import replace
 
 import numpy as np
 
-from pkm_dynamics.cli.main import error_line
-from pkm_dynamics.loading import load_model
-from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, rotation_error, simulate, tracking_error
-from pkm_dynamics.core.version import __version__
+from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, OUTPUT_QOS, state_dicts)
 from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
 from pkm_dynamics.bags.writer import BagWriter, encode
-from pkm_dynamics.bags.errors import BagError
-from dataclasses import replace
+from pkm_dynamics.cli.main import error_line
+from pkm_dynamics.core.version import __version__
+from pkm_dynamics.loading import load_model
+from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, rotation_error, simulate, tracking_error
 
 SIM_STATE_TOPIC = "/sim/platform/state"
 CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")

@@ -19,10 +19,14 @@ Bad ranges, unknown names, an unreadable trajectory and a scheduler that does no
 2 and one line (SweepError).
 """
 
+import asyncio
 import hashlib
+import io
 import json
+import logging
 import math
 import os
+import socket
 import sys
 import time
 from pathlib import Path
@@ -30,14 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from pkm_dynamics.core.optional import require
-from pkm_dynamics.sweep.evaluate import SweepError
-from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 from pkm_dynamics.core.version import __version__
+from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 from pkm_dynamics.loading import load_model
-import logging
-import asyncio
-import socket
-import io
+from pkm_dynamics.sweep.evaluate import SweepError
 
 SWEEP_FORMAT = 1
 SCHEDULER_TIMEOUT_S = 5

@@ -8,9 +8,10 @@ Both read only the definition (no generated model is needed).
 """
 
 import sys
+
+from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.export.urdf import urdf_text
-from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
 from pkm_dynamics.viz import show
 from pkm_dynamics.viz.show import check_folder
 

@@ -14,6 +14,7 @@ makes one symbol per name) and the runtime (which fills in the numbers):
 """
 
 import numpy as np
+
 from pkm_dynamics.definition.robot import BodyValues
 
 BODY_PARAMS = ("m", "mx", "my", "mz", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")

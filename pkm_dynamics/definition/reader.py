@@ -20,10 +20,10 @@ import stat
 import numpy as np
 import yaml
 
-from pkm_dynamics.definition import expressions
-from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg, RobotDefinition
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
+from pkm_dynamics.definition import expressions
+from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg, RobotDefinition
 
 MAX_DEFINITION_BYTES = 1_000_000   # refused before parsing (file or text)
 MAX_YAML_NODES = 5_000            # scalars, lists, mappings and aliases (a shipped robot has < 500)

@@ -13,9 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pkm_dynamics.definition import expressions
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, euler_to_matrix  # noqa: F401 (re-exported)
+from pkm_dynamics.definition import expressions
 
 DOF_SETS = {
     ("x", "y", "rz"): "2T1R", ("x", "y", "z"): "3T0R",

@@ -10,12 +10,12 @@ link planted in the output folder, never into the current folder for an empty ``
 
 from pathlib import Path
 
-from pkm_dynamics.export.errors import ExportError
-from pkm_dynamics.export.output import checked_out_dir
-from pkm_dynamics.export.model_source import load_source
-from pkm_dynamics.export.matlab import write_functions
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.export.c_project import write_project
+from pkm_dynamics.export.errors import ExportError
+from pkm_dynamics.export.matlab import write_functions
+from pkm_dynamics.export.model_source import load_source
+from pkm_dynamics.export.output import checked_out_dir
 
 LANGUAGES = ("c", "matlab", "mjcf")
 

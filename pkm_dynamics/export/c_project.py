@@ -15,19 +15,19 @@ import math
 import textwrap
 from pathlib import Path
 
-from pkm_dynamics.core.version import __version__
-from pkm_dynamics.definition.robot import MDH_KEYS
 from pkm_dynamics.artifact import c_kernel
-from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
-                                        universal_pairs)
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
-from pkm_dynamics.runtime.model import MAX_CONDITION
-from pkm_dynamics.runtime.native import geometry_vector
+from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
+from pkm_dynamics.definition.robot import MDH_KEYS
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 from pkm_dynamics.export.output import write_files
+from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
+                                        universal_pairs)
+from pkm_dynamics.runtime.model import MAX_CONDITION
+from pkm_dynamics.runtime.native import geometry_vector
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the

@@ -8,9 +8,9 @@ artifact's ``model_functions.c``, the MATLAB functions a translation of ``model_
 from dataclasses import dataclass
 from pathlib import Path
 
+from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError
 from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
-from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.loading import load_model
 
 

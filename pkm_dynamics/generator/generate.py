@@ -21,24 +21,24 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
 import sympy as sp
 
-from pkm_dynamics.core.version import __version__
+from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity,
+                                                   grouping_texts, independent_columns, regrouping,
+                                                   sample_count, symbolic_groupings)
 from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE,
                                           PROVENANCE_FILE, ArtifactError, artifact_dir,
                                           exec_verified, geometry_sha256, manifest_text,
                                           read_manifest, read_verified, regressor_names, seal)
+from pkm_dynamics.core.errors import PkmDynamicsError
+from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (leg_names, leg_offset, parameter_names,
                                                 parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
-from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity,
-                                                   grouping_texts, independent_columns, regrouping,
-                                                   sample_count, symbolic_groupings)
-from pkm_dynamics.core.errors import PkmDynamicsError
-import numpy as np
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"

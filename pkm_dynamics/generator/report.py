@@ -9,10 +9,10 @@ this is a development command, not part of the runtime.
 import time
 
 from pkm_dynamics.definition.load import load_definition, resolve_robot
-from pkm_dynamics.generator.job2018 import method_labels, table_5_7
 from pkm_dynamics.definition.parameters import parameter_names
-from pkm_dynamics.generator.generate import base_parameter_analysis, build_source
 from pkm_dynamics.generator import methods
+from pkm_dynamics.generator.generate import base_parameter_analysis, build_source
+from pkm_dynamics.generator.job2018 import method_labels, table_5_7
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
 KINDS = ("add", "mul", "div", "func", "assign")

@@ -8,8 +8,8 @@ loaded only then).
 """
 
 from pkm_dynamics.artifact import format as artifact
-from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.core.errors import ArtifactError
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.runtime.model import MAX_CONDITION, Model
 
 

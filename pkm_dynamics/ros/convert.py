@@ -7,8 +7,8 @@ import struct
 from pkm_dynamics.core import checks
 from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule: core.checks)
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, one_line
-from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
 from pkm_dynamics.ros.interfaces import PlatformState
+from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
 
 # status constant of EvaluateInverseDynamics per rejection reason (the rest is INTERNAL)
 STATUS_OF_REASON = {'non_finite': 'NON_FINITE', 'non_finite_output': 'NON_FINITE',

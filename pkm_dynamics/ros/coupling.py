@@ -9,10 +9,9 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from pkm_dynamics.core.errors import PkmDynamicsError
-from pkm_dynamics.kinematics.leg_frames import LegChains
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.export.urdf import joint_names
-
+from pkm_dynamics.kinematics.leg_frames import LegChains
 from pkm_dynamics.ros.convert import f64
 
 

@@ -5,6 +5,7 @@ measured input-to-output latency, shut down cleanly.
     python -m pkm_dynamics.ros.demo [--robot 3RRR] [--rate 100] [--seconds 3]
 """
 import argparse
+import gc
 import math
 import threading
 import time
@@ -15,12 +16,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
+from pkm_dynamics import load_model
 from pkm_dynamics.ros.interfaces import PlatformState
-
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.node import PkmDynamicsNode
-from pkm_dynamics import load_model
-import gc
 
 
 def circle_state(t, home, free, radius=0.05, freq=0.5, rz_amp=0.15):

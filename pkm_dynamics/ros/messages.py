@@ -1,10 +1,9 @@
 """Output messages built from library results (the ROS-free conversions are in convert.py)."""
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
-
 from pkm_dynamics.ros.convert import (STATUS_OF_REASON, bounded, classify, f64, fill_wrench, flat_state,
                       leg_joint_names)
+from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
 
 
 def platform_state_msg(state, stamp_ns, frame='base'):

@@ -25,12 +25,13 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.parameter import Parameter
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import PkmDynamicsError
-from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
-                                         RegenerateModel)
 from pkm_dynamics.ros.convert import bounded, classify, flat_state, platform_state_from_cdr, stamp_ns
 from pkm_dynamics.ros.diagnostics import NodeDiagnostics
 from pkm_dynamics.ros.input_qos import InputQosCheck
+from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
+                                         RegenerateModel)
 from pkm_dynamics.ros.lifecycle_guard import guard_change_state, lifecycle_state
 from pkm_dynamics.ros.messages import evaluate_response
 from pkm_dynamics.ros.node_parameters import declare_parameters
@@ -44,7 +45,6 @@ from pkm_dynamics.ros.stream import StreamRunner, run_node_process
 from pkm_dynamics.ros.stream_core import InverseDynamicsStream, Rejected, check_joint_names
 from pkm_dynamics.ros.trajectory import trajectory_efforts
 from pkm_dynamics.ros.watchdog import StreamWatchdog
-from pkm_dynamics import load_model
 
 STREAM_INPUT_TYPES = {'pose': 'geometry_msgs/msg/PoseStamped',
                       'twist': 'geometry_msgs/msg/TwistStamped',

@@ -10,6 +10,7 @@ import math
 import re
 from collections import namedtuple
 from pathlib import Path
+
 from pkm_dynamics.definition.load import robots_dirs
 
 Spec = namedtuple('Spec', 'default description check read_only range type', defaults=(None, None))

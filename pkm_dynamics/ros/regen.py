@@ -10,20 +10,19 @@ import hashlib
 import json
 import os
 import resource
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
-from pkm_dynamics.core.errors import PkmDynamicsError
-
-from pkm_dynamics.ros.convert import bounded
 from pkm_dynamics import DefinitionError, load_model
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.definition.load import load_definition, load_definition_text, resolve_robot
-import threading
-import shutil
-import tempfile
+from pkm_dynamics.ros.convert import bounded
 import pkm_dynamics
 
 MAX_DEFINITION_BYTES = 1 << 20

@@ -19,7 +19,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
-
 from pkm_dynamics.ros.qos import OUTPUT_QOS, RELIABLE_INPUT_QOS
 from pkm_dynamics.ros.stream import StreamRunner, spin_until_stopped
 

@@ -33,6 +33,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from pkm_dynamics import load_model
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.convert import bounded
 from pkm_dynamics.ros.descriptors import declare_parameters
 from pkm_dynamics.ros.interfaces import PlatformState
@@ -40,9 +42,7 @@ from pkm_dynamics.ros.lifecycle_guard import guard_change_state
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
 from pkm_dynamics.ros.stream import run_node_process
-from pkm_dynamics import load_model
 from pkm_dynamics.runtime.simulate import Integrator
-from pkm_dynamics.core.errors import PkmDynamicsError
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s

@@ -33,6 +33,7 @@ callback that does not return. ``priority`` > 0 runs the lane threads under SCHE
 why. ``stop`` ends the threads and executors and destroys the subscriptions; the stream nodes
 stay for the next ``subscribe``/``start`` until ``close`` (see StreamRunner).
 """
+import gc
 import signal
 import sys
 import threading
@@ -42,9 +43,8 @@ import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-from pkm_dynamics.ros.realtime import set_fifo_priority
 from pkm_dynamics.ros.convert import bounded
-import gc
+from pkm_dynamics.ros.realtime import set_fifo_priority
 
 
 class _Sequence:

@@ -19,10 +19,10 @@ import numpy as np
 
 from pkm_dynamics.core.checks import free_rows
 from pkm_dynamics.core.errors import IKError, SingularityError, StateError
-from pkm_dynamics.runtime.state import input_ndim
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import dynamics_terms
 from pkm_dynamics.runtime.inverse_dynamics import inverse_dynamics
+from pkm_dynamics.runtime.state import input_ndim
 
 
 @dataclass

@@ -25,8 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
-from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
 from pkm_dynamics.artifact.format import load_verified_library
+from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}

@@ -31,10 +31,9 @@ import numpy as np
 
 from pkm_dynamics.core.checks import free_masks, unit_quaternion
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
+from pkm_dynamics.kinematics.trajectory import trajectory_at
 from pkm_dynamics.runtime.forward import (expand, free_rows, kinetic_energy, prepare,
                                           solve_accelerations)
-
-from pkm_dynamics.kinematics.trajectory import trajectory_at
 
 MAX_STEPS = 10_000_000
 

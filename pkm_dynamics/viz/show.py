@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.kinematics import leg_frames
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
+from pkm_dynamics.kinematics import leg_frames
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory
 
 

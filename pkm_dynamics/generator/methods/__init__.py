@@ -24,17 +24,17 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
+from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
-from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
-                                                parameter_values, parameter_vector)
 from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
-from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
+from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
+                                                parameter_values, parameter_vector)
 from pkm_dynamics.generator.codegen import count_operations, emit_function
-from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.methods import (constraint as method_constraint,
                                             newton_euler as method_newton_euler)
-from pkm_dynamics.artifact.format import regressor_names
+from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
+from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 METHODS = ("constraint", "newton_euler")
 SIGNATURE = "sin, cos, sqrt, X, Q, P"
