@@ -41,6 +41,7 @@ import time
 import rclpy
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 from pkm_dynamics.ros.realtime import set_fifo_priority
 
@@ -66,7 +67,7 @@ class _Lane:
     """One stream node (kept from the first subscription to ``close``) with, while running, its
     own SingleThreadedExecutor and thread."""
 
-    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions')
+    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions', 'stop')
 
     def __init__(self, parent, name):
         self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
@@ -77,7 +78,7 @@ class _Lane:
         # publisher goes, and with it the two waitables the executor would poll per message.
         for pub in list(self.node.publishers):
             self.node.destroy_publisher(pub)
-        self.executor = self.thread = self.busy_since = None
+        self.executor = self.thread = self.busy_since = self.stop = None
         self.subscriptions = []
 
 
@@ -187,6 +188,7 @@ class StreamRunner:
         for lane in self._serving():
             lane.executor = SingleThreadedExecutor(context=self._parent.context)
             lane.executor.add_node(lane.node)
+            lane.stop = Future()
             lane.thread = threading.Thread(target=self._spin, args=(lane,), daemon=True,
                                            name=lane.node.get_name())
             lane.thread.start()
@@ -198,7 +200,11 @@ class StreamRunner:
             self.priority_refused = refused
             self._parent.get_logger().warning(refused)
         try:
-            lane.executor.spin()
+            # spin until lane.stop is done, not until executor.shutdown: rclpy 7.1.6's shutdown
+            # destroys the executor's guard condition without waiting for the callback being
+            # dispatched (its work-tracker wait is skipped), and that dispatch then triggers
+            # the destroyed guard: InvalidHandle ends the lane's thread
+            lane.executor.spin_until_future_complete(lane.stop)
         except ExternalShutdownException:
             pass
         except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
@@ -207,19 +213,23 @@ class StreamRunner:
             self._log_error(self.dead_reason)
 
     def stop(self):
-        """End the threads and executors, destroy the subscriptions; the nodes stay
-        (idempotent)."""
+        """End the threads, then the executors (no thread spins them any more), then destroy
+        the subscriptions; the nodes stay (idempotent)."""
         self.running = False
         lanes = list(self._lanes.values())
         for lane in lanes:
-            if lane.executor is not None and lane.executor.context.ok():
-                lane.executor.shutdown(timeout_sec=5)
+            if lane.stop is not None and not lane.stop.done():
+                lane.stop.set_result(None)           # its done callback wakes the executor
         for lane in lanes:
             if lane.thread is not None and lane.thread is not threading.current_thread():
                 lane.thread.join(timeout=5)
+                if lane.thread.is_alive():
+                    self._log_error(f'stream executor {lane.node.get_name()}: a callback has '
+                                    'not returned for 5 s; its subscriptions are destroyed')
             if lane.executor is not None:
                 lane.executor.remove_node(lane.node)
-            lane.executor = lane.thread = lane.busy_since = None
+                lane.executor.shutdown(timeout_sec=5)
+            lane.executor = lane.thread = lane.busy_since = lane.stop = None
             for sub in lane.subscriptions:
                 lane.node.destroy_subscription(sub)
             lane.subscriptions.clear()

@@ -1,0 +1,77 @@
+"""StreamRunner.stop against a lane that is dispatching a sample at that moment.
+
+A lifecycle cleanup stops the lanes while samples keep arriving. rclpy 7.1.6's
+``Executor.shutdown`` destroys the executor's guard condition at once, without waiting for the
+dispatch under way, and the dispatch then triggers that guard: ``InvalidHandle`` ended the lane's
+thread (seen in bench/soak.py after minutes of 1 kHz traffic). Here the window is held open on
+public APIs: the lane node's callback group (``Node.default_callback_group``) takes 0.3 s to
+grant the dispatch of a sample that has been taken from the wait set, and stop() is called
+inside that time.
+"""
+import threading
+import time
+
+import pytest
+from std_msgs.msg import Int64
+
+from ros_helpers import wait_for
+
+
+@pytest.fixture()
+def parent(ros_context):
+    import rclpy
+    node = rclpy.create_node('runner_parent', context=ros_context)
+    yield node
+    node.destroy_node()
+
+
+def _hold_dispatch(group, entered, hold_s):
+    """The group's beginning_execution waits ``hold_s`` once ``entered`` is unset (then sets it)."""
+    grant = group.beginning_execution
+
+    def beginning_execution(entity):
+        if not entered.is_set():
+            entered.set()
+            time.sleep(hold_s)
+        return grant(entity)
+    group.beginning_execution = beginning_execution
+
+
+def test_stop_while_a_sample_is_dispatched_ends_the_lane_cleanly(parent, ros_context):
+    import rclpy
+    from pkm_dynamics.ros.qos import RELIABLE_INPUT_QOS
+    from pkm_dynamics.ros.stream import StreamRunner
+    errors, got = [], []
+    runner = StreamRunner(parent, log_error=errors.append)
+    talker = rclpy.create_node('runner_talker', context=ros_context)
+    pub = talker.create_publisher(Int64, 'ticks', RELIABLE_INPUT_QOS)
+    try:
+        for cycle in range(3):
+            runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
+            entered = threading.Event()
+            entered.set()                       # not held until the lane is matched and serving
+            runner.start()
+            assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
+            n = len(got)
+            pub.publish(Int64(data=0))
+            assert wait_for(lambda: len(got) > n, 10), f'cycle {cycle}: no sample served'
+            _hold_dispatch(runner.node.default_callback_group, entered, 0.3)
+            entered.clear()
+            pub.publish(Int64(data=1))
+            assert entered.wait(10), f'cycle {cycle}: the sample was never dispatched'
+            runner.stop()
+            assert runner.dead_reason == '', runner.dead_reason
+            assert errors == []
+            assert not runner.alive and not runner.running
+            del runner.node.default_callback_group.beginning_execution   # the class's again
+        runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
+        runner.start()
+        assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
+        n = len(got)
+        for k in range(5):
+            pub.publish(Int64(data=10 + k))
+        assert wait_for(lambda: len(got) >= n + 5, 10), 'the lane serves no sample after stops'
+        assert runner.alive and runner.dead_reason == '' and errors == []
+    finally:
+        runner.close()
+        talker.destroy_node()
