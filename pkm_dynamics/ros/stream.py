@@ -39,6 +39,7 @@ import threading
 import time
 
 import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
@@ -135,10 +136,14 @@ class StreamRunner:
         where = self._lane(lane)
         topic = self._parent.resolve_topic_name(topic)
         seq = _Sequence()
+        # a callback group of its own, not the lane node's default one: the node outlives this
+        # subscription, and a dispatch that died between rclpy's beginning_execution and
+        # ending_execution would leave a shared group busy, so that no later subscription of
+        # the node would ever be served again
         seq.subscription = where.node.create_subscription(
             msg_type, topic, self._guarded(topic, callback, seq, where, with_info), qos,
             event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False, **events),
-            raw=raw)
+            raw=raw, callback_group=MutuallyExclusiveCallbackGroup())
         where.subscriptions.append(seq.subscription)
         return seq.subscription
 

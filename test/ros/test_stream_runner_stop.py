@@ -4,9 +4,10 @@ A lifecycle cleanup stops the lanes while samples keep arriving. rclpy 7.1.6's
 ``Executor.shutdown`` destroys the executor's guard condition at once, without waiting for the
 dispatch under way, and the dispatch then triggers that guard: ``InvalidHandle`` ended the lane's
 thread (seen in bench/soak.py after minutes of 1 kHz traffic). Here the window is held open on
-public APIs: the lane node's callback group (``Node.default_callback_group``) takes 0.3 s to
+public APIs: the subscription's callback group (``Subscription.callback_group``) takes 0.3 s to
 grant the dispatch of a sample that has been taken from the wait set, and stop() is called
-inside that time.
+inside that time. Such a death also left the callback group busy for good (ending_execution
+never ran): the test then checks that the lane serves samples after the stops.
 """
 import threading
 import time
@@ -47,7 +48,7 @@ def test_stop_while_a_sample_is_dispatched_ends_the_lane_cleanly(parent, ros_con
     pub = talker.create_publisher(Int64, 'ticks', RELIABLE_INPUT_QOS)
     try:
         for cycle in range(3):
-            runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
+            sub = runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
             entered = threading.Event()
             entered.set()                       # not held until the lane is matched and serving
             runner.start()
@@ -55,7 +56,7 @@ def test_stop_while_a_sample_is_dispatched_ends_the_lane_cleanly(parent, ros_con
             n = len(got)
             pub.publish(Int64(data=0))
             assert wait_for(lambda: len(got) > n, 10), f'cycle {cycle}: no sample served'
-            _hold_dispatch(runner.node.default_callback_group, entered, 0.3)
+            _hold_dispatch(sub.callback_group, entered, 0.3)
             entered.clear()
             pub.publish(Int64(data=1))
             assert entered.wait(10), f'cycle {cycle}: the sample was never dispatched'
@@ -63,7 +64,6 @@ def test_stop_while_a_sample_is_dispatched_ends_the_lane_cleanly(parent, ros_con
             assert runner.dead_reason == '', runner.dead_reason
             assert errors == []
             assert not runner.alive and not runner.running
-            del runner.node.default_callback_group.beginning_execution   # the class's again
         runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
         runner.start()
         assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
@@ -72,6 +72,43 @@ def test_stop_while_a_sample_is_dispatched_ends_the_lane_cleanly(parent, ros_con
             pub.publish(Int64(data=10 + k))
         assert wait_for(lambda: len(got) >= n + 5, 10), 'the lane serves no sample after stops'
         assert runner.alive and runner.dead_reason == '' and errors == []
+    finally:
+        runner.close()
+        talker.destroy_node()
+
+
+def test_a_lane_whose_dispatch_died_serves_again_after_stop_and_start(parent, ros_context):
+    """A dispatch that dies after its callback group granted it (here: the grant raises once
+    it is given) ends the lane's thread and leaves that group busy; the next subscribe/start
+    must serve samples again (each subscription has its own group)."""
+    import rclpy
+    from pkm_dynamics.ros.qos import RELIABLE_INPUT_QOS
+    from pkm_dynamics.ros.stream import StreamRunner
+    errors, got = [], []
+    runner = StreamRunner(parent, log_error=errors.append)
+    talker = rclpy.create_node('runner_talker', context=ros_context)
+    pub = talker.create_publisher(Int64, 'ticks', RELIABLE_INPUT_QOS)
+    try:
+        sub = runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
+        group, grant = sub.callback_group, sub.callback_group.beginning_execution
+
+        def grant_then_die(entity):
+            grant(entity)
+            raise RuntimeError('dispatch died')
+        group.beginning_execution = grant_then_die
+        runner.start()
+        assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
+        pub.publish(Int64(data=0))
+        assert wait_for(lambda: not runner.alive, 10)
+        assert 'dispatch died' in runner.dead_reason
+        runner.stop()
+        runner.subscribe(Int64, 'ticks', got.append, RELIABLE_INPUT_QOS)
+        runner.start()
+        assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
+        for k in range(5):
+            pub.publish(Int64(data=1 + k))
+        assert wait_for(lambda: len(got) >= 5, 10), f'{len(got)} of 5 samples served'
+        assert runner.alive and runner.dead_reason == ''
     finally:
         runner.close()
         talker.destroy_node()
