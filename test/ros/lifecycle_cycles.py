@@ -1,12 +1,13 @@
 """Run pkm_dynamics_node through lifecycle cycles and print its RSS and thread count per cycle
 (JSON lines), in a process of its own: test_node_graph.py runs it and bounds the growth.
 
-    python test/ros/lifecycle_cycles.py CYCLES [ROBOT] [--rate HZ]
+    python test/ros/lifecycle_cycles.py CYCLES [ROBOT] [--rate HZ] [--hold S]
 Each cycle is deactivate -> cleanup -> configure -> activate, with the node spun by the stock
 MultiThreadedExecutor as in pkm_dynamics_node. With ``--rate``, a publisher in this process
 streams platform/state at HZ during all cycles (the soak's traffic, bench/soak.py), and each row
 also says how many efforts came back since the previous row, the stream's dead_reason and its
-callback errors.
+callback errors, and a last row the efforts that came back in the second after the last
+cycle; ``--hold``: seconds active with that traffic before the next cycle (0.1).
 """
 import argparse
 import gc
@@ -79,6 +80,7 @@ def main(argv=None):
     ap.add_argument('cycles', type=int)
     ap.add_argument('robot', nargs='?', default='3RRR')
     ap.add_argument('--rate', type=float, default=0.0)
+    ap.add_argument('--hold', type=float, default=0.1)
     args = ap.parse_args(argv)
     import rclpy
     from rclpy.executors import MultiThreadedExecutor
@@ -104,7 +106,7 @@ def main(argv=None):
             row = {'cycle': k + 1}
             if traffic is not None:
                 before = traffic.answered
-                time.sleep(0.1)           # the stream serves samples again after activate
+                time.sleep(args.hold)     # the stream serves samples again after activate
                 runner = node._running_stream()
                 row.update(answered=traffic.answered - before,
                            dead_reason=runner.dead_reason if runner else 'not running',
@@ -113,6 +115,11 @@ def main(argv=None):
             gc.collect()
             row.update(rss_kib=rss_kib(), threads=sorted(t.name for t in threading.enumerate()))
             print(json.dumps(row), flush=True)
+        if traffic is not None:
+            before = traffic.answered
+            time.sleep(1.0)
+            print(json.dumps({'answered_after_last_activate': traffic.answered - before}),
+                  flush=True)
     finally:
         if traffic is not None:
             traffic.close()

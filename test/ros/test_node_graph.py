@@ -164,6 +164,27 @@ def test_lifecycle_cycles_keep_rss_flat():
     assert own[9] == own[-1], (own[9], own[-1])
 
 
+def test_lifecycle_cycles_under_1khz_traffic_keep_serving_and_rss_flat():
+    """The same cycles while platform/state streams at 1 kHz (bench/soak.py's traffic): every
+    cycle's lanes are alive with no executor death and no callback error, samples are answered
+    after the last activate, and RSS stays within the bound of the cycles without traffic."""
+    load_model('3RRR')          # generated here if needed: the node itself never generates
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '40', '3RRR',
+                          '--rate', '1000'], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    final, cycles = rows[-1], rows[:-1]
+    bad = [r for r in cycles if not r['alive'] or r['dead_reason'] or r['errors']]
+    assert not bad, bad[0]
+    assert 'InvalidHandle' not in out.stderr
+    assert final['answered_after_last_activate'] > 500, final
+    at = {r['cycle']: r for r in cycles}
+    growth_kib = at[40]['rss_kib'] - at[10]['rss_kib']
+    assert growth_kib < 1536, growth_kib
+    own = [[t for t in r['threads'] if not t.startswith('ThreadPoolExecutor')] for r in cycles]
+    assert own[9] == own[-1], (own[9], own[-1])
+
+
 class _Caller:
     """A client node with NodeHarness's service call (the node under test may be in another
     process)."""
