@@ -30,8 +30,9 @@ Every callback is wrapped: an exception is logged (throttled), counted in ``erro
 and ``dead_reason`` says why. ``busy_since`` (monotonic s, or None) lets a watchdog see a
 callback that does not return. ``priority`` > 0 runs the lane threads under SCHED_FIFO
 (realtime.py); where that is refused, they run at normal priority and ``priority_refused`` says
-why. ``stop`` ends the threads and executors and destroys the subscriptions; the stream nodes
-stay for the next ``subscribe``/``start`` until ``close`` (see StreamRunner).
+why. ``stop`` makes the lane threads stop spinning and destroys the subscriptions; the stream
+nodes, their executors and threads stay for the next ``subscribe``/``start`` until ``close``
+(see StreamRunner).
 """
 import signal
 import sys
@@ -65,10 +66,14 @@ class _Sequence:
 
 
 class _Lane:
-    """One stream node (kept from the first subscription to ``close``) with, while running, its
-    own SingleThreadedExecutor and thread."""
+    """One stream node with its own SingleThreadedExecutor and thread, all three kept from the
+    first subscription (node) or start (executor, thread) to ``close``. Between a start and a
+    stop the thread spins the executor until ``stop`` (a Future) is done; between a stop and the
+    next start it waits for ``go``. ``idle`` is set while it does not spin, ``serving`` while
+    it spins."""
 
-    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions', 'stop')
+    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions', 'stop', 'go', 'idle',
+                 'serving', 'closing')
 
     def __init__(self, parent, name):
         self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
@@ -81,6 +86,9 @@ class _Lane:
             self.node.destroy_publisher(pub)
         self.executor = self.thread = self.busy_since = self.stop = None
         self.subscriptions = []
+        self.go, self.idle = threading.Event(), threading.Event()
+        self.idle.set()
+        self.serving = self.closing = False
 
 
 class StreamRunner:
@@ -88,11 +96,14 @@ class StreamRunner:
     default lane ``<name>_stream`` and one more per other ``lane`` given to :meth:`subscribe`
     (``<name>_stream_<lane>``), so that a hot topic's executor waits on that topic alone.
 
-    ``subscribe`` adds subscriptions, ``start`` serves them; ``stop`` ends the threads and executors and
-    destroys the subscriptions, keeping the stream nodes for the next ``subscribe``/``start``
-    (a lifecycle cleanup and configure: creating and destroying an rclpy node leaks about
-    100 kB in rcl/rmw each time, measured, where subscriptions and executors leak nothing);
-    ``close`` also destroys the nodes."""
+    ``subscribe`` adds subscriptions, ``start`` serves them; ``stop`` makes the lane threads stop
+    spinning and destroys the subscriptions, keeping the stream nodes, their executors and
+    threads for the next ``subscribe``/``start`` (a lifecycle cleanup and configure); ``close``
+    ends the threads and destroys the executors and nodes. Kept because each costs memory when
+    made anew: creating and destroying an rclpy node leaks about 100 kB in rcl/rmw (measured), and
+    a new thread per cycle made glibc hand the stream's allocations to another malloc arena each
+    time, so that RSS grew by about 0.2 MB per cycle under 1 kHz traffic (flat with
+    MALLOC_ARENA_MAX=2, or with threads kept; test/ros/lifecycle_cycles.py --hold 2)."""
 
     def __init__(self, parent, log_error=None, on_gap=None, priority=0):
         self._parent = parent
@@ -182,8 +193,7 @@ class StreamRunner:
         """True while every lane in use has its thread running (False before start and after
         one died)."""
         lanes = self._serving()
-        return bool(lanes) and all(lane.thread is not None and lane.thread.is_alive()
-                                   for lane in lanes)
+        return bool(lanes) and all(lane.serving and lane.thread.is_alive() for lane in lanes)
 
     def _serving(self):
         return [lane for lane in self._lanes.values() if lane.subscriptions]
@@ -191,25 +201,41 @@ class StreamRunner:
     def start(self):
         self._reset_counts()
         for lane in self._serving():
-            lane.executor = SingleThreadedExecutor(context=self._parent.context)
-            lane.executor.add_node(lane.node)
+            if lane.thread is None:
+                lane.executor = SingleThreadedExecutor(context=self._parent.context)
+                lane.executor.add_node(lane.node)
+                lane.thread = threading.Thread(target=self._serve, args=(lane,), daemon=True,
+                                               name=lane.node.get_name())
+                lane.thread.start()
             lane.stop = Future()
-            lane.thread = threading.Thread(target=self._spin, args=(lane,), daemon=True,
-                                           name=lane.node.get_name())
-            lane.thread.start()
+            lane.idle.clear()
+            lane.serving = True
+            lane.go.set()
         self.running = True
 
-    def _spin(self, lane):
+    def _serve(self, lane):
         refused = set_fifo_priority(self.priority)
         if refused and not self.priority_refused:
             self.priority_refused = refused
             self._parent.get_logger().warning(refused)
+        while True:
+            lane.go.wait()
+            lane.go.clear()
+            if lane.closing:
+                return
+            try:
+                self._spin(lane, lane.stop)
+            finally:
+                lane.serving = False
+                lane.idle.set()
+
+    def _spin(self, lane, stop):
         try:
-            # spin until lane.stop is done, not until executor.shutdown: rclpy 7.1.6's shutdown
+            # until ``stop`` is done, never until executor.shutdown: rclpy 7.1.6's shutdown
             # destroys the executor's guard condition without waiting for the callback being
             # dispatched (its work-tracker wait is skipped), and that dispatch then triggers
-            # the destroyed guard: InvalidHandle ends the lane's thread
-            lane.executor.spin_until_future_complete(lane.stop)
+            # the destroyed guard: InvalidHandle ended the lane's thread
+            lane.executor.spin_until_future_complete(stop)
         except ExternalShutdownException:
             pass
         except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
@@ -218,32 +244,35 @@ class StreamRunner:
             self._log_error(self.dead_reason)
 
     def stop(self):
-        """End the threads, then the executors (no thread spins them any more), then destroy
-        the subscriptions; the nodes stay (idempotent)."""
+        """Make the lane threads stop spinning (waiting for the callback under way), then
+        destroy the subscriptions; nodes, executors and threads stay (idempotent)."""
         self.running = False
         lanes = list(self._lanes.values())
         for lane in lanes:
             if lane.stop is not None and not lane.stop.done():
                 lane.stop.set_result(None)           # its done callback wakes the executor
         for lane in lanes:
-            if lane.thread is not None and lane.thread is not threading.current_thread():
-                lane.thread.join(timeout=5)
-                if lane.thread.is_alive():
-                    self._log_error(f'stream executor {lane.node.get_name()}: a callback has '
-                                    'not returned for 5 s; its subscriptions are destroyed')
-            if lane.executor is not None:
-                lane.executor.remove_node(lane.node)
-                lane.executor.shutdown(timeout_sec=5)
-            lane.executor = lane.thread = lane.busy_since = lane.stop = None
+            if lane.thread is not threading.current_thread() and not lane.idle.wait(5):
+                self._log_error(f'stream executor {lane.node.get_name()}: a callback has not '
+                                'returned for 5 s; its subscriptions are destroyed')
+            lane.busy_since = lane.stop = None
             for sub in lane.subscriptions:
                 lane.node.destroy_subscription(sub)
             lane.subscriptions.clear()
 
     def close(self):
-        """stop, then destroy the stream nodes (idempotent)."""
+        """stop, then end the lane threads and destroy the executors and stream nodes
+        (idempotent)."""
         self.stop()
         lanes, self._lanes = list(self._lanes.values()), {}
         for lane in lanes:
+            if lane.thread is not None:
+                lane.closing = True
+                lane.go.set()
+                if lane.thread is not threading.current_thread():
+                    lane.thread.join(timeout=5)
+                lane.executor.remove_node(lane.node)
+                lane.executor.shutdown(timeout_sec=5)
             lane.node.destroy_node()
 
 

@@ -185,6 +185,23 @@ def test_lifecycle_cycles_under_1khz_traffic_keep_serving_and_rss_flat():
     assert own[9] == own[-1], (own[9], own[-1])
 
 
+@pytest.mark.slow
+def test_lifecycle_cycles_with_seconds_of_traffic_keep_rss_flat():
+    """30 cycles with 2 s of 1 kHz traffic each (the soak's pattern, shortened). A lane thread
+    made anew per cycle put the stream's allocations into another glibc malloc arena each time:
+    +3.2 MB over cycles 10..30, flat with MALLOC_ARENA_MAX=2 (measured); the lanes keep their
+    threads, and the bound is 1.5 MB."""
+    load_model('3RRR')
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '30', '3RRR',
+                          '--rate', '1000', '--hold', '2'], capture_output=True, text=True,
+                         timeout=400)
+    assert out.returncode == 0, out.stderr[-2000:]
+    at = {r['cycle']: r for r in map(json.loads, out.stdout.splitlines()) if 'cycle' in r}
+    assert all(r['alive'] and not r['dead_reason'] for r in at.values())
+    growth_kib = at[30]['rss_kib'] - at[10]['rss_kib']
+    assert growth_kib < 1536, growth_kib
+
+
 class _Caller:
     """A client node with NodeHarness's service call (the node under test may be in another
     process)."""
