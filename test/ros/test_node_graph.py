@@ -123,8 +123,9 @@ def _own_threads():
 
 
 def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinner):
-    """Cleanup removes the stream's subscriptions and threads; ten configure/cleanup cycles
-    leave one node of each name and one subscription per input."""
+    """Cleanup removes the stream's subscriptions and keeps its lane threads (idle; a thread
+    made per configure grew RSS, see the cycles under traffic below); ten configure/cleanup
+    cycles leave one node of each name, one thread per lane and one subscription per input."""
     from rclpy.lifecycle import TransitionCallbackReturn as R
     node = spinner.add(_node(ros_context, robot='3RRR', autostart=False))
     observer = spinner.add(_observer(ros_context))
@@ -139,7 +140,8 @@ def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinn
     for k in range(10):
         assert node.trigger_cleanup() == R.SUCCESS, k
         assert wait_for(lambda: set(subscriptions().values()) == {0}, 5), subscriptions()
-        assert not {'pkm_dynamics_stream', 'pkm_dynamics_stream_parts'} & set(_own_threads())
+        assert _own_threads() == configured, k
+        assert not node._runner.alive, k
         assert node.trigger_configure() == R.SUCCESS, k
     expected = ['pkm_dynamics', 'pkm_dynamics_stream', 'pkm_dynamics_stream_parts']
     assert wait_for(lambda: _names(observer) == expected, 5), _names(observer)
