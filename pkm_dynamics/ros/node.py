@@ -16,6 +16,7 @@ watchdog, diagnostics. The lifecycle state is rclpy's; a transition requested in
 is refused, never fatal (lifecycle_guard).
 """
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
@@ -72,6 +73,12 @@ class PkmDynamicsNode(LifecycleNode):
         self.stream = None           # the InverseDynamicsStream between configure and cleanup
         self._runner = self._recording = self._qos_check = None
         self._config_lock = threading.Lock()     # configure/cleanup against a model install
+        # every configure loads the model on this one thread: loading compiles the generated
+        # module, and glibc keeps that peak (about 5 MB for 6UPS, measured) in the malloc arena
+        # of the thread that loaded it, so configures served by the main executor's different
+        # worker threads each added one such step to RSS
+        self._model_loader = ThreadPoolExecutor(max_workers=1,
+                                                thread_name_prefix=f'{self.get_name()}_model_loader')
         self._realtime = RealtimeKnobs(self._p['realtime_priority'], self._p['cpu_dma_latency_us'])
         self._configure_error = ''
         self._diagnostics = NodeDiagnostics(self.get_name(), self.stats)
@@ -142,7 +149,8 @@ class PkmDynamicsNode(LifecycleNode):
     def _configure(self):
         from pkm_dynamics import load_model
         p = self._p
-        base = load_model(p['robot'], model_dir=p['model_dir'] or None, generate=False)
+        base = self._model_loader.submit(load_model, p['robot'], model_dir=p['model_dir'] or None,
+                                         generate=False).result()
         stream = InverseDynamicsStream(base, p['base_frame'], p['joint_names'],
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
                                        stats=self.stats)
@@ -405,6 +413,7 @@ class PkmDynamicsNode(LifecycleNode):
         else:
             self._teardown()
         self._regen.close()
+        self._model_loader.shutdown(wait=True)
         if self._runner is not None:
             self._runner.close()
         self.get_logger().info('stopped')
