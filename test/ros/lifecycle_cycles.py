@@ -1,19 +1,23 @@
 """Run pkm_dynamics_node through lifecycle cycles and print its RSS and thread count per cycle
 (JSON lines), in a process of its own: test_node_graph.py runs it and bounds the growth.
 
-    python test/ros/lifecycle_cycles.py CYCLES [ROBOT] [--rate HZ] [--hold S]
+    python test/ros/lifecycle_cycles.py CYCLES [ROBOT] [--rate HZ] [--hold S] [--threads N]
 Each cycle is deactivate -> cleanup -> configure -> activate, with the node spun by the stock
 MultiThreadedExecutor as in pkm_dynamics_node. With ``--rate``, a publisher in this process
 streams platform/state at HZ during all cycles (the soak's traffic, bench/soak.py), and each row
 also says how many efforts came back since the previous row, the stream's dead_reason and its
 callback errors, and a last row the efforts that came back in the second after the last
-cycle; ``--hold``: seconds active with that traffic before the next cycle (0.1).
+cycle; ``--hold``: seconds active with that traffic before the next cycle (0.1). ``--threads``:
+cycle k runs its transitions on the (k mod N)-th of N threads that live to the end, as the
+lifecycle services of pkm_dynamics_node run on the workers of its executor (default: all on the
+main thread).
 """
 import argparse
 import gc
 import json
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 T0 = 1_700_000_000_000_000_000
 
@@ -81,6 +85,7 @@ def main(argv=None):
     ap.add_argument('robot', nargs='?', default='3RRR')
     ap.add_argument('--rate', type=float, default=0.0)
     ap.add_argument('--hold', type=float, default=0.1)
+    ap.add_argument('--threads', type=int, default=0)
     args = ap.parse_args(argv)
     import rclpy
     from rclpy.executors import MultiThreadedExecutor
@@ -97,11 +102,15 @@ def main(argv=None):
     spin = threading.Thread(target=executor.spin, daemon=True)
     spin.start()
     traffic = Traffic(load_model(args.robot), args.rate) if args.rate > 0 else None
+    workers = [ThreadPoolExecutor(max_workers=1) for _ in range(args.threads)]
+
+    def transition(k, step):
+        return workers[k % len(workers)].submit(step).result() if workers else step()
     try:
         for k in range(args.cycles):
             for step in (node.trigger_deactivate, node.trigger_cleanup, node.trigger_configure,
                          node.trigger_activate):
-                if step() != R.SUCCESS:
+                if transition(k, step) != R.SUCCESS:
                     raise SystemExit(f'cycle {k}: {step.__name__} failed')
             row = {'cycle': k + 1}
             if traffic is not None:
@@ -121,6 +130,8 @@ def main(argv=None):
             print(json.dumps({'answered_after_last_activate': traffic.answered - before}),
                   flush=True)
     finally:
+        for worker in workers:
+            worker.shutdown()
         if traffic is not None:
             traffic.close()
         executor.shutdown()

@@ -204,6 +204,21 @@ def test_lifecycle_cycles_with_seconds_of_traffic_keep_rss_flat():
     assert growth_kib < 1536, growth_kib
 
 
+def test_configures_on_several_threads_keep_rss_flat():
+    """Cycles whose transitions run on four different threads (the executor workers that serve
+    the lifecycle services). Loading the model compiles its generated module, and glibc keeps
+    that peak in the malloc arena of the loading thread: about 5 MB for 6UPS per thread that
+    ever loaded (measured), +15 MB here when each configure loaded on its own thread. The node
+    loads on one thread of its own; the bound is 4 MB over the twelve cycles."""
+    load_model('6UPS')
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '12', '6UPS',
+                          '--threads', '4'], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    at = {r['cycle']: r for r in map(json.loads, out.stdout.splitlines())}
+    growth_kib = at[12]['rss_kib'] - at[1]['rss_kib']
+    assert growth_kib < 4096, growth_kib
+
+
 class _Caller:
     """A client node with NodeHarness's service call (the node under test may be in another
     process)."""
