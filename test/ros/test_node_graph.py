@@ -123,8 +123,9 @@ def _own_threads():
 
 
 def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinner):
-    """Cleanup removes the stream's subscriptions and threads; ten configure/cleanup cycles
-    leave one node of each name and one subscription per input."""
+    """Cleanup removes the stream's subscriptions and keeps its lane threads (idle; a thread
+    made per configure grew RSS, see the cycles under traffic below); ten configure/cleanup
+    cycles leave one node of each name, one thread per lane and one subscription per input."""
     from rclpy.lifecycle import TransitionCallbackReturn as R
     node = spinner.add(_node(ros_context, robot='3RRR', autostart=False))
     observer = spinner.add(_observer(ros_context))
@@ -139,7 +140,8 @@ def test_configure_cleanup_ten_times_leaves_one_of_everything(ros_context, spinn
     for k in range(10):
         assert node.trigger_cleanup() == R.SUCCESS, k
         assert wait_for(lambda: set(subscriptions().values()) == {0}, 5), subscriptions()
-        assert not {'pkm_dynamics_stream', 'pkm_dynamics_stream_parts'} & set(_own_threads())
+        assert _own_threads() == configured, k
+        assert not node._runner.alive, k
         assert node.trigger_configure() == R.SUCCESS, k
     expected = ['pkm_dynamics', 'pkm_dynamics_stream', 'pkm_dynamics_stream_parts']
     assert wait_for(lambda: _names(observer) == expected, 5), _names(observer)
@@ -162,6 +164,59 @@ def test_lifecycle_cycles_keep_rss_flat():
     assert growth_kib < 1536, growth_kib
     own = [[t for t in r['threads'] if not t.startswith('ThreadPoolExecutor')] for r in rows]
     assert own[9] == own[-1], (own[9], own[-1])
+
+
+def test_lifecycle_cycles_under_1khz_traffic_keep_serving_and_rss_flat():
+    """The same cycles while platform/state streams at 1 kHz (bench/soak.py's traffic): every
+    cycle's lanes are alive with no executor death and no callback error, samples are answered
+    after the last activate, and RSS stays within the bound of the cycles without traffic."""
+    load_model('3RRR')          # generated here if needed: the node itself never generates
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '40', '3RRR',
+                          '--rate', '1000'], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    final, cycles = rows[-1], rows[:-1]
+    bad = [r for r in cycles if not r['alive'] or r['dead_reason'] or r['errors']]
+    assert not bad, bad[0]
+    assert 'InvalidHandle' not in out.stderr
+    assert final['answered_after_last_activate'] > 500, final
+    at = {r['cycle']: r for r in cycles}
+    growth_kib = at[40]['rss_kib'] - at[10]['rss_kib']
+    assert growth_kib < 1536, growth_kib
+    own = [[t for t in r['threads'] if not t.startswith('ThreadPoolExecutor')] for r in cycles]
+    assert own[9] == own[-1], (own[9], own[-1])
+
+
+@pytest.mark.slow
+def test_lifecycle_cycles_with_seconds_of_traffic_keep_rss_flat():
+    """30 cycles with 2 s of 1 kHz traffic each (the soak's pattern, shortened). A lane thread
+    made anew per cycle put the stream's allocations into another glibc malloc arena each time:
+    +3.2 MB over cycles 10..30, flat with MALLOC_ARENA_MAX=2 (measured); the lanes keep their
+    threads, and the bound is 1.5 MB."""
+    load_model('3RRR')
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '30', '3RRR',
+                          '--rate', '1000', '--hold', '2'], capture_output=True, text=True,
+                         timeout=400)
+    assert out.returncode == 0, out.stderr[-2000:]
+    at = {r['cycle']: r for r in map(json.loads, out.stdout.splitlines()) if 'cycle' in r}
+    assert all(r['alive'] and not r['dead_reason'] for r in at.values())
+    growth_kib = at[30]['rss_kib'] - at[10]['rss_kib']
+    assert growth_kib < 1536, growth_kib
+
+
+def test_configures_on_several_threads_keep_rss_flat():
+    """Cycles whose transitions run on four different threads (the executor workers that serve
+    the lifecycle services). Loading the model compiles its generated module, and glibc keeps
+    that peak in the malloc arena of the loading thread: about 5 MB for 6UPS per thread that
+    ever loaded (measured), +15 MB here when each configure loaded on its own thread. The node
+    loads on one thread of its own; the bound is 4 MB over the twelve cycles."""
+    load_model('6UPS')
+    out = subprocess.run([sys.executable, str(HERE / 'lifecycle_cycles.py'), '12', '6UPS',
+                          '--threads', '4'], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    at = {r['cycle']: r for r in map(json.loads, out.stdout.splitlines())}
+    growth_kib = at[12]['rss_kib'] - at[1]['rss_kib']
+    assert growth_kib < 4096, growth_kib
 
 
 class _Caller:
