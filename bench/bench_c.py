@@ -37,6 +37,7 @@ sys.path.insert(0, str(HERE.parent))
 from benchmarks_doc import Run, table  # noqa: E402  (bench/, the script's own folder)
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.export import export  # noqa: E402
+from pkm_dynamics.kinematics.chain import row_transform  # noqa: E402
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -63,9 +64,10 @@ def build_ours(robot, tmp):
 
 def peer_robot_text(model):
     """The numbers of one dimensioning as bench/pinocchio_peer reads them (see read_robot there)."""
-    import pinocchio as pin
+    import pinocchio as pin   # the peer's own library, only for this benchmark
 
-    from pkm_reference.pinocchio_reference import mdh_transform
+    def mdh_transform(row):       # the row's constant offset (joint variable 0), as an SE3
+        return pin.SE3(*row_transform(row, 0.0))
 
     d, v = model.definition, model.values
     n = d.n_leg_joints

@@ -35,7 +35,8 @@ def test_benchmarks_import_no_test_helpers():
     library and its ROS package only (the motion: pkm_dynamics.kinematics.trajectory; the messages:
     pkm_dynamics.ros.messages)."""
     import ast
-    test_modules = {p.stem for p in (ROOT / 'test').rglob('*.py')}
+    test_modules = ({p.stem for p in (ROOT / 'test').rglob('*.py')}
+                    | {p.parent.name for p in (ROOT / 'test').rglob('__init__.py')})   # and test packages
     for path in (ROOT / 'bench').glob('*.py'):
         tree = ast.parse(path.read_text())
         imported = {alias.name.split('.')[0] for node in ast.walk(tree)
