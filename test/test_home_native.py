@@ -36,8 +36,8 @@ def assert_same_home(c, py):
     rot = c.values.home_rotation.tolist()
     for s, q in zip(py._solvers, c._home_solution):     # the Python solver judges the C solution
         e0, b, x = s._linearise(list(q), s.target(pos, rot), math.sin, math.cos, math.sqrt)
-        assert math.hypot(*[e0[i] for i in s.rows]) < 10 * IK_TOLERANCE
-        assert all(abs(e0[i]) <= PLANE_TOLERANCE for i in s.other)
+        assert math.hypot(*[e0[i] for i in s.free_rows]) < 10 * IK_TOLERANCE
+        assert all(abs(e0[i]) <= PLANE_TOLERANCE for i in s.fixed_rows)
         assert s.signature(list(q), x, b) == s.branch
     assert [list(q) for q in default_data(c).q] == [list(q) for q in c._home_solution]     # the warm start is that home
 

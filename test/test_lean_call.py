@@ -70,6 +70,6 @@ def test_packed_call_is_the_eight_argument_call(model):
         model.inverse_dynamics_into(d_packed, out, *s)
         ws = d_plain._ws
         ws.state[:] = d_packed._ws.state[:]          # the same inputs, then the plain ABI
-        status = ev.lib.pkm_evaluate(ws.x, ws.pos, ws.q, ev._p, ev._g, ev._opts, ws.out, ws.info)
+        status = ev.lib.pkm_evaluate(ws.x, ws.pos, ws.q, ev._parameter_array, ev._g, ev._opts, ws.out, ws.info)
         assert status == 0
         assert np.array_equal(np.frombuffer(ws.out), out) and list(ws.q) == list(d_packed._ws.q), k

@@ -78,15 +78,15 @@ class FullFrameLegSolver:
     def __init__(self, rows, m, base_rotation, base_position, coupling, coupling_rotation, leg_index,
                  max_condition, limits=None):
         self.chain = [dict(r) for r in rows]
-        self.n, self.m, self.leg = len(rows), m, leg_index
-        self.ra = np.array(base_rotation, float)
-        self.a = np.array(base_position, float)
-        self.p = np.array(coupling, float)
+        self.n_joints, self.m, self.leg = len(rows), m, leg_index
+        self.base_rotation = np.array(base_rotation, float)
+        self.base_position = np.array(base_position, float)
+        self.coupling = np.array(coupling, float)
         self.rc = np.array(coupling_rotation, float)
         self.max_condition = max_condition
         self.limits = list(limits) if limits else [None] * m
         scale = 1.0 + sum(abs(r[k]) for r in self.chain for k in ("b", "d", "r"))
-        _, origins = chain_frames(self.chain, [0.0] * self.n)
+        _, origins = chain_frames(self.chain, [0.0] * self.n_joints)
         b0 = np.array(origins[m - 1])
         self.pairs = [k for k in universal_pairs(self.chain)
                       if np.linalg.norm(np.array(origins[k + 1]) - b0) > AT_POINT * scale]
@@ -99,16 +99,16 @@ class FullFrameLegSolver:
         states as [x, y, z] arrays and a nested 3 x 3 list of arrays: then (3, N) and (3, 3, N))."""
         p, r = np.asarray(position, float), np.asarray(rotation, float)
         if r.ndim == 3:
-            return p + np.einsum("ijk,j->ik", r, self.p), np.einsum("ijk,jl->ilk", r, self.rc)
-        return p + r @ self.p, r @ self.rc
+            return p + np.einsum("ijk,j->ik", r, self.coupling), np.einsum("ijk,jl->ilk", r, self.rc)
+        return p + r @ self.coupling, r @ self.rc
 
     def _linearise(self, target, q):
         frames = chain_transforms(self.chain, list(q))
         point_a = np.array(frames[self.m - 1][1])
         jac_a, _ = frame_jacobian(self.chain, list(q), point_a)
-        rot = self.ra @ np.array(frames[-1][0])
-        err = np.concatenate([target[0] - (self.a + self.ra @ point_a), rotation_log(target[1] @ rot.T)])
-        jac = np.vstack([self.ra @ jac_a[:3], self.ra @ jac_a[3:]])
+        rot = self.base_rotation @ np.array(frames[-1][0])
+        err = np.concatenate([target[0] - (self.base_position + self.base_rotation @ point_a), rotation_log(target[1] @ rot.T)])
+        jac = np.vstack([self.base_rotation @ jac_a[:3], self.base_rotation @ jac_a[3:]])
         return err, jac, (frames, point_a)
 
     def _newton(self, target, q0):
@@ -120,20 +120,20 @@ class FullFrameLegSolver:
         """The full start from an ``ik_seed``: all chain joints, or the leg joints with the coupling
         rows from a least-squares orientation fit at the seed (its residual need not vanish)."""
         seed = [float(v) for v in seed]
-        if len(seed) == self.n:
+        if len(seed) == self.n_joints:
             return seed
 
         def orientation(qc):
             err, jac, aux = self._linearise(target, seed + list(qc))
             return err[3:], jac[3:, self.m:], aux
-        qc, _, _, _, _ = newton(orientation, [0.0] * (self.n - self.m), self.leg, least_squares_step)
+        qc, _, _, _, _ = newton(orientation, [0.0] * (self.n_joints - self.m), self.leg, least_squares_step)
         return seed + [float(v) for v in qc]
 
     def _regular(self, jac):
         """(κ₁ = ‖J_B‖₁ ‖J_B⁺‖₁, J_B⁺) or a SingularityError."""
         pinv = np.linalg.pinv(jac)
         kappa = float(condition_1norm(jac, pinv))
-        if not kappa <= self.max_condition or np.linalg.matrix_rank(jac) < self.n:
+        if not kappa <= self.max_condition or np.linalg.matrix_rank(jac) < self.n_joints:
             raise SingularityError(f"leg {self.leg + 1}: leg frame Jacobian is singular or ill-conditioned "
                                    f"(condition {kappa:.3g} > {self.max_condition:.3g})")
         return kappa, pinv
@@ -195,7 +195,7 @@ class FullFrameLegSolver:
         """:meth:`solve_inverse` for N states (arrays), each from its start; errors name the state."""
         points, rotations = np.asarray(target[0], float), np.asarray(target[1], float)
         n_states = points.shape[-1]
-        starts = np.broadcast_to(np.asarray(q0, float), (self.n, n_states))
+        starts = np.broadcast_to(np.asarray(q0, float), (self.n_joints, n_states))
         q, kappa, inv = [], [], []
         for k in range(n_states):
             try:

@@ -86,12 +86,12 @@ class LegSolver:
     def __init__(self, fn, params, base_rotation, base_position, coupling, free_rows, n_joints,
                  leg_index, max_condition, chain=(), limits=None):
         self.fn, self.params = fn, params
-        self.ra = [[float(x) for x in row] for row in base_rotation]
-        self.a = [float(x) for x in base_position]
-        self.p = [float(x) for x in coupling]
-        self.rows = list(free_rows)
-        self.other = [i for i in range(3) if i not in self.rows]
-        self.n = n_joints
+        self.base_rotation = [[float(x) for x in row] for row in base_rotation]
+        self.base_position = [float(x) for x in base_position]
+        self.coupling = [float(x) for x in coupling]
+        self.free_rows = list(free_rows)
+        self.fixed_rows = [i for i in range(3) if i not in self.free_rows]
+        self.n_joints = n_joints
         self.leg = leg_index
         self.max_condition = max_condition
         self.chain = [dict(row) for row in chain]
@@ -117,16 +117,16 @@ class LegSolver:
 
     def target(self, position, rotation):
         """Coupling point in frame 0 for a platform pose (lists of floats or arrays)."""
-        p = self.p
+        p = self.coupling
         return [position[i] + rotation[i][0] * p[0] + rotation[i][1] * p[1] + rotation[i][2] * p[2] for i in range(3)]
 
     def _linearise(self, q, target, sin, cos, sqrt):
         out = self.fn(sin, cos, sqrt, q, self.params)
-        n, ra = self.n, self.ra
+        n, ra = self.n_joints, self.base_rotation
         x, jac = out[:3], out[3:]
-        e0 = [target[i] - self.a[i] - (ra[i][0] * x[0] + ra[i][1] * x[1] + ra[i][2] * x[2]) for i in range(3)]
+        e0 = [target[i] - self.base_position[i] - (ra[i][0] * x[0] + ra[i][1] * x[1] + ra[i][2] * x[2]) for i in range(3)]
         b = [[ra[i][0] * jac[c] + ra[i][1] * jac[n + c] + ra[i][2] * jac[2 * n + c] for c in range(n)]
-             for i in self.rows]
+             for i in self.free_rows]
         return e0, b, x
 
     def signature(self, q, x, b, sin=math.sin, cos=math.cos):
@@ -149,7 +149,7 @@ class LegSolver:
         """linearise(q) for leg_ik.newton: the free rows of the coupling-point residual, B, (e0, x)."""
         def linearise(q):
             e0, b, x = self._linearise(q, target, sin, cos, sqrt)
-            return [e0[i] for i in self.rows], b, (e0, x)
+            return [e0[i] for i in self.free_rows], b, (e0, x)
         return linearise
 
     def _newton(self, target, q0):
@@ -173,11 +173,11 @@ class LegSolver:
         if not res < IK_TOLERANCE:
             raise IKError(f"leg {self.leg + 1}: inverse kinematics did not converge (residual {res:.3g} m): "
                           "pose outside the workspace or at a leg singularity")
-        off = max((abs(e0[i]) for i in self.other), default=0.0)
+        off = max((abs(e0[i]) for i in self.fixed_rows), default=0.0)
         if off > PLANE_TOLERANCE:
             raise IKError(f"leg {self.leg + 1}: the coupling point cannot reach the pose "
                           f"(residual {off:.3g} m in a direction the leg cannot move)")
-        _, inv = solve_small(b, [0.0] * self.n)
+        _, inv = solve_small(b, [0.0] * self.n_joints)
         kappa = condition_1norm(b, inv)
         if not kappa <= self.max_condition:
             raise SingularityError(f"leg {self.leg + 1}: leg Jacobian is singular or ill-conditioned "
@@ -187,7 +187,7 @@ class LegSolver:
             if diff:      # Newton jumped to another branch: try once from the home solution
                 q2, res2, _, b2, x2 = self._newton(target, self.home)
                 if res2 < IK_TOLERANCE and self.signature(q2, x2, b2) == self.branch:
-                    _, inv = solve_small(b2, [0.0] * self.n)
+                    _, inv = solve_small(b2, [0.0] * self.n_joints)
                     kappa2 = condition_1norm(b2, inv)
                     if kappa2 <= self.max_condition:
                         return q2, kappa2, [v for row in inv for v in row]
@@ -252,7 +252,7 @@ class LegSolver:
             k = int(np.argmax(bad))
             raise IKError(f"leg {self.leg + 1}, state {k}: inverse kinematics did not converge (residual "
                           f"{float(res[k]):.3g} m): pose outside the workspace or at a leg singularity")
-        off = np.max([np.abs(e0[i]) for i in self.other], axis=0) if self.other else np.zeros_like(res)
+        off = np.max([np.abs(e0[i]) for i in self.fixed_rows], axis=0) if self.fixed_rows else np.zeros_like(res)
         if np.any(off > PLANE_TOLERANCE):
             k = int(np.argmax(off))
             raise IKError(f"leg {self.leg + 1}, state {k}: the coupling point cannot reach the pose "

@@ -82,14 +82,14 @@ class SimNode(LifecycleNode):
         guard_change_state(self)      # a transition in the wrong state: success false, never fatal
         try:
             declare_parameters(self, PARAMETERS)
-            self._p = check_parameters({name: self.get_parameter(name).value for name in PARAMETERS})
+            self._settings = check_parameters({name: self.get_parameter(name).value for name in PARAMETERS})
         except Exception as exc:
             self.destroy_node()
             raise ValueError(f'node {node_name!r}: {bounded(exc)}') from None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
         self._model = self._stepper = self._timer = None
-        self._dt = 1.0 / self._p['rate']
+        self._dt = 1.0 / self._settings['rate']
         self._command, self._command_time = None, -np.inf
         self._published_at = -np.inf
         self._configure_error = ''
@@ -99,7 +99,7 @@ class SimNode(LifecycleNode):
         self.pub_state = self.create_publisher(PlatformState, 'platform/state', 10)
         self.pub_legs = self.create_publisher(JointState, '~/leg_joint_states', 10)
         self.pub_clock = self.create_publisher(Clock, '/clock', 10)
-        if self._p['autostart']:
+        if self._settings['autostart']:
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 self.destroy_node()
                 raise RuntimeError(f'node {node_name!r}: autostart failed: {self._configure_error}')
@@ -114,9 +114,9 @@ class SimNode(LifecycleNode):
             changed = check_parameters({prm.name: prm.value for prm in params if prm.name in PARAMETERS})
         except ValueError as exc:
             return SetParametersResult(successful=False, reason=bounded(exc))
-        self._p = {**self._p, **changed}
+        self._settings = {**self._settings, **changed}
         if 'rate' in changed:
-            self._dt = 1.0 / self._p['rate']
+            self._dt = 1.0 / self._settings['rate']
             timer = self._timer
             if timer is not None:
                 timer.timer_period_ns = int(round(self._dt * 1e9))
@@ -125,7 +125,7 @@ class SimNode(LifecycleNode):
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
         try:
-            model = load_model(self._p['robot'], model_dir=self._p['model_dir'] or None)
+            model = load_model(self._settings['robot'], model_dir=self._settings['model_dir'] or None)
         except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
             self._configure_error = bounded(exc, 400)
             self.get_logger().error(f'configure failed: {self._configure_error}')
@@ -180,7 +180,7 @@ class SimNode(LifecycleNode):
 
     def _efforts(self, t, state):
         with self._lock:
-            fresh = self._command is not None and time.monotonic() - self._command_time <= self._p['command_timeout']
+            fresh = self._command is not None and time.monotonic() - self._command_time <= self._settings['command_timeout']
             return self._command.copy() if fresh else np.zeros(self._model.dof)
 
     def _tick(self):
@@ -188,10 +188,10 @@ class SimNode(LifecycleNode):
         publish the new state with its acceleration under the efforts held over the step."""
         if self._stepper is None:
             return
-        if self._p['lockstep'] and not self.stopped:
+        if self._settings['lockstep'] and not self.stopped:
             with self._lock:
                 answered = self._command_time > self._published_at
-            if not answered and time.monotonic() - self._published_at <= self._p['command_timeout']:
+            if not answered and time.monotonic() - self._published_at <= self._settings['command_timeout']:
                 return
         if not self.stopped:
             dt = self._dt                       # one value over the step (rate may change meanwhile)
@@ -211,9 +211,9 @@ class SimNode(LifecycleNode):
         self._publish()
 
     def _publish(self):
-        clock = self._p['publish_clock']
+        clock = self._settings['publish_clock']
         stamp_ns = int(round(self.t * 1e9)) if clock else self.get_clock().now().nanoseconds
-        msg = platform_state_msg(tuple(self.state) + tuple(self.acceleration), stamp_ns, self._p['base_frame'])
+        msg = platform_state_msg(tuple(self.state) + tuple(self.acceleration), stamp_ns, self._settings['base_frame'])
         if clock:
             self.pub_clock.publish(Clock(clock=msg.header.stamp))
         self.pub_state.publish(msg)

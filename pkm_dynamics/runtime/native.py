@@ -134,7 +134,7 @@ def geometry_vector(solvers, n_t):
     zeros there."""
     g = []
     for s in solvers:
-        g += [v for row in s.ra for v in row] + s.a + s.p
+        g += [v for row in s.base_rotation for v in row] + s.base_position + s.coupling
     first = solvers[0]
     for row in first.chain:
         g += [row[k] for k in ("gamma", "b", "alpha", "d", "theta", "r")]
@@ -190,7 +190,7 @@ class Workspace:
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
-        self._buffers = (self.x, self.pos, self.q, evaluator._p, evaluator._g, evaluator._opts, self.out, self.info)
+        self._buffers = (self.x, self.pos, self.q, evaluator._parameter_array, evaluator._g, evaluator._opts, self.out, self.info)
         self.args = (ctypes.c_void_p * 8)(*[ctypes.addressof(b) for b in self._buffers])
 
 
@@ -203,7 +203,7 @@ class NativeEvaluator:
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
         self.n_out = 4 * dof + 3 * n_legs * n_t + dof * dof
         self.solvers = solvers
-        self._p = (ctypes.c_double * len(params))(*params)
+        self._parameter_array = (ctypes.c_double * len(params))(*params)
         self._g = geometry if isinstance(geometry, ctypes.Array) else (ctypes.c_double * len(geometry))(*geometry)
         self._opts = (ctypes.c_double * 5)(*options)
         self._call = lib.pkm_evaluate_packed
@@ -229,7 +229,7 @@ class NativeEvaluator:
         status = np.zeros(n, dtype=np.intc)
         info = np.zeros((n, NINFO))
         failures = self.lib.pkm_evaluate_batch(n, x.ctypes.data_as(_DP), pos.ctypes.data_as(_DP), q.ctypes.data_as(_DP),
-                                               self._p, self._g, self._opts, out.ctypes.data_as(_DP),
+                                               self._parameter_array, self._g, self._opts, out.ctypes.data_as(_DP),
                                                status.ctypes.data_as(ctypes.POINTER(ctypes.c_int)),
                                                info.ctypes.data_as(_DP))
         if failures:

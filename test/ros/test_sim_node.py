@@ -188,7 +188,7 @@ def test_sim_node_run_time_parameters_are_refused_with_a_reason_or_applied(ros_c
     dt = [(m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec) for m in last]
     assert dt[1] - dt[0] == pytest.approx(0.1, abs=1e-9)        # one step of 1/rate s per tick
     assert last[-1].header.frame_id == 'plant_base'
-    assert sim._p['command_timeout'] == 0.5
+    assert sim._settings['command_timeout'] == 0.5
     _stop(sim)
     assert sim.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     assert sim.trigger_configure() == TransitionCallbackReturn.SUCCESS
