@@ -78,6 +78,13 @@ def _join_problems(source, problems, limit=MAX_DEFINITION_MESSAGE):
     return text
 
 
+class ValuesFileError(DefinitionError):
+    """A values file (artifact/values_file.py) is unreadable, malformed or made for another robot or
+    structure; ``problems`` and ``str()`` as for a DefinitionError (the file named, never quoted)."""
+
+    reason = "values_file"
+
+
 class StateError(PkmDynamicsError):
     """A platform state is unusable: NaN/inf, a non-unit quaternion, a DOF violation, bad shape."""
 

@@ -310,6 +310,38 @@ def load_text(text, source="<definition>"):
 
 def load_file(path):
     """A definition file -> RobotDefinition; only regular files of at most MAX_DEFINITION_BYTES."""
+    return load_text(read_file_bytes(path), os.fspath(path))
+
+
+def parse_yaml_bytes(raw, source):
+    """UTF-8 YAML bytes of this package's dialect (a definition, a values file) -> (data, problems
+    found while parsing, {key path: (line, column)}), with the limits of a definition
+    (MAX_DEFINITION_BYTES, UTF-8, nodes, nesting, no tags); DefinitionError naming ``source``."""
+    check_size(len(raw), source)
+    try:
+        text = bytes(raw).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DefinitionError([f"not UTF-8 text (byte {exc.start})"], source) from None
+    return parse_yaml(text, source)
+
+
+def locate_problems(problems, marks):
+    """Append '(line L, column C)' of the nearest key path to every problem that has none."""
+    return _located(problems, marks)
+
+
+def describe_value(value):
+    """What a YAML value is, without quoting text: 'a string (12 characters)', 'a list of 3 items', 0.5."""
+    return _kind(value)
+
+
+def short_key(key):
+    """A key as a key-path component: itself if short and plain, else only its length."""
+    return _key(key)
+
+
+def read_file_bytes(path):
+    """The bytes of a regular file of at most MAX_DEFINITION_BYTES (DefinitionError naming it)."""
     source = os.fspath(path)
     try:
         st = os.stat(path)
@@ -320,7 +352,7 @@ def load_file(path):
             raw = f.read(MAX_DEFINITION_BYTES + 1)
     except OSError as exc:
         raise DefinitionError([f"cannot read ({exc.strerror or type(exc).__name__})"], source) from None
-    return load_text(raw, source)
+    return raw
 
 def _overlaps(path, reported):
     return any(q == path or q.startswith(path + ".") or q.startswith(path + "[") or
