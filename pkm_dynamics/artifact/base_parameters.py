@@ -108,8 +108,9 @@ def regrouping(y, independent):
     return beta, dependent, float(resid)
 
 
-def base_parameter_values(module, definition, values, info):
-    """p_base (name -> value) of a DynPar 3 model at ``values``.
+def base_parameter_values(module, definition, values, info, dynpar2=None):
+    """p_base (name -> value) of a DynPar 3 model at ``values``, or of the DynPar 2 vector
+    ``dynpar2`` (regressor order) with the regrouping of ``values``' geometry (p_base is linear in p).
 
     The generated ``base_parameters(C, B)`` (the symbolic regrouping, emitted by the generator) is
     evaluated when the artifact has it; only a structure whose regrouping coefficients are not
@@ -117,10 +118,13 @@ def base_parameter_values(module, definition, values, info):
     """
     base = info["base_parameters"]
     reg, ind = info["regressor_parameters"], base["independent"]
-    vals = parameter_values(definition, values)
+    if dynpar2 is None:
+        vals = parameter_values(definition, values)
+        dynpar2 = [vals[n] for n in reg]
+    p = np.array(dynpar2, dtype=float)
     if base.get("function"):
         consts = [float(values.constants[c]) for c in base["constants"]]
-        out = getattr(module, base["function"])(consts, [vals[n] for n in reg])
+        out = getattr(module, base["function"])(consts, [float(v) for v in p])
         return dict(zip(ind, (float(v) for v in out)))
     funcs = GeneratedFunctions(module, definition, values, info["parameters"])
     index = {n: i for i, n in enumerate(reg)}
@@ -129,7 +133,6 @@ def base_parameter_values(module, definition, values, info):
     if resid > FIT_TOLERANCE:
         raise ArtifactError(f"{definition.name}: the base-parameter regrouping of this model does not hold for "
                             f"these values (residual {resid:.2g}); generate with --parameters 2")
-    p = np.array([vals[n] for n in reg])
     return dict(zip(ind, p[[index[n] for n in ind]] + beta @ p[dependent]))
 
 

@@ -23,7 +23,8 @@ import yaml
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 from pkm_dynamics.definition import expressions
-from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg, RobotDefinition
+from pkm_dynamics.definition.robot import (DOF_SETS, FRICTION_KINDS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg,
+                                           RobotDefinition)
 
 MAX_DEFINITION_BYTES = 1_000_000   # refused before parsing (file or text)
 MAX_YAML_NODES = 5_000            # scalars, lists, mappings and aliases (a shipped robot has < 500)
@@ -395,7 +396,8 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
               f"actuated legs, got {len(raw_legs)}")
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
-        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name", "coupling_euler")):
+        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"),
+                      ("actuator_name", "coupling_euler", "friction")):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
             continue
         bp = be = zero3
@@ -420,7 +422,8 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
         if not isinstance(aname, str) or not _IDENT.match(aname):
             r.err(f"{p}.actuator_name", f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(aname)}")
             aname = f"leg{i + 1}"
-        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame))
+        friction = _read_friction(r, leg["friction"], f"{p}.friction") if "friction" in leg else None
+        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame, friction))
     with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
     if with_frame and len(with_frame) != len(legs):
         k = next(i for i in range(len(legs)) if i not in with_frame)
@@ -434,6 +437,13 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
         first.setdefault(leg.actuator_name, i)
 
     return legs
+
+
+def _read_friction(r, obj, path):
+    """The 3 expressions (FRICTION_KINDS, 0 for a kind not given) of a leg's ``friction`` mapping."""
+    if not r.keys(obj, path, (), FRICTION_KINDS):
+        return None
+    return tuple(r.expr(obj[k], f"{path}.{k}") if k in obj else expressions.parse(0) for k in FRICTION_KINDS)
 
 
 def _full_frame(data):

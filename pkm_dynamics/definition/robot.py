@@ -25,6 +25,9 @@ MDH_KEYS = ("gamma", "b", "alpha", "d", "theta", "r")
 # optional chain-row bounds of |effort| (N or N*m) and |q_j'| (m/s or rad/s): read by the exports
 # (URDF <limit>), never applied by the dynamics
 RATE_LIMIT_KEYS = ("effort_limit", "velocity_limit")
+# optional per-leg actuator friction tau_a += coulomb*sign(q_a') + viscous*q_a' + offset (N or N*m;
+# viscous N*s/m or N*m*s/rad): values, in the values hash only when some leg gives them
+FRICTION_KINDS = ("coulomb", "viscous", "offset")
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,7 @@ class Leg:
     ik_seed: tuple             # floats, joints 1 .. coupling_joint-1 (full frame: or all chain joints)
     actuator_name: str
     coupling_euler: tuple = None   # 3 Expr: last chain frame in frame P (full-frame legs), or None
+    friction: tuple = None     # 3 Expr (FRICTION_KINDS; 0 for a kind not given) of the leg's actuator, or None
 
 
 @dataclass(frozen=True)
@@ -78,6 +82,7 @@ class LegValues:
     ik_seed: np.ndarray
     actuator_name: str
     coupling_rotation: np.ndarray = None    # (3, 3) last chain frame in frame P (full-frame legs)
+    friction: np.ndarray = None             # (3,) coulomb, viscous, offset of the actuator, or None
 
 
 @dataclass(frozen=True)
@@ -106,7 +111,9 @@ class Values:
             "legs": [[arr(l.base_position), arr(l.base_rotation), arr(l.coupling)] for l in self.legs],
             "gravity": arr(self.gravity),
         } | ({"coupling_rotations": [arr(leg.coupling_rotation) for leg in self.legs]}
-             if self.legs and self.legs[0].coupling_rotation is not None else {})
+             if self.legs and self.legs[0].coupling_rotation is not None else {}) | (
+            {"friction": [arr(leg.friction) if leg.friction is not None else None for leg in self.legs]}
+            if any(leg.friction is not None for leg in self.legs) else {})
 
     def sha256(self):
         """Hash of every number the dynamics depend on. Joint limits only bound the workspace
@@ -252,7 +259,9 @@ class RobotDefinition:
                          active_joint=leg.active_joint, ik_seed=g.literal((p, "seed"), leg.ik_seed),
                          actuator_name=leg.actuator_name,
                          coupling_rotation=None if leg.coupling_euler is None else
-                         g.rotation((p, "coupling_euler"), leg.coupling_euler, p + ".coupling_euler[{}]"))
+                         g.rotation((p, "coupling_euler"), leg.coupling_euler, p + ".coupling_euler[{}]"),
+                         friction=None if leg.friction is None else
+                         g.array((p, "friction"), leg.friction, p + ".friction.{}", FRICTION_KINDS))
 
 
 class _ValueGroups:
@@ -297,8 +306,8 @@ class _ValueGroups:
     def numbers(self, tag, exprs, path, labels=None):
         return self._group(tag, exprs, path, tuple, labels)
 
-    def array(self, tag, exprs, path):
-        return self._group(tag, exprs, path, lambda v: _read_only(np.array(v, dtype=float)))
+    def array(self, tag, exprs, path, labels=None):
+        return self._group(tag, exprs, path, lambda v: _read_only(np.array(v, dtype=float)), labels)
 
     def literal(self, tag, numbers):
         return self._group(tag, (), "", lambda _: _read_only(np.array(numbers, dtype=float)))

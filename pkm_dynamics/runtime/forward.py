@@ -3,11 +3,12 @@
 The explicit model in quasi-coordinates (Job 2018, Studienarbeit, Leibniz Universität Hannover,
 eq. 3.49–3.52), τ_s = M(z) s̈ + c(z, ṡ) + g(z), solved for the accelerations:
 
-    M s̈ = J_s^qaᵀ τ_a + w_ext − c − g,
+    M s̈ = J_s^qaᵀ (τ_a − τ_friction(q̇_a)) + w_ext − c − g,
 
 with ṡ the free components of [v; ω] (frame 0), J_s^qa the inverse Jacobian (q̇_a = J ṡ, so the
 actuators put τ_s = Jᵀ τ_a on the platform by virtual power) and w_ext = [F; M about the origin of
-P] in frame 0, reduced to the free rows. The kinematics (leg IK with the caller's warm start, the
+P] in frame 0, reduced to the free rows, and τ_friction the actuator friction of the model (none
+without friction keys; friction.py). The kinematics (leg IK with the caller's warm start, the
 IK-branch, singularity and finiteness guards, J) come from the inverse dynamics at zero
 acceleration; M, c, g from the dynamics terms (both with the caller's Data). So forward and inverse dynamics share one set
 of guards, and a state the inverse dynamics refuses is refused here with the same exception.
@@ -21,6 +22,7 @@ from pkm_dynamics.core.checks import free_rows
 from pkm_dynamics.core.errors import IKError, SingularityError, StateError
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import dynamics_terms
+from pkm_dynamics.runtime.friction import friction_efforts
 from pkm_dynamics.runtime.inverse_dynamics import inverse_dynamics
 from pkm_dynamics.runtime.state import input_ndim
 
@@ -46,6 +48,7 @@ class PreparedState:
     leg_joint_velocities: np.ndarray
     actuator_positions: np.ndarray
     actuator_velocities: np.ndarray
+    friction_efforts: np.ndarray = None   # τ_friction(q̇_a) (dof,) the actuators lose, None without friction
 
 
 def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data):
@@ -57,18 +60,22 @@ def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity,
     """
     r = inverse_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     m, c, g = dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
+    losses = None if model.friction is None else friction_efforts(model.friction, r.actuator_velocities)
     return PreparedState(mass_matrix=m, bias=c + g, inverse_jacobian=np.asarray(r.inverse_jacobian, float),
                          leg_joint_positions=r.leg_joint_positions, leg_joint_velocities=r.leg_joint_velocities,
-                         actuator_positions=r.actuator_positions, actuator_velocities=r.actuator_velocities)
+                         actuator_positions=r.actuator_positions, actuator_velocities=r.actuator_velocities,
+                         friction_efforts=losses)
 
 
 def solve_accelerations(prepared, actuator_efforts, wrench_rows):
-    """s̈ = M⁻¹ (Jᵀ τ_a + w_ext − c − g) by Cholesky (M is symmetric positive definite).
+    """s̈ = M⁻¹ (Jᵀ (τ_a − τ_friction) + w_ext − c − g) by Cholesky (M is symmetric positive definite).
 
     ``prepared``: a :class:`PreparedState`; ``actuator_efforts`` τ_a (dof,) N·m / N in leg order;
     ``wrench_rows`` w_ext (dof,), the free rows of [F; M about P] in frame 0. Returns s̈ (dof,),
     the free rows of [dv/dt; dω/dt] in frame 0.
     """
+    if prepared.friction_efforts is not None:
+        actuator_efforts = actuator_efforts - prepared.friction_efforts
     rhs = prepared.inverse_jacobian.T @ actuator_efforts + wrench_rows - prepared.bias
     m = prepared.mass_matrix
     try:

@@ -7,6 +7,7 @@ Universität Hannover, eq. 3.48–3.54):
     τ_s = M(x) ṡ' + c(x, ṡ) + g(x)       the platform wrench [F; M about P] in frame 0, free rows
     q̇_a = J_s^qa ṡ                       actuator velocities (J_s^qa: the inverse Jacobian)
     τ_a = J_s^qa⁻ᵀ τ_s                   actuator efforts, refused when κ₁(J_s^qa) > max_condition
+    τ_a += coulomb·sign(q̇_a) + viscous·q̇_a + offset     with actuator friction (friction.py)
 
 One pipeline, two implementations that apply the same checks in the same order and write the same
 flat layout (:func:`out_layout`): the model's C evaluator (``pkm_evaluate``, one state or a batch)
@@ -25,6 +26,7 @@ from pkm_dynamics.core.checks import DOF_TOLERANCE, condition_1norm, first_non_f
 from pkm_dynamics.core.errors import SingularityError, StateError
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
+from pkm_dynamics.runtime.friction import add_friction
 from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, check_dof, input_ndim, rotation_rows,
                                         rotations, state_floats)
 
@@ -170,10 +172,10 @@ def evaluate_one(model, data, vals):
     if ws is not None:
         native.pack_state(ws.state, 0, *rot[0], *rot[1], *rot[2], *vals[7:], *pos)
         model._native.evaluate(ws)
-        return ws.out_array
+        return add_friction(model, ws.out_array)
     x = [*rot[0], *rot[1], *rot[2], *vals[7:]]
     data.out[:], data._q = evaluate_numpy(model, data._q, pos, rot, x, one_state=True)
-    return data.out
+    return add_friction(model, data.out)
 
 
 def evaluate_batch(model, data, pos, rot, motion):
@@ -185,7 +187,7 @@ def evaluate_batch(model, data, pos, rot, motion):
     else:
         flat, q_last = evaluate_numpy(model, data._q, pos, rot, x, one_state=False)
     data.q = q_last
-    return result_batch(model, flat)
+    return result_batch(model, add_friction(model, flat))
 
 
 def evaluate_numpy(model, q_start, pos, rot, x, one_state):

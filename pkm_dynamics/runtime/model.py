@@ -50,11 +50,12 @@ from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, par
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from pkm_dynamics.runtime import dynamics_terms as terms
-from pkm_dynamics.runtime import forward, native
+from pkm_dynamics.runtime import file_values, forward, native
 from pkm_dynamics.runtime import forward_kinematics as fk
 from pkm_dynamics.runtime import inverse_dynamics as inverse
 from pkm_dynamics.runtime import regressor as linear
 from pkm_dynamics.runtime.data import Data, default_data
+from pkm_dynamics.runtime.friction import friction_coefficients, friction_regressor
 from pkm_dynamics.runtime.inverse_dynamics import InverseDynamicsResult, PreparedBatch
 from pkm_dynamics.runtime.state import brief
 
@@ -74,14 +75,17 @@ class Model:
     ``structure_sha256``, ``values_sha256``, ``model_path``, ``max_condition``, ``backend``
     ('c' or 'python'), ``backend_reason`` (None for 'c', else why the NumPy fallback runs),
     ``out_size`` and ``out_layout`` (the flat stream result), ``base_parameters`` (DynPar 3
-    models: name -> p_base, else None). It holds no workspace: ``create_data()`` gives one, and
+    models: name -> p_base, else None), ``friction`` ((n, 3) coulomb, viscous, offset per
+    actuator, or None: runtime/friction.py), ``values_file`` (the ValuesFile whose dynamics
+    parameters and friction the model uses, or None). It holds no workspace: ``create_data()`` gives one, and
     ``data=None`` uses the calling thread's own default Data (``model.data``, a read-only property
     over :func:`~pkm_dynamics.runtime.data.default_data`).
     """
 
     def __init__(self, definition, info, module, values, model_path, max_condition=MAX_CONDITION, backend="auto",
-                 _overrides=None, _library=None):
+                 _overrides=None, _library=None, _values_file=None):
         definition, values = frozen_definition(definition), frozen_values(values)
+        # _values_file: (ValuesFile, the DynPar 2 vector it was applied at) or None (file_values.py)
         self.definition, self.info, self._module = definition, freeze(info), module
         self._overrides = freeze(_overrides or {})
         self.values, self.model_path, self.max_condition = values, model_path, _checked_max_condition(max_condition)
@@ -93,7 +97,11 @@ class Model:
         self.actuator_names = tuple(definition.actuator_names)
         self.actuator_types = tuple(info["actuator_types"])
         self.structure_sha256 = info["structure_sha256"]
-        self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
+        self._values_file = _values_file
+        self.values_file = _values_file[0] if _values_file else None
+        self.friction = friction_coefficients(values, self.values_file.friction if self.values_file else None)
+        self._params = parameter_vector(info["parameters"], self._file_parameters(parameter_values(definition, values),
+                                                                                 2, module, values, info))
         self._active = tuple(leg.active_joint - 1 for leg in definition.legs)
         self._n_t = definition.n_leg_joints
         self._active_index = read_only(np.array([i * self._n_t + a for i, a in enumerate(self._active)]))  # q_a in q
@@ -132,7 +140,8 @@ class Model:
         self._native = None       # the DynPar 3 fit below evaluates on the NumPy module
         base = None
         if info.get("parameter_form") == 3:     # DynPar 3: p_base from the generated regrouping function
-            base = base_parameter_values(module, self.definition, values, info)
+            base = (file_values.applied_parameters(self.definition, info, module, values, *self._values_file)
+                    if self._values_file else base_parameter_values(module, self.definition, values, info))
             vals = parameter_values(self.definition, values)
             vals.update({n: 0.0 for n in info["base_parameters"]["dependent"]})
             vals.update(base)
@@ -144,6 +153,12 @@ class Model:
             self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
                                                   len(self._solvers), self._n_t, self._solvers)
         self.backend = "c" if self._native else "python"
+
+    def _file_parameters(self, vals, form, module, values, info):
+        """``vals`` (name -> value) with a DynPar ``form`` values file's parameters on top (else as is)."""
+        if self._values_file and self._values_file[0].parameter_form == form:
+            vals.update(file_values.applied_parameters(self.definition, info, module, values, *self._values_file))
+        return vals
 
     @functools.cached_property
     def values_sha256(self):
@@ -263,6 +278,8 @@ class Model:
         yz] about the CoM), ``links`` (a list of such, None keeps a link) and ``gravity`` (3 numbers,
         m/s², frame 0) replace what they name. This model is unchanged; no regeneration.
         """
+        if self._values_file:
+            file_values.check_overrides(self.values_file, constants, links)
         merged = thaw(self._overrides)
         if constants:
             merged["constants"] = {**merged.get("constants", {}), **constants}
@@ -274,7 +291,21 @@ class Model:
             merged["gravity"] = gravity
         values = self.definition.values(**merged)
         return Model(self.definition, self.info, self._module, values, self.model_path, self.max_condition,
-                     self._backend_choice, _overrides=merged, _library=self._native.lib if self._native else None)
+                     self._backend_choice, _overrides=merged, _library=self._native.lib if self._native else None,
+                     _values_file=self._values_file)
+
+    def with_values_file(self, values_file):
+        """A new Model, the same compiled code, whose dynamics parameters and friction come from
+        ``values_file`` (a path or a ValuesFile, artifact/values_file.py): a DynPar 2 file on a DynPar
+        2 model, a DynPar 3 file on a DynPar 3 model (``load_model(..., values=path)`` picks the
+        artifact). The file's numbers hold at this model's values; a later payload or gravity adds
+        what it changes, other constants or links are refused (runtime/file_values.py). Raises
+        ValuesFileError (one line naming the file and the key); this model is unchanged."""
+        vf = file_values.checked_values_file(values_file, self.definition, self.info)
+        reference = file_values.reference_parameters(self.definition, self.info, self.values)
+        return Model(self.definition, self.info, self._module, self.values, self.model_path, self.max_condition,
+                     self._backend_choice, _overrides=thaw(self._overrides),
+                     _library=self._native.lib if self._native else None, _values_file=(vf, reference))
 
     def with_payload(self, mass, com=(0.0, 0.0, 0.0), inertia=(0.0,) * 6):
         """A new Model with a payload rigidly attached to the platform.
@@ -309,6 +340,7 @@ class Model:
     dynamics_parameters = linear.dynamics_parameters
     forward_dynamics = forward.forward_dynamics
     forward_kinematics = fk.forward_kinematics
+    friction_regressor = friction_regressor
     platform_motion = fk.platform_motion
 
     def leg_offset(self, i):

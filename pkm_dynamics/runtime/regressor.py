@@ -45,6 +45,12 @@ def regressor(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angul
 
 def dynamics_parameters(model):
     """p (DynPar 2) of the regressor columns for the model's values: per link shared by all legs,
-    then the platform (kg, kg·m, kg·m²)."""
+    then the platform (kg, kg·m, kg·m²); a model with a DynPar 2 values file: the file's numbers."""
+    if model.values_file is not None:
+        if model.values_file.parameter_form == 3:
+            raise ArtifactError(f"{model.name}: the dynamics come from a DynPar 3 values file: only the base "
+                                "parameters are known (model.base_parameters, regressor(..., base=True))")
+        index = {n: i for i, n in enumerate(model.info["parameters"])}
+        return np.array([model._params[index[n]] for n in model.info["regressor_parameters"]])
     vals = parameter_values(model.definition, model.values)
     return np.array([vals[n] for n in model.info["regressor_parameters"]])
