@@ -14,6 +14,7 @@
     payload_mass: 0.0            # kg, rigidly attached to the platform
     payload_com: [0.0, 0.0, 0.0]                          # m, in frame P
     payload_inertia: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]       # kg m^2 about the CoM, [xx,yy,zz,xy,xz,yz]
+    values_file: ""              # identified values (pkm-dynamics identify); "" = the definition's; settable at run time
     record_path: ""              # new MCAP file to record to (an existing file is refused)
     allow_regeneration: false    # serve ~/regenerate_model
     realtime_priority: 0         # SCHED_FIFO priority 1-99 of the stream threads; 0 = normal scheduling

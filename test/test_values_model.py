@@ -4,6 +4,7 @@ load_model(values=...), Model.with_values_file, friction from the file, and the 
 definitions with other masses have the structure and geometry of the originals, so every model
 here is an artifact of the cache (no generation)."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,9 @@ import pytest
 
 from pkm_dynamics import load_model
 from pkm_dynamics.artifact.values_file import write_values_file
+from pkm_dynamics.cli.main import main
 from pkm_dynamics.core.errors import ArtifactError, ValuesFileError
+from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
 from pkm_reference.states import random_state
 
 REPO = Path(__file__).resolve().parent.parent
@@ -136,3 +139,25 @@ def test_a_bad_file_is_refused_by_load_model(prr, tmp_path):
         load_model(PRR, values=bad)
     with pytest.raises(ValuesFileError, match="robot: made for another robot than 3RRR"):
         load_model(RRR, values=bad)
+
+
+def test_cli_evaluating_commands_take_values(prr, tmp_path, capsys):
+    base, other, _ = prr
+    path = tmp_path / "cli.yaml"
+    write_values_file(path, base.definition, 2, dict(zip(other.info["regressor_parameters"],
+                                                         other.dynamics_parameters())),
+                      friction={"leg1_q1": {"offset": 0.5}})
+    pose = ["--pose-euler", "0.01", "-0.005", "0", "0", "0", "0.05", "--twist", "0.05", "0", "0", "0", "0", "0.2",
+            "--json"]
+    assert main(["eval", str(PRR), *pose, "--values", str(path)]) == 0
+    got = json.loads(capsys.readouterr().out)["effort"]
+    quaternion = matrix_to_quaternion(euler_to_matrix([0, 0, 0.05], other.definition.euler))
+    r = other.inverse_dynamics([0.01, -0.005, 0], quaternion, [0.05, 0, 0], [0, 0, 0.2])
+    want = r.actuator_efforts + np.array([0.5, 0.0, 0.0])
+    assert np.allclose(got, want, rtol=1e-12, atol=1e-12)
+    assert main(["info", str(PRR), "--values", str(path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["values_file"]["sha256"] == base.with_values_file(path).values_file.sha256
+    assert main(["eval", str(RRR), "--values", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("pkm-dynamics: values_file: ") and "robot: made for another robot than 3RRR" in err
+    assert err.count("\n") == 1

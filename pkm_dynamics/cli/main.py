@@ -37,24 +37,29 @@ def _parser():
     p = _Parser(prog="pkm-dynamics", description="Symbolic inverse dynamics of parallel kinematic machines.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def robot_args(s):
+    def robot_args(s, evaluating=False):
         s.add_argument("robot", help="robot name in config/robots (e.g. 6UPS) or a definition YAML path")
         s.add_argument("--model-dir", help="folder of precompiled models (default: $PKM_DYNAMICS_CACHE or "
                                            "~/.cache/pkm_dynamics/models)")
         s.add_argument("--fold-values", action="store_true", help="bake the definition's values into the code "
                                                                   "(fastest; values cannot change afterwards)")
-        s.add_argument("--parameters", type=int, choices=(1, 2, 3), default=2,
+        s.add_argument("--parameters", type=int, choices=(1, 2, 3), default=None,
                        help="dynamics parameters: 1 mass/CoM/inertia about the CoM, 2 first moments and inertia "
-                            "about the frame origin (default), 3 base (minimal) parameters")
+                            "about the frame origin (default; with --values: the file's form), 3 base (minimal) "
+                            "parameters")
+        if evaluating:
+            s.add_argument("--values", metavar="FILE", help="a values file (pkm_dynamics.values/1, e.g. from "
+                                                            "pkm-dynamics identify): its dynamics parameters and "
+                                                            "friction instead of the definition's")
 
     g = sub.add_parser("generate", help="generate (or regenerate) the precompiled model")
     robot_args(g)
     g.add_argument("--json", action="store_true", help="print a JSON summary")
     i = sub.add_parser("info", help="DOF, actuators, operation counts, provenance")
-    robot_args(i)
+    robot_args(i, evaluating=True)
     i.add_argument("--json", action="store_true")
     e = sub.add_parser("eval", help="inverse dynamics of one platform state")
-    robot_args(e)
+    robot_args(e, evaluating=True)
     pose = e.add_mutually_exclusive_group()
     pose.add_argument("--pose", nargs=7, type=float, metavar=("X", "Y", "Z", "QX", "QY", "QZ", "QW"),
                       help="position (m) and unit quaternion (default: home)")
@@ -67,7 +72,7 @@ def _parser():
                                                                           "acceleration, frame 0")
     e.add_argument("--json", action="store_true")
     t = sub.add_parser("trajectory", help="efforts along a built-in smooth trajectory around home")
-    robot_args(t)
+    robot_args(t, evaluating=True)
     t.add_argument("--duration", type=float, default=2.0, help="s (default 2)")
     t.add_argument("--rate", type=float, default=500.0, help="Hz (default 500)")
     t.add_argument("--out", help="CSV file (default: print a short table)")
@@ -91,7 +96,11 @@ def main(argv=None):
 
 
 def _load(args):
-    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
+    values = getattr(args, "values", None)
+    if values is not None and args.fold_values:
+        raise SystemExit(_fail("--values cannot be combined with --fold-values (its values are in the code)"))
+    return load_model(args.robot, model_dir=args.model_dir, fold_values=args.fold_values, parameters=args.parameters,
+                      values=values)
 
 
 def cmd_generate(args):
@@ -101,7 +110,7 @@ def cmd_generate(args):
     t0 = time.perf_counter()
     if args.parameters == 3 and args.fold_values:
         raise SystemExit(_fail("--fold-values cannot be combined with --parameters 3"))
-    path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters)
+    path = generate_model(definition, args.model_dir, fold_values=args.fold_values, parameters=args.parameters or 2)
 
     info = read_manifest(path)
     summary = {"model_path": str(path), "definition_sha256": info["structure_sha256"],
@@ -126,6 +135,9 @@ def cmd_info(args):
     other = made_with != model.values_sha256
     if other:
         info["artifact_values_sha256"] = made_with
+    if model.values_file is not None:
+        info["values_file"] = {"path": model.values_file.path, "sha256": model.values_file.sha256,
+                               "parameter_form": model.values_file.parameter_form}
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -150,6 +162,9 @@ def cmd_info(args):
               f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
               f"{d.n_chain_joints} chain joints")
     form = info.get("parameter_form", 2)
+    if model.values_file is not None:
+        print(f"values file  {excerpt(model.values_file.path, 120)} (sha256 {model.values_file.sha256[:16]}...): its "
+              "dynamics parameters and friction replace the definition's")
     print(f"parameters   DynPar {form}"
           + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",
              3: ""}[form])

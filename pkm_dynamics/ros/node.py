@@ -153,7 +153,8 @@ class PkmDynamicsNode(LifecycleNode):
                                          generate=False).result()
         stream = InverseDynamicsStream(base, p['base_frame'], p['joint_names'],
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
-                                       stats=self.stats)
+                                       stats=self.stats, values_file=p['values_file'],
+                                       load_base=self._load_base)
         if p['record_path']:
             from pkm_dynamics.ros.recording import NodeRecording   # mcap: optional (recording)
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
@@ -241,6 +242,7 @@ class PkmDynamicsNode(LifecycleNode):
             stream = self.stream
             if stream is not None:
                 check_joint_names(new['joint_names'], stream.base)
+                stream.set_values_file(new['values_file'])
                 stream.set_payload(tuple(new[k] for k in PAYLOAD_PARAMS))
                 stream.set_settings(new['base_frame'], new['joint_names'], new['sync_tolerance'])
         except Exception as exc:  # refuse with the reason, never raise into rclpy
@@ -249,6 +251,13 @@ class PkmDynamicsNode(LifecycleNode):
         return SetParametersResult(successful=True)
 
     # ---- models ----------------------------------------------------------------------------
+    def _load_base(self, form):
+        """The robot's model in DynPar ``form`` (a values file of that form), never generated here,
+        loaded on the model-loading thread."""
+        p = self._p
+        return self._model_loader.submit(load_model, p['robot'], model_dir=p['model_dir'] or None,
+                                         generate=False, parameters=form).result()
+
     def _not_ready(self):
         return '' if self.stream is not None else (
             f'the node is {self.lifecycle_state}: configure it first')

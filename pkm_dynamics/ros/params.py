@@ -107,6 +107,12 @@ def _record_path(v):
     return v
 
 
+def _values_file(v):
+    if not isinstance(v, str) or any(c in v for c in '\n\r\0'):
+        raise ValueError('values_file: must be a file path string ("" = the definition\'s values)')
+    return v.strip()
+
+
 def _joint_names(v):
     if v is None:               # not set: the names of the definition
         return []
@@ -191,6 +197,11 @@ PARAMETERS = {
     'payload_inertia': Spec([0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
                             'payload inertia [xx, yy, zz, xy, xz, yz] about its CoM in frame P',
                             _payload_inertia, False),
+    'values_file': Spec('', 'values file (pkm_dynamics.values/1, e.g. from pkm-dynamics identify) '
+                        'whose dynamics parameters and friction the model uses ("" = the '
+                        'definition\'s); settable at run time: applies between two samples, a bad '
+                        'file is refused with the reason and the old values stay', _values_file,
+                        False),
     'record_path': Spec('', 'if set, record the node inputs and outputs to this new MCAP file '
                         '(an existing file is refused; rosbag2 layout)', _record_path, True),
     'allow_regeneration': Spec(False, 'serve ~/regenerate_model (off by default)',

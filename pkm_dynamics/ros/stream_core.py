@@ -7,8 +7,10 @@ stamp matcher of the pose/twist/accel triple and the counters.
 converts messages, publishes what comes back and logs the reasons.
 
 Models: the core holds exactly one Model per active model (the base model of the definition with
-the payload applied); a payload change or a regenerated base model replaces it in one attribute
-assignment. The stream keeps its own Data (warm start) and result buffer for that Model and
+the values file, if any, and the payload applied); a payload change, another values file or a
+regenerated base model replaces it in one attribute assignment, so it applies between two
+samples. A values file that cannot be applied is refused (ValuesFileError, ArtifactError) before
+anything changes. The stream keeps its own Data (warm start) and result buffer for that Model and
 renews both when the Model changes; every other caller (the evaluate service, trajectories) uses
 ``model`` with a Data of its own (``Model.create_data``), so no Data is ever shared between
 threads. The stream itself is served by up to two threads (platform/state and the triple): one
@@ -20,6 +22,8 @@ from collections import namedtuple
 
 import numpy as np
 
+from pkm_dynamics.artifact.values_file import read_values_file
+from pkm_dynamics.core.errors import ValuesFileError
 from pkm_dynamics.ros.convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
 from pkm_dynamics.ros.matcher import StampMatcher
 from pkm_dynamics.ros.stats import Stats
@@ -40,14 +44,20 @@ class InverseDynamicsStream:
     """The stream of one node between configure and cleanup (see the module docstring)."""
 
     def __init__(self, base, base_frame='base', joint_names=(), payload=NO_PAYLOAD,
-                 sync_tolerance=0.0, stats=None, matcher_capacity=200):
+                 sync_tolerance=0.0, stats=None, matcher_capacity=200, values_file='',
+                 load_base=None):
         check_joint_names(joint_names, base)
         self.stats = stats if stats is not None else Stats()
         self.base_frame = base_frame
         self._joint_names = list(joint_names)
         self._payload = payload
         self._base = base
-        self._model = base.with_payload(*payload)
+        # load_base(form): the base model of the definition in DynPar ``form`` (a values file of
+        # another form than the base's needs it; None: only files of the base's form)
+        self._load_base, self._bases = load_base, {base.info['parameter_form']: base}
+        self._values_file = values_file
+        self._valued = self._with_values_file(values_file)
+        self._model = self._valued.with_payload(*payload)
         self._work = None               # (model, data, out) of the stream thread(s)
         self._names = None              # (model, joint_names, names) of names_for
         self._lock = threading.Lock()
@@ -64,17 +74,48 @@ class InverseDynamicsStream:
         """The active Model (payload applied); callers other than the stream bring their Data."""
         return self._model
 
+    @property
+    def values_file(self):
+        """The values file the active model uses ('' = the definition's values)."""
+        return self._values_file
+
     def set_payload(self, payload):
         """Apply ``(mass, com, inertia)`` from the next sample on (one new Model)."""
         if payload != self._payload:
-            model = self._base.with_payload(*payload)
+            model = self._valued.with_payload(*payload)
             self._payload, self._model = payload, model
 
+    def set_values_file(self, path):
+        """Use the values file at ``path`` ('' = the definition's values) from the next sample on,
+        the payload kept; a file that cannot be applied raises and changes nothing."""
+        if path != self._values_file:
+            valued = self._with_values_file(path)
+            model = valued.with_payload(*self._payload)
+            self._values_file, self._valued, self._model = path, valued, model
+
+    def _with_values_file(self, path, base=None, bases=None):
+        """``base`` (default: the base model) with the values file at ``path`` ('' = as it is);
+        a file of another parameter form uses the base model of that form (``bases`` keeps them)."""
+        base = self._base if base is None else base
+        bases = self._bases if bases is None else bases
+        if not path:
+            return base
+        form = read_values_file(path, base.definition).parameter_form
+        if form not in bases:
+            if self._load_base is None:
+                raise ValuesFileError([f'parameter_form: a DynPar {form} values file needs a model '
+                                       f'generated with --parameters {form}'], path)
+            bases[form] = self._load_base(form)
+        return bases[form].with_values_file(path)
+
     def install(self, base):
-        """Switch to a new base model (regeneration), the payload kept; joint_names must fit."""
+        """Switch to a new base model (regeneration), values file and payload kept; joint_names
+        must fit, and the values file must fit the new model (else nothing changes)."""
         check_joint_names(self._joint_names, base)
-        model = base.with_payload(*self._payload)
-        self._base, self._model = base, model
+        bases = {base.info['parameter_form']: base}
+        valued = self._with_values_file(self._values_file, base, bases)
+        model = valued.with_payload(*self._payload)
+        self._base, self._bases, self._valued, self._model = base, bases, valued, model
 
     def set_settings(self, base_frame, joint_names, sync_tolerance):
         """The run-time parameters the core checks against (validated by the caller)."""

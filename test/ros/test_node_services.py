@@ -165,6 +165,8 @@ def test_parameter_validation(harness_factory):
         Parameter('robot', value='6UPS'),                                 # read-only
         Parameter('input_qos', value='best_effort'),                      # read-only and invalid
         Parameter('model_dir', value='/tmp'),                             # read-only
+        Parameter('values_file', value='/nonexistent/values.yaml'),       # no such file
+        Parameter('values_file', value='a\nb'),                            # control character
     ]
     for p in bad:
         res = n.set_parameters([p])[0]
@@ -173,6 +175,7 @@ def test_parameter_validation(harness_factory):
     # values unchanged
     assert n.get_parameter('payload_mass').value == 0.0
     assert n.get_parameter('base_frame').value == 'base'
+    assert n.get_parameter('values_file').value == ''
     good = n.set_parameters([Parameter('sync_tolerance', value=0.002),
                              Parameter('joint_names', value=['a', 'b', 'c'])])
     assert all(r.successful for r in good)

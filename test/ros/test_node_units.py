@@ -23,6 +23,7 @@ T0 = 1_700_000_000_000_000_000
     ('payload_inertia', [0.1, 0.1, 0.1, 0, 0]), ('payload_inertia', [-1, 1, 1, 0, 0, 0]),
     ('realtime_priority', -1), ('realtime_priority', 100), ('realtime_priority', 50.0),
     ('realtime_priority', True), ('cpu_dma_latency_us', -2), ('cpu_dma_latency_us', '0'),
+    ('values_file', 'a\nb'), ('values_file', 3), ('values_file', ['a.yaml']),
 ])
 def test_bad_values_refused(name, value):
     with pytest.raises(ValueError) as exc:
