@@ -311,6 +311,7 @@ def test_mujoco_under_our_efforts(robot, tmp_path):
     assert errors["perturbed"][0] > 10 * errors["as defined"][0]
 
 
+@pytest.mark.slow     # generates the DynPar 3 model of 4RUU (about a minute)
 def test_base_parameters_give_the_same_efforts():
     """DynPar 3 (base parameters, regrouped on random states with the full-frame IK) against DynPar 2."""
     with warnings.catch_warnings():

@@ -36,7 +36,7 @@ METHODS = ["constraint", "newton_euler"]
 N_STATES = 12
 RTOL = 1e-9
 GENERATION_LIMIT = 30.0          # s per method and robot (measured: 1–12 s on a loaded machine)
-FAST_CONVENTIONS = ["xyz", "zyx", "zxz"]
+FAST_CONVENTIONS = ["xyz"]   # the other eleven (a 6UPS constraint model each) run with the slow set
 
 
 def rel_err(a, b, floor=1e-9):
@@ -91,6 +91,7 @@ def test_methods_agree_with_main_model(main_models, name, method):
     assert counts["seconds"] < GENERATION_LIMIT, counts["seconds"]
 
 
+@pytest.mark.slow
 def test_operation_count_table(main_models):
     """Print robot × method op counts (τ and J) beside the main model's, for the report."""
     lines = ["", f"{'robot':6s} | {'main tau':>8s} {'main J':>6s} | {'constr tau':>10s} {'constr J':>8s} | "

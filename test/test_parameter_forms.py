@@ -21,7 +21,13 @@ ROBOT_PATHS = sorted((REPO / "config" / "robots").glob("*.yaml"))
 TEST_ROBOT_PATHS = sorted((REPO / "test" / "robots").glob("*.yaml"))
 
 
-@pytest.fixture(scope="module", params=[pytest.param(p, id=p.stem) for p in ROBOT_PATHS]
+# the planar robots keep every form's check in `make test`; the spatial ones (their DynPar 1 and 3
+# models take 20-40 s each to generate) and the structures outside config/robots run with the slow set
+FAST_ROBOTS = {"3RPR", "3RRR"}
+
+
+@pytest.fixture(scope="module", params=[pytest.param(p, id=p.stem, marks=() if p.stem in FAST_ROBOTS else pytest.mark.slow)
+                                        for p in ROBOT_PATHS]
                 + [pytest.param(p, id=p.stem, marks=pytest.mark.slow) for p in TEST_ROBOT_PATHS])
 def forms(request):
     return {form: load_model(request.param, parameters=form) for form in (1, 2, 3)}
