@@ -19,6 +19,14 @@ theta r), universal-pair flags (NT), limits (lo, hi per joint, ±inf if none), t
 cos gamma, sin gamma, cos alpha, sin alpha; pkm_core_pack_trig), so that the branch signature of
 every call evaluates only the joint angles' cos/sin.
 
+Full-frame legs (``coupling_euler``) run ``pkm_frame.c`` (pasted after the kernel, before the ABI,
+whose entry points it takes over) on another G (:func:`frame_geometry_size`, built by
+native.frame_geometry_vector): per leg R_A, a, p_K (15); the MDH rows of all NQ chain joints (6
+each), universal-pair flags (NQ), the leg joints' limits (2 NT), the home solution (NLEGS*NQ), the
+home branch signature per leg, cos/sin of the rows' constant angles (4 NQ), per leg the coupling
+rotation R_C (9, the last chain frame in frame P), elbow flags (NQ) and spherical-triple flags (NQ).
+The warm start holds all NQ chain joints per leg and B is each leg's J_B⁺ (6 NQ).
+
 Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
 after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
 NLEGS*NT*NT), which therefore contain no leg inverse of their own.
@@ -45,9 +53,32 @@ def geometry_size(n_legs, n_t):
     return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t
 
 
+def frame_geometry_size(n_legs, n_q, n_t):
+    """len(G) of full-frame legs (the G_SIZE macro of :func:`layout_defines`)."""
+    return 15 * n_legs + 6 * n_q + n_q + 2 * n_t + n_legs * n_q + n_legs + 4 * n_q + 9 * n_legs + 2 * n_q
+
+
+def frame_branch_offset(n_legs, n_q, n_t):
+    """G_BRANCH of full-frame legs."""
+    return 15 * n_legs + 6 * n_q + n_q + 2 * n_t + n_legs * n_q
+
+
+_G_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
+              "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
+              "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)"]
+_G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NQ)", "#define G_LIMITS (G_UPAIR + NQ)",
+                    "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NQ)",
+                    "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_CROT (G_TRIG + 4 * NQ)",
+                    "#define G_ELBOW (G_CROT + 9 * NLEGS)", "#define G_TRIPLE (G_ELBOW + NQ)",
+                    "#define G_SIZE (G_TRIPLE + NQ)"]
+
+
 def layout_defines(definition):
-    """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types)."""
+    """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types); for
+    full-frame legs also NQ (the chain joints the IK solves) and their G offsets."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
+    frame = definition.full_frame
+    n_q = definition.n_chain_joints
     rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
     other = [i for i in range(3) if i not in rows] or [-1]
     twist = [9 + i for i in rows] + [12 + i for i, c in enumerate(("rx", "ry", "rz")) if c in definition.platform_dof]
@@ -55,13 +86,11 @@ def layout_defines(definition):
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
         "#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)",
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
-        f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}",
-        "#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
-        "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
-        "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)",
+        f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
+        _G_FRAME_OFFSETS if frame else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
-        f"static const int JTYPE[{n_t}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_t])}}};",
+        f"static const int JTYPE[{n_q}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_q])}}};",
         f"static const int ACTIVE[{n_legs}] = {{{', '.join(str(leg.active_joint - 1) for leg in definition.legs)}}};",
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
 
@@ -104,3 +133,11 @@ def pasted_text(name):
 # pkm_evaluate_packed, pkm_evaluate_batch, pkm_home, pkm_layout: what native.py binds)
 KERNEL = pasted_text("pkm_kernel.c")
 ARTIFACT_ABI = pasted_text("pkm_abi.c")
+# the evaluator of full-frame legs (pkm_frame_* and the macros that hand the ABI its entry points)
+FRAME_KERNEL = pasted_text("pkm_frame.c")
+
+
+def kernel_text(definition):
+    """The evaluator text of a model of ``definition``: the kernel, and for full-frame legs the
+    frame evaluator after it."""
+    return KERNEL + FRAME_KERNEL if definition.full_frame else KERNEL

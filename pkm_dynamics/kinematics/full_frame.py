@@ -23,7 +23,7 @@ import numpy as np
 from pkm_dynamics.core.checks import condition_1norm
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError
 from pkm_dynamics.kinematics.chain import chain_frames, chain_transforms, frame_jacobian
-from pkm_dynamics.kinematics.ik import universal_pairs
+from pkm_dynamics.kinematics.ik import LegSolver, universal_pairs
 from pkm_dynamics.kinematics.leg_ik import IK_TOLERANCE, least_squares_step, newton
 
 AT_POINT = 1e-9           # m (relative to the chain size): an axis intersection "at B_i"
@@ -175,8 +175,7 @@ class FullFrameLegSolver:
                 if res2 < IK_TOLERANCE and self.signature(q2, jac2, frames2, point2) == self.branch:
                     kappa, pinv = self._regular(jac2)
                     return q2, kappa, [float(v) for v in pinv.ravel()]
-                raise IKError(f"leg {self.leg + 1}: the pose is reachable only in another assembly mode "
-                              f"({self.branch_names(diff)} differs from the mode of ik_seed at home)")
+                raise IKError(self.mode_message(diff))
         return q, kappa, [float(v) for v in pinv.ravel()]
 
     def branch_names(self, diff):
@@ -184,12 +183,11 @@ class FullFrameLegSolver:
                  for k in self.pairs] + [f"the spherical coupling {k + 1}-{k + 3} branch" for k in self.triples])
         return " and ".join(name for bit, name in enumerate(names) if diff & (1 << bit)) or "the branch"
 
-    def check_limits(self, q):
-        for j, lim in enumerate(self.limits):
-            if lim is not None and not lim[0] <= q[j] <= lim[1]:
-                what, unit = ("stroke", "m") if self.chain[j]["type"] == "P" else ("angle", "rad")
-                raise OutsideLimitsError(f"outside the workspace: leg {self.leg + 1} joint {j + 1} {what} "
-                                         f"{q[j]:.3g} (limits [{lim[0]:.6g}, {lim[1]:.6g}] {unit})")
+    # the messages of the coupling-point legs (the C evaluator's status codes name them too); the
+    # limits cover joints 1 .. m of the chain
+    mode_message = LegSolver.mode_message
+    check_limits = LegSolver.check_limits
+    limit_message = LegSolver.limit_message
 
     def solve_batch_inverse(self, target, q0):
         """:meth:`solve_inverse` for N states (arrays), each from its start; errors name the state."""

@@ -29,7 +29,7 @@ class Data:
 
     def __init__(self, model):
         self.home = [list(q) for q in model._home_solution]
-        self._nt = model._n_t
+        self._nt = model.definition.n_chain_joints       # the joints per leg of the warm start
         self._ws = model._native.workspace(self.home) if model._native is not None else None
         self._q = [list(q) for q in self.home]
         self.out = self._ws.out_array if self._ws is not None else np.zeros(model.out_size)

@@ -40,6 +40,7 @@ import warnings
 
 import numpy as np
 
+from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.artifact.base_parameters import base_parameter_values
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, free_axes
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError, PkmDynamicsError, StateError
@@ -124,8 +125,8 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = None if full_frame else native.geometry_vector(self._solvers, self._n_t)
-        lib, self.backend_reason = self._library(backend, len(geometry or ()), library)
+        geometry = (native.frame_geometry_vector if full_frame else native.geometry_vector)(self._solvers, self._n_t)
+        lib, self.backend_reason = self._library(backend, len(geometry), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)
         self._solvers = tuple(solvers)
@@ -142,7 +143,8 @@ class Model:
         self.base_parameters = freeze(base) if base is not None else None
         if lib is not None:
             self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
-                                                  len(self._solvers), self._n_t, self._solvers)
+                                                  len(self._solvers), self._n_t, self._solvers,
+                                                  self.definition.n_chain_joints)
         self.backend = "c" if self._native else "python"
 
     @functools.cached_property
@@ -174,13 +176,6 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
-        if self.definition.full_frame:
-            reason = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
-            if backend == "c":
-                raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
-            warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
-                          native.FallbackWarning, stacklevel=4)
-            return None, reason
         c_library = thaw(self.info.get("c_library"))        # a plain dict: the loader checks its types
         lib, reason = (library, None) if library is not None else native.load_library(self.model_path, c_library)
         reason = reason or native.layout_mismatch(lib, self.out_size, g_size)
@@ -224,13 +219,25 @@ class Model:
         if lib is None:
             sol = self._home_ik(pos, rot, seeds)
             return sol, [s.with_home(q) for s, q in zip(self._solvers, sol)], None
-        status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds)
+        branch_at = None
+        if self.definition.full_frame:      # the full start (coupling rows fitted at the seed), as _home_ik
+            seeds = [self._frame_start(i, s, pos, rot, seed) for i, (s, seed) in enumerate(zip(self._solvers, seeds))]
+            branch_at = c_kernel.frame_branch_offset(len(seeds), len(seeds[0]), self._n_t)
+        status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds,
+                                                         branch_at)
         if status:
             try:
                 native.raise_status(status, info, self._solvers)
             except PkmDynamicsError as exc:
                 raise self._home_error(max(int(info[0]), 0), exc) from None
         return sol, [s.with_home(q, b) for s, q, b in zip(self._solvers, sol, branch)], g
+
+    def _frame_start(self, i, solver, pos, rot, seed):
+        """The full start of full-frame leg ``i`` from its ``ik_seed`` (FullFrameLegSolver.start)."""
+        try:
+            return solver.start(solver.target(pos, rot), seed)
+        except PkmDynamicsError as exc:
+            raise self._home_error(i, exc) from None
 
     def _home_ik(self, pos, rot, seeds):
         """The Python home IK (see _solve_home): every leg, then the limits (the C kernel's order)."""

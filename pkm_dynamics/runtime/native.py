@@ -149,7 +149,33 @@ def geometry_vector(solvers, n_t):
     return [float(v) for v in g]
 
 
-def solve_home(lib, params, geometry, options, rotation, position, seeds):
+def frame_geometry_vector(solvers, n_t):
+    """G of full-frame legs (artifact/c_kernel.py, pkm_frame.c) from their FullFrameLegSolvers: per leg
+    R_A, a, p_K; all chain rows, universal-pair flags, the leg joints' limits, the home solution,
+    the home branch signatures, cos/sin of gamma and alpha, per leg R_C, elbow and triple flags."""
+    first = solvers[0]
+    n_q = first.n_joints
+    g = []
+    for s in solvers:
+        g += [v for row in s.base_rotation for v in row] + list(s.base_position) + list(s.coupling)
+    for row in first.chain:
+        g += [row[k] for k in ("gamma", "b", "alpha", "d", "theta", "r")]
+    g += [1.0 if k in first.pairs else 0.0 for k in range(n_q)]
+    for lim in list(first.limits)[:n_t]:
+        g += list(lim) if lim is not None else [-math.inf, math.inf]
+    for s in solvers:
+        g += list(s.home) if s.home is not None else [0.0] * n_q
+    g += [float(s.branch) if s.branch is not None else 0.0 for s in solvers]
+    for row in first.chain:
+        g += [math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])]
+    for s in solvers:
+        g += [v for row in s.rc for v in row]
+    g += [1.0 if k in first.elbows else 0.0 for k in range(n_q)]
+    g += [1.0 if k in first.triples else 0.0 for k in range(n_q)]
+    return [float(v) for v in g]
+
+
+def solve_home(lib, params, geometry, options, rotation, position, seeds, branch_at=None):
     """The home assembly mode by the library's pkm_home (the kernel's pkm_core_home: Newton from the
     seeds per leg, any leg condition, the plane check, then the limits) on a copy of ``geometry``
     (a :func:`geometry_vector`). Returns (status, info, G with the home solution, the branch
@@ -164,7 +190,8 @@ def solve_home(lib, params, geometry, options, rotation, position, seeds):
     status = lib.pkm_home(x, pos, qq, (ctypes.c_double * len(params))(*params), g, (ctypes.c_double * 5)(*options),
                           info)
     flat = qq[:]
-    branch_at = len(geometry) - 4 * n_t - n_legs          # G_BRANCH = G_SIZE - 4 NT - NLEGS (c_kernel.py)
+    if branch_at is None:
+        branch_at = len(geometry) - 4 * n_t - n_legs      # G_BRANCH = G_SIZE - 4 NT - NLEGS (c_kernel.py)
     return (status, info, g, [flat[i * n_t:(i + 1) * n_t] for i in range(n_legs)],
             [int(v) for v in g[branch_at:branch_at + n_legs]])
 
@@ -186,7 +213,7 @@ class Workspace:
         self.state = (ctypes.c_double * 24)()
         self.x = (ctypes.c_double * 21).from_buffer(self.state)
         self.pos = (ctypes.c_double * 3).from_buffer(self.state, 21 * ctypes.sizeof(ctypes.c_double))
-        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_t))(*[v for q in home for v in q])
+        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_q))(*[v for q in home for v in q])
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
@@ -196,11 +223,13 @@ class Workspace:
 
 class NativeEvaluator:
     """Immutable handle on the C evaluator of one model with one set of values. ``geometry``: G as a
-    list, or the array :func:`solve_home` wrote (taken over, not copied)."""
+    list, or the array :func:`solve_home` wrote (taken over, not copied). ``n_q``: the joints per leg
+    of the warm start (all chain joints of full-frame legs; None: ``n_t``)."""
 
-    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers):
+    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers, n_q=None):
         self.lib = lib
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
+        self.n_q = n_t if n_q is None else n_q
         self.n_out = 4 * dof + 3 * n_legs * n_t + dof * dof
         self.solvers = solvers
         self._parameter_array = (ctypes.c_double * len(params))(*params)
@@ -235,8 +264,8 @@ class NativeEvaluator:
         if failures:
             k = int(np.flatnonzero(status)[0])
             raise_status(int(status[k]), info[k], self.solvers, state=k)
-        nt = self.n_t
-        return out, [q[i * nt:(i + 1) * nt].tolist() for i in range(self.n_legs)]
+        nq = self.n_q
+        return out, [q[i * nq:(i + 1) * nq].tolist() for i in range(self.n_legs)]
 
 
 def raise_status(status, info, solvers, state=None):

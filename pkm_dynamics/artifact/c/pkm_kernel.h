@@ -44,4 +44,13 @@ static int pkm_core_solve_legs(const double *X, const double *pos, double *qq, c
 static int pkm_core_jacobian(const double *X, const double *qq, const double *bi, const double *P,
                              const double *opts, double *jac, double *jinv, double *info) PKM_KERNEL_ENTRY;
 
+/* The entry points of pkm_frame.c (full-frame legs, layout with NQ), which a model's file calls
+   through the macros at the end of that text; unused when it is compiled on its own. */
+#if defined(NQ)
+static int pkm_frame_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
+                              const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
+static int pkm_frame_home(const double *X, const double *pos, double *qq, const double *P, double *G,
+                          const double *opts, double *info) PKM_KERNEL_ENTRY;
+#endif
+
 #endif /* PKM_KERNEL_H */
