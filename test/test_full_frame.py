@@ -11,8 +11,11 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
-from pkm_dynamics.core.errors import DefinitionError
+from pkm_dynamics import load_model
+from pkm_dynamics.artifact import c_kernel
+from pkm_dynamics.core.errors import (DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,
+                                      SingularityError, StateError)
+from pkm_dynamics.runtime import native
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
@@ -93,9 +96,7 @@ def test_seed_and_angles_checked_with_key_paths():
 def robot(request):
     d = load_definition(request.param)
     g = random_gravity(np.random.default_rng(11))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator yet)
-        model = load_model(str(request.param)).with_values(gravity=list(g))
+    model = load_model(str(request.param)).with_values(gravity=list(g))      # the C evaluator (checked below)
     return request.param.stem, d, model, g
 
 
@@ -211,12 +212,95 @@ def test_batch_equals_single_states(robot):
         assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-12)
 
 
-def test_c_evaluator_refuses_and_the_numpy_fallback_says_why():
-    with pytest.raises(ArtifactError, match="full-frame legs .coupling_euler. are not supported by the C evaluator"):
-        load_model(str(SCHOENFLIES), backend="c")
-    with pytest.warns(Warning, match="using the NumPy fallback backend"):
-        model = load_model(str(SCHOENFLIES))
-    assert model.backend == "python"
+def _numpy_twin(model, path):
+    """The same artifact and values on the NumPy evaluator."""
+    return load_model(str(path), backend="python").with_values(gravity=list(model.values.gravity))
+
+
+def _agreement(a, b):
+    return max(float(np.max(np.abs(getattr(a, f) - getattr(b, f))) / max(1e-300, np.max(np.abs(getattr(b, f)))))
+               for f in ("actuator_efforts", "actuator_positions", "actuator_velocities", "platform_wrench",
+                         "leg_joint_positions", "leg_joint_velocities", "leg_joint_accelerations", "inverse_jacobian"))
+
+
+def test_c_evaluator_agrees_with_the_numpy_evaluator(robot):
+    """backend='auto' runs the C evaluator (pkm_frame.c) on full-frame legs; single states (warm-started
+    along), a batch and the terms after it agree with the NumPy evaluator to 1e-12 (the Pinocchio
+    checks above run on the C evaluator)."""
+    name, d, model, g = robot
+    slow = _numpy_twin(model, SCHOENFLIES if name == "4RUU" else HEXAPOD)
+    assert model.backend == "c" and model.backend_reason is None and slow.backend == "python"
+    assert np.allclose(model._home_solution, slow._home_solution, atol=1e-12)
+    assert [s.branch for s in model._solvers] == [s.branch for s in slow._solvers]
+    states = _states(d, d.values(gravity=g), n=6, seed=21)
+    fast_data, slow_data = model.create_data(), slow.create_data()
+    worst, singles = 0.0, []
+    for s in states:
+        x = (s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
+        singles.append(slow.inverse_dynamics(*x, data=slow_data))
+        worst = max(worst, _agreement(model.inverse_dynamics(*x, data=fast_data), singles[-1]))
+    assert np.allclose(np.concatenate(fast_data.q), np.concatenate(slow_data.q), atol=1e-12)
+    # the C batch warm-starts each state from the previous one, as these single states did
+    stack = [np.array([s[k] for s in states]) for k in ("position", "quaternion", "v", "w", "a", "dw")]
+    batch = model.inverse_dynamics(*stack, data=model.create_data())
+    for k, one in enumerate(singles):
+        worst = max(worst, _agreement(type(one)(**{f: getattr(batch, f)[k] for f in one.__dataclass_fields__}), one))
+    terms = [t.dynamics_terms(stack[0][0], stack[1][0], stack[2][0], stack[3][0], data=dd)
+             for t, dd in ((model, fast_data), (slow, slow_data))]       # the Python IK from the C warm start
+    for ours, theirs in zip(*terms):
+        assert np.allclose(ours, theirs, rtol=1e-12, atol=1e-12)
+    print(f"\n{name}: C against NumPy evaluator: max relative deviation {worst:.2e}")
+    assert worst < 1e-12
+
+
+def _errors(models, call):
+    """(type, message) of the error ``call(model)`` raises on each model."""
+    out = []
+    for m in models:
+        with pytest.raises(PkmDynamicsError) as exc:
+            call(m)
+        out.append((type(exc.value), str(exc.value)))
+    return out
+
+
+def test_c_evaluator_errors_are_those_of_the_numpy_evaluator(tmp_path):
+    """IK failure, another assembly mode, a singular leg frame Jacobian, the joint limits and a
+    non-finite input: the same exception and reason from both evaluators (4-RUU)."""
+    fast = load_model(str(SCHOENFLIES))
+    slow = load_model(str(SCHOENFLIES), backend="python")
+    home = (fast.home_position, fast.home_quaternion, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3))
+    far = (fast.home_position + [0.0, 0.0, -1.0],) + home[1:]
+    (t1, m1), (t2, m2) = _errors((fast, slow), lambda m: m.inverse_dynamics(*far))
+    assert t1 is t2 is IKError and "leg 1: inverse kinematics did not converge" in m1 and "did not converge" in m2
+    (t1, m1), (t2, m2) = _errors((fast, slow), lambda m: m.inverse_dynamics(*((home[0] * 1e200,) + home[1:])))
+    assert t1 is t2 is StateError and "non-finite" in m1 and "non-finite" in m2
+    stiff = [load_model(str(SCHOENFLIES), backend=b, max_condition=1.5) for b in ("c", "python")]
+    (t1, m1), (t2, m2) = _errors(stiff, lambda m: m.inverse_dynamics(*home))
+    assert t1 is t2 is SingularityError and m1.startswith("leg 1: leg ") and m2.startswith("leg 1: leg frame Jacobian")
+    # another assembly mode: the home branch of leg 1 flipped (the elbow bit), in G and in the solver
+    flipped = fast._native.solvers[0].with_home(fast._native.solvers[0].home, fast._native.solvers[0].branch ^ 1)
+    g = list(fast._native._g)
+    g[c_kernel.frame_branch_offset(4, 5, 4)] = float(flipped.branch)
+    other = native.NativeEvaluator(fast._native.lib, fast._params, g, fast._options(), 4, 4, 4,
+                                   (flipped,) + fast._solvers[1:], 5)
+    ws = other.workspace(fast._home_solution)
+    native.pack_state(ws.state, 0, *np.eye(3).ravel(), *np.zeros(12), *fast.home_position)
+    with pytest.raises(IKError) as exc:
+        other.evaluate(ws)
+    target = flipped.target(fast.home_position, np.eye(3))
+    with pytest.raises(IKError) as py_exc:
+        flipped.solve(target, flipped.home)
+    assert str(exc.value) == str(py_exc.value) and "the elbow 1-2 differs" in str(exc.value)
+    # joint 2 limited around home: a state 2 cm away leaves it
+    data = _data()
+    q2 = [q[1] for q in fast._home_solution]
+    data["chain"][1]["limits"] = [min(q2) - 0.01, max(q2) + 0.01]
+    path = tmp_path / "4RUU.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    limited = [load_model(str(path), backend=b) for b in ("c", "python")]
+    moved = (fast.home_position + [0.02, 0.0, 0.0],) + home[1:]
+    (t1, m1), (t2, m2) = _errors(limited, lambda m: m.inverse_dynamics(*moved))
+    assert t1 is t2 is OutsideLimitsError and m1 == m2 and "joint 2 angle" in m1, (m1, m2)
 
 
 def test_the_assembly_mode_of_ik_seed_is_kept():
@@ -232,6 +316,10 @@ def test_the_assembly_mode_of_ik_seed_is_kept():
     other[1] = -home[1]          # the mirrored elbow of the planar R-R part
     q, _ = solver.solve(target, other)
     assert np.allclose(q, home, atol=1e-9)
+    data = model.create_data()          # the C evaluator (pkm_frame.c) from the same start
+    data.q = [other] + data.q[1:]
+    r = model.inverse_dynamics(model.home_position, model.home_quaternion, data=data)
+    assert model.backend == "c" and np.allclose(r.leg_joint_positions[0], home[:4], atol=1e-9)
     assert solver.elbows == [0] and solver.pairs == [1]         # the planar R-R elbow, the lower cross
     flipped = copy.copy(solver)
     flipped.branch = solver.branch ^ 1
