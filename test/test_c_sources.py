@@ -60,6 +60,27 @@ def test_kernel_compiles_alone_without_warnings(name, robot, tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
 
 
+FULL_FRAME = REPO / "test" / "robots" / "full_frame"
+
+
+@pytest.mark.parametrize("robot", ["4RUU", "6RRRRRR"])
+def test_frame_evaluator_compiles_alone_without_warnings(robot, tmp_path):
+    """pkm_frame.c (full-frame legs) with the kernel it follows, for the layout of both full-frame
+    test robots; other robots' evaluator text stays the kernel alone."""
+    definition = load_definition(FULL_FRAME / f"{robot}.yaml")
+    assert "#define NQ " in c_kernel.layout_defines(definition)
+    proc = compile_alone("pkm_frame.c", c_kernel.layout_defines(definition), tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert c_kernel.kernel_text(definition) == c_kernel.KERNEL + c_kernel.FRAME_KERNEL
+    plain = load_definition(REPO / "config" / "robots" / "6UPS.yaml")
+    assert c_kernel.kernel_text(plain) == c_kernel.KERNEL and "NQ" not in c_kernel.layout_defines(plain)
+
+
+def test_frame_evaluator_needs_its_layout(tmp_path):
+    proc = compile_alone("pkm_frame.c", c_kernel.layout_defines(outside_definition()), tmp_path)
+    assert proc.returncode != 0 and "define the full-frame layout" in proc.stderr, proc.stderr[-2000:]
+
+
 def test_kernel_alone_needs_the_layout(tmp_path):
     """pkm_kernel.h stops with a clear error when the layout is missing (not a cascade of errors)."""
     proc = compile_alone("pkm_kernel.c", "/* no layout */\n", tmp_path)
@@ -67,7 +88,8 @@ def test_kernel_alone_needs_the_layout(tmp_path):
 
 
 def test_model_file_holds_the_text_after_the_include_line():
-    for name, pasted in (("pkm_kernel.c", c_kernel.KERNEL), ("pkm_abi.c", c_kernel.ARTIFACT_ABI)):
+    for name, pasted in (("pkm_kernel.c", c_kernel.KERNEL), ("pkm_abi.c", c_kernel.ARTIFACT_ABI),
+                         ("pkm_frame.c", c_kernel.FRAME_KERNEL)):
         text = (KERNEL_DIR / name).read_text()
         assert text.endswith(pasted) and "#include" not in pasted, name
         include = '#include "pkm_kernel.h"' if name == "pkm_kernel.c" else '#include "pkm_kernel.c"'
@@ -96,7 +118,7 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(lib)], cwd=src,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c"):
+    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_frame.c"):
         assert (lib / "pkm_dynamics" / "artifact" / "c" / name).is_file(), name
     for name in EXPORT_TEMPLATES:
         assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name
