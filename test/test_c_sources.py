@@ -71,7 +71,8 @@ def test_frame_evaluator_compiles_alone_without_warnings(robot, tmp_path):
     assert "#define NQ " in c_kernel.layout_defines(definition)
     proc = compile_alone("pkm_frame.c", c_kernel.layout_defines(definition), tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert c_kernel.kernel_text(definition) == c_kernel.KERNEL + c_kernel.FRAME_KERNEL
+    text = c_kernel.kernel_text(definition)
+    assert c_kernel.KERNEL in text and text.endswith(c_kernel.FRAME_KERNEL)
     plain = load_definition(REPO / "config" / "robots" / "6UPS.yaml")
     assert c_kernel.kernel_text(plain) == c_kernel.KERNEL and "NQ" not in c_kernel.layout_defines(plain)
 

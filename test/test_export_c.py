@@ -58,6 +58,8 @@ def robot_path(robot, tmp_dir):
         path = Path(tmp_dir) / "RPR_plain.yaml"
         path.write_text(text)
         return path
+    if robot == "4RUU":         # full-frame legs (coupling_euler): artifact/c/pkm_frame.c
+        return HERE / "robots" / "full_frame" / "4RUU.yaml"
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 
@@ -72,7 +74,7 @@ class Built:
         self.name = robot
         self.parameters = parameters
         self.dir = export(self.path, "c", self.root / "export", parameters=parameters)
-        self.prefix = f"pkm_{self.name}"
+        self.prefix = next((self.dir / "src").glob("pkm_*.c")).stem       # pkm_<the definition's name>
         inc = ["-I", str(self.dir / "include")]
         self.obj = self.root / "lib.o"
         cc(*STRICT, "-O2", *inc, "-c", self.dir / "src" / f"{self.prefix}.c", "-o", self.obj)
@@ -245,8 +247,9 @@ def test_default_values_are_the_runtime_parameter_vector_and_setters_match(built
             python_stream(model.with_values(gravity=gravity), rows), "set_gravity")
 
 
-def test_dynamics_terms_regressor_jacobian_match(built):
-    b = built("3RRR")
+@pytest.mark.parametrize("robot", ["3RRR", "4RUU"])
+def test_dynamics_terms_regressor_jacobian_match(built, robot):
+    b = built(robot)
     model = load_model(b.path)
     rows = good_rows(model, 12)
     out = b.run(b.driver, ["terms"], lines_of(rows))
@@ -266,6 +269,24 @@ def test_dynamics_terms_regressor_jacobian_match(built):
                                                        for a in model.platform_dof]]
         assert np.allclose(terms[:n * n].reshape(n, n) @ sdd + terms[n * n:n * n + n] + terms[n * n + n:],
                            res.platform_wrench, atol=1e-10)
+
+
+def test_full_frame_legs_agree_with_the_library_and_the_reference(built, tmp_path):
+    """4-RUU (full-frame legs): the strict-C99 export's eval tool against the Python model (its C
+    library) and the Pinocchio reference; then after values_update (the home IK in C from the
+    exported full start), with other gravity and with another rod length (set_constant: home
+    solved again)."""
+    check_eval(built, "4RUU", tmp_path)
+    b = built("4RUU")
+    model = load_model(b.path)
+    rows = good_rows(model, 12)
+    compare(b.run(b.driver, ["update"], lines_of(rows)), python_stream(model, rows), "4RUU after values_update")
+    gravity = [1.2, -2.5, -9.1]
+    compare(b.run(b.driver, ["gravity", *gravity], lines_of(rows)),
+            python_stream(model.with_values(gravity=gravity), rows), "4RUU set_gravity")
+    index = list(model.definition.constants).index("l2")
+    compare(b.run(b.driver, ["constants", index, 0.305], lines_of(rows)),
+            python_stream(model.with_values(constants={"l2": 0.305}), rows), "4RUU set_constant l2")
 
 
 def test_two_threads_with_separate_workspaces_are_bit_identical(built):

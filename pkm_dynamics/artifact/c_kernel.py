@@ -137,7 +137,13 @@ ARTIFACT_ABI = pasted_text("pkm_abi.c")
 FRAME_KERNEL = pasted_text("pkm_frame.c")
 
 
+# around the kernel in a model of full-frame legs, whose coupling-point entry points it does not call
+_UNUSED_ON = ('#if defined(__GNUC__)\n#pragma GCC diagnostic push\n#pragma GCC diagnostic ignored "-Wunused-function"\n'
+              '#endif\n')
+_UNUSED_OFF = "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
+
+
 def kernel_text(definition):
     """The evaluator text of a model of ``definition``: the kernel, and for full-frame legs the
-    frame evaluator after it."""
-    return KERNEL + FRAME_KERNEL if definition.full_frame else KERNEL
+    frame evaluator after it (the kernel's own entry points unused there, and not warned about)."""
+    return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL if definition.full_frame else KERNEL

@@ -1,6 +1,7 @@
 """Exports of a generated model for use outside Python (a later stage than the runtime).
 
-- ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (artifact/c/pkm_kernel.c);
+- ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (artifact/c/pkm_kernel.c,
+  and pkm_frame.c for full-frame legs);
 - ``matlab``: MATLAB/Octave functions (matlab.py);
 - ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.export.mjcf.export_mjcf`.
 
@@ -29,11 +30,11 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
         return _export_mjcf(robot, out)
 
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
-    if src.definition.full_frame:       # the exports run the C evaluator's coupling-point IK
-        raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
-                          "supported yet (the evaluator's IK solves the coupling point only)")
     if lang == "c":
         return write_project(src, out)
+    if src.definition.full_frame:       # the MATLAB functions run the coupling-point IK only
+        raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
+                          "supported yet (its IK solves the coupling point only)")
 
     return write_functions(src, out)
 

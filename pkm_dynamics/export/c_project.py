@@ -27,7 +27,7 @@ from pkm_dynamics.export.output import write_files
 from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
                                         universal_pairs)
 from pkm_dynamics.runtime.model import MAX_CONDITION
-from pkm_dynamics.runtime.native import geometry_vector
+from pkm_dynamics.runtime.native import frame_geometry_vector, geometry_vector
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the
@@ -57,7 +57,7 @@ def header(src):
         (f"{p}_GENERATOR_VERSION", f'"{__version__}"'), (f"{p}_PARAMETER_FORM", str(form)),
         (f"{p}_DOF", str(d.dof)), (f"{p}_N_ACTUATORS", str(len(d.legs))), (f"{p}_N_LEGS", str(len(d.legs))),
         (f"{p}_N_LEG_JOINTS", str(d.n_leg_joints)), (f"{p}_N_CONSTANTS", str(len(consts))),
-        (f"{p}_N_GEOMETRY", str(c_kernel.geometry_size(len(d.legs), d.n_leg_joints))),
+        (f"{p}_N_GEOMETRY", str(_geometry_size(d))),
         (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
         (f"{p}_N_PARAMETERS", str(len(info["parameters"]))),
         (f"{p}_N_REGRESSOR", str(len(info["regressor_parameters"]))), (f"{p}_N_STATUS", str(len(status_names()))),
@@ -67,6 +67,8 @@ def header(src):
         (f"{p}_CHAIN_NAMES", _strings(chain or [""])), (f"{p}_PARAMETER_NAMES", _strings(info["parameters"])),
         (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
     ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
+    if d.full_frame:        # the IK's joints per leg: the whole chain (ik_seed, the workspace)
+        macros.insert(9, (f"{p}_N_IK_JOINTS", str(d.n_chain_joints)))
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
     body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
@@ -76,7 +78,22 @@ def header(src):
                              for c, v in d.constants.items()) or "    double unused_;   /* no constants */"
     return fill("pkm_X.h", d, {
         "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
-        "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields})
+        "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields,
+        "IK_JOINTS": _ik_joints(d),
+        "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), row-major */"
+                     if d.full_frame else ""})
+
+
+def _ik_joints(d):
+    """The macro of the IK's joints per leg (the leg joints, or every chain joint of full-frame legs)."""
+    return prefix(d).upper() + ("_N_IK_JOINTS" if d.full_frame else "_N_LEG_JOINTS")
+
+
+def _geometry_size(d):
+    n_legs = len(d.legs)
+    if d.full_frame:
+        return c_kernel.frame_geometry_size(n_legs, d.n_chain_joints, d.n_leg_joints)
+    return c_kernel.geometry_size(n_legs, d.n_leg_joints)
 
 
 def _pack(src):
@@ -97,17 +114,26 @@ def _pack(src):
 
 
 def _pack_chain(src):
-    """G's MDH rows (expression entries from v->chain, literals otherwise) and universal-pair flags.
+    """G's MDH rows (expression entries from v->chain, literals otherwise) and universal-pair flags;
+    for full-frame legs all chain rows, the legs' coupling rotations and the elbow and triple flags.
 
-    The pairs are found at export time from the default values (ik.universal_pairs): whether two
-    axes intersect is fixed by the structure's literal entries in every robot we know of."""
-    d, n_t = src.definition, src.definition.n_leg_joints
+    The pairs (elbows, triples) are found at export time from the default values
+    (ik.universal_pairs, full_frame.py): whether two axes intersect is fixed by the structure's
+    literal entries in every robot we know of."""
+    d = src.definition
+    n_rows = d.n_chain_joints
     where = {e: f"v->chain[{j}]" for j, e in enumerate(d.chain_value_entries())}
-    rows = src.values.chain[:n_t]
+    rows = src.values.chain[:n_rows]
     lines = [f"    G[G_CHAIN + {6 * i + k}] = {where.get((i, key)) or c_number(rows[i][key])};"
-             for i in range(n_t) for k, key in enumerate(MDH_KEYS)]
-    pairs = universal_pairs([dict(r) for r in rows])
-    lines += [f"    G[G_UPAIR + {k}] = {1.0 if k in pairs else 0.0};" for k in range(n_t)]
+             for i in range(n_rows) for k, key in enumerate(MDH_KEYS)]
+    if not d.full_frame:
+        pairs = universal_pairs([dict(r) for r in rows])
+        return "\n".join(lines + [f"    G[G_UPAIR + {k}] = {1.0 if k in pairs else 0.0};" for k in range(n_rows)])
+    solver = src.model._solvers[0]
+    for offset, flagged in (("G_UPAIR", solver.pairs), ("G_ELBOW", solver.elbows), ("G_TRIPLE", solver.triples)):
+        lines += [f"    G[{offset} + {k}] = {1.0 if k in flagged else 0.0};" for k in range(n_rows)]
+    lines.append("    for (i = 0; i < NLEGS; i++)\n"
+                 "        for (k = 0; k < 9; k++) G[G_CROT + 9 * i + k] = v->legs[i].coupling_rotation[k];")
     return "\n".join(lines)
 
 
@@ -156,6 +182,9 @@ def _evaluate(src):
                      f"        pkm_X_euler_matrix(euler, v->legs[{i}].base_rotation);\n    }}")
         lines += [f"    v->legs[{i}].base_position[{k}] = {e(x)};" for k, x in enumerate(leg.base_position)]
         lines += [f"    v->legs[{i}].coupling[{k}] = {e(x)};" for k, x in enumerate(leg.coupling)]
+        if leg.coupling_euler is not None:
+            lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.coupling_euler) + "};\n"
+                         f"        pkm_X_euler_matrix(euler, v->legs[{i}].coupling_rotation);\n    }}")
     lines += [f"    v->joint_limits[{i}][{k}] = {e(x)};" for i, j in enumerate(d.chain[:d.n_leg_joints])
               if j.limits is not None for k, x in enumerate(j.limits)]
     lines += [f"    v->home_position[{k}] = {e(x)};" for k, x in enumerate(d.home_position)]
@@ -176,14 +205,14 @@ def _defaults(src):
     chain = arr([v.chain[i][k] for i, k in d.chain_value_entries()] or [0.0])
     links = "{" + ", ".join(arr([num[n] for n in body_names(k, form)]) for k in range(1, d.n_leg_joints + 1)) + "}"
     platform = arr([num[n] for n in body_names("P", form)])
-    legs = "{" + ", ".join("{" + ", ".join([arr(lg.base_rotation.ravel()), arr(lg.base_position), arr(lg.coupling),
-                                            arr(lg.ik_seed)]) + "}" for lg in v.legs) + "}"
+    legs = "{" + ", ".join("{" + ", ".join(_leg_defaults(src, i, arr)) + "}" for i in range(len(v.legs))) + "}"
     n_t = d.n_leg_joints
     lims = list(v.limits or ())[:n_t] + [None] * n_t
     limits = "{" + ", ".join("{" + ", ".join(_limit_number(x) for x in (lim or (-math.inf, math.inf))) + "}"
                              for lim in lims[:n_t]) + "}"
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
-    geometry = "{" + ", ".join(_limit_number(x) for x in geometry_vector(src.model._solvers, n_t)) + "}"
+    pack = frame_geometry_vector if d.full_frame else geometry_vector
+    geometry = "{" + ", ".join(_limit_number(x) for x in pack(src.model._solvers, n_t)) + "}"
     macros = _default_option_macros("PKM_X")
     options = "{" + ", ".join(macros) + "}"
     packed_options = "{" + ", ".join(macros[:5]) + "}"
@@ -191,6 +220,19 @@ def _defaults(src):
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
              arr(src.parameters), geometry, packed_options, "1"]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
+
+
+def _leg_defaults(src, i, arr):
+    """The initializer fields of leg ``i``. The ik_seed of full-frame legs is the full start of
+    every chain joint (FullFrameLegSolver.start at the default values: the coupling rows fitted at
+    the seed), which values_update solves home from."""
+    lg = src.values.legs[i]
+    fields_ = [arr(lg.base_rotation.ravel()), arr(lg.base_position), arr(lg.coupling)]
+    if not src.definition.full_frame:
+        return fields_ + [arr(lg.ik_seed)]
+    solver = src.model._solvers[i]
+    start = solver.start(solver.target(src.values.home_position, src.values.home_rotation), lg.ik_seed)
+    return fields_ + [arr(start), arr(lg.coupling_rotation.ravel())]
 
 
 def _default_option_macros(p):
@@ -206,7 +248,9 @@ def source(src):
     free = set(d.platform_dof)
     pieces = {
         "VERSION": __version__, "ROBOT": d.name, "STRUCTURE": src.info["structure_sha256"],
-        "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions), "KERNEL": c_kernel.KERNEL,
+        "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions),
+        "KERNEL": c_kernel.kernel_text(d), "IK_JOINTS": _ik_joints(d), "NQ": "NQ" if d.full_frame else "NT",
+        "BI": "NLEGS * 6 * NQ" if d.full_frame else "NLEGS * NT * NT", "TERMS_B": "bi, " if d.full_frame else "",
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,

@@ -310,6 +310,23 @@ static int pkm_frame_home(const double *X, const double *pos, double *qq, const 
     return pkm_frame_check_limits(qq, G, ql, info);
 }
 
+/* Every leg from the warm start qq (NLEGS * NQ, overwritten), then the joint limits: 0 or the
+   status; bi (NLEGS * 6 * NQ) gets the legs' J_B^+ (pkm_core_solve_legs' contract; the export's
+   terms, regressor and J_s^qa calls). */
+static int pkm_frame_solve_legs(const double *X, const double *pos, double *qq, const double *P, const double *G,
+                                const double *opts, double *info, double *bi)
+{
+    double ql[NLEGS * NT];
+    int i, status;
+    (void)P;
+    for (i = 0; i < NLEGS; i++) {
+        status = pkm_frame_leg_solve(i, X, pos, qq + i * NQ, G, opts, info, bi + i * 6 * NQ);
+        if (status) return status;
+    }
+    info[0] = -1.0;
+    return pkm_frame_check_limits(qq, G, ql, info);
+}
+
 /* One state (pkm_core_evaluate's contract; Q: NLEGS * NQ chain joints, out's q: the leg joints
    1..NT of each leg): the legs, tau_s, J_s^qa with its condition, the limits, tau_a = J^-T tau_s. */
 static int pkm_frame_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
@@ -350,3 +367,4 @@ static int pkm_frame_evaluate(const double *X, const double *pos, double *Q, con
 /* What follows (the artifact's ABI) calls the kernel's entry points by name: these are theirs here. */
 #define pkm_core_evaluate pkm_frame_evaluate
 #define pkm_core_home pkm_frame_home
+#define pkm_core_solve_legs pkm_frame_solve_legs

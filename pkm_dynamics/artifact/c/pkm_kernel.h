@@ -51,6 +51,8 @@ static int pkm_frame_evaluate(const double *X, const double *pos, double *Q, con
                               const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
 static int pkm_frame_home(const double *X, const double *pos, double *qq, const double *P, double *G,
                           const double *opts, double *info) PKM_KERNEL_ENTRY;
+static int pkm_frame_solve_legs(const double *X, const double *pos, double *qq, const double *P, const double *G,
+                                const double *opts, double *info, double *bi) PKM_KERNEL_ENTRY;
 #endif
 
 #endif /* PKM_KERNEL_H */

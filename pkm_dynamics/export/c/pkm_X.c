@@ -104,13 +104,13 @@ static int pkm_X_values_finite(const pkm_X_values *v)
     for (i = 0; i < PKM_X_N_LEG_JOINTS; i++) if (!pkm_X_body_finite(&v->links[i])) return 0;
     for (i = 0; i < PKM_X_N_LEGS; i++)
         if (!pkm_X_finite(v->legs[i].base_rotation, 9) || !pkm_X_finite(v->legs[i].base_position, 3)
-            || !pkm_X_finite(v->legs[i].coupling, 3) || !pkm_X_finite(v->legs[i].ik_seed, PKM_X_N_LEG_JOINTS)) return 0;
+            || !pkm_X_finite(v->legs[i].coupling, 3) || !pkm_X_finite(v->legs[i].ik_seed, @IK_JOINTS@)) return 0;
     return 1;
 }
 
 pkm_X_status pkm_X_values_update(pkm_X_values *v)
 {
-    double platform[10], *P, *G, X[21] = {0.0}, qq[NLEGS * NT], info[NINFO] = {0.0};
+    double platform[10], *P, *G, X[21] = {0.0}, qq[NLEGS * @NQ@], info[NINFO] = {0.0};
     int i, k, st;
     if (!v) return PKM_X_INVALID_ARGUMENT;
     v->ready = 0;
@@ -125,7 +125,7 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
     for (i = 0; i < PKM_X_N_LEGS; i++) {
         for (k = 0; k < 9; k++) G[15 * i + k] = v->legs[i].base_rotation[k];
         for (k = 0; k < 3; k++) { G[15 * i + 9 + k] = v->legs[i].base_position[k]; G[15 * i + 12 + k] = v->legs[i].coupling[k]; }
-        for (k = 0; k < NT; k++) qq[i * NT + k] = v->legs[i].ik_seed[k];
+        for (k = 0; k < @NQ@; k++) qq[i * @NQ@ + k] = v->legs[i].ik_seed[k];
     }
 @PACK_CHAIN@
     for (k = 0; k < NT; k++) {
@@ -312,13 +312,13 @@ static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, cons
 pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                   double *mass_matrix, double *coriolis, double *gravity)
 {
-    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT], out[DOF * DOF + 2 * DOF];
+    double X[21], qq[NLEGS * @NQ@], bi[@BI@], out[DOF * DOF + 2 * DOF];
     int st, k;
     if (!mass_matrix || !coriolis || !gravity) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
     for (k = 15; k < 21; k++) X[k] = 0.0;
-    dynamics_terms(X, qq, v->packed_parameters, out);
+    dynamics_terms(X, qq, @TERMS_B@v->packed_parameters, out);
     if (!pkm_X_finite(out, DOF * DOF + 2 * DOF)) return PKM_X_NONFINITE_RESULT;
     memcpy(mass_matrix, out, sizeof(double) * DOF * DOF);
     memcpy(coriolis, out + DOF * DOF, sizeof(double) * DOF);
@@ -328,19 +328,19 @@ pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, co
 
 pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *y)
 {
-    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT];
+    double X[21], qq[NLEGS * @NQ@], bi[@BI@];
     int st;
     if (!y) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
-    regressor(X, qq, v->packed_parameters, y);
+    regressor(X, qq, @TERMS_B@v->packed_parameters, y);
     return pkm_X_finite(y, DOF * PKM_X_N_REGRESSOR) ? PKM_X_OK : PKM_X_NONFINITE_RESULT;
 }
 
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian)
 {
-    double X[21], qq[NLEGS * NT], bi[NLEGS * NT * NT], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
+    double X[21], qq[NLEGS * @NQ@], bi[@BI@], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st;
     if (!jacobian) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);

@@ -63,7 +63,7 @@ typedef struct pkm_X_leg {
     double base_rotation[9];
     double base_position[3];
     double coupling[3];
-    double ik_seed[PKM_X_N_LEG_JOINTS];   /* assembly mode: IK start at home (values_update) */
+    double ik_seed[@IK_JOINTS@];   /* assembly mode: IK start at home (values_update) */@LEG_FRAME@
 } pkm_X_leg;
 
 /* Numerical settings. The defaults are the Python runtime's (kinematics/ik.py, runtime/model.py,
@@ -134,8 +134,8 @@ typedef struct pkm_X_result {
 
 /* Per-caller workspace: the IK warm start. One per thread / stream; no sharing. */
 typedef struct pkm_X_workspace {
-    double q[PKM_X_N_LEGS * PKM_X_N_LEG_JOINTS];       /* last IK solution (warm start) */
-    double q_home[PKM_X_N_LEGS * PKM_X_N_LEG_JOINTS];  /* solution at home (reset target) */
+    double q[PKM_X_N_LEGS * @IK_JOINTS@];       /* last IK solution (warm start) */
+    double q_home[PKM_X_N_LEGS * @IK_JOINTS@];  /* solution at home (reset target) */
     int initialised;
 } pkm_X_workspace;
 
