@@ -65,14 +65,15 @@ def run_octave(out, script):
     return proc.stdout.splitlines()
 
 
-def check_robot(robot, tmp_path):
-    path = REPO / "config" / "robots" / f"{robot}.yaml"
+def check_robot(robot, tmp_path, path=None, n_states=15):
+    """The Octave results along a trajectory against the Python model; returns (model, rows, lines)."""
+    path = path or REPO / "config" / "robots" / f"{robot}.yaml"
     out = export(path, "matlab", tmp_path)
     model = load_model(path)
-    rows = rows_of(model)
+    rows = rows_of(model, n_states)
     data = tmp_path / "states.txt"
     np.savetxt(data, np.array(rows), fmt="%.17g")
-    p = f"pkm_{robot}"
+    p = f"pkm_{model.name}"
     lines = run_octave(out, f"""
 v = {p}_default_values(); S = load('{data}'); q = v.q_home;
 for k = 1:rows(S)
@@ -96,6 +97,22 @@ end""")
         assert np.max(np.abs(tau_s - res.platform_wrench)) <= TOL * scale
         assert np.allclose(jac.reshape(n, n), res.inverse_jacobian, rtol=0, atol=1e-12)
         assert np.allclose(y.reshape(n, -1) @ p_vec, res.platform_wrench, atol=1e-10)   # τ_s = Y p
+    return model, rows, lines
+
+
+def test_octave_matches_python_model_full_frame_legs(octave, tmp_path):
+    """4-RUU (coupling_euler): the Octave Gauss-Newton on the last frame against the Python model
+    and, at every state, against the independent Pinocchio reference."""
+    from pkm_reference.pinocchio_reference import ReferenceModel
+
+    model, rows, lines = check_robot("4RUU", tmp_path, REPO / "test" / "robots" / "full_frame" / "4RUU.yaml",
+                                    n_states=6)
+    ref = ReferenceModel(model.definition, model.values)
+    n = model.dof
+    for r, line in zip(rows, lines):
+        tau_a = np.array([float(x) for x in line.split()[1:1 + n]])
+        want = ref.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])["actuator_efforts"]
+        assert np.max(np.abs(tau_a - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
 
 
 def test_octave_matches_python_model_3rrr(octave, tmp_path):

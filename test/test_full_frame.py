@@ -327,15 +327,9 @@ def test_the_assembly_mode_of_ik_seed_is_kept():
         flipped.solve(target, home)
 
 
-def test_exports_that_do_not_handle_them_refuse(tmp_path):
-    from pkm_dynamics.export import ExportError, export
+def test_mjcf_refuses_a_universal_coupling():
     from pkm_dynamics.export.mjcf import mjcf_text
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for lang in ("c", "matlab"):
-            with pytest.raises(ExportError, match="full-frame legs"):
-                export(str(SCHOENFLIES), lang, tmp_path / lang)
     data = _data()
     data["chain"].append({"type": "R", "alpha": "pi/2"})     # a universal coupling (rows 5, 6)
     for leg in data["legs"]:

@@ -32,9 +32,6 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
     if lang == "c":
         return write_project(src, out)
-    if src.definition.full_frame:       # the MATLAB functions run the coupling-point IK only
-        raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
-                          "supported yet (its IK solves the coupling point only)")
 
     return write_functions(src, out)
 

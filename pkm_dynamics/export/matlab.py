@@ -7,7 +7,8 @@
     [J, status] = pkm_<name>_inverse_jacobian(v, position, quaternion, q0)
     [Y, status] = pkm_<name>_regressor(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
 
-Status codes are the C library's (v.status_names). The generated straight-line functions
+Status codes are the C library's (v.status_names). Full-frame legs (``coupling_euler``): q and q0
+hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the last frame. The generated straight-line functions
 (``pkm_<name>_gen_*.m``) are translated from the artifact's module (matlab_code.py).
 """
 
@@ -55,7 +56,19 @@ def default_values(src):
         f"v.active = {_row([lg.active_joint for lg in d.legs])};",
         f"v.actuator_names = {_cell(d.actuator_names)};",
         f"v.status_names = {_cell(status_names())};",
-    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + ["end", ""])
+    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + _frame_values(src) + ["end", ""])
+
+
+def _frame_values(src):
+    """The values the IK of full-frame legs needs: every chain row (MDH gamma b alpha d theta r at the
+    default values), joint types (0 R, 1 P), each leg's coupling rotation R_C (row-major)."""
+    d, v = src.definition, src.values
+    if not d.full_frame:
+        return []
+    rows = ";\n    ".join(_row([r[k] for k in ("gamma", "b", "alpha", "d", "theta", "r")]) for r in v.chain)
+    rc = ";\n    ".join(_row(lg.coupling_rotation.ravel()) for lg in v.legs)
+    return [f"v.n_ik_joints = {d.n_chain_joints};", f"v.chain = [{rows}];",
+            f"v.jtype = {_row([1.0 if j.type == 'P' else 0.0 for j in d.chain])};", f"v.coupling_rotation = [{rc}];"]
 
 
 STATE = r"""function [X, pos, status] = pkm_X_state(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc)
@@ -180,15 +193,86 @@ end
 """
 
 
+FRAME_SOLVE_LEGS = r"""function [q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0)
+% Leg IK of full-frame legs (coupling_euler): Gauss-Newton on the 6 rows [x_B(q) - x_B*; log(R* R(q)')]
+% (frame 0) from q0 (n_legs x n_ik_joints: every chain joint) with least-squares steps, then the checks:
+% status 1 no convergence, 3 leg frame Jacobian rank-deficient or ill-conditioned, 5 a first residual
+% that is not finite. info = [leg, value]. bi (n_legs x 6 n_ik_joints): per leg J_B^+ row-major, the
+% argument B of the generated functions. On failure q is q0 (the warm start stays where it was).
+o = v.options; n = v.n_ik_joints; q = q0; qs = q0; status = 0; info = [0, 0];
+bi = NaN(v.n_legs, 6 * n); bs = bi;
+R = [X(1:3); X(4:6); X(7:9)];
+for i = 1:v.n_legs
+  g = v.geometry(i, :); ra = [g(1:3); g(4:6); g(7:9)]; a = g(10:12)'; p = g(13:15)';
+  tp = pos(:) + R * p; tr = R * reshape(v.coupling_rotation(i, :), 3, 3)'; qi = q0(i, :); ok = false; res = Inf;
+  for it = 1:o.max_iterations
+    [err, J] = pkm_X_frame_residual(v, ra, a, tp, tr, qi);
+    res = norm(err);
+    if it == 1 && ~isfinite(res), info = [i, res]; status = 5; return; end
+    if res < o.ik_tolerance, ok = true; break; end
+    dq = pinv(J) * err; step = norm(dq);
+    if ~isfinite(step), break; end
+    qi = qi + min(1, o.max_step / step) * dq';
+  end
+  info = [i, res];
+  if ~ok, status = 1; return; end
+  K = pinv(J); kappa = norm(J, 1) * norm(K, 1);
+  if rank(J) < n || ~(kappa <= o.max_condition), info = [i, kappa]; status = 3; return; end
+  qs(i, :) = qi; bs(i, :) = reshape(K', 1, []);
+end
+q = qs; bi = bs; info = [0, 0];
+end
+"""
+
+FRAME_RESIDUAL = r"""function [err, J] = pkm_X_frame_residual(v, ra, a, tp, tr, q)
+% The 6 residual rows of a full-frame leg at q (frame 0: B_i, then the orientation error log(R* R(q)')
+% as an axis-angle vector) and their Jacobian (6 x n_ik_joints), from the MDH chain (kinematics/chain.py:
+% T = Rz(gamma) Tz(b) Rx(alpha) Tx(d) Rz(theta) Tz(r)), B_i the origin of frame n_leg_joints.
+n = v.n_ik_joints; rot = eye(3); org = [0; 0; 0]; z = zeros(3, n); o = zeros(3, n);
+for j = 1:n
+  c = v.chain(j, :);
+  org = org + rot(:, 3) * c(2);
+  rot = rot * [cos(c(1)), -sin(c(1)), 0; sin(c(1)), cos(c(1)), 0; 0, 0, 1] ...
+            * [1, 0, 0; 0, cos(c(3)), -sin(c(3)); 0, sin(c(3)), cos(c(3))];
+  org = org + rot(:, 1) * c(4);
+  theta = c(5); r = c(6);
+  if v.jtype(j) == 0, theta = theta + q(j); else r = r + q(j); end
+  org = org + rot(:, 3) * r;
+  rot = rot * [cos(theta), -sin(theta), 0; sin(theta), cos(theta), 0; 0, 0, 1];
+  z(:, j) = rot(:, 3); o(:, j) = org;
+end
+b = o(:, v.n_leg_joints); J = zeros(6, n);
+for j = 1:n
+  if v.jtype(j) == 0, J(:, j) = [cross(z(:, j), b - o(:, j)); z(:, j)]; else J(:, j) = [z(:, j); 0; 0; 0]; end
+end
+J = [ra * J(1:3, :); ra * J(4:6, :)];
+m = tr * (ra * rot)';
+w = [m(3, 2) - m(2, 3); m(1, 3) - m(3, 1); m(2, 1) - m(1, 2)] / 2; s = norm(w);
+if s < 1e-300, e_rot = [0; 0; 0]; else e_rot = w / s * atan2(s, min(1, max(-1, (trace(m) - 1) / 2))); end
+err = [tp - a - ra * b; e_rot];
+end
+"""
+
+
+def _texts(definition):
+    """(name, MATLAB text) of the fixed functions; full-frame legs get their own IK, and their
+    regressor takes the legs' J_B^+ too."""
+    if not definition.full_frame:
+        return (("state", STATE), ("solve_legs", SOLVE_LEGS), ("ik", IK), ("inverse_dynamics", INVERSE_DYNAMICS),
+                ("inverse_jacobian", INVERSE_JACOBIAN), ("regressor", REGRESSOR))
+    regressor = REGRESSOR.replace("[q, status] = pkm_X_solve_legs(", "[q, status, ~, bi] = pkm_X_solve_legs(") \
+        .replace("pkm_X_gen_regressor(X, q, v.parameters)", "pkm_X_gen_regressor(X, q, bi, v.parameters)")
+    return (("state", STATE), ("solve_legs", FRAME_SOLVE_LEGS), ("frame_residual", FRAME_RESIDUAL), ("ik", IK),
+            ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN), ("regressor", regressor))
+
+
 def write_functions(src, out_dir):
     """Write the .m files of ``src`` (a ModelSource) into ``out_dir``; returns the Path."""
     out = Path(out_dir)
     p = prefix(src.definition)
     files = translate_module(src.python_source, p)
     files[f"{p}_default_values.m"] = default_values(src)
-    for name, text in (("state", STATE), ("solve_legs", SOLVE_LEGS), ("ik", IK),
-                       ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN),
-                       ("regressor", REGRESSOR)):
+    for name, text in _texts(src.definition):
         files[f"{p}_{name}.m"] = text.replace("pkm_X", p)
     write_files(out, dict(sorted(files.items())))
     return out
