@@ -15,6 +15,7 @@ import pytest
 
 from pkm_dynamics import load_model
 from pkm_dynamics.export import export
+from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory
 
 REPO = Path(__file__).resolve().parent.parent
@@ -103,8 +104,6 @@ end""")
 def test_octave_matches_python_model_full_frame_legs(octave, tmp_path):
     """4-RUU (coupling_euler): the Octave Gauss-Newton on the last frame against the Python model
     and, at every state, against the independent Pinocchio reference."""
-    from pkm_reference.pinocchio_reference import ReferenceModel
-
     model, rows, lines = check_robot("4RUU", tmp_path, REPO / "test" / "robots" / "full_frame" / "4RUU.yaml",
                                     n_states=6)
     ref = ReferenceModel(model.definition, model.values)

@@ -66,7 +66,8 @@ def frame_branch_offset(n_legs, n_q, n_t):
 _G_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
               "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
               "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)"]
-_G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NQ)", "#define G_LIMITS (G_UPAIR + NQ)",
+_G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NQ)",
+                    "#define G_LIMITS (G_UPAIR + NQ)",
                     "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NQ)",
                     "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_CROT (G_TRIG + 4 * NQ)",
                     "#define G_ELBOW (G_CROT + 9 * NLEGS)", "#define G_TRIPLE (G_ELBOW + NQ)",
@@ -82,6 +83,7 @@ def layout_defines(definition):
     rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
     other = [i for i in range(3) if i not in rows] or [-1]
     twist = [9 + i for i in rows] + [12 + i for i, c in enumerate(("rx", "ry", "rz")) if c in definition.platform_dof]
+    jtype = ["1" if j.type == "P" else "0" for j in definition.chain[:n_q]]
     return "\n".join([
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
         "#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)",
@@ -90,7 +92,7 @@ def layout_defines(definition):
         _G_FRAME_OFFSETS if frame else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
-        f"static const int JTYPE[{n_q}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_q])}}};",
+        f"static const int JTYPE[{n_q}] = {{{', '.join(jtype)}}};",
         f"static const int ACTIVE[{n_legs}] = {{{', '.join(str(leg.active_joint - 1) for leg in definition.legs)}}};",
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
 
