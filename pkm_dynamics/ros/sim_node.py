@@ -19,8 +19,11 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   when command_timeout has passed since (then with zero efforts): the loop's round trip no longer
   depends on the machine's load (a co-simulation, as with a simulator's lockstep mode);
 - stops integrating, holding the last state and publishing it, when the motion reaches an IK
-  failure, a singularity or a limit (error logged once); ``~/reset`` (std_srvs/Trigger) puts the
-  platform back at home at rest.
+  failure, a singularity or a limit, or when the platform leaves the robot's reach
+  (``max_distance``, default the reach of runtime.simulate.workspace_radius: an open loop on a
+  wrong model would otherwise integrate on, kilometres away, as long as the IK still has a
+  solution; a prismatic leg without ``limits`` has no stroke bound of its own) (error logged once,
+  with the reason); ``~/reset`` (std_srvs/Trigger) puts the platform back at home at rest.
 """
 import threading
 import time
@@ -42,10 +45,11 @@ from pkm_dynamics.ros.lifecycle_guard import guard_change_state
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
 from pkm_dynamics.ros.stream import run_node_process
-from pkm_dynamics.runtime.simulate import Integrator
+from pkm_dynamics.runtime.simulate import Integrator, check_workspace, workspace_radius
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
+MAX_DISTANCE_RANGE = (0.0, 1.0e4)         # m; 0: the robot's reach
 
 # Every parameter is checked when set (at start-up and at run time) and refused with a reason;
 # a value that is accepted is applied at once (rate: the timer's period, from the next tick), except
@@ -65,6 +69,9 @@ PARAMETERS = {
     'base_frame': Spec('base', 'frame_id of platform/state (frame 0)', _base_frame, False),
     'autostart': Spec(True, 'configure and activate at startup (read-only)', _bool('autostart'),
                       True),
+    'max_distance': Spec(0.0, 'm from the origin of frame 0 beyond which the simulation stops '
+                         '(outside_workspace); 0: the robot reach (simulate.workspace_radius)',
+                         _ranged('max_distance', *MAX_DISTANCE_RANGE), False, MAX_DISTANCE_RANGE),
     'lockstep': Spec(False, 'step only once a command newer than the last published state arrived '
                      '(or command_timeout passed): deterministic loops on a loaded machine',
                      _bool('lockstep'), False),
@@ -131,6 +138,7 @@ class SimNode(LifecycleNode):
             self.get_logger().error(f'configure failed: {self._configure_error}')
             return TransitionCallbackReturn.FAILURE
         self._model = model
+        self._reach = workspace_radius(model)
         self._stepper = Integrator(model, self._efforts, np.zeros(model.dof), model.create_data(), True)
         self._reset_state()
         return TransitionCallbackReturn.SUCCESS
@@ -197,6 +205,7 @@ class SimNode(LifecycleNode):
             dt = self._dt                       # one value over the step (rate may change meanwhile)
             try:
                 new, _ = self._stepper.step(self.t, dt, *self.state)
+                check_workspace(new[0], self._settings['max_distance'] or self._reach)
                 a, dw, prep, _ = self._stepper.derivative(self.t + dt, *new)
             except PkmDynamicsError as exc:
                 self.stopped = f'{exc.reason}: {" ".join(str(exc).split())}'[:400]

@@ -240,7 +240,9 @@ def workspace_radius(model):
     return legs + rows
 
 
-def _check_workspace(p, bound):
+def check_workspace(p, bound):
+    """Raise ``outside_workspace`` if the platform origin ``p`` is farther than ``bound`` m from the
+    origin of frame 0 (simulate() and the sim node stop there)."""
     distance = float(np.linalg.norm(p))
     if not distance <= bound:
         raise _WorkspaceError(f"the platform is {distance:.3g} m from the base origin, beyond the robot's reach "
@@ -279,7 +281,7 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     for i in range(n_steps + 1):
         t = i * dt
         try:
-            _check_workspace(p, bound)
+            check_workspace(p, bound)
             if i < n_steps:
                 new, (a, dw, tau, prep) = stepper.step(t, dt, p, q, v, w)
             else:             # the last sample: its accelerations and efforts, no step beyond duration

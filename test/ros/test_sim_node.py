@@ -217,3 +217,40 @@ def test_sim_executable_warns_nothing_and_logs_its_shutdown(ros_domain):
     assert proc.returncode == 0, out
     assert 'Warning' not in out and 'warn' not in out.lower(), out
     assert 'shutting down at simulation time t = ' in out, out
+
+
+def test_sim_node_stops_at_max_distance_and_defaults_to_the_robot_reach(ros_context, spinner):
+    """An open loop that drives the platform away is stopped, with the reason, once the platform is
+    farther than max_distance from the base origin; every published state lies within it (the
+    state held is the last one inside). The default (0) is the robot's reach; a negative bound is
+    refused."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import Float64MultiArray
+    from pkm_dynamics.ros.interfaces import PlatformState
+    from pkm_dynamics.runtime.simulate import workspace_radius
+
+    bound = 0.005
+    sim = _make_sim(ros_context, rate=200.0, command_timeout=1.0, max_distance=bound)
+    assert sim._reach == pytest.approx(workspace_radius(sim._model))
+    assert _set(sim, max_distance=-1.0)[0][0] is False
+    client = rclpy.create_node('sim_reach_client', context=ros_context)
+    states = []
+    sub = client.create_subscription(PlatformState, '/plant/platform/state', states.append,
+                                     QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    pub = client.create_publisher(Float64MultiArray, '/plant/effort_commands', 10)
+    spinner.add(sim)
+    spinner.add(client)
+    spinner.start()
+    wait_matched([pub, sub], timeout=20)
+
+    def push():
+        pub.publish(Float64MultiArray(data=[20.0, -10.0, -10.0]))
+        return sim.stopped
+    assert wait_for(push, timeout=20), 'the simulation did not stop'
+    assert sim.stopped.startswith('outside_workspace'), sim.stopped
+    time.sleep(0.1)
+    distances = [np.linalg.norm([m.pose.position.x, m.pose.position.y, m.pose.position.z])
+                 for m in list(states)]
+    assert max(distances) <= bound and max(distances) > 0.5 * bound
+    _stop(sim)
