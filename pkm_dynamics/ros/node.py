@@ -383,9 +383,10 @@ class PkmDynamicsNode(LifecycleNode):
                 self.get_logger().error(f'diagnostics: {exc}')
 
     def _diagnostic_array(self):
-        stream, runner = self.stream, self._running_stream()
+        stream, runner, recording = self.stream, self._running_stream(), self._recording
         extra = {'payload_mass': self._p['payload_mass'], 'base_frame': self._p['base_frame'],
-                 **self._realtime.status(runner.priority_refused if runner else '')}
+                 **self._realtime.status(runner.priority_refused if runner else ''),
+                 **(recording.status() if recording is not None else {})}
         return self._diagnostics.array(self.get_clock().now().to_msg(), self.lifecycle_state,
                                        runner, stream.model if stream is not None else None,
                                        self._watchdog.problem, extra)

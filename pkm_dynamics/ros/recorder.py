@@ -31,9 +31,12 @@ calls ``write`` at 1 kHz therefore never waits for a chunk to be compressed or f
 (measured: with the writes in the stream thread, ``bench/soak.py`` lost 0.33 % of the samples
 while recording and stalled up to 1 s). Every method is safe from any thread; messages keep their
 call order (one queue). ``write`` after ``close`` is ignored (returns False): a callback that
-races the shutdown does not raise. When the queue is full (``max_pending`` messages: the disk
-cannot keep up) the message is not recorded, ``dropped`` counts it and ``write`` returns False;
-the caller counts it (the node: ``record_errors``). A failed file write is kept and raised as a
+races the shutdown does not raise. When the queue is full (``max_pending`` messages or
+``max_pending_bytes`` serialized bytes: the disk, or the writer thread's share of the CPU, cannot
+keep up) the message is not recorded, ``dropped`` counts it and ``write`` returns False; the
+caller counts it (the node: ``record_errors``). That is the only drop policy, and it is on the
+recording's side: the stream itself is never held up by the recording. ``status()`` gives the
+counts (the node's /diagnostics shows them). A failed file write is kept and raised as a
 ``BagError`` by every later ``write``/``flush``.
 
 Crash safety: messages are collected in chunks of at most ``chunk_size`` bytes and every completed
@@ -45,7 +48,8 @@ bytes); the rest is read back with ``pkm_dynamics.bags.reader.read_bag(path, all
 (the summary is missing, the data section is intact). ``close()`` drains the queue and writes the
 rosbag2 metadata record, the summary (Statistics, indexes) and the footer.
 
-Memory: the MCAP writer keeps one chunk index (about 600 bytes with three topics, measured) per
+Memory: the queue holds at most ``max_pending_bytes`` (8 MiB by default) of serialized messages,
+whatever the load; the MCAP writer keeps one chunk index (about 600 bytes with three topics, measured) per
 chunk written until ``close()``, for the file's summary. That is the only thing a recording
 accumulates, so the number of chunks bounds it: the default ``chunk_size`` (4 MiB) is more than a
 ``flush_interval`` of the node's stream (1 kHz of 6UPS samples and efforts: about 0.6 MB/s), so
@@ -69,6 +73,7 @@ from pkm_dynamics.core.version import __version__
 DEFAULT_CHUNK_SIZE = 4 * 1024 * 1024   # bytes: chunks close on the flush interval (see Memory)
 DEFAULT_FLUSH_INTERVAL = 1.0
 DEFAULT_MAX_PENDING = 16384     # messages (at 1 kHz and ~3 messages per sample: ~5 s of disk stall)
+DEFAULT_MAX_PENDING_BYTES = 8 * 1024 * 1024   # serialized bytes queued (the memory a stall may take)
 _FLUSH, _CLOSE = object(), object()
 WRITER_PERIOD = 0.02    # s: the writer thread wakes this often (not once per message)
 # s: the writer gives up the GIL after this much work. CPython hands the GIL to a waiting thread
@@ -88,7 +93,7 @@ class Recorder:
 
     def __init__(self, path, robot_info=None, chunk_size=DEFAULT_CHUNK_SIZE, compression='lz4',
                  flush_interval=DEFAULT_FLUSH_INTERVAL, qos=None, clock=time.time_ns, overwrite=True,
-                 max_pending=DEFAULT_MAX_PENDING):
+                 max_pending=DEFAULT_MAX_PENDING, max_pending_bytes=DEFAULT_MAX_PENDING_BYTES):
         folder = os.path.dirname(os.path.abspath(os.fspath(path)))
         try:
             os.makedirs(folder, exist_ok=True)
@@ -119,6 +124,9 @@ class Recorder:
         self._failure = None
         self._pending = collections.deque()     # append/popleft are atomic: no lock, no wake-up
         self._max_pending = max_pending
+        self._max_pending_bytes = max_pending_bytes
+        self._pending_bytes = 0                  # serialized bytes not yet written (under _lock)
+        self.written = 0                         # messages handed to the MCAP writer
         self._wake = threading.Event()           # flush/close requests: do not wait for the period
         self._thread = threading.Thread(target=self._drain, daemon=True,
                                         name=f'{os.path.basename(self.path)[:40]}-writer')
@@ -159,11 +167,21 @@ class Recorder:
             self._raise_failure()
             if self.closed:
                 return False
-            if len(self._pending) >= self._max_pending:
+            if (len(self._pending) >= self._max_pending
+                    or self._pending_bytes + len(data) > self._max_pending_bytes):
                 self.dropped += 1
                 return False
+            self._pending_bytes += len(data)
             self._pending.append((topic, type_name, data, t))
         return True
+
+    def status(self):
+        """{'record_written', 'record_pending', 'record_pending_bytes', 'record_dropped'}: the
+        messages the writer thread has written, the messages queued for it, the bytes not yet
+        written (the message being written included), and the messages a full queue refused."""
+        with self._lock:
+            return {'record_written': self.written, 'record_pending': len(self._pending),
+                    'record_pending_bytes': self._pending_bytes, 'record_dropped': self.dropped}
 
     def _raise_failure(self):
         if self._failure is not None:
@@ -179,14 +197,17 @@ class Recorder:
             last_yield = time.perf_counter()
             while self._pending:
                 item = self._pending.popleft()
-                if item[0] is _FLUSH or item[0] is _CLOSE:
+                if item[0] is not _FLUSH and item[0] is not _CLOSE:
+                    self._guarded(self._write_one, *item)
+                    with self._lock:
+                        self._pending_bytes -= len(item[2])
+                        self.written += 1
+                else:
                     self._guarded(self._writer.close if item[0] is _CLOSE else self._writer.flush, *item[2:])
                     last_flush = time.monotonic()
                     item[1].set()
                     if item[0] is _CLOSE:
                         return
-                    continue
-                self._guarded(self._write_one, *item)
                 if time.perf_counter() - last_yield > GIL_SLICE:
                     time.sleep(0)      # a waiting stream thread gets the GIL now (see GIL_SLICE)
                     last_yield = time.perf_counter()

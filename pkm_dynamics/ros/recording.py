@@ -27,6 +27,10 @@ class NodeRecording:
             if self._warn('record_error') is not None:
                 self._logger.warn(f'record_path: message on {topic} not recorded: {exc}')
 
+    def status(self):
+        """The recorder's counts for /diagnostics (written, pending, pending bytes, dropped)."""
+        return self._recorder.status()
+
     def flush(self):
         """Bounds what a crash can lose to about a second (called by the 1 Hz timer)."""
         try:

@@ -136,6 +136,36 @@ def test_a_slow_disk_never_blocks_the_writer_and_drops_are_counted(tmp_path):
     assert bag.complete and [m.effort[0] for _, m in bag.messages['/x']] == [float(k) for k in accepted]
 
 
+def test_the_queue_is_bounded_in_bytes_and_its_counts_are_reported(tmp_path):
+    """Whatever the message count allows, the queue never holds more than max_pending_bytes of
+    serialized messages (the memory a stalled writer can take); status() says what waits, what
+    was refused and, after the stall, that everything accepted was written."""
+    from pkm_dynamics.ros.recorder import Recorder
+    payload = bytes(300)
+    rec = Recorder(tmp_path / 'bytes.mcap', {'robot': 'none'}, max_pending=10_000,
+                   max_pending_bytes=3000)
+    stalled, release = threading.Event(), threading.Event()
+    real_write = rec._writer.write
+
+    def slow_write(*args, **kwargs):
+        stalled.set()
+        release.wait(10)
+        return real_write(*args, **kwargs)
+    rec._writer.write = slow_write
+    first = rec.write('/x', payload, 1, 'std_msgs/msg/String')
+    assert first and stalled.wait(5)           # the writer holds the first message
+    accepted = 1 + sum(rec.write('/x', payload, 2 + k, 'std_msgs/msg/String') for k in range(100))
+    status = rec.status()
+    # the bytes not yet written count, the message being written included
+    assert accepted == 3000 // 300 and status['record_dropped'] == 101 - accepted
+    assert status['record_pending'] == accepted - 1 and status['record_pending_bytes'] == 3000
+    release.set()
+    rec.close()
+    status = rec.status()
+    assert status['record_written'] == accepted and status['record_pending'] == 0
+    assert status['record_pending_bytes'] == 0
+
+
 def test_a_failed_file_write_is_raised_by_the_next_call(tmp_path):
     from pkm_dynamics.bags import BagError
     from pkm_dynamics.ros.recorder import Recorder
