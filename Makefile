@@ -105,14 +105,15 @@ bench: venv
 	  $(BENCH_SECTION) --section runtime --title "Python API per state (bench_runtime.py)" \
 	    --command "python bench/bench_runtime.py" && \
 	  $(BENCH_SECTION) --section node --title "ROS 2 node against a plain rclpy relay (bench_node.py)" \
-	    --command "python bench/bench_node.py --priority 0 --cpu-dma-latency -1 --node-cpus ''" \
-	    --command "python bench/bench_node.py --priority 0" \
 	    --command "python bench/bench_node.py" && \
 	  $(BENCH_SECTION) --section sweep --title "Design sweeps, serial and on a 2-worker Dask cluster (bench_sweep.py, sweep_scaling_probe.py)" \
 	    --command "python bench/bench_sweep.py" --command "python bench/sweep_scaling_probe.py"
 
+# The long run on a quiet machine: 10 minutes per phase (the node recording, not recording, the
+# simulator), about 32 minutes in all; --strict: samples lost under CPU starvation count too.
+# Ends with one PASS/FAIL summary line per phase; the exit status is 0 only if all pass.
 soak: venv
-	$(ROSENV) cd $(CURDIR) && $(VPY) bench/soak.py --minutes 10
+	$(ROSENV) cd $(CURDIR) && $(VPY) bench/soak.py --minutes 10 --strict
 
 # Regenerate constraints.txt from the working venv: the exact versions of everything
 # requirements*.txt pull in (tools/make_constraints.py walks the dependency tree).

@@ -14,15 +14,22 @@ measuring process. Latency is taken twice: when the output reached this process'
 out) and when its callback ran (as before: includes them).
 
     python bench/bench_node.py [--robot 6UPS] [--rate 1000] [--seconds 10] [--repeat 5]
+                               [--settings both|default|realtime|custom]
                                [--cpu-dma-latency US] [--priority P] [--node-cpus LIST]
 Relay and node alternate ``--repeat`` times (the machine is shared and noisy); the verdict is on
-the medians over the repetitions. By default the run holds a PM QoS CPU latency request of 0 us
-(``--cpu-dma-latency``, as cyclictest does: idle CPUs poll instead of halting; -1 leaves the
-machine's idle states alone) for relay and node alike, and runs relay and node on the last CPU
-(``taskset``) and itself on the others (``--node-cpus ''``: no pinning), and runs itself under
-SCHED_FIFO 50 with the stream threads of relay and node at the same priority (``--priority``; the
-node's realtime_priority; 0: normal scheduling). README "Threads and performance" has the figures.
-Targets: no sample lost at 1 kHz, p99 <= 1 ms, median <= 1.5x the relay's.
+the medians over the repetitions. ``--settings both`` (the default) measures, in one run, first
+under the machine's default settings (no CPU latency request, no pinning, normal scheduling), then
+under the README's real-time settings ("Real-time deployment"): relay and node on the last CPU
+(``taskset``) and this process on the others; a PM QoS CPU latency request of 0 us held for relay
+and node alike (as cyclictest does: idle CPUs poll instead of halting), also given to the node as
+``cpu_dma_latency_us``; this process under SCHED_FIFO 50 and the stream threads of relay and node
+at the same priority (the node's ``realtime_priority``). ``--settings custom`` (implied by any of
+the last three options) measures once with those options. Each setting ends with its own table and
+verdict, and a summary line per setting closes the run.
+Targets (at the callback): no sample lost at 1 kHz, median <= 1.5x
+the relay's; with the real-time settings p99 <= 1 ms, under the default settings p99 no worse than
+the relay's. The exit status is 0 whatever the verdict (make bench writes the output to
+docs/benchmarks.md).
 """
 import argparse
 import gc
@@ -280,6 +287,8 @@ def run_all(args, model, states, env, domain):
     normal = ['chrt', '--other', '0'] if args.priority else []
     prio = ['--priority', str(args.priority)] if args.priority else []
     node_prio = ['-p', f'realtime_priority:={args.priority}'] if args.priority else []
+    if args.cpu_dma_latency >= 0:   # the node's own knob too (this process holds it for the relay)
+        node_prio += ['-p', f'cpu_dma_latency_us:={args.cpu_dma_latency}']
     for rep in range(args.repeat):
         for label, cmd in (
                 ('relay', normal + [py, '-m', 'pkm_dynamics.ros.relay', str(model.dof)] + prio),
@@ -357,75 +366,148 @@ def summary(results, label):
     return out
 
 
-def main():
-    ap = argparse.ArgumentParser()
+SETTINGS = {
+    # the machine as it comes: no CPU latency request, no pinning, normal scheduling
+    'default': {'cpu_dma_latency': -1, 'node_cpus': '', 'priority': 0},
+    # README "Real-time deployment": the node on a CPU of its own (taskset), its stream threads
+    # under SCHED_FIFO 50 (realtime_priority) and idle CPUs polling (cpu_dma_latency_us 0)
+    'realtime': {'cpu_dma_latency': 0, 'node_cpus': None, 'priority': 50},
+}
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--seconds', type=float, default=10.0)
     ap.add_argument('--repeat', type=int, default=5,
                     help='alternating relay/node runs; the verdict is on their medians')
-    ap.add_argument('--cpu-dma-latency', type=int, default=0, metavar='US',
-                    help='PM QoS CPU latency held for the whole run, as cyclictest does '
-                         '(0: idle CPUs poll; -1: the machine default idle states)')
-    ap.add_argument('--priority', type=int, default=50,
-                    help='SCHED_FIFO priority of this process and of the stream threads of relay '
-                         'and node (which start at normal scheduling; 0: normal everywhere)')
-    last = str(os.cpu_count() - 1) if (os.cpu_count() or 1) > 1 and shutil.which('taskset') else ''
-    ap.add_argument('--node-cpus', default=last, metavar='LIST', type=cpu_list_argument,
-                    help='CPUs (taskset list) of the relay/node process; this measuring process takes '
-                         'the others (default: the last CPU; "" = no pinning)')
+    ap.add_argument('--settings', choices=('both', 'default', 'realtime', 'custom'), default=None,
+                    help='both (default): the machine default, then the README real-time '
+                         'settings, in one run; custom: the three options below (implied by '
+                         'giving any of them)')
+    ap.add_argument('--cpu-dma-latency', type=int, default=None, metavar='US',
+                    help='custom: PM QoS CPU latency held for the whole run, as cyclictest does '
+                         '(0: idle CPUs poll; -1: the machine default idle states; default 0)')
+    ap.add_argument('--priority', type=int, default=None,
+                    help='custom: SCHED_FIFO priority of this process and of the stream threads of '
+                         'relay and node (which start at normal scheduling; 0: normal everywhere; '
+                         'default 50)')
+    ap.add_argument('--node-cpus', default=None, metavar='LIST', type=cpu_list_argument,
+                    help='custom: CPUs (taskset list) of the relay/node process; this measuring '
+                         'process takes the others (default: the last CPU; "" = no pinning)')
     ap.add_argument('--split-receiver', action='store_true',
                     help='receive in a process of its own (default: publish and receive in this '
                          'one; README "Threads and performance")')
     ap.add_argument('--skip-executor-relay', action='store_true')
     ap.add_argument('--receiver', type=int, metavar='DOMAIN', help=argparse.SUPPRESS)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    custom = [v for v in (args.cpu_dma_latency, args.priority, args.node_cpus) if v is not None]
+    if args.settings is None:
+        args.settings = 'custom' if custom else 'both'
+    elif custom and args.settings != 'custom':
+        ap.error(f'--cpu-dma-latency, --priority and --node-cpus go with --settings custom, not '
+                 f'{args.settings}')
+    for name, what in (('node_cpus', 'taskset'), ('priority', 'chrt')):
+        for _, config in (settings_of(args) if args.receiver is None else ()):
+            if config[name] and not shutil.which(what):
+                ap.error(f'--{name.replace("_", "-")} needs {what} (util-linux); use --settings '
+                         'custom with --node-cpus "" --priority 0')
+    return args
+
+
+def last_cpu():
+    """The last CPU (the node's, pinned), or '' where there is one CPU or no taskset."""
+    return str(os.cpu_count() - 1) if (os.cpu_count() or 1) > 1 and shutil.which('taskset') else ''
+
+
+def settings_of(args):
+    """[(name, {cpu_dma_latency, node_cpus, priority})] this run measures, in order."""
+    if args.settings == 'custom':
+        config = {'cpu_dma_latency': 0 if args.cpu_dma_latency is None else args.cpu_dma_latency,
+                  'node_cpus': last_cpu() if args.node_cpus is None else args.node_cpus,
+                  'priority': 50 if args.priority is None else args.priority}
+        return [('custom', config)]
+    names = ('default', 'realtime') if args.settings == 'both' else (args.settings,)
+    return [(n, {k: (last_cpu() if v is None else v) for k, v in SETTINGS[n].items()})
+            for n in names]
+
+
+def measure(args, config, model, states):
+    """Relay and node runs under one setting: this process pinned off the node's CPUs and at the
+    FIFO priority, the CPU latency request held; everything undone afterwards. Returns the
+    results and a description of what took effect."""
+    from pkm_dynamics.ros.realtime import CpuLatencyRequest, set_fifo_priority
+    import domain_coordinator
+    every_cpu = os.sched_getaffinity(0)
+    pinned = pin_measuring_process(config['node_cpus'])
+    refused = set_fifo_priority(config['priority'])   # the threads started from here inherit it
+    priority = f'SCHED_FIFO {config["priority"]}' if config['priority'] and not refused else (
+        f'normal ({refused})' if refused else 'normal')
+    latency = CpuLatencyRequest(config['cpu_dma_latency'])
+    held = latency.hold()
+    run_args = argparse.Namespace(**{**vars(args), **config})
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    try:
+        with domain_coordinator.domain_id() as domain:
+            env['ROS_DOMAIN_ID'] = str(domain)
+            results = run_all(run_args, model, states, env, domain)
+    finally:
+        latency.release()
+        if config['priority']:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        os.sched_setaffinity(0, every_cpu)
+    idle = ('machine default' if config['cpu_dma_latency'] < 0 else
+            f'PM QoS {config["cpu_dma_latency"]} us {"REFUSED: " + held if held else "held"}')
+    return results, f'idle states: {idle}; scheduling: {priority}; {pinned}'
+
+
+def verdict(name, results):
+    """Print the medians over the repetitions against the relay and the targets of ``name``;
+    True if every target is met (at the callback)."""
+    relay, node = summary(results, 'relay'), summary(results, 'pkm_dynamics_node')
+    print(f'median of {node["runs"]} runs: relay p99 {relay["p99"]:.3f} ms, node p99 '
+          f'{node["p99"]:.3f} ms; node median {node["median"]:.3f} ms = '
+          f'{node["median"] / relay["median"]:.2f}x relay; lost {node["lost"]}')
+    # real-time: the absolute target; machine default: a tail no worse than the relay's
+    p99_target = 'p99 <= 1 ms' if name in ('realtime', 'custom') else 'p99 <= relay p99'
+    met = []
+    for prefix, what in (('', 'at the callback'), ('dds_', 'at DDS reception')):
+        med, p99 = node[prefix + 'median'], node[prefix + 'p99']
+        p99_ok = p99 <= 1.0 if name in ('realtime', 'custom') else p99 <= relay[prefix + 'p99']
+        ok = node['lost'] == 0 and p99_ok and med <= 1.5 * relay[prefix + 'median']
+        met.append(ok)
+        print(f'  {what}: median {med:.3f} ms ({med / relay[prefix + "median"]:.2f}x relay), '
+              f'p99 {p99:.3f} ms ({p99 / relay[prefix + "p99"]:.2f}x relay); targets (0 lost, '
+              f'{p99_target}, median <= 1.5x relay): {"met" if ok else "NOT met"}')
+    return met[0], node, relay
+
+
+def main(argv=None):
+    args = parse_args(argv)
     if args.receiver is not None:
         return receiver_main(args.receiver)
-    if args.node_cpus and not shutil.which('taskset'):
-        ap.error('--node-cpus needs taskset (util-linux); give --node-cpus "" to run unpinned')
-    if args.priority and not shutil.which('chrt'):
-        ap.error('--priority needs chrt (util-linux) to start relay and node at normal scheduling; '
-                 'give --priority 0')
-    pinned = pin_measuring_process(args.node_cpus)
-    from pkm_dynamics.ros.realtime import set_fifo_priority
-    refused = set_fifo_priority(args.priority)     # before any thread exists: all inherit it
-    priority = f'SCHED_FIFO {args.priority}' if args.priority and not refused else (
-        f'normal ({refused})' if refused else 'normal')
-    import domain_coordinator
-
-    from pkm_dynamics.ros.realtime import CpuLatencyRequest
     model = load_model(args.robot)        # generates into the cache once, before timing
     motion = smooth_trajectory(model.definition, model.values, duration=1000 / args.rate,
                                rate=args.rate)          # the library's built-in motion, 1000 states
     states = list(zip(*(a.tolist() for a in motion.arrays())))
     gc.collect()
     gc.freeze()                           # no full-GC stalls in the measuring process either
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    latency = CpuLatencyRequest(args.cpu_dma_latency)
-    refused = latency.hold()
-    try:
-        with domain_coordinator.domain_id() as domain:
-            env['ROS_DOMAIN_ID'] = str(domain)
-            results = run_all(args, model, states, env, domain)
-    finally:
-        latency.release()
-    idle = ('machine default' if args.cpu_dma_latency < 0 else
-            f'PM QoS {args.cpu_dma_latency} us {"REFUSED: " + refused if refused else "held"}')
-    print(f'bench_node: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s x {args.repeat} over '
-          f'platform/state ({os.cpu_count()} CPUs, load {os.getloadavg()[0]:.2f}; idle states: '
-          f'{idle}; scheduling: {priority}; {pinned})')
-    print_table(results)
-    relay, node = summary(results, 'relay'), summary(results, 'pkm_dynamics_node')
-    print(f'median of {node["runs"]} runs: relay p99 {relay["p99"]:.3f} ms, node p99 '
-          f'{node["p99"]:.3f} ms; node median {node["median"]:.3f} ms = '
-          f'{node["median"] / relay["median"]:.2f}x relay; lost {node["lost"]}')
-    for prefix, what in (('', 'at the callback'), ('dds_', 'at DDS reception')):
-        med, p99 = node[prefix + 'median'], node[prefix + 'p99']
-        ok = node['lost'] == 0 and p99 <= 1.0 and med <= 1.5 * relay[prefix + 'median']
-        print(f'  {what}: median {med:.3f} ms ({med / relay[prefix + "median"]:.2f}x relay), '
-              f'p99 {p99:.3f} ms ({p99 / relay[prefix + "p99"]:.2f}x relay); targets (0 lost, '
-              f'p99 <= 1 ms, median <= 1.5x relay): {"met" if ok else "NOT met"}')
+    lines = []
+    for name, config in settings_of(args):
+        print(f'-- settings {name}: {config}', flush=True)
+        results, described = measure(args, config, model, states)
+        print(f'bench_node [{name}]: {args.robot}, {args.rate:g} Hz, {args.seconds:g} s x '
+              f'{args.repeat} over platform/state ({os.cpu_count()} CPUs, load '
+              f'{os.getloadavg()[0]:.2f}; {described})')
+        print_table(results)
+        ok, node, relay = verdict(name, results)
+        lines.append(f'{name:>8}: node median {node["median"]:.3f} ms ({node["median"] / relay["median"]:.2f}x '
+                     f'relay), p99 {node["p99"]:.3f} ms (relay {relay["p99"]:.3f} ms), lost '
+                     f'{node["lost"]}: {"PASS" if ok else "FAIL"}')
+    print('== bench_node summary (at the callback; targets: 0 lost, median <= 1.5x relay; '
+          'realtime p99 <= 1 ms, default p99 <= relay p99)')
+    print('\n'.join(lines), flush=True)
     return 0
 
 

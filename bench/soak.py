@@ -1,28 +1,44 @@
 """Soak test of pkm_dynamics_node (not part of make test): 6UPS at 1 kHz through the node, once
 while it records (record_path) and once without, with lifecycle transitions (valid and invalid)
-and parameter changes (accepted and refused) sent during the stream.
+and parameter changes (accepted and refused) sent during the stream; then the simulator node
+(pkm_dynamics_sim) under the same kind of traffic.
 
-    python bench/soak.py [--minutes 10] [--rate 1000] [--robot 6UPS] [--recording both|on|off]
+    python bench/soak.py [--minutes 10] [--rate 1000] [--robot 6UPS]
+                         [--phases recording,plain,sim] [--strict]
                          [--transition-period 4] [--parameter-period 3] [--no-invalid-transitions]
 
-Each phase (``--minutes`` each) runs a node process on a private domain id. While this process
-publishes platform/state at ``--rate``, a control thread sends, every ``--transition-period`` s,
-the next lifecycle request of a cycle (configure/activate/deactivate in the wrong state, which the
-node must refuse with success false and survive; deactivate then activate; without recording
-also deactivate, cleanup, configure, activate), and every ``--parameter-period`` s a parameter
-change (payload_mass and sync_tolerance, applied between two samples; a negative mass and the
-read-only robot, which must be refused). Samples sent between a deactivate request and the
-answer to the next activate are inside an inactive window and not expected back.
+Each phase (``--minutes`` each) runs a node process on a private domain id. This process first
+publishes platform/state at ``--rate`` until the node answers (its start-up is not measured),
+then for the phase; a control thread sends, every ``--transition-period`` s, the next lifecycle
+request of a cycle (configure/activate/deactivate in the wrong state, which the node must refuse
+with success false and survive; deactivate then activate; without recording also deactivate,
+cleanup, configure, activate), and every ``--parameter-period`` s a parameter change
+(payload_mass and sync_tolerance, applied between two samples; a negative mass and the read-only
+robot, which must be refused). Samples sent between a deactivate request and the answer to the
+next activate are inside an inactive window and not expected back.
 
-Prints per minute: sent, answered, lost, median/p99/max latency; per phase: the samples lost
-outside the inactive windows (target 0), whether the node is alive at the end (target: yes), the
-node's RSS growth per hour after the warm-up (a least-squares slope over the RSS taken every 10 s,
-or 20 times per phase if shorter, after the first minute, or after the first half of a shorter
-phase; target < 5 MB/h) and its thread count. The recording phase ends with kill -9 and counts
-what the recording kept (read with allow_truncated=True); the other with SIGINT (target: exit 0).
-Exit status 0 only if every target is met.
+CPU starvation. The machine may be shared: a sample can be lost because no CPU was free, not
+because of the node. Every second this process reads how long the node's threads and its own
+waited for a CPU while runnable (the run-queue delay of /proc/<pid>/task/<tid>/schedstat), how
+late its own publishing loop is, and its receiver's own lag (the time from DDS reception of an
+answer to its callback). A second is *starved* when one of them is beyond STARVED_* below; a lost
+sample is counted as lost under starvation when a starved second lies within STARVED_REACH_S of
+it (the node's input queue holds 1 s of samples, so a loss follows a starvation by up to that).
+The verdict counts only the other losses, unless ``--strict`` (``make soak``: on a quiet machine
+there is no excuse).
+
+Prints per minute: sent, answered, lost (of them under starvation), median/p99/max latency, the
+node's and this process's CPU wait; per phase: the samples lost outside the inactive windows, the
+node's own counters from /diagnostics (input_lost, record_errors, the recorder's queue), whether
+the node is alive at the end, the node's RSS growth per hour after the warm-up (least squares over
+the RSS taken every second after the first minute, or the first half of a shorter phase; target
+< 5 MB/h, judged only over at least RSS_MIN_SPAN_S: over a shorter span one 1 MB step of the
+allocator is already more than 5 MB/h) and its thread count at start and end. The recording phase
+ends with kill -9 and counts what the recording kept (read with allow_truncated=True); the others
+with SIGINT (target: exit 0). Exit status 0 only if every phase passes.
 """
 import argparse
+import glob
 import os
 import signal
 import statistics
@@ -39,7 +55,16 @@ from pkm_dynamics.ros.messages import platform_state_msg  # noqa: E402
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
 
 RSS_GROWTH_TARGET = 5.0          # MB per hour after the warm-up
+RSS_MIN_SPAN_S = 240.0           # s after the warm-up below which the growth is shown, not judged
 IN_FLIGHT_S = 0.02               # a sample sent this shortly before a deactivate may meet it
+READY_TIMEOUT_S = 180.0          # the node's start-up (model loading) on a loaded machine
+# a starved second: the node's threads together, or this process's, waited this long for a CPU
+# (the node needs about 0.4 ms of CPU per sample at 1 kHz: 40 % of one CPU), its publishing loop
+# fell this far behind its schedule, or its receiver took this long from DDS to its callback
+STARVED_WAIT_S = 0.2             # s of run-queue delay per second
+STARVED_PUBLISH_LAG_S = 0.05
+STARVED_RECEIVER_LAG_S = 0.2
+STARVED_REACH_S = 2.0
 
 
 def proc_status(pid):
@@ -57,9 +82,23 @@ def proc_status(pid):
     return rss, threads
 
 
+def cpu_wait_s(pid):
+    """Seconds the threads of ``pid`` have waited for a CPU while runnable, summed (the second
+    field of /proc/<pid>/task/<tid>/schedstat); NaN where the kernel does not say."""
+    total, seen = 0, False
+    for path in glob.glob(f'/proc/{pid}/task/*/schedstat'):
+        try:
+            with open(path) as f:
+                total += int(f.read().split()[1])
+                seen = True
+        except (OSError, IndexError, ValueError):
+            continue             # a thread that just ended
+    return total / 1e9 if seen else float('nan')
+
+
 def growth_per_hour(samples, start):
     """Least-squares slope (MB/h) of (t, rss) samples with t >= start."""
-    pts = [(t, r) for t, r, _ in samples if t >= start and r == r]
+    pts = [(t, r) for t, r in samples if t >= start and r == r]
     if len(pts) < 3:
         return float('nan')
     mt = statistics.fmean(t for t, _ in pts)
@@ -68,19 +107,57 @@ def growth_per_hour(samples, start):
     return 3600.0 * sum((t - mt) * (r - mr) for t, r in pts) / var if var else float('nan')
 
 
-def _summary(label, sent, rx):
+def starved_seconds(ticks, receiver_lag):
+    """Wall-clock seconds (int, ns // 1e9) that were starved (see the module docstring).
+    ``ticks``: per-second dicts with wall_ns, node_wait, own_wait (cumulative s) and lag (s);
+    ``receiver_lag``: {wall second: worst receiver lag in s}."""
+    starved = set()
+    for prev, tick in zip(ticks, ticks[1:]):
+        span = max(1e-3, (tick['wall_ns'] - prev['wall_ns']) / 1e9)
+        node = (tick['node_wait'] - prev['node_wait']) / span
+        own = (tick['own_wait'] - prev['own_wait']) / span
+        if node >= STARVED_WAIT_S or own >= STARVED_WAIT_S or tick['lag'] >= STARVED_PUBLISH_LAG_S:
+            starved.add(tick['wall_ns'] // 1_000_000_000)
+    starved.update(s for s, lag in receiver_lag.items() if lag >= STARVED_RECEIVER_LAG_S)
+    return starved
+
+
+def under_starvation(stamp_ns, starved):
+    second, reach = stamp_ns // 1_000_000_000, int(STARVED_REACH_S + 0.999)
+    return any(s in starved for s in range(second - reach, second + reach + 1))
+
+
+def receiver_lags(rx, rx_dds):
+    """{wall second: worst lag in s from DDS reception to the receiving callback}."""
+    worst = {}
+    for stamp, at in rx.items():
+        dds = rx_dds.get(stamp)
+        if dds:
+            second = dds // 1_000_000_000
+            worst[second] = max(worst.get(second, 0.0), (at - dds) / 1e9)
+    return worst
+
+
+def latency_line(label, sent, rx, lost_starved):
     lat = sorted((rx[s] - s) / 1e6 for s in sent if s in rx)
     p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))] if lat else float('nan')
     med = statistics.median(lat) if lat else float('nan')
     worst = lat[-1] if lat else float('nan')
-    return f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} {med:9.3f} {p99:8.3f} {worst:8.1f}'
+    return (f'{label:>8} {len(sent):8d} {len(lat):8d} {len(sent) - len(lat):6d} '
+            f'{lost_starved:8d} {med:9.3f} {p99:8.3f} {worst:8.1f}')
+
+
+# (parameter, value, expected to be accepted), one every parameter period, in turn
+NODE_CHANGES = [('payload_mass', 0.5, True), ('sync_tolerance', 0.001, True),
+                ('payload_mass', -1.0, False), ('robot', '3RRR', False),
+                ('payload_mass', 0.0, True), ('sync_tolerance', 0.0, True)]
 
 
 class Control:
     """Lifecycle requests and parameter changes to the node, from a thread of their own (the
     publishing loop never waits for a service); every request and its answer in ``log``."""
 
-    def __init__(self, node, name, recording, invalid):
+    def __init__(self, node, name, recording, invalid, changes=None):
         from lifecycle_msgs.msg import Transition
         from lifecycle_msgs.srv import ChangeState
         from rcl_interfaces.srv import SetParameters
@@ -103,6 +180,7 @@ class Control:
         self.log = []                # (t, what, expected, got)
         self.failures = []
         self.stop = threading.Event()
+        self.changes = changes or NODE_CHANGES
 
     def _call(self, client, request, timeout=10.0):
         if not client.wait_for_service(timeout_sec=timeout):
@@ -141,9 +219,7 @@ class Control:
                                  f'{"no answer" if got is None else "success" if got else "refusal"}')
 
     def run(self, t0, transition_period, parameter_period, proc):
-        changes = [('payload_mass', 0.5, True), ('sync_tolerance', 0.001, True),
-                   ('payload_mass', -1.0, False), ('robot', '3RRR', False),
-                   ('payload_mass', 0.0, True), ('sync_tolerance', 0.0, True)]
+        changes = self.changes
         k_t = k_p = 0
         next_t, next_p = t0 + transition_period, t0 + parameter_period
         while not self.stop.wait(0.05) and proc.poll() is None:
@@ -161,19 +237,56 @@ class Control:
                 self.windows[-1][1] = time.time_ns()
 
 
+class NodeDiagnostics:
+    """The last /diagnostics key/values of the node (its own counters: input_lost, record_*)."""
+
+    PEAKS = ('record_pending', 'record_pending_bytes')      # also their largest value seen
+
+    def __init__(self, node, name):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.values, self.peaks = {}, {}
+        self._prefix = f'{name}:'
+        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_array, 10)
+
+    def _on_array(self, msg):
+        for status in msg.status:
+            if status.name.startswith(self._prefix):
+                self.values = {kv.key: kv.value for kv in status.values}
+                for key in self.PEAKS:
+                    if self.values.get(key, '').isdigit():
+                        self.peaks[key] = max(self.peaks.get(key, 0), int(self.values[key]))
+
+
 def publish(pub, states, rate, seconds, sent, on_tick, alive):
-    """Publish at ``rate`` for ``seconds``; stop early (within a second) once ``alive()`` is false."""
+    """Publish at ``rate`` for ``seconds``; ``on_tick(k, lag_s)`` once a second with how late the
+    loop is; stop early (within a second) once ``alive()`` is false."""
     period, t0 = 1.0 / rate, time.monotonic()
+    per_second = max(1, int(rate))
     for k in range(int(seconds * rate)):
-        if k % int(rate) == 0 and not alive():
-            return
+        if k % per_second == 0:
+            if not alive():
+                return
+            on_tick(k, max(0.0, time.monotonic() - (t0 + k * period)))
         stamp = time.time_ns()
         pub.publish(platform_state_msg(states[k % len(states)], stamp))
-        sent.append(stamp)
-        on_tick(k)
+        if sent is not None:
+            sent.append(stamp)
         delay = t0 + (k + 1) * period - time.monotonic()
         if delay > 0:
             time.sleep(delay)
+
+
+def wait_until_answering(client, states, rate, proc):
+    """Publish until the node answers (it loaded its model and is active), not counted; False
+    if it does not within READY_TIMEOUT_S or exits."""
+    end = time.monotonic() + READY_TIMEOUT_S
+    while not client.rx and time.monotonic() < end and proc.poll() is None:
+        publish(client.pub, states, rate, 0.5, None, lambda *_: None, lambda: proc.poll() is None)
+    answering = bool(client.rx)
+    time.sleep(0.5)
+    client.rx.clear()
+    client.rx_dds.clear()
+    return answering
 
 
 def run_phase(args, states, recording):
@@ -187,43 +300,50 @@ def run_phase(args, states, recording):
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
         proc = subprocess.Popen(cmd, env=env)
         client = Client(domain, 'soak_client')
+        diagnostics = NodeDiagnostics(client.node, 'pkm_dynamics')
         control = Control(client.node, 'pkm_dynamics', recording, args.invalid_transitions)
-        result = {'alive': False}
+        result = {'alive': False, 'label': label}
         try:
-            end = time.monotonic() + 60
-            while client.pub.get_subscription_count() < 1 and time.monotonic() < end:
-                time.sleep(0.05)
-            result = stream(args, client, control, proc, label, states)
-            result['alive'] = proc.poll() is None
-        finally:
-            if proc.poll() is not None:
-                result['alive'], result['exit'] = False, proc.returncode
-                print(f'{label}: the node DIED (exit status {proc.returncode})')
-            elif recording:
-                time.sleep(1.5)                      # the node flushes its recording once a second
-                proc.kill()                          # kill -9: what did the recording keep?
-                proc.wait()
+            if not wait_until_answering(client, states, args.rate, proc):
+                print(f'{label}: the node did not answer within {READY_TIMEOUT_S:g} s', flush=True)
             else:
-                proc.send_signal(signal.SIGINT)
-                try:
-                    result['exit'] = proc.wait(timeout=30)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    result['exit'] = 'hung'
+                result.update(stream(args, client, control, proc, label, states, diagnostics))
+                result['alive'] = proc.poll() is None
+        finally:
+            result.update(end_phase(proc, recording, label, result))
             client.stop()
     if recording:
         report_recording(bag)
     return result
 
 
-def stream(args, client, control, proc, label, states):
-    sent, rss = [], []
-    sample_every = int(min(10.0, args.minutes * 3.0) * args.rate)   # >= 20 RSS samples per phase
+def end_phase(proc, recording, label, result):
+    """Stop the node: kill -9 while recording (what does the recording keep?), else SIGINT."""
+    if proc.poll() is not None:
+        print(f'{label}: the node DIED (exit status {proc.returncode})')
+        return {'alive': False, 'exit': proc.returncode}
+    if recording:
+        time.sleep(1.5)                      # the node flushes its recording once a second
+        proc.kill()
+        proc.wait()
+        return {}
+    proc.send_signal(signal.SIGINT)
+    try:
+        return {'exit': proc.wait(timeout=30)}
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return {'exit': 'hung'}
+
+
+def stream(args, client, control, proc, label, states, diagnostics):
+    sent, ticks = [], []
     t0 = time.monotonic()
 
-    def tick(k):
-        if k % sample_every == 0:
-            rss.append((k / args.rate,) + proc_status(proc.pid))
+    def tick(k, lag):
+        rss, threads = proc_status(proc.pid)
+        ticks.append({'t': k / args.rate, 'wall_ns': time.time_ns(), 'rss': rss,
+                      'threads': threads, 'node_wait': cpu_wait_s(proc.pid),
+                      'own_wait': cpu_wait_s(os.getpid()), 'lag': lag})
     print(f'soak: {args.robot} at {args.rate:g} Hz for {args.minutes:g} min, {label}, lifecycle '
           f'request every {args.transition_period:g} s, parameter change every '
           f'{args.parameter_period:g} s', flush=True)
@@ -234,44 +354,89 @@ def stream(args, client, control, proc, label, states):
     control.stop.set()
     ctl.join(timeout=30)
     time.sleep(2.0)
-    rss.append((len(sent) / args.rate,) + proc_status(proc.pid))
-    return report(args, sent, client.rx, rss, control)
+    tick(len(sent), 0.0)
+    return report(args, sent, client, ticks, control, diagnostics.values, diagnostics.peaks)
 
 
-def report(args, sent, rx, rss, control):
-    per_minute = int(60 * args.rate)
-    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"median ms":>9} {"p99 ms":>8} {"max ms":>8}')
+def report(args, sent, client, ticks, control, node_values, node_peaks):
+    """Print the phase's tables; the numbers the verdict needs."""
+    rx, rx_dds = dict(client.rx), dict(client.rx_dds)     # the receiver may still be adding
     windows = [(a, b if b is not None else float('inf')) for a, b in control.windows]
     outside = [s for s in sent if not any(a <= s <= b for a, b in windows)]
+    starved = starved_seconds(ticks, receiver_lags(rx, rx_dds))
+    lost = [s for s in outside if s not in rx]
+    lost_starved = {s for s in lost if under_starvation(s, starved)}
+    per_minute = int(60 * args.rate)
+    print(f'{"minute":>8} {"sent":>8} {"answered":>8} {"lost":>6} {"starved":>8} '
+          f'{"median ms":>9} {"p99 ms":>8} {"max ms":>8}')
     for m in range(0, len(outside), per_minute):
-        print(_summary(str(m // per_minute + 1), outside[m:m + per_minute], rx), flush=True)
-    print(_summary('total', outside, rx) + '   (outside the inactive windows)')
-    lost = sum(1 for s in outside if s not in rx)
+        chunk = outside[m:m + per_minute]
+        print(latency_line(str(m // per_minute + 1), chunk, rx,
+                           sum(1 for s in chunk if s in lost_starved)), flush=True)
+    print(latency_line('total', outside, rx, len(lost_starved)) + '   (outside the inactive windows)')
+    span = max(1e-9, (ticks[-1]['wall_ns'] - ticks[0]['wall_ns']) / 1e9) if len(ticks) > 1 else float('nan')
+    print(f'CPU wait per second: node {(ticks[-1]["node_wait"] - ticks[0]["node_wait"]) / span * 1e3:.0f} ms, '
+          f'this process {(ticks[-1]["own_wait"] - ticks[0]["own_wait"]) / span * 1e3:.0f} ms; '
+          f'worst publishing lag {max(t["lag"] for t in ticks) * 1e3:.0f} ms; starved seconds '
+          f'{len(starved)} of {len(ticks)}; load average {os.getloadavg()[0]:.2f}')
     inside = len(sent) - len(outside)
-    answered_inside = sum(1 for s in sent if s in rx) - (len(outside) - lost)
-    print(f'inactive windows: {len(windows)}, {inside} samples sent inside ({answered_inside} answered '
-          f'anyway, in flight)')
+    print(f'inactive windows: {len(windows)}, {inside} samples sent inside')
     refused = sum(1 for *_, exp, got in control.log if exp is False and got is False)
     print(f'control: {len(control.log)} requests, {refused} refused as expected, '
           f'{len(control.failures)} not as expected')
     for line in control.failures[:10]:
         print('   ', line)
+    keys = ('samples_in', 'samples_out', 'input_lost', 'record_errors', 'record_written',
+            'record_pending', 'record_pending_bytes', 'record_dropped')
+    print('node /diagnostics: ' + (', '.join(f'{k} {node_values[k]}' for k in keys if k in node_values)
+                                   or 'none received')
+          + ''.join(f', largest {k} {v}' for k, v in node_peaks.items()))
+    return {'lost': len(lost), 'lost_starved': len(lost_starved), 'control_failures':
+            len(control.failures), **rss_report(args, ticks)}
+
+
+def rss_report(args, ticks):
     start = 60.0 if args.minutes > 1.5 else args.minutes * 30.0
-    growth = growth_per_hour(rss, start)
-    print('node RSS MB: ' + ', '.join(f'{t:.0f}s {r:.1f}' for t, r, _ in rss))
-    threads = [n for *_, n in rss if n]
-    print(f'RSS growth after {start:.0f} s: {growth:+.2f} MB/h (target < {RSS_GROWTH_TARGET:g}); threads '
-          f'{threads[0] if threads else "?"} -> {threads[-1] if threads else "?"} (max {max(threads, default=0)})')
-    return {'lost': lost, 'growth': growth, 'control_failures': len(control.failures),
+    growth = growth_per_hour([(t['t'], t['rss']) for t in ticks], start)
+    judged = args.minutes * 60.0 - start >= RSS_MIN_SPAN_S
+    shown = [t for t in ticks if int(t['t']) % 10 == 0 or t is ticks[-1]]
+    print('node RSS MB: ' + ', '.join(f'{t["t"]:.0f}s {t["rss"]:.1f}' for t in shown))
+    threads = [t['threads'] for t in ticks if t['threads']]
+    print(f'RSS growth after {start:.0f} s: {growth:+.2f} MB/h (target < {RSS_GROWTH_TARGET:g}'
+          f'{"" if judged else f"; not judged: under {RSS_MIN_SPAN_S:.0f} s after the warm-up"}); '
+          f'threads {threads[0] if threads else "?"} at start -> {threads[-1] if threads else "?"} '
+          f'at end (max {max(threads, default=0)})')
+    return {'growth': growth, 'growth_judged': judged,
             'threads': (threads[0], threads[-1]) if threads else None}
 
 
 def report_recording(bag):
     from pkm_dynamics.bags.reader import read_bag
-    b = read_bag(bag, allow_truncated=True)
+    from pkm_dynamics.core.errors import PkmDynamicsError
+    try:
+        b = read_bag(bag, allow_truncated=True)
+    except (PkmDynamicsError, OSError) as exc:
+        print(f'after kill -9: the recording cannot be read: {exc}')
+        return
     print(f'after kill -9: {os.path.getsize(bag)} bytes, complete={b.complete}, '
           f'/platform/state {b.count("/platform/state")}, '
           f'/pkm_dynamics/joint_efforts {b.count("/pkm_dynamics/joint_efforts")} messages kept')
+
+
+def verdict(r, strict):
+    """(PASS/FAIL, the one-line summary of a phase)."""
+    counted = r.get('lost', 0) if strict else r.get('lost', 0) - r.get('lost_starved', 0)
+    growth, judged = r.get('growth', float('nan')), r.get('growth_judged', False)
+    rss_ok = growth < RSS_GROWTH_TARGET if judged else True
+    ok = ('lost' in r and counted == 0 and r['alive'] and rss_ok and r['control_failures'] == 0
+          and r.get('exit', 0) == 0)
+    threads = r.get('threads') or ('?', '?')
+    return ok, (f'{r["label"]}: lost outside the inactive windows {r.get("lost", "?")} (under CPU '
+                f'starvation {r.get("lost_starved", "?")}{", counted: --strict" if strict else ""}), '
+                f'node alive at the end: {"yes" if r["alive"] else "NO"}, RSS growth '
+                f'{growth:+.2f} MB/h{"" if judged else " (not judged: short run)"}, threads '
+                f'{threads[0]} -> {threads[1]}, exit {r.get("exit", "kill -9")}: '
+                f'{"PASS" if ok else "FAIL"}')
 
 
 def main(argv=None):
@@ -279,27 +444,39 @@ def main(argv=None):
     ap.add_argument('--robot', default='6UPS')
     ap.add_argument('--rate', type=float, default=1000.0)
     ap.add_argument('--minutes', type=float, default=10.0, help='per phase')
-    ap.add_argument('--recording', choices=('both', 'on', 'off'), default='both')
+    ap.add_argument('--phases', default='recording,plain,sim',
+                    help='comma-separated: recording (the node with record_path), plain (without), '
+                         'sim (pkm_dynamics_sim)')
+    ap.add_argument('--strict', action='store_true',
+                    help='count the samples lost under CPU starvation too (a quiet machine)')
     ap.add_argument('--transition-period', type=float, default=4.0)
     ap.add_argument('--parameter-period', type=float, default=3.0)
     ap.add_argument('--no-invalid-transitions', dest='invalid_transitions', action='store_false')
     args = ap.parse_args(argv)
+    phases = [p.strip() for p in args.phases.split(',') if p.strip()]
+    unknown = set(phases) - {'recording', 'plain', 'sim'}
+    if unknown or not phases:
+        ap.error(f'--phases: unknown {sorted(unknown)} (recording, plain, sim)')
     model = load_model(args.robot)
     motion = smooth_trajectory(model.definition, model.values, duration=2000 / args.rate,
                                rate=args.rate)          # the library's built-in motion, 2000 states
     states = list(zip(*(a.tolist() for a in motion.arrays())))
-    phases = {'both': (True, False), 'on': (True,), 'off': (False,)}[args.recording]
-    verdicts = []
-    for recording in phases:
-        r = run_phase(args, states, recording)
-        ok = (r['lost'] == 0 and r['alive'] and r['growth'] < RSS_GROWTH_TARGET
-              and r['control_failures'] == 0 and r.get('exit', 0) == 0)
-        verdicts.append(ok)
-        print(f'== {"recording" if recording else "no recording"}: lost outside the inactive windows '
-              f'{r["lost"]}, node alive at the end: {"yes" if r["alive"] else "NO"}, RSS growth '
-              f'{r["growth"]:+.2f} MB/h, exit {r.get("exit", "kill -9")}: {"PASS" if ok else "FAIL"}',
-              flush=True)
-    return 0 if all(verdicts) else 1
+    lines = []
+    for phase in phases:
+        if phase == 'sim':
+            from soak_sim import run_sim_phase
+            r = run_sim_phase(args, Control)
+        else:
+            r = run_phase(args, states, phase == 'recording')
+        ok, line = verdict(r, args.strict) if phase != 'sim' else (r['ok'], r['line'])
+        print('== ' + line, flush=True)
+        lines.append((ok, line))
+    print(f'== soak summary ({args.robot}, {args.rate:g} Hz, {args.minutes:g} min per phase'
+          f'{", strict" if args.strict else ""}): '
+          f'{"PASS" if all(ok for ok, _ in lines) else "FAIL"}')
+    for ok, line in lines:
+        print(f'   {line}')
+    return 0 if all(ok for ok, _ in lines) else 1
 
 
 if __name__ == '__main__':

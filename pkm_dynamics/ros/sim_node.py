@@ -180,8 +180,9 @@ class SimNode(LifecycleNode):
         n = self._model.dof if self._model is not None else None
         if n is None or data.shape != (n,) or not np.all(np.isfinite(data)):
             self.dropped_commands += 1
+            expected = 'the node is not configured' if n is None else f'expected {n} finite efforts'
             self.get_logger().warn(f'effort_commands: dropped a command with {len(msg.data)} values '
-                                   f'(expected {n} finite efforts)', throttle_duration_sec=1.0)
+                                   f'({expected})', throttle_duration_sec=1.0)
             return
         with self._lock:
             self._command, self._command_time = data, time.monotonic()
