@@ -112,3 +112,48 @@ def test_a_lane_whose_dispatch_died_serves_again_after_stop_and_start(parent, ro
     finally:
         runner.close()
         talker.destroy_node()
+
+
+def test_a_serving_lane_keeps_no_memory_per_message(parent, ros_context):
+    """Between a start and a stop a lane may serve for hours: its loop must not keep anything per
+    message (rclpy 7.1.6's spin_until_future_complete added a done callback to its future at every
+    wait, about 140 bytes per message until the next stop). Python memory traced over 3000
+    messages after a warm-up of 500 grows by less than 20 bytes per message."""
+    import gc
+    import tracemalloc
+    import rclpy
+    from pkm_dynamics.ros.qos import RELIABLE_INPUT_QOS
+    from pkm_dynamics.ros.stream import StreamRunner
+    served = [0]
+
+    def count(_msg):
+        served[0] += 1
+    runner = StreamRunner(parent)
+    talker = rclpy.create_node('runner_talker_memory', context=ros_context)
+    pub = talker.create_publisher(Int64, 'memory_ticks', RELIABLE_INPUT_QOS)
+    runner.subscribe(Int64, 'memory_ticks', count, RELIABLE_INPUT_QOS)
+    runner.start()
+
+    def send(n):
+        target = served[0] + n
+        for k in range(n):
+            pub.publish(Int64(data=k))
+            if k % 100 == 99:              # in bursts the reliable queue (1000) always holds
+                assert wait_for(lambda: served[0] >= target - n + k + 1 - 100, 10)
+        assert wait_for(lambda: served[0] >= target, 10)
+    try:
+        assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
+        send(500)
+        gc.collect()
+        tracemalloc.start()
+        try:
+            before = tracemalloc.get_traced_memory()[0]
+            send(3000)
+            gc.collect()
+            growth = tracemalloc.get_traced_memory()[0] - before
+        finally:
+            tracemalloc.stop()
+    finally:
+        runner.close()
+        talker.destroy_node()
+    assert growth < 20 * 3000, f'{growth / 3000:.0f} bytes per message kept by the lane'
