@@ -240,7 +240,7 @@ class StreamRunner:
             # the destroyed guard: InvalidHandle ended the lane's thread. spin_once in a loop,
             # as Executor.spin does, not spin_until_future_complete: rclpy 7.1.6 adds a done
             # callback to the future at every wait (spin_once_until_future_complete), about
-            # 140 bytes per message that stayed until the next stop (RSS +11 MB per minute at
+            # 270 bytes per message that stayed until the next stop (RSS +11 MB per minute at
             # 1 kHz without a lifecycle cleanup; measured with tracemalloc in bench/soak.py)
             while not stop.is_set() and self._parent.context.ok():
                 lane.executor.spin_once(timeout_sec=SPIN_PERIOD_S)

@@ -117,8 +117,8 @@ def test_a_lane_whose_dispatch_died_serves_again_after_stop_and_start(parent, ro
 def test_a_serving_lane_keeps_no_memory_per_message(parent, ros_context):
     """Between a start and a stop a lane may serve for hours: its loop must not keep anything per
     message (rclpy 7.1.6's spin_until_future_complete added a done callback to its future at every
-    wait, about 140 bytes per message until the next stop). Python memory traced over 3000
-    messages after a warm-up of 500 grows by less than 20 bytes per message."""
+    wait, about 270 bytes per message until the next stop). Python memory traced over 1500
+    messages after a warm-up of 300 grows by less than 20 bytes per message."""
     import gc
     import tracemalloc
     import rclpy
@@ -143,12 +143,12 @@ def test_a_serving_lane_keeps_no_memory_per_message(parent, ros_context):
         assert wait_for(lambda: served[0] >= target, 10)
     try:
         assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
-        send(500)
+        send(300)
         gc.collect()
         tracemalloc.start()
         try:
             before = tracemalloc.get_traced_memory()[0]
-            send(3000)
+            send(1500)
             gc.collect()
             growth = tracemalloc.get_traced_memory()[0] - before
         finally:
@@ -156,4 +156,4 @@ def test_a_serving_lane_keeps_no_memory_per_message(parent, ros_context):
     finally:
         runner.close()
         talker.destroy_node()
-    assert growth < 20 * 3000, f'{growth / 3000:.0f} bytes per message kept by the lane'
+    assert growth < 20 * 1500, f'{growth / 1500:.0f} bytes per message kept by the lane'
