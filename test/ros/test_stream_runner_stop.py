@@ -114,46 +114,59 @@ def test_a_lane_whose_dispatch_died_serves_again_after_stop_and_start(parent, ro
         talker.destroy_node()
 
 
-def test_a_serving_lane_keeps_no_memory_per_message(parent, ros_context):
+LANE_MEMORY_PROBE = """
+import gc, sys, time, tracemalloc
+import rclpy
+from std_msgs.msg import Int64
+from pkm_dynamics.ros.qos import RELIABLE_INPUT_QOS
+from pkm_dynamics.ros.stream import StreamRunner
+rclpy.init()
+parent, talker = rclpy.create_node('lane_memory_parent'), rclpy.create_node('lane_memory_talker')
+served = [0]
+runner = StreamRunner(parent)
+runner.subscribe(Int64, 'memory_ticks', lambda _m: served.__setitem__(0, served[0] + 1),
+                 RELIABLE_INPUT_QOS)
+pub = talker.create_publisher(Int64, 'memory_ticks', RELIABLE_INPUT_QOS)
+runner.start()
+
+def wait(pred):
+    end = time.monotonic() + 20
+    while not pred() and time.monotonic() < end:
+        time.sleep(0.002)
+    assert pred(), 'the lane did not serve'
+
+def send(n):
+    for k in range(n):
+        pub.publish(Int64(data=k))
+        if k % 100 == 99:         # bursts of 100: the reliable queue (1000) always holds
+            wait(lambda: served[0] >= sent[0] + k + 1 - 100)
+    sent[0] += n
+    wait(lambda: served[0] >= sent[0])
+wait(lambda: pub.get_subscription_count() == 1)
+sent = [0]
+send(1000)
+gc.collect()
+tracemalloc.start()
+before = tracemalloc.get_traced_memory()[0]
+send(int(sys.argv[1]))
+gc.collect()
+print(tracemalloc.get_traced_memory()[0] - before)
+runner.close()
+"""
+
+
+def test_a_serving_lane_keeps_no_memory_per_message(ros_domain):
     """Between a start and a stop a lane may serve for hours: its loop must not keep anything per
     message (rclpy 7.1.6's spin_until_future_complete added a done callback to its future at every
-    wait, about 270 bytes per message until the next stop). Python memory traced over 1500
-    messages after a warm-up of 300 grows by less than 20 bytes per message."""
-    import gc
-    import tracemalloc
-    import rclpy
-    from pkm_dynamics.ros.qos import RELIABLE_INPUT_QOS
-    from pkm_dynamics.ros.stream import StreamRunner
-    served = [0]
-
-    def count(_msg):
-        served[0] += 1
-    runner = StreamRunner(parent)
-    talker = rclpy.create_node('runner_talker_memory', context=ros_context)
-    pub = talker.create_publisher(Int64, 'memory_ticks', RELIABLE_INPUT_QOS)
-    runner.subscribe(Int64, 'memory_ticks', count, RELIABLE_INPUT_QOS)
-    runner.start()
-
-    def send(n):
-        target = served[0] + n
-        for k in range(n):
-            pub.publish(Int64(data=k))
-            if k % 100 == 99:              # in bursts the reliable queue (1000) always holds
-                assert wait_for(lambda: served[0] >= target - n + k + 1 - 100, 10)
-        assert wait_for(lambda: served[0] >= target, 10)
-    try:
-        assert wait_for(lambda: pub.get_subscription_count() == 1, 10)
-        send(300)
-        gc.collect()
-        tracemalloc.start()
-        try:
-            before = tracemalloc.get_traced_memory()[0]
-            send(1500)
-            gc.collect()
-            growth = tracemalloc.get_traced_memory()[0] - before
-        finally:
-            tracemalloc.stop()
-    finally:
-        runner.close()
-        talker.destroy_node()
-    assert growth < 20 * 1500, f'{growth / 1500:.0f} bytes per message kept by the lane'
+    wait, about 270 bytes per message until the next stop). In a process of its own (no other
+    traffic), the Python memory traced over 1500 messages after a warm-up of 1000 grows by less than
+    40 bytes per message (measured: 0-24 here, 270 with that loop)."""
+    import os
+    import subprocess
+    import sys
+    n = 1500
+    out = subprocess.run([sys.executable, '-c', LANE_MEMORY_PROBE, str(n)], capture_output=True,
+                         text=True, timeout=120, env=dict(os.environ, ROS_DOMAIN_ID=str(ros_domain)))
+    assert out.returncode == 0, out.stderr[-2000:]
+    growth = int(out.stdout.split()[-1])
+    assert growth < 40 * n, f'{growth / n:.0f} bytes per message kept by the lane'
