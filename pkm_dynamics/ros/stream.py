@@ -44,11 +44,10 @@ import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 from pkm_dynamics.ros.convert import bounded
 from pkm_dynamics.ros.realtime import set_fifo_priority
-
-SPIN_PERIOD_S = 0.5     # s: a lane's wait wakes at least this often to see a stop (stop wakes it)
 
 
 class _Sequence:
@@ -71,7 +70,7 @@ class _Sequence:
 class _Lane:
     """One stream node with its own SingleThreadedExecutor and thread, all three kept from the
     first subscription (node) or start (executor, thread) to ``close``. Between a start and a
-    stop the thread spins the executor until ``stop`` (an Event) is set; between a stop and the
+    stop the thread spins the executor until ``stop`` (a Future) is done; between a stop and the
     next start it waits for ``go``. ``idle`` is set while it does not spin, ``serving`` while
     it spins."""
 
@@ -210,7 +209,7 @@ class StreamRunner:
                 lane.thread = threading.Thread(target=self._serve, args=(lane,), daemon=True,
                                                name=lane.node.get_name())
                 lane.thread.start()
-            lane.stop = threading.Event()
+            lane.stop = Future()
             lane.idle.clear()
             lane.serving = True
             lane.go.set()
@@ -234,16 +233,11 @@ class StreamRunner:
 
     def _spin(self, lane, stop):
         try:
-            # until ``stop`` is set, never until executor.shutdown: rclpy 7.1.6's shutdown
+            # until ``stop`` is done, never until executor.shutdown: rclpy 7.1.6's shutdown
             # destroys the executor's guard condition without waiting for the callback being
             # dispatched (its work-tracker wait is skipped), and that dispatch then triggers
-            # the destroyed guard: InvalidHandle ended the lane's thread. spin_once in a loop,
-            # as Executor.spin does, not spin_until_future_complete: rclpy 7.1.6 adds a done
-            # callback to the future at every wait (spin_once_until_future_complete), about
-            # 270 bytes per message that stayed until the next stop (RSS +11 MB per minute at
-            # 1 kHz without a lifecycle cleanup; measured with tracemalloc in bench/soak.py)
-            while not stop.is_set() and self._parent.context.ok():
-                lane.executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+            # the destroyed guard: InvalidHandle ended the lane's thread
+            lane.executor.spin_until_future_complete(stop)
         except ExternalShutdownException:
             pass
         except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
@@ -257,10 +251,8 @@ class StreamRunner:
         self.running = False
         lanes = list(self._lanes.values())
         for lane in lanes:
-            if lane.stop is not None and not lane.stop.is_set():
-                lane.stop.set()
-                if lane.executor is not None:
-                    lane.executor.wake()                 # its wait returns at once
+            if lane.stop is not None and not lane.stop.done():
+                lane.stop.set_result(None)           # its done callback wakes the executor
         for lane in lanes:
             if lane.thread is not threading.current_thread() and not lane.idle.wait(5):
                 self._log_error(f'stream executor {lane.node.get_name()}: a callback has not '
