@@ -50,6 +50,14 @@ from pkm_dynamics.ros.convert import bounded
 from pkm_dynamics.ros.realtime import set_fifo_priority
 
 
+RENEW_EVERY = 50     # messages a lane's wake future serves (what rclpy keeps on it is bounded by that)
+
+
+def _complete(future):
+    if future is not None and not future.done():
+        future.set_result(None)
+
+
 class _Sequence:
     """Publication sequence numbers of one topic; gaps count only with a single publisher."""
 
@@ -74,8 +82,8 @@ class _Lane:
     next start it waits for ``go``. ``idle`` is set while it does not spin, ``serving`` while
     it spins."""
 
-    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions', 'stop', 'go', 'idle',
-                 'serving', 'closing')
+    __slots__ = ('node', 'executor', 'thread', 'busy_since', 'subscriptions', 'stop', 'wake',
+                 'served', 'go', 'idle', 'serving', 'closing')
 
     def __init__(self, parent, name):
         self.node = rclpy.create_node(name, namespace=parent.get_namespace(),
@@ -86,7 +94,8 @@ class _Lane:
         # publisher goes, and with it the two waitables the executor would poll per message.
         for pub in list(self.node.publishers):
             self.node.destroy_publisher(pub)
-        self.executor = self.thread = self.busy_since = self.stop = None
+        self.executor = self.thread = self.busy_since = self.stop = self.wake = None
+        self.served = 0
         self.subscriptions = []
         self.go, self.idle = threading.Event(), threading.Event()
         self.idle.set()
@@ -182,6 +191,10 @@ class StreamRunner:
             finally:
                 self.last_served = time.monotonic()
                 lane.busy_since = None
+                lane.served += 1
+                if lane.served >= RENEW_EVERY:        # a new wake future (see _spin)
+                    lane.served = 0
+                    _complete(lane.wake)
         return run
 
     @property
@@ -237,7 +250,17 @@ class StreamRunner:
             # destroys the executor's guard condition without waiting for the callback being
             # dispatched (its work-tracker wait is skipped), and that dispatch then triggers
             # the destroyed guard: InvalidHandle ended the lane's thread
-            lane.executor.spin_until_future_complete(stop)
+            # and on a wake future renewed every RENEW_EVERY messages: rclpy 7.1.6's
+            # spin_until_future_complete adds a done callback to its future at every wait
+            # (spin_once_until_future_complete), about 270 bytes per message kept as long as the
+            # future lives; one future per start grew RSS by 11 MB per minute at 1 kHz until the
+            # next lifecycle cleanup (bench/soak.py). No timeout_sec: with one, a cleanup left
+            # the stream subscriptions in the graph (test_node_graph.py, rclpy 7.1.6).
+            while not stop.done() and self._parent.context.ok():
+                lane.wake = Future()
+                if stop.done():
+                    break
+                lane.executor.spin_until_future_complete(lane.wake)
         except ExternalShutdownException:
             pass
         except Exception as exc:  # noqa: BLE001 - reported by the watchdog as ERROR
@@ -252,7 +275,8 @@ class StreamRunner:
         lanes = list(self._lanes.values())
         for lane in lanes:
             if lane.stop is not None and not lane.stop.done():
-                lane.stop.set_result(None)           # its done callback wakes the executor
+                lane.stop.set_result(None)
+                _complete(lane.wake)                 # its done callback wakes the executor
         for lane in lanes:
             if lane.thread is not threading.current_thread() and not lane.idle.wait(5):
                 self._log_error(f'stream executor {lane.node.get_name()}: a callback has not '

@@ -155,18 +155,12 @@ runner.close()
 """
 
 
-@pytest.mark.xfail(strict=True, reason='open: the lane spins with spin_until_future_complete on one '
-                   'future per start, and rclpy 7.1.6 adds a done callback to it at every wait '
-                   '(270 bytes per message until the next cleanup); a spin_once loop until an Event '
-                   'fixed the growth but left the subscriptions in the graph after a cleanup '
-                   '(test_node_graph.py::test_configure_cleanup_ten_times_leaves_one_of_everything)')
 def test_a_serving_lane_keeps_no_memory_per_message(ros_domain):
     """Between a start and a stop a lane may serve for hours: its loop must not keep anything per
     message (rclpy 7.1.6's spin_until_future_complete added a done callback to its future at every
     wait, about 270 bytes per message until the next stop). In a process of its own (no other
     traffic), the Python memory traced over 1500 messages after a warm-up of 1000 grows by less than
-    40 bytes per message (measured: 0-24 with a spin_once loop, 270 with
-    spin_until_future_complete)."""
+    40 bytes per message (measured: 270 with one wake future per start)."""
     import os
     import subprocess
     import sys
