@@ -249,13 +249,13 @@ class StreamRunner:
             # until ``stop`` is done, never until executor.shutdown: rclpy 7.1.6's shutdown
             # destroys the executor's guard condition without waiting for the callback being
             # dispatched (its work-tracker wait is skipped), and that dispatch then triggers
-            # the destroyed guard: InvalidHandle ended the lane's thread
-            # and on a wake future renewed every RENEW_EVERY messages: rclpy 7.1.6's
-            # spin_until_future_complete adds a done callback to its future at every wait
-            # (spin_once_until_future_complete), about 270 bytes per message kept as long as the
-            # future lives; one future per start grew RSS by 11 MB per minute at 1 kHz until the
-            # next lifecycle cleanup (bench/soak.py). No timeout_sec: with one, a cleanup left
-            # the stream subscriptions in the graph (test_node_graph.py, rclpy 7.1.6).
+            # the destroyed guard: InvalidHandle ended the lane's thread. It spins on a wake
+            # future renewed every RENEW_EVERY messages: rclpy 7.1.6's spin_until_future_complete
+            # adds a done callback to its future at every wait (spin_once_until_future_complete),
+            # about 270 bytes per message kept as long as the future lives (one future per start:
+            # 11 MB per minute at 1 kHz until the next lifecycle cleanup, bench/soak.py). No
+            # timeout_sec: with one, a cleanup left the stream subscriptions in the graph
+            # (test_node_graph.py, rclpy 7.1.6).
             while not stop.done() and self._parent.context.ok():
                 lane.wake = Future()
                 if stop.done():
