@@ -13,6 +13,10 @@ boundary, the exporters' constants), so a threshold or a message changes in one 
   x y z rx ry rz (:data:`TWIST_AXES`), which of them are free (:func:`free_axes`,
   :func:`free_masks`, :func:`free_rows`), and a coordinate that is not free stays at home, its
   velocity and acceleration at 0, within :data:`DOF_TOLERANCE` (:func:`dof_violation`).
+- The 3T2R rule (:data:`DEPENDENT_TORSION_DOF`, :func:`dependent_torsion`): x y z and the two tilts
+  of the tool axis z_P are free, the rotation about the tool axis is fixed by the legs; the input
+  orientation gives the tool axis only, and the input ω and ω̇ have no component along it (the
+  model solves the dependent one), within :data:`DOF_TOLERANCE` (:func:`tool_axis_violation`).
 """
 
 import functools
@@ -23,6 +27,7 @@ import numpy as np
 QUATERNION_TOLERANCE = 1e-6   # |‖q‖ − 1| above this is an error (library, CLI, node); below, q is normalised
 DOF_TOLERANCE = 1e-9          # allowed violation of the reduced-DOF rules (robot-definition.md)
 TWIST_AXES = ("x", "y", "z", "rx", "ry", "rz")     # rows of a twist [v; ω] / a wrench [F; M]
+DEPENDENT_TORSION_DOF = ("x", "y", "z", "rx", "ry")  # 3T2R: the rotation about the tool axis is dependent
 MOTION_NAMES = ("linear_velocity", "angular_velocity", "linear_acceleration", "angular_acceleration")
 
 
@@ -144,6 +149,34 @@ def free_rows(platform_dof):
     return lin + [3 + i for i in ang]
 
 
+def dependent_torsion(platform_dof):
+    """True for the 3T2R DOF set: the legs fix the rotation about the tool axis z_P as a function of
+    the five free coordinates (robot-definition.md, "3T2R platforms")."""
+    return tuple(platform_dof) == DEPENDENT_TORSION_DOF
+
+
+def modelled_axes(platform_dof):
+    """The twist axes the generated model works on: the free ones, or all six for 3T2R (the
+    dependent rotation moves the platform about its tool axis; the runtime reduces to 5 rows)."""
+    return TWIST_AXES if dependent_torsion(platform_dof) else tuple(platform_dof)
+
+
+def tool_axis_violation(rotation, angular_velocity, angular_acceleration):
+    """None, or (k, the problem) for the first 3T2R state whose ω or ω̇ has a component along the
+    tool axis z = R e_z beyond DOF_TOLERANCE (rad/s, rad/s²); (3, 3)/(3,) or (N, 3, 3)/(N, 3)."""
+    rot = np.asarray(rotation, float).reshape(-1, 3, 3)
+    axis = rot[:, :, 2]
+    for vec, name in ((angular_velocity, MOTION_NAMES[1]), (angular_acceleration, MOTION_NAMES[3])):
+        along = np.einsum("ki,ki->k", np.asarray(vec, float).reshape(-1, 3), axis)
+        bad = ~(np.abs(along) <= DOF_TOLERANCE)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            return k, (f"{name} has {along[k]:.9g} along the tool axis z of the orientation; for platform DOF "
+                       f"{list(DEPENDENT_TORSION_DOF)} (3T2R) that component is dependent (solved by the model) "
+                       f"and must be 0 in the input")
+    return None
+
+
 def dof_violation(platform_dof, free, home_position, position, rotation, motion):
     """None, or (k, the problem) for the first state that breaks the DOF rules of ``platform_dof``.
 
@@ -159,6 +192,8 @@ def dof_violation(platform_dof, free, home_position, position, rotation, motion)
     lin, ang = free
     if len(lin) == 3 and len(ang) == 3:
         return None                  # 3T3R: nothing is fixed
+    if len(lin) == 3 and len(ang) == 2 and dependent_torsion(platform_dof):
+        return tool_axis_violation(rotation, motion[1], motion[3])
     if not isinstance(position, np.ndarray) or position.ndim == 1:
         return _dof_violation_one(platform_dof, lin, ang, home_position, position, rotation, motion)
     dofs = list(platform_dof)

@@ -20,6 +20,7 @@ import stat
 import numpy as np
 import yaml
 
+from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 from pkm_dynamics.definition import expressions
@@ -456,7 +457,10 @@ def _read_chain(r, data, dof_t, dof_ok):
         r.err(f"chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
               "spherical couplings are written as consecutive R rows)")
     n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
-    if cj is not None and _full_frame(data):
+    if dof_ok and dependent_torsion(dof_t) and not _full_frame(data):
+        r.err("platform_dof", "3T2R (dependent rotation about the tool axis) needs full-frame legs (coupling_euler "
+              "on every leg): their frames fix that rotation")
+    elif cj is not None and _full_frame(data):
         _check_coupling_rows(r, raw_chain, chain, cj)
     elif cj is not None and dof_ok and cj - 1 != n_t:
         r.err("coupling_joint", f"method restriction (Job 2018, §5.5.1): the leg has {cj - 1} joint(s) before the "
@@ -538,7 +542,7 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
 def _check_home(dof, rotation):
     """The reduced-DOF rule for ``home``: no rotation about the axes that are not free."""
     free = {c for c in dof if c.startswith("r")}
-    if free == {"rx", "ry", "rz"}:
+    if free == {"rx", "ry", "rz"} or dependent_torsion(dof):     # 3T2R: home gives the tool axis
         return []
     if not free:
         bad = np.abs(rotation - np.eye(3)).max()

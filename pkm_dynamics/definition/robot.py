@@ -20,6 +20,7 @@ from pkm_dynamics.definition import expressions
 DOF_SETS = {
     ("x", "y", "rz"): "2T1R", ("x", "y", "z"): "3T0R",
     ("x", "y", "z", "rz"): "3T1R", ("x", "y", "z", "rx", "ry", "rz"): "3T3R",
+    ("x", "y", "z", "rx", "ry"): "3T2R",      # the rotation about the tool axis is dependent (core.checks)
 }
 MDH_KEYS = ("gamma", "b", "alpha", "d", "theta", "r")
 # optional chain-row bounds of |effort| (N or N*m) and |q_j'| (m/s or rad/s): read by the exports

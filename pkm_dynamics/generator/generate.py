@@ -31,6 +31,7 @@ from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FI
                                           PROVENANCE_FILE, ArtifactError, artifact_dir,
                                           exec_verified, geometry_sha256, manifest_text,
                                           read_manifest, read_verified, regressor_names, seal)
+from pkm_dynamics.core.checks import modelled_axes
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (leg_names, leg_offset, parameter_names,
@@ -242,8 +243,10 @@ class _SourceBuilder:
             return generic_leg[name] if name.startswith(("gA_", "RA_", "pK_")) else shared[name]
 
         self.leg = leg = build_leg_model(rows, n_t, symbol)
-        self.state = projection.State(definition.platform_dof)
-        self.n = definition.dof
+        # 3T2R: all six twist rows (the dependent rotation about the tool axis moves the platform);
+        # the runtime reduces them to the five free coordinates (runtime/dependent_torsion.py)
+        self.state = projection.State(modelled_axes(definition.platform_dof))
+        self.n = len(self.state.free)
         loads_shared = {s: f"P[{index[nm]}]" for nm, s in self.layout.items()}
         loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
         self.frame = frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None

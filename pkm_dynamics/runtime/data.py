@@ -32,6 +32,9 @@ class Data:
         self._nt = model._n_t
         self._ws = model._native.workspace(self.home) if model._native is not None else None
         self._q = [list(q) for q in self.home]
+        # 3T2R: the last closed orientation, the warm start of the rotation about the tool axis
+        self.home_rotation = getattr(model, "closed_home_rotation", None)
+        self.closed_rotation = self.home_rotation
         self.out = self._ws.out_array if self._ws is not None else np.zeros(model.out_size)
 
     @property
@@ -50,6 +53,7 @@ class Data:
 
     def reset(self):
         self.q = self.home
+        self.closed_rotation = self.home_rotation
 
 
 _PER_THREAD = threading.local()

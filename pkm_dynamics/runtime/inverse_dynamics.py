@@ -23,6 +23,7 @@ import numpy as np
 
 from pkm_dynamics.core.checks import DOF_TOLERANCE, condition_1norm, first_non_finite
 from pkm_dynamics.core.errors import SingularityError, StateError
+from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, check_dof, input_ndim, rotation_rows,
@@ -42,6 +43,7 @@ class InverseDynamicsResult:
     actuator_velocities: np.ndarray
     actuator_accelerations: np.ndarray
     inverse_jacobian: np.ndarray       # J_s^qa (n, n): q̇_a = J ṡ
+    dependent_rotation: object = None  # 3T2R: a dependent_torsion.DependentRotation (or a batch of them)
 
 
 @dataclass(frozen=True)
@@ -166,6 +168,12 @@ def evaluate_one(model, data, vals):
     pos, rot = vals[:3], rotation_rows(vals[3:7])
     if not model._all_free:
         check_dof(model, pos, rot, (vals[7:10], vals[10:13], vals[13:16], vals[16:19]))
+    if model._dependent:                    # 3T2R: the legs' loop closure first (runtime/dependent_torsion.py)
+        flat, q, rot_closed = dependent.evaluate_one(model, data._q, data.closed_rotation, pos, np.array(rot),
+                                                     (vals[7:10], vals[10:13], vals[13:16], vals[16:19]),
+                                                     solve_efforts)
+        data.out[:], data._q, data.closed_rotation = flat, q, rot_closed
+        return data.out
     ws = data._ws
     if ws is not None:
         native.pack_state(ws.state, 0, *rot[0], *rot[1], *rot[2], *vals[7:], *pos)
@@ -180,7 +188,10 @@ def evaluate_batch(model, data, pos, rot, motion):
     """N checked states (pos (N, 3), rot (N, 3, 3), motion 4 x (N, 3)) -> an InverseDynamicsResult
     with a leading axis N; each state warm-started from the previous one, the first from ``data``."""
     x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
-    if model._native is not None:
+    if model._dependent:
+        flat, q_last, data.closed_rotation = dependent.evaluate_batch(model, data.q, data.closed_rotation, pos, rot,
+                                                                      motion, solve_efforts)
+    elif model._native is not None:
         flat, q_last = model._native.evaluate_batch(x, pos, data.q)
     else:
         flat, q_last = evaluate_numpy(model, data._q, pos, rot, x, one_state=False)
@@ -264,8 +275,9 @@ def solve_efforts(jinv, tau_s, max_condition, one_state=False):
     return np.matmul(np.swapaxes(inv, -1, -2), tau_s[..., None])[..., 0]
 
 
-def out_layout(n, n_legs, n_t):
-    """name -> slice of the flat stream result (csource.py's pkm_evaluate ``out``)."""
+def out_layout(n, n_legs, n_t, dependent_rotation=False):
+    """name -> slice of the flat stream result (csource.py's pkm_evaluate ``out``); 3T2R
+    (``dependent_rotation``) appends dependent_torsion.EXTRA_OUTPUTS."""
     sizes = [("actuator_efforts", n), ("actuator_positions", n), ("actuator_velocities", n), ("platform_wrench", n),
              ("leg_joint_velocities", n_legs * n_t), ("leg_joint_accelerations", n_legs * n_t),
              ("inverse_jacobian", n * n), ("leg_joint_positions", n_legs * n_t)]
@@ -273,7 +285,7 @@ def out_layout(n, n_legs, n_t):
     for name, size in sizes:
         layout[name] = slice(k, k + size)
         k += size
-    return layout
+    return layout | (dependent.layout_extra(k) if dependent_rotation else {})
 
 
 def result_single(model, flat):
@@ -287,7 +299,8 @@ def result_single(model, flat):
         leg_joint_velocities=flat[lay["leg_joint_velocities"]].reshape(nl, nt), leg_joint_accelerations=qdd,
         actuator_positions=flat[lay["actuator_positions"]], actuator_velocities=flat[lay["actuator_velocities"]],
         actuator_accelerations=qdd[np.arange(nl), model._active],
-        inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(model.dof, model.dof))
+        inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(model.dof, model.dof),
+        dependent_rotation=_dependent_rotation(lay, flat))
 
 
 def result_batch(model, flat):
@@ -301,4 +314,16 @@ def result_batch(model, flat):
         leg_joint_velocities=flat[:, lay["leg_joint_velocities"]].reshape(m, nl, nt), leg_joint_accelerations=qdd,
         actuator_positions=flat[:, lay["actuator_positions"]], actuator_velocities=flat[:, lay["actuator_velocities"]],
         actuator_accelerations=qdd[:, np.arange(nl), model._active],
-        inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, n, n))
+        inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, n, n),
+        dependent_rotation=_dependent_rotation(lay, flat))
+
+
+def _dependent_rotation(lay, flat):
+    """The DependentRotation of 3T2R results (one row or (N, out_size) rows), else None."""
+    if "torsion" not in lay:
+        return None
+    part = {name: flat[..., lay[name]] for name, _ in dependent.EXTRA_OUTPUTS}
+    return dependent.DependentRotation(torsion=part["torsion"][..., 0], quaternion_xyzw=part["orientation"],
+                                       angular_velocity=part["angular_velocity"],
+                                       angular_acceleration=part["angular_acceleration"],
+                                       full_wrench=part["full_wrench"])

@@ -41,13 +41,14 @@ import warnings
 import numpy as np
 
 from pkm_dynamics.artifact.base_parameters import base_parameter_values
-from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, free_axes
+from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, dependent_torsion, free_axes
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError, PkmDynamicsError, StateError
 from pkm_dynamics.core.frozen import freeze, read_only, thaw
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, parameter_values,
                                                 parameter_vector)
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
+from pkm_dynamics.kinematics.tool_axis import close_loop
 from pkm_dynamics.kinematics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
 from pkm_dynamics.runtime import dynamics_terms as terms
 from pkm_dynamics.runtime import forward, native
@@ -97,8 +98,9 @@ class Model:
         self._active = tuple(leg.active_joint - 1 for leg in definition.legs)
         self._n_t = definition.n_leg_joints
         self._active_index = read_only(np.array([i * self._n_t + a for i, a in enumerate(self._active)]))  # q_a in q
-        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t))
-        self.out_size = self.out_layout["leg_joint_positions"].stop
+        self._dependent = dependent_torsion(self.platform_dof)     # 3T2R (runtime/dependent_torsion.py)
+        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t, self._dependent))
+        self.out_size = max(s.stop for s in self.out_layout.values())
         lin_free, ang_free = free_axes(self.platform_dof)
         self._lin_free, self._ang_free = tuple(lin_free), tuple(ang_free)
         self._free = (self._lin_free, self._ang_free)
@@ -175,7 +177,9 @@ class Model:
         if backend == "python":
             return None, "backend='python' requested"
         if self.definition.full_frame:
-            reason = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
+            reason = ("3T2R platforms (dependent rotation about the tool axis) are evaluated in NumPy only: the "
+                      "legs' loop closure runs in the runtime" if self._dependent else
+                      "full-frame legs (coupling_euler) are not supported by the C evaluator yet")
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
             warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
@@ -222,6 +226,8 @@ class Model:
         rot = [[float(x) for x in row] for row in self.values.home_rotation]
         seeds = [[float(x) for x in leg.ik_seed] for leg in self.values.legs]
         if lib is None:
+            if self._dependent:       # 3T2R: home gives the tool axis; the legs fix the rotation about it
+                rot = self._closed_home(pos, rot, seeds)
             sol = self._home_ik(pos, rot, seeds)
             return sol, [s.with_home(q) for s, q in zip(self._solvers, sol)], None
         status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds)
@@ -250,6 +256,24 @@ class Model:
             except PkmDynamicsError as exc:
                 raise self._home_error(i, exc) from None
         return sol
+
+    def _closed_home(self, pos, rot, seeds):
+        """3T2R: the home orientation with the dependent rotation about its tool axis (the legs' loop
+        closure from the ik_seeds); also the model's home_quaternion."""
+        starts = []
+        for i, (s, seed) in enumerate(zip(self._solvers, seeds)):
+            try:
+                starts.append(s.start(s.target(pos, rot), seed))
+            except PkmDynamicsError as exc:
+                raise self._home_error(i, exc) from None
+        try:
+            _, closed, _ = close_loop(self._solvers, pos, rot, 0.0, starts)
+        except PkmDynamicsError as exc:
+            raise DefinitionError([f"home: the legs' loop closure from the ik_seeds does not reach home ({exc})"],
+                                  self.definition.source) from None
+        self.closed_home_rotation = read_only(np.array(closed))
+        self.home_quaternion = read_only(matrix_to_quaternion(closed))
+        return [[float(x) for x in row] for row in closed]
 
     def _home_error(self, leg, exc):
         return DefinitionError([f"legs[{leg}].ik_seed: Newton from the seed does not reach home ({exc})"],

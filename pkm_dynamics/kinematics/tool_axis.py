@@ -1,0 +1,158 @@
+"""The dependent rotation of a 3T2R platform (robot-definition.md, "3T2R platforms").
+
+The state gives the position p and an orientation R_in whose z axis is the tool axis z; the legs
+(full-frame legs, kinematics/full_frame.py) fix the rotation ψ about z: the platform's orientation
+is R = R_in Rz(ψ). Leg j's frame residual e_j = [x_B* − x_B(q_j); log(R_B* R_B(q_j)ᵀ)] (frame 0)
+depends on ψ through the target frame, ∂e_j/∂ψ = d_j = [z × r_j; z] (r_j = R p_j), and on q_j
+through −J_j. The loop closure e_j = 0 (all legs) is solved by Gauss–Newton on (ψ, q_1 .. q_n):
+with P_j = I − J_j J_j⁺ the projector onto the rows a leg cannot move (its constraints),
+
+    δψ = −Σ_j (P_j d_j)ᵀ (P_j e_j) / Σ_j |P_j d_j|²,   δq_j = J_j⁺ (e_j + d_j δψ),
+
+warm-started like the leg IK (the previous orientation gives ψ's start). The same constraint
+rows give the dependent rates: the frame twist G_j ṡ of every leg lies in the range of J_j, so
+with ω = ω_in + λ z (ω_in ⟂ z given) λ = ℓᵀ [v; ω_in], ℓ = −Σ G_jᵀ P_j d_j / Σ |P_j d_j|², and
+differentiating once more, with ω̇ = ω̇_in + μ z,
+μ = −Σ d_jᵀ P_j (a_B,j − J̇_j q̇_j) / Σ |P_j d_j|², a_B,j = [a + ω̇_in × r + ω × (ω × r); ω̇_in].
+"""
+
+import math
+
+import numpy as np
+
+from pkm_dynamics.core.errors import IKError
+from pkm_dynamics.core.rotations import skew
+from pkm_dynamics.kinematics.chain import chain_transforms
+from pkm_dynamics.kinematics.leg_ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP
+
+TORSION_SENSITIVITY = 1e-9    # Σ |P_j d_j|² below this: the legs do not fix the rotation about the tool axis
+
+
+def rz(angle):
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def torsion_start(rotation_in, previous):
+    """ψ of R_in Rz(ψ) closest to the orientation ``previous`` (the warm start)."""
+    m = np.asarray(rotation_in, float).T @ np.asarray(previous, float)
+    return math.atan2(m[1, 0] - m[0, 1], m[0, 0] + m[1, 1])
+
+
+def _constraint_rows(jac, d):
+    """(P = I − J J⁺, P d) of one leg's 6 × n frame Jacobian ``jac``."""
+    proj = np.eye(6) - jac @ np.linalg.pinv(jac)
+    return proj, proj @ d
+
+
+def _torsion_column(z, r):
+    return np.concatenate([np.cross(z, r), z])
+
+
+def close_loop(solvers, position, rotation_in, psi, q_start):
+    """(ψ, R = R_in Rz(ψ), q of every leg) with every leg's frame residual below IK_TOLERANCE.
+
+    ``solvers``: the model's FullFrameLegSolver per leg; ``psi`` the start; ``q_start`` the legs'
+    warm start. IKError when the closure does not converge (outside the workspace) or when the legs
+    do not fix the rotation about the tool axis (a constraint singularity).
+    """
+    position, rotation_in = np.asarray(position, float), np.asarray(rotation_in, float)
+    z = rotation_in[:, 2]
+    q = [list(map(float, qj)) for qj in q_start]
+    worst = math.inf
+    for _ in range(MAX_ITERATIONS):
+        rot = rotation_in @ rz(psi)
+        lin = [s._linearise(s.target(position, rot), qj) for s, qj in zip(solvers, q)]
+        worst = max(float(np.linalg.norm(err)) for err, _, _ in lin)
+        if worst < IK_TOLERANCE:
+            return psi, rot, q
+        num = den = 0.0
+        rows = []
+        for s, (err, jac, _) in zip(solvers, lin):
+            proj, pd = _constraint_rows(jac, _torsion_column(z, rot @ s.coupling))
+            num += float(pd @ (proj @ err))
+            den += float(pd @ pd)
+            rows.append((err, jac, pd))
+        if not den > TORSION_SENSITIVITY:
+            raise IKError("3T2R: the legs do not fix the rotation about the tool axis here (constraint "
+                          f"singularity, sensitivity {den:.3g})")
+        dpsi = -num / den
+        scale = min(1.0, MAX_STEP / max(abs(dpsi), 1e-300))
+        psi += scale * dpsi
+        for j, (s, (err, jac, _)) in enumerate(zip(solvers, lin)):
+            dq = np.linalg.lstsq(jac, err + _torsion_column(z, rot @ s.coupling) * (scale * dpsi), rcond=None)[0]
+            step = float(np.linalg.norm(dq))
+            dq *= min(1.0, MAX_STEP / max(step, 1e-300))
+            q[j] = [float(a + b) for a, b in zip(q[j], dq)]
+    raise IKError(f"3T2R: the loop closure of the legs (rotation about the tool axis) did not converge (residual "
+                  f"{worst:.3g}): pose outside the workspace or at a singularity")
+
+
+def frame_jdot_qd(rows, base_rotation, q, qd, m):
+    """J̇ q̇ (6,, frame 0) of a leg's frame Jacobian at B = origin of frame m (1-based), all chain joints."""
+    frames = chain_transforms(rows, list(q))
+    axes = [np.array([rot[0][2], rot[1][2], rot[2][2]]) for rot, _ in frames]
+    origins = [np.array(org) for _, org in frames]
+    revolute = [row["type"] == "R" for row in rows]
+    point = origins[m - 1]
+
+    def point_velocity(x, upto):
+        return sum((np.cross(axes[i], x - origins[i]) if revolute[i] else axes[i]) * qd[i] for i in range(upto))
+
+    v_point = point_velocity(point, len(rows))
+    out = np.zeros(6)
+    omega = np.zeros(3)
+    for k in range(len(rows)):
+        z_dot = np.cross(omega, axes[k])
+        if revolute[k]:
+            o_dot = point_velocity(origins[k], k)
+            out[:3] += (np.cross(z_dot, point - origins[k]) + np.cross(axes[k], v_point - o_dot)) * qd[k]
+            out[3:] += z_dot * qd[k]
+            omega = omega + axes[k] * qd[k]
+        else:
+            out[:3] += z_dot * qd[k]
+    return np.concatenate([base_rotation @ out[:3], base_rotation @ out[3:]])
+
+
+class DependentRates:
+    """The dependent rotation's rate and acceleration at one closed state, and the map T (6 × 5)
+    from the five free quasi-velocities ṡ = [v; ω·x_P; ω·y_P] to the twist [v; ω] (frame 0)."""
+
+    def __init__(self, solvers, rotation, q_legs, pinvs):
+        self.rotation = np.asarray(rotation, float)
+        self.z = self.rotation[:, 2]
+        self.legs = []
+        ell, den = np.zeros(6), 0.0
+        for s, q, pinv in zip(solvers, q_legs, pinvs):
+            r = self.rotation @ s.coupling
+            jac = s._linearise(s.target(np.zeros(3), self.rotation), q)[1]
+            proj, pd = _constraint_rows(jac, _torsion_column(self.z, r))
+            transfer = np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
+            ell -= transfer.T @ (proj @ pd)
+            den += float(pd @ pd)
+            self.legs.append((s, q, np.asarray(pinv, float).reshape(len(q), 6), r, transfer, proj, pd))
+        if not den > TORSION_SENSITIVITY:
+            raise IKError(f"3T2R: the legs do not fix the rotation about the tool axis here (constraint singularity, "
+                          f"sensitivity {den:.3g})")
+        self.den, self.ell = den, ell / den
+        basis = self.rotation[:, :2]
+        self.twist_map = np.zeros((6, 5))          # T: [v; ω] = T ṡ
+        self.twist_map[:3, :3] = np.eye(3)
+        self.twist_map[3:, :3] = np.outer(self.z, self.ell[:3])
+        self.twist_map[3:, 3:] = basis + np.outer(self.z, self.ell[3:] @ basis)
+
+    def angular_velocity(self, v, w_in):
+        """ω = ω_in + λ z."""
+        return np.asarray(w_in, float) + self.z * float(self.ell @ np.concatenate([v, w_in]))
+
+    def angular_acceleration(self, v, w, a, dw_in):
+        """(ω̇ = ω̇_in + μ z, the legs' chain joint rates q̇_j = J_j⁺ G_j [v; ω])."""
+        twist = np.concatenate([v, w])
+        num, rates = 0.0, []
+        for s, q, pinv, r, transfer, proj, pd in self.legs:
+            qd = pinv @ (transfer @ twist)
+            a_b = np.concatenate([a + np.cross(dw_in, r) + np.cross(w, np.cross(w, r)), dw_in])
+            bias = frame_jdot_qd(s.chain, s.base_rotation, q, qd, s.m)
+            num += float(pd @ (proj @ (a_b - bias)))
+            rates.append(qd)
+        return np.asarray(dw_in, float) - self.z * (num / self.den), rates
