@@ -88,6 +88,11 @@ def close_loop(solvers, position, rotation_in, psi, q_start):
                   f"{worst:.3g}): pose outside the workspace or at a singularity")
 
 
+def _cross(a, b):
+    """a × b of two 3-vectors (np.cross costs ~10 times more on vectors this small)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def frame_jdot_qd(rows, base_rotation, q, qd, m):
     """J̇ q̇ (6,, frame 0) of a leg's frame Jacobian at B = origin of frame m (1-based), all chain joints."""
     frames = chain_transforms(rows, list(q))
@@ -97,16 +102,16 @@ def frame_jdot_qd(rows, base_rotation, q, qd, m):
     point = origins[m - 1]
 
     def point_velocity(x, upto):
-        return sum((np.cross(axes[i], x - origins[i]) if revolute[i] else axes[i]) * qd[i] for i in range(upto))
+        return sum((_cross(axes[i], x - origins[i]) if revolute[i] else axes[i]) * qd[i] for i in range(upto))
 
     v_point = point_velocity(point, len(rows))
     out = np.zeros(6)
     omega = np.zeros(3)
     for k in range(len(rows)):
-        z_dot = np.cross(omega, axes[k])
+        z_dot = _cross(omega, axes[k])
         if revolute[k]:
             o_dot = point_velocity(origins[k], k)
-            out[:3] += (np.cross(z_dot, point - origins[k]) + np.cross(axes[k], v_point - o_dot)) * qd[k]
+            out[:3] += (_cross(z_dot, point - origins[k]) + _cross(axes[k], v_point - o_dot)) * qd[k]
             out[3:] += z_dot * qd[k]
             omega = omega + axes[k] * qd[k]
         else:
@@ -151,7 +156,7 @@ class DependentRates:
         num, rates = 0.0, []
         for s, q, pinv, r, transfer, proj, pd in self.legs:
             qd = pinv @ (transfer @ twist)
-            a_b = np.concatenate([a + np.cross(dw_in, r) + np.cross(w, np.cross(w, r)), dw_in])
+            a_b = np.concatenate([a + _cross(dw_in, r) + _cross(w, _cross(w, r)), dw_in])
             bias = frame_jdot_qd(s.chain, s.base_rotation, q, qd, s.m)
             num += float(pd @ (proj @ (a_b - bias)))
             rates.append(qd)

@@ -58,6 +58,8 @@ def close_state(model, q_start, previous_rotation, pos, rot_in, motion):
     psi, rot, q = close_loop(solvers, pos, rot_in, torsion_start(rot_in, previous_rotation), q_start)
     legs = [s.solve_inverse(s.target(pos, rot), qj) for s, qj in zip(solvers, q)]
     q_legs, pinvs = [leg[0] for leg in legs], [leg[2] for leg in legs]
+    for s, qj in zip(solvers, q_legs):
+        s.check_limits(qj)
     rates = DependentRates(solvers, rot, q_legs, pinvs)
     w = rates.angular_velocity(v, w_in)
     dw, _ = rates.angular_acceleration(v, w, a, dw_in)
@@ -87,8 +89,6 @@ def evaluate_one(model, q_start, previous_rotation, pos, rot_in, motion, solve_e
     tau_s, jinv = t.T @ pw[:6], jinv6 @ t
     with np.errstate(all="ignore"):
         efforts = solve_efforts(jinv, tau_s, model.max_condition, True)
-    for s, q in zip(model._solvers, closed.q_legs):
-        s.check_limits(q)
     q_flat = np.array([v for q in closed.q_legs for v in q[:model._n_t]])
     rot = np.array(closed.x[:9]).reshape(3, 3)
     extra = [closed.torsion, *matrix_to_quaternion(rot), *closed.x[12:15], *closed.x[18:21], *pw[:6]]

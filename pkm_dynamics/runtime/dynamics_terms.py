@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from pkm_dynamics.core.errors import StateError
+from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.state import array, check_dof, rotations
@@ -40,6 +41,10 @@ def dynamics_terms(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), 
         raise StateError("dynamics_terms evaluates one state: velocities of shape (3,)")
     rot = rotations(quat)
     check_dof(model, pos, rot, motion)
+    if model._dependent:         # 3T2R: on the legs' loop closure, reduced to the five free coordinates
+        terms, closed = dependent.dynamics_terms(model, data.q, data.closed_rotation, pos, rot, motion)
+        data.q, data.closed_rotation = closed.q_legs, np.array(closed.x[:9]).reshape(3, 3)
+        return terms
     q_legs = solve_legs(model, data, pos.tolist(), rot.tolist())
     x = [float(rot[i, j]) for i in range(3) for j in range(3)] + [float(v) for m in motion for v in m]
     out = call_generated(model, model._module.dynamics_terms, x, q_legs)

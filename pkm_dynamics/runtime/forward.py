@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkm_dynamics.core.checks import free_rows
-from pkm_dynamics.core.errors import IKError, SingularityError, StateError
+from pkm_dynamics.core.checks import dependent_torsion, free_rows
+from pkm_dynamics.core.errors import ArtifactError, IKError, SingularityError, StateError
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import dynamics_terms
 from pkm_dynamics.runtime.inverse_dynamics import inverse_dynamics
@@ -55,6 +55,7 @@ def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity,
     angular_velocity (3,) rad/s (ω) in frame 0; ``data``: the Data whose warm start the IK uses
     and moves on (required here). Returns a :class:`PreparedState`.
     """
+    refuse_dependent_torsion(model)
     r = inverse_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     m, c, g = dynamics_terms(model, position, quaternion_xyzw, linear_velocity, angular_velocity, data=data)
     return PreparedState(mass_matrix=m, bias=c + g, inverse_jacobian=np.asarray(r.inverse_jacobian, float),
@@ -92,6 +93,14 @@ def expand(model, reduced):
     return full[..., :3], full[..., 3:]
 
 
+def refuse_dependent_torsion(model):
+    """Forward dynamics and simulation of a 3T2R platform are not implemented: an ArtifactError."""
+    if dependent_torsion(model.platform_dof):
+        raise ArtifactError(f"{model.name}: forward dynamics and simulation of 3T2R platforms (dependent rotation "
+                            "about the tool axis) are not implemented; the inverse dynamics, M/c/g and the "
+                            "regressor are")
+
+
 def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_velocity, actuator_efforts,
                      external_wrench=None, data=None):
     """Platform accelerations s̈ = M⁻¹ (J_s^qaᵀ τ_a + w_ext − c − g) of one state or a batch.
@@ -104,6 +113,7 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
     thread's default Data). Returns a :class:`ForwardDynamicsResult`; a state the inverse dynamics
     refuses is refused with its exception (in a batch, naming the state).
     """
+    refuse_dependent_torsion(model)
     data = default_data(model) if data is None else data
     batch = _is_batch(position)
     n = np.shape(position)[0] if batch else None

@@ -12,6 +12,7 @@ import numpy as np
 
 from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.definition.parameters import parameter_values
+from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import call_generated, solve_legs
 from pkm_dynamics.runtime.state import INPUT_NAMES, WIDTHS, check_dof, floats, rotation_rows
@@ -38,6 +39,11 @@ def regressor(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angul
         names, fn = list(model.base_parameters), model._module.base_regressor
     else:
         names, fn = list(model.info["regressor_parameters"]), model._module.regressor
+    if model._dependent:         # 3T2R: Y = Tᵀ Y6 on the legs' loop closure
+        y, closed = dependent.regressor(model, fn, len(names), data.q, data.closed_rotation, pos, np.array(rot),
+                                        (v, w, a, dw))
+        data.q, data.closed_rotation = closed.q_legs, np.array(closed.x[:9]).reshape(3, 3)
+        return y, names
     q_legs = solve_legs(model, data, pos, rot)
     y = call_generated(model, fn, [*rot[0], *rot[1], *rot[2], *v, *w, *a, *dw], q_legs)
     return y.reshape(model.dof, len(names)), names

@@ -17,9 +17,10 @@ gravity: [0, 0, -9.81]
 constants:
   l1: 0.30
   l2: 0.15
-  rb: 0.40
+  rb: 0.30
   rp: 0.14
-  t0: 0.3                        # angle of leg 1 on the base and platform circles
+  ex: 0.21                       # x offset of each base point from its coupling point (the arm's reach)
+  t0: 0.3                        # angle of leg 1 on the platform circle
 chain:
   - {type: R}                    # q1, axis parallel to the base y axis
   - {type: R, d: l1}             # q2, parallel to q1 (the arm's elbow)
@@ -41,31 +42,31 @@ platform:
   com: [0.006, -0.004, 0.012]
   inertia: [0.0061, 0.0066, 0.0102, -0.00017, 0.00024, -0.00009]
 legs:
-  - base: {position: ["rb*cos(t0)", "rb*sin(t0)", 0], euler: [0, "-pi/2", 0]}
+  - base: {position: ["rp*cos(t0) + ex", "rb*sin(t0)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0)", "rp*sin(t0)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-2.5463, 0.9755, 1.8909, 0.2442, -1.8909]
-  - base: {position: ["rb*cos(t0 + 2*pi/5)", "rb*sin(t0 + 2*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-2.3462, 0.7754, 1.7348, 0.2896, -1.7348]
+  - base: {position: ["rp*cos(t0 + 2*pi/5) + ex", "rb*sin(t0 + 2*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 2*pi/5)", "rp*sin(t0 + 2*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-1.5831, 0.0123, 2.7743, 0.2786, -2.7743]
-  - base: {position: ["rb*cos(t0 + 4*pi/5)", "rb*sin(t0 + 4*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-2.3462, 0.7754, 2.0812, 0.3275, -2.0812]
+  - base: {position: ["rp*cos(t0 + 4*pi/5) - ex", "rb*sin(t0 + 4*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 4*pi/5)", "rp*sin(t0 + 4*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-0.6087, -0.9621, 1.9225, 0.2433, -1.9225]
-  - base: {position: ["rb*cos(t0 + 6*pi/5)", "rb*sin(t0 + 6*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-0.7954, -0.7754, 1.7494, 0.2904, -1.7494]
+  - base: {position: ["rp*cos(t0 + 6*pi/5) - ex", "rb*sin(t0 + 6*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 6*pi/5)", "rp*sin(t0 + 6*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-1.0248, -0.546, 0.604, 0.2529, -0.604]
-  - base: {position: ["rb*cos(t0 + 8*pi/5)", "rb*sin(t0 + 8*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-0.7954, -0.7754, 1.1494, 0.3132, -1.1494]
+  - base: {position: ["rp*cos(t0 + 8*pi/5) + ex", "rb*sin(t0 + 8*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 8*pi/5)", "rp*sin(t0 + 8*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-2.0937, 0.5229, 0.5829, 0.2545, -0.5829]
+    ik_seed: [-2.3462, 0.7754, 1.1416, 0.3143, -1.1416]
 home:
-  position: [0.0, 0.0, 0.55]
+  position: [0.0, 0.0, 0.65]
   euler: [0, 0, 0]

@@ -1,0 +1,190 @@
+"""3T2R platforms (robot-definition.md "3T2R platforms"): the rotation about the tool axis is fixed
+by the legs. The 5-RRRPR test robot (outside config/robots) against independent references on
+states of an independent loop closure (test/pkm_reference/tool_axis_reference.py: scipy least
+squares over all legs and the torsion, finite-difference rates, Pinocchio RNEA, the constraint
+reaction instead of any projection), the power balance, and the refusals of the paths that do not
+handle it."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError, StateError
+from pkm_dynamics.core.rotations import matrix_to_quaternion
+from pkm_dynamics.definition.load import load_definition, load_definition_text
+from pkm_reference.states import random_gravity
+from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
+
+ROBOT = Path(__file__).resolve().parent / "robots" / "t2r" / "5RRRPR.yaml"
+EXTRA_LINK = 3          # the strut (body 4): beyond the three bodies the method's restriction allows
+RTOL = 1e-9
+H = 0.01                # time step of dE/dt, the reference's finite-difference step (shared closed poses)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    d = load_definition(ROBOT)
+    g = random_gravity(np.random.default_rng(23))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator)
+        model = load_model(str(ROBOT)).with_values(gravity=list(g))
+    values = d.values(gravity=g)
+    ref = ToolAxisReference(d, values)
+    traj = TiltTrajectory(values.home_position, tilt=0.15, seed=4)
+    states = [ref.state(traj, t) for t in (0.0, 0.6, 1.2)]
+    return d, model, values, ref, traj, states
+
+
+def _evaluate(model, s):
+    return model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"], s["a"],
+                                  s["dw_in"])
+
+
+def _rel(ours, theirs):
+    return float(np.max(np.abs(np.asarray(ours) - theirs)) / np.max(np.abs(theirs)))
+
+
+def _efforts_deviation(model, ref, states):
+    return max(_rel(_evaluate(model, s).actuator_efforts, ref.inverse_dynamics_closed(s)["actuator_efforts"])
+               for s in states)
+
+
+def test_definition_and_refusals():
+    data = yaml.safe_load(ROBOT.read_text())
+    d = load_definition(ROBOT)
+    assert d.dof == 5 and d.full_frame
+    for leg in data["legs"]:
+        del leg["coupling_euler"]
+    with pytest.raises(DefinitionError, match=r"platform_dof: 3T2R \(dependent rotation about the tool axis\) needs "
+                                              "full-frame legs"):
+        load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/t2r.yaml")
+
+
+def test_against_the_pinocchio_reference(robot):
+    """Efforts, the dependent rotation (ψ, ω, ω̇, orientation), the leg motion and the actuator rates
+    agree with the reference; the torsion and the dependent rate are far from zero."""
+    d, model, values, ref, traj, states = robot
+    worst = dependent = 0.0
+    m = d.n_leg_joints
+    for s in states:
+        r, o = _evaluate(model, s), ref.inverse_dynamics_closed(s)
+        dr = r.dependent_rotation
+        assert abs(float(dr.torsion) - s["torsion"]) < 1e-12
+        rot = np.array(matrix_to_quaternion(s["rotation"]))
+        assert min(np.max(np.abs(dr.quaternion_xyzw - rot)), np.max(np.abs(dr.quaternion_xyzw + rot))) < 1e-12
+        assert _rel(dr.angular_velocity, s["w"]) < 1e-12 and _rel(dr.angular_acceleration, s["dw"]) < 1e-9
+        for ours, theirs in ((r.actuator_efforts, o["actuator_efforts"]), (dr.full_wrench, o["full_wrench"]),
+                             (r.actuator_velocities, o["actuator_velocities"]), (r.leg_joint_positions, s["q"][:, :m]),
+                             (r.leg_joint_velocities, o["leg_joint_velocities"][:, :m]),
+                             (r.leg_joint_accelerations, o["leg_joint_accelerations"][:, :m])):
+            worst = max(worst, _rel(ours, theirs))
+        z = s["rotation_in"][:, 2]
+        dependent = max(dependent, abs(s["torsion"]), abs(s["w"] @ z) / np.linalg.norm(s["w"]))
+    print(f"\n5-RRRPR: max relative deviation from the Pinocchio reference {worst:.2e}; largest |torsion| or "
+          f"tool-axis share of ω {dependent:.2e}")
+    assert worst < RTOL
+    assert dependent > 1e-3
+
+
+def test_the_reference_sees_the_extra_link(robot):
+    d, model, values, ref, traj, states = robot
+    b = values.links[EXTRA_LINK]
+    links = [None] * len(values.links)
+    links[EXTRA_LINK] = {"inertia": (np.asarray(b.inertia) * 4.0 + np.trace(b.inertia) * np.eye(3)).tolist()}
+    worst = _efforts_deviation(model.with_values(links=links), ref, states[:2])
+    print(f"\n5-RRRPR: strut inertia perturbed: deviation {worst:.2e}")
+    assert worst > 1e3 * RTOL
+
+
+def _energy_rates(ref, traj, times):
+    """(closed states at ``times``, dE/dt there from the reference's energies, 4th-order differences)."""
+    states, rates = [], []
+    for t in times:
+        states.append(ref.state(traj, t))
+        e = []
+        for k in (-2, -1, 1, 2):
+            u = ref.state(traj, t + k * H)
+            o = ref.inverse_dynamics_closed(u)
+            e.append(sum(ref.energy(u["q"], o["leg_joint_velocities"], u["position"], u["rotation"], u["v"], u["w"])))
+        rates.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * H))
+    return states, np.array(rates)
+
+
+def _power_residual(model, states, rates):
+    powers = []
+    for s in states:
+        r = _evaluate(model, s)
+        powers.append(float(r.actuator_efforts @ r.actuator_velocities))
+        rot = s["rotation"]
+        sdot = np.concatenate([s["v"], [s["w"] @ rot[:, 0], s["w"] @ rot[:, 1]]])     # the five free coordinates
+        assert abs(powers[-1] - r.platform_wrench @ sdot) < 1e-12 * max(1.0, abs(powers[-1]))
+    powers = np.array(powers)
+    assert np.max(np.abs(powers)) > 1e-3
+    return float(np.max(np.abs(powers - rates)) / np.max(np.abs(powers)))
+
+
+def test_power_balance(robot):
+    """τ_a·q̇_a = τ_s·ṡ = d/dt (T + U), Pinocchio energies of the whole leg chains and the platform."""
+    d, model, values, ref, traj, states = robot
+    links = [None] * len(values.links)
+    b = values.links[EXTRA_LINK]
+    links[EXTRA_LINK] = {"inertia": (np.asarray(b.inertia) * 4.0 + np.trace(b.inertia) * np.eye(3)).tolist()}
+    closed, rates = _energy_rates(ref, traj, (0.3, 1.4))
+    res = _power_residual(model, closed, rates)
+    perturbed = _power_residual(model.with_values(links=links), closed, rates)
+    print(f"\n5-RRRPR: power balance residual {res:.2e}; with the strut inertia perturbed {perturbed:.2e}")
+    assert res < 1e-6
+    assert perturbed > 1e-5
+
+
+def test_terms_and_regressor_agree_with_the_wrench(robot):
+    d, model, values, ref, traj, states = robot
+    s = states[1]
+    r = _evaluate(model, s)
+    args = (s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"])
+    mass, c, g = model.dynamics_terms(*args)
+    rot = r.dependent_rotation
+    basis = np.array(matrix_to_quaternion(s["rotation"]))
+    assert mass.shape == (5, 5) and np.allclose(basis, basis)
+    sdd = np.concatenate([s["a"], [s["dw_in"] @ s["rotation"][:, 0], s["dw_in"] @ s["rotation"][:, 1]]])
+    assert np.allclose(mass @ sdd + c + g, r.platform_wrench, rtol=1e-10, atol=1e-10)
+    y, _ = model.regressor(*args, s["a"], s["dw_in"])
+    assert np.allclose(y @ model.dynamics_parameters(), r.platform_wrench, rtol=1e-10, atol=1e-10)
+    assert rot is not None
+
+
+def test_batch_equals_single_states(robot):
+    d, model, values, ref, traj, states = robot
+    stack = {k: np.array([s[k] for s in states[:3]]) for k in ("position", "v", "w_in", "a", "dw_in")}
+    quats = np.array([matrix_to_quaternion(s["rotation_in"]) for s in states[:3]])
+    batch = model.inverse_dynamics(stack["position"], quats, stack["v"], stack["w_in"], stack["a"], stack["dw_in"])
+    for k, s in enumerate(states[:3]):
+        one = _evaluate(model, s)
+        assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-12)
+        assert np.allclose(batch.dependent_rotation.torsion[k], one.dependent_rotation.torsion, atol=1e-12)
+
+
+def test_a_rate_along_the_tool_axis_is_refused(robot):
+    d, model, values, ref, traj, states = robot
+    s = states[0]
+    z = s["rotation_in"][:, 2]
+    for w, dw, name in ((s["w_in"] + 1e-6 * z, s["dw_in"], "angular_velocity"),
+                        (s["w_in"], s["dw_in"] - 1e-6 * z, "angular_acceleration")):
+        with pytest.raises(StateError, match=f"{name} has .* along the tool axis z of the orientation; for platform "
+                                             r"DOF .* \(3T2R\) that component is dependent"):
+            model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], w, s["a"], dw)
+
+
+def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
+    d, model, values, ref, traj, states = robot
+    s = states[0]
+    with pytest.raises(ArtifactError, match=r"3T2R platforms \(dependent rotation about the tool axis\) are "
+                                            "evaluated in NumPy only"):
+        load_model(str(ROBOT), backend="c")
+    with pytest.raises(PkmDynamicsError, match="3T2R"):
+        model.forward_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"],
+                               np.zeros(5))
