@@ -101,16 +101,16 @@ def test_the_reference_sees_the_extra_link(robot):
 
 
 def _energy_rates(ref, traj, times):
-    """(closed states at ``times``, dE/dt there from the reference's energies, 4th-order differences)."""
+    """(closed states at ``times``, dE/dt there from the reference's energies, 6th-order differences)."""
     states, rates = [], []
     for t in times:
         states.append(ref.state(traj, t))
         e = []
-        for k in (-2, -1, 1, 2):
+        for k in (-3, -2, -1, 1, 2, 3):
             u = ref.state(traj, t + k * H)
             o = ref.inverse_dynamics_closed(u)
             e.append(sum(ref.energy(u["q"], o["leg_joint_velocities"], u["position"], u["rotation"], u["v"], u["w"])))
-        rates.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * H))
+        rates.append((-e[0] + 9 * e[1] - 45 * e[2] + 45 * e[3] - 9 * e[4] + e[5]) / (60 * H))
     return states, np.array(rates)
 
 
@@ -137,8 +137,8 @@ def test_power_balance(robot):
     res = _power_residual(model, closed, rates)
     perturbed = _power_residual(model.with_values(links=links), closed, rates)
     print(f"\n5-RRRPR: power balance residual {res:.2e}; with the strut inertia perturbed {perturbed:.2e}")
-    assert res < 1e-6
-    assert perturbed > 1e-5
+    assert res < RTOL
+    assert perturbed > 1e3 * RTOL
 
 
 def test_terms_and_regressor_agree_with_the_wrench(robot):
