@@ -147,14 +147,12 @@ def test_terms_and_regressor_agree_with_the_wrench(robot):
     r = _evaluate(model, s)
     args = (s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"])
     mass, c, g = model.dynamics_terms(*args)
-    rot = r.dependent_rotation
-    basis = np.array(matrix_to_quaternion(s["rotation"]))
-    assert mass.shape == (5, 5) and np.allclose(basis, basis)
-    sdd = np.concatenate([s["a"], [s["dw_in"] @ s["rotation"][:, 0], s["dw_in"] @ s["rotation"][:, 1]]])
+    dw = r.dependent_rotation.angular_acceleration
+    assert mass.shape == (5, 5)
+    sdd = np.concatenate([s["a"], [dw @ s["rotation"][:, 0], dw @ s["rotation"][:, 1]]])      # d/dt of ṡ
     assert np.allclose(mass @ sdd + c + g, r.platform_wrench, rtol=1e-10, atol=1e-10)
     y, _ = model.regressor(*args, s["a"], s["dw_in"])
     assert np.allclose(y @ model.dynamics_parameters(), r.platform_wrench, rtol=1e-10, atol=1e-10)
-    assert rot is not None
 
 
 def test_batch_equals_single_states(robot):
@@ -188,3 +186,33 @@ def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
     with pytest.raises(PkmDynamicsError, match="3T2R"):
         model.forward_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"],
                                np.zeros(5))
+
+
+def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):
+    """MuJoCo (the MJCF export: a free platform, each leg's coupling hinge as two connects) as an
+    independent check of the dependent rotation: our closed pose closes every loop and our ω (with
+    the dependent rate) and leg rates satisfy MuJoCo's constraint Jacobian, J_eq q̇ = 0; ω without
+    the dependent rate does not. (Its accelerations are no reference here: the legs' five equal
+    constraint couples make the loop constraints redundant and badly conditioned, and MuJoCo's soft
+    constraints then leave errors of several percent.)"""
+    mujoco = pytest.importorskip("mujoco")
+    from pkm_dynamics.export.mjcf import export_mjcf, qpos_qvel
+
+    d, model, values, ref, traj, states = robot
+    mm = mujoco.MjModel.from_xml_path(str(export_mjcf(model.definition, model.values, tmp_path)))
+    md = mujoco.MjData(mm)
+    assert mm.nu == 5 and mm.neq == 2 * len(d.legs)
+    for s in states:
+        r = _evaluate(model, s)
+        dr = r.dependent_rotation
+        residual = []
+        for w in (dr.angular_velocity, s["w_in"]):
+            qpos, qvel = qpos_qvel(mm, d, model.values, s["position"], dr.quaternion_xyzw, s["v"], w,
+                                   r.leg_joint_positions, r.leg_joint_velocities)
+            md.qpos[:], md.qvel[:] = qpos, qvel
+            mujoco.mj_forward(mm, md)
+            for i in range(len(d.legs)):
+                gap = md.site(f"leg{i + 1}_coupling").xpos - md.site(f"platform_coupling{i + 1}").xpos
+                assert np.linalg.norm(gap) <= 1e-9
+            residual.append(np.abs(md.efc_J.reshape(md.nefc, mm.nv) @ qvel).max() / np.abs(qvel).max())
+        assert residual[0] < 1e-12 and residual[1] > 1e-5, residual

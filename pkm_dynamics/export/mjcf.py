@@ -13,7 +13,7 @@ pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xm
   at the row's end frame);
 - inertia exactly as in the definition: ``mass``, ``pos`` = CoM and ``fullinertia`` =
   [xx, yy, zz, xy, xz, yz] about the CoM, in the body's own frame (MDH frame j, frame P);
-- the platform ``platform``: a free body (``freejoint``) for 3T3R robots. A reduced-DOF platform
+- the platform ``platform``: a free body (``freejoint``) for 3T3R and 3T2R robots (the legs fix a 3T2R platform's rotation about its tool axis). A reduced-DOF platform
   instead carries the joints of its free coordinates (slides ``platform_x/y/z`` along the frame-0
   axes, a hinge ``platform_rz`` about frame-0 z through the origin of P) in a massless carrier
   body at home: in the real mechanism the coupling joints (the Delta's parallelograms, the
@@ -44,7 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.core.checks import TWIST_AXES
+from pkm_dynamics.core.checks import TWIST_AXES, dependent_torsion
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix
@@ -123,7 +123,7 @@ def _add_leg(world, definition, values, i, q_home):
 def _add_platform(world, definition, values):
     free = [c for c in TWIST_AXES if c in definition.platform_dof]
     home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
-    if len(free) == 6:
+    if len(free) == 6 or dependent_torsion(definition.platform_dof):
         body = ET.SubElement(world, "body", name="platform", pos=_nums(home_p), quat=_nums(_quat_wxyz(home_r)))
         ET.SubElement(body, "freejoint", name="platform_free")
     else:
@@ -145,7 +145,7 @@ def mjcf_text(definition, values=None):
     """The MJCF document (str) of ``definition`` with ``values`` (default: its own)."""
     values = definition.values() if values is None else values
     free = [c for c in TWIST_AXES if c in definition.platform_dof]
-    if any(c in ("rx", "ry") for c in free) and len(free) != 6:
+    if any(c in ("rx", "ry") for c in free) and len(free) != 6 and not dependent_torsion(free):
         raise DefinitionError([f"platform_dof: {free} has no MJCF platform joint layout (only 3T3R platforms "
                                "rotate about x/y)"], definition.source)
     hinge = _coupling_hinge(definition)
@@ -199,7 +199,7 @@ def qpos_qvel(mj_model, definition, values, position, quaternion_xyzw, linear_ve
             qpos[mj_model.jnt_qposadr[jid]], qvel[mj_model.jnt_dofadr[jid]] = leg_q[i][j], leg_qd[i][j]
     free = [c for c in TWIST_AXES if c in definition.platform_dof]
     x, y, z, w = (float(c) for c in quaternion_xyzw)
-    if len(free) == 6:
+    if len(free) == 6 or dependent_torsion(definition.platform_dof):
         jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
         a, d = mj_model.jnt_qposadr[jid], mj_model.jnt_dofadr[jid]
         qpos[a:a + 7] = list(position) + [w, x, y, z]
@@ -230,7 +230,7 @@ def platform_acceleration(mj_model, mj_data, definition):
 
     free = [c for c in TWIST_AXES if c in definition.platform_dof]
     lin, ang = np.zeros(3), np.zeros(3)
-    if len(free) == 6:
+    if len(free) == 6 or dependent_torsion(definition.platform_dof):
         jid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, "platform_free")
         d = mj_model.jnt_dofadr[jid]
         bid = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, "platform")

@@ -4,7 +4,9 @@ The state gives the position p and an orientation R_in whose z axis is the tool 
 (full-frame legs, kinematics/full_frame.py) fix the rotation ψ about z: the platform's orientation
 is R = R_in Rz(ψ). Leg j's frame residual e_j = [x_B* − x_B(q_j); log(R_B* R_B(q_j)ᵀ)] (frame 0)
 depends on ψ through the target frame, ∂e_j/∂ψ = d_j = [z × r_j; z] (r_j = R p_j), and on q_j
-through −J_j. The loop closure e_j = 0 (all legs) is solved by Gauss–Newton on (ψ, q_1 .. q_n):
+through −J_j. The inputs of the tool axis' motion are ω_in = z × ż and ω̇_in = z × z̈ (both ⟂ z, a
+function of the tool path alone); the platform's ω = ω_in + λ z, ω̇ = ω̇_in + λ ż + μ z
+(ż = ω_in × z, λ and μ dependent). The loop closure e_j = 0 (all legs) is solved by Gauss–Newton on (ψ, q_1 .. q_n):
 with P_j = I − J_j J_j⁺ the projector onto the rows a leg cannot move (its constraints),
 
     δψ = −Σ_j (P_j d_j)ᵀ (P_j e_j) / Σ_j |P_j d_j|²,   δq_j = J_j⁺ (e_j + d_j δψ),
@@ -12,8 +14,8 @@ with P_j = I − J_j J_j⁺ the projector onto the rows a leg cannot move (its c
 warm-started like the leg IK (the previous orientation gives ψ's start). The same constraint
 rows give the dependent rates: the frame twist G_j ṡ of every leg lies in the range of J_j, so
 with ω = ω_in + λ z (ω_in ⟂ z given) λ = ℓᵀ [v; ω_in], ℓ = −Σ G_jᵀ P_j d_j / Σ |P_j d_j|², and
-differentiating once more, with ω̇ = ω̇_in + μ z,
-μ = −Σ d_jᵀ P_j (a_B,j − J̇_j q̇_j) / Σ |P_j d_j|², a_B,j = [a + ω̇_in × r + ω × (ω × r); ω̇_in].
+differentiating once more, with ω̇ = ω̇_0 + μ z, ω̇_0 = ω̇_in + λ ż,
+μ = −Σ d_jᵀ P_j (a_B,j − J̇_j q̇_j) / Σ |P_j d_j|², a_B,j = [a + ω̇_0 × r + ω × (ω × r); ω̇_0].
 """
 
 import math
@@ -151,8 +153,10 @@ class DependentRates:
         return np.asarray(w_in, float) + self.z * float(self.ell @ np.concatenate([v, w_in]))
 
     def angular_acceleration(self, v, w, a, dw_in):
-        """(ω̇ = ω̇_in + μ z, the legs' chain joint rates q̇_j = J_j⁺ G_j [v; ω])."""
+        """(ω̇ = ω̇_in + λ ż + μ z, the legs' chain joint rates q̇_j = J_j⁺ G_j [v; ω]) for the platform's
+        ω = ω_in + λ z (:meth:`angular_velocity`) and ω̇_in = z × z̈."""
         twist = np.concatenate([v, w])
+        dw_in = np.asarray(dw_in, float) + float(w @ self.z) * _cross(w, self.z)      # + λ ż
         num, rates = 0.0, []
         for s, q, pinv, r, transfer, proj, pd in self.legs:
             qd = pinv @ (transfer @ twist)
@@ -160,4 +164,16 @@ class DependentRates:
             bias = frame_jdot_qd(s.chain, s.base_rotation, q, qd, s.m)
             num += float(pd @ (proj @ (a_b - bias)))
             rates.append(qd)
-        return np.asarray(dw_in, float) - self.z * (num / self.den), rates
+        return dw_in - self.z * (num / self.den), rates
+
+
+def tool_axis_inputs(rotation, angular_velocity, angular_acceleration):
+    """(ω_in = z × ż, ω̇_in = z × z̈) of a platform motion with orientation R (z = R e_z), ω and ω̇
+    (3,) or (N, 3) (frame 0): what a 3T2R model takes for that motion of the tool axis."""
+    rot = np.asarray(rotation, float)
+    z = rot[..., :, 2]
+    w, dw = np.asarray(angular_velocity, float), np.asarray(angular_acceleration, float)
+    along_w = np.sum(w * z, axis=-1, keepdims=True)
+    w_in = w - along_w * z
+    dw_in = dw - np.sum(dw * z, axis=-1, keepdims=True) * z + along_w * np.cross(z, w)
+    return w_in, dw_in

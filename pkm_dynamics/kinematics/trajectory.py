@@ -31,9 +31,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkm_dynamics.core.checks import TWIST_AXES, free_masks
+from pkm_dynamics.core.checks import TWIST_AXES, dependent_torsion, free_masks
 from pkm_dynamics.core.rotations import (axis_rotation, euler_to_matrix, matrix_to_quaternion,
                                          quaternion_to_matrix)
+from pkm_dynamics.kinematics.tool_axis import tool_axis_inputs
 
 TRANSLATION_AMPLITUDE = 0.02            # m, per free translational coordinate
 ROTATION_AMPLITUDE = np.radians(5.0)    # rad, per free rotational coordinate
@@ -126,6 +127,8 @@ def trajectory_at(definition, values, t, duration=2.0, amplitude_scale=1.0):
     home_r = np.asarray(values.home_rotation, dtype=float)
     position = home_p + c[:, :3] * lin          # exactly home on the axes that are not free
     rot, w, dw = _rotation_motion(c[:, 3:], dc[:, 3:], ddc[:, 3:], home_r)
+    if dependent_torsion(definition.platform_dof):      # 3T2R: the motion of the tool axis only
+        w, dw = tool_axis_inputs(rot, w, dw)
     return Trajectory(t=t, position=position, quaternion=_quaternions(rot, continuous=True),
                       linear_velocity=dc[:, :3] * lin, angular_velocity=w,
                       linear_acceleration=ddc[:, :3] * lin, angular_acceleration=dw)
@@ -156,9 +159,12 @@ def random_states(definition, values=None, n=100, rng=None, pos_scale=0.02, rot_
     position = np.asarray(values.home_position, dtype=float) + uniform(pos_scale, lin)
     angles = uniform(rot_scale, ang)               # (rx, ry, rz) angles about frame 0 axes
     rot = euler_to_matrix(angles[:, ::-1], "zyx") @ np.asarray(values.home_rotation, dtype=float)
-    return States(position=position, quaternion=_quaternions(rot),
-                  linear_velocity=uniform(v_lin, lin), angular_velocity=uniform(v_ang, ang),
-                  linear_acceleration=uniform(a_lin, lin), angular_acceleration=uniform(a_ang, ang))
+    v, w, a, dw = uniform(v_lin, lin), uniform(v_ang, ang), uniform(a_lin, lin), uniform(a_ang, ang)   # draw order kept
+    if dependent_torsion(definition.platform_dof):      # 3T2R: ω, ω̇ without their tool-axis parts
+        z = rot[:, :, 2]
+        w, dw = w - np.sum(w * z, axis=1, keepdims=True) * z, dw - np.sum(dw * z, axis=1, keepdims=True) * z
+    return States(position=position, quaternion=_quaternions(rot), linear_velocity=v, angular_velocity=w,
+                  linear_acceleration=a, angular_acceleration=dw)
 
 
 # ---- pieces ---------------------------------------------------------------------------------

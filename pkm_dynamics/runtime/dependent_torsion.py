@@ -115,9 +115,12 @@ def dynamics_terms(model, q_start, previous_rotation, pos, rot_in, motion):
     """((M, c, g) of the five free coordinates, the legs, the closed R) at one checked state (a = ω̇ = 0)."""
     closed = close_state(model, q_start, previous_rotation, pos, rot_in, motion)
     out = _call(model, model._module.dynamics_terms, closed)
-    t = closed.rates.twist_map
+    rates, t = closed.rates, closed.rates.twist_map
     m6, c6, g6 = out[:36].reshape(6, 6), out[36:42], out[42:48]
-    bias = np.concatenate([np.zeros(3), closed.x[18:21]])      # [0; z μ_v]: the closed ω̇ at a = ω̇_in = 0
+    v, w = np.array(closed.x[9:12]), np.array(closed.x[12:15])
+    # [0; z μ_v]: ω̇ at zero free accelerations (a = 0, ω̇·x_P = ω̇·y_P = 0, i.e. ω̇_in = −λ ż)
+    dw_v, _ = rates.angular_acceleration(v, w, np.zeros(3), -float(w @ rates.z) * np.cross(w, rates.z))
+    bias = np.concatenate([np.zeros(3), dw_v])
     return (t.T @ m6 @ t, t.T @ (c6 + m6 @ bias), t.T @ g6), closed
 
 

@@ -5,7 +5,8 @@ a loop closure of its own and the inverse dynamics by Pinocchio, sharing no code
   orientation R_in(t) = Rz(φ) Ry(θ) Rz(−φ) (tilt-and-torsion angles with zero torsion) are given;
   scipy's least_squares solves the rotation ψ about the tool axis and all chain joints of every
   leg together (R = R_in Rz(ψ), each leg's last frame at B_i with the coupling orientation; Pinocchio
-  forward kinematics). ω and ω̇ come from central finite differences (8th order) of the closed R(t).
+  forward kinematics). ω and ω̇ come from central finite differences (8th order) of the closed R(t),
+  the model's inputs ω_in = z × ż and ω̇_in = z × z̈ from those of the tool axis z(t) = R_in(t) e_z.
 - Efforts (:meth:`inverse_dynamics`): per leg q̇ = J⁺ [v + ω×r; ω], q̈ from the classical
   acceleration, RNEA τ_j (pinocchio_reference.ReferenceModel's leg models); the platform by
   Newton–Euler; τ_s6 = w_P + Σ K_jᵀ τ_j. The actuators and the legs' common constraint wrench w_c
@@ -94,9 +95,11 @@ class ToolAxisReference(ReferenceModel):
         r_ddot = sum(c * r for c, r in zip(D2, rots)) / STEP ** 2
         w = _vee(r_dot @ rot.T)
         dw = _vee(r_ddot @ rot.T + r_dot @ r_dot.T)
+        axes = [trajectory(t + k * STEP)[3][:, 2] for k in range(-4, 5)]      # the tool path z(t)
         z = r_in[:, 2]
+        z_dot, z_ddot = sum(c * a for c, a in zip(D1, axes)) / STEP, sum(c * a for c, a in zip(D2, axes)) / STEP ** 2
         return {"position": p, "v": v, "a": a, "rotation_in": r_in, "torsion": psi, "rotation": rot, "q": q,
-                "w": w, "dw": dw, "w_in": w - (w @ z) * z, "dw_in": dw - (dw @ z) * z}
+                "w": w, "dw": dw, "w_in": np.cross(z, z_dot), "dw_in": np.cross(z, z_ddot)}
 
     def _closed_at(self, trajectory, t):
         key = (id(trajectory), round(t / STEP))
