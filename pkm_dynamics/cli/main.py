@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from pkm_dynamics.artifact.format import read_manifest, read_provenance
+from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
 from pkm_dynamics.core.frozen import thaw
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
@@ -149,6 +150,9 @@ def cmd_info(args):
         print(f"legs         full frame, beyond Job 2018's restriction (coupling_euler): {d.n_leg_joints} joints with "
               f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
               f"{d.n_chain_joints} chain joints")
+    if dependent_torsion(model.platform_dof):
+        print("platform     3T2R (dependent rotation about the tool axis): x, y, z and the two tilts of the tool "
+              "axis z_P are free, the legs fix the rotation about it (solved per state, returned with the results)")
     form = info.get("parameter_form", 2)
     print(f"parameters   DynPar {form}"
           + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",

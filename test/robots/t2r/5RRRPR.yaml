@@ -19,7 +19,11 @@ constants:
   l2: 0.15
   rb: 0.30
   rp: 0.14
-  ex: 0.21                       # x offset of each base point from its coupling point (the arm's reach)
+  e1: 0.21                       # x offsets of the base points from their coupling points (the arms' reach;
+  e2: 0.13                       # different, so that the legs' actuation wrenches are independent)
+  e3: 0.24
+  e4: 0.16
+  e5: 0.19
   t0: 0.3                        # angle of leg 1 on the platform circle
 chain:
   - {type: R}                    # q1, axis parallel to the base y axis
@@ -42,31 +46,31 @@ platform:
   com: [0.006, -0.004, 0.012]
   inertia: [0.0061, 0.0066, 0.0102, -0.00017, 0.00024, -0.00009]
 legs:
-  - base: {position: ["rp*cos(t0) + ex", "rb*sin(t0)", 0], euler: [0, "-pi/2", 0]}
+  - base: {position: ["rp*cos(t0) + e1", "rb*sin(t0)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0)", "rp*sin(t0)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
     ik_seed: [-2.3462, 0.7754, 1.7348, 0.2896, -1.7348]
-  - base: {position: ["rp*cos(t0 + 2*pi/5) + ex", "rb*sin(t0 + 2*pi/5)", 0], euler: [0, "-pi/2", 0]}
+  - base: {position: ["rp*cos(t0 + 2*pi/5) + e2", "rb*sin(t0 + 2*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 2*pi/5)", "rp*sin(t0 + 2*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-2.3462, 0.7754, 2.0812, 0.3275, -2.0812]
-  - base: {position: ["rp*cos(t0 + 4*pi/5) - ex", "rb*sin(t0 + 4*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-2.0190, 0.4482, 2.1793, 0.2799, -2.1793]
+  - base: {position: ["rp*cos(t0 + 4*pi/5) - e3", "rb*sin(t0 + 4*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 4*pi/5)", "rp*sin(t0 + 4*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-0.7954, -0.7754, 1.7494, 0.2904, -1.7494]
-  - base: {position: ["rp*cos(t0 + 6*pi/5) - ex", "rb*sin(t0 + 6*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-0.6435, -0.9273, 1.7306, 0.3241, -1.7306]
+  - base: {position: ["rp*cos(t0 + 6*pi/5) - e4", "rb*sin(t0 + 6*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 6*pi/5)", "rp*sin(t0 + 6*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-0.7954, -0.7754, 1.1494, 0.3132, -1.1494]
-  - base: {position: ["rp*cos(t0 + 8*pi/5) + ex", "rb*sin(t0 + 8*pi/5)", 0], euler: [0, "-pi/2", 0]}
+    ik_seed: [-1.0083, -0.5625, 1.0911, 0.2776, -1.0911]
+  - base: {position: ["rp*cos(t0 + 8*pi/5) + e5", "rb*sin(t0 + 8*pi/5)", 0], euler: [0, "-pi/2", 0]}
     coupling: ["rp*cos(t0 + 8*pi/5)", "rp*sin(t0 + 8*pi/5)", 0]
     coupling_euler: ["pi/2", 0, pi]
     active_joint: 4
-    ik_seed: [-2.3462, 0.7754, 1.1416, 0.3143, -1.1416]
+    ik_seed: [-2.2566, 0.6859, 1.1166, 0.2981, -1.1166]
 home:
   position: [0.0, 0.0, 0.65]
   euler: [0, 0, 0]
