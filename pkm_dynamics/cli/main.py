@@ -185,6 +185,10 @@ def cmd_eval(args):
     unit = {"R": "N·m", "P": "N"}
     for name, t, e, q in zip(model.actuator_names, model.actuator_types, r.actuator_efforts, r.actuator_positions):
         print(f"{name:>14}  {e:+12.6f} {unit[t]:<4} at q = {q:+.6f} {'rad' if t == 'R' else 'm'}")
+    if r.dependent_rotation is not None:       # 3T2R: the rotation the legs fix about the tool axis
+        dr = r.dependent_rotation
+        print(f"{'torsion':>14}  {float(dr.torsion):+12.9f} rad  (about the tool axis; orientation x y z w "
+              f"{' '.join(f'{c:+.9f}' for c in dr.quaternion_xyzw)})")
     return 0
 
 
