@@ -216,3 +216,21 @@ def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):
                 assert np.linalg.norm(gap) <= 1e-9
             residual.append(np.abs(md.efc_J.reshape(md.nefc, mm.nv) @ qvel).max() / np.abs(qvel).max())
         assert residual[0] < 1e-12 and residual[1] > 1e-5, residual
+
+
+def test_evaluate_service_answer_carries_the_full_wrench(robot):
+    """The node's ~/evaluate answer (geometry_msgs/Wrench in frame 0): for 3T2R the full platform
+    wrench τ_s6, since the five rows of τ_s are not frame-0 axes."""
+    pytest.importorskip("rclpy")
+    from std_msgs.msg import Header
+
+    from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics
+    from pkm_dynamics.ros.messages import fill_evaluation
+
+    d, model, values, ref, traj, states = robot
+    r = _evaluate(model, states[1])
+    response = fill_evaluation(EvaluateInverseDynamics.Response(), Header(), list(model.actuator_names), model, r)
+    w = response.platform_wrench
+    got = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
+    assert got == pytest.approx(list(r.dependent_rotation.full_wrench), rel=1e-15)
+    assert len(response.platform_wrench_rows) == 6

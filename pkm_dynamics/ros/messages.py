@@ -1,6 +1,7 @@
 """Output messages built from library results (the ROS-free conversions are in convert.py)."""
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.ros.convert import (STATUS_OF_REASON, bounded, classify, f64, fill_wrench, flat_state,
                       leg_joint_names)
 from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
@@ -40,8 +41,12 @@ def fill_evaluation(response, header, names, model, r):
     legs.header, legs.name = header, leg_joint_names(*r.leg_joint_positions.shape)
     legs.position = r.leg_joint_positions.ravel().tolist()
     legs.velocity = r.leg_joint_velocities.ravel().tolist()
-    response.platform_wrench_rows = fill_wrench(response.platform_wrench, model.platform_dof,
-                                                r.platform_wrench)
+    if r.dependent_rotation is not None:      # 3T2R: the full wrench [F; M] in frame 0 (its five rows are not axes)
+        response.platform_wrench_rows = fill_wrench(response.platform_wrench, TWIST_AXES,
+                                                    r.dependent_rotation.full_wrench)
+    else:
+        response.platform_wrench_rows = fill_wrench(response.platform_wrench, model.platform_dof,
+                                                    r.platform_wrench)
     return response
 
 
