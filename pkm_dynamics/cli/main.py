@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from pkm_dynamics.artifact.format import read_manifest, read_provenance
+from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
 from pkm_dynamics.core.frozen import thaw
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
@@ -161,6 +162,9 @@ def cmd_info(args):
         print(f"legs         full frame, beyond Job 2018's restriction (coupling_euler): {d.n_leg_joints} joints with "
               f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
               f"{d.n_chain_joints} chain joints")
+    if dependent_torsion(model.platform_dof):
+        print("platform     3T2R (dependent rotation about the tool axis): x, y, z and the two tilts of the tool "
+              "axis z_P are free, the legs fix the rotation about it (solved per state, returned with the results)")
     form = info.get("parameter_form", 2)
     if model.values_file is not None:
         print(f"values file  {excerpt(model.values_file.path, 120)} (sha256 {model.values_file.sha256[:16]}...): its "
@@ -196,6 +200,10 @@ def cmd_eval(args):
     unit = {"R": "N·m", "P": "N"}
     for name, t, e, q in zip(model.actuator_names, model.actuator_types, r.actuator_efforts, r.actuator_positions):
         print(f"{name:>14}  {e:+12.6f} {unit[t]:<4} at q = {q:+.6f} {'rad' if t == 'R' else 'm'}")
+    if r.dependent_rotation is not None:       # 3T2R: the rotation the legs fix about the tool axis
+        dr = r.dependent_rotation
+        print(f"{'torsion':>14}  {float(dr.torsion):+12.9f} rad  (about the tool axis; orientation x y z w "
+              f"{' '.join(f'{c:+.9f}' for c in dr.quaternion_xyzw)})")
     return 0
 
 
