@@ -244,7 +244,7 @@ def test_c_evaluator_agrees_with_the_numpy_evaluator(robot):
     stack = [np.array([s[k] for s in states]) for k in ("position", "quaternion", "v", "w", "a", "dw")]
     batch = model.inverse_dynamics(*stack, data=model.create_data())
     for k, one in enumerate(singles):
-        worst = max(worst, _agreement(type(one)(**{f: getattr(batch, f)[k] for f in one.__dataclass_fields__}), one))
+        worst = max(worst, _agreement(type(one)(**{f: None if getattr(batch, f) is None else getattr(batch, f)[k] for f in one.__dataclass_fields__}), one))
     terms = [t.dynamics_terms(stack[0][0], stack[1][0], stack[2][0], stack[3][0], data=dd)
              for t, dd in ((model, fast_data), (slow, slow_data))]       # the Python IK from the C warm start
     for ours, theirs in zip(*terms):
