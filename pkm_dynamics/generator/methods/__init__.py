@@ -26,7 +26,6 @@ import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
-from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
                                                 parameter_values, parameter_vector)
@@ -38,6 +37,8 @@ from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 METHODS = ("constraint", "newton_euler")
 SIGNATURE = "sin, cos, sqrt, X, Q, P"
+FRAME_SIGNATURE = "sin, cos, sqrt, X, Q, P, K"   # full-frame legs: K holds each leg's n × 6 left inverse
+FRAME_ROWS = 6
 _DUMMY_C = "static void unused(void)"   # emit_function also writes C; these generators use the Python part
 
 
@@ -50,12 +51,15 @@ class Setup:
         self.sym = {n: sp.Symbol(n) for n in self.names}
         self.loads = {s: f"P[{i}]" for i, s in enumerate(self.sym.values())}
         self.n_t = definition.n_leg_joints
-        self.rows = []
-        for i, j in enumerate(definition.chain[:definition.coupling_joint]):
+        self.full_frame = definition.full_frame
+        self.n_q = definition.n_chain_joints          # joints per leg in Q (all chain rows for full-frame legs)
+        self.chain_rows = []
+        for i, j in enumerate(definition.chain):
             row = {"type": j.type}
             for k, e in j.mdh.items():
                 row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
-            self.rows.append(row)
+            self.chain_rows.append(row)
+        self.rows = self.chain_rows[:definition.coupling_joint]
         self.free = [TWIST_AXES.index(c) for c in definition.platform_dof]
         self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
         self.rot = [i - 3 for i in self.free if i >= 3]        # free rotation axes (0, 1, 2)
@@ -63,13 +67,20 @@ class Setup:
         self.legs = []
         for i, leg in enumerate(definition.legs):
             names = leg_names(i + 1)
-            q = [sp.Symbol(f"Q{i}_{k}") for k in range(self.n_t)]
+            q = [sp.Symbol(f"Q{i}_{k}") for k in range(self.n_q)]
             self.loads.update({s: f"Q[{i}][{k}]" for k, s in enumerate(q)})
             self.legs.append(LegSymbols(
                 rotation=sp.Matrix(3, 3, [self.sym[nm] for nm in names[:9]]),
                 coupling=sp.Matrix([self.sym[nm] for nm in names[9:12]]),
                 gravity=[self.sym[nm] for nm in names[12:15]],
                 q=q, active=leg.active_joint - 1))
+            if self.full_frame:       # the left inverse of the leg's 6 × n frame matrix, computed at run time
+                k_inv = sp.Matrix(self.n_q, FRAME_ROWS, lambda r, c: sp.Symbol(f"K{i}_{r}_{c}"))
+                self.loads.update({k_inv[r, c]: f"K[{i}][{r * FRAME_ROWS + c}]"
+                                   for r in range(self.n_q) for c in range(FRAME_ROWS)})
+                self.legs[-1].frame_inverse = k_inv
+
+    frame_signature = FRAME_SIGNATURE
 
     def p(self, name):
         return self.sym[name]
@@ -94,22 +105,20 @@ class Setup:
         else:
             self.subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
 
-    def emit(self, name, block, outputs):
+    def emit(self, name, block, outputs, signature=SIGNATURE):
         subs = getattr(self, "subs", None)
         if subs:
             block.assignments = [(s, e.xreplace(subs)) for s, e in block.assignments]
             outputs = [sp.sympify(o).xreplace(subs) for o in outputs]
-        py, _ = _emit(name, block, outputs, self.loads, self.n_t)
+        py, _ = emit_function(name, signature, block, outputs, self.loads, (), _DUMMY_C, self.n_t)
         return py
 
 
 class LegSymbols:
+    frame_inverse = None     # full-frame legs: n × 6 symbols of the run-time left inverse (argument K)
+
     def __init__(self, rotation, coupling, gravity, q, active):
         self.rotation, self.coupling, self.gravity, self.q, self.active = rotation, coupling, gravity, q, active
-
-
-def _emit(name, block, outputs, loads, n_t):
-    return emit_function(name, SIGNATURE, block, outputs, loads, (), _DUMMY_C, n_t)
 
 
 def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
@@ -120,11 +129,11 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     ``counts`` is :func:`codegen.count_operations` of the source, plus ``seconds``.
     ``euler`` (constraint method only) overrides the definition's convention for z; ``terms``
     (constraint method only) adds ``dynamics_terms`` → M_z, c_z, g_z (eq. 3.27–3.29).
+    Full-frame legs (``coupling_euler``): the source also defines ``leg_frames(sin, cos, sqrt, X, Q,
+    P)`` (each leg's 6 × n frame matrix, row-major, legs concatenated; Q holds all chain joints),
+    and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
+    left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
-    if definition.full_frame:
-        raise ArtifactError(f"{definition.name}: the {method} projection of full-frame legs (coupling_euler) is "
-                            "not implemented yet; the main (abdellatif) model supports them")
-
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
@@ -230,6 +239,15 @@ def minimal_state(definition, position, quaternion_xyzw, v, w, a, dw, euler=None
     return [float(x) for x in z + zd + zdd]
 
 
+def frame_inverses(definition, module, x, q, params):
+    """Each full-frame leg's left inverse (n × 6, row-major) of the frame matrix that the method's
+    ``leg_frames`` returns at the joints ``q``: the Moore–Penrose inverse (rank n on the platform's
+    DOF manifold, so it is the exact left inverse there)."""
+    n_q = definition.n_chain_joints
+    frames = np.array(module.leg_frames(math.sin, math.cos, math.sqrt, x, q, params), dtype=float)
+    return [[float(v) for v in np.linalg.pinv(f).ravel()] for f in frames.reshape(-1, FRAME_ROWS, n_q)]
+
+
 def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
                     angular_velocity=(0, 0, 0), linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0),
                     leg_joint_positions=None, euler=None, parameters=2, base_parameters=None):
@@ -253,6 +271,9 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     module = load_method(definition, method, euler, parameters=parameters, dependent=dependent)
     params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
     q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
+    if definition.full_frame and any(len(row) != definition.n_chain_joints for row in q):
+        raise ValueError(f"{definition.name}: full-frame legs need all {definition.n_chain_joints} chain joints of "
+                         "every leg in leg_joint_positions (e.g. the Pinocchio reference's leg IK)")
     n = definition.dof
     if method == "constraint":
         x = minimal_state(definition, position, quaternion_xyzw, linear_velocity, angular_velocity,
@@ -261,8 +282,9 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
         rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
         x = [float(v) for v in list(rm.ravel()) + [*linear_velocity, *angular_velocity, *linear_acceleration,
                                                      *angular_acceleration]]
-    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params), dtype=float)
-    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params), dtype=float).reshape(n, n)
+    extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
+    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
+    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
     if method == "constraint":
         return np.linalg.solve(jac.T, tau)
     n_legs = len(definition.legs)

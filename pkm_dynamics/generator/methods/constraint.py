@@ -29,7 +29,7 @@ X is not used).
 import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
-from pkm_dynamics.generator.leg_model import build_leg_model
+from pkm_dynamics.generator.leg_model import build_leg_model, mdh_transform
 from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
 
 
@@ -117,8 +117,10 @@ class _ConstraintKinematics:
         self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
         self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
         self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
-        if self.n_tr == 3:
+        if self.n_tr == 3 and not setup.full_frame:
             self.adj, self.det = simplified_inverse(self.jac_generic)
+        if setup.full_frame:
+            self.frame = FrameRotation(setup.chain_rows)
 
     def _symbol(self, name):
         return self.generic_g["xyz".index(name[-1])] if name.startswith("gA_") else self.setup.p(name)
@@ -139,6 +141,8 @@ class _ConstraintKinematics:
 def generate(setup, euler, terms=False):
     """Python source of ``tau`` and ``jacobian`` (and ``dynamics_terms`` with ``terms``)."""
     kin = _ConstraintKinematics(setup, euler)
+    if setup.full_frame:
+        return generate_full_frame(kin, terms)
     py_tau = setup.emit("tau", *_tau_block(kin))
     py_jac = setup.emit("jacobian", *_jacobian_block(kin))
     if not terms:
@@ -301,3 +305,165 @@ def _terms_block(kin):
             cor[i] += b.let(c_share[i])
             grv[i] += b.let(g_share[i])
     return b, [x for row in mass for x in row] + cor + grv
+
+
+# ---- full-frame legs ---------------------------------------------------------------------------
+
+
+class FrameRotation:
+    """The rotational closure of the generic full-frame leg: ω_n = J_ω(q) q̇ (frame A) and J̇_ω q̇.
+
+    From the product R_0n = R_1(q_1) ⋯ R_n(q_n): ∂R_0n/∂q_k R_0nᵀ = P_{k-1} (R_k' R_kᵀ) P_{k-1}ᵀ
+    (the factors after k are orthogonal), P_{k-1} = R_1 ⋯ R_{k-1}, and vee(P S Pᵀ) = P vee(S), so
+    column k of J_ω is P_{k-1} vee(R_k' R_kᵀ) (zero for a prismatic row). J̇_ω q̇ is the symbolic
+    time derivative Σ_l ∂(J_ω q̇)/∂q_l q̇_l (no derivative of an inverse)."""
+
+    def __init__(self, rows):
+        n = len(rows)
+        self.q = list(sp.symbols(f"q1:{n + 1}"))
+        self.qd = list(sp.symbols(f"qd1:{n + 1}"))
+        prefix, cols = sp.eye(3), []
+        for k, row in enumerate(rows):
+            rot, _ = mdh_transform(row, self.q[k])
+            if row["type"] == "R":
+                rate = (rot.diff(self.q[k]) * rot.T).applyfunc(sp.trigsimp)
+                cols.append(prefix * sp.Matrix([rate[2, 1], rate[0, 2], rate[1, 0]]))
+            else:
+                cols.append(sp.zeros(3, 1))
+            prefix = prefix * rot
+        self.jacobian = sp.Matrix.hstack(*cols)
+        self.jdot_qd = _time_derivative(self.jacobian * sp.Matrix(self.qd), self.q, self.qd)
+
+
+def _closure_matrix(kin, b, ls):
+    """C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0; R_A J_ω] (6 × n, frame 0) at the leg's joints."""
+    qmap = dict(zip(kin.frame.q, ls.q))
+    jx = b.let_matrix(ls.rotation * b.let_matrix(kin.jac_generic.xreplace(qmap)))
+    jw = b.let_matrix(ls.rotation * b.let_matrix(kin.frame.jacobian.xreplace(qmap)))
+    n_q = len(ls.q)
+    return sp.Matrix.vstack(sp.Matrix.hstack(jx, sp.zeros(3, n_q - jx.cols)), jw)
+
+
+class _FrameClosure:
+    """One full-frame leg's closure in z: A_j ż, A_j z̈ + Ȧ_j ż (6 rows, frame 0) and Aᵀ u."""
+
+    def __init__(self, kin, b, ls, motion):
+        rdot, rddot, d_rot, omega, omega_dot, zdd = motion
+        self.kin, self.b, self.ls = kin, b, ls
+        self.k = ls.frame_inverse                       # C_j⁺ (n × 6), so J_z^{qj} = −B⁺A = C⁺A
+        self.d_rot_p = [b.let_matrix(dr * ls.coupling) for dr in d_rot]
+        self.rates = kin.t_raw                          # ω = T φ̇: the rotational rows of A
+        zd_t, zdd_t = _embed(kin, kin.zd), _embed(kin, zdd)
+        self.a_zd = sp.Matrix.vstack(zd_t + rdot * ls.coupling, omega)
+        self.a_zdd = sp.Matrix.vstack(zdd_t + rddot * ls.coupling, omega_dot)
+
+    def matrix(self):
+        """A_j = ∂h_j/∂z (6 × n_z): [e_i, ∂R/∂φ_k p_j] over [0, T(φ)]."""
+        kin = self.kin
+        cols = [sp.Matrix([1 if r == i else 0 for r in range(6)]) for i in kin.trans]
+        cols += [sp.Matrix.vstack(self.d_rot_p[k], self.rates[:, k]) for k in range(len(kin.phi))]
+        return sp.Matrix.hstack(*cols)
+
+    def joint_motion(self):
+        """q̇ = C⁺ A ż and q̈ = C⁺ (A z̈ + Ȧ ż − Ċ q̇) of all chain joints."""
+        kin, b, ls = self.kin, self.b, self.ls
+        qd = b.let_matrix(self.k * b.let_matrix(self.a_zd))
+        m = kin.n_t
+        subs = {**dict(zip(kin.frame.q, ls.q)), **dict(zip(kin.frame.qd, qd))}
+        jdx = b.let_matrix(kin.jdot_qd_generic.xreplace(subs))
+        jdw = b.let_matrix(kin.frame.jdot_qd.xreplace(subs))
+        cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
+        qdd = b.let_matrix(self.k * b.let_matrix(self.a_zdd - cdot_qd))
+        return list(qd), list(qdd), m
+
+    def project(self, u):
+        """Aᵀ u (n_z entries) for a 6-vector u = [force; moment] in frame 0."""
+        kin = self.kin
+        out = [u[i] for i in kin.trans]
+        for k in range(len(kin.phi)):
+            out.append((u[:3, 0].T * self.d_rot_p[k])[0] + (u[3:, 0].T * self.rates[:, k])[0])
+        return out
+
+
+def _embed(kin, values):
+    out = sp.zeros(3, 1)
+    for k, i in enumerate(kin.trans):
+        out[i] = values[k]
+    return out
+
+
+def _full_frame_closures(kin, b, zdd=None):
+    """The closures of all legs at z̈ = ``zdd`` (default: the state's z̈); ω = T φ̇ and
+    ω̇ = T φ̈ + Ṫ φ̇ of the platform in frame 0."""
+    zdd = kin.zdd if zdd is None else zdd
+    at_zdd = dict(zip(kin.zdd, zdd))
+    rdot, rddot = b.let_matrix(kin.rdot_raw), b.let_matrix(kin.rddot_raw.xreplace(at_zdd))
+    d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
+    omega = omega_dot = sp.zeros(3, 1)
+    if kin.phi:
+        w_raw = kin.t_raw * sp.Matrix(kin.phid)
+        dw_raw = kin.t_raw * sp.Matrix(zdd[kin.n_tr:]) + _time_derivative(w_raw, kin.phi, kin.phid)
+        omega, omega_dot = b.let_matrix(w_raw), b.let_matrix(dw_raw)
+    motion = (rdot, rddot, d_rot, omega, omega_dot, zdd)
+    return [_FrameClosure(kin, b, ls, motion) for ls in kin.setup.legs]
+
+
+def _full_frame_tau_block(kin):
+    """τ_z = τ_P,z + Σ_j A_jᵀ C_j⁺ᵀ [τ_j; 0]: the leg model's τ_j on joints 1..m, none on the coupling rows."""
+    b = Block("p")
+    tau_z = _platform_tau(kin, b)
+    leg = kin.leg
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
+        qd, qdd, m = closure.joint_motion()
+        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(leg.qdd, qdd[:m])),
+                **dict(zip(kin.generic_g, ls.gravity))}
+        tau_j = b.let_matrix(kin.dyn_generic.xreplace(subs))
+        u = b.let_matrix(closure.k[:m, :].T * tau_j)
+        tau_z = [t + s for t, s in zip(tau_z, closure.project(u))]
+    return b, tau_z
+
+
+def _full_frame_jacobian_block(kin):
+    """J_z^{qa}: row e_aᵀ C_j⁺ A_j of every leg."""
+    b = Block("p")
+    rows = []
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
+        rows += closure.project(closure.k[ls.active, :].T)
+    return b, rows
+
+
+def _full_frame_terms_block(kin):
+    """M_z, c_z, g_z: the platform's plus J_zᵀ (M_j J_z, M_j q̈|z̈=0 + c_j, g_j) with J_z = (C⁺A)[:m]."""
+    b = Block("p")
+    mass, cor, grv, _ = _platform_terms(kin, b)
+    leg, n = kin.leg, kin.n
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b, [0] * n)):
+        qd, qdd0, m = closure.joint_motion()
+        jz = b.let_matrix(closure.k[:m, :] * closure.matrix())
+        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(kin.generic_g, ls.gravity))}
+        mj = b.let_matrix(leg.mass_matrix.xreplace(subs))
+        m_share = jz.T * b.let_matrix(mj * jz)
+        c_share = jz.T * b.let_matrix(mj * sp.Matrix(qdd0[:m]) + leg.coriolis.xreplace(subs))
+        g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
+        for i in range(n):
+            for k in range(n):
+                mass[i][k] += b.let(m_share[i, k])
+            cor[i] += b.let(c_share[i])
+            grv[i] += b.let(g_share[i])
+    return b, [x for row in mass for x in row] + cor + grv
+
+
+def generate_full_frame(kin, terms):
+    """``leg_frames`` (C_j of every leg), ``tau`` and ``jacobian`` (both with K = C_j⁺), and
+    ``dynamics_terms`` with ``terms``."""
+    setup = kin.setup
+    b = Block("p")
+    frames = []
+    for ls in setup.legs:
+        frames += list(_closure_matrix(kin, b, ls))
+    parts = [setup.emit("leg_frames", b, frames),
+             setup.emit("tau", *_full_frame_tau_block(kin), signature=setup.frame_signature),
+             setup.emit("jacobian", *_full_frame_jacobian_block(kin), signature=setup.frame_signature)]
+    if terms:
+        parts.append(setup.emit("dynamics_terms", *_full_frame_terms_block(kin), signature=setup.frame_signature))
+    return "\n\n".join(parts)
