@@ -156,6 +156,8 @@ OPTIONS = {"simplify_inverse": ("jacobian",)}
 
 
 def generate(setup):
+    if setup.full_frame:
+        return generate_full_frame(setup)
     st = _state(setup)
     rot, v, w, a, dw = st
     trans, n_t = setup.trans, setup.n_t
@@ -215,3 +217,112 @@ def generate(setup):
         rows += _reduce(setup, list(u) + list(r.cross(u)))
     py_jac = setup.emit("jacobian", b, rows)
     return py_tau + "\n\n" + py_jac
+
+
+# ---- full-frame legs ---------------------------------------------------------------------------
+
+
+class _FrameChain(_Chain):
+    """All n chain rows of a full-frame leg, staged, and its frame matrix J_B (6 × n, frame 0):
+    columns [z_k × (x_B − o_k); z_k] (R) or [z_k; 0] (P) of the forward recursion's frames."""
+
+    def __init__(self, b, setup, ls):         # noqa: super().__init__ is the coupling-point chain
+        rows, m = setup.chain_rows, setup.n_t
+        self.revolute = [row["type"] == "R" for row in rows]
+        self.rot, self.org = [], []
+        for k, row in enumerate(rows):
+            r, o = mdh_transform(row, ls.q[k])
+            self.rot.append(b.let_matrix(r))
+            self.org.append(b.let_matrix(o))
+        r0, p0, axes, origins, self.frames_in_a = sp.eye(3), sp.zeros(3, 1), [], [], []
+        for k in range(len(rows)):
+            p0 = b.let_matrix(p0 + r0 * self.org[k])
+            r0 = b.let_matrix(r0 * self.rot[k])
+            axes.append(r0[:, 2])
+            origins.append(p0)
+            self.frames_in_a.append(r0)
+        point = origins[m - 1]                 # B_i: the origin of frame m, on every coupling axis
+        cols = [sp.Matrix.vstack(axes[k].cross(b.let_matrix(point - origins[k])), axes[k]) if self.revolute[k]
+                else sp.Matrix.vstack(axes[k], sp.zeros(3, 1)) for k in range(len(rows))]
+        j_a = sp.Matrix.hstack(*cols)
+        self.jacobian = b.let_matrix(sp.Matrix.vstack(ls.rotation * j_a[:3, :], ls.rotation * j_a[3:, :]))
+        self.m = m
+
+    def frame_bias(self, b, ls, bias):
+        """[a_B; ω̇_n] (frame 0) of the forward recursion ``bias`` (q̈ = 0, no gravity)."""
+        a_b = self.frames_in_a[self.m - 1] * bias[self.m - 1][2]
+        dw_n = self.frames_in_a[-1] * bias[-1][1]
+        return b.let_matrix(sp.Matrix.vstack(ls.rotation * a_b, ls.rotation * dw_n))
+
+
+def _frame_tree(b, setup, ls, st):
+    """One full-frame leg of the tree: (chain, r_j, joint torques τ_k of all n rows, K = J_B⁺)."""
+    rot, v, w, a, dw = st
+    ch = _FrameChain(b, setup, ls)
+    k_inv = ls.frame_inverse
+    r = b.let_matrix(rot * ls.coupling)
+    n_q = len(ls.q)
+    qd = b.let_matrix(k_inv * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
+    bias = ch.forward(b, list(qd), [0] * n_q, sp.zeros(3, 1))
+    a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
+    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
+    frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
+    tau = [None] * n_q
+    f_next = n_next = None
+    for k in reversed(range(n_q)):
+        wk, dwk, ak = frames[k]
+        if k < setup.n_t:
+            mk, hk, ik = setup.body(k + 1)
+            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
+            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
+        else:                                  # coupling rows: massless bodies
+            f, nn = sp.zeros(3, 1), sp.zeros(3, 1)
+        if f_next is not None:
+            rf = b.let_matrix(ch.rot[k + 1] * f_next)
+            f = f + rf
+            nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
+        f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
+        tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+    return ch, r, tau, k_inv
+
+
+def _frame_tau_block(setup, st):
+    """(τ_a,tree of every leg, y = w_P + Σ_j G_jᵀ W_j) with the coupling wrench W_j = K_jᵀ τ̃_j."""
+    b = Block("p")
+    rot, v, w, a, dw = st
+    m, h, inertia = setup.body("P")
+    rt = rot.T
+    wb, dwb, ab = b.let_matrix(rt * w), b.let_matrix(rt * dw), b.let_matrix(rt * (a - setup.gravity()))
+    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
+    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
+    y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    tree_active = []
+    for ls in setup.legs:
+        _, r, tau, k_inv = _frame_tree(b, setup, ls, st)
+        tree_active.append(tau[ls.active])
+        passive = sp.Matrix([0 if k == ls.active else t for k, t in enumerate(tau)])
+        wrench = b.let_matrix(k_inv.T * passive)       # W_j at B_i (force; moment), frame 0
+        f_c = wrench[:3, 0]
+        share = _reduce(setup, list(f_c) + list(wrench[3:, 0] + r.cross(f_c)))
+        y = [yy + s_ for yy, s_ in zip(y, share)]
+    return b, tree_active + y
+
+
+def generate_full_frame(setup):
+    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺)."""
+    st = _state(setup)
+    b = Block("p")
+    frames = []
+    for ls in setup.legs:
+        frames += list(_FrameChain(b, setup, ls).jacobian)
+    py_frames = setup.emit("leg_frames", b, frames)
+    py_tau = setup.emit("tau", *_frame_tau_block(setup, st), signature=setup.frame_signature)
+    b = Block("p")
+    rows = []
+    for ls in setup.legs:
+        r = b.let_matrix(st[0] * ls.coupling)
+        u = ls.frame_inverse[ls.active, :]
+        lin, ang = sp.Matrix(u[:3]), sp.Matrix(u[3:])
+        rows += _reduce(setup, list(lin) + list(r.cross(lin) + ang))
+    py_jac = setup.emit("jacobian", b, rows, signature=setup.frame_signature)
+    return py_frames + "\n\n" + py_tau + "\n\n" + py_jac
