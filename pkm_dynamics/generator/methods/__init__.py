@@ -250,8 +250,12 @@ def frame_inverses(definition, module, x, q, params):
 
 def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
                     angular_velocity=(0, 0, 0), linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0),
-                    leg_joint_positions=None, euler=None, parameters=2, base_parameters=None):
-    """Actuator efforts τ_a of one state by ``method``; ``leg_joint_positions`` (n_legs × n_t) from the IK.
+                    leg_joint_positions=None, euler=None, parameters=2, base_parameters=None, terms=False):
+    """Actuator efforts τ_a of one state by ``method``; ``leg_joint_positions`` (n_legs × n_t) from the IK
+    (full-frame legs: all chain joints, n_legs × n).
+
+    ``terms`` (constraint method) evaluates with the module that also holds ``dynamics_terms`` (the
+    same ``tau``), so one generation serves both.
 
     ``parameters`` 1 or 2 evaluates the code of that form with ``values``; 3 needs
     ``base_parameters`` (name -> value, e.g. ``load_model(..., parameters=3).base_parameters``).
@@ -262,18 +266,18 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     if leg_joint_positions is None:
         raise ValueError("leg_joint_positions are required (the main model's IK: "
                          "load_model(...).inverse_dynamics(...).leg_joint_positions)")
+    q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
+    if definition.full_frame and any(len(row) != definition.n_chain_joints for row in q):
+        raise ValueError(f"{definition.name}: full-frame legs need all {definition.n_chain_joints} chain joints of "
+                         "every leg in leg_joint_positions (e.g. the Pinocchio reference's leg IK)")
     vals = parameter_values(definition, values)
     dependent = ()
     if parameters == 3:
         dependent = tuple(n for n in regressor_names(definition) if n not in base_parameters)
         vals.update({n: 0.0 for n in dependent})
         vals.update(base_parameters)
-    module = load_method(definition, method, euler, parameters=parameters, dependent=dependent)
+    module = load_method(definition, method, euler, terms, parameters=parameters, dependent=dependent)
     params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
-    q = [[float(x) for x in row] for row in np.asarray(leg_joint_positions, float)]
-    if definition.full_frame and any(len(row) != definition.n_chain_joints for row in q):
-        raise ValueError(f"{definition.name}: full-frame legs need all {definition.n_chain_joints} chain joints of "
-                         "every leg in leg_joint_positions (e.g. the Pinocchio reference's leg IK)")
     n = definition.dof
     if method == "constraint":
         x = minimal_state(definition, position, quaternion_xyzw, linear_velocity, angular_velocity,
