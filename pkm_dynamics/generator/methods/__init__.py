@@ -7,6 +7,11 @@
   the tree cut at the coupling joints, τ_a = τ_a,tree + J_qa^{qp ᵀ} τ_p (eq. 3.9), the platform's
   virtual-joint forces (its wrench) among the passive τ_p.
 
+Both handle full-frame legs (``coupling_euler``), each in its own way (see its module): the
+six-row closure of the last frame in the constraint method, the 6-D coupling wrench through the
+cut frame in the Newton–Euler method. Their 6 × n leg matrices are not square, so the generated
+``leg_frames`` returns them and :func:`frame_inverses` computes the left inverses at run time.
+
 :func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
 :func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
 same counter as the main model). :func:`evaluate_method` loads that source as a module from a

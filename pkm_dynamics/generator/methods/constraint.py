@@ -24,6 +24,31 @@ Generated functions (X = (z, ż, z̈), Q the leg joints, P the main model's para
 ``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major), and with ``terms=True``
 ``dynamics_terms`` → M_z (n×n, row-major), c_z, g_z with τ_z = M_z z̈ + c_z + g_z (3.25–3.29; z̈ in
 X is not used).
+
+Full-frame legs (robot-definition.md ``coupling_euler``: the last chain frame n is fixed to the
+platform, joints 1..m = coupling_joint−1 carry mass, the coupling rows after them none). The
+closure of leg j then has six rows, the coupling point and the frame's orientation,
+    h_j(z, q_j) = [r_P + R(φ) p_j − r_Aj − R_Aj x_B(q_j);  R(φ) R_Cj = R_Aj R_0n(q_j)] = 0,
+and ParaDyn's elimination is done on all six. Their velocity form is A_j ż = C_j q̇_j with
+    A_j ż = [ż_t + Ṙ p_j;  T(φ) φ̇],     C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0;  R_A J_ω(q)]  (6 × n),
+ż_t the free translations placed in their rows, x_B depending on joints 1..m only, and
+ω_n = J_ω q̇ the angular velocity of R_0n from differentiating the chain's rotation
+(:class:`FrameRotation`); R_Cj is constant and drops out. C_j has full column rank n and, on the
+platform's DOF manifold, A_j ż lies in its range, so with C_j⁺ any left inverse (the
+Moore–Penrose one, computed at run time from the generated ``leg_frames``)
+    q̇_j = C_j⁺ A_j ż =: J_z^{qj} ż,     q̈_j = C_j⁺ (A_j z̈ + Ȧ_j ż − Ċ_j q̇_j)
+(the second time derivative of h_j: R̈ p_j and T φ̈ + Ṫ φ̇ on the left, Ċ q̇ from the symbolic
+time derivatives of ∂x_B/∂q q̇ and J_ω q̇). The six Lagrange multipliers λ_j of the closure enter
+the leg as −C_jᵀ λ_j and the platform as A_jᵀ λ_j; the orthogonal complement of the constraint
+Jacobian, ẏ = (ż, J_z^{q1} ż, ...), eliminates them and gives
+    τ_z = τ_P,z + Σ_j A_jᵀ C_j⁺ᵀ τ̃_j,     τ̃_j = [τ_j; 0]   (no torque on the massless coupling rows).
+The part of λ_j that no joint feels, ker C_jᵀ (the leg's structural constraint wrench, e.g. the
+couple that keeps a 4-RUU platform level), does no work on ż (A_jᵀ ker C_jᵀ = 0 on the
+manifold), which is why the choice of left inverse does not matter. J_z^{qa}: row e_aᵀ C_j⁺ A_j
+of every leg. M_z, c_z, g_z as above with J_z^{qj} = (C_j⁺ A_j)[:m].
+The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns C_j of every leg (row-major, legs
+concatenated; Q holds all n chain joints), and ``tau``, ``jacobian`` and ``dynamics_terms`` take a
+seventh argument K, each leg's C_j⁺ (n × 6, row-major).
 """
 
 import sympy as sp

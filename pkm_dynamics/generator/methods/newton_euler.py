@@ -28,6 +28,30 @@ torques of leg j with the active entry zeroed), wrench [f_j; r_j × f_j]. The n�
 Generated functions (X: R row-major, v, ω, a, ω̇ in frame 0 — the main model's state vector;
 Q the leg joints; P the main model's parameter vector):
 ``tau`` → (τ_a,tree (n_legs), y (n)), ``jacobian`` → J_s^{qa} (n×n, row-major).
+
+Full-frame legs (robot-definition.md ``coupling_euler``: the last chain frame n is fixed to the
+platform, bodies 1..m = coupling_joint−1 carry mass). The loop is cut between frame n and the
+platform, a rigid (6-D) connection, so each tree leg holds all n chain rows, the coupling rows
+m+1..n as massless bodies. Kinematics: the cut frames coincide, so the twist of frame n computed
+along the leg, J_B q̇_j (J_B: 6 × n in frame 0, columns [z_k × (x_B − o_k); z_k] for R and
+[z_k; 0] for P joints from the forward recursion's frames, x_B the origin of frame m, on every
+coupling axis), equals the one computed from the platform, [v + ω × r_j; ω]. J_B has full column
+rank n and the platform twist lies in its range, so with J_B⁺ a left inverse (Moore–Penrose, at run
+time from the generated ``leg_frames``)
+    q̇_j = J_B⁺ [v + ω × r_j; ω],   q̈_j = J_B⁺ ([a + ω̇ × r_j + ω × (ω × r_j); ω̇] − [a_B⁰; ω̇_n⁰]),
+a_B⁰ and ω̇_n⁰ the acceleration of x_B and the angular acceleration of frame n of the forward
+recursion with q̈ = 0 and no gravity. Dynamics: forward and backward recursion over all n bodies;
+the massless coupling rows pass the wrench on unchanged, so their tree torques are zero as the
+recursion computes them. The platform acts on the leg's last frame through the 6-D coupling
+wrench W_j (force at x_B and moment, frame 0); virtual work at the cut gives J_Bᵀ W_j = τ̃_j
+(the tree torques of all n rows with the active entry zeroed: passive joints and the coupling
+rows are torque-free), so W_j = J_B⁺ᵀ τ̃_j. The part of W_j in ker J_Bᵀ (the leg's structural
+constraint wrench) does no work on the free coordinates, so the choice of left inverse does not
+matter. The leg's share of y is the wrench about P, [f_j; n_j + r_j × f_j] reduced to the free
+rows (eq. 3.9 with J_s^{qj} = J_B⁺ [I, −skew(r_j); 0, I]); J_s^{qa}: row e_aᵀ J_s^{qj} of every
+leg. The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns J_B of every leg (row-major,
+legs concatenated; Q holds all n chain joints), and ``tau`` and ``jacobian`` take a seventh
+argument K, each leg's J_B⁺ (n × 6, row-major).
 """
 
 import sympy as sp
