@@ -30,3 +30,11 @@ def staged_inverse(block, adjugate, det, subs):
     """adjugate / det of a generic inverse at the substitution ``subs``, staged (one 1/det)."""
     inv_det = block.let(1 / det.xreplace(subs))
     return adjugate.xreplace(subs).applyfunc(lambda e: block.let(e * inv_det))
+
+
+def embed(rows, values):
+    """A 3-vector with ``values`` in ``rows`` (the free translational rows) and zeros elsewhere."""
+    out = sp.zeros(3, 1)
+    for k, i in enumerate(rows):
+        out[i] = values[k]
+    return out

@@ -55,7 +55,7 @@ import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
 from pkm_dynamics.generator.leg_model import build_leg_model, mdh_transform
-from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.methods.algebra import embed, inverse, simplified_inverse, staged_inverse
 
 
 def _axis(c):
@@ -299,11 +299,21 @@ def _platform_terms(kin, b):
     return mass, cor, grv, zero_zdd
 
 
+def _add_shares(b, terms, shares):
+    """M += M_share, c += c_share, g += g_share, each entry staged (one leg's part of M_z, c_z, g_z)."""
+    (mass, cor, grv), (m_share, c_share, g_share) = terms, shares
+    for i in range(len(cor)):
+        for k in range(len(cor)):
+            mass[i][k] += b.let(m_share[i, k])
+        cor[i] += b.let(c_share[i])
+        grv[i] += b.let(g_share[i])
+
+
 def _terms_block(kin):
     """M_z, c_z, g_z (3.27–3.29), τ_z = M_z z̈ + c_z + g_z: platform plus J_z^{qjᵀ} (M_j, c_j, g_j)."""
     b = Block("p")
     mass, cor, grv, zero_zdd = _platform_terms(kin, b)
-    leg, n = kin.leg, kin.n
+    leg = kin.leg
     rdot = b.let_matrix(kin.rdot_raw)
     rddot0 = b.let_matrix(kin.rddot_raw.xreplace(zero_zdd))
     d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
@@ -324,11 +334,7 @@ def _terms_block(kin):
         m_share = jz.T * mjz
         c_share = jz.T * b.let_matrix(mj * qdd0 + leg.coriolis.xreplace(subs))
         g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
-        for i in range(n):
-            for k in range(n):
-                mass[i][k] += b.let(m_share[i, k])
-            cor[i] += b.let(c_share[i])
-            grv[i] += b.let(g_share[i])
+        _add_shares(b, (mass, cor, grv), (m_share, c_share, g_share))
     return b, [x for row in mass for x in row] + cor + grv
 
 
@@ -378,7 +384,7 @@ class _FrameClosure:
         self.k = ls.frame_inverse                       # C_j⁺ (n × 6), so J_z^{qj} = −B⁺A = C⁺A
         self.d_rot_p = [b.let_matrix(dr * ls.coupling) for dr in d_rot]
         self.rates = kin.t_raw                          # ω = T φ̇: the rotational rows of A
-        zd_t, zdd_t = _embed(kin, kin.zd), _embed(kin, zdd)
+        zd_t, zdd_t = embed(kin.trans, kin.zd), embed(kin.trans, zdd)
         self.a_zd = sp.Matrix.vstack(zd_t + rdot * ls.coupling, omega)
         self.a_zdd = sp.Matrix.vstack(zdd_t + rddot * ls.coupling, omega_dot)
 
@@ -408,13 +414,6 @@ class _FrameClosure:
         for k in range(len(kin.phi)):
             out.append((u[:3, 0].T * self.d_rot_p[k])[0] + (u[3:, 0].T * self.rates[:, k])[0])
         return out
-
-
-def _embed(kin, values):
-    out = sp.zeros(3, 1)
-    for k, i in enumerate(kin.trans):
-        out[i] = values[k]
-    return out
 
 
 def _full_frame_closures(kin, b, zdd=None):
@@ -470,11 +469,7 @@ def _full_frame_terms_block(kin):
         m_share = jz.T * b.let_matrix(mj * jz)
         c_share = jz.T * b.let_matrix(mj * sp.Matrix(qdd0[:m]) + leg.coriolis.xreplace(subs))
         g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
-        for i in range(n):
-            for k in range(n):
-                mass[i][k] += b.let(m_share[i, k])
-            cor[i] += b.let(c_share[i])
-            grv[i] += b.let(g_share[i])
+        _add_shares(b, (mass, cor, grv), (m_share, c_share, g_share))
     return b, [x for row in mass for x in row] + cor + grv
 
 

@@ -58,7 +58,7 @@ import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
 from pkm_dynamics.generator.leg_model import mdh_transform
-from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.methods.algebra import embed, inverse, simplified_inverse, staged_inverse
 
 STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
                + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
@@ -163,15 +163,44 @@ def _leg_kinematics(b, setup, ls, st, simplified=None):
     return ch, r, k_inv
 
 
-def _expand(trans, vec):
-    out = sp.zeros(3, 1)
-    for k, i in enumerate(trans):
-        out[i] = vec[k]
-    return out
-
-
 def _reduce(setup, six):
     return [six[i] for i in setup.free]
+
+
+def _platform_wrench(b, setup, st):
+    """The platform's Newton–Euler wrench about P (frame P, rotated to frame 0), free rows."""
+    rot, _, w, a, dw = st
+    m, h, inertia = setup.body("P")
+    rt = rot.T
+    wb = b.let_matrix(rt * w)
+    dwb = b.let_matrix(rt * dw)
+    ab = b.let_matrix(rt * (a - setup.gravity()))
+    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
+    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
+    force0 = list(b.let_matrix(rot * b.let_matrix(force)))
+    return _reduce(setup, force0 + list(b.let_matrix(rot * b.let_matrix(moment))))
+
+
+def _backward_recursion(b, setup, ch, frames):
+    """Joint torques of the chain ``ch`` from its forward recursion ``frames``: bodies 1..n_t carry
+    their DynPar 2 parameters, later ones (full-frame coupling rows) are massless."""
+    tau = [None] * len(frames)
+    f_next = n_next = None
+    for k in reversed(range(len(frames))):
+        wk, dwk, ak = frames[k]
+        if k < setup.n_t:
+            mk, hk, ik = setup.body(k + 1)
+            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
+            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
+        else:
+            f, nn = sp.zeros(3, 1), sp.zeros(3, 1)
+        if f_next is not None:
+            rf = b.let_matrix(ch.rot[k + 1] * f_next)
+            f = f + rf
+            nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
+        f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
+        tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+    return tau
 
 
 # simplified generic inverse of the leg Jacobian in these functions: J only, as in
@@ -188,14 +217,7 @@ def generate(setup):
 
     # ---- τ: tree torques and the projected passive forces -------------------------------------
     b = Block("p")
-    m, h, inertia = setup.body("P")
-    rt = rot.T
-    wb = b.let_matrix(rt * w)
-    dwb = b.let_matrix(rt * dw)
-    ab = b.let_matrix(rt * (a - setup.gravity()))
-    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
-    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
-    y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    y = _platform_wrench(b, setup, st)
     simplified = generic_inverse(setup) if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
     tree_active = []
     for ls in setup.legs:
@@ -210,23 +232,10 @@ def generate(setup):
         qdd = b.let_matrix(k_inv * sel(a_plat - ls.rotation * a_k0))
         g_a = sp.Matrix(ls.gravity)
         frames = ch.forward(b, list(qd), list(qdd), -g_a)
-        # backward recursion
-        tau = [None] * n_t
-        f_next = n_next = None
-        for k in reversed(range(n_t)):
-            mk, hk, ik = setup.body(k + 1)
-            wk, dwk, ak = frames[k]
-            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
-            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
-            if f_next is not None:
-                rf = b.let_matrix(ch.rot[k + 1] * f_next)
-                f = f + rf
-                nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
-            f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
-            tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+        tau = _backward_recursion(b, setup, ch, frames)
         tree_active.append(tau[ls.active])
         passive = sp.Matrix([0 if k == ls.active else tau[k] for k in range(n_t)])
-        f_c = b.let_matrix(_expand(trans, k_inv.T * passive))          # force at the coupling point
+        f_c = b.let_matrix(embed(trans, k_inv.T * passive))          # force at the coupling point
         share = _reduce(setup, list(f_c) + list(r.cross(f_c)))
         y = [yy + s for yy, s in zip(y, share)]
     py_tau = setup.emit("tau", b, tree_active + y)
@@ -237,7 +246,7 @@ def generate(setup):
     for ls in setup.legs:
         use = simplified if "jacobian" in OPTIONS["simplify_inverse"] else None
         _, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
-        u = _expand(trans, k_inv[ls.active, :].T)
+        u = embed(trans, k_inv[ls.active, :].T)
         rows += _reduce(setup, list(u) + list(r.cross(u)))
     py_jac = setup.emit("jacobian", b, rows)
     return py_tau + "\n\n" + py_jac
@@ -291,35 +300,13 @@ def _frame_tree(b, setup, ls, st):
     a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
     qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
     frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
-    tau = [None] * n_q
-    f_next = n_next = None
-    for k in reversed(range(n_q)):
-        wk, dwk, ak = frames[k]
-        if k < setup.n_t:
-            mk, hk, ik = setup.body(k + 1)
-            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
-            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
-        else:                                  # coupling rows: massless bodies
-            f, nn = sp.zeros(3, 1), sp.zeros(3, 1)
-        if f_next is not None:
-            rf = b.let_matrix(ch.rot[k + 1] * f_next)
-            f = f + rf
-            nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
-        f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
-        tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
-    return ch, r, tau, k_inv
+    return ch, r, _backward_recursion(b, setup, ch, frames), k_inv
 
 
 def _frame_tau_block(setup, st):
     """(τ_a,tree of every leg, y = w_P + Σ_j G_jᵀ W_j) with the coupling wrench W_j = K_jᵀ τ̃_j."""
     b = Block("p")
-    rot, v, w, a, dw = st
-    m, h, inertia = setup.body("P")
-    rt = rot.T
-    wb, dwb, ab = b.let_matrix(rt * w), b.let_matrix(rt * dw), b.let_matrix(rt * (a - setup.gravity()))
-    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
-    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
-    y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    y = _platform_wrench(b, setup, st)
     tree_active = []
     for ls in setup.legs:
         _, r, tau, k_inv = _frame_tree(b, setup, ls, st)
