@@ -24,13 +24,38 @@ Generated functions (X = (z, ż, z̈), Q the leg joints, P the main model's para
 ``tau`` → τ_z (n), ``jacobian`` → J_z^{qa} (n×n, row-major), and with ``terms=True``
 ``dynamics_terms`` → M_z (n×n, row-major), c_z, g_z with τ_z = M_z z̈ + c_z + g_z (3.25–3.29; z̈ in
 X is not used).
+
+Full-frame legs (robot-definition.md ``coupling_euler``: the last chain frame n is fixed to the
+platform, joints 1..m = coupling_joint−1 carry mass, the coupling rows after them none). The
+closure of leg j then has six rows, the coupling point and the frame's orientation,
+    h_j(z, q_j) = [r_P + R(φ) p_j − r_Aj − R_Aj x_B(q_j);  R(φ) R_Cj = R_Aj R_0n(q_j)] = 0,
+and ParaDyn's elimination is done on all six. Their velocity form is A_j ż = C_j q̇_j with
+    A_j ż = [ż_t + Ṙ p_j;  T(φ) φ̇],     C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0;  R_A J_ω(q)]  (6 × n),
+ż_t the free translations placed in their rows, x_B depending on joints 1..m only, and
+ω_n = J_ω q̇ the angular velocity of R_0n from differentiating the chain's rotation
+(:class:`FrameRotation`); R_Cj is constant and drops out. C_j has full column rank n and, on the
+platform's DOF manifold, A_j ż lies in its range, so with C_j⁺ any left inverse (the
+Moore–Penrose one, computed at run time from the generated ``leg_frames``)
+    q̇_j = C_j⁺ A_j ż =: J_z^{qj} ż,     q̈_j = C_j⁺ (A_j z̈ + Ȧ_j ż − Ċ_j q̇_j)
+(the second time derivative of h_j: R̈ p_j and T φ̈ + Ṫ φ̇ on the left, Ċ q̇ from the symbolic
+time derivatives of ∂x_B/∂q q̇ and J_ω q̇). The six Lagrange multipliers λ_j of the closure enter
+the leg as −C_jᵀ λ_j and the platform as A_jᵀ λ_j; the orthogonal complement of the constraint
+Jacobian, ẏ = (ż, J_z^{q1} ż, ...), eliminates them and gives
+    τ_z = τ_P,z + Σ_j A_jᵀ C_j⁺ᵀ τ̃_j,     τ̃_j = [τ_j; 0]   (no torque on the massless coupling rows).
+The part of λ_j that no joint feels, ker C_jᵀ (the leg's structural constraint wrench, e.g. the
+couple that keeps a 4-RUU platform level), does no work on ż (A_jᵀ ker C_jᵀ = 0 on the
+manifold), which is why the choice of left inverse does not matter. J_z^{qa}: row e_aᵀ C_j⁺ A_j
+of every leg. M_z, c_z, g_z as above with J_z^{qj} = (C_j⁺ A_j)[:m].
+The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns C_j of every leg (row-major, legs
+concatenated; Q holds all n chain joints), and ``tau``, ``jacobian`` and ``dynamics_terms`` take a
+seventh argument K, each leg's C_j⁺ (n × 6, row-major).
 """
 
 import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
-from pkm_dynamics.generator.leg_model import build_leg_model
-from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.leg_model import build_leg_model, mdh_transform
+from pkm_dynamics.generator.methods.algebra import embed, inverse, simplified_inverse, staged_inverse
 
 
 def _axis(c):
@@ -117,8 +142,10 @@ class _ConstraintKinematics:
         self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
         self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
         self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
-        if self.n_tr == 3:
+        if self.n_tr == 3 and not setup.full_frame:
             self.adj, self.det = simplified_inverse(self.jac_generic)
+        if setup.full_frame:
+            self.frame = FrameRotation(setup.chain_rows)
 
     def _symbol(self, name):
         return self.generic_g["xyz".index(name[-1])] if name.startswith("gA_") else self.setup.p(name)
@@ -139,6 +166,8 @@ class _ConstraintKinematics:
 def generate(setup, euler, terms=False):
     """Python source of ``tau`` and ``jacobian`` (and ``dynamics_terms`` with ``terms``)."""
     kin = _ConstraintKinematics(setup, euler)
+    if setup.full_frame:
+        return generate_full_frame(kin, terms)
     py_tau = setup.emit("tau", *_tau_block(kin))
     py_jac = setup.emit("jacobian", *_jacobian_block(kin))
     if not terms:
@@ -270,11 +299,21 @@ def _platform_terms(kin, b):
     return mass, cor, grv, zero_zdd
 
 
+def _add_shares(b, terms, shares):
+    """M += M_share, c += c_share, g += g_share, each entry staged (one leg's part of M_z, c_z, g_z)."""
+    (mass, cor, grv), (m_share, c_share, g_share) = terms, shares
+    for i in range(len(cor)):
+        for k in range(len(cor)):
+            mass[i][k] += b.let(m_share[i, k])
+        cor[i] += b.let(c_share[i])
+        grv[i] += b.let(g_share[i])
+
+
 def _terms_block(kin):
     """M_z, c_z, g_z (3.27–3.29), τ_z = M_z z̈ + c_z + g_z: platform plus J_z^{qjᵀ} (M_j, c_j, g_j)."""
     b = Block("p")
     mass, cor, grv, zero_zdd = _platform_terms(kin, b)
-    leg, n = kin.leg, kin.n
+    leg = kin.leg
     rdot = b.let_matrix(kin.rdot_raw)
     rddot0 = b.let_matrix(kin.rddot_raw.xreplace(zero_zdd))
     d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
@@ -295,9 +334,156 @@ def _terms_block(kin):
         m_share = jz.T * mjz
         c_share = jz.T * b.let_matrix(mj * qdd0 + leg.coriolis.xreplace(subs))
         g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
-        for i in range(n):
-            for k in range(n):
-                mass[i][k] += b.let(m_share[i, k])
-            cor[i] += b.let(c_share[i])
-            grv[i] += b.let(g_share[i])
+        _add_shares(b, (mass, cor, grv), (m_share, c_share, g_share))
     return b, [x for row in mass for x in row] + cor + grv
+
+
+# ---- full-frame legs ---------------------------------------------------------------------------
+
+
+class FrameRotation:
+    """The rotational closure of the generic full-frame leg: ω_n = J_ω(q) q̇ (frame A) and J̇_ω q̇.
+
+    From the product R_0n = R_1(q_1) ⋯ R_n(q_n): ∂R_0n/∂q_k R_0nᵀ = P_{k-1} (R_k' R_kᵀ) P_{k-1}ᵀ
+    (the factors after k are orthogonal), P_{k-1} = R_1 ⋯ R_{k-1}, and vee(P S Pᵀ) = P vee(S), so
+    column k of J_ω is P_{k-1} vee(R_k' R_kᵀ) (zero for a prismatic row). J̇_ω q̇ is the symbolic
+    time derivative Σ_l ∂(J_ω q̇)/∂q_l q̇_l (no derivative of an inverse)."""
+
+    def __init__(self, rows):
+        n = len(rows)
+        self.q = list(sp.symbols(f"q1:{n + 1}"))
+        self.qd = list(sp.symbols(f"qd1:{n + 1}"))
+        prefix, cols = sp.eye(3), []
+        for k, row in enumerate(rows):
+            rot, _ = mdh_transform(row, self.q[k])
+            if row["type"] == "R":
+                rate = (rot.diff(self.q[k]) * rot.T).applyfunc(sp.trigsimp)
+                cols.append(prefix * sp.Matrix([rate[2, 1], rate[0, 2], rate[1, 0]]))
+            else:
+                cols.append(sp.zeros(3, 1))
+            prefix = prefix * rot
+        self.jacobian = sp.Matrix.hstack(*cols)
+        self.jdot_qd = _time_derivative(self.jacobian * sp.Matrix(self.qd), self.q, self.qd)
+
+
+def _closure_matrix(kin, b, ls):
+    """C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0; R_A J_ω] (6 × n, frame 0) at the leg's joints."""
+    qmap = dict(zip(kin.frame.q, ls.q))
+    jx = b.let_matrix(ls.rotation * b.let_matrix(kin.jac_generic.xreplace(qmap)))
+    jw = b.let_matrix(ls.rotation * b.let_matrix(kin.frame.jacobian.xreplace(qmap)))
+    n_q = len(ls.q)
+    return sp.Matrix.vstack(sp.Matrix.hstack(jx, sp.zeros(3, n_q - jx.cols)), jw)
+
+
+class _FrameClosure:
+    """One full-frame leg's closure in z: A_j ż, A_j z̈ + Ȧ_j ż (6 rows, frame 0) and Aᵀ u."""
+
+    def __init__(self, kin, b, ls, motion):
+        rdot, rddot, d_rot, omega, omega_dot, zdd = motion
+        self.kin, self.b, self.ls = kin, b, ls
+        self.k = ls.frame_inverse                       # C_j⁺ (n × 6), so J_z^{qj} = −B⁺A = C⁺A
+        self.d_rot_p = [b.let_matrix(dr * ls.coupling) for dr in d_rot]
+        self.rates = kin.t_raw                          # ω = T φ̇: the rotational rows of A
+        zd_t, zdd_t = embed(kin.trans, kin.zd), embed(kin.trans, zdd)
+        self.a_zd = sp.Matrix.vstack(zd_t + rdot * ls.coupling, omega)
+        self.a_zdd = sp.Matrix.vstack(zdd_t + rddot * ls.coupling, omega_dot)
+
+    def matrix(self):
+        """A_j = ∂h_j/∂z (6 × n_z): [e_i, ∂R/∂φ_k p_j] over [0, T(φ)]."""
+        kin = self.kin
+        cols = [sp.Matrix([1 if r == i else 0 for r in range(6)]) for i in kin.trans]
+        cols += [sp.Matrix.vstack(self.d_rot_p[k], self.rates[:, k]) for k in range(len(kin.phi))]
+        return sp.Matrix.hstack(*cols)
+
+    def joint_motion(self):
+        """q̇ = C⁺ A ż and q̈ = C⁺ (A z̈ + Ȧ ż − Ċ q̇) of all chain joints."""
+        kin, b, ls = self.kin, self.b, self.ls
+        qd = b.let_matrix(self.k * b.let_matrix(self.a_zd))
+        m = kin.n_t
+        subs = {**dict(zip(kin.frame.q, ls.q)), **dict(zip(kin.frame.qd, qd))}
+        jdx = b.let_matrix(kin.jdot_qd_generic.xreplace(subs))
+        jdw = b.let_matrix(kin.frame.jdot_qd.xreplace(subs))
+        cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
+        qdd = b.let_matrix(self.k * b.let_matrix(self.a_zdd - cdot_qd))
+        return list(qd), list(qdd), m
+
+    def project(self, u):
+        """Aᵀ u (n_z entries) for a 6-vector u = [force; moment] in frame 0."""
+        kin = self.kin
+        out = [u[i] for i in kin.trans]
+        for k in range(len(kin.phi)):
+            out.append((u[:3, 0].T * self.d_rot_p[k])[0] + (u[3:, 0].T * self.rates[:, k])[0])
+        return out
+
+
+def _full_frame_closures(kin, b, zdd=None):
+    """The closures of all legs at z̈ = ``zdd`` (default: the state's z̈); ω = T φ̇ and
+    ω̇ = T φ̈ + Ṫ φ̇ of the platform in frame 0."""
+    zdd = kin.zdd if zdd is None else zdd
+    at_zdd = dict(zip(kin.zdd, zdd))
+    rdot, rddot = b.let_matrix(kin.rdot_raw), b.let_matrix(kin.rddot_raw.xreplace(at_zdd))
+    d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
+    omega = omega_dot = sp.zeros(3, 1)
+    if kin.phi:
+        w_raw = kin.t_raw * sp.Matrix(kin.phid)
+        dw_raw = kin.t_raw * sp.Matrix(zdd[kin.n_tr:]) + _time_derivative(w_raw, kin.phi, kin.phid)
+        omega, omega_dot = b.let_matrix(w_raw), b.let_matrix(dw_raw)
+    motion = (rdot, rddot, d_rot, omega, omega_dot, zdd)
+    return [_FrameClosure(kin, b, ls, motion) for ls in kin.setup.legs]
+
+
+def _full_frame_tau_block(kin):
+    """τ_z = τ_P,z + Σ_j A_jᵀ C_j⁺ᵀ [τ_j; 0]: the leg model's τ_j on joints 1..m, none on the coupling rows."""
+    b = Block("p")
+    tau_z = _platform_tau(kin, b)
+    leg = kin.leg
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
+        qd, qdd, m = closure.joint_motion()
+        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(leg.qdd, qdd[:m])),
+                **dict(zip(kin.generic_g, ls.gravity))}
+        tau_j = b.let_matrix(kin.dyn_generic.xreplace(subs))
+        u = b.let_matrix(closure.k[:m, :].T * tau_j)
+        tau_z = [t + s for t, s in zip(tau_z, closure.project(u))]
+    return b, tau_z
+
+
+def _full_frame_jacobian_block(kin):
+    """J_z^{qa}: row e_aᵀ C_j⁺ A_j of every leg."""
+    b = Block("p")
+    rows = []
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
+        rows += closure.project(closure.k[ls.active, :].T)
+    return b, rows
+
+
+def _full_frame_terms_block(kin):
+    """M_z, c_z, g_z: the platform's plus J_zᵀ (M_j J_z, M_j q̈|z̈=0 + c_j, g_j) with J_z = (C⁺A)[:m]."""
+    b = Block("p")
+    mass, cor, grv, _ = _platform_terms(kin, b)
+    leg, n = kin.leg, kin.n
+    for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b, [0] * n)):
+        qd, qdd0, m = closure.joint_motion()
+        jz = b.let_matrix(closure.k[:m, :] * closure.matrix())
+        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(kin.generic_g, ls.gravity))}
+        mj = b.let_matrix(leg.mass_matrix.xreplace(subs))
+        m_share = jz.T * b.let_matrix(mj * jz)
+        c_share = jz.T * b.let_matrix(mj * sp.Matrix(qdd0[:m]) + leg.coriolis.xreplace(subs))
+        g_share = jz.T * b.let_matrix(leg.gravity.xreplace(subs))
+        _add_shares(b, (mass, cor, grv), (m_share, c_share, g_share))
+    return b, [x for row in mass for x in row] + cor + grv
+
+
+def generate_full_frame(kin, terms):
+    """``leg_frames`` (C_j of every leg), ``tau`` and ``jacobian`` (both with K = C_j⁺), and
+    ``dynamics_terms`` with ``terms``."""
+    setup = kin.setup
+    b = Block("p")
+    frames = []
+    for ls in setup.legs:
+        frames += list(_closure_matrix(kin, b, ls))
+    parts = [setup.emit("leg_frames", b, frames),
+             setup.emit("tau", *_full_frame_tau_block(kin), signature=setup.frame_signature),
+             setup.emit("jacobian", *_full_frame_jacobian_block(kin), signature=setup.frame_signature)]
+    if terms:
+        parts.append(setup.emit("dynamics_terms", *_full_frame_terms_block(kin), signature=setup.frame_signature))
+    return "\n\n".join(parts)

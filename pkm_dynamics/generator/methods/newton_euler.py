@@ -28,13 +28,37 @@ torques of leg j with the active entry zeroed), wrench [f_j; r_j × f_j]. The n�
 Generated functions (X: R row-major, v, ω, a, ω̇ in frame 0 — the main model's state vector;
 Q the leg joints; P the main model's parameter vector):
 ``tau`` → (τ_a,tree (n_legs), y (n)), ``jacobian`` → J_s^{qa} (n×n, row-major).
+
+Full-frame legs (robot-definition.md ``coupling_euler``: the last chain frame n is fixed to the
+platform, bodies 1..m = coupling_joint−1 carry mass). The loop is cut between frame n and the
+platform, a rigid (6-D) connection, so each tree leg holds all n chain rows, the coupling rows
+m+1..n as massless bodies. Kinematics: the cut frames coincide, so the twist of frame n computed
+along the leg, J_B q̇_j (J_B: 6 × n in frame 0, columns [z_k × (x_B − o_k); z_k] for R and
+[z_k; 0] for P joints from the forward recursion's frames, x_B the origin of frame m, on every
+coupling axis), equals the one computed from the platform, [v + ω × r_j; ω]. J_B has full column
+rank n and the platform twist lies in its range, so with J_B⁺ a left inverse (Moore–Penrose, at run
+time from the generated ``leg_frames``)
+    q̇_j = J_B⁺ [v + ω × r_j; ω],   q̈_j = J_B⁺ ([a + ω̇ × r_j + ω × (ω × r_j); ω̇] − [a_B⁰; ω̇_n⁰]),
+a_B⁰ and ω̇_n⁰ the acceleration of x_B and the angular acceleration of frame n of the forward
+recursion with q̈ = 0 and no gravity. Dynamics: forward and backward recursion over all n bodies;
+the massless coupling rows pass the wrench on unchanged, so their tree torques are zero as the
+recursion computes them. The platform acts on the leg's last frame through the 6-D coupling
+wrench W_j (force at x_B and moment, frame 0); virtual work at the cut gives J_Bᵀ W_j = τ̃_j
+(the tree torques of all n rows with the active entry zeroed: passive joints and the coupling
+rows are torque-free), so W_j = J_B⁺ᵀ τ̃_j. The part of W_j in ker J_Bᵀ (the leg's structural
+constraint wrench) does no work on the free coordinates, so the choice of left inverse does not
+matter. The leg's share of y is the wrench about P, [f_j; n_j + r_j × f_j] reduced to the free
+rows (eq. 3.9 with J_s^{qj} = J_B⁺ [I, −skew(r_j); 0, I]); J_s^{qa}: row e_aᵀ J_s^{qj} of every
+leg. The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns J_B of every leg (row-major,
+legs concatenated; Q holds all n chain joints), and ``tau`` and ``jacobian`` take a seventh
+argument K, each leg's J_B⁺ (n × 6, row-major).
 """
 
 import sympy as sp
 
 from pkm_dynamics.generator.codegen import Block
 from pkm_dynamics.generator.leg_model import mdh_transform
-from pkm_dynamics.generator.methods.algebra import inverse, simplified_inverse, staged_inverse
+from pkm_dynamics.generator.methods.algebra import embed, inverse, simplified_inverse, staged_inverse
 
 STATE_NAMES = ([f"r{i}{j}" for i in range(3) for j in range(3)]
                + ["vx", "vy", "vz", "wx", "wy", "wz", "ax", "ay", "az", "dwx", "dwy", "dwz"])
@@ -139,15 +163,44 @@ def _leg_kinematics(b, setup, ls, st, simplified=None):
     return ch, r, k_inv
 
 
-def _expand(trans, vec):
-    out = sp.zeros(3, 1)
-    for k, i in enumerate(trans):
-        out[i] = vec[k]
-    return out
-
-
 def _reduce(setup, six):
     return [six[i] for i in setup.free]
+
+
+def _platform_wrench(b, setup, st):
+    """The platform's Newton–Euler wrench about P (frame P, rotated to frame 0), free rows."""
+    rot, _, w, a, dw = st
+    m, h, inertia = setup.body("P")
+    rt = rot.T
+    wb = b.let_matrix(rt * w)
+    dwb = b.let_matrix(rt * dw)
+    ab = b.let_matrix(rt * (a - setup.gravity()))
+    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
+    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
+    force0 = list(b.let_matrix(rot * b.let_matrix(force)))
+    return _reduce(setup, force0 + list(b.let_matrix(rot * b.let_matrix(moment))))
+
+
+def _backward_recursion(b, setup, ch, frames):
+    """Joint torques of the chain ``ch`` from its forward recursion ``frames``: bodies 1..n_t carry
+    their DynPar 2 parameters, later ones (full-frame coupling rows) are massless."""
+    tau = [None] * len(frames)
+    f_next = n_next = None
+    for k in reversed(range(len(frames))):
+        wk, dwk, ak = frames[k]
+        if k < setup.n_t:
+            mk, hk, ik = setup.body(k + 1)
+            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
+            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
+        else:
+            f, nn = sp.zeros(3, 1), sp.zeros(3, 1)
+        if f_next is not None:
+            rf = b.let_matrix(ch.rot[k + 1] * f_next)
+            f = f + rf
+            nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
+        f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
+        tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+    return tau
 
 
 # simplified generic inverse of the leg Jacobian in these functions: J only, as in
@@ -156,20 +209,15 @@ OPTIONS = {"simplify_inverse": ("jacobian",)}
 
 
 def generate(setup):
+    if setup.full_frame:
+        return generate_full_frame(setup)
     st = _state(setup)
     rot, v, w, a, dw = st
     trans, n_t = setup.trans, setup.n_t
 
     # ---- τ: tree torques and the projected passive forces -------------------------------------
     b = Block("p")
-    m, h, inertia = setup.body("P")
-    rt = rot.T
-    wb = b.let_matrix(rt * w)
-    dwb = b.let_matrix(rt * dw)
-    ab = b.let_matrix(rt * (a - setup.gravity()))
-    force = m * ab + dwb.cross(h) + wb.cross(b.let_matrix(wb.cross(h)))
-    moment = inertia * dwb + wb.cross(b.let_matrix(inertia * wb)) + h.cross(ab)
-    y = _reduce(setup, list(b.let_matrix(rot * b.let_matrix(force))) + list(b.let_matrix(rot * b.let_matrix(moment))))
+    y = _platform_wrench(b, setup, st)
     simplified = generic_inverse(setup) if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
     tree_active = []
     for ls in setup.legs:
@@ -184,23 +232,10 @@ def generate(setup):
         qdd = b.let_matrix(k_inv * sel(a_plat - ls.rotation * a_k0))
         g_a = sp.Matrix(ls.gravity)
         frames = ch.forward(b, list(qd), list(qdd), -g_a)
-        # backward recursion
-        tau = [None] * n_t
-        f_next = n_next = None
-        for k in reversed(range(n_t)):
-            mk, hk, ik = setup.body(k + 1)
-            wk, dwk, ak = frames[k]
-            f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
-            nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
-            if f_next is not None:
-                rf = b.let_matrix(ch.rot[k + 1] * f_next)
-                f = f + rf
-                nn = nn + ch.rot[k + 1] * n_next + ch.org[k + 1].cross(rf)
-            f_next, n_next = b.let_matrix(f), b.let_matrix(nn)
-            tau[k] = n_next[2] if ch.revolute[k] else f_next[2]
+        tau = _backward_recursion(b, setup, ch, frames)
         tree_active.append(tau[ls.active])
         passive = sp.Matrix([0 if k == ls.active else tau[k] for k in range(n_t)])
-        f_c = b.let_matrix(_expand(trans, k_inv.T * passive))          # force at the coupling point
+        f_c = b.let_matrix(embed(trans, k_inv.T * passive))          # force at the coupling point
         share = _reduce(setup, list(f_c) + list(r.cross(f_c)))
         y = [yy + s for yy, s in zip(y, share)]
     py_tau = setup.emit("tau", b, tree_active + y)
@@ -211,7 +246,94 @@ def generate(setup):
     for ls in setup.legs:
         use = simplified if "jacobian" in OPTIONS["simplify_inverse"] else None
         _, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
-        u = _expand(trans, k_inv[ls.active, :].T)
+        u = embed(trans, k_inv[ls.active, :].T)
         rows += _reduce(setup, list(u) + list(r.cross(u)))
     py_jac = setup.emit("jacobian", b, rows)
     return py_tau + "\n\n" + py_jac
+
+
+# ---- full-frame legs ---------------------------------------------------------------------------
+
+
+class _FrameChain(_Chain):
+    """All n chain rows of a full-frame leg, staged, and its frame matrix J_B (6 × n, frame 0):
+    columns [z_k × (x_B − o_k); z_k] (R) or [z_k; 0] (P) of the forward recursion's frames."""
+
+    def __init__(self, b, setup, ls):         # noqa: super().__init__ is the coupling-point chain
+        rows, m = setup.chain_rows, setup.n_t
+        self.revolute = [row["type"] == "R" for row in rows]
+        self.rot, self.org = [], []
+        for k, row in enumerate(rows):
+            r, o = mdh_transform(row, ls.q[k])
+            self.rot.append(b.let_matrix(r))
+            self.org.append(b.let_matrix(o))
+        r0, p0, axes, origins, self.frames_in_a = sp.eye(3), sp.zeros(3, 1), [], [], []
+        for k in range(len(rows)):
+            p0 = b.let_matrix(p0 + r0 * self.org[k])
+            r0 = b.let_matrix(r0 * self.rot[k])
+            axes.append(r0[:, 2])
+            origins.append(p0)
+            self.frames_in_a.append(r0)
+        point = origins[m - 1]                 # B_i: the origin of frame m, on every coupling axis
+        cols = [sp.Matrix.vstack(axes[k].cross(b.let_matrix(point - origins[k])), axes[k]) if self.revolute[k]
+                else sp.Matrix.vstack(axes[k], sp.zeros(3, 1)) for k in range(len(rows))]
+        j_a = sp.Matrix.hstack(*cols)
+        self.jacobian = b.let_matrix(sp.Matrix.vstack(ls.rotation * j_a[:3, :], ls.rotation * j_a[3:, :]))
+        self.m = m
+
+    def frame_bias(self, b, ls, bias):
+        """[a_B; ω̇_n] (frame 0) of the forward recursion ``bias`` (q̈ = 0, no gravity)."""
+        a_b = self.frames_in_a[self.m - 1] * bias[self.m - 1][2]
+        dw_n = self.frames_in_a[-1] * bias[-1][1]
+        return b.let_matrix(sp.Matrix.vstack(ls.rotation * a_b, ls.rotation * dw_n))
+
+
+def _frame_tree(b, setup, ls, st):
+    """One full-frame leg of the tree: (chain, r_j, joint torques τ_k of all n rows, K = J_B⁺)."""
+    rot, v, w, a, dw = st
+    ch = _FrameChain(b, setup, ls)
+    k_inv = ls.frame_inverse
+    r = b.let_matrix(rot * ls.coupling)
+    n_q = len(ls.q)
+    qd = b.let_matrix(k_inv * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
+    bias = ch.forward(b, list(qd), [0] * n_q, sp.zeros(3, 1))
+    a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
+    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
+    frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
+    return ch, r, _backward_recursion(b, setup, ch, frames), k_inv
+
+
+def _frame_tau_block(setup, st):
+    """(τ_a,tree of every leg, y = w_P + Σ_j G_jᵀ W_j) with the coupling wrench W_j = K_jᵀ τ̃_j."""
+    b = Block("p")
+    y = _platform_wrench(b, setup, st)
+    tree_active = []
+    for ls in setup.legs:
+        _, r, tau, k_inv = _frame_tree(b, setup, ls, st)
+        tree_active.append(tau[ls.active])
+        passive = sp.Matrix([0 if k == ls.active else t for k, t in enumerate(tau)])
+        wrench = b.let_matrix(k_inv.T * passive)       # W_j at B_i (force; moment), frame 0
+        f_c = wrench[:3, 0]
+        share = _reduce(setup, list(f_c) + list(wrench[3:, 0] + r.cross(f_c)))
+        y = [yy + s_ for yy, s_ in zip(y, share)]
+    return b, tree_active + y
+
+
+def generate_full_frame(setup):
+    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺)."""
+    st = _state(setup)
+    b = Block("p")
+    frames = []
+    for ls in setup.legs:
+        frames += list(_FrameChain(b, setup, ls).jacobian)
+    py_frames = setup.emit("leg_frames", b, frames)
+    py_tau = setup.emit("tau", *_frame_tau_block(setup, st), signature=setup.frame_signature)
+    b = Block("p")
+    rows = []
+    for ls in setup.legs:
+        r = b.let_matrix(st[0] * ls.coupling)
+        u = ls.frame_inverse[ls.active, :]
+        lin, ang = sp.Matrix(u[:3]), sp.Matrix(u[3:])
+        rows += _reduce(setup, list(lin) + list(r.cross(lin) + ang))
+    py_jac = setup.emit("jacobian", b, rows, signature=setup.frame_signature)
+    return py_frames + "\n\n" + py_tau + "\n\n" + py_jac
