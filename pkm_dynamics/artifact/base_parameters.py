@@ -23,7 +23,7 @@ from pkm_dynamics.core.errors import ArtifactError, PkmDynamicsError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
-from pkm_dynamics.kinematics.ik import LegSolver
+from pkm_dynamics.kinematics.ik import LegSolver, leg_ik_function
 from pkm_dynamics.kinematics.trajectory import random_states
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
@@ -47,8 +47,9 @@ class GeneratedFunctions:
         if definition.full_frame:       # all chain joints for the last frame; the terms take J_B⁺
             self.solvers = full_frame_solvers(definition, values, MAX_CONDITION)
         else:
-            self.solvers = [LegSolver(module.leg_ik, self.params, leg.base_rotation, leg.base_position, leg.coupling,
-                                      lin_free, n_t, i, MAX_CONDITION) for i, leg in enumerate(values.legs)]
+            self.solvers = [LegSolver(leg_ik_function(module, definition, i), self.params, leg.base_rotation,
+                                      leg.base_position, leg.coupling, lin_free, n_t, i, MAX_CONDITION)
+                            for i, leg in enumerate(values.legs)]
         pos = [float(x) for x in values.home_position]
         rot = [[float(x) for x in row] for row in values.home_rotation]
         self.home = []

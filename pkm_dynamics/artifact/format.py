@@ -28,7 +28,7 @@ import types
 from pathlib import Path
 
 from pkm_dynamics.core.errors import MAX_MESSAGE, ArtifactError, one_line
-from pkm_dynamics.definition.parameters import body_names, parameter_names
+from pkm_dynamics.definition.parameters import body_names, link_suffixes, parameter_names
 
 MODULE_FILE = "model_functions.py"
 MODEL_FILE = "model.json"
@@ -65,9 +65,10 @@ def artifact_dir(definition, model_dir=None, folded_values_sha=None, parameters=
 
 
 def regressor_names(definition):
-    """Columns of the regressor Y: DynPar 2 parameters of links 1..n (shared by all legs), platform."""
+    """Columns of the regressor Y: DynPar 2 parameters of links 1..n (shared by the legs that use the
+    shared links), of each leg's own links (asymmetric PKMs), then the platform."""
     names = []
-    for k in range(1, definition.n_leg_joints + 1):
+    for k in link_suffixes(definition):
         names += body_names(k)
     return names + body_names("P")
 
@@ -84,6 +85,9 @@ def geometry_sha256(definition):
         "euler": definition.euler,
         "constants": sorted(definition.constants),
     }
+    if definition.asymmetric:       # the legs' own chains are written in the constants too
+        text["leg_chains"] = [[{k: j.mdh[k].canonical() for k in sorted(j.mdh)} for j in leg.chain or ()]
+                              for leg in definition.legs]
     return hashlib.sha256(canonical_json(text)).hexdigest()
 
 
@@ -330,7 +334,7 @@ def _check_against_definition(path, info, definition, regen):
         "n_legs": len(definition.legs),
         "n_leg_joints": definition.n_leg_joints,
         "active_joints": [leg.active_joint for leg in definition.legs],
-        "actuator_types": [definition.chain[leg.active_joint - 1].type for leg in definition.legs],
+        "actuator_types": definition.actuator_types,
     }
     wrong = [k for k, v in expected.items() if info[k] != v]
     if wrong:

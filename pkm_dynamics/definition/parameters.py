@@ -10,7 +10,11 @@ makes one symbol per name) and the runtime (which fills in the numbers):
 - ``g_x g_y g_z``: gravity in frame 0,
 - per leg i (a contiguous block of ``LEG_BLOCK`` numbers, so one generated leg function serves
   every leg through an offset): ``RA<i>_<r><c>`` base rotation, ``pK<i>_<x>`` coupling point in
-  frame P, ``gA<i>_<x>`` gravity in the leg base frame (precomputed once per value set).
+  frame P, ``gA<i>_<x>`` gravity in the leg base frame (precomputed once per value set),
+- asymmetric PKMs: a leg i with its own ``chain`` or ``links`` continues its block with
+  ``c<row>_<key>_leg<i>`` (its own chain's expressions) and the body names of its own links with
+  suffix ``<k>_leg<i>`` (``m3_leg2``, ``Ixx3_leg2``: leg 2's link 3); the shared chain entries and
+  links are listed only when some leg uses them, so a symmetric robot's names are unchanged.
 """
 
 import numpy as np
@@ -34,18 +38,63 @@ def leg_names(i):
 
 
 def parameter_names(definition, form=2):
-    names = [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()]
-    for k in range(1, definition.n_leg_joints + 1):
+    names = _shared_chain_names(definition)
+    for k in _shared_link_suffixes(definition):
         names += body_names(k, form)
     names += body_names("P", form) + [f"g_{a}" for a in AXES]
     for i in range(1, len(definition.legs) + 1):
-        names += leg_names(i)
+        names += leg_names(i) + own_leg_names(definition, i - 1, form)
     return names
+
+
+def _shared_chain_names(definition):
+    return [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()] if definition.uses_shared_chain else []
+
+
+def _shared_link_suffixes(definition):
+    return [str(k) for k in range(1, definition.n_leg_joints + 1)] if definition.uses_shared_links else []
+
+
+def own_leg_names(definition, leg_index, form=2):
+    """The names that follow leg ``leg_index`` (0-based)'s LEG_BLOCK: its own chain entries and links."""
+    i = leg_index + 1
+    names = [f"c{r + 1}_{k}_leg{i}" for r, k in definition.leg_chain_value_entries(leg_index)]
+    for k in own_link_suffixes(definition, leg_index):
+        names += body_names(k, form)
+    return names
+
+
+def own_link_suffixes(definition, leg_index):
+    """Body suffixes ``<k>_leg<i>`` of leg ``leg_index``'s own links ([] when it uses the shared ones)."""
+    own = definition.legs[leg_index].links
+    return [] if own is None else [f"{k}_leg{leg_index + 1}" for k in range(1, len(own) + 1)]
+
+
+def leg_link_suffixes(definition, leg_index):
+    """Body suffixes of the links of leg ``leg_index``: its own or the shared ones."""
+    return own_link_suffixes(definition, leg_index) or [str(k) for k in range(1, definition.n_leg_joints + 1)]
+
+
+def link_suffixes(definition):
+    """Body suffixes of every link parameter set: the shared links (if used), then each leg's own."""
+    out = _shared_link_suffixes(definition)
+    for i in range(len(definition.legs)):
+        out += own_link_suffixes(definition, i)
+    return out
+
+
+def leg_function_suffix(group):
+    """Name suffix of the generated functions of leg structure ``group`` (0-based): none for the first,
+    a symmetric robot's only one (``leg_ik``, ``_leg_wrench``), ``_s<k>`` for the k-th."""
+    return "" if group == 0 else f"_s{group + 1}"
 
 
 def leg_offset(definition, leg_index):
     """Index in the parameter vector of leg ``leg_index`` (0-based)'s block."""
-    return len(parameter_names(definition)) - LEG_BLOCK * (len(definition.legs) - leg_index)
+    if not definition.asymmetric:
+        return len(parameter_names(definition)) - LEG_BLOCK * (len(definition.legs) - leg_index)
+    after = sum(LEG_BLOCK + len(own_leg_names(definition, i)) for i in range(leg_index, len(definition.legs)))
+    return len(parameter_names(definition)) - after
 
 
 def body_dynpar2(body):
@@ -65,14 +114,18 @@ def parameter_values(definition, values, form=2):
 
     Both DynPar 1 and DynPar 2 names are filled in; a model picks the ones of its layout.
     """
-    numbers = [float(values.chain[i][k]) for i, k in definition.chain_value_entries()]
-    for body in values.links:
+    shared = definition.uses_shared_chain
+    numbers = [float(values.chain[i][k]) for i, k in definition.chain_value_entries()] if shared else []
+    for body in values.links if definition.uses_shared_links else ():
         numbers += _body_numbers(body)
     numbers += _body_numbers(values.platform)
     numbers += [float(g) for g in values.gravity]
-    for leg in values.legs:
+    for i, leg in enumerate(values.legs):
         g_leg = leg.base_rotation.T @ values.gravity
         numbers += [float(v) for v in (*leg.base_rotation.ravel(), *leg.coupling, *g_leg)]
+        numbers += [float(leg.chain[r][k]) for r, k in definition.leg_chain_value_entries(i)]
+        for body in leg.links or ():
+            numbers += _body_numbers(body)
     return dict(zip(_value_names(definition, len(values.links)), numbers))
 
 
@@ -83,12 +136,14 @@ def _value_names(definition, n_links):
     memo = definition.derived_cache()
     names = memo.get(key)
     if names is None:
-        names = [f"c{i + 1}_{k}" for i, k in definition.chain_value_entries()]
-        for k in [*range(1, n_links + 1), "P"]:
+        names = _shared_chain_names(definition)
+        for k in [*(range(1, n_links + 1) if definition.uses_shared_links else ()), "P"]:
             names += body_names(k) + body_names(k, 1)
         names += [f"g_{a}" for a in AXES]
         for i in range(1, len(definition.legs) + 1):
-            names += leg_names(i)
+            names += leg_names(i) + [f"c{r + 1}_{k}_leg{i}" for r, k in definition.leg_chain_value_entries(i - 1)]
+            for k in own_link_suffixes(definition, i - 1):
+                names += body_names(k) + body_names(k, 1)
         names = memo[key] = tuple(names)
     return names
 

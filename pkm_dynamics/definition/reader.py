@@ -84,6 +84,9 @@ class _Reader:
         self.constants = set(constants)
         self.bad_constants = set(bad_constants)
         self.tainted = set()        # paths whose expressions use an invalid constant
+        # the shared chain (rows, raw rows, coupling joint, DOF, DOF valid, full frame) and number of
+        # shared links: the defaults of a leg's own keys (asymmetric PKMs)
+        self.shared_structure, self.n_shared_links = ((), [], None, (), False, False), None
 
     def err(self, path, msg):
         if f"{path}: missing required key" not in self.problems:    # one finding per missing key
@@ -363,32 +366,36 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
               f"actuated legs, got {len(raw_legs)}")
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
-        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name", "coupling_euler")):
+        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"),
+                      ("actuator_name", "coupling_euler") + _OWN_STRUCTURE_KEYS):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
             continue
+        own, n_rows_leg, cj_leg = _read_own_structure(r, leg, p) if set(_OWN_STRUCTURE_KEYS) & set(leg) \
+            else ({}, n_rows, cj)
         bp = be = zero3
         if "base" in leg and r.keys(leg["base"], f"{p}.base", ("position", "euler")):
             bp = r.vector(leg["base"].get("position", [0, 0, 0]), f"{p}.base.position")
             be = r.vector(leg["base"].get("euler", [0, 0, 0]), f"{p}.base.euler")
         coupling = r.vector(leg["coupling"], f"{p}.coupling") if "coupling" in leg else zero3
         aj = r.integer(leg["active_joint"], f"{p}.active_joint") if "active_joint" in leg else None
-        if aj is not None and cj is not None and not 1 <= aj < cj:
+        if aj is not None and cj_leg is not None and not 1 <= aj < cj_leg:
             r.err(f"{p}.active_joint", f"the actuated joint must be a leg joint before the coupling joint "
-                  f"{cj} (1 .. {cj - 1}), got {aj}")
+                  f"{cj_leg} (1 .. {cj_leg - 1}), got {aj}")
         frame = r.vector(leg["coupling_euler"], f"{p}.coupling_euler") if "coupling_euler" in leg else None
         seed = leg.get("ik_seed", [])
         if not isinstance(seed, list) or not all(_is_number(s) for s in seed):
             r.err(f"{p}.ik_seed", f"expected a list of numbers, got {_kind(seed)}")
             seed = []
-        elif cj is not None and "ik_seed" in leg and len(seed) != cj - 1 and not (frame and len(seed) == n_rows):
-            also = f" or all {n_rows} chain joints" if frame else ""
-            r.err(f"{p}.ik_seed", f"expected coupling_joint-1 = {cj - 1} numbers (joints 1 .. {cj - 1}){also}, "
+        elif cj_leg is not None and "ik_seed" in leg and len(seed) != cj_leg - 1 \
+                and not (frame and len(seed) == n_rows_leg):
+            also = f" or all {n_rows_leg} chain joints" if frame else ""
+            r.err(f"{p}.ik_seed", f"expected coupling_joint-1 = {cj_leg - 1} numbers (joints 1 .. {cj_leg - 1}){also}, "
                   f"got {len(seed)}")
         aname = leg.get("actuator_name", f"leg{i + 1}_q{aj}" if aj is not None else f"leg{i + 1}")
         if not isinstance(aname, str) or not _IDENT.match(aname):
             r.err(f"{p}.actuator_name", f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(aname)}")
             aname = f"leg{i + 1}"
-        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame))
+        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame, **own))
     with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
     if with_frame and len(with_frame) != len(legs):
         k = next(i for i in range(len(legs)) if i not in with_frame)
@@ -404,38 +411,52 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
     return legs
 
 
+# asymmetric PKMs: keys of a leg that replace the shared ones for that leg
+_OWN_STRUCTURE_KEYS = ("chain", "coupling_joint", "links")
+
+
+def _check_full_frame_legs(r, legs):
+    """Full-frame legs of an asymmetric PKM: one chain length and coupling joint (one joint layout)."""
+    if not legs or legs[0].coupling_euler is None:
+        return
+    shapes = [(len(leg.chain) if leg.chain is not None else None, leg.coupling_joint) for leg in legs]
+    for i, (n, cj) in enumerate(shapes):
+        if (n is not None and n != len(r.shared_structure[0])) or (cj is not None and cj != r.shared_structure[2]):
+            r.err(f"legs[{i}].chain", "with coupling_euler every leg has the shared number of chain rows "
+                  f"({len(r.shared_structure[0])}) and coupling joint ({r.shared_structure[2]})")
+
+
 def _full_frame(data):
     """True when a leg gives ``coupling_euler`` (the extension beyond the method restriction)."""
     legs = data.get("legs")
     return isinstance(legs, list) and any(isinstance(leg, dict) and "coupling_euler" in leg for leg in legs)
 
 
-def _check_coupling_rows(r, raw_chain, chain, cj):
+def _check_coupling_rows(r, raw_chain, chain, cj, prefix=""):
     """Full-frame legs: the rows from the coupling joint on are revolute and pass through B_i."""
     if len(chain) > 6:
-        r.err("chain", f"with coupling_euler the leg IK has 6 equations, so at most 6 chain rows, got {len(chain)}")
+        r.err(f"{prefix}chain", f"with coupling_euler the leg IK has 6 equations, so at most 6 chain rows, "
+              f"got {len(chain)}")
     for k in range(cj - 1, len(chain)):
         raw = raw_chain[k] if isinstance(raw_chain[k], dict) else {}
         if raw.get("type", "R") != "R":
-            r.err(f"chain[{k}].type", f"with coupling_euler the rows from the coupling joint ({cj}) on must be "
-                  "revolute (R)")
+            r.err(f"{prefix}chain[{k}].type", f"with coupling_euler the rows from the coupling joint ({cj}) on must "
+                  "be revolute (R)")
         for key in ("b", "d", "r"):
             e = chain[k].mdh[key]
             if not (e.is_literal and e.evaluate({}) == 0):
-                r.err(f"chain[{k}].{key}", f"with coupling_euler the rows from the coupling joint ({cj}) on must "
-                      "have b = d = r = 0 (they pass through B_i)")
+                r.err(f"{prefix}chain[{k}].{key}", f"with coupling_euler the rows from the coupling joint ({cj}) on "
+                      "must have b = d = r = 0 (they pass through B_i)")
 
 
-def _read_chain(r, data, dof_t, dof_ok):
-    """(Joint rows of ``chain``, the coupling joint or None) with the method restriction checked
-    (or, for full-frame legs, the rows from the coupling joint on)."""
+def _read_chain_rows(r, raw_chain, prefix=""):
+    """Joint rows of a ``chain`` list (``prefix``: ``legs[k].`` for a leg's own chain)."""
     chain = []
-    raw_chain = data.get("chain")
     if not isinstance(raw_chain, list) or not raw_chain:
-        r.err("chain", f"expected a non-empty list of joint rows, got {_kind(raw_chain)}")
+        r.err(f"{prefix}chain", f"expected a non-empty list of joint rows, got {_kind(raw_chain)}")
         raw_chain = []
     for i, row in enumerate(raw_chain):
-        p = f"chain[{i}]"
+        p = f"{prefix}chain[{i}]"
         if not r.keys(row, p, ("type",), MDH_KEYS + ("limits",) + RATE_LIMIT_KEYS):
             chain.append(Joint("R", {k: expressions.parse(0) for k in MDH_KEYS}))
             continue
@@ -446,23 +467,69 @@ def _read_chain(r, data, dof_t, dof_ok):
         limits = r.vector(row["limits"], f"{p}.limits", 2) if "limits" in row else None   # optional (runtime)
         rates = {k: r.expr(row[k], f"{p}.{k}") for k in RATE_LIMIT_KEYS if k in row}   # optional (exports)
         chain.append(Joint(jtype, {k: r.expr(row.get(k, 0), f"{p}.{k}") for k in MDH_KEYS}, limits, **rates))
+    return chain, raw_chain
 
-    cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
+
+def _check_coupling_joint(r, cj, chain, raw_chain, dof_t, dof_ok, full_frame, prefix="", cj_path=None):
+    """The coupling joint ``cj`` of ``chain``: its range, its type and the method restriction (or, for
+    full-frame legs, the rows from the coupling joint on); returns it, or None when out of range."""
+    cj_path = cj_path or f"{prefix}coupling_joint"
     if cj is not None and chain and not 2 <= cj <= len(chain):
-        r.err("coupling_joint", f"must be between 2 and the number of chain rows ({len(chain)}), got {cj}")
-        cj = None
+        r.err(cj_path, f"must be between 2 and the number of chain rows ({len(chain)}), got {cj}")
+        return None
     if cj is not None and chain and chain[cj - 1].type != "R" and isinstance(raw_chain[cj - 1], dict) \
             and raw_chain[cj - 1].get("type") in ("R", "P"):
-        r.err(f"chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
+        r.err(f"{prefix}chain[{cj - 1}].type", f"the coupling joint (joint {cj}) must be revolute (R; universal and "
               "spherical couplings are written as consecutive R rows)")
     n_t = sum(1 for c in dof_t if c in ("x", "y", "z"))
-    if cj is not None and _full_frame(data):
-        _check_coupling_rows(r, raw_chain, chain, cj)
+    if cj is not None and full_frame:
+        _check_coupling_rows(r, raw_chain, chain, cj, prefix)
     elif cj is not None and dof_ok and cj - 1 != n_t:
-        r.err("coupling_joint", f"method restriction (Job 2018, §5.5.1): the leg has {cj - 1} joint(s) before the "
+        r.err(cj_path, f"method restriction (Job 2018, §5.5.1): the leg has {cj - 1} joint(s) before the "
               f"coupling joint but the platform has {n_t} translational DOF ({', '.join(dof_t)}); the leg "
               "Jacobian of the coupling point must be square")
+    return cj
+
+
+def _read_chain(r, data, dof_t, dof_ok):
+    """(Joint rows of ``chain``, the coupling joint or None) with the method restriction checked
+    (or, for full-frame legs, the rows from the coupling joint on)."""
+    chain, raw_chain = _read_chain_rows(r, data.get("chain"))
+    cj = r.integer(data.get("coupling_joint"), "coupling_joint") if "coupling_joint" in data else None
+    cj = _check_coupling_joint(r, cj, chain, raw_chain, dof_t, dof_ok, _full_frame(data))
+    r.shared_structure = (chain, raw_chain, cj, dof_t, dof_ok, _full_frame(data))
     return chain, cj
+
+
+def _read_own_structure(r, leg, p):
+    """A leg's own ``chain`` / ``coupling_joint`` / ``links`` (asymmetric PKMs), checked as the shared
+    keys are: {field: value} of the given keys, and the leg's (chain, coupling joint or None)."""
+    chain, raw_chain, cj, dof_t, dof_ok, full_frame = r.shared_structure
+    own = {}
+    if "chain" in leg:
+        chain, raw_chain = _read_chain_rows(r, leg["chain"], p + ".")
+        own["chain"] = tuple(chain)
+    if "coupling_joint" in leg:
+        cj = r.integer(leg["coupling_joint"], f"{p}.coupling_joint")
+    if own or "coupling_joint" in leg:
+        where = f"{p}.coupling_joint" if "coupling_joint" in leg else f"{p}.chain"
+        cj = _check_coupling_joint(r, cj, chain, raw_chain, dof_t, dof_ok, full_frame, p + ".", where)
+        if "coupling_joint" in leg and cj is not None:
+            own["coupling_joint"] = cj
+    if "links" in leg:
+        raw_links = leg["links"]
+        if not isinstance(raw_links, list):
+            r.err(f"{p}.links", f"expected a list of bodies, got {_kind(raw_links)}")
+            raw_links = []
+        own["links"] = tuple(r.body(b, f"{p}.links[{k}]") for k, b in enumerate(raw_links))
+        n_links, links_path = len(raw_links), f"{p}.links"
+    else:
+        n_links, links_path = r.n_shared_links, "links"
+    if cj is not None and n_links is not None and n_links != cj - 1 and (own or "links" in leg):
+        r.err(f"{p}.links" if "links" in leg else links_path, f"the leg's coupling joint is {cj}, so it needs "
+              f"coupling_joint-1 = {cj - 1} bodies (links 1 .. {cj - 1}), got {n_links}"
+              + ("" if "links" in leg else f" shared ones (give {p}.links)"))
+    return own, len(chain), cj
 
 
 def read_definition(data, source="<definition>", _preliminary=(), marks=None):
@@ -504,6 +571,7 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
     if not isinstance(raw_links, list):
         r.err("links", f"expected a list of bodies, got {_kind(raw_links)}")
         raw_links = None
+    r.n_shared_links = None if raw_links is None else len(raw_links)
     if cj is not None and raw_links is not None and len(raw_links) != cj - 1:
         r.err("links", f"expected coupling_joint-1 = {cj - 1} bodies (links 1 .. {cj - 1}), got {len(raw_links)}")
     for i, b in enumerate(raw_links or []):
@@ -512,6 +580,7 @@ def read_definition(data, source="<definition>", _preliminary=(), marks=None):
 
     zero3 = tuple(expressions.parse(0) for _ in range(3))
     legs = _read_legs(r, data.get("legs"), dof_t if dof_ok else None, cj, zero3, len(chain))
+    _check_full_frame_legs(r, legs)
     hp = he = zero3
     home = data.get("home")
     if "home" in data and r.keys(home, "home", ("position", "euler")):

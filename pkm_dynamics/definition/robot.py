@@ -52,6 +52,11 @@ class Leg:
     ik_seed: tuple             # floats, joints 1 .. coupling_joint-1 (full frame: or all chain joints)
     actuator_name: str
     coupling_euler: tuple = None   # 3 Expr: last chain frame in frame P (full-frame legs), or None
+    # asymmetric PKMs: the leg's own chain rows (Joint), coupling joint and link bodies (Body);
+    # None: the shared ``chain`` / ``coupling_joint`` / ``links`` of the definition
+    chain: tuple = None
+    coupling_joint: int = None
+    links: tuple = None
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,12 @@ class LegValues:
     ik_seed: np.ndarray
     actuator_name: str
     coupling_rotation: np.ndarray = None    # (3, 3) last chain frame in frame P (full-frame legs)
+    # asymmetric PKMs: the leg's own chain rows (dict type + MDH floats), link bodies (BodyValues),
+    # joint limits and rate limits per row; None: the shared ones of Values
+    chain: list = None
+    links: list = None
+    limits: tuple = None
+    rate_limits: tuple = None
 
 
 @dataclass(frozen=True)
@@ -106,7 +117,34 @@ class Values:
             "legs": [[arr(l.base_position), arr(l.base_rotation), arr(l.coupling)] for l in self.legs],
             "gravity": arr(self.gravity),
         } | ({"coupling_rotations": [arr(leg.coupling_rotation) for leg in self.legs]}
-             if self.legs and self.legs[0].coupling_rotation is not None else {})
+             if self.legs and self.legs[0].coupling_rotation is not None else {}) | self._canonical_leg_structures()
+
+    def _canonical_leg_structures(self):
+        """The numbers of the legs' own chains and links (asymmetric PKMs); empty without them."""
+        own = {str(i): {k: v for k, v in (("chain", [{k: (v if k == "type" else float(v)) for k, v in row.items()}
+                                                      for row in leg.chain] if leg.chain is not None else None),
+                                           ("links", [[b.mass, [float(x) for x in np.ravel(b.com)],
+                                                       [float(x) for x in np.ravel(b.inertia)]] for b in leg.links]
+                                            if leg.links is not None else None)) if v is not None}
+               for i, leg in enumerate(self.legs) if leg.chain is not None or leg.links is not None}
+        return {"leg_structures": own} if own else {}
+
+    def leg_chain(self, i):
+        """Chain rows of leg ``i`` (0-based): its own (asymmetric PKMs) or the shared ones."""
+        own = self.legs[i].chain
+        return self.chain if own is None else own
+
+    def leg_links(self, i):
+        own = self.legs[i].links
+        return self.links if own is None else own
+
+    def leg_limits(self, i):
+        own = self.legs[i].limits
+        return self.limits if own is None else own
+
+    def leg_rate_limits(self, i):
+        own = self.legs[i].rate_limits
+        return self.rate_limits if own is None else own
 
     def sha256(self):
         """Hash of every number the dynamics depend on. Joint limits only bound the workspace
@@ -163,17 +201,60 @@ class RobotDefinition:
 
     def structure(self):
         """Normalized structure: what a generated model depends on (hashed)."""
-        rows = []
-        for j in self.chain:
-            rows.append({"type": j.type, **{k: (j.mdh[k].canonical() if j.mdh[k].is_literal else "<value>")
-                                            for k in MDH_KEYS}})
         return {
             "format": 1,
             "platform_dof": list(self.platform_dof),
-            "chain": rows,
+            "chain": _structure_rows(self.chain),
             "coupling_joint": self.coupling_joint,
-            "legs": [{"active_joint": leg.active_joint} for leg in self.legs],
+            "legs": [{"active_joint": leg.active_joint} | _own_leg_structure(leg) for leg in self.legs],
         } | ({"coupling_frame": "fixed to the platform"} if self.full_frame else {})
+
+    # ---- asymmetric PKMs: a leg's own chain / coupling_joint / links replace the shared ones
+    def leg_chain(self, i):
+        """Chain rows (Joint) of leg ``i`` (0-based): its own or the shared ones."""
+        return self.chain if self.legs[i].chain is None else self.legs[i].chain
+
+    def leg_coupling_joint(self, i):
+        cj = self.legs[i].coupling_joint
+        return self.coupling_joint if cj is None else cj
+
+    def leg_links(self, i):
+        return self.links if self.legs[i].links is None else self.legs[i].links
+
+    @property
+    def asymmetric(self):
+        """True when a leg carries its own chain, coupling joint or links."""
+        return any(_own_leg_structure(leg) for leg in self.legs)
+
+    def leg_chain_value_entries(self, i):
+        """(row, key) of leg ``i``'s own chain entries that are expressions of constants ([] when shared)."""
+        own = self.legs[i].chain
+        return [] if own is None else [(r, k) for r, j in enumerate(own) for k in MDH_KEYS if not j.mdh[k].is_literal]
+
+    def leg_structure_groups(self):
+        """Per leg the index of its leg structure: legs with equal chain structure, coupling joint and
+        parameter sources (shared or own chain values and links) share one generated leg model."""
+        keys, groups = [], []
+        for i, leg in enumerate(self.legs):
+            key = json.dumps([_structure_rows(self.leg_chain(i)), self.leg_coupling_joint(i),
+                              leg.chain is None, leg.links is None], sort_keys=True)
+            if key not in keys:
+                keys.append(key)
+            groups.append(keys.index(key))
+        return tuple(groups)
+
+    @property
+    def actuator_types(self):
+        """'R' or 'P' per leg: the type of its active joint in its own chain."""
+        return [self.leg_chain(i)[leg.active_joint - 1].type for i, leg in enumerate(self.legs)]
+
+    @property
+    def uses_shared_chain(self):
+        return any(leg.chain is None for leg in self.legs) or not self.legs
+
+    @property
+    def uses_shared_links(self):
+        return any(leg.links is None for leg in self.legs) or not self.legs
 
     def structure_sha256(self):
         return _sha256(self.structure())
@@ -221,6 +302,9 @@ class RobotDefinition:
         if not problems:
             for i, b in enumerate(body_values):
                 problems += g.body_problems(b, f"links[{i}]")
+            for i, leg in enumerate(legs):
+                for k, b in enumerate(leg.links or ()):
+                    problems += g.body_problems(b, f"legs[{i}].links[{k}]")
             problems += g.body_problems(plat, "platform")
         if problems:
             raise DefinitionError(problems, self.source)
@@ -246,7 +330,8 @@ class RobotDefinition:
 
     def _leg_values(self, i, leg, g):
         p = f"legs[{i}]"
-        return LegValues(base_position=g.array((p, "position"), leg.base_position, p + ".base.position[{}]"),
+        own = _own_leg_values(i, leg, self.leg_coupling_joint(i), g)
+        return LegValues(**own, base_position=g.array((p, "position"), leg.base_position, p + ".base.position[{}]"),
                          base_rotation=g.rotation((p, "euler"), leg.base_euler, p + ".base.euler[{}]"),
                          coupling=g.array((p, "coupling"), leg.coupling, p + ".coupling[{}]"),
                          active_joint=leg.active_joint, ik_seed=g.literal((p, "seed"), leg.ik_seed),
@@ -325,6 +410,41 @@ class _ValueGroups:
         return problems
 
 
+def _structure_rows(chain):
+    """The structure of chain rows: joint types and literal MDH entries (expressions are values)."""
+    return [{"type": j.type, **{k: (j.mdh[k].canonical() if j.mdh[k].is_literal else "<value>") for k in MDH_KEYS}}
+            for j in chain]
+
+
+def _own_leg_structure(leg):
+    """What a leg's own chain / coupling joint / links add to the structure (empty when it has none)."""
+    out = {}
+    if leg.chain is not None:
+        out["chain"] = _structure_rows(leg.chain)
+    if leg.coupling_joint is not None:
+        out["coupling_joint"] = leg.coupling_joint
+    if leg.links is not None:
+        out["links"] = len(leg.links)      # its own link parameters (their numbers are values)
+    return out
+
+
+def _own_leg_values(i, leg, coupling_joint, g):
+    """LegValues fields of leg ``i``'s own chain rows, links, limits and rate limits (None when shared)."""
+    p = f"legs[{i}]"
+    out = {"chain": None, "links": None, "limits": None, "rate_limits": None}
+    if leg.chain is not None:
+        out["chain"] = [{"type": j.type, **dict(zip(MDH_KEYS, g.numbers((p, "chain", r), [j.mdh[k] for k in MDH_KEYS],
+                                                                       f"{p}.chain[{r}].{{}}", MDH_KEYS)))}
+                        for r, j in enumerate(leg.chain)]
+        out["limits"] = tuple(_limit_values(j, r, coupling_joint, g, g.problems, p + ".")
+                              for r, j in enumerate(leg.chain))
+        out["rate_limits"] = tuple(_rate_limit_values(j, r, coupling_joint, g, g.problems, p + ".")
+                                   for r, j in enumerate(leg.chain))
+    if leg.links is not None:
+        out["links"] = [g.body((p, k), b, f"{p}.links[{k}]") for k, b in enumerate(leg.links)]
+    return out
+
+
 _BODY_KEYS = ["mass"] + [f"com[{k}]" for k in range(3)] + [f"inertia[{k}]" for k in range(6)]
 
 
@@ -333,32 +453,33 @@ def _read_only(a):
     return a
 
 
-def _limit_values(joint, i, coupling_joint, groups, problems):
-    """(lo, hi) floats of chain row i's optional ``limits``, or None."""
+def _limit_values(joint, i, coupling_joint, groups, problems, prefix=""):
+    """(lo, hi) floats of chain row i's optional ``limits``, or None (``prefix``: ``legs[k].`` of a leg's own chain)."""
     if joint.limits is None:
         return None
     if i >= coupling_joint - 1:
-        problems.append(f"chain[{i}].limits: limits on the coupling joint and the rows after it are not supported "
-                        f"(their angles are not computed); limit the leg joints 1 .. {coupling_joint - 1}")
+        problems.append(f"{prefix}chain[{i}].limits: limits on the coupling joint and the rows after it are not "
+                        f"supported (their angles are not computed); limit the leg joints 1 .. {coupling_joint - 1}")
         return None
-    lo, hi = groups.numbers(("limits", i), joint.limits, f"chain[{i}].limits[{{}}]")
+    tag = ("limits", i) if not prefix else (prefix, "limits", i)
+    lo, hi = groups.numbers(tag, joint.limits, f"{prefix}chain[{i}].limits[{{}}]")
     if not lo < hi:
-        problems.append(f"chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
+        problems.append(f"{prefix}chain[{i}].limits: the lower limit {lo:.6g} must be below the upper limit {hi:.6g}")
     return (lo, hi)
 
 
-def _rate_limit_values(joint, i, coupling_joint, groups, problems):
+def _rate_limit_values(joint, i, coupling_joint, groups, problems, prefix=""):
     """{key: positive float} of chain row i's optional effort_limit / velocity_limit."""
     given = [(k, getattr(joint, k)) for k in RATE_LIMIT_KEYS if getattr(joint, k) is not None]
     if given and i >= coupling_joint - 1:
-        problems.append(f"chain[{i}].{given[0][0]}: limits on the coupling joint and the rows after it are not "
-                        f"supported (they carry no effort); limit the leg joints 1 .. {coupling_joint - 1}")
+        problems.append(f"{prefix}chain[{i}].{given[0][0]}: limits on the coupling joint and the rows after it are "
+                        f"not supported (they carry no effort); limit the leg joints 1 .. {coupling_joint - 1}")
         return {}
     out = {}
     for k, expr in given:
-        (value,) = groups.numbers((k, i), (expr,), f"chain[{i}].{k}")
+        (value,) = groups.numbers((k, i) if not prefix else (prefix, k, i), (expr,), f"{prefix}chain[{i}].{k}")
         if not value > 0:
-            problems.append(f"chain[{i}].{k}: expected a positive bound, got {value:.6g}")
+            problems.append(f"{prefix}chain[{i}].{k}: expected a positive bound, got {value:.6g}")
         out[k] = value
     return out
 

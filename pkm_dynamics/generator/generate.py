@@ -33,8 +33,9 @@ from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FI
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
-from pkm_dynamics.definition.parameters import (leg_names, leg_offset, parameter_names,
-                                                parameter_values)
+from pkm_dynamics.definition.parameters import (LEG_BLOCK, body_names, leg_function_suffix, leg_link_suffixes, leg_names,
+                                                leg_offset,
+                                                own_leg_names, parameter_names, parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
@@ -88,7 +89,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         "n_leg_joints": definition.n_leg_joints,
         "active_joints": [leg.active_joint for leg in definition.legs],
         "actuator_names": definition.actuator_names,
-        "actuator_types": [definition.chain[leg.active_joint - 1].type for leg in definition.legs],
+        "actuator_types": definition.actuator_types,
         "parameters": names,
         "parameter_form": parameters,
         "regressor_parameters": regressor_names(definition),
@@ -231,21 +232,21 @@ class _SourceBuilder:
             self.param_subs = {sp.Symbol(n): sp.Integer(0) for n in dependent}
         self.generic_leg = generic_leg = {n: sp.Symbol(n) for n in _GENERIC_LEG}
         self.n_t = n_t = definition.n_leg_joints
-        rows = []
-        for i, j in enumerate(definition.chain[:definition.coupling_joint]):
-            row = {"type": j.type}
-            for k, e in j.mdh.items():
-                row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
-            rows.append(row)
-
-        def symbol(name):
-            return generic_leg[name] if name.startswith(("gA_", "RA_", "pK_")) else shared[name]
-
-        self.leg = leg = build_leg_model(rows, n_t, symbol)
+        self.groups = definition.leg_structure_groups()
+        if definition.asymmetric and definition.full_frame:
+            raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
+                                "supported by the generator yet")
+        self.own_generic = [_own_generic_symbols(definition, self.groups.index(g), g)
+                            for g in range(max(self.groups, default=0) + 1)]
+        self.leg_models = [_group_leg_model(definition, self.groups.index(g), shared, generic_leg, self.own_generic[g])
+                           for g in range(len(self.own_generic))]
+        self.leg = leg = self.leg_models[0]
         self.state = projection.State(definition.platform_dof)
         self.n = definition.dof
         loads_shared = {s: f"P[{index[nm]}]" for nm, s in self.layout.items()}
         loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
+        for own in self.own_generic:     # a leg's own parameters follow its LEG_BLOCK
+            loads_leg.update({s: f"P[o + {LEG_BLOCK + k}]" for k, s in enumerate(own.values())})
         self.frame = frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
         loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
         if frame is None:
@@ -264,7 +265,7 @@ class _SourceBuilder:
         # C: per leg n_t joints and B⁻¹ (n_t²), or all chain joints and J_B⁺ (6 per joint) for full-frame legs
         self.c_leg_layout = (n_t,) if frame is None else (len(frame.q), full_frame.FRAME_ROWS * len(frame.q))
         self.reg_names = regressor_names(definition)
-        self.n_link_params = len(self.reg_names) - 10
+        self.n_link_params = 10 * n_t        # link columns of one leg
         # the top-level terms of full-frame legs take J_B⁺ from the IK too
         self.terms_signatures = (SIG_TOP, C_SIG_TOP) if frame is None else (SIG_TOP_B, C_SIG_TOP_B)
 
@@ -278,7 +279,13 @@ class _SourceBuilder:
         if leg_index is not None:
             for g, real in zip(self.generic_leg.values(), leg_names(leg_index + 1)):
                 m[g] = sp.Float(self.numbers[real])
+            own = self.own_generic[self.groups[leg_index]]
+            for g, real in zip(own.values(), own_leg_names(self.definition, leg_index)):
+                m[g] = sp.Float(self.numbers[real])
         return m
+
+    def group_suffix(self, group):
+        return leg_function_suffix(group)
 
     def emit(self, name, signature, block, outputs, calls=(), leg_index=None, c_signature=None):
         for subs in (self.param_subs, self.fold_map(leg_index)):
@@ -292,21 +299,45 @@ class _SourceBuilder:
 
     def call(self, fn, i, outs, inverse=False):
         if self.numbers is None:
-            return codegen.Call(fn, i, leg_offset(self.definition, i), outs, inverse)
+            return codegen.Call(fn + self.group_suffix(self.groups[i]), i, leg_offset(self.definition, i), outs,
+                                inverse)
         return codegen.Call(f"{fn}_{i + 1}", i, 0, outs, inverse)
 
+    def leg_ik_functions(self):
+        """``leg_ik`` per leg structure; one whose own chain has values also takes the leg's offset o."""
+        for g, leg in enumerate(self.leg_models):
+            name = "leg_ik" + self.group_suffix(g)
+            offset = bool(self.definition.leg_chain_value_entries(self.groups.index(g)))
+            self.emit(name, "sin, cos, sqrt, q, P" + (", o" if offset else ""), codegen.Block("k"),
+                      list(leg.coupling_point) + list(leg.jacobian),
+                      c_signature=C_SIG_IK.replace("leg_ik", name).replace("*P,", "*P, int o," if offset else "*P,"))
+
+    def leg_variants(self):
+        """(function suffix, leg index or None, leg model, leg link parameters, active joints) per
+        generated leg model: one per leg structure at parameter offset o, or one per leg when folded."""
+        d = self.definition
+        if self.numbers is None:
+            out = []
+            for g, leg in enumerate(self.leg_models):
+                legs = [i for i, k in enumerate(self.groups) if k == g]
+                out.append((self.group_suffix(g), None, leg, self._link_symbols(legs[0]),
+                            sorted({d.legs[i].active_joint for i in legs})))
+            return out
+        return [(f"_{v + 1}", v, self.leg_models[self.groups[v]], self._link_symbols(v), [d.legs[v].active_joint])
+                for v in range(len(d.legs))]
+
+    def _link_symbols(self, i):
+        """The DynPar 2 link symbols leg ``i``'s generated leg model reads (shared or its structure's own)."""
+        own = self.own_generic[self.groups[i]]
+        return [own.get(nm, self.shared.get(nm)) for nm in _own_link_names(self.definition, i, generic=True)]
+
     def leg_functions(self):
-        """leg_ik, then per leg model (one generic leg at parameter offset o, or one per leg when
-        the values are folded) its wrench, active Jacobian rows, M/c/g and regressor."""
-        definition, leg, st, lp = self.definition, self.leg, self.state, self.leg_parameter
+        """leg_ik, then per leg model (one generic leg per leg structure at parameter offset o, or one
+        per leg when the values are folded) its wrench, active Jacobian rows, M/c/g and regressor."""
+        definition, st, lp = self.definition, self.state, self.leg_parameter
         sig_leg, c_sig_leg = self.signatures[:2]
-        link_params = [self.shared[nm] for nm in self.reg_names[:self.n_link_params]]
-        leg_variants = [None] if self.numbers is None else list(range(len(definition.legs)))
-        actives = sorted({lg.active_joint for lg in definition.legs})
-        self.emit("leg_ik", "sin, cos, sqrt, q, P", codegen.Block("k"), list(leg.coupling_point) + list(leg.jacobian),
-                  c_signature=C_SIG_IK)
-        for v in leg_variants:
-            sfx = "" if v is None else f"_{v + 1}"
+        self.leg_ik_functions()
+        for sfx, v, leg, link_params, actives in self.leg_variants():
             if self.frame is not None:
                 _full_frame_leg_functions(self.emit, sfx, v, definition, st, leg, self.frame, lp, self.b_inv, actives,
                                           link_params)
@@ -316,8 +347,6 @@ class _SourceBuilder:
             self.emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
                       c_signature=c_sig_leg.format(f"_leg_wrench{sfx}"))
             for a in actives:
-                if v is not None and definition.legs[v].active_joint != a:
-                    continue
                 b = codegen.Block("t")
                 self.emit(f"_leg_jrow_a{a}{sfx}", sig_leg, b,
                           projection.leg_jacobian_row_block(b, st, leg, lp, a, self.b_inv),
@@ -384,13 +413,15 @@ class _SourceBuilder:
         b = codegen.Block("p")
         y_plat = projection.platform_regressor_block(b, self.state, lambda s: self.shared[s],
                                                      [self.shared[nm] for nm in self.reg_names[-10:]])
-        rows, calls = [[0] * n_link + list(row) for row in y_plat], []
+        rows, calls = [[0] * (len(self.reg_names) - 10) + list(row) for row in y_plat], []
+        column = {nm: c for c, nm in enumerate(self.reg_names)}
         for i in range(len(self.definition.legs)):
             outs = [f"y{i}_{k}" for k in range(n * n_link)]
             calls.append(self.call("_leg_regressor", i, outs, inverse=self.frame is not None))
+            cols = [column[nm] for nm in _own_link_names(self.definition, i)]     # its links' columns
             for r in range(n):
                 for c in range(n_link):
-                    rows[r][c] = rows[r][c] + sp.Symbol(outs[r * n_link + c])
+                    rows[r][cols[c]] = rows[r][cols[c]] + sp.Symbol(outs[r * n_link + c])
         return b, rows, calls
 
     def regressors(self, form, dependent):
@@ -415,6 +446,45 @@ class _SourceBuilder:
                    "leg Jacobian B = S_t R_A dx_K/dq at Q (full-frame legs: Q all chain joints, B per leg\n"
                    "J_B^+ (n x 6, row-major) of the last frame's Jacobian, also for dynamics_terms and regressor).\n")
                 + '"""\n\n')
+
+
+def _own_link_names(definition, i, generic=False):
+    """DynPar 2 names of leg ``i``'s links 1 .. n in body order (``generic``: the structure's generic
+    names of its own links, e.g. ``m1_leg``; shared links keep ``m1``)."""
+    out = []
+    for sfx in leg_link_suffixes(definition, i):
+        out += body_names(sfx.rsplit("_leg", 1)[0] + "_leg" if generic and "_leg" in sfx else sfx)
+    return out
+
+
+def _own_generic_symbols(definition, i, group):
+    """{generic name: symbol} of the own parameters of leg ``i``'s structure ``group`` (chain entries
+    ``c2_d_leg``, links ``m1_leg``), in the order of :func:`own_leg_names`; the symbol names carry the
+    structure (``c2_d_leg_s2``), as each structure has its own layout after the LEG_BLOCK."""
+    names = own_leg_names(definition, i)
+    generic = [n.rsplit("_leg", 1)[0] + "_leg" for n in names]
+    return {g: sp.Symbol(f"{g}_s{group + 1}") for g in generic}
+
+
+def _group_leg_model(definition, i, shared, generic_leg, own):
+    """The leg model (build_leg_model) of leg ``i``'s structure: rows 1 .. its coupling joint, the
+    values of its own chain and links read from its block (``own``), the others shared."""
+    rows = []
+    for r, j in enumerate(definition.leg_chain(i)[:definition.leg_coupling_joint(i)]):
+        row = {"type": j.type}
+        for k, e in j.mdh.items():
+            if e.is_literal:
+                row[k] = expression_to_sympy(e, {})
+            else:
+                row[k] = own[f"c{r + 1}_{k}_leg"] if definition.legs[i].chain is not None else shared[f"c{r + 1}_{k}"]
+        rows.append(row)
+
+    def symbol(name):
+        if name.startswith(("gA_", "RA_", "pK_")):
+            return generic_leg[name]
+        return own.get(f"{name}_leg", shared.get(name)) if definition.legs[i].links is not None else shared[name]
+
+    return build_leg_model(rows, definition.leg_coupling_joint(i) - 1, symbol)
 
 
 def _frame_kinematics(definition, shared, m):

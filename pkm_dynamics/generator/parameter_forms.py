@@ -4,13 +4,13 @@ is rewritten."""
 
 import sympy as sp
 
-from pkm_dynamics.definition.parameters import body_names
+from pkm_dynamics.definition.parameters import body_names, link_suffixes
 
 
 def dynpar1_substitution(definition):
     """DynPar 2 symbols as expressions of DynPar 1 symbols (first moment m·r_S, Steiner)."""
     subs = {}
-    for sfx in [str(k) for k in range(1, definition.n_leg_joints + 1)] + ["P"]:
+    for sfx in link_suffixes(definition) + ["P"]:
         m, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz = sp.symbols(body_names(sfx, 1))
         two = dict(zip(body_names(sfx), [
             m, m * cx, m * cy, m * cz, ixx + m * (cy * cy + cz * cz), iyy + m * (cx * cx + cz * cz),

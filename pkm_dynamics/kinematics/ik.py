@@ -31,6 +31,7 @@ import numpy as np
 
 from pkm_dynamics.core.checks import condition_1norm
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError
+from pkm_dynamics.definition.parameters import leg_function_suffix, leg_offset
 from pkm_dynamics.kinematics.chain import chain_frames
 from pkm_dynamics.kinematics.leg_ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,  # noqa: F401
                                             newton, solve_small)
@@ -73,6 +74,18 @@ def _cross(a, b):
 
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def leg_ik_function(module, definition, leg_index):
+    """The generated ``leg_ik`` of leg ``leg_index``'s structure as ``fn(sin, cos, sqrt, q, P)``: the
+    first structure's ``leg_ik``, another's ``leg_ik_s<k>`` (asymmetric PKMs), bound to the leg's
+    parameter offset when its own chain has values (they follow its block)."""
+    groups = definition.leg_structure_groups()
+    fn = getattr(module, "leg_ik" + leg_function_suffix(groups[leg_index]))
+    if not definition.leg_chain_value_entries(leg_index):
+        return fn
+    offset = leg_offset(definition, leg_index)
+    return lambda sin, cos, sqrt, q, params: fn(sin, cos, sqrt, q, params, offset)
 
 
 class LegSolver:

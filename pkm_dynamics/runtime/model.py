@@ -48,7 +48,8 @@ from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, parameter_values,
                                                 parameter_vector)
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
-from pkm_dynamics.kinematics.ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver
+from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver,
+                                        leg_ik_function)
 from pkm_dynamics.runtime import dynamics_terms as terms
 from pkm_dynamics.runtime import forward, native
 from pkm_dynamics.runtime import forward_kinematics as fk
@@ -113,14 +114,14 @@ class Model:
 
     def _build(self, module, values, info, backend, library):
         """The leg solvers with the home assembly mode, the base parameters and the C evaluator."""
-        chain = values.chain[:self._n_t]
-        limits = list(getattr(values, "limits", ()) or ())[:self._n_t] or None
         full_frame = self.definition.full_frame
         if full_frame:       # all chain joints for the last frame (kinematics/full_frame.py)
             solvers = full_frame_solvers(self.definition, values, self.max_condition)
         else:
-            solvers = [LegSolver(module.leg_ik, self._params, leg.base_rotation, leg.base_position, leg.coupling,
-                                 list(self._lin_free), self._n_t, i, self.max_condition, chain, limits)
+            solvers = [LegSolver(leg_ik_function(module, self.definition, i), self._params, leg.base_rotation,
+                                 leg.base_position, leg.coupling, list(self._lin_free), self._n_t, i, self.max_condition,
+                                 values.leg_chain(i)[:self._n_t],
+                                 list(values.leg_limits(i) or ())[:self._n_t] or None)
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
@@ -174,8 +175,11 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
-        if self.definition.full_frame:
-            reason = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
+        reason = ("full-frame legs (coupling_euler) are not supported by the C evaluator yet" if self.definition.full_frame
+                  # the C kernel's IK runs one leg_ik for every leg
+                  else "asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
+                  "evaluator yet" if self.definition.asymmetric else None)
+        if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
             warnings.warn(f"pkm_dynamics model {self.name}: using the NumPy fallback backend ({reason})",
@@ -319,11 +323,20 @@ def frozen_values(values):
     """``values`` with read-only containers all the way down (mappings, tuples, read-only arrays)."""
     if getattr(values, "_pkm_frozen", False):
         return values
-    bodies = tuple(dataclasses.replace(b, com=read_only(np.asarray(b.com, float)),
-                                       inertia=read_only(np.asarray(b.inertia, float))) for b in values.links)
-    legs = tuple(dataclasses.replace(leg, **{f: read_only(np.asarray(getattr(leg, f), float))
-                                             for f in ("base_position", "base_rotation", "coupling", "ik_seed")})
-                 for leg in values.legs)
+    def frozen_bodies(links):
+        return tuple(dataclasses.replace(b, com=read_only(np.asarray(b.com, float)),
+                                         inertia=read_only(np.asarray(b.inertia, float))) for b in links)
+
+    bodies = frozen_bodies(values.links)
+    own = [{k: v for k, v in (("chain", None if leg.chain is None else freeze(leg.chain)),
+                              ("links", None if leg.links is None else frozen_bodies(leg.links)),
+                              ("limits", None if leg.limits is None else freeze(leg.limits)),
+                              ("rate_limits", None if leg.rate_limits is None else freeze(leg.rate_limits)))}
+           for leg in values.legs]       # a leg's own chain and links (asymmetric PKMs)
+    legs = tuple(dataclasses.replace(leg, **own[i], **{f: read_only(np.asarray(getattr(leg, f), float))
+                                                       for f in ("base_position", "base_rotation", "coupling",
+                                                                 "ik_seed")})
+                 for i, leg in enumerate(values.legs))
     platform = dataclasses.replace(values.platform, com=read_only(np.asarray(values.platform.com, float)),
                                    inertia=read_only(np.asarray(values.platform.inertia, float)))
     out = dataclasses.replace(values, constants=freeze(values.constants), chain=freeze(values.chain), links=bodies,
@@ -339,9 +352,13 @@ def frozen_definition(definition):
     """``definition`` with read-only mappings for its constants and the joints' MDH entries."""
     if getattr(definition, "_pkm_frozen", False):
         return definition
-    chain = tuple(dataclasses.replace(j, mdh=freeze(j.mdh)) for j in definition.chain)
-    out = dataclasses.replace(definition, constants=freeze(definition.constants), chain=chain,
-                              links=tuple(definition.links), legs=tuple(definition.legs))
+    def frozen_chain(rows):
+        return tuple(dataclasses.replace(j, mdh=freeze(j.mdh)) for j in rows)
+
+    legs = tuple(leg if leg.chain is None else dataclasses.replace(leg, chain=frozen_chain(leg.chain))
+                 for leg in definition.legs)
+    out = dataclasses.replace(definition, constants=freeze(definition.constants), chain=frozen_chain(definition.chain),
+                              links=tuple(definition.links), legs=legs)
     object.__setattr__(out, "_pkm_frozen", True)
     return out
 

@@ -14,7 +14,8 @@ torques from RNEA, the platform from Newton–Euler, and everything is combined 
 with s' the free components of [v; omega] (frame 0, moment about the origin of P). A full-frame
 leg (``coupling_euler``) is the whole chain, massless after the coupling joint, whose last frame is
 fixed to the platform: its IK solves position and orientation of that frame, and
-K_j = J⁺ [I, -skew(r); 0, I] from its 6 x n frame Jacobian J (results: all chain joints).
+K_j = J⁺ [I, -skew(r); 0, I] from its 6 x n frame Jacobian J (results: all chain joints). A leg
+of an asymmetric PKM is built from its own MDH rows and link bodies when it has them.
 
 Never imported by the library itself (Pinocchio is a test dependency).
 """
@@ -160,7 +161,10 @@ class ReferenceModel:
         self.trows = [i for i in self.cols if i < 3]
         self.full_frame = v.legs[0].coupling_rotation is not None
         self.n = len(v.chain) if self.full_frame else definition.coupling_joint - 1
-        self.legs = [_Leg(v.chain, self.n, v.links, leg, v.gravity, self.full_frame) for leg in v.legs]
+        # asymmetric PKMs: a leg's own chain rows and links (its LegValues) replace the shared ones
+        self.legs = [_Leg(v.chain if leg.chain is None else leg.chain, self.n,
+                          v.links if leg.links is None else leg.links, leg, v.gravity, self.full_frame)
+                     for leg in v.legs]
         self.home_position = np.asarray(v.home_position, dtype=float)
         self.home_rotation = np.asarray(v.home_rotation, dtype=float)
         self.q_home = []
