@@ -98,23 +98,24 @@ def _quat_wxyz(rot):
 
 def _add_leg(world, definition, values, i, q_home):
     parent = world
-    n = definition.coupling_joint - 1
+    n = definition.leg_coupling_joint(i) - 1
     leg = values.legs[i]
+    chain, links = values.leg_chain(i), values.leg_links(i)      # a leg's own (asymmetric PKMs)
     for j in range(n):
-        rot, pos = row_transform(values.chain[j], q_home[j])
+        rot, pos = row_transform(chain[j], q_home[j])
         if j == 0:
             rb = np.asarray(leg.base_rotation, float)
             rot, pos = rb @ rot, np.asarray(leg.base_position, float) + rb @ pos
         body = ET.SubElement(parent, "body", name=f"leg{i + 1}_body{j + 1}", pos=_nums(pos), quat=_nums(_quat_wxyz(rot)))
-        _inertial(body, values.links[j])
-        kind = "hinge" if values.chain[j]["type"] == "R" else "slide"
+        _inertial(body, links[j])
+        kind = "hinge" if chain[j]["type"] == "R" else "slide"
         joint = ET.SubElement(body, "joint", name=f"leg{i + 1}_q{j + 1}", type=kind, axis="0 0 1",
                               ref=_num(q_home[j]))
-        limits = list(getattr(values, "limits", ()) or ())      # optional (lo, hi) per chain row
+        limits = list(values.leg_limits(i) or ())      # optional (lo, hi) per chain row
         if j < len(limits) and limits[j] is not None:
             joint.set("range", _nums(limits[j]))               # autolimits: a limited joint
         parent = body
-    r_c, p_c = row_transform(values.chain[n], 0.0)
+    r_c, p_c = row_transform(chain[n], 0.0)
     ET.SubElement(parent, "site", name=f"leg{i + 1}_coupling", pos=_nums(p_c))
     if _coupling_hinge(definition):      # a point on the coupling axis, HINGE_ARM from B_i
         ET.SubElement(parent, "site", name=f"leg{i + 1}_axis", pos=_nums(p_c + HINGE_ARM * r_c[:, 2]))

@@ -40,7 +40,7 @@ def joint_names(definition):
     which carries the leg's actuator name (the same by default)."""
     out = []
     for i, leg in enumerate(definition.legs):
-        names = [f"leg{i + 1}_q{j + 1}" for j in range(len(definition.chain))]
+        names = [f"leg{i + 1}_q{j + 1}" for j in range(len(definition.leg_chain(i)))]
         names[leg.active_joint - 1] = leg.actuator_name
         out.append(names)
     return out
@@ -122,22 +122,24 @@ def ros2_control_block(definition, plugin="mock_components/GenericSystem"):
 
 
 def _leg_xml(definition, values, i, names, attachment):
-    c, leg = definition.coupling_joint, values.legs[i]
+    c, leg = definition.leg_coupling_joint(i), values.legs[i]
+    chain, links, limits, rate_limits = (values.leg_chain(i), values.leg_links(i), values.leg_limits(i),
+                                         values.leg_rate_limits(i))     # a leg's own (asymmetric PKMs)
     out = [_link(f"leg{i + 1}_link0"),
            _joint(f"leg{i + 1}_base_joint", "fixed", "base", f"leg{i + 1}_link0", leg_frames.leg_base(leg),
                   f"leg {i + 1}: base frame A_{i + 1}")]
-    for j, row in enumerate(values.chain, start=1):
-        body = values.links[j - 1] if j < c else None
+    for j, row in enumerate(chain, start=1):
+        body = links[j - 1] if j < c else None
         role = ("actuated" if j == leg.active_joint else
                 "coupling joint" if j == c else "coupling row (massless)" if j > c else "passive")
-        position_limits = values.limits[j - 1] if j <= len(values.limits) else None
-        rates = values.rate_limits[j - 1] if j <= len(values.rate_limits) else {}
+        position_limits = limits[j - 1] if j <= len(limits) else None
+        rates = rate_limits[j - 1] if j <= len(rate_limits) else {}
         out.append(_link(f"leg{i + 1}_link{j}", body))
         out.append(_joint(names[j - 1], _joint_kind(row["type"], position_limits),
                           f"leg{i + 1}_link{j - 1}", f"leg{i + 1}_link{j}", leg_frames.mdh_offset(row),
                           f"leg {i + 1}, MDH row {j}: {role}", position_limits, rates))
     if attachment is not None:
-        out.append(_joint("platform_joint", "fixed", f"leg{i + 1}_link{len(values.chain)}", "platform",
+        out.append(_joint("platform_joint", "fixed", f"leg{i + 1}_link{len(chain)}", "platform",
                           attachment, "loop closure: the platform is carried by leg 1's last frame "
                                       "(the home transform with zero coupling angles)"))
     return "".join(out)
@@ -177,8 +179,7 @@ def controllers_yaml(definition, update_rate=1000):
     parameters): a JointGroupEffortController fed by the node's Float64MultiArray, or a
     JointTrajectoryController (effort command interface) fed by ~/joint_trajectory."""
     names = definition.actuator_names
-    units = ", ".join(f"{n} [{'N' if definition.chain[leg.active_joint - 1].type == 'P' else 'N*m'}]"
-                      for n, leg in zip(names, definition.legs))
+    units = ", ".join(f"{n} [{'N' if t == 'P' else 'N*m'}]" for n, t in zip(names, definition.actuator_types))
     joints = "[" + ", ".join(names) + "]"
     gains = "\n".join(f"      {n}: {{p: 0.0, i: 0.0, d: 0.0}}" for n in names)
     return f"""\

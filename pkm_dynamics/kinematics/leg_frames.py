@@ -69,8 +69,9 @@ class LegChains:
 
     def __init__(self, definition, values):
         self.definition, self.values = definition, values
-        self.offsets = [mdh_offset(row) for row in values.chain]
-        self.types = [row["type"] for row in values.chain]
+        # per leg (asymmetric PKMs: a leg's own chain rows)
+        self.offsets = [[mdh_offset(row) for row in values.leg_chain(i)] for i in range(len(values.legs))]
+        self.types = [[row["type"] for row in values.leg_chain(i)] for i in range(len(values.legs))]
         self.bases = [leg_base(leg) for leg in values.legs]
         self.n_leg = definition.n_leg_joints
         self._attachments = None
@@ -81,7 +82,7 @@ class LegChains:
         number of chain rows)."""
         t = self.bases[leg_index]
         out = [t]
-        for off, kind, qj in zip(self.offsets, self.types, q):
+        for off, kind, qj in zip(self.offsets[leg_index], self.types[leg_index], q):
             t = t @ off @ joint_motion(kind, qj)
             out.append(t)
         return out
@@ -92,15 +93,15 @@ class LegChains:
         ``ik_seed`` at home (an IKError if Newton does not converge there); no condition limit."""
         if self._solvers is None:
             d, v = self.definition, self.values
-            leg_ik = coupling_point_kinematics(v.chain[:d.coupling_joint])
             free = [i for i, c in enumerate("xyz") if c in d.platform_dof]
             home_p = np.asarray(v.home_position, float)
             home_r = np.asarray(v.home_rotation, float)
             if d.full_frame:
                 cold = full_frame_solvers(d, v, math.inf)
             else:
-                cold = [LegSolver(leg_ik, None, leg.base_rotation, leg.base_position, leg.coupling, free, self.n_leg,
-                                  i, math.inf, v.chain[:self.n_leg]) for i, leg in enumerate(v.legs)]
+                cold = [LegSolver(coupling_point_kinematics(v.leg_chain(i)[:d.leg_coupling_joint(i)]), None,
+                                  leg.base_rotation, leg.base_position, leg.coupling, free, self.n_leg, i, math.inf,
+                                  v.leg_chain(i)[:self.n_leg]) for i, leg in enumerate(v.legs)]
             solvers = []
             for s, leg in zip(cold, v.legs):
                 target = s.target(home_p, home_r)
@@ -134,9 +135,10 @@ class LegChains:
         if self._attachments is None:
             v = self.values
             q_home = self.solve_legs(v.home_position, v.home_rotation)
-            zeros = np.zeros(len(self.types) - self.n_leg)
             platform = pose_matrix(v.home_position, v.home_rotation)
-            self._attachments = [np.linalg.solve(self.frames(i, np.concatenate([q, zeros]))[-1], platform)
+            self._attachments = [np.linalg.solve(self.frames(i, np.concatenate([q, np.zeros(len(self.types[i])
+                                                                                              - self.n_leg)]))[-1],
+                                                 platform)
                                  for i, q in enumerate(q_home)]
         return self._attachments
 
@@ -153,9 +155,9 @@ class LegChains:
                 carried = f[-1] @ x[i]
                 err = np.concatenate([target[:3, 3] - carried[:3, 3],
                                       rotation_error(target[:3, :3], carried[:3, :3])])
-                return err, _joint_columns(f[m + 1:], self.types[m:], carried[:3, 3]), None
+                return err, _joint_columns(f[m + 1:], self.types[i][m:], carried[:3, 3]), None
 
-            qc0 = np.zeros(len(self.types) - m) if start is None else np.array(start[i], float)
+            qc0 = np.zeros(len(self.types[i]) - m) if start is None else np.array(start[i], float)
             qc, res, _, _, _ = newton(linearise, list(qc0), i, least_squares_step, tolerance=CLOSURE_TOLERANCE)
             if not res < CLOSURE_TOLERANCE:
                 raise StateError(f"leg {i + 1}: the coupling joints cannot carry the platform at "

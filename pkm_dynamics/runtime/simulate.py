@@ -231,13 +231,18 @@ def workspace_radius(model):
     v = model.values
     legs = max(float(np.linalg.norm(leg.base_position)) for leg in v.legs) + \
         max(float(np.linalg.norm(leg.coupling)) for leg in v.legs)
+    return legs + max(_chain_reach(v.leg_chain(i), v.leg_limits(i)) for i in range(len(v.legs)))
+
+
+def _chain_reach(chain, limits):
+    """|b| + |d| + |r| of every MDH row of a leg chain, plus the stroke limit of a limited prismatic joint."""
     rows = 0.0
-    for k, row in enumerate(v.chain):
+    for k, row in enumerate(chain):
         rows += abs(row.get("b", 0.0)) + abs(row.get("d", 0.0)) + abs(row.get("r", 0.0))
-        limit = v.limits[k] if k < len(v.limits or ()) else None
+        limit = limits[k] if k < len(limits or ()) else None
         if row.get("type") == "P" and limit is not None:
             rows += max(abs(limit[0]), abs(limit[1]))
-    return legs + rows
+    return rows
 
 
 def _check_workspace(p, bound):
