@@ -118,6 +118,17 @@ def cmd_generate(args):
     return 0
 
 
+def _asymmetric_summary(d):
+    """'asymmetric (k leg structures): leg 1 RRR (shared chain), leg 2 PRR (own chain, own links), ...'"""
+    groups = d.leg_structure_groups()
+    legs = []
+    for i, leg in enumerate(d.legs):
+        own = [f"own {k}" for k in ("chain", "coupling_joint", "links") if getattr(leg, k) is not None]
+        types = "".join(j.type for j in d.leg_chain(i)[:d.leg_coupling_joint(i)])
+        legs.append(f"leg {i + 1} {types} ({', '.join(own) or 'shared chain and links'})")
+    return f"asymmetric ({len(set(groups))} leg structures): " + "; ".join(legs)
+
+
 def cmd_info(args):
     model = _load(args)
     info = thaw(model.info)          # plain dicts and lists for json
@@ -149,6 +160,8 @@ def cmd_info(args):
         print(f"legs         full frame, beyond Job 2018's restriction (coupling_euler): {d.n_leg_joints} joints with "
               f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
               f"{d.n_chain_joints} chain joints")
+    if model.definition.asymmetric:
+        print(f"legs         {_asymmetric_summary(model.definition)}")
     form = info.get("parameter_form", 2)
     print(f"parameters   DynPar {form}"
           + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",

@@ -32,6 +32,9 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     if src.definition.full_frame:       # the exports run the C evaluator's coupling-point IK
         raise ExportError(f"{src.definition.name}: --lang {lang} of full-frame legs (coupling_euler) is not "
                           "supported yet (the evaluator's IK solves the coupling point only)")
+    if src.definition.asymmetric:       # the exported evaluator runs one leg_ik for every leg
+        raise ExportError(f"{src.definition.name}: --lang {lang} of asymmetric PKMs (a leg's own chain, "
+                          "coupling_joint or links) is not supported yet (the exported IK has one leg chain)")
     if lang == "c":
         return write_project(src, out)
 
