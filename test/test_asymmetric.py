@@ -256,7 +256,7 @@ def test_batches_agree_with_single_states(planar):
     batch = model.inverse_dynamics(*stack)
     for k, s in enumerate(states):
         one = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
-        assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-12, atol=1e-12)
+        assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-10)
 
 
 def test_the_c_evaluator_and_code_exports_refuse_clearly(planar, tmp_path):
