@@ -349,3 +349,33 @@ def test_spatial_hexapod_against_the_pinocchio_reference():
     power = _power_residual(model, ReferenceModel(d, values), traj)
     print(f"\n{d.name}: reference deviation {worst:.2e}; RUS link perturbed {perturbed:.2e}; power balance {power:.2e}")
     assert worst < RTOL and perturbed > 1e3 * RTOL and power < 1e-6
+
+
+def test_simulator_stream_core_and_sweep(planar):
+    """The front ends take the model as it is: feedforward simulation tracks, the node's stream
+    core returns the model's efforts, and a sweep over a constant of a leg's own chain (lp) gives
+    the Pinocchio reference's peak efforts."""
+    pd = pytest.importorskip("pandas")
+    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+    from pkm_dynamics.ros.stream_core import InverseDynamicsStream
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, simulate, tracking_error
+    from pkm_dynamics.sweep.evaluate import evaluate_designs
+
+    d, model, g = planar
+    ref = Reference(model, 0.3, dt=0.002)
+    res = simulate(model, ref.initial_state(), feedforward(model, ref), 0.3, 0.002)
+    err_p, err_r = tracking_error(res, ref)
+    assert res.completed and err_p.max() <= 1e-6 and err_r.max() <= 1e-6
+    s = _states(d, d.values(gravity=g), n=1, seed=4)[0]
+    sample = tuple(s["position"]) + tuple(s["quaternion"]) + tuple(s["v"]) + tuple(s["w"]) + tuple(s["a"]) + \
+        tuple(s["dw"])
+    out = InverseDynamicsStream(model).process("base", sample)
+    want = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"]).actuator_efforts
+    assert np.allclose(out.effort, want, rtol=1e-10, atol=1e-10)
+    tr = smooth_trajectory(model.definition, model.values, duration=0.2, rate=50.0)
+    table = evaluate_designs(model, pd.DataFrame({"lp": [0.52]}), tr, progress=False)
+    values = d.values(constants={"lp": 0.52}, gravity=g)
+    ref_model = ReferenceModel(d, values)
+    tau = np.array([ref_model.inverse_dynamics(*(a[k] for a in tr.arrays()))["actuator_efforts"] for k in range(len(tr))])
+    got = [table[c].iloc[0] for c in table.columns if c.startswith("peak_effort")]
+    assert table["feasible"].all() and len(got) == 3 and np.allclose(got, np.abs(tau).max(axis=0), rtol=1e-9)

@@ -38,7 +38,7 @@ from pkm_dynamics.definition.parameters import (LEG_BLOCK, body_names, leg_funct
                                                 own_leg_names, parameter_names, parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
 from pkm_dynamics.generator.leg_model import build_leg_model
-from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
+from pkm_dynamics.generator.parameter_forms import dynpar1_body_substitution, dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
@@ -238,6 +238,11 @@ class _SourceBuilder:
                                 "supported by the generator yet")
         self.own_generic = [_own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]
+        # the layout's form of them (DynPar 1: rSx1_leg_s2, ...), which the loads and folds read
+        self.own_layout = [_own_generic_symbols(definition, self.groups.index(g), g, form if form == 1 else 2)
+                           for g in range(len(self.own_generic))]
+        if form == 1:
+            self.param_subs.update(_own_dynpar1_substitution(self.own_generic, self.own_layout))
         self.leg_models = [_group_leg_model(definition, self.groups.index(g), shared, generic_leg, self.own_generic[g])
                            for g in range(len(self.own_generic))]
         self.leg = leg = self.leg_models[0]
@@ -245,7 +250,7 @@ class _SourceBuilder:
         self.n = definition.dof
         loads_shared = {s: f"P[{index[nm]}]" for nm, s in self.layout.items()}
         loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
-        for own in self.own_generic:     # a leg's own parameters follow its LEG_BLOCK
+        for own in self.own_layout:     # a leg's own parameters follow its LEG_BLOCK
             loads_leg.update({s: f"P[o + {LEG_BLOCK + k}]" for k, s in enumerate(own.values())})
         self.frame = frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
         loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
@@ -279,9 +284,9 @@ class _SourceBuilder:
         if leg_index is not None:
             for g, real in zip(self.generic_leg.values(), leg_names(leg_index + 1)):
                 m[g] = sp.Float(self.numbers[real])
-            own = self.own_generic[self.groups[leg_index]]
-            for g, real in zip(own.values(), own_leg_names(self.definition, leg_index)):
-                m[g] = sp.Float(self.numbers[real])
+            for form, own in ((2, self.own_generic), (1, self.own_layout)):
+                for g, real in zip(own[self.groups[leg_index]].values(), own_leg_names(self.definition, leg_index, form)):
+                    m[g] = sp.Float(self.numbers[real])
         return m
 
     def group_suffix(self, group):
@@ -457,11 +462,21 @@ def _own_link_names(definition, i, generic=False):
     return out
 
 
-def _own_generic_symbols(definition, i, group):
+def _own_dynpar1_substitution(own2, own1):
+    """DynPar 2 symbols of the legs' own links as expressions of their DynPar 1 symbols (per structure)."""
+    subs = {}
+    for two, one in zip(own2, own1):
+        for k in range(1, 1 + sum(1 for n in two if n.startswith("m") and n[1:2].isdigit())):
+            sfx = f"{k}_leg"
+            subs.update(dynpar1_body_substitution([two[n] for n in body_names(sfx)], [one[n] for n in body_names(sfx, 1)]))
+    return subs
+
+
+def _own_generic_symbols(definition, i, group, form=2):
     """{generic name: symbol} of the own parameters of leg ``i``'s structure ``group`` (chain entries
     ``c2_d_leg``, links ``m1_leg``), in the order of :func:`own_leg_names`; the symbol names carry the
     structure (``c2_d_leg_s2``), as each structure has its own layout after the LEG_BLOCK."""
-    names = own_leg_names(definition, i)
+    names = own_leg_names(definition, i, form)
     generic = [n.rsplit("_leg", 1)[0] + "_leg" for n in names]
     return {g: sp.Symbol(f"{g}_s{group + 1}") for g in generic}
 
