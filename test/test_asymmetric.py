@@ -376,6 +376,24 @@ def test_simulator_stream_core_and_sweep(planar):
     table = evaluate_designs(model, pd.DataFrame({"lp": [0.52]}), tr, progress=False)
     values = d.values(constants={"lp": 0.52}, gravity=g)
     ref_model = ReferenceModel(d, values)
-    tau = np.array([ref_model.inverse_dynamics(*(a[k] for a in tr.arrays()))["actuator_efforts"] for k in range(len(tr))])
+    tau = np.array([ref_model.inverse_dynamics(*(a[k] for a in tr.arrays()))["actuator_efforts"]
+                    for k in range(len(tr))])
     got = [table[c].iloc[0] for c in table.columns if c.startswith("peak_effort")]
     assert table["feasible"].all() and len(got) == 3 and np.allclose(got, np.abs(tau).max(axis=0), rtol=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("form", [1, 3])
+def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
+    """DynPar 1 (a leg's own links in mass, CoM, inertia about the CoM) and DynPar 3 (base
+    parameters over the shared and the legs' own link columns) give the reference's efforts."""
+    d = load_definition(PLANAR)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = load_model(str(PLANAR), parameters=form)
+    values = d.values()
+    worst = _compare(model, ReferenceModel(d, values), _states(d, values, n=5, seed=3))
+    assert worst < RTOL
+    if form == 3:
+        base = model.info["base_parameters"]
+        assert base["of"] == 70 and 0 < base["count"] < 70

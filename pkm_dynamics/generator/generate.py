@@ -33,12 +33,12 @@ from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FI
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
-from pkm_dynamics.definition.parameters import (LEG_BLOCK, body_names, leg_function_suffix, leg_link_suffixes, leg_names,
-                                                leg_offset,
+from pkm_dynamics.definition.parameters import (LEG_BLOCK, leg_function_suffix, leg_names, leg_offset,
                                                 own_leg_names, parameter_names, parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
-from pkm_dynamics.generator.leg_model import build_leg_model
-from pkm_dynamics.generator.parameter_forms import dynpar1_body_substitution, dynpar1_substitution
+from pkm_dynamics.generator.leg_structures import (group_leg_model, leg_link_names, own_dynpar1_substitution,
+                                                   own_generic_symbols)
+from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
@@ -236,14 +236,14 @@ class _SourceBuilder:
         if definition.asymmetric and definition.full_frame:
             raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
                                 "supported by the generator yet")
-        self.own_generic = [_own_generic_symbols(definition, self.groups.index(g), g)
+        self.own_generic = [own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]
         # the layout's form of them (DynPar 1: rSx1_leg_s2, ...), which the loads and folds read
-        self.own_layout = [_own_generic_symbols(definition, self.groups.index(g), g, form if form == 1 else 2)
+        self.own_layout = [own_generic_symbols(definition, self.groups.index(g), g, form if form == 1 else 2)
                            for g in range(len(self.own_generic))]
         if form == 1:
-            self.param_subs.update(_own_dynpar1_substitution(self.own_generic, self.own_layout))
-        self.leg_models = [_group_leg_model(definition, self.groups.index(g), shared, generic_leg, self.own_generic[g])
+            self.param_subs.update(own_dynpar1_substitution(self.own_generic, self.own_layout))
+        self.leg_models = [group_leg_model(definition, self.groups.index(g), shared, generic_leg, self.own_generic[g])
                            for g in range(len(self.own_generic))]
         self.leg = leg = self.leg_models[0]
         self.state = projection.State(definition.platform_dof)
@@ -285,7 +285,8 @@ class _SourceBuilder:
             for g, real in zip(self.generic_leg.values(), leg_names(leg_index + 1)):
                 m[g] = sp.Float(self.numbers[real])
             for form, own in ((2, self.own_generic), (1, self.own_layout)):
-                for g, real in zip(own[self.groups[leg_index]].values(), own_leg_names(self.definition, leg_index, form)):
+                real_names = own_leg_names(self.definition, leg_index, form)
+                for g, real in zip(own[self.groups[leg_index]].values(), real_names):
                     m[g] = sp.Float(self.numbers[real])
         return m
 
@@ -334,7 +335,7 @@ class _SourceBuilder:
     def _link_symbols(self, i):
         """The DynPar 2 link symbols leg ``i``'s generated leg model reads (shared or its structure's own)."""
         own = self.own_generic[self.groups[i]]
-        return [own.get(nm, self.shared.get(nm)) for nm in _own_link_names(self.definition, i, generic=True)]
+        return [own.get(nm, self.shared.get(nm)) for nm in leg_link_names(self.definition, i, generic=True)]
 
     def leg_functions(self):
         """leg_ik, then per leg model (one generic leg per leg structure at parameter offset o, or one
@@ -423,7 +424,7 @@ class _SourceBuilder:
         for i in range(len(self.definition.legs)):
             outs = [f"y{i}_{k}" for k in range(n * n_link)]
             calls.append(self.call("_leg_regressor", i, outs, inverse=self.frame is not None))
-            cols = [column[nm] for nm in _own_link_names(self.definition, i)]     # its links' columns
+            cols = [column[nm] for nm in leg_link_names(self.definition, i)]     # its links' columns
             for r in range(n):
                 for c in range(n_link):
                     rows[r][cols[c]] = rows[r][cols[c]] + sp.Symbol(outs[r * n_link + c])
@@ -451,55 +452,6 @@ class _SourceBuilder:
                    "leg Jacobian B = S_t R_A dx_K/dq at Q (full-frame legs: Q all chain joints, B per leg\n"
                    "J_B^+ (n x 6, row-major) of the last frame's Jacobian, also for dynamics_terms and regressor).\n")
                 + '"""\n\n')
-
-
-def _own_link_names(definition, i, generic=False):
-    """DynPar 2 names of leg ``i``'s links 1 .. n in body order (``generic``: the structure's generic
-    names of its own links, e.g. ``m1_leg``; shared links keep ``m1``)."""
-    out = []
-    for sfx in leg_link_suffixes(definition, i):
-        out += body_names(sfx.rsplit("_leg", 1)[0] + "_leg" if generic and "_leg" in sfx else sfx)
-    return out
-
-
-def _own_dynpar1_substitution(own2, own1):
-    """DynPar 2 symbols of the legs' own links as expressions of their DynPar 1 symbols (per structure)."""
-    subs = {}
-    for two, one in zip(own2, own1):
-        for k in range(1, 1 + sum(1 for n in two if n.startswith("m") and n[1:2].isdigit())):
-            sfx = f"{k}_leg"
-            subs.update(dynpar1_body_substitution([two[n] for n in body_names(sfx)], [one[n] for n in body_names(sfx, 1)]))
-    return subs
-
-
-def _own_generic_symbols(definition, i, group, form=2):
-    """{generic name: symbol} of the own parameters of leg ``i``'s structure ``group`` (chain entries
-    ``c2_d_leg``, links ``m1_leg``), in the order of :func:`own_leg_names`; the symbol names carry the
-    structure (``c2_d_leg_s2``), as each structure has its own layout after the LEG_BLOCK."""
-    names = own_leg_names(definition, i, form)
-    generic = [n.rsplit("_leg", 1)[0] + "_leg" for n in names]
-    return {g: sp.Symbol(f"{g}_s{group + 1}") for g in generic}
-
-
-def _group_leg_model(definition, i, shared, generic_leg, own):
-    """The leg model (build_leg_model) of leg ``i``'s structure: rows 1 .. its coupling joint, the
-    values of its own chain and links read from its block (``own``), the others shared."""
-    rows = []
-    for r, j in enumerate(definition.leg_chain(i)[:definition.leg_coupling_joint(i)]):
-        row = {"type": j.type}
-        for k, e in j.mdh.items():
-            if e.is_literal:
-                row[k] = expression_to_sympy(e, {})
-            else:
-                row[k] = own[f"c{r + 1}_{k}_leg"] if definition.legs[i].chain is not None else shared[f"c{r + 1}_{k}"]
-        rows.append(row)
-
-    def symbol(name):
-        if name.startswith(("gA_", "RA_", "pK_")):
-            return generic_leg[name]
-        return own.get(f"{name}_leg", shared.get(name)) if definition.legs[i].links is not None else shared[name]
-
-    return build_leg_model(rows, definition.leg_coupling_joint(i) - 1, symbol)
 
 
 def _frame_kinematics(definition, shared, m):

@@ -136,9 +136,8 @@ class LegChains:
             v = self.values
             q_home = self.solve_legs(v.home_position, v.home_rotation)
             platform = pose_matrix(v.home_position, v.home_rotation)
-            self._attachments = [np.linalg.solve(self.frames(i, np.concatenate([q, np.zeros(len(self.types[i])
-                                                                                              - self.n_leg)]))[-1],
-                                                 platform)
+            zeros = [np.zeros(len(types) - self.n_leg) for types in self.types]     # coupling rows per leg
+            self._attachments = [np.linalg.solve(self.frames(i, np.concatenate([q, zeros[i]]))[-1], platform)
                                  for i, q in enumerate(q_home)]
         return self._attachments
 

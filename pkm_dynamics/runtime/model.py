@@ -119,8 +119,8 @@ class Model:
             solvers = full_frame_solvers(self.definition, values, self.max_condition)
         else:
             solvers = [LegSolver(leg_ik_function(module, self.definition, i), self._params, leg.base_rotation,
-                                 leg.base_position, leg.coupling, list(self._lin_free), self._n_t, i, self.max_condition,
-                                 values.leg_chain(i)[:self._n_t],
+                                 leg.base_position, leg.coupling, list(self._lin_free), self._n_t, i,
+                                 self.max_condition, values.leg_chain(i)[:self._n_t],
                                  list(values.leg_limits(i) or ())[:self._n_t] or None)
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
@@ -175,7 +175,8 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
-        reason = ("full-frame legs (coupling_euler) are not supported by the C evaluator yet" if self.definition.full_frame
+        full_frame = "full-frame legs (coupling_euler) are not supported by the C evaluator yet"
+        reason = (full_frame if self.definition.full_frame
                   # the C kernel's IK runs one leg_ik for every leg
                   else "asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
                   "evaluator yet" if self.definition.asymmetric else None)

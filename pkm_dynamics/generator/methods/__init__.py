@@ -126,7 +126,8 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
                             "not implemented yet; the main (abdellatif) model supports them")
     if definition.asymmetric:
         raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs (a leg's own chain, "
-                            "coupling_joint or links) is not implemented yet; the main (abdellatif) model supports them")
+                            "coupling_joint or links) is not implemented yet; the main (abdellatif) model "
+                            "supports them")
 
     t0 = time.perf_counter()
     setup = Setup(definition)
