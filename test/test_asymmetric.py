@@ -247,6 +247,8 @@ def test_terms_regressor_and_forward_dynamics(planar):
     f = model.forward_dynamics(s["position"], s["quaternion"], s["v"], s["w"], r.actuator_efforts)
     assert np.allclose(f.linear_acceleration, s["a"], atol=1e-9)
     assert np.allclose(f.angular_acceleration, s["dw"], atol=1e-9)
+    pos, quat, _ = model.forward_kinematics(r.actuator_positions)      # the PKM's forward kinematics
+    assert np.allclose(pos, s["position"], atol=1e-9) and abs(abs(np.dot(quat, s["quaternion"])) - 1) < 1e-12
 
 
 def test_batches_agree_with_single_states(planar):
