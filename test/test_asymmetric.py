@@ -399,3 +399,13 @@ def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
     if form == 3:
         base = model.info["base_parameters"]
         assert base["of"] == 70 and 0 < base["count"] < 70
+
+
+@pytest.mark.slow
+def test_report_counts_the_main_projection_and_names_the_others():
+    from pkm_dynamics.generator.report import build_report
+
+    text = build_report(robots=[str(PLANAR)], forms=(2,))
+    rows = [line for line in text.splitlines() if line.startswith("| ")]
+    assert rows[1].startswith("| abdellatif | DynPar 2 | ") and int(rows[1].split("|")[3]) > 0
+    assert "| constraint | DynPar 2 | — | — | not supported: " in text and "asymmetric PKMs" in text

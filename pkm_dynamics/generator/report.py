@@ -8,6 +8,7 @@ this is a development command, not part of the runtime.
 
 import time
 
+from pkm_dynamics.artifact.format import ArtifactError
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.definition.parameters import parameter_names
 from pkm_dynamics.generator import methods
@@ -82,8 +83,12 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
         for method in ("abdellatif", "constraint", "newton_euler"):
             for form in forms:
                 dependent = base["dependent"] if form == 3 else ()
-                got = abdellatif_counts(definition, form, dependent) if method == "abdellatif" else \
-                    method_counts(definition, method, form, dependent)
+                try:
+                    got = abdellatif_counts(definition, form, dependent) if method == "abdellatif" else \
+                        method_counts(definition, method, form, dependent)
+                except ArtifactError as exc:     # a projection that does not take this robot's legs
+                    lines.append(f"| {method} | DynPar {form} | — | — | not supported: {exc} | |")
+                    continue
                 counts, tau_fn, j_fn, seconds = got
                 tau, breakdown = totals(counts, tau_fn)
                 jac = totals(counts, j_fn)[0] if j_fn in counts else "—"
