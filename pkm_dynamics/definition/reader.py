@@ -23,7 +23,8 @@ import yaml
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 from pkm_dynamics.definition import expressions
-from pkm_dynamics.definition.robot import DOF_SETS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg, RobotDefinition
+from pkm_dynamics.definition.robot import (DOF_SETS, FRICTION_KINDS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg,
+                                           RobotDefinition)
 
 MAX_DEFINITION_BYTES = 1_000_000   # refused before parsing (file or text)
 MAX_YAML_NODES = 5_000            # scalars, lists, mappings and aliases (a shipped robot has < 500)
@@ -313,6 +314,38 @@ def load_text(text, source="<definition>"):
 
 def load_file(path):
     """A definition file -> RobotDefinition; only regular files of at most MAX_DEFINITION_BYTES."""
+    return load_text(read_file_bytes(path), os.fspath(path))
+
+
+def parse_yaml_bytes(raw, source):
+    """UTF-8 YAML bytes of this package's dialect (a definition, a values file) -> (data, problems
+    found while parsing, {key path: (line, column)}), with the limits of a definition
+    (MAX_DEFINITION_BYTES, UTF-8, nodes, nesting, no tags); DefinitionError naming ``source``."""
+    check_size(len(raw), source)
+    try:
+        text = bytes(raw).decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DefinitionError([f"not UTF-8 text (byte {exc.start})"], source) from None
+    return parse_yaml(text, source)
+
+
+def locate_problems(problems, marks):
+    """Append '(line L, column C)' of the nearest key path to every problem that has none."""
+    return _located(problems, marks)
+
+
+def describe_value(value):
+    """What a YAML value is, without quoting text: 'a string (12 characters)', 'a list of 3 items', 0.5."""
+    return _kind(value)
+
+
+def short_key(key):
+    """A key as a key-path component: itself if short and plain, else only its length."""
+    return _key(key)
+
+
+def read_file_bytes(path):
+    """The bytes of a regular file of at most MAX_DEFINITION_BYTES (DefinitionError naming it)."""
     source = os.fspath(path)
     try:
         st = os.stat(path)
@@ -323,7 +356,7 @@ def load_file(path):
             raw = f.read(MAX_DEFINITION_BYTES + 1)
     except OSError as exc:
         raise DefinitionError([f"cannot read ({exc.strerror or type(exc).__name__})"], source) from None
-    return load_text(raw, source)
+    return raw
 
 def _overlaps(path, reported):
     return any(q == path or q.startswith(path + ".") or q.startswith(path + "[") or
@@ -367,7 +400,7 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
         if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"),
-                      ("actuator_name", "coupling_euler") + _OWN_STRUCTURE_KEYS):
+                      ("actuator_name", "coupling_euler", "friction") + _OWN_STRUCTURE_KEYS):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
             continue
         own, n_rows_leg, cj_leg = _read_own_structure(r, leg, p) if set(_OWN_STRUCTURE_KEYS) & set(leg) \
@@ -395,7 +428,8 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
         if not isinstance(aname, str) or not _IDENT.match(aname):
             r.err(f"{p}.actuator_name", f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(aname)}")
             aname = f"leg{i + 1}"
-        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame, **own))
+        friction = _read_friction(r, leg["friction"], f"{p}.friction") if "friction" in leg else None
+        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame, friction, **own))
     with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
     if with_frame and len(with_frame) != len(legs):
         k = next(i for i in range(len(legs)) if i not in with_frame)
@@ -409,6 +443,13 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
         first.setdefault(leg.actuator_name, i)
 
     return legs
+
+
+def _read_friction(r, obj, path):
+    """The 3 expressions (FRICTION_KINDS, 0 for a kind not given) of a leg's ``friction`` mapping."""
+    if not r.keys(obj, path, (), FRICTION_KINDS):
+        return None
+    return tuple(r.expr(obj[k], f"{path}.{k}") if k in obj else expressions.parse(0) for k in FRICTION_KINDS)
 
 
 # asymmetric PKMs: keys of a leg that replace the shared ones for that leg
