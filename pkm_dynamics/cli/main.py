@@ -128,6 +128,17 @@ def cmd_generate(args):
     return 0
 
 
+def _asymmetric_summary(d):
+    """'asymmetric (k leg structures): leg 1 RRR (shared chain), leg 2 PRR (own chain, own links), ...'"""
+    groups = d.leg_structure_groups()
+    legs = []
+    for i, leg in enumerate(d.legs):
+        own = [f"own {k}" for k in ("chain", "coupling_joint", "links") if getattr(leg, k) is not None]
+        types = "".join(j.type for j in d.leg_chain(i)[:d.leg_coupling_joint(i)])
+        legs.append(f"leg {i + 1} {types} ({', '.join(own) or 'shared chain and links'})")
+    return f"asymmetric ({len(set(groups))} leg structures): " + "; ".join(legs)
+
+
 def cmd_info(args):
     model = _load(args)
     info = thaw(model.info)          # plain dicts and lists for json
@@ -165,6 +176,8 @@ def cmd_info(args):
     if dependent_torsion(model.platform_dof):
         print("platform     3T2R (dependent rotation about the tool axis): x, y, z and the two tilts of the tool "
               "axis z_P are free, the legs fix the rotation about it (solved per state, returned with the results)")
+    if model.definition.asymmetric:
+        print(f"legs         {_asymmetric_summary(model.definition)}")
     form = info.get("parameter_form", 2)
     if model.values_file is not None:
         print(f"values file  {excerpt(model.values_file.path, 120)} (sha256 {model.values_file.sha256[:16]}...): its "

@@ -139,6 +139,11 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
     left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
+    if definition.asymmetric:
+        raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs (a leg's own chain, "
+                            "coupling_joint or links) is not implemented yet; the main (abdellatif) model "
+                            "supports them")
+
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
