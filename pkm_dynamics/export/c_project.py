@@ -26,6 +26,7 @@ from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, subst
 from pkm_dynamics.export.output import write_files
 from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
                                         universal_pairs)
+from pkm_dynamics.runtime import forward_kinematics as fk
 from pkm_dynamics.runtime.model import MAX_CONDITION
 from pkm_dynamics.runtime.native import geometry_vector
 
@@ -36,6 +37,11 @@ DEFAULT_OPTIONS = (("ik_tolerance", IK_TOLERANCE), ("plane_tolerance", PLANE_TOL
                    ("max_iterations", float(MAX_ITERATIONS)), ("max_step", MAX_STEP),
                    ("max_condition", MAX_CONDITION), ("quaternion_tolerance", QUATERNION_TOLERANCE),
                    ("dof_tolerance", DOF_TOLERANCE))
+
+
+# pkm_X_forward_kinematics' Newton: the Python runtime's (runtime/forward_kinematics.py)
+FK_SETTINGS = (("FK_TOLERANCE", c_number(fk.FK_TOLERANCE)), ("FK_STALL_TOLERANCE", c_number(fk.FK_STALL_TOLERANCE)),
+               ("FK_MAX_ITERATIONS", str(fk.FK_MAX_ITERATIONS)), ("FK_MAX_STEP", c_number(fk.FK_MAX_STEP)))
 
 
 def fields(form):
@@ -68,6 +74,7 @@ def header(src):
         (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
     ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
+    macros += [(f"{p}_{name}", number) for name, number in FK_SETTINGS]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
     body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
                 2: "   DynPar 2: m (kg), first moment mx my mz = m r_S (kg m), inertia about the body frame origin\n"
@@ -189,7 +196,7 @@ def _defaults(src):
     packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
-             arr(src.parameters), geometry, packed_options, "1"]
+             arr(src.parameters), geometry, packed_options, "1", c_number(fk.home_mode_sign(src.model))]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 

@@ -108,6 +108,42 @@ static int pkm_X_values_finite(const pkm_X_values *v)
     return 1;
 }
 
+/* det of a DOF x DOF matrix (row-major) by Gaussian elimination with partial pivoting. */
+static double pkm_X_det(const double *a)
+{
+    double m[DOF * DOF], det = 1.0;
+    int i, j, k;
+    memcpy(m, a, sizeof m);
+    for (k = 0; k < DOF; k++) {
+        int p = k;
+        for (i = k + 1; i < DOF; i++) if (fabs(m[i * DOF + k]) > fabs(m[p * DOF + k])) p = i;
+        if (m[p * DOF + k] == 0.0) return 0.0;
+        if (p != k) {
+            for (j = 0; j < DOF; j++) { double t = m[k * DOF + j]; m[k * DOF + j] = m[p * DOF + j]; m[p * DOF + j] = t; }
+            det = -det;
+        }
+        det *= m[k * DOF + k];
+        for (i = k + 1; i < DOF; i++) {
+            const double f = m[i * DOF + k] / m[k * DOF + k];
+            for (j = k; j < DOF; j++) m[i * DOF + j] -= f * m[k * DOF + j];
+        }
+    }
+    return det;
+}
+
+/* sign(det J_s^qa) at home (X: the home rotation, qq: the home solution): the platform's assembly
+   mode, as runtime/forward_kinematics.py's home_mode_sign; 0 where the legs or J cannot be had. */
+static double pkm_X_home_mode_sign(const pkm_X_values *v, const double *X, const double *qq)
+{
+    double q[NLEGS * NT], bi[NLEGS * NT * NT], jac[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0}, det;
+    memcpy(q, qq, sizeof q);
+    if (pkm_core_solve_legs(X, v->home_position, q, v->packed_parameters, v->packed_geometry, v->packed_options,
+                            info, bi)) return 0.0;
+    inverse_jacobian(X, q, bi, v->packed_parameters, jac);
+    det = pkm_X_det(jac);
+    return det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
+}
+
 pkm_X_status pkm_X_values_update(pkm_X_values *v)
 {
     double platform[10], *P, *G, X[21] = {0.0}, qq[NLEGS * NT], info[NINFO] = {0.0};
@@ -138,6 +174,7 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
     for (k = 0; k < 9; k++) X[k] = v->home_rotation[k];
     st = pkm_core_home(X, v->home_position, qq, P, G, v->packed_options, info);   /* any leg condition at home */
     if (st) return (pkm_X_status)st;
+    v->home_mode_sign = pkm_X_home_mode_sign(v, X, qq);
     v->ready = 1;
     return PKM_X_OK;
 }
@@ -401,6 +438,127 @@ pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
     return PKM_X_OK;
 }
 
+/* ---- forward kinematics ---- */
+/* The unit quaternion (x, y, z, w), w >= 0, of the rotation r (row-major), as core/rotations.py. */
+static void pkm_X_quaternion_of(const double *r, double *q)
+{
+    const double t = r[0] + r[4] + r[8];
+    double n;
+    int k;
+    if (t > 0.0) {
+        const double s = 2.0 * sqrt(1.0 + t);
+        q[0] = (r[7] - r[5]) / s; q[1] = (r[2] - r[6]) / s; q[2] = (r[3] - r[1]) / s; q[3] = 0.25 * s;
+    } else {
+        const int i = r[0] >= r[4] && r[0] >= r[8] ? 0 : (r[4] >= r[8] ? 1 : 2), j = (i + 1) % 3, l = (i + 2) % 3;
+        const double s = 2.0 * sqrt(1.0 + r[4 * i] - r[4 * j] - r[4 * l]);
+        q[3] = (r[3 * l + j] - r[3 * j + l]) / s;
+        q[i] = 0.25 * s;
+        q[j] = (r[3 * j + i] + r[3 * i + j]) / s;
+        q[l] = (r[3 * l + i] + r[3 * i + l]) / s;
+    }
+    n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (k = 0; k < 4; k++) q[k] = (q[3] >= 0.0 ? 1.0 : -1.0) * q[k] / n;
+}
+
+/* r <- exp(skew(a)) r (Rodrigues; a: an angle vector in frame 0, as omega). */
+static void pkm_X_rotate_left(const double *a, double *r)
+{
+    const double angle = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    double e[9], out[9], k[3], c, s, t;
+    int i;
+    if (!(angle > 0.0)) return;
+    for (i = 0; i < 3; i++) k[i] = a[i] / angle;
+    c = cos(angle); s = sin(angle); t = 1.0 - c;
+    e[0] = c + t * k[0] * k[0]; e[1] = t * k[0] * k[1] - s * k[2]; e[2] = t * k[0] * k[2] + s * k[1];
+    e[3] = t * k[0] * k[1] + s * k[2]; e[4] = c + t * k[1] * k[1]; e[5] = t * k[1] * k[2] - s * k[0];
+    e[6] = t * k[0] * k[2] - s * k[1]; e[7] = t * k[1] * k[2] + s * k[0]; e[8] = c + t * k[2] * k[2];
+    pkm_X_matmul3(e, r, out);
+    memcpy(r, out, sizeof out);
+}
+
+pkm_X_status pkm_X_home_state(const pkm_X_values *v, pkm_X_state *s)
+{
+    if (!v || !s) return PKM_X_INVALID_ARGUMENT;
+    if (!v->ready) return PKM_X_INVALID_VALUES;
+    memset(s, 0, sizeof *s);
+    memcpy(s->position, v->home_position, sizeof s->position);
+    pkm_X_quaternion_of(v->home_rotation, s->quaternion);
+    return PKM_X_OK;
+}
+
+/* The legs (warm start qq, updated on success), J_s^qa and its inverse at the pose (X, pos), and
+   the residual res = q_a(pose) - target with its largest magnitude *error: 0 or the status. */
+static int pkm_X_fk_linearise(const pkm_X_values *v, const double *X, const double *pos, double *qq,
+                              const double *target, double *jac, double *jinv, double *res, double *error)
+{
+    double q[NLEGS * NT], bi[NLEGS * NT * NT], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
+    int st, i;
+    memcpy(q, qq, sizeof q);
+    st = pkm_core_solve_legs(X, pos, q, v->packed_parameters, v->packed_geometry, v->packed_options, info, bi);
+    if (st) return st;
+    st = pkm_core_jacobian(X, q, bi, v->packed_parameters, v->packed_options, jac, jinv, info);
+    if (st) return st;
+    memcpy(qq, q, sizeof q);
+    *error = 0.0;
+    for (i = 0; i < DOF; i++) {
+        res[i] = q[i * NT + ACTIVE[i]] - target[i];
+        if (!(fabs(res[i]) <= *error)) *error = fabs(res[i]);
+    }
+    return pkm_X_finite(res, DOF) ? 0 : PKM_X_NONFINITE_RESULT;
+}
+
+/* The Newton step -J^-1 res, at most PKM_X_FK_MAX_STEP long (max norm), applied to pos and X's rotation. */
+static void pkm_X_fk_step(const double *jinv, const double *res, double *pos, double *X)
+{
+    double step[DOF], lin[3] = {0.0, 0.0, 0.0}, ang[3] = {0.0, 0.0, 0.0}, longest = 0.0, scale;
+    int i, j;
+    for (i = 0; i < DOF; i++) {
+        step[i] = 0.0;
+        for (j = 0; j < DOF; j++) step[i] -= jinv[i * DOF + j] * res[j];
+        if (fabs(step[i]) > longest) longest = fabs(step[i]);
+    }
+    scale = longest > PKM_X_FK_MAX_STEP ? PKM_X_FK_MAX_STEP / longest : 1.0;
+    for (i = 0; i < DOF; i++) {
+        if (TWIST[i] < 12) lin[TWIST[i] - 9] = scale * step[i]; else ang[TWIST[i] - 12] = scale * step[i];
+    }
+    for (i = 0; i < 3; i++) pos[i] += lin[i];
+    pkm_X_rotate_left(ang, X);
+}
+
+pkm_X_status pkm_X_forward_kinematics(const pkm_X_values *v, pkm_X_workspace *ws, const double *actuator_positions,
+                                      pkm_X_state *pose, int *iterations)
+{
+    pkm_X_state start;
+    double X[21], pos[3], qq[NLEGS * NT], jac[DOF * DOF], jinv[DOF * DOF], res[DOF], error, previous = HUGE_VAL;
+    int st, it;
+    if (!v || !ws || !pose || !actuator_positions) return PKM_X_INVALID_ARGUMENT;
+    if (iterations) *iterations = 0;
+    if (!pkm_X_finite(actuator_positions, DOF)) return PKM_X_NONFINITE_INPUT;
+    memset(&start, 0, sizeof start);
+    memcpy(start.position, pose->position, sizeof start.position);
+    memcpy(start.quaternion, pose->quaternion, sizeof start.quaternion);
+    st = pkm_X_prepare(v, ws, &start, X, pos);
+    if (st) return (pkm_X_status)st;
+    if (v->home_mode_sign == 0.0) return PKM_X_PARALLEL_SINGULAR;
+    memcpy(qq, ws->q, sizeof qq);
+    for (it = 1; it <= PKM_X_FK_MAX_ITERATIONS; it++) {
+        st = pkm_X_fk_linearise(v, X, pos, qq, actuator_positions, jac, jinv, res, &error);
+        if (st) return (pkm_X_status)st;
+        if (error <= PKM_X_FK_TOLERANCE || (error <= PKM_X_FK_STALL_TOLERANCE && error > 0.5 * previous)) {
+            if (!(pkm_X_det(jac) * v->home_mode_sign > 0.0)) return PKM_X_FK_OTHER_ASSEMBLY_MODE;
+            memset(pose, 0, sizeof *pose);
+            memcpy(pose->position, pos, sizeof pose->position);
+            pkm_X_quaternion_of(X, pose->quaternion);
+            memcpy(ws->q, qq, sizeof ws->q);
+            if (iterations) *iterations = it;
+            return PKM_X_OK;
+        }
+        previous = error;
+        pkm_X_fk_step(jinv, res, pos, X);
+    }
+    return PKM_X_FK_NOT_CONVERGED;
+}
+
 const char *pkm_X_status_name(pkm_X_status status)
 {
     /* the enum's names, in code order */
@@ -423,7 +581,9 @@ const char *pkm_X_status_string(pkm_X_status status)
         "the state moves in a direction that is not a platform DOF",
         "invalid argument (NULL pointer or index out of range)",
         "invalid values (non-finite, mass <= 0, or not updated)",
-        "workspace not initialised (call pkm_X_workspace_init)"};
+        "workspace not initialised (call pkm_X_workspace_init)",
+        "forward kinematics: Newton did not converge",
+        "forward kinematics: the actuator positions are reached in another assembly mode of the platform"};
     return (int)status >= 0 && (int)status < (int)(sizeof text / sizeof text[0]) ? text[status] : "unknown status";
 }
 

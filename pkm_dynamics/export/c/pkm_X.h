@@ -37,7 +37,10 @@ typedef enum pkm_X_status {
     PKM_X_DOF_VIOLATION = 10,      /* motion in a non-free direction (> dof_tolerance)           */
     PKM_X_INVALID_ARGUMENT = 11,   /* NULL pointer, index out of range                             */
     PKM_X_INVALID_VALUES = 12,     /* non-finite value, mass <= 0, values not updated              */
-    PKM_X_NOT_INITIALISED = 13     /* workspace not initialised by pkm_X_workspace_init()          */
+    PKM_X_NOT_INITIALISED = 13,    /* workspace not initialised by pkm_X_workspace_init()          */
+    PKM_X_FK_NOT_CONVERGED = 14,   /* forward kinematics: Newton did not converge                  */
+    PKM_X_FK_OTHER_ASSEMBLY_MODE = 15  /* forward kinematics: the actuator positions are reached in
+                                      another assembly mode of the platform than at home          */
 } pkm_X_status;
 
 /* Inertial parameters of one body in the model's parameter form (PKM_X_PARAMETER_FORM):
@@ -101,6 +104,9 @@ typedef struct pkm_X_values {
                                                       constant angles (c_kernel.py) */
     double packed_options[5];
     int ready;                                     /* 1 after a successful update */
+    double home_mode_sign;                         /* sign of det J_s^qa at home: the platform's
+                                                      assembly mode (forward kinematics); 0 if
+                                                      J_s^qa is singular at home */
 } pkm_X_values;
 
 /* Platform state (robot-definition.md): frame 0, twist = [v of the origin of P; omega]. */
@@ -173,6 +179,18 @@ pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, 
    the origin of P], frame 0, or NULL): M s'' = J_s^qa^T tau_a + w_ext - c - g. */
 pkm_X_status pkm_X_forward_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     const double *tau_a, const double *w_ext, double *accel);
+/* The state at the home pose of v (the start of forward kinematics), all motion zero. */
+pkm_X_status pkm_X_home_state(const pkm_X_values *v, pkm_X_state *s);
+/* Forward kinematics: the platform pose whose actuator positions are q_a (PKM_X_N_ACTUATORS, m or
+   rad, leg order), by Newton on the loop closure, s = s - J_s^qa^-1 (q_a(s) - q_a) with the rotation
+   updated on the left (frame 0), from the pose in *pose (the previous sample along a stream, or
+   pkm_X_home_state). On success *pose holds the solution (motion zero), the workspace's warm start
+   advances and *iterations (may be NULL) the Newton iterations. Errors name the cause:
+   FK_NOT_CONVERGED, FK_OTHER_ASSEMBLY_MODE (det J_s^qa of the solution has the other sign than at
+   home: never a pose of another mode), the IK statuses (Newton left the workspace),
+   PARALLEL_SINGULAR; *pose and the warm start are then unchanged. Tolerances: PKM_X_FK_*. */
+pkm_X_status pkm_X_forward_kinematics(const pkm_X_values *v, pkm_X_workspace *ws, const double *actuator_positions,
+                                      pkm_X_state *pose, int *iterations);
 /* Static text of a status: pkm_X_status_name() "IK_NOT_CONVERGED", pkm_X_status_string() a sentence. */
 const char *pkm_X_status_name(pkm_X_status status);
 const char *pkm_X_status_string(pkm_X_status status);
