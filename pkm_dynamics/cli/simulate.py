@@ -14,12 +14,14 @@ from dataclasses import replace
 
 import numpy as np
 
+from pkm_dynamics.artifact.values_file import read_values_file
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, OUTPUT_QOS, state_dicts)
 from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
 from pkm_dynamics.bags.writer import BagWriter, encode
 from pkm_dynamics.cli.main import error_line
 from pkm_dynamics.core.version import __version__
+from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.loading import load_model
 from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, rotation_error, simulate, tracking_error
 
@@ -42,6 +44,8 @@ def add_commands(sub, commands):
     s.add_argument("--natural-frequency", type=float, default=20.0, help="feedback bandwidth ω_n, rad/s")
     s.add_argument("--mass-error", type=float, default=0.0,
                    help="relative platform-mass error of the plant against the controller's model (0.05 = 5%%)")
+    s.add_argument("--values", metavar="FILE", help="a values file (e.g. from pkm-dynamics identify) for the "
+                                                    "controller's model; the plant keeps the definition's values")
     s.add_argument("--out", help="MCAP log to write (default: print a summary only)")
     p = sub.add_parser("sim-plot", help="tracking error and efforts of a 'simulate' log as a PNG")
     p.add_argument("log", help="an MCAP file written by pkm-dynamics simulate")
@@ -55,6 +59,14 @@ def _fail(msg):
     return 2
 
 
+def _values_form(args):
+    """The parameter form of the values file of ``args`` (its model's artifact), or 2 without one."""
+    if not args.values:
+        return 2
+    definition = load_definition(resolve_robot(args.robot))
+    return read_values_file(args.values, definition).parameter_form
+
+
 def cmd_simulate(args):
 
     if not (0 < args.duration < 1e4 and 0 < args.rate <= 1e5) or args.duration * args.rate > 1e6:
@@ -63,11 +75,11 @@ def cmd_simulate(args):
         return _fail("--mass-error must be in (-0.9, 10) and --natural-frequency in (0, 1e4)")
     if args.out and not os.path.isdir(os.path.dirname(os.path.abspath(args.out))):
         return _fail(f"--out {args.out}: the folder does not exist")
-    model = load_model(args.robot, model_dir=args.model_dir)
-    plant = model
+    plant = load_model(args.robot, model_dir=args.model_dir, parameters=_values_form(args))
+    model = plant.with_values_file(args.values) if args.values else plant
     if args.mass_error:
-        plant = model.with_values(platform=replace(model.values.platform,
-                                                   mass=model.values.platform.mass * (1 + args.mass_error)))
+        plant = plant.with_values(platform=replace(plant.values.platform,
+                                                   mass=plant.values.platform.mass * (1 + args.mass_error)))
     dt = 1.0 / args.rate
     ref = Reference(model, args.duration, dt=dt)
     kw = {} if args.controller == "feedforward" else {"natural_frequency": args.natural_frequency}
