@@ -163,7 +163,8 @@ def test_status_names_have_one_home(tmp_path):
         pytest.skip("no C compiler (gcc) on PATH")
     names = c_text.status_names()
     assert names[:len(c_kernel.STATUS)] == tuple(c_kernel.STATUS[k] for k in sorted(c_kernel.STATUS))
-    assert names[6:8] == ("OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS") and names[-1] == "NOT_INITIALISED"
+    assert names[6:8] == ("OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS") and names[13] == "NOT_INITIALISED"
+    assert names[14:] == ("FK_NOT_CONVERGED", "FK_OTHER_ASSEMBLY_MODE")         # pkm_X_forward_kinematics
     out = export(REPO / "config" / "robots" / "3RRR.yaml", "c", tmp_path / "c")
     header = (out / "include" / "pkm_3RRR.h").read_text()
     assert f"#define PKM_3RRR_N_STATUS {len(names)}\n" in header
