@@ -32,7 +32,7 @@ def build(robot_path, folder):
     driver.write_text((HERE / "export_c" / "fk_driver.c").read_text().replace("pkm_X", name)
                       .replace("PKM_X", name.upper()))
     exe = folder / "fk_driver"
-    proc = subprocess.run(["gcc", *STRICT, "-O1", "-I", str(out / "include"), str(out / "src" / f"{name}.c"),
+    proc = subprocess.run(["gcc", *STRICT, "-O0", "-I", str(out / "include"), str(out / "src" / f"{name}.c"),
                            str(driver), "-lm", "-o", str(exe)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return model, exe

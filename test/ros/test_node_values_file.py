@@ -65,3 +65,22 @@ def test_values_file_at_configure(harness_factory, tmp_path):
     assert wait_for(lambda: len(h.efforts) == 1)
     np.testing.assert_allclose(h.efforts[0].effort, reference.inverse_dynamics(*s, data=reference.create_data())
                                .actuator_efforts, rtol=1e-9, atol=1e-9)
+
+
+def test_a_dynpar3_values_file_loads_the_base_parameter_model(harness_factory, tmp_path):
+    from rclpy.parameter import Parameter
+    from pkm_dynamics.ros.interfaces import PlatformState
+    base3 = load_model('3RRR', parameters=3)       # generated here: the node never generates
+    path = tmp_path / 'base.yaml'
+    write_values_file(path, base3.definition, 3, {n: 1.2 * v for n, v in base3.base_parameters.items()},
+                      base_parameters=list(base3.base_parameters))
+    reference = load_model('3RRR', values=path)
+    h = harness_factory(robot='3RRR')
+    res = h.node.set_parameters([Parameter('values_file', value=str(path))])[0]
+    assert res.successful, res.reason
+    s = trajectory(reference, 2)[1]
+    h.pub(PlatformState, '/platform/state').publish(state_msg(s, T0))
+    assert wait_for(lambda: len(h.efforts) == 1)
+    assert h.node.stream.model.info['parameter_form'] == 3
+    np.testing.assert_allclose(h.efforts[0].effort, reference.inverse_dynamics(*s, data=reference.create_data())
+                               .actuator_efforts, rtol=1e-9, atol=1e-9)
