@@ -82,3 +82,15 @@ def test_c_forward_kinematics_of_ik_is_the_pose(tmp_path):
 @pytest.mark.parametrize("robot", ["6UPS", "delta"])
 def test_c_forward_kinematics_spatial_robots(robot, tmp_path):
     check_round_trip(REPO / "config" / "robots" / f"{robot}.yaml", tmp_path)
+
+
+@pytest.mark.slow
+def test_c_forward_kinematics_of_a_robot_singular_at_home(tmp_path):
+    """3RRR actuated at the middle joint is singular at home: the export still builds, its
+    values.home_mode_sign is 0 and forward kinematics refuses with PARALLEL_SINGULAR."""
+    text = (REPO / "config" / "robots" / "3RRR.yaml").read_text()
+    assert "active_joint: 1" in text
+    path = tmp_path / "RRR_mid_fk.yaml"
+    path.write_text(text.replace("name: 3RRR", "name: RRR_mid_fk").replace("active_joint: 1", "active_joint: 2"))
+    model, exe = build(path, tmp_path)
+    assert run(exe, [[0.1] * model.dof]) == ["error PARALLEL_SINGULAR"]

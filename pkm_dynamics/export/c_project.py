@@ -17,6 +17,7 @@ from pathlib import Path
 
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
@@ -196,8 +197,17 @@ def _defaults(src):
     packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
-             arr(src.parameters), geometry, packed_options, "1", c_number(fk.home_mode_sign(src.model))]
+             arr(src.parameters), geometry, packed_options, "1", c_number(_home_mode_sign(src.model))]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
+
+
+def _home_mode_sign(model):
+    """sign(det J_s^qa) at home (the C library's values.home_mode_sign), 0 for a robot singular at home
+    (as pkm_X_values_update: forward kinematics then refuses with PARALLEL_SINGULAR)."""
+    try:
+        return fk.home_mode_sign(model)
+    except PkmDynamicsError:
+        return 0.0
 
 
 def _default_option_macros(p):

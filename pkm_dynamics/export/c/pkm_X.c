@@ -132,14 +132,16 @@ static double pkm_X_det(const double *a)
 }
 
 /* sign(det J_s^qa) at home (X: the home rotation, qq: the home solution): the platform's assembly
-   mode, as runtime/forward_kinematics.py's home_mode_sign; 0 where the legs or J cannot be had. */
+   mode, as runtime/forward_kinematics.py's home_mode_sign; 0 where the legs or a regular J (condition
+   within max_condition) cannot be had: a robot singular at home has no mode to keep. */
 static double pkm_X_home_mode_sign(const pkm_X_values *v, const double *X, const double *qq)
 {
-    double q[NLEGS * NT], bi[NLEGS * NT * NT], jac[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0}, det;
+    double q[NLEGS * NT], bi[NLEGS * NT * NT], jac[DOF * DOF], jinv[DOF * DOF], det;
+    double info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     memcpy(q, qq, sizeof q);
     if (pkm_core_solve_legs(X, v->home_position, q, v->packed_parameters, v->packed_geometry, v->packed_options,
                             info, bi)) return 0.0;
-    inverse_jacobian(X, q, bi, v->packed_parameters, jac);
+    if (pkm_core_jacobian(X, q, bi, v->packed_parameters, v->packed_options, jac, jinv, info)) return 0.0;
     det = pkm_X_det(jac);
     return det > 0.0 ? 1.0 : (det < 0.0 ? -1.0 : 0.0);
 }
