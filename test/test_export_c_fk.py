@@ -1,8 +1,8 @@
 """Forward kinematics of the exported C library (``pkm_<name>_forward_kinematics``): FK(IK(x)) = x on
 random states, agreement with the NumPy forward kinematics (runtime/forward_kinematics.py, the
 same actuator positions), the home assembly mode, unreachable and bad input; compiled as strict
-C99 (-std=c99 -pedantic -Wall -Wextra -Werror). A test robot outside config/robots fast, 6UPS and
-delta (spatial rotations, another DOF set) slow."""
+C99 (-std=c99 -pedantic -Wall -Wextra -Werror). A test robot outside config/robots fast, 6UPS,
+delta (spatial rotations, another DOF set) and the full-frame 4-RUU slow."""
 
 import shutil
 import subprocess
@@ -79,9 +79,9 @@ def test_c_forward_kinematics_of_ik_is_the_pose(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("robot", ["6UPS", "delta"])
+@pytest.mark.parametrize("robot", ["config/robots/6UPS", "config/robots/delta", "test/robots/full_frame/4RUU"])
 def test_c_forward_kinematics_spatial_robots(robot, tmp_path):
-    check_round_trip(REPO / "config" / "robots" / f"{robot}.yaml", tmp_path)
+    check_round_trip(REPO / f"{robot}.yaml", tmp_path)
 
 
 @pytest.mark.slow
