@@ -17,6 +17,7 @@ from pathlib import Path
 
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
+from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
@@ -26,6 +27,7 @@ from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, subst
 from pkm_dynamics.export.output import write_files
 from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,
                                         universal_pairs)
+from pkm_dynamics.runtime import forward_kinematics as fk
 from pkm_dynamics.runtime.model import MAX_CONDITION
 from pkm_dynamics.runtime.native import frame_geometry_vector, geometry_vector
 
@@ -36,6 +38,11 @@ DEFAULT_OPTIONS = (("ik_tolerance", IK_TOLERANCE), ("plane_tolerance", PLANE_TOL
                    ("max_iterations", float(MAX_ITERATIONS)), ("max_step", MAX_STEP),
                    ("max_condition", MAX_CONDITION), ("quaternion_tolerance", QUATERNION_TOLERANCE),
                    ("dof_tolerance", DOF_TOLERANCE))
+
+
+# pkm_X_forward_kinematics' Newton: the Python runtime's (runtime/forward_kinematics.py)
+FK_SETTINGS = (("FK_TOLERANCE", c_number(fk.FK_TOLERANCE)), ("FK_STALL_TOLERANCE", c_number(fk.FK_STALL_TOLERANCE)),
+               ("FK_MAX_ITERATIONS", str(fk.FK_MAX_ITERATIONS)), ("FK_MAX_STEP", c_number(fk.FK_MAX_STEP)))
 
 
 def fields(form):
@@ -70,6 +77,7 @@ def header(src):
     if d.full_frame:        # the IK's joints per leg: the whole chain (ik_seed, the workspace)
         macros.insert(9, (f"{p}_N_IK_JOINTS", str(d.n_chain_joints)))
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
+    macros += [(f"{p}_{name}", number) for name, number in FK_SETTINGS]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
     body_doc = {1: "   DynPar 1: m (kg), CoM rSx rSy rSz (m, body frame), inertia about the CoM ISxx .. ISyz (kg m^2).",
                 2: "   DynPar 2: m (kg), first moment mx my mz = m r_S (kg m), inertia about the body frame origin\n"
@@ -218,8 +226,17 @@ def _defaults(src):
     packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
-             arr(src.parameters), geometry, packed_options, "1"]
+             arr(src.parameters), geometry, packed_options, "1", c_number(_home_mode_sign(src.model))]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
+
+
+def _home_mode_sign(model):
+    """sign(det J_s^qa) at home (the C library's values.home_mode_sign), 0 for a robot singular at home
+    (as pkm_X_values_update: forward kinematics then refuses with PARALLEL_SINGULAR)."""
+    try:
+        return fk.home_mode_sign(model)
+    except PkmDynamicsError:
+        return 0.0
 
 
 def _leg_defaults(src, i, arr):
