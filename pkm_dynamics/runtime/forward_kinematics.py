@@ -144,19 +144,74 @@ def platform_motion(model, actuator_positions, actuator_velocities, actuator_acc
 
 
 def platform_trajectory(model, actuator_positions, actuator_velocities, actuator_accelerations, data=None):
-    """:func:`platform_motion` of every sample of (N, n) arrays, warm-started along the samples
-    from home; returns the six (N, ·) arrays of ``Model.inverse_dynamics``'s batch input."""
+    """:func:`platform_motion` of every sample of (N, n) arrays, all samples at once (Newton on the
+    whole batch from home: one batch inverse-dynamics call per iteration, each state's leg IK
+    warm-started from the previous state); returns the six (N, ·) arrays of
+    ``Model.inverse_dynamics``'s batch input. The same checks and errors as :func:`forward_kinematics`
+    (the error names the first sample that fails)."""
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_positions, actuator_velocities, actuator_accelerations))
-    if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape:
+    if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape or q.shape[1] != len(model.actuator_names):
         raise StateError("actuator positions, velocities and accelerations must be (N, n) arrays of one shape")
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
+        raise StateError("actuator positions, velocities and accelerations must be finite")
     data = model.create_data() if data is None else data
+    position, quaternion, r = _batch_pose(model, q, data)
+    zero = np.zeros((len(q), 3))
+    jac = np.asarray(r.inverse_jacobian)
+    twist = np.linalg.solve(jac, qd[..., None])[..., 0]
+    v, w = _expand_batch(model, twist)
+    bias = np.asarray(model.inverse_dynamics(position, quaternion, v, w, zero, zero, data=data).actuator_accelerations)
+    a, dw = _expand_batch(model, np.linalg.solve(jac, (qdd - bias)[..., None])[..., 0])
+    return position, quaternion, v, w, a, dw
+
+
+def _expand_batch(model, s):
+    full = np.zeros((len(s), 6))
+    full[:, _free_rows(model)] = s
+    return full[:, :3], full[:, 3:]
+
+
+def _batch_pose(model, target, data):
+    """(positions (N, 3), quaternions (N, 4), the batch result at them) with q_a = ``target`` (N, n)."""
+    n_states = len(target)
+    position = np.tile(np.asarray(model.values.home_position, dtype=float), (n_states, 1))
+    quaternion = np.tile(matrix_to_quaternion(np.asarray(model.values.home_rotation, dtype=float)), (n_states, 1))
+    zero = np.zeros((n_states, 3))
     sign = home_mode_sign(model, data)
-    pose = None
-    out = [[] for _ in range(6)]
-    for k in range(len(q)):
-        m = platform_motion(model, q[k], qd[k], qdd[k], data, pose, sign)
-        pose = (m.position, m.quaternion)
-        for acc, x in zip(out, (m.position, m.quaternion, m.linear_velocity, m.angular_velocity,
-                                 m.linear_acceleration, m.angular_acceleration)):
-            acc.append(x)
-    return tuple(np.array(x) for x in out)
+    for iteration in range(1, FK_MAX_ITERATIONS + 1):
+        try:
+            r = model.inverse_dynamics(position, quaternion, zero, zero, zero, zero, data=data)
+        except IKError as exc:
+            raise ForwardKinematicsError(f"Newton left the workspace at iteration {iteration} ({exc})") from None
+        residual = np.asarray(r.actuator_positions) - target
+        error = np.max(np.abs(residual), axis=1)
+        if np.all(error <= FK_STALL_TOLERANCE):
+            wrong = np.nonzero(np.sign(np.linalg.det(np.asarray(r.inverse_jacobian))) != sign)[0]
+            if len(wrong):
+                raise ForwardKinematicsError(f"sample {wrong[0]}: the actuator positions are reached in another "
+                                             "assembly mode of the platform (det J_s^qa has the other sign than "
+                                             "at home)")
+            if np.all(error <= FK_TOLERANCE) or iteration > 3:
+                return position, quaternion, r
+        step = -np.linalg.solve(np.asarray(r.inverse_jacobian), residual[..., None])[..., 0]
+        longest = np.max(np.abs(step), axis=1, keepdims=True)
+        step *= np.minimum(1.0, FK_MAX_STEP / np.maximum(longest, 1e-300))
+        lin, ang = _expand_batch(model, step)
+        position = position + lin
+        quaternion = _rotate_quaternions(ang, quaternion)
+    worst = int(np.argmax(error))
+    raise ForwardKinematicsError(f"Newton did not converge in {FK_MAX_ITERATIONS} iterations at sample {worst} "
+                                 f"(actuator residual {error[worst]:.3g})")
+
+
+def _rotate_quaternions(theta, quaternion):
+    """exp(θ) ⊗ q for (N, 3) rotation vectors θ (frame 0) and (N, 4) xyzw quaternions, renormalised."""
+    angle = np.linalg.norm(theta, axis=1, keepdims=True)
+    half = 0.5 * angle
+    k = np.where(angle < 1e-4, 0.5 - angle ** 2 / 48.0, np.sin(half) / np.maximum(angle, 1e-300))
+    ax, ay, az = (k * theta).T
+    aw = np.cos(half)[:, 0]
+    bx, by, bz, bw = quaternion.T
+    out = np.stack([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                    aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz], axis=1)
+    return out / np.linalg.norm(out, axis=1, keepdims=True)

@@ -10,11 +10,11 @@ base parameters p_base of the regrouping (Y_b p_base = Y p).
 
 import numpy as np
 
-from pkm_dynamics.core.errors import ArtifactError
+from pkm_dynamics.core.errors import ArtifactError, StateError
 from pkm_dynamics.definition.parameters import parameter_values
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import call_generated, solve_legs
-from pkm_dynamics.runtime.state import INPUT_NAMES, WIDTHS, check_dof, floats, rotation_rows
+from pkm_dynamics.runtime.state import INPUT_NAMES, WIDTHS, check_dof, floats, rotation_rows, rotations
 
 
 def regressor(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
@@ -48,3 +48,40 @@ def dynamics_parameters(model):
     then the platform (kg, kg·m, kg·m²)."""
     vals = parameter_values(model.definition, model.values)
     return np.array([vals[n] for n in model.info["regressor_parameters"]])
+
+
+def regressor_batch(model, position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration,
+                    angular_acceleration, base=False, data=None):
+    """(Y (N, n, n_p), parameter names, the batch InverseDynamicsResult) of N states at once.
+
+    Arguments as the batch inverse dynamics ((N, 3) and (N, 4) arrays). The batch inverse dynamics
+    solves the leg IK of every state with its checks (assembly mode, limits, singularities) and
+    gives J_s^qa per state (``result.inverse_jacobian``, for the actuator-space regressor
+    J_s^qa⁻ᵀ Y); the generated regressor then runs once on the arrays. Full-frame legs need the
+    per-state leg Jacobians, so there it evaluates :func:`regressor` state by state.
+    """
+    result = model.inverse_dynamics(position, quaternion_xyzw, linear_velocity, angular_velocity,
+                                     linear_acceleration, angular_acceleration, data=data)
+    if base and model.base_parameters is None:
+        raise ArtifactError(f"{model.name}: the base regressor needs a model generated with --parameters 3")
+    names = list(model.base_parameters) if base else list(model.info["regressor_parameters"])
+    n_states = len(result.actuator_efforts)
+    if model.definition.full_frame:
+        rows = [regressor(model, *(np.asarray(x)[k] for x in (position, quaternion_xyzw, linear_velocity,
+                                                              angular_velocity, linear_acceleration,
+                                                              angular_acceleration)), base=base, data=data)[0]
+                for k in range(n_states)]
+        return np.array(rows).reshape(n_states, model.dof, len(names)), names, result
+    rot = rotations(np.asarray(quaternion_xyzw, dtype=float))
+    motion = [np.asarray(m, dtype=float) for m in (linear_velocity, angular_velocity, linear_acceleration,
+                                                   angular_acceleration)]
+    x = [rot[:, i, j] for i in range(3) for j in range(3)] + [m[:, i] for m in motion for i in range(3)]
+    legs = np.asarray(result.leg_joint_positions, dtype=float)
+    q_legs = [[legs[:, i, j] for j in range(legs.shape[2])] for i in range(legs.shape[1])]
+    fn = model._module.base_regressor if base else model._module.regressor
+    with np.errstate(all="ignore"):
+        flat = fn(np.sin, np.cos, np.sqrt, x, q_legs, model._params)
+    cols = np.array([np.broadcast_to(np.asarray(v, dtype=float), (n_states,)) for v in flat])
+    if not np.all(np.isfinite(cols)):
+        raise StateError("the regressor is not finite at a state of the batch")
+    return cols.T.reshape(n_states, model.dof, len(names)), names, result
