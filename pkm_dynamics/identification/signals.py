@@ -1,0 +1,77 @@
+"""Zero-phase filtering and differentiation of an encoder log (SciPy).
+
+Positions and efforts pass the same zero-phase Butterworth low-pass (``filtfilt``: no delay, so
+the efforts stay aligned with the states; the same filter on both is the "parallel filtering" of
+Gautier 1997, which keeps τ = Y p exact on the filtered signals). Velocities and accelerations are
+Savitzky–Golay derivatives (a local cubic fit, zero-phase) of the filtered positions. After the
+filter the signal has no content above the cut-off, so the rows are decimated to a few samples per
+cut-off period (``decimation``): the regression then sees about the same information in far fewer
+rows, and nearly independent ones.
+"""
+
+import math
+
+import numpy as np
+from scipy.signal import butter, filtfilt, savgol_filter
+
+from pkm_dynamics.identification.regression import IdentificationError
+
+FILTER_ORDER = 4
+CUTOFF_FRACTION = 0.02       # default cut-off: 2 % of the sample rate (20 Hz at 1 kHz)
+MIN_SAMPLES_PER_CUTOFF = 4   # decimated rows per cut-off period at least (twice Nyquist)
+
+
+def default_cutoff(rate):
+    """Hz: the default low-pass cut-off for a log sampled at ``rate`` Hz."""
+    return CUTOFF_FRACTION * rate
+
+
+def sample_rate(stamps_ns, where):
+    """Hz from the stamps (ns); uneven or repeated stamps are an IdentificationError."""
+    dt = np.diff(np.asarray(stamps_ns, dtype=np.int64)) * 1e-9
+    if len(dt) == 0 or np.any(dt <= 0):
+        raise IdentificationError(f"{where}: the stamps do not increase (a sorted log at a fixed rate is needed)")
+    step = float(np.median(dt))
+    if np.max(np.abs(dt - step)) > 0.25 * step:
+        raise IdentificationError(f"{where}: the samples are not at a fixed rate (steps {dt.min():.3g} to "
+                                  f"{dt.max():.3g} s; resample the log first)")
+    return 1.0 / step
+
+
+def filtered_motion(positions, efforts, rate, cutoff):
+    """(q, q̇, q̈, τ) (N, n) each: zero-phase low-passed positions with their derivatives, and efforts."""
+    if not (math.isfinite(cutoff) and 0 < cutoff < 0.5 * rate):
+        raise IdentificationError(f"--cutoff {cutoff:g} Hz must be in (0, {0.5 * rate:g}) (half the sample rate)")
+    b, a = butter(FILTER_ORDER, cutoff / (0.5 * rate))
+    pad = 3 * max(len(a), len(b))
+    if len(positions) <= pad + 1:
+        raise IdentificationError(f"the log has {len(positions)} samples, too short to filter (more than {pad + 1} needed)")
+    q = filtfilt(b, a, positions, axis=0)
+    tau = filtfilt(b, a, efforts, axis=0)
+    window = _window(rate, cutoff, len(q))
+    dt = 1.0 / rate
+    qd = savgol_filter(q, window, 3, deriv=1, delta=dt, axis=0)
+    qdd = savgol_filter(q, window, 3, deriv=2, delta=dt, axis=0)
+    return q, qd, qdd, tau
+
+
+def _window(rate, cutoff, n):
+    """Odd Savitzky–Golay window of about half a cut-off period (its own low-pass is then above the cut-off)."""
+    w = int(0.5 * rate / cutoff) | 1
+    return max(5, min(w, (n - 1) | 1 if n % 2 == 0 else n))
+
+
+def decimation(rate, cutoff, requested=None):
+    """Keep every k-th filtered sample: ``requested``, or the largest k with MIN_SAMPLES_PER_CUTOFF·2
+    samples per cut-off period."""
+    if requested is not None:
+        if not (isinstance(requested, int) and requested >= 1):
+            raise IdentificationError(f"--decimate must be an integer >= 1, got {requested}")
+        return requested
+    return max(1, int(rate / (2 * MIN_SAMPLES_PER_CUTOFF * cutoff)))
+
+
+def trimmed(n, rate, cutoff):
+    """slice that drops the filter's edge transients (a few cut-off periods at each end)."""
+    edge = min(int(3 * rate / cutoff), n // 4)
+    return slice(edge, n - edge)
