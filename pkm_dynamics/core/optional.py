@@ -18,6 +18,8 @@ OPTIONAL = {
     "mujoco": ("the MuJoCo state mapping of pkm_dynamics.export.mjcf (qpos_qvel, platform_pose, ...)", "mujoco"),
     "dask": ("`sweep --workers N` / `--scheduler` (Dask)", "dask[distributed]"),
     "distributed": ("`sweep --workers N` / `--scheduler` (Dask)", "dask[distributed]"),
+    "cvxpy": ("`identify --consistent` (the physically consistent solution, a semidefinite program)",
+              "cvxpy clarabel"),
 }
 
 

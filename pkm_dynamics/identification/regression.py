@@ -15,10 +15,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from pkm_dynamics.artifact.base_parameters import independent_columns
+from pkm_dynamics.artifact.values_file import FRICTION_KINDS as VALUES_FILE_FRICTION_KINDS
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.runtime.regressor import regressor_batch
 
-FRICTION_KINDS = ("coulomb", "viscous", "offset")
+FRICTION_KINDS = VALUES_FILE_FRICTION_KINDS      # the kinds a values file and a leg's friction key name
 ESSENTIAL_THRESHOLD = 10.0      # %: essential parameters keep relative σ below this (Pham & Gautier)
 
 
