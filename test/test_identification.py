@@ -1,0 +1,97 @@
+"""Identification closed loop: MuJoCo (an engine nobody here wrote) simulates the robot's MJCF under
+"true" values that differ from the definition's (masses ±20 %, CoMs, inertias) and with actuator
+friction; its encoder positions and commanded efforts, with noise, at 1 kHz, go into bags;
+`identify` must recover the true base parameters within 3σ, predict a validation bag's efforts
+within 2 % (the CAD values: ≥ 20 % off), and its values must make feedforward + PD track better.
+"""
+
+import numpy as np
+import pytest
+from dataclasses import replace
+
+mujoco = pytest.importorskip("mujoco")
+
+EPOCH = 1_700_000_000_000_000_000
+FRICTION = {"coulomb": 0.1, "viscous": 0.5}
+
+
+def _true_model(model, seed=3):
+    rng = np.random.default_rng(seed)
+
+    def body(b):
+        return replace(b, mass=b.mass * rng.choice([0.8, 1.2]), com=np.asarray(b.com) + rng.uniform(-0.01, 0.01, 3),
+                       inertia=np.asarray(b.inertia) * rng.uniform(0.8, 1.2))
+    return model.with_values(platform=body(model.values.platform), links=[body(b) for b in model.values.links])
+
+
+def _logs(tmp, model, true, period, harmonics, iterations, noise=0.01):
+    from pkm_dynamics.identification.excitation import Bounds, optimise_excitation
+    from pkm_dynamics.identification.logs import write_actuator_log
+    from pkm_dynamics.identification.plant import MujocoPlant
+
+    bounds = Bounds((0.05, 0.15), (0.5, 2.0), (5.0, 20.0))
+    ex = optimise_excitation(model, period, harmonics, ("coulomb", "viscous"), bounds, iterations)
+    friction = {a: FRICTION for a in model.actuator_names}
+    plant = MujocoPlant(true, friction)
+    paths = []
+    for k, periods in enumerate((2, 1)):
+        t = np.arange(int(round(periods * period * 1000)) + 1) / 1000.0
+        ref = ex.fourier.states(t)
+        ff = model.inverse_dynamics(*ref).actuator_efforts
+        clean = plant.run(ref, ff, control_model=model)
+        sigma = noise * np.sqrt(np.mean(clean.efforts ** 2, axis=0))
+        run = plant.run(ref, ff, control_model=model, position_noise=1e-6, effort_noise=sigma, rng=k)
+        path = tmp / f"{model.name}_{k}.mcap"
+        write_actuator_log(path, model, EPOCH + np.round(run.t * 1e9).astype(np.int64), run.actuator_positions,
+                           run.efforts)
+        paths.append(path)
+    return ex, plant, friction, paths
+
+
+def closed_loop(tmp, robot, period, harmonics, iterations):
+    from pkm_dynamics import load_model
+    from pkm_dynamics.definition.load import resolve_robot
+    from pkm_dynamics.identification import regression as reg
+    from pkm_dynamics.identification.pipeline import Options, identify
+
+    model = load_model(resolve_robot(robot), parameters=3)
+    true = _true_model(model)
+    ex, plant, friction, (train, valid) = _logs(tmp, model, true, period, harmonics, iterations)
+    result = identify(model, [str(train)], [str(valid)], Options(friction=("coulomb", "viscous")))
+    est = result.estimate
+    truth = dict(true.base_parameters)
+    z = {n: (v - truth[n]) / s for n, v, s in zip(est.names, est.values, est.sigma) if n in truth}
+    ident_val, cad_val = result.residuals[str(valid)]
+    print(f"\nIDENTIFY {model.name}: κ {est.condition:.3g} (excitation {ex.condition:.3g}, random "
+          f"{ex.random_condition:.3g}); max |z| {max(abs(v) for v in z.values()):.2f}; validation rel. RMS "
+          f"identified {100 * ident_val.max():.2f} %, CAD {100 * cad_val.min():.1f} %")
+    assert all(abs(v) <= 3.0 for v in z.values()), z
+    assert ident_val.max() <= 0.02 and cad_val.min() >= 0.20, (ident_val, cad_val)
+    # tracking with feedforward + weak PD: identified vs CAD feedforward on a fresh period
+    t = np.arange(int(round(period * 1000)) + 1) / 1000.0
+    ref = ex.fourier.states(t)
+    stacked = reg.actuator_regressor(model, ref, model.inverse_dynamics(*ref).actuator_velocities,
+                                     ("coulomb", "viscous"))
+    ff_ident = reg.predicted_efforts(stacked, est)
+    ff_cad = stacked.efforts
+    err_ident = plant.run(ref, ff_ident, natural_frequency=5.0, control_model=model).position_error
+    err_cad = plant.run(ref, ff_cad, natural_frequency=5.0, control_model=model).position_error
+    print(f"IDENTIFY {model.name}: tracking error feedforward + PD identified {err_ident:.3g} m, CAD {err_cad:.3g} m")
+    assert err_ident < 0.5 * err_cad
+    return model, result, (train, valid)
+
+
+@pytest.fixture(scope="module")
+def fast_loop(tmp_path_factory):
+    return closed_loop(tmp_path_factory.mktemp("ident"), "test/robots/3PRR.yaml", 4.0, 4, 20)
+
+
+def test_closed_loop_3prr(fast_loop):
+    model, result, _ = fast_loop
+    assert result.estimate.names[:len(model.base_parameters)] == tuple(model.base_parameters)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["3RRR", "6UPS"])
+def test_closed_loop_slow(tmp_path, robot):
+    closed_loop(tmp_path, robot, 5.0, 4, 60)
