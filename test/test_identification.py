@@ -95,3 +95,75 @@ def test_closed_loop_3prr(fast_loop):
 @pytest.mark.parametrize("robot", ["3RRR", "6UPS"])
 def test_closed_loop_slow(tmp_path, robot):
     closed_loop(tmp_path, robot, 5.0, 4, 60)
+
+
+def _cli(*argv):
+    from pkm_dynamics.cli.main import main
+    return main([str(a) for a in argv])
+
+
+def test_identify_cli_writes_a_values_file_the_reader_accepts(fast_loop, tmp_path, capsys):
+    from pkm_dynamics.artifact.values_file import read_values_file
+
+    model, result, (train, valid) = fast_loop
+    out = tmp_path / "identified.yaml"
+    assert _cli("identify", "test/robots/3PRR.yaml", "--bag", train, "--validate", valid, "--friction",
+                "coulomb,viscous", "--out", out) == 0
+    text = capsys.readouterr().out
+    assert "condition number" in text and "validation" in text
+    vf = read_values_file(out, model.definition, list(model.base_parameters))
+    assert vf.parameter_form == 3 and set(vf.parameters) == set(model.base_parameters)
+    assert vf.parameters["mP"] == pytest.approx(result.estimate.as_dict()["mP"])
+    assert set(vf.friction) == set(model.actuator_names)
+
+
+def _bad_logs(tmp, model, train):
+    """Logs that must be refused: NaN, too short, another robot's joints, no JointState topic."""
+    from pkm_dynamics.identification.logs import read_actuator_log, write_actuator_log
+
+    log = read_actuator_log(train, model)
+    q, tau = log.positions.copy(), log.efforts.copy()
+    q[500, 1] = np.nan
+    write_actuator_log(tmp / "nan.mcap", model, log.stamp_ns, q, log.efforts)
+    write_actuator_log(tmp / "short.mcap", model, log.stamp_ns[:300], log.positions[:300], tau[:300])
+    write_actuator_log(tmp / "topic.mcap", model, log.stamp_ns, log.positions, tau, topic="/other")
+    return log
+
+
+@pytest.mark.parametrize("case,expect", [("nan", "NaN"), ("short", "too short"), ("topic", "no position topic"),
+                                         ("robot", "another robot"), ("rank", "rank-deficient")])
+def test_bad_logs_are_one_line_errors(fast_loop, tmp_path, capsys, case, expect):
+    model, _, (train, _) = fast_loop
+    log = _bad_logs(tmp_path, model, train)
+    args = ["--friction", "coulomb,viscous"]
+    path = tmp_path / f"{case}.mcap"
+    robot = "test/robots/3PRR.yaml"
+    if case == "robot":
+        robot = "test/robots/3PUU.yaml"          # 3 actuators too, but other joint names / structure
+        path = train
+    if case == "rank":                           # a still robot: no velocity, nothing but gravity and offsets
+        from pkm_dynamics.identification.logs import write_actuator_log
+        still = np.repeat(log.positions[:1], len(log.positions), axis=0)
+        write_actuator_log(path, model, log.stamp_ns, still, log.efforts)
+        args = ["--friction", "offset"]
+    assert _cli("identify", robot, "--bag", path, *args, "--out", tmp_path / "x.yaml") == 2
+    err = capsys.readouterr().err.strip()
+    assert expect in err and "\n" not in err and "Traceback" not in err, err
+    assert not (tmp_path / "x.yaml").exists()
+
+
+def test_excite_prints_both_condition_numbers_and_writes_a_playable_bag(tmp_path, capsys):
+    from pkm_dynamics.bags.reader import input_states, read_bag
+
+    out = tmp_path / "excite.mcap"
+    assert _cli("excite", "test/robots/3PRR.yaml", "--duration", 2, "--harmonics", 3, "--iterations", 30,
+                "--rate", 200, "--out", out) == 0
+    text = capsys.readouterr().out
+    optimised, random = (float(x) for x in
+                         text.split("regressor ")[1].split(" (a plain random trajectory: ")[:1]
+                         + [text.split("random trajectory: ")[1].split(")")[0]])
+    assert optimised <= random
+    states = input_states(read_bag(out))
+    assert len(states) == 401
+    assert np.allclose(states.position[0], states.position[-1], atol=1e-12)     # periodic, from home at rest
+    assert np.allclose(states.linear_velocity[[0, -1]], 0.0, atol=1e-12)

@@ -224,7 +224,8 @@ def _fail(msg):
 
 # modules with add_commands(subparsers, commands): each registers its subcommands
 _EXTENSIONS = ["pkm_dynamics.cli.bags", "pkm_dynamics.cli.report", "pkm_dynamics.cli.export",
-               "pkm_dynamics.cli.simulate", "pkm_dynamics.cli.viz", "pkm_dynamics.cli.sweep"]
+               "pkm_dynamics.cli.simulate", "pkm_dynamics.cli.viz", "pkm_dynamics.cli.sweep",
+               "pkm_dynamics.cli.identify"]
 _COMMANDS = {"generate": cmd_generate, "info": cmd_info, "eval": cmd_eval, "trajectory": cmd_trajectory}
 
 if __name__ == "__main__":
