@@ -12,7 +12,7 @@ from dataclasses import replace
 mujoco = pytest.importorskip("mujoco")
 
 EPOCH = 1_700_000_000_000_000_000
-FRICTION = {"coulomb": 0.1, "viscous": 0.5}
+FRICTION_SHARE = 0.15      # Coulomb c_i and viscous b_i·RMS(q̇_i) as shares of the actuator's RMS effort
 
 
 def _true_model(model, seed=3):
@@ -31,7 +31,11 @@ def _logs(tmp, model, true, period, harmonics, iterations, noise=0.01):
 
     bounds = Bounds((0.05, 0.15), (0.5, 2.0), (5.0, 20.0))
     ex = optimise_excitation(model, period, harmonics, ("coulomb", "viscous"), bounds, iterations)
-    friction = {a: FRICTION for a in model.actuator_names}
+    probe = model.inverse_dynamics(*ex.fourier.states(np.arange(2000) * period / 2000))
+    rms_tau = np.sqrt(np.mean(np.asarray(probe.actuator_efforts) ** 2, axis=0))
+    rms_qd = np.sqrt(np.mean(np.asarray(probe.actuator_velocities) ** 2, axis=0))
+    friction = {a: {"coulomb": FRICTION_SHARE * f, "viscous": FRICTION_SHARE * f / v}
+                for a, f, v in zip(model.actuator_names, rms_tau, rms_qd)}
     plant = MujocoPlant(true, friction)
     paths = []
     for k, periods in enumerate((2, 1)):
@@ -117,35 +121,34 @@ def test_identify_cli_writes_a_values_file_the_reader_accepts(fast_loop, tmp_pat
     assert set(vf.friction) == set(model.actuator_names)
 
 
-def _bad_logs(tmp, model, train):
-    """Logs that must be refused: NaN, too short, another robot's joints, no JointState topic."""
+@pytest.fixture(scope="module")
+def bad_logs(fast_loop, tmp_path_factory):
+    """Logs that must be refused: NaN, too short, no JointState topic, a still robot (rank)."""
     from pkm_dynamics.identification.logs import read_actuator_log, write_actuator_log
 
+    model, _, (train, _) = fast_loop
+    tmp = tmp_path_factory.mktemp("bad")
     log = read_actuator_log(train, model)
     q, tau = log.positions.copy(), log.efforts.copy()
     q[500, 1] = np.nan
     write_actuator_log(tmp / "nan.mcap", model, log.stamp_ns, q, log.efforts)
     write_actuator_log(tmp / "short.mcap", model, log.stamp_ns[:300], log.positions[:300], tau[:300])
     write_actuator_log(tmp / "topic.mcap", model, log.stamp_ns, log.positions, tau, topic="/other")
-    return log
+    still = np.repeat(log.positions[:1], len(log.positions), axis=0)      # nothing but gravity and offsets
+    write_actuator_log(tmp / "rank.mcap", model, log.stamp_ns, still, log.efforts)
+    return tmp
 
 
 @pytest.mark.parametrize("case,expect", [("nan", "NaN"), ("short", "too short"), ("topic", "no position topic"),
                                          ("robot", "another robot"), ("rank", "rank-deficient")])
-def test_bad_logs_are_one_line_errors(fast_loop, tmp_path, capsys, case, expect):
+def test_bad_logs_are_one_line_errors(fast_loop, bad_logs, tmp_path, capsys, case, expect):
     model, _, (train, _) = fast_loop
-    log = _bad_logs(tmp_path, model, train)
-    args = ["--friction", "coulomb,viscous"]
-    path = tmp_path / f"{case}.mcap"
+    args = ["--friction", "offset" if case == "rank" else "coulomb,viscous"]
+    path = bad_logs / f"{case}.mcap"
     robot = "test/robots/3PRR.yaml"
     if case == "robot":
         robot = "test/robots/3PUU.yaml"          # 3 actuators too, but other joint names / structure
         path = train
-    if case == "rank":                           # a still robot: no velocity, nothing but gravity and offsets
-        from pkm_dynamics.identification.logs import write_actuator_log
-        still = np.repeat(log.positions[:1], len(log.positions), axis=0)
-        write_actuator_log(path, model, log.stamp_ns, still, log.efforts)
-        args = ["--friction", "offset"]
     assert _cli("identify", robot, "--bag", path, *args, "--out", tmp_path / "x.yaml") == 2
     err = capsys.readouterr().err.strip()
     assert expect in err and "\n" not in err and "Traceback" not in err, err

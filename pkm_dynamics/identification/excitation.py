@@ -15,7 +15,7 @@ down uniformly until its samples meet the bounds, so the optimiser (SciPy Nelder
 feasible trajectories.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
@@ -133,10 +133,12 @@ def optimise_excitation(model, period, harmonics, kinds=(), bounds=Bounds(), ite
 
     x0 = rng.normal(size=size)
     random_condition = cost(x0)
-    for _ in range(20):                   # a random start the model accepts
-        if random_condition < INFEASIBLE:
+    for attempt in range(40):             # a random start the model accepts; the bounds are upper bounds,
+        if random_condition < INFEASIBLE:  # so every 10 failures the position bounds are halved
             break
-        x0 = 0.5 * rng.normal(size=size)
+        if attempt % 10 == 9:
+            bounds = replace(bounds, position=tuple(0.5 * b for b in bounds.position))
+        x0 = rng.normal(size=size)
         random_condition = cost(x0)
     opt = minimize(lambda x: np.log10(cost(x)), x0, method="Nelder-Mead",
                    options={"maxfev": int(iterations), "xatol": 1e-4, "fatol": 1e-6, "adaptive": True})

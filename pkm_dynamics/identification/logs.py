@@ -65,7 +65,7 @@ def check_robot(bag, model):
     """Refuse a log whose pkm_dynamics record names another robot or structure."""
     robot, structure = bag.info.get("robot"), bag.info.get("definition_sha256")
     if robot is not None and robot != model.name:
-        raise IdentificationError(f"{bag.path}: a log of robot {excerpt(robot, 40)}, not {model.name}")
+        raise IdentificationError(f"{bag.path}: a log of another robot ({excerpt(robot, 40)}), not {model.name}")
     if structure is not None and structure != model.structure_sha256:
         raise IdentificationError(f"{bag.path}: recorded for another structure of {model.name} (definition sha256 "
                                   f"{excerpt(structure, 16)}…, the model has {model.structure_sha256[:16]}…)")

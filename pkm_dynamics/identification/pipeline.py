@@ -12,6 +12,7 @@ import numpy as np
 
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.identification import regression as reg
+from pkm_dynamics.identification.consistent import consistent_solution
 from pkm_dynamics.identification.logs import POSITION_TOPIC, read_actuator_log
 from pkm_dynamics.identification.signals import (decimation, default_cutoff, filtered_motion, sample_rate,
                                                  trimmed)
@@ -131,7 +132,6 @@ def identify(model, bags, validate=(), options=Options()):
     validation = [log_rows(model, path, options, kinds, cutoff)[0] for path in validate]
     result = Result(model.name, estimate, training, validation, cutoff)
     if options.consistent:
-        from pkm_dynamics.identification.consistent import consistent_solution   # cvxpy: optional (SDP)
         result.consistent = consistent_solution(model, stacked, efforts, estimate)
     for part in training + validation:
         predicted = reg.predicted_efforts(part.stacked, _final(result))

@@ -5,8 +5,10 @@ the efforts stay aligned with the states; the same filter on both is the "parall
 Gautier 1997, which keeps τ = Y p exact on the filtered signals). Velocities and accelerations are
 Savitzky–Golay derivatives (a local cubic fit, zero-phase) of the filtered positions. After the
 filter the signal has no content above the cut-off, so the rows are decimated to a few samples per
-cut-off period (``decimation``): the regression then sees about the same information in far fewer
-rows, and nearly independent ones.
+cut-off period (``decimation``, the Nyquist rate of the filtered signal): the regression then sees
+the same information in far fewer rows, and rows whose noise is nearly uncorrelated, which the σ
+of least squares assumes (denser rows of a low-passed signal share their noise, and σ would come
+out too small).
 """
 
 import math
@@ -18,7 +20,7 @@ from pkm_dynamics.identification.regression import IdentificationError
 
 FILTER_ORDER = 4
 CUTOFF_FRACTION = 0.02       # default cut-off: 2 % of the sample rate (20 Hz at 1 kHz)
-MIN_SAMPLES_PER_CUTOFF = 4   # decimated rows per cut-off period at least (twice Nyquist)
+NYQUIST_ROWS = 2             # decimated rows per cut-off period: the Nyquist rate of the filtered signal
 
 
 def default_cutoff(rate):
@@ -62,13 +64,12 @@ def _window(rate, cutoff, n):
 
 
 def decimation(rate, cutoff, requested=None):
-    """Keep every k-th filtered sample: ``requested``, or the largest k with MIN_SAMPLES_PER_CUTOFF·2
-    samples per cut-off period."""
+    """Keep every k-th filtered sample: ``requested``, or k = rate / (NYQUIST_ROWS · cut-off)."""
     if requested is not None:
         if not (isinstance(requested, int) and requested >= 1):
             raise IdentificationError(f"--decimate must be an integer >= 1, got {requested}")
         return requested
-    return max(1, int(rate / (2 * MIN_SAMPLES_PER_CUTOFF * cutoff)))
+    return max(1, int(rate / (NYQUIST_ROWS * cutoff)))
 
 
 def trimmed(n, rate, cutoff):
