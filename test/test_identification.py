@@ -64,10 +64,10 @@ def closed_loop(tmp, robot, period, harmonics, iterations):
     result = identify(model, [str(train)], [str(valid)], Options(friction=("coulomb", "viscous")))
     est = result.estimate
     truth = dict(true.base_parameters)
-    z = {n: (v - truth[n]) / s for n, v, s in zip(est.names, est.values, est.sigma) if n in truth}
+    z = {n: (v - truth[n]) / s for n, v, s in zip(est.names, est.values, est.sigma) if n in truth and n not in est.silent}
     ident_val, cad_val = result.residuals[str(valid)]
     print(f"\nIDENTIFY {model.name}: κ {est.condition:.3g} (excitation {ex.condition:.3g}, random "
-          f"{ex.random_condition:.3g}); max |z| {max(abs(v) for v in z.values()):.2f}; validation rel. RMS "
+          f"{ex.random_condition:.3g}); max |z| {max(abs(v) for v in z.values()):.2f} ({max(z, key=lambda n: abs(z[n]))}); validation rel. RMS "
           f"identified {100 * ident_val.max():.2f} %, CAD {100 * cad_val.min():.1f} %")
     assert all(abs(v) <= 3.0 for v in z.values()), z
     assert ident_val.max() <= 0.02 and cad_val.min() >= 0.20, (ident_val, cad_val)

@@ -118,7 +118,7 @@ def cmd_identify(args):
     source = {"command": shlex.join(["pkm-dynamics", "identify", str(args.robot)]),
               "bags": [os.path.basename(b) for b in args.bag], "validate": [os.path.basename(b) for b in args.validate],
               "date": datetime.date.today().isoformat()}
-    write_values_file(args.out, model.definition, 3, result.base_parameters(),
+    write_values_file(args.out, model.definition, 3, result.base_parameters(model.base_parameters),
                       friction=result.friction(model.actuator_names) or None, sigma=result.sigma(), source=source)
     print(f"  -> {args.out}")
     if args.plot:

@@ -104,7 +104,8 @@ def excitation_cost(model, fourier, t, kinds, home_condition, bounds):
         stacked = reg.actuator_regressor(model, states, np.asarray(r.actuator_velocities), kinds)
     except PkmDynamicsError:
         return INFEASIBLE, fourier
-    return reg.condition_number(stacked.matrix.reshape(-1, stacked.matrix.shape[-1])), fourier
+    seen = [i for i in range(len(stacked.names)) if i not in reg.silent_columns(stacked.matrix)]
+    return reg.condition_number(stacked.matrix.reshape(-1, stacked.matrix.shape[-1])[:, seen]), fourier
 
 
 @dataclass(frozen=True)

@@ -59,12 +59,14 @@ class Result:
                 out.setdefault(actuator, {})[kind] = value
         return {a: out[a] for a in actuators if a in out}
 
-    def base_parameters(self):
+    def base_parameters(self, cad):
+        """{name: value}; a silent parameter (no effect on the efforts) keeps its ``cad`` value."""
         values = self.consistent or self.estimate.as_dict()
-        return {n: v for n, v in values.items() if "." not in n}
+        return {n: (float(cad[n]) if n in self.estimate.silent else v) for n, v in values.items() if "." not in n}
 
     def sigma(self):
-        return {n: float(s) for n, s in zip(self.estimate.names, self.estimate.sigma) if "." not in n}
+        return {n: float(s) for n, s in zip(self.estimate.names, self.estimate.sigma)
+                if "." not in n and np.isfinite(s)}
 
 
 def friction_kinds(model, requested=()):

@@ -44,6 +44,7 @@ class Estimate:
     actuator_sigma: np.ndarray    # (n,) residual σ_i of each actuator (the noise weights)
     condition: float              # of the weighted, column-scaled regressor
     dropped: tuple = ()           # names set to zero by the essential-parameter elimination
+    silent: tuple = ()            # names whose columns are zero: no effect on any effort (σ inf)
 
     @property
     def relative_sigma(self):
@@ -95,11 +96,21 @@ def masked(stacked, efforts):
     return stacked.matrix * m[..., None], np.asarray(efforts, dtype=float) * m
 
 
+def silent_columns(matrix):
+    """Indices of the columns that are zero on every row (e.g. a planar robot's first moments in the
+    plane when gravity is normal to it: a base parameter of a generic gravity that no motion under
+    this gravity shows). They do not change any effort, so they are left out, not refused."""
+    flat = matrix.reshape(-1, matrix.shape[-1])
+    norms = np.linalg.norm(flat, axis=0)
+    return [i for i, v in enumerate(norms) if v <= 1e-12 * max(norms.max(), 1e-300)]
+
+
 def unidentifiable(matrix, names):
     """Names whose columns the stacked rows cannot tell from the others (empty: full rank)."""
     flat = matrix.reshape(-1, matrix.shape[-1])
-    chosen = set(independent_columns(flat, range(flat.shape[1])))
-    return [n for i, n in enumerate(names) if i not in chosen]
+    silent = set(silent_columns(matrix))
+    chosen = set(independent_columns(flat, [i for i in range(flat.shape[1]) if i not in silent]))
+    return [n for i, n in enumerate(names) if i not in chosen and i not in silent]
 
 
 def condition_number(flat):
@@ -118,7 +129,8 @@ def weighted_least_squares(stacked, efforts, keep=None):
     if missing:
         raise IdentificationError(f"the excitation is rank-deficient: it cannot identify {', '.join(missing)} "
                                   "(a richer trajectory, or drop the friction kinds it does not excite)")
-    keep = list(range(len(names))) if keep is None else list(keep)
+    silent = silent_columns(a_full)
+    keep = [i for i in (range(len(names)) if keep is None else keep) if i not in silent]
     a = a_full[:, :, keep]
     n_samples, n_act, n_par = a.shape
     flat, y = a.reshape(-1, n_par), tau.reshape(-1)
@@ -134,15 +146,17 @@ def weighted_least_squares(stacked, efforts, keep=None):
     cov = var * np.linalg.inv(aw.T @ aw)
     values, sigma = np.zeros(len(names)), np.zeros(len(names))
     values[keep], sigma[keep] = p, np.sqrt(np.maximum(np.diag(cov), 0.0))
-    dropped = tuple(n for i, n in enumerate(names) if i not in keep)
-    return Estimate(tuple(names), values, sigma, act_sigma, condition_number(aw), dropped)
+    sigma[silent] = np.inf
+    dropped = tuple(n for i, n in enumerate(names) if i not in keep and i not in silent)
+    return Estimate(tuple(names), values, sigma, act_sigma, condition_number(aw), dropped,
+                    tuple(names[i] for i in silent))
 
 
 def essential_parameters(stacked, efforts, threshold=ESSENTIAL_THRESHOLD):
     """Backward elimination (Pham & Gautier): drop the parameter of the largest relative σ and refit
     until every remaining one has a relative σ below ``threshold`` %. Friction columns stay."""
-    keep = list(range(len(stacked.names)))
     estimate = weighted_least_squares(stacked, efforts)
+    keep = [i for i, n in enumerate(stacked.names) if n not in estimate.silent]
     friction = {i for i, n in enumerate(stacked.names) if "." in n}
     while True:
         rel = estimate.relative_sigma

@@ -13,6 +13,8 @@ def parameter_table(result, cad):
     lines = [head + (f" {'consistent':>12}" if consistent else "")]
     for name, value, sigma, rel in zip(est.names, est.values, est.sigma, est.relative_sigma):
         note = " (dropped: not essential)" if name in est.dropped else ""
+        if name in est.silent:
+            value, note = cad.get(name, 0.0), " (no effect on the efforts under this gravity: CAD value kept)"
         row = f"{name:<22} {value:12.5g} {sigma:10.3g} {rel:8.2f} {cad.get(name, 0.0):12.5g}"
         lines.append(row + (f" {consistent.get(name, value):12.5g}" if consistent else "") + note)
     return lines
