@@ -19,7 +19,7 @@ OPTIONAL = {
     "dask": ("`sweep --workers N` / `--scheduler` (Dask)", "dask[distributed]"),
     "distributed": ("`sweep --workers N` / `--scheduler` (Dask)", "dask[distributed]"),
     "cvxpy": ("`identify --consistent` (the physically consistent solution, a semidefinite program)",
-              "cvxpy clarabel"),
+              "cvxpy"),
 }
 
 
