@@ -170,3 +170,25 @@ def test_excite_prints_both_condition_numbers_and_writes_a_playable_bag(tmp_path
     assert len(states) == 401
     assert np.allclose(states.position[0], states.position[-1], atol=1e-12)     # periodic, from home at rest
     assert np.allclose(states.linear_velocity[[0, -1]], 0.0, atol=1e-12)
+
+
+def test_essential_and_consistent_solutions(fast_loop):
+    from pkm_dynamics.identification import regression as reg
+    from pkm_dynamics.identification.consistent import consistent_solution
+    from pkm_dynamics.identification.pipeline import stack
+
+    model, result, _ = fast_loop
+    stacked, efforts = stack(result.training)
+    essential = reg.essential_parameters(stacked, efforts, threshold=1.0)
+    kept = [i for i, n in enumerate(essential.names) if n not in essential.dropped + essential.silent]
+    assert essential.dropped and all(essential.values[essential.names.index(n)] == 0 for n in essential.dropped)
+    assert np.all(essential.relative_sigma[kept] <= 1.0)
+    pytest.importorskip("cvxpy")
+    consistent = consistent_solution(model, stacked, efforts, result.estimate)
+    final = reg.Estimate(result.estimate.names, np.array([consistent[n] for n in result.estimate.names]),
+                         result.estimate.sigma, result.estimate.actuator_sigma, result.estimate.condition)
+    def weighted_cost(estimate):
+        r = (efforts - reg.predicted_efforts(stacked, estimate)) * stacked.mask / result.estimate.actuator_sigma
+        return float(np.sum(r ** 2))
+    assert weighted_cost(final) >= weighted_cost(result.estimate) * (1 - 1e-6)   # constrained: no better fit
+    assert reg.relative_rms(efforts, reg.predicted_efforts(stacked, final), stacked.mask).max() <= 0.02
