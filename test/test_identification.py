@@ -184,7 +184,8 @@ def test_essential_and_consistent_solutions(fast_loop):
     assert essential.dropped and all(essential.values[essential.names.index(n)] == 0 for n in essential.dropped)
     assert np.all(essential.relative_sigma[kept] <= 1.0)
     pytest.importorskip("cvxpy")
-    consistent = consistent_solution(model, stacked, efforts, result.estimate)
+    consistent, status = consistent_solution(model, stacked, efforts, result.estimate)
+    assert status.startswith("optimal")
     final = reg.Estimate(result.estimate.names, np.array([consistent[n] for n in result.estimate.names]),
                          result.estimate.sigma, result.estimate.actuator_sigma, result.estimate.condition)
     def weighted_cost(estimate):

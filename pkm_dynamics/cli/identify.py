@@ -113,6 +113,9 @@ def cmd_identify(args):
           f"{result.cutoff:.3g} Hz, condition number {result.estimate.condition:.4g}")
     for line in report.parameter_table(result, dict(model.base_parameters)):
         print("  " + line)
+    if result.consistent:
+        print(f"  physically consistent solution (masses > 0, pseudo-inertias positive definite): "
+              f"{result.consistent_status}; the values file gets it")
     for line in report.residual_lines(result, model.actuator_names):
         print("  " + line)
     source = {"command": shlex.join(["pkm-dynamics", "identify", str(args.robot)]),

@@ -8,6 +8,8 @@ a semidefinite program (CVXPY, solved by Clarabel or SCS). p_base = K p_std is l
 DynPar 2 parameters; K is fitted from the regressors at random states (Y_std = Y_base K).
 """
 
+import warnings
+
 import numpy as np
 
 from pkm_dynamics.core.optional import require
@@ -40,7 +42,7 @@ def _bodies(std_names):
 
 
 def consistent_solution(model, stacked, efforts, estimate):
-    """{name: value} of the consistent base parameters (friction refitted with them)."""
+    """({name: value} of the consistent base parameters (friction refitted with them), the solver status)."""
     cp = require("cvxpy")
     a, tau = reg.masked(stacked, efforts)
     w = (1.0 / estimate.actuator_sigma)[None, :, None]
@@ -64,8 +66,10 @@ def consistent_solution(model, stacked, efforts, estimate):
         constraints += [m >= MARGIN, 0.5 * (pseudo + pseudo.T) >> MARGIN * np.eye(4)]
     problem = cp.Problem(objective, constraints)
     solver = "CLARABEL" if "CLARABEL" in cp.installed_solvers() else "SCS"
-    problem.solve(solver=solver)
+    with warnings.catch_warnings():       # an inaccurate solution is reported by its status instead
+        warnings.simplefilter("ignore", UserWarning)
+        problem.solve(solver=solver)
     if problem.status not in ("optimal", "optimal_inaccurate"):
         raise reg.IdentificationError(f"the physically consistent problem is {problem.status} ({solver})")
     values = np.concatenate([k @ p_std.value, fric.value if n_fric else []])
-    return dict(zip(stacked.names, (float(v) for v in values)))
+    return dict(zip(stacked.names, (float(v) for v in values))), f"{problem.status} ({solver.lower()})"

@@ -48,6 +48,7 @@ class Result:
     validation: list
     cutoff: float
     consistent: dict = None           # name -> value of the physically consistent solution
+    consistent_status: str = ""       # the solver's status of it
     residuals: dict = field(default_factory=dict)      # path -> (identified rel. RMS (n,), CAD rel. RMS (n,))
 
     def friction(self, actuators):
@@ -134,7 +135,7 @@ def identify(model, bags, validate=(), options=Options()):
     validation = [log_rows(model, path, options, kinds, cutoff)[0] for path in validate]
     result = Result(model.name, estimate, training, validation, cutoff)
     if options.consistent:
-        result.consistent = consistent_solution(model, stacked, efforts, estimate)
+        result.consistent, result.consistent_status = consistent_solution(model, stacked, efforts, estimate)
     for part in training + validation:
         predicted = reg.predicted_efforts(part.stacked, _final(result))
         mask = part.stacked.mask

@@ -109,7 +109,10 @@ def unidentifiable(matrix, names):
     """Names whose columns the stacked rows cannot tell from the others (empty: full rank)."""
     flat = matrix.reshape(-1, matrix.shape[-1])
     silent = set(silent_columns(matrix))
-    chosen = set(independent_columns(flat, [i for i in range(flat.shape[1]) if i not in silent]))
+    # R of A = QR has A's singular values on every subset of columns (Q is orthonormal): the greedy
+    # rank test on the small R instead of the tall A
+    r = np.linalg.qr(flat, mode="r")
+    chosen = set(independent_columns(r, [i for i in range(flat.shape[1]) if i not in silent]))
     return [n for i, n in enumerate(names) if i not in chosen and i not in silent]
 
 
