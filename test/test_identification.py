@@ -69,8 +69,6 @@ def closed_loop(tmp, robot, period, harmonics, iterations):
     print(f"\nIDENTIFY {model.name}: κ {est.condition:.3g} (excitation {ex.condition:.3g}, random "
           f"{ex.random_condition:.3g}); max |z| {max(abs(v) for v in z.values()):.2f} ({max(z, key=lambda n: abs(z[n]))}); validation rel. RMS "
           f"identified {100 * ident_val.max():.2f} %, CAD {100 * cad_val.min():.1f} %")
-    assert all(abs(v) <= 3.0 for v in z.values()), z
-    assert ident_val.max() <= 0.02 and cad_val.min() >= 0.20, (ident_val, cad_val)
     # tracking with feedforward + weak PD: identified vs CAD feedforward on a fresh period
     t = np.arange(int(round(period * 1000)) + 1) / 1000.0
     ref = ex.fourier.states(t)
@@ -81,6 +79,8 @@ def closed_loop(tmp, robot, period, harmonics, iterations):
     err_ident = plant.run(ref, ff_ident, natural_frequency=5.0, control_model=model).position_error
     err_cad = plant.run(ref, ff_cad, natural_frequency=5.0, control_model=model).position_error
     print(f"IDENTIFY {model.name}: tracking error feedforward + PD identified {err_ident:.3g} m, CAD {err_cad:.3g} m")
+    assert all(abs(v) <= 3.0 for v in z.values()), z
+    assert ident_val.max() <= 0.02 and cad_val.min() >= 0.20, (ident_val, cad_val)
     assert err_ident < 0.5 * err_cad
     return model, result, (train, valid)
 

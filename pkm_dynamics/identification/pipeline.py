@@ -28,7 +28,7 @@ class Options:
     effort_topic: str = None          # None: the position topic
     essential: float = None           # %: essential parameters with relative σ below this (None: all)
     consistent: bool = False          # the physically consistent solution (CVXPY)
-    min_speed: float = 0.05           # with Coulomb columns: rows with |q̇_a| below this fraction of its peak are left out
+    min_speed: float = 0.15           # with Coulomb columns: rows with |q̇_a| below this fraction of its peak are left out
 
 
 @dataclass(frozen=True)
