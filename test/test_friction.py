@@ -132,3 +132,13 @@ def test_bad_friction_keys_are_definition_errors(leg_text, problem):
     with pytest.raises(DefinitionError) as err:
         load_definition_text(text, "3PRR-friction.yaml")
     assert problem in str(err.value) and "\n" not in str(err.value)
+
+
+def test_identification_adds_the_columns_of_the_kinds_the_definition_gives(models):
+    """`identify` regresses a friction kind that some leg's key gives (non-zero), plus --friction's."""
+    from pkm_dynamics.identification.pipeline import friction_kinds
+
+    plain, with_friction = models["python"]
+    assert friction_kinds(plain) == ()
+    assert friction_kinds(with_friction) == ("coulomb", "viscous", "offset")
+    assert friction_kinds(plain, ("viscous",)) == ("viscous",)

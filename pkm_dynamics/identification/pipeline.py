@@ -71,10 +71,11 @@ class Result:
 
 
 def friction_kinds(model, requested=()):
-    """The friction kinds named by any leg's ``friction`` key, and those ``requested``."""
+    """The friction kinds that some leg's ``friction`` key gives a non-zero value (the definition keeps
+    a kind it does not give as 0), and those ``requested``."""
     named = set(requested)
-    for leg in model.definition.legs:
-        named.update(getattr(leg, "friction", None) or {})
+    if model.friction is not None:      # (n, 3): coulomb, viscous, offset per actuator
+        named.update(kind for j, kind in enumerate(reg.FRICTION_KINDS) if np.any(model.friction[:, j] != 0))
     unknown = sorted(named - set(reg.FRICTION_KINDS))
     if unknown:
         raise reg.IdentificationError(f"--friction: unknown kind {', '.join(unknown)} (one of "
