@@ -17,6 +17,7 @@ import numpy as np
 from pkm_dynamics.artifact.base_parameters import independent_columns
 from pkm_dynamics.artifact.values_file import FRICTION_KINDS as VALUES_FILE_FRICTION_KINDS
 from pkm_dynamics.core.errors import PkmDynamicsError
+from pkm_dynamics.runtime.friction import friction_regressor
 from pkm_dynamics.runtime.regressor import regressor_batch
 
 FRICTION_KINDS = VALUES_FILE_FRICTION_KINDS      # the kinds a values file and a leg's friction key name
@@ -65,19 +66,9 @@ def actuator_regressor(model, states, actuator_velocities, kinds=(), data=None):
     y, names, result = regressor_batch(model, *states, base=True, data=data)
     jac_t = np.swapaxes(np.asarray(result.inverse_jacobian), 1, 2)
     y_a = np.linalg.solve(jac_t, y)                  # J⁻ᵀ Y_b
-    columns = [y_a] + [friction_columns(actuator_velocities, k) for k in kinds]
+    columns = [y_a] + ([friction_regressor(model, actuator_velocities, kinds)[0]] if kinds else [])
     return Stacked(np.concatenate(columns, axis=2), tuple(names) + friction_names(model.actuator_names, kinds),
                    np.asarray(result.actuator_efforts))
-
-
-def friction_columns(actuator_velocities, kind):
-    """(N, n, n): the column of each actuator for one friction kind (diagonal per sample)."""
-    qd = np.asarray(actuator_velocities, dtype=float)
-    value = {"coulomb": np.sign(qd), "viscous": qd, "offset": np.ones_like(qd)}[kind]
-    out = np.zeros(qd.shape + (qd.shape[1],))
-    idx = np.arange(qd.shape[1])
-    out[:, idx, idx] = value
-    return out
 
 
 def moving_rows(actuator_velocities, fraction):
