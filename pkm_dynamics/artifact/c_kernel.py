@@ -40,30 +40,45 @@ GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamic
 _LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
 
 
-def geometry_size(n_legs, n_t):
-    """len(G) (the G_SIZE macro)."""
-    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t
-
-
 def layout_defines(definition):
-    """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types)."""
+    """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types). With
+    actuation redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
     rows = [i for i, c in enumerate("xyz") if c in definition.platform_dof]
     other = [i for i in range(3) if i not in rows] or [-1]
     twist = [9 + i for i in rows] + [12 + i for i, c in enumerate(("rx", "ry", "rz")) if c in definition.platform_dof]
+    red = definition.redundant
+    legs, joints = zip(*definition.actuators)
     return "\n".join([
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
-        "#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)",
+        *([f"#define NA {len(joints)}", "#define NOUT (3 * NA + DOF + 3 * NLEGS * NT + NA * DOF)"] if red else
+          ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}",
         "#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 6 * NT)", "#define G_LIMITS (G_UPAIR + NT)",
         "#define G_HOME (G_LIMITS + 2 * NT)", "#define G_BRANCH (G_HOME + NLEGS * NT)",
-        "#define G_TRIG (G_BRANCH + NLEGS)", "#define G_SIZE (G_TRIG + 4 * NT)",
+        "#define G_TRIG (G_BRANCH + NLEGS)",
+        *(["#define G_WEIGHTS (G_TRIG + 4 * NT)", "#define G_SIZE (G_WEIGHTS + NA)"] if red else
+          ["#define G_SIZE (G_TRIG + 4 * NT)"]),
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
         f"static const int JTYPE[{n_t}] = {{{', '.join('1' if j.type == 'P' else '0' for j in definition.chain[:n_t])}}};",
-        f"static const int ACTIVE[{n_legs}] = {{{', '.join(str(leg.active_joint - 1) for leg in definition.legs)}}};",
+        f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
+        *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def geometry_size(n_legs, n_t, n_weights=0):
+    """len(G) (the G_SIZE macro); ``n_weights``: NA for a redundant model (G_WEIGHTS), else 0."""
+    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t + n_weights
+
+
+def evaluator_text(definition):
+    """The kernel text of a model's C file: the kernel, and for actuation redundancy the kernel with
+    its square pkm_core_evaluate renamed, followed by :data:`REDUNDANT`'s."""
+    if not definition.redundant:
+        return KERNEL
+    return "#define pkm_core_evaluate pkm_core_evaluate_square\n" + KERNEL + "#undef pkm_core_evaluate\n" + REDUNDANT
 
 
 def generated_functions(c_text):
@@ -104,3 +119,5 @@ def pasted_text(name):
 # pkm_evaluate_packed, pkm_evaluate_batch, pkm_home, pkm_layout: what native.py binds)
 KERNEL = pasted_text("pkm_kernel.c")
 ARTIFACT_ABI = pasted_text("pkm_abi.c")
+# the evaluate of a model with actuation redundancy (after the kernel: evaluator_text)
+REDUNDANT = pasted_text("pkm_redundant.c").split("#undef pkm_core_evaluate\n", 1)[1]

@@ -282,7 +282,8 @@ _FIELDS = {
     "platform_dof": lambda v: _str_list(v, r"x|y|z|rx|ry|rz"),
     "n_legs": lambda v: _is_int(v, 1, 100),
     "n_leg_joints": lambda v: _is_int(v, 1, 100),
-    "active_joints": lambda v: isinstance(v, list) and all(_is_int(x, 1, 100) for x in v),
+    "active_joints": lambda v: isinstance(v, list) and all(
+        _is_int(x, 1, 100) or (isinstance(x, list) and x and all(_is_int(y, 1, 100) for y in x)) for x in v),
     "actuator_names": lambda v: _str_list(v),
     "actuator_types": lambda v: _str_list(v, r"R|P"),
     "parameters": lambda v: _str_list(v, r"[A-Za-z0-9_]+") and len(set(v)) == len(v),
@@ -308,10 +309,10 @@ def _check_fields(path, info, regen):
     bad = [k for k, ok in _FIELDS.items() if not ok(info[k])]
     if bad:
         raise _fail(path, f"{MODEL_FILE} field(s) {', '.join(bad[:8])} malformed (wrong type or value)", regen)
-    n = info["n_legs"]
-    if any(len(info[k]) != n for k in ("active_joints", "actuator_names", "actuator_types")):
-        raise _fail(path, f"{MODEL_FILE}: active_joints, actuator_names and actuator_types need one entry per "
-                          f"leg ({n})", regen)
+    n, n_a = info["n_legs"], sum(len(x) if isinstance(x, list) else 1 for x in info["active_joints"])
+    if len(info["active_joints"]) != n or any(len(info[k]) != n_a for k in ("actuator_names", "actuator_types")):
+        raise _fail(path, f"{MODEL_FILE}: active_joints needs one entry per leg ({n}), actuator_names and "
+                          "actuator_types one per active joint", regen)
     if len(info["platform_dof"]) != info["dof"]:
         raise _fail(path, f"{MODEL_FILE}: platform_dof does not have dof ({info['dof']}) entries", regen)
     if info["parameter_form"] == 3 and info["base_parameters"] is None:
@@ -329,9 +330,7 @@ def _check_against_definition(path, info, definition, regen):
         "platform_dof": list(definition.platform_dof),
         "n_legs": len(definition.legs),
         "n_leg_joints": definition.n_leg_joints,
-        "active_joints": [leg.active_joint for leg in definition.legs],
-        "actuator_types": [definition.chain[leg.active_joint - 1].type for leg in definition.legs],
-    }
+    } | actuation_fields(definition)
     wrong = [k for k, v in expected.items() if info[k] != v]
     if wrong:
         raise _fail(path, f"{MODEL_FILE} field(s) {', '.join(wrong)} do not match the definition", regen)
@@ -345,6 +344,12 @@ def _check_against_definition(path, info, definition, regen):
                 or base.get("geometry_sha256") != geometry_sha256(definition)):
             raise _fail(path, "the generated base-parameter regrouping was made for a definition that writes the "
                               "geometry in other expressions of the constants", regen)
+
+
+def actuation_fields(definition):
+    """The manifest's actuation: per leg its active joint (a list for several), per actuator its type."""
+    return {"active_joints": [leg.structure()["active_joint"] for leg in definition.legs],
+            "actuator_types": [definition.chain[j].type for _, j in definition.actuators]}
 
 
 def load_verified_library(folder, lib_info):

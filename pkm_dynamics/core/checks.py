@@ -13,6 +13,9 @@ boundary, the exporters' constants), so a threshold or a message changes in one 
   x y z rx ry rz (:data:`TWIST_AXES`), which of them are free (:func:`free_axes`,
   :func:`free_masks`, :func:`free_rows`), and a coordinate that is not free stays at home, its
   velocity and acceleration at 0, within :data:`DOF_TOLERANCE` (:func:`dof_violation`).
+- The actuation rule: at least as many actuators as DOF; more is actuation redundancy
+  (:func:`actuation_problem`), whose efforts need J_s^qa of full column rank
+  (:func:`condition_1norm` of J_s^qa and its pseudo-inverse).
 """
 
 import functools
@@ -122,6 +125,18 @@ def first_non_finite(a):
 
 
 # ---- DOF rules and axes ------------------------------------------------------------------------
+def actuation_problem(platform_dof, n_legs, n_actuators):
+    """None, or why ``n_actuators`` in ``n_legs`` legs cannot drive a platform of ``platform_dof``:
+    it needs at least one actuator per DOF; more actuators than DOF is actuation redundancy."""
+    n = len(platform_dof)
+    if n_actuators >= n:
+        return None
+    head = f"the platform has {n} DOF ({', '.join(platform_dof)}), so it needs"
+    if n_actuators == n_legs:
+        return f"{head} {n} actuated legs, got {n_legs}"
+    return f"{head} at least {n} actuators, got {n_actuators} in {n_legs} legs"
+
+
 def free_axes(platform_dof):
     """(free translational axes, free rotational axes) as 0-based indices into x y z / rx ry rz;
     an unknown entry is a ValueError."""

@@ -20,6 +20,7 @@ import stat
 import numpy as np
 import yaml
 
+from pkm_dynamics.core.checks import actuation_problem
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 from pkm_dynamics.definition import expressions
@@ -358,12 +359,10 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
     if not isinstance(raw_legs, list):
         r.err("legs", f"expected a list of legs, got {_kind(raw_legs)}")
         raw_legs = None
-    if dof_t and raw_legs is not None and len(raw_legs) != len(dof_t):
-        r.err("legs", f"the platform has {len(dof_t)} DOF ({', '.join(dof_t)}), so it needs {len(dof_t)} "
-              f"actuated legs, got {len(raw_legs)}")
     for i, leg in enumerate(raw_legs or []):
         p = f"legs[{i}]"
-        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"), ("actuator_name", "coupling_euler")):
+        if not r.keys(leg, p, ("base", "coupling", "active_joint", "ik_seed"),
+                      ("actuator_name", "coupling_euler", "actuator_weights")):
             legs.append(Leg(zero3, zero3, zero3, 1, (), f"leg{i + 1}"))
             continue
         bp = be = zero3
@@ -371,10 +370,7 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
             bp = r.vector(leg["base"].get("position", [0, 0, 0]), f"{p}.base.position")
             be = r.vector(leg["base"].get("euler", [0, 0, 0]), f"{p}.base.euler")
         coupling = r.vector(leg["coupling"], f"{p}.coupling") if "coupling" in leg else zero3
-        aj = r.integer(leg["active_joint"], f"{p}.active_joint") if "active_joint" in leg else None
-        if aj is not None and cj is not None and not 1 <= aj < cj:
-            r.err(f"{p}.active_joint", f"the actuated joint must be a leg joint before the coupling joint "
-                  f"{cj} (1 .. {cj - 1}), got {aj}")
+        actives = _read_active_joints(r, leg, p, cj)
         frame = r.vector(leg["coupling_euler"], f"{p}.coupling_euler") if "coupling_euler" in leg else None
         seed = leg.get("ik_seed", [])
         if not isinstance(seed, list) or not all(_is_number(s) for s in seed):
@@ -384,24 +380,78 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
             also = f" or all {n_rows} chain joints" if frame else ""
             r.err(f"{p}.ik_seed", f"expected coupling_joint-1 = {cj - 1} numbers (joints 1 .. {cj - 1}){also}, "
                   f"got {len(seed)}")
-        aname = leg.get("actuator_name", f"leg{i + 1}_q{aj}" if aj is not None else f"leg{i + 1}")
-        if not isinstance(aname, str) or not _IDENT.match(aname):
-            r.err(f"{p}.actuator_name", f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(aname)}")
-            aname = f"leg{i + 1}"
-        legs.append(Leg(bp, be, coupling, aj or 1, tuple(float(s) for s in seed), aname, frame))
+        names = _read_actuator_names(r, leg, p, i, actives)
+        weights = _read_actuator_weights(r, leg, p, len(actives))
+        legs.append(Leg(bp, be, coupling, actives[0], tuple(float(s) for s in seed), names[0], frame,
+                        actives, names, weights))
     with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
     if with_frame and len(with_frame) != len(legs):
         k = next(i for i in range(len(legs)) if i not in with_frame)
         r.err(f"legs[{k}].coupling_euler", f"missing: coupling_euler is given on every leg or on none "
               f"(legs[{with_frame[0]}] has it)")
+    problem = actuation_problem(dof_t, len(raw_legs or []), sum(len(leg.active_joints) for leg in legs))
+    if dof_t and raw_legs is not None and problem:
+        r.err("legs", problem)
     first = {}
     for i, leg in enumerate(legs):
-        if leg.actuator_name in first:
-            r.err(f"legs[{i}].actuator_name", f"duplicate actuator name (already used by "
-                  f"legs[{first[leg.actuator_name]}])")
-        first.setdefault(leg.actuator_name, i)
+        for name in leg.actuator_names:
+            if name in first:
+                r.err(f"legs[{i}].actuator_name", f"duplicate actuator name (already used by legs[{first[name]}])")
+            first.setdefault(name, i)
 
     return legs
+
+
+def _read_active_joints(r, leg, p, cj):
+    """The leg's actuated joints (1-based): ``active_joint`` as one integer or a list of distinct
+    integers (actuation redundancy), each a leg joint before the coupling joint."""
+    if "active_joint" not in leg:
+        return (1,)
+    raw = leg["active_joint"]
+    many = isinstance(raw, list)
+    if many and not raw:
+        r.err(f"{p}.active_joint", "expected an integer or a non-empty list of integers, got an empty list")
+        return (1,)
+    actives = [r.integer(v, f"{p}.active_joint" + (f"[{k}]" if many else "")) for k, v in
+               enumerate(raw if many else [raw])]
+    if len(set(actives)) != len(actives):
+        r.err(f"{p}.active_joint", "each joint is actuated at most once (the list repeats a joint)")
+    for k, aj in enumerate(actives):
+        if aj is not None and cj is not None and not 1 <= aj < cj:
+            r.err(f"{p}.active_joint" + (f"[{k}]" if many else ""), f"the actuated joint must be a leg joint "
+                  f"before the coupling joint {cj} (1 .. {cj - 1}), got {aj}")
+    return tuple(aj or 1 for aj in actives)
+
+
+def _read_actuator_names(r, leg, p, i, actives):
+    """One name per active joint: ``actuator_name`` (a name, or a list when the leg has several
+    active joints), default leg<i>_q<j>."""
+    default = tuple(f"leg{i + 1}_q{aj}" for aj in actives)
+    raw = leg.get("actuator_name", list(default) if len(actives) > 1 else default[0])
+    names = raw if isinstance(raw, list) and len(actives) > 1 else [raw]
+    if len(names) != len(actives):
+        r.err(f"{p}.actuator_name", f"expected {len(actives)} names, one per active joint, got {_kind(raw)}")
+        return default
+    for k, name in enumerate(names):
+        if not isinstance(name, str) or not _IDENT.match(name):
+            r.err(f"{p}.actuator_name" + (f"[{k}]" if len(actives) > 1 else ""),
+                  f"expected a name [A-Za-z_][A-Za-z0-9_]*, got {_kind(name)}")
+            return default
+    return tuple(names)
+
+
+def _read_actuator_weights(r, leg, p, n_active):
+    """``actuator_weights``: one positive number for every actuator of the leg, or a list with one per
+    active joint (the weights W of the minimum of τ_aᵀ W τ_a, docs/robot-definition.md); None if absent."""
+    if "actuator_weights" not in leg:
+        return None
+    raw = leg["actuator_weights"]
+    weights = raw if isinstance(raw, list) else [raw] * n_active
+    if len(weights) != n_active or not all(_is_number(w) and w > 0 for w in weights):
+        r.err(f"{p}.actuator_weights", f"expected a positive number or a list of {n_active} positive numbers "
+              f"(one per active joint), got {_kind(raw)}")
+        return None
+    return tuple(float(w) for w in weights)
 
 
 def _full_frame(data):

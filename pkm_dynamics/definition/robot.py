@@ -48,10 +48,24 @@ class Leg:
     base_position: tuple       # 3 Expr, frame A_i origin in frame 0
     base_euler: tuple          # 3 Expr, robot's Euler convention
     coupling: tuple            # 3 Expr, B_i in frame P
-    active_joint: int          # 1-based
+    active_joint: int          # 1-based; the first of active_joints when the leg has several
     ik_seed: tuple             # floats, joints 1 .. coupling_joint-1 (full frame: or all chain joints)
-    actuator_name: str
+    actuator_name: str         # the name of active_joint's actuator
     coupling_euler: tuple = None   # 3 Expr: last chain frame in frame P (full-frame legs), or None
+    active_joints: tuple = None    # every actuated joint of the leg, 1-based (None: (active_joint,))
+    actuator_names: tuple = None   # one name per active joint (None: (actuator_name,))
+    actuator_weights: tuple = None  # optional positive weight per active joint (W of τ_aᵀ W τ_a), floats
+
+    def __post_init__(self):
+        if self.active_joints is None:
+            object.__setattr__(self, "active_joints", (self.active_joint,))     # frozen: set once, here
+        if self.actuator_names is None:
+            object.__setattr__(self, "actuator_names", (self.actuator_name,))
+
+    def structure(self):
+        """The leg's actuation as the structure hash holds it: a plain number for one active joint."""
+        aj = self.active_joints
+        return {"active_joint": aj[0] if len(aj) == 1 else list(aj)}
 
 
 @dataclass(frozen=True)
@@ -155,7 +169,29 @@ class RobotDefinition:
 
     @property
     def actuator_names(self):
-        return [leg.actuator_name for leg in self.legs]
+        """One name per actuator, in leg order, and within a leg in the order of its active joints."""
+        return [name for leg in self.legs for name in leg.actuator_names]
+
+    @property
+    def actuators(self):
+        """(leg index 0-based, joint index 0-based) of every actuator, in :attr:`actuator_names` order."""
+        return [(i, j - 1) for i, leg in enumerate(self.legs) for j in leg.active_joints]
+
+    @property
+    def n_actuators(self):
+        return sum(len(leg.active_joints) for leg in self.legs)
+
+    @property
+    def redundant(self):
+        """True when more joints are actuated than the platform has DOF (actuation redundancy)."""
+        return self.n_actuators > self.dof
+
+    @property
+    def actuator_weights(self):
+        """W of the weighted minimum-norm efforts (one positive number per actuator; 1 where the
+        definition gives none)."""
+        return [w for leg in self.legs
+                for w in (leg.actuator_weights or (1.0,) * len(leg.active_joints))]
 
     def chain_value_entries(self):
         """(row index 0-based, key) of the MDH entries that are expressions of constants."""
@@ -172,7 +208,7 @@ class RobotDefinition:
             "platform_dof": list(self.platform_dof),
             "chain": rows,
             "coupling_joint": self.coupling_joint,
-            "legs": [{"active_joint": leg.active_joint} for leg in self.legs],
+            "legs": [leg.structure() for leg in self.legs],
         } | ({"coupling_frame": "fixed to the platform"} if self.full_frame else {})
 
     def structure_sha256(self):

@@ -28,7 +28,7 @@ from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_
                                                    grouping_texts, independent_columns, regrouping,
                                                    sample_count, symbolic_groupings)
 from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE,
-                                          PROVENANCE_FILE, ArtifactError, artifact_dir,
+                                          PROVENANCE_FILE, ArtifactError, actuation_fields, artifact_dir,
                                           exec_verified, geometry_sha256, manifest_text,
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.core.errors import PkmDynamicsError
@@ -73,6 +73,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
                                             dependent=base["dependent"] if base else ())
     source += base_source
     target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
+    actuation = actuation_fields(definition)
     info = {
         "artifact_format": ARTIFACT_FORMAT,
         "robot": definition.name,
@@ -86,9 +87,9 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         "platform_dof": list(definition.platform_dof),
         "n_legs": len(definition.legs),
         "n_leg_joints": definition.n_leg_joints,
-        "active_joints": [leg.active_joint for leg in definition.legs],
+        "active_joints": actuation["active_joints"],
         "actuator_names": definition.actuator_names,
-        "actuator_types": [definition.chain[leg.active_joint - 1].type for leg in definition.legs],
+        "actuator_types": actuation["actuator_types"],
         "parameters": names,
         "parameter_form": parameters,
         "regressor_parameters": regressor_names(definition),
@@ -302,7 +303,7 @@ class _SourceBuilder:
         sig_leg, c_sig_leg = self.signatures[:2]
         link_params = [self.shared[nm] for nm in self.reg_names[:self.n_link_params]]
         leg_variants = [None] if self.numbers is None else list(range(len(definition.legs)))
-        actives = sorted({lg.active_joint for lg in definition.legs})
+        actives = sorted({a for lg in definition.legs for a in lg.active_joints})
         self.emit("leg_ik", "sin, cos, sqrt, q, P", codegen.Block("k"), list(leg.coupling_point) + list(leg.jacobian),
                   c_signature=C_SIG_IK)
         for v in leg_variants:
@@ -316,7 +317,7 @@ class _SourceBuilder:
             self.emit(f"_leg_wrench{sfx}", sig_leg, b, wrench + qd + qdd, leg_index=v,
                       c_signature=c_sig_leg.format(f"_leg_wrench{sfx}"))
             for a in actives:
-                if v is not None and definition.legs[v].active_joint != a:
+                if v is not None and a not in definition.legs[v].active_joints:
                     continue
                 b = codegen.Block("t")
                 self.emit(f"_leg_jrow_a{a}{sfx}", sig_leg, b,
@@ -350,14 +351,16 @@ class _SourceBuilder:
                   c_signature=c_sig_top.format("platform_wrench"))
 
     def inverse_jacobian(self):
-        """J_s^{qa}: the active rows of every leg (eq. 3.45/3.46)."""
+        """J_s^{qa}: the active rows of every leg (eq. 3.45/3.46), one per actuator (n_a x n: tall for
+        actuation redundancy; the names of a leg's first actuator are those of one actuator per leg)."""
         sig_top, c_sig_top = self.signatures[2:]
         b = codegen.Block("p")
         calls, rows_out = [], []
         for i, lg in enumerate(self.definition.legs):
-            outs = [f"j{i}_{k}" for k in range(self.n)]
-            calls.append(self.call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=self.inverse_input))
-            rows_out += [sp.Symbol(x) for x in outs]
+            for k, a in enumerate(lg.active_joints):
+                outs = [f"j{i}_{c}" if k == 0 else f"j{i}a{a}_{c}" for c in range(self.n)]
+                calls.append(self.call(f"_leg_jrow_a{a}", i, outs, inverse=self.inverse_input))
+                rows_out += [sp.Symbol(x) for x in outs]
         self.emit("inverse_jacobian", sig_top, b, rows_out, calls, c_signature=c_sig_top.format("inverse_jacobian"))
 
     def dynamics_terms(self):
@@ -435,7 +438,7 @@ def _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, k_in
     emit(f"_leg_wrench{sfx}", SIG_LEG_B, b, wrench + qd + qdd, leg_index=v,
          c_signature=C_SIG_LEG_B.format(f"_leg_wrench{sfx}"))
     for a in actives:
-        if v is not None and definition.legs[v].active_joint != a:
+        if v is not None and a not in definition.legs[v].active_joints:
             continue
         b = codegen.Block("t")
         emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG_B, b, full_frame.leg_jacobian_row_block(b, st, frame, lp, k_inv, a),

@@ -8,6 +8,12 @@ Universität Hannover, eq. 3.48–3.54):
     q̇_a = J_s^qa ṡ                       actuator velocities (J_s^qa: the inverse Jacobian)
     τ_a = J_s^qa⁻ᵀ τ_s                   actuator efforts, refused when κ₁(J_s^qa) > max_condition
 
+With actuation redundancy (n_a actuators > n DOF, ``model.redundant``) J_s^qa is n_a x n and τ_a is
+the solution of J_s^qaᵀ τ_a = τ_s closest to a preload p in the norm of the actuator weights W
+(Moore–Penrose for W = I, p = 0; Job 2018, §5.5.2; :func:`solve_efforts`):
+
+    τ_a = p + W⁻¹ J (Jᵀ W⁻¹ J)⁻¹ (τ_s − Jᵀ p),    J = J_s^qa of full column rank (κ₁(J) ‖J⁺‖₁ guard)
+
 One pipeline, two implementations that apply the same checks in the same order and write the same
 flat layout (:func:`out_layout`): the model's C evaluator (``pkm_evaluate``, one state or a batch)
 and its NumPy fallback :func:`evaluate_numpy` (one state is a batch of one evaluated on Python
@@ -25,15 +31,15 @@ from pkm_dynamics.core.checks import DOF_TOLERANCE, condition_1norm, first_non_f
 from pkm_dynamics.core.errors import SingularityError, StateError
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
-from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, check_dof, input_ndim, rotation_rows,
-                                        rotations, state_floats)
+from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, brief, check_dof, input_ndim,
+                                        rotation_rows, rotations, state_floats)
 
 BATCH_SHAPES = "inputs must all be single states ((3,), (4,)) or all batches of the same length N"
 
 
 @dataclass
 class InverseDynamicsResult:
-    actuator_efforts: np.ndarray       # (n,) or (N, n): τ_a, N·m / N
+    actuator_efforts: np.ndarray       # (n_a,) or (N, n_a): τ_a, N·m / N (n_a = n unless redundant)
     platform_wrench: np.ndarray        # (dof,) τ_s, free rows of [F; M about P] in frame 0
     leg_joint_positions: np.ndarray    # (n_legs, n_leg_joints) or (N, ...)
     leg_joint_velocities: np.ndarray
@@ -41,7 +47,8 @@ class InverseDynamicsResult:
     actuator_positions: np.ndarray
     actuator_velocities: np.ndarray
     actuator_accelerations: np.ndarray
-    inverse_jacobian: np.ndarray       # J_s^qa (n, n): q̇_a = J ṡ
+    inverse_jacobian: np.ndarray       # J_s^qa (n_a, n): q̇_a = J ṡ
+    redundant: bool = False            # more actuators than DOF: τ_a is the (weighted) minimum-norm solution
 
 
 @dataclass(frozen=True)
@@ -56,7 +63,8 @@ class PreparedBatch:
 
 
 def inverse_dynamics(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),
-                     linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), data=None):
+                     linear_acceleration=(0, 0, 0), angular_acceleration=(0, 0, 0), data=None, weights=None,
+                     preload=None):
     """Inverse dynamics of one state or a batch: τ_a = J_s^qa⁻ᵀ τ_s, τ_s = M ṡ' + c + g.
 
     Arguments (SI, frame 0 = base):
@@ -69,6 +77,8 @@ def inverse_dynamics(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0)
         angular_acceleration: (3,) rad/s², dω/dt in frame 0.
         data: the Data to use (warm start, buffers); None = the calling thread's default Data
             of this model (:func:`~pkm_dynamics.runtime.data.default_data`).
+        weights: (n_a,) positive actuator weights W, instead of ``model.actuator_weights``.
+        preload: (n_a,) N·m/N, a null-space preload p: τ_a is the solution closest to p (τ_s unchanged).
     Components that are not in ``platform_dof`` must be 0 (or home) within DOF_TOLERANCE.
 
     Returns an :class:`InverseDynamicsResult`: actuator_efforts τ_a (n,) N·m/N in leg order;
@@ -83,17 +93,19 @@ def inverse_dynamics(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0)
     max_condition). On any error ``data`` keeps its last good solution.
     """
     data = default_data(model) if data is None else data
+    actuation = actuation_override(model, weights, preload)
     raw = (position, quaternion_xyzw, linear_velocity, angular_velocity, linear_acceleration, angular_acceleration)
     if input_ndim(position) == 1:
-        return result_single(model, evaluate_one(model, data, state_floats(raw)).copy())
+        flat = evaluate_one(model, data, state_floats(raw)).copy()
+        return result_single(model, resolve_efforts(model, flat, actuation, True) if actuation else flat)
     arrays = batch_arrays(raw, BATCH_SHAPES)
     rot = rotations(arrays[1])
     check_dof(model, arrays[0], rot, arrays[2:])
-    return evaluate_batch(model, data, arrays[0], rot, arrays[2:])
+    return evaluate_batch(model, data, arrays[0], rot, arrays[2:], actuation)
 
 
 def inverse_dynamics_into(model, data, out, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                          linear_acceleration, angular_acceleration):
+                          linear_acceleration, angular_acceleration, actuation=None):
     """Stream entry point: one state into the preallocated ``out``; returns ``out``.
 
     Same arguments, validation, equations and exceptions as :func:`inverse_dynamics` for one
@@ -108,13 +120,16 @@ def inverse_dynamics_into(model, data, out, position, quaternion_xyzw, linear_ve
     ``data`` is required (one per thread). No result object is built; with the C backend the
     only per-call allocations are the validated input list and the rotation rows (the C call
     writes into the Data's buffers, which are copied into ``out``). On an error ``out`` and the
-    warm start are unchanged.
+    warm start are unchanged. ``actuation``: None (the model's weights, no preload) or the
+    (weights, preload) of :func:`actuation_override`, checked once by the caller (the stream's node
+    parameter ``actuator_preload``).
     """
     if not (isinstance(out, np.ndarray) and out.dtype == np.float64 and out.shape == (model.out_size,)):
         raise StateError(f"out: expected a float64 NumPy array of shape ({model.out_size},), got "
                          f"{type(out).__name__} {getattr(out, 'shape', '')}")
-    out[:] = evaluate_one(model, data, state_floats((position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                                     linear_acceleration, angular_acceleration)))
+    flat = evaluate_one(model, data, state_floats((position, quaternion_xyzw, linear_velocity, angular_velocity,
+                                                    linear_acceleration, angular_acceleration)))
+    out[:] = flat if actuation is None else resolve_efforts(model, flat.copy(), actuation, True)
     return out
 
 
@@ -176,16 +191,49 @@ def evaluate_one(model, data, vals):
     return data.out
 
 
-def evaluate_batch(model, data, pos, rot, motion):
+def evaluate_batch(model, data, pos, rot, motion, actuation=None):
     """N checked states (pos (N, 3), rot (N, 3, 3), motion 4 x (N, 3)) -> an InverseDynamicsResult
-    with a leading axis N; each state warm-started from the previous one, the first from ``data``."""
+    with a leading axis N; each state warm-started from the previous one, the first from ``data``.
+    ``actuation``: (weights, preload) of :func:`actuation_override`, or None for the model's."""
     x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
     if model._native is not None:
         flat, q_last = model._native.evaluate_batch(x, pos, data.q)
     else:
         flat, q_last = evaluate_numpy(model, data._q, pos, rot, x, one_state=False)
     data.q = q_last
-    return result_batch(model, flat)
+    return result_batch(model, resolve_efforts(model, flat, actuation, False) if actuation else flat)
+
+
+def actuation_override(model, weights, preload):
+    """None (the model's own weights, no preload), or the checked (weights (n_a,), preload (n_a,) or
+    None) of a call; a StateError names a wrong length, a non-finite or a non-positive weight."""
+    if weights is None and preload is None:
+        return None
+    n_a = model.n_actuators
+    w = model.actuator_weights if weights is None else _actuation_vector(weights, n_a, "weights")
+    if not np.all(w > 0):
+        raise StateError(f"weights: expected {n_a} positive numbers (one per actuator), got a non-positive one")
+    return w, None if preload is None else _actuation_vector(preload, n_a, "preload")
+
+
+def _actuation_vector(v, n_a, name):
+    try:
+        a = np.array(v, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.shape != (n_a,) or not np.all(np.isfinite(a)):
+        raise StateError(f"{name}: expected {n_a} finite numbers (one per actuator), got {brief(v)}")
+    return a
+
+
+def resolve_efforts(model, flat, actuation, one_state):
+    """``flat`` (one row or (N, out_size)) with τ_a solved again from its τ_s and J_s^qa for the
+    call's (weights, preload): what the evaluators compute for the model's weights and no preload."""
+    lay, n = model.out_layout, model.dof
+    jac = flat[..., lay["inverse_jacobian"]].reshape(flat.shape[:-1] + (model.n_actuators, n))
+    flat[..., lay["actuator_efforts"]] = solve_efforts(jac, flat[..., lay["platform_wrench"]][..., :n],
+                                                       model.max_condition, one_state, *actuation)
+    return flat
 
 
 def evaluate_numpy(model, q_start, pos, rot, x, one_state):
@@ -212,7 +260,8 @@ def evaluate_numpy(model, q_start, pos, rot, x, one_state):
     q_legs, b_inv = [q for q, _, _ in legs], [bi for _, _, bi in legs]
     pw, jinv = _generated_terms(model, lib, cols, q_legs, b_inv, m)
     with np.errstate(all="ignore"):
-        efforts = solve_efforts(jinv, pw[..., :model.dof], model.max_condition, one_state)
+        efforts = solve_efforts(jinv, pw[..., :model.dof], model.max_condition, one_state,
+                                model.actuator_weights if model.redundant else None)
         for s, q in zip(solvers, q_legs):
             s.check_limits(q) if one_state else s.check_limits_batch(q)
         q_flat = _rows([v for q in q_legs for v in q[:model._n_t]], m)     # full-frame legs: all chain joints in q
@@ -236,7 +285,7 @@ def _generated_terms(model, lib, cols, q_legs, b_inv, m):
             jinv = _rows(f.inverse_jacobian(lib.sin, lib.cos, lib.sqrt, cols, q_legs, b_inv, params), m)
     except (OverflowError, ZeroDivisionError, ValueError):      # Python floats raise where NumPy gives inf/NaN
         raise StateError(native.NON_FINITE) from None
-    return pw, jinv.reshape(jinv.shape[:-1] + (n, n))
+    return pw, jinv.reshape(jinv.shape[:-1] + (model.n_actuators, n))
 
 
 def _rows(values, m):
@@ -247,28 +296,57 @@ def _rows(values, m):
     return np.stack([np.broadcast_to(np.asarray(v, float), (m,)) for v in values], axis=1)
 
 
-def solve_efforts(jinv, tau_s, max_condition, one_state=False):
+def solve_efforts(jinv, tau_s, max_condition, one_state=False, weights=None, preload=None):
     """τ_a = J⁻ᵀ τ_s for J_s^qa ``jinv`` (..., n, n) and τ_s (..., n), refusing a singular J_s^qa
-    (κ₁ = ‖J‖₁‖J⁻¹‖₁ above ``max_condition``; the error names the state unless ``one_state``)."""
+    (κ₁ = ‖J‖₁‖J⁻¹‖₁ above ``max_condition``; the error names the state unless ``one_state``).
+
+    A tall J_s^qa (n_a > n, actuation redundancy), ``weights`` W (n_a,) or a ``preload`` p (n_a,):
+    τ_a = p + W⁻¹ J (Jᵀ W⁻¹ J)⁻¹ (τ_s − Jᵀ p), the solution of Jᵀ τ_a = τ_s that minimises
+    (τ_a − p)ᵀ W (τ_a − p) (W = I, p = 0: the Moore–Penrose minimum-norm solution; Job 2018, §5.5.2).
+    The guard is κ₁ = ‖J‖₁ ‖J⁺‖₁ with J⁺ = (JᵀJ)⁻¹Jᵀ (J⁻¹ when square): J of full column rank."""
+    if jinv.shape[-2] != jinv.shape[-1] or weights is not None or preload is not None:
+        return _weighted_efforts(jinv, tau_s, max_condition, one_state, weights, preload)
     with np.errstate(all="ignore"):
         try:
             inv = np.linalg.inv(jinv)
         except np.linalg.LinAlgError:
             inv = np.full_like(jinv, np.inf)
         kappa = condition_1norm(jinv, inv)
+    _refuse_singular(kappa, max_condition, one_state)
+    return np.matmul(np.swapaxes(inv, -1, -2), tau_s[..., None])[..., 0]
+
+
+def _weighted_efforts(jac, tau_s, max_condition, one_state, weights, preload):
+    """:func:`solve_efforts` for a tall J_s^qa, weights or a preload (the normal equations, as the C kernel)."""
+    jt = np.swapaxes(jac, -1, -2)
+    with np.errstate(all="ignore"):
+        try:
+            pinv = np.matmul(np.linalg.inv(np.matmul(jt, jac)), jt)         # J⁺ = (JᵀJ)⁻¹Jᵀ
+        except np.linalg.LinAlgError:
+            pinv = np.full_like(jt, np.inf)
+        kappa = condition_1norm(jac, pinv)
+    _refuse_singular(kappa, max_condition, one_state)
+    w_inv_j = jac / (np.ones(jac.shape[-2]) if weights is None else np.asarray(weights, float))[:, None]
+    rhs = tau_s if preload is None else tau_s - np.matmul(jt, preload)
+    tau_a = np.matmul(w_inv_j, np.linalg.solve(np.matmul(jt, w_inv_j), rhs[..., None]))[..., 0]
+    return tau_a if preload is None else tau_a + preload
+
+
+def _refuse_singular(kappa, max_condition, one_state):
     refused = ~(kappa <= max_condition)
     if np.any(refused):
         k = "" if one_state or kappa.ndim == 0 else f"state {int(np.argmax(refused))}: "
         raise SingularityError(f"{k}inverse Jacobian J_s^qa is singular or ill-conditioned (condition "
                                f"{float(np.max(kappa)):.3g} > {max_condition:.3g}): parallel singularity")
-    return np.matmul(np.swapaxes(inv, -1, -2), tau_s[..., None])[..., 0]
 
 
-def out_layout(n, n_legs, n_t):
-    """name -> slice of the flat stream result (csource.py's pkm_evaluate ``out``)."""
-    sizes = [("actuator_efforts", n), ("actuator_positions", n), ("actuator_velocities", n), ("platform_wrench", n),
-             ("leg_joint_velocities", n_legs * n_t), ("leg_joint_accelerations", n_legs * n_t),
-             ("inverse_jacobian", n * n), ("leg_joint_positions", n_legs * n_t)]
+def out_layout(n, n_legs, n_t, n_a=None):
+    """name -> slice of the flat stream result (csource.py's pkm_evaluate ``out``); ``n_a`` actuators
+    (None: n, one per DOF)."""
+    n_a = n if n_a is None else n_a
+    sizes = [("actuator_efforts", n_a), ("actuator_positions", n_a), ("actuator_velocities", n_a),
+             ("platform_wrench", n), ("leg_joint_velocities", n_legs * n_t), ("leg_joint_accelerations", n_legs * n_t),
+             ("inverse_jacobian", n_a * n), ("leg_joint_positions", n_legs * n_t)]
     layout, k = {}, 0
     for name, size in sizes:
         layout[name] = slice(k, k + size)
@@ -286,8 +364,9 @@ def result_single(model, flat):
         leg_joint_positions=flat[lay["leg_joint_positions"]].reshape(nl, nt),
         leg_joint_velocities=flat[lay["leg_joint_velocities"]].reshape(nl, nt), leg_joint_accelerations=qdd,
         actuator_positions=flat[lay["actuator_positions"]], actuator_velocities=flat[lay["actuator_velocities"]],
-        actuator_accelerations=qdd[np.arange(nl), model._active],
-        inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(model.dof, model.dof))
+        actuator_accelerations=qdd[model._actuator_legs, model._active],
+        inverse_jacobian=flat[lay["inverse_jacobian"]].reshape(model.n_actuators, model.dof),
+        redundant=model.redundant)
 
 
 def result_batch(model, flat):
@@ -300,5 +379,5 @@ def result_batch(model, flat):
         leg_joint_positions=flat[:, lay["leg_joint_positions"]].reshape(m, nl, nt),
         leg_joint_velocities=flat[:, lay["leg_joint_velocities"]].reshape(m, nl, nt), leg_joint_accelerations=qdd,
         actuator_positions=flat[:, lay["actuator_positions"]], actuator_velocities=flat[:, lay["actuator_velocities"]],
-        actuator_accelerations=qdd[:, np.arange(nl), model._active],
-        inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, n, n))
+        actuator_accelerations=qdd[:, model._actuator_legs, model._active],
+        inverse_jacobian=flat[:, lay["inverse_jacobian"]].reshape(m, model.n_actuators, n), redundant=model.redundant)

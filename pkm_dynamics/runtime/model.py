@@ -68,7 +68,9 @@ class Model:
     """A compiled PKM model with one set of values; immutable and shareable across threads.
 
     Attributes (all read-only): ``name``, ``dof`` (n), ``platform_dof`` (tuple),
-    ``actuator_names`` and ``actuator_types`` (tuples), ``home_position`` (3,) and
+    ``actuator_names`` and ``actuator_types`` (tuples, n_actuators entries), ``n_actuators`` (n_a),
+    ``redundant`` (n_a > n: actuation redundancy), ``actuator_weights`` (n_a,) (W of the weighted
+    minimum-norm efforts), ``home_position`` (3,) and
     ``home_quaternion`` (4,) (read-only arrays), ``definition`` and ``values`` (frozen, with
     read-only mappings, tuples and arrays), ``info`` (model.json as a read-only mapping),
     ``structure_sha256``, ``values_sha256``, ``model_path``, ``max_condition``, ``backend``
@@ -94,10 +96,13 @@ class Model:
         self.actuator_types = tuple(info["actuator_types"])
         self.structure_sha256 = info["structure_sha256"]
         self._params = parameter_vector(info["parameters"], parameter_values(definition, values))
-        self._active = tuple(leg.active_joint - 1 for leg in definition.legs)
+        self.n_actuators, self.redundant = definition.n_actuators, definition.redundant
+        self.actuator_weights = read_only(np.array(definition.actuator_weights, dtype=float))
+        self._actuator_legs = tuple(i for i, _ in definition.actuators)
+        self._active = tuple(j for _, j in definition.actuators)         # per actuator: its joint (0-based)
         self._n_t = definition.n_leg_joints
-        self._active_index = read_only(np.array([i * self._n_t + a for i, a in enumerate(self._active)]))  # q_a in q
-        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t))
+        self._active_index = read_only(np.array([i * self._n_t + a for i, a in definition.actuators]))  # q_a in q
+        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t, self.n_actuators))
         self.out_size = self.out_layout["leg_joint_positions"].stop
         lin_free, ang_free = free_axes(self.platform_dof)
         self._lin_free, self._ang_free = tuple(lin_free), tuple(ang_free)
@@ -124,7 +129,8 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = None if full_frame else native.geometry_vector(self._solvers, self._n_t)
+        geometry = None if full_frame else native.geometry_vector(
+            self._solvers, self._n_t, self.actuator_weights if self.redundant else ())
         lib, self.backend_reason = self._library(backend, len(geometry or ()), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)
@@ -142,7 +148,7 @@ class Model:
         self.base_parameters = freeze(base) if base is not None else None
         if lib is not None:
             self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
-                                                  len(self._solvers), self._n_t, self._solvers)
+                                                  len(self._solvers), self._n_t, self._solvers, self.n_actuators)
         self.backend = "c" if self._native else "python"
 
     @functools.cached_property

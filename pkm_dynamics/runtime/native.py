@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pkm_dynamics.artifact.c_kernel import geometry_size
 from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 from pkm_dynamics.artifact.format import load_verified_library
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
@@ -126,12 +127,12 @@ def layout_mismatch(lib, n_out, g_size):
     return None
 
 
-def geometry_vector(solvers, n_t):
+def geometry_vector(solvers, n_t, weights=()):
     """G of generator/c_kernel.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
     universal-pair flags, limits, the home solution, the home branch signatures and cos/sin of the
     rows' gamma and alpha (G_TRIG: math.cos/sin are the C library's, so the same numbers as
     pkm_core_pack_trig). Solvers without a home (before :func:`solve_home`, which writes it) give
-    zeros there."""
+    zeros there. ``weights``: a redundant model's actuator weights (G_WEIGHTS, last), else ()."""
     g = []
     for s in solvers:
         g += [v for row in s.base_rotation for v in row] + s.base_position + s.coupling
@@ -146,7 +147,7 @@ def geometry_vector(solvers, n_t):
     g += [float(s.branch) if s.branch is not None else 0.0 for s in solvers]
     for row in first.chain:
         g += [math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])]
-    return [float(v) for v in g]
+    return [float(v) for v in g] + [float(w) for w in weights]
 
 
 def solve_home(lib, params, geometry, options, rotation, position, seeds):
@@ -164,7 +165,7 @@ def solve_home(lib, params, geometry, options, rotation, position, seeds):
     status = lib.pkm_home(x, pos, qq, (ctypes.c_double * len(params))(*params), g, (ctypes.c_double * 5)(*options),
                           info)
     flat = qq[:]
-    branch_at = len(geometry) - 4 * n_t - n_legs          # G_BRANCH = G_SIZE - 4 NT - NLEGS (c_kernel.py)
+    branch_at = geometry_size(n_legs, n_t) - 4 * n_t - n_legs      # G_BRANCH = G_TRIG - NLEGS (c_kernel.py)
     return (status, info, g, [flat[i * n_t:(i + 1) * n_t] for i in range(n_legs)],
             [int(v) for v in g[branch_at:branch_at + n_legs]])
 
@@ -198,10 +199,11 @@ class NativeEvaluator:
     """Immutable handle on the C evaluator of one model with one set of values. ``geometry``: G as a
     list, or the array :func:`solve_home` wrote (taken over, not copied)."""
 
-    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers):
+    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers, n_actuators=None):
         self.lib = lib
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
-        self.n_out = 4 * dof + 3 * n_legs * n_t + dof * dof
+        n_a = dof if n_actuators is None else n_actuators
+        self.n_out = 3 * n_a + dof + 3 * n_legs * n_t + n_a * dof
         self.solvers = solvers
         self._parameter_array = (ctypes.c_double * len(params))(*params)
         self._g = geometry if isinstance(geometry, ctypes.Array) else (ctypes.c_double * len(geometry))(*geometry)
