@@ -126,6 +126,9 @@ def cmd_info(args):
     other = made_with != model.values_sha256
     if other:
         info["artifact_values_sha256"] = made_with
+    if model.redundant:
+        info["redundant"] = {"actuators": model.n_actuators, "dof": model.dof,
+                             "actuator_weights": [float(v) for v in model.actuator_weights]}
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -149,6 +152,10 @@ def cmd_info(args):
         print(f"legs         full frame, beyond Job 2018's restriction (coupling_euler): {d.n_leg_joints} joints with "
               f"mass before the coupling joint for {d.n_translational} translational DOF, the IK solves all "
               f"{d.n_chain_joints} chain joints")
+    if model.redundant:
+        w = ", ".join(f"{v:g}" for v in model.actuator_weights)
+        print(f"actuation    redundant ({model.n_actuators} actuators for {model.dof} DOF): tau_a is the weighted "
+              f"minimum-norm solution of J^T tau_a = tau_s (weights {w})")
     form = info.get("parameter_form", 2)
     print(f"parameters   DynPar {form}"
           + {1: " (mass, CoM, inertia about the CoM)", 2: " (mass, first moment, inertia about the frame origin)",

@@ -41,7 +41,7 @@ class PreparedState:
 
     mass_matrix: np.ndarray            # M (dof, dof)
     bias: np.ndarray                   # c + g (dof,)
-    inverse_jacobian: np.ndarray       # J_s^qa (dof, dof)
+    inverse_jacobian: np.ndarray       # J_s^qa (n_a, dof)
     leg_joint_positions: np.ndarray
     leg_joint_velocities: np.ndarray
     actuator_positions: np.ndarray
@@ -65,7 +65,7 @@ def prepare(model, position, quaternion_xyzw, linear_velocity, angular_velocity,
 def solve_accelerations(prepared, actuator_efforts, wrench_rows):
     """s̈ = M⁻¹ (Jᵀ τ_a + w_ext − c − g) by Cholesky (M is symmetric positive definite).
 
-    ``prepared``: a :class:`PreparedState`; ``actuator_efforts`` τ_a (dof,) N·m / N in leg order;
+    ``prepared``: a :class:`PreparedState`; ``actuator_efforts`` τ_a (n_a,) N·m / N in leg order;
     ``wrench_rows`` w_ext (dof,), the free rows of [F; M about P] in frame 0. Returns s̈ (dof,),
     the free rows of [dv/dt; dω/dt] in frame 0.
     """
@@ -98,8 +98,8 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
 
     Arguments (SI, frame 0 = base): position (3,) or (N, 3) m of the origin of P;
     quaternion_xyzw (4,) or (N, 4) of the orientation of P; linear_velocity and angular_velocity
-    (3,) or (N, 3) m/s, rad/s (ω, not Euler rates); actuator_efforts (n,) or (N, n) N·m / N in
-    leg order; external_wrench (6,) or (N, 6) [F; M about the origin of P] in frame 0 acting on
+    (3,) or (N, 3) m/s, rad/s (ω, not Euler rates); actuator_efforts (n_a,) or (N, n_a) N·m / N in
+    leg order (n_a > n with actuation redundancy: τ_s = J_s^qaᵀ τ_a is still unique); external_wrench (6,) or (N, 6) [F; M about the origin of P] in frame 0 acting on
     the platform (None: zero); ``data``: the Data whose warm start the IK uses (None: the calling
     thread's default Data). Returns a :class:`ForwardDynamicsResult`; a state the inverse dynamics
     refuses is refused with its exception (in a batch, naming the state).
@@ -107,7 +107,7 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
     data = default_data(model) if data is None else data
     batch = _is_batch(position)
     n = np.shape(position)[0] if batch else None
-    tau = _vectors(actuator_efforts, model.dof, "actuator_efforts", n)
+    tau = _vectors(actuator_efforts, model.n_actuators, "actuator_efforts", n)
     wrench = _vectors(np.zeros(6) if external_wrench is None else external_wrench, 6, "external_wrench", n,
                       allow_single=True)
     rows = free_rows(model.platform_dof)

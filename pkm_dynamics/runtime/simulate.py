@@ -171,10 +171,10 @@ class Integrator:
             tau = np.asarray(self.effort_fn(t, state), dtype=float)
         except (TypeError, ValueError):
             tau = np.full(1, np.nan)
-        if tau.shape != (self.model.dof,) or not np.all(np.isfinite(tau)):
+        if tau.shape != (self.model.n_actuators,) or not np.all(np.isfinite(tau)):
             raise _ControllerError(f"t = {t:.6g} s: the controller returned {tau.shape} efforts "
                                    f"{'with NaN/inf ' if tau.size and not np.all(np.isfinite(tau)) else ''}"
-                                   f"(expected {self.model.dof} finite numbers)")
+                                   f"(expected {self.model.n_actuators} finite numbers)")
         return tau
 
     def derivative(self, t, p, q, v, w, first=False):
@@ -305,8 +305,8 @@ def _result(rec, reason, message, model):
     return SimulationResult(
         t=arr("t", ()), position=arr("p", (3,)), quaternion=arr("q", (4,)), linear_velocity=arr("v", (3,)),
         angular_velocity=arr("w", (3,)), linear_acceleration=arr("a", (3,)), angular_acceleration=arr("dw", (3,)),
-        actuator_efforts=arr("tau", (model.dof,)), actuator_positions=arr("qa", (model.dof,)),
-        actuator_velocities=arr("qad", (model.dof,)), leg_joint_positions=arr("legs", (nl, nt)),
+        actuator_efforts=arr("tau", (model.n_actuators,)), actuator_positions=arr("qa", (model.n_actuators,)),
+        actuator_velocities=arr("qad", (model.n_actuators,)), leg_joint_positions=arr("legs", (nl, nt)),
         kinetic_energy=arr("T", ()), reason=reason, message=message)
 
 
@@ -343,10 +343,12 @@ class Reference:
 
 
 def actuator_inertia(model, data=None):
-    """M_a = J⁻ᵀ M J⁻¹ at home: the inertia the actuators see (scales the default PD gains)."""
+    """M_a = J⁻ᵀ M J⁻¹ at home: the inertia the actuators see (scales the default PD gains); with
+    actuation redundancy J⁻¹ is the pseudo-inverse of the tall J_s^qa (M_a has rank n)."""
     prep = prepare(model, model.home_position, model.home_quaternion, np.zeros(3), np.zeros(3),
                    data if data is not None else model.create_data())
-    j_inv = np.linalg.inv(prep.inverse_jacobian)
+    jac = prep.inverse_jacobian
+    j_inv = np.linalg.inv(jac) if jac.shape[0] == jac.shape[1] else np.linalg.pinv(jac)
     m_a = j_inv.T @ prep.mass_matrix @ j_inv
     return 0.5 * (m_a + m_a.T)
 
@@ -376,8 +378,8 @@ def pd(model, reference, feedforward=True, natural_frequency=20.0, damping=1.0, 
     (so one ω_n [rad/s] means the same bandwidth on every robot); ``kp``/``kd`` override them.
     """
     m_a = actuator_inertia(model)
-    kp = _gain(kp, natural_frequency ** 2 * m_a, model.dof, "kp")
-    kd = _gain(kd, 2.0 * damping * natural_frequency * m_a, model.dof, "kd")
+    kp = _gain(kp, natural_frequency ** 2 * m_a, model.n_actuators, "kp")
+    kd = _gain(kd, 2.0 * damping * natural_frequency * m_a, model.n_actuators, "kd")
     data = model.create_data()
     use_ff = bool(feedforward)
 

@@ -11,6 +11,9 @@ torques from RNEA, the platform from Newton–Euler, and everything is combined 
 
     q_j' = K_j s',   tau_s = w_P + sum_j K_j^T tau_j,   q_a' = J^-1 s',   tau_a = J^-T \\ tau_s
 
+with one row of J^-1 per actuator (a leg's active joints, in their order); with more actuators
+than DOF (actuation redundancy) tau_a is the minimum-norm solution of J^-T tau_a = tau_s (lstsq)
+
 with s' the free components of [v; omega] (frame 0, moment about the origin of P). A full-frame
 leg (``coupling_euler``) is the whole chain, massless after the coupling joint, whose last frame is
 fixed to the platform: its IK solves position and orientation of that frame, and
@@ -161,6 +164,7 @@ class ReferenceModel:
         self.full_frame = v.legs[0].coupling_rotation is not None
         self.n = len(v.chain) if self.full_frame else definition.coupling_joint - 1
         self.legs = [_Leg(v.chain, self.n, v.links, leg, v.gravity, self.full_frame) for leg in v.legs]
+        self.actives = [[j - 1 for j in leg.active_joints] for leg in definition.legs]   # per leg, 0-based
         self.home_position = np.asarray(v.home_position, dtype=float)
         self.home_rotation = np.asarray(v.home_rotation, dtype=float)
         self.q_home = []
@@ -254,7 +258,8 @@ class ReferenceModel:
         sdot = self._sdot(v, w)
         tau_s = self.platform_wrench_newton_euler(position, rotation, v, w, a, dw)[self.cols]
         w_platform = tau_s.copy()
-        jinv = np.zeros((len(self.legs), len(self.cols)))
+        jinv = np.zeros((sum(len(a) for a in self.actives), len(self.cols)))
+        rows = np.cumsum([0] + [len(a) for a in self.actives])
         qd_all = np.zeros_like(q_all)
         qdd_all = np.zeros_like(q_all)
         tau_legs = np.zeros_like(q_all)
@@ -265,9 +270,10 @@ class ReferenceModel:
             qd, qdd = self._leg_motion(leg, q, jr, r, v, w, a, dw)
             tau = pin.rnea(leg.model, leg.data, q, qd, qdd).copy()
             tau_s += kmat.T @ tau
-            jinv[i] = kmat[leg.active]
+            jinv[rows[i]:rows[i + 1]] = kmat[self.actives[i]]
             qd_all[i], qdd_all[i], tau_legs[i] = qd, qdd, tau
-        tau_a = np.linalg.solve(jinv.T, tau_s)
+        tau_a = (np.linalg.solve(jinv.T, tau_s) if jinv.shape[0] == jinv.shape[1] else
+                 np.linalg.lstsq(jinv.T, tau_s, rcond=None)[0])
         return {
             "actuator_efforts": tau_a,
             "platform_wrench": tau_s,
@@ -276,7 +282,7 @@ class ReferenceModel:
             "leg_joint_velocities": qd_all,
             "leg_joint_accelerations": qdd_all,
             "leg_joint_torques": tau_legs,
-            "actuator_positions": np.array([q_all[i, leg.active] for i, leg in enumerate(self.legs)]),
+            "actuator_positions": np.array([q_all[i, j] for i, a in enumerate(self.actives) for j in a]),
             "actuator_velocities": jinv @ sdot,
             "inverse_jacobian": jinv,
         }
@@ -324,5 +330,5 @@ class ReferenceModel:
         for i, leg in enumerate(self.legs):
             jr, kmat = self._leg_terms(i, q_all[i], rotation @ leg.coupling)
             conds.append(np.linalg.cond(jr))
-            jinv.append(kmat[leg.active])
+            jinv += list(kmat[self.actives[i]])
         return np.array(conds), float(np.linalg.cond(np.array(jinv))), q_all
