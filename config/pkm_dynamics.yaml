@@ -10,6 +10,7 @@
     sync_tolerance: 0.0          # s; 0 = pose/twist/accel stamps must be equal
     effort_command_topic: ""     # e.g. /effort_controller/commands (JointGroupEffortController)
     # joint_names: [j1, j2, j3]  # empty (the default) = actuator names from the definition
+    actuator_preload: []         # redundant robots: null-space preload, one number per actuator (N*m or N)
     zero_on_shutdown: false      # true: one zero command on deactivate/stop (a Delta or hexapod then drops under gravity)
     payload_mass: 0.0            # kg, rigidly attached to the platform
     payload_com: [0.0, 0.0, 0.0]                          # m, in frame P

@@ -170,9 +170,8 @@ def mjcf_text(definition, values=None):
             ET.SubElement(eq, "connect", name=f"loop{i + 1}_axis", site1=f"leg{i + 1}_axis",
                           site2=f"platform_axis{i + 1}", solref=solref, solimp=solimp)
     act = ET.SubElement(root, "actuator")
-    for i, leg in enumerate(values.legs):
-        ET.SubElement(act, "motor", name=definition.actuator_names[i],
-                      joint=f"leg{i + 1}_q{leg.active_joint}", gear="1", ctrllimited="false")
+    for name, (i, j) in zip(definition.actuator_names, definition.actuators):    # every active joint
+        ET.SubElement(act, "motor", name=name, joint=f"leg{i + 1}_q{j + 1}", gear="1", ctrllimited="false")
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
 

@@ -30,5 +30,6 @@ def declare_parameters(node, specs, set_internally=()):
     outside a range raises rclpy's InvalidParameterValueException, which names the range."""
     for name, spec in specs.items():
         d = descriptor(name, spec, read_only=spec.read_only and name not in set_internally)
-        default = Parameter.Type.STRING_ARRAY if spec.type == 'string_array' else spec.default
+        default = {'string_array': Parameter.Type.STRING_ARRAY,
+                   'double_array': Parameter.Type.DOUBLE_ARRAY}.get(spec.type, spec.default)
         node.declare_parameter(name, default, d)

@@ -153,7 +153,7 @@ class PkmDynamicsNode(LifecycleNode):
                                          generate=False).result()
         stream = InverseDynamicsStream(base, p['base_frame'], p['joint_names'],
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
-                                       stats=self.stats)
+                                       stats=self.stats, actuator_preload=p['actuator_preload'])
         if p['record_path']:
             from pkm_dynamics.ros.recording import NodeRecording   # mcap: optional (recording)
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
@@ -241,6 +241,7 @@ class PkmDynamicsNode(LifecycleNode):
             stream = self.stream
             if stream is not None:
                 check_joint_names(new['joint_names'], stream.base)
+                stream.set_preload(new['actuator_preload'])
                 stream.set_payload(tuple(new[k] for k in PAYLOAD_PARAMS))
                 stream.set_settings(new['base_frame'], new['joint_names'], new['sync_tolerance'])
         except Exception as exc:  # refuse with the reason, never raise into rclpy

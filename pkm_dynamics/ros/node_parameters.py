@@ -6,6 +6,8 @@ from rclpy.parameter import Parameter
 
 from pkm_dynamics.ros.params import PARAMETERS, validate
 
+ARRAY_TYPES = {'string_array': Parameter.Type.STRING_ARRAY, 'double_array': Parameter.Type.DOUBLE_ARRAY}
+
 
 def _descriptor(name, spec):
     d = ParameterDescriptor(name=name, description=spec.description,
@@ -23,12 +25,12 @@ def declare_parameters(node):
     """Declare every parameter on ``node``; return {name: validated value}."""
     for name, spec in PARAMETERS.items():
         d = _descriptor(name, spec)
-        if spec.type == 'string_array':
-            # typed STRING_ARRAY (an empty default cannot carry the type), the empty list
-            # unless the user gave one
-            declared = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, d)
+        if spec.type in ARRAY_TYPES:
+            # typed STRING_ARRAY / DOUBLE_ARRAY (an empty default cannot carry the type), the
+            # empty list unless the user gave one
+            declared = node.declare_parameter(name, ARRAY_TYPES[spec.type], d)
             if declared.type_ == Parameter.Type.NOT_SET:
-                node.set_parameters([Parameter(name, Parameter.Type.STRING_ARRAY, [])])
+                node.set_parameters([Parameter(name, ARRAY_TYPES[spec.type], [])])
         else:
             node.declare_parameter(name, spec.default, d)
     return {name: validate(name, node.get_parameter(name).value) for name in PARAMETERS}

@@ -123,6 +123,16 @@ def _joint_names(v):
     return v
 
 
+def _actuator_preload(v):
+    if v is None:               # not set: no preload
+        return []
+    if isinstance(v, (str, bytes)) or not hasattr(v, '__len__'):
+        raise ValueError('actuator_preload: expected a list of numbers (one per actuator) or []')
+    if len(v) > 1000:
+        raise ValueError(f'actuator_preload: expected one number per actuator, got {len(v)}')
+    return [_finite_float(f'actuator_preload[{i}]', x) for i, x in enumerate(v)]
+
+
 def _bool(name):
     def check(v):
         if not isinstance(v, bool):
@@ -182,6 +192,9 @@ PARAMETERS = {
                                  '(JointGroupEffortController)', _topic, True),
     'joint_names': Spec([], 'override of the actuator names (empty = from the definition)',
                         _joint_names, False, None, 'string_array'),
+    'actuator_preload': Spec([], 'null-space preload of a redundantly actuated robot, one number per '
+                             'actuator (N*m or N; [] = none): the efforts closest to it that give the '
+                             'same platform wrench', _actuator_preload, False, None, 'double_array'),
     'zero_on_shutdown': Spec(False, 'publish zero efforts once on deactivate/shutdown (a Delta or '
                              'hexapod then drops under gravity)', _bool('zero_on_shutdown'), False),
     'payload_mass': Spec(0.0, 'payload mass (kg) rigidly attached to the platform', _payload_mass,

@@ -23,6 +23,7 @@ import numpy as np
 from pkm_dynamics.ros.convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
 from pkm_dynamics.ros.matcher import StampMatcher
 from pkm_dynamics.ros.stats import Stats
+from pkm_dynamics.runtime.inverse_dynamics import actuation_override
 
 Sample = namedtuple('Sample', 'model names effort position velocity legs_q legs_qd leg_shape')
 Rejected = namedtuple('Rejected', 'reason detail count', defaults=(1,))
@@ -31,17 +32,35 @@ NO_PAYLOAD = (0.0, (0.0, 0.0, 0.0), (0.0,) * 6)
 
 def check_joint_names(names, model):
     """Raise ValueError if a joint_names override does not fit ``model``'s actuators."""
-    if names and len(names) != model.dof:
-        raise ValueError(f'joint_names: {len(names)} names for {model.dof} actuators of '
+    if names and len(names) != model.n_actuators:
+        raise ValueError(f'joint_names: {len(names)} names for {model.n_actuators} actuators of '
                          f'{model.name}')
+
+
+def actuation_of(preload, model):
+    """The ``actuation`` argument of Model.inverse_dynamics_into for an ``actuator_preload``
+    parameter: None for [] (the model's own efforts); ValueError with the reason when the
+    preload does not fit ``model`` (its length, or a robot without actuation redundancy, whose
+    efforts have no null space to preload)."""
+    if not preload:
+        return None
+    if not model.redundant:
+        raise ValueError(f'actuator_preload: {model.name} is not redundantly actuated ({model.n_actuators} '
+                         f'actuators for {model.dof} DOF), so its efforts have no null space to preload')
+    if len(preload) != model.n_actuators:
+        raise ValueError(f'actuator_preload: {len(preload)} numbers for {model.n_actuators} actuators of '
+                         f'{model.name}')
+    return actuation_override(model, None, preload)
 
 
 class InverseDynamicsStream:
     """The stream of one node between configure and cleanup (see the module docstring)."""
 
     def __init__(self, base, base_frame='base', joint_names=(), payload=NO_PAYLOAD,
-                 sync_tolerance=0.0, stats=None, matcher_capacity=200):
+                 sync_tolerance=0.0, stats=None, matcher_capacity=200, actuator_preload=()):
         check_joint_names(joint_names, base)
+        self._preload = list(actuator_preload)
+        self._actuation = actuation_of(self._preload, base)
         self.stats = stats if stats is not None else Stats()
         self.base_frame = base_frame
         self._joint_names = list(joint_names)
@@ -71,10 +90,20 @@ class InverseDynamicsStream:
             self._payload, self._model = payload, model
 
     def install(self, base):
-        """Switch to a new base model (regeneration), the payload kept; joint_names must fit."""
+        """Switch to a new base model (regeneration), the payload kept; joint_names must fit; an
+        actuator_preload that does not fit the new model is dropped (the efforts are the model's)."""
         check_joint_names(self._joint_names, base)
         model = base.with_payload(*self._payload)
-        self._base, self._model = base, model
+        try:
+            actuation = actuation_of(self._preload, base)
+        except ValueError:
+            self._preload, actuation = [], None
+        self._base, self._model, self._actuation = base, model, actuation
+
+    def set_preload(self, preload):
+        """The ``actuator_preload`` from the next sample on; ValueError (the reason) if it does not fit."""
+        actuation = actuation_of(list(preload), self._base)
+        self._preload, self._actuation = list(preload), actuation
 
     def set_settings(self, base_frame, joint_names, sync_tolerance):
         """The run-time parameters the core checks against (validated by the caller)."""
@@ -91,7 +120,7 @@ class InverseDynamicsStream:
         if cached is not None and cached[0] is model and cached[1] is self._joint_names:
             return cached[2]
         names = self._joint_names
-        names = list(names) if names and len(names) == model.dof else list(model.actuator_names)
+        names = list(names) if names and len(names) == model.n_actuators else list(model.actuator_names)
         self._names = (model, self._joint_names, names)
         return names
 
@@ -144,7 +173,7 @@ class InverseDynamicsStream:
                 self.check_frame(frame_id)
                 for other in other_frame_ids:
                     self.check_frame(other)
-                model.inverse_dynamics_into(data, out, *state_vectors_of(values))
+                model.inverse_dynamics_into(data, out, *state_vectors_of(values), actuation=self._actuation)
                 lay = model.out_layout
                 effort = out[lay['actuator_efforts']].tolist()
                 position = out[lay['actuator_positions']].tolist()
@@ -166,7 +195,8 @@ class InverseDynamicsStream:
         service); raises SampleError or the library's errors (see convert.classify)."""
         model = self._model
         self.check_frame(frame_id)
-        r = model.inverse_dynamics(*state_vectors_of(values), data=model.create_data())
+        preload = self._actuation[1] if self._actuation is not None else None
+        r = model.inverse_dynamics(*state_vectors_of(values), data=model.create_data(), preload=preload)
         if not all_finite(r.actuator_efforts, r.actuator_positions, r.actuator_velocities,
                           r.platform_wrench, r.leg_joint_positions, r.leg_joint_velocities):
             raise SampleError('non_finite_output', 'result contains NaN/inf')
