@@ -96,7 +96,7 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(lib)], cwd=src,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c"):
+    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_redundant.c"):
         assert (lib / "pkm_dynamics" / "artifact" / "c" / name).is_file(), name
     for name in EXPORT_TEMPLATES:
         assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name
@@ -183,3 +183,15 @@ def test_status_names_have_one_home(tmp_path):
     matlab = export(REPO / "config" / "robots" / "3RRR.yaml", "matlab", tmp_path / "m")
     text = "\n".join(p.read_text() for p in sorted(matlab.glob("*.m")))
     assert "v.status_names = {" + ", ".join(f"'{n}'" for n in names) + "};" in text
+
+
+@pytest.mark.parametrize("robot", ["4RRR", "7UPS"])
+def test_redundant_evaluator_compiles_alone_without_warnings(robot, tmp_path):
+    """pkm_redundant.c (the evaluate of a robot with actuation redundancy, after the kernel) for the
+    layouts of the redundant test robots; a model's file holds its text after the kernel."""
+    definition = load_definition(REPO / "test" / "robots" / "redundant" / f"{robot}.yaml")
+    proc = compile_alone("pkm_redundant.c", c_kernel.layout_defines(definition), tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    text = (KERNEL_DIR / "pkm_redundant.c").read_text()
+    assert text.endswith(c_kernel.REDUNDANT) and "static int pkm_core_evaluate(" in c_kernel.REDUNDANT
+    assert c_kernel.evaluator_text(definition).endswith(c_kernel.REDUNDANT)

@@ -285,3 +285,40 @@ def test_mujoco_accelerations_under_preloaded_redundant_efforts(planar, tmp_path
             a_soft = _mujoco_acceleration(mm, md, model, x, res, d_soft)
             a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
             assert np.linalg.norm(a_rigid - want) / np.linalg.norm(want) <= RIGID_BOUND
+
+
+def test_sweep_reports_every_actuator(planar):
+    """A design sweep of the redundant robot: a column per actuator, the reference's minimum-norm
+    efforts, and κ₁ = ‖J‖₁‖J⁺‖₁ of the reference's tall J_s^qa."""
+    from pkm_dynamics.kinematics.trajectory import smooth_trajectory
+    from pkm_dynamics.sweep.evaluate import evaluate_designs
+
+    model = planar[0]
+    tr = smooth_trajectory(model.definition, model.values, duration=0.2, rate=50.0)
+    res = evaluate_designs(model, {"l1": [0.40, 0.42]}, tr, progress=False)
+    assert res["feasible"].all()
+    d = model.definition
+    for k, l1 in enumerate((0.40, 0.42)):
+        ref = ReferenceModel(d, d.values(constants={"l1": l1}))
+        rows = [ref.inverse_dynamics(*(a[i] for a in tr.arrays())) for i in range(len(tr))]
+        peak = np.abs([r["actuator_efforts"] for r in rows]).max(axis=0)
+        got = res.loc[k, [f"peak_effort_{a}" for a in model.actuator_names]].to_numpy(dtype=float)
+        np.testing.assert_allclose(got, peak, rtol=1e-8)
+        kappa = max(np.linalg.norm(r["inverse_jacobian"], 1) * np.linalg.norm(np.linalg.pinv(r["inverse_jacobian"]), 1)
+                    for r in rows)
+        assert res.loc[k, "max_condition"] == pytest.approx(kappa, rel=1e-8)
+
+
+def test_exports_refuse_or_support_redundancy(planar, tmp_path):
+    """The C and MATLAB exports refuse a redundant robot with a one-line reason; the URDF names
+    every actuator."""
+    from pkm_dynamics.export import export
+    from pkm_dynamics.export.errors import ExportError
+    from pkm_dynamics.export.urdf import joint_names
+
+    for lang in ("c", "matlab"):
+        with pytest.raises(ExportError, match=r"actuation redundancy \(4 actuators for 3 DOF\) is not supported") as e:
+            export(str(PLANAR), lang, tmp_path / lang)
+        assert "\n" not in str(e.value)
+    spatial = load_definition(SPATIAL)
+    assert joint_names(spatial)[6][1:3] == ["leg7_tilt", "leg7_stroke"]

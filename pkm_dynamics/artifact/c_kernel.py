@@ -120,4 +120,5 @@ def pasted_text(name):
 KERNEL = pasted_text("pkm_kernel.c")
 ARTIFACT_ABI = pasted_text("pkm_abi.c")
 # the evaluate of a model with actuation redundancy (after the kernel: evaluator_text)
-REDUNDANT = pasted_text("pkm_redundant.c").split("#undef pkm_core_evaluate\n", 1)[1]
+_MARK = "/* ---- actuation redundancy"
+REDUNDANT = _MARK + pasted_text("pkm_redundant.c").split("\n" + _MARK, 1)[1]

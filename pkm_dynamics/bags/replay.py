@@ -142,13 +142,13 @@ def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, 
     skipped = len(states) - len(keep)
     if skipped:
         states = _subset(states, keep)
-    if len(rec.names) != model.dof:
-        raise BagError(f"{bag.path}: {len(rec.names)} recorded efforts, but {model.name} has {model.dof} actuators")
+    if len(rec.names) != model.n_actuators:
+        raise BagError(f"{bag.path}: {len(rec.names)} recorded efforts, but {model.name} has {model.n_actuators} actuators")
     base = bag.info.get("base_frame")
     if base and any(f != base for f in states.frame_id):
         raise BagError(f"{bag.path}: inputs with a frame_id other than the recorded base_frame")
     r = model.inverse_dynamics(*states.arrays(), data=model.create_data())
-    computed = np.asarray(r.actuator_efforts, dtype=float).reshape(len(states), model.dof)
+    computed = np.asarray(r.actuator_efforts, dtype=float).reshape(len(states), model.n_actuators)
     recorded = rec.effort[rows]
     abs_err, rel_err = relative_errors(computed, recorded)
     units = ["N·m" if t == "R" else "N" for t in model.actuator_types]

@@ -53,7 +53,14 @@ def _norm1(m):
 def condition_1norm_stack(j):
     """κ₁ of a stack of matrices (N, n, n) without A⁻¹ at hand; for n = 3 by cofactors as whole
     (9, N) array operations (np.linalg.inv and reductions over the small axes cost ~1 µs per 3 × 3
-    matrix), else from np.linalg.inv. Call under np.errstate: a singular matrix gives inf/NaN."""
+    matrix), else from np.linalg.inv; a tall stack (N, n_a, n) (actuation redundancy) from the
+    pseudo-inverse: κ₁ = ‖J‖₁ ‖J⁺‖₁. Call under np.errstate: a singular matrix gives inf/NaN."""
+    if j.shape[-2] != j.shape[-1]:
+        jt = np.swapaxes(j, -1, -2)
+        try:
+            return condition_1norm(j, np.matmul(np.linalg.inv(np.matmul(jt, j)), jt))
+        except np.linalg.LinAlgError:
+            return np.full(j.shape[:-2], np.inf)
     if j.shape[-1] != 3:
         return condition_1norm(j, np.linalg.inv(j))
     a = np.ascontiguousarray(j.reshape(-1, 9).T)               # a[3 r + c] = J[:, r, c]

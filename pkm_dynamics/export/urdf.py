@@ -36,12 +36,13 @@ UNBOUNDED = sys.float_info.max   # effort/velocity of a <limit> the definition l
 
 
 def joint_names(definition):
-    """Per leg, the URDF joint name of every chain row: leg<i>_q<j>, except the actuated joint,
-    which carries the leg's actuator name (the same by default)."""
+    """Per leg, the URDF joint name of every chain row: leg<i>_q<j>, except the actuated joints,
+    which carry their actuator names (the same by default)."""
     out = []
     for i, leg in enumerate(definition.legs):
         names = [f"leg{i + 1}_q{j + 1}" for j in range(len(definition.chain))]
-        names[leg.active_joint - 1] = leg.actuator_name
+        for j, name in zip(leg.active_joints, leg.actuator_names):
+            names[j - 1] = name
         out.append(names)
     return out
 
@@ -128,7 +129,7 @@ def _leg_xml(definition, values, i, names, attachment):
                   f"leg {i + 1}: base frame A_{i + 1}")]
     for j, row in enumerate(values.chain, start=1):
         body = values.links[j - 1] if j < c else None
-        role = ("actuated" if j == leg.active_joint else
+        role = ("actuated" if j in definition.legs[i].active_joints else
                 "coupling joint" if j == c else "coupling row (massless)" if j > c else "passive")
         position_limits = values.limits[j - 1] if j <= len(values.limits) else None
         rates = values.rate_limits[j - 1] if j <= len(values.rate_limits) else {}
@@ -177,8 +178,8 @@ def controllers_yaml(definition, update_rate=1000):
     parameters): a JointGroupEffortController fed by the node's Float64MultiArray, or a
     JointTrajectoryController (effort command interface) fed by ~/joint_trajectory."""
     names = definition.actuator_names
-    units = ", ".join(f"{n} [{'N' if definition.chain[leg.active_joint - 1].type == 'P' else 'N*m'}]"
-                      for n, leg in zip(names, definition.legs))
+    units = ", ".join(f"{n} [{'N' if definition.chain[j].type == 'P' else 'N*m'}]"
+                      for n, (_, j) in zip(names, definition.actuators))
     joints = "[" + ", ".join(names) + "]"
     gains = "\n".join(f"      {n}: {{p: 0.0, i: 0.0, d: 0.0}}" for n in names)
     return f"""\

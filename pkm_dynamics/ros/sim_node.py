@@ -169,7 +169,7 @@ class SimNode(LifecycleNode):
 
     def _on_command(self, msg):
         data = np.array(msg.data, dtype=float)
-        n = self._model.dof if self._model is not None else None
+        n = self._model.n_actuators if self._model is not None else None
         if n is None or data.shape != (n,) or not np.all(np.isfinite(data)):
             self.dropped_commands += 1
             self.get_logger().warn(f'effort_commands: dropped a command with {len(msg.data)} values '
@@ -181,7 +181,7 @@ class SimNode(LifecycleNode):
     def _efforts(self, t, state):
         with self._lock:
             fresh = self._command is not None and time.monotonic() - self._command_time <= self._settings['command_timeout']
-            return self._command.copy() if fresh else np.zeros(self._model.dof)
+            return self._command.copy() if fresh else np.zeros(self._model.n_actuators)
 
     def _tick(self):
         """One step from the state published last (its command has had a tick to arrive), then

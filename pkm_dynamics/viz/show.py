@@ -41,7 +41,7 @@ def robot_geometry(definition, values, position, rotation, seeds=None):
         legs.append(np.array([f[:3, 3] for f in frames]))
         for j in range(1, c):                     # frame j carries joint j's axis (z)
             joints.append((frames[j][:3, 3], frames[j - 1][:3, 3], values.chain[j - 1]["type"],
-                           j == leg.active_joint))
+                           j in definition.legs[i].active_joints))
     coupling = np.array([position + rotation @ leg.coupling for leg in values.legs])
     return {"legs": legs, "joints": joints, "coupling": coupling, "q": q}
 

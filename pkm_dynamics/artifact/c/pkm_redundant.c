@@ -16,6 +16,9 @@
 #include "pkm_kernel.c"
 
 #undef pkm_core_evaluate
+/* compiled on its own, the ABI does not call it (a model's file holds the text from the marker below) */
+static int pkm_core_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
+                             const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
 
 /* ---- actuation redundancy (pkm_dynamics/artifact/c/pkm_redundant.c) ---- */
 static double pkm_red_norm1(int rows, int cols, const double *a)
