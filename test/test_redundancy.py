@@ -322,3 +322,18 @@ def test_exports_refuse_or_support_redundancy(planar, tmp_path):
         assert "\n" not in str(e.value)
     spatial = load_definition(SPATIAL)
     assert joint_names(spatial)[6][1:3] == ["leg7_tilt", "leg7_stroke"]
+
+
+def test_simulate_with_feedforward_and_pd_tracks_the_reference(planar):
+    """simulate() of the redundant robot: the feedforward (minimum-norm τ_a) and the actuator-space
+    PD (pseudo-inverse actuator inertia) keep the platform on the built-in trajectory."""
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, pd, simulate
+
+    model = planar[0]
+    ref = Reference(model, 0.1, dt=0.002)
+    for controller in (feedforward(model, ref), pd(model, ref)):
+        res = simulate(model, ref.initial_state(), controller, 0.1, 0.002)
+        assert res.reason == "completed", res.message
+        assert res.actuator_efforts.shape == (len(res.t), 4)
+        want = np.array([ref(t)[0] for t in res.t])
+        assert np.max(np.abs(res.position - want)) < 1e-4
