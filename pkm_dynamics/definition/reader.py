@@ -389,8 +389,9 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
         k = next(i for i in range(len(legs)) if i not in with_frame)
         r.err(f"legs[{k}].coupling_euler", f"missing: coupling_euler is given on every leg or on none "
               f"(legs[{with_frame[0]}] has it)")
-    problem = actuation_problem(dof_t, len(raw_legs or []), sum(len(leg.active_joints) for leg in legs))
-    if dof_t and raw_legs is not None and problem:
+    problem = dof_t and raw_legs is not None and actuation_problem(
+        dof_t, len(raw_legs), sum(len(leg.active_joints) for leg in legs))
+    if problem:
         r.err("legs", problem)
     first = {}
     for i, leg in enumerate(legs):

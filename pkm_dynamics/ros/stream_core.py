@@ -173,7 +173,11 @@ class InverseDynamicsStream:
                 self.check_frame(frame_id)
                 for other in other_frame_ids:
                     self.check_frame(other)
-                model.inverse_dynamics_into(data, out, *state_vectors_of(values), actuation=self._actuation)
+                if self._actuation is None:       # the model's own efforts (the call of every robot)
+                    model.inverse_dynamics_into(data, out, *state_vectors_of(values))
+                else:                             # a redundant robot's actuator_preload
+                    model.inverse_dynamics_into(data, out, *state_vectors_of(values),
+                                                actuation=self._actuation)
                 lay = model.out_layout
                 effort = out[lay['actuator_efforts']].tolist()
                 position = out[lay['actuator_positions']].tolist()
