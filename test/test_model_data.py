@@ -221,7 +221,7 @@ def attribute_attempts(value, where, seen):
 PUBLIC_ATTRIBUTES = {"name", "dof", "platform_dof", "actuator_names", "actuator_types", "home_position",
                      "home_quaternion", "definition", "values", "info", "structure_sha256", "values_sha256",
                      "model_path", "max_condition", "backend", "backend_reason", "out_size", "out_layout",
-                     "base_parameters"}
+                     "base_parameters", "n_actuators", "redundant", "actuator_weights"}
 
 
 @pytest.mark.parametrize("backend,parameters", [("c", 2), ("python", 2), ("auto", 3)])
