@@ -48,11 +48,6 @@ GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamic
 _LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
 
 
-def geometry_size(n_legs, n_t):
-    """len(G) (the G_SIZE macro)."""
-    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t
-
-
 def frame_geometry_size(n_legs, n_q, n_t):
     """len(G) of full-frame legs (the G_SIZE macro of :func:`layout_defines`)."""
     return 15 * n_legs + 6 * n_q + n_q + 2 * n_t + n_legs * n_q + n_legs + 4 * n_q + 9 * n_legs + 2 * n_q
@@ -76,7 +71,8 @@ _G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 
 
 def layout_defines(definition):
     """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types); for
-    full-frame legs also NQ (the chain joints the IK solves) and their G offsets."""
+    full-frame legs also NQ (the chain joints the IK solves) and their G offsets; with actuation
+    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
     frame = definition.full_frame
     n_q = definition.n_chain_joints
@@ -84,17 +80,27 @@ def layout_defines(definition):
     other = [i for i in range(3) if i not in rows] or [-1]
     twist = [9 + i for i in rows] + [12 + i for i, c in enumerate(("rx", "ry", "rz")) if c in definition.platform_dof]
     jtype = ["1" if j.type == "P" else "0" for j in definition.chain[:n_q]]
+    red = definition.redundant
+    legs, joints = zip(*definition.actuators)
     return "\n".join([
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
-        "#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)",
+        *([f"#define NA {len(joints)}", "#define NOUT (3 * NA + DOF + 3 * NLEGS * NT + NA * DOF)"] if red else
+          ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
-        _G_FRAME_OFFSETS if frame else _G_OFFSETS) + [
+        _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
+                                                          "#define G_SIZE (G_WEIGHTS + NA)"] if red else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
         f"static const int JTYPE[{n_q}] = {{{', '.join(jtype)}}};",
-        f"static const int ACTIVE[{n_legs}] = {{{', '.join(str(leg.active_joint - 1) for leg in definition.legs)}}};",
+        f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
+        *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def geometry_size(n_legs, n_t, n_weights=0):
+    """len(G) (the G_SIZE macro); ``n_weights``: NA for a redundant model (G_WEIGHTS), else 0."""
+    return 15 * n_legs + 6 * n_t + n_t + 2 * n_t + n_legs * n_t + n_legs + 4 * n_t + n_weights
 
 
 def generated_functions(c_text):
@@ -146,6 +152,17 @@ _UNUSED_OFF = "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
 
 
 def kernel_text(definition):
-    """The evaluator text of a model of ``definition``: the kernel, and for full-frame legs the
-    frame evaluator after it (the kernel's own entry points unused there, and not warned about)."""
-    return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL if definition.full_frame else KERNEL
+    """The evaluator text of a model of ``definition``: the kernel; for full-frame legs the frame
+    evaluator after it (the kernel's own entry points unused there, and not warned about); for
+    actuation redundancy the kernel with its square pkm_core_evaluate renamed, followed by
+    :data:`REDUNDANT`'s."""
+    if definition.full_frame:
+        return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
+    if definition.redundant:
+        return "#define pkm_core_evaluate pkm_core_evaluate_square\n" + KERNEL + "#undef pkm_core_evaluate\n" + REDUNDANT
+    return KERNEL
+
+
+# the evaluate of a model with actuation redundancy (after the kernel: kernel_text)
+_MARK = "/* ---- actuation redundancy"
+REDUNDANT = _MARK + pasted_text("pkm_redundant.c").split("\n" + _MARK, 1)[1]

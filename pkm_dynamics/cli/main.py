@@ -150,6 +150,9 @@ def cmd_info(args):
     if model.values_file is not None:
         info["values_file"] = {"path": model.values_file.path, "sha256": model.values_file.sha256,
                                "parameter_form": model.values_file.parameter_form}
+    if model.redundant:
+        info["redundant"] = {"actuators": model.n_actuators, "dof": model.dof,
+                             "actuator_weights": [float(v) for v in model.actuator_weights]}
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -178,6 +181,10 @@ def cmd_info(args):
               "axis z_P are free, the legs fix the rotation about it (solved per state, returned with the results)")
     if model.definition.asymmetric:
         print(f"legs         {_asymmetric_summary(model.definition)}")
+    if model.redundant:
+        w = ", ".join(f"{v:g}" for v in model.actuator_weights)
+        print(f"actuation    redundant ({model.n_actuators} actuators for {model.dof} DOF): tau_a is the weighted "
+              f"minimum-norm solution of J^T tau_a = tau_s (weights {w})")
     form = info.get("parameter_form", 2)
     if model.values_file is not None:
         print(f"values file  {excerpt(model.values_file.path, 120)} (sha256 {model.values_file.sha256[:16]}...): its "

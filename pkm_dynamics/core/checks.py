@@ -17,6 +17,9 @@ boundary, the exporters' constants), so a threshold or a message changes in one 
   of the tool axis z_P are free, the rotation about the tool axis is fixed by the legs; the input
   orientation gives the tool axis only, and the input ω and ω̇ have no component along it (the
   model solves the dependent one), within :data:`DOF_TOLERANCE` (:func:`tool_axis_violation`).
+- The actuation rule: at least as many actuators as DOF; more is actuation redundancy
+  (:func:`actuation_problem`), whose efforts need J_s^qa of full column rank
+  (:func:`condition_1norm` of J_s^qa and its pseudo-inverse).
 """
 
 import functools
@@ -55,7 +58,14 @@ def _norm1(m):
 def condition_1norm_stack(j):
     """κ₁ of a stack of matrices (N, n, n) without A⁻¹ at hand; for n = 3 by cofactors as whole
     (9, N) array operations (np.linalg.inv and reductions over the small axes cost ~1 µs per 3 × 3
-    matrix), else from np.linalg.inv. Call under np.errstate: a singular matrix gives inf/NaN."""
+    matrix), else from np.linalg.inv; a tall stack (N, n_a, n) (actuation redundancy) from the
+    pseudo-inverse: κ₁ = ‖J‖₁ ‖J⁺‖₁. Call under np.errstate: a singular matrix gives inf/NaN."""
+    if j.shape[-2] != j.shape[-1]:
+        jt = np.swapaxes(j, -1, -2)
+        try:
+            return condition_1norm(j, np.matmul(np.linalg.inv(np.matmul(jt, j)), jt))
+        except np.linalg.LinAlgError:
+            return np.full(j.shape[:-2], np.inf)
     if j.shape[-1] != 3:
         return condition_1norm(j, np.linalg.inv(j))
     a = np.ascontiguousarray(j.reshape(-1, 9).T)               # a[3 r + c] = J[:, r, c]
@@ -127,6 +137,18 @@ def first_non_finite(a):
 
 
 # ---- DOF rules and axes ------------------------------------------------------------------------
+def actuation_problem(platform_dof, n_legs, n_actuators):
+    """None, or why ``n_actuators`` in ``n_legs`` legs cannot drive a platform of ``platform_dof``:
+    it needs at least one actuator per DOF; more actuators than DOF is actuation redundancy."""
+    n = len(platform_dof)
+    if n_actuators >= n:
+        return None
+    head = f"the platform has {n} DOF ({', '.join(platform_dof)}), so it needs"
+    if n_actuators == n_legs:
+        return f"{head} {n} actuated legs, got {n_legs}"
+    return f"{head} at least {n} actuators, got {n_actuators} in {n_legs} legs"
+
+
 def free_axes(platform_dof):
     """(free translational axes, free rotational axes) as 0-based indices into x y z / rx ry rz;
     an unknown entry is a ValueError."""

@@ -36,12 +36,13 @@ UNBOUNDED = sys.float_info.max   # effort/velocity of a <limit> the definition l
 
 
 def joint_names(definition):
-    """Per leg, the URDF joint name of every chain row: leg<i>_q<j>, except the actuated joint,
-    which carries the leg's actuator name (the same by default)."""
+    """Per leg, the URDF joint name of every chain row: leg<i>_q<j>, except the actuated joints,
+    which carry their actuator names (the same by default)."""
     out = []
     for i, leg in enumerate(definition.legs):
         names = [f"leg{i + 1}_q{j + 1}" for j in range(len(definition.leg_chain(i)))]
-        names[leg.active_joint - 1] = leg.actuator_name
+        for j, name in zip(leg.active_joints, leg.actuator_names):
+            names[j - 1] = name
         out.append(names)
     return out
 
@@ -130,7 +131,7 @@ def _leg_xml(definition, values, i, names, attachment):
                   f"leg {i + 1}: base frame A_{i + 1}")]
     for j, row in enumerate(chain, start=1):
         body = links[j - 1] if j < c else None
-        role = ("actuated" if j == leg.active_joint else
+        role = ("actuated" if j in definition.legs[i].active_joints else
                 "coupling joint" if j == c else "coupling row (massless)" if j > c else "passive")
         position_limits = limits[j - 1] if j <= len(limits) else None
         rates = rate_limits[j - 1] if j <= len(rate_limits) else {}

@@ -28,7 +28,7 @@ from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_
                                                    grouping_texts, independent_columns, regrouping,
                                                    sample_count, symbolic_groupings)
 from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE,
-                                          PROVENANCE_FILE, ArtifactError, artifact_dir,
+                                          PROVENANCE_FILE, ArtifactError, actuation_fields, artifact_dir,
                                           exec_verified, geometry_sha256, manifest_text,
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.core.checks import dependent_torsion, modelled_axes
@@ -78,6 +78,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
                                             dependent=base["dependent"] if base else ())
     source += base_source
     target = artifact_dir(definition, model_dir, values.sha256() if fold_values else None, parameters)
+    actuation = actuation_fields(definition)
     info = {
         "artifact_format": ARTIFACT_FORMAT,
         "robot": definition.name,
@@ -91,9 +92,9 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
         "platform_dof": list(definition.platform_dof),
         "n_legs": len(definition.legs),
         "n_leg_joints": definition.n_leg_joints,
-        "active_joints": [leg.active_joint for leg in definition.legs],
+        "active_joints": actuation["active_joints"],
         "actuator_names": definition.actuator_names,
-        "actuator_types": definition.actuator_types,
+        "actuator_types": actuation["actuator_types"],
         "parameters": names,
         "parameter_form": parameters,
         "regressor_parameters": regressor_names(definition),
@@ -240,6 +241,10 @@ class _SourceBuilder:
         if definition.asymmetric and definition.full_frame:
             raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
                                 "supported by the generator yet")
+        if definition.redundant and (definition.full_frame or definition.asymmetric):
+            raise ArtifactError(f"{definition.name}: actuation redundancy together with "
+                                f"{'full-frame legs (coupling_euler)' if definition.full_frame else 'per-leg structure'} "
+                                "is not supported by the generator yet")
         self.own_generic = [own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]
         # the layout's form of them (DynPar 1: rSx1_leg_s2, ...), which the loads and folds read
@@ -333,9 +338,10 @@ class _SourceBuilder:
             for g, leg in enumerate(self.leg_models):
                 legs = [i for i, k in enumerate(self.groups) if k == g]
                 out.append((self.group_suffix(g), None, leg, self._link_symbols(legs[0]),
-                            sorted({d.legs[i].active_joint for i in legs})))
+                            sorted({a for i in legs for a in d.legs[i].active_joints})))
             return out
-        return [(f"_{v + 1}", v, self.leg_models[self.groups[v]], self._link_symbols(v), [d.legs[v].active_joint])
+        return [(f"_{v + 1}", v, self.leg_models[self.groups[v]], self._link_symbols(v),
+                 list(d.legs[v].active_joints))
                 for v in range(len(d.legs))]
 
     def _link_symbols(self, i):
@@ -391,14 +397,16 @@ class _SourceBuilder:
                   c_signature=c_sig_top.format("platform_wrench"))
 
     def inverse_jacobian(self):
-        """J_s^{qa}: the active rows of every leg (eq. 3.45/3.46)."""
+        """J_s^{qa}: the active rows of every leg (eq. 3.45/3.46), one per actuator (n_a x n: tall for
+        actuation redundancy; the names of a leg's first actuator are those of one actuator per leg)."""
         sig_top, c_sig_top = self.signatures[2:]
         b = codegen.Block("p")
         calls, rows_out = [], []
         for i, lg in enumerate(self.definition.legs):
-            outs = [f"j{i}_{k}" for k in range(self.n)]
-            calls.append(self.call(f"_leg_jrow_a{lg.active_joint}", i, outs, inverse=self.inverse_input))
-            rows_out += [sp.Symbol(x) for x in outs]
+            for k, a in enumerate(lg.active_joints):
+                outs = [f"j{i}_{c}" if k == 0 else f"j{i}a{a}_{c}" for c in range(self.n)]
+                calls.append(self.call(f"_leg_jrow_a{a}", i, outs, inverse=self.inverse_input))
+                rows_out += [sp.Symbol(x) for x in outs]
         self.emit("inverse_jacobian", sig_top, b, rows_out, calls, c_signature=c_sig_top.format("inverse_jacobian"))
 
     def dynamics_terms(self):
@@ -478,7 +486,7 @@ def _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, k_in
     emit(f"_leg_wrench{sfx}", SIG_LEG_B, b, wrench + qd + qdd, leg_index=v,
          c_signature=C_SIG_LEG_B.format(f"_leg_wrench{sfx}"))
     for a in actives:
-        if v is not None and definition.legs[v].active_joint != a:
+        if v is not None and a not in definition.legs[v].active_joints:
             continue
         b = codegen.Block("t")
         emit(f"_leg_jrow_a{a}{sfx}", SIG_LEG_B, b, full_frame.leg_jacobian_row_block(b, st, frame, lp, k_inv, a),

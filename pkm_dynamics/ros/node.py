@@ -154,7 +154,7 @@ class PkmDynamicsNode(LifecycleNode):
         stream = InverseDynamicsStream(base, p['base_frame'], p['joint_names'],
                                        tuple(p[k] for k in PAYLOAD_PARAMS), p['sync_tolerance'],
                                        stats=self.stats, values_file=p['values_file'],
-                                       load_base=self._load_base)
+                                       load_base=self._load_base, actuator_preload=p['actuator_preload'])
         if p['record_path']:
             from pkm_dynamics.ros.recording import NodeRecording   # mcap: optional (recording)
             self._recording = NodeRecording(p['record_path'], base, self, p['base_frame'],
@@ -243,6 +243,7 @@ class PkmDynamicsNode(LifecycleNode):
             if stream is not None:
                 check_joint_names(new['joint_names'], stream.base)
                 stream.set_values_file(new['values_file'])
+                stream.set_preload(new['actuator_preload'])
                 stream.set_payload(tuple(new[k] for k in PAYLOAD_PARAMS))
                 stream.set_settings(new['base_frame'], new['joint_names'], new['sync_tolerance'])
         except Exception as exc:  # refuse with the reason, never raise into rclpy

@@ -25,21 +25,21 @@ from pkm_dynamics.definition.robot import FRICTION_KINDS
 __all__ = ["FRICTION_KINDS", "friction_coefficients", "friction_efforts", "friction_regressor", "add_friction"]
 
 
-def friction_coefficients(values, overrides=None):
-    """(n_a, 3) read-only coefficients [coulomb, viscous, offset] per actuator (leg order) of
-    ``values`` with ``overrides`` {actuator name: {kind: float}} on top (a values file's), or None
-    when neither gives any friction."""
-    legs = values.legs
+def friction_coefficients(definition, values, overrides=None):
+    """(n_a, 3) read-only coefficients [coulomb, viscous, offset] per actuator (``definition``'s
+    actuator order: a leg's key applies to each of its actuators) of ``values`` with ``overrides``
+    {actuator name: {kind: float}} on top (a values file's), or None when neither gives any friction."""
     overrides = overrides or {}
-    if all(leg.friction is None for leg in legs) and not overrides:
+    if all(leg.friction is None for leg in values.legs) and not overrides:
         return None
-    table = np.zeros((len(legs), len(FRICTION_KINDS)))
-    for i, leg in enumerate(legs):
-        if leg.friction is not None:
-            table[i] = leg.friction
-        for kind, value in overrides.get(leg.actuator_name, {}).items():
-            table[i, FRICTION_KINDS.index(kind)] = value
-    return read_only(table)
+    rows = []
+    for leg, leg_values in zip(definition.legs, values.legs):
+        for name in leg.actuator_names:
+            row = np.zeros(len(FRICTION_KINDS)) if leg_values.friction is None else np.array(leg_values.friction, float)
+            for kind, value in overrides.get(name, {}).items():
+                row[FRICTION_KINDS.index(kind)] = value
+            rows.append(row)
+    return read_only(np.array(rows))
 
 
 def friction_efforts(coefficients, actuator_velocities):
@@ -68,7 +68,7 @@ def friction_regressor(model, actuator_velocities, kinds=FRICTION_KINDS):
     if not kinds or any(k not in FRICTION_KINDS for k in kinds) or len(set(kinds)) != len(kinds):
         raise StateError(f"kinds: expected distinct entries of {', '.join(FRICTION_KINDS)}, got {kinds!r}"[:300])
     qd = np.asarray(actuator_velocities, dtype=float)
-    n = model.dof
+    n = model.n_actuators
     if qd.shape[-1:] != (n,) or qd.ndim not in (1, 2) or not np.all(np.isfinite(qd)):
         raise StateError(f"actuator_velocities: expected {n} finite numbers per state, got shape {qd.shape}")
     columns = {"coulomb": np.sign(qd), "viscous": qd, "offset": np.ones_like(qd)}

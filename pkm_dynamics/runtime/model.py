@@ -72,7 +72,9 @@ class Model:
     """A compiled PKM model with one set of values; immutable and shareable across threads.
 
     Attributes (all read-only): ``name``, ``dof`` (n), ``platform_dof`` (tuple),
-    ``actuator_names`` and ``actuator_types`` (tuples), ``home_position`` (3,) and
+    ``actuator_names`` and ``actuator_types`` (tuples, n_actuators entries), ``n_actuators`` (n_a),
+    ``redundant`` (n_a > n: actuation redundancy), ``actuator_weights`` (n_a,) (W of the weighted
+    minimum-norm efforts), ``home_position`` (3,) and
     ``home_quaternion`` (4,) (read-only arrays), ``definition`` and ``values`` (frozen, with
     read-only mappings, tuples and arrays), ``info`` (model.json as a read-only mapping),
     ``structure_sha256``, ``values_sha256``, ``model_path``, ``max_condition``, ``backend``
@@ -102,14 +104,18 @@ class Model:
         self.structure_sha256 = info["structure_sha256"]
         self._values_file = _values_file
         self.values_file = _values_file[0] if _values_file else None
-        self.friction = friction_coefficients(values, self.values_file.friction if self.values_file else None)
+        self.n_actuators, self.redundant = definition.n_actuators, definition.redundant
+        self.actuator_weights = read_only(np.array(definition.actuator_weights, dtype=float))
+        self.friction = friction_coefficients(definition, values, self.values_file.friction if self.values_file else None)
         self._params = parameter_vector(info["parameters"], self._file_parameters(parameter_values(definition, values),
                                                                                  2, module, values, info))
-        self._active = tuple(leg.active_joint - 1 for leg in definition.legs)
+        self._actuator_legs = tuple(i for i, _ in definition.actuators)
+        self._active = tuple(j for _, j in definition.actuators)         # per actuator: its joint (0-based)
         self._n_t = definition.n_leg_joints
-        self._active_index = read_only(np.array([i * self._n_t + a for i, a in enumerate(self._active)]))  # q_a in q
+        self._active_index = read_only(np.array([i * self._n_t + a for i, a in definition.actuators]))  # q_a in q
         self._dependent = dependent_torsion(self.platform_dof)     # 3T2R (runtime/dependent_torsion.py)
-        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t, self._dependent))
+        self.out_layout = freeze(inverse.out_layout(self.dof, len(definition.legs), self._n_t, self.n_actuators,
+                                                    self._dependent))
         self.out_size = max(s.stop for s in self.out_layout.values())
         lin_free, ang_free = free_axes(self.platform_dof)
         self._lin_free, self._ang_free = tuple(lin_free), tuple(ang_free)
@@ -136,7 +142,8 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = (native.frame_geometry_vector if full_frame else native.geometry_vector)(self._solvers, self._n_t)
+        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else native.geometry_vector(
+            self._solvers, self._n_t, self.actuator_weights if self.redundant else ()))
         lib, self.backend_reason = self._library(backend, len(geometry), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)
@@ -156,7 +163,7 @@ class Model:
         if lib is not None:
             self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
                                                   len(self._solvers), self._n_t, self._solvers,
-                                                  self.definition.n_chain_joints)
+                                                  self.definition.n_chain_joints, self.n_actuators)
         self.backend = "c" if self._native else "python"
 
     def _file_parameters(self, vals, form, module, values, info):
