@@ -139,7 +139,8 @@ def bad_logs(fast_loop, tmp_path_factory):
 
 
 @pytest.mark.parametrize("case,expect", [("nan", "NaN"), ("short", "too short"), ("topic", "no position topic"),
-                                         ("robot", "another robot"), ("rank", "rank-deficient")])
+                                         ("robot", "another robot"), ("rank", "rank-deficient"),
+                                         ("delay", "effort-delay")])
 def test_bad_logs_are_one_line_errors(fast_loop, bad_logs, tmp_path, capsys, case, expect):
     model, _, (train, _) = fast_loop
     args = ["--friction", "offset" if case == "rank" else "coulomb,viscous"]
@@ -148,6 +149,8 @@ def test_bad_logs_are_one_line_errors(fast_loop, bad_logs, tmp_path, capsys, cas
     if case == "robot":
         robot = "test/robots/3PUU.yaml"          # 3 actuators too, but other joint names / structure
         path = train
+    if case == "delay":                          # a lag of more than one sample is no held effort
+        args, path = args + ["--effort-delay", "2"], train
     assert _cli("identify", robot, "--bag", path, *args, "--out", tmp_path / "x.yaml") == 2
     err = capsys.readouterr().err.strip()
     assert expect in err and "\n" not in err and "Traceback" not in err, err

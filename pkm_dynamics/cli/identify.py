@@ -45,6 +45,9 @@ def add_commands(sub, commands):
     i.add_argument("--friction", default="", help="friction columns: coulomb,viscous,offset (plus the legs' keys)")
     i.add_argument("--cutoff", type=float, help="low-pass cut-off, Hz (default 2%% of the sample rate)")
     i.add_argument("--decimate", type=int, help="keep every k-th filtered sample (default from the cut-off)")
+    i.add_argument("--effort-delay", type=float, default=pipeline.HELD_EFFORT_DELAY,
+                   help="samples the logged efforts lag the positions (default 0.5: commanded efforts held "
+                        "over a control period; 0: efforts measured with the positions)")
     i.add_argument("--essential", type=float, nargs="?", const=10.0,
                    help="keep only essential parameters (relative σ below this %%, default 10)")
     i.add_argument("--consistent", action="store_true", help="physically consistent solution (SDP, needs cvxpy)")
@@ -107,7 +110,8 @@ def cmd_identify(args):
     model = load_model(args.robot, model_dir=args.model_dir, parameters=3)
     options = pipeline.Options(friction=kinds, cutoff=args.cutoff, decimate=args.decimate,
                                position_topic=args.position_topic, effort_topic=args.effort_topic,
-                               essential=args.essential, consistent=args.consistent)
+                               essential=args.essential, consistent=args.consistent,
+                               effort_delay=args.effort_delay)
     result = pipeline.identify(model, args.bag, args.validate, options)     # errors: one line (cli.main)
     print(f"{model.name}: {len(result.estimate.names)} parameters from {len(args.bag)} log(s), cut-off "
           f"{result.cutoff:.3g} Hz, condition number {result.estimate.condition:.4g}")

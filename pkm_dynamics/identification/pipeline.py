@@ -14,8 +14,8 @@ from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.identification import regression as reg
 from pkm_dynamics.identification.consistent import consistent_solution
 from pkm_dynamics.identification.logs import POSITION_TOPIC, read_actuator_log
-from pkm_dynamics.identification.signals import (decimation, default_cutoff, filtered_motion, sample_rate,
-                                                 trimmed)
+from pkm_dynamics.identification.signals import (HELD_EFFORT_DELAY, decimation, default_cutoff, filtered_motion,
+                                                 sample_rate, trimmed)
 from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 
 
@@ -28,6 +28,7 @@ class Options:
     effort_topic: str = None          # None: the position topic
     essential: float = None           # %: essential parameters with relative σ below this (None: all)
     consistent: bool = False          # the physically consistent solution (CVXPY)
+    effort_delay: float = HELD_EFFORT_DELAY   # samples the logged efforts lag the states (0.5: held commands)
     min_speed: float = 0.15           # with Coulomb columns: rows with |q̇_a| below this fraction of its peak are left out
 
 
@@ -88,7 +89,7 @@ def log_rows(model, path, options, kinds, cutoff=None):
     log = read_actuator_log(path, model, options.position_topic, options.effort_topic)
     rate = sample_rate(log.stamp_ns, path)
     cutoff = cutoff or options.cutoff or default_cutoff(rate)
-    q, qd, qdd, tau = filtered_motion(log.positions, log.efforts, rate, cutoff)
+    q, qd, qdd, tau = filtered_motion(log.positions, log.efforts, rate, cutoff, options.effort_delay)
     keep = trimmed(len(q), rate, cutoff)
     step = decimation(rate, cutoff, options.decimate)
     rows = np.arange(len(q))[keep][::step]

@@ -2,6 +2,8 @@
 with its own "true" values and actuator friction, driven along reference states by feedforward +
 actuator-space PD at the control rate, logging what a machine logs: encoder positions and the
 commanded efforts (with noise, if asked). The closed-loop checks and the worked example use it.
+Like a controller's log, effort sample k is the one computed from the state logged at k and held
+over the control period k → k+1 (identification takes out its half-sample lag).
 
 Actuator friction: viscous as MuJoCo's ``dof_damping`` of the active joints (integrated by
 MuJoCo), Coulomb as the generalized force −c·sign(q̇_a) on them (``qfrc_applied``), held over each
