@@ -86,6 +86,26 @@ def wait_matched(pubs_subs, timeout=10.0):
     assert wait_for(ok, timeout), 'ROS discovery did not match the endpoints'
 
 
+def wait_active(node, name='pkm_dynamics', timeout=60.0):
+    """Wait until the lifecycle node ``name`` says 'active' on its get_state service (``node`` must be
+    spun by an executor): subscriptions exist from configure on, but samples are answered only once
+    active, so a matched subscription alone does not mean the node answers yet."""
+    from lifecycle_msgs.srv import GetState
+    client = node.create_client(GetState, f'/{name}/get_state')
+    try:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if client.wait_for_service(timeout_sec=1.0):
+                future = client.call_async(GetState.Request())
+                if wait_for(future.done, 5.0) and future.result() is not None \
+                        and future.result().current_state.label == 'active':
+                    return True
+            time.sleep(0.05)
+        return False
+    finally:
+        node.destroy_client(client)
+
+
 def reference_results(model, states):
     """Library results for a stream of states, evaluated in order with one warm start."""
     data = model.create_data()

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from ros_helpers import state_msg, trajectory, wait_for, wait_matched
+from ros_helpers import state_msg, trajectory, wait_active, wait_for, wait_matched
 
 
 def test_recording_node_killed_with_sigkill(ros_context, ros_domain, tmp_path):
@@ -37,6 +37,7 @@ def test_recording_node_killed_with_sigkill(ros_context, ros_domain, tmp_path):
     spin.start()
     try:
         wait_matched([pub, sub], timeout=60)
+        assert wait_active(node), 'the node did not become active within 60 s'
         states = trajectory(load_model('3RRR'), 300)
         for k, s in enumerate(states):
             pub.publish(state_msg(s, 1_700_000_000_000_000_000 + k * 5_000_000))
