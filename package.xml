@@ -41,11 +41,13 @@
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-pandas</exec_depend>  <!-- sweep, sweep-plot -->
   <exec_depend>python3-tqdm</exec_depend>  <!-- sweep progress -->
+  <exec_depend>python3-scipy</exec_depend>  <!-- excite, identify (filters, optimiser) -->
   <!-- Optional features whose Python packages have only pip rosdep keys (bloom refuses those), so
        they are not declared here; without them the feature fails with one line naming the pip
        requirement (pkm_dynamics/core/optional.py, README "Optional features"):
        MCAP bags (make-bag, replay, plot, sim-plot, the node's recorder): mcap-ros2-support;
-       sweep with workers or a scheduler: dask[distributed]. -->
+       sweep with workers or a scheduler: dask[distributed];
+       the physically consistent identification (a semidefinite program): cvxpy with clarabel/scs. -->
   <!-- The generated C evaluator is compiled at run time (gcc/cc). rosdep has no plain gcc key;
        g++-static maps to g++ on Debian/Ubuntu (which pulls gcc), gcc on Arch, gcc-c++ on
        Fedora/RHEL/openSUSE. Without a compiler the library falls back to its NumPy module. -->
@@ -56,7 +58,6 @@
   <test_depend>ament_cmake_pep257</test_depend>
   <test_depend>pinocchio</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>python3-scipy</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <!-- The tests that also need pip-only packages (yourdfpy, rosbags, mujoco, mcap) get them from
        requirements.txt and skip without them. -->

@@ -223,6 +223,11 @@ def _agreement(a, b):
                          "leg_joint_positions", "leg_joint_velocities", "leg_joint_accelerations", "inverse_jacobian"))
 
 
+def _row(field, k):
+    """State k of a batch result's field (an array); a field that is not per state (None, a flag) as it is."""
+    return field[k] if isinstance(field, np.ndarray) else field
+
+
 def test_c_evaluator_agrees_with_the_numpy_evaluator(robot):
     """backend='auto' runs the C evaluator (pkm_frame.c) on full-frame legs; single states (warm-started
     along), a batch and the terms after it agree with the NumPy evaluator to 1e-12 (the Pinocchio
@@ -244,7 +249,7 @@ def test_c_evaluator_agrees_with_the_numpy_evaluator(robot):
     stack = [np.array([s[k] for s in states]) for k in ("position", "quaternion", "v", "w", "a", "dw")]
     batch = model.inverse_dynamics(*stack, data=model.create_data())
     for k, one in enumerate(singles):
-        worst = max(worst, _agreement(type(one)(**{f: None if getattr(batch, f) is None else getattr(batch, f)[k] for f in one.__dataclass_fields__}), one))
+        worst = max(worst, _agreement(type(one)(**{f: _row(getattr(batch, f), k) for f in one.__dataclass_fields__}), one))
     terms = [t.dynamics_terms(stack[0][0], stack[1][0], stack[2][0], stack[3][0], data=dd)
              for t, dd in ((model, fast_data), (slow, slow_data))]       # the Python IK from the C warm start
     for ours, theirs in zip(*terms):

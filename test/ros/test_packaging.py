@@ -59,7 +59,7 @@ IMPORT_KEYS = {'numpy': 'python3-numpy', 'sympy': 'python3-sympy', 'yaml': 'pyth
                'trajectory_msgs': 'trajectory_msgs', 'diagnostic_msgs': 'diagnostic_msgs',
                'lifecycle_msgs': 'lifecycle_msgs', 'rcl_interfaces': 'rcl_interfaces',
                'rosgraph_msgs': 'rosgraph_msgs', 'std_srvs': 'std_srvs',
-               'builtin_interfaces': 'builtin_interfaces'}
+               'builtin_interfaces': 'builtin_interfaces', 'scipy': 'python3-scipy'}
 DEP_TAGS = ('depend', 'build_depend', 'build_export_depend', 'buildtool_depend', 'exec_depend',
             'test_depend', 'doc_depend')
 
