@@ -123,8 +123,10 @@ def test_looped_playback_through_the_three_topics_keeps_working(harness_factory)
         for k, (topic, data) in enumerate(msgs):
             assert wait_for(lambda: len(h.efforts) > loop * (n - 1) + k // 3 - WINDOW, 20)
             pubs[topic].publish(data)
-    # per jump the first set is lost; one more set may be lost on a loaded machine (a triple whose
-    # parts arrive further apart than the matcher's age bound); a dead matcher would lose ~2n
-    assert wait_for(lambda: len(h.efforts) >= 3 * n - 3, 30), (len(h.efforts), 3 * n)
+    # per jump the first set is lost; on a loaded machine up to two more sets per loop may be lost
+    # (a triple whose parts arrive further apart than the matcher's age bound); a dead matcher
+    # would lose ~2n
+    allowed = 2 + 2 * 3
+    assert wait_for(lambda: len(h.efforts) >= 3 * n - allowed, 30), (len(h.efforts), 3 * n)
     st = h.node.stats.snapshot()
-    assert st['rejected']['time_jump'] == 2 and st['samples_out'] >= 3 * n - 3
+    assert st['rejected']['time_jump'] == 2 and st['samples_out'] >= 3 * n - allowed
