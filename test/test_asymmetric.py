@@ -18,6 +18,7 @@ from pkm_dynamics import ArtifactError, load_model
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_dynamics.definition.parameters import parameter_names, parameter_values
+from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
 
@@ -25,7 +26,6 @@ ROBOTS = Path(__file__).resolve().parent / "robots" / "asymmetric"
 PLANAR = ROBOTS / "3RRR_PRR_RPR.yaml"
 HEXAPOD = ROBOTS / "3UPS_3RUS.yaml"
 RTOL = 1e-9
-H = 1e-3
 
 
 def _data(path=PLANAR):
@@ -205,31 +205,13 @@ def test_the_reference_sees_each_legs_own_links(planar):
     assert worst > 1e3 * RTOL
 
 
-def _power_residual(model, ref, traj):
-    powers, rates = [], []
-    for t in np.linspace(0.0, 2.0, 7):
-        s = traj(t)
-        r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
-        powers.append(float(r.actuator_efforts @ r.actuator_velocities))
-        e = []
-        for k in (-2, -1, 1, 2):
-            u = traj(t + k * H)
-            o = ref.inverse_dynamics(u["position"], u["quaternion"], u["v"], u["w"], u["a"], u["dw"])
-            e.append(sum(ref.energy(o["leg_joint_positions"], o["leg_joint_velocities"], u["position"],
-                                    u["rotation"], u["v"], u["w"])))
-        rates.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * H))
-    powers, rates = np.array(powers), np.array(rates)
-    assert np.max(np.abs(powers)) > 1e-3
-    return float(np.max(np.abs(powers - rates)) / np.max(np.abs(powers)))
-
-
 def test_power_balance(planar):
     """τ_a·q̇_a = d/dt (T + U) (Pinocchio energies of every leg's own bodies and the platform)."""
     d, model, g = planar
     values = d.values(gravity=g)
     traj = Trajectory(values, d.platform_dof, amplitude=0.02, angle=np.radians(5.0), seed=3)
-    res = _power_residual(model, ReferenceModel(d, values), traj)
-    perturbed = _power_residual(model, ReferenceModel(d, _perturbed_leg_link(values, 1, 1)), traj)
+    res = power_residual(model, ReferenceModel(d, values), traj)
+    perturbed = power_residual(model, ReferenceModel(d, _perturbed_leg_link(values, 1, 1)), traj)
     print(f"\n{d.name}: power balance residual {res:.2e}; with leg 2's link 2 inertia perturbed {perturbed:.2e}")
     assert res < 1e-6
     assert perturbed > 1e-5
@@ -348,7 +330,7 @@ def test_spatial_hexapod_against_the_pinocchio_reference():
     worst = _compare(model, ReferenceModel(d, values), _states(d, values, n=8))
     perturbed = _compare(model, ReferenceModel(d, _perturbed_leg_link(values, 3, 2)), _states(d, values, n=3))
     traj = Trajectory(values, d.platform_dof, amplitude=0.02, angle=np.radians(5.0), seed=3)
-    power = _power_residual(model, ReferenceModel(d, values), traj)
+    power = power_residual(model, ReferenceModel(d, values), traj)
     print(f"\n{d.name}: reference deviation {worst:.2e}; RUS link perturbed {perturbed:.2e}; power balance {power:.2e}")
     assert worst < RTOL and perturbed > 1e3 * RTOL and power < 1e-6
 

@@ -17,6 +17,7 @@ from pkm_dynamics.core.errors import (DefinitionError, IKError, OutsideLimitsErr
                                       SingularityError, StateError)
 from pkm_dynamics.runtime import native
 from pkm_dynamics.definition.load import load_definition, load_definition_text
+from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
 
@@ -27,7 +28,6 @@ HEXAPOD = ROBOTS / "6RRRRRR.yaml"
 # (4-RUU body 4) and the two wrist links (6-RRRRRR bodies 4 and 5)
 EXTRA_LINKS = {"4RUU": [3], "6RRRRRR": [3, 4]}
 RTOL = 1e-9
-H = 1e-3
 
 
 def _data(path=SCHOENFLIES):
@@ -150,32 +150,14 @@ def test_the_reference_sees_the_extra_links(robot):
     assert worst > 1e3 * RTOL
 
 
-def _power_residual(model, ref, traj):
-    powers, rates = [], []
-    for t in np.linspace(0.0, 2.0, 7):
-        s = traj(t)
-        r = model.inverse_dynamics(s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
-        powers.append(float(r.actuator_efforts @ r.actuator_velocities))
-        e = []
-        for k in (-2, -1, 1, 2):
-            u = traj(t + k * H)
-            o = ref.inverse_dynamics(u["position"], u["quaternion"], u["v"], u["w"], u["a"], u["dw"])
-            e.append(sum(ref.energy(o["leg_joint_positions"], o["leg_joint_velocities"], u["position"],
-                                    u["rotation"], u["v"], u["w"])))
-        rates.append((e[0] - 8 * e[1] + 8 * e[2] - e[3]) / (12 * H))
-    powers, rates = np.array(powers), np.array(rates)
-    assert np.max(np.abs(powers)) > 1e-3
-    return float(np.max(np.abs(powers - rates)) / np.max(np.abs(powers)))
-
-
 def test_power_balance(robot):
     """τ_a·q̇_a = d/dt (T + U) (Pinocchio energies of the whole leg chains and the platform)."""
     name, d, model, g = robot
     values = d.values(gravity=g)
     ref = ReferenceModel(d, values)
     traj = Trajectory(values, d.platform_dof, amplitude=0.02, angle=np.radians(5.0), seed=3)
-    res = _power_residual(model, ref, traj)
-    perturbed = _power_residual(model.with_values(links=_perturbed_links(values, EXTRA_LINKS[name])), ref, traj)
+    res = power_residual(model, ref, traj)
+    perturbed = power_residual(model.with_values(links=_perturbed_links(values, EXTRA_LINKS[name])), ref, traj)
     print(f"\n{name}: power balance residual {res:.2e}; with the extra links' inertia perturbed {perturbed:.2e}")
     assert res < 1e-6
     assert perturbed > 1e-5      # the balance sees the extra links too
