@@ -40,7 +40,7 @@ def models():
 
 @pytest.fixture()
 def fresh_model():
-    """``fresh_model(name, **kw)``: a newly loaded Model (own warm start; cached artifact)."""
+    """Called with ``(name, **kw)``: a newly loaded Model (own warm start; cached artifact)."""
     from pkm_dynamics import load_model
 
     def make(name, **kw):
@@ -51,7 +51,7 @@ def fresh_model():
 
 @pytest.fixture()
 def robot_copy(tmp_path):
-    """``robot_copy(name, replace={old: new}, filename=None)`` -> Path of an edited temporary copy.
+    """Called with ``(name, replace={old: new}, filename=None)`` -> Path of an edited temporary copy.
 
     Every ``old`` must occur in the file (a replacement that silently does nothing would make a
     test vacuous); each is replaced once.
@@ -73,7 +73,7 @@ def robot_copy(tmp_path):
 
 @pytest.fixture()
 def model_dir_copy(tmp_path):
-    """``model_dir_copy(model)`` -> a temporary model dir holding a copy of ``model``'s artifact."""
+    """Called with ``model`` -> a temporary model dir holding a copy of ``model``'s artifact."""
 
     def make(model):
         base = tmp_path / "models"

@@ -57,7 +57,7 @@ def write_extra_robot(directory):
 
 @pytest.fixture(scope="module")
 def robot_models(tmp_path_factory):
-    """``robot_models(name)``: the Model of a config/robots robot or of ``"extra"``, loaded once."""
+    """Called with ``name``: the Model of a config/robots robot or of ``"extra"``, loaded once."""
     from pkm_dynamics import load_model
     from pkm_dynamics.definition.load import resolve_robot
 

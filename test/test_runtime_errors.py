@@ -66,7 +66,7 @@ def m3(fresh_model, backend):
 
 @pytest.fixture()
 def still_works(fresh_model):
-    """``still_works(model)``: the good state gives exactly what a fresh model gives."""
+    """Called with ``model``: the good state gives exactly what a fresh model gives."""
     cache = {}
 
     def check(model):

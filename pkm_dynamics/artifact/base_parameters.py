@@ -166,7 +166,6 @@ def symbolic_groupings(functions_at, definition, reg_names, independent, n_sets=
     terms (dependent name, sign, Fraction a, {constant: exponent}); a coefficient that does not fit
     (a sum of terms) has ``None`` instead of a and its number at the definition's values.
     """
-
     index = {n: i for i, n in enumerate(reg_names)}
     ind = [index[n] for n in independent]
     consts = dict(definition.constants)

@@ -159,7 +159,8 @@ def kernel_text(definition):
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
-        return "#define pkm_core_evaluate pkm_core_evaluate_square\n" + KERNEL + "#undef pkm_core_evaluate\n" + REDUNDANT
+        return ("#define pkm_core_evaluate pkm_core_evaluate_square\n" + KERNEL + "#undef pkm_core_evaluate\n"
+                + REDUNDANT)
     return KERNEL
 
 

@@ -359,7 +359,6 @@ def actuation_fields(definition):
 def load_verified_library(folder, lib_info):
     """The CDLL of the artifact's C library, loaded from the very bytes whose sha256 was checked
     (a private memory file: a library swapped on disk after the check is never mapped)."""
-
     regen = "regenerate the model with pkm-dynamics generate"
     data = read_verified(folder, lib_info.get("file"), MAX_CODE_BYTES, regen)
     if hashlib.sha256(data).hexdigest() != lib_info.get("sha256"):

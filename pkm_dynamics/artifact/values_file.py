@@ -270,8 +270,8 @@ def values_text(definition, fields):
             lines.append(f"  {_key_text(name)}: {{{', '.join(f'{k}: {_float(v)}' for k, v in kinds.items())}}}")
     if fields["sigma"]:
         lines.append("sigma:")
-        lines += [f"  {_key_text(k)}: {_float(v)}" for k, v in sorted(fields["sigma"].items(),
-                                                            key=lambda kv: (order.get(kv[0], len(order)), kv[0]))]
+        ranked = sorted(fields["sigma"].items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0]))
+        lines += [f"  {_key_text(k)}: {_float(v)}" for k, v in ranked]
     if fields["source"]:
         lines.append("source:")
         for k, v in sorted(fields["source"].items()):

@@ -187,7 +187,6 @@ def _series(msgs, topic, get):
 def pair_by_stamp(a, b):
     """[(i, j)]: the k-th occurrence of a stamp in ``a`` with its k-th occurrence in ``b`` (why: a
     stamp may repeat, e.g. a paused clock; a dict by stamp would pair every repeat with the last)."""
-
     where = defaultdict(deque)
     for j, s in enumerate(b):
         where[int(s)].append(j)

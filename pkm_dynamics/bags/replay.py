@@ -126,8 +126,8 @@ def match_efforts(bag, states, require_all=True):
 def _subset(states, keep):
     return replace(states, stamp_ns=states.stamp_ns[keep], frame_id=[states.frame_id[k] for k in keep],
                    **{f: getattr(states, f)[keep] for f in ("position", "quaternion", "linear_velocity",
-                                                             "angular_velocity", "linear_acceleration",
-                                                             "angular_acceleration")})
+                                                            "angular_velocity", "linear_acceleration",
+                                                            "angular_acceleration")})
 
 
 def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, allow_truncated=False,
@@ -143,7 +143,8 @@ def replay(path, robot=None, tol=1e-8, model_dir=None, source="auto", bag=None, 
     if skipped:
         states = _subset(states, keep)
     if len(rec.names) != model.n_actuators:
-        raise BagError(f"{bag.path}: {len(rec.names)} recorded efforts, but {model.name} has {model.n_actuators} actuators")
+        raise BagError(f"{bag.path}: {len(rec.names)} recorded efforts, but {model.name} has "
+                       f"{model.n_actuators} actuators")
     base = bag.info.get("base_frame")
     if base and any(f != base for f in states.frame_id):
         raise BagError(f"{bag.path}: inputs with a frame_id other than the recorded base_frame")

@@ -134,7 +134,7 @@ def type_hash(type_name):
         except (ValueError, KeyError, TypeError):
             pass
     try:   # not built/installed: compute it from the definition text
-        from rosbags.typesys import get_types_from_msg, get_typestore, Stores   # rosbags: optional (message definitions of a log)
+        from rosbags.typesys import get_types_from_msg, get_typestore, Stores   # rosbags: optional (log message types)
 
         store = get_typestore(Stores.EMPTY)
         types = {}

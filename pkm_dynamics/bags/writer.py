@@ -92,7 +92,6 @@ class BagWriter:
         require("mcap_ros2")
         from mcap.writer import LIBRARY_IDENTIFIER, Writer   # mcap: optional (MCAP logs)
 
-
         self.path = os.fspath(path)
         self.name = name or os.path.basename(self.path)
         self.compression, kind = _compression(compression)

@@ -86,11 +86,12 @@ def cmd_replay(args):
                allow_truncated=args.allow_truncated, allow_unhashed=args.allow_unhashed)
     elapsed = time.perf_counter() - t0
     if args.json:
-        print(json.dumps({"robot": r.robot, "bag": r.bag, "samples": r.samples, "skipped": r.skipped, "ok": r.ok, "tol": r.tol, "hash_checked": r.hash_checked,
-                          "max_rel": r.max_rel, "actuators": {
-                              n: {"max_abs": float(r.abs_err[:, i].max()), "median_abs": float(_median(r.abs_err[:, i])),
-                                  "max_rel": float(r.rel_err[:, i].max()), "median_rel": float(_median(r.rel_err[:, i]))}
-                              for i, n in enumerate(r.names)}}))
+        actuators = {n: {"max_abs": float(r.abs_err[:, i].max()), "median_abs": float(_median(r.abs_err[:, i])),
+                         "max_rel": float(r.rel_err[:, i].max()), "median_rel": float(_median(r.rel_err[:, i]))}
+                     for i, n in enumerate(r.names)}
+        print(json.dumps({"robot": r.robot, "bag": r.bag, "samples": r.samples, "skipped": r.skipped, "ok": r.ok,
+                          "tol": r.tol, "hash_checked": r.hash_checked, "max_rel": r.max_rel,
+                          "actuators": actuators}))
     else:
         print(f"{r.bag}: {r.robot}, {r.samples} samples ({r.inputs.topic}) replayed through the library in "
               f"{elapsed:.2f} s, compared with the {'expected' if r.kind == 'reference' else 'recorded'} efforts"

@@ -1,5 +1,7 @@
 """CLI command ``export`` (registered by cli.py): a model for use outside Python.
 
+Usage:
+
     pkm-dynamics export ROBOT --lang c --out DIR        # C99 project (CMake, header, eval tool)
     pkm-dynamics export ROBOT --lang matlab --out DIR   # MATLAB/Octave .m functions
     pkm-dynamics export ROBOT --lang mjcf --out DIR     # MuJoCo model (pkm_dynamics.export.mjcf)

@@ -69,8 +69,8 @@ def _parser():
     e.add_argument("--twist", nargs=6, type=float, default=[0.0] * 6, metavar=("VX", "VY", "VZ", "WX", "WY", "WZ"),
                    help="linear velocity (m/s) and angular velocity (rad/s), frame 0")
     e.add_argument("--accel", nargs=6, type=float, default=[0.0] * 6,
-                   metavar=("AX", "AY", "AZ", "DWX", "DWY", "DWZ"), help="linear (m/s²) and angular (rad/s²) "
-                                                                          "acceleration, frame 0")
+                   metavar=("AX", "AY", "AZ", "DWX", "DWY", "DWZ"),
+                   help="linear (m/s²) and angular (rad/s²) acceleration, frame 0")
     e.add_argument("--json", action="store_true")
     t = sub.add_parser("trajectory", help="efforts along a built-in smooth trajectory around home")
     robot_args(t, evaluating=True)

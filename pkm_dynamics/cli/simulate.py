@@ -147,8 +147,6 @@ def tracking_series(path):
 
 def _sim_states(bag):
     """The simulated states, read like the inputs (the same message type on another topic)."""
-
-
     return input_states(replace(bag, topics={STATE_TOPIC: bag.topics[SIM_STATE_TOPIC]},
                                 messages={STATE_TOPIC: bag.messages[SIM_STATE_TOPIC]}))
 

@@ -104,7 +104,8 @@ def grid_columns(specs):
         except ValueError:
             raise SweepError(f"--grid {spec!r}: COUNT must be an integer >= 1") from None
         if n < 1 or (n == 1 and start != stop) or n > MAX_DESIGNS:
-            raise SweepError(f"--grid {spec!r}: COUNT must be >= 1 (1 only with START = STOP) and at most {MAX_DESIGNS}")
+            raise SweepError(f"--grid {spec!r}: COUNT must be >= 1 (1 only with START = STOP) and at most "
+                             f"{MAX_DESIGNS}")
         out.append((name, np.linspace(start, stop, n)))
     return out
 
@@ -197,7 +198,6 @@ class ChunkStore:
     def load(self, i, expected):
         """The stored chunk ``i`` if its bytes match its checksum and it holds exactly the designs
         ``expected``; otherwise None (recomputed)."""
-
         import pandas as pd   # pandas: only for sweeps
 
         try:
@@ -236,7 +236,6 @@ def _atomic_write(path, write):
 # ---- the cluster ----------------------------------------------------------------------------------
 def open_client(workers, scheduler):
     """(client, cluster) for the options: (None, None) = serial."""
-
     logging.getLogger("distributed").setLevel(logging.ERROR)
     if scheduler is not None:
         require("distributed")
@@ -273,7 +272,6 @@ def check_scheduler(address):
     SCHEDULER_TIMEOUT_S. Why a probe of its own: the Client bounds only the TCP connect, so a peer that
     accepts and stays silent blocks it, and one that answers other bytes (HTTP) has them read as
     frame lengths (a MemoryError from an exabyte allocation)."""
-
     from distributed import Security   # Dask: only for sweeps on a cluster
     from distributed.comm import connect, get_address_host_port   # Dask: only for sweeps on a cluster
 
@@ -318,7 +316,7 @@ def close_client(client, cluster):
 def cmd_sweep(args):
     import pandas as pd   # pandas: only for sweeps
 
-    from pkm_dynamics.sweep.evaluate import (chunk_slices, metric_columns, metric_table,   # pandas/Dask: only for sweeps
+    from pkm_dynamics.sweep.evaluate import (chunk_slices, metric_columns, metric_table,   # pandas/Dask: sweeps only
                                              parse_column, run_chunks)
 
     out = Path(args.out)
@@ -403,7 +401,8 @@ def plot_sweep(results, x, y, color, out, title=None, dpi=110, mark=None):
 
     missing = [c for c in (x, y, color, "feasible") if c not in results.columns]
     if missing:
-        raise SweepError(f"column {missing[0]!r} is not in the results (columns: {', '.join(map(str, results.columns))[:300]})")
+        columns = ", ".join(map(str, results.columns))[:300]
+        raise SweepError(f"column {missing[0]!r} is not in the results (columns: {columns})")
     for option, column in (("--x", x), ("--y", y), ("--color", color)):
         if not _numeric(results[column]):
             numeric = [str(c) for c in results.columns if _numeric(results[c])]

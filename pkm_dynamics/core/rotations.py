@@ -1,7 +1,5 @@
 """Rotation helpers (NumPy): Euler angles in any of the 12 conventions, quaternions (x, y, z, w)."""
 
-import math
-
 import numpy as np
 
 from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule lives in core.checks)

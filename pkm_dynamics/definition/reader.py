@@ -141,6 +141,7 @@ class _Reader:
                     self.vector(obj.get("com", [0, 0, 0]), f"{path}.com"),
                     self.vector(obj.get("inertia", [1, 1, 1, 0, 0, 0]), f"{path}.inertia", 6))
 
+
 _INT_12 = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
 _FLOAT_12 = re.compile(r"""^(?:[-+]?(?:(?:\.[0-9]+|[0-9]+\.[0-9]*)(?:[eE][-+]?[0-9]+)?|[0-9]+[eE][-+]?[0-9]+)
     |[-+]?\.(?:inf|Inf|INF)
@@ -358,6 +359,7 @@ def read_file_bytes(path):
     except OSError as exc:
         raise DefinitionError([f"cannot read ({exc.strerror or type(exc).__name__})"], source) from None
     return raw
+
 
 def _overlaps(path, reported):
     return any(q == path or q.startswith(path + ".") or q.startswith(path + "[") or

@@ -134,7 +134,7 @@ class Values:
             "chain": [{k: (v if k == "type" else float(v)) for k, v in row.items()} for row in self.chain],
             "links": [[b.mass, arr(b.com), arr(b.inertia)] for b in self.links],
             "platform": [self.platform.mass, arr(self.platform.com), arr(self.platform.inertia)],
-            "legs": [[arr(l.base_position), arr(l.base_rotation), arr(l.coupling)] for l in self.legs],
+            "legs": [[arr(leg.base_position), arr(leg.base_rotation), arr(leg.coupling)] for leg in self.legs],
             "gravity": arr(self.gravity),
         } | ({"coupling_rotations": [arr(leg.coupling_rotation) for leg in self.legs]}
              if self.legs and self.legs[0].coupling_rotation is not None else {}) | (
@@ -144,10 +144,10 @@ class Values:
     def _canonical_leg_structures(self):
         """The numbers of the legs' own chains and links (asymmetric PKMs); empty without them."""
         own = {str(i): {k: v for k, v in (("chain", [{k: (v if k == "type" else float(v)) for k, v in row.items()}
-                                                      for row in leg.chain] if leg.chain is not None else None),
-                                           ("links", [[b.mass, [float(x) for x in np.ravel(b.com)],
-                                                       [float(x) for x in np.ravel(b.inertia)]] for b in leg.links]
-                                            if leg.links is not None else None)) if v is not None}
+                                                     for row in leg.chain] if leg.chain is not None else None),
+                                          ("links", [[b.mass, [float(x) for x in np.ravel(b.com)],
+                                                      [float(x) for x in np.ravel(b.inertia)]] for b in leg.links]
+                                           if leg.links is not None else None)) if v is not None}
                for i, leg in enumerate(self.legs) if leg.chain is not None or leg.links is not None}
         return {"leg_structures": own} if own else {}
 
@@ -322,7 +322,7 @@ class RobotDefinition:
         problems = []
         g = _ValueGroups(self, consts, problems)
         chain = [{"type": j.type, **dict(zip(MDH_KEYS, g.numbers(("chain", i), [j.mdh[k] for k in MDH_KEYS],
-                                                                    f"chain[{i}].{{}}", MDH_KEYS)))}
+                                                                 f"chain[{i}].{{}}", MDH_KEYS)))}
                  for i, j in enumerate(self.chain)]
         limits = tuple(_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
         rates = tuple(_rate_limit_values(j, i, self.coupling_joint, g, problems) for i, j in enumerate(self.chain))
@@ -480,7 +480,7 @@ def _own_leg_values(i, leg, coupling_joint, g):
     out = {"chain": None, "links": None, "limits": None, "rate_limits": None}
     if leg.chain is not None:
         out["chain"] = [{"type": j.type, **dict(zip(MDH_KEYS, g.numbers((p, "chain", r), [j.mdh[k] for k in MDH_KEYS],
-                                                                       f"{p}.chain[{r}].{{}}", MDH_KEYS)))}
+                                                                        f"{p}.chain[{r}].{{}}", MDH_KEYS)))}
                         for r, j in enumerate(leg.chain)]
         out["limits"] = tuple(_limit_values(j, r, coupling_joint, g, g.problems, p + ".")
                               for r, j in enumerate(leg.chain))
@@ -608,5 +608,6 @@ def _check_body(b, path):
         tol = 1e-12 * eig.sum()
         if eig[0] + eig[1] < eig[2] - tol:
             problems.append(f"{path}.inertia: violates the triangle inequality "
-                            f"(principal moments {np.round(eig, 9).tolist()}: {eig[0]:.6g} + {eig[1]:.6g} < {eig[2]:.6g})")
+                            f"(principal moments {np.round(eig, 9).tolist()}: "
+                            f"{eig[0]:.6g} + {eig[1]:.6g} < {eig[2]:.6g})")
     return problems

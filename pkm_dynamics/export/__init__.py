@@ -49,7 +49,7 @@ def _export_mjcf(robot, out):
     try:
         from pkm_dynamics.export.mjcf import export_mjcf   # MuJoCo: optional
     except ImportError as exc:
-        raise ExportError(f"--lang mjcf needs pkm_dynamics.export.mjcf.export_mjcf, which is not available here ({exc})") \
-            from None
+        raise ExportError("--lang mjcf needs pkm_dynamics.export.mjcf.export_mjcf, which is not available here "
+                          f"({exc})") from None
     definition = load_definition(resolve_robot(robot))
     return Path(export_mjcf(definition, definition.values(), out))

@@ -88,8 +88,8 @@ def header(src):
         "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields,
         "IK_JOINTS": _ik_joints(d),
-        "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), row-major */"
-                     if d.full_frame else ""})
+        "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), "
+                     "row-major */" if d.full_frame else ""})
 
 
 def _ik_joints(d):
@@ -191,7 +191,8 @@ def _evaluate(src):
         lines += [f"    v->legs[{i}].base_position[{k}] = {e(x)};" for k, x in enumerate(leg.base_position)]
         lines += [f"    v->legs[{i}].coupling[{k}] = {e(x)};" for k, x in enumerate(leg.coupling)]
         if leg.coupling_euler is not None:
-            lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.coupling_euler) + "};\n"
+            lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.coupling_euler) +
+                         "};\n"
                          f"        pkm_X_euler_matrix(euler, v->legs[{i}].coupling_rotation);\n    }}")
     lines += [f"    v->joint_limits[{i}][{k}] = {e(x)};" for i, j in enumerate(d.chain[:d.n_leg_joints])
               if j.limits is not None for k, x in enumerate(j.limits)]

@@ -8,8 +8,8 @@
     [Y, status] = pkm_<name>_regressor(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
 
 Status codes are the C library's (v.status_names). Full-frame legs (``coupling_euler``): q and q0
-hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the last frame. The generated straight-line functions
-(``pkm_<name>_gen_*.m``) are translated from the artifact's module (matlab_code.py).
+hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the last frame. The generated
+straight-line functions (``pkm_<name>_gen_*.m``) are translated from the artifact's module (matlab_code.py).
 """
 
 from pathlib import Path
@@ -71,7 +71,7 @@ def _frame_values(src):
             f"v.jtype = {_row([1.0 if j.type == 'P' else 0.0 for j in d.chain])};", f"v.coupling_rotation = [{rc}];"]
 
 
-STATE = r"""function [X, pos, status] = pkm_X_state(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc)
+STATE = (r"""function [X, pos, status] = pkm_X_state(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc)
 % Checks of a platform state (robot-definition.md) and X = [R row-major, v, w, a, dw] (1 x 21).
 X = zeros(1, 21); pos = reshape(position, 1, 3); status = 0;
 motion = [reshape(lin_vel, 1, 3); reshape(ang_vel, 1, 3); reshape(lin_acc, 1, 3); reshape(ang_acc, 1, 3)];
@@ -87,7 +87,8 @@ R = [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w);
      2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w);
      2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)];
 tol = v.options.dof_tolerance;
-if any(~v.lin_free & abs(pos - v.home_position) > tol) || any(any(~[v.lin_free; v.ang_free; v.lin_free; v.ang_free] & abs(motion) > tol))
+if any(~v.lin_free & abs(pos - v.home_position) > tol) || """
+         r"""any(any(~[v.lin_free; v.ang_free; v.lin_free; v.ang_free] & abs(motion) > tol))
   status = 10; return;
 end
 if ~all(v.ang_free)
@@ -96,9 +97,9 @@ if ~all(v.ang_free)
 end
 X = [R(1, :), R(2, :), R(3, :), motion(1, :), motion(2, :), motion(3, :), motion(4, :)];
 end
-"""
+""")
 
-SOLVE_LEGS = r"""function [q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0)
+SOLVE_LEGS = (r"""function [q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0)
 % Leg IK by Newton from q0 (n_legs x n_leg_joints) with the generated coupling-point Jacobian, then the
 % checks: status 1 no convergence, 2 off the leg's motion space, 3 leg Jacobian singular. info = [leg, value].
 % bi (n_legs x n_leg_joints^2): per leg the inverse of the free-row leg Jacobian B, row-major, the
@@ -124,14 +125,15 @@ for i = 1:v.n_legs
   end
   info = [i, res];
   if ~ok, status = 1; return; end
-  if ~isempty(v.other) && any(abs(e0(v.other)) > o.plane_tolerance), info = [i, max(abs(e0(v.other)))]; status = 2; return; end
+  if ~isempty(v.other) && any(abs(e0(v.other)) > o.plane_tolerance), """
+              r"""info = [i, max(abs(e0(v.other)))]; status = 2; return; end
   Bi = inv(B); kappa = norm(B, 1) * norm(Bi, 1);
   if ~(kappa <= o.max_condition), info = [i, kappa]; status = 3; return; end
   qs(i, :) = qi; bs(i, :) = reshape(Bi', 1, []);
 end
 q = qs; bi = bs; info = [0, 0];
 end
-"""
+""")
 
 IK = r"""function [q, status, info, bi] = pkm_X_ik(v, position, quaternion, q0)
 % Leg joint positions (n_legs x n_leg_joints) of a platform pose, Newton from q0 (default: the home
@@ -145,7 +147,8 @@ if status ~= 0, return; end
 end
 """
 
-INVERSE_DYNAMICS = r"""function [tau_a, tau_s, q, qd, qdd, status] = pkm_X_inverse_dynamics(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
+INVERSE_DYNAMICS = (r"""function [tau_a, tau_s, q, qd, qdd, status] = pkm_X_inverse_dynamics(v, position, """
+                    r"""quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
 % Inverse dynamics in platform coordinates (as pkm_X_inverse_dynamics of the C library): actuator efforts
 % tau_a, platform wrench tau_s (free rows of [F; M about P], frame 0), leg joints q, qd, qdd from the IK
 % (pkm_X_ik, Newton from q0; default the home solution). status 0 = ok (codes in v.status_names).
@@ -166,7 +169,7 @@ qdd = reshape(out(n + nl * nt + 1:n + 2 * nl * nt), nt, nl)';
 tau_a = J' \ tau_s;
 if any(~isfinite([tau_a; tau_s])), status = 5; end
 end
-"""
+""")
 
 INVERSE_JACOBIAN = r"""function [J, status, q] = pkm_X_inverse_jacobian(v, position, quaternion, q0)
 % J_s^qa (dof x dof): qd_a = J [v; omega] (free rows), at the IK solution of the pose (Newton from q0).
@@ -179,7 +182,8 @@ J = reshape(pkm_X_gen_inverse_jacobian(X, q, bi, v.parameters), v.dof, v.dof)';
 end
 """
 
-REGRESSOR = r"""function [Y, status, q] = pkm_X_regressor(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
+REGRESSOR = (r"""function [Y, status, q] = pkm_X_regressor(v, position, quaternion, lin_vel, ang_vel, lin_acc, """
+             r"""ang_acc, q0)
 % Regressor Y (dof x numel(v.regressor_names)): tau_s = Y p with p the DynPar 2 values of v.regressor_names.
 if nargin < 8 || isempty(q0), q0 = v.q_home; end
 Y = NaN(v.dof, numel(v.regressor_names));
@@ -190,7 +194,7 @@ if status ~= 0, return; end
 if status ~= 0, return; end
 Y = reshape(pkm_X_gen_regressor(X, q, v.parameters), numel(v.regressor_names), v.dof)';
 end
-"""
+""")
 
 
 FRAME_SOLVE_LEGS = r"""function [q, status, info, bi] = pkm_X_solve_legs(v, X, pos, q0)

@@ -13,7 +13,8 @@ pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xm
   at the row's end frame);
 - inertia exactly as in the definition: ``mass``, ``pos`` = CoM and ``fullinertia`` =
   [xx, yy, zz, xy, xz, yz] about the CoM, in the body's own frame (MDH frame j, frame P);
-- the platform ``platform``: a free body (``freejoint``) for 3T3R and 3T2R robots (the legs fix a 3T2R platform's rotation about its tool axis). A reduced-DOF platform
+- the platform ``platform``: a free body (``freejoint``) for 3T3R and 3T2R robots (the legs fix a
+  3T2R platform's rotation about its tool axis). A reduced-DOF platform
   instead carries the joints of its free coordinates (slides ``platform_x/y/z`` along the frame-0
   axes, a hinge ``platform_rz`` about frame-0 z through the origin of P) in a massless carrier
   body at home: in the real mechanism the coupling joints (the Delta's parallelograms, the
@@ -106,7 +107,8 @@ def _add_leg(world, definition, values, i, q_home):
         if j == 0:
             rb = np.asarray(leg.base_rotation, float)
             rot, pos = rb @ rot, np.asarray(leg.base_position, float) + rb @ pos
-        body = ET.SubElement(parent, "body", name=f"leg{i + 1}_body{j + 1}", pos=_nums(pos), quat=_nums(_quat_wxyz(rot)))
+        body = ET.SubElement(parent, "body", name=f"leg{i + 1}_body{j + 1}", pos=_nums(pos),
+                             quat=_nums(_quat_wxyz(rot)))
         _inertial(body, links[j])
         kind = "hinge" if chain[j]["type"] == "R" else "slide"
         joint = ET.SubElement(body, "joint", name=f"leg{i + 1}_q{j + 1}", type=kind, axis="0 0 1",

@@ -104,6 +104,7 @@ def lower(block, outputs):
     outs = [sp.sympify(o) for o in reduced[n_assign:]]
     # a definition that is only another symbol (or its negative) is an alias: substitute it
     # instead of assigning (the sign is absorbed by the products and sums that use it)
+
     def is_alias(e):
         return e.is_Symbol or (e.is_Mul and len(e.args) == 2 and e.args[0] == -1 and e.args[1].is_Symbol)
 
@@ -205,7 +206,8 @@ def count_operations(source):
                     c[{ast.Add: "add", ast.Sub: "add", ast.Mult: "mul", ast.Div: "div"}.get(type(node.op), "mul")] += 1
                 elif isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
                     c["add"] += 1
-                elif isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and not node.func.id.startswith("_"):
+                elif (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                      and not node.func.id.startswith("_")):
                     c["func"] += 1
         c["own"] = sum(OP_WEIGHTS[k] * c[k] for k in OP_WEIGHTS)
         counts[fn.name] = c

@@ -66,8 +66,8 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
     if parameters not in (1, 2, 3):
         raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
     if parameters == 3 and dependent_torsion(definition.platform_dof):
-        raise ArtifactError(f"{definition.name}: --parameters 3 (base parameters) of 3T2R platforms (dependent rotation "
-                            "about the tool axis) is not implemented; generate DynPar 1 or 2")
+        raise ArtifactError(f"{definition.name}: --parameters 3 (base parameters) of 3T2R platforms (dependent "
+                            "rotation about the tool axis) is not implemented; generate DynPar 1 or 2")
     if parameters == 3 and fold_values:
         raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
     values = values or definition.values()
@@ -120,8 +120,6 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
 def base_parameter_analysis(definition, names, n_value_sets=3, seed=1234):
     """Independent regressor columns of a structure (random states, dimensionings, gravity) and the
     source of the generated regrouping function ``base_parameters(C, B)``: (info dict, source)."""
-
-
     reg = regressor_names(definition)
     layout = parameter_names(definition, 2)
     source = build_source(definition, layout)[0]
@@ -242,8 +240,8 @@ class _SourceBuilder:
             raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
                                 "supported by the generator yet")
         if definition.redundant and (definition.full_frame or definition.asymmetric):
-            raise ArtifactError(f"{definition.name}: actuation redundancy together with "
-                                f"{'full-frame legs (coupling_euler)' if definition.full_frame else 'per-leg structure'} "
+            legs = "full-frame legs (coupling_euler)" if definition.full_frame else "per-leg structure"
+            raise ArtifactError(f"{definition.name}: actuation redundancy together with {legs} "
                                 "is not supported by the generator yet")
         self.own_generic = [own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]

@@ -29,7 +29,8 @@ class Options:
     essential: float = None           # %: essential parameters with relative σ below this (None: all)
     consistent: bool = False          # the physically consistent solution (CVXPY)
     effort_delay: float = HELD_EFFORT_DELAY   # samples the logged efforts lag the states (0.5: held commands)
-    min_speed: float = 0.15           # with Coulomb columns: rows with |q̇_a| below this fraction of its peak are left out
+    # with Coulomb columns: rows with |q̇_a| below this fraction of its peak are left out
+    min_speed: float = 0.15
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ class IdentificationError(PkmDynamicsError):
 @dataclass(frozen=True)
 class Stacked:
     """Actuator-space regressor rows of N samples: ``matrix`` (N, n, n_p), ``names`` of its columns."""
+
     matrix: np.ndarray
     names: tuple
     efforts: np.ndarray           # (N, n) the model's τ_a at these states (its own values, no friction)

@@ -1,7 +1,5 @@
 """The identification report: parameter table with σ, residuals per actuator, a plot."""
 
-import numpy as np
-
 from pkm_dynamics.identification import regression as reg
 
 

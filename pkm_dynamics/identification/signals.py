@@ -57,7 +57,8 @@ def filtered_motion(positions, efforts, rate, cutoff, effort_delay=HELD_EFFORT_D
     b, a = butter(FILTER_ORDER, cutoff / (0.5 * rate))
     pad = 3 * max(len(a), len(b))
     if len(positions) <= pad + 1:
-        raise IdentificationError(f"the log has {len(positions)} samples, too short to filter (more than {pad + 1} needed)")
+        raise IdentificationError(f"the log has {len(positions)} samples, too short to filter "
+                                  f"(more than {pad + 1} needed)")
     q = filtfilt(b, a, positions, axis=0)
     tau = filtfilt(b, a, efforts, axis=0)
     window = _window(rate, cutoff, len(q))

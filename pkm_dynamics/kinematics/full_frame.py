@@ -107,7 +107,8 @@ class FullFrameLegSolver:
         point_a = np.array(frames[self.m - 1][1])
         jac_a, _ = frame_jacobian(self.chain, list(q), point_a)
         rot = self.base_rotation @ np.array(frames[-1][0])
-        err = np.concatenate([target[0] - (self.base_position + self.base_rotation @ point_a), rotation_log(target[1] @ rot.T)])
+        err = np.concatenate([target[0] - (self.base_position + self.base_rotation @ point_a),
+                              rotation_log(target[1] @ rot.T)])
         jac = np.vstack([self.base_rotation @ jac_a[:3], self.base_rotation @ jac_a[3:]])
         return err, jac, (frames, point_a)
 
@@ -139,7 +140,7 @@ class FullFrameLegSolver:
         return kappa, pinv
 
     def signature(self, q, jac, frames, point):
-        """Branch signature (module docstring) of the solution ``q``."""
+        """Branch signature of the solution ``q`` (see the module docstring)."""
         axes = [np.array([rot[0][2], rot[1][2], rot[2][2]]) for rot, _ in frames]
         origins = [np.array(org) for _, org in frames]
         bits = [np.dot(np.cross(origins[k + 1] - origins[k], point - origins[k + 1]), axes[k]) for k in self.elbows]

@@ -137,13 +137,14 @@ class LegSolver:
         out = self.fn(sin, cos, sqrt, q, self.params)
         n, ra = self.n_joints, self.base_rotation
         x, jac = out[:3], out[3:]
-        e0 = [target[i] - self.base_position[i] - (ra[i][0] * x[0] + ra[i][1] * x[1] + ra[i][2] * x[2]) for i in range(3)]
+        e0 = [target[i] - self.base_position[i] - (ra[i][0] * x[0] + ra[i][1] * x[1] + ra[i][2] * x[2])
+              for i in range(3)]
         b = [[ra[i][0] * jac[c] + ra[i][1] * jac[n + c] + ra[i][2] * jac[2 * n + c] for c in range(n)]
              for i in self.free_rows]
         return e0, b, x
 
     def signature(self, q, x, b, sin=math.sin, cos=math.cos):
-        """Branch signature (module docstring) of the solution ``q`` with coupling point ``x`` (frame A)."""
+        """Branch signature of the solution ``q`` with coupling point ``x`` in frame A (see the module docstring)."""
         sig = (det_small(b) > 0) * 1
         if self.pairs:
             axes, origins = chain_frames(self.chain, q, sin, cos)
@@ -174,7 +175,8 @@ class LegSolver:
         """Newton from ``q0`` for one state (floats); returns (q, κ₁ of B).
 
         Raises IKError (no convergence, off the motion plane, another assembly mode; the joint
-        limits are checked by :meth:`check_limits`), SingularityError (κ₁ of B above max_condition) or StateError (overflow).
+        limits are checked by :meth:`check_limits`), SingularityError (κ₁ of B above max_condition) or
+        StateError (overflow).
         """
         q, kappa, _ = self.solve_inverse(target, q0)
         return q, kappa

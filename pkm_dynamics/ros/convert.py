@@ -87,7 +87,7 @@ def platform_state_from_cdr(data):
         header = Header(frame_id=data[16:end - 1].decode('utf-8'))
         header.stamp.sec, header.stamp.nanosec = sec, nanosec
         return header, _STATE_VALUES.unpack_from(data, start)
-    from rclpy.serialization import deserialize_message   # rclpy: the ROS process setup, not needed to import the module
+    from rclpy.serialization import deserialize_message   # rclpy: the ROS process setup, not needed to import
 
     try:
         msg = deserialize_message(bytes(data), PlatformState)

@@ -159,7 +159,7 @@ class Recorder:
                 raise ValueError('type_name is needed for a serialized message')
             data = bytes(msg)
         else:
-            from rclpy.serialization import serialize_message   # rclpy: the ROS process setup, not needed to import the module
+            from rclpy.serialization import serialize_message   # rclpy: the ROS process setup, not needed to import
             type_name = type_name or _type_name(msg)
             data = serialize_message(msg)
         t = self._clock() if stamp_ns is None else int(stamp_ns)

@@ -257,7 +257,7 @@ class Regenerator:
             status = getattr(exc, 'status', 'FAILED')
             text = str(exc) if isinstance(exc, RegenError) else f'{type(exc).__name__}: {exc}'
             keep = {k: getattr(response, k) for k in ('model_path', 'definition_sha256',
-                                                       'generation_seconds', 'weighted_operations')}
+                                                      'generation_seconds', 'weighted_operations')}
             response = cls(status=getattr(cls, status, cls.FAILED), success=False,
                            message=bounded(f'{text}; the current model stays active'), **keep)
             self._stats.inc('regenerations_failed')

@@ -189,7 +189,8 @@ class SimNode(LifecycleNode):
 
     def _efforts(self, t, state):
         with self._lock:
-            fresh = self._command is not None and time.monotonic() - self._command_time <= self._settings['command_timeout']
+            fresh = (self._command is not None
+                     and time.monotonic() - self._command_time <= self._settings['command_timeout'])
             return self._command.copy() if fresh else np.zeros(self._model.n_actuators)
 
     def _tick(self):

@@ -13,7 +13,7 @@ REASONS = (
     'outside_limits',    # a joint limit of the definition is exceeded
     'unmatched',         # pose/twist/accel message without partners within sync_tolerance
     'bad_trajectory',    # malformed MultiDOFJointTrajectory (joint count, missing fields)
-    'non_finite_output', # the computed result contained NaN/inf (never published)
+    'non_finite_output',  # the computed result contained NaN/inf (never published)
     'internal_error',    # any other exception (bug); the node keeps running
     'time_jump',         # pose/twist/accel stamps jumped (matcher reset; sim reset, looped bag)
 )

@@ -136,7 +136,7 @@ class StreamRunner:
 
     @property
     def node(self):
-        """The default lane's stream node (``<name>_stream``)."""
+        """The stream node of the default lane, ``<name>_stream``."""
         return self._lane('').node
 
     def _lane(self, lane):
@@ -311,7 +311,6 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     Returns the process's exit status: 0 for a requested stop (``stop`` set, KeyboardInterrupt,
     or rclpy shut down: the context is no longer ok), 1 if the executor stopped by itself (a
     callback raised into it), so that a launch file's respawn policy sees the failure."""
-
     from rclpy.executors import MultiThreadedExecutor   # rclpy: the ROS process setup, not needed to import the module
 
     gc.collect()

@@ -10,8 +10,8 @@ actuators put τ_s = Jᵀ τ_a on the platform by virtual power) and w_ext = [F;
 P] in frame 0, reduced to the free rows, and τ_friction the actuator friction of the model (none
 without friction keys; friction.py). The kinematics (leg IK with the caller's warm start, the
 IK-branch, singularity and finiteness guards, J) come from the inverse dynamics at zero
-acceleration; M, c, g from the dynamics terms (both with the caller's Data). So forward and inverse dynamics share one set
-of guards, and a state the inverse dynamics refuses is refused here with the same exception.
+acceleration; M, c, g from the dynamics terms (both with the caller's Data). So forward and inverse
+dynamics share one set of guards, and a state the inverse dynamics refuses is refused here with the same exception.
 """
 
 from dataclasses import dataclass
@@ -115,7 +115,8 @@ def forward_dynamics(model, position, quaternion_xyzw, linear_velocity, angular_
     Arguments (SI, frame 0 = base): position (3,) or (N, 3) m of the origin of P;
     quaternion_xyzw (4,) or (N, 4) of the orientation of P; linear_velocity and angular_velocity
     (3,) or (N, 3) m/s, rad/s (ω, not Euler rates); actuator_efforts (n_a,) or (N, n_a) N·m / N in
-    leg order (n_a > n with actuation redundancy: τ_s = J_s^qaᵀ τ_a is still unique); external_wrench (6,) or (N, 6) [F; M about the origin of P] in frame 0 acting on
+    leg order (n_a > n with actuation redundancy: τ_s = J_s^qaᵀ τ_a is still unique); external_wrench (6,) or (N, 6)
+    [F; M about the origin of P] in frame 0 acting on
     the platform (None: zero); ``data``: the Data whose warm start the IK uses (None: the calling
     thread's default Data). Returns a :class:`ForwardDynamicsResult`; a state the inverse dynamics
     refuses is refused with its exception (in a batch, naming the state).

@@ -29,8 +29,9 @@ from pkm_dynamics.core.errors import ForwardKinematicsError, IKError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 
 FK_TOLERANCE = 1e-12      # |q_a(x) − q_a| (m or rad) at which Newton stops
-FK_STALL_TOLERANCE = 1e-9  # a residual that stops shrinking ends Newton too (the leg IK's own
-                           # precision, 1e-12 m, is the floor) if it is below this
+# a residual that stops shrinking ends Newton too (the leg IK's own precision, 1e-12 m, is the floor)
+# if it is below this
+FK_STALL_TOLERANCE = 1e-9
 FK_MAX_ITERATIONS = 50
 FK_MAX_STEP = 0.1         # m or rad per Newton step (a longer step is scaled down)
 AXES = ("x", "y", "z", "rx", "ry", "rz")
@@ -39,6 +40,7 @@ AXES = ("x", "y", "z", "rx", "ry", "rz")
 @dataclass(frozen=True)
 class PlatformMotion:
     """The platform state of one sample, in the conventions of ``Model.inverse_dynamics``."""
+
     position: np.ndarray              # (3,) m, origin of P in frame 0
     quaternion: np.ndarray            # (4,) x, y, z, w
     linear_velocity: np.ndarray       # (3,) m/s, frame 0

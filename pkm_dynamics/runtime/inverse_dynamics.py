@@ -132,7 +132,7 @@ def inverse_dynamics_into(model, data, out, position, quaternion_xyzw, linear_ve
         raise StateError(f"out: expected a float64 NumPy array of shape ({model.out_size},), got "
                          f"{type(out).__name__} {getattr(out, 'shape', '')}")
     flat = evaluate_one(model, data, state_floats((position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                                    linear_acceleration, angular_acceleration)))
+                                                   linear_acceleration, angular_acceleration)))
     out[:] = flat if actuation is None else resolve_efforts(model, flat.copy(), actuation, True)
     return out
 
@@ -214,7 +214,8 @@ def evaluate_batch(model, data, pos, rot, motion, actuation=None):
     else:
         flat, q_last = evaluate_numpy(model, data._q, pos, rot, x, one_state=False)
     data.q = q_last
-    return result_batch(model, resolve_efforts(model, flat, actuation, False) if actuation else add_friction(model, flat))
+    return result_batch(model, resolve_efforts(model, flat, actuation, False) if actuation
+                        else add_friction(model, flat))
 
 
 def actuation_override(model, weights, preload):

@@ -106,9 +106,10 @@ class Model:
         self.values_file = _values_file[0] if _values_file else None
         self.n_actuators, self.redundant = definition.n_actuators, definition.redundant
         self.actuator_weights = read_only(np.array(definition.actuator_weights, dtype=float))
-        self.friction = friction_coefficients(definition, values, self.values_file.friction if self.values_file else None)
+        self.friction = friction_coefficients(definition, values,
+                                              self.values_file.friction if self.values_file else None)
         self._params = parameter_vector(info["parameters"], self._file_parameters(parameter_values(definition, values),
-                                                                                 2, module, values, info))
+                                                                                  2, module, values, info))
         self._actuator_legs = tuple(i for i, _ in definition.actuators)
         self._active = tuple(j for _, j in definition.actuators)         # per actuator: its joint (0-based)
         self._n_t = definition.n_leg_joints
@@ -399,6 +400,7 @@ def frozen_values(values):
     """``values`` with read-only containers all the way down (mappings, tuples, read-only arrays)."""
     if getattr(values, "_pkm_frozen", False):
         return values
+
     def frozen_bodies(links):
         return tuple(dataclasses.replace(b, com=read_only(np.asarray(b.com, float)),
                                          inertia=read_only(np.asarray(b.inertia, float))) for b in links)
@@ -428,6 +430,7 @@ def frozen_definition(definition):
     """``definition`` with read-only mappings for its constants and the joints' MDH entries."""
     if getattr(definition, "_pkm_frozen", False):
         return definition
+
     def frozen_chain(rows):
         return tuple(dataclasses.replace(j, mdh=freeze(j.mdh)) for j in rows)
 

@@ -218,7 +218,8 @@ class Workspace:
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
-        self._buffers = (self.x, self.pos, self.q, evaluator._parameter_array, evaluator._g, evaluator._opts, self.out, self.info)
+        self._buffers = (self.x, self.pos, self.q, evaluator._parameter_array, evaluator._g, evaluator._opts,
+                         self.out, self.info)
         self.args = (ctypes.c_void_p * 8)(*[ctypes.addressof(b) for b in self._buffers])
 
 

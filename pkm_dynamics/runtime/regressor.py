@@ -73,7 +73,7 @@ def regressor_batch(model, position, quaternion_xyzw, linear_velocity, angular_v
     per-state leg Jacobians, so there it evaluates :func:`regressor` state by state.
     """
     result = model.inverse_dynamics(position, quaternion_xyzw, linear_velocity, angular_velocity,
-                                     linear_acceleration, angular_acceleration, data=data)
+                                    linear_acceleration, angular_acceleration, data=data)
     if base and model.base_parameters is None:
         raise ArtifactError(f"{model.name}: the base regressor needs a model generated with --parameters 3")
     names = list(model.base_parameters) if base else list(model.info["regressor_parameters"])

@@ -198,6 +198,7 @@ class Integrator:
             qs = quaternion_multiply(quaternion_exp(th), q)
             a, b, _, _ = self.derivative(t + c * dt, ps, qs / np.linalg.norm(qs), vs, ws)
             k.append((vs, a, ws, b, th))
+
         def comb(i):
             return (k[0][i] + 2 * k[1][i] + 2 * k[2][i] + k[3][i]) * (dt / 6.0)
         theta = ((_dexp_inv(np.zeros(3), k[0][2]) + 2 * _dexp_inv(k[1][4], k[1][2])
@@ -263,8 +264,8 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     angular_velocity, or a tuple in that order. ``external_wrench``: constant [F; M about P] in
     frame 0 (6 numbers). ``data``: the IK warm start (default: a new one from the model).
     ``max_distance``: m from the origin of frame 0 beyond which the run stops with
-    ``outside_workspace`` (default: the robot's reach, :func:`workspace_radius`). Returns a :class:`SimulationResult`; never raises for a state the
-    model refuses.
+    ``outside_workspace`` (default: the robot's reach, :func:`workspace_radius`). Returns a
+    :class:`SimulationResult`; never raises for a state the model refuses.
     """
     duration, dt = float(duration), float(dt)
     if not (math.isfinite(duration) and duration > 0 and math.isfinite(dt) and dt > 0):
@@ -280,7 +281,7 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
         raise StateError("external_wrench: expected 6 finite numbers [Fx, Fy, Fz, Mx, My, Mz]")
     p, q, v, w = _as_state(initial_state)
     stepper = Integrator(model, effort_fn, wrench[free_rows(model.platform_dof)],
-                       data if data is not None else model.create_data(), zero_order_hold)
+                         data if data is not None else model.create_data(), zero_order_hold)
     rec = {k: [] for k in ("t", "p", "q", "v", "w", "a", "dw", "tau", "qa", "qad", "legs", "T")}
     reason, message = "completed", f"{n_steps} steps of {dt:g} s"
     for i in range(n_steps + 1):

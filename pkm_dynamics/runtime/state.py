@@ -22,7 +22,7 @@ INPUT_NAMES = ("position", "quaternion_xyzw", "linear_velocity", "angular_veloci
 
 
 def floats(x, width, name):
-    """``x`` as ``width`` finite floats (a list), or a StateError naming ``name``."""
+    """``x`` as a list of ``width`` finite floats, or a StateError naming ``name``."""
     try:
         vals = list(map(float, x))
     except (TypeError, ValueError, OverflowError):
@@ -74,7 +74,7 @@ def check_dof(model, position, rotation, motion):
 
 
 def array(x, width, name):
-    """``x`` as a float array (width,) or (N, width) of finite numbers, or a StateError."""
+    """``x`` as a float array of finite numbers, shape (width,) or (N, width), or a StateError."""
     try:
         a = np.asarray(x, dtype=float)
     except (TypeError, ValueError, OverflowError):

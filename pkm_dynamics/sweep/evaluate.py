@@ -22,13 +22,11 @@ from pkm_dynamics.bags.reader import input_states, read_bag
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.kinematics.trajectory import Trajectory
 from pkm_dynamics.loading import load_model
-from pkm_dynamics.sweep.designs import (CLUSTER_CHUNK_SIZE, Column, DEFAULT_CHUNK_SIZE, INERTIA_KEYS,
-                                        PathResults, REASON_CHARS, STANDARD_METRICS, SweepError, _reason,
-                                        design_model, design_table, energy, evaluate_chunk, evaluate_design,
-                                        max_condition, max_position, metric_columns, metric_table,
-                                        metric_values, min_position, parse_column, path_results, peak_effort,
-                                        peak_velocity, per_actuator, prepared_states,
-                                        rms_effort)  # noqa: F401 (re-exported)
+from pkm_dynamics.sweep.designs import (  # noqa: F401 (re-exported)
+    CLUSTER_CHUNK_SIZE, Column, DEFAULT_CHUNK_SIZE, INERTIA_KEYS, PathResults, REASON_CHARS, STANDARD_METRICS,
+    SweepError, _reason, design_model, design_table, energy, evaluate_chunk, evaluate_design, max_condition,
+    max_position, metric_columns, metric_table, metric_values, min_position, parse_column, path_results,
+    peak_effort, peak_velocity, per_actuator, prepared_states, rms_effort)
 
 
 @dataclass(frozen=True)
@@ -142,7 +140,6 @@ def keep_heap_memory():
     (bench/sweep_scaling_probe.py, docs/scaling.md). With both thresholds at 16 MiB, each design
     reuses the heap it freed. A no-op where the C library is not glibc (no ``mallopt``).
     Returns True if applied; runs once per process (cached)."""
-
     if platform.libc_ver()[0] != "glibc":
         return False
     libc = ctypes.CDLL(None)
@@ -165,8 +162,8 @@ def _owned_arrays(trajectory):
 # ---- driver -------------------------------------------------------------------------------------
 def check_trajectory(trajectory):
     if not isinstance(trajectory, Trajectory):
-        raise SweepError(f"trajectory: expected a pkm_dynamics.kinematics.trajectory.Trajectory (smooth_trajectory(...) or "
-                         f"trajectory_from_bag(...)), got {type(trajectory).__name__}")
+        raise SweepError("trajectory: expected a pkm_dynamics.kinematics.trajectory.Trajectory "
+                         f"(smooth_trajectory(...) or trajectory_from_bag(...)), got {type(trajectory).__name__}")
     t = np.asarray(trajectory.t, dtype=float)
     if len(t) < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
         raise SweepError("trajectory: t must be finite and non-decreasing with at least one state")

@@ -1,4 +1,4 @@
-"""Independent numeric inverse dynamics of a PKM with Pinocchio (validation reference).
+r"""Independent numeric inverse dynamics of a PKM with Pinocchio (validation reference).
 
 Built from the robot definition's *numbers* only (``RobotDefinition.values()``); it shares no
 code with the symbolic generator or the runtime. Each leg is a serial Pinocchio model made from the
@@ -9,7 +9,7 @@ premultiplied by the leg base frame A_i. Leg joint rates and accelerations come 
 motion through the coupling point (numeric IK, leg Jacobian, classical acceleration), leg joint
 torques from RNEA, the platform from Newton–Euler, and everything is combined by virtual power:
 
-    q_j' = K_j s',   tau_s = w_P + sum_j K_j^T tau_j,   q_a' = J^-1 s',   tau_a = J^-T \\ tau_s
+    q_j' = K_j s',   tau_s = w_P + sum_j K_j^T tau_j,   q_a' = J^-1 s',   tau_a = J^-T \ tau_s
 
 with one row of J^-1 per actuator (a leg's active joints, in their order); with more actuators
 than DOF (actuation redundancy) tau_a is the minimum-norm solution of J^-T tau_a = tau_s (lstsq)

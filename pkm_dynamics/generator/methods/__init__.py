@@ -31,6 +31,7 @@ import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
+from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
                                                 parameter_values, parameter_vector)
@@ -102,7 +103,6 @@ class Setup:
     def use_parameter_form(self, form, dependent=()):
         """Emit in DynPar 1 (substituting m·r_S and Steiner for the DynPar 2 symbols, loaded from
         the DynPar 1 layout) or DynPar 3 (the regrouped-away DynPar 2 parameters set to zero)."""
-
         if form == 1:
             self.subs = dynpar1_substitution(self.definition)
             names1 = parameter_names(self.definition, 1)
@@ -295,7 +295,7 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     else:
         rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
         x = [float(v) for v in list(rm.ravel()) + [*linear_velocity, *angular_velocity, *linear_acceleration,
-                                                     *angular_acceleration]]
+                                                   *angular_acceleration]]
     extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
     tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)

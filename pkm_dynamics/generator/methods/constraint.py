@@ -140,7 +140,8 @@ class _ConstraintKinematics:
         leg = build_leg_model(setup.rows, self.n_t, self._symbol)
         self.leg = leg
         self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
-        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
+        # Ḃq̇ = −S_t R_A (.)
+        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)
         self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
         if self.n_tr == 3 and not setup.full_frame:
             self.adj, self.det = simplified_inverse(self.jac_generic)
