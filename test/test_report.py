@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.generator.job2018 import METHODS, TABLE_FILE, method_labels, table_5_7
 from pkm_dynamics.generator.report import build_report
 
@@ -78,3 +79,22 @@ def test_table_5_7_lives_in_one_data_file():
     for path in sources:
         text = path.read_text()
         assert not ("4476" in text and "5229" in text), f"{path}: a copy of Table 5.7"
+
+
+def test_report_of_a_robot_a_projection_does_not_take_has_a_row_for_it():
+    """An asymmetric PKM (legs with their own chains): the report completes, the abdellatif row is
+    counted, and each reference projection's row is either counted or says in one line, naming the
+    robot and the method, that the projection does not take it (an ArtifactError of the method's
+    generator, caught by the report; any other exception ends the report)."""
+    robot = REPO / "test" / "robots" / "asymmetric" / "3RRR_PRR_RPR.yaml"
+    name = load_definition(robot).name
+    rows = {line.split(" | ")[0].lstrip("| "): line for line in build_report([str(robot)], forms=(2,)).splitlines()
+            if line.startswith("| ") and "| DynPar 2 |" in line}
+    assert sorted(rows) == ["abdellatif", "constraint", "newton_euler"], rows
+    assert int(rows["abdellatif"].split(" | ")[2]) > 0
+    for method in ("constraint", "newton_euler"):
+        cells = rows[method].split(" | ")
+        if "not supported: " in rows[method]:
+            assert f"not supported: {name}: the {method} projection" in cells[4], rows[method]
+        else:
+            assert int(cells[2]) > 0 and int(cells[3]) > 0, rows[method]
