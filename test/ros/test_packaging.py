@@ -474,8 +474,9 @@ def test_build_registers_tests_with_ctest(workspace):
 
 @pytest.mark.slow
 def test_colcon_test_passes_the_fast_subset(workspace):
+    """`colcon test` as a buildfarm runs it: the fast pytest subset and the ament linters."""
     ws, env, _, _ = workspace
-    out = subprocess.run(['colcon', 'test', '--ctest-args', '-LE', 'linter'],
+    out = subprocess.run(['colcon', 'test'],
                          cwd=ws, env=env, capture_output=True, text=True, timeout=1800)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     res = subprocess.run(['colcon', 'test-result', '--verbose', '--test-result-base', 'build/pkm_dynamics'],
