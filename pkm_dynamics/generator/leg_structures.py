@@ -44,11 +44,13 @@ def own_generic_symbols(definition, i, group, form=2):
     return {g: sp.Symbol(f"{g}_s{group + 1}") for g in generic}
 
 
-def group_leg_model(definition, i, shared, generic_leg, own):
-    """The leg model (build_leg_model) of leg ``i``'s structure: rows 1 .. its coupling joint, the
-    values of its own chain and links read from its block (``own``), the others shared."""
+def leg_rows(definition, i, shared, own, count=None):
+    """MDH rows 1 .. ``count`` (default: the coupling joint) of leg ``i``'s chain as dicts of SymPy
+    numbers/symbols plus 'type': its own chain's expressions from ``own`` (generic names
+    ``c2_d_leg``), a shared chain's from ``shared``."""
     rows = []
-    for r, j in enumerate(definition.leg_chain(i)[:definition.leg_coupling_joint(i)]):
+    chain = definition.leg_chain(i)
+    for r, j in enumerate(chain[:definition.leg_coupling_joint(i) if count is None else count]):
         row = {"type": j.type}
         for k, e in j.mdh.items():
             if e.is_literal:
@@ -56,10 +58,24 @@ def group_leg_model(definition, i, shared, generic_leg, own):
             else:
                 row[k] = own[f"c{r + 1}_{k}_leg"] if definition.legs[i].chain is not None else shared[f"c{r + 1}_{k}"]
         rows.append(row)
+    return rows
+
+
+def leg_symbol(definition, i, shared, generic_leg, own):
+    """name -> symbol of leg ``i``'s structure for build_leg_model: the leg block's generic names
+    (``gA_x``, ``RA_00``, ``pK_x``) from ``generic_leg``, its own links' from ``own``
+    (``m1_leg``), shared links' from ``shared``."""
 
     def symbol(name):
         if name.startswith(("gA_", "RA_", "pK_")):
             return generic_leg[name]
         return own.get(f"{name}_leg", shared.get(name)) if definition.legs[i].links is not None else shared[name]
 
-    return build_leg_model(rows, definition.leg_coupling_joint(i) - 1, symbol)
+    return symbol
+
+
+def group_leg_model(definition, i, shared, generic_leg, own):
+    """The leg model (build_leg_model) of leg ``i``'s structure: rows 1 .. its coupling joint, the
+    values of its own chain and links read from its block (``own``), the others shared."""
+    return build_leg_model(leg_rows(definition, i, shared, own), definition.leg_coupling_joint(i) - 1,
+                           leg_symbol(definition, i, shared, generic_leg, own))

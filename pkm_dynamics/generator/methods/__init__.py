@@ -12,6 +12,12 @@ six-row closure of the last frame in the constraint method, the 6-D coupling wre
 cut frame in the Newton–Euler method. Their 6 × n leg matrices are not square, so the generated
 ``leg_frames`` returns them and :func:`frame_inverses` computes the left inverses at run time.
 
+Both handle asymmetric PKMs (a leg's own ``chain``, ``coupling_joint``, ``links``): every leg
+carries its own MDH rows and link bodies (:class:`LegSymbols`), and legs of one structure
+(``RobotDefinition.leg_structure_groups``) share what a method derives on a generic leg (the
+constraint method's Lagrange leg model, both methods' simplified Jacobian inverse), each leg
+substituting its joints and its own chain and link symbols (``LegSymbols.own``).
+
 :func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
 :func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
 same counter as the main model). :func:`evaluate_method` loads that source as a module from a
@@ -31,10 +37,12 @@ import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
+from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
-from pkm_dynamics.definition.parameters import (body_names, leg_names, parameter_names,
-                                                parameter_values, parameter_vector)
+from pkm_dynamics.definition.parameters import (body_names, leg_link_suffixes, leg_names, own_leg_names,
+                                                parameter_names, parameter_values, parameter_vector)
 from pkm_dynamics.generator.codegen import count_operations, emit_function
+from pkm_dynamics.generator.leg_structures import leg_rows, leg_symbol, own_generic_symbols
 from pkm_dynamics.generator.methods import (constraint as method_constraint,
                                             newton_euler as method_newton_euler)
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
@@ -69,7 +77,8 @@ class Setup:
         self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
         self.rot = [i - 3 for i in self.free if i >= 3]        # free rotation axes (0, 1, 2)
         self.n = len(self.free)
-        self.legs = []
+        self.legs, self.structures = [], []
+        groups = definition.leg_structure_groups()
         for i, leg in enumerate(definition.legs):
             names = leg_names(i + 1)
             q = [sp.Symbol(f"Q{i}_{k}") for k in range(self.n_q)]
@@ -79,6 +88,7 @@ class Setup:
                 coupling=sp.Matrix([self.sym[nm] for nm in names[9:12]]),
                 gravity=[self.sym[nm] for nm in names[12:15]],
                 q=q, active=leg.active_joint - 1))
+            self._add_leg_structure(i, groups[i], self.legs[-1])
             if self.full_frame:       # the left inverse of the leg's 6 × n frame matrix, computed at run time
                 k_inv = sp.Matrix(self.n_q, FRAME_ROWS, lambda r, c: sp.Symbol(f"K{i}_{r}_{c}"))
                 self.loads.update({k_inv[r, c]: f"K[{i}][{r * FRAME_ROWS + c}]"
@@ -86,6 +96,20 @@ class Setup:
                 self.legs[-1].frame_inverse = k_inv
 
     frame_signature = FRAME_SIGNATURE
+
+    def _add_leg_structure(self, i, group, ls):
+        """Leg ``i``'s own rows and links, and (first leg of its structure) the structure's generic
+        rows and symbols: its own chain entries and links as ``c2_d_leg_s2``, ``m1_leg_s2``."""
+        generic = own_generic_symbols(self.definition, i, group)
+        mine = {g: self.sym[n] for g, n in zip(generic, own_leg_names(self.definition, i))}
+        ls.group = group
+        ls.own = {generic[g]: s for g, s in mine.items()}          # the structure's symbols -> this leg's
+        ls.rows = leg_rows(self.definition, i, self.sym, mine)
+        ls.links = leg_link_suffixes(self.definition, i)
+        if group == len(self.structures):
+            generic_g = {f"gA_{a}": sp.Symbol(f"gA_{a}") for a in "xyz"}
+            self.structures.append(LegStructure(leg_rows(self.definition, i, self.sym, generic),
+                                                leg_symbol(self.definition, i, self.sym, generic_g, generic)))
 
     def p(self, name):
         return self.sym[name]
@@ -120,10 +144,23 @@ class Setup:
 
 
 class LegSymbols:
+    """One leg's symbols: base rotation R_A, coupling point p_j, gravity in A, joints Q, active
+    joint; its MDH ``rows`` 1 .. coupling joint, its link body suffixes ``links`` (``2``, or
+    ``2_leg3`` for a leg's own links), its structure ``group`` and ``own``, the substitution of the
+    structure's generic symbols by this leg's (empty for a symmetric robot)."""
+
     frame_inverse = None     # full-frame legs: n × 6 symbols of the run-time left inverse (argument K)
 
     def __init__(self, rotation, coupling, gravity, q, active):
         self.rotation, self.coupling, self.gravity, self.q, self.active = rotation, coupling, gravity, q, active
+
+
+class LegStructure:
+    """The generic leg of one leg structure: MDH ``rows`` 1 .. coupling joint with the structure's
+    generic symbols, and ``symbol(name)`` (build_leg_model's) of its link and gravity symbols."""
+
+    def __init__(self, rows, symbol):
+        self.rows, self.symbol = rows, symbol
 
 
 def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
@@ -139,10 +176,9 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
     left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
-    if definition.asymmetric:
-        raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs (a leg's own chain, "
-                            "coupling_joint or links) is not implemented yet; the main (abdellatif) model "
-                            "supports them")
+    if definition.asymmetric and definition.full_frame:
+        raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs with full-frame legs "
+                            "(coupling_euler) is not supported (nor is the main model)")
 
     t0 = time.perf_counter()
     setup = Setup(definition)

@@ -111,9 +111,31 @@ def body_rate_matrix(rot_free, euler, phi):
     return sp.Matrix.hstack((r2 * r3).T * _axis(euler[0]), r3.T * _axis(euler[1]), _axis(euler[2]))
 
 
+class _GenericLeg:
+    """What the method derives once per leg structure on its generic leg (joint symbols q1..qn, the
+    structure's parameter symbols): the Lagrange leg model, the coupling-point Jacobian ∂x_K/∂q
+    (frame A), J̇q̇, τ_j = M q̈ + c + g, the simplified inverse of ∂x_K/∂q (three translational DOF)
+    and the frame rotation (full-frame legs). A leg evaluates them at its :meth:`substitution`."""
+
+    def __init__(self, setup, structure, n_tr):
+        leg = build_leg_model(structure.rows, setup.n_t, structure.symbol)
+        self.leg = leg
+        self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
+        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
+        self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
+        if n_tr == 3 and not setup.full_frame:
+            self.adj, self.det = simplified_inverse(self.jac_generic)
+        if setup.full_frame:
+            self.frame = FrameRotation(setup.chain_rows)
+
+    def substitution(self, ls):
+        """The generic joints by leg ``ls``'s and the structure's own chain and link symbols by its."""
+        return {**dict(zip(self.leg.q, ls.q)), **ls.own}
+
+
 class _ConstraintKinematics:
     """What every block of the constraint method shares: the parametrisation R(φ) with its time
-    derivatives, the generic leg model and its coupling-point Jacobian, and K⁻¹ per leg."""
+    derivatives, the generic leg of every leg structure, and K⁻¹ per leg."""
 
     def __init__(self, setup, euler):
         n, trans = setup.n, setup.trans
@@ -137,24 +159,18 @@ class _ConstraintKinematics:
             rddot_raw += dr * r
         self.rdot_raw, self.rddot_raw = rdot_raw, rddot_raw
         self.generic_g = [sp.Symbol("gA_x"), sp.Symbol("gA_y"), sp.Symbol("gA_z")]
-        leg = build_leg_model(setup.rows, self.n_t, self._symbol)
-        self.leg = leg
-        self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
-        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
-        self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
-        if self.n_tr == 3 and not setup.full_frame:
-            self.adj, self.det = simplified_inverse(self.jac_generic)
-        if setup.full_frame:
-            self.frame = FrameRotation(setup.chain_rows)
+        self.generic = [_GenericLeg(setup, structure, self.n_tr) for structure in setup.structures]
 
-    def _symbol(self, name):
-        return self.generic_g["xyz".index(name[-1])] if name.startswith("gA_") else self.setup.p(name)
+    def of(self, ls):
+        """The generic leg of leg ``ls``'s structure."""
+        return self.generic[ls.group]
 
     def k_inverse(self, b, ls, qmap, simplified):
         """K⁻¹, K = −B = S_t R_A J (B⁻¹ = −K⁻¹)."""
+        gl = self.of(ls)
         if self.n_tr == 3 and simplified:     # K⁻¹ = J⁻¹ R_Aᵀ, J⁻¹ the generic simplified one at this leg
-            return b.let_matrix(staged_inverse(b, self.adj, self.det, qmap) * ls.rotation.T)
-        jac = b.let_matrix(self.jac_generic.xreplace(qmap))
+            return b.let_matrix(staged_inverse(b, gl.adj, gl.det, qmap) * ls.rotation.T)
+        jac = b.let_matrix(gl.jac_generic.xreplace(qmap))
         if self.n_tr == 3:                    # K⁻¹ = J⁻¹ R_Aᵀ: invert the leg Jacobian, R_A kept apart
             return b.let_matrix(inverse(b, jac) * ls.rotation.T)
         return inverse(b, (ls.rotation * jac).extract(self.trans, list(range(self.n_t))))
@@ -212,21 +228,22 @@ def _tau_block(kin):
     """τ_z = τ_P,z + Σ_j J_z^{qjᵀ} τ_j (3.26), right to left: u_j = −B⁻ᵀ τ_j, then Aᵀ u_j."""
     b = Block("p")
     tau_z = _platform_tau(kin, b)
-    leg, n_tr, phi = kin.leg, kin.n_tr, kin.phi
+    n_tr, phi = kin.n_tr, kin.phi
     rdot = b.let_matrix(kin.rdot_raw)
     rddot = b.let_matrix(kin.rddot_raw)
     d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
     zd_t, zdd_t = sp.Matrix(kin.zd[:n_tr]), sp.Matrix(kin.zdd[:n_tr])
     moments = sp.zeros(3, 3)       # Σ_j u_j p_jᵀ: the rotational rows of Σ_j A_jᵀ u_j
     for ls in kin.setup.legs:
-        qmap = dict(zip(leg.q, ls.q))
+        gl = kin.of(ls)
+        leg, qmap = gl.leg, gl.substitution(ls)
         k_inv = kin.k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
         qd = b.let_matrix(k_inv * (zd_t + kin.select(rdot * ls.coupling)))           # −B⁻¹ A ż
         subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
-        kdot_qd = kin.select(ls.rotation * b.let_matrix(kin.jdot_qd_generic.xreplace(subs_qd)))
+        kdot_qd = kin.select(ls.rotation * b.let_matrix(gl.jdot_qd_generic.xreplace(subs_qd)))
         qdd = b.let_matrix(k_inv * (zdd_t + kin.select(rddot * ls.coupling) - kdot_qd))  # −B⁻¹(A z̈ + Ȧż + Ḃq̇)
         subs = {**subs_qd, **dict(zip(leg.qdd, qdd)), **dict(zip(kin.generic_g, ls.gravity))}
-        tau_j = b.let_matrix(kin.dyn_generic.xreplace(subs))
+        tau_j = b.let_matrix(gl.dyn_generic.xreplace(subs))
         u = b.let_matrix(k_inv.T * tau_j)                                # −B⁻ᵀ τ_j
         tau_z[:n_tr] = [acc_k + s for acc_k, s in zip(tau_z, list(u))]   # translational rows: Iᵀ u
         if phi and not OPTIONS["accumulate_moments"]:
@@ -252,7 +269,7 @@ def _jacobian_block(kin):
     d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
     rows = []
     for ls in kin.setup.legs:
-        qmap = dict(zip(kin.leg.q, ls.q))
+        qmap = kin.of(ls).substitution(ls)
         row = kin.k_inverse(b, ls, qmap, "jacobian" in OPTIONS["simplify_inverse"])[ls.active, :]
         rows += list(row)
         if kin.phi:
@@ -313,20 +330,20 @@ def _terms_block(kin):
     """M_z, c_z, g_z (3.27–3.29), τ_z = M_z z̈ + c_z + g_z: platform plus J_z^{qjᵀ} (M_j, c_j, g_j)."""
     b = Block("p")
     mass, cor, grv, zero_zdd = _platform_terms(kin, b)
-    leg = kin.leg
     rdot = b.let_matrix(kin.rdot_raw)
     rddot0 = b.let_matrix(kin.rddot_raw.xreplace(zero_zdd))
     d_rot = [b.let_matrix(dr) for dr in kin.d_rot_raw]
     zd_t = sp.Matrix(kin.zd[:kin.n_tr])
     for ls in kin.setup.legs:
-        qmap = dict(zip(leg.q, ls.q))
+        gl = kin.of(ls)
+        leg, qmap = gl.leg, gl.substitution(ls)
         k_inv = kin.k_inverse(b, ls, qmap, "tau" in OPTIONS["simplify_inverse"])
         # J_z^{qj} = −B⁻¹A = K⁻¹ [I, S_t ∂R/∂φ_k p_j]
         a_mat = sp.Matrix.hstack(sp.eye(kin.n_tr), *[kin.select(b.let_matrix(dr * ls.coupling)) for dr in d_rot])
         jz = b.let_matrix(k_inv * a_mat)
         qd = b.let_matrix(k_inv * (zd_t + kin.select(rdot * ls.coupling)))
         subs_qd = {**dict(zip(leg.qd, qd)), **qmap}
-        kdot_qd = kin.select(ls.rotation * b.let_matrix(kin.jdot_qd_generic.xreplace(subs_qd)))
+        kdot_qd = kin.select(ls.rotation * b.let_matrix(gl.jdot_qd_generic.xreplace(subs_qd)))
         qdd0 = b.let_matrix(k_inv * (kin.select(rddot0 * ls.coupling) - kdot_qd))      # J̇_z^{qj} ż
         subs = {**subs_qd, **dict(zip(kin.generic_g, ls.gravity))}
         mj = b.let_matrix(leg.mass_matrix.xreplace(qmap))
@@ -368,9 +385,10 @@ class FrameRotation:
 
 def _closure_matrix(kin, b, ls):
     """C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0; R_A J_ω] (6 × n, frame 0) at the leg's joints."""
-    qmap = dict(zip(kin.frame.q, ls.q))
-    jx = b.let_matrix(ls.rotation * b.let_matrix(kin.jac_generic.xreplace(qmap)))
-    jw = b.let_matrix(ls.rotation * b.let_matrix(kin.frame.jacobian.xreplace(qmap)))
+    gl = kin.of(ls)
+    qmap = dict(zip(gl.frame.q, ls.q))
+    jx = b.let_matrix(ls.rotation * b.let_matrix(gl.jac_generic.xreplace(qmap)))
+    jw = b.let_matrix(ls.rotation * b.let_matrix(gl.frame.jacobian.xreplace(qmap)))
     n_q = len(ls.q)
     return sp.Matrix.vstack(sp.Matrix.hstack(jx, sp.zeros(3, n_q - jx.cols)), jw)
 
@@ -399,10 +417,10 @@ class _FrameClosure:
         """q̇ = C⁺ A ż and q̈ = C⁺ (A z̈ + Ȧ ż − Ċ q̇) of all chain joints."""
         kin, b, ls = self.kin, self.b, self.ls
         qd = b.let_matrix(self.k * b.let_matrix(self.a_zd))
-        m = kin.n_t
-        subs = {**dict(zip(kin.frame.q, ls.q)), **dict(zip(kin.frame.qd, qd))}
-        jdx = b.let_matrix(kin.jdot_qd_generic.xreplace(subs))
-        jdw = b.let_matrix(kin.frame.jdot_qd.xreplace(subs))
+        m, gl = kin.n_t, kin.of(ls)
+        subs = {**dict(zip(gl.frame.q, ls.q)), **dict(zip(gl.frame.qd, qd))}
+        jdx = b.let_matrix(gl.jdot_qd_generic.xreplace(subs))
+        jdw = b.let_matrix(gl.frame.jdot_qd.xreplace(subs))
         cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
         qdd = b.let_matrix(self.k * b.let_matrix(self.a_zdd - cdot_qd))
         return list(qd), list(qdd), m
@@ -436,12 +454,12 @@ def _full_frame_tau_block(kin):
     """τ_z = τ_P,z + Σ_j A_jᵀ C_j⁺ᵀ [τ_j; 0]: the leg model's τ_j on joints 1..m, none on the coupling rows."""
     b = Block("p")
     tau_z = _platform_tau(kin, b)
-    leg = kin.leg
     for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
         qd, qdd, m = closure.joint_motion()
+        leg = kin.of(ls).leg
         subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(leg.qdd, qdd[:m])),
                 **dict(zip(kin.generic_g, ls.gravity))}
-        tau_j = b.let_matrix(kin.dyn_generic.xreplace(subs))
+        tau_j = b.let_matrix(kin.of(ls).dyn_generic.xreplace(subs))
         u = b.let_matrix(closure.k[:m, :].T * tau_j)
         tau_z = [t + s for t, s in zip(tau_z, closure.project(u))]
     return b, tau_z
@@ -460,9 +478,10 @@ def _full_frame_terms_block(kin):
     """M_z, c_z, g_z: the platform's plus J_zᵀ (M_j J_z, M_j q̈|z̈=0 + c_j, g_j) with J_z = (C⁺A)[:m]."""
     b = Block("p")
     mass, cor, grv, _ = _platform_terms(kin, b)
-    leg, n = kin.leg, kin.n
+    n = kin.n
     for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b, [0] * n)):
         qd, qdd0, m = closure.joint_motion()
+        leg = kin.of(ls).leg
         jz = b.let_matrix(closure.k[:m, :] * closure.matrix())
         subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(kin.generic_g, ls.gravity))}
         mj = b.let_matrix(leg.mass_matrix.xreplace(subs))

@@ -81,17 +81,18 @@ def _state(setup):
 
 
 class _Chain:
-    """Frames of the leg chain at the leg's joint symbols, staged: rotations, origins, Jacobian."""
+    """Frames of a leg chain (MDH ``rows`` 1 .. coupling joint) at the joint symbols ``q``, staged:
+    rotations, origins, the coupling point's geometric Jacobian."""
 
-    def __init__(self, b, setup, ls):
-        n_t = setup.n_t
-        self.revolute = [setup.rows[k]["type"] == "R" for k in range(n_t)]
+    def __init__(self, b, rows, q):
+        n_t = len(rows) - 1
+        self.revolute = [rows[k]["type"] == "R" for k in range(n_t)]
         self.rot, self.org = [], []
         for k in range(n_t):
-            r, o = mdh_transform(setup.rows[k], ls.q[k])
+            r, o = mdh_transform(rows[k], q[k])
             self.rot.append(b.let_matrix(r))
             self.org.append(b.let_matrix(o))
-        _, self.p_k = mdh_transform(setup.rows[n_t], 0)          # coupling point in frame n_t
+        _, self.p_k = mdh_transform(rows[n_t], 0)          # coupling point in frame n_t
         self.p_k = b.let_matrix(self.p_k)
         # frames in A and the geometric Jacobian of the coupling point
         r0, p0, axes, origins = sp.eye(3), sp.zeros(3, 1), [], []
@@ -137,24 +138,26 @@ class _Unstaged:
         return m
 
 
-def generic_inverse(setup):
-    """Simplified adjugate and determinant of the generic leg's geometric Jacobian (joint symbols)."""
+def generic_inverse(setup, structure):
+    """Simplified adjugate and determinant of the geometric Jacobian of a leg structure's generic leg
+    (joint symbols, the structure's parameter symbols)."""
     q = [sp.Symbol(f"q{k + 1}") for k in range(setup.n_t)]
-    jac = _Chain(_Unstaged, setup, type("L", (), {"q": q})()).jacobian
+    jac = _Chain(_Unstaged, structure.rows, q).jacobian
     adj, det = simplified_inverse(jac)
     return q, adj, det
 
 
 def _leg_kinematics(b, setup, ls, st, simplified=None):
-    """Chain, r_j, K_j⁻¹ (K_j = S_t R_A J_K) of one leg; ``simplified``: a generic_inverse()."""
+    """Chain, r_j, K_j⁻¹ (K_j = S_t R_A J_K) of one leg; ``simplified``: the generic_inverse() of its
+    structure, at the leg's joints and own chain symbols."""
     rot = st[0]
     trans = setup.trans
-    ch = _Chain(b, setup, ls)
+    ch = _Chain(b, ls.rows, ls.q)
     r = b.let_matrix(rot * ls.coupling)
     if len(trans) == 3:
         if simplified is not None:
             q, adj, det = simplified
-            j_inv = staged_inverse(b, adj, det, dict(zip(q, ls.q)))
+            j_inv = staged_inverse(b, adj, det, {**dict(zip(q, ls.q)), **ls.own})
         else:
             j_inv = inverse(b, ch.jacobian)
         k_inv = b.let_matrix(j_inv * ls.rotation.T)
@@ -181,15 +184,16 @@ def _platform_wrench(b, setup, st):
     return _reduce(setup, force0 + list(b.let_matrix(rot * b.let_matrix(moment))))
 
 
-def _backward_recursion(b, setup, ch, frames):
-    """Joint torques of the chain ``ch`` from its forward recursion ``frames``: bodies 1..n_t carry
-    their DynPar 2 parameters, later ones (full-frame coupling rows) are massless."""
+def _backward_recursion(b, setup, ls, ch, frames):
+    """Joint torques of leg ``ls``'s chain ``ch`` from its forward recursion ``frames``: bodies 1..n_t
+    carry the DynPar 2 parameters of the leg's links, later ones (full-frame coupling rows) are
+    massless."""
     tau = [None] * len(frames)
     f_next = n_next = None
     for k in reversed(range(len(frames))):
         wk, dwk, ak = frames[k]
         if k < setup.n_t:
-            mk, hk, ik = setup.body(k + 1)
+            mk, hk, ik = setup.body(ls.links[k])
             f = mk * ak + dwk.cross(hk) + wk.cross(b.let_matrix(wk.cross(hk)))
             nn = ik * dwk + wk.cross(b.let_matrix(ik * wk)) + hk.cross(ak)
         else:
@@ -218,10 +222,12 @@ def generate(setup):
     # ---- τ: tree torques and the projected passive forces -------------------------------------
     b = Block("p")
     y = _platform_wrench(b, setup, st)
-    simplified = generic_inverse(setup) if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
+    simplified = [generic_inverse(setup, structure) for structure in setup.structures] \
+        if len(trans) == 3 and OPTIONS["simplify_inverse"] else None
     tree_active = []
     for ls in setup.legs:
-        ch, r, k_inv = _leg_kinematics(b, setup, ls, st, simplified if "tau" in OPTIONS["simplify_inverse"] else None)
+        use = simplified[ls.group] if "tau" in OPTIONS["simplify_inverse"] else None
+        ch, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
         sel = lambda vec: sp.Matrix([vec[i] for i in trans])           # noqa: E731
         qd = b.let_matrix(k_inv * sel(v + w.cross(r)))
         zero = [0] * n_t
@@ -232,7 +238,7 @@ def generate(setup):
         qdd = b.let_matrix(k_inv * sel(a_plat - ls.rotation * a_k0))
         g_a = sp.Matrix(ls.gravity)
         frames = ch.forward(b, list(qd), list(qdd), -g_a)
-        tau = _backward_recursion(b, setup, ch, frames)
+        tau = _backward_recursion(b, setup, ls, ch, frames)
         tree_active.append(tau[ls.active])
         passive = sp.Matrix([0 if k == ls.active else tau[k] for k in range(n_t)])
         f_c = b.let_matrix(embed(trans, k_inv.T * passive))          # force at the coupling point
@@ -244,7 +250,7 @@ def generate(setup):
     b = Block("p")
     rows = []
     for ls in setup.legs:
-        use = simplified if "jacobian" in OPTIONS["simplify_inverse"] else None
+        use = simplified[ls.group] if simplified and "jacobian" in OPTIONS["simplify_inverse"] else None
         _, r, k_inv = _leg_kinematics(b, setup, ls, st, use)
         u = embed(trans, k_inv[ls.active, :].T)
         rows += _reduce(setup, list(u) + list(r.cross(u)))
@@ -300,7 +306,7 @@ def _frame_tree(b, setup, ls, st):
     a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
     qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
     frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
-    return ch, r, _backward_recursion(b, setup, ch, frames), k_inv
+    return ch, r, _backward_recursion(b, setup, ls, ch, frames), k_inv
 
 
 def _frame_tau_block(setup, st):
