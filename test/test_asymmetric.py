@@ -384,10 +384,11 @@ def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
 
 
 @pytest.mark.slow
-def test_report_counts_the_main_projection_and_names_the_others():
+def test_report_counts_all_three_projections():
     from pkm_dynamics.generator.report import build_report
 
     text = build_report(robots=[str(PLANAR)], forms=(2,))
     rows = [line for line in text.splitlines() if line.startswith("| ")]
-    assert rows[1].startswith("| abdellatif | DynPar 2 | ") and int(rows[1].split("|")[3]) > 0
-    assert "| constraint | DynPar 2 | — | — | not supported: " in text and "asymmetric PKMs" in text
+    for row, method in zip(rows[1:4], ("abdellatif", "constraint", "newton_euler")):
+        assert row.startswith(f"| {method} | DynPar 2 | ") and int(row.split("|")[3]) > 0, row
+    assert "not supported" not in text
