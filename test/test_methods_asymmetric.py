@@ -17,85 +17,31 @@ Generation times and operation counts are printed (run with ``-s``).
 """
 
 import copy
-import math
-import time
 import warnings
 
-import numpy as np
 import pytest
 import yaml
 
 from pkm_dynamics import ArtifactError, load_model
-from pkm_dynamics.definition.load import load_definition, load_definition_text
-from pkm_dynamics.definition.parameters import parameter_names, parameter_values, parameter_vector
+from pkm_dynamics.definition.load import load_definition_text
 from pkm_dynamics.generator import methods
-from pkm_reference.pinocchio_reference import ReferenceModel
-from pkm_reference.states import random_gravity, random_state
 from test_asymmetric import HEXAPOD, PLANAR, _perturbed_leg_link
 from test_full_frame import SCHOENFLIES, _perturbed_links
+from test_methods_full_frame import (RTOL, agreement, constraint_terms_residual, generated_robot, method_efforts,
+                                     rel_err)
 
-RTOL = 1e-9
 METHODS = ("constraint", "newton_euler")
-
-
-def rel_err(a, b):
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
-
-
-def _setup(path, n_states, seed):
-    """Definition, main model, the reference's outputs at random states; each method generated once."""
-    d = load_definition(path)
-    g = random_gravity(np.random.default_rng(seed))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning where the C evaluator lacks them
-        model = load_model(str(path)).with_values(gravity=list(g))
-    values = d.values(gravity=g)
-    ref = ReferenceModel(d, values)
-    rng = np.random.default_rng(seed + 1)
-    states = []
-    for _ in range(n_states):
-        s = random_state(values, d.platform_dof, rng)
-        args = (s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
-        states.append((args, ref.inverse_dynamics(*args)))
-    for method in METHODS:
-        t0 = time.perf_counter()
-        module = methods.load_method(d, method, terms=method == "constraint")
-        counts = {k: v["weighted"] for k, v in module.operation_counts.items() if isinstance(v, dict)}
-        print(f"\n{d.name} {method}: generation {time.perf_counter() - t0:.1f} s, weighted ops {counts}")
-    return d, model, states
 
 
 @pytest.fixture(scope="module")
 def planar():
-    return _setup(PLANAR, 8, 31)
-
-
-def _efforts(d, values, method, args, reference, parameters=2, base_parameters=None):
-    return methods.evaluate_method(d, values, method, *args, leg_joint_positions=reference["leg_joint_positions"],
-                                   terms=method == "constraint", parameters=parameters,
-                                   base_parameters=base_parameters)
-
-
-def _agreement(d, model, states):
-    """Max relative deviation of every pair of abdellatif, constraint, newton_euler, reference."""
-    worst = {}
-    for args, reference in states:
-        tau = {"abdellatif": model.inverse_dynamics(*args).actuator_efforts}
-        for method in METHODS:
-            tau[method] = _efforts(d, model.values, method, args, reference)
-        pairs = [(a, b) for a in tau for b in tau if a < b] + [(a, "reference") for a in tau]
-        tau["reference"] = reference["actuator_efforts"]
-        for a, b in pairs:
-            worst[a, b] = max(worst.get((a, b), 0.0), rel_err(tau[a], tau[b]))
-    print(f"\n{d.name}: max relative deviations " + ", ".join(f"{a}/{b} {e:.1e}" for (a, b), e in worst.items()))
-    return worst
+    return generated_robot(PLANAR, 8, 31, 32)
 
 
 def test_three_methods_agree_with_each_other_and_the_reference(planar):
     d, model, states = planar
     assert d.asymmetric and d.leg_structure_groups() == (0, 1, 2)
-    worst = _agreement(d, model, states)
+    worst = agreement(d, model, states)
     assert len(worst) == 6 and all(e <= RTOL for e in worst.values()), worst
 
 
@@ -116,7 +62,7 @@ def test_the_reference_sees_each_legs_links_in_each_method(planar):
     for leg in range(len(d.legs)):
         perturbed = _one_leg_perturbed(model, leg)
         for method in METHODS:
-            worst = max(rel_err(_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
+            worst = max(rel_err(method_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
                         for args, reference in states[:3])
             print(f"\n{d.name} {method}: leg {leg + 1}'s link 2 inertia perturbed: deviation {worst:.2e}")
             assert worst > 1e3 * RTOL, (leg, method, worst)
@@ -125,28 +71,15 @@ def test_the_reference_sees_each_legs_links_in_each_method(planar):
 def test_constraint_dynamics_terms(planar):
     """M_z z̈ + c_z + g_z = τ_z (eq. 3.25–3.29 with each leg's own model), M_z symmetric positive definite."""
     d, model, states = planar
-    module = methods.load_method(d, "constraint", terms=True)
-    params = parameter_vector(parameter_names(d), parameter_values(d, model.values))
-    n = d.dof
-    worst = 0.0
-    for args, reference in states:
-        q = reference["leg_joint_positions"].tolist()
-        x = methods.minimal_state(d, *args)
-        tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params), float)
-        out = np.array(module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q, params), float)
-        mass, cor, grav = out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
-        assert np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.abs(mass).max())
-        assert np.all(np.linalg.eigvalsh(mass) > 0)
-        worst = max(worst, rel_err(mass @ np.array(x[2 * n:]) + cor + grav, tau))
-    print(f"\n{d.name} constraint M_z z̈ + c_z + g_z vs τ_z: max rel err {worst:.2e}")
+    worst = constraint_terms_residual(d, model, states)
     assert worst <= 1e-10, worst
 
 
 def test_dynpar_1_gives_the_dynpar_2_efforts(planar):
     d, model, states = planar
     for method in METHODS:
-        worst = max(rel_err(_efforts(d, model.values, method, args, reference, parameters=1),
-                            _efforts(d, model.values, method, args, reference)) for args, reference in states[:3])
+        worst = max(rel_err(method_efforts(d, model.values, method, args, reference, parameters=1),
+                            method_efforts(d, model.values, method, args, reference)) for args, reference in states[:3])
         assert worst <= RTOL, (method, worst)
 
 
@@ -170,8 +103,9 @@ def test_dynpar_3_against_the_reference(planar):
         warnings.simplefilter("ignore")
         base = load_model(str(PLANAR), parameters=3).with_values(gravity=list(model.values.gravity)).base_parameters
     for method in METHODS:
-        worst = max(rel_err(_efforts(d, model.values, method, args, reference, parameters=3, base_parameters=base),
-                            reference["actuator_efforts"]) for args, reference in states[:3])
+        worst = max(rel_err(method_efforts(d, model.values, method, args, reference, parameters=3,
+                                           base_parameters=base), reference["actuator_efforts"])
+                    for args, reference in states[:3])
         assert worst <= RTOL, (method, worst)
 
 
@@ -179,12 +113,12 @@ def test_dynpar_3_against_the_reference(planar):
 def test_spatial_hexapod():
     """Three UPS and three RUS legs (3T3R), two leg structures sharing their generic legs: the three
     methods and the reference agree, and the reference sees a RUS leg's own link in each method."""
-    d, model, states = _setup(HEXAPOD, 4, 41)
+    d, model, states = generated_robot(HEXAPOD, 4, 41, 42)
     assert d.leg_structure_groups() == (0, 1, 0, 1, 0, 1)
-    worst = _agreement(d, model, states)
+    worst = agreement(d, model, states)
     assert len(worst) == 6 and all(e <= RTOL for e in worst.values()), worst
     perturbed = _perturbed_leg_link(model.values, 3, 2)
     for method in METHODS:
-        dev = max(rel_err(_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
+        dev = max(rel_err(method_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
                   for args, reference in states[:2])
         assert dev > 1e3 * RTOL, (method, dev)

@@ -37,50 +37,63 @@ def rel_err(a, b):
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
-@pytest.fixture(scope="module", params=[SCHOENFLIES, pytest.param(HEXAPOD, marks=pytest.mark.slow)],
-                ids=lambda p: p.stem)
-def robot(request):
-    """Definition, main model, reference outputs at random states, and each method's generated module."""
-    d = load_definition(request.param)
-    g = random_gravity(np.random.default_rng(23))
+def generated_robot(path, n_states, gravity_seed, state_seed):
+    """Definition, main model (a random gravity direction) and (state args, reference outputs) at
+    random states; each method generated once (times and op counts printed)."""
+    d = load_definition(path)
+    g = random_gravity(np.random.default_rng(gravity_seed))
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator for these)
-        model = load_model(str(request.param)).with_values(gravity=list(g))
+        warnings.simplefilter("ignore")         # the NumPy fallback warning where the C evaluator lacks the robot
+        model = load_model(str(path)).with_values(gravity=list(g))
     values = d.values(gravity=g)
     ref = ReferenceModel(d, values)
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(state_seed)
     states = []
-    for _ in range(N_STATES):
+    for _ in range(n_states):
         s = random_state(values, d.platform_dof, rng)
         args = (s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"])
         states.append((args, ref.inverse_dynamics(*args)))
-    seconds = {}
     for method, terms in (("constraint", True), ("newton_euler", False)):
         t0 = time.perf_counter()
         module = methods.load_method(d, method, terms=terms)
-        seconds[method] = time.perf_counter() - t0
         counts = {k: v["weighted"] for k, v in module.operation_counts.items() if isinstance(v, dict)}
-        print(f"\n{request.param.stem} {method}: generation {seconds[method]:.1f} s, weighted ops {counts}")
-    return request.param.stem, d, model, states
+        print(f"\n{path.stem} {method}: generation {time.perf_counter() - t0:.1f} s, weighted ops {counts}")
+    return d, model, states
 
 
-def _efforts(d, values, method, args, reference):
+@pytest.fixture(scope="module", params=[SCHOENFLIES, pytest.param(HEXAPOD, marks=pytest.mark.slow)],
+                ids=lambda p: p.stem)
+def robot(request):
+    """Name, definition, main model, reference outputs at random states; each method generated."""
+    return (request.param.stem, *generated_robot(request.param, N_STATES, 23, 7))
+
+
+def method_efforts(d, values, method, args, reference, parameters=2, base_parameters=None):
+    """τ_a of ``method`` at the state ``args``, the leg joints from the reference's IK."""
     return methods.evaluate_method(d, values, method, *args, leg_joint_positions=reference["leg_joint_positions"],
-                                   terms=method == "constraint")
+                                   terms=method == "constraint", parameters=parameters,
+                                   base_parameters=base_parameters)
 
 
-def test_three_methods_agree_with_each_other_and_the_reference(robot):
-    name, d, model, states = robot
+def agreement(d, model, states):
+    """Max relative deviation of every pair of abdellatif, constraint, newton_euler and the reference
+    over ``states`` ((args, reference outputs) pairs)."""
     worst = {}
     for args, reference in states:
         tau = {"abdellatif": model.inverse_dynamics(*args).actuator_efforts}
         for method in ("constraint", "newton_euler"):
-            tau[method] = _efforts(d, model.values, method, args, reference)
+            tau[method] = method_efforts(d, model.values, method, args, reference)
         pairs = [(a, b) for a in tau for b in tau if a < b] + [(a, "reference") for a in tau]
         tau["reference"] = reference["actuator_efforts"]
         for a, b in pairs:
             worst[a, b] = max(worst.get((a, b), 0.0), rel_err(tau[a], tau[b]))
-    print(f"\n{name}: max relative deviations " + ", ".join(f"{a}/{b} {e:.1e}" for (a, b), e in worst.items()))
+    print(f"\n{d.name}: max relative deviations " + ", ".join(f"{a}/{b} {e:.1e}" for (a, b), e in worst.items()))
+    return worst
+
+
+def test_three_methods_agree_with_each_other_and_the_reference(robot):
+    name, d, model, states = robot
+    worst = agreement(d, model, states)
     assert len(worst) == 6 and all(e <= RTOL for e in worst.values()), worst
 
 
@@ -89,15 +102,15 @@ def test_the_reference_sees_each_methods_extra_links(robot):
     name, d, model, states = robot
     perturbed = model.with_values(links=_perturbed_links(model.values, EXTRA_LINKS[name])).values
     for method in ("constraint", "newton_euler"):
-        worst = max(rel_err(_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
+        worst = max(rel_err(method_efforts(d, perturbed, method, args, reference), reference["actuator_efforts"])
                     for args, reference in states[:3])
         print(f"\n{name} {method}: extra links' inertia perturbed: deviation {worst:.2e}")
         assert worst > 1e3 * RTOL, (method, worst)
 
 
-def test_constraint_dynamics_terms(robot):
-    """M_z z̈ + c_z + g_z = τ_z (eq. 3.25–3.29 with the full-frame closure), M_z symmetric."""
-    name, d, model, states = robot
+def constraint_terms_residual(d, model, states):
+    """Max relative deviation of the constraint method's M_z z̈ + c_z + g_z from its τ_z over
+    ``states``, asserting M_z symmetric positive definite at each."""
     module = methods.load_method(d, "constraint", terms=True)
     params = parameter_vector(parameter_names(d), parameter_values(d, model.values))
     n = d.dof
@@ -105,14 +118,21 @@ def test_constraint_dynamics_terms(robot):
     for args, reference in states:
         q = reference["leg_joint_positions"].tolist()
         x = methods.minimal_state(d, *args)
-        k = methods.frame_inverses(d, module, x, q, params)
-        tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, k), float)
-        out = np.array(module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q, params, k), float)
+        extra = (methods.frame_inverses(d, module, x, q, params),) if d.full_frame else ()
+        tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), float)
+        out = np.array(module.dynamics_terms(math.sin, math.cos, math.sqrt, x, q, params, *extra), float)
         mass, cor, grav = out[:n * n].reshape(n, n), out[n * n:n * n + n], out[n * n + n:]
         assert np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.abs(mass).max())
         assert np.all(np.linalg.eigvalsh(mass) > 0)
         worst = max(worst, rel_err(mass @ np.array(x[2 * n:]) + cor + grav, tau))
-    print(f"\n{name} constraint M_z z̈ + c_z + g_z vs τ_z: max rel err {worst:.2e}")
+    print(f"\n{d.name} constraint M_z z̈ + c_z + g_z vs τ_z: max rel err {worst:.2e}")
+    return worst
+
+
+def test_constraint_dynamics_terms(robot):
+    """M_z z̈ + c_z + g_z = τ_z (eq. 3.25–3.29 with the full-frame closure), M_z symmetric."""
+    name, d, model, states = robot
+    worst = constraint_terms_residual(d, model, states)
     assert worst <= 1e-10, worst
 
 

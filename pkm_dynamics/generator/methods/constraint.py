@@ -49,6 +49,10 @@ of every leg. M_z, c_z, g_z as above with J_z^{qj} = (C_j⁺ A_j)[:m].
 The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns C_j of every leg (row-major, legs
 concatenated; Q holds all n chain joints), and ``tau``, ``jacobian`` and ``dynamics_terms`` take a
 seventh argument K, each leg's C_j⁺ (n × 6, row-major).
+
+Asymmetric PKMs: the leg model, ∂x_K/∂q, J̇q̇ and the simplified inverse are derived once per leg
+structure (:class:`_GenericLeg`), and each leg substitutes its joints and its own chain and link
+symbols (``LegSymbols.own``); the elimination above is the same for every leg.
 """
 
 import sympy as sp
@@ -121,7 +125,8 @@ class _GenericLeg:
         leg = build_leg_model(structure.rows, setup.n_t, structure.symbol)
         self.leg = leg
         self.jac_generic = leg.coupling_point.jacobian(leg.q)                     # ∂x_K/∂q in frame A
-        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)  # Ḃq̇ = −S_t R_A (.)
+        # Ḃq̇ = −S_t R_A (J̇q̇)
+        self.jdot_qd_generic = _time_derivative(self.jac_generic * sp.Matrix(leg.qd), leg.q, leg.qd)
         self.dyn_generic = leg.mass_matrix * sp.Matrix(leg.qdd) + leg.coriolis + leg.gravity
         if n_tr == 3 and not setup.full_frame:
             self.adj, self.det = simplified_inverse(self.jac_generic)

@@ -52,6 +52,10 @@ rows (eq. 3.9 with J_s^{qj} = J_B⁺ [I, −skew(r_j); 0, I]); J_s^{qa}: row e_a
 leg. The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns J_B of every leg (row-major,
 legs concatenated; Q holds all n chain joints), and ``tau`` and ``jacobian`` take a seventh
 argument K, each leg's J_B⁺ (n × 6, row-major).
+
+Asymmetric PKMs: each tree leg runs the recursion over its own MDH rows and links
+(``LegSymbols.rows``, ``links``); the simplified Jacobian inverse is derived once per leg structure
+and each leg substitutes its joints and its own chain symbols.
 """
 
 import sympy as sp
