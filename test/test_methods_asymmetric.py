@@ -10,6 +10,8 @@ gravity direction, the leg joints from the independent Pinocchio reference's own
 - with the inertia of one link of one leg perturbed in a method's values only, the reference
   disagrees far beyond the tolerance, for every leg (so each leg's own links reach each method);
 - the constraint method's M_z z̈ + c_z + g_z reproduces its τ_z, M_z symmetric positive definite;
+- a leg with its own links on the shared chain and one with the shared links on its own chain
+  agree with the reference too;
 - DynPar 1 gives the DynPar 2 efforts (the legs' own links rewritten in mass, CoM, inertia about
   the CoM); DynPar 3 (base parameters) the reference's (slow);
 - asymmetric full-frame legs, which the main model refuses, are refused in one line.
@@ -19,12 +21,15 @@ Generation times and operation counts are printed (run with ``-s``).
 import copy
 import warnings
 
+import numpy as np
 import pytest
 import yaml
 
 from pkm_dynamics import ArtifactError, load_model
 from pkm_dynamics.definition.load import load_definition_text
 from pkm_dynamics.generator import methods
+from pkm_reference.pinocchio_reference import ReferenceModel
+from pkm_reference.states import random_gravity, random_state
 from test_asymmetric import HEXAPOD, PLANAR, _perturbed_leg_link
 from test_full_frame import SCHOENFLIES, _perturbed_links
 from test_methods_full_frame import (RTOL, agreement, constraint_terms_residual, generated_robot, method_efforts,
@@ -80,6 +85,29 @@ def test_dynpar_1_gives_the_dynpar_2_efforts(planar):
     for method in METHODS:
         worst = max(rel_err(method_efforts(d, model.values, method, args, reference, parameters=1),
                             method_efforts(d, model.values, method, args, reference)) for args, reference in states[:3])
+        assert worst <= RTOL, (method, worst)
+
+
+def test_own_links_on_the_shared_chain_and_shared_links_on_an_own_chain():
+    """The other two sources of a leg's values: leg 1 (the shared RRR chain) with its own links, leg 3
+    (its own RPR chain) with the shared links; each method against the reference (no main model)."""
+    data = yaml.safe_load(PLANAR.read_text())
+    data["legs"][0]["links"] = copy.deepcopy(data["legs"][1]["links"])
+    del data["legs"][2]["links"]
+    d = load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/asym_sources.yaml")
+    assert [(leg.chain is None, leg.links is None) for leg in d.legs] == [(True, False), (False, False), (False, True)]
+    values = d.values(gravity=random_gravity(np.random.default_rng(51)))
+    ref = ReferenceModel(d, values)
+    rng = np.random.default_rng(52)
+    states = []
+    for _ in range(3):
+        st = random_state(values, d.platform_dof, rng)
+        args = (st["position"], st["quaternion"], st["v"], st["w"], st["a"], st["dw"])
+        states.append((args, ref.inverse_dynamics(*args)))
+    for method in METHODS:
+        worst = max(rel_err(method_efforts(d, values, method, args, reference), reference["actuator_efforts"])
+                    for args, reference in states)
+        print(f"\n{d.name} {method} (own links on the shared chain, shared links on an own chain): {worst:.1e}")
         assert worst <= RTOL, (method, worst)
 
 
