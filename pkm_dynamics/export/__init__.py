@@ -29,12 +29,6 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     if lang == "mjcf":
         return _export_mjcf(robot, out)
 
-    definition = load_definition(resolve_robot(robot))
-    if definition.redundant:            # the exported evaluator has one actuator per DOF
-        raise ExportError(f"{definition.name}: --lang {lang} of a robot with actuation redundancy "
-                          f"({definition.n_actuators} actuators for {definition.dof} DOF) is not supported yet (the "
-                          "exported evaluator solves tau_a = J^-T tau_s for one actuator per DOF; use --lang mjcf or "
-                          "the Python library and its C evaluator)")
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
     if src.definition.asymmetric:       # the exported evaluator runs one leg_ik for every leg
         raise ExportError(f"{src.definition.name}: --lang {lang} of asymmetric PKMs (a leg's own chain, "

@@ -22,6 +22,7 @@ from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
 from pkm_dynamics.definition.robot import MDH_KEYS
+from pkm_dynamics.export import c_redundant
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 from pkm_dynamics.export.output import write_files
@@ -62,7 +63,7 @@ def header(src):
         (f"{p}_ROBOT_NAME", f'"{d.name}"'), (f"{p}_STRUCTURE_SHA256", f'"{info["structure_sha256"]}"'),
         (f"{p}_DEFAULT_VALUES_SHA256", f'"{src.values.sha256()}"'),
         (f"{p}_GENERATOR_VERSION", f'"{__version__}"'), (f"{p}_PARAMETER_FORM", str(form)),
-        (f"{p}_DOF", str(d.dof)), (f"{p}_N_ACTUATORS", str(len(d.legs))), (f"{p}_N_LEGS", str(len(d.legs))),
+        (f"{p}_DOF", str(d.dof)), (f"{p}_N_ACTUATORS", str(d.n_actuators)), (f"{p}_N_LEGS", str(len(d.legs))),
         (f"{p}_N_LEG_JOINTS", str(d.n_leg_joints)), (f"{p}_N_CONSTANTS", str(len(consts))),
         (f"{p}_N_GEOMETRY", str(_geometry_size(d))),
         (f"{p}_N_CHAIN_VALUES", str(len(chain))), (f"{p}_N_CHAIN_STORED", str(max(1, len(chain)))),
@@ -84,12 +85,13 @@ def header(src):
                    "   Ixx .. Iyz (kg m^2), Steiner included."}[form]
     const_fields = "\n".join(f"    double {c_identifier(c)};   /* default {c_number(v)} */"
                              for c, v in d.constants.items()) or "    double unused_;   /* no constants */"
-    return fill("pkm_X.h", d, {
+    text = fill("pkm_X.h", d, {
         "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields,
         "IK_JOINTS": _ik_joints(d),
         "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), row-major */"
                      if d.full_frame else ""})
+    return c_redundant.header(text, d) if d.redundant else text
 
 
 def _ik_joints(d):
@@ -101,7 +103,7 @@ def _geometry_size(d):
     n_legs = len(d.legs)
     if d.full_frame:
         return c_kernel.frame_geometry_size(n_legs, d.n_chain_joints, d.n_leg_joints)
-    return c_kernel.geometry_size(n_legs, d.n_leg_joints)
+    return c_kernel.geometry_size(n_legs, d.n_leg_joints, d.n_actuators if d.redundant else 0)
 
 
 def _pack(src):
@@ -219,14 +221,18 @@ def _defaults(src):
     limits = "{" + ", ".join("{" + ", ".join(_limit_number(x) for x in (lim or (-math.inf, math.inf))) + "}"
                              for lim in lims[:n_t]) + "}"
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
-    pack = frame_geometry_vector if d.full_frame else geometry_vector
-    geometry = "{" + ", ".join(_limit_number(x) for x in pack(src.model._solvers, n_t)) + "}"
+    weights = tuple(src.model.actuator_weights) if d.redundant else ()    # G_WEIGHTS (pkm_redundant.c), last
+    packed = frame_geometry_vector(src.model._solvers, n_t) if d.full_frame else \
+        geometry_vector(src.model._solvers, n_t, weights)
+    geometry = "{" + ", ".join(_limit_number(x) for x in packed) + "}"
     macros = _default_option_macros("PKM_X")
     options = "{" + ", ".join(macros) + "}"
     packed_options = "{" + ", ".join(macros[:5]) + "}"
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
-             arr(src.parameters), geometry, packed_options, "1", c_number(_home_mode_sign(src.model))]
+             arr(src.parameters), geometry, packed_options, "1"]
+    # a redundant robot: no square J_s^qa, no mode sign; its weights (c_redundant.WEIGHTS_FIELD)
+    parts += ["0.0", arr(weights)] if d.redundant else [c_number(_home_mode_sign(src.model))]
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 
@@ -279,9 +285,12 @@ def source(src):
     }
     pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
                           + "\n    if (v) *v = defaults;\n}\n")
+    if d.redundant:
+        pieces["PACK_CHAIN"] += c_redundant.pack_weights(d)
     generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS")
     pieces.update({k: substitute(pieces[k], d) for k in generated})     # these call the pkm_X helpers
-    return fill("pkm_X.c", d, pieces)
+    text = fill("pkm_X.c", d, pieces)
+    return c_redundant.source(text, d) if d.redundant else text
 
 
 def write_project(src, out_dir):
@@ -294,7 +303,7 @@ def write_project(src, out_dir):
         f"tools/{name}_eval.c": fill("pkm_X_eval.c", d),
         "CMakeLists.txt": fill("CMakeLists.txt.in", d, {"VERSION": __version__}),
         f"cmake/{name}Config.cmake.in": fill("pkm_XConfig.cmake.in", d),
-        "README.md": readme(d, src.info),
+        "README.md": c_redundant.readme(readme(d, src.info), d) if d.redundant else readme(d, src.info),
     }
     write_files(out, files)
     return out
