@@ -142,3 +142,43 @@ def test_missing_octave_fails_under_ci(tmp_path, ci, outcome):
 def test_ci_installs_octave():
     text = (REPO / ".ci" / "run").read_text()
     assert "apt-get install -y --no-install-recommends octave" in text and "command -v octave-cli" in text
+
+
+def test_octave_matches_numpy_redundant_4rrr(octave, tmp_path):
+    """Actuation redundancy (4 actuators, 3 DOF): every actuator, the weights v.actuator_weights and a
+    null-space preload per state, against the NumPy evaluator; J' tau_a against the Pinocchio
+    reference's tau_s; a preload of another length / with NaN is refused with its status."""
+    path = REPO / "test" / "robots" / "redundant" / "4RRR.yaml"
+    out = export(path, "matlab", tmp_path)
+    model = load_model(path, backend="python")
+    rows, n_a, n = rows_of(model, 8), model.n_actuators, model.dof
+    rng = np.random.default_rng(13)
+    loads = [np.concatenate([rng.uniform(-20.0, 20.0, n_a), rng.uniform(0.5, 3.0, n_a)]) for _ in rows]
+    data = tmp_path / "states.txt"
+    np.savetxt(data, np.hstack([np.array(rows), np.array(loads)]), fmt="%.17g")
+    p = f"pkm_{model.name}"
+    lines = run_octave(out, f"""
+v0 = {p}_default_values(); S = load('{data}'); q = v0.q_home; na = v0.n_actuators;
+for k = 1:rows(S)
+  s = S(k, :); v = v0; v.actuator_weights = s(20 + na:19 + 2 * na)';
+  [tau_a, tau_s, q, qd, qdd, st] = {p}_inverse_dynamics(v, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, s(20:19 + na));
+  [J, st2] = {p}_inverse_jacobian(v, s(1:3), s(4:7), q);
+  printf('%d %d %s\\n', st, st2, sprintf('%.17g ', [tau_a; tau_s; J'(:)]));
+end
+[~, ~, ~, ~, ~, st] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1 2]);
+[~, ~, ~, ~, ~, st2] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1 2 NaN 4]);
+printf('%d %d\\n', st, st2);""")
+    assert len(lines) == len(rows) + 1 and lines[-1] == "11 8", lines[-1:]
+    ref, work = ReferenceModel(model.definition, model.values), model.create_data()
+    for r, load, line in zip(rows, loads, lines):
+        vals = np.array([float(x) for x in line.split()])
+        assert vals[0] == 0 and vals[1] == 0, line[:200]
+        res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19], data=work,
+                                     weights=load[n_a:], preload=load[:n_a])
+        tau_a, tau_s, jac = vals[2:2 + n_a], vals[2 + n_a:2 + n_a + n], vals[2 + n_a + n:].reshape(n_a, n)
+        scale = max(1.0, np.max(np.abs(res.actuator_efforts)))
+        assert np.max(np.abs(tau_a - res.actuator_efforts)) <= TOL * scale
+        assert np.max(np.abs(tau_s - res.platform_wrench)) <= TOL * scale
+        assert np.allclose(jac, res.inverse_jacobian, rtol=0, atol=1e-12)
+    want = ref.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])["platform_wrench"]
+    assert np.max(np.abs(jac.T @ tau_a - want)) <= 1e-9 * np.max(np.abs(want))

@@ -14,6 +14,7 @@ hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the la
 
 from pathlib import Path
 
+from pkm_dynamics.export import matlab_redundant
 from pkm_dynamics.export.c_expr import c_number
 from pkm_dynamics.export.c_project import DEFAULT_OPTIONS, prefix
 from pkm_dynamics.export.c_text import status_names
@@ -56,7 +57,8 @@ def default_values(src):
         f"v.active = {_row([lg.active_joint for lg in d.legs])};",
         f"v.actuator_names = {_cell(d.actuator_names)};",
         f"v.status_names = {_cell(status_names())};",
-    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + _frame_values(src) + ["end", ""])
+    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + _frame_values(src)
+        + matlab_redundant.values(src) + ["end", ""])
 
 
 def _frame_values(src):
@@ -272,7 +274,8 @@ def write_functions(src, out_dir):
     p = prefix(src.definition)
     files = translate_module(src.python_source, p)
     files[f"{p}_default_values.m"] = default_values(src)
-    for name, text in _texts(src.definition):
+    texts = _texts(src.definition)
+    for name, text in matlab_redundant.functions(texts) if src.definition.redundant else texts:
         files[f"{p}_{name}.m"] = text.replace("pkm_X", p)
     write_files(out, dict(sorted(files.items())))
     return out
