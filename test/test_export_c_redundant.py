@@ -105,13 +105,14 @@ def check_stream(b, n_traj=12, n_random=6, seed=11):
             _close(got, getattr(want, name), name)
         _close(g[7].reshape(n_a, n), want.inverse_jacobian, "pkm_X_inverse_jacobian")
         # forward dynamics under the efforts gives back the state's accelerations [a; dw] (free rows)
-        assert np.max(np.abs(g[8] - np.concatenate([r[13:16], r[16:19]])[twist])) <= 1e-9 * max(1.0, np.abs(r[13:]).max())
+        accel = np.concatenate([r[13:16], r[16:19]])[twist]
+        assert np.max(np.abs(g[8] - accel)) <= 1e-9 * max(1.0, np.abs(accel).max())
     # the eval tool: every actuator, the definition's weights, no preload
     eval_lines = b.run(b.eval, stdin="".join(" ".join(f"{x:.17g}" for x in r) + "\n" for r in rows))
     data = model.create_data()
     for line, r in zip(eval_lines, rows):
-        _close(np.array([float(x) for x in line.split()]), model.inverse_dynamics(*_args(r), data=data).actuator_efforts,
-               "eval tool")
+        want = model.inverse_dynamics(*_args(r), data=data).actuator_efforts
+        _close(np.array([float(x) for x in line.split()]), want, "eval tool")
     return states, loads, lines
 
 

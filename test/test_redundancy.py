@@ -309,17 +309,11 @@ def test_sweep_reports_every_actuator(planar):
         assert res.loc[k, "max_condition"] == pytest.approx(kappa, rel=1e-8)
 
 
-def test_exports_refuse_or_support_redundancy(planar, tmp_path):
-    """The C and MATLAB exports refuse a redundant robot with a one-line reason; the URDF names
-    every actuator."""
-    from pkm_dynamics.export import export
-    from pkm_dynamics.export.errors import ExportError
+def test_urdf_names_every_actuator():
+    """The URDF names every actuator (the C and MATLAB exports of redundant robots:
+    test_export_c_redundant.py, test_export_matlab.py)."""
     from pkm_dynamics.export.urdf import joint_names
 
-    for lang in ("c", "matlab"):
-        with pytest.raises(ExportError, match=r"actuation redundancy \(4 actuators for 3 DOF\) is not supported") as e:
-            export(str(PLANAR), lang, tmp_path / lang)
-        assert "\n" not in str(e.value)
     spatial = load_definition(SPATIAL)
     assert joint_names(spatial)[6][1:3] == ["leg7_tilt", "leg7_stroke"]
 

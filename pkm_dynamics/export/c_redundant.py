@@ -56,7 +56,8 @@ _HEADER = (
 _SOURCE = (
     ("pkm_X_values_update", "    v->home_mode_sign = pkm_X_home_mode_sign(v, X, qq);\n",
      "    v->home_mode_sign = 0.0;       /* no square J_s^qa: no forward kinematics (c_redundant.py) */\n"),
-    ("pkm_X_inverse_dynamics", "qd = out + 4 * DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + DOF * DOF;",
+    ("pkm_X_inverse_dynamics",
+     "qd = out + 4 * DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + DOF * DOF;",
      "qd = out + 3 * NA + DOF; qdd = qd + NLEGS * NT; jac = qdd + NLEGS * NT; q = jac + NA * DOF;"),
     ("pkm_X_inverse_dynamics", "memcpy(r->platform_wrench, out + 3 * DOF,", "memcpy(r->platform_wrench, out + 3 * NA,"),
     ("pkm_X_inverse_dynamics",
@@ -131,10 +132,10 @@ def source(text, definition):
 
 def pack_weights(definition):
     """values_update's packing of the weights into G_WEIGHTS (after the MDH rows, c_project._pack_chain)."""
-    return substitute("\n    for (k = 0; k < NA; k++) {     /* the weights W of the efforts (pkm_redundant.c), each > 0 */\n"
-            "        if (!(v->actuator_weights[k] > 0.0 && v->actuator_weights[k] < HUGE_VAL)) "
-            "return PKM_X_INVALID_VALUES;\n"
-            "        G[G_WEIGHTS + k] = v->actuator_weights[k];\n    }", definition)
+    return substitute("\n    for (k = 0; k < NA; k++) {     /* the weights W of the efforts (pkm_redundant.c), > 0 */\n"
+                      "        if (!(v->actuator_weights[k] > 0.0 && v->actuator_weights[k] < HUGE_VAL)) "
+                      "return PKM_X_INVALID_VALUES;\n"
+                      "        G[G_WEIGHTS + k] = v->actuator_weights[k];\n    }", definition)
 
 
 README_SECTION = """## Actuation redundancy
@@ -145,8 +146,10 @@ preload p in the norm of the weights W: τ_a = p + W⁻¹ J (Jᵀ W⁻¹ J)⁻¹
 
 | call | what |
 |---|---|
-| `pkm_X_inverse_dynamics_preload(&v, &ws, &state, p, &r)` | τ_a nearest the preload `p` (NULL: p = 0, as `pkm_X_inverse_dynamics`); τ_s unchanged |
-| `pkm_X_set_actuator_weights(&v, w)` | the weights W (`v.actuator_weights`, each > 0; default the definition's `actuator_weights`) |
+| `pkm_X_inverse_dynamics_preload(&v, &ws, &state, p, &r)` | τ_a nearest the preload `p` \
+(NULL: p = 0, as `pkm_X_inverse_dynamics`); τ_s unchanged |
+| `pkm_X_set_actuator_weights(&v, w)` | the weights W (`v.actuator_weights`, each > 0; \
+default the definition's `actuator_weights`) |
 
 Forward kinematics is not part of this API: the NA > DOF actuator positions over-determine the
 pose, and there is no assembly-mode sign det J_s^qa to keep.

@@ -19,8 +19,8 @@ from pkm_dynamics.export.c_expr import c_number
 # (function, matlab.py text, redundant text)
 _ADAPTATIONS = (
     ("inverse_dynamics", "ang_acc, q0)\n", "ang_acc, q0, preload)\n"),
-    ("inverse_dynamics", "(pkm_X_ik, Newton from q0; default the home solution). status 0 = ok (codes in v.status_names).\n",
-     "(pkm_X_ik, Newton from q0; default the home solution). status 0 = ok (codes in v.status_names).\n"
+    ("inverse_dynamics", "status 0 = ok (codes in v.status_names).\n",
+     "status 0 = ok (codes in v.status_names).\n"
      "% Actuation redundancy: tau_a (v.n_actuators) solves J' tau_a = tau_s nearest the preload p (default 0)\n"
      "% in the norm of W = v.actuator_weights: tau_a = p + W^-1 J (J' W^-1 J)^-1 (tau_s - J' p).\n"),
     ("inverse_dynamics", "if nargin < 8 || isempty(q0), q0 = v.q_home; end\n",
