@@ -250,10 +250,9 @@ def test_the_c_evaluator_and_code_exports_refuse_clearly(planar, tmp_path):
     assert model.backend == "python" and "asymmetric PKMs" in model.backend_reason
     with pytest.raises(ArtifactError, match="backend='c' is not available: asymmetric PKMs"):
         load_model(str(PLANAR), backend="c")
-    for lang in ("c", "matlab"):
-        with pytest.raises(ExportError, match=f"--lang {lang} of asymmetric PKMs") as exc:
-            export(str(PLANAR), lang, tmp_path / lang)
-        assert "\n" not in str(exc.value)
+    with pytest.raises(ExportError, match="--lang c of asymmetric PKMs") as exc:   # matlab: test_export_matlab.py
+        export(str(PLANAR), "c", tmp_path / "c")
+    assert "\n" not in str(exc.value)
 
 
 def test_urdf_and_show_use_each_legs_chain(planar):

@@ -118,6 +118,34 @@ def test_octave_matches_python_model_3rrr(octave, tmp_path):
     check_robot("3RRR", tmp_path)
 
 
+def _check_asymmetric(name, tmp_path, n_states):
+    """An asymmetric PKM (each leg's own leg_ik through pkm_<name>_leg_ik) against the NumPy model and,
+    at every state, against the independent Pinocchio reference."""
+    path = REPO / "test" / "robots" / "asymmetric" / f"{name}.yaml"
+    model, rows, lines = check_robot(name, tmp_path, path, n_states=n_states)
+    assert model.definition.asymmetric and len(set(model.definition.leg_structure_groups())) > 1
+    leg_ik = (tmp_path / f"pkm_{model.name}_leg_ik.m").read_text()
+    assert all(f"case {i + 1}, " in leg_ik for i in range(len(model.definition.legs)))
+    ref = ReferenceModel(model.definition, model.values)
+    n = model.dof
+    for r, line in zip(rows, lines):
+        tau_a = np.array([float(x) for x in line.split()[1:1 + n]])
+        want = ref.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])["actuator_efforts"]
+        assert np.max(np.abs(tau_a - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
+
+
+@pytest.mark.filterwarnings("ignore::pkm_dynamics.runtime.native.FallbackWarning")
+def test_octave_matches_python_model_asymmetric_planar(octave, tmp_path):
+    """An RRR, a PRR and an RPR leg (three leg structures, one with its own chain expressions)."""
+    _check_asymmetric("3RRR_PRR_RPR", tmp_path, n_states=6)
+
+
+@pytest.mark.slow
+@pytest.mark.filterwarnings("ignore::pkm_dynamics.runtime.native.FallbackWarning")
+def test_octave_matches_python_model_asymmetric_hexapod(octave, tmp_path):
+    _check_asymmetric("3UPS_3RUS", tmp_path, n_states=6)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("robot", ["3RPR", "4PRRR", "6UPS", "delta"])
 def test_octave_matches_python_model(robot, octave, tmp_path):
@@ -161,7 +189,8 @@ def test_octave_matches_numpy_redundant_4rrr(octave, tmp_path):
 v0 = {p}_default_values(); S = load('{data}'); q = v0.q_home; na = v0.n_actuators;
 for k = 1:rows(S)
   s = S(k, :); v = v0; v.actuator_weights = s(20 + na:19 + 2 * na)';
-  [tau_a, tau_s, q, qd, qdd, st] = {p}_inverse_dynamics(v, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, s(20:19 + na));
+  [tau_a, tau_s, q, qd, qdd, st] = {p}_inverse_dynamics(v, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), ...
+                                                         s(17:19), q, s(20:19 + na));
   [J, st2] = {p}_inverse_jacobian(v, s(1:3), s(4:7), q);
   printf('%d %d %s\\n', st, st2, sprintf('%.17g ', [tau_a; tau_s; J'(:)]));
 end

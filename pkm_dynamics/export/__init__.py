@@ -30,7 +30,7 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
         return _export_mjcf(robot, out)
 
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
-    if src.definition.asymmetric:       # the exported evaluator runs one leg_ik for every leg
+    if src.definition.asymmetric and lang == "c":     # the exported C runs one leg_ik for every leg
         raise ExportError(f"{src.definition.name}: --lang {lang} of asymmetric PKMs (a leg's own chain, "
                           "coupling_joint or links) is not supported yet (the exported IK has one leg chain)")
     if lang == "c":

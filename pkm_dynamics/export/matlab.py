@@ -14,7 +14,7 @@ hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the la
 
 from pathlib import Path
 
-from pkm_dynamics.export import matlab_redundant
+from pkm_dynamics.export import matlab_asymmetric, matlab_redundant
 from pkm_dynamics.export.c_expr import c_number
 from pkm_dynamics.export.c_project import DEFAULT_OPTIONS, prefix
 from pkm_dynamics.export.c_text import status_names
@@ -275,7 +275,11 @@ def write_functions(src, out_dir):
     files = translate_module(src.python_source, p)
     files[f"{p}_default_values.m"] = default_values(src)
     texts = _texts(src.definition)
-    for name, text in matlab_redundant.functions(texts) if src.definition.redundant else texts:
+    if src.definition.redundant:
+        texts = matlab_redundant.functions(texts)
+    if src.definition.asymmetric:
+        texts = matlab_asymmetric.functions(texts, src.definition)
+    for name, text in texts:
         files[f"{p}_{name}.m"] = text.replace("pkm_X", p)
     write_files(out, dict(sorted(files.items())))
     return out

@@ -76,15 +76,21 @@ def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+def leg_ik_binding(definition, leg_index):
+    """(name, offset) of the generated ``leg_ik`` of leg ``leg_index``'s structure: the first
+    structure's ``leg_ik``, another's ``leg_ik_s<k>`` (asymmetric PKMs); offset the leg's parameter
+    offset, its last argument, when its own chain has values (they follow its block), else None."""
+    name = "leg_ik" + leg_function_suffix(definition.leg_structure_groups()[leg_index])
+    return name, leg_offset(definition, leg_index) if definition.leg_chain_value_entries(leg_index) else None
+
+
 def leg_ik_function(module, definition, leg_index):
-    """The generated ``leg_ik`` of leg ``leg_index``'s structure as ``fn(sin, cos, sqrt, q, P)``: the
-    first structure's ``leg_ik``, another's ``leg_ik_s<k>`` (asymmetric PKMs), bound to the leg's
-    parameter offset when its own chain has values (they follow its block)."""
-    groups = definition.leg_structure_groups()
-    fn = getattr(module, "leg_ik" + leg_function_suffix(groups[leg_index]))
-    if not definition.leg_chain_value_entries(leg_index):
+    """The generated ``leg_ik`` of leg ``leg_index``'s structure (:func:`leg_ik_binding`) as
+    ``fn(sin, cos, sqrt, q, P)``."""
+    name, offset = leg_ik_binding(definition, leg_index)
+    fn = getattr(module, name)
+    if offset is None:
         return fn
-    offset = leg_offset(definition, leg_index)
     return lambda sin, cos, sqrt, q, params: fn(sin, cos, sqrt, q, params, offset)
 
 
