@@ -33,21 +33,21 @@ pytestmark = pytest.mark.skipif(not shutil.which("gcc"), reason="no C compiler (
 class Built:
     """The exported project of one redundant robot: library, eval tool and the redundancy driver."""
 
-    def __init__(self, path, root):
+    def __init__(self, path, root, flags=("-O2",)):
         self.root = Path(root)
         self.dir = export(path, "c", self.root / "export")
         self.prefix = next((self.dir / "src").glob("pkm_*.c")).stem
         self.model = load_model(path, backend="python")
         inc = ["-I", str(self.dir / "include")]
         obj = self.root / "lib.o"
-        cc(*STRICT, "-O2", *inc, "-c", self.dir / "src" / f"{self.prefix}.c", "-o", obj)
+        cc(*STRICT, *flags, *inc, "-c", self.dir / "src" / f"{self.prefix}.c", "-o", obj)
         self.eval = self.root / "eval"
-        cc(*STRICT, "-O2", *inc, self.dir / "tools" / f"{self.prefix}_eval.c", obj, "-lm", "-o", self.eval)
+        cc(*STRICT, *flags, *inc, self.dir / "tools" / f"{self.prefix}_eval.c", obj, "-lm", "-o", self.eval)
         driver = self.root / "driver.c"
         driver.write_text((HERE / "export_c" / "redundant_driver.c").read_text().replace("pkm_X", self.prefix)
                           .replace("PKM_X", self.prefix.upper()))
         self.driver = self.root / "driver"
-        cc(*STRICT, "-O2", *inc, driver, obj, "-lm", "-o", self.driver)
+        cc(*STRICT, *flags, *inc, driver, obj, "-lm", "-o", self.driver)
 
     def run(self, exe, args=(), stdin=""):
         proc = subprocess.run([str(exe), *args], input=stdin, capture_output=True, text=True, timeout=300)
@@ -160,6 +160,19 @@ def test_planar_export_api_and_defaults(planar):
     assert f"{{{weights}}}\n    }};" in source                  # the defaults' last field: the definition's W
     readme = (planar.dir / "README.md").read_text()
     assert "## Actuation redundancy" in readme and "forward_kinematics" not in readme
+    if shutil.which("g++"):         # the header as C++17 (a ros2_control controller includes it)
+        cc("-std=c++17", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", "-x", "c++", planar.dir / "include" / f"{p}.h",
+           compiler="g++")
+
+
+@pytest.mark.slow
+def test_planar_export_under_address_and_undefined_behaviour_sanitizers(tmp_path):
+    """The adapted buffers (NA x DOF Jacobians, NA efforts) under ASan/UBSan: the stream and the refusals."""
+    b = Built(ROBOTS / "4RRR.yaml", tmp_path, flags=("-g", "-O1", "-fsanitize=address,undefined",
+                                                     "-fno-sanitize-recover=all"))
+    check_stream(b, n_traj=6, n_random=4)
+    s = _row(_states(b.model, 1, 0, 3)[0])
+    assert b.run(b.driver, ["errors"], " ".join(f"{x:.17g}" for x in s) + "\n")[-1] == "good_weights OK 1"
 
 
 @pytest.mark.slow

@@ -173,13 +173,24 @@ def test_ci_installs_octave():
 
 
 def test_octave_matches_numpy_redundant_4rrr(octave, tmp_path):
-    """Actuation redundancy (4 actuators, 3 DOF): every actuator, the weights v.actuator_weights and a
-    null-space preload per state, against the NumPy evaluator; J' tau_a against the Pinocchio
-    reference's tau_s; a preload of another length / with NaN is refused with its status."""
-    path = REPO / "test" / "robots" / "redundant" / "4RRR.yaml"
+    """Actuation redundancy (4 actuators, 3 DOF)."""
+    check_redundant("4RRR", tmp_path, 8)
+
+
+@pytest.mark.slow
+def test_octave_matches_numpy_redundant_7ups(octave, tmp_path):
+    """Eight actuators for 6 DOF, two in leg 7."""
+    check_redundant("7UPS", tmp_path, 4)
+
+
+def check_redundant(robot, tmp_path, n_states):
+    """Every actuator, the weights v.actuator_weights and a null-space preload per state, against the
+    NumPy evaluator; J' tau_a against the Pinocchio reference's tau_s; a preload of another length /
+    with NaN is refused with its status."""
+    path = REPO / "test" / "robots" / "redundant" / f"{robot}.yaml"
     out = export(path, "matlab", tmp_path)
     model = load_model(path, backend="python")
-    rows, n_a, n = rows_of(model, 8), model.n_actuators, model.dof
+    rows, n_a, n = rows_of(model, n_states), model.n_actuators, model.dof
     rng = np.random.default_rng(13)
     loads = [np.concatenate([rng.uniform(-20.0, 20.0, n_a), rng.uniform(0.5, 3.0, n_a)]) for _ in rows]
     data = tmp_path / "states.txt"
@@ -195,7 +206,7 @@ for k = 1:rows(S)
   printf('%d %d %s\\n', st, st2, sprintf('%.17g ', [tau_a; tau_s; J'(:)]));
 end
 [~, ~, ~, ~, ~, st] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1 2]);
-[~, ~, ~, ~, ~, st2] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1 2 NaN 4]);
+[~, ~, ~, ~, ~, st2] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1:na - 1, NaN]);
 printf('%d %d\\n', st, st2);""")
     assert len(lines) == len(rows) + 1 and lines[-1] == "11 8", lines[-1:]
     ref, work = ReferenceModel(model.definition, model.values), model.create_data()
