@@ -205,8 +205,9 @@ for k = 1:rows(S)
   [J, st2] = {p}_inverse_jacobian(v, s(1:3), s(4:7), q);
   printf('%d %d %s\\n', st, st2, sprintf('%.17g ', [tau_a; tau_s; J'(:)]));
 end
-[~, ~, ~, ~, ~, st] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1 2]);
-[~, ~, ~, ~, ~, st2] = {p}_inverse_dynamics(v0, s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q, [1:na - 1, NaN]);
+a = {{s(1:3), s(4:7), s(8:10), s(11:13), s(14:16), s(17:19), q}};
+[~, ~, ~, ~, ~, st] = {p}_inverse_dynamics(v0, a{{:}}, [1 2]);
+[~, ~, ~, ~, ~, st2] = {p}_inverse_dynamics(v0, a{{:}}, [1:na - 1, NaN]);
 printf('%d %d\\n', st, st2);""")
     assert len(lines) == len(rows) + 1 and lines[-1] == "11 8", lines[-1:]
     ref, work = ReferenceModel(model.definition, model.values), model.create_data()
