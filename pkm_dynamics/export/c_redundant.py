@@ -30,9 +30,11 @@ WEIGHTS_FIELD = ("    double actuator_weights[PKM_X_N_ACTUATORS];    /* W > 0 of
 # (template text, redundant text) of the header
 _HEADER = (
     ("actuator efforts tau_a = J^-T tau_s, one per leg (N m or N).",
-     "actuator efforts tau_a: actuation redundancy, PKM_X_N_ACTUATORS actuators for PKM_X_DOF DOF:\n"
-     "   the solution of J^T tau_a = tau_s nearest a preload p in the norm of the actuator weights W,\n"
-     "   tau_a = p + W^-1 J (J^T W^-1 J)^-1 (tau_s - J^T p) (p = 0: pkm_X_inverse_dynamics), N m or N."),
+     "actuator efforts tau_a, one per actuator (N m or N).\n"
+     "   Actuation redundancy (more actuators than DOF): tau_a is the solution of J^T tau_a = tau_s nearest\n"
+     "   a preload p in the norm of the actuator weights W, tau_a = p + W^-1 J (J^T W^-1 J)^-1 (tau_s - J^T p)\n"
+     "   (p = 0: pkm_X_inverse_dynamics). No forward kinematics: the actuator positions over-determine\n"
+     "   the pose (values.home_mode_sign is 0)."),
     ("} pkm_X_values;", WEIGHTS_FIELD + "} pkm_X_values;"),
     ("    double inverse_jacobian[PKM_X_DOF][PKM_X_DOF]; /* J_s^qa: qd_a = J [v; omega] (free rows) */",
      "    double inverse_jacobian[PKM_X_N_ACTUATORS][PKM_X_DOF]; /* J_s^qa: qd_a = J [v; omega] (free rows) */"),
