@@ -106,6 +106,11 @@ def test_octave_matches_python_model_full_frame_legs(octave, tmp_path):
     and, at every state, against the independent Pinocchio reference."""
     model, rows, lines = check_robot("4RUU", tmp_path, REPO / "test" / "robots" / "full_frame" / "4RUU.yaml",
                                     n_states=6)
+    check_reference(model, rows, lines)
+
+
+def check_reference(model, rows, lines):
+    """The Octave efforts of check_robot against the independent Pinocchio reference at every state."""
     ref = ReferenceModel(model.definition, model.values)
     n = model.dof
     for r, line in zip(rows, lines):
@@ -126,12 +131,7 @@ def _check_asymmetric(name, tmp_path, n_states):
     assert model.definition.asymmetric and len(set(model.definition.leg_structure_groups())) > 1
     leg_ik = (tmp_path / f"pkm_{model.name}_leg_ik.m").read_text()
     assert all(f"case {i + 1}, " in leg_ik for i in range(len(model.definition.legs)))
-    ref = ReferenceModel(model.definition, model.values)
-    n = model.dof
-    for r, line in zip(rows, lines):
-        tau_a = np.array([float(x) for x in line.split()[1:1 + n]])
-        want = ref.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])["actuator_efforts"]
-        assert np.max(np.abs(tau_a - want)) <= 1e-9 * max(1.0, np.max(np.abs(want)))
+    check_reference(model, rows, lines)
 
 
 @pytest.mark.filterwarnings("ignore::pkm_dynamics.runtime.native.FallbackWarning")
