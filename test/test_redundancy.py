@@ -19,10 +19,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pkm_dynamics.core.errors import DefinitionError, SingularityError, StateError
+from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, SingularityError, StateError
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.definition.reader import load_text
 from pkm_dynamics.loading import load_model
+from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 from pkm_reference.pinocchio_reference import AXES, ReferenceModel
 from pkm_reference.states import random_state
 
@@ -200,6 +201,18 @@ def test_api_argument_errors(planar):
                           ({"weights": [1.0, 0.0, 1.0, 1.0]}, "weights: expected 4 positive")):
         with pytest.raises(StateError, match=match):
             model.inverse_dynamics(*s, **kwargs)
+
+
+def test_forward_kinematics_is_refused_in_one_line(planar):
+    """More actuator positions than DOF over-determine the pose: the FK refuses the robot (no
+    LinAlgError from a determinant of the tall J)."""
+    model = planar[0]
+    q = np.zeros(model.n_actuators)
+    for call in (lambda: model.forward_kinematics(q),
+                 lambda: model.platform_motion(q, q, q),
+                 lambda: platform_trajectory(model, q[None], q[None], q[None])):
+        with pytest.raises(ForwardKinematicsError, match="actuation redundancy .4 actuators for 3 DOF"):
+            call()
 
 
 def test_forward_dynamics_inverts_redundant_efforts(planar):

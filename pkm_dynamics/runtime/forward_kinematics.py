@@ -79,6 +79,17 @@ def home_mode_sign(model, data=None):
     return sign
 
 
+def refuse_redundant(model):
+    """Forward kinematics needs a square J_s^qa: with actuation redundancy (n_a > n) the actuator
+    positions over-determine the pose, and det J_s^qa, which names the assembly mode, is not
+    defined. Such a robot is refused with a ForwardKinematicsError (the exported C leaves the
+    function out for the same reason)."""
+    if model.redundant:
+        raise ForwardKinematicsError(f"{model.name}: forward kinematics of a robot with actuation redundancy "
+                                     f"({model.n_actuators} actuators for {len(_free_rows(model))} DOF) is not "
+                                     "defined (the actuator positions over-determine the pose)")
+
+
 def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, mode_sign=None):
     """Platform pose of the actuator positions q_a (n,) (m for prismatic, rad for revolute).
 
@@ -89,6 +100,7 @@ def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, 
     convergence, another assembly mode of the platform), SingularityError (J_s^qa or a leg
     Jacobian singular on the way), StateError (q_a not (n,) finite numbers).
     """
+    refuse_redundant(model)
     target = np.asarray(actuator_positions, dtype=float)
     if target.shape != (len(model.actuator_names),) or not np.all(np.isfinite(target)):
         raise StateError(f"actuator positions must be {len(model.actuator_names)} finite numbers")
@@ -149,6 +161,7 @@ def platform_trajectory(model, actuator_positions, actuator_velocities, actuator
     warm-started from the previous state); returns the six (N, ·) arrays of
     ``Model.inverse_dynamics``'s batch input. The same checks and errors as :func:`forward_kinematics`
     (the error names the first sample that fails)."""
+    refuse_redundant(model)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_positions, actuator_velocities, actuator_accelerations))
     if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape or q.shape[1] != len(model.actuator_names):
         raise StateError("actuator positions, velocities and accelerations must be (N, n) arrays of one shape")
