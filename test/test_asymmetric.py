@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_dynamics.definition.parameters import parameter_names, parameter_values
@@ -141,9 +141,8 @@ def test_without_per_leg_keys_nothing_changes():
 def planar():
     d = load_definition(PLANAR)
     g = random_gravity(np.random.default_rng(11))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator yet)
-        model = load_model(str(PLANAR)).with_values(gravity=list(g))
+    model = load_model(str(PLANAR)).with_values(gravity=list(g))
+    assert model.backend == "c"         # these checks run on the C evaluator (test_asymmetric_c.py: = NumPy's)
     return d, model, g
 
 
@@ -243,14 +242,10 @@ def test_batches_agree_with_single_states(planar):
         assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-10)
 
 
-def test_the_c_evaluator_and_code_exports_refuse_clearly(planar, tmp_path):
+def test_the_matlab_export_refuses_clearly(planar, tmp_path):
     from pkm_dynamics.export import ExportError, export
 
-    d, model, _ = planar
-    assert model.backend == "python" and "asymmetric PKMs" in model.backend_reason
-    with pytest.raises(ArtifactError, match="backend='c' is not available: asymmetric PKMs"):
-        load_model(str(PLANAR), backend="c")
-    for lang in ("c", "matlab"):
+    for lang in ("matlab",):
         with pytest.raises(ExportError, match=f"--lang {lang} of asymmetric PKMs") as exc:
             export(str(PLANAR), lang, tmp_path / lang)
         assert "\n" not in str(exc.value)
@@ -323,9 +318,8 @@ def test_spatial_hexapod_against_the_pinocchio_reference():
     d = load_definition(HEXAPOD)
     assert d.leg_structure_groups() == (0, 1, 0, 1, 0, 1)
     g = random_gravity(np.random.default_rng(13))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        model = load_model(str(HEXAPOD)).with_values(gravity=list(g))
+    model = load_model(str(HEXAPOD)).with_values(gravity=list(g))
+    assert model.backend == "c"
     values = d.values(gravity=g)
     worst = _compare(model, ReferenceModel(d, values), _states(d, values, n=8))
     perturbed = _compare(model, ReferenceModel(d, _perturbed_leg_link(values, 3, 2)), _states(d, values, n=3))

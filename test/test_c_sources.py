@@ -77,6 +77,26 @@ def test_frame_evaluator_compiles_alone_without_warnings(robot, tmp_path):
     assert c_kernel.kernel_text(plain) == c_kernel.KERNEL and "NQ" not in c_kernel.layout_defines(plain)
 
 
+ASYMMETRIC = REPO / "test" / "robots" / "asymmetric"
+
+
+@pytest.mark.parametrize("robot", ["3RRR_PRR_RPR", "3UPS_3RUS"])
+def test_asymmetric_evaluator_compiles_alone_without_warnings(robot, tmp_path):
+    """pkm_asym.c (asymmetric PKMs) around the kernel, for the layout of both asymmetric test robots;
+    a model's text is the kernel between the file's two parts, after the generated leg_ik dispatch."""
+    definition = load_definition(ASYMMETRIC / f"{robot}.yaml")
+    layout = c_kernel.layout_defines(definition)
+    assert "LEG_JTYPE" in layout and "JTYPE[" not in layout.replace("LEG_JTYPE[", "")
+    proc = compile_alone("pkm_asym.c", layout, tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    text = c_kernel.kernel_text(definition)
+    assert text.startswith(c_kernel.asymmetric_leg_ik(definition)) and c_kernel.KERNEL in text
+    assert text.endswith(c_kernel.ASYMMETRIC_AFTER) and "#include" not in text
+    assert (KERNEL_DIR / "pkm_asym.c").read_text().endswith(c_kernel.ASYMMETRIC_AFTER)
+    proc = compile_alone("pkm_asym.c", c_kernel.layout_defines(outside_definition()), tmp_path)
+    assert proc.returncode != 0 and "define the asymmetric layout" in proc.stderr, proc.stderr[-2000:]
+
+
 def test_frame_evaluator_needs_its_layout(tmp_path):
     proc = compile_alone("pkm_frame.c", c_kernel.layout_defines(outside_definition()), tmp_path)
     assert proc.returncode != 0 and "define the full-frame layout" in proc.stderr, proc.stderr[-2000:]

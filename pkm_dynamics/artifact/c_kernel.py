@@ -27,6 +27,14 @@ home branch signature per leg, cos/sin of the rows' constant angles (4 NQ), per 
 rotation R_C (9, the last chain frame in frame P), elbow flags (NQ) and spherical-triple flags (NQ).
 The warm start holds all NQ chain joints per leg and B is each leg's J_B⁺ (6 NQ).
 
+Asymmetric PKMs (a leg's own chain, coupling_joint or links) run the kernel's leg functions on a
+view of G per leg (``pkm_asym.c``, pasted around the kernel, whose entry points it takes over): G
+is NLEGS views of G_STRIDE numbers (:func:`asymmetric_geometry_size`, built by
+native.asymmetric_geometry_vector), leg i's a whole G of the layout above with leg i's own MDH
+rows, universal-pair flags, limits and cos/sin, followed by the leg's number (G_LEG); the joint
+types are per leg (LEG_JTYPE) and ``pkm_asym_leg_ik`` (:func:`asymmetric_leg_ik`) calls the
+generated leg_ik of the view's leg structure.
+
 Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
 after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
 NLEGS*NT*NT), which therefore contain no leg inverse of their own.
@@ -36,6 +44,7 @@ import re
 from importlib import resources
 
 from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
+from pkm_dynamics.definition.parameters import leg_function_suffix, leg_offset
 
 # opts[] layout: IK tolerance, plane tolerance, max iterations, max step, max condition
 OPTIONS = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max_condition")
@@ -69,10 +78,47 @@ _G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 
                     "#define G_SIZE (G_TRIPLE + NQ)"]
 
 
+_G_ASYMMETRIC_OFFSETS = _G_OFFSETS[:-1] + ["#define G_LEG (G_TRIG + 4 * NT)", "#define G_STRIDE (G_LEG + 1)",
+                                           "#define G_SIZE (NLEGS * G_STRIDE)"]
+
+
+def asymmetric_joint_types(definition):
+    """LEG_JTYPE of an asymmetric PKM: per leg the types of its own leg joints (1 prismatic, 0 revolute)."""
+    rows = ["{" + ", ".join("1" if j.type == "P" else "0" for j in definition.leg_chain(i)[:definition.n_leg_joints])
+            + "}" for i in range(len(definition.legs))]
+    return f"static const int LEG_JTYPE[{len(rows)}][{definition.n_leg_joints}] = {{{', '.join(rows)}}};"
+
+
+def asymmetric_geometry_size(n_legs, n_t):
+    """len(G) of an asymmetric PKM (the G_SIZE macro): NLEGS views of G_STRIDE numbers."""
+    return n_legs * (geometry_size(n_legs, n_t) + 1)
+
+
+def asymmetric_branch_offsets(n_legs, n_t):
+    """Where leg i's home branch signature is in the G of an asymmetric PKM: G_BRANCH + i of its view."""
+    stride, branch = geometry_size(n_legs, n_t) + 1, geometry_size(n_legs, n_t) - 4 * n_t - n_legs
+    return [i * stride + branch + i for i in range(n_legs)]
+
+
+def asymmetric_leg_ik(definition):
+    """``pkm_asym_leg_ik``: the generated leg_ik of the leg structure of the view's leg (G[G_LEG]), at
+    the leg's parameter offset when its own chain has values (ik.leg_ik_function)."""
+    groups = definition.leg_structure_groups()
+    cases = []
+    for i in range(len(definition.legs)):
+        offset = f"{leg_offset(definition, i)}, " if definition.leg_chain_value_entries(i) else ""
+        label = "default: case 0" if i == 0 else f"case {i}"
+        cases.append(f"    {label}: leg_ik{leg_function_suffix(groups[i])}(q, P, {offset}out); return;")
+    return "\n".join(["/* the generated leg_ik of the structure of the view's leg (pkm_asym.c) */",
+                      "static void pkm_asym_leg_ik(const double *G, const double *q, const double *P, double *out)",
+                      "{", "    switch ((int)G[G_LEG]) {", *cases, "    }", "}", ""])
+
+
 def layout_defines(definition):
     """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types); for
     full-frame legs also NQ (the chain joints the IK solves) and their G offsets; with actuation
-    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS."""
+    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS; for asymmetric PKMs
+    G_LEG, G_STRIDE and the joint types per leg (LEG_JTYPE) instead of JTYPE."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
     frame = definition.full_frame
     n_q = definition.n_chain_joints
@@ -89,9 +135,11 @@ def layout_defines(definition):
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
         _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
-                                                          "#define G_SIZE (G_WEIGHTS + NA)"] if red else _G_OFFSETS) + [
+                                                          "#define G_SIZE (G_WEIGHTS + NA)"] if red else
+        _G_ASYMMETRIC_OFFSETS if definition.asymmetric else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
+        asymmetric_joint_types(definition) if definition.asymmetric else
         f"static const int JTYPE[{n_q}] = {{{', '.join(jtype)}}};",
         f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
         *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
@@ -155,14 +203,24 @@ def kernel_text(definition):
     """The evaluator text of a model of ``definition``: the kernel; for full-frame legs the frame
     evaluator after it (the kernel's own entry points unused there, and not warned about); for
     actuation redundancy the kernel with its square pkm_core_evaluate renamed, followed by
-    :data:`REDUNDANT`'s."""
+    :data:`REDUNDANT`'s; for asymmetric PKMs the kernel between the two parts of ``pkm_asym.c``, after
+    the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too)."""
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
         return "#define pkm_core_evaluate pkm_core_evaluate_square\n" + KERNEL + "#undef pkm_core_evaluate\n" + REDUNDANT
+    if definition.asymmetric:
+        return asymmetric_leg_ik(definition) + ASYMMETRIC_BEFORE + _UNUSED_ON + KERNEL + _UNUSED_OFF + ASYMMETRIC_AFTER
     return KERNEL
 
 
 # the evaluate of a model with actuation redundancy (after the kernel: kernel_text)
 _MARK = "/* ---- actuation redundancy"
 REDUNDANT = _MARK + pasted_text("pkm_redundant.c").split("\n" + _MARK, 1)[1]
+
+
+# the evaluator of asymmetric PKMs: the text before the kernel (the per-leg names the kernel's leg
+# functions read from their view of G) and after it (the legs' views, the entry points)
+_ASYMMETRIC_MARK = "/* ---- asymmetric PKMs"
+ASYMMETRIC_BEFORE, ASYMMETRIC_AFTER = (_ASYMMETRIC_MARK + pasted_text("pkm_asym.c").split("\n" + _ASYMMETRIC_MARK, 1)[1]
+                                       ).split('#include "pkm_kernel.c"\n', 1)

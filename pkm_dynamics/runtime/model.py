@@ -142,8 +142,9 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else native.geometry_vector(
-            self._solvers, self._n_t, self.actuator_weights if self.redundant else ()))
+        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else
+                    native.asymmetric_geometry_vector(self._solvers, self._n_t) if self.definition.asymmetric else
+                    native.geometry_vector(self._solvers, self._n_t, self.actuator_weights if self.redundant else ()))
         lib, self.backend_reason = self._library(backend, len(geometry), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)
@@ -202,10 +203,7 @@ class Model:
         if backend == "python":
             return None, "backend='python' requested"
         reason = ("3T2R platforms (dependent rotation about the tool axis) are evaluated in NumPy only: the "
-                  "legs' loop closure runs in the runtime" if self._dependent
-                  # the C kernel's IK runs one leg_ik for every leg
-                  else "asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
-                  "evaluator yet" if self.definition.asymmetric else None)
+                  "legs' loop closure runs in the runtime" if self._dependent else None)
         if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
@@ -261,6 +259,8 @@ class Model:
         if self.definition.full_frame:      # the full start (coupling rows fitted at the seed), as _home_ik
             seeds = [self._frame_start(i, s, pos, rot, seed) for i, (s, seed) in enumerate(zip(self._solvers, seeds))]
             branch_at = c_kernel.frame_branch_offset(len(seeds), len(seeds[0]), self._n_t)
+        elif self.definition.asymmetric:    # G_BRANCH + i of leg i's view
+            branch_at = c_kernel.asymmetric_branch_offsets(len(seeds), self._n_t)
         status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds,
                                                          branch_at)
         if status:

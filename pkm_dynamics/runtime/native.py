@@ -127,16 +127,17 @@ def layout_mismatch(lib, n_out, g_size):
     return None
 
 
-def geometry_vector(solvers, n_t, weights=()):
+def geometry_vector(solvers, n_t, weights=(), leg=0):
     """G of generator/c_kernel.py from the legs' solvers: per leg R_A, a, p_K; the leg joints' MDH rows,
     universal-pair flags, limits, the home solution, the home branch signatures and cos/sin of the
     rows' gamma and alpha (G_TRIG: math.cos/sin are the C library's, so the same numbers as
     pkm_core_pack_trig). Solvers without a home (before :func:`solve_home`, which writes it) give
-    zeros there. ``weights``: a redundant model's actuator weights (G_WEIGHTS, last), else ()."""
+    zeros there. ``weights``: a redundant model's actuator weights (G_WEIGHTS, last), else ().
+    ``leg``: the solver whose chain rows, pairs and limits go in (every leg's in a symmetric PKM)."""
     g = []
     for s in solvers:
         g += [v for row in s.base_rotation for v in row] + s.base_position + s.coupling
-    first = solvers[0]
+    first = solvers[leg]
     for row in first.chain:
         g += [row[k] for k in ("gamma", "b", "alpha", "d", "theta", "r")]
     g += [1.0 if k in first.pairs else 0.0 for k in range(n_t)]
@@ -148,6 +149,12 @@ def geometry_vector(solvers, n_t, weights=()):
     for row in first.chain:
         g += [math.cos(row["gamma"]), math.sin(row["gamma"]), math.cos(row["alpha"]), math.sin(row["alpha"])]
     return [float(v) for v in g] + [float(w) for w in weights]
+
+
+def asymmetric_geometry_vector(solvers, n_t):
+    """G of an asymmetric PKM (artifact/c_kernel.py, pkm_asym.c): per leg i its view, the
+    :func:`geometry_vector` with leg i's chain rows, pairs and limits, then i (G_LEG)."""
+    return [v for i in range(len(solvers)) for v in geometry_vector(solvers, n_t, leg=i) + [float(i)]]
 
 
 def frame_geometry_vector(solvers, n_t):
@@ -181,7 +188,9 @@ def solve_home(lib, params, geometry, options, rotation, position, seeds, branch
     seeds per leg, any leg condition, the plane check, then the limits) on a copy of ``geometry``
     (a :func:`geometry_vector`). Returns (status, info, G with the home solution, the branch
     signatures and G_TRIG written, home solution per leg, branch signature per leg); a status other
-    than 0 is pkm_evaluate's (:func:`raise_status` turns it into the exception)."""
+    than 0 is pkm_evaluate's (:func:`raise_status` turns it into the exception). ``branch_at``: where
+    G holds the legs' branch signatures, the first of NLEGS in a row or one index per leg (None:
+    G_BRANCH of :func:`geometry_vector`)."""
     n_legs, n_t = len(seeds), len(seeds[0])
     x = (ctypes.c_double * 9)(*[float(v) for row in rotation for v in row])
     pos = (ctypes.c_double * 3)(*[float(v) for v in position])
@@ -193,8 +202,8 @@ def solve_home(lib, params, geometry, options, rotation, position, seeds, branch
     flat = qq[:]
     if branch_at is None:
         branch_at = geometry_size(n_legs, n_t) - 4 * n_t - n_legs      # G_BRANCH = G_TRIG - NLEGS (c_kernel.py)
-    return (status, info, g, [flat[i * n_t:(i + 1) * n_t] for i in range(n_legs)],
-            [int(v) for v in g[branch_at:branch_at + n_legs]])
+    where = range(branch_at, branch_at + n_legs) if isinstance(branch_at, int) else branch_at
+    return (status, info, g, [flat[i * n_t:(i + 1) * n_t] for i in range(n_legs)], [int(g[k]) for k in where])
 
 
 # pack_state(ws.state, 0, *x, *pos): the 21 + 3 input numbers of one call (twice as fast as slices)
