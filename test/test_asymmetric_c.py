@@ -5,6 +5,8 @@ states, batches, the home solve and its assembly mode, and reports the same erro
 with physics is test_asymmetric.py's (the Pinocchio reference, the power balance, MuJoCo), whose
 models now run on this evaluator."""
 
+import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.runtime import native
 from pkm_reference.states import random_gravity, random_state
+from test_export_c import Built, check_eval, compare, good_rows, lines_of, python_stream
 
 PLANAR = Path(__file__).resolve().parent / "robots" / "asymmetric" / "3RRR_PRR_RPR.yaml"
 FIELDS = ("actuator_efforts", "actuator_positions", "actuator_velocities", "actuator_accelerations",
@@ -149,3 +152,84 @@ def test_a_view_runs_its_own_legs_kinematics(pair):
         return
     want = slow.inverse_dynamics(s["position"], fast.home_quaternion, *[np.zeros(3)] * 4)
     assert not np.allclose(ws.out_array[:3], want.actuator_efforts, rtol=1e-6)
+
+
+# ---------------------------------------------------------------------------------- export --lang c
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    """The strict-C99 export of the planar robot (test_export_c.Built: library, eval tool, driver)."""
+    if not shutil.which("gcc"):
+        pytest.skip("no C compiler (gcc) on PATH")
+    return Built("3RRR_PRR_RPR", tmp_path_factory.mktemp("export_asym"))
+
+
+def test_export_agrees_with_the_library_and_the_reference(exported, tmp_path):
+    """The exported eval tool against the Python model (its C evaluator) along a stream with bad
+    states, and the Pinocchio reference; then after values_update (the home IK in C), with other
+    gravity and with another length of leg 2's own chain (set_constant lp: home solved again)."""
+    check_eval(lambda robot: exported, "3RRR_PRR_RPR", tmp_path)
+    model = load_model(exported.path)
+    rows = good_rows(model, 12)
+    compare(exported.run(exported.driver, ["update"], lines_of(rows)), python_stream(model, rows), "after update")
+    gravity = [1.2, -2.5, -9.1]
+    compare(exported.run(exported.driver, ["gravity", *gravity], lines_of(rows)),
+            python_stream(model.with_values(gravity=gravity), rows), "set_gravity")
+    index = list(model.definition.constants).index("lp")
+    compare(exported.run(exported.driver, ["constants", index, 0.53], lines_of(rows)),
+            python_stream(model.with_values(constants={"lp": 0.53}), rows), "set_constant lp")
+
+
+def test_export_packs_the_runtime_vectors_and_each_legs_terms(exported):
+    """P bit for bit the runtime's (the legs' own chain entries and links in their places), G the
+    C evaluator's; M, c, g, the regressor and J_s^qa those of the Python model."""
+    model = load_model(exported.path)
+    default, updated, status = exported.run(exported.driver, ["params"])
+    assert np.array_equal([float(x) for x in default.split()], model._params)
+    assert status == "0" and np.allclose([float(x) for x in updated.split()], model._params, rtol=1e-15, atol=0)
+    # G: the C evaluator's, and values_update packs the legs' views (own rows, pairs, limits) as the runtime does
+    default, updated, status = exported.run(exported.driver, ["geometry"])
+    runtime = np.array(model._native._g).reshape(3, -1)
+    home = c_kernel.geometry_size(3, 2) - 4 * 2 - 3 - 3 * 2        # G_HOME of a view
+    assert status == "0"
+    for packed in (default, updated):
+        views = np.array([float(x) for x in packed.split()]).reshape(3, -1)
+        for i, view in enumerate(views):                 # every entry the kernel reads from leg i's view
+            read = np.r_[15 * i:15 * i + 15, 15 * 3:home, home + 2 * i:home + 2 * i + 2, home + 6 + i,
+                         home + 9:len(view)]
+            assert np.allclose(view[read], runtime[i][read], rtol=1e-12, atol=1e-12), (i, view - runtime[i])
+    header = next((exported.dir / "include").glob("pkm_*.h")).read_text()
+    assert '"c3_d_leg2"' in header and '_LINK_NAMES {"1", "2", "1_leg2", "2_leg2", "1_leg3", "2_leg3"}' in header
+    rows = good_rows(model, 6)
+    out = exported.run(exported.driver, ["terms"], lines_of(rows))
+    n = model.dof
+    for k, r in enumerate(rows):
+        terms, y, jac = (np.array([float(x) for x in line.split()]) for line in out[3 * k:3 * k + 3])
+        m, c, g = model.dynamics_terms(r[:3], r[3:7], r[7:10], r[10:13])
+        assert np.allclose(terms, np.concatenate([m.ravel(), c, g]), rtol=0, atol=1e-12)
+        yp, _ = model.regressor(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+        assert np.allclose(y, yp.ravel(), rtol=0, atol=1e-12)
+        res = model.inverse_dynamics(r[:3], r[3:7], r[7:10], r[10:13], r[13:16], r[16:19])
+        assert np.allclose(jac.reshape(n, n), res.inverse_jacobian, rtol=0, atol=1e-12)
+
+
+def test_export_gives_the_verdicts_of_each_legs_limits(tmp_path_factory):
+    """Limits on joint 1 of the shared chain (leg 1) and of leg 2's own chain: across the workspace the
+    exported library leaves them where the Python model does (OUTSIDE_JOINT_LIMITS), the other states
+    agree; with the default values and after values_update (the limits packed into each leg's view)."""
+    built = Built("3RRR_PRR_RPR_limited", tmp_path_factory.mktemp("export_asym_limited"))
+    model = load_model(built.path)
+    zero = [0.0] * 12
+    rows = [np.concatenate([[x, y, 0.0], model.home_quaternion, zero])
+            for x in np.linspace(-0.08, 0.04, 7) for y in (0.0, 0.04)]
+    expected = python_stream(model, rows)
+    verdicts = [e for e in expected if isinstance(e, frozenset)]
+    assert verdicts and all(e == {"OUTSIDE_JOINT_LIMITS"} for e in verdicts) and len(verdicts) < len(rows)
+    legs = set()
+    for r in rows:
+        try:
+            model.inverse_dynamics(r[:3], r[3:7])
+        except OutsideLimitsError as exc:
+            legs.add(re.search(r"leg \d joint \d (angle|stroke)", str(exc)).group(0))
+    assert legs == {"leg 1 joint 1 angle", "leg 2 joint 1 stroke"}, legs
+    compare(built.run(built.eval, stdin=lines_of(rows)), expected, "limited eval")
+    compare(built.run(built.driver, ["update"], lines_of(rows)), expected, "limited after values_update")

@@ -60,6 +60,19 @@ def robot_path(robot, tmp_dir):
         return path
     if robot == "4RUU":         # full-frame legs (coupling_euler): artifact/c/pkm_frame.c
         return HERE / "robots" / "full_frame" / "4RUU.yaml"
+    if robot.startswith("3RRR_PRR_RPR"):     # asymmetric (a leg's own chain and links): artifact/c/pkm_asym.c
+        path = HERE / "robots" / "asymmetric" / "3RRR_PRR_RPR.yaml"
+        if robot == "3RRR_PRR_RPR":
+            return path
+        # _limited: joint 1 of the shared chain (leg 1) and of leg 2's own chain (its carriage) limited
+        text = path.read_text().replace("name: asym_3RRR_PRR_RPR", "name: asym_limited")
+        for old, new in (("  - {type: R}                         # q1, active", "  - {type: R, limits: [2.2, 2.44]}"),
+                         ("      - {type: P, alpha: -pi/2}", "      - {type: P, alpha: -pi/2, limits: [0.15, 0.37]}")):
+            assert old in text, old
+            text = text.replace(old, new)
+        limited = Path(tmp_dir) / "asym_limited.yaml"
+        limited.write_text(text)
+        return limited
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 

@@ -54,7 +54,8 @@ STATUS = {0: "OK", 1: "IK_NOT_CONVERGED", 2: "OFF_MOTION_SPACE", 3: "LEG_SINGULA
 NINFO = 5     # info = {leg or -1, residual / condition / branch bits / q_j, joint, bound, leg_ik evaluations}
 GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor",
                        "base_regressor")
-_LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
+# a leg helper per leg model: none, _<leg> (folded values) or _s<k> (the k-th leg structure)
+_LEG_HELPER = re.compile(r"(_leg_(wrench|jrow_a\d+|terms|regressor)|leg_ik)(_\d+|_s\d+)?$")
 
 
 def frame_geometry_size(n_legs, n_q, n_t):

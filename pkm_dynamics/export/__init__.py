@@ -1,7 +1,7 @@
 """Exports of a generated model for use outside Python (a later stage than the runtime).
 
 - ``c``: a self-contained C99 project (c_project.py) with the one evaluator kernel (artifact/c/pkm_kernel.c,
-  and pkm_frame.c for full-frame legs);
+  and pkm_frame.c for full-frame legs, pkm_asym.c for asymmetric PKMs);
 - ``matlab``: MATLAB/Octave functions (matlab.py);
 - ``mjcf``: a MuJoCo model, written by :func:`pkm_dynamics.export.mjcf.export_mjcf`.
 
@@ -36,7 +36,7 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
                           "exported evaluator solves tau_a = J^-T tau_s for one actuator per DOF; use --lang mjcf or "
                           "the Python library and its C evaluator)")
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
-    if src.definition.asymmetric:       # the exported evaluator runs one leg_ik for every leg
+    if lang == "matlab" and src.definition.asymmetric:      # the exported IK has one leg chain
         raise ExportError(f"{src.definition.name}: --lang {lang} of asymmetric PKMs (a leg's own chain, "
                           "coupling_joint or links) is not supported yet (the exported IK has one leg chain)")
     if lang == "c":

@@ -11,7 +11,6 @@ generates the robot-specific pieces.
 Everything is deterministic (same definition and values -> same bytes).
 """
 
-import math
 import textwrap
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
 from pkm_dynamics.definition.robot import MDH_KEYS
+from pkm_dynamics.export import c_legs
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 from pkm_dynamics.export.output import write_files
@@ -29,7 +29,7 @@ from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, 
                                         universal_pairs)
 from pkm_dynamics.runtime import forward_kinematics as fk
 from pkm_dynamics.runtime.model import MAX_CONDITION
-from pkm_dynamics.runtime.native import frame_geometry_vector, geometry_vector
+from pkm_dynamics.runtime.native import asymmetric_geometry_vector, frame_geometry_vector, geometry_vector
 
 
 # pkm_X_options in field order with the Python runtime's defaults (the first five are the
@@ -57,7 +57,7 @@ def header(src):
     d, info = src.definition, src.info
     form, p = info["parameter_form"], prefix(d).upper()
     consts = list(d.constants)
-    chain = [f"c{i + 1}_{k}" for i, k in d.chain_value_entries()]
+    chain = [name for name, *_ in c_legs.chain_entries(d)]
     macros = [
         (f"{p}_ROBOT_NAME", f'"{d.name}"'), (f"{p}_STRUCTURE_SHA256", f'"{info["structure_sha256"]}"'),
         (f"{p}_DEFAULT_VALUES_SHA256", f'"{src.values.sha256()}"'),
@@ -73,7 +73,7 @@ def header(src):
         (f"{p}_PLATFORM_DOF_NAMES", _strings(d.platform_dof)), (f"{p}_CONSTANT_NAMES", _strings(consts or [""])),
         (f"{p}_CHAIN_NAMES", _strings(chain or [""])), (f"{p}_PARAMETER_NAMES", _strings(info["parameters"])),
         (f"{p}_REGRESSOR_NAMES", _strings(info["regressor_parameters"])),
-    ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
+    ] + c_legs.header_macros(d, p) + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
     if d.full_frame:        # the IK's joints per leg: the whole chain (ik_seed, the workspace)
         macros.insert(9, (f"{p}_N_IK_JOINTS", str(d.n_chain_joints)))
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
@@ -88,6 +88,7 @@ def header(src):
         "ROBOT": d.name, "VERSION": __version__, "DESCRIPTION": d.description, "DEFINES": defines,
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields,
         "IK_JOINTS": _ik_joints(d),
+        **dict(zip(("LINKS_FIELD", "LIMITS_FIELD"), (substitute(f, d) for f in c_legs.header_fields(d)))),
         "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), row-major */"
                      if d.full_frame else ""})
 
@@ -101,15 +102,17 @@ def _geometry_size(d):
     n_legs = len(d.legs)
     if d.full_frame:
         return c_kernel.frame_geometry_size(n_legs, d.n_chain_joints, d.n_leg_joints)
+    if d.asymmetric:
+        return c_kernel.asymmetric_geometry_size(n_legs, d.n_leg_joints)
     return c_kernel.geometry_size(n_legs, d.n_leg_joints)
 
 
 def _pack(src):
     """Assignments P[i] = <field> in the order of the model's parameter layout."""
     d, form = src.definition, src.info["parameter_form"]
-    where = {f"c{i + 1}_{k}": f"v->chain[{j}]" for j, (i, k) in enumerate(d.chain_value_entries())}
-    for k in range(1, d.n_leg_joints + 1):
-        where.update({n: f"v->links[{k - 1}].{f}" for n, f in zip(body_names(k, form), fields(form))})
+    where = {name: f"v->chain[{j}]" for j, (name, *_) in enumerate(c_legs.chain_entries(d))}
+    for m, (suffix, _) in enumerate(c_legs.link_bodies(d)):
+        where.update({n: f"v->links[{m}].{f}" for n, f in zip(body_names(suffix, form), fields(form))})
     where.update({n: f"platform[{j}]" for j, n in enumerate(body_names("P", form))})
     where.update({f"g_{a}": f"v->gravity[{j}]" for j, a in enumerate("xyz")})
     for i in range(len(d.legs)):
@@ -129,6 +132,8 @@ def _pack_chain(src):
     (ik.universal_pairs, full_frame.py): whether two axes intersect is fixed by the structure's
     literal entries in every robot we know of."""
     d = src.definition
+    if d.asymmetric:
+        return c_legs.pack_views(src)
     n_rows = d.n_chain_joints
     where = {e: f"v->chain[{j}]" for j, e in enumerate(d.chain_value_entries())}
     rows = src.values.chain[:n_rows]
@@ -143,10 +148,6 @@ def _pack_chain(src):
     lines.append("    for (i = 0; i < NLEGS; i++)\n"
                  "        for (k = 0; k < 9; k++) G[G_CROT + 9 * i + k] = v->legs[i].coupling_rotation[k];")
     return "\n".join(lines)
-
-
-def _limit_number(x):
-    return c_number(x) if math.isfinite(x) else ("HUGE_VAL" if x > 0 else "-HUGE_VAL")
 
 
 def _body_pieces(form):
@@ -176,14 +177,16 @@ def _evaluate(src):
     """C statements re-evaluating every definition expression from the constants struct ``c``."""
     d = src.definition
     e = expr_to_c
-    lines = [f"    v->chain[{j}] = {e(d.chain[i].mdh[k])};" for j, (i, k) in enumerate(d.chain_value_entries())]
+    lines = [f"    v->chain[{j}] = {e((d.chain if leg is None else d.legs[leg].chain)[r].mdh[k])};"
+             for j, (_, leg, r, k) in enumerate(c_legs.chain_entries(d))]
 
     def body(b, target):
         return ("    {\n        const double com[3] = {" + ", ".join(e(x) for x in b.com) + "};\n"
                 "        const double i6[6] = {" + ", ".join(e(x) for x in b.inertia) + "};\n"
                 f"        pkm_X_body_from_com({e(b.mass)}, com, i6, {target});\n    }}")
 
-    lines += [body(b, f"&v->links[{k}]") for k, b in enumerate(d.links)] + [body(d.platform, "&v->platform")]
+    lines += [body(b, f"&v->links[{m}]") for m, (_, b) in enumerate(c_legs.link_bodies(d))]
+    lines.append(body(d.platform, "&v->platform"))
     lines += [f"    v->gravity[{k}] = {e(x)};" for k, x in enumerate(d.gravity)]
     for i, leg in enumerate(d.legs):
         lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.base_euler) + "};\n"
@@ -193,8 +196,7 @@ def _evaluate(src):
         if leg.coupling_euler is not None:
             lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in leg.coupling_euler) + "};\n"
                          f"        pkm_X_euler_matrix(euler, v->legs[{i}].coupling_rotation);\n    }}")
-    lines += [f"    v->joint_limits[{i}][{k}] = {e(x)};" for i, j in enumerate(d.chain[:d.n_leg_joints])
-              if j.limits is not None for k, x in enumerate(j.limits)]
+    lines += c_legs.evaluate_limits(d, e)
     lines += [f"    v->home_position[{k}] = {e(x)};" for k, x in enumerate(d.home_position)]
     lines.append("    {\n        const double euler[3] = {" + ", ".join(e(x) for x in d.home_euler) + "};\n"
                  "        pkm_X_euler_matrix(euler, v->home_rotation);\n    }")
@@ -210,17 +212,16 @@ def _defaults(src):
         return "{" + ", ".join(c_number(x) for x in xs) + "}"
 
     consts = arr(d.constants.values()) if d.constants else "{0.0}"
-    chain = arr([v.chain[i][k] for i, k in d.chain_value_entries()] or [0.0])
-    links = "{" + ", ".join(arr([num[n] for n in body_names(k, form)]) for k in range(1, d.n_leg_joints + 1)) + "}"
+    chain = arr([(v.chain if leg is None else v.leg_chain(leg))[r][k] for _, leg, r, k in c_legs.chain_entries(d)]
+                or [0.0])
+    links = "{" + ", ".join(arr([num[n] for n in body_names(sfx, form)]) for sfx, _ in c_legs.link_bodies(d)) + "}"
     platform = arr([num[n] for n in body_names("P", form)])
     legs = "{" + ", ".join("{" + ", ".join(_leg_defaults(src, i, arr)) + "}" for i in range(len(v.legs))) + "}"
-    n_t = d.n_leg_joints
-    lims = list(v.limits or ())[:n_t] + [None] * n_t
-    limits = "{" + ", ".join("{" + ", ".join(_limit_number(x) for x in (lim or (-math.inf, math.inf))) + "}"
-                             for lim in lims[:n_t]) + "}"
+    limits = c_legs.limit_defaults(d, v)
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
-    pack = frame_geometry_vector if d.full_frame else geometry_vector
-    geometry = "{" + ", ".join(_limit_number(x) for x in pack(src.model._solvers, n_t)) + "}"
+    pack = (frame_geometry_vector if d.full_frame else asymmetric_geometry_vector if d.asymmetric else
+            geometry_vector)
+    geometry = "{" + ", ".join(c_legs.limit_number(x) for x in pack(src.model._solvers, d.n_leg_joints)) + "}"
     macros = _default_option_macros("PKM_X")
     options = "{" + ", ".join(macros) + "}"
     packed_options = "{" + ", ".join(macros[:5]) + "}"
@@ -274,12 +275,15 @@ def source(src):
         "SET_CONSTANT_CASES": "\n".join(f"    case {i}: c.{c_identifier(c)} = value; break;"
                                         for i, c in enumerate(d.constants)),
         "STATUS_NAMES": "\n        ".join(textwrap.wrap(", ".join(f'"{n}"' for n in status_names()), 100)),
+        "N_LINKS": c_legs.link_count(d), "PACK_LIMITS": c_legs.pack_limits(d),
+        "HOME_SOLUTION": c_legs.home_solution(d),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
     pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
                           + "\n    if (v) *v = defaults;\n}\n")
-    generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS")
+    generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS",
+                 "N_LINKS", "PACK_LIMITS")
     pieces.update({k: substitute(pieces[k], d) for k in generated})     # these call the pkm_X helpers
     return fill("pkm_X.c", d, pieces)
 

@@ -1,5 +1,6 @@
 /* Test driver of an exported C library (pkm_X is replaced by the test with pkm_<robot>).
    driver params                 packed parameters after default_values, then after values_update
+   driver geometry               the same of the packed geometry G
    driver constants I V ...      efforts of stdin states after set_constant(I, V) ...
    driver payload M CX CY CZ I6  efforts after set_payload
    driver gravity GX GY GZ       efforts after set_gravity
@@ -216,10 +217,13 @@ int main(int argc, char **argv)
     int i;
     pkm_X_default_values(&values);
     if (argc < 2) return 2;
-    if (!strcmp(argv[1], "params")) {
-        print_row(values.packed_parameters, PKM_X_N_PARAMETERS); printf("\n");
+    if (!strcmp(argv[1], "params") || !strcmp(argv[1], "geometry")) {
+        const int geometry = !strcmp(argv[1], "geometry");
+        const double *packed = geometry ? values.packed_geometry : values.packed_parameters;
+        const int n = geometry ? PKM_X_N_GEOMETRY : PKM_X_N_PARAMETERS;
+        print_row(packed, n); printf("\n");
         i = pkm_X_values_update(&values);
-        print_row(values.packed_parameters, PKM_X_N_PARAMETERS); printf("\n%d\n", i);
+        print_row(packed, n); printf("\n%d\n", i);
         return 0;
     }
     if (!strcmp(argv[1], "constants")) {

@@ -101,7 +101,7 @@ static int pkm_X_values_finite(const pkm_X_values *v)
     if (!pkm_X_finite(v->chain, PKM_X_N_CHAIN_STORED) || !pkm_X_finite(v->gravity, 3) || !pkm_X_finite(opts, 7)
         || !pkm_X_body_finite(&v->platform) || !pkm_X_finite(payload, 4) || !pkm_X_finite(v->payload.inertia, 6)
         || !pkm_X_finite(v->home_position, 3) || !pkm_X_finite(v->home_rotation, 9)) return 0;
-    for (i = 0; i < PKM_X_N_LEG_JOINTS; i++) if (!pkm_X_body_finite(&v->links[i])) return 0;
+    for (i = 0; i < @N_LINKS@; i++) if (!pkm_X_body_finite(&v->links[i])) return 0;
     for (i = 0; i < PKM_X_N_LEGS; i++)
         if (!pkm_X_finite(v->legs[i].base_rotation, 9) || !pkm_X_finite(v->legs[i].base_position, 3)
             || !pkm_X_finite(v->legs[i].coupling, 3) || !pkm_X_finite(v->legs[i].ik_seed, @IK_JOINTS@)) return 0;
@@ -153,7 +153,7 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
     if (!v) return PKM_X_INVALID_ARGUMENT;
     v->ready = 0;
     if (!pkm_X_values_finite(v)) return PKM_X_INVALID_VALUES;
-    for (k = 0; k < PKM_X_N_LEG_JOINTS; k++) if (!(v->links[k].m > 0.0)) return PKM_X_INVALID_VALUES;
+    for (k = 0; k < @N_LINKS@; k++) if (!(v->links[k].m > 0.0)) return PKM_X_INVALID_VALUES;
     if (!(v->platform.m > 0.0) || !(v->payload.mass >= 0.0)) return PKM_X_INVALID_VALUES;
     if (!(v->options.max_iterations >= 1.0 && v->options.max_iterations <= 999.0)) return PKM_X_INVALID_VALUES;
     pkm_X_platform_with_payload(v, platform);
@@ -166,10 +166,7 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
         for (k = 0; k < @NQ@; k++) qq[i * @NQ@ + k] = v->legs[i].ik_seed[k];
     }
 @PACK_CHAIN@
-    for (k = 0; k < NT; k++) {
-        if (!(v->joint_limits[k][0] <= v->joint_limits[k][1])) return PKM_X_INVALID_VALUES;
-        G[G_LIMITS + 2 * k] = v->joint_limits[k][0]; G[G_LIMITS + 2 * k + 1] = v->joint_limits[k][1];
-    }
+@PACK_LIMITS@
     v->packed_options[0] = v->options.ik_tolerance; v->packed_options[1] = v->options.plane_tolerance;
     v->packed_options[2] = v->options.max_iterations; v->packed_options[3] = v->options.max_step;
     v->packed_options[4] = v->options.max_condition;
@@ -247,7 +244,7 @@ pkm_X_status pkm_X_workspace_init(pkm_X_workspace *ws, const pkm_X_values *v)
     if (!ws || !v) return PKM_X_INVALID_ARGUMENT;
     ws->initialised = 0;
     if (!v->ready) return PKM_X_INVALID_VALUES;
-    memcpy(ws->q_home, v->packed_geometry + G_HOME, sizeof ws->q_home);
+@HOME_SOLUTION@
     memcpy(ws->q, ws->q_home, sizeof ws->q);
     ws->initialised = 1;
     return PKM_X_OK;

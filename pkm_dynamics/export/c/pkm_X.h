@@ -87,14 +87,14 @@ typedef struct pkm_X_options {
 typedef struct pkm_X_values {
     pkm_X_constants constants;
     double chain[PKM_X_N_CHAIN_STORED];   /* MDH entries that are expressions: PKM_X_CHAIN_NAMES */
-    pkm_X_body links[PKM_X_N_LEG_JOINTS]; /* body k in MDH frame k, shared by every leg */
+@LINKS_FIELD@
     pkm_X_body platform;                  /* the platform alone, frame P */
     pkm_X_payload payload;                /* added to the platform */
     double gravity[3];                    /* m/s^2, frame 0 */
     pkm_X_leg legs[PKM_X_N_LEGS];
     double home_position[3];              /* m, frame 0; fixed coordinates of reduced-DOF robots */
     double home_rotation[9];              /* row-major */
-    double joint_limits[PKM_X_N_LEG_JOINTS][2];   /* [lo, hi] rad or m per leg joint, +-HUGE_VAL: none */
+@LIMITS_FIELD@
     pkm_X_options options;
     /* derived by pkm_X_values_update(): the generated code's inputs */
     double packed_parameters[PKM_X_N_PARAMETERS];  /* order: PKM_X_PARAMETER_NAMES */
