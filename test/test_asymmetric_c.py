@@ -18,7 +18,8 @@ from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.runtime import native
 from pkm_reference.states import random_gravity, random_state
-from test_export_c import Built, check_eval, compare, good_rows, lines_of, python_stream
+from test_export_c import Built, check_eval, check_value_setters, compare, good_rows, lines_of, python_stream
+from test_full_frame import _errors
 
 PLANAR = Path(__file__).resolve().parent / "robots" / "asymmetric" / "3RRR_PRR_RPR.yaml"
 FIELDS = ("actuator_efforts", "actuator_positions", "actuator_velocities", "actuator_accelerations",
@@ -83,15 +84,6 @@ def test_single_states_and_batches_agree_with_numpy(pair):
         worst = max(worst, _deviation(batch, one, k))
     print(f"\n{fast.name}: C against NumPy evaluator: max relative deviation {worst:.2e}")
     assert worst < 1e-12
-
-
-def _errors(models, call):
-    out = []
-    for m in models:
-        with pytest.raises(PkmDynamicsError) as exc:
-            call(m)
-        out.append((type(exc.value), str(exc.value)))
-    return out
 
 
 def test_errors_are_those_of_the_numpy_evaluator(pair, tmp_path):
@@ -168,15 +160,7 @@ def test_export_agrees_with_the_library_and_the_reference(exported, tmp_path):
     states, and the Pinocchio reference; then after values_update (the home IK in C), with other
     gravity and with another length of leg 2's own chain (set_constant lp: home solved again)."""
     check_eval(lambda robot: exported, "3RRR_PRR_RPR", tmp_path)
-    model = load_model(exported.path)
-    rows = good_rows(model, 12)
-    compare(exported.run(exported.driver, ["update"], lines_of(rows)), python_stream(model, rows), "after update")
-    gravity = [1.2, -2.5, -9.1]
-    compare(exported.run(exported.driver, ["gravity", *gravity], lines_of(rows)),
-            python_stream(model.with_values(gravity=gravity), rows), "set_gravity")
-    index = list(model.definition.constants).index("lp")
-    compare(exported.run(exported.driver, ["constants", index, 0.53], lines_of(rows)),
-            python_stream(model.with_values(constants={"lp": 0.53}), rows), "set_constant lp")
+    check_value_setters(exported, "lp", 0.53)
 
 
 def test_export_packs_the_runtime_vectors_and_each_legs_terms(exported):

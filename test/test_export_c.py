@@ -290,16 +290,21 @@ def test_full_frame_legs_agree_with_the_library_and_the_reference(built, tmp_pat
     exported full start), with other gravity and with another rod length (set_constant: home
     solved again)."""
     check_eval(built, "4RUU", tmp_path)
-    b = built("4RUU")
+    check_value_setters(built("4RUU"), "l2", 0.305)
+
+
+def check_value_setters(b, constant, value):
+    """The exported library's efforts along a trajectory after values_update (the home IK in C), with
+    other gravity and with another value of ``constant`` (home solved again): the Python model's."""
     model = load_model(b.path)
     rows = good_rows(model, 12)
-    compare(b.run(b.driver, ["update"], lines_of(rows)), python_stream(model, rows), "4RUU after values_update")
+    compare(b.run(b.driver, ["update"], lines_of(rows)), python_stream(model, rows), f"{b.name} after values_update")
     gravity = [1.2, -2.5, -9.1]
     compare(b.run(b.driver, ["gravity", *gravity], lines_of(rows)),
-            python_stream(model.with_values(gravity=gravity), rows), "4RUU set_gravity")
-    index = list(model.definition.constants).index("l2")
-    compare(b.run(b.driver, ["constants", index, 0.305], lines_of(rows)),
-            python_stream(model.with_values(constants={"l2": 0.305}), rows), "4RUU set_constant l2")
+            python_stream(model.with_values(gravity=gravity), rows), f"{b.name} set_gravity")
+    index = list(model.definition.constants).index(constant)
+    compare(b.run(b.driver, ["constants", index, value], lines_of(rows)),
+            python_stream(model.with_values(constants={constant: value}), rows), f"{b.name} set_constant {constant}")
 
 
 def test_two_threads_with_separate_workspaces_are_bit_identical(built):
