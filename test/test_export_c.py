@@ -60,6 +60,19 @@ def robot_path(robot, tmp_dir):
         return path
     if robot == "4RUU":         # full-frame legs (coupling_euler): artifact/c/pkm_frame.c
         return HERE / "robots" / "full_frame" / "4RUU.yaml"
+    if robot.startswith("3RRR_PRR_RPR"):     # asymmetric (a leg's own chain and links): artifact/c/pkm_asym.c
+        path = HERE / "robots" / "asymmetric" / "3RRR_PRR_RPR.yaml"
+        if robot == "3RRR_PRR_RPR":
+            return path
+        # _limited: joint 1 of the shared chain (leg 1) and of leg 2's own chain (its carriage) limited
+        text = path.read_text().replace("name: asym_3RRR_PRR_RPR", "name: asym_limited")
+        for old, new in (("  - {type: R}                         # q1, active", "  - {type: R, limits: [2.2, 2.44]}"),
+                         ("      - {type: P, alpha: -pi/2}", "      - {type: P, alpha: -pi/2, limits: [0.15, 0.37]}")):
+            assert old in text, old
+            text = text.replace(old, new)
+        limited = Path(tmp_dir) / "asym_limited.yaml"
+        limited.write_text(text)
+        return limited
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 
@@ -277,16 +290,21 @@ def test_full_frame_legs_agree_with_the_library_and_the_reference(built, tmp_pat
     exported full start), with other gravity and with another rod length (set_constant: home
     solved again)."""
     check_eval(built, "4RUU", tmp_path)
-    b = built("4RUU")
+    check_value_setters(built("4RUU"), "l2", 0.305)
+
+
+def check_value_setters(b, constant, value):
+    """The exported library's efforts along a trajectory after values_update (the home IK in C), with
+    other gravity and with another value of ``constant`` (home solved again): the Python model's."""
     model = load_model(b.path)
     rows = good_rows(model, 12)
-    compare(b.run(b.driver, ["update"], lines_of(rows)), python_stream(model, rows), "4RUU after values_update")
+    compare(b.run(b.driver, ["update"], lines_of(rows)), python_stream(model, rows), f"{b.name} after values_update")
     gravity = [1.2, -2.5, -9.1]
     compare(b.run(b.driver, ["gravity", *gravity], lines_of(rows)),
-            python_stream(model.with_values(gravity=gravity), rows), "4RUU set_gravity")
-    index = list(model.definition.constants).index("l2")
-    compare(b.run(b.driver, ["constants", index, 0.305], lines_of(rows)),
-            python_stream(model.with_values(constants={"l2": 0.305}), rows), "4RUU set_constant l2")
+            python_stream(model.with_values(gravity=gravity), rows), f"{b.name} set_gravity")
+    index = list(model.definition.constants).index(constant)
+    compare(b.run(b.driver, ["constants", index, value], lines_of(rows)),
+            python_stream(model.with_values(constants={constant: value}), rows), f"{b.name} set_constant {constant}")
 
 
 def test_two_threads_with_separate_workspaces_are_bit_identical(built):
