@@ -221,12 +221,13 @@ def _defaults(src):
     limits = c_legs.limit_defaults(d, v)
     # G exactly as the Python runtime passes it to the artifact's library (the model's home solution)
     n_t = d.n_leg_joints
+    weights = tuple(src.model.actuator_weights) if d.redundant else ()    # G_WEIGHTS (pkm_redundant.c), last
     if d.full_frame:
         packed = frame_geometry_vector(src.model._solvers, n_t)
     elif d.asymmetric:
         packed = asymmetric_geometry_vector(src.model._solvers, n_t)
-    else:   # a redundant model's G ends with its weights (G_WEIGHTS, pkm_redundant.c)
-        packed = geometry_vector(src.model._solvers, n_t, tuple(src.model.actuator_weights) if d.redundant else ())
+    else:
+        packed = geometry_vector(src.model._solvers, n_t, weights)
     geometry = "{" + ", ".join(c_legs.limit_number(x) for x in packed) + "}"
     macros = _default_option_macros("PKM_X")
     options = "{" + ", ".join(macros) + "}"
