@@ -1,7 +1,8 @@
 /* pkm_asym.c: the evaluator of asymmetric PKMs (docs/robot-definition.md, "Per-leg structure": a
    leg's own chain, coupling_joint and links), pasted into a model's C file around the kernel
-   (pkm_kernel.c): the part before the marker line ahead of it, the part after the second marker
-   behind it (pkm_dynamics/artifact/c_kernel.py kernel_text).
+   (pkm_kernel.c): the text from the first "---- asymmetric PKMs" line up to the #include of the
+   kernel goes before it, the text after that #include behind it (pkm_dynamics/artifact/c_kernel.py
+   kernel_text).
 
    The kernel's leg functions (Newton, the branch signature, the leg solve with its checks) run
    unchanged on a *view* of G per leg: G holds NLEGS views of G_STRIDE numbers, leg i's at
@@ -13,8 +14,8 @@
    kinematics of its structure, pkm_asym_leg_ik, which c_kernel.py generates before this text).
    The functions after the kernel walk the legs' views and take over the kernel's entry points.
 
-   The text after the #include line below is pasted into a model's C file; the include and the
-   declaration after it are there to compile this file on its own (see pkm_kernel.h). */
+   The include below and the declaration after it are there to compile this file on its own (see
+   pkm_kernel.h); a model's file holds the generated pkm_asym_leg_ik instead. */
 #include "pkm_kernel.h"
 
 void pkm_asym_leg_ik(const double *G, const double *q, const double *P, double *out);
