@@ -8,8 +8,16 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   model's order, as a JointGroupEffortController gets them). A command older than
   ``command_timeout`` (wall-clock seconds since it arrived) counts as zero; a command with the
   wrong length or NaN/inf is dropped (warning, counted), never applied;
-- integrates one RK4 step of 1/``rate`` s per timer tick (wall time; a slow machine slows the
-  simulation down, never coarsens it), the efforts held over the step (a digital controller);
+- integrates one RK4 step of 1/``rate`` s per tick (wall time; a slow machine slows the
+  simulation down, never coarsens it), the efforts held over the step (a digital controller).
+  The ticks run on a thread of their own (``<name>_integrator``, from activate to deactivate),
+  never on the executor: a step that takes longer than 1/rate (6UPS: about 4 ms of CPU, so
+  1 kHz is not held) then delays only the next tick, and the services and the commands are
+  still served. Why not an rclpy timer: an overdue timer is always ready and comes first in
+  the executor's wait set, so the lifecycle and parameter requests in its callback group would
+  wait for seconds (bench/soak.py's sim phase on a loaded machine). A late tick starts at once
+  and is never made up by a burst; a rate that is not held is logged (a warning with the steps
+  per second, at most every 10 s);
 - publishes ``platform/state`` (PlatformState: pose, twist, acceleration in ``base_frame``),
   ``~/leg_joint_states`` (JointState, names leg<i>_q<j>, positions and velocities of every leg
   joint up to the coupling), and, with ``publish_clock``, ``/clock`` with the simulation time
@@ -48,11 +56,13 @@ from pkm_dynamics.ros.stream import run_node_process
 from pkm_dynamics.runtime.simulate import Integrator, check_workspace, workspace_radius
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
+SLOW_REPORT_S = 10.0                      # s between two warnings that the rate is not held
+JOIN_TIMEOUT_S = 10.0                     # s a deactivate waits for the step under way
 COMMAND_TIMEOUT_RANGE = (0.0, 3600.0)     # s
 MAX_DISTANCE_RANGE = (0.0, 1.0e4)         # m; 0: the robot's reach
 
 # Every parameter is checked when set (at start-up and at run time) and refused with a reason;
-# a value that is accepted is applied at once (rate: the timer's period, from the next tick), except
+# a value that is accepted is applied at once (rate: the ticker's period, from the next tick), except
 # the read-only ones, which take effect at configure and cannot change while the node runs.
 PARAMETERS = {
     'robot': Spec('3RRR', 'robot name in config/robots or a definition YAML path (read-only)',
@@ -95,7 +105,8 @@ class SimNode(LifecycleNode):
             raise ValueError(f'node {node_name!r}: {bounded(exc)}') from None
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
-        self._model = self._stepper = self._timer = None
+        self._model = self._stepper = self._ticker = None
+        self._sim_lock = threading.Lock()     # a tick against ~/reset (they run on two threads)
         self._dt = 1.0 / self._settings['rate']
         self._command, self._command_time = None, -np.inf
         self._published_at = -np.inf
@@ -123,11 +134,13 @@ class SimNode(LifecycleNode):
             return SetParametersResult(successful=False, reason=bounded(exc))
         self._settings = {**self._settings, **changed}
         if 'rate' in changed:
-            self._dt = 1.0 / self._settings['rate']
-            timer = self._timer
-            if timer is not None:
-                timer.timer_period_ns = int(round(self._dt * 1e9))
+            self._dt = 1.0 / self._settings['rate']    # the ticker's period from its next tick
         return SetParametersResult(successful=True)
+
+    @property
+    def tick_period(self):
+        """s between two ticks (1/rate) while active, else None."""
+        return self._dt if self._ticker is not None else None
 
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
@@ -145,26 +158,26 @@ class SimNode(LifecycleNode):
 
     def on_activate(self, state):
         self._publish()                                # the initial state: a controller answers it first
-        self._timer = self.create_timer(self._dt, self._tick)
+        self._ticker = _Ticker(self, f'{self.get_name()}_integrator')
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state):
-        self._stop_timer()
+        self._stop_ticker()
         return TransitionCallbackReturn.SUCCESS
 
     def on_cleanup(self, state):
-        self._stop_timer()
+        self._stop_ticker()
         self._model = self._stepper = None
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state):
-        self._stop_timer()
+        self._stop_ticker()
         return TransitionCallbackReturn.SUCCESS
 
-    def _stop_timer(self):
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-            self._timer = None
+    def _stop_ticker(self):
+        ticker, self._ticker = self._ticker, None
+        if ticker is not None and not ticker.stop(JOIN_TIMEOUT_S):
+            self.get_logger().error(f'the integration step has not returned for {JOIN_TIMEOUT_S:g} s')
 
     # ---- simulation ------------------------------------------------------------------------
     def _reset_state(self):
@@ -195,8 +208,11 @@ class SimNode(LifecycleNode):
     def _tick(self):
         """One step from the state published last (its command has had a tick to arrive), then
         publish the new state with its acceleration under the efforts held over the step."""
-        if self._stepper is None:
-            return
+        with self._sim_lock:
+            if self._stepper is not None:
+                self._step_and_publish()
+
+    def _step_and_publish(self):
         if self._settings['lockstep'] and not self.stopped:
             with self._lock:
                 answered = self._command_time > self._published_at
@@ -242,23 +258,71 @@ class SimNode(LifecycleNode):
             return response
         with self._lock:
             self._command, self._command_time = None, -np.inf
-        self._reset_state()
-        self._stepper.data.reset()
+        with self._sim_lock:
+            self._reset_state()
+            self._stepper.data.reset()
         response.success, response.message = True, 'platform at home, at rest, t = 0'
         return response
 
     def close(self):
         self.get_logger().info(f'shutting down at simulation time t = {self.t:.3f} s' if self._model
                                is not None else 'shutting down (not configured)')
-        self._stop_timer()
+        self._stop_ticker()
         self.destroy_node()
 
 
+class _Ticker:
+    """The integration loop of an active SimNode on a thread of its own: ``node._tick()`` every
+    ``node._dt`` s (read at every tick: a rate change applies from the next one). A tick that is
+    due starts at once; a late one is not made up (the next is due a period after it)."""
+
+    def __init__(self, node, name):
+        self._node, self._stop = node, threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        node, start = self._node, time.monotonic()
+        due, report_at, ticks, late = start + node._dt, start + SLOW_REPORT_S, 0, 0
+        while not self._stop.wait(max(0.0, due - time.monotonic())):
+            started = time.monotonic()
+            try:
+                node._tick()
+            except Exception as exc:  # noqa: BLE001 - logged; a node shutting down ends the loop
+                if not node.context.ok():
+                    return
+                node.get_logger().error(f'integration tick: {bounded(exc, 300)}',
+                                        throttle_duration_sec=SLOW_REPORT_S)
+            ticks += 1
+            due += node._dt
+            now = time.monotonic()
+            if due < now:                   # behind: the next tick at once, never a burst
+                late, due = late + 1, now
+            if started >= report_at:
+                self._report(ticks, late, started - report_at + SLOW_REPORT_S)
+                report_at, ticks, late = started + SLOW_REPORT_S, 0, 0
+
+    def _report(self, ticks, late, span):
+        if late > ticks // 10:
+            rate = 1.0 / self._node._dt
+            self._node.get_logger().warning(
+                f'rate {rate:g} Hz not held: {ticks / span:.0f} steps per second over the last '
+                f'{span:.0f} s (the simulation runs {ticks / span / rate:.2g}x real time); '
+                'lower the rate')
+
+    def stop(self, timeout):
+        """End the loop after the tick under way; False if it did not end within ``timeout``."""
+        self._stop.set()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+        return not self._thread.is_alive()
+
+
 def main(args=None):
-    # Every callback of this node (timer, commands, reset, lifecycle and parameter services) is in
-    # its default MutuallyExclusiveCallbackGroup, so one runs at a time: the integration timer and
-    # the commands in turn. (The executor is rclpy's MultiThreadedExecutor; with one thread it
-    # warns to use a SingleThreadedExecutor, with two the group still serialises them.)
+    # The integration runs on the _Ticker's thread; every callback of this node (commands, reset,
+    # lifecycle and parameter services) is in its default MutuallyExclusiveCallbackGroup, so one
+    # runs at a time. (The executor is rclpy's MultiThreadedExecutor; with one thread it warns to
+    # use a SingleThreadedExecutor, with two the group still serialises them.)
     return run_node_process('pkm_dynamics_sim', SimNode, args, num_threads=2)
 
 

@@ -126,8 +126,7 @@ def test_sim_node_commands_timeout_and_bad_commands(ros_context, spinner):
 
 
 def _stop(sim):
-    """Deactivate (the timer goes) before the spinner shuts its executor down: a 100 Hz timer
-    firing into an executor being shut down made rclpy raise InvalidHandle in the spin thread."""
+    """Deactivate (the integration thread ends) before the spinner shuts its executor down."""
     from rclpy.lifecycle import TransitionCallbackReturn
     assert sim.trigger_deactivate() == TransitionCallbackReturn.SUCCESS
     time.sleep(0.05)
@@ -181,7 +180,7 @@ def test_sim_node_run_time_parameters_are_refused_with_a_reason_or_applied(ros_c
     assert sim.get_parameter('rate').value == 100.0 and sim.get_parameter('base_frame').value == 'base'
     assert sim.get_parameter('command_timeout').value == 0.1 and sim.get_parameter('robot').value == ROBOT
     assert _set(sim, rate=10.0, base_frame='plant_base', command_timeout=0.5) == [(True, '')] * 3
-    assert sim._timer.timer_period_ns == 100_000_000
+    assert sim.tick_period == pytest.approx(0.1)
     n = len(states)
     assert wait_for(lambda: len(states) >= n + 3, timeout=10)
     last = states[-2:]
@@ -193,7 +192,7 @@ def test_sim_node_run_time_parameters_are_refused_with_a_reason_or_applied(ros_c
     assert sim.trigger_cleanup() == TransitionCallbackReturn.SUCCESS
     assert sim.trigger_configure() == TransitionCallbackReturn.SUCCESS
     assert sim.trigger_activate() == TransitionCallbackReturn.SUCCESS
-    assert sim._timer.timer_period_ns == 100_000_000          # the applied rate, kept
+    assert sim.tick_period == pytest.approx(0.1)              # the applied rate, kept
     _stop(sim)
 
 
@@ -254,3 +253,68 @@ def test_sim_node_stops_at_max_distance_and_defaults_to_the_robot_reach(ros_cont
                  for m in list(states)]
     assert max(distances) <= bound and max(distances) > 0.5 * bound
     _stop(sim)
+
+
+def test_sim_node_keeps_serving_across_lifecycle_cycles_at_a_rate_it_cannot_hold(ros_context,
+                                                                                 spinner):
+    """Deactivate/activate cycles through ~/change_state (as `ros2 lifecycle set` sends them)
+    while the integration runs flat out (rate 100 kHz: a step
+    takes far longer than 10 µs): afterwards every callback of the node still runs (a bad
+    command is counted, ~/reset answers) and states keep coming. An rclpy timer destroyed
+    while the executor was taking it raised InvalidHandle between the callback group's
+    beginning_execution and ending_execution (rclpy 7.1.6 executors._make_handler), which left
+    the node's default group busy for good: no service, no command was served again (the soak's
+    unanswered lifecycle requests, bench/soak_sim.py)."""
+    import rclpy
+    from std_msgs.msg import Float64MultiArray
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    from std_srvs.srv import Trigger
+    from pkm_dynamics.ros.interfaces import PlatformState
+
+    from conftest import Spinner
+    sim = _make_sim(ros_context, rate=1.0e5)
+    own = Spinner(ros_context, num_threads=2)      # the executable's executor (sim_node.main)
+    own.add(sim)
+    client = rclpy.create_node('sim_cycles_client', context=ros_context)
+    states = []
+    sub = client.create_subscription(PlatformState, '/plant/platform/state', states.append, 10)
+    pub = client.create_publisher(Float64MultiArray, '/plant/effort_commands', 10)
+    reset = client.create_client(Trigger, '/plant/pkm_dynamics_sim/reset')
+    change = client.create_client(ChangeState, '/plant/pkm_dynamics_sim/change_state')
+    spinner.add(client)
+    spinner.start()
+    own.start()
+    try:
+        _cycle_through_the_service(sim, change, reset, pub, states)
+    finally:
+        _stop(sim)
+        own.stop()
+
+
+def _cycle_through_the_service(sim, change, reset, pub, states):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    from std_msgs.msg import Float64MultiArray
+    from std_srvs.srv import Trigger
+    wait_matched([pub], timeout=20)
+    assert change.wait_for_service(timeout_sec=10)
+    answered = []
+    for k in range(40):
+        for transition in (Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_ACTIVATE):
+            sent = time.monotonic()
+            future = change.call_async(ChangeState.Request(transition=Transition(id=transition)))
+            assert wait_for(future.done, timeout=2), f'cycle {k}: ~/change_state unanswered'
+            assert future.result().success, k
+            answered.append(time.monotonic() - sent)
+        time.sleep(0.002 * (k % 4))
+    print(f'\nSIM NODE at a rate it cannot hold: {len(answered)} lifecycle requests answered, '
+          f'median {1e3 * sorted(answered)[len(answered) // 2]:.1f} ms, max {1e3 * max(answered):.0f} ms')
+    assert wait_for(lambda: (pub.publish(Float64MultiArray(data=[1.0])), sim.dropped_commands)[1],
+                    timeout=10), 'effort_commands is no longer served'
+    assert reset.wait_for_service(timeout_sec=10)
+    future = reset.call_async(Trigger.Request())
+    assert wait_for(future.done, timeout=10), '~/reset is no longer served'
+    assert future.result().success
+    n = len(states)
+    assert wait_for(lambda: len(states) >= n + 20, timeout=10), 'no more states'
