@@ -10,8 +10,8 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   wrong length or NaN/inf is dropped (warning, counted), never applied;
 - integrates one RK4 step of 1/``rate`` s per tick (wall time; a slow machine slows the
   simulation down, never coarsens it), the efforts held over the step (a digital controller).
-  The ticks run on a thread of their own (``<name>_integrator``, from activate to deactivate),
-  never on the executor: a step that takes longer than 1/rate (6UPS: about 4 ms of CPU, so
+  The ticks run on a thread of their own (``<name>_integrator``, ticker.Ticker: paused from
+  deactivate to the next activate), never on the executor: a step that takes longer than 1/rate (6UPS: about 4 ms of CPU, so
   1 kHz is not held) then delays only the next tick, and the services and the commands are
   still served. Why not an rclpy timer: an overdue timer is always ready and comes first in
   the executor's wait set, so the lifecycle and parameter requests in its callback group would
@@ -35,6 +35,7 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
 """
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -53,6 +54,7 @@ from pkm_dynamics.ros.lifecycle_guard import guard_change_state
 from pkm_dynamics.ros.messages import platform_state_msg
 from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
 from pkm_dynamics.ros.stream import run_node_process
+from pkm_dynamics.ros.ticker import Ticker
 from pkm_dynamics.runtime.simulate import Integrator, check_workspace, workspace_radius
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
@@ -106,6 +108,10 @@ class SimNode(LifecycleNode):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._lock = threading.Lock()
         self._model = self._stepper = self._ticker = None
+        # every configure loads on this one thread (pkm_dynamics_node does the same, node.py
+        # says why: the peak of a load stays in the malloc arena of the thread that loaded)
+        self._model_loader = ThreadPoolExecutor(max_workers=1,
+                                                thread_name_prefix=f'{self.get_name()}_model_loader')
         self._sim_lock = threading.Lock()     # a tick against ~/reset (they run on two threads)
         self._dt = 1.0 / self._settings['rate']
         self._command, self._command_time = None, -np.inf
@@ -119,10 +125,11 @@ class SimNode(LifecycleNode):
         self.pub_clock = self.create_publisher(Clock, '/clock', 10)
         if self._settings['autostart']:
             if self.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+                self._model_loader.shutdown(wait=True)
                 self.destroy_node()
                 raise RuntimeError(f'node {node_name!r}: autostart failed: {self._configure_error}')
             if self.trigger_activate() != TransitionCallbackReturn.SUCCESS:
-                self.destroy_node()
+                self.close()
                 raise RuntimeError(f'node {node_name!r}: autostart failed to activate')
 
     def _on_set_parameters(self, params):
@@ -140,12 +147,13 @@ class SimNode(LifecycleNode):
     @property
     def tick_period(self):
         """s between two ticks (1/rate) while active, else None."""
-        return self._dt if self._ticker is not None else None
+        return self._dt if self._ticker is not None and self._ticker.active else None
 
     # ---- lifecycle -------------------------------------------------------------------------
     def on_configure(self, state):
         try:
-            model = load_model(self._settings['robot'], model_dir=self._settings['model_dir'] or None)
+            model = self._model_loader.submit(load_model, self._settings['robot'],
+                                              model_dir=self._settings['model_dir'] or None).result()
         except Exception as exc:  # noqa: BLE001 - refuse the transition with the reason
             self._configure_error = bounded(exc, 400)
             self.get_logger().error(f'configure failed: {self._configure_error}')
@@ -158,7 +166,10 @@ class SimNode(LifecycleNode):
 
     def on_activate(self, state):
         self._publish()                                # the initial state: a controller answers it first
-        self._ticker = _Ticker(self, f'{self.get_name()}_integrator')
+        if self._ticker is None:
+            self._ticker = Ticker(self._tick, lambda: self._dt, f'{self.get_name()}_integrator',
+                                  self._on_tick_error, self._on_slow, SLOW_REPORT_S)
+        self._ticker.resume()
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state):
@@ -175,9 +186,21 @@ class SimNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def _stop_ticker(self):
-        ticker, self._ticker = self._ticker, None
-        if ticker is not None and not ticker.stop(JOIN_TIMEOUT_S):
+        if self._ticker is not None and not self._ticker.pause(JOIN_TIMEOUT_S):
             self.get_logger().error(f'the integration step has not returned for {JOIN_TIMEOUT_S:g} s')
+
+    def _on_tick_error(self, exc):
+        if not self.context.ok():
+            return False                            # shutting down: the loop ends
+        self.get_logger().error(f'integration tick: {bounded(exc, 300)}',
+                                throttle_duration_sec=SLOW_REPORT_S)
+        return True
+
+    def _on_slow(self, ticks_per_second, period):
+        rate = 1.0 / period
+        self.get_logger().warning(
+            f'rate {rate:g} Hz not held: {ticks_per_second:.0f} steps per second (the simulation '
+            f'runs {ticks_per_second / rate:.2g}x real time); lower the rate')
 
     # ---- simulation ------------------------------------------------------------------------
     def _reset_state(self):
@@ -268,58 +291,14 @@ class SimNode(LifecycleNode):
         self.get_logger().info(f'shutting down at simulation time t = {self.t:.3f} s' if self._model
                                is not None else 'shutting down (not configured)')
         self._stop_ticker()
+        if self._ticker is not None:
+            self._ticker.close(JOIN_TIMEOUT_S)
+        self._model_loader.shutdown(wait=True)
         self.destroy_node()
 
 
-class _Ticker:
-    """The integration loop of an active SimNode on a thread of its own: ``node._tick()`` every
-    ``node._dt`` s (read at every tick: a rate change applies from the next one). A tick that is
-    due starts at once; a late one is not made up (the next is due a period after it)."""
-
-    def __init__(self, node, name):
-        self._node, self._stop = node, threading.Event()
-        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
-        self._thread.start()
-
-    def _run(self):
-        node, start = self._node, time.monotonic()
-        due, report_at, ticks, late = start + node._dt, start + SLOW_REPORT_S, 0, 0
-        while not self._stop.wait(max(0.0, due - time.monotonic())):
-            started = time.monotonic()
-            try:
-                node._tick()
-            except Exception as exc:  # noqa: BLE001 - logged; a node shutting down ends the loop
-                if not node.context.ok():
-                    return
-                node.get_logger().error(f'integration tick: {bounded(exc, 300)}',
-                                        throttle_duration_sec=SLOW_REPORT_S)
-            ticks += 1
-            due += node._dt
-            now = time.monotonic()
-            if due < now:                   # behind: the next tick at once, never a burst
-                late, due = late + 1, now
-            if started >= report_at:
-                self._report(ticks, late, started - report_at + SLOW_REPORT_S)
-                report_at, ticks, late = started + SLOW_REPORT_S, 0, 0
-
-    def _report(self, ticks, late, span):
-        if late > ticks // 10:
-            rate = 1.0 / self._node._dt
-            self._node.get_logger().warning(
-                f'rate {rate:g} Hz not held: {ticks / span:.0f} steps per second over the last '
-                f'{span:.0f} s (the simulation runs {ticks / span / rate:.2g}x real time); '
-                'lower the rate')
-
-    def stop(self, timeout):
-        """End the loop after the tick under way; False if it did not end within ``timeout``."""
-        self._stop.set()
-        if self._thread is not threading.current_thread():
-            self._thread.join(timeout)
-        return not self._thread.is_alive()
-
-
 def main(args=None):
-    # The integration runs on the _Ticker's thread; every callback of this node (commands, reset,
+    # The integration runs on the Ticker's thread; every callback of this node (commands, reset,
     # lifecycle and parameter services) is in its default MutuallyExclusiveCallbackGroup, so one
     # runs at a time. (The executor is rclpy's MultiThreadedExecutor; with one thread it warns to
     # use a SingleThreadedExecutor, with two the group still serialises them.)
