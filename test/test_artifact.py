@@ -23,7 +23,7 @@ import yaml
 
 import pkm_dynamics
 from pkm_dynamics import ArtifactError, PkmDynamicsError, load_model
-from pkm_dynamics.artifact.format import (MODEL_FILE, PROVENANCE_FILE, artifact_dir,
+from pkm_dynamics.artifact.format import (MODEL_FILE, PROVENANCE_FILE, artifact_dir, exec_verified,
                                           manifest_sha256, read_artifact, seal)
 from pkm_dynamics.definition.load import load_definition
 
@@ -116,6 +116,22 @@ def test_loading_an_artifact_does_not_import_sympy(models, robot):
                          env=dict(os.environ))
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == f"ok {models[robot].dof}"
+
+
+def test_loading_a_model_again_compiles_its_module_once_into_a_fresh_module(models):
+    """A lifecycle node loads its model at every configure: the same verified bytes are compiled
+    once (format._CODE_CACHE; compiling 6UPS's module anew grew the node by about 50 kB per
+    configure, bench/soak.py) and executed into a fresh module each time."""
+    model = models["3RRR"]
+    definition = load_definition(model.definition.source)
+    _, first = read_artifact(model.model_path, definition)
+    _, second = read_artifact(model.model_path, definition)
+    assert first is not second
+    for name in ("leg_ik", "dynamics_terms"):
+        assert getattr(first, name) is not getattr(second, name)
+        assert getattr(first, name).__code__ is getattr(second, name).__code__
+    other = exec_verified(b"def leg_ik():\n    return 1\n", "other", model.model_path / "other.py")
+    assert other.leg_ik.__code__ is not first.leg_ik.__code__ and other.leg_ik() == 1
 
 
 # --------------------------------------------------------------------------------------- stale / damaged

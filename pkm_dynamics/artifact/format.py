@@ -228,11 +228,31 @@ def read_artifact(path, definition):
     return {**info, **read_provenance(path)}, module
 
 
-def exec_verified(source, name, filename="<generated>"):
-    """A fresh module made by compiling the given (already verified) bytes: no import system,
-    no bytecode cache read or written."""
-    try:
+# Compiled code of recently loaded modules, by the sha256 of their bytes and their file name:
+# a node configures its model anew after every lifecycle cleanup, and compiling the same 6UPS
+# module again each time grew the process by about 50 kB per configure (glibc and the Python
+# allocator keep the compiler's peak fragmented; test/ros/lifecycle_cycles.py, bench/soak.py).
+# Code objects are immutable; every load still execs them into a fresh module.
+_CODE_CACHE = {}
+CODE_CACHE_SIZE = 8
+
+
+def _compiled(source, filename):
+    key = (hashlib.sha256(source).hexdigest(), str(filename))
+    code = _CODE_CACHE.pop(key, None)
+    if code is None:
         code = compile(source, str(filename), "exec", dont_inherit=True)
+    _CODE_CACHE[key] = code                       # the most recent last
+    while len(_CODE_CACHE) > CODE_CACHE_SIZE:
+        del _CODE_CACHE[next(iter(_CODE_CACHE))]
+    return code
+
+
+def exec_verified(source, name, filename="<generated>"):
+    """A fresh module made by executing the given (already verified) bytes, compiled once per
+    content (_CODE_CACHE): no import system, no bytecode cache read or written."""
+    try:
+        code = _compiled(source, filename)
         module = types.ModuleType(name)
         module.__file__ = str(filename)
         exec(code, module.__dict__)     # noqa: S102 - bytes whose sha256 the manifest vouches for
