@@ -12,20 +12,24 @@ def _ticker(tick, period=0.01, on_error=lambda exc: True, on_slow=lambda *a: Non
 
 
 def test_a_late_tick_is_never_made_up_by_a_burst():
-    starts, period = [], 0.01
+    """After three ticks five periods long, the schedule starts again from the end of the last
+    one: tick k (k >= 4) starts no earlier than k - 4 periods after it (a catch-up would run
+    ticks 4, 5, ... back to back)."""
+    starts, ends, period = [], [], 0.01
 
     def tick():
         starts.append(time.monotonic())
         if len(starts) <= 3:
-            time.sleep(0.05)                 # five periods late, three times
+            time.sleep(0.05)
+        ends.append(time.monotonic())
     t = _ticker(tick, period)
     t.resume()
     deadline = time.monotonic() + 30
     while len(starts) < 12 and time.monotonic() < deadline:
         time.sleep(0.01)
     assert t.pause(5) and t.close(5)
-    gaps = [b - a for a, b in zip(starts[3:], starts[4:12])]
-    assert len(gaps) == 8 and min(gaps) >= 0.8 * period, gaps
+    early = [k for k in range(3, 12) if starts[k] < ends[2] + (k - 3) * period - 1e-4]
+    assert len(starts) >= 12 and not early, [starts[k] - ends[2] for k in range(3, 12)]
 
 
 def test_pause_waits_for_the_tick_under_way_and_nothing_ticks_after_it():
@@ -60,12 +64,14 @@ def test_one_thread_over_pause_and_resume_cycles_and_a_new_period_applies():
     assert [th.name for th in threading.enumerate()].count('cycled_ticker') == 1
     period[0] = 0.05
     n = len(ticks)
+    resumed = time.monotonic()
     t.resume()
     deadline = time.monotonic() + 30
     while len(ticks) < n + 3 and time.monotonic() < deadline:
         time.sleep(0.01)
     assert t.pause(5) and t.close(5)
-    assert min(b - a for a, b in zip(ticks[n:], ticks[n + 1:])) >= 0.04
+    early = [j for j in range(3) if ticks[n + j] < resumed + (j + 1) * 0.05 - 1e-4]
+    assert not early, [b - resumed for b in ticks[n:]]
     assert not any(th.name == 'cycled_ticker' for th in threading.enumerate())
 
 

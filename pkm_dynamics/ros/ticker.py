@@ -6,9 +6,9 @@ thread made anew per activation would make glibc hand its allocations to another
 (stream.StreamRunner keeps its lane threads for the same reason).
 
 Pacing: ``tick()`` every ``period()`` s (read at every tick, so a new period applies from the
-next one). A tick that is due starts at once; a late tick is never made up by a burst: the next
-one is due a period after the late one started, or at once if the late one took longer than a
-period. Every ``report_s`` s, if more than a tenth of the ticks were late,
+next one), each due a period after the one before. Ticks that fall behind are never made up by
+a burst: when a tick ends after the next one was due, the next starts at once and the schedule
+goes on from there. Every ``report_s`` s, if more than a tenth of the ticks were late,
 ``on_slow(ticks_per_second, period)`` says so.
 """
 import threading
@@ -86,7 +86,6 @@ class Ticker:
             with self._cond:
                 if self._cond.wait_for(lambda: not self._active, max(0.0, due - time.monotonic())):
                     return True
-            started = time.monotonic()
             try:
                 self._tick()
             except Exception as exc:  # noqa: BLE001 - the owner decides (on_error)
@@ -97,8 +96,7 @@ class Ticker:
             now = time.monotonic()
             if due < now:                   # behind: the next tick at once, never a burst
                 late, due = late + 1, now
-            if started >= report_at:
-                span = started - report_at + self._report_s
+            if now >= report_at:
                 if late > LATE_FRACTION * ticks:
-                    self._on_slow(ticks / span, self._period())
-                report_at, ticks, late = started + self._report_s, 0, 0
+                    self._on_slow(ticks / (now - report_at + self._report_s), self._period())
+                report_at, ticks, late = now + self._report_s, 0, 0
