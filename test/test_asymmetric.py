@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_dynamics.definition.parameters import parameter_names, parameter_values
@@ -141,9 +141,8 @@ def test_without_per_leg_keys_nothing_changes():
 def planar():
     d = load_definition(PLANAR)
     g = random_gravity(np.random.default_rng(11))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator yet)
-        model = load_model(str(PLANAR)).with_values(gravity=list(g))
+    model = load_model(str(PLANAR)).with_values(gravity=list(g))
+    assert model.backend == "c"         # these checks run on the C evaluator (test_asymmetric_c.py: = NumPy's)
     return d, model, g
 
 
@@ -243,19 +242,6 @@ def test_batches_agree_with_single_states(planar):
         assert np.allclose(batch.actuator_efforts[k], one.actuator_efforts, rtol=1e-10, atol=1e-10)
 
 
-def test_the_c_evaluator_and_code_exports_refuse_clearly(planar, tmp_path):
-    from pkm_dynamics.export import ExportError, export
-
-    d, model, _ = planar
-    assert model.backend == "python" and "asymmetric PKMs" in model.backend_reason
-    with pytest.raises(ArtifactError, match="backend='c' is not available: asymmetric PKMs"):
-        load_model(str(PLANAR), backend="c")
-    for lang in ("c", "matlab"):
-        with pytest.raises(ExportError, match=f"--lang {lang} of asymmetric PKMs") as exc:
-            export(str(PLANAR), lang, tmp_path / lang)
-        assert "\n" not in str(exc.value)
-
-
 def test_urdf_and_show_use_each_legs_chain(planar):
     from pkm_dynamics.export.urdf import urdf_text
     from pkm_dynamics.viz.show import robot_geometry
@@ -323,9 +309,8 @@ def test_spatial_hexapod_against_the_pinocchio_reference():
     d = load_definition(HEXAPOD)
     assert d.leg_structure_groups() == (0, 1, 0, 1, 0, 1)
     g = random_gravity(np.random.default_rng(13))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        model = load_model(str(HEXAPOD)).with_values(gravity=list(g))
+    model = load_model(str(HEXAPOD)).with_values(gravity=list(g))
+    assert model.backend == "c"
     values = d.values(gravity=g)
     worst = _compare(model, ReferenceModel(d, values), _states(d, values, n=8))
     perturbed = _compare(model, ReferenceModel(d, _perturbed_leg_link(values, 3, 2)), _states(d, values, n=3))
@@ -384,10 +369,11 @@ def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
 
 
 @pytest.mark.slow
-def test_report_counts_the_main_projection_and_names_the_others():
+def test_report_counts_all_three_projections():
     from pkm_dynamics.generator.report import build_report
 
     text = build_report(robots=[str(PLANAR)], forms=(2,))
     rows = [line for line in text.splitlines() if line.startswith("| ")]
-    assert rows[1].startswith("| abdellatif | DynPar 2 | ") and int(rows[1].split("|")[3]) > 0
-    assert "| constraint | DynPar 2 | — | — | not supported: " in text and "asymmetric PKMs" in text
+    for row, method in zip(rows[1:4], ("abdellatif", "constraint", "newton_euler")):
+        assert row.startswith(f"| {method} | DynPar 2 | ") and int(row.split("|")[3]) > 0, row
+    assert "not supported" not in text

@@ -19,10 +19,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pkm_dynamics.core.errors import DefinitionError, SingularityError, StateError
+from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, SingularityError, StateError
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.definition.reader import load_text
 from pkm_dynamics.loading import load_model
+from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 from pkm_reference.pinocchio_reference import AXES, ReferenceModel
 from pkm_reference.states import random_state
 
@@ -202,6 +203,18 @@ def test_api_argument_errors(planar):
             model.inverse_dynamics(*s, **kwargs)
 
 
+def test_forward_kinematics_is_refused_in_one_line(planar):
+    """More actuator positions than DOF over-determine the pose: the FK refuses the robot (no
+    LinAlgError from a determinant of the tall J)."""
+    model = planar[0]
+    q = np.zeros(model.n_actuators)
+    for call in (lambda: model.forward_kinematics(q),
+                 lambda: model.platform_motion(q, q, q),
+                 lambda: platform_trajectory(model, q[None], q[None], q[None])):
+        with pytest.raises(ForwardKinematicsError, match="actuation redundancy .4 actuators for 3 DOF"):
+            call()
+
+
 def test_forward_dynamics_inverts_redundant_efforts(planar):
     """τ_s = J_s^qaᵀ τ_a is unique: forward dynamics of the (preloaded) efforts gives back ṡ'."""
     model = planar[0]
@@ -309,17 +322,11 @@ def test_sweep_reports_every_actuator(planar):
         assert res.loc[k, "max_condition"] == pytest.approx(kappa, rel=1e-8)
 
 
-def test_exports_refuse_or_support_redundancy(planar, tmp_path):
-    """The C and MATLAB exports refuse a redundant robot with a one-line reason; the URDF names
-    every actuator."""
-    from pkm_dynamics.export import export
-    from pkm_dynamics.export.errors import ExportError
+def test_urdf_names_every_actuator():
+    """The URDF names every actuator (the C and MATLAB exports of redundant robots:
+    test_export_c_redundant.py, test_export_matlab.py)."""
     from pkm_dynamics.export.urdf import joint_names
 
-    for lang in ("c", "matlab"):
-        with pytest.raises(ExportError, match=r"actuation redundancy \(4 actuators for 3 DOF\) is not supported") as e:
-            export(str(PLANAR), lang, tmp_path / lang)
-        assert "\n" not in str(e.value)
     spatial = load_definition(SPATIAL)
     assert joint_names(spatial)[6][1:3] == ["leg7_tilt", "leg7_stroke"]
 
