@@ -14,10 +14,9 @@ The runtime imports neither SymPy nor rclpy; SymPy is needed only to generate a 
 # are in .ros_ws/install: extend_path joins every `pkm_dynamics` folder on sys.path.
 __path__ = __import__("pkgutil").extend_path(__path__, __name__)
 
-from pkm_dynamics.core.version import __version__  # noqa: E402,F401
-
 from pkm_dynamics.core.errors import (ArtifactError, DefinitionError, IKError, OutsideLimitsError,  # noqa: E402
                                       PkmDynamicsError, SingularityError, StateError)
+from pkm_dynamics.core.version import __version__  # noqa: E402,F401
 
 
 def __getattr__(name):

@@ -14,8 +14,8 @@ Stage: artifact-stage numerics. It evaluates generated functions (ik.py's Newton
 ``leg_ik``, trajectory.py's random states) and never imports the runtime Model or SymPy.
 """
 
-import math
 from fractions import Fraction
+import math
 
 import numpy as np
 
@@ -23,7 +23,7 @@ from pkm_dynamics.core.errors import ArtifactError, PkmDynamicsError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
-from pkm_dynamics.kinematics.ik import LegSolver, leg_ik_function
+from pkm_dynamics.kinematics.ik import leg_ik_function, LegSolver
 from pkm_dynamics.kinematics.trajectory import random_states
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank

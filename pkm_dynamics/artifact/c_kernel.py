@@ -40,8 +40,8 @@ after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_
 NLEGS*NT*NT), which therefore contain no leg inverse of their own.
 """
 
-import re
 from importlib import resources
+import re
 
 from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
 from pkm_dynamics.definition.parameters import leg_function_suffix, leg_offset
@@ -196,7 +196,7 @@ FRAME_KERNEL = pasted_text("pkm_frame.c")
 
 # around the kernel in a model of full-frame legs, whose coupling-point entry points it does not call
 _UNUSED_ON = ('#if defined(__GNUC__)\n#pragma GCC diagnostic push\n#pragma GCC diagnostic ignored "-Wunused-function"\n'
-              '#endif\n')
+              "#endif\n")
 _UNUSED_OFF = "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
 
 

@@ -22,12 +22,12 @@ import ctypes
 import hashlib
 import json
 import os
+from pathlib import Path
 import re
 import stat
 import types
-from pathlib import Path
 
-from pkm_dynamics.core.errors import MAX_MESSAGE, ArtifactError, one_line
+from pkm_dynamics.core.errors import ArtifactError, MAX_MESSAGE, one_line
 from pkm_dynamics.definition.parameters import body_names, link_suffixes, parameter_names
 
 MODULE_FILE = "model_functions.py"

@@ -20,12 +20,12 @@ deterministic (the same arguments give the same bytes: fixed key order, shortest
 floats) and atomic (a temporary file in the same folder renamed over the target).
 """
 
+from dataclasses import dataclass, field
 import hashlib
 import math
 import numbers
 import os
 import re
-from dataclasses import dataclass, field
 from types import MappingProxyType
 
 from pkm_dynamics.artifact.format import regressor_names

@@ -5,9 +5,9 @@ crash (no summary, a torn last record) is readable up to its last complete chunk
 ``allow_truncated=True``; otherwise a missing footer is an error.
 """
 
-import os
 from collections import defaultdict, deque
 from dataclasses import dataclass, field
+import os
 
 import numpy as np
 import yaml
@@ -76,8 +76,8 @@ def read_bag(path, allow_truncated=False, topics=None):
     ``allow_truncated``) raises :class:`BagError` with one readable line."""
     require("mcap_ros2.decoder")
     from mcap.exceptions import EndOfFile   # mcap: optional (MCAP logs)
-    from mcap.stream_reader import CRCValidationError   # mcap: optional (MCAP logs)
     from mcap.records import Channel, Footer, Header, Message, Metadata, Schema   # mcap: optional (MCAP logs)
+    from mcap.stream_reader import CRCValidationError   # mcap: optional (MCAP logs)
     from mcap.stream_reader import StreamReader   # mcap: optional (MCAP logs)
     from mcap_ros2.decoder import DecoderFactory   # mcap-ros2-support: optional (MCAP logs)
 

@@ -10,9 +10,9 @@ is ~0, e.g. a planar robot at rest, whose efforts are then rounding noise). The 
 when max rel ≤ tol.
 """
 
-import re
 from dataclasses import dataclass
 from dataclasses import replace
+import re
 
 import numpy as np
 

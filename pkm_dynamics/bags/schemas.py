@@ -15,12 +15,12 @@ type descriptions that rosidl installs next to the ``.msg`` files; without one (
 not built) the hash is computed from the definition text with ``rosbags``.
 """
 
+from functools import lru_cache
 import json
 import os
+from pathlib import Path
 import re
 import sys
-from functools import lru_cache
-from pathlib import Path
 
 from pkm_dynamics.bags.errors import BagError
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from pkm_dynamics.artifact.format import read_manifest, read_provenance
 from pkm_dynamics.core.checks import dependent_torsion
-from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, excerpt, one_line
+from pkm_dynamics.core.errors import excerpt, MAX_MESSAGE, one_line, PkmDynamicsError
 from pkm_dynamics.core.frozen import thaw
 from pkm_dynamics.core.rotations import euler_to_matrix, matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition, resolve_robot

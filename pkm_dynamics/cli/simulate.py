@@ -7,17 +7,17 @@ controller applied, with the simulated actuator positions and velocities), and
 ``/sim/platform/state`` (the simulated platform state). Stamps are EPOCH_NS + t (never wall time).
 """
 
+from dataclasses import replace
 import os
 import shlex
 import time
-from dataclasses import replace
 
 import numpy as np
 
 from pkm_dynamics.artifact.values_file import read_values_file
 from pkm_dynamics.bags.errors import BagError
 from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, OUTPUT_QOS, state_dicts)
-from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
+from pkm_dynamics.bags.reader import efforts, input_states, read_bag, STATE_TOPIC, STATE_TYPE
 from pkm_dynamics.bags.writer import BagWriter, encode
 from pkm_dynamics.cli.main import error_line
 from pkm_dynamics.core.version import __version__

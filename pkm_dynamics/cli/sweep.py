@@ -26,10 +26,10 @@ import json
 import logging
 import math
 import os
+from pathlib import Path
 import socket
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 

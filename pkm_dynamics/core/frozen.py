@@ -6,8 +6,8 @@ way down; :func:`thaw` gives plain dicts and lists back (for json.dumps, which t
 proxies).
 """
 
-import types
 from collections.abc import Mapping
+import types
 
 import numpy as np
 

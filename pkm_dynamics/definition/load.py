@@ -2,8 +2,8 @@
 :class:`~pkm_dynamics.definition.robot.RobotDefinition` (every problem in one DefinitionError)."""
 
 import os
-import re
 from pathlib import Path
+import re
 
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.definition.reader import load_file, load_text, read_definition

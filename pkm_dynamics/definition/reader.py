@@ -24,7 +24,7 @@ from pkm_dynamics.core.checks import actuation_problem, dependent_torsion
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.rotations import EULER_CONVENTIONS
 from pkm_dynamics.definition import expressions
-from pkm_dynamics.definition.robot import (DOF_SETS, FRICTION_KINDS, MDH_KEYS, RATE_LIMIT_KEYS, Body, Joint, Leg,
+from pkm_dynamics.definition.robot import (Body, DOF_SETS, FRICTION_KINDS, Joint, Leg, MDH_KEYS, RATE_LIMIT_KEYS,
                                            RobotDefinition)
 
 MAX_DEFINITION_BYTES = 1_000_000   # refused before parsing (file or text)

@@ -5,11 +5,11 @@ key path (``legs[2].base.euler[2]: unknown name at column 1 ...``) and raises on
 Expressions go through :mod:`pkm_dynamics.definition.expressions` only (never ``eval``/``sympify``).
 """
 
+from dataclasses import dataclass, field
 import hashlib
 import json
 import math
 import struct
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -33,7 +33,7 @@ FRICTION_KINDS = ("coulomb", "viscous", "offset")
 
 @dataclass(frozen=True)
 class Joint:
-    type: str                  # 'R' or 'P'
+    type: str                  # 'R' or 'P', the definition's key  # noqa: A003 (a field: shadows nothing)
     mdh: dict                  # key -> Expr for gamma, b, alpha, d, theta, r
     limits: tuple = None       # optional (lo, hi) Expr of the joint variable q_j (rad for R, m for P): a value
     effort_limit: expressions.Expr = None     # optional bound of |effort| (N for P, N*m for R): a value

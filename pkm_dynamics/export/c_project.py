@@ -11,15 +11,14 @@ generates the robot-specific pieces.
 Everything is deterministic (same definition and values -> same bytes).
 """
 
-import textwrap
 from pathlib import Path
+import textwrap
 
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
-from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
-                                                parameter_values)
+from pkm_dynamics.definition.parameters import (body_names, BODY_PARAMS, BODY_PARAMS_1, leg_names, parameter_values)
 from pkm_dynamics.definition.robot import MDH_KEYS
 from pkm_dynamics.export import c_legs, c_redundant
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c

@@ -85,7 +85,7 @@ _API_MARK = "/* ---- workspace ---- */"
 # the kernel's square evaluate, renamed by c_kernel.kernel_text, is not called (nor warned about)
 _SQUARE_EVALUATE = ("#define pkm_core_evaluate pkm_core_evaluate_square\n", "#undef pkm_core_evaluate\n")
 _UNUSED_ON = ('#if defined(__GNUC__)\n#pragma GCC diagnostic push\n#pragma GCC diagnostic ignored "-Wunused-function"\n'
-              '#endif\n')
+              "#endif\n")
 _UNUSED_OFF = "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
 
 

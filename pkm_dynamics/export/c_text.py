@@ -7,8 +7,8 @@ README. In them ``pkm_X`` / ``PKM_X`` stand for ``pkm_<name>`` / ``PKM_<NAME>``,
 of a piece (a description, generated code) is never scanned for markers itself.
 """
 
-import re
 from importlib import resources
+import re
 
 
 def prefix(definition):

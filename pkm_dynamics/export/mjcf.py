@@ -40,12 +40,12 @@ are held by this stabilisation, not exactly.
 """
 
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
+import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from pkm_dynamics.core.checks import TWIST_AXES, dependent_torsion
+from pkm_dynamics.core.checks import dependent_torsion, TWIST_AXES
 from pkm_dynamics.core.errors import DefinitionError
 from pkm_dynamics.core.optional import require
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix

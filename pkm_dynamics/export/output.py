@@ -10,8 +10,8 @@ empty ``--out`` is refused: it would mean the current folder.
 """
 
 import os
-import stat
 from pathlib import PurePosixPath
+import stat
 
 from pkm_dynamics.core.errors import excerpt
 from pkm_dynamics.export.errors import ExportError

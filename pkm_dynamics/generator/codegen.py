@@ -98,7 +98,7 @@ def lower(block, outputs):
     # pulling common factors out of sums (m·a − m·g -> m·(a − g)) is cheap on staged expressions
     exprs = [sp.factor_terms(e) for _, e in block.assignments] + [sp.factor_terms(sp.sympify(o)) for o in outputs]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), order="none")
-    defs = {s: e for s, e in replacements}
+    defs = dict(replacements)
     n_assign = len(block.assignments)
     defs.update({s: e for (s, _), e in zip(block.assignments, reduced[:n_assign])})
     outs = [sp.sympify(o) for o in reduced[n_assign:]]

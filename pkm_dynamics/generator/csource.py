@@ -9,8 +9,8 @@ portable form; this library is an accelerator, built with the system C compiler 
 
 # EVALUATOR_VERSION: layout of pkm_evaluate's arguments (G, out, info) and status codes; native.py checks it
 from pkm_dynamics.artifact import c_kernel
-from pkm_dynamics.artifact.compiler import (C_FILE, COMPILE_FLAGS, EVALUATOR_VERSION, SO_FILE,  # noqa: F401
-                                            compile_library, find_compiler)
+from pkm_dynamics.artifact.compiler import (C_FILE, COMPILE_FLAGS, compile_library, EVALUATOR_VERSION,  # noqa: F401
+                                            find_compiler, SO_FILE)
 
 
 def c_module(definition, functions):

@@ -16,20 +16,19 @@ import fcntl
 import hashlib
 import json
 import os
+from pathlib import Path
 import secrets
 import shutil
 import time
-from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from pkm_dynamics.artifact.base_parameters import (GeneratedFunctions, describe_groupings, generic_gravity,
-                                                   grouping_texts, independent_columns, regrouping,
-                                                   sample_count, symbolic_groupings)
-from pkm_dynamics.artifact.format import (ARTIFACT_FORMAT, MODEL_FILE, MODULE_FILE,
-                                          PROVENANCE_FILE, ArtifactError, actuation_fields, artifact_dir,
-                                          exec_verified, geometry_sha256, manifest_text,
+from pkm_dynamics.artifact.base_parameters import (describe_groupings, GeneratedFunctions, generic_gravity,
+                                                   grouping_texts, independent_columns, regrouping, sample_count,
+                                                   symbolic_groupings)
+from pkm_dynamics.artifact.format import (actuation_fields, artifact_dir, ARTIFACT_FORMAT, ArtifactError, exec_verified,
+                                          geometry_sha256, manifest_text, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE,
                                           read_manifest, read_verified, regressor_names, seal)
 from pkm_dynamics.core.checks import dependent_torsion, modelled_axes
 from pkm_dynamics.core.errors import PkmDynamicsError

@@ -21,4 +21,4 @@ def dynpar1_body_substitution(two, one):
     m, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz = one
     exprs = [m, m * cx, m * cy, m * cz, ixx + m * (cy * cy + cz * cz), iyy + m * (cx * cx + cz * cz),
              izz + m * (cx * cx + cy * cy), ixy - m * cx * cy, ixz - m * cx * cz, iyz - m * cy * cz]
-    return {s: e for s, e in zip(two[1:], exprs[1:])}
+    return dict(zip(two[1:], exprs[1:]))

@@ -23,7 +23,7 @@ from scipy.optimize import minimize
 from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.identification import regression as reg
-from pkm_dynamics.kinematics.trajectory import _rotation_motion, _quaternions
+from pkm_dynamics.kinematics.trajectory import _quaternions, _rotation_motion
 
 INFEASIBLE = 1e12          # cost of a trajectory the model refuses or that comes too near a singularity
 

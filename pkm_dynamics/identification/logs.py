@@ -8,14 +8,14 @@ holds NaN, or belongs to another robot (the ``pkm_dynamics`` record names anothe
 structure, or the joint names are not this robot's actuators).
 """
 
-import os
 from dataclasses import dataclass
+import os
 
 import numpy as np
 
+from pkm_dynamics.bags.make import OUTPUT_QOS
 from pkm_dynamics.bags.reader import JOINT_STATE_TYPE, pair_by_stamp, read_bag
 from pkm_dynamics.bags.writer import BagWriter, encode
-from pkm_dynamics.bags.make import OUTPUT_QOS
 from pkm_dynamics.core.errors import excerpt
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.identification.regression import IdentificationError

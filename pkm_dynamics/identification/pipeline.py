@@ -14,7 +14,7 @@ from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.identification import regression as reg
 from pkm_dynamics.identification.consistent import consistent_solution
 from pkm_dynamics.identification.logs import POSITION_TOPIC, read_actuator_log
-from pkm_dynamics.identification.signals import (HELD_EFFORT_DELAY, decimation, default_cutoff, filtered_motion,
+from pkm_dynamics.identification.signals import (decimation, default_cutoff, filtered_motion, HELD_EFFORT_DELAY,
                                                  sample_rate, trimmed)
 from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 

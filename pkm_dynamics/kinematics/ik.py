@@ -33,8 +33,8 @@ from pkm_dynamics.core.checks import condition_1norm
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError
 from pkm_dynamics.definition.parameters import leg_function_suffix, leg_offset
 from pkm_dynamics.kinematics.chain import chain_frames
-from pkm_dynamics.kinematics.leg_ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE,  # noqa: F401
-                                            newton, solve_small)
+from pkm_dynamics.kinematics.leg_ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, newton,  # noqa: F401
+                                            PLANE_TOLERANCE, solve_small)
 
 
 def det_small(b):

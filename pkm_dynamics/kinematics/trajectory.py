@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkm_dynamics.core.checks import TWIST_AXES, dependent_torsion, free_masks
+from pkm_dynamics.core.checks import dependent_torsion, free_masks, TWIST_AXES
 from pkm_dynamics.core.rotations import (axis_rotation, euler_to_matrix, matrix_to_quaternion,
                                          quaternion_to_matrix)
 from pkm_dynamics.kinematics.tool_axis import tool_axis_inputs

@@ -6,7 +6,7 @@ import struct
 
 from pkm_dynamics.core import checks
 from pkm_dynamics.core.checks import QUATERNION_TOLERANCE  # noqa: F401  (the rule: core.checks)
-from pkm_dynamics.core.errors import MAX_MESSAGE, PkmDynamicsError, one_line
+from pkm_dynamics.core.errors import MAX_MESSAGE, one_line, PkmDynamicsError
 from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.stats import REASONS  # noqa: F401  (re-exported for callers that classify errors)
 

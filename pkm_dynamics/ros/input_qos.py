@@ -5,7 +5,7 @@ every message: stream.py), so this check replaces rclpy's incompatible-QoS and i
 events there: every publisher on an input that the subscription cannot hear, an incompatible
 offered QoS (``rclpy.qos.qos_check_compatible``, counted in ``incompatible_qos``) or another
 message type, is logged once while it exists."""
-from rclpy.qos import QoSCompatibility, qos_check_compatible
+from rclpy.qos import qos_check_compatible, QoSCompatibility
 
 from pkm_dynamics.ros.convert import bounded
 

@@ -12,4 +12,4 @@ install and the interfaces live in a colcon install (the dev venv's ``.ros_ws``)
 from pkm_dynamics.msg import PlatformState  # noqa: F401
 from pkm_dynamics.srv import EvaluateInverseDynamics, RegenerateModel  # noqa: F401
 
-INTERFACE_PACKAGE = "pkm_dynamics"
+INTERFACE_PACKAGE = 'pkm_dynamics'

@@ -2,8 +2,8 @@
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from pkm_dynamics.core.checks import TWIST_AXES
-from pkm_dynamics.ros.convert import (STATUS_OF_REASON, bounded, classify, f64, fill_wrench, flat_state,
-                                      leg_joint_names)
+from pkm_dynamics.ros.convert import (bounded, classify, f64, fill_wrench, flat_state, leg_joint_names,
+                                      STATUS_OF_REASON)
 from pkm_dynamics.ros.interfaces import EvaluateInverseDynamics, PlatformState
 
 

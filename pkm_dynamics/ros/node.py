@@ -15,8 +15,8 @@ triple), outputs and coupling (what a sample publishes), recording, regen, realt
 watchdog, diagnostics. The lifecycle state is rclpy's; a transition requested in the wrong state
 is refused, never fatal (lifecycle_guard).
 """
-import threading
 from concurrent.futures import ThreadPoolExecutor
+import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, PoseStamped, TwistStamped
@@ -31,8 +31,7 @@ from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.ros.convert import bounded, classify, flat_state, platform_state_from_cdr, stamp_ns
 from pkm_dynamics.ros.diagnostics import NodeDiagnostics
 from pkm_dynamics.ros.input_qos import InputQosCheck
-from pkm_dynamics.ros.interfaces import (INTERFACE_PACKAGE, EvaluateInverseDynamics, PlatformState,
-                                         RegenerateModel)
+from pkm_dynamics.ros.interfaces import (EvaluateInverseDynamics, INTERFACE_PACKAGE, PlatformState, RegenerateModel)
 from pkm_dynamics.ros.lifecycle_guard import guard_change_state, lifecycle_state
 from pkm_dynamics.ros.messages import evaluate_response
 from pkm_dynamics.ros.node_parameters import declare_parameters
@@ -42,8 +41,8 @@ from pkm_dynamics.ros.qos import INPUT_QOS, OUTPUT_QOS, RELIABLE_INPUT_QOS
 from pkm_dynamics.ros.realtime import RealtimeKnobs
 from pkm_dynamics.ros.regen import Regenerator, RegenError
 from pkm_dynamics.ros.stats import Stats, Throttle
-from pkm_dynamics.ros.stream import StreamRunner, run_node_process
-from pkm_dynamics.ros.stream_core import InverseDynamicsStream, Rejected, check_joint_names
+from pkm_dynamics.ros.stream import run_node_process, StreamRunner
+from pkm_dynamics.ros.stream_core import check_joint_names, InverseDynamicsStream, Rejected
 from pkm_dynamics.ros.trajectory import trajectory_efforts
 from pkm_dynamics.ros.watchdog import StreamWatchdog
 

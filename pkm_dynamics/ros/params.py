@@ -6,10 +6,10 @@ the node uses it in its on-set-parameters callback so that a bad value is refuse
 description, check, read_only (refused at run time), range (lo, hi) for the descriptor, and the
 type name for defaults that cannot carry one ('string_array').
 """
-import math
-import re
 from collections import namedtuple
+import math
 from pathlib import Path
+import re
 
 from pkm_dynamics.definition.load import robots_dirs
 
@@ -212,7 +212,7 @@ PARAMETERS = {
                             _payload_inertia, False),
     'values_file': Spec('', 'values file (pkm_dynamics.values/1, e.g. from pkm-dynamics identify) '
                         'whose dynamics parameters and friction the model uses ("" = the '
-                        'definition\'s); settable at run time: applies between two samples, a bad '
+                        "definition's); settable at run time: applies between two samples, a bad "
                         'file is refused with the reason and the old values stay', _values_file,
                         False),
     'record_path': Spec('', 'if set, record the node inputs and outputs to this new MCAP file '
@@ -220,7 +220,7 @@ PARAMETERS = {
     'allow_regeneration': Spec(False, 'serve ~/regenerate_model (off by default)',
                                _bool('allow_regeneration'), True),
     'definition_dirs': Spec(_package_robot_dirs(), 'folders ~/regenerate_model may read definitions '
-                            'from (default: the package\'s config/robots)',
+                            "from (default: the package's config/robots)",
                             _definition_dirs, True),
     'realtime_priority': Spec(0, 'SCHED_FIFO priority (1-99) of the stream threads; 0 = normal '
                               'scheduling (needs CAP_SYS_NICE or an rtprio limit, else a warning)',

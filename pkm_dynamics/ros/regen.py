@@ -9,6 +9,7 @@ error message quotes file contents (library messages are bounded, here they are 
 import hashlib
 import json
 import os
+from pathlib import Path
 import resource
 import shutil
 import signal
@@ -17,13 +18,12 @@ import sys
 import tempfile
 import threading
 import time
-from pathlib import Path
 
+import pkm_dynamics
 from pkm_dynamics import DefinitionError, load_model
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.definition.load import load_definition, load_definition_text, resolve_robot
 from pkm_dynamics.ros.convert import bounded
-import pkm_dynamics
 
 MAX_DEFINITION_BYTES = 1 << 20
 GENERATION_TIMEOUT = 300.0

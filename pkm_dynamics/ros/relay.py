@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 
 from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.qos import OUTPUT_QOS, RELIABLE_INPUT_QOS
-from pkm_dynamics.ros.stream import StreamRunner, spin_until_stopped
+from pkm_dynamics.ros.stream import spin_until_stopped, StreamRunner
 
 
 class RelayNode(Node):

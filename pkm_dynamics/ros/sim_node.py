@@ -33,9 +33,9 @@ activate starts integrating, deactivate pauses, cleanup forgets the model; ``aut
   solution; a prismatic leg without ``limits`` has no stroke bound of its own) (error logged once,
   with the reason); ``~/reset`` (std_srvs/Trigger) puts the platform back at home at rest.
 """
+from concurrent.futures import ThreadPoolExecutor
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -52,10 +52,10 @@ from pkm_dynamics.ros.descriptors import declare_parameters
 from pkm_dynamics.ros.interfaces import PlatformState
 from pkm_dynamics.ros.lifecycle_guard import guard_change_state
 from pkm_dynamics.ros.messages import platform_state_msg
-from pkm_dynamics.ros.params import Spec, _base_frame, _bool, _model_dir, _ranged, _robot
+from pkm_dynamics.ros.params import _base_frame, _bool, _model_dir, _ranged, _robot, Spec
 from pkm_dynamics.ros.stream import run_node_process
 from pkm_dynamics.ros.ticker import Ticker
-from pkm_dynamics.runtime.simulate import Integrator, check_workspace, workspace_radius
+from pkm_dynamics.runtime.simulate import check_workspace, Integrator, workspace_radius
 
 RATE_RANGE = (1.0, 1.0e5)                 # Hz
 SLOW_REPORT_S = 10.0                      # s between two warnings that the rate is not held

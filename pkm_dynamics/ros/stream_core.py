@@ -16,15 +16,15 @@ renews both when the Model changes; every other caller (the evaluate service, tr
 threads. The stream itself is served by up to two threads (platform/state and the triple): one
 lock serialises their use of the stream Data.
 """
+from collections import namedtuple
 import threading
 import time
-from collections import namedtuple
 
 import numpy as np
 
 from pkm_dynamics.artifact.values_file import read_values_file
 from pkm_dynamics.core.errors import ValuesFileError
-from pkm_dynamics.ros.convert import SampleError, all_finite, classify, finite_lists, state_vectors_of
+from pkm_dynamics.ros.convert import all_finite, classify, finite_lists, SampleError, state_vectors_of
 from pkm_dynamics.ros.matcher import StampMatcher
 from pkm_dynamics.ros.stats import Stats
 from pkm_dynamics.runtime.inverse_dynamics import actuation_override

@@ -2,7 +2,7 @@
 the actuators, one batch call of the library (no dynamics here)."""
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from pkm_dynamics.ros.convert import SampleError, all_finite, state_vectors
+from pkm_dynamics.ros.convert import all_finite, SampleError, state_vectors
 
 
 class _PoseView:

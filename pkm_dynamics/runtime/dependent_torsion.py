@@ -13,14 +13,14 @@ the generated code on the closed state and reduces it to the five free quasi-vel
 μ_v the dependent angular acceleration at zero free acceleration.
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
-from pkm_dynamics.kinematics.tool_axis import DependentRates, close_loop, torsion_start
+from pkm_dynamics.kinematics.tool_axis import close_loop, DependentRates, torsion_start
 from pkm_dynamics.runtime import native
 
 EXTRA_OUTPUTS = (("torsion", 1), ("orientation", 4), ("angular_velocity", 3), ("angular_acceleration", 3),

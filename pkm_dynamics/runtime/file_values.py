@@ -14,7 +14,7 @@ constants or links would change the geometry or the bodies the file was identifi
 import os
 
 from pkm_dynamics.artifact.base_parameters import base_parameter_values
-from pkm_dynamics.artifact.values_file import ValuesFile, read_values_file
+from pkm_dynamics.artifact.values_file import read_values_file, ValuesFile
 from pkm_dynamics.core.errors import ValuesFileError
 from pkm_dynamics.definition.parameters import parameter_values
 

@@ -20,8 +20,8 @@ the parallel singularities det J_s^qa = 0. The mode is the one of the definition
 solution whose det J_s^qa has the other sign than at home is refused, never returned.
 """
 
-import weakref
 from dataclasses import dataclass
+import weakref
 
 import numpy as np
 

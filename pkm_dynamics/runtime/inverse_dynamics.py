@@ -23,19 +23,19 @@ Jacobian, the assembly mode), τ_s and J_s^qa from the generated code, τ_a with
 joint limits, finiteness of every output.
 """
 
-import math
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from pkm_dynamics.core.checks import DOF_TOLERANCE, condition_1norm, first_non_finite
+from pkm_dynamics.core.checks import condition_1norm, DOF_TOLERANCE, first_non_finite
 from pkm_dynamics.core.errors import SingularityError, StateError
 from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime import native
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.friction import add_friction
-from pkm_dynamics.runtime.state import (INPUT_NAMES, WIDTHS, array, batch_arrays, brief, check_dof, input_ndim,
-                                        rotation_rows, rotations, state_floats)
+from pkm_dynamics.runtime.state import (array, batch_arrays, brief, check_dof, INPUT_NAMES, input_ndim, rotation_rows,
+                                        rotations, state_floats, WIDTHS)
 
 BATCH_SHAPES = "inputs must all be single states ((3,), (4,)) or all batches of the same length N"
 

@@ -42,16 +42,16 @@ import numpy as np
 
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.artifact.base_parameters import base_parameter_values
-from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, dependent_torsion, free_axes
+from pkm_dynamics.core.checks import dependent_torsion, DOF_TOLERANCE, free_axes, QUATERNION_TOLERANCE
 from pkm_dynamics.core.errors import ArtifactError, DefinitionError, PkmDynamicsError, StateError
 from pkm_dynamics.core.frozen import freeze, read_only, thaw
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.parameters import (combine_payload, leg_offset, parameter_values,
                                                 parameter_vector)
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
+from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, leg_ik_function, LegSolver, MAX_ITERATIONS, MAX_STEP,
+                                        PLANE_TOLERANCE)
 from pkm_dynamics.kinematics.tool_axis import close_loop
-from pkm_dynamics.kinematics.ik import (IK_TOLERANCE, MAX_ITERATIONS, MAX_STEP, PLANE_TOLERANCE, LegSolver,
-                                        leg_ik_function)
 from pkm_dynamics.runtime import dynamics_terms as terms
 from pkm_dynamics.runtime import file_values, forward, native
 from pkm_dynamics.runtime import forward_kinematics as fk
@@ -406,10 +406,10 @@ def frozen_values(values):
                                          inertia=read_only(np.asarray(b.inertia, float))) for b in links)
 
     bodies = frozen_bodies(values.links)
-    own = [{k: v for k, v in (("chain", None if leg.chain is None else freeze(leg.chain)),
-                              ("links", None if leg.links is None else frozen_bodies(leg.links)),
-                              ("limits", None if leg.limits is None else freeze(leg.limits)),
-                              ("rate_limits", None if leg.rate_limits is None else freeze(leg.rate_limits)))}
+    own = [{"chain": None if leg.chain is None else freeze(leg.chain),
+            "links": None if leg.links is None else frozen_bodies(leg.links),
+            "limits": None if leg.limits is None else freeze(leg.limits),
+            "rate_limits": None if leg.rate_limits is None else freeze(leg.rate_limits)}
            for leg in values.legs]       # a leg's own chain and links (asymmetric PKMs)
     legs = tuple(dataclasses.replace(leg, **own[i], **{f: read_only(np.asarray(getattr(leg, f), float))
                                                        for f in ("base_position", "base_rotation", "coupling",

@@ -16,16 +16,16 @@ library that does not match its own checksum is refused (edited or damaged), nev
 import ctypes
 import hashlib
 import math
+from pathlib import Path
 import shutil
 import struct
 import tempfile
 import threading
-from pathlib import Path
 
 import numpy as np
 
 from pkm_dynamics.artifact.c_kernel import geometry_size
-from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
+from pkm_dynamics.artifact.compiler import C_FILE, compile_library, EVALUATOR_VERSION, find_compiler
 from pkm_dynamics.artifact.format import load_verified_library
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
 

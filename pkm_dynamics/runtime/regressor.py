@@ -15,7 +15,7 @@ from pkm_dynamics.definition.parameters import parameter_values
 from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime.data import default_data
 from pkm_dynamics.runtime.dynamics_terms import call_generated, solve_legs
-from pkm_dynamics.runtime.state import INPUT_NAMES, WIDTHS, check_dof, floats, rotation_rows, rotations
+from pkm_dynamics.runtime.state import check_dof, floats, INPUT_NAMES, rotation_rows, rotations, WIDTHS
 
 
 def regressor(model, position, quaternion_xyzw, linear_velocity=(0, 0, 0), angular_velocity=(0, 0, 0),

@@ -22,10 +22,10 @@ Built-in controllers: :func:`feedforward`, :func:`pd` (actuator space, with or w
 feedforward), :func:`computed_torque` (task space).
 """
 
+from dataclasses import dataclass
 import math
 import sys
 import types
-from dataclasses import dataclass
 
 import numpy as np
 

@@ -35,9 +35,9 @@ travels as its verified bytes (:class:`ModelPackage`) and every worker checks th
 values hashes of the model it loads before evaluating.
 """
 
+from dataclasses import dataclass
 import math
 import re
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np

@@ -6,15 +6,15 @@ point of a sweep, :func:`evaluate_designs`."""
 
 import ctypes
 import dataclasses
+from dataclasses import dataclass
 import functools
 import hashlib
 import math
 import os
+from pathlib import Path
 import platform
 import shutil
 import tempfile
-from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -23,10 +23,10 @@ from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.kinematics.trajectory import Trajectory
 from pkm_dynamics.loading import load_model
 from pkm_dynamics.sweep.designs import (  # noqa: F401 (re-exported)
-    CLUSTER_CHUNK_SIZE, Column, DEFAULT_CHUNK_SIZE, INERTIA_KEYS, PathResults, REASON_CHARS, STANDARD_METRICS,
-    SweepError, _reason, design_model, design_table, energy, evaluate_chunk, evaluate_design, max_condition,
-    max_position, metric_columns, metric_table, metric_values, min_position, parse_column, path_results,
-    peak_effort, peak_velocity, per_actuator, prepared_states, rms_effort)
+    _reason, CLUSTER_CHUNK_SIZE, Column, DEFAULT_CHUNK_SIZE, design_model, design_table, energy, evaluate_chunk,
+    evaluate_design, INERTIA_KEYS, max_condition, max_position, metric_columns, metric_table, metric_values,
+    min_position, parse_column, path_results, PathResults, peak_effort, peak_velocity, per_actuator, prepared_states,
+    REASON_CHARS, rms_effort, STANDARD_METRICS, SweepError)
 
 
 @dataclass(frozen=True)

@@ -28,9 +28,9 @@ cross-checks and the comparison columns of the operation-count report.
 
 import importlib.util
 import math
+from pathlib import Path
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -38,7 +38,7 @@ import sympy as sp
 from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
 from pkm_dynamics.core.errors import ArtifactError
-from pkm_dynamics.core.rotations import EULER_CONVENTIONS, axis_rotation, quaternion_to_matrix
+from pkm_dynamics.core.rotations import axis_rotation, EULER_CONVENTIONS, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_link_suffixes, leg_names, own_leg_names,
                                                 parameter_names, parameter_values, parameter_vector)
 from pkm_dynamics.generator.codegen import count_operations, emit_function
