@@ -7,6 +7,11 @@ ctest itself has no wheel here). This test reads those calls from CMakeLists.txt
 same command lines, so it checks what ctest checks: the same paths, config file and ignore list,
 in the same order (ament_pep257's ``--add-ignore`` takes every word after it, so the paths must
 come first, as in the CMake call).
+
+A Jazzy install of ament_flake8 also installs the flake8 plugins its package.xml depends on
+(ament_lint, branch jazzy: ament_flake8/package.xml), and ament_flake8 runs every plugin flake8
+finds, so without them here the flake8 run would pass code a Jazzy ``colcon test`` fails: the
+plugins must be loaded before that run counts.
 """
 
 import os
@@ -15,6 +20,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+from configparser import ConfigParser
 from pathlib import Path
 
 import pytest
@@ -56,8 +62,55 @@ def ctest_command(function, xunit_file):
     return cmd + rest
 
 
+# the exec_depend python3-flake8-* of ament_flake8/package.xml (jazzy), by flake8 --version's names
+# (blind-except, class-newline and deprecated are commented out there, so a Jazzy install lacks them)
+AMENT_FLAKE8_PLUGINS = ("flake8-builtins", "flake8-comprehensions", "flake8-docstrings", "flake8-import-order",
+                        "flake8-quotes")
+
+
+def flake8_run(*args):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST")}
+    return subprocess.run([sys.executable, "-m", "flake8", *args], cwd=REPO, capture_output=True, text=True,
+                          timeout=300, env=env)
+
+
+def check_plugins_loaded():
+    """Fail with the missing names unless flake8 (this interpreter's, as ament_flake8 uses it) has
+    every plugin a Jazzy ament_flake8 brings."""
+    version = flake8_run("--version")
+    assert version.returncode == 0, f"flake8 --version: rc {version.returncode}: {version.stderr[-500:]}"
+    loaded = set(re.findall(r"([\w-]+): [\d.]+", version.stdout))
+    missing = [p for p in AMENT_FLAKE8_PLUGINS if p not in loaded]
+    assert not missing, (f"flake8 lacks the plugins ament_flake8 depends on: {', '.join(missing)} "
+                         f"(pip install -c constraints.txt -r requirements-ros.txt); it has: {version.stdout.strip()}")
+
+
+def test_flake8_has_the_plugins_of_a_jazzy_ament_flake8():
+    check_plugins_loaded()
+
+
+def single_quoted_paths():
+    """The paths resource/ament_flake8.ini exempts from the library's double quotes (Q000)."""
+    config = ConfigParser()
+    config.read(REPO / "resource" / "ament_flake8.ini")
+    entries = [e.split(":") for e in config["flake8"]["per-file-ignores"].split()]
+    return [pattern for pattern, codes in entries if "Q000" in codes.split(",")]
+
+
+def test_ros_layer_is_single_quoted():
+    """The ROS layer, launch file and setup.py keep ament's single quotes, checked on their own."""
+    patterns = single_quoted_paths()
+    files = sorted({str(p.relative_to(REPO)) for pattern in patterns for p in REPO.glob(pattern)})
+    assert patterns and len(files) >= len(patterns), f"per-file-ignores {patterns} match {files}"
+    run = flake8_run("--isolated", "--select", "Q", "--inline-quotes", "single", *files)
+    assert run.returncode == 0 and not run.stdout, f"flake8 --inline-quotes single: rc {run.returncode}\n" \
+        + "\n".join(run.stdout.splitlines()[:40] or [run.stderr[-2000:]])
+
+
 @pytest.mark.parametrize("linter", ["ament_flake8", "ament_pep257"])
 def test_ament_linter_as_ctest_runs_it(linter, tmp_path):
+    if linter == "ament_flake8":
+        check_plugins_loaded()
     cmd = ctest_command(linter, tmp_path / f"{linter}.xunit.xml")
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTEST")}
     run = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300, env=env)
