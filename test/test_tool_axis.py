@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from pkm_dynamics import ArtifactError, load_model
-from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError, StateError
+from pkm_dynamics.core.errors import DefinitionError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_reference.states import random_gravity
@@ -178,14 +178,9 @@ def test_a_rate_along_the_tool_axis_is_refused(robot):
 
 
 def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
-    d, model, values, ref, traj, states = robot
-    s = states[0]
     with pytest.raises(ArtifactError, match=r"3T2R platforms \(dependent rotation about the tool axis\) are "
                                             "evaluated in NumPy only"):
         load_model(str(ROBOT), backend="c")
-    with pytest.raises(PkmDynamicsError, match="3T2R"):
-        model.forward_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"],
-                               np.zeros(5))
 
 
 def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):

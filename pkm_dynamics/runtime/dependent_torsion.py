@@ -41,13 +41,30 @@ class DependentRotation:
 @dataclass
 class ClosedState:
     """One state on the legs' loop closure: x (21 floats [R, v, ω, a, ω̇] of the closed motion), the
-    legs' chain joints and J_B⁺, the dependent rates and ψ."""
+    legs' chain joints, their rates and J_B⁺, the dependent rates and ψ."""
 
     x: list
     q_legs: list
     pinvs: list
     rates: DependentRates
     torsion: float
+    qd_legs: list = None
+
+
+@dataclass
+class ClosedMotion:
+    """What the forward dynamics of a 3T2R state needs beyond M, c + g and J_s^qa: the map back from
+    the five free accelerations s̈ to [a; ω̇] = T s̈ + ``acceleration_bias`` (frame 0), the full
+    terms M6, c6 + g6 (τ_s6 = M6 [a; ω̇] + c6 + g6) and the closed orientation and ω."""
+
+    twist_map: np.ndarray              # T (6, 5)
+    acceleration_bias: np.ndarray      # (6,) [0; z μ_v]: [a; ω̇] at s̈ = 0
+    mass6: np.ndarray                  # M6 (6, 6)
+    bias6: np.ndarray                  # c6 + g6 (6,)
+    rotation: np.ndarray               # R (3, 3) = R_in Rz(ψ)
+    quaternion_xyzw: np.ndarray        # (4,) of R
+    angular_velocity: np.ndarray       # (3,) ω = ω_in + λ z
+    torsion: float                     # ψ rad
 
 
 def close_state(model, q_start, previous_rotation, pos, rot_in, motion):
@@ -62,9 +79,9 @@ def close_state(model, q_start, previous_rotation, pos, rot_in, motion):
         s.check_limits(qj)
     rates = DependentRates(solvers, rot, q_legs, pinvs)
     w = rates.angular_velocity(v, w_in)
-    dw, _ = rates.angular_acceleration(v, w, a, dw_in)
+    dw, qd_legs = rates.angular_acceleration(v, w, a, dw_in)
     x = [float(c) for c in (*rot.ravel(), *v, *w, *a, *dw)]
-    return ClosedState(x, q_legs, pinvs, rates, math.remainder(psi, 2.0 * math.pi))
+    return ClosedState(x, q_legs, pinvs, rates, math.remainder(psi, 2.0 * math.pi), qd_legs)
 
 
 def _call(model, fn, closed):
@@ -114,6 +131,12 @@ def evaluate_batch(model, q_start, previous_rotation, pos, rot, motion, solve_ef
 def dynamics_terms(model, q_start, previous_rotation, pos, rot_in, motion):
     """((M, c, g) of the five free coordinates, the legs, the closed R) at one checked state (a = ω̇ = 0)."""
     closed = close_state(model, q_start, previous_rotation, pos, rot_in, motion)
+    mass, c, g, _ = _reduced_terms(model, closed)
+    return (mass, c, g), closed
+
+
+def _reduced_terms(model, closed):
+    """(M, c, g, the full terms (M6, c6 + g6, [0; z μ_v])) of a closed state (a = ω̇ = 0)."""
     out = _call(model, model._module.dynamics_terms, closed)
     rates, t = closed.rates, closed.rates.twist_map
     m6, c6, g6 = out[:36].reshape(6, 6), out[36:42], out[42:48]
@@ -121,7 +144,24 @@ def dynamics_terms(model, q_start, previous_rotation, pos, rot_in, motion):
     # [0; z μ_v]: ω̇ at zero free accelerations (a = 0, ω̇·x_P = ω̇·y_P = 0, i.e. ω̇_in = −λ ż)
     dw_v, _ = rates.angular_acceleration(v, w, np.zeros(3), -float(w @ rates.z) * np.cross(w, rates.z))
     bias = np.concatenate([np.zeros(3), dw_v])
-    return (t.T @ m6 @ t, t.T @ (c6 + m6 @ bias), t.T @ g6), closed
+    return t.T @ m6 @ t, t.T @ (c6 + m6 @ bias), t.T @ g6, (m6, c6 + g6, bias)
+
+
+def forward_terms(model, q_start, previous_rotation, pos, rot_in, motion, solve_efforts):
+    """(M, c + g, J_s^qa (5, 5), the closed state, its :class:`ClosedMotion`) at one checked state
+    (motion: v, ω_in and zero accelerations) from one loop closure; ``solve_efforts``:
+    inverse_dynamics.solve_efforts, whose κ₁ guard on J_s^qa the inverse dynamics applies."""
+    closed = close_state(model, q_start, previous_rotation, pos, rot_in, motion)
+    mass, c, g, (m6, bias6, acc_bias) = _reduced_terms(model, closed)
+    t = closed.rates.twist_map
+    jinv = _call(model, model._module.inverse_jacobian, closed).reshape(len(model._solvers), 6) @ t
+    with np.errstate(all="ignore"):
+        solve_efforts(jinv, np.zeros(t.shape[1]), model.max_condition, True)
+    rot = np.array(closed.x[:9]).reshape(3, 3)
+    motion_out = ClosedMotion(twist_map=t, acceleration_bias=acc_bias, mass6=m6, bias6=bias6, rotation=rot,
+                              quaternion_xyzw=np.array(matrix_to_quaternion(rot)),
+                              angular_velocity=np.array(closed.x[12:15]), torsion=closed.torsion)
+    return mass, c + g, jinv, closed, motion_out
 
 
 def regressor(model, fn, n_params, q_start, previous_rotation, pos, rot_in, motion):

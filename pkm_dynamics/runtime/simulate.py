@@ -7,6 +7,13 @@ vector θ of R = exp([θ]×) R_n around the step's start, θ̇ = dexp⁻¹(θ) �
 q_{n+1} = exp_q(θ_{n+1}) ⊗ q_n, renormalised. So the orientation never leaves SO(3), and for
 reduced-DOF robots the non-free coordinates stay exactly where they are (their rates are zero).
 
+3T2R platforms (robot-definition.md, "3T2R platforms"): the state is the closed one, the
+orientation R = R_in Rz(ψ) with the dependent torsion ψ and the full ω = ω_in + λ z; each stage
+hands the model its tool-axis inputs (R, ω − (ω·z) z), integrates the full ω̇ it gets back, and each
+step starts from its state put back on the legs' loop closure (R and ω as the closure gives them:
+a projection that removes the integrator's drift off the constraint). The initial state may give ω
+with or without its dependent part λ z along the tool axis; any other component along z is refused.
+
 The leg joints come from the IK of every stage, warm-started from the previous one (one
 :class:`~pkm_dynamics.runtime.model.Data` for the whole run). The run stops cleanly, with the time and the
 reason, when the model refuses a state (IK failure or another assembly mode: ``ik_failure``;
@@ -29,11 +36,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pkm_dynamics.core.checks import free_masks, unit_quaternion
+from pkm_dynamics.core.checks import dependent_torsion, free_masks, unit_quaternion
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
+from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.kinematics.trajectory import trajectory_at
-from pkm_dynamics.runtime.forward import (expand, free_rows, kinetic_energy, prepare,
-                                          solve_accelerations)
+from pkm_dynamics.runtime.forward import accelerations, kinetic_energy, prepare, solve_accelerations, wrench_rows
+
+TOOL_AXIS_RATE_TOLERANCE = 1e-9    # rad/s: an initial ω·z neither 0 nor the dependent rate λ is refused
 
 MAX_STEPS = 10_000_000
 
@@ -156,11 +165,31 @@ def _as_state(state):
     return out
 
 
-class Integrator:
-    """One RK4/RKMK step of the platform state under ``effort_fn`` (simulate() and the sim node)."""
+def tool_axis_velocity(model, q, w):
+    """ω as the model takes it: ω itself, or for 3T2R ω − (ω·z) z (z the tool axis of q; its
+    dependent part along z is the model's to give)."""
+    if not model._dependent:
+        return w
+    z = quaternion_to_matrix(q)[:, 2]
+    return w - float(w @ z) * z
 
-    def __init__(self, model, effort_fn, wrench_rows, data, zero_order_hold):
-        self.model, self.effort_fn, self.wrench, self.data = model, effort_fn, wrench_rows, data
+
+def on_closure(q, prep):
+    """(q, ω) of a prepared state on the legs' loop closure: ``q`` and ω as they are, or for 3T2R
+    the closed orientation (the sign of ``q``) and the full ω."""
+    closed = prep.dependent
+    q_closed = closed.quaternion_xyzw if float(closed.quaternion_xyzw @ q) >= 0 else -closed.quaternion_xyzw
+    return q_closed, closed.angular_velocity
+
+
+class Integrator:
+    """One RK4/RKMK step of the platform state under ``effort_fn`` (simulate() and the sim node).
+
+    ``wrench``: the constant external wrench [F; M about P] (6,) in frame 0, or its generalised
+    forces on the free coordinates (model.dof numbers; forward.wrench_rows)."""
+
+    def __init__(self, model, effort_fn, wrench, data, zero_order_hold):
+        self.model, self.effort_fn, self.wrench, self.data = model, effort_fn, wrench, data
         self.hold = zero_order_hold
         self.held = None
 
@@ -178,19 +207,23 @@ class Integrator:
         return tau
 
     def derivative(self, t, p, q, v, w, first=False):
-        prep = prepare(self.model, p, q, v, w, self.data)
+        prep = prepare(self.model, p, q, v, tool_axis_velocity(self.model, q, w), self.data)
         if self.hold and not first:
             tau = self.held
         else:
             tau = self.efforts(t, p, q, v, w, prep)
             if first:
                 self.held = tau
-        lin, ang = expand(self.model, solve_accelerations(prep, tau, self.wrench))
+        s_dd = solve_accelerations(prep, tau, wrench_rows(self.model, prep, self.wrench))
+        lin, ang = accelerations(self.model, prep, s_dd)
         return lin, ang, prep, tau
 
     def step(self, t, dt, p, q, v, w):
-        """(p, q, v, w) at t + dt, and the accelerations, efforts and prepared state at t."""
+        """(p, q, v, w) at t + dt, and the accelerations, efforts and prepared state at t (3T2R:
+        the step starts from (q, ω) put on the loop closure, :func:`on_closure` of that state)."""
         a1, b1, prep0, tau0 = self.derivative(t, p, q, v, w, first=True)
+        if prep0.dependent is not None:
+            q, w = on_closure(q, prep0)
         k = [(v, a1, w, b1)]
         for c in (0.5, 0.5, 1.0):
             dp, dv, th, dw = k[-1][0], k[-1][1], self._theta(k, c, dt), k[-1][3]
@@ -279,8 +312,8 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
     if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
         raise StateError("external_wrench: expected 6 finite numbers [Fx, Fy, Fz, Mx, My, Mz]")
     p, q, v, w = _as_state(initial_state)
-    stepper = Integrator(model, effort_fn, wrench[free_rows(model.platform_dof)],
-                       data if data is not None else model.create_data(), zero_order_hold)
+    stepper = Integrator(model, effort_fn, wrench, data if data is not None else model.create_data(),
+                         zero_order_hold)
     rec = {k: [] for k in ("t", "p", "q", "v", "w", "a", "dw", "tau", "qa", "qad", "legs", "T")}
     reason, message = "completed", f"{n_steps} steps of {dt:g} s"
     for i in range(n_steps + 1):
@@ -291,6 +324,8 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
                 new, (a, dw, tau, prep) = stepper.step(t, dt, p, q, v, w)
             else:             # the last sample: its accelerations and efforts, no step beyond duration
                 a, dw, prep, tau = stepper.derivative(t, p, q, v, w, first=True)
+            if prep.dependent is not None:
+                q, w = _closed_start(q, w, prep, i == 0)
         except PkmDynamicsError as exc:
             reason, message = exc.reason, f"stopped at t = {t:.6g} s: {' '.join(str(exc).split())}"[:500]
             break
@@ -302,6 +337,19 @@ def simulate(model, initial_state, effort_fn, duration, dt, external_wrench=None
         if i < n_steps:
             p, q, v, w = new
     return _result(rec, reason, message, model)
+
+
+def _closed_start(q, w, prep, initial):
+    """(q, ω) of a sample on the loop closure (3T2R); the initial ω must have along the tool axis
+    either nothing or the dependent rate (else a StateError: an inconsistent initial state)."""
+    q_closed, w_closed = on_closure(q, prep)
+    z = prep.dependent.rotation[:, 2]
+    along, dependent_rate = float(w @ z), float(w_closed @ z)
+    if initial and min(abs(along), abs(along - dependent_rate)) > TOOL_AXIS_RATE_TOLERANCE:
+        raise StateError(f"initial_state: angular_velocity has {along:.3g} rad/s along the tool axis z; for platform "
+                         f"DOF [x, y, z, rx, ry] (3T2R) that component is dependent (the legs give "
+                         f"{dependent_rate:.3g} rad/s here): give 0 or that rate")
+    return q_closed, w_closed
 
 
 def _result(rec, reason, message, model):
@@ -402,29 +450,52 @@ def pd(model, reference, feedforward=True, natural_frequency=20.0, damping=1.0, 
 def computed_torque(model, reference, natural_frequency=20.0, damping=1.0):
     """Task-space computed torque: τ_a = ID(x, ẋ, s̈_ref + K_d ė + K_p e) with the model's dynamics.
 
-    e: position error and rotation vector of R_ref Rᵀ (frame 0); K_p = ω_n², K_d = 2 ζ ω_n.
+    e: position error and rotation vector of R_ref Rᵀ (frame 0); K_p = ω_n², K_d = 2 ζ ω_n. 3T2R:
+    the rotation error is that of the tool axis, z × z_ref, and the angular terms are taken in the
+    model's tool-axis form (ω_in = ω − (ω·z) z, the command without its part along z).
     """
     lin, ang = free_masks(model.platform_dof)
+    if model._dependent:          # the tool axis' angular terms are the projection below, not frame-0 axes
+        ang = np.ones(3)
     kp, kd = natural_frequency ** 2, 2.0 * damping * natural_frequency
     data = model.create_data()
 
     def effort(t, state):
         p_r, q_r, v_r, w_r, a_r, dw_r = reference(t)
+        w = tool_axis_velocity(model, state.quaternion, state.angular_velocity)
         a = a_r + kd * (v_r - state.linear_velocity) + kp * (p_r - state.position)
-        dw = dw_r + kd * (w_r - state.angular_velocity) + kp * rotation_error(q_r, state.quaternion)
-        return model.inverse_dynamics(state.position, state.quaternion, state.linear_velocity,
-                                      state.angular_velocity, a * lin, dw * ang, data=data).actuator_efforts
+        dw = dw_r + kd * (w_r - w) + kp * _orientation_error(model, q_r, state.quaternion)
+        if model._dependent:
+            dw = tool_axis_velocity(model, state.quaternion, dw)
+        return model.inverse_dynamics(state.position, state.quaternion, state.linear_velocity, w, a * lin, dw * ang,
+                                      data=data).actuator_efforts
 
     return effort
 
 
-def tracking_error(result, reference):
-    """(N,) position error [m] and (N,) rotation error [rad] of a run against the reference."""
+def _orientation_error(model, q_ref, q):
+    """The rotation still to go from q to q_ref (:func:`rotation_error`); 3T2R: that of the tool axis,
+    z × z_ref with |z × z_ref| = sin of the angle between them (the rotation about z is dependent)."""
+    if not model._dependent:
+        return rotation_error(q_ref, q)
+    return _cross(quaternion_to_matrix(q)[:, 2], quaternion_to_matrix(q_ref)[:, 2])
+
+
+def tracking_error(result, reference, model=None):
+    """(N,) position error [m] and (N,) rotation error [rad] of a run against the reference; for a
+    3T2R robot (``model``, or the :class:`Reference`'s definition) the rotation error is the angle
+    between the tool axes (the reference gives no rotation about it)."""
+    definition = model.definition if model is not None else getattr(reference, "definition", None)
+    tool_axis = definition is not None and dependent_torsion(definition.platform_dof)
     pos, rot = [], []
     for k, t in enumerate(result.t):
         p_r, q_r = reference(float(t))[:2]
         pos.append(float(np.linalg.norm(p_r - result.position[k])))
-        rot.append(float(np.linalg.norm(rotation_error(q_r, result.quaternion[k]))))
+        if tool_axis:
+            z, z_r = quaternion_to_matrix(result.quaternion[k])[:, 2], quaternion_to_matrix(q_r)[:, 2]
+            rot.append(math.atan2(float(np.linalg.norm(_cross(z, z_r))), float(z @ z_r)))
+        else:
+            rot.append(float(np.linalg.norm(rotation_error(q_r, result.quaternion[k]))))
     return np.array(pos), np.array(rot)
 
 
