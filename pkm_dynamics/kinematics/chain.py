@@ -70,16 +70,21 @@ def joint_motion(joint_type, q):
     return t
 
 
-def frame_jacobian(rows, q, point):
+def frame_jacobian(rows, q, point, frames=None):
     """6 x len(q) geometric Jacobian (linear velocity of ``point``; angular velocity) in the chain's
-    base frame, and the frames (rotation, origin) it was formed from."""
-    frames = chain_transforms(rows, q)
+    base frame, and the frames (rotation, origin) it was formed from (``frames``: those of
+    :func:`chain_transforms` at ``q`` when the caller has them already)."""
+    frames = chain_transforms(rows, q) if frames is None else frames
+    px, py, pz = (float(c) for c in point)
     cols = []
     for row, (rot, org) in zip(rows, frames):
-        z = np.array([rot[0][2], rot[1][2], rot[2][2]])
-        cols.append(np.concatenate([np.cross(z, np.asarray(point) - org), z]) if row["type"] == "R"
-                    else np.concatenate([z, np.zeros(3)]))
-    return np.array(cols).T.reshape(6, len(q)), frames
+        zx, zy, zz = rot[0][2], rot[1][2], rot[2][2]
+        if row["type"] == "R":          # z × (point − origin), written out: np.cross costs ~10 times more here
+            rx, ry, rz = px - org[0], py - org[1], pz - org[2]
+            cols.append((zy * rz - zz * ry, zz * rx - zx * rz, zx * ry - zy * rx, zx, zy, zz))
+        else:
+            cols.append((zx, zy, zz, 0.0, 0.0, 0.0))
+    return np.array(cols, dtype=float).T.reshape(6, len(q)), frames
 
 
 def coupling_point_kinematics(rows):

@@ -105,7 +105,7 @@ class FullFrameLegSolver:
     def _linearise(self, target, q):
         frames = chain_transforms(self.chain, list(q))
         point_a = np.array(frames[self.m - 1][1])
-        jac_a, _ = frame_jacobian(self.chain, list(q), point_a)
+        jac_a, _ = frame_jacobian(self.chain, list(q), point_a, frames)
         rot = self.base_rotation @ np.array(frames[-1][0])
         err = np.concatenate([target[0] - (self.base_position + self.base_rotation @ point_a), rotation_log(target[1] @ rot.T)])
         jac = np.vstack([self.base_rotation @ jac_a[:3], self.base_rotation @ jac_a[3:]])
@@ -167,6 +167,12 @@ class FullFrameLegSolver:
         if not res < IK_TOLERANCE:
             raise IKError(f"leg {self.leg + 1}: inverse kinematics did not converge (residual {res:.3g}): "
                           "pose outside the workspace or at a leg singularity")
+        return self.accept(target, q, jac, frames, point)
+
+    def accept(self, target, q, jac, frames, point):
+        """:meth:`solve_inverse`'s checks of a solution ``q`` whose residual at ``target`` is below
+        IK_TOLERANCE, from its linearisation (frame Jacobian ``jac``, the chain's ``frames`` and
+        coupling ``point``): the condition, the assembly mode (with the retry from home)."""
         kappa, pinv = self._regular(jac)
         if self.branch is not None:
             diff = self.signature(q, jac, frames, point) ^ self.branch

@@ -41,14 +41,14 @@ def torsion_start(rotation_in, previous):
     return math.atan2(m[1, 0] - m[0, 1], m[0, 0] + m[1, 1])
 
 
-def _constraint_rows(jac, d):
-    """(P = I − J J⁺, P d) of one leg's 6 × n frame Jacobian ``jac``."""
-    proj = np.eye(6) - jac @ np.linalg.pinv(jac)
+def _constraint_rows(jac, d, pinv=None):
+    """(P = I − J J⁺, P d) of one leg's 6 × n frame Jacobian ``jac`` (``pinv``: its J⁺ if known)."""
+    proj = np.eye(6) - jac @ (np.linalg.pinv(jac) if pinv is None else pinv)
     return proj, proj @ d
 
 
 def _torsion_column(z, r):
-    return np.concatenate([np.cross(z, r), z])
+    return np.array([z[1] * r[2] - z[2] * r[1], z[2] * r[0] - z[0] * r[2], z[0] * r[1] - z[1] * r[0], *z])
 
 
 def close_loop(solvers, position, rotation_in, psi, q_start):
@@ -58,6 +58,12 @@ def close_loop(solvers, position, rotation_in, psi, q_start):
     warm start. IKError when the closure does not converge (outside the workspace) or when the legs
     do not fix the rotation about the tool axis (a constraint singularity).
     """
+    return close_loop_linearised(solvers, position, rotation_in, psi, q_start)[:3]
+
+
+def close_loop_linearised(solvers, position, rotation_in, psi, q_start):
+    """:func:`close_loop` and the legs' last linearisations [(residual, frame Jacobian, (frames,
+    coupling point))] at the solution (what FullFrameLegSolver.accept and DependentRates take)."""
     position, rotation_in = np.asarray(position, float), np.asarray(rotation_in, float)
     z = rotation_in[:, 2]
     q = [list(map(float, qj)) for qj in q_start]
@@ -67,22 +73,24 @@ def close_loop(solvers, position, rotation_in, psi, q_start):
         lin = [s._linearise(s.target(position, rot), qj) for s, qj in zip(solvers, q)]
         worst = max(float(np.linalg.norm(err)) for err, _, _ in lin)
         if worst < IK_TOLERANCE:
-            return psi, rot, q
+            return psi, rot, q, lin
         num = den = 0.0
         rows = []
         for s, (err, jac, _) in zip(solvers, lin):
-            proj, pd = _constraint_rows(jac, _torsion_column(z, rot @ s.coupling))
-            num += float(pd @ (proj @ err))
+            pinv = np.linalg.pinv(jac)          # J has full column rank: J⁺ e is the least-squares step
+            d = _torsion_column(z, rot @ s.coupling)
+            pd, pe = d - jac @ (pinv @ d), err - jac @ (pinv @ err)
+            num += float(pd @ pe)
             den += float(pd @ pd)
-            rows.append((err, jac, pd))
+            rows.append((err, pinv, d))
         if not den > TORSION_SENSITIVITY:
             raise IKError("3T2R: the legs do not fix the rotation about the tool axis here (constraint "
                           f"singularity, sensitivity {den:.3g})")
         dpsi = -num / den
         scale = min(1.0, MAX_STEP / max(abs(dpsi), 1e-300))
         psi += scale * dpsi
-        for j, (s, (err, jac, _)) in enumerate(zip(solvers, lin)):
-            dq = np.linalg.lstsq(jac, err + _torsion_column(z, rot @ s.coupling) * (scale * dpsi), rcond=None)[0]
+        for j, (err, pinv, d) in enumerate(rows):
+            dq = pinv @ (err + d * (scale * dpsi))
             step = float(np.linalg.norm(dq))
             dq *= min(1.0, MAX_STEP / max(step, 1e-300))
             q[j] = [float(a + b) for a, b in zip(q[j], dq)]
@@ -95,9 +103,10 @@ def _cross(a, b):
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-def frame_jdot_qd(rows, base_rotation, q, qd, m):
-    """J̇ q̇ (6,, frame 0) of a leg's frame Jacobian at B = origin of frame m (1-based), all chain joints."""
-    frames = chain_transforms(rows, list(q))
+def frame_jdot_qd(rows, base_rotation, q, qd, m, frames=None):
+    """J̇ q̇ (6,, frame 0) of a leg's frame Jacobian at B = origin of frame m (1-based), all chain joints
+    (``frames``: chain_transforms at ``q`` when the caller has them)."""
+    frames = chain_transforms(rows, list(q)) if frames is None else frames
     axes = [np.array([rot[0][2], rot[1][2], rot[2][2]]) for rot, _ in frames]
     origins = [np.array(org) for _, org in frames]
     revolute = [row["type"] == "R" for row in rows]
@@ -125,19 +134,23 @@ class DependentRates:
     """The dependent rotation's rate and acceleration at one closed state, and the map T (6 × 5)
     from the five free quasi-velocities ṡ = [v; ω·x_P; ω·y_P] to the twist [v; ω] (frame 0)."""
 
-    def __init__(self, solvers, rotation, q_legs, pinvs):
+    def __init__(self, solvers, rotation, q_legs, pinvs, linearised=None):
+        """``pinvs``: J_B⁺ (row-major) of each leg at ``q_legs``; ``linearised``: the legs'
+        linearisations there (close_loop_linearised), else they are formed here."""
         self.rotation = np.asarray(rotation, float)
         self.z = self.rotation[:, 2]
         self.legs = []
         ell, den = np.zeros(6), 0.0
-        for s, q, pinv in zip(solvers, q_legs, pinvs):
+        for k, (s, q, pinv) in enumerate(zip(solvers, q_legs, pinvs)):
             r = self.rotation @ s.coupling
-            jac = s._linearise(s.target(np.zeros(3), self.rotation), q)[1]
-            proj, pd = _constraint_rows(jac, _torsion_column(self.z, r))
+            pinv = np.asarray(pinv, float).reshape(len(q), 6)
+            _, jac, (frames, _) = (s._linearise(s.target(np.zeros(3), self.rotation), q) if linearised is None
+                                   else linearised[k])
+            proj, pd = _constraint_rows(jac, _torsion_column(self.z, r), pinv)
             transfer = np.block([[np.eye(3), -skew(r)], [np.zeros((3, 3)), np.eye(3)]])
             ell -= transfer.T @ (proj @ pd)
             den += float(pd @ pd)
-            self.legs.append((s, q, np.asarray(pinv, float).reshape(len(q), 6), r, transfer, proj, pd))
+            self.legs.append((s, q, pinv, r, transfer, proj, pd, frames))
         if not den > TORSION_SENSITIVITY:
             raise IKError(f"3T2R: the legs do not fix the rotation about the tool axis here (constraint singularity, "
                           f"sensitivity {den:.3g})")
@@ -158,10 +171,10 @@ class DependentRates:
         twist = np.concatenate([v, w])
         dw_in = np.asarray(dw_in, float) + float(w @ self.z) * _cross(w, self.z)      # + λ ż
         num, rates = 0.0, []
-        for s, q, pinv, r, transfer, proj, pd in self.legs:
+        for s, q, pinv, r, transfer, proj, pd, frames in self.legs:
             qd = pinv @ (transfer @ twist)
             a_b = np.concatenate([a + _cross(dw_in, r) + _cross(w, _cross(w, r)), dw_in])
-            bias = frame_jdot_qd(s.chain, s.base_rotation, q, qd, s.m)
+            bias = frame_jdot_qd(s.chain, s.base_rotation, q, qd, s.m, frames)
             num += float(pd @ (proj @ (a_b - bias)))
             rates.append(qd)
         return dw_in - self.z * (num / self.den), rates

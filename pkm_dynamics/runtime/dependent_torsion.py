@@ -20,7 +20,7 @@ import numpy as np
 
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
-from pkm_dynamics.kinematics.tool_axis import DependentRates, close_loop, torsion_start
+from pkm_dynamics.kinematics.tool_axis import DependentRates, close_loop_linearised, torsion_start
 from pkm_dynamics.runtime import native
 
 EXTRA_OUTPUTS = (("torsion", 1), ("orientation", 4), ("angular_velocity", 3), ("angular_acceleration", 3),
@@ -72,12 +72,16 @@ def close_state(model, q_start, previous_rotation, pos, rot_in, motion):
     from the warm start ``q_start`` (legs) and ``previous_rotation`` (the last closed R)."""
     solvers = model._solvers
     v, w_in, a, dw_in = (np.asarray(m, float) for m in motion)
-    psi, rot, q = close_loop(solvers, pos, rot_in, torsion_start(rot_in, previous_rotation), q_start)
-    legs = [s.solve_inverse(s.target(pos, rot), qj) for s, qj in zip(solvers, q)]
+    psi, rot, q, lin = close_loop_linearised(solvers, pos, rot_in, torsion_start(rot_in, previous_rotation), q_start)
+    # each leg's checks (condition, assembly mode) on the closure's own last linearisation: a leg that
+    # solve_inverse takes to another solution (the assembly-mode retry from home) is linearised again
+    legs = [s.accept(s.target(pos, rot), qj, jac, *aux) for s, qj, (_, jac, aux) in zip(solvers, q, lin)]
+    lin = [x if leg[0] is qj else s._linearise(s.target(pos, rot), leg[0])
+           for s, x, leg, qj in zip(solvers, lin, legs, q)]
     q_legs, pinvs = [leg[0] for leg in legs], [leg[2] for leg in legs]
     for s, qj in zip(solvers, q_legs):
         s.check_limits(qj)
-    rates = DependentRates(solvers, rot, q_legs, pinvs)
+    rates = DependentRates(solvers, rot, q_legs, pinvs, lin)
     w = rates.angular_velocity(v, w_in)
     dw, qd_legs = rates.angular_acceleration(v, w, a, dw_in)
     x = [float(c) for c in (*rot.ravel(), *v, *w, *a, *dw)]
