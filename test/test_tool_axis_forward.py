@@ -133,8 +133,9 @@ def test_motion_under_gravity_conserves_total_energy(robot):
     u = np.array([ref.energy(np.hstack([q, pad]), np.zeros((len(q), n)), p, quaternion_to_matrix(r), np.zeros(3),
                              np.zeros(3))[1] for q, p, r in zip(res.leg_joint_positions, res.position, res.quaternion)])
     total, scale = res.kinetic_energy + u, np.max(res.kinetic_energy)
-    print(f"\n5-RRRPR under gravity 0.15 s, dt 5 ms: max |E - E0| / max T = {np.max(np.abs(total - total[0])) / scale:.2e}"
-          f" (U range / max T {(np.max(u) - np.min(u)) / scale:.3g})")
+    drift = np.max(np.abs(total - total[0])) / scale
+    print(f"\n5-RRRPR under gravity 0.15 s, dt 5 ms: max |E - E0| / max T = {drift:.2e} (U range / max T "
+          f"{(np.max(u) - np.min(u)) / scale:.3g})")
     assert np.max(u) - np.min(u) > 0.5 * scale              # gravity did real work
     assert np.max(np.abs(total - total[0])) <= 1e-7 * scale
     _, u_ref = _on_the_reference_closure(ref, res, len(res.t) // 2)
