@@ -1,6 +1,7 @@
-"""The stream's outputs: ~/joint_efforts for every sample, the optional effort command, and
-~/leg_joint_states with the coupling-row angles for a listener (coupling.py). Lifecycle
-publishers: nothing goes out unless the node is active."""
+"""The stream's outputs: ~/joint_efforts for every sample, the optional effort command,
+~/leg_joint_states with the coupling-row angles for a listener (coupling.py), and for a 3T2R
+robot ~/tool_axis_torsion, the rotation ψ about the tool axis that the legs fix (R = R_in Rz(ψ)).
+Lifecycle publishers: nothing goes out unless the node is active."""
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -9,6 +10,8 @@ from pkm_dynamics.ros.coupling import CouplingAnglePublisher
 from pkm_dynamics.ros.messages import effort_command
 from pkm_dynamics.ros.qos import OUTPUT_QOS
 
+TORSION_NAME = 'tool_axis_torsion'    # the joint name of ψ on ~/tool_axis_torsion
+
 
 class StreamOutputs:
     def __init__(self, node, effort_command_topic, stats, record):
@@ -16,6 +19,7 @@ class StreamOutputs:
         pub = node.create_lifecycle_publisher
         self.efforts = pub(JointState, '~/joint_efforts', OUTPUT_QOS)
         self.legs = pub(JointState, '~/leg_joint_states', OUTPUT_QOS)
+        self.torsion = pub(JointState, '~/tool_axis_torsion', OUTPUT_QOS)
         self.command = (pub(Float64MultiArray, effort_command_topic, OUTPUT_QOS)
                         if effort_command_topic else None)
         self._coupling = CouplingAnglePublisher(self.legs, stats)
@@ -40,6 +44,10 @@ class StreamOutputs:
         self._record(self.efforts.topic_name, js)     # serialized at once: reuse is safe
         if self.command is not None:
             self.command.publish(effort_command(sample.effort))
+        if sample.torsion is not None:             # 3T2R: ψ, and the chains close on R, not R_in
+            self.torsion.publish(JointState(header=header, name=[TORSION_NAME],
+                                            position=[sample.torsion.angle]))
+            values = tuple(values[:3]) + tuple(sample.torsion.orientation) + tuple(values[7:])
         if self.legs.get_subscription_count():     # built only for a listener (CPU per sample)
             self.legs.publish(JointState(header=header, name=leg_joint_names(*sample.leg_shape),
                                          position=f64(sample.legs_q),

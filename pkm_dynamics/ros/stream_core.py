@@ -29,7 +29,11 @@ from pkm_dynamics.ros.matcher import StampMatcher
 from pkm_dynamics.ros.stats import Stats
 from pkm_dynamics.runtime.inverse_dynamics import actuation_override
 
-Sample = namedtuple('Sample', 'model names effort position velocity legs_q legs_qd leg_shape')
+Sample = namedtuple('Sample', 'model names effort position velocity legs_q legs_qd leg_shape torsion',
+                    defaults=(None,))
+# 3T2R (robot-definition.md "3T2R platforms"): the rotation about the tool axis the legs fix, ψ rad in
+# R = R_in Rz(ψ), the platform's orientation R (x, y, z, w) and its full ω (rad/s, frame 0)
+Torsion = namedtuple('Torsion', 'angle orientation angular_velocity')
 Rejected = namedtuple('Rejected', 'reason detail count', defaults=(1,))
 NO_PAYLOAD = (0.0, (0.0, 0.0, 0.0), (0.0,) * 6)
 
@@ -227,13 +231,15 @@ class InverseDynamicsStream:
                 legs_qd = out[lay['leg_joint_velocities']].tolist()
                 if not finite_lists(effort, position, velocity, legs_q, legs_qd):
                     raise SampleError('non_finite_output', 'result contains NaN/inf')
+                torsion = (Torsion(float(out[lay['torsion']][0]), out[lay['orientation']].tolist(),
+                                   out[lay['angular_velocity']].tolist()) if 'torsion' in lay else None)
             except Exception as exc:  # noqa: BLE001 - a sample never ends the stream
                 return self._reject(classify(exc), str(exc))
         leg_shape = (len(model.definition.legs), model.definition.n_leg_joints)
         self.stats.inc('samples_out')
         self.stats.latency(time.perf_counter() - t0)
         return Sample(model, self.names_for(model), effort, position, velocity, legs_q, legs_qd,
-                      leg_shape)
+                      leg_shape, torsion)
 
     def evaluate(self, frame_id, values):
         """``(model, InverseDynamicsResult)`` of one state with a Data of its own (the evaluate
