@@ -20,10 +20,12 @@ from pkm_dynamics.bags.make import (BASE_FRAME, EPOCH_NS, INPUT_QOS, NODE_NAME, 
 from pkm_dynamics.bags.reader import STATE_TOPIC, STATE_TYPE, efforts, input_states, read_bag
 from pkm_dynamics.bags.writer import BagWriter, encode
 from pkm_dynamics.cli.main import error_line
+from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.loading import load_model
-from pkm_dynamics.runtime.simulate import CONTROLLERS, Reference, rotation_error, simulate, tracking_error
+from pkm_dynamics.runtime.simulate import (CONTROLLERS, Reference, orientation_error_angle, simulate,
+                                           tracking_error)
 
 SIM_STATE_TOPIC = "/sim/platform/state"
 CONTROLLER_NAMES = ("feedforward", "pd", "pd-only", "computed-torque")
@@ -140,7 +142,8 @@ def tracking_series(path):
     if len(ref) != len(sim):
         raise BagError(f"{path}: {len(ref)} reference states but {len(sim)} simulated ones ({STATE_TOPIC})")
     err_p = np.linalg.norm(ref.position - sim.position, axis=1)
-    err_r = np.array([np.linalg.norm(rotation_error(a, b)) for a, b in zip(ref.quaternion, sim.quaternion)])
+    tool_axis = dependent_torsion(tuple(bag.info.get("platform_dof", "").split(",")))    # 3T2R: the tool axes
+    err_r = np.array([orientation_error_angle(a, b, tool_axis) for a, b in zip(ref.quaternion, sim.quaternion)])
     eff = efforts(bag)
     return (ref.stamp_ns - ref.stamp_ns[0]) * 1e-9, err_p, err_r, eff.effort, eff.names, bag.info
 

@@ -491,12 +491,16 @@ def tracking_error(result, reference, model=None):
     for k, t in enumerate(result.t):
         p_r, q_r = reference(float(t))[:2]
         pos.append(float(np.linalg.norm(p_r - result.position[k])))
-        if tool_axis:
-            z, z_r = quaternion_to_matrix(result.quaternion[k])[:, 2], quaternion_to_matrix(q_r)[:, 2]
-            rot.append(math.atan2(float(np.linalg.norm(_cross(z, z_r))), float(z @ z_r)))
-        else:
-            rot.append(float(np.linalg.norm(rotation_error(q_r, result.quaternion[k]))))
+        rot.append(orientation_error_angle(q_r, result.quaternion[k], tool_axis))
     return np.array(pos), np.array(rot)
+
+
+def orientation_error_angle(q_ref, q, tool_axis=False):
+    """rad: |rotation_error(q_ref, q)|, or with ``tool_axis`` (3T2R) the angle between the z axes."""
+    if not tool_axis:
+        return float(np.linalg.norm(rotation_error(q_ref, q)))
+    z, z_r = quaternion_to_matrix(q)[:, 2], quaternion_to_matrix(q_ref)[:, 2]
+    return math.atan2(float(np.linalg.norm(_cross(z, z_r))), float(z @ z_r))
 
 
 CONTROLLERS = {"feedforward": lambda m, ref, **kw: feedforward(m, ref),
