@@ -188,9 +188,9 @@ def test_the_orientation_error_of_a_tool_axis_ignores_the_rotation_about_it():
     about z is no error there, a tilt of z by θ is θ."""
     from pkm_dynamics.runtime.simulate import orientation_error_angle
 
-    r_in = quaternion_to_matrix([0.1, -0.2, 0.05, 0.97])
+    r_in = quaternion_to_matrix(np.array([0.1, -0.2, 0.05, 0.97]) / np.linalg.norm([0.1, -0.2, 0.05, 0.97]))
     about_z = r_in @ np.array([[np.cos(0.3), -np.sin(0.3), 0], [np.sin(0.3), np.cos(0.3), 0], [0, 0, 1]])
-    tilted = np.array([[1, 0, 0], [0, np.cos(0.1), -np.sin(0.1)], [0, np.sin(0.1), np.cos(0.1)]]) @ r_in
+    tilted = r_in @ np.array([[1, 0, 0], [0, np.cos(0.1), -np.sin(0.1)], [0, np.sin(0.1), np.cos(0.1)]])
     q_in, q_z, q_t = (matrix_to_quaternion(r) for r in (r_in, about_z, tilted))
     assert orientation_error_angle(q_in, q_z, tool_axis=True) < 1e-15
     assert orientation_error_angle(q_in, q_z) == pytest.approx(0.3, rel=1e-12)
