@@ -27,6 +27,7 @@ import numpy as np
 
 from pkm_dynamics.core.checks import free_rows
 from pkm_dynamics.core.errors import IKError, SingularityError, StateError
+from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.kinematics.tool_axis import tool_axis_inputs
 from pkm_dynamics.runtime import dependent_torsion as dependent
 from pkm_dynamics.runtime.data import default_data
@@ -260,6 +261,23 @@ def _vectors(x, width, name, n, allow_single=False):
     return a
 
 
+def tool_axis_velocity(model, q, w):
+    """ω as the model takes it: ω itself, or for 3T2R ω − (ω·z) z (z the tool axis of q; its
+    dependent part along z is the model's to give)."""
+    if not model._dependent:
+        return w
+    z = quaternion_to_matrix(q)[:, 2]
+    return w - float(w @ z) * z
+
+
+def on_closure(q, prep):
+    """(q, ω) of a prepared state on the legs' loop closure: ``q`` and ω as they are, or for 3T2R
+    the closed orientation (the sign of ``q``) and the full ω."""
+    closed = prep.dependent
+    q_closed = closed.quaternion_xyzw if float(closed.quaternion_xyzw @ q) >= 0 else -closed.quaternion_xyzw
+    return q_closed, closed.angular_velocity
+
+
 def kinetic_energy(prepared, linear_velocity, angular_velocity, platform_dof):
     """T = ½ ṡᵀ M ṡ of a prepared state (J, kg·m²/s²)."""
     s = free_velocity(prepared.dependent, linear_velocity, angular_velocity, platform_dof)
@@ -267,4 +285,5 @@ def kinetic_energy(prepared, linear_velocity, angular_velocity, platform_dof):
 
 
 __all__ = ["ForwardDynamicsResult", "PreparedState", "forward_dynamics", "prepare", "solve_accelerations",
-           "expand", "accelerations", "wrench_rows", "free_velocity", "free_rows", "kinetic_energy"]
+           "expand", "accelerations", "wrench_rows", "free_velocity", "free_rows", "kinetic_energy",
+           "tool_axis_velocity", "on_closure"]

@@ -40,7 +40,8 @@ from pkm_dynamics.core.checks import dependent_torsion, free_masks, unit_quatern
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.kinematics.trajectory import trajectory_at
-from pkm_dynamics.runtime.forward import accelerations, kinetic_energy, prepare, solve_accelerations, wrench_rows
+from pkm_dynamics.runtime.forward import (accelerations, kinetic_energy, on_closure, prepare, solve_accelerations,
+                                          tool_axis_velocity, wrench_rows)
 
 TOOL_AXIS_RATE_TOLERANCE = 1e-9    # rad/s: an initial ω·z neither 0 nor the dependent rate λ is refused
 
@@ -163,23 +164,6 @@ def _as_state(state):
         raise StateError(f"initial_state: quaternion is {problem}")
     out[1] = np.array(unit)
     return out
-
-
-def tool_axis_velocity(model, q, w):
-    """ω as the model takes it: ω itself, or for 3T2R ω − (ω·z) z (z the tool axis of q; its
-    dependent part along z is the model's to give)."""
-    if not model._dependent:
-        return w
-    z = quaternion_to_matrix(q)[:, 2]
-    return w - float(w @ z) * z
-
-
-def on_closure(q, prep):
-    """(q, ω) of a prepared state on the legs' loop closure: ``q`` and ω as they are, or for 3T2R
-    the closed orientation (the sign of ``q``) and the full ω."""
-    closed = prep.dependent
-    q_closed = closed.quaternion_xyzw if float(closed.quaternion_xyzw @ q) >= 0 else -closed.quaternion_xyzw
-    return q_closed, closed.angular_velocity
 
 
 class Integrator:
