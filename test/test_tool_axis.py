@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError, PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition, load_definition_text
@@ -30,7 +30,7 @@ def robot():
     d = load_definition(ROBOT)
     g = random_gravity(np.random.default_rng(23))
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator)
+        warnings.simplefilter("ignore")         # a NumPy fallback warning where no C compiler is there
         model = load_model(str(ROBOT)).with_values(gravity=list(g))
     values = d.values(gravity=g)
     ref = ToolAxisReference(d, values)
@@ -180,9 +180,6 @@ def test_a_rate_along_the_tool_axis_is_refused(robot):
 def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
     d, model, values, ref, traj, states = robot
     s = states[0]
-    with pytest.raises(ArtifactError, match=r"3T2R platforms \(dependent rotation about the tool axis\) are "
-                                            "evaluated in NumPy only"):
-        load_model(str(ROBOT), backend="c")
     with pytest.raises(PkmDynamicsError, match="3T2R"):
         model.forward_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], s["w_in"],
                                np.zeros(5))

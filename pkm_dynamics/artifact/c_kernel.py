@@ -27,6 +27,14 @@ home branch signature per leg, cos/sin of the rows' constant angles (4 NQ), per 
 rotation R_C (9, the last chain frame in frame P), elbow flags (NQ) and spherical-triple flags (NQ).
 The warm start holds all NQ chain joints per leg and B is each leg's J_B⁺ (6 NQ).
 
+A 3T2R platform (full-frame legs, the rotation about the tool axis dependent) runs ``pkm_torsion.c``
+after ``pkm_frame.c`` (its evaluate takes over the ABI's; home stays the frame evaluator's): the
+legs' loop closure for that rotation, the dependent rates and the reduction of the generated
+6-row functions to the five free coordinates. G is that of full-frame legs; the warm start holds
+the chain joints and then the last closed orientation (9), and ``out`` the kernel's layout
+followed by :data:`TORSION_OUTPUTS` numbers (status 8: the closure did not converge, 9: the legs
+do not fix the rotation there).
+
 Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
 after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
 NLEGS*NT*NT), which therefore contain no leg inverse of their own.
@@ -36,6 +44,8 @@ import re
 from importlib import resources
 
 from pkm_dynamics.artifact.compiler import EVALUATOR_VERSION
+from pkm_dynamics.core.checks import dependent_torsion
+from pkm_dynamics.kinematics.tool_axis import TORSION_SENSITIVITY
 
 # opts[] layout: IK tolerance, plane tolerance, max iterations, max step, max condition
 OPTIONS = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max_condition")
@@ -45,6 +55,9 @@ STATUS = {0: "OK", 1: "IK_NOT_CONVERGED", 2: "OFF_MOTION_SPACE", 3: "LEG_SINGULA
 NINFO = 5     # info = {leg or -1, residual / condition / branch bits / q_j, joint, bound, leg_ik evaluations}
 GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor",
                        "base_regressor")
+# a 3T2R platform's outputs after the kernel's: ψ, the quaternion, ω, ω̇, τ_s6 (runtime/dependent_torsion.py
+# EXTRA_OUTPUTS; pkm_torsion.c writes them)
+TORSION_OUTPUTS = 17
 _LEG_HELPER = re.compile(r"_leg_(wrench|jrow_a\d+|terms|regressor)(_\d+)?$")
 
 
@@ -85,6 +98,7 @@ def layout_defines(definition):
     return "\n".join([
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
         *([f"#define NA {len(joints)}", "#define NOUT (3 * NA + DOF + 3 * NLEGS * NT + NA * DOF)"] if red else
+          torsion_defines() if dependent_torsion(definition.platform_dof) else
           ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
@@ -96,6 +110,13 @@ def layout_defines(definition):
         f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
         *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def torsion_defines():
+    """NOUT of a 3T2R platform (the kernel's layout and :data:`TORSION_OUTPUTS` after it) and the
+    sensitivity below which the legs do not fix the rotation about the tool axis (pkm_torsion.c)."""
+    return [f"#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF + {TORSION_OUTPUTS})",
+            f"#define TORSION_SENSITIVITY {TORSION_SENSITIVITY!r}"]
 
 
 def geometry_size(n_legs, n_t, n_weights=0):
@@ -153,9 +174,12 @@ _UNUSED_OFF = "#if defined(__GNUC__)\n#pragma GCC diagnostic pop\n#endif\n"
 
 def kernel_text(definition):
     """The evaluator text of a model of ``definition``: the kernel; for full-frame legs the frame
-    evaluator after it (the kernel's own entry points unused there, and not warned about); for
+    evaluator after it (the kernel's own entry points unused there, and not warned about); for a
+    3T2R platform (full-frame legs) also :data:`TORSION` after that; for
     actuation redundancy the kernel with its square pkm_core_evaluate renamed, followed by
     :data:`REDUNDANT`'s."""
+    if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
+        return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
@@ -166,3 +190,8 @@ def kernel_text(definition):
 # the evaluate of a model with actuation redundancy (after the kernel: kernel_text)
 _MARK = "/* ---- actuation redundancy"
 REDUNDANT = _MARK + pasted_text("pkm_redundant.c").split("\n" + _MARK, 1)[1]
+
+
+# the evaluate of a 3T2R platform (after the full-frame evaluator: kernel_text)
+_TORSION_MARK = "/* ---- 3T2R platforms"
+TORSION = _TORSION_MARK + pasted_text("pkm_torsion.c").split("\n" + _TORSION_MARK, 1)[1]

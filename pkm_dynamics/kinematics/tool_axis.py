@@ -30,6 +30,18 @@ from pkm_dynamics.kinematics.leg_ik import IK_TOLERANCE, MAX_ITERATIONS, MAX_STE
 TORSION_SENSITIVITY = 1e-9    # Σ |P_j d_j|² below this: the legs do not fix the rotation about the tool axis
 
 
+def torsion_singular_message(sensitivity):
+    """The error of a state where the legs do not fix the rotation about the tool axis (both evaluators)."""
+    return ("3T2R: the legs do not fix the rotation about the tool axis here (constraint singularity, sensitivity "
+            f"{sensitivity:.3g})")
+
+
+def closure_message(residual):
+    """The error of a loop closure that does not converge (both evaluators)."""
+    return (f"3T2R: the loop closure of the legs (rotation about the tool axis) did not converge (residual "
+            f"{residual:.3g}): pose outside the workspace or at a singularity")
+
+
 def rz(angle):
     c, s = math.cos(angle), math.sin(angle)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -76,8 +88,7 @@ def close_loop(solvers, position, rotation_in, psi, q_start):
             den += float(pd @ pd)
             rows.append((err, jac, pd))
         if not den > TORSION_SENSITIVITY:
-            raise IKError("3T2R: the legs do not fix the rotation about the tool axis here (constraint "
-                          f"singularity, sensitivity {den:.3g})")
+            raise IKError(torsion_singular_message(den))
         dpsi = -num / den
         scale = min(1.0, MAX_STEP / max(abs(dpsi), 1e-300))
         psi += scale * dpsi
@@ -86,8 +97,7 @@ def close_loop(solvers, position, rotation_in, psi, q_start):
             step = float(np.linalg.norm(dq))
             dq *= min(1.0, MAX_STEP / max(step, 1e-300))
             q[j] = [float(a + b) for a, b in zip(q[j], dq)]
-    raise IKError(f"3T2R: the loop closure of the legs (rotation about the tool axis) did not converge (residual "
-                  f"{worst:.3g}): pose outside the workspace or at a singularity")
+    raise IKError(closure_message(worst))
 
 
 def _cross(a, b):
@@ -139,8 +149,7 @@ class DependentRates:
             den += float(pd @ pd)
             self.legs.append((s, q, np.asarray(pinv, float).reshape(len(q), 6), r, transfer, proj, pd))
         if not den > TORSION_SENSITIVITY:
-            raise IKError(f"3T2R: the legs do not fix the rotation about the tool axis here (constraint singularity, "
-                          f"sensitivity {den:.3g})")
+            raise IKError(torsion_singular_message(den))
         self.den, self.ell = den, ell / den
         basis = self.rotation[:, :2]
         self.twist_map = np.zeros((6, 5))          # T: [v; ω] = T ṡ

@@ -30,18 +30,20 @@ class Data:
     def __init__(self, model):
         self.home = [list(q) for q in model._home_solution]
         self._nt = model.definition.n_chain_joints       # the joints per leg of the warm start
+        self._n_q = len(self.home) * self._nt
         self._ws = model._native.workspace(self.home) if model._native is not None else None
         self._q = [list(q) for q in self.home]
-        # 3T2R: the last closed orientation, the warm start of the rotation about the tool axis
+        # 3T2R: the last closed orientation, the warm start of the rotation about the tool axis (with the
+        # C evaluator in its warm start, after the legs' joints: pkm_torsion.c)
         self.home_rotation = getattr(model, "closed_home_rotation", None)
-        self.closed_rotation = self.home_rotation
+        self._closed_rotation = self.home_rotation
         self.out = self._ws.out_array if self._ws is not None else np.zeros(model.out_size)
 
     @property
     def q(self):
         if self._ws is None:
             return [list(v) for v in self._q]
-        flat, nt = self._ws.q[:], self._nt
+        flat, nt = self._ws.q[:self._n_q], self._nt
         return [flat[i * nt:(i + 1) * nt] for i in range(len(flat) // nt)]
 
     @q.setter
@@ -49,7 +51,21 @@ class Data:
         if self._ws is None:
             self._q = [list(v) for v in q_legs]
         else:
-            self._ws.q[:] = [float(v) for q in q_legs for v in q]
+            self._ws.q[:self._n_q] = [float(v) for q in q_legs for v in q]
+
+    @property
+    def closed_rotation(self):
+        """3T2R: the last closed orientation (3 x 3), the warm start of the rotation about the tool axis; else None."""
+        if self._ws is None or self.home_rotation is None:
+            return self._closed_rotation
+        return np.array(self._ws.q[self._n_q:]).reshape(3, 3)
+
+    @closed_rotation.setter
+    def closed_rotation(self, rotation):
+        if self._ws is None or self.home_rotation is None:
+            self._closed_rotation = rotation
+        else:
+            self._ws.q[self._n_q:] = [float(v) for v in np.asarray(rotation, float).ravel()]
 
     def reset(self):
         self.q = self.home

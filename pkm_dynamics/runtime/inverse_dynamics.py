@@ -185,7 +185,7 @@ def evaluate_one(model, data, vals):
     pos, rot = vals[:3], rotation_rows(vals[3:7])
     if not model._all_free:
         check_dof(model, pos, rot, (vals[7:10], vals[10:13], vals[13:16], vals[16:19]))
-    if model._dependent:                    # 3T2R: the legs' loop closure first (runtime/dependent_torsion.py)
+    if model._dependent and data._ws is None:    # 3T2R in NumPy: the legs' loop closure first (dependent_torsion.py)
         flat, q, rot_closed = dependent.evaluate_one(model, data._q, data.closed_rotation, pos, np.array(rot),
                                                      (vals[7:10], vals[10:13], vals[13:16], vals[16:19]),
                                                      solve_efforts)
@@ -206,7 +206,9 @@ def evaluate_batch(model, data, pos, rot, motion, actuation=None):
     with a leading axis N; each state warm-started from the previous one, the first from ``data``.
     ``actuation``: (weights, preload) of :func:`actuation_override`, or None for the model's."""
     x = np.concatenate([rot.reshape(-1, 9)] + list(motion), axis=1)
-    if model._dependent:
+    if model._dependent and model._native is not None:        # 3T2R in C (artifact/c/pkm_torsion.c)
+        flat, q_last, data.closed_rotation = model._native.evaluate_batch(x, pos, data.q, data.closed_rotation)
+    elif model._dependent:
         flat, q_last, data.closed_rotation = dependent.evaluate_batch(model, data.q, data.closed_rotation, pos, rot,
                                                                       motion, solve_efforts)
     elif model._native is not None:

@@ -163,7 +163,8 @@ class Model:
         if lib is not None:
             self._native = native.NativeEvaluator(lib, self._params, geometry, self._options(), self.dof,
                                                   len(self._solvers), self._n_t, self._solvers,
-                                                  self.definition.n_chain_joints, self.n_actuators)
+                                                  self.definition.n_chain_joints, self.n_actuators,
+                                                  self.closed_home_rotation if self._dependent else None)
         self.backend = "c" if self._native else "python"
 
     def _file_parameters(self, vals, form, module, values, info):
@@ -201,11 +202,8 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
-        reason = ("3T2R platforms (dependent rotation about the tool axis) are evaluated in NumPy only: the "
-                  "legs' loop closure runs in the runtime" if self._dependent
-                  # the C kernel's IK runs one leg_ik for every leg
-                  else "asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
-                  "evaluator yet" if self.definition.asymmetric else None)
+        reason = ("asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
+                  "evaluator yet" if self.definition.asymmetric else None)   # the C kernel runs one leg_ik for every leg
         if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")
@@ -252,9 +250,9 @@ class Model:
         pos = [float(x) for x in self.home_position]
         rot = [[float(x) for x in row] for row in self.values.home_rotation]
         seeds = [[float(x) for x in leg.ik_seed] for leg in self.values.legs]
+        if self._dependent:       # 3T2R: home gives the tool axis; the legs fix the rotation about it
+            rot = self._closed_home(pos, rot, seeds)
         if lib is None:
-            if self._dependent:       # 3T2R: home gives the tool axis; the legs fix the rotation about it
-                rot = self._closed_home(pos, rot, seeds)
             sol = self._home_ik(pos, rot, seeds)
             return sol, [s.with_home(q) for s, q in zip(self._solvers, sol)], None
         branch_at = None

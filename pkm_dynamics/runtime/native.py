@@ -24,10 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.artifact.c_kernel import geometry_size
+from pkm_dynamics.artifact.c_kernel import TORSION_OUTPUTS, geometry_size
 from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 from pkm_dynamics.artifact.format import load_verified_library
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
+from pkm_dynamics.kinematics.tool_axis import closure_message, torsion_singular_message
 
 _DP = ctypes.POINTER(ctypes.c_double)
 _LIBS = {}
@@ -214,7 +215,8 @@ class Workspace:
         self.state = (ctypes.c_double * 24)()
         self.x = (ctypes.c_double * 21).from_buffer(self.state)
         self.pos = (ctypes.c_double * 3).from_buffer(self.state, 21 * ctypes.sizeof(ctypes.c_double))
-        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_q))(*[v for q in home for v in q])
+        tail = evaluator.closed_rotation      # 3T2R: the warm start's last closed orientation after the legs
+        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_q + len(tail)))(*[v for q in home for v in q], *tail)
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
@@ -225,14 +227,18 @@ class Workspace:
 class NativeEvaluator:
     """Immutable handle on the C evaluator of one model with one set of values. ``geometry``: G as a
     list, or the array :func:`solve_home` wrote (taken over, not copied). ``n_q``: the joints per leg
-    of the warm start (all chain joints of full-frame legs; None: ``n_t``)."""
+    of the warm start (all chain joints of full-frame legs; None: ``n_t``). ``closed_rotation``: a
+    3T2R platform's closed home orientation (3 x 3; pkm_torsion.c, which keeps the last closed
+    orientation after the legs in the warm start and appends c_kernel.TORSION_OUTPUTS to out), else None."""
 
-    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers, n_q=None, n_actuators=None):
+    def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers, n_q=None, n_actuators=None,
+                 closed_rotation=None):
         self.lib = lib
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
         self.n_q = n_t if n_q is None else n_q
         n_a = dof if n_actuators is None else n_actuators
-        self.n_out = 3 * n_a + dof + 3 * n_legs * n_t + n_a * dof
+        self.closed_rotation = () if closed_rotation is None else tuple(float(v) for row in closed_rotation for v in row)
+        self.n_out = 3 * n_a + dof + 3 * n_legs * n_t + n_a * dof + (TORSION_OUTPUTS if self.closed_rotation else 0)
         self.solvers = solvers
         self._parameter_array = (ctypes.c_double * len(params))(*params)
         self._g = geometry if isinstance(geometry, ctypes.Array) else (ctypes.c_double * len(geometry))(*geometry)
@@ -250,12 +256,15 @@ class NativeEvaluator:
         if status:
             raise_status(status, ws.info, self.solvers)
 
-    def evaluate_batch(self, x, pos, q_legs):
-        """N states (x: (N, 21), pos: (N, 3)), each warm-started from the previous one."""
+    def evaluate_batch(self, x, pos, q_legs, rotation=None):
+        """N states (x: (N, 21), pos: (N, 3)), each warm-started from the previous one: (out, the last
+        state's legs), and for a 3T2R platform (``rotation``: the warm start's closed orientation) also
+        the last closed orientation (3 x 3)."""
         n = x.shape[0]
         x = np.ascontiguousarray(x, dtype=float)
         pos = np.ascontiguousarray(pos, dtype=float)
-        q = np.array([v for qq in q_legs for v in qq], dtype=float)
+        tail = [] if rotation is None else np.asarray(rotation, float).ravel().tolist()
+        q = np.array([v for qq in q_legs for v in qq] + tail, dtype=float)
         out = np.empty((n, self.n_out))
         status = np.zeros(n, dtype=np.intc)
         info = np.zeros((n, NINFO))
@@ -267,7 +276,8 @@ class NativeEvaluator:
             k = int(np.flatnonzero(status)[0])
             raise_status(int(status[k]), info[k], self.solvers, state=k)
         nq = self.n_q
-        return out, [q[i * nq:(i + 1) * nq].tolist() for i in range(self.n_legs)]
+        legs = [q[i * nq:(i + 1) * nq].tolist() for i in range(self.n_legs)]
+        return (out, legs) if rotation is None else (out, legs, q[self.n_legs * nq:].reshape(3, 3))
 
 
 def raise_status(status, info, solvers, state=None):
@@ -289,6 +299,10 @@ def raise_status(status, info, solvers, state=None):
         raise IKError(where + solvers[leg].mode_message(int(value)))
     if status == 7:
         raise OutsideLimitsError(solvers[leg].limit_message(int(info[2]), value, state))
+    if status == 8:
+        raise IKError(where + closure_message(value))
+    if status == 9:
+        raise IKError(where + torsion_singular_message(value))
     if leg >= 0:
         raise StateError(f"{where}{leg_txt}non-finite intermediate result (inverse kinematics residual): an input "
                          "is too large")
