@@ -60,6 +60,8 @@ def robot_path(robot, tmp_dir):
         return path
     if robot == "4RUU":         # full-frame legs (coupling_euler): artifact/c/pkm_frame.c
         return HERE / "robots" / "full_frame" / "4RUU.yaml"
+    if robot == "5RRRPR":       # 3T2R (dependent rotation about the tool axis): artifact/c/pkm_torsion.c
+        return HERE / "robots" / "t2r" / "5RRRPR.yaml"
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 

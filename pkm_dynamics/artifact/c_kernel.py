@@ -32,8 +32,7 @@ after ``pkm_frame.c`` (its evaluate takes over the ABI's; home stays the frame e
 legs' loop closure for that rotation, the dependent rates and the reduction of the generated
 6-row functions to the five free coordinates. G is that of full-frame legs; the warm start holds
 the chain joints and then the last closed orientation (9), and ``out`` the kernel's layout
-followed by :data:`TORSION_OUTPUTS` numbers (status 8: the closure did not converge, 9: the legs
-do not fix the rotation there).
+followed by :data:`TORSION_OUTPUTS` numbers; its own statuses are :data:`TORSION_STATUS`.
 
 Per call each leg's free-row Jacobian B is inverted once (the adjugate, for the condition check
 after Newton); that B⁻¹ goes on to the generated platform_wrench and inverse_jacobian (argument B,
@@ -52,6 +51,8 @@ OPTIONS = ("ik_tolerance", "plane_tolerance", "max_iterations", "max_step", "max
 # kernel status codes (native.raise_status turns them into exceptions; the export's enum starts with them)
 STATUS = {0: "OK", 1: "IK_NOT_CONVERGED", 2: "OFF_MOTION_SPACE", 3: "LEG_SINGULAR", 4: "PARALLEL_SINGULAR",
           5: "NONFINITE_RESULT", 6: "OTHER_ASSEMBLY_MODE", 7: "OUTSIDE_JOINT_LIMITS"}
+# pkm_torsion.c's statuses (3T2R): after the exported API's own codes (export/c/pkm_X.h, the same names there)
+TORSION_STATUS = {"TORSION_NOT_CONVERGED": 16, "TORSION_SINGULAR": 17}
 NINFO = 5     # info = {leg or -1, residual / condition / branch bits / q_j, joint, bound, leg_ik evaluations}
 GENERATED_FUNCTIONS = ("leg_ik", "platform_wrench", "inverse_jacobian", "dynamics_terms", "regressor",
                        "base_regressor")

@@ -16,12 +16,13 @@ import textwrap
 from pathlib import Path
 
 from pkm_dynamics.artifact import c_kernel
-from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
+from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE, dependent_torsion
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (BODY_PARAMS, BODY_PARAMS_1, body_names, leg_names,
                                                 parameter_values)
 from pkm_dynamics.definition.robot import MDH_KEYS
+from pkm_dynamics.export import c_torsion
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 from pkm_dynamics.export.output import write_files
@@ -76,6 +77,8 @@ def header(src):
     ] + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
     if d.full_frame:        # the IK's joints per leg: the whole chain (ik_seed, the workspace)
         macros.insert(9, (f"{p}_N_IK_JOINTS", str(d.n_chain_joints)))
+    if dependent_torsion(d.platform_dof):       # the result carries the dependent rotation (c_torsion.py)
+        macros.insert(6, (f"{p}_DEPENDENT_TORSION", "1"))
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
     macros += [(f"{p}_{name}", number) for name, number in FK_SETTINGS]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
@@ -89,7 +92,7 @@ def header(src):
         "BODY_DOC": body_doc, "BODY_FIELDS": ", ".join(fields(form)), "CONSTANT_FIELDS": const_fields,
         "IK_JOINTS": _ik_joints(d),
         "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), row-major */"
-                     if d.full_frame else ""})
+                     if d.full_frame else "", **c_torsion.header_pieces(d)})
 
 
 def _ik_joints(d):
@@ -227,6 +230,7 @@ def _defaults(src):
     parts = [consts, chain, links, platform, "{0.0, {0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 0.0, 0.0, 0.0}}",
              arr(v.gravity), legs, arr(v.home_position), arr(v.home_rotation.ravel()), limits, options,
              arr(src.parameters), geometry, packed_options, "1", c_number(_home_mode_sign(src.model))]
+    parts += c_torsion.default_fields(src, arr)
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 
@@ -267,7 +271,7 @@ def source(src):
         "VERSION": __version__, "ROBOT": d.name, "STRUCTURE": src.info["structure_sha256"],
         "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions),
         "KERNEL": c_kernel.kernel_text(d), "IK_JOINTS": _ik_joints(d), "NQ": "NQ" if d.full_frame else "NT",
-        "BI": "NLEGS * 6 * NQ" if d.full_frame else "NLEGS * NT * NT", "TERMS_B": "bi, " if d.full_frame else "",
+        "BI": c_torsion.bi_size(d),
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
@@ -277,6 +281,7 @@ def source(src):
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
+    pieces.update({k: substitute(text, d) for k, text in c_torsion.source_pieces(d).items()})   # 3T2R
     pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
                           + "\n    if (v) *v = defaults;\n}\n")
     generated = ("BODY_FROM_COM", "PLATFORM_DYNPAR2", "PLATFORM_OUT", "CONSTANTS_FINITE", "EVALUATE", "DEFAULTS")

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pkm_dynamics.artifact.c_kernel import TORSION_OUTPUTS, geometry_size
+from pkm_dynamics.artifact.c_kernel import TORSION_OUTPUTS, TORSION_STATUS, geometry_size
 from pkm_dynamics.artifact.compiler import C_FILE, EVALUATOR_VERSION, compile_library, find_compiler
 from pkm_dynamics.artifact.format import load_verified_library
 from pkm_dynamics.core.errors import IKError, OutsideLimitsError, SingularityError, StateError
@@ -299,9 +299,9 @@ def raise_status(status, info, solvers, state=None):
         raise IKError(where + solvers[leg].mode_message(int(value)))
     if status == 7:
         raise OutsideLimitsError(solvers[leg].limit_message(int(info[2]), value, state))
-    if status == 8:
+    if status == TORSION_STATUS["TORSION_NOT_CONVERGED"]:
         raise IKError(where + closure_message(value))
-    if status == 9:
+    if status == TORSION_STATUS["TORSION_SINGULAR"]:
         raise IKError(where + torsion_singular_message(value))
     if leg >= 0:
         raise StateError(f"{where}{leg_txt}non-finite intermediate result (inverse kinematics residual): an input "

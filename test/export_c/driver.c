@@ -6,6 +6,7 @@
    driver poison Q1 .. QN        efforts of stdin states from a warm start whose leg 1 joints are Q1 .. QN
    driver update                 efforts of stdin states after values_update (home IK solved in C)
    driver terms                  per stdin state: M c g | Y | J (three lines)
+   driver torsion                3T2R: per stdin state the efforts, psi, orientation, w, dw, tau_s6 (one line)
    driver forward W1 .. WDOF     per stdin state: efforts of its accelerations | forward dynamics under them + W
    driver threads N              two pthreads (forward / reversed stream), separate workspaces, N passes, each
                                  against the same stream run alone: "identical K" or "differ K"
@@ -85,6 +86,26 @@ static int run_terms(void)
     }
     return 0;
 }
+
+#ifdef PKM_X_DEPENDENT_TORSION
+/* 3T2R: per state the efforts, then psi, the orientation, w, dw and tau_s6 of the result (one line) */
+static int run_torsion(void)
+{
+    pkm_X_workspace ws;
+    pkm_X_result r;
+    int s, st = pkm_X_workspace_init(&ws, &values);
+    if (st) { printf("init %s\n", pkm_X_status_name(st)); return 1; }
+    read_states();
+    for (s = 0; s < n_states; s++) {
+        st = pkm_X_inverse_dynamics(&values, &ws, &states[s], &r);
+        if (st) { printf("error %s\n", pkm_X_status_name(st)); continue; }
+        print_row(r.actuator_efforts, PKM_X_N_ACTUATORS); printf(" %.17g ", r.torsion);
+        print_row(r.orientation, 4); printf(" "); print_row(r.angular_velocity, 3); printf(" ");
+        print_row(r.angular_acceleration, 3); printf(" "); print_row(r.full_wrench, 6); printf("\n");
+    }
+    return 0;
+}
+#endif
 
 static int run_forward(int argc, char **argv)
 {
@@ -253,6 +274,9 @@ int main(int argc, char **argv)
         return run_efforts();
     }
     if (!strcmp(argv[1], "terms")) return run_terms();
+#ifdef PKM_X_DEPENDENT_TORSION
+    if (!strcmp(argv[1], "torsion")) return run_torsion();
+#endif
     if (!strcmp(argv[1], "forward")) return run_forward(argc, argv);
     if (!strcmp(argv[1], "threads") && argc == 3) return run_threads(atoi(argv[2]));
     if (!strcmp(argv[1], "fuzz") && argc == 3) return run_fuzz(atoi(argv[2]));

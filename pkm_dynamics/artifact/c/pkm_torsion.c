@@ -11,8 +11,8 @@
    map T (6 x DOF) of the free quasi-velocities [v; w.x_P; w.y_P] to the twist, the generated
    platform_wrench and inverse_jacobian on the closed state (6 rows), then
        tau_s = T^T tau_s6,   J_s^qa = J_a6 T,   tau_a = J_s^qa^-T tau_s.
-   Checks in the NumPy evaluator's order: closure (status 8 not converged, 9 the legs do not fix the
-   rotation: info[1] the sensitivity), the legs, the joint limits, the sensitivity at the solution,
+   Checks in the NumPy evaluator's order: closure (status 16 not converged, 17 the legs do not fix
+   the rotation: info[1] the sensitivity; after the exported API's own codes 8 .. 15), the legs, the joint limits, the sensitivity at the solution,
    finiteness of the generated terms, kappa_1 of J_s^qa, finiteness of out.
    Q: NLEGS * NQ chain joints, then the last closed R (9, row-major). out: the kernel's layout, then
    psi (remainder to 2 pi), the quaternion (x, y, z, w; w >= 0) of R, w, dw and tau_s6 (17).
@@ -136,7 +136,7 @@ static int pkm_torsion_leg_row(int i, const double *rot, const double *pos, cons
 }
 
 /* The legs' loop closure (tool_axis.py close_loop): psi (start in, solution out), qq (NLEGS * NQ, in
-   place), rot = R_in Rz(psi). 0, 8 (not converged: info[1] the worst leg residual), 9 (info[1] the
+   place), rot = R_in Rz(psi). 0, 16 (not converged: info[1] the worst leg residual), 17 (info[1] the
    sensitivity) or 3 (a leg's frame Jacobian rank-deficient). */
 static int pkm_torsion_close(const double *X, const double *pos, double *psi, double *qq, const double *G,
                              const double *opts, double *rot, double *info)
@@ -158,7 +158,7 @@ static int pkm_torsion_close(const double *X, const double *pos, double *psi, do
         }
         if (worst < tol) return 0;
         if (singular >= 0) { info[0] = singular; info[1] = HUGE_VAL; return 3; }
-        if (!(den > TORSION_SENSITIVITY)) { info[1] = den; return 9; }
+        if (!(den > TORSION_SENSITIVITY)) { info[1] = den; return 17; }
         dpsi = -num / den;
         scale = fabs(dpsi) > max_step ? max_step / fabs(dpsi) : 1.0;
         *psi += scale * dpsi;
@@ -174,7 +174,7 @@ static int pkm_torsion_close(const double *X, const double *pos, double *psi, do
         }
     }
     info[1] = worst;
-    return 8;
+    return 16;
 }
 
 /* J_dot q_dot (6, frame 0) of leg i's frame Jacobian at B (tool_axis.py frame_jdot_qd) from the frames
@@ -221,7 +221,7 @@ static void pkm_torsion_jdot_qd(int i, const double *G, const double *axes, cons
 
 /* The dependent rates at the closed state (tool_axis.py DependentRates): x[12..14] = w = w_in + lambda z,
    x[18..20] = dw = dw_in + lambda z' + mu z, and T (6 x DOF, row-major). qq: the legs, bi: their J_B^+.
-   0, or 9 (*den: the sensitivity, in either case). */
+   0, or 17 (*den: the sensitivity, in either case). */
 static int pkm_torsion_rates(const double *X, const double *pos, const double *qq, const double *bi, const double *G,
                              double *x, double *t, double *den_out)
 {
@@ -240,7 +240,7 @@ static int pkm_torsion_rates(const double *X, const double *pos, const double *q
         for (k = 0; k < 6; k++) den += p[k] * p[k];
     }
     *den_out = den;
-    if (!(den > TORSION_SENSITIVITY)) return 9;
+    if (!(den > TORSION_SENSITIVITY)) return 17;
     for (k = 0; k < 6; k++) ell[k] /= den;
     for (k = 0; k < 3; k++) lambda += ell[k] * v[k] + ell[3 + k] * w_in[k];
     for (k = 0; k < 3; k++) w[k] = w_in[k] + z[k] * lambda;
@@ -316,22 +316,16 @@ static int pkm_torsion_state(const double *X, const double *pos, const double *Q
     return status;
 }
 
-/* One state (pkm_core_evaluate's contract with the Q and out of this file's header comment). */
-static int pkm_torsion_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
-                                const double *opts, double *out, double *info)
+/* J_s^qa = J_a6 T (DOF x DOF) at the closed state x (t: T) and its inverse with the condition check:
+   0, 5 (J_a6 not finite) or 4 (info[1] the condition); j6 gets J_a6 (DOF x 6). */
+static int pkm_torsion_jacobian(const double *x, const double *qq, const double *bi, const double *t, const double *P,
+                                const double *opts, double *j6, double *jac, double *jinv, double *info)
 {
-    double qq[NLEGS * NQ], bi[NLEGS * 6 * NQ], x[21], t[6 * DOF], psi, kappa;
-    double pw[6 + 2 * NLEGS * NT], j6[DOF * 6], jac[DOF * DOF], jinv[DOF * DOF];
-    double *extra = out + 4 * DOF + 3 * NLEGS * NT + DOF * DOF;
-    int i, j, k, status;
-    info[0] = -1.0; info[1] = 0.0; info[2] = -1.0; info[3] = 0.0; info[4] = 0.0;
-    status = pkm_torsion_state(X, pos, Q, G, opts, qq, bi, x, t, &psi, info);
-    if (status) return status;
-    platform_wrench(x, qq, bi, P, pw);
+    double kappa;
+    int i, j, k;
     inverse_jacobian(x, qq, bi, P, j6);
-    for (i = 0; i < 6 + 2 * NLEGS * NT; i++) if (!(fabs(pw[i]) < HUGE_VAL)) return 5;
     for (i = 0; i < 6 * DOF; i++) if (!(fabs(j6[i]) < HUGE_VAL)) return 5;
-    for (i = 0; i < DOF; i++)           /* J_s^qa = J_a6 T */
+    for (i = 0; i < DOF; i++)
         for (j = 0; j < DOF; j++) {
             double s = 0.0;
             for (k = 0; k < 6; k++) s += j6[i * 6 + k] * t[k * DOF + j];
@@ -340,7 +334,24 @@ static int pkm_torsion_evaluate(const double *X, const double *pos, double *Q, c
     if (!pkm_core_invert(DOF, jac, jinv)) { info[1] = HUGE_VAL; return 4; }
     kappa = pkm_core_norm1(DOF, jac) * pkm_core_norm1(DOF, jinv);
     info[1] = kappa;
-    if (!(kappa <= opts[4])) return 4;
+    return kappa <= opts[4] ? 0 : 4;
+}
+
+/* One state (pkm_core_evaluate's contract with the Q and out of this file's header comment). */
+static int pkm_torsion_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
+                                const double *opts, double *out, double *info)
+{
+    double qq[NLEGS * NQ], bi[NLEGS * 6 * NQ], x[21], t[6 * DOF], psi;
+    double pw[6 + 2 * NLEGS * NT], j6[DOF * 6], jac[DOF * DOF], jinv[DOF * DOF];
+    double *extra = out + 4 * DOF + 3 * NLEGS * NT + DOF * DOF;
+    int i, j, k, status;
+    info[0] = -1.0; info[1] = 0.0; info[2] = -1.0; info[3] = 0.0; info[4] = 0.0;
+    status = pkm_torsion_state(X, pos, Q, G, opts, qq, bi, x, t, &psi, info);
+    if (status) return status;
+    platform_wrench(x, qq, bi, P, pw);
+    for (i = 0; i < 6 + 2 * NLEGS * NT; i++) if (!(fabs(pw[i]) < HUGE_VAL)) return 5;
+    status = pkm_torsion_jacobian(x, qq, bi, t, P, opts, j6, jac, jinv, info);
+    if (status) return status;
     for (i = 0; i < DOF; i++) {         /* tau_s = T^T tau_s6, q_a, qd_a = J_a6 [v; w] */
         double s = 0.0, v = 0.0;
         for (k = 0; k < 6; k++) { s += t[k * DOF + i] * pw[k]; v += j6[i * 6 + k] * x[9 + k]; }

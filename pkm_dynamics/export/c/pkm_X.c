@@ -15,7 +15,7 @@
 @FUNCTIONS@#if defined(__GNUC__)
 #pragma GCC diagnostic pop
 #endif
-@KERNEL@
+@KERNEL@@TORSION_API@
 
 /* ---- values ---- */
 static int pkm_X_finite(const double *a, int n)
@@ -136,7 +136,7 @@ static double pkm_X_det(const double *a)
    within max_condition) cannot be had: a robot singular at home has no mode to keep. */
 static double pkm_X_home_mode_sign(const pkm_X_values *v, const double *X, const double *qq)
 {
-    double q[NLEGS * @NQ@], bi[@BI@], jac[DOF * DOF], jinv[DOF * DOF], det;
+    double q[@NWARM@], bi[@BI@], jac[DOF * DOF], jinv[DOF * DOF], det;
     double info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     memcpy(q, qq, sizeof q);
     if (pkm_core_solve_legs(X, v->home_position, q, v->packed_parameters, v->packed_geometry, v->packed_options,
@@ -148,7 +148,7 @@ static double pkm_X_home_mode_sign(const pkm_X_values *v, const double *X, const
 
 pkm_X_status pkm_X_values_update(pkm_X_values *v)
 {
-    double platform[10], *P, *G, X[21] = {0.0}, qq[NLEGS * @NQ@], info[NINFO] = {0.0};
+    double platform[10], *P, *G, X[21] = {0.0}, qq[@NWARM@], info[NINFO] = {0.0};
     int i, k, st;
     if (!v) return PKM_X_INVALID_ARGUMENT;
     v->ready = 0;
@@ -174,7 +174,7 @@ pkm_X_status pkm_X_values_update(pkm_X_values *v)
     v->packed_options[2] = v->options.max_iterations; v->packed_options[3] = v->options.max_step;
     v->packed_options[4] = v->options.max_condition;
     for (k = 0; k < 9; k++) X[k] = v->home_rotation[k];
-    st = pkm_core_home(X, v->home_position, qq, P, G, v->packed_options, info);   /* any leg condition at home */
+@HOME_CLOSURE@    st = pkm_core_home(X, v->home_position, qq, P, G, v->packed_options, info);   /* any leg condition at home */
     if (st) return (pkm_X_status)st;
     v->home_mode_sign = pkm_X_home_mode_sign(v, X, qq);
     v->ready = 1;
@@ -247,7 +247,7 @@ pkm_X_status pkm_X_workspace_init(pkm_X_workspace *ws, const pkm_X_values *v)
     if (!ws || !v) return PKM_X_INVALID_ARGUMENT;
     ws->initialised = 0;
     if (!v->ready) return PKM_X_INVALID_VALUES;
-    memcpy(ws->q_home, v->packed_geometry + G_HOME, sizeof ws->q_home);
+@WORKSPACE_HOME@
     memcpy(ws->q, ws->q_home, sizeof ws->q);
     ws->initialised = 1;
     return PKM_X_OK;
@@ -301,7 +301,7 @@ static pkm_X_status pkm_X_prepare(const pkm_X_values *v, const pkm_X_workspace *
         for (i = first; i < 9; i++) if (fabs(X[i] - eye[i]) > dev) dev = fabs(X[i] - eye[i]);
         if (dev > o->dof_tolerance) return PKM_X_DOF_VIOLATION;
     }
-    return PKM_X_OK;
+@TOOL_AXIS_CHECK@    return PKM_X_OK;
 }
 
 pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
@@ -330,7 +330,7 @@ pkm_X_status pkm_X_inverse_dynamics(const pkm_X_values *v, pkm_X_workspace *ws, 
         r->actuator_velocities[i] = out[2 * DOF + i];
         r->actuator_accelerations[i] = qdd[i * NT + ACTIVE[i]];
     }
-    return PKM_X_OK;
+@RESULT_EXTRA@    return PKM_X_OK;
 }
 
 /* IK from the warm start for the pose of s (the warm start advances on success); bi gets the legs'
@@ -351,13 +351,13 @@ static pkm_X_status pkm_X_solve(const pkm_X_values *v, pkm_X_workspace *ws, cons
 pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                   double *mass_matrix, double *coriolis, double *gravity)
 {
-    double X[21], qq[NLEGS * @NQ@], bi[@BI@], out[DOF * DOF + 2 * DOF];
+    double X[21], qq[@NWARM@], bi[@BI@], out[DOF * DOF + 2 * DOF];
     int st, k;
     if (!mass_matrix || !coriolis || !gravity) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
     for (k = 15; k < 21; k++) X[k] = 0.0;
-    dynamics_terms(X, qq, @TERMS_B@v->packed_parameters, out);
+@TERMS_CALL@
     if (!pkm_X_finite(out, DOF * DOF + 2 * DOF)) return PKM_X_NONFINITE_RESULT;
     memcpy(mass_matrix, out, sizeof(double) * DOF * DOF);
     memcpy(coriolis, out + DOF * DOF, sizeof(double) * DOF);
@@ -367,19 +367,19 @@ pkm_X_status pkm_X_dynamics_terms(const pkm_X_values *v, pkm_X_workspace *ws, co
 
 pkm_X_status pkm_X_regressor(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s, double *y)
 {
-    double X[21], qq[NLEGS * @NQ@], bi[@BI@];
+    double X[21], qq[@NWARM@], bi[@BI@];
     int st;
     if (!y) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);
     if (st) return (pkm_X_status)st;
-    regressor(X, qq, @TERMS_B@v->packed_parameters, y);
+@REGRESSOR_CALL@
     return pkm_X_finite(y, DOF * PKM_X_N_REGRESSOR) ? PKM_X_OK : PKM_X_NONFINITE_RESULT;
 }
 
 pkm_X_status pkm_X_inverse_jacobian(const pkm_X_values *v, pkm_X_workspace *ws, const pkm_X_state *s,
                                     double *jacobian)
 {
-    double X[21], qq[NLEGS * @NQ@], bi[@BI@], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
+    double X[21], qq[@NWARM@], bi[@BI@], jinv[DOF * DOF], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st;
     if (!jacobian) return PKM_X_INVALID_ARGUMENT;
     st = pkm_X_solve(v, ws, s, X, qq, bi);
@@ -493,7 +493,7 @@ pkm_X_status pkm_X_home_state(const pkm_X_values *v, pkm_X_state *s)
 static int pkm_X_fk_linearise(const pkm_X_values *v, const double *X, const double *pos, double *qq,
                               const double *target, double *jac, double *jinv, double *res, double *error)
 {
-    double q[NLEGS * @NQ@], bi[@BI@], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
+    double q[@NWARM@], bi[@BI@], info[NINFO] = {-1.0, 0.0, -1.0, 0.0, 0.0};
     int st, i;
     memcpy(q, qq, sizeof q);
     st = pkm_core_solve_legs(X, pos, q, v->packed_parameters, v->packed_geometry, v->packed_options, info, bi);
@@ -531,7 +531,7 @@ pkm_X_status pkm_X_forward_kinematics(const pkm_X_values *v, pkm_X_workspace *ws
                                       pkm_X_state *pose, int *iterations)
 {
     pkm_X_state start;
-    double X[21], pos[3], qq[NLEGS * @NQ@], jac[DOF * DOF], jinv[DOF * DOF], res[DOF], error, previous = HUGE_VAL;
+    double X[21], pos[3], qq[@NWARM@], jac[DOF * DOF], jinv[DOF * DOF], res[DOF], error, previous = HUGE_VAL;
     int st, it;
     if (!v || !ws || !pose || !actuator_positions) return PKM_X_INVALID_ARGUMENT;
     if (iterations) *iterations = 0;
@@ -585,7 +585,10 @@ const char *pkm_X_status_string(pkm_X_status status)
         "invalid values (non-finite, mass <= 0, or not updated)",
         "workspace not initialised (call pkm_X_workspace_init)",
         "forward kinematics: Newton did not converge",
-        "forward kinematics: the actuator positions are reached in another assembly mode of the platform"};
+        "forward kinematics: the actuator positions are reached in another assembly mode of the platform",
+        "3T2R: the loop closure of the legs (rotation about the tool axis) did not converge: pose outside the "
+        "workspace or at a singularity",
+        "3T2R: the legs do not fix the rotation about the tool axis here (constraint singularity)"};
     return (int)status >= 0 && (int)status < (int)(sizeof text / sizeof text[0]) ? text[status] : "unknown status";
 }
 

@@ -39,8 +39,11 @@ typedef enum pkm_X_status {
     PKM_X_INVALID_VALUES = 12,     /* non-finite value, mass <= 0, values not updated              */
     PKM_X_NOT_INITIALISED = 13,    /* workspace not initialised by pkm_X_workspace_init()          */
     PKM_X_FK_NOT_CONVERGED = 14,   /* forward kinematics: Newton did not converge                  */
-    PKM_X_FK_OTHER_ASSEMBLY_MODE = 15  /* forward kinematics: the actuator positions are reached in
+    PKM_X_FK_OTHER_ASSEMBLY_MODE = 15, /* forward kinematics: the actuator positions are reached in
                                       another assembly mode of the platform than at home          */
+    PKM_X_TORSION_NOT_CONVERGED = 16, /* 3T2R: the legs' loop closure (rotation about the tool axis)
+                                      did not converge: pose outside the workspace             */
+    PKM_X_TORSION_SINGULAR = 17    /* 3T2R: the legs do not fix the rotation about the tool axis   */
 } pkm_X_status;
 
 /* Inertial parameters of one body in the model's parameter form (PKM_X_PARAMETER_FORM):
@@ -106,7 +109,7 @@ typedef struct pkm_X_values {
     int ready;                                     /* 1 after a successful update */
     double home_mode_sign;                         /* sign of det J_s^qa at home: the platform's
                                                       assembly mode (forward kinematics); 0 if
-                                                      J_s^qa is singular at home */
+                                                      J_s^qa is singular at home */@VALUES_TORSION@
 } pkm_X_values;
 
 /* Platform state (robot-definition.md): frame 0, twist = [v of the origin of P; omega]. */
@@ -135,13 +138,13 @@ typedef struct pkm_X_result {
                                                       branch bits (6) or the joint value (7) */
     int failed_joint;                              /* 0-based leg joint (OUTSIDE_JOINT_LIMITS), else -1 */
     double bound;                                  /* the violated limit (OUTSIDE_JOINT_LIMITS) */
-    int ik_evaluations;                            /* leg kinematics evaluated (Newton, all legs) */
+    int ik_evaluations;                            /* leg kinematics evaluated (Newton, all legs) */@RESULT_TORSION@
 } pkm_X_result;
 
 /* Per-caller workspace: the IK warm start. One per thread / stream; no sharing. */
 typedef struct pkm_X_workspace {
-    double q[PKM_X_N_LEGS * @IK_JOINTS@];       /* last IK solution (warm start) */
-    double q_home[PKM_X_N_LEGS * @IK_JOINTS@];  /* solution at home (reset target) */
+    double q[PKM_X_N_LEGS * @IK_JOINTS@@WARM_ROTATION@];       /* last IK solution (warm start)@WARM_DOC@ */
+    double q_home[PKM_X_N_LEGS * @IK_JOINTS@@WARM_ROTATION@];  /* solution at home (reset target) */
     int initialised;
 } pkm_X_workspace;
 
