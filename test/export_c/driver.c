@@ -5,6 +5,7 @@
    driver gravity GX GY GZ       efforts after set_gravity
    driver poison Q1 .. QN        efforts of stdin states from a warm start whose leg 1 joints are Q1 .. QN
    driver update                 efforts of stdin states after values_update (home IK solved in C)
+   driver home R0 .. R8          efforts after values_update with this home_rotation (row-major)
    driver terms                  per stdin state: M c g | Y | J (three lines)
    driver torsion                3T2R: per stdin state the efforts, psi, orientation, w, dw, tau_s6 (one line)
    driver forward W1 .. WDOF     per stdin state: efforts of its accelerations | forward dynamics under them + W
@@ -267,6 +268,12 @@ int main(int argc, char **argv)
         double q[PKM_X_N_LEG_JOINTS];
         for (i = 0; i < PKM_X_N_LEG_JOINTS; i++) q[i] = strtod(argv[2 + i], NULL);
         return run_efforts_from(q, PKM_X_N_LEG_JOINTS);
+    }
+    if (!strcmp(argv[1], "home") && argc == 11) {
+        for (i = 0; i < 9; i++) values.home_rotation[i] = strtod(argv[2 + i], NULL);
+        i = pkm_X_values_update(&values);
+        if (i) { printf("values_update %s\n", pkm_X_status_name(i)); return 1; }
+        return run_efforts();
     }
     if (!strcmp(argv[1], "update")) {
         i = pkm_X_values_update(&values);
