@@ -28,7 +28,7 @@ EXPORT_DIR = REPO / "pkm_dynamics" / "export" / "c"
 WARNINGS = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror"]
 ROBOTS = sorted(p.stem for p in (REPO / "config" / "robots").glob("*.yaml"))
 EXPORT_TEMPLATES = ("pkm_X.h", "pkm_X.c", "pkm_X_eval.c", "CMakeLists.txt.in", "pkm_XConfig.cmake.in",
-                    "README.md.in")
+                    "README.md.in", "pkm_X_torsion.c")
 
 
 def outside_definition():
@@ -119,7 +119,7 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(lib)], cwd=src,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_frame.c", "pkm_redundant.c"):
+    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_frame.c", "pkm_redundant.c", "pkm_torsion.c"):
         assert (lib / "pkm_dynamics" / "artifact" / "c" / name).is_file(), name
     for name in EXPORT_TEMPLATES:
         assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name
@@ -187,7 +187,8 @@ def test_status_names_have_one_home(tmp_path):
     names = c_text.status_names()
     assert names[:len(c_kernel.STATUS)] == tuple(c_kernel.STATUS[k] for k in sorted(c_kernel.STATUS))
     assert names[6:8] == ("OTHER_ASSEMBLY_MODE", "OUTSIDE_JOINT_LIMITS") and names[13] == "NOT_INITIALISED"
-    assert names[14:] == ("FK_NOT_CONVERGED", "FK_OTHER_ASSEMBLY_MODE")         # pkm_X_forward_kinematics
+    assert names[14:16] == ("FK_NOT_CONVERGED", "FK_OTHER_ASSEMBLY_MODE")       # pkm_X_forward_kinematics
+    assert {names[code]: code for code in range(16, len(names))} == c_kernel.TORSION_STATUS     # pkm_torsion.c
     out = export(REPO / "config" / "robots" / "3RRR.yaml", "c", tmp_path / "c")
     header = (out / "include" / "pkm_3RRR.h").read_text()
     assert f"#define PKM_3RRR_N_STATUS {len(names)}\n" in header
