@@ -56,9 +56,13 @@ def test_eval_tool_against_the_library_and_the_reference(setup):
     Pinocchio reference's efforts."""
     built, model, ref, states = setup
     rows = [_row(s) for s in states]
-    far = rows[1].copy(); far[2] += 3.0; rows.insert(2, far)
-    nan = rows[0].copy(); nan[14] = np.nan; rows.insert(4, nan)
-    along = rows[3].copy(); along[10:13] += 1e-3 * states[2]["rotation_in"][:, 2]; rows.insert(5, along)
+    far, nan, along = rows[1].copy(), rows[0].copy(), rows[3].copy()
+    far[2] += 3.0
+    nan[14] = np.nan
+    along[10:13] += 1e-3 * states[2]["rotation_in"][:, 2]
+    rows.insert(2, far)
+    rows.insert(4, nan)
+    rows.insert(5, along)
     lines = built.run(built.eval, stdin=lines_of(rows))
     expected = _python(model, rows, model.create_data())
     assert len(lines) == len(rows)
@@ -96,11 +100,10 @@ def test_result_carries_the_dependent_rotation(setup):
         assert min(np.max(np.abs(quat - closed)), np.max(np.abs(quat + closed))) < 1e-12
         assert np.max(np.abs(w - s["w"])) <= 1e-12 * np.max(np.abs(s["w"]))
         assert np.max(np.abs(dw - s["dw"])) <= 1e-9 * np.max(np.abs(s["dw"]))
-        dr = r.dependent_rotation
-        for ours, lib, npy in ((psi, dr.torsion, o.dependent_rotation.torsion), (w, dr.angular_velocity,
-                                o.dependent_rotation.angular_velocity), (dw, dr.angular_acceleration,
-                                o.dependent_rotation.angular_acceleration), (wrench, dr.full_wrench,
-                                                                              o.dependent_rotation.full_wrench)):
+        dr, do = r.dependent_rotation, o.dependent_rotation
+        for ours, lib, npy in ((psi, dr.torsion, do.torsion), (w, dr.angular_velocity, do.angular_velocity),
+                               (dw, dr.angular_acceleration, do.angular_acceleration),
+                               (wrench, dr.full_wrench, do.full_wrench)):
             scale = max(1e-300, float(np.max(np.abs(lib))))
             assert np.max(np.abs(ours - lib)) <= TOL * scale and np.max(np.abs(ours - npy)) <= TOL * scale
 
@@ -153,8 +156,8 @@ def test_home_closed_in_c(setup, tmp_path):
     home = np.asarray(other.values.home_rotation, float)
     assert abs(float(np.arctan2(home[1, 0], home[0, 0]))) > 0.25          # the input's turn about z ...
     assert np.max(np.abs(other.closed_home_rotation - home)) > 0.2         # ... which the legs undo
-    for args, other in ((["update"], model), (["gravity", 1.2, -2.5, -9.1], model.with_values(gravity=[1.2, -2.5,
-                                                                                                        -9.1])),
+    gravity = [1.2, -2.5, -9.1]
+    for args, other in ((["update"], model), (["gravity", *gravity], model.with_values(gravity=gravity)),
                         (["home", *home.ravel()], other)):
         lines = built.run(built.driver, args, lines_of(rows))
         for line, exp in zip(lines, _python(other, rows, other.create_data())):

@@ -14,11 +14,12 @@ import pytest
 from pkm_dynamics import load_model
 from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.artifact.compiler import COMPILE_FLAGS
-from pkm_dynamics.core.errors import IKError, PkmDynamicsError, StateError
+from pkm_dynamics.core.errors import IKError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.runtime.dependent_torsion import EXTRA_OUTPUTS
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
+from test_full_frame import _errors
 
 REPO = Path(__file__).resolve().parent.parent
 ROBOT = REPO / "test" / "robots" / "t2r" / "5RRRPR.yaml"
@@ -107,15 +108,6 @@ def test_c_evaluator_agrees_with_the_numpy_evaluator(models):
           f"{worst_scaled:.2e} x kappa_1(J_s^qa))")
     assert worst_rest < 1e-12
     assert worst_scaled < EFFORT_RTOL_PER_CONDITION
-
-
-def _errors(models, call):
-    out = []
-    for m in models:
-        with pytest.raises(PkmDynamicsError) as exc:
-            call(m)
-        out.append((type(exc.value), str(exc.value)))
-    return out
 
 
 def test_c_evaluator_errors_are_those_of_the_numpy_evaluator(models):

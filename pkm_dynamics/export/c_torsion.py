@@ -23,7 +23,7 @@ _RESULT = """
 _VALUES = """
     double closed_home_rotation[9];                /* 3T2R: home_rotation with the dependent rotation about
                                                       its tool axis (the legs' loop closure), row-major */"""
-_TOOL_AXIS = """    for (k = 1; k < 4; k += 2)          /* 3T2R: w and dw have no component along the tool axis z = R e_z */
+_TOOL_AXIS = """    for (k = 1; k < 4; k += 2)          /* 3T2R: w and dw have no component along the tool axis R e_z */
         if (!(fabs(X[9 + 3 * k] * X[2] + X[10 + 3 * k] * X[5] + X[11 + 3 * k] * X[8]) <= o->dof_tolerance))
             return PKM_X_DOF_VIOLATION;
 """
@@ -62,7 +62,7 @@ def source_pieces(definition):
                         "    if (st) return (pkm_X_status)st;\n",
         "TOOL_AXIS_CHECK": _TOOL_AXIS, "RESULT_EXTRA": _RESULT_EXTRA,
         "WORKSPACE_HOME": "    memcpy(ws->q_home, v->packed_geometry + G_HOME, sizeof(double) * NLEGS * NQ);\n"
-                          "    memcpy(ws->q_home + NLEGS * NQ, v->closed_home_rotation, sizeof v->closed_home_rotation);",
+                          "    memcpy(ws->q_home + NLEGS * NQ, v->closed_home_rotation, sizeof(double) * 9);",
         "TERMS_CALL": "    st = pkm_X_torsion_terms(X, qq, bi, v->packed_parameters, v->packed_geometry, out);\n"
                       "    if (st) return (pkm_X_status)st;",
         "REGRESSOR_CALL": "    pkm_X_torsion_regressor(qq, bi, v->packed_parameters, y);",

@@ -202,8 +202,9 @@ class Model:
             raise ValueError(f"backend must be 'auto', 'c' or 'python', got {backend!r}")
         if backend == "python":
             return None, "backend='python' requested"
+        # the C kernel runs one leg_ik for every leg
         reason = ("asymmetric PKMs (a leg's own chain, coupling_joint or links) are not supported by the C "
-                  "evaluator yet" if self.definition.asymmetric else None)   # the C kernel runs one leg_ik for every leg
+                  "evaluator yet" if self.definition.asymmetric else None)
         if reason:
             if backend == "c":
                 raise ArtifactError(f"{self.model_path}: backend='c' is not available: {reason}")

@@ -216,7 +216,8 @@ class Workspace:
         self.x = (ctypes.c_double * 21).from_buffer(self.state)
         self.pos = (ctypes.c_double * 3).from_buffer(self.state, 21 * ctypes.sizeof(ctypes.c_double))
         tail = evaluator.closed_rotation      # 3T2R: the warm start's last closed orientation after the legs
-        self.q = (ctypes.c_double * (evaluator.n_legs * evaluator.n_q + len(tail)))(*[v for q in home for v in q], *tail)
+        warm = [v for q in home for v in q] + list(tail)
+        self.q = (ctypes.c_double * len(warm))(*warm)
         self.out = (ctypes.c_double * evaluator.n_out)()
         self.info = (ctypes.c_double * NINFO)()
         self.out_array = np.frombuffer(self.out, dtype=float)     # a view, no copy
@@ -229,7 +230,7 @@ class NativeEvaluator:
     list, or the array :func:`solve_home` wrote (taken over, not copied). ``n_q``: the joints per leg
     of the warm start (all chain joints of full-frame legs; None: ``n_t``). ``closed_rotation``: a
     3T2R platform's closed home orientation (3 x 3; pkm_torsion.c, which keeps the last closed
-    orientation after the legs in the warm start and appends c_kernel.TORSION_OUTPUTS to out), else None."""
+    orientation after the legs in the warm start and appends c_kernel.TORSION_OUTPUTS to out), or None."""
 
     def __init__(self, lib, params, geometry, options, dof, n_legs, n_t, solvers, n_q=None, n_actuators=None,
                  closed_rotation=None):
@@ -237,7 +238,7 @@ class NativeEvaluator:
         self.dof, self.n_legs, self.n_t = dof, n_legs, n_t
         self.n_q = n_t if n_q is None else n_q
         n_a = dof if n_actuators is None else n_actuators
-        self.closed_rotation = () if closed_rotation is None else tuple(float(v) for row in closed_rotation for v in row)
+        self.closed_rotation = () if closed_rotation is None else tuple(float(v) for r in closed_rotation for v in r)
         self.n_out = 3 * n_a + dof + 3 * n_legs * n_t + n_a * dof + (TORSION_OUTPUTS if self.closed_rotation else 0)
         self.solvers = solvers
         self._parameter_array = (ctypes.c_double * len(params))(*params)
