@@ -11,7 +11,6 @@ link planted in the output folder, never into the current folder for an empty ``
 
 from pathlib import Path
 
-from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.export.c_project import write_project
 from pkm_dynamics.export.errors import ExportError
@@ -40,10 +39,6 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     if src.definition.asymmetric:       # the exported evaluator runs one leg_ik for every leg
         raise ExportError(f"{src.definition.name}: --lang {lang} of asymmetric PKMs (a leg's own chain, "
                           "coupling_joint or links) is not supported yet (the exported IK has one leg chain)")
-    if dependent_torsion(src.definition.platform_dof) and lang == "matlab":   # its evaluator: one leg IK per leg
-        raise ExportError(f"{src.definition.name}: --lang matlab of a 3T2R platform (dependent rotation about the "
-                          "tool axis) is not supported yet (the MATLAB evaluator has no loop closure of the legs; use "
-                          "--lang c or the Python library and its C evaluator)")
     if lang == "c":
         return write_project(src, out)
 

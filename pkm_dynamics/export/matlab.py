@@ -8,12 +8,16 @@
     [Y, status] = pkm_<name>_regressor(v, position, quaternion, lin_vel, ang_vel, lin_acc, ang_acc, q0)
 
 Status codes are the C library's (v.status_names). Full-frame legs (``coupling_euler``): q and q0
-hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the last frame. The generated straight-line functions
+hold every chain joint per leg (v.n_ik_joints), the IK is Gauss-Newton on the last frame; a 3T2R
+platform's functions close the legs' loop for the rotation about the tool axis (matlab_torsion.py).
+The generated straight-line functions
 (``pkm_<name>_gen_*.m``) are translated from the artifact's module (matlab_code.py).
 """
 
 from pathlib import Path
 
+from pkm_dynamics.core.checks import dependent_torsion
+from pkm_dynamics.export import matlab_torsion
 from pkm_dynamics.export.c_expr import c_number
 from pkm_dynamics.export.c_project import DEFAULT_OPTIONS, prefix
 from pkm_dynamics.export.c_text import status_names
@@ -56,7 +60,8 @@ def default_values(src):
         f"v.active = {_row([lg.active_joint for lg in d.legs])};",
         f"v.actuator_names = {_cell(d.actuator_names)};",
         f"v.status_names = {_cell(status_names())};",
-    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + _frame_values(src) + ["end", ""])
+    ] + [f"v.options.{n} = {c_number(x)};" for n, x in DEFAULT_OPTIONS] + _frame_values(src)
+        + (matlab_torsion.values(src, _row) if dependent_torsion(d.platform_dof) else []) + ["end", ""])
 
 
 def _frame_values(src):
@@ -262,8 +267,9 @@ def _texts(definition):
                 ("inverse_jacobian", INVERSE_JACOBIAN), ("regressor", REGRESSOR))
     regressor = REGRESSOR.replace("[q, status] = pkm_X_solve_legs(", "[q, status, ~, bi] = pkm_X_solve_legs(") \
         .replace("pkm_X_gen_regressor(X, q, v.parameters)", "pkm_X_gen_regressor(X, q, bi, v.parameters)")
-    return (("state", STATE), ("solve_legs", FRAME_SOLVE_LEGS), ("frame_residual", FRAME_RESIDUAL), ("ik", IK),
-            ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN), ("regressor", regressor))
+    frame = (("state", STATE), ("solve_legs", FRAME_SOLVE_LEGS), ("frame_residual", FRAME_RESIDUAL), ("ik", IK),
+             ("inverse_dynamics", INVERSE_DYNAMICS), ("inverse_jacobian", INVERSE_JACOBIAN), ("regressor", regressor))
+    return matlab_torsion.texts(frame) if dependent_torsion(definition.platform_dof) else frame
 
 
 def write_functions(src, out_dir):
