@@ -16,6 +16,7 @@ from pkm_dynamics import ArtifactError, load_model
 from pkm_dynamics.core.errors import DefinitionError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition, load_definition_text
+from pkm_dynamics.generator.generate import generate_model
 from pkm_reference.states import random_gravity
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
 
@@ -30,7 +31,7 @@ def robot():
     d = load_definition(ROBOT)
     g = random_gravity(np.random.default_rng(23))
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # the NumPy fallback warning (no C evaluator)
+        warnings.simplefilter("ignore")         # a NumPy fallback warning where no C compiler is there
         model = load_model(str(ROBOT)).with_values(gravity=list(g))
     values = d.values(gravity=g)
     ref = ToolAxisReference(d, values)
@@ -178,9 +179,11 @@ def test_a_rate_along_the_tool_axis_is_refused(robot):
 
 
 def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
-    with pytest.raises(ArtifactError, match=r"3T2R platforms \(dependent rotation about the tool axis\) are "
-                                            "evaluated in NumPy only"):
-        load_model(str(ROBOT), backend="c")
+    """DynPar 3 (base parameters) of a 3T2R platform is not implemented: one line, before any work."""
+    d = robot[0]
+    with pytest.raises(ArtifactError, match=r"--parameters 3 \(base parameters\) of 3T2R platforms") as exc:
+        generate_model(d, model_dir=tmp_path, parameters=3)
+    assert "\n" not in str(exc.value) and not any(tmp_path.iterdir())
 
 
 def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):
