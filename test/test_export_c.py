@@ -73,6 +73,8 @@ def robot_path(robot, tmp_dir):
         limited = Path(tmp_dir) / "asym_limited.yaml"
         limited.write_text(text)
         return limited
+    if robot == "5RRRPR":       # 3T2R (dependent rotation about the tool axis): artifact/c/pkm_torsion.c
+        return HERE / "robots" / "t2r" / "5RRRPR.yaml"
     return REPO / "config" / "robots" / f"{robot}.yaml"
 
 

@@ -15,12 +15,12 @@ from pathlib import Path
 import textwrap
 
 from pkm_dynamics.artifact import c_kernel
-from pkm_dynamics.core.checks import DOF_TOLERANCE, QUATERNION_TOLERANCE
+from pkm_dynamics.core.checks import dependent_torsion, DOF_TOLERANCE, QUATERNION_TOLERANCE
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (body_names, BODY_PARAMS, BODY_PARAMS_1, leg_names, parameter_values)
 from pkm_dynamics.definition.robot import MDH_KEYS
-from pkm_dynamics.export import c_legs, c_redundant
+from pkm_dynamics.export import c_legs, c_redundant, c_torsion
 from pkm_dynamics.export.c_expr import c_identifier, c_number, expr_to_c
 from pkm_dynamics.export.c_text import fill, prefix, readme, status_names, substitute
 from pkm_dynamics.export.output import write_files
@@ -75,6 +75,8 @@ def header(src):
     ] + c_legs.header_macros(d, p) + [(f"{p}_CONSTANT_{c_identifier(c)}", str(i)) for i, c in enumerate(consts)]
     if d.full_frame:        # the IK's joints per leg: the whole chain (ik_seed, the workspace)
         macros.insert(9, (f"{p}_N_IK_JOINTS", str(d.n_chain_joints)))
+    if dependent_torsion(d.platform_dof):       # the result carries the dependent rotation (c_torsion.py)
+        macros.insert(6, (f"{p}_DEPENDENT_TORSION", "1"))
     macros += [(m, c_number(x)) for m, (_, x) in zip(_default_option_macros(p), DEFAULT_OPTIONS)]
     macros += [(f"{p}_{name}", number) for name, number in FK_SETTINGS]
     defines = "\n".join(f"#define {k} {v}" for k, v in macros)
@@ -89,7 +91,7 @@ def header(src):
         "IK_JOINTS": _ik_joints(d),
         **dict(zip(("LINKS_FIELD", "LIMITS_FIELD"), (substitute(f, d) for f in c_legs.header_fields(d)))),
         "LEG_FRAME": "\n    double coupling_rotation[9];   /* last chain frame in frame P (coupling_euler), "
-                     "row-major */" if d.full_frame else ""})
+                     "row-major */" if d.full_frame else "", **c_torsion.header_pieces(d)})
     return c_redundant.header(text, d) if d.redundant else text
 
 
@@ -237,6 +239,7 @@ def _defaults(src):
              arr(src.parameters), geometry, packed_options, "1"]
     # a redundant robot: no square J_s^qa, no mode sign; its weights (c_redundant.WEIGHTS_FIELD)
     parts += ["0.0", arr(weights)] if d.redundant else [c_number(_home_mode_sign(src.model))]
+    parts += c_torsion.default_fields(src, arr)
     return "    static const pkm_X_values defaults = {\n        " + ",\n        ".join(parts) + "\n    };"
 
 
@@ -277,7 +280,7 @@ def source(src):
         "VERSION": __version__, "ROBOT": d.name, "STRUCTURE": src.info["structure_sha256"],
         "LAYOUT": c_kernel.layout_defines(d), "FUNCTIONS": "\n".join(src.c_functions),
         "KERNEL": c_kernel.kernel_text(d), "IK_JOINTS": _ik_joints(d), "NQ": "NQ" if d.full_frame else "NT",
-        "BI": "NLEGS * 6 * NQ" if d.full_frame else "NLEGS * NT * NT", "TERMS_B": "bi, " if d.full_frame else "",
+        "BI": c_torsion.bi_size(d),
         "BODY_FROM_COM": from_com, "PLATFORM_DYNPAR2": plat2, "PLATFORM_OUT": plat_out,
         "BODY_MEMBERS_B": ", ".join(f"b->{f}" for f in fields(form)), "CONSTANTS_FINITE": finite,
         "PACK": _pack(src), "PACK_CHAIN": _pack_chain(src), "EVALUATE": _evaluate(src), "EULER": d.euler,
@@ -285,10 +288,10 @@ def source(src):
                                         for i, c in enumerate(d.constants)),
         "STATUS_NAMES": "\n        ".join(textwrap.wrap(", ".join(f'"{n}"' for n in status_names()), 100)),
         "N_LINKS": c_legs.link_count(d), "PACK_LIMITS": c_legs.pack_limits(d),
-        "HOME_SOLUTION": c_legs.home_solution(d),
         "LIN_FREE": ", ".join("1" if a in free else "0" for a in ("x", "y", "z")),
         "ANG_FREE": ", ".join("1" if a in free else "0" for a in ("rx", "ry", "rz")),
     }
+    pieces.update({k: substitute(text, d) for k, text in c_torsion.source_pieces(d).items()})   # 3T2R
     pieces["DEFAULTS"] = ("void pkm_X_default_values(pkm_X_values *v)\n{\n" + _defaults(src)
                           + "\n    if (v) *v = defaults;\n}\n")
     if d.redundant:
