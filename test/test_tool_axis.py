@@ -13,10 +13,11 @@ import pytest
 import yaml
 
 from pkm_dynamics import ArtifactError, load_model
-from pkm_dynamics.core.errors import DefinitionError, StateError
-from pkm_dynamics.core.rotations import matrix_to_quaternion
+from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, StateError
+from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 from pkm_dynamics.definition.load import load_definition, load_definition_text
 from pkm_dynamics.generator.generate import generate_model
+from pkm_dynamics.runtime.forward_kinematics import home_mode_sign
 from pkm_reference.states import random_gravity
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
 
@@ -232,3 +233,33 @@ def test_evaluate_service_answer_carries_the_full_wrench(robot):
     got = [w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z]
     assert got == pytest.approx(list(r.dependent_rotation.full_wrench), rel=1e-15)
     assert len(response.platform_wrench_rows) == 6
+
+
+def test_forward_kinematics_recovers_the_reference_pose(robot):
+    """Forward kinematics of the reference's actuator positions (its own closure's leg joints),
+    started 5 mm and 0.025 rad off, gives back the reference's position and tool axis in Newton's
+    quadratic convergence: it steps the tilts about the closed orientation's x and y axes, as
+    J_s^qa's columns are (about frame 0's axes it needs up to 8 iterations). A pose whose
+    det J_s^qa has the other sign than at home is refused as another assembly mode. The twist
+    from the actuators' is refused in one line."""
+    d, model, values, ref, traj, states = robot
+    wide = TiltTrajectory(values.home_position, tilt=0.2, seed=9)
+    sign, zero, kinds = home_mode_sign(model), np.zeros(3), set()
+    for s in states + [ref.state(wide, t) for t in (0.3, 0.9, 1.5, 2.1)]:
+        q_a = np.array([s["q"][i][leg.active] for i, leg in enumerate(ref.legs)])
+        start = (s["position"] + 0.005,
+                 matrix_to_quaternion(rotation_vector_to_matrix(np.array([0.02, -0.015, 0.0])) @ s["rotation_in"]))
+        at = model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), zero, zero, zero, zero)
+        if np.sign(np.linalg.det(at.inverse_jacobian)) != sign:
+            kinds.add("other mode")
+            with pytest.raises(ForwardKinematicsError, match="another assembly mode"):
+                model.forward_kinematics(q_a, initial_pose=start)
+            continue
+        kinds.add("same mode")
+        position, quaternion, iterations = model.forward_kinematics(q_a, initial_pose=start)
+        axis = quaternion_to_matrix(quaternion)[:, 2]
+        assert np.max(np.abs(position - s["position"])) < 1e-9 and np.max(np.abs(axis - s["rotation"][:, 2])) < 1e-9
+        assert iterations <= 6
+    assert kinds == {"same mode", "other mode"}
+    with pytest.raises(ForwardKinematicsError, match="twist and acceleration of a 3T2R platform"):
+        model.platform_motion(q_a, np.zeros(5), np.zeros(5))

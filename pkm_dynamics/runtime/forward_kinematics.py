@@ -25,6 +25,7 @@ import weakref
 
 import numpy as np
 
+from pkm_dynamics.core.checks import dependent_torsion
 from pkm_dynamics.core.errors import ForwardKinematicsError, IKError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 
@@ -92,6 +93,28 @@ def refuse_redundant(model):
                                      "defined (the actuator positions over-determine the pose)")
 
 
+def refuse_tool_axis_motion(model):
+    """The twist and acceleration of a 3T2R platform from the actuators' are not implemented (its
+    inputs are in the tool-axis form ω_in = z × ż, whose map from the five quasi-velocities turns
+    with the closed orientation): a ForwardKinematicsError, never a twist about the wrong axes.
+    The pose (:func:`forward_kinematics`) is implemented."""
+    if dependent_torsion(model.platform_dof):
+        raise ForwardKinematicsError(f"{model.name}: the platform twist and acceleration of a 3T2R platform "
+                                     "(dependent rotation about the tool axis) from the actuators' are not "
+                                     "implemented; forward_kinematics gives its pose")
+
+
+def _tilt_step(model, result, step, lin, ang):
+    """The Newton step's rotation vector in frame 0. J_s^qa's angular columns are, for most robots,
+    the free frame-0 axes (``ang`` as :func:`_expand` gives it); for a 3T2R platform they are the
+    tilts ω·x_P, ω·y_P about the closed orientation's x and y axes (runtime/dependent_torsion.py),
+    and the rotation about the tool axis is the legs' (the next closure finds it)."""
+    if not dependent_torsion(model.platform_dof):
+        return lin, ang
+    rotation = np.asarray(quaternion_to_matrix(np.asarray(result.dependent_rotation.quaternion_xyzw, dtype=float)))
+    return lin, rotation[:, :2] @ step[3:5]
+
+
 def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, mode_sign=None):
     """Platform pose of the actuator positions q_a (n,) (m for prismatic, rad for revolute).
 
@@ -132,7 +155,7 @@ def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, 
         longest = np.max(np.abs(step))
         if longest > FK_MAX_STEP:
             step *= FK_MAX_STEP / longest
-        lin, ang = _expand(model, step)
+        lin, ang = _tilt_step(model, r, step, *_expand(model, step))
         position = position + lin
         rotation = rotation_vector_to_matrix(ang) @ rotation
     raise ForwardKinematicsError(f"Newton did not converge in {FK_MAX_ITERATIONS} iterations "
@@ -142,6 +165,7 @@ def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, 
 def platform_motion(model, actuator_positions, actuator_velocities, actuator_accelerations, data=None,
                     initial_pose=None, mode_sign=None):
     """Pose, twist and acceleration of the platform from q_a, q̇_a, q̈_a (each (n,)): a :class:`PlatformMotion`."""
+    refuse_tool_axis_motion(model)
     position, quaternion, iterations = forward_kinematics(model, actuator_positions, data, initial_pose, mode_sign)
     rotation = quaternion_to_matrix(quaternion)
     qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_velocities, actuator_accelerations))
@@ -164,6 +188,7 @@ def platform_trajectory(model, actuator_positions, actuator_velocities, actuator
     ``Model.inverse_dynamics``'s batch input. The same checks and errors as :func:`forward_kinematics`
     (the error names the first sample that fails)."""
     refuse_redundant(model)
+    refuse_tool_axis_motion(model)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_positions, actuator_velocities, actuator_accelerations))
     if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape or q.shape[1] != len(model.actuator_names):
         raise StateError("actuator positions, velocities and accelerations must be (N, n) arrays of one shape")
