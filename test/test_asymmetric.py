@@ -15,9 +15,9 @@ import pytest
 import yaml
 
 from pkm_dynamics import load_model
-from pkm_dynamics.core.errors import DefinitionError
-from pkm_dynamics.definition.load import load_definition, load_definition_text
+from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.definition.parameters import parameter_names, parameter_values
+from definition_edits import load_data, problems_of, read_data
 from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
@@ -29,17 +29,15 @@ RTOL = 1e-9
 
 
 def _data(path=PLANAR):
-    return yaml.safe_load(path.read_text())
+    return read_data(path)
 
 
 def _load(data):
-    return load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/asym.yaml")
+    return load_data(data, "robots/asym.yaml")
 
 
 def _problems(data):
-    with pytest.raises(DefinitionError) as exc:
-        _load(data)
-    return exc.value.problems
+    return problems_of(data, "robots/asym.yaml")
 
 
 # ---------------------------------------------------------------------------------- definition

@@ -16,7 +16,8 @@ from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.errors import (DefinitionError, IKError, OutsideLimitsError, PkmDynamicsError,
                                       SingularityError, StateError)
 from pkm_dynamics.runtime import native
-from pkm_dynamics.definition.load import load_definition, load_definition_text
+from pkm_dynamics.definition.load import load_definition
+from definition_edits import load_data, problems_of, read_data
 from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
@@ -31,17 +32,15 @@ RTOL = 1e-9
 
 
 def _data(path=SCHOENFLIES):
-    return yaml.safe_load(path.read_text())
+    return read_data(path)
 
 
 def _load(data):
-    return load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/T4RUU.yaml")
+    return load_data(data, "robots/T4RUU.yaml")
 
 
 def _problems(data):
-    with pytest.raises(DefinitionError) as exc:
-        _load(data)
-    return exc.value.problems
+    return problems_of(data, "robots/T4RUU.yaml")
 
 
 def test_definition_reads_coupling_euler():
