@@ -13,7 +13,11 @@ newest by more than ``max_age`` (too late) or further ahead than ``max_ahead`` i
 the three topics are served interleaved): then time really jumped
 (back: sim reset, looped bag; or forward), the matcher resets (buffers cleared, counted as
 dropped) and goes on from the new time. A looped bag thus loses the first set after each loop.
-Every reset and every dropped far-ahead stamp counts in ``time_jumps``.
+Every reset and every dropped far-ahead stamp counts in ``time_jumps``. After a reset, a straggler
+of the old time (a stamp within ``max_age`` below the old newest, which arrived late on its topic,
+and more than ``max_age`` ahead of the new time) is dropped as unmatched: accepted, it would
+move the newest stamp back to the old time and force a second reset (seen on a loaded machine,
+where the topics' callbacks run out of order).
 """
 import bisect
 
@@ -35,6 +39,7 @@ class StampMatcher:
         self._ahead = []            # consecutive far-ahead stamps (candidates of a forward jump)
         self.time_jumps = 0
         self._newest = None
+        self._old_newest = None     # the newest stamp before the last reset (stragglers' time)
         self.kinds = tuple(kinds)
         self._stamps = {k: [] for k in self.kinds}   # sorted stamps per kind
         self._msgs = {k: [] for k in self.kinds}     # messages in the same order
@@ -104,6 +109,8 @@ class StampMatcher:
         wrong stamp: dropped); ``confirm`` such stamps in a row, within max_age of each other,
         are a real jump (sim reset, looped bag): the matcher resets and accepts the last."""
         newest = self._newest
+        if self._is_straggler(stamp_ns):
+            return False
         if newest is None:
             return True
         if newest - self.max_age_ns <= stamp_ns <= newest + self.max_ahead_ns:
@@ -118,10 +125,23 @@ class StampMatcher:
             self.time_jumps += 1                           # ahead: a time jump, not a late one
         return False
 
+    def _is_straggler(self, stamp_ns):
+        """True for a late message of the time before the last reset: within ``max_age`` below the
+        old newest stamp and more than ``max_age`` ahead of the new time (the new time's own
+        stamps may come into that window as it goes on)."""
+        old, newest = self._old_newest, self._newest
+        if old is None or newest is None:
+            return False
+        if newest >= old - self.max_age_ns:
+            self._old_newest = None                     # the new time caught up: nothing to tell apart
+            return False
+        return old - self.max_age_ns <= stamp_ns <= old and stamp_ns > newest + self.max_age_ns
+
     def _reset(self):
         self.time_jumps += 1
         self.clear()
         self._ahead.clear()
+        self._old_newest = self._newest
         self._newest = None
 
     def _prune(self, horizon):

@@ -158,3 +158,24 @@ def test_backward_jump_seen_interleaved_across_the_topics():
         feed(m, kind, 10 * SEC)                  # and the first of the new, interleaved
     assert m.time_jumps == 1
     assert _stream(m, 10 * SEC + MS, 10) == 10
+
+
+def test_a_straggler_of_the_old_time_after_a_backward_jump_does_not_reset_again():
+    """On a loaded machine the three topics' callbacks run out of order: the last accel of the
+    old time (a looped bag's end) arrived after the new time's first sets had reset the matcher.
+    Accepted, it moved the newest stamp back to the old time and the new time reset it again
+    (CI: two jumps counted for one loop)."""
+    m = StampMatcher(0)
+    assert _stream(m, 11 * SEC, 100) == 100              # old time, ends at 11.099 s
+    last = 11 * SEC + 99 * MS
+    for t in (10 * SEC, 10 * SEC + MS):                  # the new time, 1.1 s back
+        feed(m, 'pose', t)
+        feed(m, 'twist', t)
+    assert m.time_jumps == 1
+    assert feed(m, 'accel', last) is None               # the old time's straggler: dropped
+    assert feed(m, 'accel', 10 * SEC + MS) is not None  # the new time's set completes
+    assert _stream(m, 10 * SEC + 2 * MS, 50) == 50
+    assert m.time_jumps == 1
+    # the new time goes on through the old time's window (10.6-11.1 s) and past it
+    assert _stream(m, 10 * SEC + 52 * MS, 120, step=10 * MS) == 120
+    assert m.time_jumps == 1 and m.dropped_total == 2 + 1     # 2 jump candidates, 1 straggler
