@@ -82,6 +82,26 @@ def proc_status(pid):
     return rss, threads
 
 
+def thread_names(pid):
+    """{kernel thread name: count} of process ``pid`` (/proc/<pid>/task/*/comm; Python threads
+    are all 'python' there: bench/soak_probe.py gives their Python names)."""
+    names = {}
+    for path in glob.glob(f'/proc/{pid}/task/*/comm'):
+        try:
+            with open(path) as f:
+                name = f.read().strip()
+        except OSError:
+            continue             # a thread that just ended
+        names[name] = names.get(name, 0) + 1
+    return names
+
+
+def threads_changed(first, last):
+    """'python +1, dds.udp.7663 -1' between two thread_names(), or 'none'."""
+    change = {k: last.get(k, 0) - first.get(k, 0) for k in sorted(set(first) | set(last))}
+    return ', '.join(f'{k} {v:+d}' for k, v in change.items() if v) or 'none'
+
+
 def cpu_wait_s(pid):
     """Seconds the threads of ``pid`` have waited for a CPU while runnable, summed (the second
     field of /proc/<pid>/task/<tid>/schedstat); NaN where the kernel does not say."""
@@ -181,6 +201,7 @@ class Control:
         self.failures = []
         self.stop = threading.Event()
         self.changes = changes or NODE_CHANGES
+        self.t0 = time.monotonic()
 
     def _call(self, client, request, timeout=10.0):
         if not client.wait_for_service(timeout_sec=timeout):
@@ -219,6 +240,7 @@ class Control:
                                  f'{"no answer" if got is None else "success" if got else "refusal"}')
 
     def run(self, t0, transition_period, parameter_period, proc):
+        self.t0 = t0                 # monotonic s: the log's times count from here
         changes = self.changes
         k_t = k_p = 0
         next_t, next_p = t0 + transition_period, t0 + parameter_period
@@ -289,11 +311,25 @@ def wait_until_answering(client, states, rate, proc):
     return answering
 
 
+def node_command(args, module, phase):
+    """The command line that starts a node executable; with ``--probe DIR``, under
+    bench/soak_probe.py, writing DIR/<phase>.jsonl."""
+    if not args.probe:
+        return [sys.executable, '-m', module]
+    os.makedirs(args.probe, exist_ok=True)
+    out = os.path.join(args.probe, f'{phase}.jsonl')
+    print(f'{phase}: probe lines in {out}', flush=True)
+    return ([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), 'soak_probe.py'),
+             out, '--period', str(args.probe_period)]
+            + (['--tracemalloc'] if args.tracemalloc else []) + [module])
+
+
 def run_phase(args, states, recording):
     import domain_coordinator
     bag = os.path.join(tempfile.mkdtemp(prefix='pkm_soak_'), 'soak.mcap') if recording else ''
     label = 'recording' if recording else 'no recording'
-    cmd = [sys.executable, '-m', 'pkm_dynamics.ros.node', '--ros-args', '-p', f'robot:={args.robot}']
+    cmd = node_command(args, 'pkm_dynamics.ros.node', 'recording' if recording else 'plain') + [
+        '--ros-args', '-p', f'robot:={args.robot}']
     if recording:
         cmd += ['-p', f'record_path:={bag}']
     with domain_coordinator.domain_id() as domain:
@@ -342,7 +378,8 @@ def stream(args, client, control, proc, label, states, diagnostics):
     def tick(k, lag):
         rss, threads = proc_status(proc.pid)
         ticks.append({'t': k / args.rate, 'wall_ns': time.time_ns(), 'rss': rss,
-                      'threads': threads, 'node_wait': cpu_wait_s(proc.pid),
+                      'threads': threads, 'thread_names': thread_names(proc.pid),
+                      'node_wait': cpu_wait_s(proc.pid),
                       'own_wait': cpu_wait_s(os.getpid()), 'lag': lag})
     print(f'soak: {args.robot} at {args.rate:g} Hz for {args.minutes:g} min, {label}, lifecycle '
           f'request every {args.transition_period:g} s, parameter change every '
@@ -405,7 +442,8 @@ def rss_report(args, ticks):
     print(f'RSS growth after {start:.0f} s: {growth:+.2f} MB/h (target < {RSS_GROWTH_TARGET:g}'
           f'{"" if judged else f"; not judged: under {RSS_MIN_SPAN_S:.0f} s after the warm-up"}); '
           f'threads {threads[0] if threads else "?"} at start -> {threads[-1] if threads else "?"} '
-          f'at end (max {max(threads, default=0)})')
+          f'at end (max {max(threads, default=0)}; by name: '
+          f'{threads_changed(ticks[0].get("thread_names", {}), ticks[-1].get("thread_names", {}))})')
     return {'growth': growth, 'growth_judged': judged,
             'threads': (threads[0], threads[-1]) if threads else None}
 
@@ -452,6 +490,12 @@ def main(argv=None):
     ap.add_argument('--transition-period', type=float, default=4.0)
     ap.add_argument('--parameter-period', type=float, default=3.0)
     ap.add_argument('--no-invalid-transitions', dest='invalid_transitions', action='store_false')
+    ap.add_argument('--probe', default='', metavar='DIR',
+                    help='run each node under bench/soak_probe.py: RSS, thread names and the live '
+                         'objects that grew, every --probe-period s, in DIR/<phase>.jsonl')
+    ap.add_argument('--probe-period', type=float, default=20.0)
+    ap.add_argument('--tracemalloc', action='store_true',
+                    help='with --probe: also the source lines whose allocations grew (slower)')
     args = ap.parse_args(argv)
     phases = [p.strip() for p in args.phases.split(',') if p.strip()]
     unknown = set(phases) - {'recording', 'plain', 'sim'}

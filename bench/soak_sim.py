@@ -11,7 +11,6 @@ target (judged as in soak.py) and SIGINT ends it with exit status 0.
 import os
 import signal
 import subprocess
-import sys
 import threading
 import time
 
@@ -19,8 +18,8 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from soak import (cpu_wait_s, proc_status, rss_report, starved_seconds,
-                  under_starvation)
+from soak import (cpu_wait_s, node_command, proc_status, rss_report, starved_seconds,
+                  thread_names, under_starvation)
 
 SIM_CHANGES = [('rate', 500.0, True), ('rate', -1.0, False), ('command_timeout', 0.2, True),
                ('robot', '3RRR', False), ('command_timeout', -5.0, False), ('rate', None, True)]
@@ -45,6 +44,7 @@ class SimClient:
         self.zero = Float64MultiArray(data=[0.0] * dof)
         self.reset = self.node.create_client(Trigger, '/pkm_dynamics_sim/reset')
         self.resets = 0
+        self.reset_log = []          # (wall ns sent, wall ns answered or None)
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.thread = threading.Thread(target=self.ex.spin, daemon=True)
@@ -57,9 +57,13 @@ class SimClient:
     def call_reset(self):
         from std_srvs.srv import Trigger
         if self.reset.service_is_ready():
-            self.reset.call_async(Trigger.Request()).add_done_callback(self._on_reset)
+            entry = [time.time_ns(), None]
+            self.reset_log.append(entry)
+            self.reset.call_async(Trigger.Request()).add_done_callback(
+                lambda future: self._on_reset(future, entry))
 
-    def _on_reset(self, future):
+    def _on_reset(self, future, entry):
+        entry[1] = time.time_ns()
         if future.result() is not None and future.result().success:
             self.resets += 1
 
@@ -79,6 +83,7 @@ def drive(args, client, proc, ticks):
         if k % int(COMMAND_RATE) == 0:
             rss, threads = proc_status(proc.pid)
             ticks.append({'t': now - t0, 'wall_ns': time.time_ns(), 'rss': rss, 'threads': threads,
+                          'thread_names': thread_names(proc.pid),
                           'node_wait': cpu_wait_s(proc.pid), 'own_wait': cpu_wait_s(os.getpid()),
                           'lag': max(0.0, now - (t0 + k / COMMAND_RATE))})
         client.commands.publish(client.zero)
@@ -102,13 +107,35 @@ def silent_seconds(client, ticks, windows, starved):
     return silent, sum(1 for s in silent if under_starvation(s * 10**9, starved))
 
 
+def silent_context(client, ticks, control, silent, reach_s=3.0):
+    """One line per second without a state (at most 20): its time in the phase, the states in
+    the seconds around it, and the requests and resets sent within ``reach_s`` of it."""
+    if not ticks:
+        return []
+    start_ns = ticks[0]['wall_ns']
+    wall0 = time.time() - time.monotonic()        # control.log times are monotonic - t0
+    lines = []
+    for s in silent[:20]:
+        around = [client.per_second.get(k, 0) for k in range(s - 2, s + 3)]
+        near = [f'{what} {"ok" if got else "refused" if got is False else "unanswered"}'
+                for at, what, _, got in control.log
+                if abs(wall0 + control.t0 + at - s - 0.5) <= reach_s]
+        resets = [f'reset {(sent - s * 10**9) / 1e9:+.1f} s '
+                  f'(answered after {(done - sent) / 1e9:.2f} s)' if done else
+                  f'reset {(sent - s * 10**9) / 1e9:+.1f} s (unanswered)'
+                  for sent, done in client.reset_log if abs(sent / 1e9 - s - 0.5) <= reach_s]
+        lines.append(f'silent second at {(s * 10**9 - start_ns) / 1e9:6.1f} s: states per second '
+                     f'{around} (s-2..s+2); near: {", ".join(near + resets) or "nothing"}')
+    return lines
+
+
 def run_sim_phase(args, control_class):
     import domain_coordinator
     from pkm_dynamics import load_model
     dof = load_model(args.robot).dof
     changes = [(n, float(args.rate) if v is None else v, ok) for n, v, ok in SIM_CHANGES]
-    cmd = [sys.executable, '-m', 'pkm_dynamics.ros.sim_node', '--ros-args', '-p',
-           f'robot:={args.robot}', '-p', f'rate:={float(args.rate)}']
+    cmd = node_command(args, 'pkm_dynamics.ros.sim_node', 'sim') + [
+        '--ros-args', '-p', f'robot:={args.robot}', '-p', f'rate:={float(args.rate)}']
     result = {'label': 'sim', 'alive': False}
     with domain_coordinator.domain_id() as domain:
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', ROS_DOMAIN_ID=str(domain))
@@ -159,6 +186,8 @@ def sim_report(args, result, client, ticks, control):
           f'state outside the inactive windows {len(silent)} (under CPU starvation '
           f'{silent_starved}), resets answered {client.resets}, inactive windows {len(windows)}')
     print(f'control: {len(control.log)} requests, {len(control.failures)} not as expected')
+    for line in silent_context(client, ticks, control, silent):
+        print('   ', line)
     for line in control.failures[:10]:
         print('   ', line)
     no_ticks = {'growth': float('nan'), 'growth_judged': False, 'threads': None}

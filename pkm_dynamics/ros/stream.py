@@ -41,7 +41,7 @@ import threading
 import time
 
 import rclpy
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
@@ -302,6 +302,42 @@ class StreamRunner:
             lane.node.destroy_node()
 
 
+WORKERS_START_TIMEOUT_S = 10.0
+
+
+class _WorkerStart:
+    """Makes a MultiThreadedExecutor start all its worker threads at once. Its pool starts a
+    worker only when a callback comes while every worker is busy, so a node would gain workers
+    whenever service calls first overlap, minutes into a run (a thread count that grows, as a
+    leak would), and each new thread is also a new glibc malloc arena: a step in RSS. Here ``n``
+    guard conditions in a reentrant group are triggered together and their callbacks wait for
+    each other (a barrier), so the pool's n workers all start before the node serves anything;
+    then the guard conditions go."""
+
+    def __init__(self, node, n):
+        self._node, self._barrier = node, threading.Barrier(n + 1)
+        group = ReentrantCallbackGroup()
+        self._conditions = [node.create_guard_condition(self._hold, callback_group=group)
+                            for _ in range(n)]
+        for condition in self._conditions:
+            condition.trigger()
+
+    def _hold(self):
+        try:
+            self._barrier.wait(WORKERS_START_TIMEOUT_S)
+        except threading.BrokenBarrierError:
+            pass                # one worker did not start in time: it starts when needed
+
+    def wait(self):
+        """Once the workers run (or the timeout passed), remove the guard conditions."""
+        try:
+            self._barrier.wait(WORKERS_START_TIMEOUT_S)
+        except threading.BrokenBarrierError:
+            pass
+        for condition in self._conditions:
+            self._node.destroy_guard_condition(condition)
+
+
 def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     """Process main loop shared by the node and the bench relay: freeze start-up objects out of
     the cyclic GC (a full collection stalled the stream for tens of ms), spin a stock
@@ -317,6 +353,7 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     gc.freeze()
     name = node.get_name()
     executor = MultiThreadedExecutor(num_threads=num_threads, context=node.context)
+    workers = _WorkerStart(node, num_threads)
     executor.add_node(node)
     failure = []
 
@@ -330,6 +367,7 @@ def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
 
     thread = threading.Thread(target=spin, daemon=True, name=f'{name}_executor')
     thread.start()
+    workers.wait()
     requested = True
     try:
         while not stop.wait(0.2):

@@ -1,0 +1,129 @@
+"""Run a node executable's ``main()`` with a probe thread that writes, every ``--period`` s, one
+JSON line to ``OUT``: the process's RSS, its threads (Python names from threading.enumerate and
+the kernel's names from /proc/self/task/*/comm), the live objects per type that grew most since
+the first line (gc.get_objects, after a collection: the objects made after the node's start-up,
+which froze the others), glibc's heap in use and free (mallinfo2) and, with ``--tracemalloc``, the source lines
+whose live Python allocations grew most since the first line (tracemalloc snapshots).
+
+    python bench/soak_probe.py OUT.jsonl [--period 20] [--tracemalloc] [--top 15] \\
+        MODULE [node arguments...]
+
+``MODULE``: pkm_dynamics.ros.node or pkm_dynamics.ros.sim_node. bench/soak.py runs the node
+under this probe with ``--probe DIR`` (one OUT per phase); the first line is written once the
+node runs (its start-up is not what the soak measures). What it tells: a Python-level leak shows
+as a type or a line growing with the minutes or the lifecycle cycles; a thread that lives on as a
+name that appears and stays; growth of RSS without either is native (rcl/rmw, the allocator).
+"""
+import argparse
+import collections
+import ctypes
+import gc
+import glob
+import json
+import sys
+import threading
+import time
+import tracemalloc
+
+
+def rss_kib():
+    with open('/proc/self/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1])
+    return -1
+
+
+class _Mallinfo2(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_size_t) for name in (
+        'arena', 'ordblks', 'smblks', 'hblks', 'hblkhd', 'usmblks', 'fsmblks', 'uordblks',
+        'fordblks', 'keepcost')]
+
+
+def malloc_kib():
+    """glibc's heap in KiB: {'in_use': allocated (arenas + mmapped blocks), 'free': free inside
+    the arenas}; None without glibc's mallinfo2. In use growing is a leak (Python or native);
+    free growing with in use flat is fragmentation."""
+    try:
+        libc = ctypes.CDLL(None)
+        libc.mallinfo2.restype = _Mallinfo2
+    except (OSError, AttributeError):
+        return None
+    m = libc.mallinfo2()
+    return {'in_use': (m.uordblks + m.hblkhd) // 1024, 'free': m.fordblks // 1024}
+
+
+def native_threads():
+    """{kernel thread name: count} of this process (/proc/self/task/*/comm)."""
+    names = collections.Counter()
+    for path in glob.glob('/proc/self/task/*/comm'):
+        try:
+            with open(path) as f:
+                names[f.read().strip()] += 1
+        except OSError:
+            continue               # a thread that just ended
+    return dict(sorted(names.items()))
+
+
+def object_counts():
+    gc.collect()
+    return collections.Counter(type(o).__qualname__ for o in gc.get_objects())
+
+
+class Probe:
+    def __init__(self, out, period, trace, top):
+        self._out, self._period, self._trace, self._top = out, period, trace, top
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name='soak_probe')
+
+    def start(self):
+        self._thread.start()
+
+    def _run(self):
+        t0 = time.monotonic()
+        first_counts = first_snapshot = None
+        with open(self._out, 'w') as out:
+            while not self._stop.wait(self._period if first_counts is not None else 5.0):
+                counts = object_counts()
+                row = {'t': round(time.monotonic() - t0, 1), 'rss_kib': rss_kib(),
+                       'malloc_kib': malloc_kib(),
+                       'threads': sorted(t.name for t in threading.enumerate()),
+                       'native_threads': native_threads()}
+                if first_counts is None:
+                    first_counts = counts
+                grown = (counts - first_counts).most_common(self._top)
+                row['objects_grown'] = {name: n for name, n in grown}
+                row['objects_total'] = sum(counts.values())
+                if self._trace:
+                    snapshot = tracemalloc.take_snapshot().filter_traces(
+                        [tracemalloc.Filter(False, tracemalloc.__file__)])
+                    if first_snapshot is None:
+                        first_snapshot = snapshot
+                    stats = snapshot.compare_to(first_snapshot, 'lineno')[:self._top]
+                    row['traced_kib'] = round(tracemalloc.get_traced_memory()[0] / 1024, 1)
+                    row['lines_grown'] = [f'{s.size_diff / 1024:+.1f} KiB {s.count_diff:+d} '
+                                          f'{s.traceback[0].filename}:{s.traceback[0].lineno}'
+                                          for s in stats if s.size_diff > 0]
+                out.write(json.dumps(row) + '\n')
+                out.flush()
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('out')
+    ap.add_argument('--period', type=float, default=20.0)
+    ap.add_argument('--tracemalloc', action='store_true')
+    ap.add_argument('--top', type=int, default=15)
+    ap.add_argument('module')
+    args, rest = ap.parse_known_args(argv)
+    if args.tracemalloc:
+        tracemalloc.start(1)
+    import importlib
+    module = importlib.import_module(args.module)
+    Probe(args.out, args.period, args.tracemalloc, args.top).start()
+    return module.main([args.module] + rest)   # rcl reads argv[0] as the program name
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
