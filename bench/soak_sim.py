@@ -25,6 +25,7 @@ SIM_CHANGES = [('rate', 500.0, True), ('rate', -1.0, False), ('command_timeout',
                ('robot', '3RRR', False), ('command_timeout', -5.0, False), ('rate', None, True)]
 RESET_PERIOD_S = 5.0
 COMMAND_RATE = 100.0
+GAP_NS = 200_000_000     # a gap between two states longer than this is listed with what was sent
 
 
 class SimClient:
@@ -39,6 +40,7 @@ class SimClient:
         rclpy.init(context=self.ctx, domain_id=domain)
         self.node = rclpy.create_node('soak_sim_client', context=self.ctx)
         self.per_second = {}
+        self.last_state_ns, self.gaps = None, []    # gaps: (wall ns, wall ns) > GAP_NS apart
         self.node.create_subscription(PlatformState, '/platform/state', self._on_state, 10, raw=True)
         self.commands = self.node.create_publisher(Float64MultiArray, '/effort_commands', 10)
         self.zero = Float64MultiArray(data=[0.0] * dof)
@@ -51,8 +53,12 @@ class SimClient:
         self.thread.start()
 
     def _on_state(self, _data):
-        second = time.time_ns() // 1_000_000_000
+        now = time.time_ns()
+        second = now // 1_000_000_000
         self.per_second[second] = self.per_second.get(second, 0) + 1
+        if self.last_state_ns is not None and now - self.last_state_ns > GAP_NS:
+            self.gaps.append((self.last_state_ns, now))
+        self.last_state_ns = now
 
     def call_reset(self):
         from std_srvs.srv import Trigger
@@ -107,26 +113,28 @@ def silent_seconds(client, ticks, windows, starved):
     return silent, sum(1 for s in silent if under_starvation(s * 10**9, starved))
 
 
-def silent_context(client, ticks, control, silent, reach_s=3.0):
-    """One line per second without a state (at most 20): its time in the phase, the states in
-    the seconds around it, and the requests and resets sent within ``reach_s`` of it."""
+def gap_context(client, ticks, control, windows, reach_s=1.0, most=20):
+    """One line per gap between two states longer than GAP_NS outside the inactive windows (at
+    most ``most``): when it began in the phase, how long it lasted, and the requests answered
+    and the resets sent from ``reach_s`` before it to its end."""
     if not ticks:
         return []
     start_ns = ticks[0]['wall_ns']
-    wall0 = time.time() - time.monotonic()        # control.log times are monotonic - t0
+    wall0_ns = time.time_ns() - time.monotonic_ns()     # control.log: monotonic s from control.t0
     lines = []
-    for s in silent[:20]:
-        around = [client.per_second.get(k, 0) for k in range(s - 2, s + 3)]
-        near = [f'{what} {"ok" if got else "refused" if got is False else "unanswered"}'
+    for a, b in client.gaps:
+        if any(w0 <= b and a <= w1 for w0, w1 in windows):
+            continue
+        lo, hi = a - reach_s * 1e9, b
+        near = [f'{what}: {"ok" if got else "refused" if got is False else "unanswered"}'
                 for at, what, _, got in control.log
-                if abs(wall0 + control.t0 + at - s - 0.5) <= reach_s]
-        resets = [f'reset {(sent - s * 10**9) / 1e9:+.1f} s '
-                  f'(answered after {(done - sent) / 1e9:.2f} s)' if done else
-                  f'reset {(sent - s * 10**9) / 1e9:+.1f} s (unanswered)'
-                  for sent, done in client.reset_log if abs(sent / 1e9 - s - 0.5) <= reach_s]
-        lines.append(f'silent second at {(s * 10**9 - start_ns) / 1e9:6.1f} s: states per second '
-                     f'{around} (s-2..s+2); near: {", ".join(near + resets) or "nothing"}')
-    return lines
+                if lo <= wall0_ns + (control.t0 + at) * 1e9 <= hi]
+        near += [f'reset sent {(sent - a) / 1e9:+.2f} s, answered after '
+                 f'{(done - sent) / 1e9:.2f} s' if done else f'reset sent {(sent - a) / 1e9:+.2f} s, '
+                 'unanswered' for sent, done in client.reset_log if lo <= sent <= hi]
+        lines.append(f'gap of {(b - a) / 1e9:.2f} s without a state at {(a - start_ns) / 1e9:.1f} s; '
+                     f'around it: {"; ".join(near) or "nothing sent"}')
+    return lines[:most]
 
 
 def run_sim_phase(args, control_class):
@@ -186,7 +194,7 @@ def sim_report(args, result, client, ticks, control):
           f'state outside the inactive windows {len(silent)} (under CPU starvation '
           f'{silent_starved}), resets answered {client.resets}, inactive windows {len(windows)}')
     print(f'control: {len(control.log)} requests, {len(control.failures)} not as expected')
-    for line in silent_context(client, ticks, control, silent):
+    for line in gap_context(client, ticks, control, windows):
         print('   ', line)
     for line in control.failures[:10]:
         print('   ', line)
