@@ -311,13 +311,46 @@ def wait_until_answering(client, states, rate, proc):
     return answering
 
 
+def probe_path(args, phase):
+    return os.path.join(args.probe, f'{phase}.jsonl') if args.probe else ''
+
+
+def probe_report(path, warm_ns):
+    """The probe's lines (bench/soak_probe.py) after the warm-up: the slopes of RSS and of the
+    heap in use, the Python objects made after start-up, and the Python threads that came or went."""
+    import json
+    try:
+        with open(path) as f:
+            rows = [json.loads(line) for line in f if line.strip()]
+    except (OSError, ValueError):
+        return
+    rows = [r for r in rows if r.get('wall_ns', 0) >= warm_ns]
+    if len(rows) < 3:
+        print(f'probe: {len(rows)} lines after the warm-up in {path}: too few for a slope')
+        return
+    t = [(r['wall_ns'] - rows[0]['wall_ns']) / 1e9 for r in rows]
+    rss = growth_per_hour([(ti, r['rss_kib'] / 1024) for ti, r in zip(t, rows)], 0.0)
+    heap = growth_per_hour([(ti, r['malloc_kib']['in_use'] / 1024) for ti, r in zip(t, rows)
+                            if r.get('malloc_kib')], 0.0)
+    came = sorted(set(rows[-1]['threads']) - set(rows[0]['threads']))
+    went = sorted(set(rows[0]['threads']) - set(rows[-1]['threads']))
+    grown = ', '.join(f'{k} {v:+d}' for k, v in list(rows[-1]['objects_grown'].items())[:6])
+    print(f'probe after the warm-up ({t[-1]:.0f} s, {len(rows)} lines): RSS {rss:+.2f} MB/h, heap in '
+          f'use {heap:+.2f} MB/h; Python objects made after start-up {rows[0]["objects_total"]} -> '
+          f'{rows[-1]["objects_total"]} (most grown since the first line: {grown or "none"}); '
+          f'Python threads came {came or "none"}, went {went or "none"}')
+    if rows[-1].get('lines_grown'):
+        print('probe: source lines whose live allocations grew most: '
+              + '; '.join(rows[-1]['lines_grown'][:8]))
+
+
 def node_command(args, module, phase):
     """The command line that starts a node executable; with ``--probe DIR``, under
     bench/soak_probe.py, writing DIR/<phase>.jsonl."""
     if not args.probe:
         return [sys.executable, '-m', module]
     os.makedirs(args.probe, exist_ok=True)
-    out = os.path.join(args.probe, f'{phase}.jsonl')
+    out = probe_path(args, phase)
     print(f'{phase}: probe lines in {out}', flush=True)
     return ([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), 'soak_probe.py'),
              out, '--period', str(args.probe_period)]
@@ -343,7 +376,8 @@ def run_phase(args, states, recording):
             if not wait_until_answering(client, states, args.rate, proc):
                 print(f'{label}: the node did not answer within {READY_TIMEOUT_S:g} s', flush=True)
             else:
-                result.update(stream(args, client, control, proc, label, states, diagnostics))
+                result.update(stream(args, client, control, proc, label, states, diagnostics,
+                                     'recording' if recording else 'plain'))
                 result['alive'] = proc.poll() is None
         finally:
             result.update(end_phase(proc, recording, label, result))
@@ -371,7 +405,7 @@ def end_phase(proc, recording, label, result):
         return {'exit': 'hung'}
 
 
-def stream(args, client, control, proc, label, states, diagnostics):
+def stream(args, client, control, proc, label, states, diagnostics, phase):
     sent, ticks = [], []
     t0 = time.monotonic()
 
@@ -392,10 +426,10 @@ def stream(args, client, control, proc, label, states, diagnostics):
     ctl.join(timeout=30)
     time.sleep(2.0)
     tick(len(sent), 0.0)
-    return report(args, sent, client, ticks, control, diagnostics.values, diagnostics.peaks)
+    return report(args, sent, client, ticks, control, diagnostics.values, diagnostics.peaks, phase)
 
 
-def report(args, sent, client, ticks, control, node_values, node_peaks):
+def report(args, sent, client, ticks, control, node_values, node_peaks, phase):
     """Print the phase's tables; the numbers the verdict needs."""
     rx, rx_dds = dict(client.rx), dict(client.rx_dds)     # the receiver may still be adding
     windows = [(a, b if b is not None else float('inf')) for a, b in control.windows]
@@ -429,11 +463,14 @@ def report(args, sent, client, ticks, control, node_values, node_peaks):
                                    or 'none received')
           + ''.join(f', largest {k} {v}' for k, v in node_peaks.items()))
     return {'lost': len(lost), 'lost_starved': len(lost_starved), 'control_failures':
-            len(control.failures), **rss_report(args, ticks)}
+            len(control.failures), **rss_report(args, ticks, phase)}
 
 
-def rss_report(args, ticks):
+def rss_report(args, ticks, phase):
     start = 60.0 if args.minutes > 1.5 else args.minutes * 30.0
+    if args.probe:
+        warm = [t['wall_ns'] for t in ticks if t['t'] >= start]
+        probe_report(probe_path(args, phase), warm[0] if warm else ticks[-1]['wall_ns'])
     growth = growth_per_hour([(t['t'], t['rss']) for t in ticks], start)
     judged = args.minutes * 60.0 - start >= RSS_MIN_SPAN_S
     shown = [t for t in ticks if int(t['t']) % 10 == 0 or t is ticks[-1]]

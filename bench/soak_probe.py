@@ -85,7 +85,8 @@ class Probe:
         with open(self._out, 'w') as out:
             while not self._stop.wait(self._period if first_counts is not None else 5.0):
                 counts = object_counts()
-                row = {'t': round(time.monotonic() - t0, 1), 'rss_kib': rss_kib(),
+                row = {'t': round(time.monotonic() - t0, 1), 'wall_ns': time.time_ns(),
+                       'rss_kib': rss_kib(),
                        'malloc_kib': malloc_kib(),
                        'threads': sorted(t.name for t in threading.enumerate()),
                        'native_threads': native_threads()}

@@ -199,7 +199,7 @@ def sim_report(args, result, client, ticks, control):
     for line in control.failures[:10]:
         print('   ', line)
     no_ticks = {'growth': float('nan'), 'growth_judged': False, 'threads': None}
-    rss = rss_report(args, ticks) if ticks else no_ticks
+    rss = rss_report(args, ticks, 'sim') if ticks else no_ticks
     counted = len(silent) - (0 if args.strict else silent_starved)
     rss_ok = rss['growth'] < 5.0 if rss['growth_judged'] else True
     ok = (result['alive'] and counted == 0 and not control.failures and rss_ok
