@@ -179,9 +179,10 @@ class Control:
 
     def __init__(self, node, name, recording, invalid, changes=None):
         from lifecycle_msgs.msg import Transition
-        from lifecycle_msgs.srv import ChangeState
+        from lifecycle_msgs.srv import ChangeState, GetState
         from rcl_interfaces.srv import SetParameters
         self.change = node.create_client(ChangeState, f'/{name}/change_state')
+        self.get_state = node.create_client(GetState, f'/{name}/get_state')
         self.params = node.create_client(SetParameters, f'/{name}/set_parameters')
         t = Transition
         deactivate, activate = ('deactivate', t.TRANSITION_DEACTIVATE, True), ('activate', t.TRANSITION_ACTIVATE, True)
@@ -210,6 +211,13 @@ class Control:
         future = client.call_async(request)
         future.add_done_callback(lambda _: done.set())
         return future.result() if done.wait(timeout) else None
+
+    def serving(self, timeout=READY_TIMEOUT_S):
+        """Whether the node's executor answers a service (lifecycle get_state) within
+        ``timeout``: a node streams from its constructor on (autostart), before its executor and
+        that executor's threads exist, so the soak's first thread count waits for this."""
+        from lifecycle_msgs.srv import GetState
+        return self._call(self.get_state, GetState.Request(), timeout) is not None
 
     def transition(self, label, transition_id, expected, t0):
         from lifecycle_msgs.srv import ChangeState
@@ -373,7 +381,7 @@ def run_phase(args, states, recording):
         control = Control(client.node, 'pkm_dynamics', recording, args.invalid_transitions)
         result = {'alive': False, 'label': label}
         try:
-            if not wait_until_answering(client, states, args.rate, proc):
+            if not (wait_until_answering(client, states, args.rate, proc) and control.serving()):
                 print(f'{label}: the node did not answer within {READY_TIMEOUT_S:g} s', flush=True)
             else:
                 result.update(stream(args, client, control, proc, label, states, diagnostics,

@@ -2,7 +2,7 @@
 JSON line to ``OUT``: the process's RSS, its threads (Python names from threading.enumerate and
 the kernel's names from /proc/self/task/*/comm), the live objects per type that grew most since
 the first line (gc.get_objects, after a collection: the objects made after the node's start-up,
-which froze the others), glibc's heap in use and free (mallinfo2) and, with ``--tracemalloc``, the source lines
+which froze the others), glibc's heap in use, mapped and free (process_memory.heap_kib) and, with ``--tracemalloc``, the source lines
 whose live Python allocations grew most since the first line (tracemalloc snapshots).
 
     python bench/soak_probe.py OUT.jsonl [--period 20] [--tracemalloc] [--top 15] \\
@@ -16,7 +16,6 @@ name that appears and stays; growth of RSS without either is native (rcl/rmw, th
 """
 import argparse
 import collections
-import ctypes
 import gc
 import glob
 import json
@@ -25,6 +24,8 @@ import threading
 import time
 import tracemalloc
 
+from pkm_dynamics.ros.process_memory import heap_kib
+
 
 def rss_kib():
     with open('/proc/self/status') as f:
@@ -32,25 +33,6 @@ def rss_kib():
             if line.startswith('VmRSS:'):
                 return int(line.split()[1])
     return -1
-
-
-class _Mallinfo2(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_size_t) for name in (
-        'arena', 'ordblks', 'smblks', 'hblks', 'hblkhd', 'usmblks', 'fsmblks', 'uordblks',
-        'fordblks', 'keepcost')]
-
-
-def malloc_kib():
-    """glibc's heap in KiB: {'in_use': allocated (arenas + mmapped blocks), 'free': free inside
-    the arenas}; None without glibc's mallinfo2. In use growing is a leak (Python or native);
-    free growing with in use flat is fragmentation."""
-    try:
-        libc = ctypes.CDLL(None)
-        libc.mallinfo2.restype = _Mallinfo2
-    except (OSError, AttributeError):
-        return None
-    m = libc.mallinfo2()
-    return {'in_use': (m.uordblks + m.hblkhd) // 1024, 'free': m.fordblks // 1024}
 
 
 def native_threads():
@@ -87,7 +69,7 @@ class Probe:
                 counts = object_counts()
                 row = {'t': round(time.monotonic() - t0, 1), 'wall_ns': time.time_ns(),
                        'rss_kib': rss_kib(),
-                       'malloc_kib': malloc_kib(),
+                       'malloc_kib': heap_kib(),
                        'threads': sorted(t.name for t in threading.enumerate()),
                        'native_threads': native_threads()}
                 if first_counts is None:

@@ -156,6 +156,7 @@ def run_sim_phase(args, control_class):
             end = time.monotonic() + 180
             while not client.per_second and time.monotonic() < end and proc.poll() is None:
                 time.sleep(0.1)
+            control.serving(max(0.0, end - time.monotonic()))   # its executor's threads run
             print(f'soak: pkm_dynamics_sim {args.robot} at {args.rate:g} Hz for {args.minutes:g} '
                   f'min, lifecycle and parameter traffic, ~/reset every {RESET_PERIOD_S:g} s',
                   flush=True)

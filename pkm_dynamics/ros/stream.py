@@ -47,6 +47,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.task import Future
 
 from pkm_dynamics.ros.convert import bounded
+from pkm_dynamics.ros.process_memory import fix_mmap_threshold
 from pkm_dynamics.ros.realtime import set_fifo_priority
 
 
@@ -398,6 +399,7 @@ def run_node_process(label, make_node, args=None, num_threads=4):
     has one, ``request_stop``; its exit status (0 only for a requested stop) is returned."""
     from rclpy.signals import SignalHandlerOptions   # rclpy: the ROS process setup, not needed to import the module
 
+    fix_mmap_threshold()       # large buffers never fragment a thread's arena (process_memory)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
