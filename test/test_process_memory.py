@@ -10,9 +10,9 @@ import pytest
 
 from pkm_dynamics.ros.process_memory import heap_kib
 
-pytestmark = pytest.mark.skipif(heap_kib() is None, reason='glibc malloc only')
+pytestmark = pytest.mark.skipif(heap_kib() is None, reason="glibc malloc only")
 
-SCENARIO = '''
+SCENARIO = """
 import json, sys
 from pkm_dynamics.ros.process_memory import fix_mmap_threshold, heap_kib
 fixed = fix_mmap_threshold() if sys.argv[1] == 'fixed' else None
@@ -26,26 +26,26 @@ del big                            # glibc's own rule raises its threshold to 4 
 before = heap_kib()['mapped']
 chunk = bytearray(600 << 10)       # a recording chunk's size
 print(json.dumps({'fixed': fixed, 'mapped_kib': heap_kib()['mapped'] - before}))
-'''
+"""
 
 
 def _run(mode):
-    out = subprocess.run([sys.executable, '-c', SCENARIO, mode], capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-c", SCENARIO, mode], capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout)
 
 
 def test_a_fixed_threshold_maps_every_large_buffer_after_a_large_free():
-    dynamic, fixed = _run('dynamic'), _run('fixed')
-    assert dynamic['mapped_kib'] == 0, dynamic      # glibc's default: from the arena
-    assert fixed['fixed'] is True
-    assert fixed['mapped_kib'] >= 600, fixed        # mapped: given back to the OS when freed
+    dynamic, fixed = _run("dynamic"), _run("fixed")
+    assert dynamic["mapped_kib"] == 0, dynamic      # glibc's default: from the arena
+    assert fixed["fixed"] is True
+    assert fixed["mapped_kib"] >= 600, fixed        # mapped: given back to the OS when freed
 
 
 def test_the_node_executables_fix_it():
     """run_node_process (the main of pkm_dynamics_node and pkm_dynamics_sim), here with a node
     that refuses to start: the threshold is fixed all the same."""
-    pytest.importorskip('rclpy')
-    fixed = _run('node')
-    assert fixed['mapped_kib'] >= 600, fixed
+    pytest.importorskip("rclpy")
+    fixed = _run("node")
+    assert fixed["mapped_kib"] >= 600, fixed

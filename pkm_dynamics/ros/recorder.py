@@ -51,7 +51,7 @@ rosbag2 metadata record, the summary (Statistics, indexes) and the footer.
 Memory: the queue holds at most ``max_pending_bytes`` (8 MiB by default) of serialized messages,
 whatever the load; the MCAP writer keeps one chunk index per chunk written until ``close()``, for
 the file's summary: about 710 bytes with three topics (Python objects, measured with tracemalloc;
-test/test_recorder_memory.py), nothing per message. That is the only thing a recording
+test/ros/test_recorder.py), nothing per message. That is the only thing a recording
 accumulates, so the number of chunks bounds it: the default ``chunk_size`` (4 MiB) is more than a
 ``flush_interval`` of the node's stream (1 kHz of 6UPS samples and efforts: about 0.6 MB/s), so
 chunks close once per flush_interval and the index grows by about 2.6 MB per recorded hour (64 KiB

@@ -15,7 +15,7 @@ def test_all_workers_start_first_and_overlapping_callbacks_add_no_thread(ros_con
 
     from pkm_dynamics.ros.stream import spin_until_stopped
     n = 3
-    node = rclpy.create_node('worker_start', context=ros_context)
+    node = rclpy.create_node("worker_start", context=ros_context)
     stop, before = threading.Event(), set(threading.enumerate())
     main = threading.Thread(target=spin_until_stopped, args=(node, stop, node.destroy_node, n),
                             daemon=True)
@@ -23,8 +23,8 @@ def test_all_workers_start_first_and_overlapping_callbacks_add_no_thread(ros_con
     try:
         # this loop's thread, the executor's spin thread and its n workers
         assert wait_for(lambda: len(set(threading.enumerate()) - before) == n + 2, 10), \
-            f'{len(set(threading.enumerate()) - before)} threads started, expected {n + 2}'
-        assert wait_for(lambda: not list(node.guards), 10), 'the start left guard conditions'
+            f"{len(set(threading.enumerate()) - before)} threads started, expected {n + 2}"
+        assert wait_for(lambda: not list(node.guards), 10), "the start left guard conditions"
         started = set(threading.enumerate()) - before
         # n callbacks at once, each waiting for the others: they need all n workers
         barrier, group = threading.Barrier(n + 1), ReentrantCallbackGroup()
