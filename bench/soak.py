@@ -6,6 +6,7 @@ and parameter changes (accepted and refused) sent during the stream; then the si
     python bench/soak.py [--minutes 10] [--rate 1000] [--robot 6UPS]
                          [--phases recording,plain,sim] [--strict]
                          [--transition-period 4] [--parameter-period 3] [--no-invalid-transitions]
+                         [--probe DIR [--probe-period 20] [--tracemalloc]]
 
 Each phase (``--minutes`` each) runs a node process on a private domain id. This process first
 publishes platform/state at ``--rate`` until the node answers (its start-up is not measured),
@@ -33,7 +34,11 @@ node's own counters from /diagnostics (input_lost, record_errors, the recorder's
 the node is alive at the end, the node's RSS growth per hour after the warm-up (least squares over
 the RSS taken every second after the first minute, or the first half of a shorter phase; target
 < 5 MB/h, judged only over at least RSS_MIN_SPAN_S: over a shorter span one 1 MB step of the
-allocator is already more than 5 MB/h) and its thread count at start and end. The recording phase
+allocator is already more than 5 MB/h) and its thread count at start and end (the start once its
+executor answers a service, with the change of the kernel's thread names). ``--probe DIR`` runs
+each node under bench/soak_probe.py and prints, after the warm-up, its RSS and heap-in-use slopes,
+the Python objects that grew and the Python threads that came or went (docs/middleware.md, "What
+grows, and where"). The recording phase
 ends with kill -9 and counts what the recording kept (read with allow_truncated=True); the others
 with SIGINT (target: exit 0). Exit status 0 only if every phase passes.
 """

@@ -6,7 +6,8 @@ every 5 s (back to home: it integrates again). Prints the states published per s
 inactive windows, the node's RSS growth per hour after the warm-up and its threads; passes when
 the node is alive at the end, every request was answered as expected, no second outside the
 inactive windows went without a state (unless CPU-starved, see soak.py), the RSS growth is under
-target (judged as in soak.py) and SIGINT ends it with exit status 0.
+target (judged as in soak.py) and SIGINT ends it with exit status 0. Every gap between two states
+longer than GAP_NS outside the inactive windows is listed with the requests and resets around it.
 """
 import os
 import signal

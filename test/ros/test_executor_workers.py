@@ -1,8 +1,8 @@
 """spin_until_stopped (the main loop of pkm_dynamics_node and pkm_dynamics_sim) starts every
 worker of its MultiThreadedExecutor before the node serves anything. The stock pool starts a
 worker only when a callback comes while all the others are busy: the process then gains threads
-whenever its service callbacks first overlap, minutes into a run (bench/soak.py counted two more
-threads at the end of each phase than at its start), each one a new malloc arena."""
+whenever its service callbacks first overlap, minutes into a run (a soak's thread count climbs
+as a leak's would), each one a new malloc arena."""
 import gc
 import threading
 
