@@ -342,7 +342,8 @@ class _WorkerStart:
 def spin_until_stopped(node, stop, close, num_threads=4, on_stop=None):
     """Process main loop shared by the node and the bench relay: freeze start-up objects out of
     the cyclic GC (a full collection stalled the stream for tens of ms), spin a stock
-    MultiThreadedExecutor in a thread until ``stop`` (an Event set by SIGINT/SIGTERM), then call
+    MultiThreadedExecutor in a thread (all its workers started first, _WorkerStart) until
+    ``stop`` (an Event set by SIGINT/SIGTERM), then call
     ``on_stop`` (cancels a running regeneration, so shutdown never waits for it), shut down.
 
     Returns the process's exit status: 0 for a requested stop (``stop`` set, KeyboardInterrupt,
