@@ -55,6 +55,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_node import Client  # noqa: E402
+from soak_probe import node_command, probe_path, probe_report  # noqa: E402
 from pkm_dynamics import load_model  # noqa: E402
 from pkm_dynamics.ros.messages import platform_state_msg  # noqa: E402
 from pkm_dynamics.kinematics.trajectory import smooth_trajectory  # noqa: E402
@@ -322,52 +323,6 @@ def wait_until_answering(client, states, rate, proc):
     client.rx.clear()
     client.rx_dds.clear()
     return answering
-
-
-def probe_path(args, phase):
-    return os.path.join(args.probe, f'{phase}.jsonl') if args.probe else ''
-
-
-def probe_report(path, warm_ns):
-    """The probe's lines (bench/soak_probe.py) after the warm-up: the slopes of RSS and of the
-    heap in use, the Python objects made after start-up, and the Python threads that came or went."""
-    import json
-    try:
-        with open(path) as f:
-            rows = [json.loads(line) for line in f if line.strip()]
-    except (OSError, ValueError):
-        return
-    rows = [r for r in rows if r.get('wall_ns', 0) >= warm_ns]
-    if len(rows) < 3:
-        print(f'probe: {len(rows)} lines after the warm-up in {path}: too few for a slope')
-        return
-    t = [(r['wall_ns'] - rows[0]['wall_ns']) / 1e9 for r in rows]
-    rss = growth_per_hour([(ti, r['rss_kib'] / 1024) for ti, r in zip(t, rows)], 0.0)
-    heap = growth_per_hour([(ti, r['malloc_kib']['in_use'] / 1024) for ti, r in zip(t, rows)
-                            if r.get('malloc_kib')], 0.0)
-    came = sorted(set(rows[-1]['threads']) - set(rows[0]['threads']))
-    went = sorted(set(rows[0]['threads']) - set(rows[-1]['threads']))
-    grown = ', '.join(f'{k} {v:+d}' for k, v in list(rows[-1]['objects_grown'].items())[:6])
-    print(f'probe after the warm-up ({t[-1]:.0f} s, {len(rows)} lines): RSS {rss:+.2f} MB/h, heap in '
-          f'use {heap:+.2f} MB/h; Python objects made after start-up {rows[0]["objects_total"]} -> '
-          f'{rows[-1]["objects_total"]} (most grown since the first line: {grown or "none"}); '
-          f'Python threads came {came or "none"}, went {went or "none"}')
-    if rows[-1].get('lines_grown'):
-        print('probe: source lines whose live allocations grew most: '
-              + '; '.join(rows[-1]['lines_grown'][:8]))
-
-
-def node_command(args, module, phase):
-    """The command line that starts a node executable; with ``--probe DIR``, under
-    bench/soak_probe.py, writing DIR/<phase>.jsonl."""
-    if not args.probe:
-        return [sys.executable, '-m', module]
-    os.makedirs(args.probe, exist_ok=True)
-    out = probe_path(args, phase)
-    print(f'{phase}: probe lines in {out}', flush=True)
-    return ([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), 'soak_probe.py'),
-             out, '--period', str(args.probe_period)]
-            + (['--tracemalloc'] if args.tracemalloc else []) + [module])
 
 
 def run_phase(args, states, recording):

@@ -19,8 +19,9 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from soak import (cpu_wait_s, node_command, proc_status, rss_report, starved_seconds,
-                  thread_names, under_starvation)
+from soak import (cpu_wait_s, proc_status, rss_report, starved_seconds, thread_names,
+                  under_starvation)
+from soak_probe import node_command
 
 SIM_CHANGES = [('rate', 500.0, True), ('rate', -1.0, False), ('command_timeout', 0.2, True),
                ('robot', '3RRR', False), ('command_timeout', -5.0, False), ('rate', None, True)]
