@@ -29,11 +29,20 @@ from pkm_dynamics.ros.process_memory import heap_kib
 
 
 def rss_kib():
+    return rss_parts_kib().get('VmRSS', -1)
+
+
+def rss_parts_kib():
+    """{'VmRSS', 'RssAnon', 'RssFile', 'RssShmem'} KiB of this process (/proc/self/status):
+    anonymous memory (the heaps, Python's arenas, thread stacks), mapped files, shared memory
+    (the DDS shared-memory transport's segments)."""
+    parts = {}
     with open('/proc/self/status') as f:
         for line in f:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1])
-    return -1
+            key = line.split(':', 1)[0]
+            if key in ('VmRSS', 'RssAnon', 'RssFile', 'RssShmem'):
+                parts[key] = int(line.split()[1])
+    return parts
 
 
 def native_threads():
@@ -69,7 +78,7 @@ class Probe:
             while not self._stop.wait(self._period if first_counts is not None else 5.0):
                 counts = object_counts()
                 row = {'t': round(time.monotonic() - t0, 1), 'wall_ns': time.time_ns(),
-                       'rss_kib': rss_kib(),
+                       'rss_kib': rss_kib(), 'rss_parts_kib': rss_parts_kib(),
                        'malloc_kib': heap_kib(),
                        'threads': sorted(t.name for t in threading.enumerate()),
                        'native_threads': native_threads()}
@@ -113,10 +122,14 @@ def probe_report(path, warm_ns):
     rss = growth_per_hour([(ti, r['rss_kib'] / 1024) for ti, r in zip(t, rows)], 0.0)
     heap = growth_per_hour([(ti, r['malloc_kib']['in_use'] / 1024) for ti, r in zip(t, rows)
                             if r.get('malloc_kib')], 0.0)
+    parts = ', '.join(
+        f'{k} {growth_per_hour([(ti, r["rss_parts_kib"][k] / 1024) for ti, r in zip(t, rows)], 0.0):+.2f}'
+        for k in ('RssAnon', 'RssFile', 'RssShmem') if k in rows[0].get('rss_parts_kib', {}))
     came = sorted(set(rows[-1]['threads']) - set(rows[0]['threads']))
     went = sorted(set(rows[0]['threads']) - set(rows[-1]['threads']))
     grown = ', '.join(f'{k} {v:+d}' for k, v in list(rows[-1]['objects_grown'].items())[:6])
-    print(f'probe after the warm-up ({t[-1]:.0f} s, {len(rows)} lines): RSS {rss:+.2f} MB/h, heap in '
+    print(f'probe after the warm-up ({t[-1]:.0f} s, {len(rows)} lines): RSS {rss:+.2f} MB/h '
+          f'({parts or "no parts"}), heap in '
           f'use {heap:+.2f} MB/h; Python objects made after start-up {rows[0]["objects_total"]} -> '
           f'{rows[-1]["objects_total"]} (most grown since the first line: {grown or "none"}); '
           f'Python threads came {came or "none"}, went {went or "none"}')
