@@ -17,7 +17,8 @@ Every reset and every dropped far-ahead stamp counts in ``time_jumps``. After a 
 of the old time (a stamp within ``max_age`` below the old newest, which arrived late on its topic,
 and more than ``max_age`` ahead of the new time) is dropped as unmatched: accepted, it would
 move the newest stamp back to the old time and force a second reset (seen on a loaded machine,
-where the topics' callbacks run out of order).
+where the topics' callbacks run out of order). ``confirm`` of them are time going back to the old
+time: the matcher resets to it, as for any jump.
 """
 import bisect
 
@@ -107,13 +108,14 @@ class StampMatcher:
     def _accept_time(self, stamp_ns):
         """False for a stamp outside [newest - max_age, newest + max_ahead] (a straggler or a
         wrong stamp: dropped); ``confirm`` such stamps in a row, within max_age of each other,
-        are a real jump (sim reset, looped bag): the matcher resets and accepts the last."""
+        are a real jump (sim reset, looped bag): the matcher resets and accepts the last. A late
+        message of the time before the last reset is such a candidate too, though inside the
+        window: alone it is dropped (not a jump), ``confirm`` of them are time going back there."""
         newest = self._newest
-        if self._is_straggler(stamp_ns):
-            return False
         if newest is None:
             return True
-        if newest - self.max_age_ns <= stamp_ns <= newest + self.max_ahead_ns:
+        straggler = self._is_straggler(stamp_ns)
+        if not straggler and newest - self.max_age_ns <= stamp_ns <= newest + self.max_ahead_ns:
             return True     # candidates stay: the topics' messages arrive interleaved
         if self._ahead and abs(stamp_ns - self._ahead[-1]) > self.max_age_ns:
             self._ahead.clear()
@@ -121,7 +123,7 @@ class StampMatcher:
         if len(self._ahead) >= self.confirm:               # a consistent new time: jump there
             self._reset()
             return True
-        if stamp_ns > newest:
+        if stamp_ns > newest and not straggler:
             self.time_jumps += 1                           # ahead: a time jump, not a late one
         return False
 

@@ -179,3 +179,14 @@ def test_a_straggler_of_the_old_time_after_a_backward_jump_does_not_reset_again(
     # the new time goes on through the old time's window (10.6-11.1 s) and past it
     assert _stream(m, 10 * SEC + 52 * MS, 120, step=10 * MS) == 120
     assert m.time_jumps == 1 and m.dropped_total == 2 + 1     # 2 jump candidates, 1 straggler
+
+
+def test_time_going_back_to_the_old_time_after_a_reset_is_followed():
+    """Stragglers of the old time are dropped, but a source that really returns to it (three
+    consistent stamps) is followed: one late message must never silence the old time for good."""
+    m = StampMatcher(0)
+    assert _stream(m, 100 * SEC, 5) == 5
+    assert _stream(m, 10 * SEC, 5) == 4                  # back 90 s: one set lost
+    assert m.time_jumps == 1
+    assert _stream(m, 100 * SEC + 4 * MS, 5) == 4        # and forward to the old time again
+    assert m.time_jumps == 2
