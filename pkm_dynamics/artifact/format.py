@@ -307,7 +307,7 @@ _FIELDS = {
     "n_legs": lambda v: _is_int(v, 1, 100),
     "n_leg_joints": lambda v: _is_int(v, 1, 100),
     "active_joints": lambda v: isinstance(v, list) and all(
-        _is_int(x, 1, 100) or (isinstance(x, list) and x and all(_is_int(y, 1, 100) for y in x)) for x in v),
+        _is_int(x, 1, 100) or (isinstance(x, list) and all(_is_int(y, 1, 100) for y in x)) for x in v),   # []: passive
     "actuator_names": lambda v: _str_list(v),
     "actuator_types": lambda v: _str_list(v, r"R|P"),
     "parameters": lambda v: _str_list(v, r"[A-Za-z0-9_]+") and len(set(v)) == len(v),

@@ -423,8 +423,10 @@ def _read_legs(r, raw_legs, dof_t, cj, zero3, n_rows=None):
                   f"got {len(seed)}")
         names = _read_actuator_names(r, leg, p, i, actives)
         weights = _read_actuator_weights(r, leg, p, len(actives))
-        friction = _read_friction(r, leg["friction"], f"{p}.friction") if "friction" in leg else None
-        legs.append(Leg(bp, be, coupling, actives[0], tuple(float(s) for s in seed), names[0], frame, friction,
+        friction = _read_friction(r, leg["friction"], f"{p}.friction") \
+            if "friction" in leg and not (not actives and _passive_refuses(r, leg, p, "friction")) else None
+        legs.append(Leg(bp, be, coupling, actives[0] if actives else None, tuple(float(s) for s in seed),
+                        names[0] if names else None, frame, friction,
                         active_joints=actives, actuator_names=names, actuator_weights=weights, **own))
     with_frame = [i for i, leg in enumerate(raw_legs or []) if isinstance(leg, dict) and "coupling_euler" in leg]
     if with_frame and len(with_frame) != len(legs):
@@ -469,14 +471,17 @@ def _check_full_frame_legs(r, legs):
 
 def _read_active_joints(r, leg, p, cj):
     """The leg's actuated joints (1-based): ``active_joint`` as one integer or a list of distinct
-    integers (actuation redundancy), each a leg joint before the coupling joint."""
+    integers (actuation redundancy), each a leg joint before the coupling joint; an empty list is a
+    passive leg (no actuator), which only full-frame legs allow (its frame constrains the platform)."""
     if "active_joint" not in leg:
         return (1,)
     raw = leg["active_joint"]
     many = isinstance(raw, list)
     if many and not raw:
-        r.err(f"{p}.active_joint", "expected an integer or a non-empty list of integers, got an empty list")
-        return (1,)
+        if "coupling_euler" not in leg:
+            r.err(f"{p}.active_joint", "an empty list (a passive leg) needs full-frame legs (coupling_euler): "
+                  "a coupling-point leg constrains nothing and adds only its mass")
+        return ()
     actives = [r.integer(v, f"{p}.active_joint" + (f"[{k}]" if many else "")) for k, v in
                enumerate(raw if many else [raw])]
     if len(set(actives)) != len(actives):
@@ -490,7 +495,10 @@ def _read_active_joints(r, leg, p, cj):
 
 def _read_actuator_names(r, leg, p, i, actives):
     """One name per active joint: ``actuator_name`` (a name, or a list when the leg has several
-    active joints), default leg<i>_q<j>."""
+    active joints), default leg<i>_q<j>; none for a passive leg."""
+    if not actives:
+        _passive_refuses(r, leg, p, "actuator_name")
+        return ()
     default = tuple(f"leg{i + 1}_q{aj}" for aj in actives)
     raw = leg.get("actuator_name", list(default) if len(actives) > 1 else default[0])
     names = raw if isinstance(raw, list) and len(actives) > 1 else [raw]
@@ -505,10 +513,18 @@ def _read_actuator_names(r, leg, p, i, actives):
     return tuple(names)
 
 
+def _passive_refuses(r, leg, p, key):
+    """A passive leg (``active_joint: []``) has no actuator: ``key`` (its name, weights, friction)
+    there is an error. True when the leg gives it."""
+    if key in leg:
+        r.err(f"{p}.{key}", "the leg is passive (active_joint: []): it has no actuator to give this to")
+    return key in leg
+
+
 def _read_actuator_weights(r, leg, p, n_active):
     """``actuator_weights``: one positive number for every actuator of the leg, or a list with one per
     active joint (the weights W of the minimum of τ_aᵀ W τ_a, docs/robot-definition.md); None if absent."""
-    if "actuator_weights" not in leg:
+    if "actuator_weights" not in leg or not n_active and _passive_refuses(r, leg, p, "actuator_weights"):
         return None
     raw = leg["actuator_weights"]
     weights = raw if isinstance(raw, list) else [raw] * n_active

@@ -36,10 +36,9 @@ from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (LEG_BLOCK, leg_function_suffix, leg_names, leg_offset,
                                                 own_leg_names, parameter_names, parameter_values)
 from pkm_dynamics.generator import codegen, csource, full_frame, projection
-from pkm_dynamics.generator.leg_structures import (group_leg_model, leg_link_names, own_dynpar1_substitution,
-                                                   own_generic_symbols)
+from pkm_dynamics.generator.leg_structures import (group_leg_model, leg_link_names, leg_rows,
+                                                   own_dynpar1_substitution, own_generic_symbols)
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
-from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
 
 _GENERIC_LEG = [n.replace("RA1_", "RA_").replace("pK1_", "pK_").replace("gA1_", "gA_") for n in leg_names(1)]
 SIG_LEG = "sin, cos, sqrt, q, X, P, o"
@@ -235,9 +234,9 @@ class _SourceBuilder:
         self.generic_leg = generic_leg = {n: sp.Symbol(n) for n in _GENERIC_LEG}
         self.n_t = n_t = definition.n_leg_joints
         self.groups = definition.leg_structure_groups()
-        if definition.asymmetric and definition.full_frame:
-            raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
-                                "supported by the generator yet")
+        if definition.asymmetric and dependent_torsion(definition.platform_dof):
+            raise ArtifactError(f"{definition.name}: asymmetric 3T2R platforms (per-leg structure with the rotation "
+                                "about the tool axis dependent) are not supported by the generator yet")
         if definition.redundant and (definition.full_frame or definition.asymmetric):
             legs = "full-frame legs (coupling_euler)" if definition.full_frame else "per-leg structure"
             raise ArtifactError(f"{definition.name}: actuation redundancy together with {legs} "
@@ -260,7 +259,10 @@ class _SourceBuilder:
         loads_leg = {s: f"P[o + {k}]" for k, s in enumerate(generic_leg.values())}
         for own in self.own_layout:     # a leg's own parameters follow its LEG_BLOCK
             loads_leg.update({s: f"P[o + {LEG_BLOCK + k}]" for k, s in enumerate(own.values())})
-        self.frame = frame = _frame_kinematics(definition, shared, n_t) if definition.full_frame else None
+        # full-frame legs: the frame kinematics of each leg structure's whole chain (the same joint symbols)
+        self.frames = [_frame_kinematics(definition, self.groups.index(g), shared, self.own_generic[g], n_t)
+                       if definition.full_frame else None for g in range(len(self.own_generic))]
+        self.frame = frame = self.frames[0]
         loads_q = {s: f"q[{k}]" for k, s in enumerate(leg.q if frame is None else frame.q)}
         if frame is None:
             self.b_inv, loads_b = projection.leg_inverse_symbols(n_t)
@@ -327,18 +329,19 @@ class _SourceBuilder:
                       c_signature=C_SIG_IK.replace("leg_ik", name).replace("*P,", "*P, int o," if offset else "*P,"))
 
     def leg_variants(self):
-        """(function suffix, leg index or None, leg model, leg link parameters, active joints) per
-        generated leg model: one per leg structure at parameter offset o, or one per leg when folded."""
+        """(function suffix, leg index or None, leg model, leg link parameters, active joints, frame
+        kinematics or None) per generated leg model: one per leg structure at parameter offset o, or
+        one per leg when folded."""
         d = self.definition
         if self.numbers is None:
             out = []
             for g, leg in enumerate(self.leg_models):
                 legs = [i for i, k in enumerate(self.groups) if k == g]
                 out.append((self.group_suffix(g), None, leg, self._link_symbols(legs[0]),
-                            sorted({a for i in legs for a in d.legs[i].active_joints})))
+                            sorted({a for i in legs for a in d.legs[i].active_joints}), self.frames[g]))
             return out
         return [(f"_{v + 1}", v, self.leg_models[self.groups[v]], self._link_symbols(v),
-                 list(d.legs[v].active_joints))
+                 list(d.legs[v].active_joints), self.frames[self.groups[v]])
                 for v in range(len(d.legs))]
 
     def _link_symbols(self, i):
@@ -352,9 +355,9 @@ class _SourceBuilder:
         definition, st, lp = self.definition, self.state, self.leg_parameter
         sig_leg, c_sig_leg = self.signatures[:2]
         self.leg_ik_functions()
-        for sfx, v, leg, link_params, actives in self.leg_variants():
-            if self.frame is not None:
-                _full_frame_leg_functions(self.emit, sfx, v, definition, st, leg, self.frame, lp, self.b_inv, actives,
+        for sfx, v, leg, link_params, actives, frame in self.leg_variants():
+            if frame is not None:
+                _full_frame_leg_functions(self.emit, sfx, v, definition, st, leg, frame, lp, self.b_inv, actives,
                                           link_params)
                 continue
             b = codegen.Block("t")
@@ -465,15 +468,10 @@ class _SourceBuilder:
                 + '"""\n\n')
 
 
-def _frame_kinematics(definition, shared, m):
-    """Frame kinematics (full_frame.frame_kinematics) of all chain rows of a full-frame leg."""
-    rows = []
-    for i, j in enumerate(definition.chain):
-        row = {"type": j.type}
-        for k, e in j.mdh.items():
-            row[k] = shared[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
-        rows.append(row)
-    return full_frame.frame_kinematics(rows, m)
+def _frame_kinematics(definition, i, shared, own, m):
+    """Frame kinematics (full_frame.frame_kinematics) of all chain rows of full-frame leg ``i``'s
+    structure (its own chain's values from ``own``, a shared chain's from ``shared``)."""
+    return full_frame.frame_kinematics(leg_rows(definition, i, shared, own, len(definition.leg_chain(i))), m)
 
 
 def _full_frame_leg_functions(emit, sfx, v, definition, st, leg, frame, lp, k_inv, actives, link_params):

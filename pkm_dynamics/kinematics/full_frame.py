@@ -224,8 +224,9 @@ class FullFrameLegSolver:
 
 
 def full_frame_solvers(definition, values, max_condition):
-    """One FullFrameLegSolver per leg of a full-frame definition (its assembly mode not yet fixed)."""
+    """One FullFrameLegSolver per leg of a full-frame definition (its assembly mode not yet fixed), on
+    the leg's own chain and limits (asymmetric PKMs) or the shared ones."""
     m = definition.n_leg_joints
-    limits = list(getattr(values, "limits", ()) or ())[:m] or None
-    return [FullFrameLegSolver(values.chain, m, leg.base_rotation, leg.base_position, leg.coupling,
-                               leg.coupling_rotation, i, max_condition, limits) for i, leg in enumerate(values.legs)]
+    return [FullFrameLegSolver(values.leg_chain(i), m, leg.base_rotation, leg.base_position, leg.coupling,
+                               leg.coupling_rotation, i, max_condition, list(values.leg_limits(i) or ())[:m] or None)
+            for i, leg in enumerate(values.legs)]

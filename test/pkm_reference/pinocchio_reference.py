@@ -104,7 +104,7 @@ class _Leg:
         self.model.gravity = pin.Motion(np.asarray(gravity, dtype=float), np.zeros(3))
         self.data = self.model.createData()
         self.n = n
-        self.active = leg.active_joint - 1
+        self.active = None if leg.active_joint is None else leg.active_joint - 1     # None: a passive leg
         self.coupling = np.asarray(leg.coupling, dtype=float)
         self.seed = np.asarray(leg.ik_seed, dtype=float)
 
