@@ -93,15 +93,19 @@ _G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 
                     "#define G_SIZE (G_TRIPLE + NQ)"]
 
 
+_G_ASYMMETRIC_FRAME_OFFSETS = _G_FRAME_OFFSETS[:-1] + ["#define G_LEG (G_TRIPLE + NQ)", "#define G_STRIDE (G_LEG + 1)",
+                                                      "#define G_SIZE (NLEGS * G_STRIDE)"]
 _G_ASYMMETRIC_OFFSETS = _G_OFFSETS[:-1] + ["#define G_LEG (G_TRIG + 4 * NT)", "#define G_STRIDE (G_LEG + 1)",
                                            "#define G_SIZE (NLEGS * G_STRIDE)"]
 
 
 def asymmetric_joint_types(definition):
-    """LEG_JTYPE of an asymmetric PKM: per leg the types of its own leg joints (1 prismatic, 0 revolute)."""
-    rows = ["{" + ", ".join("1" if j.type == "P" else "0" for j in definition.leg_chain(i)[:definition.n_leg_joints])
+    """LEG_JTYPE of an asymmetric PKM: per leg the types of its own leg joints (full-frame legs: of all
+    its chain joints; 1 prismatic, 0 revolute)."""
+    n = definition.n_chain_joints
+    rows = ["{" + ", ".join("1" if j.type == "P" else "0" for j in definition.leg_chain(i)[:n])
             + "}" for i in range(len(definition.legs))]
-    return f"static const int LEG_JTYPE[{len(rows)}][{definition.n_leg_joints}] = {{{', '.join(rows)}}};"
+    return f"static const int LEG_JTYPE[{len(rows)}][{n}] = {{{', '.join(rows)}}};"
 
 
 def asymmetric_geometry_size(n_legs, n_t):
@@ -113,6 +117,17 @@ def asymmetric_branch_offsets(n_legs, n_t):
     """Where leg i's home branch signature is in the G of an asymmetric PKM: G_BRANCH + i of its view."""
     stride, branch = geometry_size(n_legs, n_t) + 1, geometry_size(n_legs, n_t) - 4 * n_t - n_legs
     return [i * stride + branch + i for i in range(n_legs)]
+
+
+def asymmetric_frame_geometry_size(n_legs, n_q, n_t):
+    """len(G) of an asymmetric PKM with full-frame legs: NLEGS views of G_STRIDE numbers (pkm_asym_frame.c)."""
+    return n_legs * (frame_geometry_size(n_legs, n_q, n_t) + 1)
+
+
+def asymmetric_frame_branch_offsets(n_legs, n_q, n_t):
+    """Where leg i's home branch signature is in that G: G_BRANCH + i of its view."""
+    stride = frame_geometry_size(n_legs, n_q, n_t) + 1
+    return [i * stride + frame_branch_offset(n_legs, n_q, n_t) + i for i in range(n_legs)]
 
 
 def asymmetric_leg_ik(definition):
@@ -143,6 +158,7 @@ def layout_defines(definition):
     jtype = ["1" if j.type == "P" else "0" for j in definition.chain[:n_q]]
     red = definition.redundant
     legs, joints = zip(*definition.actuators)
+    asym_frame = frame and definition.asymmetric
     return "\n".join([
         f"#define DOF {n}", f"#define NLEGS {n_legs}", f"#define NT {n_t}",
         *([f"#define NA {len(joints)}", "#define NOUT (3 * NA + DOF + 3 * NLEGS * NT + NA * DOF)"] if red else
@@ -150,7 +166,7 @@ def layout_defines(definition):
           ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
-        _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
+        _G_ASYMMETRIC_FRAME_OFFSETS if asym_frame else _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
                                                           "#define G_SIZE (G_WEIGHTS + NA)"] if red else
         _G_ASYMMETRIC_OFFSETS if definition.asymmetric else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
@@ -158,7 +174,7 @@ def layout_defines(definition):
         asymmetric_joint_types(definition) if definition.asymmetric else
         f"static const int JTYPE[{n_q}] = {{{', '.join(jtype)}}};",
         f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
-        *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
+        *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red or asym_frame else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
 
 
@@ -231,6 +247,9 @@ def kernel_text(definition):
     the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too)."""
     if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
         return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
+    if definition.full_frame and definition.asymmetric:
+        return (asymmetric_leg_ik(definition) + ASYMMETRIC_FRAME_BEFORE + _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF
+                + ASYMMETRIC_FRAME_AFTER)
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
@@ -251,6 +270,14 @@ REDUNDANT = _MARK + pasted_text("pkm_redundant.c").split("\n" + _MARK, 1)[1]
 _ASYMMETRIC_MARK = "/* ---- asymmetric PKMs"
 ASYMMETRIC_BEFORE, ASYMMETRIC_AFTER = (_ASYMMETRIC_MARK + pasted_text("pkm_asym.c").split("\n" + _ASYMMETRIC_MARK, 1)[1]
                                        ).split('#include "pkm_kernel.c"\n', 1)
+
+
+# the evaluator of asymmetric PKMs with full-frame legs: the text before the kernel and the full-frame
+# evaluator (the per-leg names their leg functions read from their view of G) and after them
+_ASYMMETRIC_FRAME_MARK = "/* ---- asymmetric full-frame legs"
+ASYMMETRIC_FRAME_BEFORE, ASYMMETRIC_FRAME_AFTER = (
+    _ASYMMETRIC_FRAME_MARK + pasted_text("pkm_asym_frame.c").split("\n" + _ASYMMETRIC_FRAME_MARK, 1)[1]
+).split('#include "pkm_frame.c"\n', 1)
 
 
 # the evaluate of a 3T2R platform (after the full-frame evaluator: kernel_text)

@@ -143,7 +143,9 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else
+        geometry = (native.asymmetric_frame_geometry_vector(self._solvers, self._n_t)
+                    if full_frame and self.definition.asymmetric else
+                    native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else
                     native.asymmetric_geometry_vector(self._solvers, self._n_t) if self.definition.asymmetric else
                     native.geometry_vector(self._solvers, self._n_t, self.actuator_weights if self.redundant else ()))
         lib, self.backend_reason = self._library(backend, len(geometry), library)
@@ -252,7 +254,8 @@ class Model:
         branch_at = None
         if self.definition.full_frame:      # the full start (coupling rows fitted at the seed), as _home_ik
             seeds = [self._frame_start(i, s, pos, rot, seed) for i, (s, seed) in enumerate(zip(self._solvers, seeds))]
-            branch_at = c_kernel.frame_branch_offset(len(seeds), len(seeds[0]), self._n_t)
+            branch_at = (c_kernel.asymmetric_frame_branch_offsets if self.definition.asymmetric else
+                         c_kernel.frame_branch_offset)(len(seeds), len(seeds[0]), self._n_t)
         elif self.definition.asymmetric:    # G_BRANCH + i of leg i's view
             branch_at = c_kernel.asymmetric_branch_offsets(len(seeds), self._n_t)
         status, info, g, sol, branch = native.solve_home(lib, self._params, geometry, self._options(), rot, pos, seeds,

@@ -158,11 +158,12 @@ def asymmetric_geometry_vector(solvers, n_t):
     return [v for i in range(len(solvers)) for v in geometry_vector(solvers, n_t, leg=i) + [float(i)]]
 
 
-def frame_geometry_vector(solvers, n_t):
+def frame_geometry_vector(solvers, n_t, leg=0):
     """G of full-frame legs (artifact/c_kernel.py, pkm_frame.c) from their FullFrameLegSolvers: per leg
     R_A, a, p_K; all chain rows, universal-pair flags, the leg joints' limits, the home solution,
-    the home branch signatures, cos/sin of gamma and alpha, per leg R_C, elbow and triple flags."""
-    first = solvers[0]
+    the home branch signatures, cos/sin of gamma and alpha, per leg R_C, elbow and triple flags.
+    ``leg``: the solver whose chain rows, flags and limits go in (every leg's in a symmetric PKM)."""
+    first = solvers[leg]
     n_q = first.n_joints
     g = []
     for s in solvers:
@@ -182,6 +183,12 @@ def frame_geometry_vector(solvers, n_t):
     g += [1.0 if k in first.elbows else 0.0 for k in range(n_q)]
     g += [1.0 if k in first.triples else 0.0 for k in range(n_q)]
     return [float(v) for v in g]
+
+
+def asymmetric_frame_geometry_vector(solvers, n_t):
+    """G of an asymmetric PKM with full-frame legs (pkm_asym_frame.c): per leg i its view, the
+    :func:`frame_geometry_vector` with leg i's chain rows, flags and limits, then i (G_LEG)."""
+    return [v for i in range(len(solvers)) for v in frame_geometry_vector(solvers, n_t, leg=i) + [float(i)]]
 
 
 def solve_home(lib, params, geometry, options, rotation, position, seeds, branch_at=None):

@@ -58,13 +58,25 @@ static int pkm_frame_solve_legs(const double *X, const double *pos, double *qq, 
 /* The entry points of pkm_asym.c (asymmetric PKMs, layout with G_LEG), likewise. Its text runs the
    kernel's leg functions with two names redefined from the view of G they are used with (JTYPE
    and leg_ik, see pkm_asym.c): both rely on the kernel's name G for the geometry it reads. */
-#if defined(G_LEG)
+#if defined(G_LEG) && !defined(NQ)
 static int pkm_asym_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
                              const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
 static int pkm_asym_home(const double *X, const double *pos, double *qq, const double *P, double *G,
                          const double *opts, double *info) PKM_KERNEL_ENTRY;
 static int pkm_asym_solve_legs(const double *X, const double *pos, double *qq, const double *P, const double *G,
                                const double *opts, double *info, double *bi) PKM_KERNEL_ENTRY;
+#endif
+
+/* The entry points of pkm_asym_frame.c (asymmetric PKMs with full-frame legs, layout with G_LEG and
+   NQ), likewise; it runs pkm_frame.c's leg functions on the legs' views of G as pkm_asym.c runs the
+   kernel's. */
+#if defined(G_LEG) && defined(NQ)
+static int pkm_asym_frame_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
+                                   const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
+static int pkm_asym_frame_home(const double *X, const double *pos, double *qq, const double *P, double *G,
+                               const double *opts, double *info) PKM_KERNEL_ENTRY;
+static int pkm_asym_frame_solve_legs(const double *X, const double *pos, double *qq, const double *P,
+                                     const double *G, const double *opts, double *info, double *bi) PKM_KERNEL_ENTRY;
 #endif
 
 #endif /* PKM_KERNEL_H */
