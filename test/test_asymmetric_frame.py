@@ -255,3 +255,51 @@ def test_evaluator_compiles_alone_without_warnings(robot, tmp_path):
     assert c_kernel.ASYMMETRIC_FRAME_AFTER in (Path(fast.model_path) / "model_functions.c").read_text()
     proc = compile_alone("pkm_asym_frame.c", c_kernel.layout_defines(outside_definition()), tmp_path)
     assert proc.returncode != 0 and "define the asymmetric full-frame layout" in proc.stderr, proc.stderr[-2000:]
+
+
+def test_mujoco_through_the_mjcf_export(robot, tmp_path):
+    """MuJoCo (soft constraints at their stiffest, extrapolated to rigid ones as in test_mujoco.py)
+    accelerates the platform as commanded under this model's efforts, the passive leg welded to the
+    platform as the others."""
+    mujoco = pytest.importorskip("mujoco")
+    from pkm_dynamics.export.mjcf import SOLVER, export_mjcf, platform_acceleration, qpos_qvel
+    from pkm_dynamics.kinematics.trajectory import random_states
+
+    _, model, _, _, _ = robot
+    mm = mujoco.MjModel.from_xml_path(str(export_mjcf(model.definition, model.values, tmp_path)))
+    md = mujoco.MjData(mm)
+    st = random_states(model.definition, model.values, n=4, rng=7)
+    assert mm.nu == 3
+
+    def accel(x, res, impedance):
+        mm.eq_solimp[:, 0:2] = impedance
+        qpos, qvel = qpos_qvel(mm, model.definition, model.values, x[0], x[1], x[2], x[3], res.leg_joint_positions,
+                               res.leg_joint_velocities)
+        md.qpos[:], md.qvel[:], md.ctrl[:] = qpos, qvel, res.actuator_efforts
+        mujoco.mj_forward(mm, md)
+        return np.concatenate(platform_acceleration(mm, md, model.definition))
+
+    d_stiff = SOLVER["solimp"][0]
+    d_soft = 1 - 10 * (1 - d_stiff)
+    e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
+    rigid = []
+    for k in range(4):
+        x = [a[k] for a in st.arrays()]
+        res = model.inverse_dynamics(*x)
+        a_stiff, a_soft = accel(x, res, d_stiff), accel(x, res, d_soft)
+        a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
+        want = np.concatenate(x[4:])
+        rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))
+    print(f"\nMUJOCO {model.name}: platform acceleration rel. error extrapolated to rigid constraints {max(rigid):.3g}")
+    assert max(rigid) <= 1e-5
+
+
+def test_c_and_matlab_exports_refuse_in_one_line(tmp_path):
+    from pkm_dynamics.export import export
+    from pkm_dynamics.export.errors import ExportError
+
+    for lang in ("c", "matlab"):
+        with pytest.raises(ExportError) as exc:
+            export(str(ROBOT), lang, tmp_path / lang)
+        assert str(exc.value).startswith(f"asym_3RUU_PRPU: --lang {lang} of asymmetric PKMs with full-frame legs")
+        assert len(str(exc.value).splitlines()) == 1

@@ -29,6 +29,11 @@ def export(robot, lang, out_dir, model_dir=None, parameters=2):
     if lang == "mjcf":
         return _export_mjcf(robot, out)
 
+    definition = load_definition(resolve_robot(robot))
+    if definition.asymmetric and definition.full_frame:
+        raise ExportError(f"{definition.name}: --lang {lang} of asymmetric PKMs with full-frame legs (a leg's own "
+                          "chain or links with coupling_euler) is not implemented; the Python model and the node "
+                          "evaluate them, and --lang mjcf exports them")
     src = load_source(robot, model_dir=model_dir, parameters=parameters)
     if lang == "c":
         return write_project(src, out)

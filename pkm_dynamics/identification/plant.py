@@ -39,7 +39,7 @@ class MujocoPlant:
         self.mujoco, self.model = mujoco, true_model
         self.mm = mujoco.MjModel.from_xml_string(mjcf_text(true_model.definition, true_model.values))
         self.md = mujoco.MjData(self.mm)
-        active = [f"leg{i + 1}_q{leg.active_joint}" for i, leg in enumerate(true_model.definition.legs)]
+        active = [f"leg{i + 1}_q{j + 1}" for i, j in true_model.definition.actuators]    # passive legs: none
         self.qadr = [self.mm.jnt_qposadr[self.mm.joint(n).id] for n in active]
         self.vadr = [self.mm.jnt_dofadr[self.mm.joint(n).id] for n in active]
         for name, adr in zip(true_model.actuator_names, self.vadr):
