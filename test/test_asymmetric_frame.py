@@ -159,6 +159,27 @@ def test_terms_regressor_and_forward_dynamics(robot):
     assert np.allclose(f.linear_acceleration, s["a"], atol=1e-9)
 
 
+def test_forward_kinematics_stream_core_and_simulator(robot):
+    """The front ends take the model as it is: the PKM's forward kinematics from the three actuator
+    positions, the node's stream core and the feedforward simulation."""
+    pytest.importorskip("pkm_dynamics.msg", reason="the ROS interfaces (tools/ros_env.sh)")
+    from pkm_dynamics.ros.stream_core import InverseDynamicsStream
+    from pkm_dynamics.runtime.simulate import Reference, feedforward, simulate, tracking_error
+
+    d, fast, _, values, _ = robot
+    s = _states(d, values, 1, seed=4)[0]
+    r = fast.inverse_dynamics(*_args(s))
+    pos, quat, _ = fast.forward_kinematics(r.actuator_positions)
+    assert np.allclose(pos, s["position"], atol=1e-9) and abs(abs(np.dot(quat, s["quaternion"])) - 1) < 1e-12
+    sample = tuple(np.concatenate([np.asarray(x, float) for x in _args(s)]))
+    out = InverseDynamicsStream(fast).process("base", sample)
+    assert np.allclose(out.effort, r.actuator_efforts, rtol=1e-12, atol=1e-12) and len(out.effort) == 3
+    ref = Reference(fast, 0.1, dt=0.002)
+    res = simulate(fast, ref.initial_state(), feedforward(fast, ref), 0.1, 0.002)
+    err_p, err_r = tracking_error(res, ref)
+    assert res.completed and err_p.max() <= 1e-6 and err_r.max() <= 1e-9
+
+
 # ---------------------------------------------------------------------------------- C evaluator
 def _deviation(a, b, k=None):
     """Max relative deviation of every result field of ``a`` (state ``k`` of a batch) from ``b``."""

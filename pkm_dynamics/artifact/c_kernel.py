@@ -35,6 +35,14 @@ rows, universal-pair flags, limits and cos/sin, followed by the leg's number (G_
 types are per leg (LEG_JTYPE) and ``pkm_asym_leg_ik`` (:func:`asymmetric_leg_ik`) calls the
 generated leg_ik of the view's leg structure.
 
+Asymmetric PKMs with full-frame legs run ``pkm_asym_frame.c`` around the kernel and pkm_frame.c
+(whose entry points it takes over): pkm_frame.c's leg functions on a view of G per leg, as
+pkm_asym.c does with the kernel's. G is NLEGS views of G_STRIDE numbers
+(:func:`asymmetric_frame_geometry_size`, built by native.asymmetric_frame_geometry_vector), leg i's a
+whole G of full-frame legs with leg i's own rows, flags, limits and cos/sin, then the leg's number
+(G_LEG); LEG_JTYPE holds the types of all NQ chain joints per leg, and ACTLEG the leg of each
+actuator (a passive leg, ``active_joint: []``, has none).
+
 A 3T2R platform (full-frame legs, the rotation about the tool axis dependent) runs ``pkm_torsion.c``
 after ``pkm_frame.c`` (its evaluate takes over the ABI's; home stays the frame evaluator's): the
 legs' loop closure for that rotation, the dependent rates and the reduction of the generated

@@ -181,6 +181,9 @@ def cmd_info(args):
               "axis z_P are free, the legs fix the rotation about it (solved per state, returned with the results)")
     if model.definition.asymmetric:
         print(f"legs         {_asymmetric_summary(model.definition)}")
+    passive = [str(i + 1) for i, leg in enumerate(model.definition.legs) if not leg.active_joints]
+    if passive:
+        print(f"legs         passive (active_joint: [], no actuator): leg {', '.join(passive)}")
     if model.redundant:
         w = ", ".join(f"{v:g}" for v in model.actuator_weights)
         print(f"actuation    redundant ({model.n_actuators} actuators for {model.dof} DOF): tau_a is the weighted "
