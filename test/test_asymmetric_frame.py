@@ -17,17 +17,16 @@ from pkm_dynamics.artifact import c_kernel
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.runtime import native
-from definition_edits import load_data, problems_of, read_data
+from definition_edits import problems_of, read_data
 from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
-from pkm_reference.states import Trajectory, random_gravity, random_state
+from pkm_reference.states import Trajectory, random_gravity
+from test_asymmetric_c import _args, _deviation
+from test_full_frame import _compare, _states
 
 ROBOT = Path(__file__).resolve().parent / "robots" / "asymmetric" / "3RUU_PRPU.yaml"
 CENTRAL = 3          # the passive leg (0-based)
 RTOL = 1e-9
-FIELDS = ("actuator_efforts", "actuator_positions", "actuator_velocities", "actuator_accelerations",
-          "platform_wrench", "leg_joint_positions", "leg_joint_velocities", "leg_joint_accelerations",
-          "inverse_jacobian")
 
 
 def _problems(data):
@@ -81,32 +80,6 @@ def robot():
     slow = load_model(str(ROBOT), backend="python").with_values(gravity=list(g))
     values = d.values(gravity=g)
     return d, fast, slow, values, ReferenceModel(d, values)
-
-
-def _args(s):
-    return s["position"], s["quaternion"], s["v"], s["w"], s["a"], s["dw"]
-
-
-def _states(d, values, n, seed):
-    rng = np.random.default_rng(seed)
-    return [random_state(values, d.platform_dof, rng) for _ in range(n)]
-
-
-def _compare(model, ref, d, states):
-    """Max relative deviation of efforts, wrench, leg motion and J_s^qa from the reference."""
-    m = d.n_leg_joints
-    worst = 0.0
-    for s in states:
-        o = ref.inverse_dynamics(*_args(s))
-        r = model.inverse_dynamics(*_args(s))
-        assert np.max(np.abs(o["leg_joint_torques"][:, m:])) < 1e-12     # massless coupling rows
-        for ours, theirs in ((r.actuator_efforts, o["actuator_efforts"]), (r.platform_wrench, o["platform_wrench"]),
-                             (r.leg_joint_positions, o["leg_joint_positions"][:, :m]),
-                             (r.leg_joint_velocities, o["leg_joint_velocities"][:, :m]),
-                             (r.leg_joint_accelerations, o["leg_joint_accelerations"][:, :m]),
-                             (r.inverse_jacobian, o["inverse_jacobian"])):
-            worst = max(worst, float(np.max(np.abs(ours - theirs)) / np.max(np.abs(theirs))))
-    return worst
 
 
 def _perturbed_central_link(values, link):
@@ -181,17 +154,6 @@ def test_forward_kinematics_stream_core_and_simulator(robot):
 
 
 # ---------------------------------------------------------------------------------- C evaluator
-def _deviation(a, b, k=None):
-    """Max relative deviation of every result field of ``a`` (state ``k`` of a batch) from ``b``."""
-    worst = 0.0
-    for f in FIELDS:
-        x, y = np.asarray(getattr(a, f)), np.asarray(getattr(b, f))
-        x = x if k is None else x[k]
-        assert x.shape == y.shape, (f, x.shape, y.shape)
-        worst = max(worst, float(np.max(np.abs(x - y)) / max(1e-300, np.max(np.abs(y)))))
-    return worst
-
-
 def test_auto_picks_the_c_evaluator_with_the_same_home(robot):
     d, fast, slow, _, _ = robot
     assert fast.backend == "c" and fast.backend_reason is None and slow.backend == "python"
@@ -283,8 +245,9 @@ def test_mujoco_through_the_mjcf_export(robot, tmp_path):
     accelerates the platform as commanded under this model's efforts, the passive leg welded to the
     platform as the others."""
     mujoco = pytest.importorskip("mujoco")
-    from pkm_dynamics.export.mjcf import SOLVER, export_mjcf, platform_acceleration, qpos_qvel
+    from pkm_dynamics.export.mjcf import export_mjcf, SOLVER
     from pkm_dynamics.kinematics.trajectory import random_states
+    from test_mujoco import _mujoco_acceleration
 
     _, model, _, _, _ = robot
     mm = mujoco.MjModel.from_xml_path(str(export_mjcf(model.definition, model.values, tmp_path)))
@@ -293,12 +256,7 @@ def test_mujoco_through_the_mjcf_export(robot, tmp_path):
     assert mm.nu == 3
 
     def accel(x, res, impedance):
-        mm.eq_solimp[:, 0:2] = impedance
-        qpos, qvel = qpos_qvel(mm, model.definition, model.values, x[0], x[1], x[2], x[3], res.leg_joint_positions,
-                               res.leg_joint_velocities)
-        md.qpos[:], md.qvel[:], md.ctrl[:] = qpos, qvel, res.actuator_efforts
-        mujoco.mj_forward(mm, md)
-        return np.concatenate(platform_acceleration(mm, md, model.definition))
+        return _mujoco_acceleration(mm, md, model, x, res, impedance)
 
     d_stiff = SOLVER["solimp"][0]
     d_soft = 1 - 10 * (1 - d_stiff)
@@ -324,3 +282,23 @@ def test_c_and_matlab_exports_refuse_in_one_line(tmp_path):
             export(str(ROBOT), lang, tmp_path / lang)
         assert str(exc.value).startswith(f"asym_3RUU_PRPU: --lang {lang} of asymmetric PKMs with full-frame legs")
         assert len(str(exc.value).splitlines()) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("form", [1, 3])
+def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
+    """DynPar 1 (the central leg's own links in mass, CoM, inertia about the CoM) and DynPar 3 (base
+    parameters over the shared and the central leg's own link columns) give the reference's efforts."""
+    import warnings
+
+    d = load_definition(ROBOT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = load_model(str(ROBOT), parameters=form)
+    assert model.backend == "c"
+    values = d.values()
+    worst = _compare(model, ReferenceModel(d, values), d, _states(d, values, 5, seed=3))
+    assert worst < RTOL
+    if form == 3:
+        base = model.info["base_parameters"]
+        assert base["of"] == 90 and 0 < base["count"] < 90

@@ -101,8 +101,8 @@ _G_FRAME_OFFSETS = ["#define G_CHAIN (15 * NLEGS)", "#define G_UPAIR (G_CHAIN + 
                     "#define G_SIZE (G_TRIPLE + NQ)"]
 
 
-_G_ASYMMETRIC_FRAME_OFFSETS = _G_FRAME_OFFSETS[:-1] + ["#define G_LEG (G_TRIPLE + NQ)", "#define G_STRIDE (G_LEG + 1)",
-                                                      "#define G_SIZE (NLEGS * G_STRIDE)"]
+_G_ASYMMETRIC_FRAME_OFFSETS = _G_FRAME_OFFSETS[:-1] + [
+    "#define G_LEG (G_TRIPLE + NQ)", "#define G_STRIDE (G_LEG + 1)", "#define G_SIZE (NLEGS * G_STRIDE)"]
 _G_ASYMMETRIC_OFFSETS = _G_OFFSETS[:-1] + ["#define G_LEG (G_TRIG + 4 * NT)", "#define G_STRIDE (G_LEG + 1)",
                                            "#define G_SIZE (NLEGS * G_STRIDE)"]
 
@@ -174,7 +174,8 @@ def layout_defines(definition):
           ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
-        _G_ASYMMETRIC_FRAME_OFFSETS if asym_frame else _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
+        _G_ASYMMETRIC_FRAME_OFFSETS if asym_frame else
+        _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
                                                           "#define G_SIZE (G_WEIGHTS + NA)"] if red else
         _G_ASYMMETRIC_OFFSETS if definition.asymmetric else _G_OFFSETS) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
@@ -256,8 +257,8 @@ def kernel_text(definition):
     if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
         return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
     if definition.full_frame and definition.asymmetric:
-        return (asymmetric_leg_ik(definition) + ASYMMETRIC_FRAME_BEFORE + _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF
-                + ASYMMETRIC_FRAME_AFTER)
+        return (asymmetric_leg_ik(definition) + ASYMMETRIC_FRAME_BEFORE + _UNUSED_ON + KERNEL + FRAME_KERNEL
+                + _UNUSED_OFF + ASYMMETRIC_FRAME_AFTER)
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
