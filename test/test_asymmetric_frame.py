@@ -302,3 +302,30 @@ def test_dynpar_1_and_3_against_the_pinocchio_reference(form):
     if form == 3:
         base = model.info["base_parameters"]
         assert base["of"] == 90 and 0 < base["count"] < 90
+
+
+@pytest.mark.slow
+def test_constraint_and_newton_euler_projections():
+    """The two reference projections (generator/methods: the six-row closure of the last frame with
+    each leg structure's own frame rotation, the recursive Newton–Euler of each leg's own whole
+    chain; the passive leg with no row of J and no tree effort) give the main model's and the
+    Pinocchio reference's efforts; with the central arm's inertia perturbed in a method's values
+    only, the reference disagrees (the comparison can fail)."""
+    from pkm_dynamics.generator import methods
+
+    d = load_definition(ROBOT)
+    g = random_gravity(np.random.default_rng(23))
+    model = load_model(str(ROBOT)).with_values(gravity=list(g))
+    values = d.values(gravity=g)
+    ref = ReferenceModel(d, values)
+    perturbed = _perturbed_central_link(values, 1)
+    for s in _states(d, values, 4, seed=7):
+        o = ref.inverse_dynamics(*_args(s))
+        want, main = o["actuator_efforts"], model.inverse_dynamics(*_args(s)).actuator_efforts
+        for method in ("constraint", "newton_euler"):
+            kw = dict(leg_joint_positions=o["leg_joint_positions"], terms=method == "constraint")
+            tau = methods.evaluate_method(d, values, method, *_args(s), **kw)
+            assert np.max(np.abs(tau - want)) <= RTOL * np.max(np.abs(want)), method
+            assert np.max(np.abs(tau - main)) <= RTOL * np.max(np.abs(main)), method
+            off = methods.evaluate_method(d, perturbed, method, *_args(s), **kw)
+            assert np.max(np.abs(off - want)) > 1e3 * RTOL * np.max(np.abs(want)), method

@@ -14,7 +14,7 @@ gravity direction, the leg joints from the independent Pinocchio reference's own
   agree with the reference too;
 - DynPar 1 gives the DynPar 2 efforts (the legs' own links rewritten in mass, CoM, inertia about
   the CoM); DynPar 3 (base parameters) the reference's (slow);
-- asymmetric full-frame legs, which the main model refuses, are refused in one line.
+- asymmetric full-frame legs with a passive leg: test_asymmetric_frame.py (slow).
 Generation times and operation counts are printed (run with ``-s``).
 """
 
@@ -25,13 +25,13 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.definition.load import load_definition_text
 from pkm_dynamics.generator import methods
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import random_gravity, random_state
 from test_asymmetric import HEXAPOD, PLANAR, _perturbed_leg_link
-from test_full_frame import SCHOENFLIES, _perturbed_links
+from test_full_frame import _perturbed_links
 from test_methods_full_frame import (RTOL, agreement, constraint_terms_residual, generated_robot, method_efforts,
                                      rel_err)
 
@@ -109,18 +109,6 @@ def test_own_links_on_the_shared_chain_and_shared_links_on_an_own_chain():
                     for args, reference in states)
         print(f"\n{d.name} {method} (own links on the shared chain, shared links on an own chain): {worst:.1e}")
         assert worst <= RTOL, (method, worst)
-
-
-def test_asymmetric_full_frame_legs_are_refused_in_one_line():
-    data = yaml.safe_load(SCHOENFLIES.read_text())
-    data["legs"][1]["links"] = copy.deepcopy(data["links"])
-    d = load_definition_text(yaml.safe_dump(data, sort_keys=False), "robots/asym_full_frame.yaml")
-    assert d.asymmetric and d.full_frame
-    for method in METHODS:
-        with pytest.raises(ArtifactError, match=f"the {method} projection of asymmetric PKMs with full-frame legs") \
-                as exc:
-            methods.generate_method(d, method)
-        assert "\n" not in str(exc.value)
 
 
 @pytest.mark.slow

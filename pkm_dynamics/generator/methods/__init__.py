@@ -16,7 +16,9 @@ Both handle asymmetric PKMs (a leg's own ``chain``, ``coupling_joint``, ``links`
 carries its own MDH rows and link bodies (:class:`LegSymbols`), and legs of one structure
 (``RobotDefinition.leg_structure_groups``) share what a method derives on a generic leg (the
 constraint method's Lagrange leg model, both methods' simplified Jacobian inverse), each leg
-substituting its joints and its own chain and link symbols (``LegSymbols.own``).
+substituting its joints and its own chain and link symbols (``LegSymbols.own``); with full-frame
+legs each structure's whole chain (``LegStructure.frame_rows``, ``LegSymbols.frame_rows``). A
+passive leg (``active_joint: []``, ``LegSymbols.active`` None) has no row of J and no tree effort.
 
 :func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
 :func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
@@ -37,7 +39,6 @@ import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
 from pkm_dynamics.core.checks import TWIST_AXES
-from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import axis_rotation, EULER_CONVENTIONS, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_link_suffixes, leg_names, own_leg_names,
                                                 parameter_names, parameter_values, parameter_vector)
@@ -87,7 +88,7 @@ class Setup:
                 rotation=sp.Matrix(3, 3, [self.sym[nm] for nm in names[:9]]),
                 coupling=sp.Matrix([self.sym[nm] for nm in names[9:12]]),
                 gravity=[self.sym[nm] for nm in names[12:15]],
-                q=q, active=leg.active_joint - 1))
+                q=q, active=None if leg.active_joint is None else leg.active_joint - 1))     # None: passive
             self._add_leg_structure(i, groups[i], self.legs[-1])
             if self.full_frame:       # the left inverse of the leg's 6 × n frame matrix, computed at run time
                 k_inv = sp.Matrix(self.n_q, FRAME_ROWS, lambda r, c: sp.Symbol(f"K{i}_{r}_{c}"))
@@ -105,11 +106,14 @@ class Setup:
         ls.group = group
         ls.own = {generic[g]: s for g, s in mine.items()}          # the structure's symbols -> this leg's
         ls.rows = leg_rows(self.definition, i, self.sym, mine)
+        n_rows = len(self.definition.leg_chain(i))
+        ls.frame_rows = leg_rows(self.definition, i, self.sym, mine, n_rows)    # all rows (full-frame legs)
         ls.links = leg_link_suffixes(self.definition, i)
         if group == len(self.structures):
             generic_g = {f"gA_{a}": sp.Symbol(f"gA_{a}") for a in "xyz"}
             self.structures.append(LegStructure(leg_rows(self.definition, i, self.sym, generic),
-                                                leg_symbol(self.definition, i, self.sym, generic_g, generic)))
+                                                leg_symbol(self.definition, i, self.sym, generic_g, generic),
+                                                leg_rows(self.definition, i, self.sym, generic, n_rows)))
 
     def p(self, name):
         return self.sym[name]
@@ -156,10 +160,11 @@ class LegSymbols:
 
 class LegStructure:
     """The generic leg of one leg structure: MDH ``rows`` 1 .. coupling joint with the structure's
-    generic symbols, and ``symbol(name)`` (build_leg_model's) of its link and gravity symbols."""
+    generic symbols, ``symbol(name)`` (build_leg_model's) of its link and gravity symbols, and
+    ``frame_rows``, all its chain rows (the frame of full-frame legs)."""
 
-    def __init__(self, rows, symbol):
-        self.rows, self.symbol = rows, symbol
+    def __init__(self, rows, symbol, frame_rows):
+        self.rows, self.symbol, self.frame_rows = rows, symbol, frame_rows
 
 
 def generate_method(definition, method, euler=None, terms=False, parameters=2, dependent=()):
@@ -175,10 +180,6 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
     left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
-    if definition.asymmetric and definition.full_frame:
-        raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs with full-frame legs "
-                            "(coupling_euler) is not supported (nor is the main model)")
-
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
@@ -336,5 +337,5 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
     if method == "constraint":
         return np.linalg.solve(jac.T, tau)
-    n_legs = len(definition.legs)
-    return tau[:n_legs] + np.linalg.solve(jac.T, tau[n_legs:])
+    n_a = definition.n_actuators       # one tree effort per actuator (a passive leg has none)
+    return tau[:n_a] + np.linalg.solve(jac.T, tau[n_a:])

@@ -131,7 +131,7 @@ class _GenericLeg:
         if n_tr == 3 and not setup.full_frame:
             self.adj, self.det = simplified_inverse(self.jac_generic)
         if setup.full_frame:
-            self.frame = FrameRotation(setup.chain_rows)
+            self.frame = FrameRotation(structure.frame_rows)
 
     def substitution(self, ls):
         """The generic joints by leg ``ls``'s and the structure's own chain and link symbols by its."""
@@ -391,7 +391,7 @@ class FrameRotation:
 def _closure_matrix(kin, b, ls):
     """C_j = −∂h_j/∂q_j = [R_A ∂x_B/∂q, 0; R_A J_ω] (6 × n, frame 0) at the leg's joints."""
     gl = kin.of(ls)
-    qmap = dict(zip(gl.frame.q, ls.q))
+    qmap = {**dict(zip(gl.frame.q, ls.q)), **ls.own}
     jx = b.let_matrix(ls.rotation * b.let_matrix(gl.jac_generic.xreplace(qmap)))
     jw = b.let_matrix(ls.rotation * b.let_matrix(gl.frame.jacobian.xreplace(qmap)))
     n_q = len(ls.q)
@@ -423,7 +423,7 @@ class _FrameClosure:
         kin, b, ls = self.kin, self.b, self.ls
         qd = b.let_matrix(self.k * b.let_matrix(self.a_zd))
         m, gl = kin.n_t, kin.of(ls)
-        subs = {**dict(zip(gl.frame.q, ls.q)), **dict(zip(gl.frame.qd, qd))}
+        subs = {**dict(zip(gl.frame.q, ls.q)), **dict(zip(gl.frame.qd, qd)), **ls.own}
         jdx = b.let_matrix(gl.jdot_qd_generic.xreplace(subs))
         jdw = b.let_matrix(gl.frame.jdot_qd.xreplace(subs))
         cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
@@ -463,7 +463,7 @@ def _full_frame_tau_block(kin):
         qd, qdd, m = closure.joint_motion()
         leg = kin.of(ls).leg
         subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(leg.qdd, qdd[:m])),
-                **dict(zip(kin.generic_g, ls.gravity))}
+                **dict(zip(kin.generic_g, ls.gravity)), **ls.own}
         tau_j = b.let_matrix(kin.of(ls).dyn_generic.xreplace(subs))
         u = b.let_matrix(closure.k[:m, :].T * tau_j)
         tau_z = [t + s for t, s in zip(tau_z, closure.project(u))]
@@ -475,7 +475,8 @@ def _full_frame_jacobian_block(kin):
     b = Block("p")
     rows = []
     for ls, closure in zip(kin.setup.legs, _full_frame_closures(kin, b)):
-        rows += closure.project(closure.k[ls.active, :].T)
+        if ls.active is not None:           # a passive leg has no row
+            rows += closure.project(closure.k[ls.active, :].T)
     return b, rows
 
 
@@ -488,7 +489,8 @@ def _full_frame_terms_block(kin):
         qd, qdd0, m = closure.joint_motion()
         leg = kin.of(ls).leg
         jz = b.let_matrix(closure.k[:m, :] * closure.matrix())
-        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(kin.generic_g, ls.gravity))}
+        subs = {**dict(zip(leg.q, ls.q)), **dict(zip(leg.qd, qd[:m])), **dict(zip(kin.generic_g, ls.gravity)),
+                **ls.own}
         mj = b.let_matrix(leg.mass_matrix.xreplace(subs))
         m_share = jz.T * b.let_matrix(mj * jz)
         c_share = jz.T * b.let_matrix(mj * sp.Matrix(qdd0[:m]) + leg.coriolis.xreplace(subs))

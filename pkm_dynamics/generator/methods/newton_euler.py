@@ -270,7 +270,7 @@ class _FrameChain(_Chain):
     columns [z_k × (x_B − o_k); z_k] (R) or [z_k; 0] (P) of the forward recursion's frames."""
 
     def __init__(self, b, setup, ls):         # noqa: super().__init__ is the coupling-point chain
-        rows, m = setup.chain_rows, setup.n_t
+        rows, m = ls.frame_rows, setup.n_t      # the leg's own rows (asymmetric PKMs) or the shared ones
         self.revolute = [row["type"] == "R" for row in rows]
         self.rot, self.org = [], []
         for k, row in enumerate(rows):
@@ -320,7 +320,8 @@ def _frame_tau_block(setup, st):
     tree_active = []
     for ls in setup.legs:
         _, r, tau, k_inv = _frame_tree(b, setup, ls, st)
-        tree_active.append(tau[ls.active])
+        if ls.active is not None:              # a passive leg: every joint is passive
+            tree_active.append(tau[ls.active])
         passive = sp.Matrix([0 if k == ls.active else t for k, t in enumerate(tau)])
         wrench = b.let_matrix(k_inv.T * passive)       # W_j at B_i (force; moment), frame 0
         f_c = wrench[:3, 0]
@@ -340,7 +341,7 @@ def generate_full_frame(setup):
     py_tau = setup.emit("tau", *_frame_tau_block(setup, st), signature=setup.frame_signature)
     b = Block("p")
     rows = []
-    for ls in setup.legs:
+    for ls in (ls for ls in setup.legs if ls.active is not None):
         r = b.let_matrix(st[0] * ls.coupling)
         u = ls.frame_inverse[ls.active, :]
         lin, ang = sp.Matrix(u[:3]), sp.Matrix(u[3:])
