@@ -232,7 +232,7 @@ _PLANAR_TEXT = PLANAR.read_text()
     ("active_joint: [1]", "active_joint: [1, 3]", r"legs\[3\]\.active_joint\[1\]: the actuated joint must be a leg "
                                                   r"joint before the coupling joint 3 \(1 .. 2\), got 3"),
     ("active_joint: [1]", "active_joint: [1, 1]", "each joint is actuated at most once"),
-    ("active_joint: [1]", "active_joint: []", "non-empty list"),
+    ("active_joint: [1]", "active_joint: []", "a passive leg\\) needs full-frame legs"),
     ("active_joint: [1]", "active_joint: [1, 2]\n    actuator_name: [a]", "expected 2 names, one per active joint"),
     ("active_joint: [1]", "active_joint: [1, 2]\n    actuator_weights: [1, -2]",
      "actuator_weights: expected a positive number or a list of 2 positive numbers"),
