@@ -337,5 +337,5 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
     if method == "constraint":
         return np.linalg.solve(jac.T, tau)
-    n_a = definition.n_actuators       # one tree effort per actuator (a passive leg has none)
-    return tau[:n_a] + np.linalg.solve(jac.T, tau[n_a:])
+    n_tree = sum(1 for leg in definition.legs if leg.active_joints)     # one per leg; a passive leg has none
+    return tau[:n_tree] + np.linalg.solve(jac.T, tau[n_tree:])
