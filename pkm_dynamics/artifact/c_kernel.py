@@ -150,9 +150,7 @@ def layout_defines(definition):
           ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
-        _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
-                                                          "#define G_SIZE (G_WEIGHTS + NA)"] if red else
-        _G_ASYMMETRIC_OFFSETS if definition.asymmetric else _G_OFFSETS) + [
+        _geometry_offsets(definition)) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
         asymmetric_joint_types(definition) if definition.asymmetric else
@@ -160,6 +158,18 @@ def layout_defines(definition):
         f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
         *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def _geometry_offsets(definition):
+    """The G offset macros of :func:`layout_defines`: those of the legs' evaluator (full-frame,
+    asymmetric or the kernel's), with actuation redundancy followed by the weights (G_WEIGHTS, NA)."""
+    legs = (_G_FRAME_OFFSETS if definition.full_frame else _G_ASYMMETRIC_OFFSETS if definition.asymmetric
+            else _G_OFFSETS)
+    if not definition.redundant:
+        return legs
+    after = "G_TRIPLE + NQ" if definition.full_frame else "NLEGS * G_STRIDE" if definition.asymmetric else \
+        "G_TRIG + 4 * NT"
+    return legs[:-1] + [f"#define G_WEIGHTS ({after})", "#define G_SIZE (G_WEIGHTS + NA)"]
 
 
 def torsion_defines():
@@ -231,6 +241,8 @@ def kernel_text(definition):
     the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too)."""
     if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
         return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
+    if definition.redundant and (definition.full_frame or definition.asymmetric):
+        return redundant_legs_text(definition)
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
@@ -256,3 +268,24 @@ ASYMMETRIC_BEFORE, ASYMMETRIC_AFTER = (_ASYMMETRIC_MARK + pasted_text("pkm_asym.
 # the evaluate of a 3T2R platform (after the full-frame evaluator: kernel_text)
 _TORSION_MARK = "/* ---- 3T2R platforms"
 TORSION = _TORSION_MARK + pasted_text("pkm_torsion.c").split("\n" + _TORSION_MARK, 1)[1]
+
+
+# actuation redundancy with full-frame or asymmetric legs: pkm_redundant.c's weighted efforts (its text
+# up to its evaluate of square legs) and the evaluate of pkm_redundant_legs.c
+_REDUNDANT_EVALUATE = "\n/* pkm_core_evaluate of the kernel"
+if REDUNDANT.count(_REDUNDANT_EVALUATE) != 1:
+    raise RuntimeError(f"artifact/c/pkm_redundant.c: expected one {_REDUNDANT_EVALUATE.strip()!r} after its efforts")
+REDUNDANT_EFFORTS = REDUNDANT.split(_REDUNDANT_EVALUATE, 1)[0] + "\n"
+_REDUNDANT_LEGS_MARK = "/* ---- actuation redundancy with full-frame or asymmetric legs"
+REDUNDANT_LEGS = _REDUNDANT_LEGS_MARK + pasted_text("pkm_redundant_legs.c").split("\n" + _REDUNDANT_LEGS_MARK, 1)[1]
+
+
+def redundant_legs_text(definition):
+    """The evaluator text of actuation redundancy with full-frame or asymmetric legs: that legs'
+    evaluator (its own evaluate unused, not warned about), then :data:`REDUNDANT_EFFORTS` and
+    :data:`REDUNDANT_LEGS`, whose evaluate takes over pkm_core_evaluate."""
+    if definition.full_frame and definition.asymmetric:
+        raise RuntimeError(f"{definition.name}: no C evaluator of asymmetric full-frame legs with actuation redundancy")
+    legs = (_UNUSED_ON + KERNEL + FRAME_KERNEL if definition.full_frame else
+            asymmetric_leg_ik(definition) + ASYMMETRIC_BEFORE + _UNUSED_ON + KERNEL + ASYMMETRIC_AFTER)
+    return legs + _UNUSED_OFF + "#undef pkm_core_evaluate\n" + REDUNDANT_EFFORTS + REDUNDANT_LEGS

@@ -238,10 +238,6 @@ class _SourceBuilder:
         if definition.asymmetric and definition.full_frame:
             raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
                                 "supported by the generator yet")
-        if definition.redundant and (definition.full_frame or definition.asymmetric):
-            legs = "full-frame legs (coupling_euler)" if definition.full_frame else "per-leg structure"
-            raise ArtifactError(f"{definition.name}: actuation redundancy together with {legs} "
-                                "is not supported by the generator yet")
         self.own_generic = [own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]
         # the layout's form of them (DynPar 1: rSx1_leg_s2, ...), which the loads and folds read

@@ -143,9 +143,10 @@ class Model:
                        for i, leg in enumerate(values.legs)]
         self._solvers = tuple(solvers)
         # its home is written by _solve_home
-        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) if full_frame else
-                    native.asymmetric_geometry_vector(self._solvers, self._n_t) if self.definition.asymmetric else
-                    native.geometry_vector(self._solvers, self._n_t, self.actuator_weights if self.redundant else ()))
+        weights = [float(w) for w in self.actuator_weights] if self.redundant else []     # G_WEIGHTS, last
+        geometry = (native.frame_geometry_vector(self._solvers, self._n_t) + weights if full_frame else
+                    native.asymmetric_geometry_vector(self._solvers, self._n_t) + weights
+                    if self.definition.asymmetric else native.geometry_vector(self._solvers, self._n_t, weights))
         lib, self.backend_reason = self._library(backend, len(geometry), library)
         home, solvers, geometry = self._solve_home(lib, geometry)
         self._home_solution = tuple(tuple(q) for q in home)

@@ -11,7 +11,10 @@
    kappa_1 = |J|_1 |J+|_1 with J+ = (J^T J)^-1 J^T above max_cond is status 4 (parallel singularity).
    The layout of out is the kernel's with NA actuators: [tau_a, q_a, qd_a (NA each), tau_s (DOF),
    qd, qdd (NLEGS*NT each), J (NA*DOF), q (NLEGS*NT)]. ACTLEG[k] and ACTIVE[k] are the leg and the
-   joint of actuator k. */
+   joint of actuator k.
+   pkm_redundant_legs.c (full-frame or asymmetric legs) compiles this file after its legs'
+   evaluator, which holds the kernel already (PKM_REDUNDANT_AFTER_LEGS). */
+#if !defined(PKM_REDUNDANT_AFTER_LEGS)
 #define pkm_core_evaluate pkm_core_evaluate_square
 #include "pkm_kernel.c"
 
@@ -19,6 +22,7 @@
 /* compiled on its own, the ABI does not call it (a model's file holds the text from the marker below) */
 static int pkm_core_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
                              const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
+#endif
 
 /* ---- actuation redundancy (pkm_dynamics/artifact/c/pkm_redundant.c) ---- */
 static double pkm_red_norm1(int rows, int cols, const double *a)
