@@ -28,6 +28,9 @@ static int pkm_core_evaluate(const double *X, const double *pos, double *Q, cons
                              const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
 #include "pkm_redundant.c"
 #undef pkm_core_evaluate
+/* compiled on its own, no ABI calls it (a model's file holds the text from the marker below) */
+static int pkm_red_legs_evaluate(const double *X, const double *pos, double *Q, const double *P, const double *G,
+                                 const double *opts, double *out, double *info) PKM_KERNEL_ENTRY;
 
 /* ---- actuation redundancy with full-frame or asymmetric legs (pkm_dynamics/artifact/c/pkm_redundant_legs.c) ---- */
 #if !defined(NA) || !defined(G_WEIGHTS) || !(defined(NQ) || defined(G_LEG))
