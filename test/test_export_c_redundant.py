@@ -116,8 +116,9 @@ def check_stream(b, n_traj=12, n_random=6, seed=11):
     return states, loads, lines
 
 
-def check_reference(b, states, loads, lines, n=2):
-    """The exported efforts and J_s^qa against the Pinocchio reference at the first n states."""
+def check_reference(b, states, loads, lines, n=2, fd=1e-9):
+    """The exported efforts and J_s^qa against the Pinocchio reference at the first n states; ``fd``:
+    how closely J_s^qaᵀ τ_a with the finite-difference J_s^qa must give τ_s (what the FD resolves)."""
     model = b.model
     ref = ReferenceModel(model.definition, model.values)
     actives = [[j - 1 for j in leg.active_joints] for leg in model.definition.legs]
@@ -126,7 +127,7 @@ def check_reference(b, states, loads, lines, n=2):
         tau_s = ref.inverse_dynamics(*_args(_row(s)))["platform_wrench"]
         jac = fd_actuator_jacobian(ref, actives, s)
         tau_a = g[1]
-        assert np.max(np.abs(jac.T @ tau_a - tau_s)) <= 1e-9 * np.abs(tau_s).max()     # J^T tau_a = tau_s
+        assert np.max(np.abs(jac.T @ tau_a - tau_s)) <= fd * np.abs(tau_s).max()       # J^T tau_a = tau_s
         assert np.max(np.abs(g[3].reshape(jac.shape) - jac)) <= 1e-7 * np.abs(jac).max()
         x = w * (tau_a - p)                                     # KKT: W (tau_a - p) in range(J)
         assert np.max(np.abs(x - jac @ np.linalg.lstsq(jac, x, rcond=None)[0])) <= 1e-8 * np.abs(x).max()

@@ -101,11 +101,11 @@ def _ik_joints(d):
 
 
 def _geometry_size(d):
-    n_legs = len(d.legs)
+    n_legs, n_weights = len(d.legs), d.n_actuators if d.redundant else 0      # G_WEIGHTS, last
     if d.full_frame:
-        return c_kernel.frame_geometry_size(n_legs, d.n_chain_joints, d.n_leg_joints)
+        return c_kernel.frame_geometry_size(n_legs, d.n_chain_joints, d.n_leg_joints) + n_weights
     if d.asymmetric:
-        return c_kernel.asymmetric_geometry_size(n_legs, d.n_leg_joints)
+        return c_kernel.asymmetric_geometry_size(n_legs, d.n_leg_joints) + n_weights
     return c_kernel.geometry_size(n_legs, d.n_leg_joints, d.n_actuators if d.redundant else 0)
 
 
@@ -225,9 +225,9 @@ def _defaults(src):
     n_t = d.n_leg_joints
     weights = tuple(src.model.actuator_weights) if d.redundant else ()    # G_WEIGHTS (pkm_redundant.c), last
     if d.full_frame:
-        packed = frame_geometry_vector(src.model._solvers, n_t)
+        packed = frame_geometry_vector(src.model._solvers, n_t) + list(weights)
     elif d.asymmetric:
-        packed = asymmetric_geometry_vector(src.model._solvers, n_t)
+        packed = asymmetric_geometry_vector(src.model._solvers, n_t) + list(weights)
     else:
         packed = geometry_vector(src.model._solvers, n_t, weights)
     geometry = "{" + ", ".join(c_legs.limit_number(x) for x in packed) + "}"

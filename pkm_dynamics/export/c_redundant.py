@@ -126,8 +126,9 @@ def source(text, definition):
     for name in _LEFT_OUT:
         start, stop = _span(text, substitute(name, definition), "\n}\n", "pkm_X.c")
         text = text[:start] + text[stop:].lstrip("\n")
-    text = _once(text, _SQUARE_EVALUATE[0], _UNUSED_ON + _SQUARE_EVALUATE[0], "pkm_X.c")
-    text = _once(text, _SQUARE_EVALUATE[1], _SQUARE_EVALUATE[1] + _UNUSED_OFF, "pkm_X.c")
+    if not (definition.full_frame or definition.asymmetric):     # their kernel text has no square evaluate
+        text = _once(text, _SQUARE_EVALUATE[0], _UNUSED_ON + _SQUARE_EVALUATE[0], "pkm_X.c")
+        text = _once(text, _SQUARE_EVALUATE[1], _SQUARE_EVALUATE[1] + _UNUSED_OFF, "pkm_X.c")
     api = substitute(template("pkm_X_redundant.c"), definition)
     return _once(text, _API_MARK, api + _API_MARK, "pkm_X.c")
 

@@ -220,6 +220,14 @@ def build_source(definition, names, numbers=None, form=2, dependent=(), inverse_
     return source, c_source, codegen.count_operations(source)
 
 
+def _check_redundant_legs(definition):
+    """Actuation redundancy runs on full-frame legs and on asymmetric legs (the C evaluator
+    artifact/c/pkm_redundant_legs.c), not on legs that are both."""
+    if definition.redundant and definition.full_frame and definition.asymmetric:
+        raise ArtifactError(f"{definition.name}: actuation redundancy together with asymmetric full-frame legs "
+                            "(per-leg structure and coupling_euler) is not supported by the generator yet")
+
+
 class _SourceBuilder:
     """The symbols, loads and emitted parts of one generated model (what every function shares)."""
 
@@ -238,6 +246,7 @@ class _SourceBuilder:
         if definition.asymmetric and definition.full_frame:
             raise ArtifactError(f"{definition.name}: asymmetric PKMs with full-frame legs (coupling_euler) are not "
                                 "supported by the generator yet")
+        _check_redundant_legs(definition)
         self.own_generic = [own_generic_symbols(definition, self.groups.index(g), g)
                             for g in range(max(self.groups, default=0) + 1)]
         # the layout's form of them (DynPar 1: rSx1_leg_s2, ...), which the loads and folds read
