@@ -139,7 +139,8 @@ def test_setup_py_installs_the_c_files_and_the_modules_read_them(tmp_path):
     proc = subprocess.run([sys.executable, "setup.py", "-q", "build_py", "--build-lib", str(lib)], cwd=src,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_frame.c", "pkm_redundant.c", "pkm_torsion.c"):
+    for name in ("pkm_kernel.c", "pkm_kernel.h", "pkm_abi.c", "pkm_frame.c", "pkm_redundant.c", "pkm_torsion.c",
+                 "pkm_redundant_legs.c"):
         assert (lib / "pkm_dynamics" / "artifact" / "c" / name).is_file(), name
     for name in EXPORT_TEMPLATES:
         assert (lib / "pkm_dynamics" / "export" / "c" / name).is_file(), name

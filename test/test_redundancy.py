@@ -276,28 +276,33 @@ def test_mujoco_accelerations_under_preloaded_redundant_efforts(planar, tmp_path
     """MuJoCo through the MJCF export (a motor on every active joint): the platform accelerates as
     wanted under our τ_a, with and without a null-space preload (the softness of MuJoCo's loop
     constraints extrapolated away as in test_mujoco.py)."""
+    check_mujoco(planar[0], tmp_path, [30.0, -30.0, 30.0, -30.0])
+
+
+def check_mujoco(model, tmp_path, preload, n_states=2, seed=8, bound=None):
+    """The MuJoCo check above for ``model`` (its MJCF export) with and without ``preload``; ``bound``
+    on the relative platform-acceleration error (None: test_mujoco.py's RIGID_BOUND)."""
     pytest.importorskip("mujoco")
     import mujoco
     from pkm_dynamics.export.mjcf import SOLVER, export_mjcf
     from test_mujoco import RIGID_BOUND, _mujoco_acceleration
 
-    model = planar[0]
     mm = mujoco.MjModel.from_xml_path(str(export_mjcf(model.definition, model.values, tmp_path)))
     md = mujoco.MjData(mm)
-    assert mm.nu == model.n_actuators == 4
+    assert mm.nu == model.n_actuators
     assert [mm.actuator(k).name for k in range(mm.nu)] == list(model.actuator_names)
     d_stiff = SOLVER["solimp"][0]
     d_soft = 1 - 10 * (1 - d_stiff)
     e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
-    for s in _states(model, 2, seed=8):
+    for s in _states(model, n_states, seed=seed):
         x = list(_args(s))
         want = np.concatenate(x[4:])
-        for preload in (None, [30.0, -30.0, 30.0, -30.0]):
-            res = model.inverse_dynamics(*x, preload=preload)
+        for load in (None, preload):
+            res = model.inverse_dynamics(*x, preload=load)
             a_stiff = _mujoco_acceleration(mm, md, model, x, res, d_stiff)
             a_soft = _mujoco_acceleration(mm, md, model, x, res, d_soft)
             a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
-            assert np.linalg.norm(a_rigid - want) / np.linalg.norm(want) <= RIGID_BOUND
+            assert np.linalg.norm(a_rigid - want) / np.linalg.norm(want) <= (bound or RIGID_BOUND)
 
 
 def test_sweep_reports_every_actuator(planar):

@@ -7,7 +7,8 @@ The references are independent of the code under test (test_redundancy.py's): τ
 Pinocchio reference's RNEA on every leg chain (test/pkm_reference/), J_s^qa from finite
 differences of the reference's own leg IK, and the efforts checked against them: J_s^qaᵀ τ_a = τ_s,
 the power balance τ_aᵀ q̇_a = τ_sᵀ ṡ, the weighted optimality (KKT) condition W (τ_a − p) ∈
-range(J_s^qa), and the weighted minimum-norm efforts formed from the reference's τ_s and J alone.
+range(J_s^qa), and the weighted minimum-norm efforts formed from the reference's τ_s and J alone;
+MuJoCo (the MJCF export) accelerates the platform as wanted under those efforts.
 The C evaluator (pkm_redundant_legs.c, what backend='auto' picks) agrees with the NumPy one to 1e-12.
 """
 
@@ -24,7 +25,7 @@ from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.loading import load_model
 from pkm_reference.pinocchio_reference import AXES, ReferenceModel
 from test_c_sources import compile_alone, KERNEL_DIR
-from test_redundancy import _actives, _args, _range_residual, _rel, _states, fd_actuator_jacobian
+from test_redundancy import _actives, _args, _range_residual, _rel, _states, check_mujoco, fd_actuator_jacobian
 
 ROBOTS = Path(__file__).parent / "robots" / "redundant"
 FRAME = ROBOTS / "5RUU.yaml"
@@ -149,6 +150,16 @@ def test_forward_dynamics_inverts_the_efforts(robot):
     acc = model.forward_dynamics(s["position"], s["quaternion"], s["v"], s["w"], r.actuator_efforts)
     got = np.concatenate([acc.linear_acceleration, acc.angular_acceleration])
     assert np.allclose(got, np.concatenate([s["a"], s["dw"]]), rtol=0, atol=1e-9)
+
+
+def test_mujoco_accelerations_under_the_efforts(robot, tmp_path):
+    """A third reference: MuJoCo through the MJCF export (a motor on every active joint) accelerates
+    the platform as wanted under τ_a, with and without a preload (which MuJoCo must not see: it lies
+    in the null space of J_s^qaᵀ). The 5-RUU's bound is that of the full-frame legs' MuJoCo check
+    (test_full_frame.py: the coupling row a revolute joint, two connects on its axis)."""
+    model = robot[0]
+    check_mujoco(model, tmp_path, 20.0 * (-1.0) ** np.arange(model.n_actuators),
+                 bound=5e-5 if model.definition.full_frame else None)
 
 
 def test_ill_conditioned_jacobian_is_a_singularity_in_both_backends(robot):
