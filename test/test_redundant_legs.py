@@ -194,3 +194,17 @@ def test_evaluator_compiles_alone_without_warnings(path, tmp_path):
     assert "pkm_red_efforts(" in c_kernel.REDUNDANT_EFFORTS and "pkm_core_evaluate(" not in c_kernel.REDUNDANT_EFFORTS
     legs = c_kernel.FRAME_KERNEL if definition.full_frame else c_kernel.ASYMMETRIC_AFTER
     assert legs in text and text.rstrip().endswith("#define pkm_core_evaluate pkm_red_legs_evaluate")
+
+
+@pytest.mark.slow       # generates a DynPar 1 and a DynPar 3 model of each robot (~10 s to a minute each)
+@pytest.mark.parametrize("path", [FRAME, ASYMMETRIC], ids=["frame", "asymmetric"])
+def test_parameter_forms_give_the_same_efforts(path):
+    """DynPar 1 (mass, CoM, inertia about the CoM) and DynPar 3 (base parameters, regrouped on random
+    states of the redundant model) give DynPar 2's efforts, on the C evaluator."""
+    two = load_model(str(path))
+    for form, tol in ((1, 1e-12), (3, 1e-10)):
+        other = load_model(str(path), parameters=form)
+        assert other.backend == "c" and other.info["parameter_form"] == form
+        for s in _states(two, 3, seed=16):
+            assert _rel(other.inverse_dynamics(*_args(s)).actuator_efforts,
+                        two.inverse_dynamics(*_args(s)).actuator_efforts) < tol

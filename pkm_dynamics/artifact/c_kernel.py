@@ -35,6 +35,12 @@ rows, universal-pair flags, limits and cos/sin, followed by the leg's number (G_
 types are per leg (LEG_JTYPE) and ``pkm_asym_leg_ik`` (:func:`asymmetric_leg_ik`) calls the
 generated leg_ik of the view's leg structure.
 
+Actuation redundancy (NA actuators > DOF) runs ``pkm_redundant.c`` after the kernel in place of
+its square pkm_core_evaluate; G is the kernel's followed by the NA weights (G_WEIGHTS). Together
+with full-frame or asymmetric legs it runs that legs' evaluator (home and the legs' solve), then
+``pkm_redundant.c``'s weighted efforts (:data:`REDUNDANT_EFFORTS`) and the evaluate of
+``pkm_redundant_legs.c`` (:func:`redundant_legs_text`); G is that legs' G followed by the weights.
+
 A 3T2R platform (full-frame legs, the rotation about the tool axis dependent) runs ``pkm_torsion.c``
 after ``pkm_frame.c`` (its evaluate takes over the ABI's; home stays the frame evaluator's): the
 legs' loop closure for that rotation, the dependent rates and the reduction of the generated
@@ -132,7 +138,8 @@ def asymmetric_leg_ik(definition):
 def layout_defines(definition):
     """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types); for
     full-frame legs also NQ (the chain joints the IK solves) and their G offsets; with actuation
-    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS; for asymmetric PKMs
+    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS (after the G of any
+    legs, :func:`_geometry_offsets`); for asymmetric PKMs
     G_LEG, G_STRIDE and the joint types per leg (LEG_JTYPE) instead of JTYPE."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
     frame = definition.full_frame
@@ -238,7 +245,8 @@ def kernel_text(definition):
     3T2R platform (full-frame legs) also :data:`TORSION` after that; for
     actuation redundancy the kernel with its square pkm_core_evaluate renamed, followed by
     :data:`REDUNDANT`'s; for asymmetric PKMs the kernel between the two parts of ``pkm_asym.c``, after
-    the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too)."""
+    the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too); for
+    actuation redundancy with full-frame or asymmetric legs :func:`redundant_legs_text`."""
     if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
         return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
     if definition.redundant and (definition.full_frame or definition.asymmetric):

@@ -5,7 +5,8 @@ in one place, so that the project of every other robot stays the text of the tem
 
 - every actuator is returned: ``pkm_X_result`` has PKM_X_N_ACTUATORS efforts, positions,
   velocities and accelerations, and J_s^qa has one row per actuator (the out layout of
-  artifact/c/pkm_redundant.c, whose evaluator the kernel text already holds);
+  artifact/c/pkm_redundant.c, whose evaluator the kernel text already holds; with full-frame or
+  asymmetric legs artifact/c/pkm_redundant_legs.c's, the same layout);
 - ``values.actuator_weights`` (W, > 0, set with ``pkm_X_set_actuator_weights``) are the evaluator's
   G_WEIGHTS; ``pkm_X_inverse_dynamics_preload`` takes a null-space preload (export/c/pkm_X_redundant.c);
 - ``pkm_X_inverse_jacobian`` and ``pkm_X_forward_dynamics`` take the tall J (M s'' = J^T tau_a + ...);
