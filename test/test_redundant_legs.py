@@ -100,6 +100,18 @@ def test_efforts_against_reference(robot):
         assert r.redundant and r.inverse_jacobian.shape == (model.n_actuators, model.dof)
 
 
+def test_terms_and_regressor_give_the_reference_wrench(robot):
+    """M s̈ + c + g and the regressor Y p of the redundant model: τ_s of the reference's RNEA."""
+    model, _, ref = robot
+    s = _states(model, 1, seed=17)[0]
+    tau_s = ref.inverse_dynamics(*_args(s))["platform_wrench"]
+    mass, c, grav = model.dynamics_terms(s["position"], s["quaternion"], s["v"], s["w"])
+    sdd = np.concatenate([s["a"], s["dw"]])[[AXES.index(a) for a in model.platform_dof]]
+    assert _rel(mass @ sdd + c + grav, tau_s) < REL
+    y, _ = model.regressor(*_args(s))
+    assert _rel(y @ model.dynamics_parameters(), tau_s) < REL
+
+
 def test_per_call_weights_and_preload_against_reference(robot):
     model, python, ref = robot
     n_a = model.n_actuators
