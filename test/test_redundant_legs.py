@@ -121,8 +121,10 @@ def test_per_call_weights_and_preload_against_reference(robot):
     loaded = _check(model, ref, s, weights=weights, preload=preload)
     assert np.array_equal(loaded.platform_wrench, plain.platform_wrench)       # a preload leaves τ_s as it is
     assert np.max(np.abs(loaded.actuator_efforts - plain.actuator_efforts)) > 1e-3
-    other = python.inverse_dynamics(*_args(s), weights=weights, preload=preload)
-    assert _rel(loaded.actuator_efforts, other.actuator_efforts) < PARITY
+    # C against NumPy, both warm-started from home (the IK's last bits depend on the warm start)
+    fast = model.inverse_dynamics(*_args(s), weights=weights, preload=preload, data=model.create_data())
+    slow = python.inverse_dynamics(*_args(s), weights=weights, preload=preload, data=python.create_data())
+    assert _rel(fast.actuator_efforts, slow.actuator_efforts) < PARITY
 
 
 FIELDS = ("actuator_efforts", "platform_wrench", "inverse_jacobian", "actuator_positions", "actuator_velocities",
@@ -144,7 +146,7 @@ def test_c_and_numpy_agree(robot):
             assert _rel(getattr(singles[-1], name), getattr(other, name)) < PARITY, name
     assert np.allclose(np.concatenate(fast.q), np.concatenate(slow.q), rtol=0, atol=1e-12)
     batch = model.inverse_dynamics(*[np.array([x[k] for x in states])
-                                     for k in ("position", "quaternion", "v", "w", "a", "dw")])
+                                     for k in ("position", "quaternion", "v", "w", "a", "dw")], data=model.create_data())
     assert batch.actuator_efforts.shape == (4, model.n_actuators)
     for k, one in enumerate(singles):
         for name in FIELDS:
