@@ -43,6 +43,12 @@ whole G of full-frame legs with leg i's own rows, flags, limits and cos/sin, the
 (G_LEG); LEG_JTYPE holds the types of all NQ chain joints per leg, and ACTLEG the leg of each
 actuator (a passive leg, ``active_joint: []``, has none).
 
+Actuation redundancy (NA actuators > DOF) runs ``pkm_redundant.c`` after the kernel in place of
+its square pkm_core_evaluate; G is the kernel's followed by the NA weights (G_WEIGHTS). Together
+with full-frame or asymmetric legs it runs that legs' evaluator (home and the legs' solve), then
+``pkm_redundant.c``'s weighted efforts (:data:`REDUNDANT_EFFORTS`) and the evaluate of
+``pkm_redundant_legs.c`` (:func:`redundant_legs_text`); G is that legs' G followed by the weights.
+
 A 3T2R platform (full-frame legs, the rotation about the tool axis dependent) runs ``pkm_torsion.c``
 after ``pkm_frame.c`` (its evaluate takes over the ABI's; home stays the frame evaluator's): the
 legs' loop closure for that rotation, the dependent rates and the reduction of the generated
@@ -155,7 +161,8 @@ def asymmetric_leg_ik(definition):
 def layout_defines(definition):
     """Macros and constant tables the kernel needs (sizes, G offsets, free rows, joint types); for
     full-frame legs also NQ (the chain joints the IK solves) and their G offsets; with actuation
-    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS; for asymmetric PKMs
+    redundancy (:data:`REDUNDANT`) also NA, ACTLEG and the weights at G_WEIGHTS (after the G of any
+    legs, :func:`_geometry_offsets`); for asymmetric PKMs
     G_LEG, G_STRIDE and the joint types per leg (LEG_JTYPE) instead of JTYPE."""
     n, n_legs, n_t = definition.dof, len(definition.legs), definition.n_leg_joints
     frame = definition.full_frame
@@ -174,10 +181,7 @@ def layout_defines(definition):
           ["#define NOUT (4 * DOF + 3 * NLEGS * NT + DOF * DOF)"]),
         f"#define NINFO {NINFO}", f"#define N_OTHER {3 - len(rows)}",
         f"#define EVALUATOR_VERSION {EVALUATOR_VERSION}"] + ([f"#define NQ {n_q}"] if frame else []) + (
-        _G_ASYMMETRIC_FRAME_OFFSETS if asym_frame else
-        _G_FRAME_OFFSETS if frame else _G_OFFSETS[:-1] + ["#define G_WEIGHTS (G_TRIG + 4 * NT)",
-                                                          "#define G_SIZE (G_WEIGHTS + NA)"] if red else
-        _G_ASYMMETRIC_OFFSETS if definition.asymmetric else _G_OFFSETS) + [
+        _geometry_offsets(definition)) + [
         f"static const int ROWS[{len(rows)}] = {{{', '.join(map(str, rows))}}};",
         f"static const int OTHER[{len(other)}] = {{{', '.join(map(str, other))}}};",
         asymmetric_joint_types(definition) if definition.asymmetric else
@@ -185,6 +189,20 @@ def layout_defines(definition):
         f"static const int ACTIVE[{len(joints)}] = {{{', '.join(map(str, joints))}}};",
         *([f"static const int ACTLEG[{len(legs)}] = {{{', '.join(map(str, legs))}}};"] if red or asym_frame else []),
         f"static const int TWIST[{n}] = {{{', '.join(map(str, twist))}}};", ""])
+
+
+def _geometry_offsets(definition):
+    """The G offset macros of :func:`layout_defines`: those of the legs' evaluator (asymmetric
+    full-frame, full-frame, asymmetric or the kernel's), with actuation redundancy followed by the weights (G_WEIGHTS, NA)."""
+    if definition.full_frame and definition.asymmetric:     # redundancy on these legs is refused
+        return _G_ASYMMETRIC_FRAME_OFFSETS
+    legs = (_G_FRAME_OFFSETS if definition.full_frame else _G_ASYMMETRIC_OFFSETS if definition.asymmetric
+            else _G_OFFSETS)
+    if not definition.redundant:
+        return legs
+    after = "G_TRIPLE + NQ" if definition.full_frame else "NLEGS * G_STRIDE" if definition.asymmetric else \
+        "G_TRIG + 4 * NT"
+    return legs[:-1] + [f"#define G_WEIGHTS ({after})", "#define G_SIZE (G_WEIGHTS + NA)"]
 
 
 def torsion_defines():
@@ -253,12 +271,15 @@ def kernel_text(definition):
     3T2R platform (full-frame legs) also :data:`TORSION` after that; for
     actuation redundancy the kernel with its square pkm_core_evaluate renamed, followed by
     :data:`REDUNDANT`'s; for asymmetric PKMs the kernel between the two parts of ``pkm_asym.c``, after
-    the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too)."""
+    the generated :func:`asymmetric_leg_ik` (the kernel's own entry points unused there too); for
+    actuation redundancy with full-frame or asymmetric legs :func:`redundant_legs_text`."""
     if dependent_torsion(definition.platform_dof):      # the frame evaluator's own evaluate unused there
         return _UNUSED_ON + KERNEL + FRAME_KERNEL + _UNUSED_OFF + TORSION
     if definition.full_frame and definition.asymmetric:
         return (asymmetric_leg_ik(definition) + ASYMMETRIC_FRAME_BEFORE + _UNUSED_ON + KERNEL + FRAME_KERNEL
                 + _UNUSED_OFF + ASYMMETRIC_FRAME_AFTER)
+    if definition.redundant and (definition.full_frame or definition.asymmetric):
+        return redundant_legs_text(definition)
     if definition.full_frame:
         return _UNUSED_ON + KERNEL + _UNUSED_OFF + FRAME_KERNEL
     if definition.redundant:
@@ -292,3 +313,24 @@ ASYMMETRIC_FRAME_BEFORE, ASYMMETRIC_FRAME_AFTER = (
 # the evaluate of a 3T2R platform (after the full-frame evaluator: kernel_text)
 _TORSION_MARK = "/* ---- 3T2R platforms"
 TORSION = _TORSION_MARK + pasted_text("pkm_torsion.c").split("\n" + _TORSION_MARK, 1)[1]
+
+
+# actuation redundancy with full-frame or asymmetric legs: pkm_redundant.c's weighted efforts (its text
+# up to its evaluate of square legs) and the evaluate of pkm_redundant_legs.c
+_REDUNDANT_EVALUATE = "\n/* pkm_core_evaluate of the kernel"
+if REDUNDANT.count(_REDUNDANT_EVALUATE) != 1:
+    raise RuntimeError(f"artifact/c/pkm_redundant.c: expected one {_REDUNDANT_EVALUATE.strip()!r} after its efforts")
+REDUNDANT_EFFORTS = REDUNDANT.split(_REDUNDANT_EVALUATE, 1)[0] + "\n"
+_REDUNDANT_LEGS_MARK = "/* ---- actuation redundancy with full-frame or asymmetric legs"
+REDUNDANT_LEGS = _REDUNDANT_LEGS_MARK + pasted_text("pkm_redundant_legs.c").split("\n" + _REDUNDANT_LEGS_MARK, 1)[1]
+
+
+def redundant_legs_text(definition):
+    """The evaluator text of actuation redundancy with full-frame or asymmetric legs: that legs'
+    evaluator (its own evaluate unused, not warned about), then :data:`REDUNDANT_EFFORTS` and
+    :data:`REDUNDANT_LEGS`, whose evaluate takes over pkm_core_evaluate."""
+    if definition.full_frame and definition.asymmetric:
+        raise RuntimeError(f"{definition.name}: no C evaluator of asymmetric full-frame legs with actuation redundancy")
+    legs = (_UNUSED_ON + KERNEL + FRAME_KERNEL if definition.full_frame else
+            asymmetric_leg_ik(definition) + ASYMMETRIC_BEFORE + _UNUSED_ON + KERNEL + ASYMMETRIC_AFTER)
+    return legs + _UNUSED_OFF + "#undef pkm_core_evaluate\n" + REDUNDANT_EFFORTS + REDUNDANT_LEGS
