@@ -36,14 +36,14 @@ import numpy as np
 import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
-from pkm_dynamics.core.checks import TWIST_AXES
+from pkm_dynamics.core.checks import dependent_torsion, TWIST_AXES
 from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import axis_rotation, EULER_CONVENTIONS, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_link_suffixes, leg_names, own_leg_names,
                                                 parameter_names, parameter_values, parameter_vector)
 from pkm_dynamics.generator.codegen import count_operations, emit_function
 from pkm_dynamics.generator.leg_structures import leg_rows, leg_symbol, own_generic_symbols
-from pkm_dynamics.generator.methods import (constraint as method_constraint,
+from pkm_dynamics.generator.methods import (constraint as method_constraint, dependent as method_dependent,
                                             newton_euler as method_newton_euler)
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
@@ -73,7 +73,10 @@ class Setup:
                 row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
             self.chain_rows.append(row)
         self.rows = self.chain_rows[:definition.coupling_joint]
-        self.free = [TWIST_AXES.index(c) for c in definition.platform_dof]
+        # 3T2R: both methods are generated on the whole twist, the rotation about the tool axis a sixth
+        # coordinate; the run time eliminates it through the legs' constraint rows (methods/dependent.py)
+        self.dependent = dependent_torsion(definition.platform_dof)
+        self.free = list(range(6)) if self.dependent else [TWIST_AXES.index(c) for c in definition.platform_dof]
         self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
         self.rot = [i - 3 for i in self.free if i >= 3]        # free rotation axes (0, 1, 2)
         self.n = len(self.free)
@@ -179,6 +182,10 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
         raise ArtifactError(f"{definition.name}: the {method} projection of asymmetric PKMs with full-frame legs "
                             "(coupling_euler) is not supported (nor is the main model)")
 
+    if method == "constraint" and dependent_torsion(definition.platform_dof) and (euler or definition.euler)[2] != "z":
+        raise ArtifactError(f"{definition.name}: the constraint projection of a 3T2R platform needs an Euler "
+                            f"convention whose last rotation is about z, the tool axis (not "
+                            f"'{euler or definition.euler}'; e.g. euler='xyz')")
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
@@ -265,7 +272,7 @@ def minimal_state(definition, position, quaternion_xyzw, v, w, a, dw, euler=None
     rot = [i - 3 for i in free if i >= 3]
     rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
     pos, v, w, a, dw = (np.asarray(x, float) for x in (position, v, w, a, dw))
-    if len(rot) == 3:
+    if len(rot) == 3 or dependent_torsion(definition.platform_dof):     # 3T2R: φ3 about the tool axis
         phi = matrix_to_euler(rm, euler)
         t = euler_rate_matrix(phi, euler)
         phid = np.linalg.solve(t, w)
@@ -288,9 +295,8 @@ def frame_inverses(definition, module, x, q, params):
     """Each full-frame leg's left inverse (n × 6, row-major) of the frame matrix that the method's
     ``leg_frames`` returns at the joints ``q``: the Moore–Penrose inverse (rank n on the platform's
     DOF manifold, so it is the exact left inverse there)."""
-    n_q = definition.n_chain_joints
-    frames = np.array(module.leg_frames(math.sin, math.cos, math.sqrt, x, q, params), dtype=float)
-    return [[float(v) for v in np.linalg.pinv(f).ravel()] for f in frames.reshape(-1, FRAME_ROWS, n_q)]
+    _, pinvs = method_dependent.leg_frame_matrices(module, x, q, params, definition.n_chain_joints)
+    return [[float(v) for v in p.ravel()] for p in pinvs]
 
 
 def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
@@ -324,13 +330,22 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
     module = load_method(definition, method, euler, terms, parameters=parameters, dependent=dependent)
     params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
     n = definition.dof
-    if method == "constraint":
-        x = minimal_state(definition, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                          linear_acceleration, angular_acceleration, euler)
-    else:
-        rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
-        x = [float(v) for v in list(rm.ravel()) + [*linear_velocity, *angular_velocity, *linear_acceleration,
-                                                   *angular_acceleration]]
+    rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
+
+    def state(w, dw):        # the method's X at the angular velocity w and acceleration dw
+        if method == "constraint":
+            return minimal_state(definition, position, quaternion_xyzw, linear_velocity, w, linear_acceleration, dw,
+                                 euler)
+        return [float(v) for v in list(rm.ravel()) + [*linear_velocity, *w, *linear_acceleration, *dw]]
+
+    if dependent_torsion(definition.platform_dof):      # 3T2R: the six rows reduced by T (methods/dependent.py)
+        tau, jac6, twist_map = method_dependent.evaluate(method, module, params, q, definition.n_chain_joints, state,
+                                                         rm, angular_velocity, angular_acceleration)
+        jac, n_legs = jac6 @ twist_map, len(definition.legs)
+        if method == "constraint":
+            return np.linalg.solve(jac.T, twist_map.T @ tau)
+        return tau[:n_legs] + np.linalg.solve(jac.T, twist_map.T @ tau[n_legs:])
+    x = state(angular_velocity, angular_acceleration)
     extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
     tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)

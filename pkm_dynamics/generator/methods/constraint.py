@@ -427,7 +427,8 @@ class _FrameClosure:
         jdx = b.let_matrix(gl.jdot_qd_generic.xreplace(subs))
         jdw = b.let_matrix(gl.frame.jdot_qd.xreplace(subs))
         cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
-        qdd = b.let_matrix(self.k * b.let_matrix(self.a_zdd - cdot_qd))
+        self.rhs = b.let_matrix(self.a_zdd - cdot_qd)      # C q̈ = A z̈ + Ȧ ż − Ċ q̇
+        qdd = b.let_matrix(self.k * self.rhs)
         return list(qd), list(qdd), m
 
     def project(self, u):
@@ -497,9 +498,21 @@ def _full_frame_terms_block(kin):
     return b, [x for row in mass for x in row] + cor + grv
 
 
+def _dependent_closure_block(kin):
+    """3T2R: per leg A_j (6 × 6, row-major) and A_j z̈ + Ȧ_j ż − Ċ_j q̇_j at z̈ = 0 (6), the closure rows
+    from which the run time solves the dependent φ̇3, φ̈3 (methods/dependent.py)."""
+    b = Block("p")
+    out = []
+    for closure in _full_frame_closures(kin, b, [0] * kin.n):
+        closure.joint_motion()
+        out += list(closure.matrix()) + list(closure.rhs)
+    return b, out
+
+
 def generate_full_frame(kin, terms):
     """``leg_frames`` (C_j of every leg), ``tau`` and ``jacobian`` (both with K = C_j⁺), and
-    ``dynamics_terms`` with ``terms``."""
+    ``dynamics_terms`` with ``terms``; for a 3T2R platform also ``closure_terms``
+    (:func:`_dependent_closure_block`)."""
     setup = kin.setup
     b = Block("p")
     frames = []
@@ -510,4 +523,6 @@ def generate_full_frame(kin, terms):
              setup.emit("jacobian", *_full_frame_jacobian_block(kin), signature=setup.frame_signature)]
     if terms:
         parts.append(setup.emit("dynamics_terms", *_full_frame_terms_block(kin), signature=setup.frame_signature))
+    if setup.dependent:
+        parts.append(setup.emit("closure_terms", *_dependent_closure_block(kin), signature=setup.frame_signature))
     return "\n\n".join(parts)

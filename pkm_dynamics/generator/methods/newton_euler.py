@@ -298,17 +298,23 @@ class _FrameChain(_Chain):
         return b.let_matrix(sp.Matrix.vstack(ls.rotation * a_b, ls.rotation * dw_n))
 
 
+def _frame_motion(b, setup, ls, st):
+    """(chain, r_j, q̇ = J_B⁺ [v + ω × r_j; ω], the frame bias [a_B⁰; ω̇_n⁰]) of one full-frame leg."""
+    rot, v, w, _, _ = st
+    ch = _FrameChain(b, setup, ls)
+    r = b.let_matrix(rot * ls.coupling)
+    qd = b.let_matrix(ls.frame_inverse * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
+    bias = ch.forward(b, list(qd), [0] * len(ls.q), sp.zeros(3, 1))
+    return ch, r, qd, ch.frame_bias(b, ls, bias)
+
+
 def _frame_tree(b, setup, ls, st):
     """One full-frame leg of the tree: (chain, r_j, joint torques τ_k of all n rows, K = J_B⁺)."""
-    rot, v, w, a, dw = st
-    ch = _FrameChain(b, setup, ls)
+    _, _, w, a, dw = st
+    ch, r, qd, frame_bias = _frame_motion(b, setup, ls, st)
     k_inv = ls.frame_inverse
-    r = b.let_matrix(rot * ls.coupling)
-    n_q = len(ls.q)
-    qd = b.let_matrix(k_inv * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
-    bias = ch.forward(b, list(qd), [0] * n_q, sp.zeros(3, 1))
     a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
-    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
+    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - frame_bias))
     frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
     return ch, r, _backward_recursion(b, setup, ls, ch, frames), k_inv
 
@@ -329,8 +335,21 @@ def _frame_tau_block(setup, st):
     return b, tree_active + y
 
 
+def _dependent_closure_block(setup, st):
+    """3T2R: per leg r_j (3) and b_j = [ω × (ω × r_j); 0] − [a_B⁰; ω̇_n⁰] (6), so that the leg's
+    closure at the acceleration level reads J_B q̈ = G_j [a; ω̇] + b_j (methods/dependent.py)."""
+    b = Block("p")
+    w = st[2]
+    out = []
+    for ls in setup.legs:
+        _, r, _, frame_bias = _frame_motion(b, setup, ls, st)
+        out += list(r) + list(sp.Matrix.vstack(w.cross(b.let_matrix(w.cross(r))), sp.zeros(3, 1)) - frame_bias)
+    return b, out
+
+
 def generate_full_frame(setup):
-    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺)."""
+    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺); for a 3T2R
+    platform also ``closure_terms`` (:func:`_dependent_closure_block`)."""
     st = _state(setup)
     b = Block("p")
     frames = []
@@ -346,4 +365,8 @@ def generate_full_frame(setup):
         lin, ang = sp.Matrix(u[:3]), sp.Matrix(u[3:])
         rows += _reduce(setup, list(lin) + list(r.cross(lin) + ang))
     py_jac = setup.emit("jacobian", b, rows, signature=setup.frame_signature)
-    return py_frames + "\n\n" + py_tau + "\n\n" + py_jac
+    parts = [py_frames, py_tau, py_jac]
+    if setup.dependent:
+        parts.append(setup.emit("closure_terms", *_dependent_closure_block(setup, st),
+                                signature=setup.frame_signature))
+    return "\n\n".join(parts)
