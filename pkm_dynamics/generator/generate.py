@@ -55,6 +55,14 @@ C_SIG_LEG_B = "static void {}(const double *q, const double *B, const double *X,
 C_SIG_TOP_B = "static void {}(const double *X, const double *Q, const double *B, const double *P, double *out)"
 
 
+def check_parameter_form(definition, parameters):
+    """ArtifactError (one line) for a parameter form the generator does not implement for ``definition``
+    (generate_model and the report's rows ask here)."""
+    if parameters == 3 and dependent_torsion(definition.platform_dof):
+        raise ArtifactError(f"{definition.name}: --parameters 3 (base parameters) of 3T2R platforms (dependent "
+                            "rotation about the tool axis) is not implemented; generate DynPar 1 or 2")
+
+
 def generate_model(definition, model_dir=None, fold_values=False, values=None, parameters=2):
     """Generate the model of ``definition``; returns the artifact folder (a Path).
 
@@ -64,9 +72,7 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
     t0 = time.perf_counter()
     if parameters not in (1, 2, 3):
         raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
-    if parameters == 3 and dependent_torsion(definition.platform_dof):
-        raise ArtifactError(f"{definition.name}: --parameters 3 (base parameters) of 3T2R platforms (dependent "
-                            "rotation about the tool axis) is not implemented; generate DynPar 1 or 2")
+    check_parameter_form(definition, parameters)
     if parameters == 3 and fold_values:
         raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
     values = values or definition.values()

@@ -12,7 +12,7 @@ from pkm_dynamics.artifact.format import ArtifactError
 from pkm_dynamics.definition.load import load_definition, resolve_robot
 from pkm_dynamics.definition.parameters import parameter_names
 from pkm_dynamics.generator import methods
-from pkm_dynamics.generator.generate import base_parameter_analysis, build_source
+from pkm_dynamics.generator.generate import base_parameter_analysis, build_source, check_parameter_form
 from pkm_dynamics.generator.job2018 import method_labels, table_5_7
 
 ROBOTS = ["3RPR", "3RRR", "delta", "4PRRR", "6UPS"]
@@ -72,9 +72,15 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
     summary = []
     for name in robots:
         definition = load_definition(resolve_robot(name))
-        base = base_parameter_analysis(definition, parameter_names(definition))[0] if 3 in forms else None
-        lines += [f"## {name}", ""]
+        base = base_refusal = None
         if 3 in forms:
+            try:      # a form the generator does not implement for this robot: rows that say so
+                check_parameter_form(definition, 3)
+                base = base_parameter_analysis(definition, parameter_names(definition))[0]
+            except ArtifactError as exc:
+                base_refusal = exc
+        lines += [f"## {name}", ""]
+        if base:
             lines.append(f"{base['count']} base parameters of {base['of']}.")
             lines.append("")
         lines += ["| method | parameters | τ | J | τ breakdown | generation s |",
@@ -82,6 +88,9 @@ def build_report(robots=ROBOTS, forms=(1, 2, 3)):
         best = None
         for method in ("abdellatif", "constraint", "newton_euler"):
             for form in forms:
+                if form == 3 and not base:
+                    lines.append(f"| {method} | DynPar 3 | — | — | not supported: {base_refusal} | |")
+                    continue
                 dependent = base["dependent"] if form == 3 else ()
                 try:
                     got = abdellatif_counts(definition, form, dependent) if method == "abdellatif" else \
