@@ -299,22 +299,22 @@ class _FrameChain(_Chain):
 
 
 def _frame_motion(b, setup, ls, st):
-    """(chain, r_j, q̇ = J_B⁺ [v + ω × r_j; ω], the frame bias [a_B⁰; ω̇_n⁰]) of one full-frame leg."""
+    """(chain, r_j, q̇ = J_B⁺ [v + ω × r_j; ω], the forward recursion at q̈ = 0 without gravity) of one
+    full-frame leg."""
     rot, v, w, _, _ = st
     ch = _FrameChain(b, setup, ls)
     r = b.let_matrix(rot * ls.coupling)
     qd = b.let_matrix(ls.frame_inverse * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
-    bias = ch.forward(b, list(qd), [0] * len(ls.q), sp.zeros(3, 1))
-    return ch, r, qd, ch.frame_bias(b, ls, bias)
+    return ch, r, qd, ch.forward(b, list(qd), [0] * len(ls.q), sp.zeros(3, 1))
 
 
 def _frame_tree(b, setup, ls, st):
     """One full-frame leg of the tree: (chain, r_j, joint torques τ_k of all n rows, K = J_B⁺)."""
     _, _, w, a, dw = st
-    ch, r, qd, frame_bias = _frame_motion(b, setup, ls, st)
+    ch, r, qd, bias = _frame_motion(b, setup, ls, st)
     k_inv = ls.frame_inverse
     a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
-    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - frame_bias))
+    qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
     frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
     return ch, r, _backward_recursion(b, setup, ls, ch, frames), k_inv
 
@@ -342,8 +342,9 @@ def _dependent_closure_block(setup, st):
     w = st[2]
     out = []
     for ls in setup.legs:
-        _, r, _, frame_bias = _frame_motion(b, setup, ls, st)
-        out += list(r) + list(sp.Matrix.vstack(w.cross(b.let_matrix(w.cross(r))), sp.zeros(3, 1)) - frame_bias)
+        ch, r, _, bias = _frame_motion(b, setup, ls, st)
+        centripetal = sp.Matrix.vstack(w.cross(b.let_matrix(w.cross(r))), sp.zeros(3, 1))
+        out += list(r) + list(centripetal - ch.frame_bias(b, ls, bias))
     return b, out
 
 
