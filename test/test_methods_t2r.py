@@ -134,3 +134,37 @@ def test_the_constraint_method_needs_the_tool_axis_last():
                                             r"Euler convention whose last rotation is about z") as exc:
         methods.generate_method(d, "constraint", euler="zyx")
     assert "\n" not in str(exc.value) and time.perf_counter() - t0 < 1.0
+
+
+@pytest.mark.slow
+def test_the_robots_own_convention_and_the_lagrange_terms(robot):
+    """In the robot's convention (yxz: φ3 ≡ 0 here, the elimination still runs) the constraint method
+    agrees with the reference, and its M, c, g of the five free coordinates (eq. 3.27–3.29, φ3
+    eliminated) give the reference's efforts with M symmetric positive definite; J maps the free
+    rates to the reference's actuator rates."""
+    d, model, values, states = robot
+    worst = 0.0
+    for s, reference in states:
+        args = (s["position"], matrix_to_quaternion(s["rotation"]), s["v"], s["w_in"])
+        worst = max(worst, rel_err(method_efforts(d, model.values, "constraint", s, euler=d.euler), reference))
+        for euler in (d.euler, EULER):
+            mass, c, g, jac = methods.dependent_terms(d, model.values, *args, leg_joint_positions=s["q"], euler=euler)
+            x = methods.minimal_state(d, s["position"], args[1], s["v"], s["w"], s["a"], s["dw"], euler)
+            assert np.allclose(mass, mass.T, rtol=1e-12, atol=1e-12 * np.abs(mass).max())
+            assert np.all(np.linalg.eigvalsh(mass) > 0)
+            tau = np.linalg.solve(jac.T, mass @ np.array(x[12:17]) + c + g)
+            rates = ToolAxisReference(d, values).inverse_dynamics_closed(s)["actuator_velocities"]
+            worst = max(worst, rel_err(tau, reference), rel_err(jac @ np.array(x[6:11]), rates))
+    print(f"\n{d.name} constraint ({d.euler}; M, c, g): max relative deviation {worst:.2e}")
+    assert worst <= RTOL
+
+
+@pytest.mark.slow
+def test_the_report_lists_both_methods_of_a_3t2r_robot():
+    from pkm_dynamics.generator.report import build_report
+
+    text = build_report([str(ROBOT)], forms=(2,))
+    for method in METHODS:
+        row = [line for line in text.splitlines() if line.startswith(f"| {method} | DynPar 2 |")]
+        assert len(row) == 1 and "not supported" not in row[0], row
+        assert int(row[0].split("|")[3]) > 0

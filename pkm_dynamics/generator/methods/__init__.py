@@ -313,7 +313,49 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
 
     constraint:   τ_a = (J_z^{qa})⁻ᵀ τ_z (numeric solve);
     newton_euler: τ_a = τ_a,tree + (J_s^{qa})⁻ᵀ y with y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j (numeric solve).
+
+    3T2R platforms: ``quaternion_xyzw`` is the closed orientation R = R_in Rz(ψ) and
+    ``leg_joint_positions`` all chain joints on that loop closure (e.g. the Pinocchio reference's,
+    test/pkm_reference/tool_axis_reference.py); the angular velocity and acceleration are the tool
+    axis' ω_in = z × ż and ω̇_in = z × z̈, as the main model takes them. Each method solves the
+    dependent rates itself and reduces its six rows to the five free ones (methods/dependent.py).
     """
+    module, params, q, state, rm = _prepared(definition, values, method, position, quaternion_xyzw, linear_velocity,
+                                             linear_acceleration, leg_joint_positions, euler, parameters,
+                                             base_parameters, terms)
+    n = definition.dof
+    if dependent_torsion(definition.platform_dof):      # 3T2R: the six rows reduced by T (methods/dependent.py)
+        closed = method_dependent.evaluate(method, module, params, q, definition.n_chain_joints, state, rm,
+                                           angular_velocity, angular_acceleration)
+        return method_dependent.efforts(method, closed)
+    x = state(angular_velocity, angular_acceleration)
+    extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
+    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
+    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
+    if method == "constraint":
+        return np.linalg.solve(jac.T, tau)
+    n_legs = len(definition.legs)
+    return tau[:n_legs] + np.linalg.solve(jac.T, tau[n_legs:])
+
+
+def dependent_terms(definition, values, position, quaternion_xyzw, linear_velocity, angular_velocity,
+                    leg_joint_positions, euler=None):
+    """3T2R, constraint method: (M, c, g, J) of the five free coordinates z_f = (r_P, φ1, φ2), τ_f = M z̈_f
+    + c + g = Tᵀ τ_z (eq. 3.27–3.29 with the dependent φ3 eliminated) and q̇_a = J ż_f, so
+    τ_a = J⁻ᵀ τ_f; the state as for :func:`evaluate_method`."""
+    if not dependent_torsion(definition.platform_dof):
+        raise ValueError(f"{definition.name}: dependent_terms is for 3T2R platforms; the module's dynamics_terms "
+                         "gives M_z, c_z, g_z of the others")
+    module, params, q, state, rm = _prepared(definition, values, "constraint", position, quaternion_xyzw,
+                                             linear_velocity, (0, 0, 0), leg_joint_positions, euler, 2, None, True)
+    closed = method_dependent.evaluate("constraint", module, params, q, definition.n_chain_joints, state, rm,
+                                       angular_velocity, (0, 0, 0))
+    return (*method_dependent.reduced_terms(module, params, q, closed), closed.jacobian @ closed.twist_map)
+
+
+def _prepared(definition, values, method, position, quaternion_xyzw, linear_velocity, linear_acceleration,
+              leg_joint_positions, euler, parameters, base_parameters, terms):
+    """(module, parameter vector, Q, state(ω, ω̇) -> the method's X, R) of one evaluation."""
     if leg_joint_positions is None:
         raise ValueError("leg_joint_positions are required (the main model's IK: "
                          "load_model(...).inverse_dynamics(...).leg_joint_positions)")
@@ -329,7 +371,6 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
         vals.update(base_parameters)
     module = load_method(definition, method, euler, terms, parameters=parameters, dependent=dependent)
     params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
-    n = definition.dof
     rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
 
     def state(w, dw):        # the method's X at the angular velocity w and acceleration dw
@@ -338,18 +379,4 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
                                  euler)
         return [float(v) for v in list(rm.ravel()) + [*linear_velocity, *w, *linear_acceleration, *dw]]
 
-    if dependent_torsion(definition.platform_dof):      # 3T2R: the six rows reduced by T (methods/dependent.py)
-        tau, jac6, twist_map = method_dependent.evaluate(method, module, params, q, definition.n_chain_joints, state,
-                                                         rm, angular_velocity, angular_acceleration)
-        jac, n_legs = jac6 @ twist_map, len(definition.legs)
-        if method == "constraint":
-            return np.linalg.solve(jac.T, twist_map.T @ tau)
-        return tau[:n_legs] + np.linalg.solve(jac.T, twist_map.T @ tau[n_legs:])
-    x = state(angular_velocity, angular_acceleration)
-    extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
-    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
-    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
-    if method == "constraint":
-        return np.linalg.solve(jac.T, tau)
-    n_legs = len(definition.legs)
-    return tau[:n_legs] + np.linalg.solve(jac.T, tau[n_legs:])
+    return module, params, q, state, rm

@@ -31,6 +31,7 @@ u̇ = T u̇_f): τ_a = (J_a6 T)⁻ᵀ Tᵀ τ_6.
 In both, ω̇'s part normal to z is ω̇_in + (ω·z) ω × z (ω̇_in = z × z̈, ż = ω × z).
 """
 
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -64,9 +65,11 @@ class DependentCoordinate:
         self.twist_map = np.vstack([np.eye(N_FREE), ell])
 
     def acceleration(self, free, biases):
-        """ü (6,) from the five free accelerations and the legs' biases b_j."""
+        """(ü (6,) from the five free accelerations and the legs' biases b_j, its part at zero free
+        accelerations [0; β])."""
         beta = -sum(float(c @ (p @ b)) for c, p, b in zip(self.columns, self.projectors, biases)) / self.den
-        return self.twist_map @ np.asarray(free, float) + beta * np.eye(FRAME_ROWS)[-1]
+        bias = beta * np.eye(FRAME_ROWS)[-1]
+        return self.twist_map @ np.asarray(free, float) + bias, bias
 
 
 class _EulerCoordinates:
@@ -125,10 +128,23 @@ class _TwistCoordinates:
         return self.w @ twist_map
 
 
+@dataclass
+class ClosedState:
+    """A 3T2R state of one method with the dependent rates: its X, the legs' C_j⁺ (row-major, the
+    generated functions' K), the six-row τ and J_a6 (n_legs × 6) there, T_X (6 × 5: the free rates to
+    the velocity coordinates of X) and [0; β] in the coordinates u (ü at zero free accelerations)."""
+
+    x: list
+    k: list
+    tau: np.ndarray
+    jacobian: np.ndarray
+    twist_map: np.ndarray
+    acceleration_bias: np.ndarray
+
+
 def evaluate(method, module, params, q, n_q, state, rotation, angular_velocity, angular_acceleration):
-    """(the six-row τ, J_a6 (n_legs × 6), T_X (6 × 5): the free rates' map to the method's velocity
-    coordinates of X) of one 3T2R state: ``state(ω, ω̇)`` builds the method's X for the platform's
-    angular rates (frame 0), ``rotation`` the closed orientation, ``angular_velocity`` and
+    """The :class:`ClosedState` of one 3T2R state: ``state(ω, ω̇)`` builds the method's X for the
+    platform's angular rates (frame 0), ``rotation`` the closed orientation, ``angular_velocity`` and
     ``angular_acceleration`` the tool axis' ω_in, ω̇_in (⟂ z)."""
     coords = (_EulerCoordinates if method == "constraint" else _TwistCoordinates)(rotation)
     z = rotation[:, 2]
@@ -148,9 +164,27 @@ def evaluate(method, module, params, q, n_q, state, rotation, angular_velocity, 
     dw, _ = coords.angular(x, rates, np.zeros(FRAME_ROWS))
     w = w_in + dw
     x = state(w, dw_in + float(w @ z) * np.cross(w, z))       # ω̇'s part normal to z, the dependent one 0
-    accelerations = dep.acceleration(coords.rates(x)[1][:N_FREE], [b for _, b in closures(x)])
+    accelerations, bias = dep.acceleration(coords.rates(x)[1][:N_FREE], [b for _, b in closures(x)])
     dw, ddw = coords.angular(x, rates, accelerations)
     x = state(w + dw, dw_in + float(w @ z) * np.cross(w, z) + ddw)
     tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, k), dtype=float)
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, k), dtype=float)
-    return tau, jac.reshape(n_legs, FRAME_ROWS), coords.twist_to_state(dep.twist_map)
+    return ClosedState(x, k, tau, jac.reshape(n_legs, FRAME_ROWS), coords.twist_to_state(dep.twist_map), bias)
+
+
+def efforts(method, closed):
+    """τ_a = (J_a6 T)⁻ᵀ Tᵀ τ_6 (constraint: τ_6 = τ_z; newton_euler: τ_a,tree + the same of y)."""
+    jac, t = closed.jacobian @ closed.twist_map, closed.twist_map
+    if method == "constraint":
+        return np.linalg.solve(jac.T, t.T @ closed.tau)
+    n_legs = jac.shape[0]
+    return closed.tau[:n_legs] + np.linalg.solve(jac.T, t.T @ closed.tau[n_legs:])
+
+
+def reduced_terms(module, params, q, closed):
+    """The constraint method's (M, c, g) of the five free coordinates z_f (τ_f = Tᵀ τ_z = M z̈_f + c + g)
+    from its six-coordinate M_z, c_z, g_z: M = Tᵀ M_z T, c = Tᵀ (c_z + M_z [0; β]), g = Tᵀ g_z."""
+    out = np.array(module.dynamics_terms(math.sin, math.cos, math.sqrt, closed.x, q, params, closed.k), dtype=float)
+    m6, c6, g6 = out[:36].reshape(6, 6), out[36:42], out[42:48]
+    t = closed.twist_map
+    return t.T @ m6 @ t, t.T @ (c6 + m6 @ closed.acceleration_bias), t.T @ g6
