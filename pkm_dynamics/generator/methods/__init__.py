@@ -18,6 +18,13 @@ carries its own MDH rows and link bodies (:class:`LegSymbols`), and legs of one 
 constraint method's Lagrange leg model, both methods' simplified Jacobian inverse), each leg
 substituting its joints and its own chain and link symbols (``LegSymbols.own``).
 
+Both handle 3T2R platforms (the rotation about the tool axis fixed by the legs, full-frame legs):
+each is generated on the whole twist (``Setup.dependent``: six platform coordinates, the sixth the
+rotation about the tool axis) with a ``closure_terms`` function of its legs' closure rows, and
+:mod:`.dependent` eliminates the sixth coordinate at run time in the method's own coordinates
+(the constraint method's φ3, the Newton–Euler method's ω·z) and reduces the six rows to the five
+free ones, as the main model does with its own (runtime/dependent_torsion.py).
+
 :func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
 :func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
 same counter as the main model). :func:`evaluate_method` loads that source as a module from a

@@ -50,6 +50,13 @@ The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns C_j of every leg (
 concatenated; Q holds all n chain joints), and ``tau``, ``jacobian`` and ``dynamics_terms`` take a
 seventh argument K, each leg's C_j⁺ (n × 6, row-major).
 
+3T2R platforms (full-frame legs, the rotation about the tool axis fixed by the legs): z holds
+all three angles of a convention whose last axis is z, so φ3 is the rotation about the tool axis,
+and the code above is generated for the six coordinates; ``closure_terms`` returns per leg A_j
+(6 × 6, row-major) and A_j z̈ + Ȧ_j ż − Ċ_j q̇_j at z̈ = 0 (6), from which methods/dependent.py
+solves the dependent φ̇3, φ̈3 and reduces τ_z, J_z^{qa} (and M_z, c_z, g_z) to the five free
+coordinates (T = ∂ż/∂ż_f: τ_f = Tᵀ τ_z, M_f = Tᵀ M_z T).
+
 Asymmetric PKMs: the leg model, ∂x_K/∂q, J̇q̇ and the simplified inverse are derived once per leg
 structure (:class:`_GenericLeg`), and each leg substitutes its joints and its own chain and link
 symbols (``LegSymbols.own``); the elimination above is the same for every leg.

@@ -53,6 +53,12 @@ leg. The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns J_B of every 
 legs concatenated; Q holds all n chain joints), and ``tau`` and ``jacobian`` take a seventh
 argument K, each leg's J_B⁺ (n × 6, row-major).
 
+3T2R platforms (full-frame legs, the rotation about the tool axis fixed by the legs): the code
+above is generated on the whole twist (all six rows), and ``closure_terms`` returns per leg r_j
+and b_j = [ω × (ω × r_j); 0] − [a_B⁰; ω̇_n⁰], the leg's closure J_B q̈ = G_j [a; ω̇] + b_j at the
+acceleration level; methods/dependent.py solves the dependent ω·z and its rate from the legs'
+constraint rows and reduces y and J_s^{qa} to the five free quasi-velocities [v; ω·x_P; ω·y_P].
+
 Asymmetric PKMs: each tree leg runs the recursion over its own MDH rows and links
 (``LegSymbols.rows``, ``links``); the simplified Jacobian inverse is derived once per leg structure
 and each leg substitutes its joints and its own chain symbols.
