@@ -15,20 +15,21 @@ projection) with a random gravity direction:
 Generation times and operation counts are printed (run with ``-s``).
 """
 
+from pathlib import Path
 import time
 import warnings
-from pathlib import Path
 
 import numpy as np
+from pkm_reference.states import random_gravity
+from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
 import pytest
 
 from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics.core.errors import StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.generator import methods
 from pkm_dynamics.generator.methods import dependent as method_dependent
-from pkm_reference.states import random_gravity
-from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
 
 ROBOT = Path(__file__).resolve().parent / "robots" / "t2r" / "5RRRPR.yaml"
 EXTRA_LINK = 3          # the strut (body 4): beyond the three bodies Job 2018's restriction allows
@@ -123,6 +124,18 @@ def test_the_reference_sees_the_dependent_rate(robot, monkeypatch):
         worst = max(rel_err(method_efforts(d, model.values, method, s), reference) for s, reference in states[:2])
         print(f"\n{d.name} {method}: dependent rate and acceleration dropped: deviation {worst:.2e}")
         assert worst > 1e3 * RTOL, (method, worst)
+
+
+def test_a_rate_along_the_tool_axis_is_refused(robot):
+    """As by the main model: the component of ω, ω̇ along the tool axis is the dependent one."""
+    d, model, values, states = robot
+    s = states[0][0]
+    z = s["rotation"][:, 2]
+    for method in METHODS:
+        for key, name in (("w_in", "angular_velocity"), ("dw_in", "angular_acceleration")):
+            bad = dict(s, **{key: s[key] + 1e-6 * z})
+            with pytest.raises(StateError, match=f"{name} has .* along the tool axis z of the orientation"):
+                method_efforts(d, model.values, method, bad)
 
 
 def test_the_constraint_method_needs_the_tool_axis_last():

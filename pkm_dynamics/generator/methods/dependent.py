@@ -36,7 +36,8 @@ import math
 
 import numpy as np
 
-from pkm_dynamics.core.errors import IKError
+from pkm_dynamics.core.checks import tool_axis_violation
+from pkm_dynamics.core.errors import IKError, StateError
 from pkm_dynamics.core.rotations import skew
 from pkm_dynamics.kinematics.tool_axis import TORSION_SENSITIVITY, torsion_singular_message
 
@@ -82,9 +83,9 @@ class _EulerCoordinates:
     def rates(x):
         return np.array(x[6:12]), np.array(x[12:18])
 
-    def angular(self, x, rates, accelerations):
-        """(ω, ω̇) of the state ``x`` with its Euler rates replaced: the dependent φ̇3, φ̈3 move ω, ω̇
-        along T's last column z only."""
+    def angular_change(self, x, rates, accelerations):
+        """(Δω, Δω̇) that give the state ``x`` the coordinate rates ``rates`` and accelerations
+        ``accelerations``: they differ in φ̇3, φ̈3 only, which move ω, ω̇ along T's last column z."""
         z = self.rotation[:, 2]
         return z * (rates[5] - x[11]), z * (accelerations[5] - x[17])
 
@@ -96,7 +97,8 @@ class _EulerCoordinates:
     terms_per_leg = 42
 
     @staticmethod
-    def twist_to_state(twist_map):
+    def state_map(twist_map):
+        """T_X: ż = T ż_f (X holds ż itself)."""
         return twist_map
 
 
@@ -112,8 +114,9 @@ class _TwistCoordinates:
         return (np.concatenate([x[9:12], rt @ np.array(x[12:15])]),
                 np.concatenate([x[15:18], rt @ np.array(x[18:21])]))
 
-    def angular(self, x, rates, accelerations):
-        """(Δω, Δω̇) that give the state ``x`` the rates ``rates`` and accelerations ``accelerations``."""
+    def angular_change(self, x, rates, accelerations):
+        """(Δω, Δω̇) that give the state ``x`` the coordinate rates ``rates`` and accelerations
+        ``accelerations``."""
         return (self.rotation @ rates[3:] - np.array(x[12:15]),
                 self.rotation @ accelerations[3:] - np.array(x[18:21]))
 
@@ -124,7 +127,8 @@ class _TwistCoordinates:
 
     terms_per_leg = 9
 
-    def twist_to_state(self, twist_map):
+    def state_map(self, twist_map):
+        """T_X = W T: [v; ω] = W T ṡ (X holds v and ω)."""
         return self.w @ twist_map
 
 
@@ -146,9 +150,12 @@ def evaluate(method, module, params, q, n_q, state, rotation, angular_velocity, 
     """The :class:`ClosedState` of one 3T2R state: ``state(ω, ω̇)`` builds the method's X for the
     platform's angular rates (frame 0), ``rotation`` the closed orientation, ``angular_velocity`` and
     ``angular_acceleration`` the tool axis' ω_in, ω̇_in (⟂ z)."""
+    w_in, dw_in = np.asarray(angular_velocity, float), np.asarray(angular_acceleration, float)
+    problem = tool_axis_violation(rotation, w_in, dw_in)
+    if problem:
+        raise StateError(problem[1])
     coords = (_EulerCoordinates if method == "constraint" else _TwistCoordinates)(rotation)
     z = rotation[:, 2]
-    w_in, dw_in = np.asarray(angular_velocity, float), np.asarray(angular_acceleration, float)
     x = state(w_in, dw_in)
     frames, pinvs = leg_frame_matrices(module, x, q, params, n_q)
     k = [[float(v) for v in p.ravel()] for p in pinvs]
@@ -161,15 +168,15 @@ def evaluate(method, module, params, q, n_q, state, rotation, angular_velocity, 
 
     dep = DependentCoordinate(projectors, [e for e, _ in closures(x)])       # E_j depends on the pose only
     rates = dep.twist_map @ coords.rates(x)[0][:N_FREE]
-    dw, _ = coords.angular(x, rates, np.zeros(FRAME_ROWS))
+    dw, _ = coords.angular_change(x, rates, np.zeros(FRAME_ROWS))
     w = w_in + dw
     x = state(w, dw_in + float(w @ z) * np.cross(w, z))       # ω̇'s part normal to z, the dependent one 0
     accelerations, bias = dep.acceleration(coords.rates(x)[1][:N_FREE], [b for _, b in closures(x)])
-    dw, ddw = coords.angular(x, rates, accelerations)
+    dw, ddw = coords.angular_change(x, rates, accelerations)
     x = state(w + dw, dw_in + float(w @ z) * np.cross(w, z) + ddw)
     tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, k), dtype=float)
     jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, k), dtype=float)
-    return ClosedState(x, k, tau, jac.reshape(n_legs, FRAME_ROWS), coords.twist_to_state(dep.twist_map), bias)
+    return ClosedState(x, k, tau, jac.reshape(n_legs, FRAME_ROWS), coords.state_map(dep.twist_map), bias)
 
 
 def efforts(method, closed):
