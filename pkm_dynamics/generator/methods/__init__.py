@@ -20,6 +20,13 @@ substituting its joints and its own chain and link symbols (``LegSymbols.own``);
 legs each structure's whole chain (``LegStructure.frame_rows``, ``LegSymbols.frame_rows``). A
 passive leg (``active_joint: []``, ``LegSymbols.active`` None) has no row of J and no tree effort.
 
+Both handle 3T2R platforms (the rotation about the tool axis fixed by the legs, full-frame legs):
+each is generated on the whole twist (``Setup.dependent``: six platform coordinates, the sixth the
+rotation about the tool axis) with a ``closure_terms`` function of its legs' closure rows, and
+:mod:`.dependent` eliminates the sixth coordinate at run time in the method's own coordinates
+(the constraint method's φ3, the Newton–Euler method's ω·z) and reduces the six rows to the five
+free ones, as the main model does with its own (runtime/dependent_torsion.py).
+
 :func:`generate_method` returns the generated Python source (straight-line, CSE'd, emitted with
 :func:`codegen.emit_function`) and its operation counts (:func:`codegen.count_operations`, the
 same counter as the main model). :func:`evaluate_method` loads that source as a module from a
@@ -38,13 +45,14 @@ import numpy as np
 import sympy as sp
 
 from pkm_dynamics.artifact.format import regressor_names
-from pkm_dynamics.core.checks import TWIST_AXES
+from pkm_dynamics.core.checks import dependent_torsion, TWIST_AXES
+from pkm_dynamics.core.errors import ArtifactError
 from pkm_dynamics.core.rotations import axis_rotation, EULER_CONVENTIONS, quaternion_to_matrix
 from pkm_dynamics.definition.parameters import (body_names, leg_link_suffixes, leg_names, own_leg_names,
                                                 parameter_names, parameter_values, parameter_vector)
 from pkm_dynamics.generator.codegen import count_operations, emit_function
 from pkm_dynamics.generator.leg_structures import leg_rows, leg_symbol, own_generic_symbols
-from pkm_dynamics.generator.methods import (constraint as method_constraint,
+from pkm_dynamics.generator.methods import (constraint as method_constraint, dependent as method_dependent,
                                             newton_euler as method_newton_euler)
 from pkm_dynamics.generator.parameter_forms import dynpar1_substitution
 from pkm_dynamics.generator.sympy_expressions import expression_to_sympy
@@ -74,7 +82,10 @@ class Setup:
                 row[k] = self.sym[f"c{i + 1}_{k}"] if not e.is_literal else expression_to_sympy(e, {})
             self.chain_rows.append(row)
         self.rows = self.chain_rows[:definition.coupling_joint]
-        self.free = [TWIST_AXES.index(c) for c in definition.platform_dof]
+        # 3T2R: both methods are generated on the whole twist, the rotation about the tool axis a sixth
+        # coordinate; the run time eliminates it through the legs' constraint rows (methods/dependent.py)
+        self.dependent = dependent_torsion(definition.platform_dof)
+        self.free = list(range(6)) if self.dependent else [TWIST_AXES.index(c) for c in definition.platform_dof]
         self.trans = [i for i in self.free if i < 3]          # free translational rows of frame 0
         self.rot = [i - 3 for i in self.free if i >= 3]        # free rotation axes (0, 1, 2)
         self.n = len(self.free)
@@ -180,6 +191,10 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
     left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
+    if method == "constraint" and dependent_torsion(definition.platform_dof) and (euler or definition.euler)[2] != "z":
+        raise ArtifactError(f"{definition.name}: the constraint projection of a 3T2R platform needs an Euler "
+                            f"convention whose last rotation is about z, the tool axis (not "
+                            f"'{euler or definition.euler}'; e.g. euler='xyz')")
     t0 = time.perf_counter()
     setup = Setup(definition)
     if parameters != 2:
@@ -266,7 +281,7 @@ def minimal_state(definition, position, quaternion_xyzw, v, w, a, dw, euler=None
     rot = [i - 3 for i in free if i >= 3]
     rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
     pos, v, w, a, dw = (np.asarray(x, float) for x in (position, v, w, a, dw))
-    if len(rot) == 3:
+    if len(rot) == 3 or dependent_torsion(definition.platform_dof):     # 3T2R: φ3 about the tool axis
         phi = matrix_to_euler(rm, euler)
         t = euler_rate_matrix(phi, euler)
         phid = np.linalg.solve(t, w)
@@ -289,9 +304,8 @@ def frame_inverses(definition, module, x, q, params):
     """Each full-frame leg's left inverse (n × 6, row-major) of the frame matrix that the method's
     ``leg_frames`` returns at the joints ``q``: the Moore–Penrose inverse (rank n on the platform's
     DOF manifold, so it is the exact left inverse there)."""
-    n_q = definition.n_chain_joints
-    frames = np.array(module.leg_frames(math.sin, math.cos, math.sqrt, x, q, params), dtype=float)
-    return [[float(v) for v in np.linalg.pinv(f).ravel()] for f in frames.reshape(-1, FRAME_ROWS, n_q)]
+    _, pinvs = method_dependent.leg_frame_matrices(module, x, q, params, definition.n_chain_joints)
+    return [[float(v) for v in p.ravel()] for p in pinvs]
 
 
 def evaluate_method(definition, values, method, position, quaternion_xyzw, linear_velocity=(0, 0, 0),
@@ -308,7 +322,49 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
 
     constraint:   τ_a = (J_z^{qa})⁻ᵀ τ_z (numeric solve);
     newton_euler: τ_a = τ_a,tree + (J_s^{qa})⁻ᵀ y with y = w_P + Σ_j J_s^{qp_j ᵀ} τ_p,j (numeric solve).
+
+    3T2R platforms: ``quaternion_xyzw`` is the closed orientation R = R_in Rz(ψ) and
+    ``leg_joint_positions`` all chain joints on that loop closure (e.g. the Pinocchio reference's,
+    test/pkm_reference/tool_axis_reference.py); the angular velocity and acceleration are the tool
+    axis' ω_in = z × ż and ω̇_in = z × z̈, as the main model takes them. Each method solves the
+    dependent rates itself and reduces its six rows to the five free ones (methods/dependent.py).
     """
+    module, params, q, state, rm = _prepared(definition, values, method, position, quaternion_xyzw, linear_velocity,
+                                             linear_acceleration, leg_joint_positions, euler, parameters,
+                                             base_parameters, terms)
+    n = definition.dof
+    if dependent_torsion(definition.platform_dof):      # 3T2R: the six rows reduced by T (methods/dependent.py)
+        closed = method_dependent.evaluate(method, module, params, q, definition.n_chain_joints, state, rm,
+                                           angular_velocity, angular_acceleration)
+        return method_dependent.efforts(method, closed)
+    x = state(angular_velocity, angular_acceleration)
+    extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
+    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
+    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
+    if method == "constraint":
+        return np.linalg.solve(jac.T, tau)
+    n_tree = sum(1 for leg in definition.legs if leg.active_joints)     # one per leg; a passive leg has none
+    return tau[:n_tree] + np.linalg.solve(jac.T, tau[n_tree:])
+
+
+def dependent_terms(definition, values, position, quaternion_xyzw, linear_velocity, angular_velocity,
+                    leg_joint_positions, euler=None):
+    """3T2R, constraint method: (M, c, g, J) of the five free coordinates z_f = (r_P, φ1, φ2), τ_f = M z̈_f
+    + c + g = Tᵀ τ_z (eq. 3.27–3.29 with the dependent φ3 eliminated) and q̇_a = J ż_f, so
+    τ_a = J⁻ᵀ τ_f; the state as for :func:`evaluate_method`."""
+    if not dependent_torsion(definition.platform_dof):
+        raise ValueError(f"{definition.name}: dependent_terms is for 3T2R platforms; the module's dynamics_terms "
+                         "gives M_z, c_z, g_z of the others")
+    module, params, q, state, rm = _prepared(definition, values, "constraint", position, quaternion_xyzw,
+                                             linear_velocity, (0, 0, 0), leg_joint_positions, euler, 2, None, True)
+    closed = method_dependent.evaluate("constraint", module, params, q, definition.n_chain_joints, state, rm,
+                                       angular_velocity, (0, 0, 0))
+    return (*method_dependent.reduced_terms(module, params, q, closed), closed.jacobian @ closed.twist_map)
+
+
+def _prepared(definition, values, method, position, quaternion_xyzw, linear_velocity, linear_acceleration,
+              leg_joint_positions, euler, parameters, base_parameters, terms):
+    """(module, parameter vector, Q, state(ω, ω̇) -> the method's X, R) of one evaluation."""
     if leg_joint_positions is None:
         raise ValueError("leg_joint_positions are required (the main model's IK: "
                          "load_model(...).inverse_dynamics(...).leg_joint_positions)")
@@ -324,18 +380,12 @@ def evaluate_method(definition, values, method, position, quaternion_xyzw, linea
         vals.update(base_parameters)
     module = load_method(definition, method, euler, terms, parameters=parameters, dependent=dependent)
     params = parameter_vector(parameter_names(definition, 1 if parameters == 1 else 2), vals)
-    n = definition.dof
-    if method == "constraint":
-        x = minimal_state(definition, position, quaternion_xyzw, linear_velocity, angular_velocity,
-                          linear_acceleration, angular_acceleration, euler)
-    else:
-        rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
-        x = [float(v) for v in list(rm.ravel()) + [*linear_velocity, *angular_velocity, *linear_acceleration,
-                                                   *angular_acceleration]]
-    extra = (frame_inverses(definition, module, x, q, params),) if definition.full_frame else ()
-    tau = np.array(module.tau(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float)
-    jac = np.array(module.jacobian(math.sin, math.cos, math.sqrt, x, q, params, *extra), dtype=float).reshape(n, n)
-    if method == "constraint":
-        return np.linalg.solve(jac.T, tau)
-    n_tree = sum(1 for leg in definition.legs if leg.active_joints)     # one per leg; a passive leg has none
-    return tau[:n_tree] + np.linalg.solve(jac.T, tau[n_tree:])
+    rm = quaternion_to_matrix(np.asarray(quaternion_xyzw, float) / np.linalg.norm(quaternion_xyzw))
+
+    def state(w, dw):        # the method's X at the angular velocity w and acceleration dw
+        if method == "constraint":
+            return minimal_state(definition, position, quaternion_xyzw, linear_velocity, w, linear_acceleration, dw,
+                                 euler)
+        return [float(v) for v in list(rm.ravel()) + [*linear_velocity, *w, *linear_acceleration, *dw]]
+
+    return module, params, q, state, rm

@@ -50,6 +50,13 @@ The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns C_j of every leg (
 concatenated; Q holds all n chain joints), and ``tau``, ``jacobian`` and ``dynamics_terms`` take a
 seventh argument K, each leg's C_j⁺ (n × 6, row-major).
 
+3T2R platforms (full-frame legs, the rotation about the tool axis fixed by the legs): z holds
+all three angles of a convention whose last axis is z, so φ3 is the rotation about the tool axis,
+and the code above is generated for the six coordinates; ``closure_terms`` returns per leg A_j
+(6 × 6, row-major) and A_j z̈ + Ȧ_j ż − Ċ_j q̇_j at z̈ = 0 (6), from which methods/dependent.py
+solves the dependent φ̇3, φ̈3 and reduces τ_z, J_z^{qa} (and M_z, c_z, g_z) to the five free
+coordinates (T = ∂ż/∂ż_f: τ_f = Tᵀ τ_z, M_f = Tᵀ M_z T).
+
 Asymmetric PKMs: the leg model, ∂x_K/∂q, J̇q̇ and the simplified inverse are derived once per leg
 structure (:class:`_GenericLeg`), and each leg substitutes its joints and its own chain and link
 symbols (``LegSymbols.own``); the elimination above is the same for every leg.
@@ -427,7 +434,8 @@ class _FrameClosure:
         jdx = b.let_matrix(gl.jdot_qd_generic.xreplace(subs))
         jdw = b.let_matrix(gl.frame.jdot_qd.xreplace(subs))
         cdot_qd = sp.Matrix.vstack(ls.rotation * jdx, ls.rotation * jdw)
-        qdd = b.let_matrix(self.k * b.let_matrix(self.a_zdd - cdot_qd))
+        self.rhs = b.let_matrix(self.a_zdd - cdot_qd)      # C q̈ = A z̈ + Ȧ ż − Ċ q̇
+        qdd = b.let_matrix(self.k * self.rhs)
         return list(qd), list(qdd), m
 
     def project(self, u):
@@ -499,9 +507,21 @@ def _full_frame_terms_block(kin):
     return b, [x for row in mass for x in row] + cor + grv
 
 
+def _dependent_closure_block(kin):
+    """3T2R: per leg A_j (6 × 6, row-major) and A_j z̈ + Ȧ_j ż − Ċ_j q̇_j at z̈ = 0 (6), the closure rows
+    from which the run time solves the dependent φ̇3, φ̈3 (methods/dependent.py)."""
+    b = Block("p")
+    out = []
+    for closure in _full_frame_closures(kin, b, [0] * kin.n):
+        closure.joint_motion()
+        out += list(closure.matrix()) + list(closure.rhs)
+    return b, out
+
+
 def generate_full_frame(kin, terms):
     """``leg_frames`` (C_j of every leg), ``tau`` and ``jacobian`` (both with K = C_j⁺), and
-    ``dynamics_terms`` with ``terms``."""
+    ``dynamics_terms`` with ``terms``; for a 3T2R platform also ``closure_terms``
+    (:func:`_dependent_closure_block`)."""
     setup = kin.setup
     b = Block("p")
     frames = []
@@ -512,4 +532,6 @@ def generate_full_frame(kin, terms):
              setup.emit("jacobian", *_full_frame_jacobian_block(kin), signature=setup.frame_signature)]
     if terms:
         parts.append(setup.emit("dynamics_terms", *_full_frame_terms_block(kin), signature=setup.frame_signature))
+    if setup.dependent:
+        parts.append(setup.emit("closure_terms", *_dependent_closure_block(kin), signature=setup.frame_signature))
     return "\n\n".join(parts)

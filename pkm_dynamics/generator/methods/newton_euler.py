@@ -53,6 +53,12 @@ leg. The generated ``leg_frames(sin, cos, sqrt, X, Q, P)`` returns J_B of every 
 legs concatenated; Q holds all n chain joints), and ``tau`` and ``jacobian`` take a seventh
 argument K, each leg's J_B⁺ (n × 6, row-major).
 
+3T2R platforms (full-frame legs, the rotation about the tool axis fixed by the legs): the code
+above is generated on the whole twist (all six rows), and ``closure_terms`` returns per leg r_j
+and b_j = [ω × (ω × r_j); 0] − [a_B⁰; ω̇_n⁰], the leg's closure J_B q̈ = G_j [a; ω̇] + b_j at the
+acceleration level; methods/dependent.py solves the dependent ω·z and its rate from the legs'
+constraint rows and reduces y and J_s^{qa} to the five free quasi-velocities [v; ω·x_P; ω·y_P].
+
 Asymmetric PKMs: each tree leg runs the recursion over its own MDH rows and links
 (``LegSymbols.rows``, ``links``); the simplified Jacobian inverse is derived once per leg structure
 and each leg substitutes its joints and its own chain symbols.
@@ -298,15 +304,21 @@ class _FrameChain(_Chain):
         return b.let_matrix(sp.Matrix.vstack(ls.rotation * a_b, ls.rotation * dw_n))
 
 
+def _frame_motion(b, setup, ls, st):
+    """(chain, r_j, q̇ = J_B⁺ [v + ω × r_j; ω], the forward recursion at q̈ = 0 without gravity) of one
+    full-frame leg."""
+    rot, v, w, _, _ = st
+    ch = _FrameChain(b, setup, ls)
+    r = b.let_matrix(rot * ls.coupling)
+    qd = b.let_matrix(ls.frame_inverse * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
+    return ch, r, qd, ch.forward(b, list(qd), [0] * len(ls.q), sp.zeros(3, 1))
+
+
 def _frame_tree(b, setup, ls, st):
     """One full-frame leg of the tree: (chain, r_j, joint torques τ_k of all n rows, K = J_B⁺)."""
-    rot, v, w, a, dw = st
-    ch = _FrameChain(b, setup, ls)
+    _, _, w, a, dw = st
+    ch, r, qd, bias = _frame_motion(b, setup, ls, st)
     k_inv = ls.frame_inverse
-    r = b.let_matrix(rot * ls.coupling)
-    n_q = len(ls.q)
-    qd = b.let_matrix(k_inv * b.let_matrix(sp.Matrix.vstack(v + w.cross(r), w)))
-    bias = ch.forward(b, list(qd), [0] * n_q, sp.zeros(3, 1))
     a_b = sp.Matrix.vstack(a + dw.cross(r) + w.cross(b.let_matrix(w.cross(r))), dw)
     qdd = b.let_matrix(k_inv * b.let_matrix(a_b - ch.frame_bias(b, ls, bias)))
     frames = ch.forward(b, list(qd), list(qdd), -sp.Matrix(ls.gravity))
@@ -330,8 +342,22 @@ def _frame_tau_block(setup, st):
     return b, tree_active + y
 
 
+def _dependent_closure_block(setup, st):
+    """3T2R: per leg r_j (3) and b_j = [ω × (ω × r_j); 0] − [a_B⁰; ω̇_n⁰] (6), so that the leg's
+    closure at the acceleration level reads J_B q̈ = G_j [a; ω̇] + b_j (methods/dependent.py)."""
+    b = Block("p")
+    w = st[2]
+    out = []
+    for ls in setup.legs:
+        ch, r, _, bias = _frame_motion(b, setup, ls, st)
+        centripetal = sp.Matrix.vstack(w.cross(b.let_matrix(w.cross(r))), sp.zeros(3, 1))
+        out += list(r) + list(centripetal - ch.frame_bias(b, ls, bias))
+    return b, out
+
+
 def generate_full_frame(setup):
-    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺)."""
+    """``leg_frames`` (J_B of every leg), ``tau`` and ``jacobian`` (both with K = J_B⁺); for a 3T2R
+    platform also ``closure_terms`` (:func:`_dependent_closure_block`)."""
     st = _state(setup)
     b = Block("p")
     frames = []
@@ -347,4 +373,8 @@ def generate_full_frame(setup):
         lin, ang = sp.Matrix(u[:3]), sp.Matrix(u[3:])
         rows += _reduce(setup, list(lin) + list(r.cross(lin) + ang))
     py_jac = setup.emit("jacobian", b, rows, signature=setup.frame_signature)
-    return py_frames + "\n\n" + py_tau + "\n\n" + py_jac
+    parts = [py_frames, py_tau, py_jac]
+    if setup.dependent:
+        parts.append(setup.emit("closure_terms", *_dependent_closure_block(setup, st),
+                                signature=setup.frame_signature))
+    return "\n\n".join(parts)
