@@ -19,16 +19,19 @@ import math
 
 import numpy as np
 
-from pkm_dynamics.core.errors import ArtifactError, PkmDynamicsError
+from pkm_dynamics.core.checks import dependent_torsion
+from pkm_dynamics.core.errors import ArtifactError, IKError, PkmDynamicsError
 from pkm_dynamics.core.rotations import quaternion_to_matrix
 from pkm_dynamics.definition.parameters import parameter_values, parameter_vector
 from pkm_dynamics.kinematics.full_frame import full_frame_solvers
 from pkm_dynamics.kinematics.ik import leg_ik_function, LegSolver
+from pkm_dynamics.kinematics.tool_axis import close_loop, closed_state
 from pkm_dynamics.kinematics.trajectory import random_states
 
 RANK_TOLERANCE = 1e-9       # relative singular value below which a column adds no rank
 FIT_TOLERANCE = 1e-8        # relative residual of Y_d = Y_b β that proves the regrouping exact
 MAX_CONDITION = 1e6         # leg Jacobian condition above which a sampled state is skipped
+CLOSURE_DRAWS = 2           # 3T2R: random states drawn per state needed (a closure may fail near home)
 
 
 class GeneratedFunctions:
@@ -52,13 +55,24 @@ class GeneratedFunctions:
                             for i, leg in enumerate(values.legs)]
         pos = [float(x) for x in values.home_position]
         rot = [[float(x) for x in row] for row in values.home_rotation]
+        seeds = [[float(x) for x in leg.ik_seed] for leg in values.legs]
+        self.dependent = dependent_torsion(definition.platform_dof)
+        if self.dependent:      # 3T2R: the legs fix the rotation about the tool axis at home too
+            # each leg's own least-squares IK first: a seed of the definition's dimensions may be far
+            # from home at another dimensioning (the closure's steps are short)
+            starts = [s._newton(s.target(pos, rot), s.start(s.target(pos, rot), seed))[0]
+                      for s, seed in zip(self.solvers, seeds)]
+            _, self.home_rotation, self.home = close_loop(self.solvers, pos, rot, 0.0, starts)
+            return
         self.home = []
-        for s, leg in zip(self.solvers, values.legs):
+        for s, seed in zip(self.solvers, seeds):
             target = s.target(pos, rot)
-            self.home.append(s.solve(target, s.start(target, [float(x) for x in leg.ik_seed]))[0])
+            self.home.append(s.solve(target, s.start(target, seed))[0])
 
     def regressor_samples(self, n_states, rng):
         """Stacked regressor rows (n_states·dof, n_params) at random IK-consistent states near home."""
+        if self.dependent:
+            return self._reduced_samples(n_states, rng)
         s = random_states(self.definition, self.values, n=n_states, rng=rng)
         rot = quaternion_to_matrix(s.quaternion)
         q_legs, b_legs = [], []
@@ -77,6 +91,30 @@ class GeneratedFunctions:
         dof = self.definition.dof
         n_par = cols.shape[0] // dof
         return cols.reshape(dof, n_par, n_states).transpose(2, 0, 1).reshape(-1, n_par)
+
+    def _reduced_samples(self, n_states, rng):
+        """3T2R: the reduced rows Y = Tᵀ Y6 at ``n_states`` random states closed as the runtime closes
+        them (kinematics/tool_axis.closed_state), the regressor of τ_s = Tᵀ τ_s6 and so of the
+        actuator efforts τ_a = J_s^qa⁻ᵀ τ_s. Y6's rows along the legs' constraint (the null space of
+        Tᵀ) are carried by the legs' structure and reach no actuator: a regrouping of Y6 would keep
+        columns that no effort distinguishes. A state whose closure fails (outside the workspace of
+        this dimensioning) is replaced by another; IKError when too few close."""
+        s = random_states(self.definition, self.values, n=CLOSURE_DRAWS * n_states, rng=rng)
+        rot = quaternion_to_matrix(s.quaternion)
+        rows, motion = [], (s.linear_velocity, s.angular_velocity, s.linear_acceleration, s.angular_acceleration)
+        for k in range(len(s.position)):
+            try:
+                closed = closed_state(self.solvers, self.home, self.home_rotation, s.position[k], rot[k],
+                                      [m[k] for m in motion])
+            except PkmDynamicsError:
+                continue
+            y6 = self.module.regressor(math.sin, math.cos, math.sqrt, closed.x, closed.q_legs, closed.pinvs,
+                                       self.params)
+            rows.append(closed.rates.twist_map.T @ np.asarray(y6, float).reshape(6, -1))
+            if len(rows) == n_states:
+                return np.vstack(rows)
+        raise IKError(f"{self.definition.name}: only {len(rows)} of {len(s.position)} random states near home close "
+                      "the legs' loop at this dimensioning")
 
 
 def sample_count(definition, n_params):
@@ -177,7 +215,8 @@ def symbolic_groupings(functions_at, definition, reg_names, independent, n_sets=
     beta0, dependent, _ = regrouping(functions_at(definition.values(gravity=generic_gravity(rng))).regressor_samples(
         n_states, rng), ind)
     samples, logs = [], []
-    for _ in range(n_sets if keys else 0):
+    # a monomial in k constants takes k + 1 exponents and a factor from at least k + 2 dimensionings
+    for _ in range(max(n_sets, len(keys) + 4) if keys else 0):
         scale = np.exp(rng.normal(0.0, 0.08, size=len(keys)))
         try:
             funcs = functions_at(definition.values(constants={k: consts[k] * s for k, s in zip(keys, scale)},

@@ -30,7 +30,7 @@ from pkm_dynamics.artifact.base_parameters import (describe_groupings, Generated
 from pkm_dynamics.artifact.format import (actuation_fields, artifact_dir, ARTIFACT_FORMAT, ArtifactError, exec_verified,
                                           geometry_sha256, manifest_text, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE,
                                           read_manifest, read_verified, regressor_names, seal)
-from pkm_dynamics.core.checks import dependent_torsion, modelled_axes
+from pkm_dynamics.core.checks import modelled_axes
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (LEG_BLOCK, leg_function_suffix, leg_names, leg_offset,
@@ -64,9 +64,6 @@ def generate_model(definition, model_dir=None, fold_values=False, values=None, p
     t0 = time.perf_counter()
     if parameters not in (1, 2, 3):
         raise ValueError(f"parameters must be 1, 2 or 3, got {parameters!r}")
-    if parameters == 3 and dependent_torsion(definition.platform_dof):
-        raise ArtifactError(f"{definition.name}: --parameters 3 (base parameters) of 3T2R platforms (dependent "
-                            "rotation about the tool axis) is not implemented; generate DynPar 1 or 2")
     if parameters == 3 and fold_values:
         raise ValueError("--fold-values bakes DynPar 2 values in; it cannot be combined with --parameters 3")
     values = values or definition.values()

@@ -18,6 +18,7 @@ differentiating once more, with ω̇ = ω̇_0 + μ z, ω̇_0 = ω̇_in + λ ż,
 μ = −Σ d_jᵀ P_j (a_B,j − J̇_j q̇_j) / Σ |P_j d_j|², a_B,j = [a + ω̇_0 × r + ω × (ω × r); ω̇_0].
 """
 
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -199,3 +200,36 @@ def tool_axis_inputs(rotation, angular_velocity, angular_acceleration):
     w_in = w - along_w * z
     dw_in = dw - np.sum(dw * z, axis=-1, keepdims=True) * z + along_w * np.cross(z, w)
     return w_in, dw_in
+
+
+@dataclass
+class ClosedState:
+    """One state on the legs' loop closure: x (21 floats [R, v, ω, a, ω̇] of the closed motion), the
+    legs' chain joints, their rates and J_B⁺, the dependent rates and ψ."""
+
+    x: list
+    q_legs: list
+    pinvs: list
+    rates: DependentRates
+    torsion: float
+    qd_legs: list = None
+
+
+def closed_state(solvers, q_start, previous_rotation, pos, rot_in, motion):
+    """The :class:`ClosedState` of one state (pos, R_in 3 x 3, motion v, ω_in, a, ω̇_in) from the
+    warm start ``q_start`` (legs) and ``previous_rotation`` (the last closed R), with every leg's
+    checks (condition, assembly mode, limits) on the closure's own last linearisation."""
+    v, w_in, a, dw_in = (np.asarray(m, float) for m in motion)
+    psi, rot, q, lin = close_loop_linearised(solvers, pos, rot_in, torsion_start(rot_in, previous_rotation), q_start)
+    # a leg that accept takes to another solution (the assembly-mode retry from home) is linearised again
+    legs = [s.accept(s.target(pos, rot), qj, jac, *aux) for s, qj, (_, jac, aux) in zip(solvers, q, lin)]
+    lin = [x if leg[0] is qj else s._linearise(s.target(pos, rot), leg[0])
+           for s, x, leg, qj in zip(solvers, lin, legs, q)]
+    q_legs, pinvs = [leg[0] for leg in legs], [leg[2] for leg in legs]
+    for s, qj in zip(solvers, q_legs):
+        s.check_limits(qj)
+    rates = DependentRates(solvers, rot, q_legs, pinvs, lin)
+    w = rates.angular_velocity(v, w_in)
+    dw, qd_legs = rates.angular_acceleration(v, w, a, dw_in)
+    x = [float(c) for c in (*rot.ravel(), *v, *w, *a, *dw)]
+    return ClosedState(x, q_legs, pinvs, rates, math.remainder(psi, 2.0 * math.pi), qd_legs)

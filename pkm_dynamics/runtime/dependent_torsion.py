@@ -20,7 +20,7 @@ import numpy as np
 
 from pkm_dynamics.core.errors import PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
-from pkm_dynamics.kinematics.tool_axis import close_loop_linearised, DependentRates, torsion_start
+from pkm_dynamics.kinematics.tool_axis import closed_state
 from pkm_dynamics.runtime import native
 
 EXTRA_OUTPUTS = (("torsion", 1), ("orientation", 4), ("angular_velocity", 3), ("angular_acceleration", 3),
@@ -36,19 +36,6 @@ class DependentRotation:
     angular_velocity: np.ndarray       # (3,) ω = ω_in + (dependent rate) z, frame 0
     angular_acceleration: np.ndarray   # (3,) ω̇ = ω̇_in + (dependent) z, frame 0
     full_wrench: np.ndarray            # (6,) τ_s6 = [F; M about P] in frame 0 (τ_s = Tᵀ τ_s6)
-
-
-@dataclass
-class ClosedState:
-    """One state on the legs' loop closure: x (21 floats [R, v, ω, a, ω̇] of the closed motion), the
-    legs' chain joints, their rates and J_B⁺, the dependent rates and ψ."""
-
-    x: list
-    q_legs: list
-    pinvs: list
-    rates: DependentRates
-    torsion: float
-    qd_legs: list = None
 
 
 @dataclass
@@ -68,24 +55,9 @@ class ClosedMotion:
 
 
 def close_state(model, q_start, previous_rotation, pos, rot_in, motion):
-    """The :class:`ClosedState` of one checked state (pos, R_in 3 x 3, motion v, ω_in, a, ω̇_in)
+    """The tool_axis.ClosedState of one checked state (pos, R_in 3 x 3, motion v, ω_in, a, ω̇_in)
     from the warm start ``q_start`` (legs) and ``previous_rotation`` (the last closed R)."""
-    solvers = model._solvers
-    v, w_in, a, dw_in = (np.asarray(m, float) for m in motion)
-    psi, rot, q, lin = close_loop_linearised(solvers, pos, rot_in, torsion_start(rot_in, previous_rotation), q_start)
-    # each leg's checks (condition, assembly mode) on the closure's own last linearisation: a leg that
-    # solve_inverse takes to another solution (the assembly-mode retry from home) is linearised again
-    legs = [s.accept(s.target(pos, rot), qj, jac, *aux) for s, qj, (_, jac, aux) in zip(solvers, q, lin)]
-    lin = [x if leg[0] is qj else s._linearise(s.target(pos, rot), leg[0])
-           for s, x, leg, qj in zip(solvers, lin, legs, q)]
-    q_legs, pinvs = [leg[0] for leg in legs], [leg[2] for leg in legs]
-    for s, qj in zip(solvers, q_legs):
-        s.check_limits(qj)
-    rates = DependentRates(solvers, rot, q_legs, pinvs, lin)
-    w = rates.angular_velocity(v, w_in)
-    dw, qd_legs = rates.angular_acceleration(v, w, a, dw_in)
-    x = [float(c) for c in (*rot.ravel(), *v, *w, *a, *dw)]
-    return ClosedState(x, q_legs, pinvs, rates, math.remainder(psi, 2.0 * math.pi), qd_legs)
+    return closed_state(model._solvers, q_start, previous_rotation, pos, rot_in, motion)
 
 
 def _call(model, fn, closed):
