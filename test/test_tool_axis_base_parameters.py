@@ -1,0 +1,139 @@
+"""Base parameters (DynPar 3) of 3T2R platforms (robot-definition.md "3T2R platforms").
+
+The actuator efforts τ_a = J_s^qa⁻ᵀ Tᵀ τ_s6 see the DynPar 2 parameters only through the reduced
+wrench τ_s = Tᵀ τ_s6 (T the state-dependent map of the five free quasi-velocities to the twist), so
+the regrouping is that of the reduced regressor Tᵀ Y6: a column that reaches τ_s6 only along the
+legs' constraint (the null space of Tᵀ) is not identifiable from any effort. Checked here against
+references that do not use the regressor code or the rank analysis:
+
+- DynPar 3 efforts equal DynPar 2 efforts on random states (C and NumPy evaluators), also at
+  another dimensioning and gravity (the generated regrouping follows the values);
+- the base parameter count is the rank of the reduced regressor obtained by finite differences of
+  the DynPar 2 model's τ_s with respect to each DynPar 2 parameter (a DynPar 2 values file per
+  parameter: the generated platform_wrench, not the regressor), and it is smaller than the rank of
+  the same differences of the full wrench τ_s6, which would keep a column no effort distinguishes;
+- the base regressor reproduces τ_s, and through identification's actuator-space regressor the
+  DynPar 2 efforts; least squares on those efforts recovers the base parameters.
+
+Robots outside config/robots: test/robots/t2r/5RRRPR.yaml (fast) and test/robots/t2r/5RPRRR.yaml
+(another leg: actuated revolute at the base, the strut in the middle; slow).
+"""
+
+from pathlib import Path
+from types import MappingProxyType
+import warnings
+
+import numpy as np
+import pytest
+
+from pkm_dynamics import load_model
+from pkm_dynamics.artifact.values_file import ValuesFile
+from pkm_dynamics.identification.regression import actuator_regressor
+from pkm_dynamics.kinematics.trajectory import random_states
+from pkm_dynamics.runtime.regressor import regressor_batch
+
+ROBOTS = Path(__file__).resolve().parent / "robots" / "t2r"
+GRAVITY = [1.3, -0.8, -9.6]          # generic: no first moment hides behind a gravity normal to it
+N_STATES = 10
+
+
+def _load(path, form, backend="auto"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")         # a NumPy fallback warning where no C compiler is there
+        return load_model(str(path), parameters=form, backend=backend)
+
+
+@pytest.fixture(scope="module", params=[pytest.param("5RRRPR"),
+                                        pytest.param("5RPRRR", marks=pytest.mark.slow)])
+def forms(request):
+    path = ROBOTS / f"{request.param}.yaml"
+    return {2: _load(path, 2).with_values(gravity=GRAVITY), 3: _load(path, 3).with_values(gravity=GRAVITY),
+            "3py": _load(path, 3, backend="python").with_values(gravity=GRAVITY)}
+
+
+def _states(model, n=N_STATES, seed=3):
+    s = random_states(model.definition, model.values, n=n, rng=np.random.default_rng(seed))
+    return [s.position, s.quaternion, s.linear_velocity, s.angular_velocity, s.linear_acceleration,
+            s.angular_acceleration]
+
+
+def _rel(ours, theirs):
+    return float(np.max(np.abs(np.asarray(ours) - theirs)) / np.max(np.abs(theirs)))
+
+
+def test_dynpar3_efforts_equal_dynpar2_efforts(forms):
+    m2, m3, m3py = forms[2], forms[3], forms["3py"]
+    assert m3.info["parameter_form"] == 3 and m3.info["base_parameters"]["function"] == "base_parameters"
+    assert m3.backend == "c" or m3.backend_reason, "backend='auto' picks C where it compiles"
+    states = _states(m2)
+    ref = m2.inverse_dynamics(*states)
+    for model in (m3, m3py):
+        r = model.inverse_dynamics(*states)
+        assert _rel(r.actuator_efforts, ref.actuator_efforts) < 1e-12, model.backend
+        assert _rel(r.platform_wrench, ref.platform_wrench) < 1e-12, model.backend
+    # another dimensioning and gravity: the generated regrouping (monomials in the constants) follows them
+    consts = {c: v * 1.03 for c, v in m2.definition.constants.items()}
+    o2, o3 = (m.with_values(constants=consts, gravity=[-0.9, 1.1, -9.7]) for m in (m2, m3))
+    states = _states(o2, seed=8)
+    assert _rel(o3.inverse_dynamics(*states).actuator_efforts, o2.inverse_dynamics(*states).actuator_efforts) < 1e-12
+
+
+def _unit_columns(m2, states):
+    """Finite differences of τ_s and τ_s6 of the DynPar 2 model with respect to each DynPar 2
+    parameter (one values file per parameter; τ is linear in them): (N·5, n_p), (N·6, n_p)."""
+    names = list(m2.info["regressor_parameters"])
+    p0 = dict(zip(names, m2.dynamics_parameters()))
+
+    def wrenches(params):
+        vf = ValuesFile(2, MappingProxyType(params), MappingProxyType({}), MappingProxyType({}))
+        r = m2.with_values_file(vf).inverse_dynamics(*states)
+        return r.platform_wrench.ravel(), r.dependent_rotation.full_wrench.ravel()
+
+    base5, base6 = wrenches(p0)
+    cols5, cols6 = [], []
+    for n in names:
+        step = 1e-2 * max(abs(p0[n]), 1e-3)
+        w5, w6 = wrenches({**p0, n: p0[n] + step})
+        cols5.append((w5 - base5) / step)
+        cols6.append((w6 - base6) / step)
+    return np.array(cols5).T, np.array(cols6).T, names
+
+
+def _rank(y):
+    y = y[:, np.linalg.norm(y, axis=0) > 1e-9 * np.linalg.norm(y, axis=0).max()]
+    sv = np.linalg.svd(y / np.linalg.norm(y, axis=0), compute_uv=False)
+    return int(np.sum(sv > 1e-7 * sv[0]))
+
+
+def test_base_count_is_the_rank_of_the_reduced_regressor(forms):
+    m2, m3 = forms[2], forms[3]
+    states = _states(m2, n=12, seed=5)
+    y5, y6, names = _unit_columns(m2, states)
+    info = m3.info["base_parameters"]
+    assert info["count"] == len(m3.base_parameters) == _rank(y5) < info["of"]
+    # the full wrench sees more: a regrouping of Y6 would keep a column no actuator effort distinguishes
+    assert _rank(y6) > _rank(y5)
+    # the finite differences are the DynPar 2 regressor Tᵀ Y6 (the regressor code against platform_wrench)
+    y, reg_names, _ = regressor_batch(m2, *states)
+    assert reg_names == names
+    assert _rel(y.reshape(-1, len(names)), y5) < 1e-6
+    # and the base regressor has full column rank at the rank of the differences
+    yb, _, _ = regressor_batch(m3, *states, base=True)
+    assert _rank(yb.reshape(-1, yb.shape[-1])) == yb.shape[-1] == _rank(y5)
+
+
+def test_base_regressor_and_identification(forms):
+    m2, m3 = forms[2], forms[3]
+    states = _states(m2, n=16, seed=11)
+    ref = m2.inverse_dynamics(*states)
+    yb, names, _ = regressor_batch(m3, *states, base=True)
+    p_base = np.array([m3.base_parameters[n] for n in names])
+    assert _rel(yb @ p_base, ref.platform_wrench) < 1e-10
+    # identification's actuator-space regressor τ_a = J_s^qa⁻ᵀ Y_b p_base against the DynPar 2 efforts
+    stacked = actuator_regressor(m3, states, ref.actuator_velocities)
+    a = stacked.matrix.reshape(-1, stacked.matrix.shape[-1])
+    assert list(stacked.names) == list(names)
+    tau = ref.actuator_efforts.ravel()
+    assert _rel(a @ p_base, tau) < 1e-10
+    p_hat, *_ = np.linalg.lstsq(a, tau, rcond=None)
+    assert _rel(p_hat, p_base) < 1e-6
