@@ -12,11 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 from pkm_dynamics.definition.load import load_definition, load_definition_text
-from pkm_dynamics.generator.generate import generate_model
 from pkm_dynamics.runtime.forward_kinematics import home_mode_sign
 from pkm_reference.states import random_gravity
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
@@ -177,14 +176,6 @@ def test_a_rate_along_the_tool_axis_is_refused(robot):
         with pytest.raises(StateError, match=f"{name} has .* along the tool axis z of the orientation; for platform "
                                              r"DOF .* \(3T2R\) that component is dependent"):
             model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], w, s["a"], dw)
-
-
-def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
-    """DynPar 3 (base parameters) of a 3T2R platform is not implemented: one line, before any work."""
-    d = robot[0]
-    with pytest.raises(ArtifactError, match=r"--parameters 3 \(base parameters\) of 3T2R platforms") as exc:
-        generate_model(d, model_dir=tmp_path, parameters=3)
-    assert "\n" not in str(exc.value) and not any(tmp_path.iterdir())
 
 
 def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):

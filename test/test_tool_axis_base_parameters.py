@@ -15,8 +15,9 @@ references that do not use the regressor code or the rank analysis:
 - the base regressor reproduces τ_s, and through identification's actuator-space regressor the
   DynPar 2 efforts; least squares on those efforts recovers the base parameters.
 
-Robots outside config/robots: test/robots/t2r/5RRRPR.yaml (fast) and test/robots/t2r/5RPRRR.yaml
-(another leg: actuated revolute at the base, the strut in the middle; slow).
+Robots outside config/robots: test/robots/t2r/5RRRPR.yaml (fast) and test/robots/t2r/5RRRPR_wrist.yaml
+(another leg: offsets along the arm's joint axes, which regroup the parameters differently, and
+actuated wrist revolutes with passive struts; slow).
 """
 
 from pathlib import Path
@@ -44,7 +45,7 @@ def _load(path, form, backend="auto"):
 
 
 @pytest.fixture(scope="module", params=[pytest.param("5RRRPR"),
-                                        pytest.param("5RPRRR", marks=pytest.mark.slow)])
+                                        pytest.param("5RRRPR_wrist", marks=pytest.mark.slow)])
 def forms(request):
     path = ROBOTS / f"{request.param}.yaml"
     return {2: _load(path, 2).with_values(gravity=GRAVITY), 3: _load(path, 3).with_values(gravity=GRAVITY),
@@ -64,7 +65,7 @@ def _rel(ours, theirs):
 def test_dynpar3_efforts_equal_dynpar2_efforts(forms):
     m2, m3, m3py = forms[2], forms[3], forms["3py"]
     assert m3.info["parameter_form"] == 3 and m3.info["base_parameters"]["function"] == "base_parameters"
-    assert m3.backend == "c" or m3.backend_reason, "backend='auto' picks C where it compiles"
+    assert m3py.backend == "python" and m3.backend == m2.backend, "backend='auto' picks C where it compiles"
     states = _states(m2)
     ref = m2.inverse_dynamics(*states)
     for model in (m3, m3py):
@@ -137,3 +138,15 @@ def test_base_regressor_and_identification(forms):
     assert _rel(a @ p_base, tau) < 1e-10
     p_hat, *_ = np.linalg.lstsq(a, tau, rcond=None)
     assert _rel(p_hat, p_base) < 1e-6
+
+
+def test_forward_dynamics_equals_dynpar2(forms):
+    m2 = forms[2]
+    states = _states(m2, n=6, seed=13)
+    efforts = m2.inverse_dynamics(*states).actuator_efforts
+    ref = m2.forward_dynamics(*states[:4], efforts)
+    assert _rel(ref.linear_acceleration, states[4]) < 1e-9      # the inverse of the inverse dynamics
+    for model in (forms[3], forms["3py"]):
+        f = model.forward_dynamics(*states[:4], efforts)
+        assert _rel(f.linear_acceleration, ref.linear_acceleration) < 1e-10, model.backend
+        assert _rel(f.angular_acceleration, ref.angular_acceleration) < 1e-10, model.backend
