@@ -231,8 +231,7 @@ def test_forward_kinematics_recovers_the_reference_pose(robot):
     started 5 mm and 0.025 rad off, gives back the reference's position and tool axis in Newton's
     quadratic convergence: it steps the tilts about the closed orientation's x and y axes, as
     J_s^qa's columns are (about frame 0's axes it needs up to 8 iterations). A pose whose
-    det J_s^qa has the other sign than at home is refused as another assembly mode. The twist
-    from the actuators' is refused in one line."""
+    det J_s^qa has the other sign than at home is refused as another assembly mode."""
     d, model, values, ref, traj, states = robot
     wide = TiltTrajectory(values.home_position, tilt=0.2, seed=9)
     sign, zero, kinds = home_mode_sign(model), np.zeros(3), set()
@@ -252,5 +251,3 @@ def test_forward_kinematics_recovers_the_reference_pose(robot):
         assert np.max(np.abs(position - s["position"])) < 1e-9 and np.max(np.abs(axis - s["rotation"][:, 2])) < 1e-9
         assert iterations <= 6
     assert kinds == {"same mode", "other mode"}
-    with pytest.raises(ForwardKinematicsError, match="twist and acceleration of a 3T2R platform"):
-        model.platform_motion(q_a, np.zeros(5), np.zeros(5))

@@ -13,13 +13,17 @@ references that do not use the regressor code or the rank analysis:
   parameter: the generated platform_wrench, not the regressor), and it is smaller than the rank of
   the same differences of the full wrench τ_s6, which would keep a column no effort distinguishes;
 - the base regressor reproduces τ_s, and through identification's actuator-space regressor the
-  DynPar 2 efforts; least squares on those efforts recovers the base parameters.
+  DynPar 2 efforts; least squares on those efforts recovers the base parameters;
+- the platform motion from the actuators' rates (what `identify` takes from a log) equals the
+  trajectory's inputs, with the rates from finite differences of the actuator positions; `identify`
+  of a log of a DynPar 2 model with other masses predicts another log's efforts.
 
 Robots outside config/robots: test/robots/t2r/5RRRPR.yaml (fast) and test/robots/t2r/5RRRPR_wrist.yaml
 (another leg: offsets along the arm's joint axes, which regroup the parameters differently, and
 actuated wrist revolutes with passive struts; slow).
 """
 
+from dataclasses import replace
 from pathlib import Path
 from types import MappingProxyType
 import warnings
@@ -29,8 +33,11 @@ import pytest
 
 from pkm_dynamics import load_model
 from pkm_dynamics.artifact.values_file import ValuesFile
+from pkm_dynamics.identification.logs import write_actuator_log
+from pkm_dynamics.identification.pipeline import identify, Options
 from pkm_dynamics.identification.regression import actuator_regressor
-from pkm_dynamics.kinematics.trajectory import random_states
+from pkm_dynamics.kinematics.trajectory import random_states, smooth_trajectory, trajectory_at
+from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 from pkm_dynamics.runtime.regressor import regressor_batch
 
 ROBOTS = Path(__file__).resolve().parent / "robots" / "t2r"
@@ -64,7 +71,10 @@ def _rel(ours, theirs):
 
 def test_dynpar3_efforts_equal_dynpar2_efforts(forms):
     m2, m3, m3py = forms[2], forms[3], forms["3py"]
-    assert m3.info["parameter_form"] == 3 and m3.info["base_parameters"]["function"] == "base_parameters"
+    base = m3.info["base_parameters"]
+    # the generated regrouping where every coefficient is a monomial in the constants (5RRRPR); the
+    # wrist robot's 5·(l2² + o2²) is a sum: the runtime's least-squares regrouping at the values
+    assert m3.info["parameter_form"] == 3 and (base["function"] == "base_parameters") == base["groupings_symbolic"]
     assert m3py.backend == "python" and m3.backend == m2.backend, "backend='auto' picks C where it compiles"
     states = _states(m2)
     ref = m2.inverse_dynamics(*states)
@@ -150,3 +160,51 @@ def test_forward_dynamics_equals_dynpar2(forms):
         f = model.forward_dynamics(*states[:4], efforts)
         assert _rel(f.linear_acceleration, ref.linear_acceleration) < 1e-10, model.backend
         assert _rel(f.angular_acceleration, ref.angular_acceleration) < 1e-10, model.backend
+
+
+def test_platform_motion_from_actuator_rates(forms):
+    """q̇_a, q̈_a by 5-point finite differences of q_a(t) (no J_s^qa): the motion equals the inputs."""
+    m2, h = forms[2], 1e-3
+    t = np.linspace(0.2, 2.6, 5)
+    q, states = [], None
+    for k in (-2, -1, 0, 1, 2):
+        s = trajectory_at(m2.definition, m2.values, t + k * h, duration=3.0, amplitude_scale=0.4)
+        q.append(m2.inverse_dynamics(s.position, s.quaternion, s.linear_velocity, s.angular_velocity,
+                                     s.linear_acceleration, s.angular_acceleration).actuator_positions)
+        states = s if k == 0 else states
+    qd = (q[0] - 8 * q[1] + 8 * q[3] - q[4]) / (12 * h)
+    qdd = (-q[0] + 16 * q[1] - 30 * q[2] + 16 * q[3] - q[4]) / (12 * h * h)
+    pos, _, v, w_in, a, dw_in = platform_trajectory(m2, q[2], qd, qdd)
+    assert np.max(np.abs(pos - states.position)) < 1e-9
+    for got, ref in ((v, states.linear_velocity), (w_in, states.angular_velocity), (a, states.linear_acceleration),
+                     (dw_in, states.angular_acceleration)):
+        assert _rel(got, ref) < 1e-6
+    one = m2.platform_motion(q[2][1], qd[1], qdd[1])
+    assert _rel(one.angular_acceleration, states.angular_acceleration[1]) < 1e-6
+
+
+def _log(path, model, truth, duration, amplitude):
+    tr = smooth_trajectory(model.definition, model.values, duration=duration, rate=1000.0, amplitude_scale=amplitude)
+    r = truth.inverse_dynamics(tr.position, tr.quaternion, tr.linear_velocity, tr.angular_velocity,
+                               tr.linear_acceleration, tr.angular_acceleration)
+    write_actuator_log(path, model, 1_700_000_000_000_000_000 + np.round(tr.t * 1e9).astype(np.int64),
+                       r.actuator_positions, r.actuator_efforts)
+    return str(path)
+
+
+def test_identify_a_log(forms, tmp_path):
+    """Efforts of a DynPar 2 model with masses ±20 % and shifted CoMs (noise-free, 1 kHz); the
+    trajectory stays near home (the 5RRRPR's J_s^qa changes sign at larger tilts)."""
+    m2, m3 = forms[2], forms[3]
+    rng = np.random.default_rng(3)
+
+    def body(b):
+        return replace(b, mass=b.mass * rng.choice([0.8, 1.2]), com=np.asarray(b.com) + rng.uniform(-0.01, 0.01, 3),
+                       inertia=np.asarray(b.inertia) * rng.uniform(0.8, 1.2))
+    truth = m2.with_values(platform=body(m2.values.platform), links=[body(b) for b in m2.values.links])
+    train = _log(tmp_path / "train.mcap", m3, truth, 2.0, 0.4)
+    valid = _log(tmp_path / "valid.mcap", m3, truth, 1.5, 0.3)
+    result = identify(m3, [train], [valid], Options(effort_delay=0.0, cutoff=40.0))
+    assert result.estimate.names == tuple(m3.base_parameters)
+    identified, cad = result.residuals[valid]
+    assert identified.max() < 0.01 and cad.min() > 0.05, (identified, cad)

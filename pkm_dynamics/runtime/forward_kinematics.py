@@ -18,6 +18,8 @@ Velocities and accelerations follow from q̇_a = J ṡ and q̈_a = J s̈ + J̇ �
 A PKM's forward kinematics has several solutions (assembly modes of the platform), separated by
 the parallel singularities det J_s^qa = 0. The mode is the one of the definition's home: a
 solution whose det J_s^qa has the other sign than at home is refused, never returned.
+3T2R platforms give their twist and acceleration in the tool-axis input form (ω_in, ω̇_in) of
+their inverse dynamics: runtime/tool_axis_motion.py.
 """
 
 from dataclasses import dataclass
@@ -26,8 +28,9 @@ import weakref
 import numpy as np
 
 from pkm_dynamics.core.checks import dependent_torsion
-from pkm_dynamics.core.errors import ForwardKinematicsError, IKError, StateError
+from pkm_dynamics.core.errors import ForwardKinematicsError, IKError, PkmDynamicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
+from pkm_dynamics.runtime.tool_axis_motion import tool_axis_motion
 
 FK_TOLERANCE = 1e-12      # |q_a(x) − q_a| (m or rad) at which Newton stops
 # a residual that stops shrinking ends Newton too (the leg IK's own precision, 1e-12 m, is the floor)
@@ -93,17 +96,6 @@ def refuse_redundant(model):
                                      "defined (the actuator positions over-determine the pose)")
 
 
-def refuse_tool_axis_motion(model):
-    """The twist and acceleration of a 3T2R platform from the actuators' are not implemented (its
-    inputs are in the tool-axis form ω_in = z × ż, whose map from the five quasi-velocities turns
-    with the closed orientation): a ForwardKinematicsError, never a twist about the wrong axes.
-    The pose (:func:`forward_kinematics`) is implemented."""
-    if dependent_torsion(model.platform_dof):
-        raise ForwardKinematicsError(f"{model.name}: the platform twist and acceleration of a 3T2R platform "
-                                     "(dependent rotation about the tool axis) from the actuators' are not "
-                                     "implemented; forward_kinematics gives its pose")
-
-
 def _tilt_step(model, result, step, lin, ang):
     """The Newton step's rotation vector in frame 0. J_s^qa's angular columns are, for most robots,
     the free frame-0 axes (``ang`` as :func:`_expand` gives it); for a 3T2R platform they are the
@@ -164,13 +156,16 @@ def forward_kinematics(model, actuator_positions, data=None, initial_pose=None, 
 
 def platform_motion(model, actuator_positions, actuator_velocities, actuator_accelerations, data=None,
                     initial_pose=None, mode_sign=None):
-    """Pose, twist and acceleration of the platform from q_a, q̇_a, q̈_a (each (n,)): a :class:`PlatformMotion`."""
-    refuse_tool_axis_motion(model)
+    """Pose, twist and acceleration of the platform from q_a, q̇_a, q̈_a (each (n,)): a :class:`PlatformMotion`
+    (3T2R: ω and ω̇ in the tool-axis input form ω_in, ω̇_in, runtime/tool_axis_motion.py)."""
     position, quaternion, iterations = forward_kinematics(model, actuator_positions, data, initial_pose, mode_sign)
     rotation = quaternion_to_matrix(quaternion)
     qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_velocities, actuator_accelerations))
     if not (np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
         raise StateError("actuator velocities and accelerations must be finite")
+    if dependent_torsion(model.platform_dof):
+        motion = tool_axis_motion(model, position[None], quaternion[None], qd[None], qdd[None], data)
+        return PlatformMotion(position, quaternion, *(m[0] for m in motion), iterations)
     r = _evaluate(model, position, rotation, data)
     jac = np.asarray(r.inverse_jacobian)
     twist = np.linalg.solve(jac, qd)
@@ -188,13 +183,15 @@ def platform_trajectory(model, actuator_positions, actuator_velocities, actuator
     ``Model.inverse_dynamics``'s batch input. The same checks and errors as :func:`forward_kinematics`
     (the error names the first sample that fails)."""
     refuse_redundant(model)
-    refuse_tool_axis_motion(model)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (actuator_positions, actuator_velocities, actuator_accelerations))
     if q.ndim != 2 or q.shape != qd.shape or q.shape != qdd.shape or q.shape[1] != len(model.actuator_names):
         raise StateError("actuator positions, velocities and accelerations must be (N, n) arrays of one shape")
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))):
         raise StateError("actuator positions, velocities and accelerations must be finite")
     data = model.create_data() if data is None else data
+    if dependent_torsion(model.platform_dof):
+        position, quaternion = _tool_axis_poses(model, q, data)
+        return (position, quaternion, *tool_axis_motion(model, position, quaternion, qd, qdd, data))
     position, quaternion, r = _batch_pose(model, q, data)
     zero = np.zeros((len(q), 3))
     jac = np.asarray(r.inverse_jacobian)
@@ -203,6 +200,19 @@ def platform_trajectory(model, actuator_positions, actuator_velocities, actuator
     bias = np.asarray(model.inverse_dynamics(position, quaternion, v, w, zero, zero, data=data).actuator_accelerations)
     a, dw = _expand_batch(model, np.linalg.solve(jac, (qdd - bias)[..., None])[..., 0])
     return position, quaternion, v, w, a, dw
+
+
+def _tool_axis_poses(model, target, data):
+    """3T2R: (positions (N, 3), quaternions (N, 4)) of q_a = ``target`` (N, n), sample by sample, each
+    Newton from the pose before (the tilt steps turn with the closed orientation, _tilt_step)."""
+    sign, pose, out = home_mode_sign(model, data), None, []
+    for k, qa in enumerate(target):
+        try:
+            pose = forward_kinematics(model, qa, data, pose, sign)[:2]
+        except PkmDynamicsError as exc:           # the same type, naming the sample
+            raise type(exc)(f"sample {k}: {exc}") from None
+        out.append(pose)
+    return np.array([p for p, _ in out]), np.array([q for _, q in out])
 
 
 def _expand_batch(model, s):
