@@ -56,6 +56,7 @@ def _load(path, form, backend="auto"):
 def forms(request):
     path = ROBOTS / f"{request.param}.yaml"
     return {2: _load(path, 2).with_values(gravity=GRAVITY), 3: _load(path, 3).with_values(gravity=GRAVITY),
+            "2py": _load(path, 2, backend="python").with_values(gravity=GRAVITY),
             "3py": _load(path, 3, backend="python").with_values(gravity=GRAVITY)}
 
 
@@ -79,10 +80,10 @@ def test_dynpar3_efforts_equal_dynpar2_efforts(forms):
     # wrist robot's 5·(l2² + o2²) is a sum: the runtime's least-squares regrouping at the values
     assert m3.info["parameter_form"] == 3 and (base["function"] == "base_parameters") == base["groupings_symbolic"]
     assert m3py.backend == "python" and m3.backend == m2.backend, "backend='auto' picks C where it compiles"
-    states = _states(m2)
-    ref = m2.inverse_dynamics(*states)
-    for model in (m3, m3py):
-        r = model.inverse_dynamics(*states)
+    states = _states(m2, n=30)
+    # each evaluator against itself: the C and NumPy loop closures stop at their own 1e-12 residual
+    for model, dynpar2 in ((m3, m2), (m3py, forms["2py"])):
+        r, ref = model.inverse_dynamics(*states), dynpar2.inverse_dynamics(*states)
         assert _rel(r.actuator_efforts, ref.actuator_efforts) < 1e-12, model.backend
         assert _rel(r.platform_wrench, ref.platform_wrench) < 1e-12, model.backend
     # another dimensioning and gravity: the generated regrouping (monomials in the constants) follows them
@@ -159,8 +160,8 @@ def test_forward_dynamics_equals_dynpar2(forms):
     efforts = m2.inverse_dynamics(*states).actuator_efforts
     ref = m2.forward_dynamics(*states[:4], efforts)
     assert _rel(ref.linear_acceleration, states[4]) < 1e-9      # the inverse of the inverse dynamics
-    for model in (forms[3], forms["3py"]):
-        f = model.forward_dynamics(*states[:4], efforts)
+    for model, dynpar2 in ((forms[3], m2), (forms["3py"], forms["2py"])):
+        f, ref = model.forward_dynamics(*states[:4], efforts), dynpar2.forward_dynamics(*states[:4], efforts)
         assert _rel(f.linear_acceleration, ref.linear_acceleration) < 1e-10, model.backend
         assert _rel(f.angular_acceleration, ref.angular_acceleration) < 1e-10, model.backend
 
