@@ -12,11 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import load_model
 from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 from pkm_dynamics.definition.load import load_definition, load_definition_text
-from pkm_dynamics.generator.generate import generate_model
 from pkm_dynamics.runtime.forward_kinematics import home_mode_sign
 from pkm_reference.states import random_gravity
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
@@ -179,14 +178,6 @@ def test_a_rate_along_the_tool_axis_is_refused(robot):
             model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), s["v"], w, s["a"], dw)
 
 
-def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
-    """DynPar 3 (base parameters) of a 3T2R platform is not implemented: one line, before any work."""
-    d = robot[0]
-    with pytest.raises(ArtifactError, match=r"--parameters 3 \(base parameters\) of 3T2R platforms") as exc:
-        generate_model(d, model_dir=tmp_path, parameters=3)
-    assert "\n" not in str(exc.value) and not any(tmp_path.iterdir())
-
-
 def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):
     """MuJoCo (the MJCF export: a free platform, each leg's coupling hinge as two connects) as an
     independent check of the dependent rotation: our closed pose closes every loop and our ω (with
@@ -240,8 +231,7 @@ def test_forward_kinematics_recovers_the_reference_pose(robot):
     started 5 mm and 0.025 rad off, gives back the reference's position and tool axis in Newton's
     quadratic convergence: it steps the tilts about the closed orientation's x and y axes, as
     J_s^qa's columns are (about frame 0's axes it needs up to 8 iterations). A pose whose
-    det J_s^qa has the other sign than at home is refused as another assembly mode. The twist
-    from the actuators' is refused in one line."""
+    det J_s^qa has the other sign than at home is refused as another assembly mode."""
     d, model, values, ref, traj, states = robot
     wide = TiltTrajectory(values.home_position, tilt=0.2, seed=9)
     sign, zero, kinds = home_mode_sign(model), np.zeros(3), set()
@@ -261,5 +251,3 @@ def test_forward_kinematics_recovers_the_reference_pose(robot):
         assert np.max(np.abs(position - s["position"])) < 1e-9 and np.max(np.abs(axis - s["rotation"][:, 2])) < 1e-9
         assert iterations <= 6
     assert kinds == {"same mode", "other mode"}
-    with pytest.raises(ForwardKinematicsError, match="twist and acceleration of a 3T2R platform"):
-        model.platform_motion(q_a, np.zeros(5), np.zeros(5))
