@@ -30,7 +30,7 @@ from pkm_dynamics.artifact.base_parameters import (describe_groupings, Generated
 from pkm_dynamics.artifact.format import (actuation_fields, artifact_dir, ARTIFACT_FORMAT, ArtifactError, exec_verified,
                                           geometry_sha256, manifest_text, MODEL_FILE, MODULE_FILE, PROVENANCE_FILE,
                                           read_manifest, read_verified, regressor_names, seal)
-from pkm_dynamics.core.checks import modelled_axes
+from pkm_dynamics.core.checks import dependent_torsion, modelled_axes
 from pkm_dynamics.core.errors import PkmDynamicsError
 from pkm_dynamics.core.version import __version__
 from pkm_dynamics.definition.parameters import (LEG_BLOCK, leg_function_suffix, leg_names, leg_offset,
