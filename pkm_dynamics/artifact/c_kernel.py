@@ -193,7 +193,8 @@ def layout_defines(definition):
 
 def _geometry_offsets(definition):
     """The G offset macros of :func:`layout_defines`: those of the legs' evaluator (asymmetric
-    full-frame, full-frame, asymmetric or the kernel's), with actuation redundancy followed by the weights (G_WEIGHTS, NA)."""
+    full-frame, full-frame, asymmetric or the kernel's), with actuation redundancy followed by the
+    weights (G_WEIGHTS, NA)."""
     if definition.full_frame and definition.asymmetric:     # redundancy on these legs is refused
         return _G_ASYMMETRIC_FRAME_OFFSETS
     legs = (_G_FRAME_OFFSETS if definition.full_frame else _G_ASYMMETRIC_OFFSETS if definition.asymmetric
