@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics.core.checks import condition_1norm
 from pkm_dynamics.core.errors import DefinitionError, ForwardKinematicsError, StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix, rotation_vector_to_matrix
 from pkm_dynamics.definition.load import load_definition, load_definition_text
@@ -235,31 +236,97 @@ def test_evaluate_service_answer_carries_the_full_wrench(robot):
     assert len(response.platform_wrench_rows) == 6
 
 
+def _actuator_positions(ref, q):
+    return np.array([q[i][leg.active] for i, leg in enumerate(ref.legs)])
+
+
+def _mode_along(model, traj, times):
+    """(sign(det J_s^qa), κ₁(J_s^qa)) of the model along ``traj`` from home (the leg IK warm-started
+    sample by sample, home to traj(0) in ten steps, as the reference's closure continues)."""
+    import pinocchio as pin      # reason: log3 of the start's rotation (the reference's dependency)
+
+    data, zero, out = model.create_data(), np.zeros(3), []
+    home = np.asarray(model.values.home_position, float)
+    p0, _, _, r0 = traj(times[0])
+    steps = [(home + f * (p0 - home), pin.exp3(f * pin.log3(r0))) for f in np.linspace(0.0, 1.0, 11)]
+    for p, r in steps + [traj(t)[::3] for t in times]:
+        j = np.asarray(model.inverse_dynamics(p, matrix_to_quaternion(r), zero, zero, zero, zero,
+                                              data=data).inverse_jacobian)
+        out.append((np.sign(np.linalg.det(j)), condition_1norm(j, np.linalg.inv(j))))
+    return np.array(out)
+
+
+def _reference_jacobian(ref, position, rotation_in, h=1e-6):
+    """∂q_a/∂(x, y, z, tilts about the closed x_P, y_P) by central differences of the reference's
+    loop closure: J_s^qa without the model."""
+    _, rot, _ = ref.closed_pose(position, rotation_in)
+    cols = []
+    for k in range(5):
+        dp, dr = np.zeros(3), np.zeros(3)
+        if k < 3:
+            dp[k] = h
+        else:
+            dr = h * rot[:, k - 3]
+        plus = _actuator_positions(ref, ref.closed_pose(position + dp, rotation_vector_to_matrix(dr) @ rotation_in)[2])
+        minus = _actuator_positions(ref, ref.closed_pose(position - dp, rotation_vector_to_matrix(-dr) @ rotation_in)[2])
+        cols.append((plus - minus) / (2 * h))
+    ref.closed_pose(position, rotation_in)
+    return np.column_stack(cols)
+
+
+def test_reference_trajectories_stay_in_the_home_assembly_mode(robot):
+    """The states every 3T2R test validates (TiltTrajectory, tilt 0.15 and 0.2) are reached from home
+    without a parallel singularity: det J_s^qa keeps home's sign, κ₁ ≤ 1e3. Tilting about y instead
+    (φ(t) = 0 ± 1.5, the trajectory's tilt directions before) crosses det J_s^qa = 0 at a tilt of
+    about 0.06 rad; the reference's own J_s^qa (differences of its loop closure) changes sign there too."""
+    d, model, values, ref, traj, states = robot
+    sign, times = home_mode_sign(model), np.arange(0.0, 2.6, 0.02)
+    for trajectory in (traj, TiltTrajectory(values.home_position, tilt=0.2, seed=4)):
+        mode = _mode_along(model, trajectory, times)
+        assert np.all(mode[:, 0] == sign) and np.max(mode[:, 1]) <= 1e3, np.max(mode[:, 1])
+    about_y = TiltTrajectory(values.home_position, tilt=0.15, seed=4, direction=0.0, spread=1.5)
+    mode = _mode_along(model, about_y, times)[11:]
+    k = int(np.argmax(mode[:, 0] != sign))
+    assert mode[0, 0] != sign or k > 0
+    k = k if mode[0, 0] == sign else int(np.argmax(mode[:, 0] == sign))     # the first change of sign
+    before, after = (about_y(t) for t in times[k - 1:k + 1])
+    assert 0.04 < np.arccos(before[3][2, 2]) < 0.1
+    reference = ToolAxisReference(d, values)
+    dets = [np.linalg.det(_reference_jacobian(reference, s[0], s[3])) for s in (before, after)]
+    assert np.sign(dets[0]) == mode[k - 1, 0] and np.sign(dets[1]) == mode[k, 0], dets
+
+
 def test_forward_kinematics_recovers_the_reference_pose(robot):
     """Forward kinematics of the reference's actuator positions (its own closure's leg joints),
     started 5 mm and 0.025 rad off, gives back the reference's position and tool axis in Newton's
     quadratic convergence: it steps the tilts about the closed orientation's x and y axes, as
-    J_s^qa's columns are (about frame 0's axes it needs up to 8 iterations). A pose whose
-    det J_s^qa has the other sign than at home is refused as another assembly mode. The twist
-    from the actuators' is refused in one line."""
+    J_s^qa's columns are (about frame 0's axes it needs up to 8 iterations). A pose beyond the
+    parallel singularity (tilted 0.08 rad about y at home's position: det J_s^qa of the other sign)
+    is refused as another assembly mode; from home, Newton finds the home-mode pose of the same
+    actuator positions, 5 cm away, which the reference's closure confirms. The twist from the
+    actuators' is refused in one line."""
     d, model, values, ref, traj, states = robot
-    wide = TiltTrajectory(values.home_position, tilt=0.2, seed=9)
-    sign, zero, kinds = home_mode_sign(model), np.zeros(3), set()
+    wide = TiltTrajectory(values.home_position, tilt=0.2, seed=4)
     for s in states + [ref.state(wide, t) for t in (0.3, 0.9, 1.5, 2.1)]:
-        q_a = np.array([s["q"][i][leg.active] for i, leg in enumerate(ref.legs)])
+        q_a = _actuator_positions(ref, s["q"])
         start = (s["position"] + 0.005,
                  matrix_to_quaternion(rotation_vector_to_matrix(np.array([0.02, -0.015, 0.0])) @ s["rotation_in"]))
-        at = model.inverse_dynamics(s["position"], matrix_to_quaternion(s["rotation_in"]), zero, zero, zero, zero)
-        if np.sign(np.linalg.det(at.inverse_jacobian)) != sign:
-            kinds.add("other mode")
-            with pytest.raises(ForwardKinematicsError, match="another assembly mode"):
-                model.forward_kinematics(q_a, initial_pose=start)
-            continue
-        kinds.add("same mode")
         position, quaternion, iterations = model.forward_kinematics(q_a, initial_pose=start)
         axis = quaternion_to_matrix(quaternion)[:, 2]
         assert np.max(np.abs(position - s["position"])) < 1e-9 and np.max(np.abs(axis - s["rotation"][:, 2])) < 1e-9
         assert iterations <= 6
-    assert kinds == {"same mode", "other mode"}
+    home = np.asarray(values.home_position, float)
+    other = ToolAxisReference(d, values)
+    beyond = np.array([[np.cos(0.08), 0.0, np.sin(0.08)], [0.0, 1.0, 0.0], [-np.sin(0.08), 0.0, np.cos(0.08)]])
+    q_a = _actuator_positions(other, other.closed_pose(home, beyond)[2])
+    zero = np.zeros(3)
+    at = model.inverse_dynamics(home, matrix_to_quaternion(beyond), zero, zero, zero, zero)
+    assert np.sign(np.linalg.det(at.inverse_jacobian)) != home_mode_sign(model)
+    with pytest.raises(ForwardKinematicsError, match="another assembly mode"):
+        model.forward_kinematics(q_a, initial_pose=(home + 0.002, matrix_to_quaternion(beyond)))
+    position, quaternion, _ = model.forward_kinematics(q_a)
+    assert np.linalg.norm(position - home) > 0.03
+    found = _actuator_positions(other, other.closed_pose(position, quaternion_to_matrix(quaternion))[2])
+    assert np.max(np.abs(found - q_a)) < 1e-9
     with pytest.raises(ForwardKinematicsError, match="twist and acceleration of a 3T2R platform"):
         model.platform_motion(q_a, np.zeros(5), np.zeros(5))

@@ -134,15 +134,22 @@ class ToolAxisReference(ReferenceModel):
 
 
 class TiltTrajectory:
-    """p(t) = home + a sin(ω t + φ) per axis, tool axis from tilt-only R_in = Rz(φ(t)) Ry(θ(t)) Rz(−φ(t))."""
+    """p(t) = home + a sin(ω t + φ) per axis, tool axis from tilt-only R_in = Rz(φ(t)) Ry(θ(t)) Rz(−φ(t)),
+    θ(t) between 0.2 and 1 times ``tilt``, the tilt direction φ(t) = ``direction`` ± ``spread``.
 
-    def __init__(self, home, amplitude=0.02, tilt=0.15, seed=0):
+    The defaults keep the 5-RRRPR test robot (test/robots/t2r/5RRRPR.yaml) in the assembly mode of
+    its home (det J_s^qa of home's sign, κ₁ ≤ 1e3 along t ∈ [0, 2.6] s for seed 4, tilt 0.15 and
+    0.2): its parallel singularity det J_s^qa = 0 lies 0.06-0.1 rad of tilt from home for tilt
+    directions near φ = 0 (tilts about y), beyond 0.25 rad near φ = π/2 (tilts about −x); between
+    them (φ = 2.2 ± 0.6) the dependent torsion is far from zero (tilts about both axes at once)."""
+
+    def __init__(self, home, amplitude=0.02, tilt=0.15, seed=0, direction=2.2, spread=0.6):
         rng = np.random.default_rng(seed)
         self.home = np.asarray(home, float)
         self.amp = amplitude * rng.uniform(0.5, 1.0, 3)
         self.freq = rng.uniform(0.8, 2.0, 5)
         self.phase = rng.uniform(0, 2 * np.pi, 5)
-        self.tilt = tilt
+        self.tilt, self.direction, self.spread = tilt, direction, spread
 
     def __call__(self, t):
         f, ph = self.freq, self.phase
@@ -151,5 +158,5 @@ class TiltTrajectory:
         v = self.amp * f[:3] * np.cos(arg)
         a = -self.amp * f[:3] ** 2 * np.sin(arg)
         theta = self.tilt * (0.6 + 0.4 * np.sin(f[3] * t + ph[3]))
-        phi = 1.5 * np.sin(f[4] * t + ph[4])
+        phi = self.direction + self.spread * np.sin(f[4] * t + ph[4])
         return p, v, a, _rz(phi) @ _ry(theta) @ _rz(-phi)
