@@ -286,9 +286,9 @@ def test_reference_trajectories_stay_in_the_home_assembly_mode(robot):
         assert np.all(mode[:, 0] == sign) and np.max(mode[:, 1]) <= 1e3, np.max(mode[:, 1])
     about_y = TiltTrajectory(values.home_position, tilt=0.15, seed=4, direction=0.0, spread=1.5)
     mode = _mode_along(model, about_y, times)[11:]
-    k = int(np.argmax(mode[:, 0] != sign))
-    assert mode[0, 0] != sign or k > 0
-    k = k if mode[0, 0] == sign else int(np.argmax(mode[:, 0] == sign))     # the first change of sign
+    changes = np.nonzero(np.diff(mode[:, 0]))[0]
+    assert len(changes) > 0
+    k = changes[0] + 1
     before, after = (about_y(t) for t in times[k - 1:k + 1])
     assert 0.04 < np.arccos(before[3][2, 2]) < 0.1
     reference = ToolAxisReference(d, values)
