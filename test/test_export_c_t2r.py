@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pkm_dynamics import IKError, StateError, load_model
-from pkm_dynamics.core.rotations import matrix_to_quaternion
+from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix
 from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
 from test_export_c import Built, lines_of
 
@@ -163,3 +163,59 @@ def test_home_closed_in_c(setup, tmp_path):
         for line, exp in zip(lines, _python(other, rows, other.create_data())):
             got = _numbers(line)
             assert np.max(np.abs(got - exp.actuator_efforts)) <= TOL * np.max(np.abs(exp.actuator_efforts)), args
+
+
+def _fk_driver(built):
+    """test/export_c/fk_driver.c against the exported library: per line of actuator positions
+    "OK iterations x y z qx qy qz qw" or "error STATUS", each from the last solution (first: home)."""
+    from test_export_c import cc, HERE, STRICT
+
+    exe = built.root / "fk_driver"
+    if not exe.exists():
+        source = built.root / "fk_driver.c"
+        source.write_text((HERE / "export_c" / "fk_driver.c").read_text().replace("pkm_X", built.prefix)
+                          .replace("PKM_X", built.prefix.upper()))
+        cc(*STRICT, "-O2", "-I", built.dir / "include", source, built.obj, "-lm", "-o", exe)
+    return exe
+
+
+def test_forward_kinematics_of_the_library(setup):
+    """pkm_<name>_forward_kinematics of the reference's actuator positions (its own closure's leg
+    joints) gives the reference's position and tool axis (1e-9), the Python forward kinematics'
+    pose from the same start (1e-10) in as many Newton iterations (both step the tilts about the
+    closed orientation's x and y axes, J_s^qa's columns), and the IK gives the actuator positions back.
+    A pose beyond the parallel singularity (0.08 rad about y at home's position, det J_s^qa of the
+    other sign): from home the home-mode pose of the same actuator positions, as the Python one;
+    with the home mode's sign flipped every solution is refused."""
+    built, model, ref, states = setup
+    exe = _fk_driver(built)
+    home = np.asarray(model.values.home_position, float)
+    tilt = 0.08
+    beyond = np.array([[np.cos(tilt), 0.0, np.sin(tilt)], [0.0, 1.0, 0.0], [-np.sin(tilt), 0.0, np.cos(tilt)]])
+    other = ToolAxisReference(model.definition, model.values)
+    q_beyond = _actuators(other, other.closed_pose(home, beyond)[2])
+    targets = [q_beyond] + [_actuators(ref, s["q"]) for s in states]
+    lines = built.run(exe, stdin=lines_of(targets))
+    assert len(lines) == len(targets) and all(line.startswith("OK ") for line in lines), lines
+    start = (home, matrix_to_quaternion(np.asarray(model.values.home_rotation, float)))
+    zero = np.zeros(3)
+    for k, (line, q_a) in enumerate(zip(lines, targets)):
+        got = _numbers(line[3:])
+        iterations, position, quaternion = int(got[0]), got[1:4], got[4:8]
+        axis = quaternion_to_matrix(quaternion)[:, 2]
+        p_py, quat_py, it_py = model.forward_kinematics(q_a, initial_pose=start)
+        assert np.max(np.abs(position - p_py)) < 1e-10, k
+        assert np.max(np.abs(axis - quaternion_to_matrix(quat_py)[:, 2])) < 1e-10, k
+        back = model.inverse_dynamics(position, quaternion, zero, zero, zero, zero).actuator_positions
+        assert np.max(np.abs(back - q_a)) < 1e-11 and iterations == it_py, (k, iterations, it_py)
+        if k == 0:
+            assert np.linalg.norm(position - home) > 0.03     # not the pose beyond the singularity
+        else:
+            s = states[k - 1]
+            assert np.max(np.abs(position - s["position"])) < 1e-9 and np.max(np.abs(axis - s["rotation"][:, 2])) < 1e-9
+        start = (position, quaternion)
+    assert built.run(exe, ["flip"], lines_of(targets[1:3])) == ["error FK_OTHER_ASSEMBLY_MODE"] * 2
+
+
+def _actuators(ref, q):
+    return np.array([q[i][leg.active] for i, leg in enumerate(ref.legs)])

@@ -39,6 +39,14 @@ _RESULT_EXTRA = """    {   /* 3T2R: psi, R, w, dw, tau_s6 after the kernel's out
 """
 
 
+_FK_TILT_AXES = """    {   /* 3T2R: J_s^qa's angular columns are the tilts about the closed orientation's x and y axes
+           (row-major after the legs' joints in the warm start); the rotation about z is the legs' */
+        const double tx = ang[0], ty = ang[1];
+        for (i = 0; i < 3; i++) ang[i] = closed[3 * i] * tx + closed[3 * i + 1] * ty;
+    }
+"""
+
+
 def header_pieces(definition):
     """The header's pieces: the result's and the values' extra fields, the warm start's size."""
     on = dependent_torsion(definition.platform_dof)
@@ -54,6 +62,7 @@ def source_pieces(definition):
         "TORSION_API": "", "NWARM": f"NLEGS * {nq}", "HOME_CLOSURE": "", "TOOL_AXIS_CHECK": "", "RESULT_EXTRA": "",
         "WORKSPACE_HOME": c_legs.home_solution(definition),
         "TERMS_CALL": f"    dynamics_terms(X, qq, {terms_b}v->packed_parameters, out);",
+        "FK_STEP_ARG": "", "FK_STEP_CALL": "", "FK_TILT_AXES": "",
         "REGRESSOR_CALL": f"    regressor(X, qq, {terms_b}v->packed_parameters, y);"}
     if not dependent_torsion(definition.platform_dof):
         return plain
@@ -62,6 +71,7 @@ def source_pieces(definition):
         "HOME_CLOSURE": "    st = pkm_X_torsion_home(v, X, qq, G, v->packed_options, info);\n"
                         "    if (st) return (pkm_X_status)st;\n",
         "TOOL_AXIS_CHECK": _TOOL_AXIS, "RESULT_EXTRA": _RESULT_EXTRA,
+        "FK_STEP_ARG": ", const double *closed", "FK_STEP_CALL": ", qq + NLEGS * NQ", "FK_TILT_AXES": _FK_TILT_AXES,
         "WORKSPACE_HOME": "    memcpy(ws->q_home, v->packed_geometry + G_HOME, sizeof(double) * NLEGS * NQ);\n"
                           "    memcpy(ws->q_home + NLEGS * NQ, v->closed_home_rotation, sizeof(double) * 9);",
         "TERMS_CALL": "    st = pkm_X_torsion_terms(X, qq, bi, v->packed_parameters, v->packed_geometry, out);\n"

@@ -507,7 +507,7 @@ static int pkm_X_fk_linearise(const pkm_X_values *v, const double *X, const doub
 }
 
 /* The Newton step -J^-1 res, at most PKM_X_FK_MAX_STEP long (max norm), applied to pos and X's rotation. */
-static void pkm_X_fk_step(const double *jinv, const double *res, double *pos, double *X)
+static void pkm_X_fk_step(const double *jinv, const double *res, double *pos, double *X@FK_STEP_ARG@)
 {
     double step[DOF], lin[3] = {0.0, 0.0, 0.0}, ang[3] = {0.0, 0.0, 0.0}, longest = 0.0, scale;
     int i, j;
@@ -520,7 +520,7 @@ static void pkm_X_fk_step(const double *jinv, const double *res, double *pos, do
     for (i = 0; i < DOF; i++) {
         if (TWIST[i] < 12) lin[TWIST[i] - 9] = scale * step[i]; else ang[TWIST[i] - 12] = scale * step[i];
     }
-    for (i = 0; i < 3; i++) pos[i] += lin[i];
+@FK_TILT_AXES@    for (i = 0; i < 3; i++) pos[i] += lin[i];
     pkm_X_rotate_left(ang, X);
 }
 
@@ -553,7 +553,7 @@ pkm_X_status pkm_X_forward_kinematics(const pkm_X_values *v, pkm_X_workspace *ws
             return PKM_X_OK;
         }
         previous = error;
-        pkm_X_fk_step(jinv, res, pos, X);
+        pkm_X_fk_step(jinv, res, pos, X@FK_STEP_CALL@);
     }
     return PKM_X_FK_NOT_CONVERGED;
 }
