@@ -189,19 +189,18 @@ def test_paths_that_do_not_handle_it_refuse(robot, tmp_path):
 
 
 def test_mujoco_sees_the_dependent_rate_close_the_loops(robot, tmp_path):
-    """MuJoCo (the MJCF export: a free platform, each leg's coupling hinge as two connects) as an
-    independent check of the dependent rotation: our closed pose closes every loop and our ω (with
-    the dependent rate) and leg rates satisfy MuJoCo's constraint Jacobian, J_eq q̇ = 0; ω without
-    the dependent rate does not. (Its accelerations are no reference here: the legs' five equal
-    constraint couples make the loop constraints redundant and badly conditioned, and MuJoCo's soft
-    constraints then leave errors of several percent.)"""
+    """MuJoCo (the MJCF export: a free platform, each leg's coupling hinge as a connect and lever
+    tendons, export/mjcf.py) as an independent check of the dependent rotation: our closed pose
+    closes every loop and our ω (with the dependent rate) and leg rates satisfy MuJoCo's constraint
+    Jacobian, J_eq q̇ = 0; ω without the dependent rate does not. (Its dynamics:
+    test/test_mujoco_t2r.py.)"""
     mujoco = pytest.importorskip("mujoco")
     from pkm_dynamics.export.mjcf import export_mjcf, qpos_qvel
 
     d, model, values, ref, traj, states = robot
     mm = mujoco.MjModel.from_xml_path(str(export_mjcf(model.definition, model.values, tmp_path)))
     md = mujoco.MjData(mm)
-    assert mm.nu == 5 and mm.neq == 2 * len(d.legs)
+    assert mm.nu == 5 and mm.neq == 2 * len(d.legs) + 1       # a connect and a tendon per leg, one more tendon
     for s in states:
         r = _evaluate(model, s)
         dr = r.dependent_rotation

@@ -26,6 +26,16 @@ pkm_dynamics/kinematics/, chain.py and leg_frames.py). Layout of ``DIR/<name>.xm
   body and the platform: a second connect at :data:`HINGE_ARM` along that axis (on the leg, the
   last row's z axis; on the platform, z of the coupling frame). The coupling rows stay massless
   and out of the model, as for the other robots;
+- a 3T2R platform's hinges instead close with a set of loop constraints without redundancy, so
+  that the MJCF's rigid-constraint equations [M Jᵀ; J 0] are regular (test/test_mujoco_t2r.py).
+  Every leg imposes the same constraint couple m (the one wrench reciprocal to its joints at home:
+  the rotation about the tool axis that the legs fix), so each hinge beyond the first needs, after
+  the connect at B_i, only the one rotation constraint that m does not already give: a spatial
+  tendon of constant length :data:`LEVER` from the leg's axis point to a platform point
+  :data:`LEVER` off the platform's axis point along e (the part of m normal to the hinge axis c),
+  which holds the rotation about c x e. The first leg's hinge holds both rotations normal to c
+  (tendons along e and along c x e). The rows are then 3 + 2 + 4 (n_legs - 1) = the constraints of
+  the closed chains, all independent;
 - the definition's optional joint ``limits`` as joint ``range`` (MuJoCo enforces them by soft
   limit constraints; the library refuses such a state instead);
 - a ``motor`` (gear 1, no control limit) on every active joint, named after the actuator; no
@@ -51,9 +61,10 @@ from pkm_dynamics.core.optional import require
 from pkm_dynamics.core.rotations import matrix_to_quaternion, quaternion_to_matrix
 from pkm_dynamics.export.output import write_files
 from pkm_dynamics.kinematics.chain import row_transform
-from pkm_dynamics.kinematics.leg_frames import LegChains
+from pkm_dynamics.kinematics.leg_frames import joint_columns, LegChains
 
 HINGE_ARM = 0.05          # m: the second point on a full-frame leg's coupling axis
+LEVER = 0.05              # m: a 3T2R hinge's tendon length (its platform point off the axis point)
 SOLVER = {"timestep": 0.00025, "integrator": "RK4", "solver": "Newton", "tolerance": 1e-12, "iterations": 200,
           "solimp": (0.9999, 0.9999, 0.001, 0.5, 2.0)}
 
@@ -84,6 +95,35 @@ def _coupling_hinge(definition):
                                f"{definition.coupling_joint} .. {len(definition.chain)}) has no MJCF layout yet "
                                "(MuJoCo has no equality constraint for it)"], definition.source)
     return rows == 1
+
+
+def torsion_levers(definition, values, q_home):
+    """Per leg of a 3T2R platform the tendon directions e (frame P) of its hinge's rotation
+    constraints: [e, c x e] for the first leg, [e] for the others (e the unit part, normal to the
+    hinge axis c, of the constraint couple m every leg imposes: leg 1's wrench reciprocal to its
+    joints at home). None for other robots, and where leg 1's constraint is not a couple."""
+    if not (dependent_torsion(definition.platform_dof) and _coupling_hinge(definition)):
+        return None
+    chains = LegChains(definition, values)
+    home_r = np.asarray(values.home_rotation, float)
+    point = np.asarray(values.home_position, float) + home_r @ np.asarray(values.legs[0].coupling, float)
+    n = len(values.leg_chain(0))
+    frames = chains.frames(0, list(q_home[0]) + [0.0] * (n - len(q_home[0])))
+    twists = joint_columns(frames[1:n + 1], chains.types[0], point)
+    wrench = np.linalg.svd(twists.T)[2][-1]             # (force, moment about B_1), power-orthogonal to every joint
+    force, couple = wrench[:3], wrench[3:]
+    if np.linalg.norm(force) * HINGE_ARM > 1e-9 * np.linalg.norm(couple):
+        return None
+    levers = []
+    for i, leg in enumerate(values.legs):
+        c = np.asarray(leg.coupling_rotation, float)[:, 2]
+        m = home_r.T @ couple
+        e = m - (m @ c) * c
+        if not np.linalg.norm(e) > 1e-6 * np.linalg.norm(m):
+            return None
+        e /= np.linalg.norm(e)
+        levers.append([e, np.cross(c, e)] if i == 0 else [e])
+    return levers
 
 
 def _inertial(parent, body):
@@ -123,7 +163,7 @@ def _add_leg(world, definition, values, i, q_home):
         ET.SubElement(parent, "site", name=f"leg{i + 1}_axis", pos=_nums(p_c + HINGE_ARM * r_c[:, 2]))
 
 
-def _add_platform(world, definition, values):
+def _add_platform(world, definition, values, levers=None):
     free = [c for c in TWIST_AXES if c in definition.platform_dof]
     home_p, home_r = np.asarray(values.home_position, float), np.asarray(values.home_rotation, float)
     if len(free) == 6 or dependent_torsion(definition.platform_dof):
@@ -142,6 +182,9 @@ def _add_platform(world, definition, values):
         if _coupling_hinge(definition):
             axis = np.asarray(leg.coupling_rotation, float)[:, 2]
             ET.SubElement(body, "site", name=f"platform_axis{i + 1}", pos=_nums(leg.coupling + HINGE_ARM * axis))
+        for k, e in enumerate(levers[i] if levers else ()):
+            ET.SubElement(body, "site", name=f"platform_lever{i + 1}_{k + 1}",
+                          pos=_nums(leg.coupling + HINGE_ARM * axis + LEVER * e))
 
 
 def mjcf_text(definition, values=None):
@@ -163,13 +206,19 @@ def mjcf_text(definition, values=None):
     world = ET.SubElement(root, "worldbody")
     for i in range(len(values.legs)):
         _add_leg(world, definition, values, i, q_home[i])
-    _add_platform(world, definition, values)
+    levers = torsion_levers(definition, values, q_home)
+    _add_platform(world, definition, values, levers)
+    if levers:
+        _add_lever_tendons(root, levers)
     eq = ET.SubElement(root, "equality")
     solref, solimp = _nums([2 * dt, 1.0]), _nums(SOLVER["solimp"])
     for i in range(len(values.legs)):
         ET.SubElement(eq, "connect", name=f"loop{i + 1}", site1=f"leg{i + 1}_coupling",
                       site2=f"platform_coupling{i + 1}", solref=solref, solimp=solimp)
-        if hinge:
+        for k in range(len(levers[i]) if levers else 0):
+            ET.SubElement(eq, "tendon", name=f"loop{i + 1}_lever{k + 1}", tendon1=f"leg{i + 1}_lever{k + 1}",
+                          solref=solref, solimp=solimp)
+        if hinge and not levers:
             ET.SubElement(eq, "connect", name=f"loop{i + 1}_axis", site1=f"leg{i + 1}_axis",
                           site2=f"platform_axis{i + 1}", solref=solref, solimp=solimp)
     act = ET.SubElement(root, "actuator")
@@ -177,6 +226,17 @@ def mjcf_text(definition, values=None):
         ET.SubElement(act, "motor", name=name, joint=f"leg{i + 1}_q{j + 1}", gear="1", ctrllimited="false")
     ET.indent(root)
     return ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _add_lever_tendons(root, levers):
+    """The spatial tendons of :func:`torsion_levers`: leg i's axis point to its platform lever
+    point (length LEVER at the assembled home, qpos0, which the tendon equality keeps)."""
+    tendons = ET.SubElement(root, "tendon")
+    for i, leg_levers in enumerate(levers):
+        for k in range(len(leg_levers)):
+            spatial = ET.SubElement(tendons, "spatial", name=f"leg{i + 1}_lever{k + 1}")
+            ET.SubElement(spatial, "site", site=f"leg{i + 1}_axis")
+            ET.SubElement(spatial, "site", site=f"platform_lever{i + 1}_{k + 1}")
 
 
 def export_mjcf(definition, values, out_dir):

@@ -53,7 +53,7 @@ def _half_turn_axis(r):
     return b[:, i] / np.linalg.norm(b[:, i])
 
 
-def _joint_columns(frames, types, point):
+def joint_columns(frames, types, point):
     """6 x k Jacobian (linear velocity of ``point``; angular velocity), frame 0, of the joints
     whose frames (after their motion) are ``frames``."""
     cols = []
@@ -154,7 +154,7 @@ class LegChains:
                 carried = f[-1] @ x[i]
                 err = np.concatenate([target[:3, 3] - carried[:3, 3],
                                       rotation_error(target[:3, :3], carried[:3, :3])])
-                return err, _joint_columns(f[m + 1:], self.types[i][m:], carried[:3, 3]), None
+                return err, joint_columns(f[m + 1:], self.types[i][m:], carried[:3, 3]), None
 
             qc0 = np.zeros(len(self.types[i]) - m) if start is None else np.array(start[i], float)
             qc, res, _, _, _ = newton(linearise, list(qc0), i, least_squares_step, tolerance=CLOSURE_TOLERANCE)
