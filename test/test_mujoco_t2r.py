@@ -90,8 +90,40 @@ def _rigid_acceleration(mm, md):
     jdot = (shifted[-2] - 8 * shifted[-1] + 8 * shifted[1] - shifted[2]) / (12 * H)
     md.qpos[:] = qpos
     mujoco.mj_forward(mm, md)
+    assert np.linalg.matrix_rank(jac, tol=1e-9) == len(jac)          # the KKT matrix is regular
     kkt = np.block([[mass, jac.T], [jac, np.zeros((len(jac), len(jac)))]])
-    return np.linalg.solve(kkt, np.concatenate([force, -jdot @ qvel]))[:mm.nv], jac
+    qacc = np.linalg.solve(kkt, np.concatenate([force, -jdot @ qvel]))[:mm.nv]
+    return qacc, {"mass": mass, "bias": md.qfrc_bias.copy(), "actuator": md.qfrc_actuator.copy(), "jac": jac,
+                  "jdot_qvel": jdot @ qvel}
+
+
+def _our_qacc(mm, md, model, r, linear_acceleration):
+    """MuJoCo's q̈ of our motion: the free joint's [a; Rᵀ ω̇] (ω̇ of our result ``r``, its dependent
+    part included), then our leg joint accelerations."""
+    from pkm_dynamics.export.mjcf import platform_pose
+    from pkm_dynamics.core.rotations import quaternion_to_matrix
+
+    qacc = np.zeros(mm.nv)
+    d = mm.jnt_dofadr[mm.joint("platform_free").id]
+    rot = quaternion_to_matrix(platform_pose(mm, md)[1])
+    qacc[d:d + 3] = linear_acceleration
+    qacc[d + 3:d + 6] = rot.T @ np.asarray(r.dependent_rotation.angular_acceleration)
+    legs = np.asarray(r.leg_joint_accelerations)
+    for i in range(len(model.definition.legs)):
+        for j in range(model.definition.n_leg_joints):
+            qacc[mm.jnt_dofadr[mm.joint(f"leg{i + 1}_q{j + 1}").id]] = legs[i, j]
+    return qacc
+
+
+def _inverse_residuals(mm, md, model, r, s, terms):
+    """Our motion against MuJoCo's constraints, J q̈ + J̇ q̇ = 0, and our efforts against its
+    M q̈ + c up to a constraint reaction, Nᵀ (M q̈ + c − τ) = 0 on the null space N of J (the
+    free motions): both relative residuals."""
+    ours = _our_qacc(mm, md, model, r, s["a"])
+    free = np.linalg.svd(terms["jac"])[2][len(terms["jac"]):].T
+    residual = free.T @ (terms["mass"] @ ours + terms["bias"] - terms["actuator"])
+    return (float(np.linalg.norm(residual) / np.linalg.norm(free.T @ terms["actuator"])),
+            _rel(-terms["jac"] @ ours, terms["jdot_qvel"]))
 
 
 def _platform(mm, md, model, qacc):
@@ -126,17 +158,21 @@ def test_the_loop_constraints_have_no_redundancy(setup):
 def test_mujoco_rigid_dynamics_under_our_efforts(setup):
     model, states, root, mm = setup
     md = mujoco.MjData(mm)
-    worst = worst_legs = 0.0
+    worst = worst_legs = worst_inverse = 0.0
     for s in states:
         r = _load_state(mm, md, model, s)
-        qacc, _ = _rigid_acceleration(mm, md)
+        qacc, terms = _rigid_acceleration(mm, md)
         want = np.concatenate([s["a"], s["dw"]])           # the reference's closed ω̇, dependent part included
         worst = max(worst, _rel(_platform(mm, md, model, qacc), want))
+        # inverse: our motion satisfies MuJoCo's constraints, J q̈ + J̇ q̇ = 0, and our efforts balance its
+        # M q̈ + c up to a constraint reaction: Nᵀ (M q̈ + c − τ) = 0 on the null space N of J (the free motions)
+        worst_inverse = max(worst_inverse, *_inverse_residuals(mm, md, model, r, s, terms))
         legs = _leg_accelerations(mm, qacc, len(model.definition.legs), model.definition.n_leg_joints)
         worst_legs = max(worst_legs, _rel(legs, np.asarray(r.leg_joint_accelerations)[:, :legs.shape[1]]))
     print(f"\nMUJOCO 5-RRRPR (3T2R), rigid constraints: platform acceleration rel. error {worst:.3g}, "
-          f"leg joint accelerations {worst_legs:.3g}")
-    assert worst <= RIGID_RTOL and worst_legs <= RIGID_RTOL
+          f"leg joint accelerations {worst_legs:.3g}; inverse (constraints, efforts on the free motions) "
+          f"{worst_inverse:.3g}")
+    assert worst <= RIGID_RTOL and worst_legs <= RIGID_RTOL and worst_inverse <= RIGID_RTOL
 
 
 def test_a_changed_strut_inertia_is_seen(setup):
@@ -149,6 +185,8 @@ def test_a_changed_strut_inertia_is_seen(setup):
                                                       root / "heavier_strut")))
     md = mujoco.MjData(mm)
     s = states[0]
-    _load_state(mm, md, model, s)
-    qacc, _ = _rigid_acceleration(mm, md)
+    r = _load_state(mm, md, model, s)
+    qacc, terms = _rigid_acceleration(mm, md)
     assert _rel(_platform(mm, md, model, qacc), np.concatenate([s["a"], s["dw"]])) > 1e3 * RIGID_RTOL
+    efforts, constraints = _inverse_residuals(mm, md, model, r, s, terms)
+    assert efforts > 1e3 * RIGID_RTOL and constraints < RIGID_RTOL       # the mass is wrong, the kinematics not
