@@ -276,8 +276,8 @@ def _reference_jacobian(ref, position, rotation_in, h=1e-6):
 def test_reference_trajectories_stay_in_the_home_assembly_mode(robot):
     """The states every 3T2R test validates (TiltTrajectory, tilt 0.15 and 0.2) are reached from home
     without a parallel singularity: det J_s^qa keeps home's sign, κ₁ ≤ 1e3. Tilting about y instead
-    (φ(t) = 0 ± 1.5, the trajectory's tilt directions before) crosses det J_s^qa = 0 at a tilt of
-    about 0.06 rad; the reference's own J_s^qa (differences of its loop closure) changes sign there too."""
+    (φ(t) = 0 ± 1.5) crosses det J_s^qa = 0 at a tilt of about 0.06 rad; the reference's own
+    J_s^qa (differences of its loop closure) changes sign there too."""
     d, model, values, ref, traj, states = robot
     sign, times = home_mode_sign(model), np.arange(0.0, 2.6, 0.02)
     for trajectory in (traj, TiltTrajectory(values.home_position, tilt=0.2, seed=4)):
