@@ -349,3 +349,14 @@ def test_simulate_with_feedforward_and_pd_tracks_the_reference(planar):
         assert res.actuator_efforts.shape == (len(res.t), 4)
         want = np.array([ref(t)[0] for t in res.t])
         assert np.max(np.abs(res.position - want)) < 1e-4
+
+
+@pytest.mark.parametrize("method", ["constraint", "newton_euler"])
+def test_the_reference_projections_refuse_redundancy_in_one_line(method):
+    """Their actuator Jacobian is square and their tree efforts one per leg: a redundant robot is
+    refused before generation (it raised a NumPy reshape ValueError)."""
+    from pkm_dynamics.core.errors import ArtifactError
+    from pkm_dynamics.generator.methods import generate_method
+    with pytest.raises(ArtifactError, match=r"actuation redundancy \(4 actuators for 3 DOF\)") as err:
+        generate_method(load_definition(PLANAR), method)
+    assert "\n" not in str(err.value)

@@ -191,6 +191,10 @@ def generate_method(definition, method, euler=None, terms=False, parameters=2, d
     and ``tau``, ``jacobian`` and ``dynamics_terms`` take a seventh argument K, each leg's n × 6
     left inverse of its frame matrix (row-major), as :func:`evaluate_method` computes it.
     """
+    if definition.redundant:     # their J_a is square and their tree efforts one per leg
+        raise ArtifactError(f"{definition.name}: the {method} projection takes one actuator per DOF; actuation "
+                            f"redundancy ({len(definition.actuators)} actuators for {definition.dof} DOF) is not "
+                            "supported there (the main model solves it)")
     if method == "constraint" and dependent_torsion(definition.platform_dof) and (euler or definition.euler)[2] != "z":
         raise ArtifactError(f"{definition.name}: the constraint projection of a 3T2R platform needs an Euler "
                             f"convention whose last rotation is about z, the tool axis (not "
