@@ -21,6 +21,7 @@ from definition_edits import load_data, problems_of, read_data
 from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
+from mujoco_rigid import rigid_limit, soft_impedances
 
 ROBOTS = Path(__file__).resolve().parent / "robots" / "asymmetric"
 PLANAR = ROBOTS / "3RRR_PRR_RPR.yaml"
@@ -275,15 +276,12 @@ def test_mujoco_through_the_mjcf_export(planar, tmp_path):
         mujoco.mj_forward(mm, md)
         return np.concatenate(platform_acceleration(mm, md, model.definition))
 
-    d_stiff = SOLVER["solimp"][0]
-    d_soft = 1 - 10 * (1 - d_stiff)
-    e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
+    d_stiff, d_soft = soft_impedances(SOLVER)
     rigid = []
     for k in range(6):
         x = [a[k] for a in st.arrays()]
         res = model.inverse_dynamics(*x)
-        a_stiff, a_soft = accel(x, res, d_stiff), accel(x, res, d_soft)
-        a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
+        a_rigid = rigid_limit(accel(x, res, d_stiff), accel(x, res, d_soft), d_stiff, d_soft)
         want = np.concatenate(x[4:])
         rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))
     print(f"\nMUJOCO {d.name}: platform acceleration rel. error extrapolated to rigid constraints {max(rigid):.3g}")

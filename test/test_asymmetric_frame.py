@@ -23,6 +23,7 @@ from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity
 from test_asymmetric_c import _args, _deviation
 from test_full_frame import _compare, _states
+from mujoco_rigid import rigid_limit, soft_impedances
 
 ROBOT = Path(__file__).resolve().parent / "robots" / "asymmetric" / "3RUU_PRPU.yaml"
 CENTRAL = 3          # the passive leg (0-based)
@@ -258,15 +259,12 @@ def test_mujoco_through_the_mjcf_export(robot, tmp_path):
     def accel(x, res, impedance):
         return _mujoco_acceleration(mm, md, model, x, res, impedance)
 
-    d_stiff = SOLVER["solimp"][0]
-    d_soft = 1 - 10 * (1 - d_stiff)
-    e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
+    d_stiff, d_soft = soft_impedances(SOLVER)
     rigid = []
     for k in range(4):
         x = [a[k] for a in st.arrays()]
         res = model.inverse_dynamics(*x)
-        a_stiff, a_soft = accel(x, res, d_stiff), accel(x, res, d_soft)
-        a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
+        a_rigid = rigid_limit(accel(x, res, d_stiff), accel(x, res, d_soft), d_stiff, d_soft)
         want = np.concatenate(x[4:])
         rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))
     print(f"\nMUJOCO {model.name}: platform acceleration rel. error extrapolated to rigid constraints {max(rigid):.3g}")

@@ -21,6 +21,7 @@ from definition_edits import load_data, problems_of, read_data
 from pkm_reference.energy import power_residual
 from pkm_reference.pinocchio_reference import ReferenceModel
 from pkm_reference.states import Trajectory, random_gravity, random_state
+from mujoco_rigid import rigid_limit, soft_impedances
 
 ROBOTS = Path(__file__).resolve().parent / "robots" / "full_frame"
 SCHOENFLIES = ROBOTS / "4RUU.yaml"
@@ -331,8 +332,7 @@ def _mujoco_error(mm, md, model, ref, states):
 
     from pkm_dynamics.export.mjcf import SOLVER, platform_acceleration, qpos_qvel
 
-    d_stiff = SOLVER["solimp"][0]
-    d_soft = 1 - 10 * (1 - d_stiff)
+    d_stiff, d_soft = soft_impedances(SOLVER)
     m, raw, rigid = model.definition.n_leg_joints, [], []
     for x in states:
         res = model.inverse_dynamics(*x)
@@ -345,8 +345,7 @@ def _mujoco_error(mm, md, model, ref, states):
             md.ctrl[:] = res.actuator_efforts
             mujoco.mj_forward(mm, md)
             acc.append(np.concatenate(platform_acceleration(mm, md, model.definition)))
-        e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
-        a_rigid = acc[0] - e_stiff * (acc[1] - acc[0]) / (e_soft - e_stiff)
+        a_rigid = rigid_limit(acc[0], acc[1], d_stiff, d_soft)
         want = np.concatenate(x[4:])
         raw.append(np.linalg.norm(acc[0] - want) / np.linalg.norm(want))
         rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))

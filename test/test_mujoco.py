@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from test_forward_robots import ROBOTS, write_extra_robot
+from mujoco_rigid import rigid_limit, soft_impedances
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -94,8 +95,7 @@ def test_mujoco_platform_acceleration_under_our_efforts(setup, robot):
     from pkm_dynamics.kinematics.trajectory import random_states
 
     model, _, mm, md = setup(robot)
-    d_stiff = SOLVER["solimp"][0]
-    d_soft = 1 - 10 * (1 - d_stiff)
+    d_stiff, d_soft = soft_impedances(SOLVER)
     st = random_states(model.definition, model.values, n=10, rng=7)
     data = model.create_data()
     raw, rigid = [], []
@@ -104,8 +104,7 @@ def test_mujoco_platform_acceleration_under_our_efforts(setup, robot):
         res = model.inverse_dynamics(*x, data=data)
         a_stiff = _mujoco_acceleration(mm, md, model, x, res, d_stiff)
         a_soft = _mujoco_acceleration(mm, md, model, x, res, d_soft)
-        e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
-        a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
+        a_rigid = rigid_limit(a_stiff, a_soft, d_stiff, d_soft)
         want = np.concatenate(x[4:])
         raw.append(np.linalg.norm(a_stiff - want) / np.linalg.norm(want))
         rigid.append(np.linalg.norm(a_rigid - want) / np.linalg.norm(want))

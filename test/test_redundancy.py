@@ -26,6 +26,7 @@ from pkm_dynamics.loading import load_model
 from pkm_dynamics.runtime.forward_kinematics import platform_trajectory
 from pkm_reference.pinocchio_reference import AXES, ReferenceModel
 from pkm_reference.states import random_state
+from mujoco_rigid import rigid_limit, soft_impedances
 
 ROBOTS = Path(__file__).parent / "robots" / "redundant"
 PLANAR = ROBOTS / "4RRR.yaml"
@@ -291,9 +292,7 @@ def check_mujoco(model, tmp_path, preload, n_states=2, seed=8, bound=None):
     md = mujoco.MjData(mm)
     assert mm.nu == model.n_actuators
     assert [mm.actuator(k).name for k in range(mm.nu)] == list(model.actuator_names)
-    d_stiff = SOLVER["solimp"][0]
-    d_soft = 1 - 10 * (1 - d_stiff)
-    e_stiff, e_soft = (1 - d_stiff) / d_stiff, (1 - d_soft) / d_soft
+    d_stiff, d_soft = soft_impedances(SOLVER)
     for s in _states(model, n_states, seed=seed):
         x = list(_args(s))
         want = np.concatenate(x[4:])
@@ -301,7 +300,7 @@ def check_mujoco(model, tmp_path, preload, n_states=2, seed=8, bound=None):
             res = model.inverse_dynamics(*x, preload=load)
             a_stiff = _mujoco_acceleration(mm, md, model, x, res, d_stiff)
             a_soft = _mujoco_acceleration(mm, md, model, x, res, d_soft)
-            a_rigid = a_stiff - e_stiff * (a_soft - a_stiff) / (e_soft - e_stiff)
+            a_rigid = rigid_limit(a_stiff, a_soft, d_stiff, d_soft)
             assert np.linalg.norm(a_rigid - want) / np.linalg.norm(want) <= (bound or RIGID_BOUND)
 
 
