@@ -17,19 +17,18 @@ Generation times and operation counts are printed (run with ``-s``).
 
 from pathlib import Path
 import time
-import warnings
 
 import numpy as np
-from pkm_reference.states import random_gravity
-from pkm_reference.tool_axis_reference import TiltTrajectory, ToolAxisReference
+from pkm_reference.tool_axis_reference import ToolAxisReference
 import pytest
 
-from pkm_dynamics import ArtifactError, load_model
+from pkm_dynamics import ArtifactError
 from pkm_dynamics.core.errors import StateError
 from pkm_dynamics.core.rotations import matrix_to_quaternion
 from pkm_dynamics.definition.load import load_definition
 from pkm_dynamics.generator import methods
 from pkm_dynamics.generator.methods import dependent as method_dependent
+from test_tool_axis import reference_setup
 
 ROBOT = Path(__file__).resolve().parent / "robots" / "t2r" / "5RRRPR.yaml"
 EXTRA_LINK = 3          # the strut (body 4): beyond the three bodies Job 2018's restriction allows
@@ -51,14 +50,7 @@ def rel_err(a, b):
 def robot():
     """Definition, main model (random gravity), values, closed reference states with the reference's
     efforts; each method generated once (times and op counts printed)."""
-    d = load_definition(ROBOT)
-    g = random_gravity(np.random.default_rng(31))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")         # a NumPy fallback warning where no C compiler is there
-        model = load_model(str(ROBOT)).with_values(gravity=list(g))
-    values = d.values(gravity=g)
-    ref = ToolAxisReference(d, values)
-    traj = TiltTrajectory(values.home_position, tilt=0.15, seed=4)
+    d, model, values, ref, traj = reference_setup(31)
     states = []
     for t in (0.0, 0.6, 1.2):
         s = ref.state(traj, t)

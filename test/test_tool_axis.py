@@ -27,16 +27,22 @@ RTOL = 1e-9
 H = 0.01                # time step of dE/dt, the reference's finite-difference step (shared closed poses)
 
 
-@pytest.fixture(scope="module")
-def robot():
+def reference_setup(seed):
+    """Definition, main model and values under a random gravity (``seed``), the independent
+    reference and the reference trajectory around home (shared by the 3T2R test modules)."""
     d = load_definition(ROBOT)
-    g = random_gravity(np.random.default_rng(23))
+    g = random_gravity(np.random.default_rng(seed))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")         # a NumPy fallback warning where no C compiler is there
         model = load_model(str(ROBOT)).with_values(gravity=list(g))
     values = d.values(gravity=g)
     ref = ToolAxisReference(d, values)
-    traj = TiltTrajectory(values.home_position, tilt=0.15, seed=4)
+    return d, model, values, ref, TiltTrajectory(values.home_position, tilt=0.15, seed=4)
+
+
+@pytest.fixture(scope="module")
+def robot():
+    d, model, values, ref, traj = reference_setup(23)
     states = [ref.state(traj, t) for t in (0.0, 0.6, 1.2)]
     return d, model, values, ref, traj, states
 
